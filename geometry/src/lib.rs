@@ -1,0 +1,54 @@
+//! # stmpc-geometry
+//!
+//! Polytopes in `ℝⁿ` and the set operations of set-theoretic MPC: Pontryagin
+//! differences, Minkowski sums, projections, minimal H-representations, containment,
+//! Chebyshev balls, vertex and facet enumeration, volume. Exact wherever it can be had,
+//! with dedicated exact paths in 2-D ([`planar`]); this crate knows no control theory.
+//!
+//! ## Entry points
+//!
+//! * Sets ([`sets`]): [`HPolytope`] `{x : Ax ≤ b}` (faer storage, unit-norm rows),
+//!   [`VPolytope`], [`AxisBox`], [`Zonotope`], [`Ball`].
+//! * The [`Support`] trait, `support(d) -> (h(d), maximiser)`, implemented by every set
+//!   and by the lazy [`MinkowskiSum`], [`SumOf`] and [`LinearMap`] expressions.
+//! * Operations ([`ops`]), one per file, each also an [`HPolytope`] method.
+//! * The LP layer ([`lp`]): one interface over three backends (a dense dual simplex,
+//!   clarabel and microlp through good_lp).
+//!
+//! ## Tolerance policy
+//!
+//! One policy, [`Tolerance`], documented in [`tolerance`], is used by every operation:
+//! rows are unit-norm, so all tolerances are lengths, scaled by `max(1, maxᵢ|bᵢ|)`. Each
+//! operation states whether it is exact, inner or outer (table in [`ops`]).
+//!
+//! ## Errors
+//!
+//! One error enum, [`GeometryError`]: bad input (NaN/inf, dimension mismatch, zero
+//! rows that are infeasible, inverted bounds), empty/flat/unbounded sets where a
+//! polytope is required, and solver breakdown. LP outcomes are statuses
+//! ([`lp::LpStatus`]), not errors.
+//!
+//! ```
+//! use stmpc_geometry::{AxisBox, HPolytope, Support};
+//! let x = HPolytope::from_box(&[-2.0, -2.0], &[2.0, 2.0]).unwrap();
+//! let d = AxisBox::symmetric(&[0.5, 0.5]).unwrap();
+//! let shrunk = x.pontryagin_difference(&d).unwrap();
+//! let grown = shrunk.minkowski_sum(&d.to_hpolytope()).unwrap();
+//! // (P ⊖ Q) ⊕ Q ⊆ P, here with equality
+//! assert!(x.contains_set(&grown).unwrap() && grown.contains_set(&x).unwrap());
+//! ```
+
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod lp;
+pub mod ops;
+pub mod planar;
+pub mod sets;
+pub mod support;
+pub mod tolerance;
+
+pub use error::{GeometryError, Result};
+pub use sets::{AxisBox, Ball, HPolytope, VPolytope, Zonotope};
+pub use support::{LinearMap, MinkowskiSum, SumOf, Support};
+pub use tolerance::Tolerance;

@@ -1,0 +1,174 @@
+//! Vertex enumeration of a bounded, full-dimensional H-polytope.
+//!
+//! * 2-D: the vertices of the exact half-plane intersection ([`crate::planar`]).
+//! * n-D: the cutting-plane form of the double-description method. Start from a box
+//!   strictly containing `P` (its `2ⁿ` corners are known), and cut it by each row of
+//!   the minimal H-representation in turn. A cut keeps the vertices on its inner side,
+//!   and for every *adjacent* pair `(u, v)` with `u` strictly outside and `v` strictly
+//!   inside adds the crossing point of the edge `uv`. Adjacency is decided
+//!   combinatorially from the tight-row sets `Z(·)`: `u` and `v` are adjacent iff
+//!   `|Z(u) ∩ Z(v)| ≥ n − 1` and no third vertex `w` has `Z(w) ⊇ Z(u) ∩ Z(v)`. The
+//!   method is exact (up to floating point) also for degenerate vertices (more than `n`
+//!   tight rows), and it returns the vertex-facet incidence, used by
+//!   [`crate::ops::volume`].
+
+use crate::sets::hpolytope::dot;
+use crate::{HPolytope, Result, Tolerance};
+
+/// The vertices of a polytope, with the rows (of the polytope as given) tight at each.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VertexEnumeration {
+    /// Vertex coordinates.
+    pub vertices: Vec<Vec<f64>>,
+    /// `incidence[k]`: the rows tight at vertex `k` (indices into the minimised polytope
+    /// returned alongside).
+    pub incidence: Vec<Vec<usize>>,
+    /// The minimised polytope whose rows `incidence` refers to.
+    pub facets: HPolytope,
+}
+
+/// The vertices of `P`.
+///
+/// ```
+/// use stmpc_geometry::HPolytope;
+/// let cube = HPolytope::from_box(&[0.0; 3], &[1.0; 3]).unwrap();
+/// assert_eq!(cube.vertices().unwrap().len(), 8);
+/// ```
+///
+/// # Errors
+/// The errors of minimisation: empty, flat or unbounded `P`.
+pub fn vertices(p: &HPolytope, tol: &Tolerance) -> Result<Vec<Vec<f64>>> {
+    enumerate(p, tol).map(|e| e.vertices)
+}
+
+/// Vertices, incidence and minimal facets of `P`.
+pub fn enumerate(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
+    let facets = crate::ops::minimize::minimized(p, tol)?;
+    if p.dim() == 1 {
+        let bb = crate::ops::bounding_box::bounding_box(&facets, tol)?;
+        let vertices = vec![vec![bb.lo()[0]], vec![bb.hi()[0]]];
+        let incidence = vertices.iter().map(|v| tight(&facets, v, tol)).collect();
+        return Ok(VertexEnumeration { vertices, incidence, facets });
+    }
+    if p.dim() == 2 {
+        let (poly, _) = crate::planar::polygon_of(&facets, tol)?;
+        let vertices: Vec<Vec<f64>> = poly.vertices().iter().map(|v| v.to_vec()).collect();
+        let incidence = vertices.iter().map(|v| tight(&facets, v, tol)).collect();
+        return Ok(VertexEnumeration { vertices, incidence, facets });
+    }
+    let center = crate::ops::chebyshev::interior_point(&facets, tol)?.center;
+    let bbox = crate::ops::bounding_box::bounding_box(&facets, tol)?;
+    let (vertices, incidence) = double_description(&facets, &center, bbox.lo(), bbox.hi(), tol);
+    Ok(VertexEnumeration { vertices, incidence, facets })
+}
+
+fn tight(p: &HPolytope, v: &[f64], tol: &Tolerance) -> Vec<usize> {
+    let eps = 1e3 * tol.distance(p.scale());
+    p.halfspaces().enumerate().filter(|(_, (a, b))| (dot(a, v) - b).abs() <= eps).map(|(i, _)| i).collect()
+}
+
+/// A fixed-width bitset of row ids.
+#[derive(Clone)]
+struct Bits(Vec<u64>);
+
+impl Bits {
+    fn new(len: usize) -> Self {
+        Bits(vec![0; len.div_ceil(64)])
+    }
+    fn set(&mut self, i: usize) {
+        self.0[i / 64] |= 1 << (i % 64);
+    }
+    fn get(&self, i: usize) -> bool {
+        self.0[i / 64] >> (i % 64) & 1 == 1
+    }
+    fn and(&self, o: &Bits) -> Bits {
+        Bits(self.0.iter().zip(&o.0).map(|(a, b)| a & b).collect())
+    }
+    fn count(&self) -> u32 {
+        self.0.iter().map(|w| w.count_ones()).sum()
+    }
+    fn contains(&self, o: &Bits) -> bool {
+        self.0.iter().zip(&o.0).all(|(a, b)| a & b == *b)
+    }
+}
+
+/// The cutting-plane double-description method (see the module docs). `p` must be
+/// minimal, bounded and contain `center` in its interior; `[lo, hi]` must contain `p`.
+pub(crate) fn double_description(
+    p: &HPolytope,
+    center: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    tol: &Tolerance,
+) -> (Vec<Vec<f64>>, Vec<Vec<usize>>) {
+    let n = p.dim();
+    let m = p.n_rows();
+    let b: Vec<f64> = p.halfspaces().map(|(a, bi)| bi - dot(a, center)).collect();
+    let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+    let eps = tol.distance(scale) * 10.0;
+    let total = m + 2 * n;
+    let mut verts: Vec<(Vec<f64>, Bits)> = Vec::with_capacity(1 << n);
+    let margin: Vec<f64> = (0..n).map(|j| 0.1 * (hi[j] - lo[j]) + 1e-3 * scale).collect();
+    for mask in 0..(1usize << n) {
+        let mut z = Bits::new(total);
+        let v: Vec<f64> = (0..n)
+            .map(|j| {
+                if mask >> j & 1 == 1 {
+                    z.set(m + 2 * j);
+                    hi[j] - center[j] + margin[j]
+                } else {
+                    z.set(m + 2 * j + 1);
+                    lo[j] - center[j] - margin[j]
+                }
+            })
+            .collect();
+        verts.push((v, z));
+    }
+    for i in 0..m {
+        let a = p.row(i);
+        let s: Vec<f64> = verts.iter().map(|(v, _)| dot(a, v) - b[i]).collect();
+        let plus: Vec<usize> = (0..verts.len()).filter(|&k| s[k] > eps).collect();
+        if plus.is_empty() {
+            for (k, (_, z)) in verts.iter_mut().enumerate() {
+                if s[k].abs() <= eps {
+                    z.set(i);
+                }
+            }
+            continue;
+        }
+        let minus: Vec<usize> = (0..verts.len()).filter(|&k| s[k] < -eps).collect();
+        let mut born = Vec::new();
+        for &u in &plus {
+            for &w in &minus {
+                let common = verts[u].1.and(&verts[w].1);
+                if common.count() + 1 < n as u32 {
+                    continue;
+                }
+                let blocked = verts.iter().enumerate().any(|(r, (_, zr))| r != u && r != w && zr.contains(&common));
+                if blocked {
+                    continue;
+                }
+                let t = s[u] / (s[u] - s[w]);
+                let x: Vec<f64> = verts[u].0.iter().zip(&verts[w].0).map(|(pu, pw)| pu + t * (pw - pu)).collect();
+                let mut z = common;
+                z.set(i);
+                born.push((x, z));
+            }
+        }
+        let mut keep = Vec::with_capacity(verts.len() - plus.len() + born.len());
+        for (k, (v, mut z)) in verts.into_iter().enumerate() {
+            if s[k] > eps {
+                continue;
+            }
+            if s[k] >= -eps {
+                z.set(i);
+            }
+            keep.push((v, z));
+        }
+        keep.extend(born);
+        verts = keep;
+    }
+    let vertices = verts.iter().map(|(v, _)| v.iter().zip(center).map(|(x, c)| x + c).collect()).collect();
+    let incidence = verts.iter().map(|(_, z)| (0..m).filter(|&i| z.get(i)).collect()).collect();
+    (vertices, incidence)
+}

@@ -1,0 +1,342 @@
+//! [`ConvexPolygon`]: the exact 2-D representation behind every `n = 2` fast path.
+
+use crate::{GeometryError, Result, Tolerance};
+
+/// A convex polygon as its vertices in counter-clockwise order, without repeated or
+/// collinear vertices. Flat polygons (segments, points) are not represented: the
+/// constructors report them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConvexPolygon {
+    v: Vec<[f64; 2]>,
+}
+
+fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+}
+
+impl ConvexPolygon {
+    /// Vertices, counter-clockwise.
+    pub fn vertices(&self) -> &[[f64; 2]] {
+        &self.v
+    }
+
+    /// Convex hull of points (Andrew's monotone chain, `O(k log k)`); collinear and
+    /// repeated points are dropped. `None` when the hull has no area (all points on a
+    /// line, within `tol`).
+    pub fn hull(points: &[[f64; 2]], tol: &Tolerance) -> Option<ConvexPolygon> {
+        let mut p: Vec<[f64; 2]> = points.to_vec();
+        p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+        p.dedup();
+        if p.len() < 3 {
+            return None;
+        }
+        let scale = p.iter().fold(1.0f64, |m, q| m.max(q[0].abs()).max(q[1].abs()));
+        let eps = tol.distance(scale) * scale;
+        let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
+        for pass in 0..2 {
+            let start = h.len();
+            let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+            for &q in iter {
+                while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= eps {
+                    h.pop();
+                }
+                h.push(q);
+            }
+            h.pop();
+        }
+        let poly = ConvexPolygon { v: h };
+        (poly.v.len() >= 3 && poly.area() > eps).then_some(poly)
+    }
+
+    /// Signed area (positive for CCW), by the shoelace formula.
+    pub fn area(&self) -> f64 {
+        let n = self.v.len();
+        0.5 * (0..n).map(|i| cross([0.0, 0.0], self.v[i], self.v[(i + 1) % n])).sum::<f64>()
+    }
+
+    /// `max_v d·v` and the maximising vertex (exact).
+    pub fn support(&self, d: [f64; 2]) -> (f64, [f64; 2]) {
+        let mut best = (f64::NEG_INFINITY, [0.0, 0.0]);
+        for &v in &self.v {
+            let h = d[0] * v[0] + d[1] * v[1];
+            if h > best.0 {
+                best = (h, v);
+            }
+        }
+        best
+    }
+
+    /// The exact minimal H-representation: one unit outward normal per edge, as
+    /// row-major `[a₀, a₁]` rows and right-hand sides.
+    pub fn halfplanes(&self) -> (Vec<f64>, Vec<f64>) {
+        let n = self.v.len();
+        let mut rows = Vec::with_capacity(2 * n);
+        let mut b = Vec::with_capacity(n);
+        for i in 0..n {
+            let (p, q) = (self.v[i], self.v[(i + 1) % n]);
+            let (ex, ey) = (q[0] - p[0], q[1] - p[1]);
+            let len = (ex * ex + ey * ey).sqrt();
+            let a = [ey / len, -ex / len];
+            rows.extend_from_slice(&a);
+            b.push(a[0] * p[0] + a[1] * p[1]);
+        }
+        (rows, b)
+    }
+
+    /// Index of the bottom-most (then left-most) vertex.
+    fn bottom(&self) -> usize {
+        (0..self.v.len())
+            .min_by(|&i, &j| self.v[i][1].total_cmp(&self.v[j][1]).then(self.v[i][0].total_cmp(&self.v[j][0])))
+            .unwrap_or(0)
+    }
+
+    /// Exact Minkowski sum by merging the two edge sequences by angle, `O(n + m)`.
+    pub fn minkowski_sum(&self, other: &ConvexPolygon, tol: &Tolerance) -> Option<ConvexPolygon> {
+        let (a, b) = (&self.v, &other.v);
+        let (ia, ib) = (self.bottom(), other.bottom());
+        let (na, nb) = (a.len(), b.len());
+        let mut out = Vec::with_capacity(na + nb);
+        let (mut i, mut j) = (0, 0);
+        while i < na || j < nb {
+            let p = a[(ia + i) % na];
+            let q = b[(ib + j) % nb];
+            out.push([p[0] + q[0], p[1] + q[1]]);
+            let ea = sub(a[(ia + i + 1) % na], p);
+            let eb = sub(b[(ib + j + 1) % nb], q);
+            let c = ea[0] * eb[1] - ea[1] * eb[0];
+            if j >= nb || (i < na && c > 0.0) {
+                i += 1;
+            } else if i >= na || c < 0.0 {
+                j += 1;
+            } else {
+                i += 1;
+                j += 1;
+            }
+        }
+        ConvexPolygon::hull(&out, tol)
+    }
+
+    /// Maps every vertex by the 2×2 matrix `m` (row-major) plus `t`; a map with negative
+    /// determinant reverses the order, which is restored. `None` if `m` is singular.
+    pub fn mapped(&self, m: [[f64; 2]; 2], t: [f64; 2]) -> Option<ConvexPolygon> {
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let mut v: Vec<[f64; 2]> =
+            self.v.iter().map(|p| [m[0][0] * p[0] + m[0][1] * p[1] + t[0], m[1][0] * p[0] + m[1][1] * p[1] + t[1]]).collect();
+        if det < 0.0 {
+            v.reverse();
+        }
+        Some(ConvexPolygon { v })
+    }
+}
+
+fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+/// The result of a half-plane intersection.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlanarCut {
+    /// A polygon with non-empty interior; `edges[k]` is the input row supporting the edge
+    /// from vertex `k` to vertex `k + 1`.
+    Polygon {
+        /// The polygon.
+        polygon: ConvexPolygon,
+        /// Input row of each edge.
+        edges: Vec<usize>,
+    },
+    /// The intersection is empty.
+    Empty,
+    /// The intersection is a segment or a point (no interior).
+    Flat,
+}
+
+/// Intersects the half-planes `aᵢ·x ≤ bᵢ` (unit-norm rows, row-major) exactly, by sorting
+/// them by angle and sweeping with a deque, `O(m log m)`.
+///
+/// The rows of every edge of the result are input rows, unchanged, so the returned
+/// representation is the exact minimal one. The vertices are checked against every
+/// row; if the sweep was misled by near-parallel rows the computation is redone by
+/// robust clipping (`O(m·k)`).
+///
+/// # Errors
+/// [`GeometryError::Unbounded`] when the intersection is unbounded.
+pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<PlanarCut> {
+    let m = b.len();
+    let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+    let eps = tol.distance(scale);
+    let mut order: Vec<(f64, usize)> = (0..m).map(|i| (f64::atan2(rows[2 * i], -rows[2 * i + 1]), i)).collect();
+    order.sort_by(|x, y| x.0.total_cmp(&y.0).then(b[x.1].total_cmp(&b[y.1])));
+    // keep the tightest of each direction
+    order.dedup_by(|later, earlier| (later.0 - earlier.0).abs() <= tol.angle);
+    if !covers_all_directions(&order) {
+        let dir = unbounded_direction(&order);
+        return Err(GeometryError::Unbounded { what: "intersection of half-planes", direction: dir.to_vec() });
+    }
+    let line = |i: usize| ([rows[2 * i], rows[2 * i + 1]], b[i]);
+    let meet = |i: usize, j: usize| -> Option<[f64; 2]> {
+        let ((a1, b1), (a2, b2)) = (line(i), line(j));
+        let det = a1[0] * a2[1] - a1[1] * a2[0];
+        if det.abs() <= tol.angle {
+            return None;
+        }
+        Some([(b1 * a2[1] - b2 * a1[1]) / det, (a1[0] * b2 - a2[0] * b1) / det])
+    };
+    let outside = |p: Option<[f64; 2]>, k: usize| -> bool {
+        p.is_none_or(|p| {
+            let (a, bk) = line(k);
+            a[0] * p[0] + a[1] * p[1] - bk > eps
+        })
+    };
+    let mut dq: std::collections::VecDeque<usize> = std::collections::VecDeque::with_capacity(order.len());
+    for &(_, k) in &order {
+        while dq.len() >= 2 && outside(meet(dq[dq.len() - 2], dq[dq.len() - 1]), k) {
+            dq.pop_back();
+        }
+        while dq.len() >= 2 && outside(meet(dq[0], dq[1]), k) {
+            dq.pop_front();
+        }
+        dq.push_back(k);
+    }
+    while dq.len() >= 3 && outside(meet(dq[dq.len() - 2], dq[dq.len() - 1]), dq[0]) {
+        dq.pop_back();
+    }
+    while dq.len() >= 3 && outside(meet(dq[0], dq[1]), dq[dq.len() - 1]) {
+        dq.pop_front();
+    }
+    let lines: Vec<usize> = dq.into_iter().collect();
+    finish(rows, b, lines, tol, &meet).or_else(|| Some(clip(rows, b, tol))).ok_or(GeometryError::Solver {
+        backend: "planar",
+        reason: "half-plane intersection failed".into(),
+    })
+}
+
+/// True if the normals leave no open half-circle of directions uncovered (the
+/// intersection is then bounded, if non-empty).
+fn covers_all_directions(order: &[(f64, usize)]) -> bool {
+    if order.len() < 3 {
+        return false;
+    }
+    let k = order.len();
+    (0..k).all(|i| {
+        let gap = if i + 1 < k { order[i + 1].0 - order[i].0 } else { order[0].0 + 2.0 * std::f64::consts::PI - order[i].0 };
+        gap < std::f64::consts::PI - 1e-12
+    })
+}
+
+fn unbounded_direction(order: &[(f64, usize)]) -> [f64; 2] {
+    // the middle of the largest angular gap between edge directions is a recession
+    // direction of the intersection
+    let k = order.len();
+    if k == 0 {
+        return [1.0, 0.0];
+    }
+    let mut best = (f64::NEG_INFINITY, 0.0);
+    for i in 0..k {
+        let next = if i + 1 < k { order[i + 1].0 } else { order[0].0 + 2.0 * std::f64::consts::PI };
+        if next - order[i].0 > best.0 {
+            best = (next - order[i].0, order[i].0);
+        }
+    }
+    // edge direction θ corresponds to normal θ − π/2; recession lies opposite the gap's normals
+    let mid = best.1 + best.0 / 2.0 - std::f64::consts::FRAC_PI_2 + std::f64::consts::PI;
+    [mid.cos(), mid.sin()]
+}
+
+type Meet<'a> = dyn Fn(usize, usize) -> Option<[f64; 2]> + 'a;
+
+/// Builds the polygon from the deque's lines and verifies it against every row.
+fn finish(rows: &[f64], b: &[f64], lines: Vec<usize>, tol: &Tolerance, meet: &Meet<'_>) -> Option<PlanarCut> {
+    let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+    let eps = tol.distance(scale);
+    if lines.len() < 3 {
+        return None;
+    }
+    let k = lines.len();
+    let mut verts = Vec::with_capacity(k);
+    let mut edges = Vec::with_capacity(k);
+    for i in 0..k {
+        let p = meet(lines[(i + k - 1) % k], lines[i])?;
+        // vertex p starts edge along line i
+        if verts.last().is_some_and(|q: &[f64; 2]| (q[0] - p[0]).abs() <= eps && (q[1] - p[1]).abs() <= eps) {
+            edges.pop();
+            verts.pop();
+        }
+        verts.push(p);
+        edges.push(lines[i]);
+    }
+    if verts.len() >= 2 {
+        let (f, l) = (verts[0], verts[verts.len() - 1]);
+        if (f[0] - l[0]).abs() <= eps && (f[1] - l[1]).abs() <= eps {
+            verts.pop();
+            edges.pop();
+        }
+    }
+    // verification against every input row
+    for p in &verts {
+        for i in 0..b.len() {
+            if rows[2 * i] * p[0] + rows[2 * i + 1] * p[1] - b[i] > 10.0 * eps {
+                return None;
+            }
+        }
+    }
+    let poly = ConvexPolygon { v: verts };
+    if poly.v.len() < 3 || poly.area() <= eps * scale {
+        return None;
+    }
+    Some(PlanarCut::Polygon { polygon: poly, edges })
+}
+
+/// Robust fallback: Sutherland–Hodgman clipping of a large box by every row.
+fn clip(rows: &[f64], b: &[f64], tol: &Tolerance) -> PlanarCut {
+    let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+    let eps = tol.distance(scale);
+    let r = 1e6 * scale;
+    let mut poly: Vec<([f64; 2], usize)> = vec![([-r, -r], usize::MAX), ([r, -r], usize::MAX), ([r, r], usize::MAX), ([-r, r], usize::MAX)];
+    for i in 0..b.len() {
+        let a = [rows[2 * i], rows[2 * i + 1]];
+        let f = |p: [f64; 2]| a[0] * p[0] + a[1] * p[1] - b[i];
+        let mut out = Vec::with_capacity(poly.len() + 1);
+        for k in 0..poly.len() {
+            let (p, ep) = poly[k];
+            let (q, _) = poly[(k + 1) % poly.len()];
+            let (fp, fq) = (f(p), f(q));
+            if fp <= 0.0 {
+                out.push((p, ep));
+            }
+            if (fp < 0.0 && fq > 0.0) || (fp > 0.0 && fq < 0.0) {
+                let t = fp / (fp - fq);
+                let x = [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])];
+                // the new vertex starts an edge along row i if we are leaving, else along ep
+                out.push((x, if fp < 0.0 { i } else { ep }));
+            }
+        }
+        poly = out;
+        if poly.len() < 3 {
+            return if poly.is_empty() { PlanarCut::Empty } else { PlanarCut::Flat };
+        }
+    }
+    // drop near-duplicate vertices
+    let mut v: Vec<([f64; 2], usize)> = Vec::with_capacity(poly.len());
+    for (p, e) in poly {
+        if v.last().is_some_and(|(q, _)| (q[0] - p[0]).abs() <= eps && (q[1] - p[1]).abs() <= eps) {
+            v.pop();
+        }
+        v.push((p, e));
+    }
+    while v.len() >= 2 {
+        let (f, l) = (v[0].0, v[v.len() - 1].0);
+        if (f[0] - l[0]).abs() <= eps && (f[1] - l[1]).abs() <= eps {
+            v.pop();
+        } else {
+            break;
+        }
+    }
+    let polygon = ConvexPolygon { v: v.iter().map(|x| x.0).collect() };
+    if polygon.v.len() < 3 || polygon.area() <= eps * scale {
+        return if polygon.v.is_empty() { PlanarCut::Empty } else { PlanarCut::Flat };
+    }
+    PlanarCut::Polygon { polygon, edges: v.iter().map(|x| x.1).collect() }
+}

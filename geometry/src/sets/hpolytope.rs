@@ -1,0 +1,290 @@
+//! [`HPolytope`]: the H-representation `{x ∈ ℝⁿ : A x ≤ b}`.
+
+use crate::error::{check_dim, check_finite, check_finite_vec};
+use crate::lp::RowSource;
+use crate::{GeometryError, Result, Tolerance};
+use faer::Mat;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// A polyhedron `{x ∈ ℝⁿ : A x ≤ b}` with unit-norm rows.
+///
+/// Rows are normalised at construction (`‖aᵢ‖₂ = 1`, see [`crate::tolerance`]), zero rows
+/// with `bᵢ ≥ 0` are dropped, and non-finite input is refused. `A` is stored in faer,
+/// transposed (`n × m`), so that each row of `A` is one contiguous column.
+///
+/// Boundedness and non-emptiness are *not* enforced here, since intermediate results
+/// may be empty; operations that need a polytope check and return
+/// [`GeometryError::EmptySet`] or [`GeometryError::Unbounded`].
+///
+/// Serialised as `{"A": [[...], ...], "b": [...]}` (the normalised rows), loadable in
+/// NumPy or as MPT3's `Polyhedron('A', A, 'b', b)`.
+///
+/// ```
+/// use stmpc_geometry::HPolytope;
+/// let p = HPolytope::from_box(&[-1.0, -2.0], &[1.0, 2.0]).unwrap();
+/// assert_eq!(p.dim(), 2);
+/// assert_eq!(p.n_rows(), 4);
+/// assert!(p.contains(&[0.5, -1.5]));
+/// assert!(!p.contains(&[1.5, 0.0]));
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct HPolytope {
+    /// `Aᵀ`, `n × m`.
+    at: Mat<f64>,
+    b: Vec<f64>,
+}
+
+impl HPolytope {
+    /// Builds `{x : aᵢ·x ≤ bᵢ}` from rows `a` (each of length `n`) and `b`.
+    ///
+    /// # Errors
+    /// [`GeometryError::ZeroDimension`], [`GeometryError::DimensionMismatch`] (a row of the
+    /// wrong length, or `b` of the wrong length), [`GeometryError::NonFinite`],
+    /// [`GeometryError::InfeasibleZeroRow`].
+    pub fn from_halfspaces(a: &[Vec<f64>], b: &[f64]) -> Result<Self> {
+        check_dim("b length vs number of rows of A", a.len(), b.len())?;
+        let n = a.first().map_or(0, |r| r.len());
+        if n == 0 {
+            return Err(GeometryError::ZeroDimension { what: "A (no rows or empty rows; use from_rows_dim)" });
+        }
+        for row in a {
+            check_dim("row length of A", n, row.len())?;
+        }
+        Self::from_fn(n, a.len(), |i, j| a[i][j], b)
+    }
+
+    /// Builds a polyhedron in `n` variables from a row accessor; the general constructor.
+    ///
+    /// Zero rows with `bᵢ ≥ 0` are dropped; `m = 0` gives all of `ℝⁿ`.
+    pub fn from_fn(n: usize, m: usize, a: impl Fn(usize, usize) -> f64, b: &[f64]) -> Result<Self> {
+        if n == 0 {
+            return Err(GeometryError::ZeroDimension { what: "A" });
+        }
+        check_dim("b length vs number of rows of A", m, b.len())?;
+        check_finite("A", m, &a, n)?;
+        check_finite_vec("b", b)?;
+        let mut cols: Vec<f64> = Vec::with_capacity(n * m);
+        let mut rhs = Vec::with_capacity(m);
+        for i in 0..m {
+            let norm = (0..n).map(|j| a(i, j).powi(2)).sum::<f64>().sqrt();
+            if norm <= f64::MIN_POSITIVE.sqrt() {
+                if b[i] < 0.0 {
+                    return Err(GeometryError::InfeasibleZeroRow { row: i, b: b[i] });
+                }
+                continue;
+            }
+            cols.extend((0..n).map(|j| a(i, j) / norm));
+            rhs.push(b[i] / norm);
+        }
+        Ok(Self::from_normalized(n, cols, rhs))
+    }
+
+    /// Internal constructor from already normalised, finite, row-major data.
+    pub(crate) fn from_normalized(n: usize, rows: Vec<f64>, b: Vec<f64>) -> Self {
+        let m = b.len();
+        let at = Mat::from_fn(n, m, |j, i| rows[i * n + j]);
+        HPolytope { at, b }
+    }
+
+    /// Internal constructor from unnormalised but finite rows (normalises, drops zero
+    /// rows). Used by operations whose rows come from arithmetic on valid sets.
+    pub(crate) fn from_rows_unchecked(n: usize, rows: &[f64], b: &[f64]) -> Self {
+        let mut out = Vec::with_capacity(rows.len());
+        let mut rhs = Vec::with_capacity(b.len());
+        for (i, bi) in b.iter().enumerate() {
+            let r = &rows[i * n..(i + 1) * n];
+            let norm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if norm <= 1e-300 || !norm.is_finite() || !bi.is_finite() {
+                // A zero row 0 ≤ b with b < 0 means the set is empty; keep it as the
+                // canonical empty row so that emptiness is preserved.
+                if *bi < 0.0 && norm <= 1e-300 {
+                    out.extend((0..n).map(|j| if j == 0 { 1.0 } else { 0.0 }));
+                    rhs.push(-1.0);
+                    out.extend((0..n).map(|j| if j == 0 { -1.0 } else { 0.0 }));
+                    rhs.push(-1.0);
+                }
+                continue;
+            }
+            out.extend(r.iter().map(|v| v / norm));
+            rhs.push(bi / norm);
+        }
+        Self::from_normalized(n, out, rhs)
+    }
+
+    /// The axis-aligned box `{x : lo ≤ x ≤ hi}`.
+    ///
+    /// # Errors
+    /// Dimension mismatch, non-finite bounds, or [`GeometryError::InvertedBounds`].
+    pub fn from_box(lo: &[f64], hi: &[f64]) -> Result<Self> {
+        crate::AxisBox::new(lo, hi).map(|b| b.to_hpolytope())
+    }
+
+    /// The polyhedron `ℝⁿ` (no constraints).
+    pub fn universe(n: usize) -> Result<Self> {
+        Self::from_fn(n, 0, |_, _| 0.0, &[])
+    }
+
+    /// Ambient dimension `n`.
+    pub fn dim(&self) -> usize {
+        self.at.nrows()
+    }
+
+    /// Number of rows `m`.
+    pub fn n_rows(&self) -> usize {
+        self.b.len()
+    }
+
+    /// Row `i` of `A` (unit norm).
+    ///
+    /// # Panics
+    /// If `i ≥ m` (an index bug, not user input).
+    pub fn row(&self, i: usize) -> &[f64] {
+        self.at.col_as_slice(i)
+    }
+
+    /// The right-hand side `b`.
+    pub fn b(&self) -> &[f64] {
+        &self.b
+    }
+
+    /// `Aᵀ` as stored (`n × m`).
+    pub fn a_transposed(&self) -> &Mat<f64> {
+        &self.at
+    }
+
+    /// `A` as a new `m × n` faer matrix.
+    pub fn a(&self) -> Mat<f64> {
+        self.at.transpose().to_owned()
+    }
+
+    /// Rows of `A` as vectors (for serialisation and display).
+    pub fn rows(&self) -> Vec<Vec<f64>> {
+        (0..self.n_rows()).map(|i| self.row(i).to_vec()).collect()
+    }
+
+    /// Iterator over `(aᵢ, bᵢ)`.
+    pub fn halfspaces(&self) -> impl Iterator<Item = (&[f64], f64)> + '_ {
+        (0..self.n_rows()).map(move |i| (self.row(i), self.b[i]))
+    }
+
+    /// The scale `σ = max(1, maxᵢ |bᵢ|)` used by the tolerance policy.
+    pub fn scale(&self) -> f64 {
+        self.b.iter().fold(1.0f64, |a, v| a.max(v.abs()))
+    }
+
+    /// `maxᵢ (aᵢ·x − bᵢ)`: negative inside, zero on the boundary, the distance to the
+    /// violated hyperplane outside (rows have unit norm). `−∞` for `ℝⁿ`.
+    pub fn max_violation(&self, x: &[f64]) -> f64 {
+        self.halfspaces().map(|(a, b)| dot(a, x) - b).fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// `x ∈ P` under the default tolerance. A point of the wrong length is not a member.
+    pub fn contains(&self, x: &[f64]) -> bool {
+        self.contains_tol(x, &Tolerance::DEFAULT)
+    }
+
+    /// `x ∈ P` with `maxᵢ(aᵢ·x − bᵢ) ≤ tol.distance(σ)`.
+    pub fn contains_tol(&self, x: &[f64], tol: &Tolerance) -> bool {
+        x.len() == self.dim() && self.max_violation(x) <= tol.distance(self.scale())
+    }
+
+    /// Checks the structural invariants (unit rows, finite data); for tests.
+    ///
+    /// # Panics
+    /// If an invariant is broken.
+    pub fn assert_well_formed(&self) {
+        assert_eq!(self.at.ncols(), self.b.len());
+        for (a, b) in self.halfspaces() {
+            let norm = dot(a, a).sqrt();
+            assert!((norm - 1.0).abs() < 1e-12, "row norm {norm}");
+            assert!(b.is_finite() && a.iter().all(|v| v.is_finite()));
+        }
+    }
+}
+
+impl RowSource for HPolytope {
+    fn dim(&self) -> usize {
+        self.dim()
+    }
+    fn n_rows(&self) -> usize {
+        self.n_rows()
+    }
+    fn row(&self, i: usize) -> &[f64] {
+        self.row(i)
+    }
+    fn rhs(&self, i: usize) -> f64 {
+        self.b[i]
+    }
+}
+
+/// `Σ aᵢ bᵢ` over the common length.
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+#[derive(Serialize, Deserialize)]
+struct HRepJson {
+    #[serde(rename = "A")]
+    a: Vec<Vec<f64>>,
+    b: Vec<f64>,
+    /// Needed when there are no rows (`ℝⁿ`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    dim: Option<usize>,
+}
+
+impl Serialize for HPolytope {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        let dim = (self.n_rows() == 0).then_some(self.dim());
+        HRepJson { a: self.rows(), b: self.b.clone(), dim }.serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for HPolytope {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let j = HRepJson::deserialize(d)?;
+        let res = match (j.a.is_empty(), j.dim) {
+            (true, Some(n)) => HPolytope::universe(n),
+            _ => HPolytope::from_halfspaces(&j.a, &j.b),
+        };
+        res.map_err(serde::de::Error::custom)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_are_normalised_and_zero_rows_handled() {
+        let p = HPolytope::from_halfspaces(&[vec![2.0, 0.0], vec![0.0, 0.0], vec![0.0, -3.0]], &[4.0, 1.0, 3.0]).unwrap();
+        assert_eq!(p.n_rows(), 2);
+        assert_eq!(p.b(), &[2.0, 1.0]);
+        p.assert_well_formed();
+        let e = HPolytope::from_halfspaces(&[vec![0.0, 0.0]], &[-1.0]).unwrap_err();
+        assert_eq!(e, GeometryError::InfeasibleZeroRow { row: 0, b: -1.0 });
+    }
+
+    #[test]
+    fn bad_input_is_typed() {
+        let e = HPolytope::from_halfspaces(&[vec![1.0, f64::NAN]], &[1.0]).unwrap_err();
+        assert!(matches!(e, GeometryError::NonFinite { what: "A", row: 0, col: 1, .. }));
+        let e = HPolytope::from_halfspaces(&[vec![1.0, 0.0], vec![1.0]], &[1.0, 1.0]).unwrap_err();
+        assert!(matches!(e, GeometryError::DimensionMismatch { .. }));
+        let e = HPolytope::from_halfspaces(&[vec![1.0]], &[1.0, 2.0]).unwrap_err();
+        assert!(matches!(e, GeometryError::DimensionMismatch { .. }));
+        let e = HPolytope::from_halfspaces(&[vec![1.0]], &[f64::INFINITY]).unwrap_err();
+        assert!(matches!(e, GeometryError::NonFinite { what: "b", .. }));
+        assert!(HPolytope::from_halfspaces(&[], &[]).is_err());
+    }
+
+    #[test]
+    fn json_round_trip() {
+        let p = HPolytope::from_box(&[-1.0, 0.0], &[1.0, 3.0]).unwrap();
+        let s = serde_json::to_string(&p).unwrap();
+        assert!(s.starts_with("{\"A\":[["));
+        let q: HPolytope = serde_json::from_str(&s).unwrap();
+        assert_eq!(p, q);
+        let bad: std::result::Result<HPolytope, _> = serde_json::from_str("{\"A\":[[1.0,0.0]],\"b\":[1.0,2.0]}");
+        assert!(bad.unwrap_err().to_string().contains("dimension mismatch"));
+    }
+}

@@ -1,0 +1,94 @@
+//! The one tolerance policy of the crate, used by every operation.
+//!
+//! # Policy
+//!
+//! Every H-representation is stored with **unit-norm rows**: `‖aᵢ‖₂ = 1`, so `bᵢ` is the
+//! signed distance from the origin to the i-th hyperplane and every slack `bᵢ − aᵢ·x` is a
+//! Euclidean distance. All tolerances are therefore *lengths*, and they scale with the
+//! size of the set: the working tolerance for a set of scale `σ = max(1, maxᵢ|bᵢ|)` is
+//!
+//! ```text
+//! tol(σ) = eps · σ          (eps = 1e-9 by default)
+//! ```
+//!
+//! Decisions use it as follows.
+//!
+//! | decision                         | rule                                         |
+//! |----------------------------------|----------------------------------------------|
+//! | `x ∈ P`                          | `maxᵢ (aᵢ·x − bᵢ) ≤ tol`                     |
+//! | `Q ⊆ P`                          | `h_Q(aᵢ) ≤ bᵢ + tol` for every row of `P`    |
+//! | row `i` redundant                | `max{aᵢ·x : other rows} ≤ bᵢ + tol`          |
+//! | two rows duplicate               | `‖aᵢ − aⱼ‖∞ ≤ angle` (then keep `min b`)     |
+//! | set empty / flat                 | Chebyshev radius `< tol`                     |
+//!
+//! # Soundness direction
+//!
+//! Where an operation's result is used as a *guarantee* (a Pontryagin difference, a
+//! one-step controllable set, an invariant set), the last rounding goes the safe way:
+//! right-hand sides computed from an LP value are lowered by `tol`, so that the computed
+//! set is an **inner** approximation of the exact one by at most `tol` in every facet
+//! direction. Every operation documents whether it is *exact* (up to floating point),
+//! *inner* or *outer*.
+//!
+//! The simplex backend uses [`Tolerance::pivot`] for its pivots and
+//! [`Tolerance::optimality`] for reduced costs; both are relative to unit-norm rows.
+
+use serde::{Deserialize, Serialize};
+
+/// Tolerance policy (see the module docs for how it is applied).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Tolerance {
+    /// Relative distance tolerance `eps`; the working tolerance is `eps · max(1, scale)`.
+    pub eps: f64,
+    /// Smallest admissible pivot in dense elimination and in the simplex ratio test.
+    pub pivot: f64,
+    /// Reduced-cost tolerance of the simplex method.
+    pub optimality: f64,
+    /// Two unit normals closer than this (in ∞-norm) are treated as the same direction.
+    pub angle: f64,
+}
+
+impl Default for Tolerance {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+impl Tolerance {
+    /// The default policy: `eps = 1e-9`, `pivot = 1e-11`, `optimality = 1e-10`,
+    /// `angle = 1e-10`.
+    pub const DEFAULT: Tolerance = Tolerance { eps: 1e-9, pivot: 1e-11, optimality: 1e-10, angle: 1e-10 };
+
+    /// The working distance tolerance for a set of the given scale.
+    ///
+    /// ```
+    /// use stmpc_geometry::Tolerance;
+    /// let t = Tolerance::DEFAULT;
+    /// assert_eq!(t.distance(0.5), 1e-9);
+    /// assert!((t.distance(200.0) - 2e-7).abs() < 1e-20);
+    /// ```
+    pub fn distance(&self, scale: f64) -> f64 {
+        self.eps * scale.abs().max(1.0)
+    }
+
+    /// The same policy with `eps` multiplied by `factor` (used to probe how much slack a
+    /// certification has).
+    pub fn scaled(&self, factor: f64) -> Tolerance {
+        Tolerance { eps: self.eps * factor, ..*self }
+    }
+
+    /// Checks that all fields are positive and finite.
+    pub fn validate(&self) -> crate::Result<()> {
+        for (what, v) in [
+            ("Tolerance.eps", self.eps),
+            ("Tolerance.pivot", self.pivot),
+            ("Tolerance.optimality", self.optimality),
+            ("Tolerance.angle", self.angle),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v < 1.0) {
+                return Err(crate::GeometryError::InvalidArgument { what, value: v, reason: "must lie in (0, 1)" });
+            }
+        }
+        Ok(())
+    }
+}
