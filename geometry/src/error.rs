@@ -42,7 +42,9 @@ pub enum GeometryError {
     },
     /// A half-space row `aᵢ·x ≤ bᵢ` has `aᵢ = 0` and `bᵢ < 0`: the set is empty by
     /// construction. (A zero row with `bᵢ ≥ 0` is dropped silently: it is `0 ≤ bᵢ`.)
-    #[error("row {row} of A is zero while b[{row}] = {b} < 0: the constraint 0 ≤ {b} is infeasible")]
+    #[error(
+        "row {row} of A is zero while b[{row}] = {b} < 0: the constraint 0 ≤ {b} is infeasible"
+    )]
     InfeasibleZeroRow {
         /// Row index.
         row: usize,
@@ -138,12 +140,22 @@ pub enum GeometryError {
 pub type Result<T, E = GeometryError> = std::result::Result<T, E>;
 
 /// Checks that every entry of `values` is finite.
-pub(crate) fn check_finite(what: &'static str, rows: usize, values: impl Fn(usize, usize) -> f64, cols: usize) -> Result<()> {
+pub(crate) fn check_finite(
+    what: &'static str,
+    rows: usize,
+    values: impl Fn(usize, usize) -> f64,
+    cols: usize,
+) -> Result<()> {
     for i in 0..rows {
         for j in 0..cols {
             let v = values(i, j);
             if !v.is_finite() {
-                return Err(GeometryError::NonFinite { what, row: i, col: j, value: v });
+                return Err(GeometryError::NonFinite {
+                    what,
+                    row: i,
+                    col: j,
+                    value: v,
+                });
             }
         }
     }
@@ -160,6 +172,10 @@ pub(crate) fn check_dim(what: &'static str, expected: usize, found: usize) -> Re
     if expected == found {
         Ok(())
     } else {
-        Err(GeometryError::DimensionMismatch { what, expected, found })
+        Err(GeometryError::DimensionMismatch {
+            what,
+            expected,
+            found,
+        })
     }
 }

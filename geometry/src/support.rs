@@ -107,7 +107,12 @@ pub struct SumOf {
 impl SumOf {
     /// `⊕ terms`; at least one term, all of the same dimension.
     pub fn new(terms: Vec<Box<dyn Support + Send>>) -> Result<Self> {
-        let dim = terms.first().map(|t| t.dim()).ok_or(GeometryError::EmptySet { what: "list of Minkowski sum terms" })?;
+        let dim = terms
+            .first()
+            .map(|t| t.dim())
+            .ok_or(GeometryError::EmptySet {
+                what: "list of Minkowski sum terms",
+            })?;
         for t in &terms {
             check_dim("Minkowski sum term dimension", dim, t.dim())?;
         }
@@ -150,7 +155,9 @@ impl<S: Support> LinearMap<S> {
     }
 
     fn pull_back(&self, d: &[f64]) -> Vec<f64> {
-        (0..self.m.ncols()).map(|j| (0..self.m.nrows()).map(|i| self.m[(i, j)] * d[i]).sum()).collect()
+        (0..self.m.ncols())
+            .map(|j| (0..self.m.nrows()).map(|i| self.m[(i, j)] * d[i]).sum())
+            .collect()
     }
 }
 
@@ -161,7 +168,9 @@ impl<S: Support> Support for LinearMap<S> {
     fn support(&self, d: &[f64]) -> Result<(f64, Vec<f64>)> {
         check_direction(self.dim(), d)?;
         let (v, x) = self.set.support(&self.pull_back(d))?;
-        let y = (0..self.m.nrows()).map(|i| (0..self.m.ncols()).map(|j| self.m[(i, j)] * x[j]).sum()).collect();
+        let y = (0..self.m.nrows())
+            .map(|i| (0..self.m.ncols()).map(|j| self.m[(i, j)] * x[j]).sum())
+            .collect();
         Ok((v, y))
     }
     fn support_value(&self, d: &[f64]) -> Result<f64> {

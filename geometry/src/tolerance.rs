@@ -57,7 +57,12 @@ impl Default for Tolerance {
 impl Tolerance {
     /// The default policy: `eps = 1e-9`, `pivot = 1e-11`, `optimality = 1e-10`,
     /// `angle = 1e-10`.
-    pub const DEFAULT: Tolerance = Tolerance { eps: 1e-9, pivot: 1e-11, optimality: 1e-10, angle: 1e-10 };
+    pub const DEFAULT: Tolerance = Tolerance {
+        eps: 1e-9,
+        pivot: 1e-11,
+        optimality: 1e-10,
+        angle: 1e-10,
+    };
 
     /// The working distance tolerance for a set of the given scale.
     ///
@@ -74,7 +79,10 @@ impl Tolerance {
     /// The same policy with `eps` multiplied by `factor` (used to probe how much slack a
     /// certification has).
     pub fn scaled(&self, factor: f64) -> Tolerance {
-        Tolerance { eps: self.eps * factor, ..*self }
+        Tolerance {
+            eps: self.eps * factor,
+            ..*self
+        }
     }
 
     /// Checks that all fields are positive and finite.
@@ -86,7 +94,11 @@ impl Tolerance {
             ("Tolerance.angle", self.angle),
         ] {
             if !(v.is_finite() && v > 0.0 && v < 1.0) {
-                return Err(crate::GeometryError::InvalidArgument { what, value: v, reason: "must lie in (0, 1)" });
+                return Err(crate::GeometryError::InvalidArgument {
+                    what,
+                    value: v,
+                    reason: "must lie in (0, 1)",
+                });
             }
         }
         Ok(())

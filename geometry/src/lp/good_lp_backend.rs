@@ -7,10 +7,17 @@ use super::{LpBackend, LpSolution, LpStatus, RowSource};
 use crate::{GeometryError, Result, Tolerance};
 use good_lp::solvers::clarabel::clarabel;
 use good_lp::solvers::microlp::microlp;
-use good_lp::{variable, Expression, ProblemVariables, ResolutionError, Solution, SolverModel, Variable};
+use good_lp::{
+    variable, Expression, ProblemVariables, ResolutionError, Solution, SolverModel, Variable,
+};
 
 /// Builds the good_lp model and solves it with `backend` (Clarabel or Microlp).
-pub(crate) fn maximize<S: RowSource>(src: &S, c: &[f64], backend: LpBackend, tol: &Tolerance) -> Result<LpSolution> {
+pub(crate) fn maximize<S: RowSource>(
+    src: &S,
+    c: &[f64],
+    backend: LpBackend,
+    tol: &Tolerance,
+) -> Result<LpSolution> {
     let n = src.dim();
     let mut vars = ProblemVariables::new();
     let x: Vec<Variable> = (0..n).map(|_| vars.add(variable())).collect();
@@ -23,7 +30,12 @@ pub(crate) fn maximize<S: RowSource>(src: &S, c: &[f64], backend: LpBackend, tol
     match backend {
         LpBackend::Clarabel => {
             let mut model = problem.using(clarabel);
-            model.settings().verbose(false).tol_feas(1e-10).tol_gap_abs(1e-10).tol_gap_rel(1e-10);
+            model
+                .settings()
+                .verbose(false)
+                .tol_feas(1e-10)
+                .tol_gap_abs(1e-10)
+                .tol_gap_rel(1e-10);
             for r in rows {
                 model.add_constraint(r);
             }
@@ -32,8 +44,16 @@ pub(crate) fn maximize<S: RowSource>(src: &S, c: &[f64], backend: LpBackend, tol
                 Ok(s) => s,
                 Err(e) => return map_resolution_error(e, backend),
             };
-            let status = map_clarabel_status(solution.inner().status)?;
+            let mut status = map_clarabel_status(solution.inner().status)?;
             let xs: Vec<f64> = x.iter().map(|v| solution.value(*v)).collect();
+            if status == LpStatus::Unbounded && c.iter().any(|v| *v != 0.0) {
+                // A dual-infeasibility certificate does not prove the primal feasible
+                // (both may be infeasible): decide with the pure feasibility problem.
+                let zero = vec![0.0; n];
+                if maximize(src, &zero, backend, tol)?.status == LpStatus::Infeasible {
+                    status = LpStatus::Infeasible;
+                }
+            }
             Ok(finish(status, xs, c, tol))
         }
         LpBackend::Microlp | LpBackend::Simplex => {
@@ -71,7 +91,10 @@ fn map_clarabel_status(status: clarabel::solver::SolverStatus) -> Result<LpStatu
         // good_lp maps these to Ok; they mean the primal is unbounded.
         S::DualInfeasible | S::AlmostDualInfeasible => Ok(LpStatus::Unbounded),
         S::PrimalInfeasible | S::AlmostPrimalInfeasible => Ok(LpStatus::Infeasible),
-        other => Err(GeometryError::Solver { backend: "clarabel", reason: format!("{other:?}") }),
+        other => Err(GeometryError::Solver {
+            backend: "clarabel",
+            reason: format!("{other:?}"),
+        }),
     }
 }
 
@@ -79,6 +102,9 @@ fn map_resolution_error(e: ResolutionError, backend: LpBackend) -> Result<LpSolu
     match e {
         ResolutionError::Infeasible => Ok(LpSolution::infeasible()),
         ResolutionError::Unbounded => Ok(LpSolution::unbounded(Vec::new())),
-        other => Err(GeometryError::Solver { backend: backend.name(), reason: other.to_string() }),
+        other => Err(GeometryError::Solver {
+            backend: backend.name(),
+            reason: other.to_string(),
+        }),
     }
 }

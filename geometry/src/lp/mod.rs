@@ -78,10 +78,18 @@ pub struct LpSolution {
 
 impl LpSolution {
     pub(crate) fn infeasible() -> Self {
-        LpSolution { status: LpStatus::Infeasible, x: Vec::new(), value: f64::NEG_INFINITY }
+        LpSolution {
+            status: LpStatus::Infeasible,
+            x: Vec::new(),
+            value: f64::NEG_INFINITY,
+        }
     }
     pub(crate) fn unbounded(direction: Vec<f64>) -> Self {
-        LpSolution { status: LpStatus::Unbounded, x: direction, value: f64::INFINITY }
+        LpSolution {
+            status: LpStatus::Unbounded,
+            x: direction,
+            value: f64::INFINITY,
+        }
     }
 }
 
@@ -111,7 +119,11 @@ pub struct DenseRows {
 impl DenseRows {
     /// An empty constraint list in `n` variables.
     pub fn new(n: usize) -> Self {
-        DenseRows { n, a: Vec::new(), b: Vec::new() }
+        DenseRows {
+            n,
+            a: Vec::new(),
+            b: Vec::new(),
+        }
     }
     /// Appends the row `a·x ≤ b`.
     ///
@@ -120,7 +132,8 @@ impl DenseRows {
     /// length is a programming error caught by a debug assertion and truncated/padded.
     pub fn push(&mut self, a: &[f64], b: f64) {
         debug_assert_eq!(a.len(), self.n);
-        self.a.extend((0..self.n).map(|j| a.get(j).copied().unwrap_or(0.0)));
+        self.a
+            .extend((0..self.n).map(|j| a.get(j).copied().unwrap_or(0.0)));
         self.b.push(b);
     }
 }
@@ -178,11 +191,22 @@ impl<S: RowSource> RowSource for Relaxed<'_, S> {
 ///     assert!((s.value - 3.0).abs() < 1e-6);
 /// }
 /// ```
-pub fn maximize<S: RowSource>(rows: &S, c: &[f64], backend: LpBackend, tol: &Tolerance) -> Result<LpSolution> {
-    check_dim("LP objective length vs number of variables", rows.dim(), c.len())?;
+pub fn maximize<S: RowSource>(
+    rows: &S,
+    c: &[f64],
+    backend: LpBackend,
+    tol: &Tolerance,
+) -> Result<LpSolution> {
+    check_dim(
+        "LP objective length vs number of variables",
+        rows.dim(),
+        c.len(),
+    )?;
     check_finite_vec("LP objective", c)?;
     match backend {
         LpBackend::Simplex => simplex::maximize(rows, c, tol),
-        LpBackend::Clarabel | LpBackend::Microlp => good_lp_backend::maximize(rows, c, backend, tol),
+        LpBackend::Clarabel | LpBackend::Microlp => {
+            good_lp_backend::maximize(rows, c, backend, tol)
+        }
     }
 }

@@ -33,7 +33,11 @@ pub(crate) fn maximize<S: RowSource>(src: &S, c: &[f64], tol: &Tolerance) -> Res
     let cnorm = c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     if m == 0 {
         return Ok(if cnorm == 0.0 {
-            LpSolution { status: LpStatus::Optimal, x: vec![0.0; n], value: 0.0 }
+            LpSolution {
+                status: LpStatus::Optimal,
+                x: vec![0.0; n],
+                value: 0.0,
+            }
         } else {
             LpSolution::unbounded(c.to_vec())
         });
@@ -59,7 +63,11 @@ pub(crate) fn maximize<S: RowSource>(src: &S, c: &[f64], tol: &Tolerance) -> Res
     }
     let x = t.multipliers(false);
     let value = c.iter().zip(&x).map(|(a, b)| a * b).sum();
-    Ok(LpSolution { status: LpStatus::Optimal, x, value })
+    Ok(LpSolution {
+        status: LpStatus::Optimal,
+        x,
+        value,
+    })
 }
 
 enum Phase1 {
@@ -89,7 +97,10 @@ impl<'a, S: RowSource> Tableau<'a, S> {
     fn new(src: &'a S, c: &'a [f64], tol: &Tolerance) -> Self {
         let n = src.dim();
         let m = src.n_rows();
-        let sign: Vec<f64> = c.iter().map(|v| if *v < 0.0 { -1.0 } else { 1.0 }).collect();
+        let sign: Vec<f64> = c
+            .iter()
+            .map(|v| if *v < 0.0 { -1.0 } else { 1.0 })
+            .collect();
         let mut binv = vec![0.0; n * n];
         for k in 0..n {
             binv[k * n + k] = sign[k];
@@ -154,7 +165,12 @@ impl<'a, S: RowSource> Tableau<'a, S> {
     }
 
     fn artificial_sum(&self) -> f64 {
-        self.basis.iter().zip(&self.xb).filter(|(j, _)| **j >= self.m).map(|(_, v)| *v).sum()
+        self.basis
+            .iter()
+            .zip(&self.xb)
+            .filter(|(j, _)| **j >= self.m)
+            .map(|(_, v)| *v)
+            .sum()
     }
 
     fn phase1(&mut self) -> Result<Phase1> {
@@ -191,14 +207,20 @@ impl<'a, S: RowSource> Tableau<'a, S> {
             Step::Pivoted => Ok(true),
             Step::Optimal => Ok(false),
             // Phase 1 is bounded below by 0; an unbounded ray means breakdown.
-            Step::Unbounded => Err(GeometryError::Solver { backend: "simplex", reason: "phase 1 reported an unbounded ray".into() }),
+            Step::Unbounded => Err(GeometryError::Solver {
+                backend: "simplex",
+                reason: "phase 1 reported an unbounded ray".into(),
+            }),
         }
     }
 
     fn step(&mut self, phase1: bool) -> Result<Step> {
         let limit = 50 * (self.m + self.n) + 1000;
         if self.pivots > limit {
-            return Err(GeometryError::Solver { backend: "simplex", reason: format!("iteration limit {limit} reached") });
+            return Err(GeometryError::Solver {
+                backend: "simplex",
+                reason: format!("iteration limit {limit} reached"),
+            });
         }
         self.pi = self.multipliers(phase1);
         let bland = self.pivots > 4 * (self.n + 10);
@@ -220,7 +242,9 @@ impl<'a, S: RowSource> Tableau<'a, S> {
                 best = d;
             }
         }
-        let Some(q) = enter else { return Ok(Step::Optimal) };
+        let Some(q) = enter else {
+            return Ok(Step::Optimal);
+        };
         self.ftran(q);
         let mut leave: Option<(usize, f64)> = None;
         for r in 0..self.n {
@@ -238,7 +262,9 @@ impl<'a, S: RowSource> Tableau<'a, S> {
                 }
             }
         }
-        let Some((p, _)) = leave else { return Ok(Step::Unbounded) };
+        let Some((p, _)) = leave else {
+            return Ok(Step::Unbounded);
+        };
         self.pivot(p, q);
         Ok(Step::Pivoted)
     }
@@ -320,7 +346,11 @@ impl<'a, S: RowSource> Tableau<'a, S> {
                     continue;
                 }
                 let a = self.src.row(j);
-                let w: f64 = self.binv[p * self.n..(p + 1) * self.n].iter().zip(a).map(|(x, y)| x * y).sum();
+                let w: f64 = self.binv[p * self.n..(p + 1) * self.n]
+                    .iter()
+                    .zip(a)
+                    .map(|(x, y)| x * y)
+                    .sum();
                 if w.abs() > self.tol.pivot.max(1e-9) && best.is_none_or(|(_, b)| w.abs() > b) {
                     best = Some((j, w.abs()));
                 }
@@ -349,7 +379,8 @@ pub(crate) fn invert(a: &[f64], n: usize, pivot_tol: f64) -> Option<Vec<f64>> {
         inv[i * n + i] = 1.0;
     }
     for col in 0..n {
-        let piv = (col..n).max_by(|&x, &y| m[x * n + col].abs().total_cmp(&m[y * n + col].abs()))?;
+        let piv =
+            (col..n).max_by(|&x, &y| m[x * n + col].abs().total_cmp(&m[y * n + col].abs()))?;
         if m[piv * n + col].abs() < pivot_tol {
             return None;
         }

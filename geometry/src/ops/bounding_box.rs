@@ -21,8 +21,14 @@ pub fn bounding_box(p: &HPolytope, tol: &Tolerance) -> Result<AxisBox> {
     if n == 2 {
         let (poly, _) = crate::planar::polygon_of(p, tol)?;
         let v = poly.vertices();
-        let lo = [v.iter().map(|q| q[0]).fold(f64::INFINITY, f64::min), v.iter().map(|q| q[1]).fold(f64::INFINITY, f64::min)];
-        let hi = [v.iter().map(|q| q[0]).fold(f64::NEG_INFINITY, f64::max), v.iter().map(|q| q[1]).fold(f64::NEG_INFINITY, f64::max)];
+        let lo = [
+            v.iter().map(|q| q[0]).fold(f64::INFINITY, f64::min),
+            v.iter().map(|q| q[1]).fold(f64::INFINITY, f64::min),
+        ];
+        let hi = [
+            v.iter().map(|q| q[0]).fold(f64::NEG_INFINITY, f64::max),
+            v.iter().map(|q| q[1]).fold(f64::NEG_INFINITY, f64::max),
+        ];
         return AxisBox::new(&lo, &hi);
     }
     let vals: Vec<Result<f64>> = (0..2 * n)

@@ -50,8 +50,14 @@ pub fn chebyshev_ball(p: &HPolytope, tol: &Tolerance) -> Result<ChebyshevBall> {
     c[n] = 1.0;
     let s = maximize(&rows, &c, LpBackend::Simplex, tol)?;
     match s.status {
-        LpStatus::Optimal => Ok(ChebyshevBall { radius: s.x[n], center: s.x[..n].to_vec() }),
-        other => Err(GeometryError::Solver { backend: "simplex", reason: format!("Chebyshev LP ended {other:?}") }),
+        LpStatus::Optimal => Ok(ChebyshevBall {
+            radius: s.x[n],
+            center: s.x[..n].to_vec(),
+        }),
+        other => Err(GeometryError::Solver {
+            backend: "simplex",
+            reason: format!("Chebyshev LP ended {other:?}"),
+        }),
     }
 }
 
@@ -76,7 +82,10 @@ pub fn interior_point(p: &HPolytope, tol: &Tolerance) -> Result<ChebyshevBall> {
         return Err(GeometryError::EmptySet { what: "polytope" });
     }
     if c.is_degenerate(p.scale(), tol) {
-        return Err(GeometryError::Flat { what: "polytope", radius: c.radius });
+        return Err(GeometryError::Flat {
+            what: "polytope",
+            radius: c.radius,
+        });
     }
     Ok(c)
 }

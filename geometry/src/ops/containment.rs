@@ -19,9 +19,14 @@ use rayon::prelude::*;
 pub fn containment_margin<S: Support + ?Sized>(s: &S, p: &HPolytope) -> Result<f64> {
     check_dim("containment operand dimensions", p.dim(), s.dim())?;
     let per_row = |i: usize| s.support_value(p.row(i)).map(|h| h - p.b()[i]);
-    let margins: Vec<Result<f64>> =
-        if p.n_rows() > 32 { (0..p.n_rows()).into_par_iter().map(per_row).collect() } else { (0..p.n_rows()).map(per_row).collect() };
-    margins.into_iter().try_fold(f64::NEG_INFINITY, |acc, m| m.map(|m| acc.max(m)))
+    let margins: Vec<Result<f64>> = if p.n_rows() > 32 {
+        (0..p.n_rows()).into_par_iter().map(per_row).collect()
+    } else {
+        (0..p.n_rows()).map(per_row).collect()
+    };
+    margins
+        .into_iter()
+        .try_fold(f64::NEG_INFINITY, |acc, m| m.map(|m| acc.max(m)))
 }
 
 /// `S ⊆ P` within `tol.distance(scale of P)`.

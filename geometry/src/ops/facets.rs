@@ -24,7 +24,9 @@ use crate::{GeometryError, HPolytope, Result, Tolerance};
 /// No points, mismatched or non-finite coordinates, or [`GeometryError::Flat`] when the
 /// points do not span `ℝⁿ`.
 pub fn from_vertices(points: &[Vec<f64>], tol: &Tolerance) -> Result<HPolytope> {
-    let first = points.first().ok_or(GeometryError::EmptySet { what: "vertex list" })?;
+    let first = points.first().ok_or(GeometryError::EmptySet {
+        what: "vertex list",
+    })?;
     let n = first.len();
     if n == 0 {
         return Err(GeometryError::ZeroDimension { what: "vertices" });
@@ -37,21 +39,35 @@ pub fn from_vertices(points: &[Vec<f64>], tol: &Tolerance) -> Result<HPolytope> 
     let eps = tol.distance(scale);
     if n == 1 {
         let lo = points.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
-        let hi = points.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
+        let hi = points
+            .iter()
+            .map(|p| p[0])
+            .fold(f64::NEG_INFINITY, f64::max);
         if hi - lo <= eps {
-            return Err(GeometryError::Flat { what: "hull of vertices", radius: 0.0 });
+            return Err(GeometryError::Flat {
+                what: "hull of vertices",
+                radius: 0.0,
+            });
         }
         return HPolytope::from_box(&[lo], &[hi]);
     }
     if n == 2 {
         let pts: Vec<[f64; 2]> = points.iter().map(|p| [p[0], p[1]]).collect();
-        let poly = crate::planar::ConvexPolygon::hull(&pts, tol).ok_or(GeometryError::Flat { what: "hull of vertices", radius: 0.0 })?;
+        let poly = crate::planar::ConvexPolygon::hull(&pts, tol).ok_or(GeometryError::Flat {
+            what: "hull of vertices",
+            radius: 0.0,
+        })?;
         return Ok(crate::planar::hpolytope_of(&poly));
     }
     let k = points.len() as f64;
-    let c: Vec<f64> = (0..n).map(|j| points.iter().map(|p| p[j]).sum::<f64>() / k).collect();
+    let c: Vec<f64> = (0..n)
+        .map(|j| points.iter().map(|p| p[j]).sum::<f64>() / k)
+        .collect();
     if affine_rank(points, eps) < n {
-        return Err(GeometryError::Flat { what: "hull of vertices", radius: 0.0 });
+        return Err(GeometryError::Flat {
+            what: "hull of vertices",
+            radius: 0.0,
+        });
     }
     let mut rows = Vec::with_capacity(points.len() * n);
     let mut b = Vec::with_capacity(points.len());
@@ -62,10 +78,12 @@ pub fn from_vertices(points: &[Vec<f64>], tol: &Tolerance) -> Result<HPolytope> 
             b.push(1.0);
         }
     }
-    let polar = crate::ops::minimize::minimized(&HPolytope::from_rows_unchecked(n, &rows, &b), tol)?;
+    let polar =
+        crate::ops::minimize::minimized(&HPolytope::from_rows_unchecked(n, &rows, &b), tol)?;
     let bbox = crate::ops::bounding_box::bounding_box(&polar, tol)?;
     let zero = vec![0.0; n];
-    let (ys, _) = crate::ops::vertices::double_description(&polar, &zero, bbox.lo(), bbox.hi(), tol);
+    let (ys, _) =
+        crate::ops::vertices::double_description(&polar, &zero, bbox.lo(), bbox.hi(), tol);
     let mut frows = Vec::with_capacity(ys.len() * n);
     let mut fb = Vec::with_capacity(ys.len());
     for y in &ys {
@@ -78,7 +96,13 @@ pub fn from_vertices(points: &[Vec<f64>], tol: &Tolerance) -> Result<HPolytope> 
 /// Affine rank of a point set (Gram–Schmidt on differences from the first point).
 pub(crate) fn affine_rank(points: &[Vec<f64>], eps: f64) -> usize {
     let Some(p0) = points.first() else { return 0 };
-    orthonormal_basis(points.iter().map(|p| p.iter().zip(p0).map(|(a, b)| a - b).collect()), eps).len()
+    orthonormal_basis(
+        points
+            .iter()
+            .map(|p| p.iter().zip(p0).map(|(a, b)| a - b).collect()),
+        eps,
+    )
+    .len()
 }
 
 /// Orthonormal basis of the span of `vs` (modified Gram–Schmidt, re-orthogonalised).

@@ -20,11 +20,17 @@ use faer::Mat;
 /// # Errors
 /// A dimension mismatch if `points` does not have `n` rows.
 pub fn contains_batch(p: &HPolytope, points: &Mat<f64>, tol: &Tolerance) -> Result<Vec<bool>> {
-    check_dim("point batch rows vs polytope dimension", p.dim(), points.nrows())?;
+    check_dim(
+        "point batch rows vs polytope dimension",
+        p.dim(),
+        points.nrows(),
+    )?;
     let eps = tol.distance(p.scale());
     if p.n_rows() == 0 {
         return Ok(vec![true; points.ncols()]);
     }
     let ax = p.a_transposed().transpose() * points;
-    Ok((0..points.ncols()).map(|j| (0..p.n_rows()).all(|i| ax[(i, j)] <= p.b()[i] + eps)).collect())
+    Ok((0..points.ncols())
+        .map(|j| (0..p.n_rows()).all(|i| ax[(i, j)] <= p.b()[i] + eps))
+        .collect())
 }

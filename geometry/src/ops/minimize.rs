@@ -74,7 +74,10 @@ pub fn minimized(p: &HPolytope, tol: &Tolerance) -> Result<HPolytope> {
 
 /// Indices (into `p`'s rows) of a minimal subset of rows, with the stage report.
 pub fn minimal_rows(p: &HPolytope, tol: &Tolerance) -> Result<(Vec<usize>, MinimizeReport)> {
-    let mut report = MinimizeReport { input_rows: p.n_rows(), ..Default::default() };
+    let mut report = MinimizeReport {
+        input_rows: p.n_rows(),
+        ..Default::default()
+    };
     let kept = match p.dim() {
         1 => minimal_rows_1d(p, tol)?,
         2 => {
@@ -82,6 +85,25 @@ pub fn minimal_rows(p: &HPolytope, tol: &Tolerance) -> Result<(Vec<usize>, Minim
             edges
         }
         _ => minimal_rows_nd(p, tol, &mut report)?,
+    };
+    report.kept = kept.len();
+    Ok((kept, report))
+}
+
+/// The general (ray shooting + LP) path, also in 2-D; for cross-checking the exact
+/// planar path.
+pub fn minimal_rows_general(
+    p: &HPolytope,
+    tol: &Tolerance,
+) -> Result<(Vec<usize>, MinimizeReport)> {
+    let mut report = MinimizeReport {
+        input_rows: p.n_rows(),
+        ..Default::default()
+    };
+    let kept = if p.dim() == 1 {
+        minimal_rows_1d(p, tol)?
+    } else {
+        minimal_rows_nd(p, tol, &mut report)?
     };
     report.kept = kept.len();
     Ok((kept, report))
@@ -111,14 +133,22 @@ fn minimal_rows_1d(p: &HPolytope, tol: &Tolerance) -> Result<Vec<usize>> {
         }
     }
     let (Some(u), Some(l)) = (up, lo) else {
-        return Err(GeometryError::Unbounded { what: "1-D polytope", direction: vec![if up.is_none() { 1.0 } else { -1.0 }] });
+        return Err(GeometryError::Unbounded {
+            what: "1-D polytope",
+            direction: vec![if up.is_none() { 1.0 } else { -1.0 }],
+        });
     };
     let width = p.b()[u] + p.b()[l];
     if width < -tol.distance(p.scale()) {
-        return Err(GeometryError::EmptySet { what: "1-D polytope" });
+        return Err(GeometryError::EmptySet {
+            what: "1-D polytope",
+        });
     }
     if width <= tol.distance(p.scale()) {
-        return Err(GeometryError::Flat { what: "1-D polytope", radius: width / 2.0 });
+        return Err(GeometryError::Flat {
+            what: "1-D polytope",
+            radius: width / 2.0,
+        });
     }
     Ok(vec![u, l])
 }
@@ -147,14 +177,30 @@ impl RowSource for Subset<'_> {
 fn dedup(p: &HPolytope, tol: &Tolerance) -> Vec<usize> {
     let mut order: Vec<usize> = (0..p.n_rows()).collect();
     order.sort_by(|&i, &j| {
-        p.row(i).iter().zip(p.row(j)).fold(std::cmp::Ordering::Equal, |o, (a, b)| o.then(a.total_cmp(b))).then(p.b()[i].total_cmp(&p.b()[j]))
+        p.row(i)
+            .iter()
+            .zip(p.row(j))
+            .fold(std::cmp::Ordering::Equal, |o, (a, b)| {
+                o.then(a.total_cmp(b))
+            })
+            .then(p.b()[i].total_cmp(&p.b()[j]))
     });
     let mut out: Vec<usize> = Vec::with_capacity(order.len());
     for i in order {
         if let Some(&last) = out.last() {
-            let same = p.row(i).iter().zip(p.row(last)).all(|(a, b)| (a - b).abs() <= tol.angle);
+            let same = p
+                .row(i)
+                .iter()
+                .zip(p.row(last))
+                .all(|(a, b)| (a - b).abs() <= tol.angle);
             if same {
-                continue; // sorted by b within a direction: `last` is the tightest
+                // near-equal normals need not sort by b: keep the tighter copy
+                if p.b()[i] < p.b()[last] {
+                    if let Some(l) = out.last_mut() {
+                        *l = i;
+                    }
+                }
+                continue;
             }
         }
         out.push(i);
@@ -163,14 +209,21 @@ fn dedup(p: &HPolytope, tol: &Tolerance) -> Vec<usize> {
     out
 }
 
-fn minimal_rows_nd(p: &HPolytope, tol: &Tolerance, report: &mut MinimizeReport) -> Result<Vec<usize>> {
+fn minimal_rows_nd(
+    p: &HPolytope,
+    tol: &Tolerance,
+    report: &mut MinimizeReport,
+) -> Result<Vec<usize>> {
     let n = p.dim();
     let eps = tol.distance(p.scale());
     let cheb = crate::ops::chebyshev::interior_point(p, tol)?;
     let mut active = dedup(p, tol);
     report.duplicates = p.n_rows() - active.len();
     if active.len() <= n {
-        return Err(GeometryError::Unbounded { what: "polytope to minimise (at most n rows)", direction: Vec::new() });
+        return Err(GeometryError::Unbounded {
+            what: "polytope to minimise (at most n rows)",
+            direction: Vec::new(),
+        });
     }
     // bounding box (also proves boundedness)
     let sub = select(p, &active);
@@ -178,14 +231,22 @@ fn minimal_rows_nd(p: &HPolytope, tol: &Tolerance, report: &mut MinimizeReport) 
     let before = active.len();
     active.retain(|&i| {
         let a = p.row(i);
-        let hmax: f64 = (0..n).map(|j| (a[j] * bbox.lo()[j]).max(a[j] * bbox.hi()[j])).sum();
+        let hmax: f64 = (0..n)
+            .map(|j| (a[j] * bbox.lo()[j]).max(a[j] * bbox.hi()[j]))
+            .sum();
         hmax >= p.b()[i] - eps
     });
     report.bbox_redundant = before - active.len();
     // ray shooting
     let c = &cheb.center;
-    let slack: Vec<f64> = active.iter().map(|&j| p.b()[j] - dot(p.row(j), c)).collect();
-    let hits: Vec<Option<usize>> = active.par_iter().map(|&i| ray_hit(p, &active, &slack, p.row(i), eps)).collect();
+    let slack: Vec<f64> = active
+        .iter()
+        .map(|&j| p.b()[j] - dot(p.row(j), c))
+        .collect();
+    let hits: Vec<Option<usize>> = active
+        .par_iter()
+        .map(|&i| ray_hit(p, &active, &slack, p.row(i), eps))
+        .collect();
     let mut certified = vec![false; active.len()];
     for k in hits.into_iter().flatten() {
         certified[k] = true;
@@ -195,7 +256,10 @@ fn minimal_rows_nd(p: &HPolytope, tol: &Tolerance, report: &mut MinimizeReport) 
     let undecided: Vec<usize> = (0..active.len()).filter(|&k| !certified[k]).collect();
     report.lp_tests = undecided.len();
     let sub = Subset { p, idx: &active };
-    let verdicts: Vec<Result<Verdict>> = undecided.par_iter().map(|&k| classify(&sub, k, p.scale(), eps, tol)).collect();
+    let verdicts: Vec<Result<Verdict>> = undecided
+        .par_iter()
+        .map(|&k| classify(&sub, k, p.scale(), eps, tol))
+        .collect();
     let mut drop = vec![false; active.len()];
     let mut weak = Vec::new();
     for (&k, v) in undecided.iter().zip(verdicts) {
@@ -211,7 +275,10 @@ fn minimal_rows_nd(p: &HPolytope, tol: &Tolerance, report: &mut MinimizeReport) 
         let Some(pos) = pos else { continue };
         let idx: Vec<usize> = kept.iter().map(|&x| active[x]).collect();
         let sub = Subset { p, idx: &idx };
-        if !matches!(classify(&sub, pos, p.scale(), eps, tol)?, Verdict::Irredundant) {
+        if !matches!(
+            classify(&sub, pos, p.scale(), eps, tol)?,
+            Verdict::Irredundant
+        ) {
             kept.remove(pos);
         }
     }
@@ -236,7 +303,10 @@ fn ray_hit(p: &HPolytope, active: &[usize], slack: &[f64], d: &[f64], eps: f64) 
         return None;
     }
     let t = best.0;
-    let clear = active.iter().enumerate().all(|(k, &j)| k == best.1 || slack[k] - t * dot(p.row(j), d) > 10.0 * eps);
+    let clear = active
+        .iter()
+        .enumerate()
+        .all(|(k, &j)| k == best.1 || slack[k] - t * dot(p.row(j), d) > 10.0 * eps);
     clear.then_some(best.1)
 }
 
@@ -246,8 +316,18 @@ enum Verdict {
     Weak,
 }
 
-fn classify<S: RowSource>(rows: &S, k: usize, scale: f64, eps: f64, tol: &Tolerance) -> Result<Verdict> {
-    let relaxed = Relaxed { inner: rows, row: k, delta: scale };
+fn classify<S: RowSource>(
+    rows: &S,
+    k: usize,
+    scale: f64,
+    eps: f64,
+    tol: &Tolerance,
+) -> Result<Verdict> {
+    let relaxed = Relaxed {
+        inner: rows,
+        row: k,
+        delta: scale,
+    };
     let s = maximize(&relaxed, rows.row(k), LpBackend::Simplex, tol)?;
     let bk = rows.rhs(k);
     match s.status {
@@ -255,6 +335,8 @@ fn classify<S: RowSource>(rows: &S, k: usize, scale: f64, eps: f64, tol: &Tolera
         LpStatus::Optimal if s.value < bk - eps => Ok(Verdict::Redundant),
         LpStatus::Optimal => Ok(Verdict::Weak),
         LpStatus::Unbounded => Ok(Verdict::Irredundant),
-        LpStatus::Infeasible => Err(GeometryError::EmptySet { what: "polytope to minimise" }),
+        LpStatus::Infeasible => Err(GeometryError::EmptySet {
+            what: "polytope to minimise",
+        }),
     }
 }

@@ -27,15 +27,29 @@ pub fn minkowski_sum(p: &HPolytope, q: &HPolytope, tol: &Tolerance) -> Result<HP
     check_dim("Minkowski sum operand dimensions", p.dim(), q.dim())?;
     let n = p.dim();
     if n == 1 {
-        let (bp, bq) = (crate::ops::bounding_box::bounding_box(p, tol)?, crate::ops::bounding_box::bounding_box(q, tol)?);
+        let (bp, bq) = (
+            crate::ops::bounding_box::bounding_box(p, tol)?,
+            crate::ops::bounding_box::bounding_box(q, tol)?,
+        );
         return HPolytope::from_box(&[bp.lo()[0] + bq.lo()[0]], &[bp.hi()[0] + bq.hi()[0]]);
     }
     if n == 2 {
         let (a, _) = crate::planar::polygon_of(p, tol)?;
         let (b, _) = crate::planar::polygon_of(q, tol)?;
-        let s = a.minkowski_sum(&b, tol).ok_or(crate::GeometryError::Flat { what: "Minkowski sum", radius: 0.0 })?;
+        let s = a.minkowski_sum(&b, tol).ok_or(crate::GeometryError::Flat {
+            what: "Minkowski sum",
+            radius: 0.0,
+        })?;
         return Ok(crate::planar::hpolytope_of(&s));
     }
+    minkowski_sum_lifted(p, q, tol)
+}
+
+/// The general path of [`minkowski_sum`] (lifted projection), in any dimension ≥ 2;
+/// for cross-checking the 2-D edge merge.
+pub fn minkowski_sum_lifted(p: &HPolytope, q: &HPolytope, tol: &Tolerance) -> Result<HPolytope> {
+    check_dim("Minkowski sum operand dimensions", p.dim(), q.dim())?;
+    let n = p.dim();
     // lifted variables (x, y): rows A_P x − A_P y ≤ b_P and A_Q y ≤ b_Q
     let mut rows = Vec::with_capacity((p.n_rows() + q.n_rows()) * 2 * n);
     let mut b = Vec::new();
@@ -56,7 +70,11 @@ pub fn minkowski_sum(p: &HPolytope, q: &HPolytope, tol: &Tolerance) -> Result<HP
 
 /// `P ⊕ Z` for a zonotope `Z`, minimised (exact).
 pub fn minkowski_sum_zonotope(p: &HPolytope, z: &Zonotope, tol: &Tolerance) -> Result<HPolytope> {
-    check_dim("Minkowski sum operand dimensions", p.dim(), z.center().len())?;
+    check_dim(
+        "Minkowski sum operand dimensions",
+        p.dim(),
+        z.center().len(),
+    )?;
     let n = p.dim();
     let mut cur = crate::ops::transform::translated(p, z.center())?;
     if n == 2 {
@@ -93,6 +111,13 @@ fn minkowski_segment_2d(
     seg: [[f64; 2]; 2],
     tol: &Tolerance,
 ) -> Result<crate::planar::ConvexPolygon> {
-    let pts: Vec<[f64; 2]> = poly.vertices().iter().flat_map(|v| seg.iter().map(move |s| [v[0] + s[0], v[1] + s[1]])).collect();
-    crate::planar::ConvexPolygon::hull(&pts, tol).ok_or(crate::GeometryError::Flat { what: "Minkowski sum", radius: 0.0 })
+    let pts: Vec<[f64; 2]> = poly
+        .vertices()
+        .iter()
+        .flat_map(|v| seg.iter().map(move |s| [v[0] + s[0], v[1] + s[1]]))
+        .collect();
+    crate::planar::ConvexPolygon::hull(&pts, tol).ok_or(crate::GeometryError::Flat {
+        what: "Minkowski sum",
+        radius: 0.0,
+    })
 }

@@ -24,11 +24,18 @@ use rayon::prelude::*;
 /// let r = p.pontryagin_difference(&q).unwrap();
 /// assert!(r.contains(&[1.49, 0.99]) && !r.contains(&[1.6, 0.0]) && !r.contains(&[0.0, 1.1]));
 /// ```
-pub fn pontryagin_difference<S: Support + ?Sized>(p: &HPolytope, q: &S, tol: &Tolerance) -> Result<HPolytope> {
+pub fn pontryagin_difference<S: Support + ?Sized>(
+    p: &HPolytope,
+    q: &S,
+    tol: &Tolerance,
+) -> Result<HPolytope> {
     check_dim("Pontryagin difference operand dimensions", p.dim(), q.dim())?;
     let shrink = |i: usize| q.support_value(p.row(i));
-    let h: Vec<Result<f64>> =
-        if p.n_rows() > 64 { (0..p.n_rows()).into_par_iter().map(shrink).collect() } else { (0..p.n_rows()).map(shrink).collect() };
+    let h: Vec<Result<f64>> = if p.n_rows() > 64 {
+        (0..p.n_rows()).into_par_iter().map(shrink).collect()
+    } else {
+        (0..p.n_rows()).map(shrink).collect()
+    };
     let eps = tol.distance(p.scale());
     let mut b = Vec::with_capacity(p.n_rows());
     for (bi, hi) in p.b().iter().zip(h) {

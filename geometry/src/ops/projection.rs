@@ -24,14 +24,24 @@ use crate::{GeometryError, HPolytope, Result, Tolerance};
 
 fn check_keep(n: usize, keep: &[usize]) -> Result<()> {
     if keep.is_empty() {
-        return Err(GeometryError::ZeroDimension { what: "projection coordinate list" });
+        return Err(GeometryError::ZeroDimension {
+            what: "projection coordinate list",
+        });
     }
     for (k, &i) in keep.iter().enumerate() {
         if i >= n {
-            return Err(GeometryError::InvalidCoordinate { index: i, dim: n, reason: "out of range" });
+            return Err(GeometryError::InvalidCoordinate {
+                index: i,
+                dim: n,
+                reason: "out of range",
+            });
         }
         if keep[..k].contains(&i) {
-            return Err(GeometryError::InvalidCoordinate { index: i, dim: n, reason: "repeated" });
+            return Err(GeometryError::InvalidCoordinate {
+                index: i,
+                dim: n,
+                reason: "repeated",
+            });
         }
     }
     Ok(())
@@ -59,31 +69,49 @@ pub fn projection(p: &HPolytope, keep: &[usize], tol: &Tolerance) -> Result<HPol
 }
 
 /// Fourier–Motzkin projection with minimisation after each eliminated variable.
-pub fn project_fourier_motzkin(p: &HPolytope, keep: &[usize], tol: &Tolerance) -> Result<HPolytope> {
+pub fn project_fourier_motzkin(
+    p: &HPolytope,
+    keep: &[usize],
+    tol: &Tolerance,
+) -> Result<HPolytope> {
     check_keep(p.dim(), keep)?;
     let mut cur = crate::ops::minimize::minimized(p, tol)?;
     // current column order: the original coordinates still present
     let mut cols: Vec<usize> = (0..p.dim()).collect();
     while cols.len() > keep.len() {
-        let candidates: Vec<usize> = (0..cols.len()).filter(|&k| !keep.contains(&cols[k])).collect();
+        let candidates: Vec<usize> = (0..cols.len())
+            .filter(|&k| !keep.contains(&cols[k]))
+            .collect();
         let cost = |k: usize| {
             let pos = cur.halfspaces().filter(|(a, _)| a[k] > 1e-12).count();
             let neg = cur.halfspaces().filter(|(a, _)| a[k] < -1e-12).count();
             pos * neg
         };
-        let Some(&k) = candidates.iter().min_by_key(|&&k| cost(k)) else { break };
+        let Some(&k) = candidates.iter().min_by_key(|&&k| cost(k)) else {
+            break;
+        };
         cur = eliminate(&cur, k);
         cols.remove(k);
         cur = crate::ops::minimize::minimized(&cur, tol)?;
     }
     // reorder columns to follow `keep`
-    let perm: Vec<usize> = keep.iter().map(|c| cols.iter().position(|x| x == c).unwrap_or(0)).collect();
-    let rows: Vec<f64> = cur.halfspaces().flat_map(|(a, _)| perm.iter().map(|&j| a[j]).collect::<Vec<_>>()).collect();
-    Ok(HPolytope::from_normalized(keep.len(), rows, cur.b().to_vec()))
+    let perm: Vec<usize> = keep
+        .iter()
+        .map(|c| cols.iter().position(|x| x == c).unwrap_or(0))
+        .collect();
+    let rows: Vec<f64> = cur
+        .halfspaces()
+        .flat_map(|(a, _)| perm.iter().map(|&j| a[j]).collect::<Vec<_>>())
+        .collect();
+    Ok(HPolytope::from_normalized(
+        keep.len(),
+        rows,
+        cur.b().to_vec(),
+    ))
 }
 
-/// One Fourier–Motzkin step: eliminates column `k`.
-pub(crate) fn eliminate(p: &HPolytope, k: usize) -> HPolytope {
+/// One Fourier–Motzkin step: eliminates column `k` (exact, not minimised).
+pub fn eliminate(p: &HPolytope, k: usize) -> HPolytope {
     let n = p.dim();
     let thresh = 1e-12;
     let (mut pos, mut neg, mut zero) = (Vec::new(), Vec::new(), Vec::new());
@@ -119,9 +147,17 @@ pub(crate) fn eliminate(p: &HPolytope, k: usize) -> HPolytope {
 /// # Errors
 /// [`GeometryError::EmptySet`], [`GeometryError::Unbounded`], [`GeometryError::Flat`]
 /// (a shadow without area).
-pub fn project_shadow_2d(p: &HPolytope, keep: [usize; 2], tol: &Tolerance) -> Result<ConvexPolygon> {
+pub fn project_shadow_2d(
+    p: &HPolytope,
+    keep: [usize; 2],
+    tol: &Tolerance,
+) -> Result<ConvexPolygon> {
     check_keep(p.dim(), &keep)?;
-    check_dim("shadow source dimension must be at least 2", p.dim().max(2), p.dim())?;
+    check_dim(
+        "shadow source dimension must be at least 2",
+        p.dim().max(2),
+        p.dim(),
+    )?;
     let n = p.dim();
     let eps = tol.distance(p.scale());
     let support = |d: [f64; 2]| -> Result<[f64; 2]> {
@@ -131,18 +167,29 @@ pub fn project_shadow_2d(p: &HPolytope, keep: [usize; 2], tol: &Tolerance) -> Re
         let s = maximize(p, &c, LpBackend::Simplex, tol)?;
         match s.status {
             LpStatus::Optimal => Ok([s.x[keep[0]], s.x[keep[1]]]),
-            LpStatus::Infeasible => Err(GeometryError::EmptySet { what: "polytope to project" }),
-            LpStatus::Unbounded => Err(GeometryError::Unbounded { what: "polytope to project", direction: c }),
+            LpStatus::Infeasible => Err(GeometryError::EmptySet {
+                what: "polytope to project",
+            }),
+            LpStatus::Unbounded => Err(GeometryError::Unbounded {
+                what: "polytope to project",
+                direction: c,
+            }),
         }
     };
     let mut verts: Vec<[f64; 2]> = Vec::new();
     for d in [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]] {
         let v = support(d)?;
-        if verts.last().is_none_or(|q| (q[0] - v[0]).abs() > eps || (q[1] - v[1]).abs() > eps) {
+        if verts
+            .last()
+            .is_none_or(|q| (q[0] - v[0]).abs() > eps || (q[1] - v[1]).abs() > eps)
+        {
             verts.push(v);
         }
     }
-    if verts.len() > 1 && (verts[0][0] - verts[verts.len() - 1][0]).abs() <= eps && (verts[0][1] - verts[verts.len() - 1][1]).abs() <= eps {
+    if verts.len() > 1
+        && (verts[0][0] - verts[verts.len() - 1][0]).abs() <= eps
+        && (verts[0][1] - verts[verts.len() - 1][1]).abs() <= eps
+    {
         verts.pop();
     }
     // refine edges: `done[k]` marks the edge verts[k] → verts[k+1] as a proven facet
@@ -152,7 +199,10 @@ pub fn project_shadow_2d(p: &HPolytope, keep: [usize; 2], tol: &Tolerance) -> Re
     while k < verts.len() {
         guard += 1;
         if guard > 100_000 {
-            return Err(GeometryError::Solver { backend: "shadow", reason: "edge refinement did not terminate".into() });
+            return Err(GeometryError::Solver {
+                backend: "shadow",
+                reason: "edge refinement did not terminate".into(),
+            });
         }
         if done[k] || verts.len() < 2 {
             k += 1;
@@ -175,5 +225,8 @@ pub fn project_shadow_2d(p: &HPolytope, keep: [usize; 2], tol: &Tolerance) -> Re
             done.insert(k + 1, false);
         }
     }
-    ConvexPolygon::hull(&verts, tol).ok_or(GeometryError::Flat { what: "2-D shadow", radius: 0.0 })
+    ConvexPolygon::hull(&verts, tol).ok_or(GeometryError::Flat {
+        what: "2-D shadow",
+        radius: 0.0,
+    })
 }

@@ -11,13 +11,23 @@ use crate::{GeometryError, HPolytope, Result, Support, Tolerance};
 ///
 /// # Errors
 /// [`GeometryError::EmptySet`] if `P = ∅`, [`GeometryError::Unbounded`] if `h_P(d) = ∞`.
-pub fn support_lp(p: &HPolytope, d: &[f64], backend: LpBackend, tol: &Tolerance) -> Result<(f64, Vec<f64>)> {
+pub fn support_lp(
+    p: &HPolytope,
+    d: &[f64],
+    backend: LpBackend,
+    tol: &Tolerance,
+) -> Result<(f64, Vec<f64>)> {
     check_direction(p.dim(), d)?;
     let s = maximize(p, d, backend, tol)?;
     match s.status {
         LpStatus::Optimal => Ok((s.value, s.x)),
-        LpStatus::Infeasible => Err(GeometryError::EmptySet { what: "polytope in support query" }),
-        LpStatus::Unbounded => Err(GeometryError::Unbounded { what: "polytope in support query", direction: d.to_vec() }),
+        LpStatus::Infeasible => Err(GeometryError::EmptySet {
+            what: "polytope in support query",
+        }),
+        LpStatus::Unbounded => Err(GeometryError::Unbounded {
+            what: "polytope in support query",
+            direction: d.to_vec(),
+        }),
     }
 }
 

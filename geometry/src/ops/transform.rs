@@ -8,7 +8,10 @@ pub fn translated(p: &HPolytope, t: &[f64]) -> Result<HPolytope> {
     check_dim("translation length vs polytope dimension", p.dim(), t.len())?;
     check_finite_vec("translation", t)?;
     let rows: Vec<f64> = (0..p.n_rows()).flat_map(|i| p.row(i).to_vec()).collect();
-    let b = p.halfspaces().map(|(a, bi)| bi + crate::sets::hpolytope::dot(a, t)).collect();
+    let b = p
+        .halfspaces()
+        .map(|(a, bi)| bi + crate::sets::hpolytope::dot(a, t))
+        .collect();
     Ok(HPolytope::from_normalized(p.dim(), rows, b))
 }
 
@@ -18,10 +21,16 @@ pub fn translated(p: &HPolytope, t: &[f64]) -> Result<HPolytope> {
 /// [`GeometryError::InvalidArgument`] for `s = 0` (a point, flat) or non-finite `s`.
 pub fn scaled(p: &HPolytope, s: f64) -> Result<HPolytope> {
     if !(s.is_finite() && s != 0.0) {
-        return Err(GeometryError::InvalidArgument { what: "scale factor", value: s, reason: "must be finite and non-zero" });
+        return Err(GeometryError::InvalidArgument {
+            what: "scale factor",
+            value: s,
+            reason: "must be finite and non-zero",
+        });
     }
     let sign = s.signum();
-    let rows: Vec<f64> = (0..p.n_rows()).flat_map(|i| p.row(i).iter().map(|v| v * sign).collect::<Vec<_>>()).collect();
+    let rows: Vec<f64> = (0..p.n_rows())
+        .flat_map(|i| p.row(i).iter().map(|v| v * sign).collect::<Vec<_>>())
+        .collect();
     let b = p.b().iter().map(|v| v * s.abs()).collect();
     Ok(HPolytope::from_normalized(p.dim(), rows, b))
 }

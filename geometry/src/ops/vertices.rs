@@ -48,23 +48,49 @@ pub fn enumerate(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
         let bb = crate::ops::bounding_box::bounding_box(&facets, tol)?;
         let vertices = vec![vec![bb.lo()[0]], vec![bb.hi()[0]]];
         let incidence = vertices.iter().map(|v| tight(&facets, v, tol)).collect();
-        return Ok(VertexEnumeration { vertices, incidence, facets });
+        return Ok(VertexEnumeration {
+            vertices,
+            incidence,
+            facets,
+        });
     }
     if p.dim() == 2 {
         let (poly, _) = crate::planar::polygon_of(&facets, tol)?;
         let vertices: Vec<Vec<f64>> = poly.vertices().iter().map(|v| v.to_vec()).collect();
         let incidence = vertices.iter().map(|v| tight(&facets, v, tol)).collect();
-        return Ok(VertexEnumeration { vertices, incidence, facets });
+        return Ok(VertexEnumeration {
+            vertices,
+            incidence,
+            facets,
+        });
     }
+    enumerate_dd(facets, tol)
+}
+
+/// The general (double-description) path of [`enumerate`], also in 1-D and 2-D; for
+/// cross-checking the exact planar path.
+pub fn enumerate_general(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
+    enumerate_dd(crate::ops::minimize::minimized(p, tol)?, tol)
+}
+
+fn enumerate_dd(facets: HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
     let center = crate::ops::chebyshev::interior_point(&facets, tol)?.center;
     let bbox = crate::ops::bounding_box::bounding_box(&facets, tol)?;
     let (vertices, incidence) = double_description(&facets, &center, bbox.lo(), bbox.hi(), tol);
-    Ok(VertexEnumeration { vertices, incidence, facets })
+    Ok(VertexEnumeration {
+        vertices,
+        incidence,
+        facets,
+    })
 }
 
 fn tight(p: &HPolytope, v: &[f64], tol: &Tolerance) -> Vec<usize> {
     let eps = 1e3 * tol.distance(p.scale());
-    p.halfspaces().enumerate().filter(|(_, (a, b))| (dot(a, v) - b).abs() <= eps).map(|(i, _)| i).collect()
+    p.halfspaces()
+        .enumerate()
+        .filter(|(_, (a, b))| (dot(a, v) - b).abs() <= eps)
+        .map(|(i, _)| i)
+        .collect()
 }
 
 /// A fixed-width bitset of row ids.
@@ -108,7 +134,9 @@ pub(crate) fn double_description(
     let eps = tol.distance(scale) * 10.0;
     let total = m + 2 * n;
     let mut verts: Vec<(Vec<f64>, Bits)> = Vec::with_capacity(1 << n);
-    let margin: Vec<f64> = (0..n).map(|j| 0.1 * (hi[j] - lo[j]) + 1e-3 * scale).collect();
+    let margin: Vec<f64> = (0..n)
+        .map(|j| 0.1 * (hi[j] - lo[j]) + 1e-3 * scale)
+        .collect();
     for mask in 0..(1usize << n) {
         let mut z = Bits::new(total);
         let v: Vec<f64> = (0..n)
@@ -144,12 +172,20 @@ pub(crate) fn double_description(
                 if common.count() + 1 < n as u32 {
                     continue;
                 }
-                let blocked = verts.iter().enumerate().any(|(r, (_, zr))| r != u && r != w && zr.contains(&common));
+                let blocked = verts
+                    .iter()
+                    .enumerate()
+                    .any(|(r, (_, zr))| r != u && r != w && zr.contains(&common));
                 if blocked {
                     continue;
                 }
                 let t = s[u] / (s[u] - s[w]);
-                let x: Vec<f64> = verts[u].0.iter().zip(&verts[w].0).map(|(pu, pw)| pu + t * (pw - pu)).collect();
+                let x: Vec<f64> = verts[u]
+                    .0
+                    .iter()
+                    .zip(&verts[w].0)
+                    .map(|(pu, pw)| pu + t * (pw - pu))
+                    .collect();
                 let mut z = common;
                 z.set(i);
                 born.push((x, z));
@@ -168,7 +204,13 @@ pub(crate) fn double_description(
         keep.extend(born);
         verts = keep;
     }
-    let vertices = verts.iter().map(|(v, _)| v.iter().zip(center).map(|(x, c)| x + c).collect()).collect();
-    let incidence = verts.iter().map(|(_, z)| (0..m).filter(|&i| z.get(i)).collect()).collect();
+    let vertices = verts
+        .iter()
+        .map(|(v, _)| v.iter().zip(center).map(|(x, c)| x + c).collect())
+        .collect();
+    let incidence = verts
+        .iter()
+        .map(|(_, z)| (0..m).filter(|&i| z.get(i)).collect())
+        .collect();
     (vertices, incidence)
 }

@@ -23,8 +23,13 @@ pub fn polygon_of(p: &HPolytope, tol: &Tolerance) -> Result<(ConvexPolygon, Vec<
     let rows: Vec<f64> = (0..p.n_rows()).flat_map(|i| p.row(i).to_vec()).collect();
     match intersect_halfplanes(&rows, p.b(), tol)? {
         PlanarCut::Polygon { polygon, edges } => Ok((polygon, edges)),
-        PlanarCut::Empty => Err(GeometryError::EmptySet { what: "2-D polytope" }),
-        PlanarCut::Flat => Err(GeometryError::Flat { what: "2-D polytope", radius: 0.0 }),
+        PlanarCut::Empty => Err(GeometryError::EmptySet {
+            what: "2-D polytope",
+        }),
+        PlanarCut::Flat => Err(GeometryError::Flat {
+            what: "2-D polytope",
+            radius: 0.0,
+        }),
     }
 }
 

@@ -30,12 +30,18 @@ impl ConvexPolygon {
         if p.len() < 3 {
             return None;
         }
-        let scale = p.iter().fold(1.0f64, |m, q| m.max(q[0].abs()).max(q[1].abs()));
+        let scale = p
+            .iter()
+            .fold(1.0f64, |m, q| m.max(q[0].abs()).max(q[1].abs()));
         let eps = tol.distance(scale) * scale;
         let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
         for pass in 0..2 {
             let start = h.len();
-            let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+            let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+                Box::new(p.iter())
+            } else {
+                Box::new(p.iter().rev())
+            };
             for &q in iter {
                 while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= eps {
                     h.pop();
@@ -51,7 +57,9 @@ impl ConvexPolygon {
     /// Signed area (positive for CCW), by the shoelace formula.
     pub fn area(&self) -> f64 {
         let n = self.v.len();
-        0.5 * (0..n).map(|i| cross([0.0, 0.0], self.v[i], self.v[(i + 1) % n])).sum::<f64>()
+        0.5 * (0..n)
+            .map(|i| cross([0.0, 0.0], self.v[i], self.v[(i + 1) % n]))
+            .sum::<f64>()
     }
 
     /// `max_v d·v` and the maximising vertex (exact).
@@ -86,7 +94,11 @@ impl ConvexPolygon {
     /// Index of the bottom-most (then left-most) vertex.
     fn bottom(&self) -> usize {
         (0..self.v.len())
-            .min_by(|&i, &j| self.v[i][1].total_cmp(&self.v[j][1]).then(self.v[i][0].total_cmp(&self.v[j][0])))
+            .min_by(|&i, &j| {
+                self.v[i][1]
+                    .total_cmp(&self.v[j][1])
+                    .then(self.v[i][0].total_cmp(&self.v[j][0]))
+            })
             .unwrap_or(0)
     }
 
@@ -123,8 +135,16 @@ impl ConvexPolygon {
         if det == 0.0 || !det.is_finite() {
             return None;
         }
-        let mut v: Vec<[f64; 2]> =
-            self.v.iter().map(|p| [m[0][0] * p[0] + m[0][1] * p[1] + t[0], m[1][0] * p[0] + m[1][1] * p[1] + t[1]]).collect();
+        let mut v: Vec<[f64; 2]> = self
+            .v
+            .iter()
+            .map(|p| {
+                [
+                    m[0][0] * p[0] + m[0][1] * p[1] + t[0],
+                    m[1][0] * p[0] + m[1][1] * p[1] + t[1],
+                ]
+            })
+            .collect();
         if det < 0.0 {
             v.reverse();
         }
@@ -167,13 +187,39 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
     let m = b.len();
     let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
     let eps = tol.distance(scale);
-    let mut order: Vec<(f64, usize)> = (0..m).map(|i| (f64::atan2(rows[2 * i], -rows[2 * i + 1]), i)).collect();
+    let mut order: Vec<(f64, usize)> = (0..m)
+        .map(|i| (f64::atan2(rows[2 * i], -rows[2 * i + 1]), i))
+        .collect();
     order.sort_by(|x, y| x.0.total_cmp(&y.0).then(b[x.1].total_cmp(&b[y.1])));
-    // keep the tightest of each direction
-    order.dedup_by(|later, earlier| (later.0 - earlier.0).abs() <= tol.angle);
+    // keep the tightest row of each direction (near-equal angles need not sort by b,
+    // and the directions −π and π are the same)
+    let mut uniq: Vec<(f64, usize)> = Vec::with_capacity(order.len());
+    for (theta, i) in order {
+        match uniq.last_mut() {
+            Some(last) if theta - last.0 <= tol.angle => {
+                if b[i] < b[last.1] {
+                    *last = (last.0, i);
+                }
+            }
+            _ => uniq.push((theta, i)),
+        }
+    }
+    if uniq.len() >= 2
+        && uniq[0].0 + 2.0 * std::f64::consts::PI - uniq[uniq.len() - 1].0 <= tol.angle
+    {
+        let (first, last) = (uniq[0].1, uniq[uniq.len() - 1].1);
+        if b[last] < b[first] {
+            uniq[0].1 = last;
+        }
+        uniq.pop();
+    }
+    let order = uniq;
     if !covers_all_directions(&order) {
         let dir = unbounded_direction(&order);
-        return Err(GeometryError::Unbounded { what: "intersection of half-planes", direction: dir.to_vec() });
+        return Err(GeometryError::Unbounded {
+            what: "intersection of half-planes",
+            direction: dir.to_vec(),
+        });
     }
     let line = |i: usize| ([rows[2 * i], rows[2 * i + 1]], b[i]);
     let meet = |i: usize, j: usize| -> Option<[f64; 2]> {
@@ -182,7 +228,10 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
         if det.abs() <= tol.angle {
             return None;
         }
-        Some([(b1 * a2[1] - b2 * a1[1]) / det, (a1[0] * b2 - a2[0] * b1) / det])
+        Some([
+            (b1 * a2[1] - b2 * a1[1]) / det,
+            (a1[0] * b2 - a2[0] * b1) / det,
+        ])
     };
     let outside = |p: Option<[f64; 2]>, k: usize| -> bool {
         p.is_none_or(|p| {
@@ -190,7 +239,8 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
             a[0] * p[0] + a[1] * p[1] - bk > eps
         })
     };
-    let mut dq: std::collections::VecDeque<usize> = std::collections::VecDeque::with_capacity(order.len());
+    let mut dq: std::collections::VecDeque<usize> =
+        std::collections::VecDeque::with_capacity(order.len());
     for &(_, k) in &order {
         while dq.len() >= 2 && outside(meet(dq[dq.len() - 2], dq[dq.len() - 1]), k) {
             dq.pop_back();
@@ -207,10 +257,12 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
         dq.pop_front();
     }
     let lines: Vec<usize> = dq.into_iter().collect();
-    finish(rows, b, lines, tol, &meet).or_else(|| Some(clip(rows, b, tol))).ok_or(GeometryError::Solver {
-        backend: "planar",
-        reason: "half-plane intersection failed".into(),
-    })
+    finish(rows, b, lines, tol, &meet)
+        .or_else(|| Some(clip(rows, b, tol)))
+        .ok_or(GeometryError::Solver {
+            backend: "planar",
+            reason: "half-plane intersection failed".into(),
+        })
 }
 
 /// True if the normals leave no open half-circle of directions uncovered (the
@@ -221,7 +273,11 @@ fn covers_all_directions(order: &[(f64, usize)]) -> bool {
     }
     let k = order.len();
     (0..k).all(|i| {
-        let gap = if i + 1 < k { order[i + 1].0 - order[i].0 } else { order[0].0 + 2.0 * std::f64::consts::PI - order[i].0 };
+        let gap = if i + 1 < k {
+            order[i + 1].0 - order[i].0
+        } else {
+            order[0].0 + 2.0 * std::f64::consts::PI - order[i].0
+        };
         gap < std::f64::consts::PI - 1e-12
     })
 }
@@ -235,7 +291,11 @@ fn unbounded_direction(order: &[(f64, usize)]) -> [f64; 2] {
     }
     let mut best = (f64::NEG_INFINITY, 0.0);
     for i in 0..k {
-        let next = if i + 1 < k { order[i + 1].0 } else { order[0].0 + 2.0 * std::f64::consts::PI };
+        let next = if i + 1 < k {
+            order[i + 1].0
+        } else {
+            order[0].0 + 2.0 * std::f64::consts::PI
+        };
         if next - order[i].0 > best.0 {
             best = (next - order[i].0, order[i].0);
         }
@@ -248,7 +308,13 @@ fn unbounded_direction(order: &[(f64, usize)]) -> [f64; 2] {
 type Meet<'a> = dyn Fn(usize, usize) -> Option<[f64; 2]> + 'a;
 
 /// Builds the polygon from the deque's lines and verifies it against every row.
-fn finish(rows: &[f64], b: &[f64], lines: Vec<usize>, tol: &Tolerance, meet: &Meet<'_>) -> Option<PlanarCut> {
+fn finish(
+    rows: &[f64],
+    b: &[f64],
+    lines: Vec<usize>,
+    tol: &Tolerance,
+    meet: &Meet<'_>,
+) -> Option<PlanarCut> {
     let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
     let eps = tol.distance(scale);
     if lines.len() < 3 {
@@ -260,7 +326,10 @@ fn finish(rows: &[f64], b: &[f64], lines: Vec<usize>, tol: &Tolerance, meet: &Me
     for i in 0..k {
         let p = meet(lines[(i + k - 1) % k], lines[i])?;
         // vertex p starts edge along line i
-        if verts.last().is_some_and(|q: &[f64; 2]| (q[0] - p[0]).abs() <= eps && (q[1] - p[1]).abs() <= eps) {
+        if verts
+            .last()
+            .is_some_and(|q: &[f64; 2]| (q[0] - p[0]).abs() <= eps && (q[1] - p[1]).abs() <= eps)
+        {
             edges.pop();
             verts.pop();
         }
@@ -286,7 +355,10 @@ fn finish(rows: &[f64], b: &[f64], lines: Vec<usize>, tol: &Tolerance, meet: &Me
     if poly.v.len() < 3 || poly.area() <= eps * scale {
         return None;
     }
-    Some(PlanarCut::Polygon { polygon: poly, edges })
+    Some(PlanarCut::Polygon {
+        polygon: poly,
+        edges,
+    })
 }
 
 /// Robust fallback: Sutherland–Hodgman clipping of a large box by every row.
@@ -294,7 +366,12 @@ fn clip(rows: &[f64], b: &[f64], tol: &Tolerance) -> PlanarCut {
     let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
     let eps = tol.distance(scale);
     let r = 1e6 * scale;
-    let mut poly: Vec<([f64; 2], usize)> = vec![([-r, -r], usize::MAX), ([r, -r], usize::MAX), ([r, r], usize::MAX), ([-r, r], usize::MAX)];
+    let mut poly: Vec<([f64; 2], usize)> = vec![
+        ([-r, -r], usize::MAX),
+        ([r, -r], usize::MAX),
+        ([r, r], usize::MAX),
+        ([-r, r], usize::MAX),
+    ];
     for i in 0..b.len() {
         let a = [rows[2 * i], rows[2 * i + 1]];
         let f = |p: [f64; 2]| a[0] * p[0] + a[1] * p[1] - b[i];
@@ -315,13 +392,19 @@ fn clip(rows: &[f64], b: &[f64], tol: &Tolerance) -> PlanarCut {
         }
         poly = out;
         if poly.len() < 3 {
-            return if poly.is_empty() { PlanarCut::Empty } else { PlanarCut::Flat };
+            return if poly.is_empty() {
+                PlanarCut::Empty
+            } else {
+                PlanarCut::Flat
+            };
         }
     }
     // drop near-duplicate vertices
     let mut v: Vec<([f64; 2], usize)> = Vec::with_capacity(poly.len());
     for (p, e) in poly {
-        if v.last().is_some_and(|(q, _)| (q[0] - p[0]).abs() <= eps && (q[1] - p[1]).abs() <= eps) {
+        if v.last()
+            .is_some_and(|(q, _)| (q[0] - p[0]).abs() <= eps && (q[1] - p[1]).abs() <= eps)
+        {
             v.pop();
         }
         v.push((p, e));
@@ -334,9 +417,18 @@ fn clip(rows: &[f64], b: &[f64], tol: &Tolerance) -> PlanarCut {
             break;
         }
     }
-    let polygon = ConvexPolygon { v: v.iter().map(|x| x.0).collect() };
+    let polygon = ConvexPolygon {
+        v: v.iter().map(|x| x.0).collect(),
+    };
     if polygon.v.len() < 3 || polygon.area() <= eps * scale {
-        return if polygon.v.is_empty() { PlanarCut::Empty } else { PlanarCut::Flat };
+        return if polygon.v.is_empty() {
+            PlanarCut::Empty
+        } else {
+            PlanarCut::Flat
+        };
     }
-    PlanarCut::Polygon { polygon, edges: v.iter().map(|x| x.1).collect() }
+    PlanarCut::Polygon {
+        polygon,
+        edges: v.iter().map(|x| x.1).collect(),
+    }
 }

@@ -31,10 +31,18 @@ impl AxisBox {
         check_finite_vec("box upper bound", hi)?;
         for (i, (l, h)) in lo.iter().zip(hi).enumerate() {
             if l > h {
-                return Err(GeometryError::InvertedBounds { what: "box", index: i, lo: *l, hi: *h });
+                return Err(GeometryError::InvertedBounds {
+                    what: "box",
+                    index: i,
+                    lo: *l,
+                    hi: *h,
+                });
             }
         }
-        Ok(AxisBox { lo: lo.to_vec(), hi: hi.to_vec() })
+        Ok(AxisBox {
+            lo: lo.to_vec(),
+            hi: hi.to_vec(),
+        })
     }
 
     /// `{|xᵢ| ≤ rᵢ}`.
@@ -55,12 +63,20 @@ impl AxisBox {
 
     /// Centre `(lo + hi)/2`.
     pub fn center(&self) -> Vec<f64> {
-        self.lo.iter().zip(&self.hi).map(|(l, h)| 0.5 * (l + h)).collect()
+        self.lo
+            .iter()
+            .zip(&self.hi)
+            .map(|(l, h)| 0.5 * (l + h))
+            .collect()
     }
 
     /// Half-widths `(hi − lo)/2`.
     pub fn radii(&self) -> Vec<f64> {
-        self.lo.iter().zip(&self.hi).map(|(l, h)| 0.5 * (h - l)).collect()
+        self.lo
+            .iter()
+            .zip(&self.hi)
+            .map(|(l, h)| 0.5 * (h - l))
+            .collect()
     }
 
     /// The `2n` half-spaces `±xᵢ ≤ ·` (exact).
@@ -81,8 +97,10 @@ impl AxisBox {
     pub fn to_zonotope(&self) -> crate::Zonotope {
         let n = self.lo.len();
         let r = self.radii();
-        let gens: Vec<Vec<f64>> =
-            (0..n).filter(|&i| r[i] > 0.0).map(|i| (0..n).map(|j| if i == j { r[i] } else { 0.0 }).collect()).collect();
+        let gens: Vec<Vec<f64>> = (0..n)
+            .filter(|&i| r[i] > 0.0)
+            .map(|i| (0..n).map(|j| if i == j { r[i] } else { 0.0 }).collect())
+            .collect();
         crate::Zonotope::from_parts(self.center(), gens)
     }
 
@@ -91,8 +109,15 @@ impl AxisBox {
         let n = self.lo.len();
         let mut out: Vec<Vec<f64>> = vec![Vec::with_capacity(n)];
         for i in 0..n {
-            let choices: &[f64] = if self.lo[i] == self.hi[i] { &self.lo[i..=i] } else { &[self.lo[i], self.hi[i]] };
-            out = out.into_iter().flat_map(|p| choices.iter().map(move |c| [p.clone(), vec![*c]].concat())).collect();
+            let choices: &[f64] = if self.lo[i] == self.hi[i] {
+                &self.lo[i..=i]
+            } else {
+                &[self.lo[i], self.hi[i]]
+            };
+            out = out
+                .into_iter()
+                .flat_map(|p| choices.iter().map(move |c| [p.clone(), vec![*c]].concat()))
+                .collect();
         }
         out
     }
@@ -104,11 +129,15 @@ impl Support for AxisBox {
     }
     fn support(&self, d: &[f64]) -> Result<(f64, Vec<f64>)> {
         check_direction(self.dim(), d)?;
-        let x: Vec<f64> = (0..d.len()).map(|i| if d[i] >= 0.0 { self.hi[i] } else { self.lo[i] }).collect();
+        let x: Vec<f64> = (0..d.len())
+            .map(|i| if d[i] >= 0.0 { self.hi[i] } else { self.lo[i] })
+            .collect();
         Ok((x.iter().zip(d).map(|(a, b)| a * b).sum(), x))
     }
     fn support_value(&self, d: &[f64]) -> Result<f64> {
         check_direction(self.dim(), d)?;
-        Ok((0..d.len()).map(|i| (d[i] * self.hi[i]).max(d[i] * self.lo[i])).sum())
+        Ok((0..d.len())
+            .map(|i| (d[i] * self.hi[i]).max(d[i] * self.lo[i]))
+            .sum())
     }
 }

@@ -24,13 +24,22 @@ impl Ball {
     /// `B_r(c)`; `r ≥ 0` and finite.
     pub fn new(center: &[f64], radius: f64) -> Result<Self> {
         if center.is_empty() {
-            return Err(GeometryError::ZeroDimension { what: "ball centre" });
+            return Err(GeometryError::ZeroDimension {
+                what: "ball centre",
+            });
         }
         check_finite_vec("ball centre", center)?;
         if !(radius.is_finite() && radius >= 0.0) {
-            return Err(GeometryError::InvalidArgument { what: "ball radius", value: radius, reason: "must be finite and ≥ 0" });
+            return Err(GeometryError::InvalidArgument {
+                what: "ball radius",
+                value: radius,
+                reason: "must be finite and ≥ 0",
+            });
         }
-        Ok(Ball { center: center.to_vec(), radius })
+        Ok(Ball {
+            center: center.to_vec(),
+            radius,
+        })
     }
 
     /// Centre.

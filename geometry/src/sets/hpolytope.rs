@@ -45,7 +45,9 @@ impl HPolytope {
         check_dim("b length vs number of rows of A", a.len(), b.len())?;
         let n = a.first().map_or(0, |r| r.len());
         if n == 0 {
-            return Err(GeometryError::ZeroDimension { what: "A (no rows or empty rows; use from_rows_dim)" });
+            return Err(GeometryError::ZeroDimension {
+                what: "A (no rows or empty rows; use from_rows_dim)",
+            });
         }
         for row in a {
             check_dim("row length of A", n, row.len())?;
@@ -94,10 +96,10 @@ impl HPolytope {
         for (i, bi) in b.iter().enumerate() {
             let r = &rows[i * n..(i + 1) * n];
             let norm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if norm <= 1e-300 || !norm.is_finite() || !bi.is_finite() {
-                // A zero row 0 ≤ b with b < 0 means the set is empty; keep it as the
-                // canonical empty row so that emptiness is preserved.
-                if *bi < 0.0 && norm <= 1e-300 {
+            // A (numerically) zero row reads 0 ≤ b: drop it when b ≥ 0, and keep the
+            // canonical empty pair when b < 0 so that emptiness is preserved.
+            if norm <= ZERO_ROW || !norm.is_finite() || !bi.is_finite() {
+                if *bi < -ZERO_ROW && norm.is_finite() {
                     out.extend((0..n).map(|j| if j == 0 { 1.0 } else { 0.0 }));
                     rhs.push(-1.0);
                     out.extend((0..n).map(|j| if j == 0 { -1.0 } else { 0.0 }));
@@ -175,7 +177,9 @@ impl HPolytope {
     /// `maxᵢ (aᵢ·x − bᵢ)`: negative inside, zero on the boundary, the distance to the
     /// violated hyperplane outside (rows have unit norm). `−∞` for `ℝⁿ`.
     pub fn max_violation(&self, x: &[f64]) -> f64 {
-        self.halfspaces().map(|(a, b)| dot(a, x) - b).fold(f64::NEG_INFINITY, f64::max)
+        self.halfspaces()
+            .map(|(a, b)| dot(a, x) - b)
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// `x ∈ P` under the default tolerance. A point of the wrong length is not a member.
@@ -217,6 +221,10 @@ impl RowSource for HPolytope {
     }
 }
 
+/// Rows produced by arithmetic (Fourier–Motzkin combinations, preimages) whose norm is
+/// below this are numerically zero: `0·x ≤ b`.
+const ZERO_ROW: f64 = 1e-10;
+
 /// `Σ aᵢ bᵢ` over the common length.
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
@@ -235,7 +243,12 @@ struct HRepJson {
 impl Serialize for HPolytope {
     fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
         let dim = (self.n_rows() == 0).then_some(self.dim());
-        HRepJson { a: self.rows(), b: self.b.clone(), dim }.serialize(s)
+        HRepJson {
+            a: self.rows(),
+            b: self.b.clone(),
+            dim,
+        }
+        .serialize(s)
     }
 }
 
@@ -256,7 +269,11 @@ mod tests {
 
     #[test]
     fn rows_are_normalised_and_zero_rows_handled() {
-        let p = HPolytope::from_halfspaces(&[vec![2.0, 0.0], vec![0.0, 0.0], vec![0.0, -3.0]], &[4.0, 1.0, 3.0]).unwrap();
+        let p = HPolytope::from_halfspaces(
+            &[vec![2.0, 0.0], vec![0.0, 0.0], vec![0.0, -3.0]],
+            &[4.0, 1.0, 3.0],
+        )
+        .unwrap();
         assert_eq!(p.n_rows(), 2);
         assert_eq!(p.b(), &[2.0, 1.0]);
         p.assert_well_formed();
@@ -267,7 +284,15 @@ mod tests {
     #[test]
     fn bad_input_is_typed() {
         let e = HPolytope::from_halfspaces(&[vec![1.0, f64::NAN]], &[1.0]).unwrap_err();
-        assert!(matches!(e, GeometryError::NonFinite { what: "A", row: 0, col: 1, .. }));
+        assert!(matches!(
+            e,
+            GeometryError::NonFinite {
+                what: "A",
+                row: 0,
+                col: 1,
+                ..
+            }
+        ));
         let e = HPolytope::from_halfspaces(&[vec![1.0, 0.0], vec![1.0]], &[1.0, 1.0]).unwrap_err();
         assert!(matches!(e, GeometryError::DimensionMismatch { .. }));
         let e = HPolytope::from_halfspaces(&[vec![1.0]], &[1.0, 2.0]).unwrap_err();
@@ -284,7 +309,8 @@ mod tests {
         assert!(s.starts_with("{\"A\":[["));
         let q: HPolytope = serde_json::from_str(&s).unwrap();
         assert_eq!(p, q);
-        let bad: std::result::Result<HPolytope, _> = serde_json::from_str("{\"A\":[[1.0,0.0]],\"b\":[1.0,2.0]}");
+        let bad: std::result::Result<HPolytope, _> =
+            serde_json::from_str("{\"A\":[[1.0,0.0]],\"b\":[1.0,2.0]}");
         assert!(bad.unwrap_err().to_string().contains("dimension mismatch"));
     }
 }

@@ -21,7 +21,9 @@ pub struct VPolytope {
 impl VPolytope {
     /// `conv(points)`; at least one point, all of the same finite length ≥ 1.
     pub fn from_points(points: &[Vec<f64>]) -> Result<Self> {
-        let first = points.first().ok_or(GeometryError::EmptySet { what: "point list" })?;
+        let first = points
+            .first()
+            .ok_or(GeometryError::EmptySet { what: "point list" })?;
         let n = first.len();
         if n == 0 {
             return Err(GeometryError::ZeroDimension { what: "points" });
@@ -30,7 +32,9 @@ impl VPolytope {
             check_dim("point length", n, p.len())?;
             check_finite_vec("point", p)?;
         }
-        Ok(VPolytope { pts: Mat::from_fn(n, points.len(), |i, j| points[j][i]) })
+        Ok(VPolytope {
+            pts: Mat::from_fn(n, points.len(), |i, j| points[j][i]),
+        })
     }
 
     /// Number of points `k`.
@@ -45,7 +49,9 @@ impl VPolytope {
 
     /// All points as vectors.
     pub fn points(&self) -> Vec<Vec<f64>> {
-        (0..self.n_points()).map(|j| self.point(j).to_vec()).collect()
+        (0..self.n_points())
+            .map(|j| self.point(j).to_vec())
+            .collect()
     }
 
     /// The points as an `n × k` faer matrix.
@@ -78,7 +84,10 @@ impl serde::Serialize for VPolytope {
         struct V {
             vertices: Vec<Vec<f64>>,
         }
-        V { vertices: self.points() }.serialize(s)
+        V {
+            vertices: self.points(),
+        }
+        .serialize(s)
     }
 }
 

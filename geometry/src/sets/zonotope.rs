@@ -26,7 +26,9 @@ impl Zonotope {
     /// Validated constructor; generators must have the centre's length.
     pub fn new(center: &[f64], generators: &[Vec<f64>]) -> Result<Self> {
         if center.is_empty() {
-            return Err(GeometryError::ZeroDimension { what: "zonotope centre" });
+            return Err(GeometryError::ZeroDimension {
+                what: "zonotope centre",
+            });
         }
         check_finite_vec("zonotope centre", center)?;
         for g in generators {
@@ -37,7 +39,10 @@ impl Zonotope {
     }
 
     pub(crate) fn from_parts(center: Vec<f64>, generators: Vec<Vec<f64>>) -> Self {
-        let generators = generators.into_iter().filter(|g| g.iter().any(|v| *v != 0.0)).collect();
+        let generators = generators
+            .into_iter()
+            .filter(|g| g.iter().any(|v| *v != 0.0))
+            .collect();
         Zonotope { center, generators }
     }
 
@@ -58,20 +63,39 @@ impl Zonotope {
             check_dim("zonotope map row length", n, row.len())?;
             check_finite_vec("zonotope map", row)?;
         }
-        let apply = |v: &[f64]| -> Vec<f64> { m.iter().map(|r| r.iter().zip(v).map(|(a, b)| a * b).sum()).collect() };
+        let apply = |v: &[f64]| -> Vec<f64> {
+            m.iter()
+                .map(|r| r.iter().zip(v).map(|(a, b)| a * b).sum())
+                .collect()
+        };
         let mut c = apply(&self.center);
         if let Some(t) = t {
             check_dim("zonotope translation length", c.len(), t.len())?;
             c.iter_mut().zip(t).for_each(|(a, b)| *a += b);
         }
-        Ok(Self::from_parts(c, self.generators.iter().map(|g| apply(g)).collect()))
+        Ok(Self::from_parts(
+            c,
+            self.generators.iter().map(|g| apply(g)).collect(),
+        ))
     }
 
     /// `Z ⊕ Z'` (exact: concatenated generators).
     pub fn sum(&self, other: &Zonotope) -> Result<Zonotope> {
-        check_dim("zonotope sum dimensions", self.center.len(), other.center.len())?;
-        let c = self.center.iter().zip(&other.center).map(|(a, b)| a + b).collect();
-        Ok(Self::from_parts(c, [self.generators.clone(), other.generators.clone()].concat()))
+        check_dim(
+            "zonotope sum dimensions",
+            self.center.len(),
+            other.center.len(),
+        )?;
+        let c = self
+            .center
+            .iter()
+            .zip(&other.center)
+            .map(|(a, b)| a + b)
+            .collect();
+        Ok(Self::from_parts(
+            c,
+            [self.generators.clone(), other.generators.clone()].concat(),
+        ))
     }
 
     /// The exact minimal H-representation.
@@ -90,19 +114,46 @@ impl Zonotope {
             let r: f64 = self.generators.iter().map(|g| g[0].abs()).sum();
             let c = self.center[0];
             if r == 0.0 {
-                return Err(GeometryError::Flat { what: "zonotope", radius: 0.0 });
+                return Err(GeometryError::Flat {
+                    what: "zonotope",
+                    radius: 0.0,
+                });
             }
             return HPolytope::from_box(&[c - r], &[c + r]);
         }
         let k = self.generators.len();
+        let scale = self
+            .generators
+            .iter()
+            .flatten()
+            .fold(1.0f64, |a, v| a.max(v.abs()));
+        if crate::ops::facets::orthonormal_basis(self.generators.iter().cloned(), 1e-12 * scale)
+            .len()
+            < n
+        {
+            return Err(GeometryError::Flat {
+                what: "zonotope (generators do not span the space)",
+                radius: 0.0,
+            });
+        }
         let subsets = binomial(k, n - 1);
         if subsets > 1_000_000 {
-            return Err(GeometryError::TooLarge { what: "zonotope facet enumeration subsets", size: subsets, cap: 1_000_000 });
+            return Err(GeometryError::TooLarge {
+                what: "zonotope facet enumeration subsets",
+                size: subsets,
+                cap: 1_000_000,
+            });
         }
         let mut rows = Vec::new();
         let mut b = Vec::new();
         for_each_subset(k, n - 1, |idx| {
-            let h = cross(idx.iter().map(|&j| self.generators[j].as_slice()).collect::<Vec<_>>().as_slice(), n);
+            let h = cross(
+                idx.iter()
+                    .map(|&j| self.generators[j].as_slice())
+                    .collect::<Vec<_>>()
+                    .as_slice(),
+                n,
+            );
             let norm = h.iter().map(|v| v * v).sum::<f64>().sqrt();
             if norm < 1e-12 {
                 return;
@@ -117,7 +168,10 @@ impl Zonotope {
             b.push(hn);
         });
         if b.is_empty() {
-            return Err(GeometryError::Flat { what: "zonotope", radius: 0.0 });
+            return Err(GeometryError::Flat {
+                what: "zonotope",
+                radius: 0.0,
+            });
         }
         let p = HPolytope::from_rows_unchecked(n, &rows, &b);
         crate::ops::minimize::minimized(&p, &Tolerance::DEFAULT)
@@ -158,7 +212,10 @@ fn for_each_subset(k: usize, r: usize, mut f: impl FnMut(&[usize])) {
 pub(crate) fn cross(vs: &[&[f64]], n: usize) -> Vec<f64> {
     (0..n)
         .map(|i| {
-            let minor: Vec<f64> = vs.iter().flat_map(|v| (0..n).filter(move |&j| j != i).map(move |j| v[j])).collect();
+            let minor: Vec<f64> = vs
+                .iter()
+                .flat_map(|v| (0..n).filter(move |&j| j != i).map(move |j| v[j]))
+                .collect();
             let s = if i % 2 == 0 { 1.0 } else { -1.0 };
             s * det(&minor, n - 1)
         })
@@ -173,7 +230,10 @@ pub(crate) fn det(a: &[f64], n: usize) -> f64 {
     let mut m = a.to_vec();
     let mut d = 1.0;
     for c in 0..n {
-        let Some(p) = (c..n).max_by(|&x, &y| m[x * n + c].abs().total_cmp(&m[y * n + c].abs())) else { return 0.0 };
+        let Some(p) = (c..n).max_by(|&x, &y| m[x * n + c].abs().total_cmp(&m[y * n + c].abs()))
+        else {
+            return 0.0;
+        };
         if m[p * n + c] == 0.0 {
             return 0.0;
         }
@@ -203,7 +263,11 @@ impl Support for Zonotope {
         check_direction(self.dim(), d)?;
         let mut x = self.center.clone();
         for g in &self.generators {
-            let s = if g.iter().zip(d).map(|(a, b)| a * b).sum::<f64>() >= 0.0 { 1.0 } else { -1.0 };
+            let s = if g.iter().zip(d).map(|(a, b)| a * b).sum::<f64>() >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            };
             x.iter_mut().zip(g).for_each(|(a, b)| *a += s * b);
         }
         Ok((x.iter().zip(d).map(|(a, b)| a * b).sum(), x))
@@ -211,7 +275,11 @@ impl Support for Zonotope {
     fn support_value(&self, d: &[f64]) -> Result<f64> {
         check_direction(self.dim(), d)?;
         let c: f64 = self.center.iter().zip(d).map(|(a, b)| a * b).sum();
-        Ok(c + self.generators.iter().map(|g| g.iter().zip(d).map(|(a, b)| a * b).sum::<f64>().abs()).sum::<f64>())
+        Ok(c + self
+            .generators
+            .iter()
+            .map(|g| g.iter().zip(d).map(|(a, b)| a * b).sum::<f64>().abs())
+            .sum::<f64>())
     }
 }
 
@@ -232,8 +300,16 @@ mod tests {
 
     #[test]
     fn hrep_matches_support_in_3d() {
-        let z = Zonotope::new(&[0.5, 0.0, -1.0], &[vec![1.0, 0.0, 0.0], vec![0.0, 1.0, 0.5], vec![0.3, 0.2, 1.0], vec![1.0, 1.0, 1.0]])
-            .unwrap();
+        let z = Zonotope::new(
+            &[0.5, 0.0, -1.0],
+            &[
+                vec![1.0, 0.0, 0.0],
+                vec![0.0, 1.0, 0.5],
+                vec![0.3, 0.2, 1.0],
+                vec![1.0, 1.0, 1.0],
+            ],
+        )
+        .unwrap();
         let p = z.to_hpolytope().unwrap();
         // every facet is supporting: h_Z(aᵢ) = bᵢ
         for (a, b) in p.halfspaces() {

@@ -1,0 +1,106 @@
+//! The three LP backends agree on status and value (the hand-written simplex against
+//! clarabel and microlp).
+
+mod common;
+use common::*;
+use rand::Rng;
+use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
+use stmpc_geometry::Tolerance;
+
+fn solve_all(rows: &DenseRows, c: &[f64]) -> Vec<(LpBackend, LpStatus, f64)> {
+    LpBackend::ALL
+        .iter()
+        .map(|&b| {
+            let s = maximize(rows, c, b, &Tolerance::DEFAULT).unwrap();
+            (b, s.status, s.value)
+        })
+        .collect()
+}
+
+#[test]
+fn bounded_random_lps_agree() {
+    let mut r = rng(1);
+    for case in 0..300 {
+        let n = 2 + case % 5;
+        let m = n + 1 + r.random_range(0..30);
+        let p = random_polytope(&mut r, n, m);
+        let mut rows = DenseRows::new(n);
+        for (a, b) in p.halfspaces() {
+            rows.push(a, b);
+        }
+        let c = gaussian_unit(&mut r, n);
+        let res = solve_all(&rows, &c);
+        let simplex = maximize(&rows, &c, LpBackend::Simplex, &Tolerance::DEFAULT).unwrap();
+        // the simplex point is feasible and attains its value
+        assert!(
+            p.max_violation(&simplex.x) <= 1e-9,
+            "case {case}: infeasible point"
+        );
+        for (b, st, v) in &res {
+            assert_eq!(*st, LpStatus::Optimal, "case {case} backend {b:?}");
+            assert!(
+                (v - res[0].2).abs() <= 1e-6,
+                "case {case}: {b:?} {v} vs simplex {}",
+                res[0].2
+            );
+        }
+    }
+}
+
+#[test]
+fn infeasible_lps_agree() {
+    let mut r = rng(2);
+    for case in 0..100 {
+        let n = 2 + case % 4;
+        let d = gaussian_unit(&mut r, n);
+        let mut rows = DenseRows::new(n);
+        // d·x ≤ −1 and −d·x ≤ −1 cannot both hold
+        rows.push(&d, -1.0);
+        rows.push(&d.iter().map(|v| -v).collect::<Vec<_>>(), -1.0);
+        for _ in 0..r.random_range(0..10) {
+            rows.push(&gaussian_unit(&mut r, n), 1.0);
+        }
+        let c = gaussian_unit(&mut r, n);
+        for (b, st, _) in solve_all(&rows, &c) {
+            assert_eq!(st, LpStatus::Infeasible, "case {case} backend {b:?}");
+        }
+    }
+}
+
+#[test]
+fn unbounded_lps_agree_including_clarabel_dual_infeasible() {
+    let mut r = rng(3);
+    for case in 0..100 {
+        let n = 2 + case % 4;
+        let c = gaussian_unit(&mut r, n);
+        let mut rows = DenseRows::new(n);
+        // rows whose normals have negative inner product with c: the ray t·c is feasible
+        for _ in 0..r.random_range(1..10) {
+            let mut a = gaussian_unit(&mut r, n);
+            let dc: f64 = a.iter().zip(&c).map(|(x, y)| x * y).sum();
+            if dc > 0.0 {
+                a.iter_mut().zip(&c).for_each(|(x, y)| *x -= 2.0 * dc * y);
+            }
+            rows.push(&a, 1.0);
+        }
+        for (b, st, _) in solve_all(&rows, &c) {
+            assert_eq!(st, LpStatus::Unbounded, "case {case} backend {b:?}");
+        }
+    }
+}
+
+#[test]
+fn degenerate_lp_terminates() {
+    // many rows through the optimal vertex (a highly degenerate pyramid apex)
+    let n = 3;
+    let mut rows = DenseRows::new(n);
+    for k in 0..40 {
+        let t = k as f64 * 0.157;
+        rows.push(&[t.cos(), t.sin(), 1.0], 1.0);
+    }
+    rows.push(&[0.0, 0.0, -1.0], 1.0);
+    for (b, st, v) in solve_all(&rows, &[0.0, 0.0, 1.0]) {
+        assert_eq!(st, LpStatus::Optimal, "{b:?}");
+        assert!((v - 1.0).abs() < 1e-6, "{b:?} {v}");
+    }
+}

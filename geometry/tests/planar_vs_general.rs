@@ -1,0 +1,107 @@
+//! The exact 2-D paths agree with the general LP / double-description paths on random
+//! polygons.
+
+mod common;
+use common::*;
+use rand::Rng;
+use stmpc_geometry::ops::{minimize, minkowski_sum, projection, vertices, volume};
+use stmpc_geometry::{planar, HPolytope, Tolerance};
+
+const TOL: Tolerance = Tolerance::DEFAULT;
+
+#[test]
+fn minimal_rows_agree() {
+    let mut r = rng(21);
+    for case in 0..300 {
+        let p = random_polytope(&mut r, 2, 3 + case % 40);
+        let (mut exact, _) = minimize::minimal_rows(&p, &TOL).unwrap();
+        let (mut general, _) = minimize::minimal_rows_general(&p, &TOL).unwrap();
+        exact.sort_unstable();
+        general.sort_unstable();
+        assert_eq!(exact, general, "case {case}");
+    }
+}
+
+#[test]
+fn vertices_and_volume_agree() {
+    let mut r = rng(22);
+    for case in 0..200 {
+        let p = random_polytope(&mut r, 2, 3 + case % 30);
+        let a = vertices::enumerate(&p, &TOL).unwrap().vertices;
+        let b = vertices::enumerate_general(&p, &TOL).unwrap().vertices;
+        assert_eq!(a.len(), b.len(), "case {case}");
+        for v in &a {
+            assert!(b.iter().any(|w| dist(v, w) < 1e-7), "case {case}");
+        }
+        let (va, vb) = (
+            volume::volume(&p, &TOL).unwrap(),
+            volume::volume_general(&p, &TOL).unwrap(),
+        );
+        assert!(
+            (va - vb).abs() < 1e-9 * va.max(1.0),
+            "case {case}: {va} vs {vb}"
+        );
+    }
+}
+
+#[test]
+fn minkowski_sums_agree() {
+    let mut r = rng(23);
+    for case in 0..150 {
+        let p = random_polytope(&mut r, 2, 3 + case % 10);
+        let q = random_polytope(&mut r, 2, 3 + case % 7)
+            .scaled(0.2 + r.random::<f64>())
+            .unwrap();
+        let exact = minkowski_sum::minkowski_sum(&p, &q, &TOL).unwrap();
+        let general = minkowski_sum::minkowski_sum_lifted(&p, &q, &TOL).unwrap();
+        assert!(
+            same_set(&exact, &general, 1e-7).is_ok(),
+            "case {case}: {:?}",
+            same_set(&exact, &general, 1e-7)
+        );
+        // every row of each supports the other (both are irredundant descriptions; they
+        // may differ by edges shorter than the tolerance)
+        for (x, y) in [(&exact, &general), (&general, &exact)] {
+            for (a, b) in x.halfspaces() {
+                assert!((h_reference(y, a) - b).abs() < 1e-7, "case {case}");
+            }
+        }
+        assert!(
+            exact.n_rows().abs_diff(general.n_rows()) <= 1,
+            "case {case}"
+        );
+    }
+}
+
+#[test]
+fn shadow_projection_agrees_with_fourier_motzkin() {
+    let mut r = rng(24);
+    for case in 0..100 {
+        let n = 3 + case % 2;
+        let p = random_polytope(&mut r, n, 6 + case % 6);
+        let shadow =
+            planar::hpolytope_of(&projection::project_shadow_2d(&p, [0, n - 1], &TOL).unwrap());
+        let fm = projection::project_fourier_motzkin(&p, &[0, n - 1], &TOL).unwrap();
+        assert!(same_set(&shadow, &fm, 1e-7).is_ok(), "case {case}");
+        assert_eq!(shadow.n_rows(), fm.n_rows(), "case {case}");
+    }
+}
+
+#[test]
+fn hull_agrees_with_polar_path_in_3d_slab() {
+    // from_vertices in 2-D (monotone chain) against the n-D polar path on the same
+    // points lifted to a prism: the prism's side facets are the polygon's edges.
+    let mut r = rng(25);
+    for case in 0..50 {
+        let pts: Vec<Vec<f64>> = (0..12)
+            .map(|_| vec![r.random::<f64>(), r.random::<f64>()])
+            .collect();
+        let poly = HPolytope::from_vertices(&pts).unwrap();
+        let prism: Vec<Vec<f64>> = pts
+            .iter()
+            .flat_map(|p| [vec![p[0], p[1], 0.0], vec![p[0], p[1], 1.0]])
+            .collect();
+        let hull3 = HPolytope::from_vertices(&prism).unwrap();
+        assert_eq!(hull3.n_rows(), poly.n_rows() + 2, "case {case}");
+    }
+}
