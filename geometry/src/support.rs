@@ -38,6 +38,12 @@ pub trait Support: Sync {
     fn support_value(&self, direction: &[f64]) -> Result<f64> {
         self.support(direction).map(|(v, _)| v)
     }
+
+    /// `true` when a support query is a closed-form evaluation (no LP). Operations that
+    /// issue one query per row use it to decide whether parallelism pays.
+    fn is_closed_form(&self) -> bool {
+        false
+    }
 }
 
 impl<T: Support + ?Sized> Support for &T {
@@ -50,6 +56,9 @@ impl<T: Support + ?Sized> Support for &T {
     fn support_value(&self, d: &[f64]) -> Result<f64> {
         (**self).support_value(d)
     }
+    fn is_closed_form(&self) -> bool {
+        (**self).is_closed_form()
+    }
 }
 
 impl<T: Support + ?Sized + Send> Support for Box<T> {
@@ -61,6 +70,9 @@ impl<T: Support + ?Sized + Send> Support for Box<T> {
     }
     fn support_value(&self, d: &[f64]) -> Result<f64> {
         (**self).support_value(d)
+    }
+    fn is_closed_form(&self) -> bool {
+        (**self).is_closed_form()
     }
 }
 
@@ -95,6 +107,9 @@ impl<P: Support, Q: Support> Support for MinkowskiSum<P, Q> {
     }
     fn support_value(&self, d: &[f64]) -> Result<f64> {
         Ok(self.p.support_value(d)? + self.q.support_value(d)?)
+    }
+    fn is_closed_form(&self) -> bool {
+        self.p.is_closed_form() && self.q.is_closed_form()
     }
 }
 
@@ -137,6 +152,9 @@ impl Support for SumOf {
     fn support_value(&self, d: &[f64]) -> Result<f64> {
         self.terms.iter().map(|t| t.support_value(d)).sum()
     }
+    fn is_closed_form(&self) -> bool {
+        self.terms.iter().all(|t| t.is_closed_form())
+    }
 }
 
 /// The lazy image `M S = {Mx : x ∈ S}` of a supported set: `h(d) = h_S(Mᵀd)`.
@@ -176,5 +194,8 @@ impl<S: Support> Support for LinearMap<S> {
     fn support_value(&self, d: &[f64]) -> Result<f64> {
         check_direction(self.dim(), d)?;
         self.set.support_value(&self.pull_back(d))
+    }
+    fn is_closed_form(&self) -> bool {
+        self.set.is_closed_form()
     }
 }

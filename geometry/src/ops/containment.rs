@@ -19,7 +19,7 @@ use rayon::prelude::*;
 pub fn containment_margin<S: Support + ?Sized>(s: &S, p: &HPolytope) -> Result<f64> {
     check_dim("containment operand dimensions", p.dim(), s.dim())?;
     let per_row = |i: usize| s.support_value(p.row(i)).map(|h| h - p.b()[i]);
-    let margins: Vec<Result<f64>> = if p.n_rows() > 32 {
+    let margins: Vec<Result<f64>> = if !s.is_closed_form() && p.n_rows() > 16 {
         (0..p.n_rows()).into_par_iter().map(per_row).collect()
     } else {
         (0..p.n_rows()).map(per_row).collect()

@@ -63,7 +63,7 @@ pub fn minkowski_sum_lifted(p: &HPolytope, q: &HPolytope, tol: &Tolerance) -> Re
         rows.extend_from_slice(a);
         b.push(bi);
     }
-    let lifted = HPolytope::from_normalized(2 * n, rows, b);
+    let lifted = HPolytope::from_rows_unchecked(2 * n, &rows, &b);
     let keep: Vec<usize> = (0..n).collect();
     crate::ops::projection::project_fourier_motzkin(&lifted, &keep, tol)
 }

@@ -31,7 +31,7 @@ pub fn pontryagin_difference<S: Support + ?Sized>(
 ) -> Result<HPolytope> {
     check_dim("Pontryagin difference operand dimensions", p.dim(), q.dim())?;
     let shrink = |i: usize| q.support_value(p.row(i));
-    let h: Vec<Result<f64>> = if p.n_rows() > 64 {
+    let h: Vec<Result<f64>> = if !q.is_closed_form() && p.n_rows() > 16 {
         (0..p.n_rows()).into_par_iter().map(shrink).collect()
     } else {
         (0..p.n_rows()).map(shrink).collect()

@@ -4,7 +4,7 @@
 //!
 //! * [`project_fourier_motzkin`] (any target dimension): eliminates one variable at a
 //!   time. Eliminating `x_k` keeps the rows with `a_k = 0` and combines every pair with
-//!   opposite signs, `(aₚ/aₚₖ + a_q/|a_qk|)·x ≤ bₚ/aₚₖ + b_q/|a_qk|`; the result is
+//!   opposite signs, `(|a_qk| aₚ + aₚₖ a_q)·x ≤ |a_qk| bₚ + aₚₖ b_q`; the result is
 //!   minimised after each step ([`crate::ops::minimize`]), which keeps the growth of
 //!   `m₊·m₋` in check. The variable with the smallest `m₊·m₋` goes first.
 //! * [`project_shadow_2d`] (target dimension 2): the projection is a polygon whose
@@ -134,7 +134,9 @@ pub fn eliminate(p: &HPolytope, k: usize) -> HPolytope {
         let (ai, bi) = (p.row(i), p.b()[i]);
         for &q in &neg {
             let (aq, bq) = (p.row(q), p.b()[q]);
-            let (si, sq) = (1.0 / ai[k], 1.0 / -aq[k]);
+            // scale by the other row's coefficient (not 1/a_k): both factors are ≤ 1, so
+            // a near-zero combination is genuine cancellation, not round-off magnified
+            let (si, sq) = (-aq[k], ai[k]);
             rows.extend((0..n).filter(|&j| j != k).map(|j| ai[j] * si + aq[j] * sq));
             b.push(bi * si + bq * sq);
         }

@@ -20,7 +20,10 @@ use crate::{GeometryError, HPolytope, Result, Tolerance};
 /// or a dimension mismatch if `p` is not 2-D.
 pub fn polygon_of(p: &HPolytope, tol: &Tolerance) -> Result<(ConvexPolygon, Vec<usize>)> {
     crate::error::check_dim("planar path needs dimension 2", 2, p.dim())?;
-    let rows: Vec<f64> = (0..p.n_rows()).flat_map(|i| p.row(i).to_vec()).collect();
+    let mut rows = Vec::with_capacity(2 * p.n_rows());
+    for i in 0..p.n_rows() {
+        rows.extend_from_slice(p.row(i));
+    }
     match intersect_halfplanes(&rows, p.b(), tol)? {
         PlanarCut::Polygon { polygon, edges } => Ok((polygon, edges)),
         PlanarCut::Empty => Err(GeometryError::EmptySet {

@@ -33,7 +33,7 @@ impl ConvexPolygon {
         let scale = p
             .iter()
             .fold(1.0f64, |m, q| m.max(q[0].abs()).max(q[1].abs()));
-        let eps = tol.distance(scale) * scale;
+        let tol_d = tol.distance(scale);
         let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
         for pass in 0..2 {
             let start = h.len();
@@ -43,7 +43,12 @@ impl ConvexPolygon {
                 Box::new(p.iter().rev())
             };
             for &q in iter {
-                while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= eps {
+                // drop h[-1] when it lies within `tol` of the chord h[-2] → q
+                // (cross = chord length × distance)
+                while h.len() >= start + 2 && {
+                    let (o, a) = (h[h.len() - 2], h[h.len() - 1]);
+                    cross(o, a, q) <= tol_d * ((q[0] - o[0]).hypot(q[1] - o[1]))
+                } {
                     h.pop();
                 }
                 h.push(q);
@@ -51,7 +56,7 @@ impl ConvexPolygon {
             h.pop();
         }
         let poly = ConvexPolygon { v: h };
-        (poly.v.len() >= 3 && poly.area() > eps).then_some(poly)
+        (poly.v.len() >= 3 && poly.area() > tol_d * scale).then_some(poly)
     }
 
     /// Signed area (positive for CCW), by the shoelace formula.
@@ -188,7 +193,7 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
     let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
     let eps = tol.distance(scale);
     let mut order: Vec<(f64, usize)> = (0..m)
-        .map(|i| (f64::atan2(rows[2 * i], -rows[2 * i + 1]), i))
+        .map(|i| (pseudo_angle(rows[2 * i], -rows[2 * i + 1]), i))
         .collect();
     order.sort_by(|x, y| x.0.total_cmp(&y.0).then(b[x.1].total_cmp(&b[y.1])));
     // keep the tightest row of each direction (near-equal angles need not sort by b,
@@ -204,9 +209,7 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
             _ => uniq.push((theta, i)),
         }
     }
-    if uniq.len() >= 2
-        && uniq[0].0 + 2.0 * std::f64::consts::PI - uniq[uniq.len() - 1].0 <= tol.angle
-    {
+    if uniq.len() >= 2 && uniq[0].0 + FULL_TURN - uniq[uniq.len() - 1].0 <= tol.angle {
         let (first, last) = (uniq[0].1, uniq[uniq.len() - 1].1);
         if b[last] < b[first] {
             uniq[0].1 = last;
@@ -215,7 +218,7 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
     }
     let order = uniq;
     if !covers_all_directions(&order) {
-        let dir = unbounded_direction(&order);
+        let dir = unbounded_direction(rows, &order);
         return Err(GeometryError::Unbounded {
             what: "intersection of half-planes",
             direction: dir.to_vec(),
@@ -265,44 +268,62 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
         })
 }
 
-/// True if the normals leave no open half-circle of directions uncovered (the
-/// intersection is then bounded, if non-empty).
-fn covers_all_directions(order: &[(f64, usize)]) -> bool {
-    if order.len() < 3 {
-        return false;
+/// A monotone stand-in for `atan2(y, x)` with range `(−2, 2]` (a full turn is 4, a half
+/// turn exactly 2): the "diamond angle", without trigonometry.
+fn pseudo_angle(y: f64, x: f64) -> f64 {
+    let p = y / (x.abs() + y.abs());
+    if x >= 0.0 {
+        p
+    } else if y >= 0.0 {
+        2.0 - p
+    } else {
+        -2.0 - p
     }
-    let k = order.len();
-    (0..k).all(|i| {
-        let gap = if i + 1 < k {
-            order[i + 1].0 - order[i].0
-        } else {
-            order[0].0 + 2.0 * std::f64::consts::PI - order[i].0
-        };
-        gap < std::f64::consts::PI - 1e-12
-    })
 }
 
-fn unbounded_direction(order: &[(f64, usize)]) -> [f64; 2] {
-    // the middle of the largest angular gap between edge directions is a recession
-    // direction of the intersection
+/// A full turn in [`pseudo_angle`] units.
+const FULL_TURN: f64 = 4.0;
+
+/// True if the normals leave no closed half-circle of directions uncovered (the
+/// intersection is then bounded, if non-empty).
+fn covers_all_directions(order: &[(f64, usize)]) -> bool {
+    let k = order.len();
+    k >= 3
+        && (0..k).all(|i| {
+            let next = if i + 1 < k {
+                order[i + 1].0
+            } else {
+                order[0].0 + FULL_TURN
+            };
+            next - order[i].0 < FULL_TURN / 2.0 - 1e-12
+        })
+}
+
+/// A recession direction of an unbounded intersection: the bisector of the largest gap
+/// between consecutive normals.
+fn unbounded_direction(rows: &[f64], order: &[(f64, usize)]) -> [f64; 2] {
     let k = order.len();
     if k == 0 {
         return [1.0, 0.0];
     }
+    let normal = |i: usize| f64::atan2(rows[2 * order[i].1 + 1], rows[2 * order[i].1]);
     let mut best = (f64::NEG_INFINITY, 0.0);
     for i in 0..k {
         let next = if i + 1 < k {
             order[i + 1].0
         } else {
-            order[0].0 + 2.0 * std::f64::consts::PI
+            order[0].0 + FULL_TURN
         };
         if next - order[i].0 > best.0 {
-            best = (next - order[i].0, order[i].0);
+            let (a, mut b) = (normal(i), normal((i + 1) % k));
+            if b <= a {
+                b += 2.0 * std::f64::consts::PI;
+            }
+            best = (next - order[i].0, 0.5 * (a + b));
         }
     }
-    // edge direction θ corresponds to normal θ − π/2; recession lies opposite the gap's normals
-    let mid = best.1 + best.0 / 2.0 - std::f64::consts::FRAC_PI_2 + std::f64::consts::PI;
-    [mid.cos(), mid.sin()]
+    // the normals' gap bisector points where no row constrains the set
+    [best.1.cos(), best.1.sin()]
 }
 
 type Meet<'a> = dyn Fn(usize, usize) -> Option<[f64; 2]> + 'a;
@@ -343,10 +364,30 @@ fn finish(
             edges.pop();
         }
     }
-    // verification against every input row
-    for p in &verts {
-        for i in 0..b.len() {
-            if rows[2 * i] * p[0] + rows[2 * i + 1] * p[1] - b[i] > 10.0 * eps {
+    // verification: the polygon is strictly convex and every input row holds at the
+    // vertex extreme in its normal direction, found by binary search on edge angles
+    // (`O(m log k)`, instead of checking every vertex against every row)
+    let k = verts.len();
+    if k < 3 {
+        return None;
+    }
+    for i in 0..k {
+        let (p, q, r) = (verts[i], verts[(i + 1) % k], verts[(i + 2) % k]);
+        if cross(p, q, r) <= 0.0 {
+            return None;
+        }
+    }
+    let angle = |i: usize| pseudo_angle(rows[2 * i], -rows[2 * i + 1]);
+    let theta: Vec<f64> = edges.iter().map(|&e| angle(e)).collect();
+    if theta.windows(2).any(|w| w[1] <= w[0]) {
+        return None;
+    }
+    for i in 0..b.len() {
+        let phi = angle(i);
+        let j = theta.partition_point(|t| *t <= phi);
+        let j = if j == k { 0 } else { j };
+        for v in [verts[j], verts[(j + 1) % k], verts[(j + k - 1) % k]] {
+            if rows[2 * i] * v[0] + rows[2 * i + 1] * v[1] - b[i] > 10.0 * eps {
                 return None;
             }
         }

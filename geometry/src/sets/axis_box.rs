@@ -124,6 +124,9 @@ impl AxisBox {
 }
 
 impl Support for AxisBox {
+    fn is_closed_form(&self) -> bool {
+        true
+    }
     fn dim(&self) -> usize {
         self.lo.len()
     }

@@ -54,6 +54,9 @@ impl Ball {
 }
 
 impl Support for Ball {
+    fn is_closed_form(&self) -> bool {
+        true
+    }
     fn dim(&self) -> usize {
         self.center.len()
     }

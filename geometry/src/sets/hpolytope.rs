@@ -83,6 +83,9 @@ impl HPolytope {
 
     /// Internal constructor from already normalised, finite, row-major data.
     pub(crate) fn from_normalized(n: usize, rows: Vec<f64>, b: Vec<f64>) -> Self {
+        debug_assert!(rows
+            .chunks(n.max(1))
+            .all(|r| (r.iter().map(|v| v * v).sum::<f64>().sqrt() - 1.0).abs() < 1e-9));
         let m = b.len();
         let at = Mat::from_fn(n, m, |j, i| rows[i * n + j]);
         HPolytope { at, b }
@@ -223,7 +226,7 @@ impl RowSource for HPolytope {
 
 /// Rows produced by arithmetic (Fourier–Motzkin combinations, preimages) whose norm is
 /// below this are numerically zero: `0·x ≤ b`.
-const ZERO_ROW: f64 = 1e-10;
+const ZERO_ROW: f64 = 1e-9;
 
 /// `Σ aᵢ bᵢ` over the common length.
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {

@@ -61,6 +61,9 @@ impl VPolytope {
 }
 
 impl Support for VPolytope {
+    fn is_closed_form(&self) -> bool {
+        true
+    }
     fn dim(&self) -> usize {
         self.pts.nrows()
     }

@@ -256,6 +256,9 @@ pub(crate) fn det(a: &[f64], n: usize) -> f64 {
 }
 
 impl Support for Zonotope {
+    fn is_closed_form(&self) -> bool {
+        true
+    }
     fn dim(&self) -> usize {
         self.center.len()
     }
