@@ -96,6 +96,58 @@ impl ConvexPolygon {
         (rows, b)
     }
 
+    /// Removes repeated and collinear vertices from a CCW convex loop in one pass (`O(k)`);
+    /// `None` if fewer than three vertices or no area remain.
+    fn simplify_loop(pts: Vec<[f64; 2]>, tol: &Tolerance) -> Option<ConvexPolygon> {
+        let scale = pts
+            .iter()
+            .fold(1.0f64, |m, q| m.max(q[0].abs()).max(q[1].abs()));
+        let d = tol.distance(scale);
+        let mut v: Vec<[f64; 2]> = Vec::with_capacity(pts.len());
+        for q in pts {
+            if v.last()
+                .is_some_and(|p: &[f64; 2]| (p[0] - q[0]).abs() <= d && (p[1] - q[1]).abs() <= d)
+            {
+                continue;
+            }
+            while v.len() >= 2 {
+                let (o, a) = (v[v.len() - 2], v[v.len() - 1]);
+                if cross(o, a, q) <= d * (q[0] - o[0]).hypot(q[1] - o[1]) {
+                    v.pop();
+                } else {
+                    break;
+                }
+            }
+            v.push(q);
+        }
+        // close the loop: drop a last vertex equal to the first, then collinear ends
+        while v.len() >= 2
+            && (v[0][0] - v[v.len() - 1][0]).abs() <= d
+            && (v[0][1] - v[v.len() - 1][1]).abs() <= d
+        {
+            v.pop();
+        }
+        loop {
+            let k = v.len();
+            if k < 3 {
+                return None;
+            }
+            if cross(v[k - 2], v[k - 1], v[0])
+                <= d * (v[0][0] - v[k - 2][0]).hypot(v[0][1] - v[k - 2][1])
+            {
+                v.pop();
+            } else if cross(v[k - 1], v[0], v[1])
+                <= d * (v[1][0] - v[k - 1][0]).hypot(v[1][1] - v[k - 1][1])
+            {
+                v.remove(0);
+            } else {
+                break;
+            }
+        }
+        let poly = ConvexPolygon { v };
+        (poly.area() > d * scale).then_some(poly)
+    }
+
     /// Index of the bottom-most (then left-most) vertex.
     fn bottom(&self) -> usize {
         (0..self.v.len())
@@ -131,6 +183,89 @@ impl ConvexPolygon {
             }
         }
         ConvexPolygon::hull(&out, tol)
+    }
+
+    /// Exact `P ⊕ Z` for the 2-D zonotope `Z = c + Σ[−gⱼ, gⱼ]` (a segment when there is
+    /// one generator) by merging edge sequences, `O(V + k log k)`.
+    pub fn minkowski_sum_zonotope(
+        &self,
+        center: [f64; 2],
+        gens: &[[f64; 2]],
+        tol: &Tolerance,
+    ) -> Option<ConvexPolygon> {
+        // zonotope edges: 2g for g in the upper half-plane by increasing angle, then −2g
+        let mut g: Vec<[f64; 2]> = gens
+            .iter()
+            .filter(|v| v[0] != 0.0 || v[1] != 0.0)
+            .map(|v| {
+                if v[1] < 0.0 || (v[1] == 0.0 && v[0] < 0.0) {
+                    [-v[0], -v[1]]
+                } else {
+                    *v
+                }
+            })
+            .collect();
+        g.sort_by(|a, b| pseudo_angle(a[1], a[0]).total_cmp(&pseudo_angle(b[1], b[0])));
+        let zb = g.iter().fold(center, |p, v| [p[0] - v[0], p[1] - v[1]]);
+        let zedges: Vec<[f64; 2]> = g
+            .iter()
+            .map(|v| [2.0 * v[0], 2.0 * v[1]])
+            .chain(g.iter().map(|v| [-2.0 * v[0], -2.0 * v[1]]))
+            .collect();
+        let (na, ia) = (self.v.len(), self.bottom());
+        let pedges: Vec<[f64; 2]> = (0..na)
+            .map(|i| sub(self.v[(ia + i + 1) % na], self.v[(ia + i) % na]))
+            .collect();
+        let start = self.v[ia];
+        let mut p = [start[0] + zb[0], start[1] + zb[1]];
+        let mut out = Vec::with_capacity(na + zedges.len());
+        let (mut i, mut j) = (0, 0);
+        // edge angles measured from the positive x axis in [0, 2π): pseudo angle + 4 mod 4
+        let ang = |e: [f64; 2]| {
+            let a = pseudo_angle(e[1], e[0]);
+            if a < 0.0 {
+                a + FULL_TURN
+            } else {
+                a
+            }
+        };
+        while i < pedges.len() || j < zedges.len() {
+            out.push(p);
+            let take_p =
+                j >= zedges.len() || (i < pedges.len() && ang(pedges[i]) <= ang(zedges[j]));
+            let e = if take_p {
+                i += 1;
+                pedges[i - 1]
+            } else {
+                j += 1;
+                zedges[j - 1]
+            };
+            p = [p[0] + e[0], p[1] + e[1]];
+        }
+        Self::simplify_loop(out, tol)
+    }
+
+    /// `P ∩ {x : a·x ≤ b}` by one Sutherland–Hodgman pass, `O(V)`; `None` when the
+    /// result has no area.
+    pub fn clipped(&self, a: [f64; 2], b: f64, tol: &Tolerance) -> Option<ConvexPolygon> {
+        let f = |p: [f64; 2]| a[0] * p[0] + a[1] * p[1] - b;
+        let k = self.v.len();
+        if self.v.iter().all(|p| f(*p) <= 0.0) {
+            return Some(self.clone());
+        }
+        let mut out = Vec::with_capacity(k + 1);
+        for i in 0..k {
+            let (p, q) = (self.v[i], self.v[(i + 1) % k]);
+            let (fp, fq) = (f(p), f(q));
+            if fp <= 0.0 {
+                out.push(p);
+            }
+            if (fp < 0.0 && fq > 0.0) || (fp > 0.0 && fq < 0.0) {
+                let t = fp / (fp - fq);
+                out.push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
+            }
+        }
+        Self::simplify_loop(out, tol)
     }
 
     /// Maps every vertex by the 2×2 matrix `m` (row-major) plus `t`; a map with negative

@@ -121,6 +121,9 @@ impl Zonotope {
             }
             return HPolytope::from_box(&[c - r], &[c + r]);
         }
+        if n == 2 {
+            return self.polygon_2d();
+        }
         let k = self.generators.len();
         let scale = self
             .generators
@@ -175,6 +178,44 @@ impl Zonotope {
         }
         let p = HPolytope::from_rows_unchecked(n, &rows, &b);
         crate::ops::minimize::minimized(&p, &Tolerance::DEFAULT)
+    }
+}
+
+impl Zonotope {
+    /// 2-D: the polygon from the generators sorted by angle, `O(k log k)` (exact).
+    fn polygon_2d(&self) -> Result<HPolytope> {
+        let mut g: Vec<[f64; 2]> = self
+            .generators
+            .iter()
+            .map(|v| {
+                if v[1] < 0.0 || (v[1] == 0.0 && v[0] < 0.0) {
+                    [-v[0], -v[1]]
+                } else {
+                    [v[0], v[1]]
+                }
+            })
+            .collect();
+        g.sort_by(|a, b| f64::atan2(a[1], a[0]).total_cmp(&f64::atan2(b[1], b[0])));
+        let mut p = [self.center[0], self.center[1]];
+        for v in &g {
+            p[0] -= v[0];
+            p[1] -= v[1];
+        }
+        let mut verts = Vec::with_capacity(2 * g.len());
+        for pass in [1.0, -1.0] {
+            for v in &g {
+                verts.push(p);
+                p[0] += 2.0 * pass * v[0];
+                p[1] += 2.0 * pass * v[1];
+            }
+        }
+        let poly = crate::planar::ConvexPolygon::hull(&verts, &Tolerance::DEFAULT).ok_or(
+            GeometryError::Flat {
+                what: "zonotope (generators do not span the plane)",
+                radius: 0.0,
+            },
+        )?;
+        Ok(crate::planar::hpolytope_of(&poly))
     }
 }
 

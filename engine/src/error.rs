@@ -1,0 +1,164 @@
+//! The crate's one error type.
+
+use stmpc_geometry::GeometryError;
+use thiserror::Error;
+
+/// Everything that can go wrong in `stmpc-engine` (setup errors; outcomes of iterative
+/// algorithms are statuses, e.g. [`crate::family::FamilyStatus`]).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum EngineError {
+    /// A geometric operation failed.
+    #[error(transparent)]
+    Geometry(#[from] GeometryError),
+    /// A matrix has the wrong shape.
+    #[error("{what}: expected {expected_rows}×{expected_cols}, found {rows}×{cols}")]
+    Shape {
+        /// The matrix concerned (`"A"`, `"B"`, `"Q"`, …).
+        what: &'static str,
+        /// Expected rows.
+        expected_rows: usize,
+        /// Expected columns.
+        expected_cols: usize,
+        /// Rows found.
+        rows: usize,
+        /// Columns found.
+        cols: usize,
+    },
+    /// A matrix or vector entry is NaN or infinite.
+    #[error("{what}: entry ({row}, {col}) is not finite ({value})")]
+    NonFinite {
+        /// The matrix concerned.
+        what: &'static str,
+        /// Row.
+        row: usize,
+        /// Column.
+        col: usize,
+        /// Value.
+        value: f64,
+    },
+    /// A scalar setting is out of range.
+    #[error("{what} = {value}: {reason}")]
+    InvalidSetting {
+        /// The setting.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+        /// Why it is invalid.
+        reason: &'static str,
+    },
+    /// `Q` is not symmetric positive semidefinite.
+    #[error("LQR weight Q is not symmetric positive semidefinite (smallest eigenvalue {min_eigenvalue:e}, asymmetry {asymmetry:e})")]
+    QNotPsd {
+        /// Smallest eigenvalue of the symmetric part.
+        min_eigenvalue: f64,
+        /// `max |Q − Qᵀ|`.
+        asymmetry: f64,
+    },
+    /// `R` is not symmetric positive definite.
+    #[error(
+        "LQR weight R is not symmetric positive definite (smallest eigenvalue {min_eigenvalue:e})"
+    )]
+    RNotPd {
+        /// Smallest eigenvalue of the symmetric part.
+        min_eigenvalue: f64,
+    },
+    /// `(A, B)` is not stabilisable: an eigenvalue outside the open unit disc is
+    /// uncontrollable (PBH test).
+    #[error("(A, B) is not stabilisable: the mode λ = {re} + {im}i (|λ| = {modulus}) is not controllable (PBH rank test, σ_min = {sigma_min:e})")]
+    NotStabilizable {
+        /// Real part of the mode.
+        re: f64,
+        /// Imaginary part.
+        im: f64,
+        /// `|λ|`.
+        modulus: f64,
+        /// Smallest singular value of `[A − λI, B]`.
+        sigma_min: f64,
+    },
+    /// The Riccati iteration failed to converge.
+    #[error("the discrete algebraic Riccati equation did not converge after {iterations} doubling steps (residual {residual:e})")]
+    RiccatiDiverged {
+        /// Iterations run.
+        iterations: usize,
+        /// Last residual.
+        residual: f64,
+    },
+    /// The closed loop `A + BK` is not Schur stable.
+    #[error("the terminal gain does not stabilise the system: spectral radius of A + BK is {spectral_radius}")]
+    UnstableClosedLoop {
+        /// `ρ(A + BK)`.
+        spectral_radius: f64,
+    },
+    /// A set required to contain another does not.
+    #[error("{inner} ⊄ {outer}: violated by {violation:.6} along row {row} of {outer} (normal {normal:?})")]
+    RequirementViolated {
+        /// The contained set (e.g. `"T⁰"`, `"K·T⁰"`).
+        inner: &'static str,
+        /// The containing set (e.g. `"Ξ"`, `"U"`).
+        outer: &'static str,
+        /// Row of the containing set most violated.
+        row: usize,
+        /// Its normal.
+        normal: Vec<f64>,
+        /// `h_inner(aᵢ) − bᵢ`.
+        violation: f64,
+    },
+    /// No robust control invariant set exists in the required region.
+    #[error("no robust control invariant set exists inside {region}: {explanation}")]
+    NoInvariantSet {
+        /// The region.
+        region: &'static str,
+        /// What fails, with numbers, and what would make it feasible.
+        explanation: String,
+    },
+    /// The mRPI iteration hit its cap on `s`.
+    #[error(
+        "the mRPI outer approximation needs more than s = {s_max} terms (α°({s_max}) = {alpha})"
+    )]
+    MrpiNotConverged {
+        /// The cap.
+        s_max: usize,
+        /// The α reached.
+        alpha: f64,
+    },
+    /// The state is outside the domain of attraction `⋃ Tˡ`.
+    #[error("state {state:?} is outside the domain of attraction (outside T^{n_sets_minus_one}, violation {violation:e})")]
+    OutsideDomain {
+        /// The state.
+        state: Vec<f64>,
+        /// `N`.
+        n_sets_minus_one: usize,
+        /// Distance outside the largest set.
+        violation: f64,
+    },
+    /// The online optimisation failed and no fallback input could be found.
+    #[error("no feasible input at set index {index}: {reason}")]
+    NoFeasibleInput {
+        /// The index `l`.
+        index: usize,
+        /// Why.
+        reason: String,
+    },
+    /// A QP/LP solver broke down.
+    #[error("QP solver {backend} failed: {reason}")]
+    Solver {
+        /// Backend name.
+        backend: &'static str,
+        /// Reason.
+        reason: String,
+    },
+    /// A serialised family could not be read.
+    #[error("family file: {0}")]
+    Format(String),
+    /// The system has no equilibrium for the requested target.
+    #[error("no equilibrium reaches target {target:?}: residual {residual:e}")]
+    NoEquilibrium {
+        /// The target.
+        target: Vec<f64>,
+        /// Least-squares residual.
+        residual: f64,
+    },
+}
+
+/// Shorthand for results in this crate.
+pub type Result<T, E = EngineError> = std::result::Result<T, E>;

@@ -1,0 +1,39 @@
+//! # stmpc-engine
+//!
+//! Set-theoretic MPC (ST-MPC) for one constrained LTI system `x⁺ = Ax + Bu + d`
+//! (chapter 2 of the seed): the off-line phase — terminal LQR controller ([`lqr`]),
+//! terminal RPI set `T⁰` ([`terminal`]), the family of robust one-step controllable
+//! sets `Tˡ = Pre(Tˡ⁻¹ ⊖ D) ∩ X` ([`family`]) — and the on-line phase ([`controller`]):
+//! find the smallest `l` with `x ∈ Tˡ`, apply the terminal law if `l = 0`, otherwise
+//! solve a tiny QP steering `Ax + Bu` into `T̃ˡ⁻¹ = Tˡ⁻¹ ⊖ D`.
+//!
+//! This crate knows one system and one controller, not a fleet.
+//!
+//! ## Entry points
+//! * [`LtiSystem`] ([`system`]), with ZOH discretisation and equilibria;
+//!   [`disturbance::Disturbance`] and eq. (40)'s composition.
+//! * [`lqr::lqr`]; [`terminal::mrpi_outer`], [`terminal::max_rpi`].
+//! * [`family::controllable_family`] → [`family::Family`]; [`certify::certify`].
+//! * [`controller::Controller`] (`step(x) → Decision`), [`qp`] (dense and clarabel).
+//! * [`simulate`]: closed-loop runs with zero, uniform, vertex, user-supplied and
+//!   adversarial disturbances, and the seed's metrics.
+//! * [`stored`]: JSON files of a designed controller.
+
+#![warn(missing_docs)]
+
+pub mod blocks;
+pub mod certify;
+pub mod controller;
+pub mod disturbance;
+pub mod error;
+pub mod family;
+pub mod linalg;
+pub mod lqr;
+pub mod qp;
+pub mod simulate;
+pub mod stored;
+pub mod system;
+pub mod terminal;
+
+pub use error::{EngineError, Result};
+pub use system::LtiSystem;

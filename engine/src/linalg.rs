@@ -1,0 +1,146 @@
+//! Small dense linear-algebra helpers over faer: validated construction, products,
+//! spectral radius, and the matrix exponential used by ZOH discretisation.
+
+use crate::{EngineError, Result};
+use faer::linalg::solvers::Solve;
+use faer::Mat;
+
+/// A faer matrix from rows, validated for shape and finiteness.
+///
+/// # Errors
+/// [`EngineError::Shape`] for ragged rows or the wrong size (when `expect` is given),
+/// [`EngineError::NonFinite`] for NaN/inf entries.
+pub fn mat_from_rows(
+    what: &'static str,
+    rows: &[Vec<f64>],
+    expect: Option<(usize, usize)>,
+) -> Result<Mat<f64>> {
+    let r = rows.len();
+    let c = rows.first().map_or(0, |x| x.len());
+    let (er, ec) = expect.unwrap_or((r, c));
+    if r != er || rows.iter().any(|x| x.len() != ec) {
+        let bad = rows.iter().map(|x| x.len()).find(|&l| l != ec).unwrap_or(c);
+        return Err(EngineError::Shape {
+            what,
+            expected_rows: er,
+            expected_cols: ec,
+            rows: r,
+            cols: bad,
+        });
+    }
+    for (i, row) in rows.iter().enumerate() {
+        for (j, v) in row.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(EngineError::NonFinite {
+                    what,
+                    row: i,
+                    col: j,
+                    value: *v,
+                });
+            }
+        }
+    }
+    Ok(Mat::from_fn(r, c, |i, j| rows[i][j]))
+}
+
+/// Rows of a faer matrix (for serialisation).
+pub fn mat_to_rows(m: &Mat<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
+/// `M v`.
+pub fn mat_vec(m: &Mat<f64>, v: &[f64]) -> Vec<f64> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)] * v[j]).sum())
+        .collect()
+}
+
+/// `Mᵀ v`.
+pub fn mat_t_vec(m: &Mat<f64>, v: &[f64]) -> Vec<f64> {
+    (0..m.ncols())
+        .map(|j| (0..m.nrows()).map(|i| m[(i, j)] * v[i]).sum())
+        .collect()
+}
+
+/// Spectral radius `max |λᵢ|`.
+pub fn spectral_radius(m: &Mat<f64>) -> Result<f64> {
+    let ev = m.eigenvalues().map_err(|e| EngineError::Solver {
+        backend: "faer eigenvalues",
+        reason: format!("{e:?}"),
+    })?;
+    Ok(ev.iter().map(|z| z.re.hypot(z.im)).fold(0.0, f64::max))
+}
+
+/// `‖M‖₁` (max column sum).
+fn norm1(m: &Mat<f64>) -> f64 {
+    (0..m.ncols())
+        .map(|j| (0..m.nrows()).map(|i| m[(i, j)].abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// The matrix exponential `e^M` by scaling and squaring with the diagonal `[6/6]` Padé
+/// approximant: `M` is scaled by `2⁻ˢ` until `‖M/2ˢ‖₁ ≤ 1/2`, the approximant
+/// `D⁻¹N` is formed with one LU solve, and the result is squared `s` times. The
+/// truncation error is below `10⁻¹⁵` relative for `‖M/2ˢ‖₁ ≤ 1/2`.
+pub fn expm(m: &Mat<f64>) -> Mat<f64> {
+    let n = m.nrows();
+    let norm = norm1(m);
+    let s = if norm > 0.5 {
+        (norm / 0.5).log2().ceil() as i32
+    } else {
+        0
+    };
+    let x = m * faer::Scale(0.5f64.powi(s));
+    // Padé [6/6] coefficients c_k = (12−k)! 6! / (12! k! (6−k)!)
+    let c = [
+        1.0,
+        0.5,
+        5.0 / 44.0,
+        1.0 / 66.0,
+        1.0 / 792.0,
+        1.0 / 15840.0,
+        1.0 / 665280.0,
+    ];
+    let id = Mat::<f64>::identity(n, n);
+    let mut num = &id * faer::Scale(c[0]);
+    let mut den = &id * faer::Scale(c[0]);
+    let mut pow = id.clone();
+    for (k, ck) in c.iter().enumerate().skip(1) {
+        pow = &pow * &x;
+        num += &pow * faer::Scale(*ck);
+        let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+        den += &pow * faer::Scale(sign * ck);
+    }
+    let mut e = den.partial_piv_lu().solve(&num);
+    for _ in 0..s {
+        e = &e * &e;
+    }
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn expm_of_rotation_generator() {
+        let t = 2.5f64;
+        let m = faer::mat![[0.0, -t], [t, 0.0]];
+        let e = expm(&m);
+        assert!((e[(0, 0)] - t.cos()).abs() < 1e-14);
+        assert!((e[(1, 0)] - t.sin()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn expm_of_nilpotent_and_diagonal() {
+        let m = faer::mat![[0.0, 1.0], [0.0, 0.0]];
+        let e = expm(&m);
+        assert!((e[(0, 1)] - 1.0).abs() < 1e-15 && (e[(0, 0)] - 1.0).abs() < 1e-15);
+        let d = faer::mat![[-3.0, 0.0], [0.0, 40.0]];
+        let e = expm(&d);
+        assert!((e[(0, 0)] - (-3.0f64).exp()).abs() < 1e-15);
+        assert!((e[(1, 1)] / 40.0f64.exp() - 1.0).abs() < 1e-13);
+    }
+}

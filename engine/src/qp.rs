@@ -1,0 +1,317 @@
+//! The on-line QP `min ½uᵀHu + qᵀu s.t. G u ≤ h` (a handful of variables).
+//!
+//! * [`solve_dense`] (`m ≤ 3`): with `H = LLᵀ` and `v = Lᵀu` the problem is the
+//!   Euclidean projection of `v* = −L⁻¹q` onto `{v : G L⁻ᵀ v ≤ h}`, solved exactly by a
+//!   dual active-set method. Starting from `v*`, the most violated row `j` is added;
+//!   the new point is the KKT point of the rows seen so far, found among the subsets
+//!   `T ∋ j` of the active set (at most `2ᵐ` tiny solves). The distance to `v*` grows
+//!   strictly, so the method terminates, and the final point, feasible for every row,
+//!   is the projection onto the whole polyhedron. `m = 1` reduces to clamping.
+//! * [`solve_clarabel`]: clarabel's interior-point method, the library path.
+//!
+//! The tests require both to agree to 1e-7 on random problems.
+
+use crate::{EngineError, Result};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+};
+use serde::{Deserialize, Serialize};
+
+/// Which solver runs the on-line QP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum QpBackend {
+    /// The exact dense active-set method (`m ≤ 3`; falls back to clarabel above).
+    #[default]
+    Dense,
+    /// clarabel.
+    Clarabel,
+}
+
+/// A QP in `m` variables with `k` inequality rows, row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Qp<'a> {
+    /// `H` (`m × m`, symmetric positive definite).
+    pub h: &'a [f64],
+    /// `q` (`m`).
+    pub q: &'a [f64],
+    /// `G` (`k × m`).
+    pub g: &'a [f64],
+    /// `h` (`k`).
+    pub rhs: &'a [f64],
+}
+
+impl Qp<'_> {
+    fn m(&self) -> usize {
+        self.q.len()
+    }
+}
+
+/// Lower Cholesky factor of a small SPD matrix (row-major), `None` if not PD.
+pub fn cholesky(h: &[f64], m: usize) -> Option<Vec<f64>> {
+    let mut l = vec![0.0; m * m];
+    for i in 0..m {
+        for j in 0..=i {
+            let s: f64 = (0..j).map(|k| l[i * m + k] * l[j * m + k]).sum();
+            if i == j {
+                let d = h[i * m + i] - s;
+                if d <= 1e-14 * h[i * m + i].abs().max(1e-300) {
+                    return None;
+                }
+                l[i * m + i] = d.sqrt();
+            } else {
+                l[i * m + j] = (h[i * m + j] - s) / l[j * m + j];
+            }
+        }
+    }
+    Some(l)
+}
+
+/// Solves `L y = b` (forward substitution).
+pub fn forward(l: &[f64], b: &[f64], m: usize) -> Vec<f64> {
+    let mut y = vec![0.0; m];
+    for i in 0..m {
+        y[i] = (b[i] - (0..i).map(|k| l[i * m + k] * y[k]).sum::<f64>()) / l[i * m + i];
+    }
+    y
+}
+
+/// Solves `Lᵀ x = y` (back substitution).
+pub fn backward(l: &[f64], y: &[f64], m: usize) -> Vec<f64> {
+    let mut x = vec![0.0; m];
+    for i in (0..m).rev() {
+        x[i] = (y[i] - (i + 1..m).map(|k| l[k * m + i] * x[k]).sum::<f64>()) / l[i * m + i];
+    }
+    x
+}
+
+/// The projection of `v0` onto `{v : gv·v ≤ rhs}` (`gv` row-major `k × m`), exactly,
+/// by the dual active-set method of the module docs. `None` if the polyhedron is empty
+/// (detected as no KKT point) or the iteration cap is hit.
+pub fn project(gv: &[f64], rhs: &[f64], v0: &[f64], tol: f64) -> Option<Vec<f64>> {
+    let m = v0.len();
+    let k = rhs.len();
+    let row = |i: usize| &gv[i * m..(i + 1) * m];
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let viol = |v: &[f64], i: usize| dot(row(i), v) - rhs[i];
+    if m == 1 {
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for i in 0..k {
+            let g = gv[i];
+            if g > 0.0 {
+                hi = hi.min(rhs[i] / g);
+            } else if g < 0.0 {
+                lo = lo.max(rhs[i] / g);
+            } else if rhs[i] < -tol {
+                return None;
+            }
+        }
+        if lo > hi + tol {
+            return None;
+        }
+        return Some(vec![v0[0].clamp(lo, hi.max(lo))]);
+    }
+    let mut v = v0.to_vec();
+    let mut active: Vec<usize> = Vec::new();
+    for _ in 0..10 * (k + m) {
+        let (mut worst, mut j) = (tol, usize::MAX);
+        for i in 0..k {
+            let e = viol(&v, i);
+            if e > worst {
+                worst = e;
+                j = i;
+            }
+        }
+        if j == usize::MAX {
+            return Some(v);
+        }
+        let mut s = active.clone();
+        s.push(j);
+        let mut best: Option<(f64, Vec<f64>, Vec<usize>)> = None;
+        // subsets T of s containing j (j is the last element), |T| ≤ m
+        for mask in 0..(1usize << active.len()) {
+            let t: Vec<usize> = active
+                .iter()
+                .enumerate()
+                .filter(|(b, _)| mask >> b & 1 == 1)
+                .map(|(_, &r)| r)
+                .chain(std::iter::once(j))
+                .collect();
+            if t.len() > m {
+                continue;
+            }
+            let Some(lambda) = kkt(gv, rhs, v0, &t, m) else {
+                continue;
+            };
+            if lambda.iter().any(|l| *l < -tol) {
+                continue;
+            }
+            let mut cand = v0.to_vec();
+            for (idx, &r) in t.iter().enumerate() {
+                cand.iter_mut()
+                    .zip(row(r))
+                    .for_each(|(c, g)| *c -= lambda[idx] * g);
+            }
+            if s.iter().any(|&r| viol(&cand, r) > tol) {
+                continue;
+            }
+            let d: f64 = cand.iter().zip(v0).map(|(a, b)| (a - b).powi(2)).sum();
+            if best.as_ref().is_none_or(|(bd, _, _)| d < *bd) {
+                best = Some((d, cand, t));
+            }
+        }
+        let (_, cand, t) = best?;
+        v = cand;
+        active = t;
+    }
+    None
+}
+
+/// Multipliers of the equality-constrained projection onto rows `t`:
+/// `(G_T G_Tᵀ) λ = G_T v0 − h_T`.
+fn kkt(gv: &[f64], rhs: &[f64], v0: &[f64], t: &[usize], m: usize) -> Option<Vec<f64>> {
+    let p = t.len();
+    let row = |i: usize| &gv[i * m..(i + 1) * m];
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let mut a = vec![0.0; p * p];
+    let mut b = vec![0.0; p];
+    for (x, &i) in t.iter().enumerate() {
+        for (y, &j) in t.iter().enumerate() {
+            a[x * p + y] = dot(row(i), row(j));
+        }
+        b[x] = dot(row(i), v0) - rhs[i];
+    }
+    solve_small(&mut a, &mut b, p)
+}
+
+/// Gaussian elimination with partial pivoting on a tiny system; `None` if singular.
+fn solve_small(a: &mut [f64], b: &mut [f64], p: usize) -> Option<Vec<f64>> {
+    let scale = a.iter().fold(0.0f64, |s, v| s.max(v.abs())).max(1e-300);
+    for c in 0..p {
+        let piv = (c..p).max_by(|&x, &y| a[x * p + c].abs().total_cmp(&a[y * p + c].abs()))?;
+        if a[piv * p + c].abs() < 1e-12 * scale {
+            return None;
+        }
+        for k in 0..p {
+            a.swap(piv * p + k, c * p + k);
+        }
+        b.swap(piv, c);
+        for r in c + 1..p {
+            let f = a[r * p + c] / a[c * p + c];
+            for k in c..p {
+                a[r * p + k] -= f * a[c * p + k];
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut x = vec![0.0; p];
+    for i in (0..p).rev() {
+        x[i] = (b[i] - (i + 1..p).map(|k| a[i * p + k] * x[k]).sum::<f64>()) / a[i * p + i];
+    }
+    Some(x)
+}
+
+/// Dense exact solve (`m ≤ 3`, otherwise clarabel).
+///
+/// ```
+/// use stmpc_engine::qp::{solve_dense, Qp};
+/// // min (u − 3)²  s.t.  u ≤ 1
+/// let s = solve_dense(&Qp { h: &[2.0], q: &[-6.0], g: &[1.0], rhs: &[1.0] }).unwrap();
+/// assert!((s[0] - 1.0).abs() < 1e-12);
+/// ```
+///
+/// # Errors
+/// [`EngineError::Solver`] if `H` is not positive definite or the feasible set is
+/// empty.
+pub fn solve_dense(qp: &Qp<'_>) -> Result<Vec<f64>> {
+    let m = qp.m();
+    if m > 3 {
+        return solve_clarabel(qp);
+    }
+    let l = cholesky(qp.h, m).ok_or(EngineError::Solver {
+        backend: "dense QP",
+        reason: "H is not positive definite".into(),
+    })?;
+    let (gv, v0) = transform(qp, &l);
+    let v = project(
+        &gv,
+        qp.rhs,
+        &v0,
+        1e-12 * qp.rhs.iter().fold(1.0f64, |a, b| a.max(b.abs())),
+    )
+    .ok_or(EngineError::Solver {
+        backend: "dense QP",
+        reason: "infeasible constraints".into(),
+    })?;
+    Ok(backward(&l, &v, m))
+}
+
+/// `G L⁻ᵀ` (row-major) and `v* = −L⁻¹ q`.
+pub fn transform(qp: &Qp<'_>, l: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let m = qp.m();
+    let k = qp.rhs.len();
+    let mut gv = Vec::with_capacity(k * m);
+    for i in 0..k {
+        // row gᵢ L⁻ᵀ = (L⁻¹ gᵢᵀ)ᵀ
+        gv.extend(forward(l, &qp.g[i * m..(i + 1) * m], m));
+    }
+    let v0: Vec<f64> = forward(l, qp.q, m).iter().map(|x| -x).collect();
+    (gv, v0)
+}
+
+/// clarabel solve.
+///
+/// # Errors
+/// [`EngineError::Solver`] for any status other than solved.
+pub fn solve_clarabel(qp: &Qp<'_>) -> Result<Vec<f64>> {
+    let m = qp.m();
+    let k = qp.rhs.len();
+    let p_dense: Vec<Vec<f64>> = (0..m)
+        .map(|i| {
+            (0..m)
+                .map(|j| if j >= i { qp.h[i * m + j] } else { 0.0 })
+                .collect()
+        })
+        .collect();
+    let p = CscMatrix::from(&p_dense);
+    let a_dense: Vec<Vec<f64>> = (0..k).map(|i| qp.g[i * m..(i + 1) * m].to_vec()).collect();
+    let a = if k == 0 {
+        CscMatrix::zeros((0, m))
+    } else {
+        CscMatrix::from(&a_dense)
+    };
+    let cones = [NonnegativeConeT(k)];
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .tol_gap_abs(1e-12)
+        .tol_gap_rel(1e-12)
+        .tol_feas(1e-12)
+        .build()
+        .map_err(|e| EngineError::Solver {
+            backend: "clarabel",
+            reason: format!("{e:?}"),
+        })?;
+    let mut solver = DefaultSolver::new(&p, qp.q, &a, qp.rhs, &cones, settings).map_err(|e| {
+        EngineError::Solver {
+            backend: "clarabel",
+            reason: format!("{e:?}"),
+        }
+    })?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(solver.solution.x.clone()),
+        s => Err(EngineError::Solver {
+            backend: "clarabel",
+            reason: format!("{s:?}"),
+        }),
+    }
+}
+
+/// Solves with the chosen backend.
+pub fn solve(qp: &Qp<'_>, backend: QpBackend) -> Result<Vec<f64>> {
+    match backend {
+        QpBackend::Dense => solve_dense(qp),
+        QpBackend::Clarabel => solve_clarabel(qp),
+    }
+}

@@ -1,0 +1,325 @@
+//! [`LtiSystem`]: `x⁺ = A x + B u + d`, `x ∈ X`, `u ∈ U`, `d ∈ D` (eqs. (1)–(3)).
+
+use crate::disturbance::Disturbance;
+use crate::linalg::{expm, mat_from_rows, mat_to_rows, mat_vec};
+use crate::{EngineError, Result};
+use faer::linalg::solvers::Solve;
+use faer::Mat;
+use serde::{Deserialize, Serialize};
+use stmpc_geometry::HPolytope;
+
+/// A constrained discrete-time LTI system with additive disturbance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LtiSystem {
+    a: Mat<f64>,
+    b: Mat<f64>,
+    x: HPolytope,
+    u: HPolytope,
+    d: Disturbance,
+}
+
+/// Serialised form of [`LtiSystem`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LtiSystemJson {
+    /// `A` rows.
+    #[serde(rename = "A")]
+    pub a: Vec<Vec<f64>>,
+    /// `B` rows.
+    #[serde(rename = "B")]
+    pub b: Vec<Vec<f64>>,
+    /// State constraint set `X`.
+    #[serde(rename = "X")]
+    pub x: HPolytope,
+    /// Input constraint set `U`.
+    #[serde(rename = "U")]
+    pub u: HPolytope,
+    /// Disturbance set `D`.
+    #[serde(rename = "D")]
+    pub d: Disturbance,
+}
+
+impl LtiSystem {
+    /// Validated constructor.
+    ///
+    /// # Errors
+    /// Shape errors (`A` not `n × n`, `B` not `n × m`, sets of the wrong dimension),
+    /// non-finite entries, empty or unbounded `X` or `U` (both must be compact and
+    /// non-empty, eq. (2)), `0 ∉ D`.
+    #[allow(non_snake_case)]
+    pub fn new(
+        A: Mat<f64>,
+        B: Mat<f64>,
+        X: HPolytope,
+        U: HPolytope,
+        D: Disturbance,
+    ) -> Result<Self> {
+        let n = A.nrows();
+        if n == 0 || A.ncols() != n {
+            return Err(EngineError::Shape {
+                what: "A",
+                expected_rows: n.max(1),
+                expected_cols: n.max(1),
+                rows: A.nrows(),
+                cols: A.ncols(),
+            });
+        }
+        if B.nrows() != n || B.ncols() == 0 {
+            return Err(EngineError::Shape {
+                what: "B",
+                expected_rows: n,
+                expected_cols: B.ncols().max(1),
+                rows: B.nrows(),
+                cols: B.ncols(),
+            });
+        }
+        check_finite("A", &A)?;
+        check_finite("B", &B)?;
+        let m = B.ncols();
+        check_set("X", &X, n)?;
+        check_set("U", &U, m)?;
+        if D.dim() != n {
+            return Err(EngineError::Shape {
+                what: "D (dimension)",
+                expected_rows: n,
+                expected_cols: 1,
+                rows: D.dim(),
+                cols: 1,
+            });
+        }
+        D.validate()?;
+        Ok(LtiSystem {
+            a: A,
+            b: B,
+            x: X,
+            u: U,
+            d: D,
+        })
+    }
+
+    /// From a continuous-time model `ẋ = A_c x + B_c u` by zero-order hold with sampling
+    /// time `T_s` (eq. (28)): `[A B; 0 I] = exp([A_c B_c; 0 0]·T_s)`.
+    ///
+    /// ```
+    /// use stmpc_engine::LtiSystem;
+    /// // ẋ = u, T_s = 0.1  →  A = 1, B = 0.1
+    /// let (a, b) = LtiSystem::discretize(&faer::mat![[0.0]], &faer::mat![[1.0]], 0.1).unwrap();
+    /// assert!((a[(0, 0)] - 1.0).abs() < 1e-15 && (b[(0, 0)] - 0.1).abs() < 1e-15);
+    /// ```
+    ///
+    /// # Errors
+    /// Shape or finiteness errors, or `T_s ≤ 0`.
+    pub fn discretize(ac: &Mat<f64>, bc: &Mat<f64>, ts: f64) -> Result<(Mat<f64>, Mat<f64>)> {
+        let n = ac.nrows();
+        if ac.ncols() != n || n == 0 {
+            return Err(EngineError::Shape {
+                what: "A_c",
+                expected_rows: n.max(1),
+                expected_cols: n.max(1),
+                rows: ac.nrows(),
+                cols: ac.ncols(),
+            });
+        }
+        if bc.nrows() != n {
+            return Err(EngineError::Shape {
+                what: "B_c",
+                expected_rows: n,
+                expected_cols: bc.ncols(),
+                rows: bc.nrows(),
+                cols: bc.ncols(),
+            });
+        }
+        check_finite("A_c", ac)?;
+        check_finite("B_c", bc)?;
+        if !(ts.is_finite() && ts > 0.0) {
+            return Err(EngineError::InvalidSetting {
+                what: "T_s",
+                value: ts,
+                reason: "sampling time must be positive",
+            });
+        }
+        let m = bc.ncols();
+        let aug = Mat::from_fn(n + m, n + m, |i, j| {
+            if i < n && j < n {
+                ac[(i, j)] * ts
+            } else if i < n {
+                bc[(i, j - n)] * ts
+            } else {
+                0.0
+            }
+        });
+        let e = expm(&aug);
+        Ok((
+            Mat::from_fn(n, n, |i, j| e[(i, j)]),
+            Mat::from_fn(n, m, |i, j| e[(i, n + j)]),
+        ))
+    }
+
+    /// `A`.
+    pub fn a(&self) -> &Mat<f64> {
+        &self.a
+    }
+    /// `B`.
+    pub fn b(&self) -> &Mat<f64> {
+        &self.b
+    }
+    /// State constraints `X`.
+    pub fn x_set(&self) -> &HPolytope {
+        &self.x
+    }
+    /// Input constraints `U`.
+    pub fn u_set(&self) -> &HPolytope {
+        &self.u
+    }
+    /// Disturbance `D`.
+    pub fn disturbance(&self) -> &Disturbance {
+        &self.d
+    }
+    /// State dimension `n`.
+    pub fn n(&self) -> usize {
+        self.a.nrows()
+    }
+    /// Input dimension `m`.
+    pub fn m(&self) -> usize {
+        self.b.ncols()
+    }
+
+    /// `A x + B u` (no disturbance).
+    pub fn step(&self, x: &[f64], u: &[f64]) -> Vec<f64> {
+        let ax = mat_vec(&self.a, x);
+        let bu = mat_vec(&self.b, u);
+        ax.iter().zip(&bu).map(|(p, q)| p + q).collect()
+    }
+
+    /// The same system with another disturbance set.
+    pub fn with_disturbance(&self, d: Disturbance) -> Result<Self> {
+        Self::new(
+            self.a.clone(),
+            self.b.clone(),
+            self.x.clone(),
+            self.u.clone(),
+            d,
+        )
+    }
+
+    /// The same system with other state constraints.
+    pub fn with_state_constraints(&self, x: HPolytope) -> Result<Self> {
+        Self::new(
+            self.a.clone(),
+            self.b.clone(),
+            x,
+            self.u.clone(),
+            self.d.clone(),
+        )
+    }
+
+    /// An equilibrium `(x_eq, u_eq)` with `C x_eq = r` for a selector/output matrix `C`
+    /// (`p × n`): the least-squares solution of `[A − I, B; C, 0][x; u] = [0; r]`,
+    /// accepted when its residual is below `1e-9·(1 + ‖r‖)`.
+    ///
+    /// # Errors
+    /// [`EngineError::NoEquilibrium`] when no equilibrium reaches `r`.
+    pub fn equilibrium(&self, c: &Mat<f64>, r: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
+        let (n, m, p) = (self.n(), self.m(), c.nrows());
+        if c.ncols() != n || r.len() != p {
+            return Err(EngineError::Shape {
+                what: "equilibrium selector C",
+                expected_rows: r.len(),
+                expected_cols: n,
+                rows: p,
+                cols: c.ncols(),
+            });
+        }
+        let big = Mat::from_fn(n + p, n + m, |i, j| match (i < n, j < n) {
+            (true, true) => self.a[(i, j)] - if i == j { 1.0 } else { 0.0 },
+            (true, false) => self.b[(i, j - n)],
+            (false, true) => c[(i - n, j)],
+            (false, false) => 0.0,
+        });
+        let rhs = Mat::from_fn(n + p, 1, |i, _| if i < n { 0.0 } else { r[i - n] });
+        // normal equations with a tiny ridge (the systems here are ≤ 10 × 10)
+        let ata = big.transpose() * &big + Mat::<f64>::identity(n + m, n + m) * faer::Scale(1e-14);
+        let atb = big.transpose() * &rhs;
+        let sol = ata.partial_piv_lu().solve(&atb);
+        let res = &big * &sol - &rhs;
+        let residual = (0..n + p).map(|i| res[(i, 0)].powi(2)).sum::<f64>().sqrt();
+        let rn = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if residual > 1e-9 * (1.0 + rn) {
+            return Err(EngineError::NoEquilibrium {
+                target: r.to_vec(),
+                residual,
+            });
+        }
+        Ok((
+            (0..n).map(|i| sol[(i, 0)]).collect(),
+            (n..n + m).map(|i| sol[(i, 0)]).collect(),
+        ))
+    }
+
+    /// Serialisable form.
+    pub fn to_json(&self) -> LtiSystemJson {
+        LtiSystemJson {
+            a: mat_to_rows(&self.a),
+            b: mat_to_rows(&self.b),
+            x: self.x.clone(),
+            u: self.u.clone(),
+            d: self.d.clone(),
+        }
+    }
+
+    /// From the serialised form (validated).
+    pub fn from_json(j: &LtiSystemJson) -> Result<Self> {
+        let a = mat_from_rows("A", &j.a, None)?;
+        let n = a.nrows();
+        let b = mat_from_rows("B", &j.b, None)?;
+        if b.nrows() != n {
+            return Err(EngineError::Shape {
+                what: "B",
+                expected_rows: n,
+                expected_cols: b.ncols(),
+                rows: b.nrows(),
+                cols: b.ncols(),
+            });
+        }
+        Self::new(a, b, j.x.clone(), j.u.clone(), j.d.clone())
+    }
+}
+
+fn check_finite(what: &'static str, m: &Mat<f64>) -> Result<()> {
+    for i in 0..m.nrows() {
+        for j in 0..m.ncols() {
+            if !m[(i, j)].is_finite() {
+                return Err(EngineError::NonFinite {
+                    what,
+                    row: i,
+                    col: j,
+                    value: m[(i, j)],
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn check_set(what: &'static str, s: &HPolytope, dim: usize) -> Result<()> {
+    if s.dim() != dim {
+        return Err(EngineError::Shape {
+            what,
+            expected_rows: dim,
+            expected_cols: 1,
+            rows: s.dim(),
+            cols: 1,
+        });
+    }
+    let c = s.chebyshev_ball()?;
+    if c.is_empty(s.scale(), &stmpc_geometry::Tolerance::DEFAULT) {
+        return Err(stmpc_geometry::GeometryError::EmptySet { what }.into());
+    }
+    if !s.is_bounded()? {
+        return Err(stmpc_geometry::GeometryError::Unbounded {
+            what,
+            direction: Vec::new(),
+        }
+        .into());
+    }
+    Ok(())
+}

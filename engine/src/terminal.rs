@@ -1,0 +1,328 @@
+//! The terminal set `T⁰` (Step 2 of the off-line phase).
+//!
+//! * [`mrpi_outer`]: the Raković–Kerrigan–Kouramas–Mayne (2005) outer approximation of
+//!   the minimal RPI set of `A_K = A + BK` under `D`:
+//!
+//!   ```text
+//!   F(α, s) = (1 − α)⁻¹ ⊕_{i=0}^{s−1} A_Kⁱ D,      α°(s) = maxᵢ h_D((A_Kˢ)ᵀ fᵢ) / gᵢ
+//!   ```
+//!
+//!   for `D = {w : fᵢ·w ≤ gᵢ}`. `F(α°(s), s)` is RPI whenever `α°(s) < 1`. The
+//!   iteration stops at the first `s` with `α°(s) ≤ α_target` (default 0.1), or — when
+//!   an accuracy `ε` is requested — with `α°(s) ≤ ε / (ε + M(s))`, where
+//!   `M(s) = maxⱼ Σ_{i=0}^{s−1} max(h_D((A_Kⁱ)ᵀeⱼ), h_D(−(A_Kⁱ)ᵀeⱼ))`. The sum runs over
+//!   `A_K⁰ … A_Kˢ⁻¹` (not `A_K¹ … A_Kˢ`, a common off-by-one), and guarantees
+//!   `F(α, s) ⊆ F_∞ ⊕ B_∞(ε)`. With a box or zonotope `D` every `A_Kⁱ D` is a zonotope
+//!   and `F` is computed exactly as one.
+//! * [`max_rpi`]: the maximal RPI set of the closed loop inside a region, by
+//!   `O₀ = Ξ ∩ {x : Kx ∈ U}`, `Oₖ₊₁ = Oₖ ∩ A_K⁻¹(Oₖ ⊖ D)`, stopped at finite
+//!   determination (`Oₖ ⊆ A_K⁻¹(Oₖ ⊖ D)`).
+//!
+//! [`check_requirements`] verifies eq. (9)/(36): `T⁰ ⊆ Ξ` and `K T⁰ ⊆ U`.
+
+use crate::disturbance::Disturbance;
+use crate::{EngineError, Result};
+use faer::Mat;
+use serde::{Deserialize, Serialize};
+use stmpc_geometry::ops::containment::containment_margin;
+use stmpc_geometry::{HPolytope, LinearMap, Support, Tolerance, Zonotope};
+
+/// How to stop the mRPI iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MrpiSettings {
+    /// Stop at the first `s` with `α°(s) ≤ alpha_target` (default 0.1).
+    pub alpha_target: f64,
+    /// If set, stop instead when `α°(s) ≤ ε / (ε + M(s))`.
+    pub epsilon: Option<f64>,
+    /// Largest `s` tried (default 200).
+    pub s_max: usize,
+}
+
+impl Default for MrpiSettings {
+    fn default() -> Self {
+        MrpiSettings {
+            alpha_target: 0.1,
+            epsilon: None,
+            s_max: 200,
+        }
+    }
+}
+
+impl MrpiSettings {
+    /// Validates the settings.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.alpha_target > 0.0 && self.alpha_target < 1.0) {
+            return Err(EngineError::InvalidSetting {
+                what: "mrpi.alpha_target",
+                value: self.alpha_target,
+                reason: "must lie in (0, 1)",
+            });
+        }
+        if let Some(e) = self.epsilon {
+            if !(e.is_finite() && e > 0.0) {
+                return Err(EngineError::InvalidSetting {
+                    what: "mrpi.epsilon",
+                    value: e,
+                    reason: "must be positive",
+                });
+            }
+        }
+        if self.s_max == 0 {
+            return Err(EngineError::InvalidSetting {
+                what: "mrpi.s_max",
+                value: 0.0,
+                reason: "must be ≥ 1",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The terminal set and how it was obtained.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TerminalSet {
+    /// `T⁰` in deviation coordinates (around the equilibrium), minimal H-rep.
+    pub set: HPolytope,
+    /// Which construction produced it.
+    pub method: TerminalMethod,
+    /// Facet count of `set`.
+    pub facets: usize,
+}
+
+/// The construction of `T⁰` and its parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "method", rename_all = "snake_case")]
+pub enum TerminalMethod {
+    /// RKKM outer approximation of the mRPI set.
+    MrpiOuter {
+        /// `α°(s)`.
+        alpha: f64,
+        /// Number of terms `s`.
+        s: usize,
+        /// The accuracy guaranteed: `F(α, s) ⊆ F_∞ ⊕ B_∞(ε)` with `ε = α M(s)/(1 − α)`.
+        epsilon: f64,
+        /// `M(s)`.
+        m_s: f64,
+    },
+    /// Maximal RPI set inside a region.
+    MaxRpi {
+        /// Iterations to finite determination.
+        iterations: usize,
+    },
+    /// Supplied by the user.
+    Given,
+}
+
+fn akt_times(p: &Mat<f64>, f: &[f64]) -> Vec<f64> {
+    crate::linalg::mat_t_vec(p, f)
+}
+
+/// RKKM outer approximation of the mRPI set of `A_K` under `D` (module docs).
+///
+/// # Errors
+/// [`EngineError::UnstableClosedLoop`], [`EngineError::MrpiNotConverged`], or a
+/// disturbance without interior (`gᵢ ≤ 0`).
+pub fn mrpi_outer(ak: &Mat<f64>, d: &Disturbance, settings: &MrpiSettings) -> Result<TerminalSet> {
+    settings.validate()?;
+    let n = ak.nrows();
+    let rho = crate::linalg::spectral_radius(ak)?;
+    if rho >= 1.0 {
+        return Err(EngineError::UnstableClosedLoop {
+            spectral_radius: rho,
+        });
+    }
+    let dh = d.to_hpolytope()?;
+    if let Some(i) = (0..dh.n_rows()).find(|&i| dh.b()[i] <= 0.0) {
+        return Err(EngineError::InvalidSetting {
+            what: "D: the mRPI approximation needs 0 in the interior of D; row",
+            value: i as f64,
+            reason: "has gᵢ ≤ 0",
+        });
+    }
+    let mut powers: Vec<Mat<f64>> = vec![Mat::identity(n, n)];
+    // running sums for M(s)
+    let mut msum_pos = vec![0.0; n];
+    let mut msum_neg = vec![0.0; n];
+    for s in 1..=settings.s_max {
+        let prev = &powers[s - 1];
+        for j in 0..n {
+            let mut e = vec![0.0; n];
+            e[j] = 1.0;
+            msum_pos[j] += d.support_value(&akt_times(prev, &e))?;
+            e[j] = -1.0;
+            msum_neg[j] += d.support_value(&akt_times(prev, &e))?;
+        }
+        let ps = ak * prev;
+        let mut alpha = 0.0f64;
+        for (f, g) in dh.halfspaces() {
+            alpha = alpha.max(d.support_value(&akt_times(&ps, f))? / g);
+        }
+        powers.push(ps);
+        let m_s = msum_pos
+            .iter()
+            .chain(&msum_neg)
+            .copied()
+            .fold(0.0, f64::max);
+        let done = match settings.epsilon {
+            Some(eps) => alpha <= eps / (eps + m_s),
+            None => alpha <= settings.alpha_target,
+        };
+        if done {
+            let set = minkowski_of_powers(&powers[..s], d, 1.0 / (1.0 - alpha))?;
+            let facets = set.n_rows();
+            let epsilon = alpha * m_s / (1.0 - alpha);
+            return Ok(TerminalSet {
+                set,
+                method: TerminalMethod::MrpiOuter {
+                    alpha,
+                    s,
+                    epsilon,
+                    m_s,
+                },
+                facets,
+            });
+        }
+        if s == settings.s_max {
+            return Err(EngineError::MrpiNotConverged { s_max: s, alpha });
+        }
+    }
+    Err(EngineError::MrpiNotConverged {
+        s_max: settings.s_max,
+        alpha: f64::NAN,
+    })
+}
+
+/// `scale · ⊕ᵢ Pᵢ D` as a minimal H-polytope (exact zonotope path for box/zonotope `D`).
+fn minkowski_of_powers(powers: &[Mat<f64>], d: &Disturbance, scale: f64) -> Result<HPolytope> {
+    let n = powers[0].nrows();
+    let z = match d {
+        Disturbance::Box(b) => Some(b.to_zonotope()),
+        Disturbance::Zonotope(z) => Some(z.clone()),
+        Disturbance::Polytope(_) => None,
+    };
+    if let Some(z) = z {
+        let mut gens = Vec::new();
+        let mut center = vec![0.0; n];
+        for p in powers {
+            for g in z.generators() {
+                gens.push(
+                    crate::linalg::mat_vec(p, g)
+                        .iter()
+                        .map(|v| v * scale)
+                        .collect::<Vec<_>>(),
+                );
+            }
+            let c = crate::linalg::mat_vec(p, z.center());
+            center.iter_mut().zip(&c).for_each(|(a, b)| *a += scale * b);
+        }
+        return Ok(Zonotope::new(&center, &gens)?.to_hpolytope()?);
+    }
+    let Disturbance::Polytope(dp) = d else {
+        return Err(EngineError::Format("internal: disturbance kind".into()));
+    };
+    // general D: exact H-polytope Minkowski sums of the images A_Kⁱ D (A_K invertible)
+    let mut acc: Option<HPolytope> = None;
+    for p in powers {
+        let img = dp.affine_image(p, None)?;
+        acc = Some(match acc {
+            None => img,
+            Some(a) => a.minkowski_sum(&img)?,
+        });
+    }
+    let acc = acc.ok_or(EngineError::MrpiNotConverged {
+        s_max: 0,
+        alpha: f64::NAN,
+    })?;
+    Ok(acc.scaled(scale)?.minimized()?)
+}
+
+/// Checks eq. (9)/(36): `T⁰ + x_eq ⊆ region` and `K·T⁰ + u_eq ⊆ U`, reporting the most
+/// violated row with its violation.
+pub fn check_requirements(
+    t0: &HPolytope,
+    x_eq: &[f64],
+    region: &HPolytope,
+    region_name: &'static str,
+    k: &Mat<f64>,
+    u_eq: &[f64],
+    u: &HPolytope,
+) -> Result<()> {
+    let shifted = t0.translated(x_eq)?;
+    worst_violation(&shifted, region, "T⁰", region_name)?;
+    let kt = LinearMap::new(k.clone(), t0)?;
+    let u_dev = u.translated(&u_eq.iter().map(|v| -v).collect::<Vec<_>>())?;
+    worst_violation(&kt, &u_dev, "K·T⁰", "U")
+}
+
+fn worst_violation<S: Support + ?Sized>(
+    inner: &S,
+    outer: &HPolytope,
+    iname: &'static str,
+    oname: &'static str,
+) -> Result<()> {
+    let tol = Tolerance::DEFAULT.distance(outer.scale());
+    let margin = containment_margin(inner, outer)?;
+    if margin <= tol {
+        return Ok(());
+    }
+    let mut worst = (f64::NEG_INFINITY, 0usize);
+    for (i, (a, b)) in outer.halfspaces().enumerate() {
+        let v = inner.support_value(a)? - b;
+        if v > worst.0 {
+            worst = (v, i);
+        }
+    }
+    Err(EngineError::RequirementViolated {
+        inner: iname,
+        outer: oname,
+        row: worst.1,
+        normal: outer.row(worst.1).to_vec(),
+        violation: worst.0,
+    })
+}
+
+/// The maximal RPI set of `x⁺ = A_K x + d` inside `region ∩ {x : Kx ∈ U}` (module
+/// docs), or [`EngineError::NoInvariantSet`] if it is empty.
+pub fn max_rpi(
+    ak: &Mat<f64>,
+    k: &Mat<f64>,
+    u: &HPolytope,
+    region: &HPolytope,
+    d: &Disturbance,
+    max_iter: usize,
+) -> Result<TerminalSet> {
+    let ku = u.affine_preimage(k, None)?;
+    let mut o = region.intersection(&ku)?.minimized()?;
+    for it in 1..=max_iter {
+        let shrunk = o.pontryagin_difference(d)?;
+        if shrunk.is_empty()? {
+            return Err(EngineError::NoInvariantSet {
+                region: "the requested region",
+                explanation: format!("Oₖ ⊖ D is empty at iteration {it}"),
+            });
+        }
+        let pre = shrunk.affine_preimage(ak, None)?;
+        if containment_margin(&o, &pre)? <= Tolerance::DEFAULT.distance(pre.scale()) {
+            let facets = o.n_rows();
+            return Ok(TerminalSet {
+                set: o,
+                method: TerminalMethod::MaxRpi { iterations: it },
+                facets,
+            });
+        }
+        let next = o.intersection(&pre)?;
+        if next.is_empty()? {
+            return Err(EngineError::NoInvariantSet {
+                region: "the requested region",
+                explanation: format!(
+                    "the closed-loop admissible set became empty at iteration {it}"
+                ),
+            });
+        }
+        o = next.minimized()?;
+    }
+    Err(EngineError::NoInvariantSet {
+        region: "the requested region",
+        explanation: format!("no finite determination within {max_iter} iterations"),
+    })
+}
