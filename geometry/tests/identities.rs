@@ -284,6 +284,27 @@ fn zonotope_and_box_support_match_their_hreps() {
     for n in 2..=4 {
         let z = random_zonotope(&mut r, n, n + 1);
         let h = z.to_hpolytope().unwrap();
+        // a zonotope whose generators split into coordinate blocks (product path)
+        let mut gens: Vec<Vec<f64>> = Vec::new();
+        for j in 0..n {
+            for _ in 0..3 {
+                let mut g = vec![0.0; n];
+                g[j] = r.random::<f64>() - 0.5;
+                if j + 1 < n && j % 2 == 0 {
+                    g[j + 1] = r.random::<f64>() - 0.5;
+                }
+                gens.push(g);
+            }
+        }
+        let zb = Zonotope::new(&vec![0.1; n], &gens).unwrap();
+        let hb = zb.to_hpolytope().unwrap();
+        for _ in 0..20 {
+            let d = gaussian_unit(&mut r, n);
+            assert!(
+                (zb.support_value(&d).unwrap() - h_reference(&hb, &d)).abs() < 1e-7,
+                "block zonotope n = {n}"
+            );
+        }
         let b = AxisBox::symmetric(&vec![0.7; n]).unwrap();
         for _ in 0..20 {
             let d = gaussian_unit(&mut r, n);

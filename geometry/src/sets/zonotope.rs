@@ -124,6 +124,9 @@ impl Zonotope {
         if n == 2 {
             return self.polygon_2d();
         }
+        if let Some(parts) = self.coordinate_blocks() {
+            return self.product_hrep(&parts);
+        }
         let k = self.generators.len();
         let scale = self
             .generators
@@ -182,6 +185,66 @@ impl Zonotope {
 }
 
 impl Zonotope {
+    /// The coordinate blocks of the generators (each generator supported in one block),
+    /// if there are at least two.
+    fn coordinate_blocks(&self) -> Option<Vec<Vec<usize>>> {
+        let n = self.center.len();
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn find(p: &mut [usize], i: usize) -> usize {
+            let mut r = i;
+            while p[r] != r {
+                r = p[r];
+            }
+            p[i] = r;
+            r
+        }
+        for g in &self.generators {
+            let nz: Vec<usize> = (0..n).filter(|&j| g[j] != 0.0).collect();
+            for w in nz.windows(2) {
+                let (a, b) = (find(&mut parent, w[0]), find(&mut parent, w[1]));
+                parent[a] = b;
+            }
+        }
+        let mut blocks: Vec<(usize, Vec<usize>)> = Vec::new();
+        for j in 0..n {
+            let r = find(&mut parent, j);
+            match blocks.iter_mut().find(|(root, _)| *root == r) {
+                Some((_, v)) => v.push(j),
+                None => blocks.push((r, vec![j])),
+            }
+        }
+        (blocks.len() > 1).then(|| blocks.into_iter().map(|(_, v)| v).collect())
+    }
+
+    /// A zonotope whose generators split into coordinate blocks is the Cartesian product
+    /// of the blocks' zonotopes: facets are enumerated per block (exact, and far cheaper
+    /// than `C(k, n−1)` subsets).
+    fn product_hrep(&self, parts: &[Vec<usize>]) -> Result<HPolytope> {
+        let n = self.center.len();
+        let mut rows = Vec::new();
+        let mut b = Vec::new();
+        for idx in parts {
+            let sub = Zonotope::from_parts(
+                idx.iter().map(|&j| self.center[j]).collect(),
+                self.generators
+                    .iter()
+                    .filter(|g| idx.iter().any(|&j| g[j] != 0.0))
+                    .map(|g| idx.iter().map(|&j| g[j]).collect())
+                    .collect(),
+            );
+            let h = sub.to_hpolytope()?;
+            for (a, bi) in h.halfspaces() {
+                let mut r = vec![0.0; n];
+                for (k, &j) in idx.iter().enumerate() {
+                    r[j] = a[k];
+                }
+                rows.extend(r);
+                b.push(bi);
+            }
+        }
+        Ok(HPolytope::from_normalized(n, rows, b))
+    }
+
     /// 2-D: the polygon from the generators sorted by angle, `O(k log k)` (exact).
     fn polygon_2d(&self) -> Result<HPolytope> {
         let mut g: Vec<[f64; 2]> = self
