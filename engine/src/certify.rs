@@ -15,6 +15,7 @@ use crate::family::Family;
 use crate::system::LtiSystem;
 use crate::Result;
 use faer::Mat;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
 use stmpc_geometry::ops::containment::containment_margin;
@@ -83,8 +84,13 @@ pub fn certify(
             let rm = containment_margin(&MinkowskiSum::new(tilde, d)?, &family.sets[l - 1])?;
             c.robust_margin = c.robust_margin.max(rm);
             fail |= rm > eps;
-            for v in t.vertices()? {
-                let pm = -best_slack(sys, tilde, &v, tol)?;
+            let verts = t.vertices()?;
+            let margins: Vec<Result<f64>> = verts
+                .par_iter()
+                .map(|v| best_slack(sys, tilde, v, tol).map(|s| -s))
+                .collect();
+            for pm in margins {
+                let pm = pm?;
                 c.pre_margin = c.pre_margin.max(pm);
                 c.vertices_checked += 1;
                 fail |= pm > eps;

@@ -267,10 +267,14 @@ pub fn transform(qp: &Qp<'_>, l: &[f64]) -> (Vec<f64>, Vec<f64>) {
 pub fn solve_clarabel(qp: &Qp<'_>) -> Result<Vec<f64>> {
     let m = qp.m();
     let k = qp.rhs.len();
+    // scale the objective to unit Hessian norm: clarabel's stopping tests are relative,
+    // and a flat objective (e.g. ‖Bu‖² with small B) would otherwise stop early
+    let hs = qp.h.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+    let q_scaled: Vec<f64> = qp.q.iter().map(|v| v / hs).collect();
     let p_dense: Vec<Vec<f64>> = (0..m)
         .map(|i| {
             (0..m)
-                .map(|j| if j >= i { qp.h[i * m + j] } else { 0.0 })
+                .map(|j| if j >= i { qp.h[i * m + j] / hs } else { 0.0 })
                 .collect()
         })
         .collect();
@@ -284,28 +288,75 @@ pub fn solve_clarabel(qp: &Qp<'_>) -> Result<Vec<f64>> {
     let cones = [NonnegativeConeT(k)];
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
-        .tol_gap_abs(1e-12)
-        .tol_gap_rel(1e-12)
-        .tol_feas(1e-12)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
         .build()
         .map_err(|e| EngineError::Solver {
             backend: "clarabel",
             reason: format!("{e:?}"),
         })?;
-    let mut solver = DefaultSolver::new(&p, qp.q, &a, qp.rhs, &cones, settings).map_err(|e| {
-        EngineError::Solver {
-            backend: "clarabel",
-            reason: format!("{e:?}"),
-        }
-    })?;
+    let mut solver =
+        DefaultSolver::new(&p, &q_scaled, &a, qp.rhs, &cones, settings).map_err(|e| {
+            EngineError::Solver {
+                backend: "clarabel",
+                reason: format!("{e:?}"),
+            }
+        })?;
     solver.solve();
     match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(solver.solution.x.clone()),
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            let x = solver.solution.x.clone();
+            Ok(polish(qp, &x).unwrap_or(x))
+        }
         s => Err(EngineError::Solver {
             backend: "clarabel",
             reason: format!("{s:?}"),
         }),
     }
+}
+
+/// Active-set polishing of an interior-point solution: the rows (nearly) active at `u`
+/// are made exactly active by solving the equality-constrained QP on them; the polished
+/// point is returned only if it is feasible and its multipliers are non-negative (the
+/// KKT conditions then certify it optimal). Interior-point methods stop at a relative
+/// gap; on flat objectives such as `‖Bu‖²` with small `B` that leaves errors of 1e-5 in
+/// `u`, which polishing removes.
+fn polish(qp: &Qp<'_>, u: &[f64]) -> Option<Vec<f64>> {
+    let m = qp.m();
+    let k = qp.rhs.len();
+    let scale = qp.rhs.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+    let slack = |i: usize, x: &[f64]| {
+        qp.rhs[i]
+            - qp.g[i * m..(i + 1) * m]
+                .iter()
+                .zip(x)
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+    };
+    let active: Vec<usize> = (0..k).filter(|&i| slack(i, u) <= 1e-6 * scale).collect();
+    if active.len() > m {
+        return None;
+    }
+    let l = cholesky(qp.h, m)?;
+    let (gv, v0) = transform(qp, &l);
+    let v = if active.is_empty() {
+        v0.clone()
+    } else {
+        let lambda = kkt(&gv, qp.rhs, &v0, &active, m)?;
+        if lambda.iter().any(|x| *x < -1e-9) {
+            return None;
+        }
+        let mut v = v0.clone();
+        for (idx, &r) in active.iter().enumerate() {
+            v.iter_mut()
+                .zip(&gv[r * m..(r + 1) * m])
+                .for_each(|(c, g)| *c -= lambda[idx] * g);
+        }
+        v
+    };
+    let x = backward(&l, &v, m);
+    (0..k).all(|i| slack(i, &x) >= -1e-12 * scale).then_some(x)
 }
 
 /// Solves with the chosen backend.

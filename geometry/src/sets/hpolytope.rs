@@ -75,6 +75,12 @@ impl HPolytope {
                 }
                 continue;
             }
+            // rows that are already unit (e.g. read back from JSON) are kept bit-exact
+            let norm = if (norm - 1.0).abs() <= 4.0 * f64::EPSILON {
+                1.0
+            } else {
+                norm
+            };
             cols.extend((0..n).map(|j| a(i, j) / norm));
             rhs.push(b[i] / norm);
         }

@@ -1,0 +1,206 @@
+//! Controllable families: the exact paths agree with each other, the families are
+//! nested and certified, and stopping criteria behave as documented.
+#![allow(missing_docs, clippy::unwrap_used)]
+
+mod common;
+use common::*;
+use std::sync::Arc;
+use stmpc_engine::certify::certify;
+use stmpc_engine::family::{controllable_family, FamilySettings, FamilyStatus, PreMethod};
+use stmpc_engine::stored::StoredController;
+use stmpc_engine::terminal::TerminalMethod;
+use stmpc_geometry::{Ball, HPolytope, LinearMap, MinkowskiSum, Tolerance};
+
+fn same(p: &HPolytope, q: &HPolytope, eps: f64) -> bool {
+    let m1 = stmpc_geometry::ops::containment::containment_margin(p, q).unwrap();
+    let m2 = stmpc_geometry::ops::containment::containment_margin(q, p).unwrap();
+    m1 <= eps && m2 <= eps
+}
+
+#[test]
+fn grid_family_planar_equals_lifted_and_is_certified() {
+    let d = grid_design();
+    assert_eq!(d.family.method, PreMethod::Planar);
+    assert!(d.family.nested);
+    let settings = FamilySettings {
+        max_sets: 30,
+        method: PreMethod::Lifted,
+        ..Default::default()
+    };
+    let lifted = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |_| true).unwrap();
+    for l in 0..=30 {
+        assert!(same(&d.family.sets[l], &lifted.sets[l], 1e-6), "set {l}");
+    }
+    // the first 40 sets (the whole family is certified by `stmpc family --certify`)
+    let mut head = d.family.clone();
+    head.sets.truncate(41);
+    head.tilde.truncate(40);
+    let cert = certify(
+        &d.sys,
+        &head,
+        &d.k,
+        &[0.0, 0.0],
+        &[0.0],
+        &Tolerance::DEFAULT,
+    )
+    .unwrap();
+    assert!(cert.certified, "{cert:?}");
+    assert!(cert.vertices_checked > 1000);
+    // a family with one set grown by 5% fails at that set
+    let mut bad = head.clone();
+    bad.sets[20] = bad.sets[20].scaled(1.05).unwrap();
+    let cert = certify(&d.sys, &bad, &d.k, &[0.0, 0.0], &[0.0], &Tolerance::DEFAULT).unwrap();
+    assert!(!cert.certified);
+    assert_eq!(cert.first_failure, Some(20));
+}
+
+#[test]
+fn vehicle_product_family_equals_general_4d_family() {
+    let sys = vehicle_system([20.0, 15.0], 0.07);
+    let d = design(
+        sys,
+        vehicle_q(),
+        faer::Mat::identity(2, 2),
+        &HPolytope::universe(4).unwrap(),
+        &FamilySettings::fixed(6),
+    );
+    assert_eq!(d.family.method, PreMethod::Product);
+    let settings = FamilySettings {
+        max_sets: 6,
+        method: PreMethod::Lifted,
+        ..Default::default()
+    };
+    let general = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |_| true).unwrap();
+    assert_eq!(general.method, PreMethod::Lifted);
+    for l in 0..=6 {
+        assert!(same(&d.family.sets[l], &general.sets[l], 1e-6), "set {l}");
+        assert!(
+            same(&d.family.tilde[l.min(5)], &general.tilde[l.min(5)], 1e-6),
+            "tilde {l}"
+        );
+    }
+}
+
+#[test]
+fn vehicle_family_grows_until_it_contains_the_ball_around_t0() {
+    // eq. (60): W = B_δ ⊕ T⁰ with B_δ the ball of radius δ in the position plane
+    let sys = vehicle_system([20.0, 15.0], 0.07);
+    let base = design(
+        sys.clone(),
+        vehicle_q(),
+        faer::Mat::identity(2, 2),
+        &HPolytope::universe(4).unwrap(),
+        &FamilySettings::fixed(1),
+    );
+    let embed = faer::mat![[1.0, 0.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0]];
+    let ball = LinearMap::new(embed, Ball::new(&[0.0, 0.0], 2.56).unwrap()).unwrap();
+    let w = MinkowskiSum::new(ball, base.t0.set.clone()).unwrap();
+    let settings = FamilySettings {
+        max_sets: 200,
+        contains_sets: vec![Arc::new(w)],
+        ..Default::default()
+    };
+    let f = controllable_family(&sys, &base.t0.set, &settings, &mut |_| true).unwrap();
+    assert_eq!(f.status, FamilyStatus::ContainsTarget);
+    // N is the first index that contains W: the previous set does not
+    let n = f.n();
+    let ball2 = LinearMap::new(
+        faer::mat![[1.0, 0.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0]],
+        Ball::new(&[0.0, 0.0], 2.56).unwrap(),
+    )
+    .unwrap();
+    let w2 = MinkowskiSum::new(ball2, base.t0.set.clone()).unwrap();
+    assert!(!f.sets[n - 1].contains_set(&w2).unwrap());
+    assert!(f.sets[n].contains_set(&w2).unwrap());
+}
+
+#[test]
+fn stopping_criteria_are_statuses() {
+    let d = grid_design();
+    // the grid family converges to the maximal robust controllable set inside X
+    assert_eq!(d.family.status, FamilyStatus::Converged);
+    // points: stop at the first set containing x₀
+    let x0 = vec![-50.0, 15.0];
+    let settings = FamilySettings {
+        max_sets: 500,
+        contains_points: vec![x0.clone()],
+        ..Default::default()
+    };
+    let f = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |_| true).unwrap();
+    assert_eq!(f.status, FamilyStatus::ContainsTarget);
+    assert_eq!(
+        Some(f.n()),
+        d.family.membership_index_linear(&x0, &Tolerance::DEFAULT)
+    );
+    // facet cap
+    let settings = FamilySettings {
+        max_sets: 500,
+        facet_cap: 130,
+        ..Default::default()
+    };
+    let f = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |_| true).unwrap();
+    assert!(matches!(f.status, FamilyStatus::FacetCap { facets } if facets > 130));
+    // interruption keeps what was computed
+    let settings = FamilySettings::fixed(100);
+    let f =
+        controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |p| p.index < 7).unwrap();
+    assert_eq!(f.status, FamilyStatus::Interrupted);
+    assert_eq!(f.sets.len(), 8);
+    assert_eq!(f.tilde.len(), 7);
+    // a target beyond reach
+    let settings = FamilySettings {
+        max_sets: 5,
+        contains_points: vec![vec![150.0, 50.0]],
+        ..Default::default()
+    };
+    let f = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |_| true).unwrap();
+    assert_eq!(f.status, FamilyStatus::TargetNotReached);
+}
+
+#[test]
+fn failure_mid_recursion_keeps_the_sets_computed() {
+    // a terminal set that is not invariant for a larger disturbance: T ⊖ D empties
+    let d = grid_design();
+    let big = grid_system(3.0);
+    let f = controllable_family(
+        &big,
+        &d.family.sets[0],
+        &FamilySettings::fixed(50),
+        &mut |_| true,
+    )
+    .unwrap();
+    match &f.status {
+        FamilyStatus::Failed { index, error } => {
+            assert_eq!(f.sets.len(), *index);
+            assert!(error.contains("disturbance"), "{error}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn stored_controller_round_trips() {
+    let d = grid_design();
+    let c = controller(&d, stmpc_engine::controller::Cost::FASTEST);
+    let stored = StoredController::from_controller(
+        &c,
+        d.t0.method.clone(),
+        stmpc_engine::controller::Cost::FASTEST,
+    );
+    let text = stored.to_json_string().unwrap();
+    let back = StoredController::from_json_str(&text).unwrap();
+    assert_eq!(back, stored);
+    let c2 = back.to_controller().unwrap();
+    for x in [[-50.0, 15.0], [10.0, -3.0], [0.1, 0.0]] {
+        assert_eq!(c.step(&x).unwrap(), c2.step(&x).unwrap());
+    }
+    assert!(matches!(stored.terminal, TerminalMethod::MrpiOuter { .. }));
+    // NumPy-loadable: every set is {"A": [[...]], "b": [...]}
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert!(v["family"]["sets"][3]["A"].is_array() && v["family"]["sets"][3]["b"].is_array());
+    // a corrupted file is an error, not a panic
+    let mut bad = stored.clone();
+    bad.family.tilde.pop();
+    assert!(bad.to_controller().is_err());
+    assert!(StoredController::from_json_str("{\"engine_version\": 3}").is_err());
+}

@@ -1,0 +1,150 @@
+//! The on-line controller: index search, dense QP against clarabel, fallbacks.
+#![allow(missing_docs, clippy::unwrap_used)]
+
+mod common;
+use common::*;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use stmpc_engine::controller::{Cost, Mode, OutsidePolicy};
+use stmpc_engine::family::FamilySettings;
+use stmpc_engine::qp::{solve_clarabel, solve_dense, Qp, QpBackend};
+use stmpc_engine::EngineError;
+use stmpc_geometry::{HPolytope, Tolerance};
+
+fn samples_in_domain(d: &Design, k: usize, seed: u64) -> Vec<Vec<f64>> {
+    let top = d.family.sets.last().unwrap();
+    let bb = top.bounding_box().unwrap();
+    let mut r = StdRng::seed_from_u64(seed);
+    let mut out = Vec::new();
+    while out.len() < k {
+        let x: Vec<f64> = bb
+            .lo()
+            .iter()
+            .zip(bb.hi())
+            .map(|(l, h)| l + r.random::<f64>() * (h - l))
+            .collect();
+        if top.contains(&x) {
+            out.push(x);
+        }
+    }
+    out
+}
+
+fn vehicle_design() -> Design {
+    design(
+        vehicle_system([20.0, 15.0], 0.07),
+        vehicle_q(),
+        faer::Mat::identity(2, 2),
+        &HPolytope::universe(4).unwrap(),
+        &FamilySettings::fixed(20),
+    )
+}
+
+#[test]
+fn binary_search_matches_linear_scan() {
+    for d in [grid_design(), vehicle_design()] {
+        let c = controller(&d, Cost::FASTEST);
+        for x in samples_in_domain(&d, 3000, 1) {
+            assert_eq!(
+                c.membership_index(&x),
+                d.family.membership_index_linear(&x, &Tolerance::DEFAULT)
+            );
+        }
+    }
+}
+
+#[test]
+fn dense_qp_agrees_with_clarabel_on_10k_states() {
+    for (d, cost) in [
+        (grid_design(), Cost::FASTEST),
+        (vehicle_design(), Cost::FASTEST),
+        (vehicle_design(), Cost::blend(0.5)),
+    ] {
+        let dense = controller(&d, cost);
+        let clar = controller(&d, cost).with_backend(QpBackend::Clarabel);
+        let mut qp_steps = 0;
+        for x in samples_in_domain(&d, 10_000, 2) {
+            let a = dense.step(&x).unwrap();
+            let b = clar.step(&x).unwrap();
+            assert_eq!(a.index, b.index);
+            if a.mode == Mode::Qp {
+                qp_steps += 1;
+                assert_eq!(b.mode, Mode::Qp);
+                for (ua, ub) in a.u.iter().zip(&b.u) {
+                    assert!(
+                        (ua - ub).abs() <= 1e-7 * (1.0 + ua.abs()),
+                        "x = {x:?}: {:?} vs {:?}",
+                        a.u,
+                        b.u
+                    );
+                }
+            }
+        }
+        assert!(qp_steps > 5000);
+    }
+}
+
+#[test]
+fn random_dense_qps_agree_with_clarabel() {
+    let mut r = StdRng::seed_from_u64(3);
+    for case in 0..3000 {
+        let m = 1 + case % 3;
+        let k = m + 2 + r.random_range(0..20);
+        let l: Vec<f64> = (0..m * m).map(|_| r.random::<f64>() - 0.5).collect();
+        let mut h = vec![0.0; m * m];
+        for i in 0..m {
+            for j in 0..m {
+                h[i * m + j] = (0..m).map(|t| l[i * m + t] * l[j * m + t]).sum::<f64>()
+                    + if i == j { 0.1 } else { 0.0 };
+            }
+        }
+        let q: Vec<f64> = (0..m).map(|_| 4.0 * (r.random::<f64>() - 0.5)).collect();
+        let g: Vec<f64> = (0..k * m).map(|_| r.random::<f64>() - 0.5).collect();
+        let rhs: Vec<f64> = (0..k).map(|_| 0.1 + r.random::<f64>()).collect();
+        let qp = Qp {
+            h: &h,
+            q: &q,
+            g: &g,
+            rhs: &rhs,
+        };
+        let a = solve_dense(&qp).unwrap();
+        let b = solve_clarabel(&qp).unwrap();
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() < 1e-7, "case {case}: {a:?} vs {b:?}");
+        }
+    }
+}
+
+#[test]
+fn every_decision_is_feasible_and_audited() {
+    let d = vehicle_design();
+    let c = controller(&d, Cost::FASTEST).with_paranoid(true);
+    for x in samples_in_domain(&d, 2000, 4) {
+        let dec = c.step(&x).unwrap();
+        assert!(d.sys.u_set().contains(&dec.u));
+        if dec.index > 0 {
+            let next = d.sys.step(&x, &dec.u);
+            assert!(d.family.tilde[dec.index - 1].contains(&next));
+        }
+    }
+}
+
+#[test]
+fn outside_domain_is_a_typed_error_or_a_flagged_fallback() {
+    let d = grid_design();
+    let c = controller(&d, Cost::FASTEST);
+    let far = [190.0, 59.0];
+    assert!(matches!(
+        c.step(&far),
+        Err(EngineError::OutsideDomain { .. })
+    ));
+    assert!(matches!(
+        c.step(&[f64::NAN, 0.0]),
+        Err(EngineError::NonFinite { .. })
+    ));
+    assert!(matches!(c.step(&[0.0]), Err(EngineError::Shape { .. })));
+    let sat = controller(&d, Cost::FASTEST).with_outside_policy(OutsidePolicy::SaturatedTerminal);
+    let dec = sat.step(&far).unwrap();
+    assert_eq!(dec.mode, Mode::OutsideGuarantee);
+    assert!(dec.u[0].abs() <= 6.0);
+}
