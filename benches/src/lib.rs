@@ -128,3 +128,100 @@ pub fn vehicle1_lifted(s: usize) -> HPolytope {
     }
     HPolytope::from_halfspaces(&rows, &b).unwrap()
 }
+
+/// Engine fixtures: the seed's two systems and their designs.
+pub mod seed {
+    use faer::Mat;
+    use stmpc_engine::controller::{Controller, Cost};
+    use stmpc_engine::disturbance::Disturbance;
+    use stmpc_engine::family::{controllable_family, Family, FamilySettings};
+    use stmpc_engine::lqr::lqr;
+    use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
+    use stmpc_engine::LtiSystem;
+    use stmpc_geometry::{AxisBox, Ball, HPolytope, LinearMap, MinkowskiSum};
+
+    /// The grid generator (bus 39, ZOH at T_s = 0.2 s) with the disturbance bounds
+    /// `|d| ≤ scale·(0.5, 0.6)` (`scale = 0.1` is the default scenario).
+    pub fn grid_system(scale: f64) -> LtiSystem {
+        let ws = 2.0 * std::f64::consts::PI * 60.0;
+        let m = 2.0 * 500.0 / ws;
+        let a_over = -(0.997f64).ln() / 0.2;
+        let (a, b) = LtiSystem::discretize(
+            &faer::mat![[0.0, 1.0], [0.0, -a_over]],
+            &faer::mat![[0.0], [1.0 / m]],
+            0.2,
+        )
+        .unwrap();
+        LtiSystem::new(
+            a,
+            b,
+            HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0]).unwrap(),
+            HPolytope::from_box(&[-6.0], &[6.0]).unwrap(),
+            Disturbance::Box(AxisBox::symmetric(&[0.5 * scale, 0.6 * scale]).unwrap()),
+        )
+        .unwrap()
+    }
+
+    /// The seed's vehicle 1 with `|p| ≤ 100`, `|v| ≤ 30`.
+    pub fn vehicle_system() -> LtiSystem {
+        let a = faer::mat![
+            [1.0, 0.0, 0.1, 0.0],
+            [0.0, 1.0, 0.0, 0.1],
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0]
+        ];
+        let b = faer::mat![[0.005, 0.0], [0.0, 0.005], [0.1, 0.0], [0.0, 0.1]];
+        LtiSystem::new(
+            a,
+            b,
+            HPolytope::from_box(&[-100.0, -100.0, -30.0, -30.0], &[100.0, 100.0, 30.0, 30.0])
+                .unwrap(),
+            HPolytope::from_box(&[-20.0, -15.0], &[20.0, 15.0]).unwrap(),
+            Disturbance::Box(AxisBox::symmetric(&[0.07; 4]).unwrap()),
+        )
+        .unwrap()
+    }
+
+    /// Vehicle LQR weights closest to the seed's K⁰ with diagonal Q, R = I.
+    pub fn vehicle_q() -> Mat<f64> {
+        Mat::from_fn(4, 4, |i, j| if i == j && i < 2 { 1914.2977 } else { 0.0 })
+    }
+
+    /// `(K, T⁰)` for a system.
+    pub fn terminal(sys: &LtiSystem, q: &Mat<f64>) -> (Mat<f64>, HPolytope) {
+        let l = lqr(sys.a(), sys.b(), q, &Mat::identity(sys.m(), sys.m())).unwrap();
+        let ak = sys.a() + sys.b() * &l.k;
+        let t0 = mrpi_outer(&ak, sys.disturbance(), &MrpiSettings::default()).unwrap();
+        (l.k, t0.set)
+    }
+
+    /// Settings growing the vehicle family until `Tᴺ ⊇ B_δ ⊕ T⁰` (eq. (60)).
+    pub fn eq60_settings(t0: &HPolytope, delta: f64) -> FamilySettings {
+        let embed = faer::mat![[1.0, 0.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0]];
+        let ball = LinearMap::new(embed, Ball::new(&[0.0, 0.0], delta).unwrap()).unwrap();
+        let w = MinkowskiSum::new(ball, t0.clone()).unwrap();
+        FamilySettings {
+            max_sets: 500,
+            contains_sets: vec![std::sync::Arc::new(w)],
+            ..Default::default()
+        }
+    }
+
+    /// A family and its controller.
+    pub fn controller(sys: &LtiSystem, k: &Mat<f64>, fam: Family) -> Controller {
+        Controller::new(
+            sys.clone(),
+            fam,
+            k.clone(),
+            vec![0.0; sys.n()],
+            vec![0.0; sys.m()],
+            Cost::FASTEST,
+        )
+        .unwrap()
+    }
+
+    /// The family with settings.
+    pub fn family(sys: &LtiSystem, t0: &HPolytope, s: &FamilySettings) -> Family {
+        controllable_family(sys, t0, s, &mut |_| true).unwrap()
+    }
+}

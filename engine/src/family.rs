@@ -30,7 +30,7 @@ use crate::{EngineError, Result};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use std::time::Instant;
-use stmpc_geometry::ops::containment::containment_margin;
+use stmpc_geometry::ops::containment::{containment_margin, polygon_margin};
 use stmpc_geometry::planar::{self, ConvexPolygon};
 use stmpc_geometry::{HPolytope, Support, Tolerance};
 
@@ -265,6 +265,13 @@ pub fn controllable_family(
         fam.status = FamilyStatus::ContainsTarget;
         return Ok(fam);
     }
+    let mut prev_poly = if sys.n() == 2 {
+        planar::polygon_of(&fam.sets[0], &settings.tol)
+            .ok()
+            .map(|(p, _)| p)
+    } else {
+        None
+    };
     for l in 1..=settings.max_sets {
         let t_step = Instant::now();
         let prev = &fam.sets[l - 1];
@@ -279,13 +286,27 @@ pub fn controllable_family(
                 return Ok(fam);
             }
         };
-        let nested = containment_margin(prev, &next)
-            .map(|m| m <= 10.0 * settings.tol.distance(next.scale()))
+        let tol = &settings.tol;
+        // 2-D: containment from the exact polygons (each computed once per set)
+        let next_poly = match stepper.last_polygon() {
+            Some(p) => Some(p),
+            None if sys.n() == 2 => planar::polygon_of(&next, tol).ok().map(|(p, _)| p),
+            None => None,
+        };
+        let margin = |inner: &HPolytope, inner_poly: &Option<ConvexPolygon>, outer: &HPolytope| {
+            match inner_poly {
+                Some(p) => Ok(polygon_margin(p, outer)),
+                None => containment_margin(inner, outer),
+            }
+        };
+        let nested = margin(prev, &prev_poly, &next)
+            .map(|m| m <= 10.0 * tol.distance(next.scale()))
             .unwrap_or(false);
         let converged = nested
-            && containment_margin(&next, prev)
-                .map(|m| m <= settings.tol.distance(prev.scale()))
+            && margin(&next, &next_poly, prev)
+                .map(|m| m <= tol.distance(prev.scale()))
                 .unwrap_or(false);
+        prev_poly = next_poly;
         fam.nested &= nested;
         let facets = next.n_rows();
         fam.tilde.push(tilde);
@@ -379,6 +400,10 @@ fn resolve_method(sys: &LtiSystem, t0: &HPolytope, m: PreMethod) -> Result<PreMe
 /// One step `Tˡ⁻¹ ↦ (T̃ˡ⁻¹, Tˡ)`.
 trait PreStep {
     fn step(&mut self, prev: &HPolytope, l: usize) -> Result<(HPolytope, HPolytope)>;
+    /// The exact polygon of the last `Tˡ`, when the step computed one (2-D).
+    fn last_polygon(&mut self) -> Option<ConvexPolygon> {
+        None
+    }
 }
 
 /// The general lifted-projection path.
@@ -449,6 +474,7 @@ struct PlanarStep {
     bu_gens: Vec<[f64; 2]>,
     x_rows: Vec<([f64; 2], f64)>,
     tol: Tolerance,
+    last: Option<ConvexPolygon>,
 }
 
 impl PlanarStep {
@@ -492,11 +518,12 @@ impl PlanarStep {
             bu_gens,
             x_rows,
             tol: *tol,
+            last: None,
         })
     }
 
     /// `A⁻¹(S ⊕ (−BU)) ∩ X` for a polygon `S`.
-    fn pre(&self, s: &ConvexPolygon) -> Result<HPolytope> {
+    fn pre(&self, s: &ConvexPolygon) -> Result<ConvexPolygon> {
         let flat = || {
             EngineError::Geometry(stmpc_geometry::GeometryError::Flat {
                 what: "one-step set",
@@ -510,7 +537,7 @@ impl PlanarStep {
         for (a, b) in &self.x_rows {
             p = p.clipped(*a, *b, &self.tol).ok_or_else(flat)?;
         }
-        Ok(planar::hpolytope_of(&p))
+        Ok(p)
     }
 }
 
@@ -530,7 +557,12 @@ impl PreStep for PlanarStep {
         };
         let tilde = planar::hpolytope_of(&poly);
         let next = self.pre(&poly)?;
-        Ok((tilde, next))
+        let h = planar::hpolytope_of(&next);
+        self.last = Some(next);
+        Ok((tilde, h))
+    }
+    fn last_polygon(&mut self) -> Option<ConvexPolygon> {
+        self.last.take()
     }
 }
 

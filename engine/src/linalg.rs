@@ -140,7 +140,8 @@ mod tests {
         assert!((e[(0, 1)] - 1.0).abs() < 1e-15 && (e[(0, 0)] - 1.0).abs() < 1e-15);
         let d = faer::mat![[-3.0, 0.0], [0.0, 40.0]];
         let e = expm(&d);
-        assert!((e[(0, 0)] - (-3.0f64).exp()).abs() < 1e-15);
+        // squaring 2⁷ times amplifies round-off: relative 1e-13
+        assert!((e[(0, 0)] / (-3.0f64).exp() - 1.0).abs() < 1e-13);
         assert!((e[(1, 1)] / 40.0f64.exp() - 1.0).abs() < 1e-13);
     }
 }

@@ -33,3 +33,27 @@ pub fn containment_margin<S: Support + ?Sized>(s: &S, p: &HPolytope) -> Result<f
 pub fn is_subset<S: Support + ?Sized>(s: &S, p: &HPolytope, tol: &Tolerance) -> Result<bool> {
     Ok(containment_margin(s, p)? <= tol.distance(p.scale()))
 }
+
+/// `maxᵢ (h_P(aᵢ) − bᵢ)` for two H-polytopes `P` (inner) and `Q` (outer). In 2-D it
+/// reads `h_P` off the exact polygon of `P` (one half-plane intersection, then
+/// a binary search per row) instead of one LP per row of `Q`.
+///
+/// # Errors
+/// As [`containment_margin`]; in 2-D also when `P` is empty, flat or unbounded.
+pub fn hpolytope_margin(p: &HPolytope, q: &HPolytope, tol: &Tolerance) -> Result<f64> {
+    check_dim("containment operand dimensions", q.dim(), p.dim())?;
+    if p.dim() != 2 {
+        return containment_margin(p, q);
+    }
+    let (poly, _) = crate::planar::polygon_of(p, tol)?;
+    Ok(polygon_margin(&poly, q))
+}
+
+/// `maxᵢ (h_P(aᵢ) − bᵢ)` for a polygon `P` and a 2-D H-polytope `Q`, `O((V + m) log V)`.
+pub fn polygon_margin(p: &crate::planar::ConvexPolygon, q: &HPolytope) -> f64 {
+    let h = p.support_many(q.halfspaces().map(|(a, _)| [a[0], a[1]]));
+    h.iter()
+        .zip(q.b())
+        .map(|(h, b)| h - b)
+        .fold(f64::NEG_INFINITY, f64::max)
+}

@@ -79,6 +79,37 @@ impl ConvexPolygon {
         best
     }
 
+    /// `h(aᵢ)` for many directions in `O((V + m) log V)`: the extreme vertex in direction
+    /// `a` starts the first edge turning past `a`'s edge angle, found by binary search on
+    /// the edge angles (which increase around the polygon).
+    pub fn support_many(&self, dirs: impl Iterator<Item = [f64; 2]>) -> Vec<f64> {
+        let k = self.v.len();
+        let start = self.bottom();
+        let verts: Vec<[f64; 2]> = (0..k).map(|i| self.v[(start + i) % k]).collect();
+        // from the bottom vertex, edge angles increase in [0, FULL_TURN)
+        let ang = |e: [f64; 2]| {
+            let a = pseudo_angle(e[1], e[0]);
+            if a < 0.0 {
+                a + FULL_TURN
+            } else {
+                a
+            }
+        };
+        let edge_angle: Vec<f64> = (0..k)
+            .map(|i| ang(sub(verts[(i + 1) % k], verts[i])))
+            .collect();
+        dirs.map(|a| {
+            // edge direction with outward normal a: a rotated by +90°
+            let phi = ang([-a[1], a[0]]);
+            let j = edge_angle.partition_point(|t| *t < phi) % k;
+            let dot = |v: [f64; 2]| a[0] * v[0] + a[1] * v[1];
+            dot(verts[j])
+                .max(dot(verts[(j + k - 1) % k]))
+                .max(dot(verts[(j + 1) % k]))
+        })
+        .collect()
+    }
+
     /// The exact minimal H-representation: one unit outward normal per edge, as
     /// row-major `[a₀, a₁]` rows and right-hand sides.
     pub fn halfplanes(&self) -> (Vec<f64>, Vec<f64>) {

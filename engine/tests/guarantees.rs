@@ -1,0 +1,200 @@
+//! The seed's guarantees as closed-loop tests under uniform, vertex and adversarial
+//! disturbances: on every step l(t) never increases and strictly decreases outside T⁰,
+//! T⁰ is reached within N steps and never left, x ∈ X and u ∈ U, and after every
+//! decision Ax + Bu + d ∈ T^{l−1} for every vertex d of D.
+#![allow(missing_docs, clippy::unwrap_used)]
+
+mod common;
+use common::*;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use stmpc_engine::controller::{Controller, Cost, Mode};
+use stmpc_engine::family::FamilySettings;
+use stmpc_engine::simulate::{metrics, simulate, DisturbanceSource};
+use stmpc_geometry::{HPolytope, Tolerance};
+
+/// Initial states in the DoA: uniform samples plus states near the boundary of Tᴺ.
+fn initial_states(d: &Design, k: usize, seed: u64) -> Vec<Vec<f64>> {
+    let top = d.family.sets.last().unwrap();
+    let bb = top.bounding_box().unwrap();
+    let verts = top.vertices().unwrap();
+    let mut r = StdRng::seed_from_u64(seed);
+    let mut out = Vec::new();
+    while out.len() < k {
+        let x: Vec<f64> = if out.len() % 3 == 0 {
+            // near a vertex: 99.9 % of the way from the Chebyshev centre
+            let c = top.chebyshev_ball().unwrap().center;
+            let v = &verts[r.random_range(0..verts.len())];
+            c.iter().zip(v).map(|(a, b)| a + 0.999 * (b - a)).collect()
+        } else {
+            bb.lo()
+                .iter()
+                .zip(bb.hi())
+                .map(|(l, h)| l + r.random::<f64>() * (h - l))
+                .collect()
+        };
+        if top.contains(&x) {
+            out.push(x);
+        }
+    }
+    out
+}
+
+fn check_run(ctrl: &Controller, d: &Design, x0: &[f64], source: &DisturbanceSource) {
+    let n_sets = d.family.n();
+    let steps = n_sets + 5;
+    let tr = simulate(ctrl, x0, steps, source).unwrap();
+    let tol = Tolerance::DEFAULT;
+    let corners = d.sys.disturbance().vertices().unwrap();
+    let mut entered = None;
+    for t in 0..steps {
+        let l = tr.index[t];
+        let x = &tr.x[t];
+        assert!(d.sys.x_set().contains_tol(x, &tol), "x ∉ X at t = {t}");
+        assert!(
+            d.sys.u_set().contains_tol(&tr.u[t], &tol),
+            "u ∉ U at t = {t}"
+        );
+        assert!(
+            !matches!(tr.mode[t], Mode::Fallback { .. } | Mode::OutsideGuarantee),
+            "fallback at t = {t}"
+        );
+        if t + 1 < steps {
+            let next = tr.index[t + 1];
+            if l > 0 {
+                assert!(
+                    next < l,
+                    "index did not decrease: {l} → {next} at t = {t} ({source:?})"
+                );
+            } else {
+                assert_eq!(next, 0, "left T⁰ at t = {t}");
+            }
+        }
+        // x⁺ ∈ T^{max(l−1,0)} for every vertex of D
+        let nominal = d.sys.step(x, &tr.u[t]);
+        let target = &d.family.sets[l.saturating_sub(1)];
+        for w in &corners {
+            let y: Vec<f64> = nominal.iter().zip(w).map(|(a, b)| a + b).collect();
+            assert!(
+                target.contains_tol(&y, &tol.scaled(10.0)),
+                "vertex disturbance escapes T^{} at t = {t}",
+                l.saturating_sub(1)
+            );
+        }
+        if l == 0 && entered.is_none() {
+            entered = Some(t);
+        }
+    }
+    assert!(
+        entered.is_some_and(|t| t <= n_sets),
+        "T⁰ not reached within N = {n_sets} steps"
+    );
+    let m = metrics(ctrl, &tr, None);
+    assert_eq!(
+        (m.state_violations, m.input_violations, m.fallbacks),
+        (0, 0, 0)
+    );
+}
+
+fn run_suite(d: &Design, runs: usize, seed: u64) {
+    let ctrl = controller(d, Cost::FASTEST);
+    for (i, x0) in initial_states(d, runs, seed).iter().enumerate() {
+        let source = match i % 3 {
+            0 => DisturbanceSource::Uniform {
+                seed: seed + i as u64,
+            },
+            1 => DisturbanceSource::RandomVertex {
+                seed: seed + i as u64,
+            },
+            _ => DisturbanceSource::Adversary,
+        };
+        check_run(&ctrl, d, x0, &source);
+    }
+}
+
+#[test]
+fn grid_generator_guarantees_hold_in_1000_runs() {
+    run_suite(&grid_design(), 1000, 100);
+}
+
+#[test]
+fn vehicle_guarantees_hold_in_1000_runs() {
+    let d = design(
+        vehicle_system([20.0, 15.0], 0.07),
+        vehicle_q(),
+        faer::Mat::identity(2, 2),
+        &HPolytope::universe(4).unwrap(),
+        &FamilySettings::fixed(20),
+    );
+    run_suite(&d, 1000, 200);
+}
+
+#[test]
+fn without_disturbance_the_state_converges_to_the_equilibrium() {
+    let d = grid_design();
+    let ctrl = controller(&d, Cost::FASTEST);
+    let tr = simulate(&ctrl, &[-50.0, 15.0], 3000, &DisturbanceSource::Zero).unwrap();
+    let last = tr.x.last().unwrap();
+    assert!(
+        last.iter().map(|v| v.abs()).fold(0.0, f64::max) < 1e-3,
+        "{last:?}"
+    );
+    let dv = design(
+        vehicle_system([20.0, 15.0], 0.07),
+        vehicle_q(),
+        faer::Mat::identity(2, 2),
+        &HPolytope::universe(4).unwrap(),
+        &FamilySettings::fixed(20),
+    );
+    let ctrl = controller(&dv, Cost::blend(0.5));
+    let x0 = initial_states(&dv, 1, 9).remove(0);
+    let tr = simulate(&ctrl, &x0, 500, &DisturbanceSource::Zero).unwrap();
+    assert!(
+        tr.x.last()
+            .unwrap()
+            .iter()
+            .map(|v| v.abs())
+            .fold(0.0, f64::max)
+            < 1e-6
+    );
+}
+
+#[test]
+fn the_suite_detects_a_family_built_for_a_smaller_disturbance() {
+    // a family designed for D/2 but driven by the adversary over the full D must break
+    // one of the asserted guarantees: the checks can fail
+    let small = design(
+        grid_system(0.05),
+        faer::Mat::identity(2, 2),
+        faer::Mat::identity(1, 1),
+        &HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8]).unwrap(),
+        &FamilySettings::fixed(219),
+    );
+    let full = grid_system(0.1);
+    let ctrl = Controller::new(
+        full.clone(),
+        small.family.clone(),
+        small.k.clone(),
+        vec![0.0; 2],
+        vec![0.0],
+        Cost::FASTEST,
+    )
+    .unwrap();
+    let wrong = Design {
+        sys: full,
+        k: small.k.clone(),
+        t0: small.t0.clone(),
+        family: small.family.clone(),
+    };
+    let x0s = initial_states(&wrong, 30, 5);
+    let broke = x0s.iter().any(|x0| {
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            check_run(&ctrl, &wrong, x0, &DisturbanceSource::Adversary)
+        }))
+        .is_err()
+    });
+    assert!(
+        broke,
+        "the guarantee checks passed a family built for half the disturbance"
+    );
+}
