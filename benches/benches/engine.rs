@@ -43,6 +43,23 @@ fn families(c: &mut Criterion) {
     g.finish();
 }
 
+fn one_step_200(c: &mut Criterion) {
+    // one 2-D one-step controllable-set step on a 200-facet input (the geometry target)
+    let mut g = c.benchmark_group("pre_step_2d_200facets");
+    let grid = grid_system(0.1);
+    let t = stmpc_benches::polygon(200, 9).scaled(0.5).unwrap();
+    let tol = stmpc_geometry::Tolerance::DEFAULT;
+    for (name, m) in [
+        ("planar", PreMethod::Planar),
+        ("lifted_baseline", PreMethod::Lifted),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| stmpc_engine::family::one_step(&grid, black_box(&t), m, &tol).unwrap())
+        });
+    }
+    g.finish();
+}
+
 fn terminal_sets(c: &mut Criterion) {
     let mut g = c.benchmark_group("mrpi");
     for (name, sys, q) in [
@@ -101,5 +118,5 @@ fn online(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, families, terminal_sets, online);
+criterion_group!(benches, families, one_step_200, terminal_sets, online);
 criterion_main!(benches);

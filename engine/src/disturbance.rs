@@ -151,3 +151,30 @@ pub fn compose_eq40(
     }
     Ok(Zonotope::new(&vec![0.0; n], &gens)?)
 }
+
+/// The disturbance a family must reject when the controller acts on measurements
+/// `y = x + v`, `v ∈ V` (symmetric about 0), and its index is read from `y`:
+/// `D = W ⊕ A·V ⊕ V` (as a zonotope; `W` and `V` boxes or zonotopes). The seed's
+/// eq. (40) keeps `A·D^m` only; see [`crate::simulate::simulate_with`] for why the
+/// measured index also needs `V`.
+pub fn compose_measured(w: &Disturbance, a: &Mat<f64>, v: &Disturbance) -> Result<Zonotope> {
+    let as_z = |d: &Disturbance, what: &'static str| -> Result<Zonotope> {
+        match d {
+            Disturbance::Box(b) => Ok(b.to_zonotope()),
+            Disturbance::Zonotope(z) => Ok(z.clone()),
+            Disturbance::Polytope(_) => Err(EngineError::InvalidSetting {
+                what,
+                value: 0.0,
+                reason: "must be a box or zonotope to compose exactly",
+            }),
+        }
+    };
+    let wz = as_z(w, "W")?;
+    let vz = as_z(v, "V")?;
+    let n = a.nrows();
+    let rows: Vec<Vec<f64>> = (0..n)
+        .map(|i| (0..n).map(|j| a[(i, j)]).collect())
+        .collect();
+    let av = vz.mapped(&rows, None)?;
+    Ok(wz.sum(&av)?.sum(&vz)?)
+}

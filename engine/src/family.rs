@@ -353,6 +353,49 @@ pub fn controllable_family(
     Ok(fam)
 }
 
+/// One step of the recursion on its own: `(T̃ = T ⊖ D, Pre(T̃) ∩ X)` for a given `T`,
+/// with the chosen path (`Auto` picks planar when it applies, else lifted; the product
+/// path needs a whole family and is not offered here).
+///
+/// # Errors
+/// As [`controllable_family`]'s steps: an empty `T ⊖ D`, or a method that does not
+/// apply.
+pub fn one_step(
+    sys: &LtiSystem,
+    t: &HPolytope,
+    method: PreMethod,
+    tol: &Tolerance,
+) -> Result<(HPolytope, HPolytope)> {
+    let planar = match method {
+        PreMethod::Planar if !PlanarStep::applicable(sys) => {
+            return Err(EngineError::InvalidSetting {
+                what: "one_step: planar path needs n = 2, invertible A and a box U; n",
+                value: sys.n() as f64,
+                reason: "not applicable",
+            })
+        }
+        PreMethod::Planar => true,
+        PreMethod::Auto => PlanarStep::applicable(sys),
+        PreMethod::Lifted => false,
+        PreMethod::Product => {
+            return Err(EngineError::InvalidSetting {
+                what: "one_step: the product path runs per family; n",
+                value: sys.n() as f64,
+                reason: "not applicable",
+            })
+        }
+    };
+    if planar {
+        PlanarStep::new(sys, tol)?.step(t, 1)
+    } else {
+        LiftedStep {
+            sys: sys.clone(),
+            tol: *tol,
+        }
+        .step(t, 1)
+    }
+}
+
 fn has_targets(s: &FamilySettings) -> bool {
     !s.contains_points.is_empty() || !s.contains_sets.is_empty()
 }

@@ -45,9 +45,31 @@ pub enum DisturbanceSource {
     Adversary,
 }
 
+/// Measurement noise `y = x + v`, `v ∈ V`: the controller acts on `y`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MeasurementNoise {
+    /// The noise set `V`.
+    pub set: Disturbance,
+    /// How `v` is drawn (`Adversary` is not meaningful for noise and cycles vertices).
+    pub source: DisturbanceSource,
+}
+
+/// Options of [`simulate_with`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimConfig {
+    /// Process disturbance source.
+    pub process: DisturbanceSource,
+    /// The process disturbance set `W` the source draws from (default: the system's `D`).
+    pub process_set: Option<Disturbance>,
+    /// Measurement noise, if any.
+    pub noise: Option<MeasurementNoise>,
+}
+
 /// The recorded closed loop.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Trajectory {
+    /// Measurements `y(0), …, y(T−1)` the controller acted on (`= x` without noise).
+    pub y: Vec<Vec<f64>>,
     /// `x(0), …, x(T)`.
     pub x: Vec<Vec<f64>>,
     /// `u(0), …, u(T−1)`.
@@ -90,19 +112,52 @@ pub fn simulate(
     steps: usize,
     source: &DisturbanceSource,
 ) -> Result<Trajectory> {
+    simulate_with(
+        ctrl,
+        x0,
+        steps,
+        &SimConfig {
+            process: source.clone(),
+            process_set: None,
+            noise: None,
+        },
+    )
+}
+
+/// Simulates with a separate process set `W` and measurement noise `y = x + v`.
+///
+/// With noise, the family must be built for `D ⊇ W ⊕ (−A)V ⊕ V`
+/// ([`crate::disturbance::compose_measured`]) for the *measured* index to decrease: the
+/// controller steers `Ay + Bu` into `T̃`, the true successor is `Ay + Bu + w − Av`, and
+/// the next measurement adds `v⁺`. The seed's eq. (40) omits the `v⁺` term, which
+/// guarantees the true state's membership but not the measured index's.
+///
+/// # Errors
+/// As [`simulate`], and shape errors of the sets or sequences.
+pub fn simulate_with(
+    ctrl: &Controller,
+    x0: &[f64],
+    steps: usize,
+    cfg: &SimConfig,
+) -> Result<Trajectory> {
     let sys = ctrl.system();
-    let d_set = sys.disturbance();
-    let verts = match source {
-        DisturbanceSource::RandomVertex { .. } | DisturbanceSource::Adversary => {
-            d_set.vertices()?
-        }
-        _ => Vec::new(),
+    let w_set = cfg.process_set.as_ref().unwrap_or(sys.disturbance());
+    if w_set.dim() != sys.n() {
+        return Err(EngineError::Shape {
+            what: "process disturbance set",
+            expected_rows: sys.n(),
+            expected_cols: 1,
+            rows: w_set.dim(),
+            cols: 1,
+        });
+    }
+    let mut process = Drawer::new(w_set, &cfg.process)?;
+    let mut noise = match &cfg.noise {
+        Some(nz) => Some((Drawer::new(&nz.set, &nz.source)?, &nz.set)),
+        None => None,
     };
-    let mut rng = StdRng::seed_from_u64(match source {
-        DisturbanceSource::Uniform { seed } | DisturbanceSource::RandomVertex { seed } => *seed,
-        _ => 0,
-    });
     let mut tr = Trajectory {
+        y: Vec::new(),
         x: vec![x0.to_vec()],
         u: Vec::new(),
         d: Vec::new(),
@@ -111,33 +166,18 @@ pub fn simulate(
     };
     let mut x = x0.to_vec();
     for t in 0..steps {
-        let dec = ctrl.step(&x)?;
-        let nominal = sys.step(&x, &dec.u);
-        let d = match source {
-            DisturbanceSource::Zero => vec![0.0; x.len()],
-            DisturbanceSource::Uniform { .. } => sample_uniform(d_set, &mut rng)?,
-            DisturbanceSource::RandomVertex { .. } => {
-                verts[rng.random_range(0..verts.len())].clone()
+        let y: Vec<f64> = match noise.as_mut() {
+            Some((dr, set)) => {
+                let v = dr.draw(set, t, None, ctrl)?;
+                x.iter().zip(&v).map(|(a, b)| a + b).collect()
             }
-            DisturbanceSource::Sequence { values } => {
-                let v = values
-                    .get(t % values.len().max(1))
-                    .cloned()
-                    .unwrap_or_else(|| vec![0.0; x.len()]);
-                if v.len() != x.len() {
-                    return Err(EngineError::Shape {
-                        what: "disturbance sequence entry",
-                        expected_rows: x.len(),
-                        expected_cols: 1,
-                        rows: v.len(),
-                        cols: 1,
-                    });
-                }
-                v
-            }
-            DisturbanceSource::Adversary => adversary(ctrl, &nominal, &verts),
+            None => x.clone(),
         };
+        let dec = ctrl.step(&y)?;
+        let nominal = sys.step(&x, &dec.u);
+        let d = process.draw(w_set, t, Some(&nominal), ctrl)?;
         x = nominal.iter().zip(&d).map(|(a, b)| a + b).collect();
+        tr.y.push(y);
         tr.index.push(dec.index);
         tr.u.push(dec.u);
         tr.mode.push(dec.mode);
@@ -145,6 +185,70 @@ pub fn simulate(
         tr.x.push(x.clone());
     }
     Ok(tr)
+}
+
+/// Draws disturbances from one source over one set.
+struct Drawer {
+    source: DisturbanceSource,
+    verts: Vec<Vec<f64>>,
+    rng: StdRng,
+}
+
+impl Drawer {
+    fn new(set: &Disturbance, source: &DisturbanceSource) -> Result<Self> {
+        let verts = match source {
+            DisturbanceSource::RandomVertex { .. } | DisturbanceSource::Adversary => {
+                set.vertices()?
+            }
+            _ => Vec::new(),
+        };
+        let seed = match source {
+            DisturbanceSource::Uniform { seed } | DisturbanceSource::RandomVertex { seed } => *seed,
+            _ => 0,
+        };
+        Ok(Drawer {
+            source: source.clone(),
+            verts,
+            rng: StdRng::seed_from_u64(seed),
+        })
+    }
+
+    fn draw(
+        &mut self,
+        set: &Disturbance,
+        t: usize,
+        nominal: Option<&[f64]>,
+        ctrl: &Controller,
+    ) -> Result<Vec<f64>> {
+        let n = set.dim();
+        Ok(match &self.source {
+            DisturbanceSource::Zero => vec![0.0; n],
+            DisturbanceSource::Uniform { .. } => sample_uniform(set, &mut self.rng)?,
+            DisturbanceSource::RandomVertex { .. } => {
+                self.verts[self.rng.random_range(0..self.verts.len())].clone()
+            }
+            DisturbanceSource::Sequence { values } => {
+                let v = values
+                    .get(t % values.len().max(1))
+                    .cloned()
+                    .unwrap_or_else(|| vec![0.0; n]);
+                if v.len() != n {
+                    return Err(EngineError::Shape {
+                        what: "disturbance sequence entry",
+                        expected_rows: n,
+                        expected_cols: 1,
+                        rows: v.len(),
+                        cols: 1,
+                    });
+                }
+                v
+            }
+            DisturbanceSource::Adversary => match nominal {
+                Some(nom) => adversary(ctrl, nom, &self.verts),
+                None => self.verts[t % self.verts.len().max(1)].clone(),
+            },
+        })
+    }
 }
 
 /// The vertex of `D` maximising the next index, then the boundary proximity.
