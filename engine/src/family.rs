@@ -245,7 +245,7 @@ pub fn controllable_family(
     let t0 = t0.minimized()?;
     let method = resolve_method(sys, &t0, settings.method)?;
     let mut stepper: Box<dyn PreStep> = match method {
-        PreMethod::Planar => Box::new(PlanarStep::new(sys, &settings.tol)?),
+        PreMethod::Planar => Box::new(PlanarPre::new(sys, &settings.tol)?),
         PreMethod::Lifted => Box::new(LiftedStep {
             sys: sys.clone(),
             tol: settings.tol,
@@ -367,7 +367,7 @@ pub fn one_step(
     tol: &Tolerance,
 ) -> Result<(HPolytope, HPolytope)> {
     let planar = match method {
-        PreMethod::Planar if !PlanarStep::applicable(sys) => {
+        PreMethod::Planar if !PlanarPre::applicable(sys) => {
             return Err(EngineError::InvalidSetting {
                 what: "one_step: planar path needs n = 2, invertible A and a box U; n",
                 value: sys.n() as f64,
@@ -375,7 +375,7 @@ pub fn one_step(
             })
         }
         PreMethod::Planar => true,
-        PreMethod::Auto => PlanarStep::applicable(sys),
+        PreMethod::Auto => PlanarPre::applicable(sys),
         PreMethod::Lifted => false,
         PreMethod::Product => {
             return Err(EngineError::InvalidSetting {
@@ -386,7 +386,7 @@ pub fn one_step(
         }
     };
     if planar {
-        PlanarStep::new(sys, tol)?.step(t, 1)
+        PlanarPre::new(sys, tol)?.step(t, 1)
     } else {
         LiftedStep {
             sys: sys.clone(),
@@ -418,7 +418,7 @@ fn targets_met(t: &HPolytope, s: &FamilySettings) -> Result<bool> {
 }
 
 fn resolve_method(sys: &LtiSystem, t0: &HPolytope, m: PreMethod) -> Result<PreMethod> {
-    let planar_ok = PlanarStep::applicable(sys);
+    let planar_ok = PlanarPre::applicable(sys);
     let blocks = split_blocks(sys, Some(t0));
     match m {
         PreMethod::Auto if blocks.as_ref().is_some_and(|b| b.len() > 1) => Ok(PreMethod::Product),
@@ -509,8 +509,9 @@ pub fn pre_lifted(sys: &LtiSystem, s: &HPolytope, tol: &Tolerance) -> Result<HPo
     )?)
 }
 
-/// The exact 2-D path.
-struct PlanarStep {
+/// The exact 2-D path, reusable across steps: build once with [`PlanarPre::new`], then
+/// call [`PlanarPre::step_polygon`] (or [`one_step`]) for each target.
+pub struct PlanarPre {
     sys: LtiSystem,
     a_inv: [[f64; 2]; 2],
     bu_center: [f64; 2],
@@ -520,8 +521,9 @@ struct PlanarStep {
     last: Option<ConvexPolygon>,
 }
 
-impl PlanarStep {
-    fn applicable(sys: &LtiSystem) -> bool {
+impl PlanarPre {
+    /// `n = 2`, `A` invertible and `U` a box.
+    pub fn applicable(sys: &LtiSystem) -> bool {
         let a = sys.a();
         sys.n() == 2
             && (a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)]).abs() > 1e-12
@@ -531,7 +533,11 @@ impl PlanarStep {
                 .is_ok_and(|bb| sys.u_set().contains_set(&bb).unwrap_or(false))
     }
 
-    fn new(sys: &LtiSystem, tol: &Tolerance) -> Result<Self> {
+    /// Precomputes `A⁻¹`, `−BU` and the rows of `X`.
+    ///
+    /// # Errors
+    /// When `U` has no bounding box (empty or unbounded).
+    pub fn new(sys: &LtiSystem, tol: &Tolerance) -> Result<Self> {
         let a = sys.a();
         let det = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)];
         let a_inv = [
@@ -554,7 +560,7 @@ impl PlanarStep {
             .halfspaces()
             .map(|(a, b)| ([a[0], a[1]], b))
             .collect();
-        Ok(PlanarStep {
+        Ok(PlanarPre {
             sys: sys.clone(),
             a_inv,
             bu_center,
@@ -584,8 +590,12 @@ impl PlanarStep {
     }
 }
 
-impl PreStep for PlanarStep {
-    fn step(&mut self, prev: &HPolytope, _l: usize) -> Result<(HPolytope, HPolytope)> {
+impl PlanarPre {
+    /// `(T ⊖ D, Pre(T ⊖ D) ∩ X)` for a 2-D `T`, the second as its exact polygon.
+    ///
+    /// # Errors
+    /// An empty or flat `T ⊖ D` or result.
+    pub fn step_polygon(&self, prev: &HPolytope) -> Result<(HPolytope, ConvexPolygon)> {
         let t = prev.pontryagin_difference(self.sys.disturbance())?;
         let poly = match planar::polygon_of(&t, &self.tol) {
             Ok((poly, _)) => poly,
@@ -599,7 +609,13 @@ impl PreStep for PlanarStep {
             Err(e) => return Err(e.into()),
         };
         let tilde = planar::hpolytope_of(&poly);
-        let next = self.pre(&poly)?;
+        Ok((tilde, self.pre(&poly)?))
+    }
+}
+
+impl PreStep for PlanarPre {
+    fn step(&mut self, prev: &HPolytope, _l: usize) -> Result<(HPolytope, HPolytope)> {
+        let (tilde, next) = self.step_polygon(prev)?;
         let h = planar::hpolytope_of(&next);
         self.last = Some(next);
         Ok((tilde, h))
@@ -628,8 +644,8 @@ impl ProductStep {
         for k in 0..blocks.len() {
             let sub = blocks.subsystem(sys, k)?;
             current.push(blocks.restrict(t0, k)?);
-            steppers.push(if PlanarStep::applicable(&sub) {
-                Box::new(PlanarStep::new(&sub, &settings.tol)?)
+            steppers.push(if PlanarPre::applicable(&sub) {
+                Box::new(PlanarPre::new(&sub, &settings.tol)?)
             } else {
                 Box::new(LiftedStep {
                     sys: sub,
