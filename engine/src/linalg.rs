@@ -43,6 +43,23 @@ pub fn mat_from_rows(
     Ok(Mat::from_fn(r, c, |i, j| rows[i][j]))
 }
 
+/// Checks that every entry of `m` is finite, naming the first offending entry.
+pub(crate) fn check_finite(what: &'static str, m: &Mat<f64>) -> Result<()> {
+    for i in 0..m.nrows() {
+        for j in 0..m.ncols() {
+            if !m[(i, j)].is_finite() {
+                return Err(EngineError::NonFinite {
+                    what,
+                    row: i,
+                    col: j,
+                    value: m[(i, j)],
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Rows of a faer matrix (for serialisation).
 pub fn mat_to_rows(m: &Mat<f64>) -> Vec<Vec<f64>> {
     (0..m.nrows())

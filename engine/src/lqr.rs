@@ -114,19 +114,7 @@ fn shape(what: &'static str, m: &Mat<f64>, r: usize, c: usize) -> Result<()> {
             cols: m.ncols(),
         });
     }
-    for i in 0..r {
-        for j in 0..c {
-            if !m[(i, j)].is_finite() {
-                return Err(EngineError::NonFinite {
-                    what,
-                    row: i,
-                    col: j,
-                    value: m[(i, j)],
-                });
-            }
-        }
-    }
-    Ok(())
+    crate::linalg::check_finite(what, m)
 }
 
 fn max_abs(m: &Mat<f64>) -> f64 {

@@ -1,7 +1,7 @@
 //! [`LtiSystem`]: `x⁺ = A x + B u + d`, `x ∈ X`, `u ∈ U`, `d ∈ D` (eqs. (1)–(3)).
 
 use crate::disturbance::Disturbance;
-use crate::linalg::{expm, mat_from_rows, mat_to_rows, mat_vec};
+use crate::linalg::{check_finite, expm, mat_from_rows, mat_to_rows, mat_vec};
 use crate::{EngineError, Result};
 use faer::linalg::solvers::Solve;
 use faer::Mat;
@@ -282,22 +282,6 @@ impl LtiSystem {
         }
         Self::new(a, b, j.x.clone(), j.u.clone(), j.d.clone())
     }
-}
-
-fn check_finite(what: &'static str, m: &Mat<f64>) -> Result<()> {
-    for i in 0..m.nrows() {
-        for j in 0..m.ncols() {
-            if !m[(i, j)].is_finite() {
-                return Err(EngineError::NonFinite {
-                    what,
-                    row: i,
-                    col: j,
-                    value: m[(i, j)],
-                });
-            }
-        }
-    }
-    Ok(())
 }
 
 fn check_set(what: &'static str, s: &HPolytope, dim: usize) -> Result<()> {
