@@ -1,0 +1,442 @@
+//! The fleet coordinator: the protocol of section 4.3.3 (TM steps 1–9 and ST-MPC-i
+//! steps 1–15).
+//!
+//! Every step each vehicle (in parallel, rayon) finds `l_i(t)` in its class's family at
+//! its current waypoint, and if `l_i = 0` requests the next waypoint with its index `l'`
+//! there. The traffic manager ([`crate::tm::decide`]) answers Go or Stop; a vehicle that
+//! goes switches waypoint and is re-indexed; then every vehicle applies its ST-MPC input.
+//!
+//! Vehicles of one class share one family, computed once around the origin and shifted
+//! per waypoint (translation invariance: `Tˡ(r) = Tˡ + x_eq(r)`); their projected
+//! regions are computed once per index. A fleet of 10,000 vehicles of 5 classes holds
+//! 5 families.
+//!
+//! Liveness is reported, not enforced: a vehicle stopped for more than
+//! `starvation_steps` consecutive steps is *starving*, and a cycle of stopped vehicles
+//! each waiting on the current region of the next is a *deadlock*.
+
+use crate::region::{Region, Shape};
+use crate::tm::{decide, Report, TmSettings};
+use crate::{GraphError, Result};
+use faer::Mat;
+use petgraph::graph::DiGraph;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::sync::Arc;
+use stmpc_engine::controller::Controller;
+use stmpc_geometry::Tolerance;
+
+/// One class of vehicles: dynamics, constraints, controller and family (around 0).
+pub struct VehicleClass {
+    /// The controller (family at the origin, `x_eq = 0`).
+    pub controller: Controller,
+    /// The position coordinates in the state.
+    pub pos: [usize; 2],
+    /// The largest waypoint step the family was grown for (eq. (60)).
+    pub delta: f64,
+    /// `x_eq(r) = E r`, `u_eq(r) = F r` (from the system's equilibria).
+    e: Mat<f64>,
+    f: Mat<f64>,
+    /// The projected region of `Tˡ`, per index.
+    shapes: Vec<Arc<Shape>>,
+}
+
+impl VehicleClass {
+    /// Builds a class; the equilibria and projected regions are computed here.
+    ///
+    /// # Errors
+    /// An invalid selector, no equilibrium for position targets, or a projection error.
+    pub fn new(controller: Controller, pos: [usize; 2], delta: f64, class: usize) -> Result<Self> {
+        let sys = controller.system();
+        let n = sys.n();
+        if pos[0] >= n || pos[1] >= n || pos[0] == pos[1] {
+            return Err(GraphError::BadSelector {
+                class,
+                coords: pos,
+                n,
+            });
+        }
+        if !(delta.is_finite() && delta >= 0.0) {
+            return Err(GraphError::InvalidSetting {
+                what: "class.delta",
+                value: delta,
+                reason: "must be finite and ≥ 0",
+            });
+        }
+        let c = Mat::from_fn(2, n, |i, j| if j == pos[i] { 1.0 } else { 0.0 });
+        let (x1, u1) = sys.equilibrium(&c, &[1.0, 0.0])?;
+        let (x2, u2) = sys.equilibrium(&c, &[0.0, 1.0])?;
+        let e = Mat::from_fn(n, 2, |i, j| if j == 0 { x1[i] } else { x2[i] });
+        let f = Mat::from_fn(sys.m(), 2, |i, j| if j == 0 { u1[i] } else { u2[i] });
+        let tol = Tolerance::DEFAULT;
+        let shapes = controller
+            .family()
+            .sets
+            .iter()
+            .enumerate()
+            .map(|(l, s)| {
+                Shape::from_set(s, pos, &tol, &format!("class {class}, T^{l}")).map(Arc::new)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(VehicleClass {
+            controller,
+            pos,
+            delta,
+            e,
+            f,
+            shapes,
+        })
+    }
+
+    fn x_eq(&self, r: [f64; 2]) -> Vec<f64> {
+        (0..self.e.nrows())
+            .map(|i| self.e[(i, 0)] * r[0] + self.e[(i, 1)] * r[1])
+            .collect()
+    }
+
+    fn u_eq(&self, r: [f64; 2]) -> Vec<f64> {
+        (0..self.f.nrows())
+            .map(|i| self.f[(i, 0)] * r[0] + self.f[(i, 1)] * r[1])
+            .collect()
+    }
+
+    /// `l(x)` in the family at waypoint `r`.
+    pub fn index_at(&self, x: &[f64], r: [f64; 2]) -> Option<usize> {
+        let z: Vec<f64> = x.iter().zip(self.x_eq(r)).map(|(a, b)| a - b).collect();
+        self.controller.membership_index(&z)
+    }
+
+    /// The region of a vehicle with index `l` at waypoint `r` (eq. (61)).
+    pub fn region(&self, l: usize, r: [f64; 2]) -> Region {
+        let k = l.saturating_sub(1).min(self.shapes.len() - 1);
+        Region::new(self.shapes[k].clone(), r)
+    }
+
+    /// Number of sets `N + 1`.
+    pub fn n_sets(&self) -> usize {
+        self.shapes.len()
+    }
+}
+
+/// One vehicle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Vehicle {
+    /// Unique id.
+    pub id: usize,
+    /// Class index.
+    pub class: usize,
+    /// State.
+    pub x: Vec<f64>,
+    /// Waypoints `r(0), r(1), …`.
+    pub waypoints: Vec<[f64; 2]>,
+    /// Current waypoint index `k`.
+    pub k: usize,
+    /// Consecutive steps stopped.
+    pub stopped_for: u64,
+    /// Total stops.
+    pub stops: u64,
+}
+
+impl Vehicle {
+    /// Position `C x`.
+    pub fn position(&self, pos: [usize; 2]) -> [f64; 2] {
+        [self.x[pos[0]], self.x[pos[1]]]
+    }
+}
+
+/// Fleet settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FleetSettings {
+    /// The traffic manager's settings.
+    pub tm: TmSettings,
+    /// A vehicle stopped for more steps than this is reported as starving.
+    pub starvation_steps: u64,
+}
+
+impl Default for FleetSettings {
+    fn default() -> Self {
+        FleetSettings {
+            tm: TmSettings::default(),
+            starvation_steps: 50,
+        }
+    }
+}
+
+/// What happened in one fleet step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepReport {
+    /// `l_i(t)` per vehicle (after re-indexing).
+    pub index: Vec<usize>,
+    /// Vehicles (positions in the fleet) that requested a switch.
+    pub requested: Vec<usize>,
+    /// Vehicles that switched.
+    pub switched: Vec<usize>,
+    /// Vehicles stopped by the selection rule.
+    pub stopped: Vec<usize>,
+    /// Vehicles stopped by the final verification in addition.
+    pub stopped_by_verification: Vec<usize>,
+    /// Narrow-phase tests of the eq. (62) graph.
+    pub narrow_tests: usize,
+    /// The seed's LP count for the same graph.
+    pub seed_lp_count: usize,
+    /// Starving vehicles.
+    pub starving: Vec<usize>,
+    /// Vehicles in a wait-for cycle.
+    pub deadlocked: Vec<usize>,
+    /// Vehicles whose report was lost this step (kept at their current region).
+    pub lost_reports: Vec<usize>,
+}
+
+/// A fleet of vehicles of several classes, coordinated by the traffic manager.
+pub struct Fleet {
+    /// The classes.
+    pub classes: Vec<VehicleClass>,
+    /// The vehicles.
+    pub vehicles: Vec<Vehicle>,
+    /// Settings.
+    pub settings: FleetSettings,
+}
+
+impl Fleet {
+    /// Validates the fleet: unique ids, known classes, waypoint steps within each
+    /// class's `δ`, initial states inside the domain of attraction at `r(0)`, and
+    /// initial regions pairwise farther apart than `d_min` (eq. (65)).
+    ///
+    /// # Errors
+    /// The corresponding [`GraphError`] naming the vehicle.
+    pub fn new(
+        classes: Vec<VehicleClass>,
+        vehicles: Vec<Vehicle>,
+        settings: FleetSettings,
+    ) -> Result<Self> {
+        settings.tm.validate()?;
+        let mut seen = std::collections::HashMap::new();
+        for (k, v) in vehicles.iter().enumerate() {
+            if let Some(&first) = seen.get(&v.id) {
+                return Err(GraphError::DuplicateVehicleId {
+                    id: v.id,
+                    first,
+                    second: k,
+                });
+            }
+            seen.insert(v.id, k);
+            let c = classes.get(v.class).ok_or(GraphError::UnknownClass {
+                vehicle: k,
+                class: v.class,
+                classes: classes.len(),
+            })?;
+            if v.waypoints.is_empty() || v.k >= v.waypoints.len() {
+                return Err(GraphError::InvalidSetting {
+                    what: "vehicle waypoint index k (or empty waypoint list); vehicle",
+                    value: k as f64,
+                    reason: "k must index the waypoint list",
+                });
+            }
+            for (i, w) in v.waypoints.windows(2).enumerate() {
+                let step = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+                if step > c.delta + 1e-9 {
+                    return Err(GraphError::WaypointStepTooLarge {
+                        vehicle: k,
+                        index: i + 1,
+                        step,
+                        delta: c.delta,
+                        class: v.class,
+                    });
+                }
+            }
+            if v.x.len() != c.controller.system().n()
+                || c.index_at(&v.x, v.waypoints[v.k]).is_none()
+            {
+                return Err(GraphError::InitialOutsideDomain { vehicle: k });
+            }
+        }
+        let fleet = Fleet {
+            classes,
+            vehicles,
+            settings,
+        };
+        let regions: Vec<Region> = fleet
+            .vehicles
+            .iter()
+            .map(|v| {
+                let c = &fleet.classes[v.class];
+                let l = c.index_at(&v.x, v.waypoints[v.k]).unwrap_or(0);
+                // eq. (65): the whole family up to l(0)
+                Region::new(
+                    c.shapes[l.min(c.shapes.len() - 1)].clone(),
+                    v.waypoints[v.k],
+                )
+            })
+            .collect();
+        let refs: Vec<&Region> = regions.iter().collect();
+        let (pairs, _) =
+            crate::collision::conflicting_pairs(&refs, fleet.settings.tm.d_min, &|_, _| false);
+        if let Some(&(a, b)) = pairs.first() {
+            return Err(GraphError::OverlappingInitialRegions {
+                a,
+                b,
+                d_min: fleet.settings.tm.d_min,
+            });
+        }
+        Ok(fleet)
+    }
+
+    /// One step: indices and requests (parallel), the traffic manager, switches, inputs
+    /// (parallel), and the plant update with the disturbance `d(k)` for vehicle `k`.
+    /// `lost(k)` marks vehicles whose report did not arrive (treated fail-safe).
+    ///
+    /// # Errors
+    /// A vehicle outside its domain of attraction (excluded by the guarantees for
+    /// admissible disturbances), or an unresolvable conflict.
+    pub fn step(
+        &mut self,
+        d: &(dyn Fn(usize) -> Vec<f64> + Sync),
+        lost: &(dyn Fn(usize) -> bool + Sync),
+    ) -> Result<StepReport> {
+        let classes = &self.classes;
+        let info: Vec<Result<(usize, Option<(usize, Region)>, Region)>> = self
+            .vehicles
+            .par_iter()
+            .enumerate()
+            .map(|(k, v)| {
+                let c = &classes[v.class];
+                let r = v.waypoints[v.k];
+                let l = c.index_at(&v.x, r).ok_or(GraphError::Engine(
+                    stmpc_engine::EngineError::OutsideDomain {
+                        state: v.x.clone(),
+                        n_sets_minus_one: c.n_sets() - 1,
+                        violation: f64::NAN,
+                    },
+                ))?;
+                let request = if l == 0 && v.k + 1 < v.waypoints.len() && !lost(k) {
+                    let rn = v.waypoints[v.k + 1];
+                    c.index_at(&v.x, rn).map(|ln| (ln, c.region(ln, rn)))
+                } else {
+                    None
+                };
+                Ok((l, request, c.region(l, r)))
+            })
+            .collect();
+        let info: Vec<(usize, Option<(usize, Region)>, Region)> =
+            info.into_iter().collect::<Result<_>>()?;
+        let reports: Vec<Report> = self
+            .vehicles
+            .iter()
+            .zip(&info)
+            .map(|(v, (_, req, cur))| Report {
+                id: v.id,
+                current: cur.clone(),
+                requested: req.as_ref().map(|(_, r)| r.clone()),
+                waited: v.stopped_for,
+            })
+            .collect();
+        let decision = decide(&reports, &self.settings.tm)?;
+        let requested: Vec<usize> = (0..reports.len())
+            .filter(|&k| reports[k].requested.is_some())
+            .collect();
+        let mut switched = Vec::new();
+        let mut index = Vec::with_capacity(self.vehicles.len());
+        for (k, v) in self.vehicles.iter_mut().enumerate() {
+            let (l, req, _) = &info[k];
+            if decision.go[k] {
+                v.k += 1;
+                v.stopped_for = 0;
+                switched.push(k);
+                index.push(req.as_ref().map_or(*l, |(ln, _)| *ln));
+            } else {
+                if reports[k].requested.is_some() {
+                    v.stopped_for += 1;
+                    v.stops += 1;
+                }
+                index.push(*l);
+            }
+        }
+        let deadlocked = wait_cycles(&reports, &decision.go, self.settings.tm.d_min);
+        let starving = self
+            .vehicles
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.stopped_for > self.settings.starvation_steps)
+            .map(|(k, _)| k)
+            .collect();
+        // inputs and plant update
+        let next: Vec<Result<Vec<f64>>> = self
+            .vehicles
+            .par_iter()
+            .enumerate()
+            .map(|(k, v)| {
+                let c = &classes[v.class];
+                let r = v.waypoints[v.k];
+                let z: Vec<f64> = v.x.iter().zip(c.x_eq(r)).map(|(a, b)| a - b).collect();
+                let dec = c.controller.step(&z)?;
+                let u: Vec<f64> = dec.u.iter().zip(c.u_eq(r)).map(|(a, b)| a + b).collect();
+                let mut xn = c.controller.system().step(&v.x, &u);
+                let dk = d(k);
+                xn.iter_mut().zip(&dk).for_each(|(a, b)| *a += b);
+                Ok(xn)
+            })
+            .collect();
+        for (v, xn) in self.vehicles.iter_mut().zip(next) {
+            v.x = xn?;
+        }
+        Ok(StepReport {
+            index,
+            stopped: decision.stopped_by_selection.clone(),
+            stopped_by_verification: decision.stopped_by_verification.clone(),
+            requested,
+            switched,
+            narrow_tests: decision.counts.narrow_tests,
+            seed_lp_count: decision.seed_lp_count,
+            starving,
+            deadlocked,
+            lost_reports: (0..self.vehicles.len()).filter(|&k| lost(k)).collect(),
+        })
+    }
+
+    /// Smallest pairwise distance between vehicle positions (brute force; tests).
+    pub fn min_pairwise_distance(&self) -> f64 {
+        let p: Vec<[f64; 2]> = self
+            .vehicles
+            .iter()
+            .map(|v| v.position(self.classes[v.class].pos))
+            .collect();
+        let mut best = f64::INFINITY;
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                best = best.min((p[i][0] - p[j][0]).hypot(p[i][1] - p[j][1]));
+            }
+        }
+        best
+    }
+}
+
+/// Stopped requesters that wait on each other in a cycle: `i → j` when `i`'s requested
+/// region conflicts with `j`'s current region and `j` is also stopped.
+fn wait_cycles(reports: &[Report], go: &[bool], d_min: f64) -> Vec<usize> {
+    let stopped: Vec<usize> = (0..reports.len())
+        .filter(|&k| reports[k].requested.is_some() && !go[k])
+        .collect();
+    if stopped.len() < 2 {
+        return Vec::new();
+    }
+    let mut g = DiGraph::<usize, ()>::new();
+    let nodes: Vec<_> = stopped.iter().map(|&k| g.add_node(k)).collect();
+    for (a, &i) in stopped.iter().enumerate() {
+        let Some(req) = &reports[i].requested else {
+            continue;
+        };
+        for (b, &j) in stopped.iter().enumerate() {
+            if i != j && crate::region::conflict(req, &reports[j].current, d_min) {
+                g.add_edge(nodes[a], nodes[b], ());
+            }
+        }
+    }
+    let mut out: Vec<usize> = petgraph::algo::tarjan_scc(&g)
+        .into_iter()
+        .filter(|c| c.len() > 1)
+        .flatten()
+        .map(|n| g[n])
+        .collect();
+    out.sort_unstable();
+    out
+}
