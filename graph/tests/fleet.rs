@@ -1,0 +1,226 @@
+//! Fleets under vertex disturbances: no collision, no constraint violation, ever.
+#![allow(missing_docs, clippy::unwrap_used)]
+
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use std::sync::Arc;
+use stmpc_engine::controller::{Controller, Cost};
+use stmpc_engine::disturbance::Disturbance;
+use stmpc_engine::family::{controllable_family, FamilySettings, FamilyStatus};
+use stmpc_engine::lqr::lqr;
+use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
+use stmpc_engine::LtiSystem;
+use stmpc_geometry::{AxisBox, Ball, HPolytope, LinearMap, MinkowskiSum};
+use stmpc_graph::fleet::{Fleet, FleetSettings, Vehicle, VehicleClass};
+use stmpc_graph::selection::StopMethod;
+use stmpc_graph::tm::TmSettings;
+use stmpc_graph::GraphError;
+
+/// A double-integrator class (T_s = 0.1) grown until Tᴺ ⊇ B_δ ⊕ T⁰ (eq. (60)).
+fn class(u_max: [f64; 2], d_max: f64, delta: f64, id: usize) -> VehicleClass {
+    let a = faer::mat![
+        [1.0, 0.0, 0.1, 0.0],
+        [0.0, 1.0, 0.0, 0.1],
+        [0.0, 0.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0, 1.0]
+    ];
+    let b = faer::mat![[0.005, 0.0], [0.0, 0.005], [0.1, 0.0], [0.0, 0.1]];
+    let sys = LtiSystem::new(
+        a,
+        b,
+        HPolytope::from_box(&[-100.0, -100.0, -30.0, -30.0], &[100.0, 100.0, 30.0, 30.0]).unwrap(),
+        HPolytope::from_box(&[-u_max[0], -u_max[1]], &u_max).unwrap(),
+        Disturbance::Box(AxisBox::symmetric(&[d_max; 4]).unwrap()),
+    )
+    .unwrap();
+    let q = faer::Mat::from_fn(4, 4, |i, j| if i == j && i < 2 { 1914.2977 } else { 0.0 });
+    let l = lqr(sys.a(), sys.b(), &q, &faer::Mat::identity(2, 2)).unwrap();
+    let t0 = mrpi_outer(
+        &(sys.a() + sys.b() * &l.k),
+        sys.disturbance(),
+        &MrpiSettings::default(),
+    )
+    .unwrap();
+    let embed = faer::mat![[1.0, 0.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0]];
+    let w = MinkowskiSum::new(
+        LinearMap::new(embed, Ball::new(&[0.0, 0.0], delta).unwrap()).unwrap(),
+        t0.set.clone(),
+    )
+    .unwrap();
+    let settings = FamilySettings {
+        max_sets: 200,
+        contains_sets: vec![Arc::new(w)],
+        ..Default::default()
+    };
+    let fam = controllable_family(&sys, &t0.set, &settings, &mut |_| true).unwrap();
+    assert_eq!(fam.status, FamilyStatus::ContainsTarget);
+    let ctrl = Controller::new(sys, fam, l.k, vec![0.0; 4], vec![0.0; 2], Cost::FASTEST).unwrap();
+    VehicleClass::new(ctrl, [0, 1], delta, id).unwrap()
+}
+
+fn classes() -> Vec<VehicleClass> {
+    vec![
+        class([20.0, 15.0], 0.07, 2.0, 0),
+        class([10.0, 12.0], 0.08, 1.5, 1),
+        class([25.0, 22.0], 0.05, 2.5, 2),
+    ]
+}
+
+/// `s` vehicles on a grid of pitch `pitch`, each with a random waypoint walk.
+fn random_fleet(classes: &[VehicleClass], s: usize, pitch: f64, seed: u64) -> Vec<Vehicle> {
+    let mut r = StdRng::seed_from_u64(seed);
+    let side = (s as f64).sqrt().ceil() as usize;
+    (0..s)
+        .map(|k| {
+            let class = k % classes.len();
+            let delta = classes[class].delta;
+            let mut p = [pitch * (k % side) as f64, pitch * (k / side) as f64];
+            let mut waypoints = vec![p];
+            for _ in 0..400 {
+                let t = r.random::<f64>() * std::f64::consts::TAU;
+                let step = delta * (0.3 + 0.7 * r.random::<f64>());
+                p = [p[0] + step * t.cos(), p[1] + step * t.sin()];
+                waypoints.push(p);
+            }
+            let x = vec![waypoints[0][0], waypoints[0][1], 0.0, 0.0];
+            Vehicle {
+                id: 1000 + k,
+                class,
+                x,
+                waypoints,
+                k: 0,
+                stopped_for: 0,
+                stops: 0,
+            }
+        })
+        .collect()
+}
+
+fn run(
+    s: usize,
+    steps: usize,
+    d_min: f64,
+    method: StopMethod,
+    seed: u64,
+    lost_every: usize,
+) -> (f64, usize, usize) {
+    let cls = classes();
+    let vehicles = random_fleet(&cls, s, 6.0 + d_min, seed);
+    let d_max: Vec<f64> = vehicles
+        .iter()
+        .map(|v| [0.07, 0.08, 0.05][v.class])
+        .collect();
+    let settings = FleetSettings {
+        tm: TmSettings { d_min, method },
+        starvation_steps: 100,
+    };
+    let mut fleet = Fleet::new(cls, vehicles, settings).unwrap();
+    let mut min_dist = fleet.min_pairwise_distance();
+    let (mut switches, mut verification_stops) = (0, 0);
+    for t in 0..steps {
+        // a random vertex of each vehicle's disturbance box, seeded per step
+        let dist = |k: usize| {
+            let mut r = StdRng::seed_from_u64(seed ^ ((t as u64) << 20) ^ k as u64);
+            (0..4)
+                .map(|_| {
+                    if r.random::<bool>() {
+                        d_max[k]
+                    } else {
+                        -d_max[k]
+                    }
+                })
+                .collect::<Vec<f64>>()
+        };
+        let lost = |k: usize| lost_every > 0 && (k + t) % lost_every == 0;
+        let rep = fleet.step(&dist, &lost).unwrap();
+        switches += rep.switched.len();
+        verification_stops += rep.stopped_by_verification.len();
+        for v in &fleet.vehicles {
+            let c = &fleet.classes[v.class];
+            assert!(
+                c.controller
+                    .system()
+                    .x_set()
+                    .translated(&[v.waypoints[v.k][0], v.waypoints[v.k][1], 0.0, 0.0])
+                    .unwrap()
+                    .contains(&v.x),
+                "state constraint at t = {t}"
+            );
+        }
+        let d = fleet.min_pairwise_distance();
+        min_dist = min_dist.min(d);
+        assert!(
+            if d_min == 0.0 { d > 0.0 } else { d >= d_min },
+            "collision at t = {t}: distance {d}"
+        );
+    }
+    (min_dist, switches, verification_stops)
+}
+
+#[test]
+fn random_fleets_of_20_to_200_never_collide_over_2000_steps() {
+    for (s, seed) in [(20usize, 1u64), (200, 2)] {
+        let (min_dist, switches, _) = run(s, 2000, 0.0, StopMethod::Exact { cap: 16 }, seed, 0);
+        assert!(
+            switches > 10 * s,
+            "vehicles must actually travel: {switches} switches"
+        );
+        assert!(min_dist > 0.0);
+    }
+}
+
+#[test]
+fn greedy_rule_with_safety_distance_and_lost_reports_stays_safe() {
+    let (min_dist, switches, _) = run(60, 1000, 0.5, StopMethod::Greedy, 3, 7);
+    assert!(min_dist >= 0.5 && switches > 0);
+}
+
+#[test]
+fn bad_fleets_are_refused_with_typed_errors() {
+    let cls = classes();
+    let mut v = random_fleet(&cls, 3, 8.0, 5);
+    v[2].id = v[0].id;
+    assert!(matches!(
+        Fleet::new(classes(), v, FleetSettings::default()),
+        Err(GraphError::DuplicateVehicleId {
+            first: 0,
+            second: 2,
+            ..
+        })
+    ));
+    let mut v = random_fleet(&cls, 2, 8.0, 5);
+    v[1] = Vehicle {
+        id: 77,
+        ..v[0].clone()
+    };
+    assert!(matches!(
+        Fleet::new(classes(), v, FleetSettings::default()),
+        Err(GraphError::OverlappingInitialRegions { .. })
+    ));
+    let mut v = random_fleet(&cls, 2, 8.0, 5);
+    v[1].waypoints[3] = [500.0, 500.0];
+    assert!(matches!(
+        Fleet::new(classes(), v, FleetSettings::default()),
+        Err(GraphError::WaypointStepTooLarge {
+            vehicle: 1,
+            index: 3,
+            ..
+        })
+    ));
+    let mut v = random_fleet(&cls, 2, 8.0, 5);
+    v[0].x[0] += 90.0;
+    assert!(matches!(
+        Fleet::new(classes(), v, FleetSettings::default()),
+        Err(GraphError::InitialOutsideDomain { vehicle: 0 })
+    ));
+    let mut v = random_fleet(&cls, 2, 8.0, 5);
+    v[0].class = 9;
+    assert!(matches!(
+        Fleet::new(classes(), v, FleetSettings::default()),
+        Err(GraphError::UnknownClass {
+            vehicle: 0,
+            class: 9,
+            ..
+        })
+    ));
+}
