@@ -42,33 +42,34 @@ pub fn greedy_p1_p3(
     requester: &[bool],
     wait: &[u64],
 ) -> Vec<usize> {
-    let mut alive: Vec<bool> = vec![true; edges.len()];
+    let mut adj: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (e, &(a, b)) in edges.iter().enumerate() {
+        adj[a].push(e);
+        adj[b].push(e);
+    }
+    let mut alive = vec![true; edges.len()];
+    let mut deg: Vec<usize> = adj.iter().map(|v| v.len()).collect();
+    let mut candidates: Vec<usize> = (0..n).filter(|&k| requester[k] && deg[k] > 0).collect();
+    let mut left = edges.len();
     let mut stopped = Vec::new();
-    loop {
-        let mut deg = vec![0usize; n];
-        for (e, &(a, b)) in edges.iter().enumerate() {
-            if alive[e] {
-                deg[a] += 1;
-                deg[b] += 1;
-            }
-        }
-        let pick = (0..n)
-            .filter(|&k| requester[k] && deg[k] > 0)
-            .min_by(|&a, &b| {
-                deg[b]
-                    .cmp(&deg[a])
-                    .then(wait[a].cmp(&wait[b]))
-                    .then(a.cmp(&b))
-            });
+    while left > 0 {
+        candidates.retain(|&k| deg[k] > 0);
+        let pick = candidates.iter().copied().min_by(|&a, &b| {
+            deg[b]
+                .cmp(&deg[a])
+                .then(wait[a].cmp(&wait[b]))
+                .then(a.cmp(&b))
+        });
         let Some(p) = pick else { break };
         stopped.push(p);
-        for (e, &(a, b)) in edges.iter().enumerate() {
-            if a == p || b == p {
+        for &e in &adj[p] {
+            if alive[e] {
                 alive[e] = false;
+                left -= 1;
+                let (a, b) = edges[e];
+                deg[a] -= 1;
+                deg[b] -= 1;
             }
-        }
-        if !alive.iter().any(|x| *x) {
-            break;
         }
     }
     stopped
@@ -134,12 +135,35 @@ pub fn exact_minimum(p: &StopProblem, cap: usize) -> StopChoice {
     let mut go = vec![false; r];
     let mut greedy_components = 0;
     let mut nodes = 0;
-    for members in comps {
+    // constraints split per component, in local indices: each search only scans its own
+    let mut local_of = vec![0usize; r];
+    for members in &comps {
+        for (k, &v) in members.iter().enumerate() {
+            local_of[v] = k;
+        }
+    }
+    let mut subs: Vec<StopProblem> = comps
+        .iter()
+        .map(|members| StopProblem {
+            r: members.len(),
+            forced: members.iter().map(|&v| p.forced[v]).collect(),
+            wait: members.iter().map(|&v| p.wait[v]).collect(),
+            ..Default::default()
+        })
+        .collect();
+    for &(a, b) in &p.exclusive {
+        subs[comp[a]].exclusive.push((local_of[a], local_of[b]));
+    }
+    for &(a, b) in &p.implies {
+        subs[comp[a]].implies.push((local_of[a], local_of[b]));
+    }
+    for (members, sub) in comps.iter().zip(&subs) {
+        let all: Vec<usize> = (0..members.len()).collect();
         let local = if members.len() > cap {
             greedy_components += 1;
-            greedy_component(p, &members)
+            greedy_component(sub, &all)
         } else {
-            let (g, n) = branch_and_bound(p, &members);
+            let (g, n) = branch_and_bound(sub, &all);
             nodes += n;
             g
         };

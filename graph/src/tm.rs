@@ -189,26 +189,21 @@ fn exact_problem(reports: &[Report], requester: &[bool], d_min: f64) -> (StopPro
     (p, index)
 }
 
-/// Stops go-vehicles until the actual next regions are pairwise conflict-free.
+/// Stops go-vehicles until the actual next regions are pairwise conflict-free. The
+/// conflicting pairs are computed once; stopping a vehicle replaces its region by its
+/// current one, which is tested against every other final region (bounding boxes first).
 fn verify(reports: &[Report], go: &mut [bool], d_min: f64) -> Result<(Vec<usize>, PhaseCounts)> {
+    let final_region = |k: usize, go: &[bool]| {
+        if go[k] {
+            reports[k].requested.as_ref().unwrap_or(&reports[k].current)
+        } else {
+            &reports[k].current
+        }
+    };
+    let fin: Vec<&Region> = (0..reports.len()).map(|k| final_region(k, go)).collect();
+    let (mut pairs, mut total) = conflicting_pairs(&fin, d_min, &|_, _| false);
     let mut added = Vec::new();
-    let mut total = PhaseCounts::default();
     loop {
-        let fin: Vec<&Region> = reports
-            .iter()
-            .zip(go.iter())
-            .map(|(r, g)| {
-                if *g {
-                    r.requested.as_ref().unwrap_or(&r.current)
-                } else {
-                    &r.current
-                }
-            })
-            .collect();
-        let (pairs, counts) = conflicting_pairs(&fin, d_min, &|_, _| false);
-        total.narrow_tests += counts.narrow_tests;
-        total.sweep_comparisons += counts.sweep_comparisons;
-        total.edges += counts.edges;
         if pairs.is_empty() {
             return Ok((added, total));
         }
@@ -224,12 +219,33 @@ fn verify(reports: &[Report], go: &mut [bool], d_min: f64) -> Result<(Vec<usize>
             score[b] += usize::from(go[b]);
         }
         let worst = (0..reports.len())
-            .filter(|&k| go[k])
+            .filter(|&k| go[k] && score[k] > 0)
             .max_by(|&a, &b| score[a].cmp(&score[b]).then(b.cmp(&a)));
         let Some(k) = worst else {
             return Ok((added, total));
         };
         go[k] = false;
         added.push(k);
+        pairs.retain(|&(a, b)| a != k && b != k);
+        let mine = &reports[k].current;
+        let bb = mine.aabb();
+        for j in 0..reports.len() {
+            if j == k {
+                continue;
+            }
+            let other = final_region(j, go);
+            let ob = other.aabb();
+            let overlap = ob[0][0] <= bb[1][0] + d_min
+                && bb[0][0] <= ob[1][0] + d_min
+                && ob[0][1] <= bb[1][1] + d_min
+                && bb[0][1] <= ob[1][1] + d_min;
+            if overlap {
+                total.narrow_tests += 1;
+                if crate::region::conflict(mine, other, d_min) {
+                    pairs.push((k.min(j), k.max(j)));
+                    total.edges += 1;
+                }
+            }
+        }
     }
 }

@@ -202,3 +202,37 @@ fn parry_prefilter_agrees_with_the_exact_test() {
         );
     }
 }
+
+#[test]
+fn narrow_phase_pairs_grow_linearly_at_fixed_density() {
+    let mut counts = Vec::new();
+    for s in [1000usize, 4000] {
+        let mut r = StdRng::seed_from_u64(8);
+        let side = (s as f64).sqrt().ceil() as usize;
+        let reports: Vec<Report> = (0..s)
+            .map(|k| {
+                let c = [
+                    6.0 * (k % side) as f64 + r.random::<f64>(),
+                    6.0 * (k / side) as f64 + r.random::<f64>(),
+                ];
+                Report {
+                    id: k,
+                    current: square(c, 1.0),
+                    requested: Some(square([c[0] + 2.0, c[1]], 1.5)),
+                    waited: 0,
+                }
+            })
+            .collect();
+        let d = decide(&reports, &TmSettings::default()).unwrap();
+        counts.push((s, d.counts.narrow_tests, d.seed_lp_count));
+    }
+    let ratio = counts[1].1 as f64 / counts[0].1 as f64;
+    assert!(
+        ratio < 5.0,
+        "narrow tests {counts:?}: ratio {ratio} for 4× the vehicles"
+    );
+    assert!(
+        counts[1].1 * 100 < counts[1].2,
+        "far fewer tests than the seed's LP count"
+    );
+}
