@@ -189,20 +189,40 @@ fn feasible(p: &StopProblem, go: &dyn Fn(usize) -> Option<bool>) -> bool {
 }
 
 /// Greedy for large components: let requesters go in order of most waited, keeping
-/// the assignment feasible (everything not yet decided counts as stopping).
+/// the assignment feasible (everything not yet decided counts as stopping). Each
+/// candidate is checked against its own constraints only; passes repeat while an
+/// implication target that went lets another requester go.
 fn greedy_component(p: &StopProblem, members: &[usize]) -> Vec<bool> {
-    let mut order: Vec<usize> = (0..members.len()).collect();
-    order.sort_by(|&a, &b| p.wait[members[b]].cmp(&p.wait[members[a]]).then(a.cmp(&b)));
-    let mut go = vec![false; members.len()];
-    for k in order {
-        go[k] = true;
-        let pos = |v: usize| members.iter().position(|&m| m == v);
-        let ok = feasible(p, &|v| pos(v).map(|i| go[i]).or(Some(false)));
-        if !ok {
-            go[k] = false;
+    let m = members.len();
+    let mut excl: Vec<Vec<usize>> = vec![Vec::new(); m];
+    for &(a, b) in &p.exclusive {
+        excl[a].push(b);
+        excl[b].push(a);
+    }
+    let mut needs: Vec<Vec<usize>> = vec![Vec::new(); m];
+    for &(a, b) in &p.implies {
+        needs[a].push(b);
+    }
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&a, &b| p.wait[b].cmp(&p.wait[a]).then(a.cmp(&b)));
+    let mut go = vec![false; m];
+    loop {
+        let mut changed = false;
+        for &k in &order {
+            if go[k]
+                || p.forced[k]
+                || excl[k].iter().any(|&j| go[j])
+                || needs[k].iter().any(|&j| !go[j])
+            {
+                continue;
+            }
+            go[k] = true;
+            changed = true;
+        }
+        if !changed {
+            return go;
         }
     }
-    go
 }
 
 /// Exhaustive search with bound for one component: maximise the number of goers, then

@@ -218,7 +218,7 @@ fn narrow_phase_pairs_grow_linearly_at_fixed_density() {
                 Report {
                     id: k,
                     current: square(c, 1.0),
-                    requested: Some(square([c[0] + 2.0, c[1]], 1.5)),
+                    requested: Some(square([c[0] + 2.0, c[1]], 3.0)),
                     waited: 0,
                 }
             })
