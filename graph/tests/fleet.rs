@@ -224,3 +224,50 @@ fn bad_fleets_are_refused_with_typed_errors() {
         })
     ));
 }
+
+#[test]
+fn head_on_vehicles_deadlock_safely_and_are_reported() {
+    // two vehicles drive toward each other along x; neither can pass: both end up
+    // stopped, each waiting on the other's region (a deadlock), then starving
+    let cls = vec![class([20.0, 15.0], 0.07, 2.0, 0)];
+    let a: Vec<[f64; 2]> = (0..30).map(|k| [1.5 * k as f64, 0.0]).collect();
+    let b: Vec<[f64; 2]> = (0..30).map(|k| [30.0 - 1.5 * k as f64, 0.0]).collect();
+    let vehicles = vec![
+        Vehicle {
+            id: 1,
+            class: 0,
+            x: vec![0.0, 0.0, 0.0, 0.0],
+            waypoints: a,
+            k: 0,
+            stopped_for: 0,
+            stops: 0,
+        },
+        Vehicle {
+            id: 2,
+            class: 0,
+            x: vec![30.0, 0.0, 0.0, 0.0],
+            waypoints: b,
+            k: 0,
+            stopped_for: 0,
+            stops: 0,
+        },
+    ];
+    let settings = FleetSettings {
+        tm: TmSettings::default(),
+        starvation_steps: 20,
+    };
+    let mut fleet = Fleet::new(cls, vehicles, settings).unwrap();
+    let (mut deadlock_seen, mut starving_seen) = (false, false);
+    for _ in 0..600 {
+        let rep = fleet
+            .step(&|_| vec![0.07, -0.07, 0.07, -0.07], &|_| false)
+            .unwrap();
+        deadlock_seen |= rep.deadlocked == vec![0, 1];
+        starving_seen |= !rep.starving.is_empty();
+        assert!(fleet.min_pairwise_distance() > 0.0);
+    }
+    assert!(deadlock_seen && starving_seen);
+    // they got close before blocking each other
+    let gap = (fleet.vehicles[0].x[0] - fleet.vehicles[1].x[0]).abs();
+    assert!(gap < 10.0, "gap {gap}");
+}
