@@ -141,6 +141,9 @@ pub struct Controller {
     paranoid: bool,
     tol: Tolerance,
     targets: Vec<TargetQp>,
+    /// Each set's rows (row-major) and `b + tol.distance(scale)`, contiguous for the
+    /// membership tests of the index search.
+    set_rows: Vec<(Vec<f64>, Vec<f64>)>,
     hess: Vec<f64>,
     chol: Vec<f64>,
     u_box: (Vec<f64>, Vec<f64>),
@@ -199,6 +202,17 @@ impl Controller {
             .iter()
             .map(|t| Self::target_qp(&sys, t, &chol))
             .collect();
+        let set_rows = family
+            .sets
+            .iter()
+            .map(|s| {
+                let eps = Tolerance::DEFAULT.distance(s.scale());
+                (
+                    s.halfspaces().flat_map(|(a, _)| a.to_vec()).collect(),
+                    s.b().iter().map(|b| b + eps).collect(),
+                )
+            })
+            .collect();
         let ub = sys.u_set().bounding_box()?;
         Ok(Controller {
             u_box: (ub.lo().to_vec(), ub.hi().to_vec()),
@@ -213,6 +227,7 @@ impl Controller {
             paranoid: false,
             tol: Tolerance::DEFAULT,
             targets,
+            set_rows,
             hess,
             chol,
         })
@@ -287,7 +302,21 @@ impl Controller {
     /// `l(x) = min{l : x ∈ Tˡ}`, or `None` outside `Tᴺ`.
     pub fn membership_index(&self, x: &[f64]) -> Option<usize> {
         let sets = &self.family.sets;
-        let inside = |l: usize| sets[l].contains_tol(x, &self.tol);
+        let n = x.len();
+        let inside = |l: usize| {
+            let (rows, b) = &self.set_rows[l];
+            if n == 2 {
+                // the planar case, unrolled: two products per row
+                let (x0, x1) = (x[0], x[1]);
+                rows.chunks_exact(2)
+                    .zip(b)
+                    .all(|(a, bi)| a[0] * x0 + a[1] * x1 <= *bi)
+            } else {
+                rows.chunks_exact(n)
+                    .zip(b)
+                    .all(|(a, bi)| a.iter().zip(x).map(|(p, q)| p * q).sum::<f64>() <= *bi)
+            }
+        };
         if !self.family.nested {
             return sets.iter().position(|s| s.contains_tol(x, &self.tol));
         }

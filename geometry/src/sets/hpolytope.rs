@@ -201,6 +201,12 @@ impl HPolytope {
         x.len() == self.dim() && self.max_violation(x) <= tol.distance(self.scale())
     }
 
+    /// `x ∈ P` with an explicit distance tolerance `eps`, stopping at the first violated
+    /// row (the fast path of on-line membership tests, where `eps` is precomputed).
+    pub fn contains_eps(&self, x: &[f64], eps: f64) -> bool {
+        x.len() == self.dim() && (0..self.n_rows()).all(|i| dot(self.row(i), x) <= self.b[i] + eps)
+    }
+
     /// Checks the structural invariants (unit rows, finite data); for tests.
     ///
     /// # Panics
