@@ -326,3 +326,56 @@ pub fn max_rpi(
         explanation: format!("no finite determination within {max_iter} iterations"),
     })
 }
+
+/// A necessary condition for any robust control invariant set inside `region`, checked
+/// before any set is computed, with the failure explained in numbers.
+///
+/// For every row `c·x ≤ r` of the region whose normal is a left eigenvector of `A`
+/// (`cᵀA = λcᵀ`, `0 ≤ λ < 1` up to `1e-9`) — a decoupled mode such as the grid's `ω` — the
+/// scalar `s = c·x` obeys `s⁺ = λs + c·Bu + c·d`. An invariant set touching `s = m ≤ r`
+/// needs an input that pushes the top state back down against the worst disturbance:
+/// `h_{BU}(−c) ≥ h_D(c) − (1 − λ)m ≥ h_D(c) − (1 − λ)r`. If that fails, no RCI set exists
+/// in the region whatever the controller.
+///
+/// # Errors
+/// [`EngineError::NoInvariantSet`] naming the row, the numbers, and the disturbance
+/// bound or input bound that would make the condition hold.
+pub fn check_rci_necessary(
+    a: &Mat<f64>,
+    b: &Mat<f64>,
+    u: &HPolytope,
+    d: &Disturbance,
+    region: &HPolytope,
+) -> Result<()> {
+    let n = a.nrows();
+    for (i, (c, r)) in region.halfspaces().enumerate() {
+        let ca = crate::linalg::mat_t_vec(a, c);
+        let lambda: f64 = ca.iter().zip(c).map(|(x, y)| x * y).sum();
+        let resid = ca
+            .iter()
+            .zip(c)
+            .map(|(x, y)| (x - lambda * y).abs())
+            .fold(0.0, f64::max);
+        if resid > 1e-9 || !(0.0..1.0 - 1e-12).contains(&lambda) || c.len() != n {
+            continue;
+        }
+        let neg_cb: Vec<f64> = crate::linalg::mat_t_vec(b, c).iter().map(|v| -v).collect();
+        let push = u.support_value(&neg_cb)?;
+        let hd = d.support_value(c)?;
+        let need = hd - (1.0 - lambda) * r;
+        if push < need - Tolerance::DEFAULT.distance(need.abs()) {
+            return Err(EngineError::NoInvariantSet {
+                region: "the required region",
+                explanation: format!(
+                    "along row {i} of the region (normal {c:?}, bound {r}), the mode evolves as s⁺ = {lambda:.6}·s + c·Bu + c·d; \
+                     keeping s ≤ {r} against the worst disturbance h_D(c) = {hd:.6} needs the input to pull s down by at least \
+                     h_D(c) − (1 − λ)·{r} = {need:.6}, but U allows only h_BU(−c) = {push:.6}. \
+                     It becomes feasible if the disturbance along c is at most {:.6} (now {hd:.6}), or the input authority along −c·B grows by a factor {:.3}",
+                    push + (1.0 - lambda) * r,
+                    need / push.max(1e-300)
+                ),
+            });
+        }
+    }
+    Ok(())
+}

@@ -283,3 +283,24 @@ fn equilibria_of_the_double_integrator() {
         Err(EngineError::NoEquilibrium { .. })
     ));
 }
+
+#[test]
+fn the_seed_literal_grid_disturbance_is_refused_up_front_in_words() {
+    use stmpc_engine::terminal::check_rci_necessary;
+    let xi = HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8]).unwrap();
+    let seed = grid_system(1.0);
+    let e =
+        check_rci_necessary(seed.a(), seed.b(), seed.u_set(), seed.disturbance(), &xi).unwrap_err();
+    let text = e.to_string();
+    assert!(matches!(e, EngineError::NoInvariantSet { .. }));
+    // the numbers: worst ω disturbance 0.6, pull-down available 6·0.0753 ≈ 0.452
+    assert!(
+        text.contains("0.600000") && text.contains("0.4517"),
+        "{text}"
+    );
+    // the default scenario (bounds × 0.1) passes, and so does the bound the message names
+    let ok = grid_system(0.1);
+    check_rci_necessary(ok.a(), ok.b(), ok.u_set(), ok.disturbance(), &xi).unwrap();
+    let edge = grid_system(0.454 / 0.6);
+    assert!(check_rci_necessary(edge.a(), edge.b(), edge.u_set(), edge.disturbance(), &xi).is_ok());
+}
