@@ -1,0 +1,99 @@
+//! Scenario → designed controller: system, up-front RCI check, LQR, T⁰, family.
+
+use crate::scenario::{BoxSpec, Scenario};
+use anyhow::{Context, Result};
+use faer::Mat;
+use stmpc_engine::controller::{Controller, Cost};
+use stmpc_engine::disturbance::Disturbance;
+use stmpc_engine::family::{controllable_family, FamilySettings};
+use stmpc_engine::lqr::lqr;
+use stmpc_engine::terminal::{
+    check_rci_necessary, check_requirements, mrpi_outer, MrpiSettings, TerminalSet,
+};
+use stmpc_engine::LtiSystem;
+use stmpc_geometry::{AxisBox, HPolytope};
+
+/// A designed controller and what it took.
+pub struct Designed {
+    /// The system.
+    pub sys: LtiSystem,
+    /// The terminal set.
+    pub t0: TerminalSet,
+    /// The controller (family inside).
+    pub ctrl: Controller,
+    /// Seconds spent on the family.
+    pub family_seconds: f64,
+}
+
+fn mat(rows: &[Vec<f64>]) -> Mat<f64> {
+    Mat::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+}
+
+fn hbox(b: &BoxSpec) -> Result<HPolytope> {
+    Ok(HPolytope::from_box(&b.lo, &b.hi)?)
+}
+
+/// The system of a scenario.
+pub fn system(s: &Scenario) -> Result<LtiSystem> {
+    s.validate()?;
+    let sys = &s.system;
+    let (a, b) = match (&sys.A, &sys.B, &sys.A_c, &sys.B_c, sys.T_s) {
+        (Some(a), Some(b), _, _, _) => (mat(a), mat(b)),
+        (_, _, Some(ac), Some(bc), Some(ts)) => LtiSystem::discretize(&mat(ac), &mat(bc), ts)?,
+        _ => anyhow::bail!("system: give either A and B, or A_c, B_c and T_s"),
+    };
+    let d = Disturbance::Box(AxisBox::new(&sys.D.lo, &sys.D.hi)?);
+    Ok(LtiSystem::new(a, b, hbox(&sys.X)?, hbox(&sys.U)?, d)?)
+}
+
+/// Designs the controller of a scenario; `progress(l, facets)` is called per set.
+pub fn design(s: &Scenario, progress: &mut dyn FnMut(usize, usize)) -> Result<Designed> {
+    let sys = system(s)?;
+    let region = match &s.terminal.region {
+        Some(r) => hbox(r)?,
+        None => sys.x_set().clone(),
+    };
+    check_rci_necessary(sys.a(), sys.b(), sys.u_set(), sys.disturbance(), &region)
+        .context("terminal.region (Ξ)")?;
+    let l = lqr(sys.a(), sys.b(), &mat(&s.lqr.Q), &mat(&s.lqr.R)).context("lqr")?;
+    let ak = sys.a() + sys.b() * &l.k;
+    let settings = MrpiSettings {
+        alpha_target: s.terminal.alpha,
+        ..Default::default()
+    };
+    let t0 = mrpi_outer(&ak, sys.disturbance(), &settings).context("terminal")?;
+    let (n, m) = (sys.n(), sys.m());
+    check_requirements(
+        &t0.set,
+        &vec![0.0; n],
+        &region,
+        "Ξ",
+        &l.k,
+        &vec![0.0; m],
+        sys.u_set(),
+    )
+    .context("terminal.region (Ξ)")?;
+    let fs = FamilySettings {
+        max_sets: s.family.max_sets,
+        contains_points: s.family.contains_points.clone(),
+        facet_cap: s.family.facet_cap,
+        ..Default::default()
+    };
+    let start = std::time::Instant::now();
+    let family = controllable_family(&sys, &t0.set, &fs, &mut |p| {
+        progress(p.index, p.facets);
+        true
+    })?;
+    let family_seconds = start.elapsed().as_secs_f64();
+    let cost = Cost {
+        convergence: s.cost.convergence,
+        effort: s.cost.effort,
+    };
+    let ctrl = Controller::new(sys.clone(), family, l.k, vec![0.0; n], vec![0.0; m], cost)?;
+    Ok(Designed {
+        sys,
+        t0,
+        ctrl,
+        family_seconds,
+    })
+}

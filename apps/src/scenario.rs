@@ -1,0 +1,329 @@
+//! Scenario files (TOML) for one system, with validation that names the field.
+//!
+//! Schema (every field is shown in `apps/scenarios/grid.toml`):
+//!
+//! ```toml
+//! name = "…"
+//! [system]                      # either A and B, or A_c, B_c and T_s (ZOH, eq. (28))
+//! A_c = [[…]]; B_c = [[…]]; T_s = 0.2
+//! X = { lo = […], hi = […] }    # state constraints (box)
+//! U = { lo = […], hi = […] }    # input constraints (box)
+//! D = { lo = […], hi = […] }    # additive disturbance (box, must contain 0)
+//! [lqr]  Q = [[…]]; R = [[…]]
+//! [terminal] alpha = 0.1; region = { lo = […], hi = […] }   # Ξ: T⁰ must fit inside
+//! [family] max_sets = 219; contains_points = [[…]]           # stopping criteria
+//! [cost] convergence = 1.0; effort = 0.0                     # Remark 5
+//! [study] x0 = […]; steps = 800; seed = 1
+//! ```
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// A validation failure: the field path and the reason.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioError {
+    /// Dotted path, e.g. `system.U`.
+    pub path: String,
+    /// What is wrong.
+    pub reason: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.path, self.reason)
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+fn err(path: &str, reason: impl Into<String>) -> ScenarioError {
+    ScenarioError {
+        path: path.to_string(),
+        reason: reason.into(),
+    }
+}
+
+/// An axis box `{lo ≤ x ≤ hi}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    /// Lower bounds.
+    pub lo: Vec<f64>,
+    /// Upper bounds.
+    pub hi: Vec<f64>,
+}
+
+impl BoxSpec {
+    fn validate(&self, path: &str, dim: usize) -> Result<(), ScenarioError> {
+        if self.lo.len() != dim || self.hi.len() != dim {
+            return Err(err(
+                path,
+                format!(
+                    "expected {dim} bounds, found lo: {}, hi: {}",
+                    self.lo.len(),
+                    self.hi.len()
+                ),
+            ));
+        }
+        for (i, (l, h)) in self.lo.iter().zip(&self.hi).enumerate() {
+            if !l.is_finite() || !h.is_finite() {
+                return Err(err(path, format!("bound {i} is not finite")));
+            }
+            if l > h {
+                let p = if dim > 1 {
+                    format!("{path}[{i}]")
+                } else {
+                    path.to_string()
+                };
+                return Err(err(&p, format!("lower bound {l} above upper bound {h}")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `[system]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+pub struct SystemSpec {
+    /// Discrete `A`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub A: Option<Vec<Vec<f64>>>,
+    /// Discrete `B`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub B: Option<Vec<Vec<f64>>>,
+    /// Continuous `A_c`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub A_c: Option<Vec<Vec<f64>>>,
+    /// Continuous `B_c`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub B_c: Option<Vec<Vec<f64>>>,
+    /// Sampling time for the continuous form.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub T_s: Option<f64>,
+    /// State constraints.
+    pub X: BoxSpec,
+    /// Input constraints.
+    pub U: BoxSpec,
+    /// Disturbance.
+    pub D: BoxSpec,
+}
+
+/// `[lqr]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+pub struct LqrSpec {
+    /// State weight.
+    pub Q: Vec<Vec<f64>>,
+    /// Input weight.
+    pub R: Vec<Vec<f64>>,
+}
+
+/// `[terminal]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TerminalSpec {
+    /// mRPI α target.
+    #[serde(default = "default_alpha")]
+    pub alpha: f64,
+    /// The region `T⁰` must fit in (default: `X`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub region: Option<BoxSpec>,
+}
+
+fn default_alpha() -> f64 {
+    0.1
+}
+
+/// `[family]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FamilySpec {
+    /// Largest `N`.
+    pub max_sets: usize,
+    /// Stop once `Tᴺ` contains these points.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub contains_points: Vec<Vec<f64>>,
+    /// Facet cap.
+    #[serde(default = "default_cap")]
+    pub facet_cap: usize,
+}
+
+fn default_cap() -> usize {
+    10_000
+}
+
+/// `[cost]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CostSpec {
+    /// Weight of ‖Ax + Bu − x_eq‖².
+    pub convergence: f64,
+    /// Weight of ‖u − u_eq‖².
+    pub effort: f64,
+}
+
+/// `[study]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudySpec {
+    /// Initial state of the showcase run.
+    pub x0: Vec<f64>,
+    /// Steps simulated.
+    pub steps: usize,
+    /// Seed of the disturbance realisation.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// A whole scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// Free text (choices and their reasons).
+    #[serde(default)]
+    pub description: String,
+    /// The system.
+    pub system: SystemSpec,
+    /// LQR weights.
+    pub lqr: LqrSpec,
+    /// Terminal set.
+    pub terminal: TerminalSpec,
+    /// Family stopping criteria.
+    pub family: FamilySpec,
+    /// On-line cost.
+    pub cost: CostSpec,
+    /// Showcase run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub study: Option<StudySpec>,
+}
+
+fn matrix(
+    path: &str,
+    m: &[Vec<f64>],
+    rows: Option<usize>,
+    cols: Option<usize>,
+) -> Result<(usize, usize), ScenarioError> {
+    let r = m.len();
+    let c = m.first().map_or(0, |x| x.len());
+    if r == 0 || c == 0 {
+        return Err(err(path, "matrix is empty"));
+    }
+    for (i, row) in m.iter().enumerate() {
+        if row.len() != c {
+            return Err(err(
+                &format!("{path}[{i}]"),
+                format!("row has {} entries, expected {c}", row.len()),
+            ));
+        }
+        if let Some(j) = row.iter().position(|v| !v.is_finite()) {
+            return Err(err(&format!("{path}[{i}][{j}]"), "entry is not finite"));
+        }
+    }
+    if rows.is_some_and(|x| x != r) || cols.is_some_and(|x| x != c) {
+        return Err(err(
+            path,
+            format!(
+                "expected {}×{}, found {r}×{c}",
+                rows.unwrap_or(r),
+                cols.unwrap_or(c)
+            ),
+        ));
+    }
+    Ok((r, c))
+}
+
+impl Scenario {
+    /// Parses and validates TOML text.
+    pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
+        let s: Scenario =
+            toml::from_str(text).map_err(|e| err("scenario", e.message().to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The `(n, m)` of the system, validating shapes and values along the way.
+    pub fn validate(&self) -> Result<(usize, usize), ScenarioError> {
+        let sys = &self.system;
+        let (n, m) = match (&sys.A, &sys.B, &sys.A_c, &sys.B_c, sys.T_s) {
+            (Some(a), Some(b), None, None, None) => {
+                let (n, _) = matrix("system.A", a, None, None)?;
+                matrix("system.A", a, Some(n), Some(n))?;
+                let (_, m) = matrix("system.B", b, Some(n), None)?;
+                (n, m)
+            }
+            (None, None, Some(a), Some(b), Some(ts)) => {
+                let (n, _) = matrix("system.A_c", a, None, None)?;
+                matrix("system.A_c", a, Some(n), Some(n))?;
+                let (_, m) = matrix("system.B_c", b, Some(n), None)?;
+                if !(ts.is_finite() && ts > 0.0) {
+                    return Err(err(
+                        "system.T_s",
+                        format!("sampling time {ts} must be positive"),
+                    ));
+                }
+                (n, m)
+            }
+            _ => return Err(err("system", "give either A and B, or A_c, B_c and T_s")),
+        };
+        sys.X.validate("system.X", n)?;
+        sys.U.validate("system.U", m)?;
+        sys.D.validate("system.D", n)?;
+        if sys.D.lo.iter().any(|v| *v > 0.0) || sys.D.hi.iter().any(|v| *v < 0.0) {
+            return Err(err("system.D", "the disturbance set must contain 0"));
+        }
+        matrix("lqr.Q", &self.lqr.Q, Some(n), Some(n))?;
+        matrix("lqr.R", &self.lqr.R, Some(m), Some(m))?;
+        if !(self.terminal.alpha > 0.0 && self.terminal.alpha < 1.0) {
+            return Err(err(
+                "terminal.alpha",
+                format!("{} must lie in (0, 1)", self.terminal.alpha),
+            ));
+        }
+        if let Some(r) = &self.terminal.region {
+            r.validate("terminal.region", n)?;
+        }
+        if self.family.max_sets == 0 {
+            return Err(err("family.max_sets", "must be at least 1"));
+        }
+        for (i, p) in self.family.contains_points.iter().enumerate() {
+            if p.len() != n || p.iter().any(|v| !v.is_finite()) {
+                return Err(err(
+                    &format!("family.contains_points[{i}]"),
+                    format!("expected {n} finite coordinates"),
+                ));
+            }
+        }
+        let c = self.cost;
+        if !(c.convergence >= 0.0 && c.effort >= 0.0 && c.convergence + c.effort > 0.0) {
+            return Err(err("cost", "weights must be ≥ 0 and not both 0"));
+        }
+        if let Some(st) = &self.study {
+            if st.x0.len() != n || st.x0.iter().any(|v| !v.is_finite()) {
+                return Err(err("study.x0", format!("expected {n} finite coordinates")));
+            }
+        }
+        Ok((n, m))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_scenarios_round_trip_through_serde() {
+        for text in [
+            include_str!("../scenarios/grid.toml"),
+            include_str!("../scenarios/grid_seed_literal.toml"),
+        ] {
+            let s = Scenario::from_toml(text).unwrap();
+            let back = Scenario::from_toml(&toml::to_string(&s).unwrap()).unwrap();
+            assert_eq!(s, back);
+        }
+    }
+}

@@ -1,0 +1,128 @@
+//! The `stmpc` binary on good and bad scenario files.
+#![allow(missing_docs, clippy::unwrap_used)]
+
+use std::process::Command;
+
+fn stmpc(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_stmpc"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn scenario_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
+}
+
+#[test]
+fn grid_default_scenario_runs_and_writes_its_outputs() {
+    let out = std::env::temp_dir().join(format!("stmpc-grid-{}", std::process::id()));
+    let (ok, stdout, stderr) =
+        stmpc(&["grid", "--quiet", "--json", "--out", out.to_str().unwrap()]);
+    assert!(ok, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["n_sets"], 198);
+    assert!(v["x0_index"].as_u64().is_some());
+    assert!(v["t_s_stmpc"].as_f64().unwrap() <= v["t_s_bound"].as_f64().unwrap());
+    assert!(out.join("grid_timeseries.csv").exists() && out.join("grid_summary.json").exists());
+}
+
+#[test]
+fn seed_literal_bounds_are_refused_in_words() {
+    let f = scenario_dir().join("grid_seed_literal.toml");
+    let (ok, _, stderr) = stmpc(&["grid", "--quiet", "--scenario", f.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("no robust control invariant set exists"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("0.600000")
+            && stderr.contains("0.451710")
+            && stderr.contains("at most 0.454110"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn family_command_certifies_and_exports() {
+    let out = std::env::temp_dir().join(format!("stmpc-fam-{}", std::process::id()));
+    let f = scenario_dir().join("grid.toml");
+    let (ok, stdout, stderr) = stmpc(&[
+        "family",
+        "--quiet",
+        "--json",
+        "--certify",
+        "--system",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["certificate"]["certified"], true);
+    let text = std::fs::read_to_string(out.join("family.json")).unwrap();
+    let stored: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert!(stored["family"]["sets"][0]["A"].is_array());
+}
+
+#[test]
+fn bad_scenarios_name_the_field() {
+    let base = std::fs::read_to_string(scenario_dir().join("grid.toml")).unwrap();
+    let cases = [
+        (
+            "U = { lo = [-6.0], hi = [6.0] }",
+            "U = { lo = [20.0], hi = [10.0] }",
+            "system.U: lower bound 20 above upper bound 10",
+        ),
+        (
+            "R = [[1.0]]",
+            "R = [[1.0, 0.0]]",
+            "lqr.R: expected 1×1, found 1×2",
+        ),
+        (
+            "T_s = 0.2",
+            "T_s = -0.2",
+            "system.T_s: sampling time -0.2 must be positive",
+        ),
+        (
+            "D = { lo = [-0.05, -0.06], hi = [0.05, 0.06] }",
+            "D = { lo = [0.01, -0.06], hi = [0.05, 0.06] }",
+            "system.D: the disturbance set must contain 0",
+        ),
+        (
+            "alpha = 0.1",
+            "alpha = 1.5",
+            "terminal.alpha: 1.5 must lie in (0, 1)",
+        ),
+        (
+            "x0 = [-50.0, 15.0]",
+            "x0 = [-50.0]",
+            "study.x0: expected 2 finite coordinates",
+        ),
+        (
+            "max_sets = 219",
+            "max_sets = 219\nbogus = 1",
+            "unknown field `bogus`",
+        ),
+    ];
+    for (from, to, expect) in cases {
+        assert!(base.contains(from), "{from}");
+        let path = std::env::temp_dir().join(format!(
+            "stmpc-bad-{}-{}.toml",
+            std::process::id(),
+            expect.len()
+        ));
+        std::fs::write(&path, base.replace(from, to)).unwrap();
+        let (ok, _, stderr) = stmpc(&["family", "--quiet", "--system", path.to_str().unwrap()]);
+        assert!(
+            !ok && stderr.contains(expect),
+            "expected «{expect}», got «{stderr}»"
+        );
+    }
+}
