@@ -133,59 +133,23 @@ pub fn vehicle1_lifted(s: usize) -> HPolytope {
 pub mod seed {
     use faer::Mat;
     use stmpc_engine::controller::{Controller, Cost};
-    use stmpc_engine::disturbance::Disturbance;
     use stmpc_engine::family::{controllable_family, Family, FamilySettings};
     use stmpc_engine::lqr::lqr;
     use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
     use stmpc_engine::LtiSystem;
-    use stmpc_geometry::{AxisBox, Ball, HPolytope, LinearMap, MinkowskiSum};
+    use stmpc_geometry::{Ball, HPolytope, LinearMap, MinkowskiSum};
 
-    /// The grid generator (bus 39, ZOH at T_s = 0.2 s) with the disturbance bounds
-    /// `|d| ≤ scale·(0.5, 0.6)` (`scale = 0.1` is the default scenario).
+    /// The grid generator with `|d| ≤ scale·(0.5, 0.6)`.
     pub fn grid_system(scale: f64) -> LtiSystem {
-        let ws = 2.0 * std::f64::consts::PI * 60.0;
-        let m = 2.0 * 500.0 / ws;
-        let a_over = -(0.997f64).ln() / 0.2;
-        let (a, b) = LtiSystem::discretize(
-            &faer::mat![[0.0, 1.0], [0.0, -a_over]],
-            &faer::mat![[0.0], [1.0 / m]],
-            0.2,
-        )
-        .unwrap();
-        LtiSystem::new(
-            a,
-            b,
-            HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0]).unwrap(),
-            HPolytope::from_box(&[-6.0], &[6.0]).unwrap(),
-            Disturbance::Box(AxisBox::symmetric(&[0.5 * scale, 0.6 * scale]).unwrap()),
-        )
-        .unwrap()
+        stmpc_engine::seed::grid_generator(scale).unwrap()
     }
 
-    /// The seed's vehicle 1 with `|p| ≤ 100`, `|v| ≤ 30`.
+    /// The seed's vehicle 1.
     pub fn vehicle_system() -> LtiSystem {
-        let a = faer::mat![
-            [1.0, 0.0, 0.1, 0.0],
-            [0.0, 1.0, 0.0, 0.1],
-            [0.0, 0.0, 1.0, 0.0],
-            [0.0, 0.0, 0.0, 1.0]
-        ];
-        let b = faer::mat![[0.005, 0.0], [0.0, 0.005], [0.1, 0.0], [0.0, 0.1]];
-        LtiSystem::new(
-            a,
-            b,
-            HPolytope::from_box(&[-100.0, -100.0, -30.0, -30.0], &[100.0, 100.0, 30.0, 30.0])
-                .unwrap(),
-            HPolytope::from_box(&[-20.0, -15.0], &[20.0, 15.0]).unwrap(),
-            Disturbance::Box(AxisBox::symmetric(&[0.07; 4]).unwrap()),
-        )
-        .unwrap()
+        stmpc_engine::seed::double_integrator([20.0, 15.0], 0.07).unwrap()
     }
 
-    /// Vehicle LQR weights closest to the seed's K⁰ with diagonal Q, R = I.
-    pub fn vehicle_q() -> Mat<f64> {
-        Mat::from_fn(4, 4, |i, j| if i == j && i < 2 { 1914.2977 } else { 0.0 })
-    }
+    pub use stmpc_engine::seed::vehicle_q;
 
     /// `(K, T⁰)` for a system.
     pub fn terminal(sys: &LtiSystem, q: &Mat<f64>) -> (Mat<f64>, HPolytope) {

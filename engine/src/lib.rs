@@ -18,6 +18,7 @@
 //! * [`simulate`]: closed-loop runs with zero, uniform, vertex, user-supplied and
 //!   adversarial disturbances, and the seed's metrics.
 //! * [`stored`]: JSON files of a designed controller.
+//! * [`seed`]: the seed's grid generator and vehicle.
 
 #![warn(missing_docs)]
 
@@ -30,6 +31,7 @@ pub mod family;
 pub mod linalg;
 pub mod lqr;
 pub mod qp;
+pub mod seed;
 pub mod simulate;
 pub mod stored;
 pub mod system;

@@ -5,12 +5,10 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::sync::Arc;
 use stmpc_engine::controller::{Controller, Cost};
-use stmpc_engine::disturbance::Disturbance;
 use stmpc_engine::family::{controllable_family, FamilySettings, FamilyStatus};
 use stmpc_engine::lqr::lqr;
 use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
-use stmpc_engine::LtiSystem;
-use stmpc_geometry::{AxisBox, Ball, HPolytope, LinearMap, MinkowskiSum};
+use stmpc_geometry::{Ball, LinearMap, MinkowskiSum};
 use stmpc_graph::fleet::{Fleet, FleetSettings, Vehicle, VehicleClass};
 use stmpc_graph::selection::StopMethod;
 use stmpc_graph::tm::TmSettings;
@@ -18,22 +16,8 @@ use stmpc_graph::GraphError;
 
 /// A double-integrator class (T_s = 0.1) grown until Tᴺ ⊇ B_δ ⊕ T⁰ (eq. (60)).
 fn class(u_max: [f64; 2], d_max: f64, delta: f64, id: usize) -> VehicleClass {
-    let a = faer::mat![
-        [1.0, 0.0, 0.1, 0.0],
-        [0.0, 1.0, 0.0, 0.1],
-        [0.0, 0.0, 1.0, 0.0],
-        [0.0, 0.0, 0.0, 1.0]
-    ];
-    let b = faer::mat![[0.005, 0.0], [0.0, 0.005], [0.1, 0.0], [0.0, 0.1]];
-    let sys = LtiSystem::new(
-        a,
-        b,
-        HPolytope::from_box(&[-100.0, -100.0, -30.0, -30.0], &[100.0, 100.0, 30.0, 30.0]).unwrap(),
-        HPolytope::from_box(&[-u_max[0], -u_max[1]], &u_max).unwrap(),
-        Disturbance::Box(AxisBox::symmetric(&[d_max; 4]).unwrap()),
-    )
-    .unwrap();
-    let q = faer::Mat::from_fn(4, 4, |i, j| if i == j && i < 2 { 1914.2977 } else { 0.0 });
+    let sys = stmpc_engine::seed::double_integrator(u_max, d_max).unwrap();
+    let q = stmpc_engine::seed::vehicle_q();
     let l = lqr(sys.a(), sys.b(), &q, &faer::Mat::identity(2, 2)).unwrap();
     let t0 = mrpi_outer(
         &(sys.a() + sys.b() * &l.k),

@@ -4,36 +4,17 @@
 
 use faer::Mat;
 use stmpc_engine::controller::{Controller, Cost};
-use stmpc_engine::disturbance::Disturbance;
 use stmpc_engine::family::{controllable_family, Family, FamilySettings};
 use stmpc_engine::lqr::lqr;
 use stmpc_engine::terminal::{check_requirements, mrpi_outer, MrpiSettings, TerminalSet};
 use stmpc_engine::LtiSystem;
-use stmpc_geometry::{AxisBox, HPolytope};
+use stmpc_geometry::HPolytope;
 
-/// The seed's single generator (bus 39: H = 500 s on 100 MVA, e^{−(D/M)T_s} = 0.997).
-pub fn grid_continuous() -> (Mat<f64>, Mat<f64>) {
-    let ws = 2.0 * std::f64::consts::PI * 60.0;
-    let m = 2.0 * 500.0 / ws;
-    let ts = 0.2;
-    let d_over_m = -(0.997f64).ln() / ts;
-    (
-        faer::mat![[0.0, 1.0], [0.0, -d_over_m]],
-        faer::mat![[0.0], [1.0 / m]],
-    )
-}
+#[allow(unused_imports)]
+pub use stmpc_engine::seed::{grid_continuous, vehicle_q};
 
 pub fn grid_system(scale_d: f64) -> LtiSystem {
-    let (ac, bc) = grid_continuous();
-    let (a, b) = LtiSystem::discretize(&ac, &bc, 0.2).unwrap();
-    LtiSystem::new(
-        a,
-        b,
-        HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0]).unwrap(),
-        HPolytope::from_box(&[-6.0], &[6.0]).unwrap(),
-        Disturbance::Box(AxisBox::symmetric(&[0.5 * scale_d, 0.6 * scale_d]).unwrap()),
-    )
-    .unwrap()
+    stmpc_engine::seed::grid_generator(scale_d).unwrap()
 }
 
 pub struct Design {
@@ -98,28 +79,6 @@ pub fn controller(d: &Design, cost: Cost) -> Controller {
     .unwrap()
 }
 
-/// The seed's vehicle 1: double integrator, T_s = 0.1, |u| ≤ (20, 15), |dᵢ| ≤ 0.07.
-/// The seed gives no state constraints; positions |p| ≤ 100 and velocities |v| ≤ 30.
 pub fn vehicle_system(u_max: [f64; 2], d_max: f64) -> LtiSystem {
-    let a = faer::mat![
-        [1.0, 0.0, 0.1, 0.0],
-        [0.0, 1.0, 0.0, 0.1],
-        [0.0, 0.0, 1.0, 0.0],
-        [0.0, 0.0, 0.0, 1.0]
-    ];
-    let b = faer::mat![[0.005, 0.0], [0.0, 0.005], [0.1, 0.0], [0.0, 0.1]];
-    LtiSystem::new(
-        a,
-        b,
-        HPolytope::from_box(&[-100.0, -100.0, -30.0, -30.0], &[100.0, 100.0, 30.0, 30.0]).unwrap(),
-        HPolytope::from_box(&[-u_max[0], -u_max[1]], &u_max).unwrap(),
-        Disturbance::Box(AxisBox::symmetric(&[d_max; 4]).unwrap()),
-    )
-    .unwrap()
-}
-
-/// Weights reproducing the seed's K⁰ per axis as closely as diagonal weights allow
-/// (`lqr::fit_diagonal_weights`): Q = diag(1914.3, 1914.3, 0, 0), R = I.
-pub fn vehicle_q() -> Mat<f64> {
-    Mat::from_fn(4, 4, |i, j| if i == j && i < 2 { 1914.2977 } else { 0.0 })
+    stmpc_engine::seed::double_integrator(u_max, d_max).unwrap()
 }
