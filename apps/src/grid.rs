@@ -59,6 +59,13 @@ pub fn run(
         _ => (f64::NAN, 0, f64::NAN),
     };
     let x0_index = d.ctrl.membership_index(&study.x0);
+    if x0_index.is_none() {
+        let err = d.ctrl.step(&study.x0).err().map_or_else(
+            || "outside the domain of attraction".to_string(),
+            |e| e.to_string(),
+        );
+        anyhow::bail!("study.x0: {err}");
+    }
     // one disturbance realisation for both controllers
     let probe = simulate(
         &d.ctrl,

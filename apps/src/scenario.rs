@@ -327,3 +327,58 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod fuzz {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn config(cases: u32) -> ProptestConfig {
+        ProptestConfig {
+            cases,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0xf022),
+            failure_persistence: None,
+            ..ProptestConfig::default()
+        }
+    }
+
+    proptest! {
+        #![proptest_config(config(512))]
+        /// Arbitrary text never panics the loader.
+        #[test]
+        fn arbitrary_text_never_panics(text in ".{0,400}") {
+            let _ = Scenario::from_toml(&text);
+        }
+
+        /// The shipped scenario with one byte replaced never panics the loader.
+        #[test]
+        fn mutated_scenario_text_never_panics(pos in 0usize..1500, byte in 0u8..128) {
+            let mut text = include_str!("../scenarios/grid.toml").as_bytes().to_vec();
+            let p = pos % text.len();
+            text[p] = byte;
+            let _ = Scenario::from_toml(&String::from_utf8_lossy(&text));
+        }
+    }
+
+    proptest! {
+        #![proptest_config(config(48))]
+        /// Structured scenarios with arbitrary numbers never panic the whole design
+        /// (loader, system, RCI check, LQR, T⁰, family): they succeed or return an error.
+        #[test]
+        fn arbitrary_numbers_never_panic_the_design(
+            u in -0.5f64..10.0, d1 in -0.01f64..0.2, d2 in -0.01f64..0.2, q in -0.2f64..5.0,
+            r in -0.2f64..5.0, ts in -0.05f64..1.0, alpha in -0.05f64..1.05, xi in 0.0f64..2.0, n in 0usize..40,
+        ) {
+            let mut s = Scenario::from_toml(include_str!("../scenarios/grid.toml")).unwrap();
+            s.system.U = BoxSpec { lo: vec![-u], hi: vec![u] };
+            s.system.D = BoxSpec { lo: vec![-d1, -d2], hi: vec![d1, d2] };
+            s.lqr.Q = vec![vec![q, 0.0], vec![0.0, 1.0]];
+            s.lqr.R = vec![vec![r]];
+            s.system.T_s = Some(ts);
+            s.terminal.alpha = alpha;
+            s.terminal.region = Some(BoxSpec { lo: vec![-200.0, -xi], hi: vec![200.0, xi] });
+            s.family.max_sets = n;
+            let _ = crate::design::design(&s, &mut |_, _| {});
+        }
+    }
+}

@@ -126,3 +126,47 @@ fn bad_scenarios_name_the_field() {
         );
     }
 }
+
+/// The catalogue `tests/fixtures/bad/`: every malformed scenario gives its exact error,
+/// and nothing panics.
+#[test]
+fn bad_input_catalogue_gives_the_exact_errors() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/bad");
+    let table = std::fs::read_to_string(dir.join("EXPECTED.tsv")).unwrap();
+    let mut n = 0;
+    for line in table
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.is_empty())
+    {
+        let (name, expect) = line.split_once('\t').unwrap();
+        let file = dir.join(format!("{name}.toml"));
+        let (ok, stdout, stderr) = if name == "x0_outside_doa" {
+            stmpc(&[
+                "grid",
+                "--quiet",
+                "--json",
+                "--scenario",
+                file.to_str().unwrap(),
+                "--out",
+                std::env::temp_dir().join("stmpc-bad-x0").to_str().unwrap(),
+            ])
+        } else {
+            stmpc(&[
+                "family",
+                "--quiet",
+                "--system",
+                file.to_str().unwrap(),
+                "--out",
+                std::env::temp_dir().join("stmpc-bad").to_str().unwrap(),
+            ])
+        };
+        assert!(!stderr.contains("panicked"), "{name} panicked: {stderr}");
+        let _ = stdout;
+        assert!(
+            !ok && stderr.contains(expect),
+            "{name}: expected «{expect}», got «{stderr}»"
+        );
+        n += 1;
+    }
+    assert!(n >= 30, "{n} fixtures");
+}
