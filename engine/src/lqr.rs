@@ -238,3 +238,56 @@ pub fn fit_diagonal_weights(
     }
     Ok((logq.iter().map(|v| 10f64.powf(*v)).collect(), r, best))
 }
+
+/// Finds a positive semidefinite `Q = LLᵀ` (any `L` lower triangular) with `R = r I`
+/// whose LQR gain reproduces `k_target`, by pattern search on the entries of `L` starting
+/// from the best diagonal fit. Returns `(Q, ‖K(Q) − K_target‖∞)`. Used to report weights
+/// behind a published gain such as the seed's `K⁰`, which no diagonal `Q` reproduces.
+#[allow(non_snake_case)]
+pub fn fit_weights(
+    A: &Mat<f64>,
+    B: &Mat<f64>,
+    k_target: &Mat<f64>,
+    r: f64,
+) -> Result<(Mat<f64>, f64)> {
+    let n = A.nrows();
+    let R = Mat::<f64>::identity(B.ncols(), B.ncols()) * faer::Scale(r);
+    let (qd, _, _) = fit_diagonal_weights(A, B, k_target, r)?;
+    let idx: Vec<(usize, usize)> = (0..n).flat_map(|i| (0..=i).map(move |j| (i, j))).collect();
+    let q_of = |p: &[f64]| {
+        let l = Mat::from_fn(n, n, |i, j| {
+            idx.iter().position(|&x| x == (i, j)).map_or(0.0, |k| p[k])
+        });
+        &l * l.transpose()
+    };
+    let err_of = |p: &[f64]| {
+        lqr(A, B, &q_of(p), &R)
+            .map(|l| max_abs(&(&l.k - k_target)))
+            .unwrap_or(f64::INFINITY)
+    };
+    let mut p: Vec<f64> = idx
+        .iter()
+        .map(|&(i, j)| if i == j { qd[i].max(1e-6).sqrt() } else { 0.0 })
+        .collect();
+    let mut best = err_of(&p);
+    let mut step = p.iter().fold(1.0f64, |a, v| a.max(v.abs())) * 0.25;
+    while step > 1e-9 && best > 1e-10 {
+        let mut improved = false;
+        for k in 0..p.len() {
+            for s in [step, -step] {
+                let mut c = p.clone();
+                c[k] += s;
+                let e = err_of(&c);
+                if e < best {
+                    best = e;
+                    p = c;
+                    improved = true;
+                }
+            }
+        }
+        if !improved {
+            step /= 2.0;
+        }
+    }
+    Ok((q_of(&p), best))
+}

@@ -304,3 +304,19 @@ fn the_seed_literal_grid_disturbance_is_refused_up_front_in_words() {
     let edge = grid_system(0.454 / 0.6);
     assert!(check_rci_necessary(edge.a(), edge.b(), edge.u_set(), edge.disturbance(), &xi).is_ok());
 }
+
+#[test]
+fn a_full_q_reproduces_the_seeds_k0() {
+    use stmpc_engine::lqr::{fit_diagonal_weights, fit_weights};
+    let a = faer::mat![[1.0, 0.1], [0.0, 1.0]];
+    let b = faer::mat![[0.005], [0.1]];
+    let k0 = faer::mat![[-27.3037, -7.6377]];
+    let (_, _, diag_err) = fit_diagonal_weights(&a, &b, &k0, 1.0).unwrap();
+    let (q, err) = fit_weights(&a, &b, &k0, 1.0).unwrap();
+    eprintln!("Q = {q:?}, error {err:e} (diagonal best: {diag_err})");
+    assert!(diag_err > 0.1, "no diagonal Q reproduces K⁰");
+    assert!(err < 1e-4, "full Q error {err}");
+    // and it is a genuine LQR solution for that Q
+    let l = lqr(&a, &b, &q, &faer::Mat::identity(1, 1)).unwrap();
+    assert!((l.k[(0, 0)] + 27.3037).abs() < 1e-4 && (l.k[(0, 1)] + 7.6377).abs() < 1e-4);
+}
