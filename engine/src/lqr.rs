@@ -215,28 +215,9 @@ pub fn fit_diagonal_weights(
             .map(|l| max_abs(&(&l.k - k_target)))
             .unwrap_or(f64::INFINITY)
     };
-    let mut logq = vec![0.0f64; n];
-    let mut best = err_of(&logq.iter().map(|v| 10f64.powf(*v)).collect::<Vec<_>>());
-    let mut step = 2.0;
-    while step > 1e-7 {
-        let mut improved = false;
-        for i in 0..n {
-            for s in [step, -step] {
-                let mut cand = logq.clone();
-                cand[i] += s;
-                let e = err_of(&cand.iter().map(|v| 10f64.powf(*v)).collect::<Vec<_>>());
-                if e < best {
-                    best = e;
-                    logq = cand;
-                    improved = true;
-                }
-            }
-        }
-        if !improved {
-            step /= 2.0;
-        }
-    }
-    Ok((logq.iter().map(|v| 10f64.powf(*v)).collect(), r, best))
+    let to_q = |logq: &[f64]| logq.iter().map(|v| 10f64.powf(*v)).collect::<Vec<_>>();
+    let (logq, best) = pattern_search(vec![0.0; n], 2.0, 1e-7, 0.0, &|p| err_of(&to_q(p)));
+    Ok((to_q(&logq), r, best))
 }
 
 /// Finds a positive semidefinite `Q = LLᵀ` (any `L` lower triangular) with `R = r I`
@@ -265,13 +246,26 @@ pub fn fit_weights(
             .map(|l| max_abs(&(&l.k - k_target)))
             .unwrap_or(f64::INFINITY)
     };
-    let mut p: Vec<f64> = idx
+    let p0: Vec<f64> = idx
         .iter()
         .map(|&(i, j)| if i == j { qd[i].max(1e-6).sqrt() } else { 0.0 })
         .collect();
+    let step = p0.iter().fold(1.0f64, |a, v| a.max(v.abs())) * 0.25;
+    let (p, best) = pattern_search(p0, step, 1e-9, 1e-10, &err_of);
+    Ok((q_of(&p), best))
+}
+
+/// Coordinate pattern search: try `±step` on each coordinate, keep improvements, halve the
+/// step when none helps; stop below `min_step` or once the error is at most `good_enough`.
+fn pattern_search(
+    mut p: Vec<f64>,
+    mut step: f64,
+    min_step: f64,
+    good_enough: f64,
+    err_of: &dyn Fn(&[f64]) -> f64,
+) -> (Vec<f64>, f64) {
     let mut best = err_of(&p);
-    let mut step = p.iter().fold(1.0f64, |a, v| a.max(v.abs())) * 0.25;
-    while step > 1e-9 && best > 1e-10 {
+    while step > min_step && best > good_enough {
         let mut improved = false;
         for k in 0..p.len() {
             for s in [step, -step] {
@@ -289,5 +283,5 @@ pub fn fit_weights(
             step /= 2.0;
         }
     }
-    Ok((q_of(&p), best))
+    (p, best)
 }
