@@ -100,10 +100,14 @@ impl VehicleClass {
             .collect()
     }
 
+    /// `x − x_eq(r)`: the state in the coordinates of the family around the origin.
+    fn deviation(&self, x: &[f64], r: [f64; 2]) -> Vec<f64> {
+        x.iter().zip(self.x_eq(r)).map(|(a, b)| a - b).collect()
+    }
+
     /// `l(x)` in the family at waypoint `r`.
     pub fn index_at(&self, x: &[f64], r: [f64; 2]) -> Option<usize> {
-        let z: Vec<f64> = x.iter().zip(self.x_eq(r)).map(|(a, b)| a - b).collect();
-        self.controller.membership_index(&z)
+        self.controller.membership_index(&self.deviation(x, r))
     }
 
     /// The region of a vehicle with index `l` at waypoint `r` (eq. (61)).
@@ -367,8 +371,7 @@ impl Fleet {
             .map(|(k, v)| {
                 let c = &classes[v.class];
                 let r = v.waypoints[v.k];
-                let z: Vec<f64> = v.x.iter().zip(c.x_eq(r)).map(|(a, b)| a - b).collect();
-                let dec = c.controller.step(&z)?;
+                let dec = c.controller.step(&c.deviation(&v.x, r))?;
                 let u: Vec<f64> = dec.u.iter().zip(c.u_eq(r)).map(|(a, b)| a + b).collect();
                 let mut xn = c.controller.system().step(&v.x, &u);
                 let dk = d(k);
