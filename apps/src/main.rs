@@ -1,7 +1,12 @@
 //! `stmpc`: the command line of the stmpc engine.
 
 mod design;
+mod fleet;
+mod fleet_out;
+mod fleet_scenario;
 mod grid;
+mod plot;
+mod random_fleet;
 mod scenario;
 
 use anyhow::{Context, Result};
@@ -41,6 +46,31 @@ enum Cmd {
         #[arg(long, default_value = "out/grid")]
         out: PathBuf,
     },
+    /// The seed's fleet study (section 4.4), a fleet scenario file, or a random fleet.
+    ///
+    /// Examples: `stmpc fleet --out out/fleet` (the seed's five vehicles),
+    /// `stmpc fleet --scenario apps/scenarios/fleet_seed_delta.toml` (refused: the
+    /// waypoints step farther than the printed δ), `stmpc fleet --random 200 --classes 10`.
+    Fleet {
+        /// Fleet scenario file (default: apps/scenarios/fleet.toml, built in).
+        #[arg(long, conflicts_with = "random")]
+        scenario: Option<PathBuf>,
+        /// A random fleet of this many vehicles instead (random waypoint walks).
+        #[arg(long)]
+        random: Option<usize>,
+        /// Classes of the random fleet.
+        #[arg(long, default_value_t = 5)]
+        classes: usize,
+        /// Seed of the random fleet.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Steps to simulate (default: the scenario's).
+        #[arg(long)]
+        steps: Option<usize>,
+        /// Output directory.
+        #[arg(long, default_value = "out/fleet")]
+        out: PathBuf,
+    },
     /// Compute a family for a scenario file, optionally certify it, export JSON.
     ///
     /// Example: `stmpc family --system apps/scenarios/grid.toml --certify --out out/fam`.
@@ -58,6 +88,7 @@ enum Cmd {
 }
 
 const GRID_DEFAULT: &str = include_str!("../scenarios/grid.toml");
+const FLEET_DEFAULT: &str = include_str!("../scenarios/fleet.toml");
 
 fn bar(quiet: bool, len: usize) -> ProgressBar {
     if quiet {
@@ -82,8 +113,18 @@ fn load(path: Option<&PathBuf>) -> Result<scenario::Scenario> {
     Ok(scenario::Scenario::from_toml(&text)?)
 }
 
-fn main() -> Result<()> {
-    let cli = Cli::parse();
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            // the whole context chain, no backtrace: the messages name the field
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
     match &cli.cmd {
         Cmd::Grid { scenario, out } => {
             let s = load(scenario.as_ref())?;
@@ -117,6 +158,47 @@ fn main() -> Result<()> {
                     "wrote {}/grid_timeseries.csv and grid_summary.json",
                     out.display()
                 );
+            }
+        }
+        Cmd::Fleet {
+            scenario,
+            random,
+            classes,
+            seed,
+            steps,
+            out,
+        } => {
+            let mut s = match (scenario, random) {
+                (Some(p), _) => fleet_scenario::FleetScenario::from_toml(
+                    &std::fs::read_to_string(p)
+                        .with_context(|| format!("reading {}", p.display()))?,
+                )?,
+                (None, Some(n)) => random_fleet::random_fleet(*n, *classes, 400, 1000, *seed),
+                (None, None) => fleet_scenario::FleetScenario::from_toml(FLEET_DEFAULT)?,
+            };
+            if let Some(t) = steps {
+                s.fleet.steps = *t;
+            }
+            std::fs::create_dir_all(out)?;
+            std::fs::write(out.join("fleet_scenario.toml"), toml::to_string(&s)?)?;
+            let pb = if cli.quiet || cli.json {
+                ProgressBar::hidden()
+            } else {
+                let b = ProgressBar::new(s.fleet.steps as u64);
+                b.set_style(
+                    ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} steps")
+                        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+                );
+                b.set_message("fleet");
+                b
+            };
+            let run = fleet::run(&s, &|t| pb.set_position(t as u64))?;
+            pb.finish_and_clear();
+            fleet_out::write(&run, out, s.fleet.T_s)?;
+            if cli.json {
+                println!("{}", serde_json::to_string_pretty(&run.summary)?);
+            } else {
+                print_fleet(&run.summary, s.fleet.T_s, out);
             }
         }
         Cmd::Family {
@@ -182,4 +264,95 @@ fn main() -> Result<()> {
         }
     }
     Ok(())
+}
+
+fn print_fleet(r: &fleet::FleetSummary, ts: f64, out: &std::path::Path) {
+    println!("scenario {}", r.scenario);
+    if let Some(w) = &r.weight_fit {
+        println!(
+            "LQR weights reproducing K_target (R = I): Q = {:?}  (max gain error {:.1e})",
+            w.q.iter()
+                .map(|row| row
+                    .iter()
+                    .map(|v| (v * 100.0).round() / 100.0)
+                    .collect::<Vec<_>>())
+                .collect::<Vec<_>>(),
+            w.gain_error
+        );
+    }
+    println!("class      N  (seed)      δ  (seed)   facets T⁰/Tᴺ   family");
+    let seed = [("UV1", 20, 2.56), ("UV2-3", 22, 2.61), ("UV4-5", 23, 3.89)];
+    for c in &r.classes {
+        let (sn, sd) = seed
+            .iter()
+            .find(|s| s.0 == c.name)
+            .map_or(("—".to_string(), "—".to_string()), |s| {
+                (s.1.to_string(), s.2.to_string())
+            });
+        println!(
+            "{:<8} {:>4}  ({sn:>4})  {:>6.3}{} ({sd:>4})   {:>5}/{:<5}   {:>7.2} ms",
+            c.name,
+            c.n,
+            c.delta,
+            if c.delta_computed { "*" } else { " " },
+            c.facets[0],
+            c.facets[1],
+            c.family_ms
+        );
+    }
+    println!("  * δ computed from the waypoints (the seed's printed δ is violated by (66))");
+    println!("vehicle  class   l(0)  switches  stops  stopped at t [s]");
+    for v in &r.vehicles {
+        let at: Vec<String> = v
+            .stopped_steps
+            .iter()
+            .take(12)
+            .map(|t| format!("{:.1}", *t as f64 * ts))
+            .collect();
+        let more = if v.stopped_steps.len() > 12 {
+            " …"
+        } else {
+            ""
+        };
+        println!(
+            "UV{:<6} {:<7} {:>4}  {:>8}  {:>5}  {}{more}",
+            v.id,
+            v.class,
+            v.initial_index,
+            v.waypoint,
+            v.stops,
+            at.join(" ")
+        );
+    }
+    println!(
+        "minimum pairwise distance {:.3} m at t = {:.1} s (d_min = {})",
+        r.min_distance.0,
+        r.min_distance.1 as f64 * ts,
+        r.d_min
+    );
+    println!(
+        "conflicts removed by the final verification: {}{}",
+        r.verification_stops.len(),
+        if r.verification_stops.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " (step, vehicle position) {:?}{}",
+                &r.verification_stops[..r.verification_stops.len().min(8)],
+                if r.verification_stops.len() > 8 {
+                    " …"
+                } else {
+                    ""
+                }
+            )
+        }
+    );
+    println!(
+        "fleet step (TM + local controllers): median {:.1} µs, max {:.1} µs; steps with a wait-for cycle: {}",
+        r.step_us[0], r.step_us[1], r.deadlock_steps
+    );
+    println!(
+        "wrote {}/fleet_timeseries.csv, fleet_summary.json, fleet_*.svg",
+        out.display()
+    );
 }

@@ -54,7 +54,8 @@ pub struct BoxSpec {
 }
 
 impl BoxSpec {
-    fn validate(&self, path: &str, dim: usize) -> Result<(), ScenarioError> {
+    /// Checks `dim` finite bounds with `lo ≤ hi`; errors name `path`.
+    pub(crate) fn validate(&self, path: &str, dim: usize) -> Result<(), ScenarioError> {
         if self.lo.len() != dim || self.hi.len() != dim {
             return Err(err(
                 path,
@@ -202,7 +203,8 @@ pub struct Scenario {
     pub study: Option<StudySpec>,
 }
 
-fn matrix(
+/// Checks a matrix's shape and finiteness; errors name `path[i][j]`.
+pub(crate) fn matrix(
     path: &str,
     m: &[Vec<f64>],
     rows: Option<usize>,

@@ -150,6 +150,18 @@ fn bad_input_catalogue_gives_the_exact_errors() {
                 "--out",
                 std::env::temp_dir().join("stmpc-bad-x0").to_str().unwrap(),
             ])
+        } else if name.starts_with("fleet_") {
+            stmpc(&[
+                "fleet",
+                "--quiet",
+                "--scenario",
+                file.to_str().unwrap(),
+                "--out",
+                std::env::temp_dir()
+                    .join("stmpc-bad-fleet")
+                    .to_str()
+                    .unwrap(),
+            ])
         } else {
             stmpc(&[
                 "family",
@@ -169,4 +181,51 @@ fn bad_input_catalogue_gives_the_exact_errors() {
         n += 1;
     }
     assert!(n >= 30, "{n} fixtures");
+}
+
+/// The seed's fleet: every vehicle progresses (waypoint refinement breaks the initial
+/// wait-for cycle), nobody collides, the outputs are written.
+#[test]
+fn fleet_seed_study_runs_without_collision() {
+    let out = std::env::temp_dir().join(format!("stmpc-fleet-{}", std::process::id()));
+    let (ok, stdout, stderr) = stmpc(&[
+        "fleet",
+        "--quiet",
+        "--json",
+        "--steps",
+        "300",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert!(v["min_distance"][0].as_f64().unwrap() > 0.0);
+    assert!(v["weight_fit"]["gain_error"].as_f64().unwrap() < 1e-4);
+    for veh in v["vehicles"].as_array().unwrap() {
+        assert!(veh["waypoint"].as_u64().unwrap() > 5, "{veh}");
+    }
+    for f in [
+        "fleet_timeseries.csv",
+        "fleet_summary.json",
+        "fleet_trajectories.svg",
+        "fleet_index.svg",
+        "fleet_conflict.svg",
+        "fleet_scenario.toml",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    // the written scenario reproduces the run
+    let again = out.join("again");
+    let (ok, stdout2, stderr) = stmpc(&[
+        "fleet",
+        "--quiet",
+        "--json",
+        "--scenario",
+        out.join("fleet_scenario.toml").to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let w: serde_json::Value = serde_json::from_str(&stdout2).unwrap();
+    assert_eq!(v["vehicles"], w["vehicles"]);
 }

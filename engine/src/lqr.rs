@@ -212,12 +212,17 @@ pub fn fit_diagonal_weights(
     let err_of = |q: &[f64]| -> f64 {
         let Q = Mat::from_fn(n, n, |i, j| if i == j { q[i] } else { 0.0 });
         lqr(A, B, &Q, &R)
-            .map(|l| max_abs(&(&l.k - k_target)))
+            .map(|l| (&l.k - k_target).norm_l2())
             .unwrap_or(f64::INFINITY)
     };
     let to_q = |logq: &[f64]| logq.iter().map(|v| 10f64.powf(*v)).collect::<Vec<_>>();
-    let (logq, best) = pattern_search(vec![0.0; n], 2.0, 1e-7, 0.0, &|p| err_of(&to_q(p)));
-    Ok((to_q(&logq), r, best))
+    // the Frobenius norm is searched (a max-norm stalls when axes are symmetric), the
+    // max-abs error reported
+    let (logq, _) = pattern_search(vec![0.0; n], 2.0, 1e-7, 0.0, &|p| err_of(&to_q(p)));
+    let q = to_q(&logq);
+    let Q = Mat::from_fn(n, n, |i, j| if i == j { q[i] } else { 0.0 });
+    let best = lqr(A, B, &Q, &R).map_or(f64::INFINITY, |l| max_abs(&(&l.k - k_target)));
+    Ok((q, r, best))
 }
 
 /// Finds a positive semidefinite `Q = LLᵀ` (any `L` lower triangular) with `R = r I`
@@ -243,7 +248,7 @@ pub fn fit_weights(
     };
     let err_of = |p: &[f64]| {
         lqr(A, B, &q_of(p), &R)
-            .map(|l| max_abs(&(&l.k - k_target)))
+            .map(|l| (&l.k - k_target).norm_l2())
             .unwrap_or(f64::INFINITY)
     };
     let p0: Vec<f64> = idx
@@ -251,7 +256,8 @@ pub fn fit_weights(
         .map(|&(i, j)| if i == j { qd[i].max(1e-6).sqrt() } else { 0.0 })
         .collect();
     let step = p0.iter().fold(1.0f64, |a, v| a.max(v.abs())) * 0.25;
-    let (p, best) = pattern_search(p0, step, 1e-9, 1e-10, &err_of);
+    let (p, _) = pattern_search(p0, step, 1e-9, 1e-10, &err_of);
+    let best = lqr(A, B, &q_of(&p), &R).map_or(f64::INFINITY, |l| max_abs(&(&l.k - k_target)));
     Ok((q_of(&p), best))
 }
 

@@ -320,3 +320,14 @@ fn a_full_q_reproduces_the_seeds_k0() {
     let l = lqr(&a, &b, &q, &faer::Mat::identity(1, 1)).unwrap();
     assert!((l.k[(0, 0)] + 27.3037).abs() < 1e-4 && (l.k[(0, 1)] + 7.6377).abs() < 1e-4);
 }
+
+#[test]
+fn a_full_q_reproduces_the_seeds_k0_on_the_4d_vehicle() {
+    use stmpc_engine::lqr::fit_weights;
+    let sys = stmpc_engine::seed::double_integrator([20.0, 15.0], 0.07).unwrap();
+    let k0 = faer::mat![[-27.3037, 0.0, -7.6377, 0.0], [0.0, -27.3037, 0.0, -7.6377]];
+    let (q, err) = fit_weights(sys.a(), sys.b(), &k0, 1.0).unwrap();
+    assert!(err < 1e-4, "error {err}, Q = {q:?}");
+    let l = lqr(sys.a(), sys.b(), &q, &faer::Mat::identity(2, 2)).unwrap();
+    assert!((l.k[(1, 1)] + 27.3037).abs() < 1e-4 && (l.k[(0, 2)] + 7.6377).abs() < 1e-4);
+}

@@ -155,6 +155,14 @@ pub struct FleetSettings {
     pub tm: TmSettings,
     /// A vehicle stopped for more steps than this is reported as starving.
     pub starvation_steps: u64,
+    /// Waypoint refinement (0 = off, the seed's protocol): a requester stopped for
+    /// `j·refine_after` consecutive steps (`j ≤ 4`) requests the intermediate waypoint
+    /// `r(k) + 2^{−j}(r(k+1) − r(k))` instead. A shorter step needs a smaller index `l'`
+    /// and so a smaller region, which breaks wait-for cycles between clustered vehicles.
+    /// Safety is unchanged: the request passes the same checks, and a step shorter than
+    /// `δ` keeps Proposition 3. A granted intermediate point is inserted into the
+    /// vehicle's waypoint list.
+    pub refine_after: u64,
 }
 
 impl Default for FleetSettings {
@@ -162,8 +170,20 @@ impl Default for FleetSettings {
         FleetSettings {
             tm: TmSettings::default(),
             starvation_steps: 50,
+            refine_after: 0,
         }
     }
+}
+
+/// One vehicle's report with its indices (see [`Fleet::reports`]).
+#[derive(Debug, Clone)]
+pub struct VehicleReport {
+    /// `l_i(t)` at the current waypoint.
+    pub index: usize,
+    /// `(l', region)` at the next waypoint, when the vehicle requests a switch.
+    pub request: Option<(usize, Region)>,
+    /// What the traffic manager receives.
+    pub report: Report,
 }
 
 /// What happened in one fleet step.
@@ -285,21 +305,20 @@ impl Fleet {
         Ok(fleet)
     }
 
-    /// One step: indices and requests (parallel), the traffic manager, switches, inputs
-    /// (parallel), and the plant update with the disturbance `d(k)` for vehicle `k`.
-    /// `lost(k)` marks vehicles whose report did not arrive (treated fail-safe).
+    /// The waypoint vehicle `v` requests (see [`FleetSettings::refine_after`]).
+    fn requested_waypoint(&self, v: &Vehicle) -> [f64; 2] {
+        requested_waypoint(&self.settings, v)
+    }
+
+    /// What every vehicle reports to the traffic manager now (TM step 1; ST-MPC-i steps
+    /// 1–8): its index `l_i`, its switch request `(l', region at r(k+1))` when `l_i = 0`
+    /// and its report arrived (`lost(k)` false), and its current region.
     ///
     /// # Errors
-    /// A vehicle outside its domain of attraction (excluded by the guarantees for
-    /// admissible disturbances), or an unresolvable conflict.
-    pub fn step(
-        &mut self,
-        d: &(dyn Fn(usize) -> Vec<f64> + Sync),
-        lost: &(dyn Fn(usize) -> bool + Sync),
-    ) -> Result<StepReport> {
+    /// A vehicle outside its domain of attraction.
+    pub fn reports(&self, lost: &(dyn Fn(usize) -> bool + Sync)) -> Result<Vec<VehicleReport>> {
         let classes = &self.classes;
-        let info: Vec<Result<(usize, Option<(usize, Region)>, Region)>> = self
-            .vehicles
+        self.vehicles
             .par_iter()
             .enumerate()
             .map(|(k, v)| {
@@ -313,27 +332,41 @@ impl Fleet {
                     },
                 ))?;
                 let request = if l == 0 && v.k + 1 < v.waypoints.len() && !lost(k) {
-                    let rn = v.waypoints[v.k + 1];
+                    let rn = self.requested_waypoint(v);
                     c.index_at(&v.x, rn).map(|ln| (ln, c.region(ln, rn)))
                 } else {
                     None
                 };
-                Ok((l, request, c.region(l, r)))
+                let report = Report {
+                    id: v.id,
+                    current: c.region(l, r),
+                    requested: request.as_ref().map(|(_, g)| g.clone()),
+                    waited: v.stopped_for,
+                };
+                Ok(VehicleReport {
+                    index: l,
+                    request,
+                    report,
+                })
             })
-            .collect();
-        let info: Vec<(usize, Option<(usize, Region)>, Region)> =
-            info.into_iter().collect::<Result<_>>()?;
-        let reports: Vec<Report> = self
-            .vehicles
-            .iter()
-            .zip(&info)
-            .map(|(v, (_, req, cur))| Report {
-                id: v.id,
-                current: cur.clone(),
-                requested: req.as_ref().map(|(_, r)| r.clone()),
-                waited: v.stopped_for,
-            })
-            .collect();
+            .collect()
+    }
+
+    /// One step: indices and requests (parallel), the traffic manager, switches, inputs
+    /// (parallel), and the plant update with the disturbance `d(k)` for vehicle `k`.
+    /// `lost(k)` marks vehicles whose report did not arrive (treated fail-safe).
+    ///
+    /// # Errors
+    /// A vehicle outside its domain of attraction (excluded by the guarantees for
+    /// admissible disturbances), or an unresolvable conflict.
+    pub fn step(
+        &mut self,
+        d: &(dyn Fn(usize) -> Vec<f64> + Sync),
+        lost: &(dyn Fn(usize) -> bool + Sync),
+    ) -> Result<StepReport> {
+        let vr = self.reports(lost)?;
+        let classes = &self.classes;
+        let reports: Vec<Report> = vr.iter().map(|r| r.report.clone()).collect();
         let decision = decide(&reports, &self.settings.tm)?;
         let requested: Vec<usize> = (0..reports.len())
             .filter(|&k| reports[k].requested.is_some())
@@ -341,18 +374,22 @@ impl Fleet {
         let mut switched = Vec::new();
         let mut index = Vec::with_capacity(self.vehicles.len());
         for (k, v) in self.vehicles.iter_mut().enumerate() {
-            let (l, req, _) = &info[k];
+            let (l, req) = (vr[k].index, &vr[k].request);
             if decision.go[k] {
+                let rn = requested_waypoint(&self.settings, v);
+                if rn != v.waypoints[v.k + 1] {
+                    v.waypoints.insert(v.k + 1, rn);
+                }
                 v.k += 1;
                 v.stopped_for = 0;
                 switched.push(k);
-                index.push(req.as_ref().map_or(*l, |(ln, _)| *ln));
+                index.push(req.as_ref().map_or(l, |(ln, _)| *ln));
             } else {
                 if reports[k].requested.is_some() {
                     v.stopped_for += 1;
                     v.stops += 1;
                 }
-                index.push(*l);
+                index.push(l);
             }
         }
         let deadlocked = wait_cycles(&reports, &decision.go, self.settings.tm.d_min);
@@ -411,6 +448,16 @@ impl Fleet {
         }
         best
     }
+}
+
+fn requested_waypoint(s: &FleetSettings, v: &Vehicle) -> [f64; 2] {
+    let (r, rn) = (v.waypoints[v.k], v.waypoints[v.k + 1]);
+    if s.refine_after == 0 {
+        return rn;
+    }
+    let j = (v.stopped_for / s.refine_after).min(4) as i32;
+    let f = 0.5f64.powi(j);
+    [r[0] + f * (rn[0] - r[0]), r[1] + f * (rn[1] - r[1])]
 }
 
 /// Stopped requesters that wait on each other in a cycle: `i → j` when `i`'s requested

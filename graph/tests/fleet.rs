@@ -97,6 +97,7 @@ fn run(
     let settings = FleetSettings {
         tm: TmSettings { d_min, method },
         starvation_steps: 100,
+        ..Default::default()
     };
     let mut fleet = Fleet::new(cls, vehicles, settings).unwrap();
     let mut min_dist = fleet.min_pairwise_distance();
@@ -239,6 +240,7 @@ fn head_on_vehicles_deadlock_safely_and_are_reported() {
     let settings = FleetSettings {
         tm: TmSettings::default(),
         starvation_steps: 20,
+        ..Default::default()
     };
     let mut fleet = Fleet::new(cls, vehicles, settings).unwrap();
     let (mut deadlock_seen, mut starving_seen) = (false, false);
@@ -254,4 +256,51 @@ fn head_on_vehicles_deadlock_safely_and_are_reported() {
     // they got close before blocking each other
     let gap = (fleet.vehicles[0].x[0] - fleet.vehicles[1].x[0]).abs();
     assert!(gap < 10.0, "gap {gap}");
+}
+
+/// The seed's start: four vehicles 2–5 m apart, all in T⁰, each requesting a 5 m step
+/// whose region covers the others. Without refinement they wait on each other for ever;
+/// with `refine_after` they request shorter steps, all progress, and none collides
+/// under vertex disturbances.
+#[test]
+fn waypoint_refinement_breaks_the_seeds_initial_wait_cycle() {
+    let run = |refine_after: u64| {
+        let cls = vec![class([20.0, 15.0], 0.07, 5.1, 0)];
+        let starts = [[2.0, -25.0], [-2.0, -20.0], [-3.0, -23.0], [3.0, -23.0]];
+        let vehicles: Vec<Vehicle> = starts
+            .iter()
+            .enumerate()
+            .map(|(k, s)| Vehicle {
+                id: k,
+                class: 0,
+                x: vec![s[0], s[1], 0.0, 0.0],
+                waypoints: (0..60).map(|j| [s[0], s[1] + 5.0 * j as f64]).collect(),
+                k: 0,
+                stopped_for: 0,
+                stops: 0,
+            })
+            .collect();
+        let settings = FleetSettings {
+            refine_after,
+            ..Default::default()
+        };
+        let mut fleet = Fleet::new(cls, vehicles, settings).unwrap();
+        let mut r = StdRng::seed_from_u64(5);
+        for _ in 0..300 {
+            let d: Vec<Vec<f64>> = (0..4)
+                .map(|_| {
+                    (0..4)
+                        .map(|_| if r.random::<bool>() { 0.07 } else { -0.07 })
+                        .collect()
+                })
+                .collect();
+            fleet.step(&|k| d[k].clone(), &|_| false).unwrap();
+            assert!(fleet.min_pairwise_distance() > 0.0);
+        }
+        fleet.vehicles.iter().map(|v| v.k).collect::<Vec<_>>()
+    };
+    let stuck = run(0);
+    assert!(stuck.iter().filter(|&&k| k == 0).count() >= 2, "{stuck:?}");
+    let moving = run(3);
+    assert!(moving.iter().all(|&k| k >= 5), "{moving:?}");
 }

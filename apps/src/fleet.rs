@@ -1,0 +1,451 @@
+//! The fleet study (section 4.4): heterogeneous vehicles, local ST-MPC, and the traffic
+//! manager stopping the fewest vehicles so that no collision is possible.
+//!
+//! Each class's family is grown until `Tᴺ ⊇ B_δ ⊕ T⁰` (eq. (60)) *and* until it holds the
+//! initial state of each of its vehicles (relative to `r(0)`), with `δ` the largest step
+//! of the class's actual waypoints unless the scenario fixes it. The classes are designed
+//! in parallel (rayon).
+
+use crate::fleet_scenario::{DisturbanceKind, FleetScenario, StopRule};
+use crate::scenario::BoxSpec;
+use anyhow::{bail, Context, Result};
+use faer::Mat;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::sync::Arc;
+use stmpc_engine::controller::{Controller, Cost};
+use stmpc_engine::disturbance::Disturbance;
+use stmpc_engine::family::{controllable_family, FamilySettings, FamilyStatus};
+use stmpc_engine::lqr::{fit_weights, lqr};
+use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
+use stmpc_engine::LtiSystem;
+use stmpc_geometry::{AxisBox, Ball, HPolytope, LinearMap, MinkowskiSum};
+use stmpc_graph::fleet::{Fleet, FleetSettings, Vehicle, VehicleClass};
+use stmpc_graph::selection::StopMethod;
+use stmpc_graph::tm::{decide, TmSettings};
+use stmpc_graph::GraphError;
+
+fn mat(rows: &[Vec<f64>]) -> Mat<f64> {
+    Mat::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+}
+
+fn hbox(b: &BoxSpec) -> Result<HPolytope> {
+    Ok(HPolytope::from_box(&b.lo, &b.hi)?)
+}
+
+/// One designed class, as reported.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClassSummary {
+    /// Class name.
+    pub name: String,
+    /// `N` (the family is `T⁰ … Tᴺ`).
+    pub n: usize,
+    /// δ the family was grown for.
+    pub delta: f64,
+    /// Whether δ was computed from the waypoints (not given).
+    pub delta_computed: bool,
+    /// Facets of `T⁰` and of `Tᴺ`.
+    pub facets: [usize; 2],
+    /// Family time, milliseconds.
+    pub family_ms: f64,
+    /// The terminal gain `K⁰`.
+    pub gain: Vec<Vec<f64>>,
+}
+
+/// One vehicle's run, as reported.
+#[derive(Debug, Clone, Serialize)]
+pub struct VehicleSummary {
+    /// Id.
+    pub id: usize,
+    /// Class name.
+    pub class: String,
+    /// Times it was stopped.
+    pub stops: u64,
+    /// The steps at which it was stopped.
+    pub stopped_steps: Vec<usize>,
+    /// Waypoint index reached at the end.
+    pub waypoint: usize,
+    /// `l(0)`.
+    pub initial_index: usize,
+}
+
+/// LQR weights reproducing a published gain.
+#[derive(Debug, Clone, Serialize)]
+pub struct WeightFit {
+    /// `Q` (with the scenario's `R`).
+    pub q: Vec<Vec<f64>>,
+    /// `max |K(Q) − K_target|`.
+    pub gain_error: f64,
+}
+
+/// The fleet study's summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct FleetSummary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Steps simulated.
+    pub steps: usize,
+    /// Per class.
+    pub classes: Vec<ClassSummary>,
+    /// Per vehicle.
+    pub vehicles: Vec<VehicleSummary>,
+    /// Smallest pairwise position distance over the run, and its step.
+    pub min_distance: (f64, usize),
+    /// The safety distance.
+    pub d_min: f64,
+    /// Conflicts the final verification removed (vehicles it stopped in addition), with
+    /// their steps.
+    pub verification_stops: Vec<(usize, usize)>,
+    /// Steps with a wait-for cycle.
+    pub deadlock_steps: usize,
+    /// Median and max wall time of a fleet step (TM plus all local controllers), µs.
+    pub step_us: [f64; 2],
+    /// Weights reproducing `K_target`, when the scenario gives one.
+    pub weight_fit: Option<WeightFit>,
+}
+
+/// The regions and graph at the first step where the traffic manager stopped someone.
+#[derive(Debug, Clone, Serialize)]
+pub struct Snapshot {
+    /// The step.
+    pub step: usize,
+    /// Positions.
+    pub positions: Vec<[f64; 2]>,
+    /// The regions the graph was built from (requested for requesters, current for the
+    /// others), as vertex lists.
+    pub regions: Vec<Vec<[f64; 2]>>,
+    /// Whether each vehicle requested a switch.
+    pub requested: Vec<bool>,
+    /// Edges of the collision graph.
+    pub edges: Vec<(usize, usize)>,
+    /// Vehicles stopped, in the order the selection stopped them.
+    pub stopped: Vec<usize>,
+}
+
+/// Everything the run produced.
+pub struct FleetRun {
+    /// Summary.
+    pub summary: FleetSummary,
+    /// Positions per step per vehicle.
+    pub positions: Vec<Vec<[f64; 2]>>,
+    /// `l_i(t)` per step per vehicle.
+    pub index: Vec<Vec<usize>>,
+    /// Stopped flags per step per vehicle.
+    pub stopped: Vec<Vec<bool>>,
+    /// The first conflict.
+    pub snapshot: Option<Snapshot>,
+    /// Waypoints per vehicle (for the figure).
+    pub waypoints: Vec<Vec<[f64; 2]>>,
+}
+
+fn system_of(s: &FleetScenario, c: usize) -> Result<LtiSystem> {
+    let (m, path) = s.model_of(c);
+    let (a, b) = match (&m.A, &m.B, &m.A_c, &m.B_c, m.T_s) {
+        (Some(a), Some(b), _, _, _) => (mat(a), mat(b)),
+        (_, _, Some(ac), Some(bc), Some(ts)) => LtiSystem::discretize(&mat(ac), &mat(bc), ts)?,
+        _ => bail!("{path}: give either A and B, or A_c, B_c and T_s"),
+    };
+    let cl = &s.fleet.classes[c];
+    let d = Disturbance::Box(AxisBox::new(&cl.D.lo, &cl.D.hi)?);
+    LtiSystem::new(a, b, hbox(&m.X)?, hbox(&cl.U)?, d)
+        .with_context(|| format!("fleet.classes[{c}] ({})", cl.name))
+}
+
+/// Designs class `c`: LQR, T⁰, the family to eq. (60) and the class's initial states.
+fn design_class(s: &FleetScenario, c: usize) -> Result<(VehicleClass, ClassSummary)> {
+    let cl = &s.fleet.classes[c];
+    let path = format!("fleet.classes[{c}] ({})", cl.name);
+    let (model, _) = s.model_of(c);
+    let sys = system_of(s, c)?;
+    let n = sys.n();
+    let l = lqr(sys.a(), sys.b(), &mat(&model.Q), &mat(&model.R))
+        .with_context(|| format!("{path}: lqr"))?;
+    let ak = sys.a() + sys.b() * &l.k;
+    let t0 = mrpi_outer(
+        &ak,
+        sys.disturbance(),
+        &MrpiSettings {
+            alpha_target: s.fleet.alpha,
+            ..Default::default()
+        },
+    )
+    .with_context(|| format!("{path}: terminal set"))?;
+    let delta = s.delta_of(c);
+    let embed = Mat::from_fn(n, 2, |i, j| if i == model.pos[j] { 1.0 } else { 0.0 });
+    let w = MinkowskiSum::new(
+        LinearMap::new(embed, Ball::new(&[0.0, 0.0], delta)?)?,
+        t0.set.clone(),
+    )?;
+    let selector = Mat::from_fn(2, n, |i, j| if j == model.pos[i] { 1.0 } else { 0.0 });
+    let class_of = s.class_of();
+    let mut points = Vec::new();
+    for (k, v) in s.fleet.vehicles.iter().enumerate() {
+        if class_of[k] != c {
+            continue;
+        }
+        let r0 = v.waypoints.points()[0];
+        let (xe, _) = sys
+            .equilibrium(&selector, &r0)
+            .with_context(|| format!("fleet.vehicles[{k}]: no equilibrium at r(0)"))?;
+        points.push(v.x0.iter().zip(&xe).map(|(a, b)| a - b).collect());
+    }
+    let settings = FamilySettings {
+        max_sets: s.fleet.max_sets,
+        contains_points: points,
+        contains_sets: vec![Arc::new(w)],
+        ..Default::default()
+    };
+    let start = std::time::Instant::now();
+    let fam = controllable_family(&sys, &t0.set, &settings, &mut |_| true)
+        .with_context(|| format!("{path}: family"))?;
+    let family_ms = 1e3 * start.elapsed().as_secs_f64();
+    if fam.status != FamilyStatus::ContainsTarget {
+        bail!(
+            "{path}: after {} sets ({:?}) the family does not contain B_δ ⊕ T⁰ with δ = {delta:.4} \
+             (eq. (60)) and the initial states of its vehicles; raise fleet.max_sets, or the \
+             input bounds, or shorten the waypoint steps",
+            fam.n(),
+            fam.status
+        );
+    }
+    let facets = [fam.sets[0].n_rows(), fam.sets[fam.n()].n_rows()];
+    let gain = (0..l.k.nrows())
+        .map(|i| (0..l.k.ncols()).map(|j| l.k[(i, j)]).collect())
+        .collect();
+    let summary = ClassSummary {
+        name: cl.name.clone(),
+        n: fam.n(),
+        delta,
+        delta_computed: cl.delta.is_none(),
+        facets,
+        family_ms,
+        gain,
+    };
+    let ctrl = Controller::new(
+        sys,
+        fam,
+        l.k,
+        vec![0.0; n],
+        vec![0.0; model.R.len()],
+        Cost::FASTEST,
+    )?;
+    let vc = VehicleClass::new(ctrl, model.pos, delta, c)?;
+    Ok((vc, summary))
+}
+
+fn graph_error(e: GraphError) -> anyhow::Error {
+    match e {
+        GraphError::OverlappingInitialRegions { a, b, d_min } => anyhow::anyhow!(
+            "fleet.vehicles[{a}], fleet.vehicles[{b}]: initial regions (their families up to \
+             l(0), eq. (65)) are closer than d_min = {d_min}; move the vehicles apart"
+        ),
+        GraphError::InitialOutsideDomain { vehicle } => anyhow::anyhow!(
+            "fleet.vehicles[{vehicle}].x0: outside the domain of attraction at r(0)"
+        ),
+        other => anyhow::Error::new(other),
+    }
+}
+
+/// Runs the study; `progress(step)` is called per simulated step.
+pub fn run(s: &FleetScenario, progress: &(dyn Fn(usize) + Sync)) -> Result<FleetRun> {
+    s.validate()?;
+    let f = &s.fleet;
+    let designed: Vec<(VehicleClass, ClassSummary)> = (0..f.classes.len())
+        .into_par_iter()
+        .map(|c| design_class(s, c))
+        .collect::<Result<_>>()?;
+    let (classes, class_summaries): (Vec<_>, Vec<_>) = designed.into_iter().unzip();
+    let weight_fit = match &f.model.K_target {
+        Some(k) => {
+            let sys = system_of(s, 0)?;
+            let r = f.model.R[0][0];
+            let (q, e) =
+                fit_weights(sys.a(), sys.b(), &mat(k), r).context("fleet.model.K_target")?;
+            Some(WeightFit {
+                q: (0..q.nrows())
+                    .map(|i| (0..q.ncols()).map(|j| q[(i, j)]).collect())
+                    .collect(),
+                gain_error: e,
+            })
+        }
+        None => None,
+    };
+    let class_of = s.class_of();
+    let waypoints: Vec<Vec<[f64; 2]>> = f.vehicles.iter().map(|v| v.waypoints.points()).collect();
+    let vehicles: Vec<Vehicle> = f
+        .vehicles
+        .iter()
+        .enumerate()
+        .map(|(k, v)| Vehicle {
+            id: v.id,
+            class: class_of[k],
+            x: v.x0.clone(),
+            waypoints: waypoints[k].clone(),
+            k: 0,
+            stopped_for: 0,
+            stops: 0,
+        })
+        .collect();
+    let settings = FleetSettings {
+        tm: TmSettings {
+            d_min: f.d_min,
+            method: match f.stop_method {
+                StopRule::Greedy => StopMethod::Greedy,
+                StopRule::Exact => StopMethod::Exact { cap: 16 },
+            },
+        },
+        refine_after: f.refine_after,
+        ..Default::default()
+    };
+    let mut fleet = Fleet::new(classes, vehicles, settings).map_err(graph_error)?;
+    let sv = fleet.vehicles.len();
+    let initial_index: Vec<usize> = fleet
+        .reports(&|_| false)
+        .map_err(graph_error)?
+        .iter()
+        .map(|r| r.index)
+        .collect();
+    let bounds: Vec<(Vec<f64>, Vec<f64>)> = class_of
+        .iter()
+        .map(|&c| (f.classes[c].D.lo.clone(), f.classes[c].D.hi.clone()))
+        .collect();
+    let mut rng = StdRng::seed_from_u64(f.seed);
+    let pos_of = |fl: &Fleet| -> Vec<[f64; 2]> {
+        fl.vehicles
+            .iter()
+            .map(|v| v.position(fl.classes[v.class].pos))
+            .collect()
+    };
+    let mut positions = vec![pos_of(&fleet)];
+    let mut index = vec![initial_index.clone()];
+    let mut stopped_flags = vec![vec![false; sv]];
+    let mut stopped_steps = vec![Vec::new(); sv];
+    let mut verification_stops = Vec::new();
+    let mut deadlock_steps = 0;
+    let mut min_distance = (f64::INFINITY, 0);
+    let mut times = Vec::with_capacity(f.steps);
+    let mut snapshot = None;
+    let brute_force_distance = sv <= 500;
+    for t in 0..f.steps {
+        if snapshot.is_none() && sv <= 50 {
+            snapshot = conflict_snapshot(&fleet, t, &settings.tm)?;
+        }
+        let d: Vec<Vec<f64>> = bounds
+            .iter()
+            .map(|(lo, hi)| {
+                lo.iter()
+                    .zip(hi)
+                    .map(|(&l, &h)| match f.disturbance {
+                        DisturbanceKind::Vertex => {
+                            if rng.random::<bool>() {
+                                h
+                            } else {
+                                l
+                            }
+                        }
+                        DisturbanceKind::Uniform => l + (h - l) * rng.random::<f64>(),
+                    })
+                    .collect()
+            })
+            .collect();
+        let start = std::time::Instant::now();
+        let rep = fleet
+            .step(&|k| d[k].clone(), &|_| false)
+            .with_context(|| format!("fleet step {t}"))?;
+        times.push(start.elapsed().as_secs_f64() * 1e6);
+        let mut flags = vec![false; sv];
+        for &k in rep.stopped.iter().chain(&rep.stopped_by_verification) {
+            flags[k] = true;
+            stopped_steps[k].push(t);
+        }
+        for &k in &rep.stopped_by_verification {
+            verification_stops.push((t, k));
+        }
+        if !rep.deadlocked.is_empty() {
+            deadlock_steps += 1;
+        }
+        if brute_force_distance {
+            let dmin = fleet.min_pairwise_distance();
+            if dmin < min_distance.0 {
+                min_distance = (dmin, t + 1);
+            }
+        }
+        positions.push(pos_of(&fleet));
+        index.push(rep.index.clone());
+        stopped_flags.push(flags);
+        progress(t + 1);
+    }
+    times.sort_by(f64::total_cmp);
+    let step_us = [
+        times.get(times.len() / 2).copied().unwrap_or(0.0),
+        times.last().copied().unwrap_or(0.0),
+    ];
+    let vehicles = fleet
+        .vehicles
+        .iter()
+        .enumerate()
+        .map(|(k, v)| VehicleSummary {
+            id: v.id,
+            class: f.classes[v.class].name.clone(),
+            stops: v.stops,
+            stopped_steps: stopped_steps[k].clone(),
+            waypoint: v.k,
+            initial_index: initial_index[k],
+        })
+        .collect();
+    Ok(FleetRun {
+        summary: FleetSummary {
+            scenario: s.name.clone(),
+            steps: f.steps,
+            classes: class_summaries,
+            vehicles,
+            min_distance,
+            d_min: f.d_min,
+            verification_stops,
+            deadlock_steps,
+            step_us,
+            weight_fit,
+        },
+        positions,
+        index,
+        stopped: stopped_flags,
+        snapshot,
+        waypoints,
+    })
+}
+
+/// The collision graph of step `t` if the traffic manager stops someone there.
+fn conflict_snapshot(fleet: &Fleet, t: usize, tm: &TmSettings) -> Result<Option<Snapshot>> {
+    let vr = fleet.reports(&|_| false).map_err(graph_error)?;
+    if vr.iter().all(|r| r.request.is_none()) {
+        return Ok(None);
+    }
+    let reports: Vec<_> = vr.iter().map(|r| r.report.clone()).collect();
+    let dec = decide(&reports, tm)?;
+    if dec.stopped_by_selection.is_empty() {
+        return Ok(None);
+    }
+    let edges = dec
+        .graph
+        .edge_indices()
+        .filter_map(|e| dec.graph.edge_endpoints(e))
+        .map(|(a, b)| (dec.graph[a], dec.graph[b]))
+        .collect();
+    Ok(Some(Snapshot {
+        step: t,
+        positions: fleet
+            .vehicles
+            .iter()
+            .map(|v| v.position(fleet.classes[v.class].pos))
+            .collect(),
+        regions: reports
+            .iter()
+            .map(|r| r.requested.as_ref().unwrap_or(&r.current).vertices())
+            .collect(),
+        requested: reports.iter().map(|r| r.requested.is_some()).collect(),
+        edges,
+        stopped: dec.stopped_by_selection.clone(),
+    }))
+}

@@ -1,0 +1,114 @@
+//! Writes the fleet study: `fleet_timeseries.csv`, `fleet_summary.json` and the figures
+//! of section 4.4 (trajectories, conflict snapshot, membership indices).
+
+use crate::fleet::FleetRun;
+use crate::plot::{self, Series};
+use anyhow::Result;
+use std::io::Write;
+use std::path::Path;
+
+/// Writes everything into `out`; `ts` is the sampling time.
+pub fn write(run: &FleetRun, out: &Path, ts: f64) -> Result<()> {
+    std::fs::create_dir_all(out)?;
+    let ids: Vec<String> = run
+        .summary
+        .vehicles
+        .iter()
+        .map(|v| format!("UV{}", v.id))
+        .collect();
+    let mut csv = std::io::BufWriter::new(std::fs::File::create(out.join("fleet_timeseries.csv"))?);
+    write!(csv, "t")?;
+    for id in &ids {
+        write!(csv, ",{id}_x,{id}_y,{id}_l,{id}_stopped")?;
+    }
+    writeln!(csv)?;
+    for (t, p) in run.positions.iter().enumerate() {
+        write!(csv, "{}", t as f64 * ts)?;
+        for (k, q) in p.iter().enumerate() {
+            write!(
+                csv,
+                ",{},{},{},{}",
+                q[0],
+                q[1],
+                run.index[t][k],
+                u8::from(run.stopped[t][k])
+            )?;
+        }
+        writeln!(csv)?;
+    }
+    csv.flush()?;
+    std::fs::write(
+        out.join("fleet_summary.json"),
+        serde_json::to_string_pretty(&serde_json::json!({
+            "summary": run.summary, "snapshot": run.snapshot,
+        }))?,
+    )?;
+    if ids.len() > 50 {
+        return Ok(());
+    }
+    // Fig. 4.4.1: trajectories and the waypoints they reached
+    let mut paths: Vec<Series> = Vec::new();
+    for (k, id) in ids.iter().enumerate() {
+        paths.push(Series::new(
+            id.clone(),
+            run.positions.iter().map(|p| (p[k][0], p[k][1])).collect(),
+        ));
+    }
+    let marks: Vec<(String, [f64; 2])> = ids
+        .iter()
+        .zip(run.positions[0].iter())
+        .map(|(id, p)| (id.clone(), *p))
+        .collect();
+    plot::sets_and_paths(
+        &out.join("fleet_trajectories.svg"),
+        &format!(
+            "vehicle trajectories, t ∈ [0, {:.0}] s (Fig. 4.4.1)",
+            (run.positions.len() - 1) as f64 * ts
+        ),
+        ("x [m]", "y [m]"),
+        &[],
+        &paths,
+        &marks,
+    )?;
+    // Fig. 4.4.3: l_i(t), first 25 s
+    let horizon = ((25.0 / ts) as usize).min(run.index.len());
+    let series: Vec<Series> = ids
+        .iter()
+        .enumerate()
+        .map(|(k, id)| {
+            Series::new(
+                id.clone(),
+                (0..horizon)
+                    .flat_map(|t| {
+                        let l = run.index[t][k] as f64;
+                        [(t as f64 * ts, l), ((t + 1) as f64 * ts, l)]
+                    })
+                    .collect(),
+            )
+        })
+        .collect();
+    plot::lines(
+        &out.join("fleet_index.svg"),
+        "set-membership indices l_i(t) (Fig. 4.4.3); flat at 0 = stopped",
+        "t [s]",
+        "l_i(t)",
+        &series,
+    )?;
+    // Fig. 4.4.2: the first conflict
+    if let Some(s) = &run.snapshot {
+        plot::conflict(
+            &out.join("fleet_conflict.svg"),
+            &format!(
+                "potential collisions at t = {:.1} s (Fig. 4.4.2): requested regions of the \
+                 requesters, current regions of the others",
+                s.step as f64 * ts
+            ),
+            &s.regions,
+            &s.positions,
+            &ids,
+            &s.edges,
+            &s.stopped,
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,534 @@
+//! Fleet scenario files (TOML): vehicle classes, vehicles, waypoints, traffic manager.
+//!
+//! Schema (every field is shown in `apps/scenarios/fleet.toml`):
+//!
+//! ```toml
+//! name = "…"
+//! [fleet]
+//! steps = 1000; d_min = 0.0; stop_method = "greedy"   # or "exact"
+//! disturbance = "vertex"                               # or "uniform"
+//! refine_after = 3       # stopped this long: request an intermediate waypoint (0 = off)
+//! seed = 1; alpha = 0.1; max_sets = 300
+//! [fleet.model]                   # shared by the classes that give no model of their own
+//! A = [[…]]; B = [[…]]            # or A_c, B_c, T_s
+//! X = { lo = […], hi = […] }      # state constraints around the waypoint
+//! pos = [0, 1]                    # which state coordinates are the position
+//! Q = [[…]]; R = [[…]]            # LQR weights of the terminal controller
+//! [[fleet.classes]]
+//! name = "UV1"; U = { lo = […], hi = […] }; D = { lo = […], hi = […] }
+//! # delta = 2.56                  # optional: δ; default = the largest waypoint step
+//! [[fleet.vehicles]]
+//! id = 1; class = "UV1"; x0 = […]
+//! waypoints = { sine = { amplitude = 10.0, omega = 0.09, dy = 5.0, count = 400 } }
+//! # or waypoints = { points = [[0.0, 0.0], [1.0, 2.0]] }
+//! ```
+
+use crate::scenario::{BoxSpec, ScenarioError};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+
+fn err(path: &str, reason: impl Into<String>) -> ScenarioError {
+    ScenarioError {
+        path: path.to_string(),
+        reason: reason.into(),
+    }
+}
+
+/// A vehicle model: dynamics, state constraints, position selector, LQR weights.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+pub struct ModelSpec {
+    /// Discrete `A`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub A: Option<Vec<Vec<f64>>>,
+    /// Discrete `B`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub B: Option<Vec<Vec<f64>>>,
+    /// Continuous `A_c`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub A_c: Option<Vec<Vec<f64>>>,
+    /// Continuous `B_c`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub B_c: Option<Vec<Vec<f64>>>,
+    /// Sampling time of the continuous form.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub T_s: Option<f64>,
+    /// State constraints, relative to the waypoint's equilibrium.
+    pub X: BoxSpec,
+    /// Position coordinates.
+    pub pos: [usize; 2],
+    /// LQR state weight.
+    pub Q: Vec<Vec<f64>>,
+    /// LQR input weight.
+    pub R: Vec<Vec<f64>>,
+    /// A published terminal gain to compare with (the seed's K⁰); the run fits LQR
+    /// weights that reproduce it and prints them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub K_target: Option<Vec<Vec<f64>>>,
+}
+
+/// One vehicle class.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+pub struct ClassSpec {
+    /// Name the vehicles refer to.
+    pub name: String,
+    /// Input constraints.
+    pub U: BoxSpec,
+    /// Additive disturbance box.
+    pub D: BoxSpec,
+    /// δ: the largest waypoint step the family is grown for (default: computed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delta: Option<f64>,
+    /// A model of its own (default: `fleet.model`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelSpec>,
+}
+
+/// The seed's waypoint generator (66): `r(k) = [a·sin(ω k), dy·k] + offset`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SineSpec {
+    /// Amplitude `a` of the lateral sine.
+    pub amplitude: f64,
+    /// Frequency `ω` per waypoint index.
+    pub omega: f64,
+    /// Forward advance per waypoint.
+    pub dy: f64,
+    /// Number of waypoints.
+    pub count: usize,
+    /// Added to every waypoint.
+    #[serde(default)]
+    pub offset: [f64; 2],
+}
+
+/// A seeded random walk: `count` waypoints from `start`, each step of length uniform in
+/// `[step_min, step_max]` and a heading that turns by at most `turn` radians per step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WalkSpec {
+    /// `r(0)`.
+    pub start: [f64; 2],
+    /// Number of waypoints.
+    pub count: usize,
+    /// Shortest step.
+    pub step_min: f64,
+    /// Longest step.
+    pub step_max: f64,
+    /// Largest heading change per step, radians.
+    pub turn: f64,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// Waypoints: explicit, or generated.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum WaypointSpec {
+    /// An explicit list.
+    Points(Vec<[f64; 2]>),
+    /// The seed's sine generator.
+    Sine(SineSpec),
+    /// A random walk.
+    Walk(WalkSpec),
+}
+
+impl WaypointSpec {
+    /// The waypoint sequence.
+    pub fn points(&self) -> Vec<[f64; 2]> {
+        match self {
+            WaypointSpec::Points(p) => p.clone(),
+            WaypointSpec::Sine(s) => (0..s.count)
+                .map(|k| {
+                    let k = k as f64;
+                    [
+                        s.amplitude * (s.omega * k).sin() + s.offset[0],
+                        s.dy * k + s.offset[1],
+                    ]
+                })
+                .collect(),
+            WaypointSpec::Walk(w) => {
+                use rand::{Rng, SeedableRng};
+                let mut r = rand::rngs::StdRng::seed_from_u64(w.seed);
+                let mut p = w.start;
+                let mut heading = r.random::<f64>() * std::f64::consts::TAU;
+                let mut out = Vec::with_capacity(w.count);
+                for k in 0..w.count {
+                    if k > 0 {
+                        heading += w.turn * (2.0 * r.random::<f64>() - 1.0);
+                        let len = w.step_min + (w.step_max - w.step_min) * r.random::<f64>();
+                        p = [p[0] + len * heading.cos(), p[1] + len * heading.sin()];
+                    }
+                    out.push(p);
+                }
+                out
+            }
+        }
+    }
+}
+
+/// The largest step `max_k ‖r(k+1) − r(k)‖` and where it happens.
+pub fn largest_step(w: &[[f64; 2]]) -> (f64, usize) {
+    w.windows(2)
+        .enumerate()
+        .map(|(i, p)| ((p[1][0] - p[0][0]).hypot(p[1][1] - p[0][1]), i + 1))
+        .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
+}
+
+/// One vehicle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleSpec {
+    /// Unique id.
+    pub id: usize,
+    /// Class name.
+    pub class: String,
+    /// Initial state (absolute).
+    pub x0: Vec<f64>,
+    /// Waypoints.
+    pub waypoints: WaypointSpec,
+}
+
+/// How the simulated disturbances are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DisturbanceKind {
+    /// A random vertex of `D` every step (worst case for a box).
+    #[default]
+    Vertex,
+    /// Uniform in `D`.
+    Uniform,
+}
+
+/// The traffic manager's selection rule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum StopRule {
+    /// The seed's P1–P3 (highest degree first).
+    #[default]
+    Greedy,
+    /// Fewest stops, branch and bound per component (greedy above 16 requesters).
+    Exact,
+}
+
+/// `[fleet]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(non_snake_case)]
+#[serde(deny_unknown_fields)]
+pub struct FleetSpec {
+    /// Steps simulated.
+    pub steps: usize,
+    /// Sampling time of the discrete model, seconds (time axes of the output).
+    #[serde(default = "default_ts")]
+    pub T_s: f64,
+    /// Safety distance.
+    #[serde(default)]
+    pub d_min: f64,
+    /// Selection rule.
+    #[serde(default)]
+    pub stop_method: StopRule,
+    /// Disturbance draws.
+    #[serde(default)]
+    pub disturbance: DisturbanceKind,
+    /// Waypoint refinement after this many stopped steps (0 = off, the seed's protocol;
+    /// see `stmpc_graph::fleet::FleetSettings::refine_after`).
+    #[serde(default)]
+    pub refine_after: u64,
+    /// Seed of the disturbance draws.
+    #[serde(default)]
+    pub seed: u64,
+    /// mRPI α target of every T⁰.
+    #[serde(default = "default_alpha")]
+    pub alpha: f64,
+    /// Largest family size.
+    #[serde(default = "default_max_sets")]
+    pub max_sets: usize,
+    /// The shared model.
+    pub model: ModelSpec,
+    /// Classes.
+    pub classes: Vec<ClassSpec>,
+    /// Vehicles.
+    pub vehicles: Vec<VehicleSpec>,
+}
+
+fn default_ts() -> f64 {
+    0.1
+}
+
+fn default_alpha() -> f64 {
+    0.1
+}
+
+fn default_max_sets() -> usize {
+    300
+}
+
+/// A fleet scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FleetScenario {
+    /// Name.
+    pub name: String,
+    /// Free text (choices and their reasons).
+    #[serde(default)]
+    pub description: String,
+    /// The fleet.
+    pub fleet: FleetSpec,
+}
+
+impl ModelSpec {
+    /// `(n, m)`, validating shapes and values.
+    pub fn validate(&self, path: &str) -> Result<(usize, usize), ScenarioError> {
+        let (a, b) = match (&self.A, &self.B, &self.A_c, &self.B_c, self.T_s) {
+            (Some(a), Some(b), None, None, None) => (a, b),
+            (None, None, Some(a), Some(b), Some(ts)) => {
+                if !(ts.is_finite() && ts > 0.0) {
+                    return Err(err(
+                        &format!("{path}.T_s"),
+                        format!("sampling time {ts} must be positive"),
+                    ));
+                }
+                (a, b)
+            }
+            _ => return Err(err(path, "give either A and B, or A_c, B_c and T_s")),
+        };
+        let an = if self.A.is_some() { "A" } else { "A_c" };
+        let bn = if self.B.is_some() { "B" } else { "B_c" };
+        let (n, _) = crate::scenario::matrix(&format!("{path}.{an}"), a, None, None)?;
+        crate::scenario::matrix(&format!("{path}.{an}"), a, Some(n), Some(n))?;
+        let (_, m) = crate::scenario::matrix(&format!("{path}.{bn}"), b, Some(n), None)?;
+        self.X.validate(&format!("{path}.X"), n)?;
+        if self.pos[0] >= n || self.pos[1] >= n || self.pos[0] == self.pos[1] {
+            return Err(err(
+                &format!("{path}.pos"),
+                format!("{:?} must be two distinct coordinates below {n}", self.pos),
+            ));
+        }
+        crate::scenario::matrix(&format!("{path}.Q"), &self.Q, Some(n), Some(n))?;
+        crate::scenario::matrix(&format!("{path}.R"), &self.R, Some(m), Some(m))?;
+        if let Some(k) = &self.K_target {
+            crate::scenario::matrix(&format!("{path}.K_target"), k, Some(m), Some(n))?;
+        }
+        Ok((n, m))
+    }
+}
+
+impl FleetScenario {
+    /// Parses and validates TOML text.
+    pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
+        let s: FleetScenario =
+            toml::from_str(text).map_err(|e| err("scenario", e.message().to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The model of class `c` and its path.
+    pub fn model_of(&self, c: usize) -> (&ModelSpec, String) {
+        match &self.fleet.classes[c].model {
+            Some(m) => (m, format!("fleet.classes[{c}].model")),
+            None => (&self.fleet.model, "fleet.model".to_string()),
+        }
+    }
+
+    /// Class index per vehicle.
+    pub fn class_of(&self) -> Vec<usize> {
+        self.fleet
+            .vehicles
+            .iter()
+            .map(|v| {
+                self.fleet
+                    .classes
+                    .iter()
+                    .position(|c| c.name == v.class)
+                    .unwrap_or(0)
+            })
+            .collect()
+    }
+
+    /// δ of class `c`: given, or the largest waypoint step of its vehicles.
+    pub fn delta_of(&self, c: usize) -> f64 {
+        self.fleet.classes[c].delta.unwrap_or_else(|| {
+            self.fleet
+                .vehicles
+                .iter()
+                .zip(self.class_of())
+                .filter(|(_, k)| *k == c)
+                .map(|(v, _)| largest_step(&v.waypoints.points()).0)
+                .fold(0.0, f64::max)
+        })
+    }
+
+    /// Validates every field; the error names the field path.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let f = &self.fleet;
+        if f.steps == 0 {
+            return Err(err("fleet.steps", "must be at least 1"));
+        }
+        if !(f.d_min.is_finite() && f.d_min >= 0.0) {
+            return Err(err(
+                "fleet.d_min",
+                format!("{} must be finite and ≥ 0", f.d_min),
+            ));
+        }
+        if !(f.alpha > 0.0 && f.alpha < 1.0) {
+            return Err(err(
+                "fleet.alpha",
+                format!("{} must lie in (0, 1)", f.alpha),
+            ));
+        }
+        if !(f.T_s.is_finite() && f.T_s > 0.0) {
+            return Err(err(
+                "fleet.T_s",
+                format!("sampling time {} must be positive", f.T_s),
+            ));
+        }
+        if f.max_sets == 0 {
+            return Err(err("fleet.max_sets", "must be at least 1"));
+        }
+        f.model.validate("fleet.model")?;
+        if f.classes.is_empty() {
+            return Err(err("fleet.classes", "at least one class is needed"));
+        }
+        let mut names = HashMap::new();
+        let mut dims = Vec::new();
+        for (c, cl) in f.classes.iter().enumerate() {
+            let p = format!("fleet.classes[{c}]");
+            if let Some(first) = names.insert(cl.name.clone(), c) {
+                return Err(err(
+                    &format!("{p}.name"),
+                    format!("duplicate of fleet.classes[{first}] ({:?})", cl.name),
+                ));
+            }
+            let (model, mp) = self.model_of(c);
+            let (n, m) = model.validate(&mp)?;
+            cl.U.validate(&format!("{p}.U"), m)?;
+            cl.D.validate(&format!("{p}.D"), n)?;
+            if cl.D.lo.iter().any(|v| *v > 0.0) || cl.D.hi.iter().any(|v| *v < 0.0) {
+                return Err(err(&format!("{p}.D"), "the disturbance set must contain 0"));
+            }
+            if let Some(d) = cl.delta {
+                if !(d.is_finite() && d >= 0.0) {
+                    return Err(err(
+                        &format!("{p}.delta"),
+                        format!("{d} must be finite and ≥ 0"),
+                    ));
+                }
+            }
+            dims.push(n);
+        }
+        if f.vehicles.is_empty() {
+            return Err(err("fleet.vehicles", "at least one vehicle is needed"));
+        }
+        let mut ids = HashMap::new();
+        for (k, v) in f.vehicles.iter().enumerate() {
+            let p = format!("fleet.vehicles[{k}]");
+            if let Some(first) = ids.insert(v.id, k) {
+                return Err(err(
+                    &format!("{p}.id"),
+                    format!("duplicate id {} (also fleet.vehicles[{first}])", v.id),
+                ));
+            }
+            let Some(&c) = names.get(&v.class) else {
+                return Err(err(
+                    &format!("{p}.class"),
+                    format!("no class named {:?}", v.class),
+                ));
+            };
+            if v.x0.len() != dims[c] || v.x0.iter().any(|x| !x.is_finite()) {
+                return Err(err(
+                    &format!("{p}.x0"),
+                    format!("expected {} finite coordinates", dims[c]),
+                ));
+            }
+            if let WaypointSpec::Sine(s) = &v.waypoints {
+                let finite = [s.amplitude, s.omega, s.dy, s.offset[0], s.offset[1]]
+                    .iter()
+                    .all(|x| x.is_finite());
+                if !finite || s.count == 0 || s.count > 1_000_000 {
+                    return Err(err(
+                        &format!("{p}.waypoints.sine"),
+                        "parameters must be finite and 1 ≤ count ≤ 10⁶",
+                    ));
+                }
+            }
+            if let WaypointSpec::Walk(w) = &v.waypoints {
+                let ok = [w.start[0], w.start[1], w.step_min, w.step_max, w.turn]
+                    .iter()
+                    .all(|x| x.is_finite())
+                    && 0.0 <= w.step_min
+                    && w.step_min <= w.step_max
+                    && (1..=1_000_000).contains(&w.count);
+                if !ok {
+                    return Err(err(
+                        &format!("{p}.waypoints.walk"),
+                        "parameters must be finite, 0 ≤ step_min ≤ step_max and 1 ≤ count ≤ 10⁶",
+                    ));
+                }
+            }
+            let w = v.waypoints.points();
+            if w.is_empty() {
+                return Err(err(&format!("{p}.waypoints"), "no waypoints"));
+            }
+            if let Some(i) = w
+                .iter()
+                .position(|q| !(q[0].is_finite() && q[1].is_finite()))
+            {
+                return Err(err(
+                    &format!("{p}.waypoints[{i}]"),
+                    "waypoint is not finite",
+                ));
+            }
+            if let Some(delta) = f.classes[c].delta {
+                let first = w.windows(2).enumerate().find_map(|(i, q)| {
+                    let step = (q[1][0] - q[0][0]).hypot(q[1][1] - q[0][1]);
+                    (step > delta + 1e-9).then_some((step, i + 1))
+                });
+                if let Some((step, i)) = first {
+                    return Err(err(
+                        &format!("{p}.waypoints[{i}]"),
+                        format!(
+                            "step ‖r({i}) − r({})‖ = {step:.4} exceeds δ = {delta} of fleet.classes[{c}] \
+                             (Assumption 2); raise delta or drop it to compute δ from the waypoints",
+                            i - 1
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_fleet_scenarios_round_trip_through_serde() {
+        let random =
+            toml::to_string(&crate::random_fleet::random_fleet(30, 4, 50, 100, 3)).unwrap();
+        for text in [
+            include_str!("../scenarios/fleet.toml"),
+            include_str!("../scenarios/fleet_seed_delta.toml"),
+            include_str!("../scenarios/fleet_seed_absolute.toml"),
+            &random,
+        ] {
+            // unvalidated: the printed-δ scenario is refused by validation
+            let s: FleetScenario = toml::from_str(text).unwrap();
+            let back: FleetScenario = toml::from_str(&toml::to_string(&s).unwrap()).unwrap();
+            assert_eq!(s, back);
+            assert_eq!(s.validate(), back.validate());
+        }
+    }
+
+    #[test]
+    fn the_seed_waypoints_step_at_least_five_metres() {
+        let s = FleetScenario::from_toml(include_str!("../scenarios/fleet.toml")).unwrap();
+        for v in &s.fleet.vehicles {
+            let (step, _) = largest_step(&v.waypoints.points());
+            assert!(step >= 5.0, "vehicle {}: {step}", v.id);
+        }
+    }
+}
