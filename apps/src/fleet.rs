@@ -136,8 +136,6 @@ pub struct FleetRun {
     pub stopped: Vec<Vec<bool>>,
     /// The first conflict.
     pub snapshot: Option<Snapshot>,
-    /// Waypoints per vehicle (for the figure).
-    pub waypoints: Vec<Vec<[f64; 2]>>,
 }
 
 fn system_of(s: &FleetScenario, c: usize) -> Result<LtiSystem> {
@@ -412,7 +410,6 @@ pub fn run(s: &FleetScenario, progress: &(dyn Fn(usize) + Sync)) -> Result<Fleet
         index,
         stopped: stopped_flags,
         snapshot,
-        waypoints,
     })
 }
 

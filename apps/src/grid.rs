@@ -1,21 +1,64 @@
 //! The single-generator study (section 3.3): ST-MPC against the competitor of the seed's
 //! reference [34], `u = sat(−α(δ − δ*) − βω, ±6)` with α = 2.5, β = 0.8, on the same
-//! model, sampling and disturbance realisation.
+//! model, sampling and disturbance realisations.
+//!
+//! * the showcase run from `x₀` (Figs. 3.3.1, 3.3.2);
+//! * Table 3.3.1: `runs` seeded runs from random `x₀ ∈ DoA` with random disturbances,
+//!   worst-case `t_s` and `e_s = Σ‖x(k) − x_eq‖₂ / N_p` over `N_p = steps`;
+//! * `border` initial states on the DoA border (Figs. 3.3.3, 3.3.4);
+//! * the bound `t_s ≤ N·T_s` (eq. (47)) checked on every ST-MPC run.
+//!
+//! Both controllers act on the same linear model (the seed's competitor numbers come from
+//! the nonlinear machine with its own compensation, so the two are not comparable).
 
 use crate::design::{design, Designed};
+use crate::plot::{self, Series};
 use crate::scenario::Scenario;
 use anyhow::{Context, Result};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
 use serde::Serialize;
 use std::io::Write;
-use stmpc_engine::simulate::{simulate, DisturbanceSource};
+use stmpc_engine::controller::Controller;
+use stmpc_engine::simulate::{metrics, simulate, DisturbanceSource, Trajectory};
 use stmpc_engine::terminal::TerminalMethod;
+use stmpc_geometry::{HPolytope, Support, Tolerance};
+
+/// Worst cases over the Monte Carlo runs (Table 3.3.1).
+#[derive(Debug, Clone, Serialize)]
+pub struct Table {
+    /// Runs.
+    pub runs: usize,
+    /// ST-MPC: worst `t_s` (s) and worst `e_s`.
+    pub stmpc: [f64; 2],
+    /// Competitor: worst `t_s` over the runs that settled (s) and worst `e_s`.
+    pub competitor: [f64; 2],
+    /// Competitor runs that never settled within `N_p` steps.
+    pub competitor_never: usize,
+    /// Whether every ST-MPC run settled within `N·T_s` (eq. (47)).
+    pub bound_holds: bool,
+    /// Constraint violations over all ST-MPC runs (state, input).
+    pub violations: [usize; 2],
+    /// Largest index increase over all ST-MPC runs (negative or 0: never increased).
+    pub max_index_increase: i64,
+}
+
+/// One border run.
+#[derive(Debug, Clone, Serialize)]
+pub struct BorderRun {
+    /// The initial state (on the border of `Tᴺ`, scaled by 0.999).
+    pub x0: Vec<f64>,
+    /// `t_s` of ST-MPC and of the competitor (s; None: never).
+    pub t_s: [Option<f64>; 2],
+}
 
 /// What the study reports.
 #[derive(Debug, Serialize)]
 pub struct GridSummary {
     /// Scenario name.
     pub scenario: String,
-    /// mRPI α, s, ε and T⁰'s facets.
+    /// mRPI α.
     pub alpha: f64,
     /// Terms `s`.
     pub s: usize,
@@ -23,7 +66,7 @@ pub struct GridSummary {
     pub epsilon: f64,
     /// Facets of T⁰.
     pub terminal_facets: usize,
-    /// `N` computed and why the recursion stopped.
+    /// `N` computed.
     pub n_sets: usize,
     /// Stopping status.
     pub status: String,
@@ -31,25 +74,87 @@ pub struct GridSummary {
     pub family_seconds: f64,
     /// `l` with `x₀ ∈ Tˡ` (seed: 92).
     pub x0_index: Option<usize>,
-    /// Time to transient stability (|ω| ≤ ε_ω from then on), seconds: ST-MPC.
+    /// Time to transient stability (x in Ξ from then on), seconds: ST-MPC.
     pub t_s_stmpc: Option<f64>,
     /// Same for the competitor.
     pub t_s_competitor: Option<f64>,
     /// The bound `N·T_s`.
     pub t_s_bound: f64,
+    /// Table 3.3.1.
+    pub table: Option<Table>,
+    /// Border runs.
+    pub border: Vec<BorderRun>,
 }
 
-/// Runs the study, writing `grid_timeseries.csv` and `grid_summary.json` into `out`.
+/// The competitor on the linear model with the disturbances of `d`.
+fn competitor(d: &Designed, gains: [f64; 2], x0: &[f64], dist: &[Vec<f64>]) -> Trajectory {
+    let u_set = d.sys.u_set();
+    let (lo, hi) = (
+        -u_set.support(&[-1.0]).map_or(f64::INFINITY, |s| s.0),
+        u_set.support(&[1.0]).map_or(f64::INFINITY, |s| s.0),
+    );
+    let mut x = x0.to_vec();
+    let mut tr = Trajectory {
+        y: Vec::new(),
+        x: vec![x.clone()],
+        u: Vec::new(),
+        d: dist.to_vec(),
+        index: Vec::new(),
+        mode: Vec::new(),
+    };
+    for dk in dist {
+        let u = (-gains[0] * x[0] - gains[1] * x[1]).clamp(lo, hi);
+        x = d
+            .sys
+            .step(&x, &[u])
+            .iter()
+            .zip(dk)
+            .map(|(a, b)| a + b)
+            .collect();
+        tr.x.push(x.clone());
+        tr.u.push(vec![u]);
+    }
+    tr
+}
+
+/// A point drawn uniformly from `Tᴺ` (rejection from its bounding box).
+fn sample_doa(ctrl: &Controller, rng: &mut StdRng) -> Result<Vec<f64>> {
+    let fam = ctrl.family();
+    let top = &fam.sets[fam.n()];
+    let bb = top.bounding_box()?;
+    for _ in 0..100_000 {
+        let x: Vec<f64> = bb
+            .lo()
+            .iter()
+            .zip(bb.hi())
+            .map(|(l, h)| l + (h - l) * rng.random::<f64>())
+            .collect();
+        if ctrl.membership_index(&x).is_some() {
+            return Ok(x);
+        }
+    }
+    anyhow::bail!("could not sample the domain of attraction")
+}
+
+/// The 2-D polygon of a set, for the figures.
+fn polygon(p: &HPolytope) -> Vec<[f64; 2]> {
+    stmpc_geometry::planar::polygon_of(p, &Tolerance::DEFAULT)
+        .map(|(poly, _)| poly.vertices().to_vec())
+        .unwrap_or_default()
+}
+
+/// Runs the study, writing CSV, JSON and SVG figures into `out`; `progress(k, total)`
+/// is called per family set and per Monte Carlo run.
 pub fn run(
     s: &Scenario,
     out: &std::path::Path,
-    progress: &mut dyn FnMut(usize, usize),
+    progress: &(dyn Fn(&str, usize, usize) + Sync),
 ) -> Result<GridSummary> {
-    let d: Designed = design(s, progress)?;
     let study = s
         .study
         .as_ref()
         .context("study: the grid study needs [study] x0 and steps")?;
+    let d: Designed = design(s, &mut |l, _| progress("family", l, s.family.max_sets))?;
     let ts = s.system.T_s.unwrap_or(0.2);
     let fam = d.ctrl.family();
     let (alpha, sv, eps) = match d.t0.method {
@@ -66,69 +171,173 @@ pub fn run(
         );
         anyhow::bail!("study.x0: {err}");
     }
-    // one disturbance realisation for both controllers
-    let probe = simulate(
+    let xi = match &s.terminal.region {
+        Some(r) => HPolytope::from_box(&r.lo, &r.hi)?,
+        None => d.sys.x_set().clone(),
+    };
+    let gains = study.competitor;
+    let settle = |tr: &Trajectory| metrics(&d.ctrl, tr, Some(&xi)).t_s.map(|k| k as f64 * ts);
+    // the showcase run: one disturbance realisation for both controllers
+    let tr = simulate(
         &d.ctrl,
-        &[0.0, 0.0],
+        &study.x0,
         study.steps,
         &DisturbanceSource::Uniform { seed: study.seed },
     )?;
-    let seq = DisturbanceSource::Sequence {
-        values: probe.d.clone(),
-    };
-    let xi_w = s
-        .terminal
-        .region
-        .as_ref()
-        .map_or(f64::INFINITY, |r| r.hi[1]);
-    let settle = |xs: &[Vec<f64>]| {
-        xs.iter()
-            .rposition(|x| x[1].abs() > xi_w)
-            .map_or(Some(0.0), |k| {
-                if k + 1 < xs.len() {
-                    Some((k + 1) as f64 * ts)
-                } else {
-                    None
-                }
-            })
-    };
-    let (t_s_stmpc, stmpc_x, stmpc_u) = match x0_index {
-        Some(_) => {
-            let tr = simulate(&d.ctrl, &study.x0, study.steps, &seq)?;
-            (settle(&tr.x), tr.x, tr.u)
-        }
-        None => (None, Vec::new(), Vec::new()),
-    };
-    // competitor on the same model
-    let (mut x, mut cx, mut cu) = (study.x0.clone(), vec![study.x0.clone()], Vec::new());
-    for dk in &probe.d {
-        let u = (-2.5 * x[0] - 0.8 * x[1]).clamp(s.system.U.lo[0], s.system.U.hi[0]);
-        let nx = d.sys.step(&x, &[u]);
-        x = nx.iter().zip(dk).map(|(a, b)| a + b).collect();
-        cx.push(x.clone());
-        cu.push(u);
-    }
-    let t_s_competitor = settle(&cx);
+    let comp = competitor(&d, gains, &study.x0, &tr.d);
+    let (t_s_stmpc, t_s_competitor) = (settle(&tr), settle(&comp));
     std::fs::create_dir_all(out)?;
-    let mut csv = std::fs::File::create(out.join("grid_timeseries.csv"))?;
-    writeln!(
-        csv,
-        "t,delta_stmpc,omega_stmpc,u_stmpc,delta_competitor,omega_competitor,u_competitor"
+    write_timeseries(out, ts, &tr, &comp)?;
+
+    // Table 3.3.1
+    let table = if study.runs > 0 {
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let rows: Vec<(Option<f64>, f64, Option<f64>, f64, [usize; 2], i64)> = (0..study.runs)
+            .into_par_iter()
+            .map(|k| -> Result<_> {
+                let seed = study.seed.wrapping_add(1 + k as u64);
+                let mut rng = StdRng::seed_from_u64(seed);
+                let x0 = sample_doa(&d.ctrl, &mut rng)?;
+                let a = simulate(&d.ctrl, &x0, study.steps, &DisturbanceSource::Uniform { seed })?;
+                let b = competitor(&d, gains, &x0, &a.d);
+                let (ma, mb) = (metrics(&d.ctrl, &a, Some(&xi)), metrics(&d.ctrl, &b, Some(&xi)));
+                let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                progress("Monte Carlo", n + 1, study.runs);
+                Ok((
+                    ma.t_s.map(|t| t as f64 * ts),
+                    ma.e_s,
+                    mb.t_s.map(|t| t as f64 * ts),
+                    mb.e_s,
+                    [ma.state_violations, ma.input_violations],
+                    ma.max_index_increase,
+                ))
+            })
+            .collect::<Result<_>>()?;
+        let worst = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, f64::max);
+        let bound = fam.n() as f64 * ts;
+        Some(Table {
+            runs: study.runs,
+            stmpc: [
+                worst(&mut rows.iter().map(|r| r.0.unwrap_or(f64::INFINITY))),
+                worst(&mut rows.iter().map(|r| r.1)),
+            ],
+            competitor: [
+                worst(&mut rows.iter().filter_map(|r| r.2)),
+                worst(&mut rows.iter().map(|r| r.3)),
+            ],
+            competitor_never: rows.iter().filter(|r| r.2.is_none()).count(),
+            bound_holds: rows.iter().all(|r| r.0.is_some_and(|t| t <= bound + 1e-9)),
+            violations: rows.iter().fold([0, 0], |a, r| [a[0] + r.4[0], a[1] + r.4[1]]),
+            max_index_increase: rows.iter().map(|r| r.5).max().unwrap_or(0),
+        })
+    } else {
+        None
+    };
+
+    // border states: rays from the equilibrium to the boundary of Tᴺ
+    let top = &fam.sets[fam.n()];
+    let mut border = Vec::new();
+    let mut border_paths = Vec::new();
+    let mut border_omega = Vec::new();
+    for j in 0..study.border {
+        let th = std::f64::consts::TAU * j as f64 / study.border as f64;
+        let dir = [th.cos() * 200.0, th.sin() * 60.0];
+        // largest t with t·dir ∈ Tᴺ: min over rows with a·dir > 0 of b / (a·dir)
+        let t = (0..top.n_rows())
+            .filter_map(|i| {
+                let a = top.row(i);
+                let ad = a[0] * dir[0] + a[1] * dir[1];
+                (ad > 0.0).then(|| top.b()[i] / ad)
+            })
+            .fold(f64::INFINITY, f64::min);
+        let x0 = vec![0.999 * t * dir[0], 0.999 * t * dir[1]];
+        let seed = study.seed.wrapping_add(100_000 + j as u64);
+        let a = simulate(&d.ctrl, &x0, study.steps, &DisturbanceSource::Uniform { seed })?;
+        let b = competitor(&d, gains, &x0, &a.d);
+        border.push(BorderRun {
+            x0: x0.clone(),
+            t_s: [settle(&a), settle(&b)],
+        });
+        border_paths.push(Series::new(
+            format!("x₀ = [{:.0}, {:.1}]", x0[0], x0[1]),
+            a.x.iter().map(|x| (x[0], x[1])).collect(),
+        ));
+        let horizon = (60.0 / ts) as usize;
+        border_omega.push((
+            Series::new(
+                format!("ST-MPC {j}"),
+                a.x.iter().take(horizon).enumerate().map(|(k, x)| (k as f64 * ts, x[1])).collect(),
+            ),
+            Series::new(
+                format!("[34] {j}"),
+                b.x.iter().take(horizon).enumerate().map(|(k, x)| (k as f64 * ts, x[1])).collect(),
+            ),
+        ));
+    }
+
+    // figures
+    let step = (fam.n() / 12).max(1);
+    let mut sets: Vec<Vec<[f64; 2]>> = (0..=fam.n())
+        .filter(|l| l % step == 0 || *l == fam.n())
+        .map(|l| polygon(&fam.sets[l]))
+        .collect();
+    sets.reverse();
+    let showcase = vec![
+        Series::new("ST-MPC", tr.x.iter().map(|x| (x[0], x[1])).collect()),
+        Series::new("[34]", comp.x.iter().map(|x| (x[0], x[1])).collect()),
+    ];
+    plot::sets_and_paths(
+        &out.join("grid_doa.svg"),
+        &format!(
+            "DoA: T⁰ … T^{} (every {step}th set) and trajectories from x₀ (Fig. 3.2.1)",
+            fam.n()
+        ),
+        ("δ [deg]", "ω"),
+        &sets,
+        &showcase,
+        &[("x₀".to_string(), [study.x0[0], study.x0[1]])],
     )?;
-    for k in 0..cx.len() {
-        let st = stmpc_x
-            .get(k)
-            .map_or(",".to_string(), |x| format!("{},{}", x[0], x[1]));
-        let su = stmpc_u
-            .get(k)
-            .map_or(String::new(), |u| format!("{}", u[0]));
-        let cu_k = cu.get(k).map_or(String::new(), |u| format!("{u}"));
-        writeln!(
-            csv,
-            "{},{st},{su},{},{},{cu_k}",
-            k as f64 * ts,
-            cx[k][0],
-            cx[k][1]
+    let time = |tr: &Trajectory, c: usize| -> Vec<(f64, f64)> {
+        tr.x.iter().enumerate().map(|(k, x)| (k as f64 * ts, x[c])).collect()
+    };
+    let input = |tr: &Trajectory| -> Vec<(f64, f64)> {
+        tr.u.iter().enumerate().map(|(k, u)| (k as f64 * ts, u[0])).collect()
+    };
+    plot::panels(
+        &out.join("grid_response.svg"),
+        "t [s]",
+        &[
+            (
+                "rotor angle δ(t) (Fig. 3.3.1)",
+                "δ",
+                vec![Series::new("ST-MPC", time(&tr, 0)), Series::new("[34]", time(&comp, 0))],
+            ),
+            (
+                "speed ω(t)",
+                "ω",
+                vec![Series::new("ST-MPC", time(&tr, 1)), Series::new("[34]", time(&comp, 1))],
+            ),
+            (
+                "control u_c(t) (Fig. 3.3.2)",
+                "u",
+                vec![Series::new("ST-MPC", input(&tr)), Series::new("[34]", input(&comp))],
+            ),
+        ],
+    )?;
+    if !border.is_empty() {
+        plot::sets_and_paths(
+            &out.join("grid_border.svg"),
+            &format!("{} initial states on the DoA border, ST-MPC (Fig. 3.3.3)", border.len()),
+            ("δ [deg]", "ω"),
+            &[polygon(top), polygon(&fam.sets[0])],
+            &border_paths,
+            &[],
+        )?;
+        let (a, b): (Vec<Series>, Vec<Series>) = border_omega.into_iter().unzip();
+        plot::panels(
+            &out.join("grid_border_omega.svg"),
+            "t [s]",
+            &[("ω(t), ST-MPC (Fig. 3.3.4)", "ω", a), ("ω(t), [34]", "ω", b)],
         )?;
     }
     let summary = GridSummary {
@@ -144,10 +353,41 @@ pub fn run(
         t_s_stmpc,
         t_s_competitor,
         t_s_bound: fam.n() as f64 * ts,
+        table,
+        border,
     };
     std::fs::write(
         out.join("grid_summary.json"),
         serde_json::to_string_pretty(&summary)?,
     )?;
     Ok(summary)
+}
+
+fn write_timeseries(
+    out: &std::path::Path,
+    ts: f64,
+    tr: &Trajectory,
+    comp: &Trajectory,
+) -> Result<()> {
+    let mut csv = std::io::BufWriter::new(std::fs::File::create(out.join("grid_timeseries.csv"))?);
+    writeln!(
+        csv,
+        "t,delta_stmpc,omega_stmpc,u_stmpc,l_stmpc,delta_competitor,omega_competitor,u_competitor"
+    )?;
+    for (k, (x, c)) in tr.x.iter().zip(&comp.x).enumerate() {
+        let su = tr.u.get(k).map_or(String::new(), |u| format!("{}", u[0]));
+        let sl = tr.index.get(k).map_or(String::new(), |l| format!("{l}"));
+        let cu = comp.u.get(k).map_or(String::new(), |u| format!("{}", u[0]));
+        writeln!(
+            csv,
+            "{},{},{},{su},{sl},{},{},{cu}",
+            k as f64 * ts,
+            x[0],
+            x[1],
+            c[0],
+            c[1]
+        )?;
+    }
+    csv.flush()?;
+    Ok(())
 }

@@ -96,7 +96,7 @@ fn bar(quiet: bool, len: usize) -> ProgressBar {
     }
     let b = ProgressBar::new(len as u64);
     b.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} sets")
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     b.set_message("family");
@@ -129,35 +129,18 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Grid { scenario, out } => {
             let s = load(scenario.as_ref())?;
             let pb = bar(cli.quiet || cli.json, s.family.max_sets);
-            let summary = grid::run(&s, out, &mut |l, _| pb.set_position(l as u64))?;
+            let summary = grid::run(&s, out, &|what, k, total| {
+                if pb.message() != what {
+                    pb.set_message(what.to_string());
+                    pb.set_length(total as u64);
+                }
+                pb.set_position(k as u64);
+            })?;
             pb.finish_and_clear();
             if cli.json {
                 println!("{}", serde_json::to_string_pretty(&summary)?);
             } else {
-                let f = |t: Option<f64>| t.map_or("never".to_string(), |v| format!("{v:.1} s"));
-                println!("scenario {}", summary.scenario);
-                println!(
-                    "T⁰: α = {:.4}, s = {}, ε = {:.4}, {} facets",
-                    summary.alpha, summary.s, summary.epsilon, summary.terminal_facets
-                );
-                println!(
-                    "family: N = {} ({}) in {:.2} ms",
-                    summary.n_sets,
-                    summary.status,
-                    1e3 * summary.family_seconds
-                );
-                println!(
-                    "x₀ ∈ T^{}   (seed: T⁹²)",
-                    summary
-                        .x0_index
-                        .map_or("— (outside the DoA)".into(), |l| l.to_string())
-                );
-                println!("time to transient stability: ST-MPC {}, competitor {}   (seed: 6.3 s vs 12.8 s)", f(summary.t_s_stmpc), f(summary.t_s_competitor));
-                println!("bound N·T_s = {:.1} s   (seed: 43.8 s)", summary.t_s_bound);
-                println!(
-                    "wrote {}/grid_timeseries.csv and grid_summary.json",
-                    out.display()
-                );
+                print_grid(&summary, out);
             }
         }
         Cmd::Fleet {
@@ -353,6 +336,72 @@ fn print_fleet(r: &fleet::FleetSummary, ts: f64, out: &std::path::Path) {
     );
     println!(
         "wrote {}/fleet_timeseries.csv, fleet_summary.json, fleet_*.svg",
+        out.display()
+    );
+}
+
+fn print_grid(r: &grid::GridSummary, out: &std::path::Path) {
+    let f = |t: Option<f64>| t.map_or("never".to_string(), |v| format!("{v:.1} s"));
+    println!("scenario {}", r.scenario);
+    println!(
+        "T⁰: α = {:.4}, s = {}, ε = {:.4}, {} facets",
+        r.alpha, r.s, r.epsilon, r.terminal_facets
+    );
+    println!(
+        "family: N = {} ({}) in {:.2} ms   (seed: N = 219)",
+        r.n_sets,
+        r.status,
+        1e3 * r.family_seconds
+    );
+    println!(
+        "x₀ ∈ T^{}   (seed: T⁹²)",
+        r.x0_index
+            .map_or("— (outside the DoA)".into(), |l| l.to_string())
+    );
+    println!("                                    ours ST-MPC   ours [34]    seed ST-MPC  seed [34]");
+    println!(
+        "time to transient stability from x₀ {:>11} {:>11}    {:>9} {:>9}",
+        f(r.t_s_stmpc),
+        f(r.t_s_competitor),
+        "6.3 s",
+        "12.8 s"
+    );
+    if let Some(t) = &r.table {
+        println!(
+            "Table 3.3.1 ({} runs) worst t_s    {:>9.1} s {:>9.1} s{}   {:>9} {:>9}",
+            t.runs,
+            t.stmpc[0],
+            t.competitor[0],
+            if t.competitor_never > 0 { format!(" ({} never)", t.competitor_never) } else { String::new() },
+            "29.2 s",
+            "51.5 s"
+        );
+        println!(
+            "            worst e_s             {:>11.1} {:>11.1}    {:>9} {:>9}",
+            t.stmpc[1], t.competitor[1], "146.9", "338.8"
+        );
+        println!(
+            "bound t_s ≤ N·T_s = {:.1} s on every ST-MPC run: {}   (seed: 43.8 s); constraint violations {:?}; largest index increase {}",
+            r.t_s_bound, t.bound_holds, t.violations, t.max_index_increase
+        );
+    }
+    if !r.border.is_empty() {
+        println!("DoA border runs (x₀ → t_s ST-MPC / [34]):");
+        for b in &r.border {
+            println!(
+                "  [{:>8.2}, {:>7.3}] → {:>8} / {:>8}",
+                b.x0[0],
+                b.x0[1],
+                f(b.t_s[0]),
+                f(b.t_s[1])
+            );
+        }
+    }
+    println!(
+        "competitor [34] acts on the same linear model and disturbances; the seed's [34] numbers come from the nonlinear machine"
+    );
+    println!(
+        "wrote {}/grid_timeseries.csv, grid_summary.json, grid_*.svg",
         out.display()
     );
 }

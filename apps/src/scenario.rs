@@ -13,7 +13,7 @@
 //! [terminal] alpha = 0.1; region = { lo = […], hi = […] }   # Ξ: T⁰ must fit inside
 //! [family] max_sets = 219; contains_points = [[…]]           # stopping criteria
 //! [cost] convergence = 1.0; effort = 0.0                     # Remark 5
-//! [study] x0 = […]; steps = 800; seed = 1
+//! [study] x0 = […]; steps = 800; seed = 1; runs = 500; border = 10; competitor = [2.5, 0.8]
 //! ```
 
 use serde::{Deserialize, Serialize};
@@ -177,6 +177,27 @@ pub struct StudySpec {
     /// Seed of the disturbance realisation.
     #[serde(default)]
     pub seed: u64,
+    /// Monte Carlo runs of Table 3.3.1 (random `x₀` in the DoA, random disturbances).
+    #[serde(default = "default_runs")]
+    pub runs: usize,
+    /// Initial states on the DoA border (Figs. 3.3.3, 3.3.4).
+    #[serde(default = "default_border")]
+    pub border: usize,
+    /// The competitor's gains: `u = sat(−α(δ − δ*) − βω)` (the seed's [34]: 2.5, 0.8).
+    #[serde(default = "default_competitor")]
+    pub competitor: [f64; 2],
+}
+
+fn default_runs() -> usize {
+    500
+}
+
+fn default_border() -> usize {
+    10
+}
+
+fn default_competitor() -> [f64; 2] {
+    [2.5, 0.8]
 }
 
 /// A whole scenario.
@@ -307,6 +328,12 @@ impl Scenario {
         if let Some(st) = &self.study {
             if st.x0.len() != n || st.x0.iter().any(|v| !v.is_finite()) {
                 return Err(err("study.x0", format!("expected {n} finite coordinates")));
+            }
+            if st.steps == 0 {
+                return Err(err("study.steps", "must be at least 1"));
+            }
+            if st.competitor.iter().any(|v| !v.is_finite()) {
+                return Err(err("study.competitor", "gains must be finite"));
             }
         }
         Ok((n, m))
