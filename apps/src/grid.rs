@@ -198,9 +198,17 @@ pub fn run(
                 let seed = study.seed.wrapping_add(1 + k as u64);
                 let mut rng = StdRng::seed_from_u64(seed);
                 let x0 = sample_doa(&d.ctrl, &mut rng)?;
-                let a = simulate(&d.ctrl, &x0, study.steps, &DisturbanceSource::Uniform { seed })?;
+                let a = simulate(
+                    &d.ctrl,
+                    &x0,
+                    study.steps,
+                    &DisturbanceSource::Uniform { seed },
+                )?;
                 let b = competitor(&d, gains, &x0, &a.d);
-                let (ma, mb) = (metrics(&d.ctrl, &a, Some(&xi)), metrics(&d.ctrl, &b, Some(&xi)));
+                let (ma, mb) = (
+                    metrics(&d.ctrl, &a, Some(&xi)),
+                    metrics(&d.ctrl, &b, Some(&xi)),
+                );
                 let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 progress("Monte Carlo", n + 1, study.runs);
                 Ok((
@@ -227,7 +235,9 @@ pub fn run(
             ],
             competitor_never: rows.iter().filter(|r| r.2.is_none()).count(),
             bound_holds: rows.iter().all(|r| r.0.is_some_and(|t| t <= bound + 1e-9)),
-            violations: rows.iter().fold([0, 0], |a, r| [a[0] + r.4[0], a[1] + r.4[1]]),
+            violations: rows
+                .iter()
+                .fold([0, 0], |a, r| [a[0] + r.4[0], a[1] + r.4[1]]),
             max_index_increase: rows.iter().map(|r| r.5).max().unwrap_or(0),
         })
     } else {
@@ -252,7 +262,12 @@ pub fn run(
             .fold(f64::INFINITY, f64::min);
         let x0 = vec![0.999 * t * dir[0], 0.999 * t * dir[1]];
         let seed = study.seed.wrapping_add(100_000 + j as u64);
-        let a = simulate(&d.ctrl, &x0, study.steps, &DisturbanceSource::Uniform { seed })?;
+        let a = simulate(
+            &d.ctrl,
+            &x0,
+            study.steps,
+            &DisturbanceSource::Uniform { seed },
+        )?;
         let b = competitor(&d, gains, &x0, &a.d);
         border.push(BorderRun {
             x0: x0.clone(),
@@ -266,11 +281,19 @@ pub fn run(
         border_omega.push((
             Series::new(
                 format!("ST-MPC {j}"),
-                a.x.iter().take(horizon).enumerate().map(|(k, x)| (k as f64 * ts, x[1])).collect(),
+                a.x.iter()
+                    .take(horizon)
+                    .enumerate()
+                    .map(|(k, x)| (k as f64 * ts, x[1]))
+                    .collect(),
             ),
             Series::new(
                 format!("[34] {j}"),
-                b.x.iter().take(horizon).enumerate().map(|(k, x)| (k as f64 * ts, x[1])).collect(),
+                b.x.iter()
+                    .take(horizon)
+                    .enumerate()
+                    .map(|(k, x)| (k as f64 * ts, x[1]))
+                    .collect(),
             ),
         ));
     }
@@ -298,36 +321,54 @@ pub fn run(
         &[("x₀".to_string(), [study.x0[0], study.x0[1]])],
     )?;
     let time = |tr: &Trajectory, c: usize| -> Vec<(f64, f64)> {
-        tr.x.iter().enumerate().map(|(k, x)| (k as f64 * ts, x[c])).collect()
+        tr.x.iter()
+            .enumerate()
+            .map(|(k, x)| (k as f64 * ts, x[c]))
+            .collect()
     };
     let input = |tr: &Trajectory| -> Vec<(f64, f64)> {
-        tr.u.iter().enumerate().map(|(k, u)| (k as f64 * ts, u[0])).collect()
+        tr.u.iter()
+            .enumerate()
+            .map(|(k, u)| (k as f64 * ts, u[0]))
+            .collect()
     };
     plot::panels(
         &out.join("grid_response.svg"),
         "t [s]",
         &[
             (
-                "rotor angle δ(t) (Fig. 3.3.1)",
-                "δ",
-                vec![Series::new("ST-MPC", time(&tr, 0)), Series::new("[34]", time(&comp, 0))],
+                "rotor angle δ(t) (Fig. 3.3.1)".into(),
+                "δ".into(),
+                vec![
+                    Series::new("ST-MPC", time(&tr, 0)),
+                    Series::new("[34]", time(&comp, 0)),
+                ],
             ),
             (
-                "speed ω(t)",
-                "ω",
-                vec![Series::new("ST-MPC", time(&tr, 1)), Series::new("[34]", time(&comp, 1))],
+                "speed ω(t)".into(),
+                "ω".into(),
+                vec![
+                    Series::new("ST-MPC", time(&tr, 1)),
+                    Series::new("[34]", time(&comp, 1)),
+                ],
             ),
             (
-                "control u_c(t) (Fig. 3.3.2)",
-                "u",
-                vec![Series::new("ST-MPC", input(&tr)), Series::new("[34]", input(&comp))],
+                "control u_c(t) (Fig. 3.3.2)".into(),
+                "u".into(),
+                vec![
+                    Series::new("ST-MPC", input(&tr)),
+                    Series::new("[34]", input(&comp)),
+                ],
             ),
         ],
     )?;
     if !border.is_empty() {
         plot::sets_and_paths(
             &out.join("grid_border.svg"),
-            &format!("{} initial states on the DoA border, ST-MPC (Fig. 3.3.3)", border.len()),
+            &format!(
+                "{} initial states on the DoA border, ST-MPC (Fig. 3.3.3)",
+                border.len()
+            ),
             ("δ [deg]", "ω"),
             &[polygon(top), polygon(&fam.sets[0])],
             &border_paths,
@@ -337,7 +378,10 @@ pub fn run(
         plot::panels(
             &out.join("grid_border_omega.svg"),
             "t [s]",
-            &[("ω(t), ST-MPC (Fig. 3.3.4)", "ω", a), ("ω(t), [34]", "ω", b)],
+            &[
+                ("ω(t), ST-MPC (Fig. 3.3.4)".into(), "ω".into(), a),
+                ("ω(t), [34]".into(), "ω".into(), b),
+            ],
         )?;
     }
     let summary = GridSummary {

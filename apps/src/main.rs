@@ -5,6 +5,8 @@ mod fleet;
 mod fleet_out;
 mod fleet_scenario;
 mod grid;
+mod ieee39;
+mod network;
 mod plot;
 mod random_fleet;
 mod scenario;
@@ -35,13 +37,20 @@ struct Cli {
 enum Cmd {
     /// The seed's single-generator study (section 3.3).
     ///
-    /// Example: `stmpc grid --out out/grid` (default scenario: the seed's bounds × 0.1),
+    /// Examples: `stmpc grid --out out/grid` (default scenario: the seed's bounds × 0.1),
     /// `stmpc grid --scenario apps/scenarios/grid_seed_literal.toml` (refused: no
-    /// invariant set exists).
+    /// invariant set exists), `stmpc grid --network ieee39 --out out/ieee39`.
     Grid {
-        /// Scenario file (default: apps/scenarios/grid.toml, built in).
+        /// Scenario file (default: apps/scenarios/grid.toml, or ieee39.toml with
+        /// `--network ieee39`; both built in).
         #[arg(long)]
         scenario: Option<PathBuf>,
+        /// `ieee39`: the 10-generator New England study instead of the single generator.
+        #[arg(long, value_parser = ["ieee39"])]
+        network: Option<String>,
+        /// Network data (default: apps/data/ieee39.json, built in).
+        #[arg(long, requires = "network")]
+        data: Option<PathBuf>,
         /// Output directory.
         #[arg(long, default_value = "out/grid")]
         out: PathBuf,
@@ -88,6 +97,8 @@ enum Cmd {
 }
 
 const GRID_DEFAULT: &str = include_str!("../scenarios/grid.toml");
+const IEEE39_DEFAULT: &str = include_str!("../scenarios/ieee39.toml");
+const IEEE39_DATA: &str = include_str!("../data/ieee39.json");
 const FLEET_DEFAULT: &str = include_str!("../scenarios/fleet.toml");
 
 fn bar(quiet: bool, len: usize) -> ProgressBar {
@@ -126,7 +137,44 @@ fn main() -> std::process::ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match &cli.cmd {
-        Cmd::Grid { scenario, out } => {
+        Cmd::Grid {
+            scenario,
+            network: Some(_),
+            data,
+            out,
+        } => {
+            let text = match scenario {
+                Some(p) => std::fs::read_to_string(p)
+                    .with_context(|| format!("reading {}", p.display()))?,
+                None => IEEE39_DEFAULT.to_string(),
+            };
+            let s = ieee39::Ieee39Scenario::from_toml(&text)?;
+            let data = match data {
+                Some(p) => std::fs::read_to_string(p)
+                    .with_context(|| format!("reading {}", p.display()))?,
+                None => IEEE39_DATA.to_string(),
+            };
+            let pb = bar(cli.quiet || cli.json, 1);
+            let summary = ieee39::run(&s, &data, out, &|what, k, total| {
+                if pb.message() != what {
+                    pb.set_message(what.to_string());
+                    pb.set_length(total as u64);
+                }
+                pb.set_position(k as u64);
+            })?;
+            pb.finish_and_clear();
+            if cli.json {
+                println!("{}", serde_json::to_string_pretty(&summary)?);
+            } else {
+                print_ieee39(&summary, out);
+            }
+        }
+        Cmd::Grid {
+            scenario,
+            network: None,
+            out,
+            ..
+        } => {
             let s = load(scenario.as_ref())?;
             let pb = bar(cli.quiet || cli.json, s.family.max_sets);
             let summary = grid::run(&s, out, &|what, k, total| {
@@ -358,7 +406,9 @@ fn print_grid(r: &grid::GridSummary, out: &std::path::Path) {
         r.x0_index
             .map_or("— (outside the DoA)".into(), |l| l.to_string())
     );
-    println!("                                    ours ST-MPC   ours [34]    seed ST-MPC  seed [34]");
+    println!(
+        "                                    ours ST-MPC   ours [34]    seed ST-MPC  seed [34]"
+    );
     println!(
         "time to transient stability from x₀ {:>11} {:>11}    {:>9} {:>9}",
         f(r.t_s_stmpc),
@@ -372,7 +422,11 @@ fn print_grid(r: &grid::GridSummary, out: &std::path::Path) {
             t.runs,
             t.stmpc[0],
             t.competitor[0],
-            if t.competitor_never > 0 { format!(" ({} never)", t.competitor_never) } else { String::new() },
+            if t.competitor_never > 0 {
+                format!(" ({} never)", t.competitor_never)
+            } else {
+                String::new()
+            },
             "29.2 s",
             "51.5 s"
         );
@@ -402,6 +456,62 @@ fn print_grid(r: &grid::GridSummary, out: &std::path::Path) {
     );
     println!(
         "wrote {}/grid_timeseries.csv, grid_summary.json, grid_*.svg",
+        out.display()
+    );
+}
+
+fn print_ieee39(r: &ieee39::Ieee39Summary, out: &std::path::Path) {
+    println!("scenario {}", r.scenario);
+    println!(
+        "classical model: max |P_m − P_g| = {:.1e} p.u. (Kron-reduced network vs power flow); max |ω̇| at the equilibrium after 1 s = {:.1e}",
+        r.power_flow_mismatch, r.equilibrium_residual
+    );
+    println!(
+        "10 families in parallel: {:.1} ms wall",
+        1e3 * r.families_seconds
+    );
+    println!("bus      H [s]   M       D       e^(−D/M·T_s)   N    family");
+    for g in &r.generators {
+        println!(
+            "{:<6} {:>7.1} {:>7.4} {:>7.4}   {:>7.4}     {:>4}  {:>6.1} ms",
+            g.0, g.1, g.2, g.3, g.4, g.5, g.6
+        );
+    }
+    let f = |t: Option<f64>| t.map_or("never".to_string(), |v| format!("{v:.1}"));
+    for c in &r.cases {
+        println!(
+            "case {}: per generator t_s [s] / max|ω| / energy / max|u| ≤ P̄_s / max|ε|",
+            c.name
+        );
+        for (name, gens) in &c.controllers {
+            let row: Vec<String> = gens
+                .iter()
+                .map(|g| {
+                    format!(
+                        "{}:{}/{:.2}/{:.1}/{}/{:.2}",
+                        g.bus,
+                        f(g.t_s),
+                        g.max_omega,
+                        g.energy,
+                        if g.within_ps { "y" } else { "n" },
+                        g.max_comp_error
+                    )
+                })
+                .collect();
+            let outside: usize = gens.iter().map(|g| g.outside_doa).sum();
+            println!(
+                "  {name:<7} {}{}",
+                row.join("  "),
+                if outside > 0 {
+                    format!("  (steps outside the DoA: {outside})")
+                } else {
+                    String::new()
+                }
+            );
+        }
+    }
+    println!(
+        "wrote {}/ieee39_summary.json, ieee39_<case>_timeseries.csv, ieee39_<case>_omega.svg",
         out.display()
     );
 }

@@ -146,7 +146,7 @@ pub fn lines_log(path: &Path, title: &str, xl: &str, yl: &str, series: &[Series]
 }
 
 /// Stacked line charts sharing the x axis: one panel per `(title, y label, series)`.
-pub fn panels(path: &Path, xl: &str, panels: &[(&str, &str, Vec<Series>)]) -> Result<()> {
+pub fn panels(path: &Path, xl: &str, panels: &[(String, String, Vec<Series>)]) -> Result<()> {
     let h = 300 * panels.len().max(1) as u32;
     let root = SVGBackend::new(path, (900, h)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;

@@ -1,0 +1,577 @@
+//! The 10-generator New England study (section 3.1 applied to every unit).
+//!
+//! The nonlinear classical model ([`crate::network`]) is integrated with RK4 at `dt`
+//! (1 ms) and every controller holds its input over `T_s`. Each generator uses
+//! `u_i = u_f + u_c`:
+//!
+//! * `u_f = −P̂_a,i`, the partial feedback-linearisation compensation, from the PMU
+//!   angles (error `|e_δ| ≤ e_m[0]`) and a measured accelerating power with error
+//!   `|e| ≤ e_pa`, held over `T_s`;
+//! * `u_c`: its own ST-MPC on `x = [δ − δ*, ω]` with `A_i, B_i` from its own `M_i, D_i`
+//!   (ZOH at `T_s`) and `D_i = G_p D^p ⊕ B_i D^{Pa} ⊕ A_i D^m` (eq. (40)); the ten
+//!   families are computed in parallel. The competitor [34] uses the same `u_f` and
+//!   `u_c = sat(−α(δ − δ*) − βω, ±U_c)`; "none" applies `u = 0`.
+//!
+//! What the guarantee covers: the compensated model is `M ω̇ = −Dω + u_c − ε` with
+//! `ε(t) = P̂_a(kT_s) − P_a(t)`. The families are robust to `|ε| ≤ e_pa`; the study
+//! reports the largest `|ε|` actually seen (the intra-sample change of `P_a` during a
+//! fast transient can exceed the bound, and then no guarantee holds for those steps).
+
+use crate::network::Network;
+use crate::plot::{self, Series};
+use crate::scenario::BoxSpec;
+use anyhow::{bail, Context, Result};
+use faer::Mat;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use stmpc_engine::controller::{Controller, Cost, OutsidePolicy};
+use stmpc_engine::disturbance::{compose_eq40, Disturbance};
+use stmpc_engine::family::{controllable_family, FamilySettings};
+use stmpc_engine::lqr::lqr;
+use stmpc_engine::terminal::{check_rci_necessary, mrpi_outer, MrpiSettings};
+use stmpc_engine::LtiSystem;
+use stmpc_geometry::HPolytope;
+
+/// A perturbation case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseSpec {
+    /// Name (file names).
+    pub name: String,
+    /// Impulsive state perturbations: `(bus, Δδ rad, Δω rad/s)`.
+    #[serde(default)]
+    pub impulse: Vec<(usize, f64, f64)>,
+    /// A bolted three-phase fault at this bus from t = 0 …
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fault_bus: Option<usize>,
+    /// … cleared after this many seconds (no line is tripped).
+    #[serde(default)]
+    pub t_clear: f64,
+}
+
+/// `[network]` of an ieee39 scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+pub struct NetworkSpec {
+    /// Damping `D_i` (p.u./(rad/s)); one value for all units or one per unit. Default:
+    /// the value giving `e^{−(D/M)T_s} = 0.997` for the bus-39 unit (H = 500 s).
+    #[serde(default = "default_damping")]
+    pub damping: Vec<f64>,
+    /// Sampling time.
+    #[serde(default = "default_ts")]
+    pub T_s: f64,
+    /// RK4 step.
+    #[serde(default = "default_dt")]
+    pub dt: f64,
+    /// Simulated time, seconds.
+    #[serde(default = "default_horizon")]
+    pub horizon: f64,
+    /// `|u_c| ≤ U_c`.
+    #[serde(default = "default_uc")]
+    pub U_c: f64,
+    /// `P̄_s`: the total `|u| = |u_f + u_c|` the source can deliver (reported).
+    #[serde(default = "default_uc")]
+    pub P_s: f64,
+    /// Ξ^{ts}: `|ω| ≤ omega_ts`.
+    #[serde(default = "default_omega_ts")]
+    pub omega_ts: f64,
+    /// State constraints of each ST-MPC, around the equilibrium.
+    #[serde(default = "default_x")]
+    pub X: BoxSpec,
+    /// `|e_Pa| ≤ e_pa` (design and simulation).
+    #[serde(default = "default_epa")]
+    pub e_pa: f64,
+    /// Model error box `D^p` (with `G_p = T_s I`).
+    #[serde(default = "default_dp")]
+    pub d_p: [f64; 2],
+    /// Measurement error box `D^m` (δ, ω).
+    #[serde(default)]
+    pub d_m: [f64; 2],
+    /// mRPI α target.
+    #[serde(default = "default_alpha")]
+    pub alpha: f64,
+    /// Largest family.
+    #[serde(default = "default_max_sets")]
+    pub max_sets: usize,
+    /// Competitor gains `(α, β)`.
+    #[serde(default = "default_competitor")]
+    pub competitor: [f64; 2],
+    /// Seed of the error draws.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+fn default_damping() -> Vec<f64> {
+    // D = M₃₉·(−ln 0.997)/T_s with M₃₉ = 2·500/(2π·60)
+    vec![2.0 * 500.0 / (2.0 * std::f64::consts::PI * 60.0) * -(0.997f64).ln() / 0.2]
+}
+fn default_ts() -> f64 {
+    0.2
+}
+fn default_dt() -> f64 {
+    1e-3
+}
+fn default_horizon() -> f64 {
+    60.0
+}
+fn default_uc() -> f64 {
+    6.0
+}
+fn default_omega_ts() -> f64 {
+    0.8
+}
+fn default_x() -> BoxSpec {
+    BoxSpec {
+        lo: vec![-std::f64::consts::PI, -15.0],
+        hi: vec![std::f64::consts::PI, 15.0],
+    }
+}
+fn default_epa() -> f64 {
+    0.05
+}
+fn default_dp() -> [f64; 2] {
+    [0.01, 0.01]
+}
+fn default_alpha() -> f64 {
+    0.1
+}
+fn default_max_sets() -> usize {
+    219
+}
+fn default_competitor() -> [f64; 2] {
+    [2.5, 0.8]
+}
+
+/// An ieee39 scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ieee39Scenario {
+    /// Name.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Model and controller settings.
+    pub network: NetworkSpec,
+    /// Perturbation cases.
+    pub cases: Vec<CaseSpec>,
+}
+
+impl Ieee39Scenario {
+    /// Parses and validates TOML text.
+    pub fn from_toml(text: &str) -> Result<Self> {
+        let s: Ieee39Scenario =
+            toml::from_str(text).map_err(|e| anyhow::anyhow!("scenario: {}", e.message()))?;
+        let n = &s.network;
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if !pos(n.T_s) || !pos(n.dt) || n.dt > n.T_s || !pos(n.horizon) {
+            bail!("network: T_s, dt and horizon must be positive with dt ≤ T_s");
+        }
+        if !pos(n.U_c) || !pos(n.P_s) || !pos(n.omega_ts) {
+            bail!("network: U_c, P_s and omega_ts must be positive");
+        }
+        if !(n.alpha > 0.0 && n.alpha < 1.0) || n.max_sets == 0 {
+            bail!("network: alpha must lie in (0, 1) and max_sets ≥ 1");
+        }
+        let nonneg = |v: f64| v.is_finite() && v >= 0.0;
+        if !nonneg(n.e_pa) || !n.d_p.iter().chain(&n.d_m).all(|v| nonneg(*v)) {
+            bail!("network: e_pa, d_p and d_m must be finite and ≥ 0");
+        }
+        n.X.validate("network.X", 2)?;
+        for (k, c) in s.cases.iter().enumerate() {
+            if !nonneg(c.t_clear)
+                || c.impulse
+                    .iter()
+                    .any(|i| !(i.1.is_finite() && i.2.is_finite()))
+            {
+                bail!("cases[{k}]: t_clear must be ≥ 0 and perturbations finite");
+            }
+        }
+        Ok(s)
+    }
+}
+
+/// Per generator, per controller.
+#[derive(Debug, Clone, Serialize)]
+pub struct GenResult {
+    /// Bus.
+    pub bus: usize,
+    /// `t_s` (s), None if never within the horizon.
+    pub t_s: Option<f64>,
+    /// `max |ω|`.
+    pub max_omega: f64,
+    /// `Σ u² T_s`.
+    pub energy: f64,
+    /// `max |u|`.
+    pub max_u: f64,
+    /// `max |u| ≤ P̄_s`.
+    pub within_ps: bool,
+    /// Largest compensation error `|ε|` seen (ST-MPC and competitor).
+    pub max_comp_error: f64,
+    /// Steps outside the domain of attraction (ST-MPC only).
+    pub outside_doa: usize,
+}
+
+/// One case.
+#[derive(Debug, Clone, Serialize)]
+pub struct CaseResult {
+    /// Case name.
+    pub name: String,
+    /// `[ST-MPC, competitor, none]`, each per generator.
+    pub controllers: Vec<(String, Vec<GenResult>)>,
+}
+
+/// The study's summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct Ieee39Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Per generator: bus, H, M, D, `e^{−(D/M)T_s}`, `N`, family ms.
+    pub generators: Vec<(usize, f64, f64, f64, f64, usize, f64)>,
+    /// `max |P_m − P_g|` (p.u.): the reduced network against the power flow.
+    pub power_flow_mismatch: f64,
+    /// `max |ω̇|` at the equilibrium after 1 s unperturbed.
+    pub equilibrium_residual: f64,
+    /// Wall time of the ten families (parallel), s.
+    pub families_seconds: f64,
+    /// Cases.
+    pub cases: Vec<CaseResult>,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Law {
+    StMpc,
+    Competitor,
+    None,
+}
+
+/// Designs the ten ST-MPCs.
+fn design(net: &Network, s: &NetworkSpec) -> Result<Vec<(Controller, f64)>> {
+    (0..net.n())
+        .into_par_iter()
+        .map(|i| -> Result<(Controller, f64)> {
+            let start = std::time::Instant::now();
+            let what = format!("generator at bus {}", net.gen_bus[i]);
+            let (m, d) = (net.m[i], net.d[i]);
+            let ac = faer::mat![[0.0, 1.0], [0.0, -d / m]];
+            let bc = faer::mat![[0.0], [1.0 / m]];
+            let (a, b) = LtiSystem::discretize(&ac, &bc, s.T_s)?;
+            let gp = Mat::<f64>::identity(2, 2) * faer::Scale(s.T_s);
+            let z = compose_eq40(&gp, &s.d_p, &b, &[s.e_pa], &a, &s.d_m)?;
+            let x = HPolytope::from_box(&s.X.lo, &s.X.hi)?;
+            let u = HPolytope::from_box(&[-s.U_c], &[s.U_c])?;
+            let sys = LtiSystem::new(a, b, x, u, Disturbance::Zonotope(z))?;
+            let xi = HPolytope::from_box(&[s.X.lo[0], -s.omega_ts], &[s.X.hi[0], s.omega_ts])?;
+            check_rci_necessary(sys.a(), sys.b(), sys.u_set(), sys.disturbance(), &xi)
+                .with_context(|| format!("{what}: Ξ"))?;
+            let l = lqr(sys.a(), sys.b(), &Mat::identity(2, 2), &Mat::identity(1, 1))?;
+            let ak = sys.a() + sys.b() * &l.k;
+            let t0 = mrpi_outer(
+                &ak,
+                sys.disturbance(),
+                &MrpiSettings {
+                    alpha_target: s.alpha,
+                    ..Default::default()
+                },
+            )
+            .with_context(|| format!("{what}: T⁰"))?;
+            let fam = controllable_family(
+                &sys,
+                &t0.set,
+                &FamilySettings {
+                    max_sets: s.max_sets,
+                    ..Default::default()
+                },
+                &mut |_| true,
+            )
+            .with_context(|| format!("{what}: family"))?;
+            let c = Controller::new(sys, fam, l.k, vec![0.0; 2], vec![0.0], Cost::FASTEST)?
+                .with_outside_policy(OutsidePolicy::SaturatedTerminal);
+            Ok((c, 1e3 * start.elapsed().as_secs_f64()))
+        })
+        .collect()
+}
+
+struct Trace {
+    omega: Vec<Vec<f64>>,
+    u: Vec<Vec<f64>>,
+    comp_error: Vec<f64>,
+    outside: Vec<usize>,
+}
+
+fn simulate(
+    net: &Network,
+    s: &NetworkSpec,
+    ctrls: &[Controller],
+    case: &CaseSpec,
+    law: Law,
+) -> Result<Trace> {
+    let n = net.n();
+    let mut x: Vec<f64> = net.delta_eq.iter().copied().chain(vec![0.0; n]).collect();
+    for &(bus, dd, dw) in &case.impulse {
+        let i = net
+            .gen_bus
+            .iter()
+            .position(|&b| b == bus)
+            .with_context(|| format!("case {}: no generator at bus {bus}", case.name))?;
+        x[i] += dd;
+        x[n + i] += dw;
+    }
+    let y_fault = match case.fault_bus {
+        Some(b) => Some(net.faulted(b)?),
+        None => None,
+    };
+    let steps = (s.horizon / s.T_s).round() as usize;
+    let sub = (s.T_s / s.dt).round().max(1.0) as usize;
+    let h = s.T_s / sub as f64;
+    let mut rng = StdRng::seed_from_u64(s.seed);
+    let mut unif = |b: f64| {
+        if b > 0.0 {
+            b * (2.0 * rng.random::<f64>() - 1.0)
+        } else {
+            0.0
+        }
+    };
+    let mut tr = Trace {
+        omega: vec![x[n..].to_vec()],
+        u: Vec::new(),
+        comp_error: vec![0.0; n],
+        outside: vec![0; n],
+    };
+    let mut t = 0.0;
+    for _ in 0..steps {
+        let y_now = |t: f64| match &y_fault {
+            Some(yf) if t < case.t_clear - 1e-12 => yf,
+            _ => &net.y,
+        };
+        // PMU measurements
+        let dm: Vec<f64> = (0..n).map(|_| unif(s.d_m[0])).collect();
+        let wm: Vec<f64> = (0..n).map(|_| unif(s.d_m[1])).collect();
+        let delta_hat: Vec<f64> = (0..n).map(|i| x[i] + dm[i]).collect();
+        let pa_hat: Vec<f64> = net
+            .pa(&delta_hat, y_now(t))
+            .iter()
+            .map(|p| p + unif(s.e_pa))
+            .collect();
+        let mut u = vec![0.0; n];
+        for i in 0..n {
+            let dev = [delta_hat[i] - net.delta_eq[i], x[n + i] + wm[i]];
+            let uc = match law {
+                Law::StMpc => {
+                    let dec = ctrls[i].step(&dev)?;
+                    if matches!(dec.mode, stmpc_engine::controller::Mode::OutsideGuarantee) {
+                        tr.outside[i] += 1;
+                    }
+                    dec.u[0]
+                }
+                Law::Competitor => {
+                    (-s.competitor[0] * dev[0] - s.competitor[1] * dev[1]).clamp(-s.U_c, s.U_c)
+                }
+                Law::None => 0.0,
+            };
+            u[i] = if law == Law::None {
+                0.0
+            } else {
+                -pa_hat[i] + uc
+            };
+        }
+        // integrate T_s, recording the compensation error ε = P̂_a − P_a(t)
+        for _ in 0..sub {
+            let y = y_now(t);
+            if law != Law::None {
+                let pa = net.pa(&x[..n], y);
+                for i in 0..n {
+                    tr.comp_error[i] = tr.comp_error[i].max((pa_hat[i] - pa[i]).abs());
+                }
+            }
+            net.integrate(&mut x, &u, y, h, 1);
+            t += h;
+        }
+        if x.iter().any(|v| !v.is_finite()) {
+            bail!(
+                "case {}: the simulation diverged at t = {t:.2} s",
+                case.name
+            );
+        }
+        tr.omega.push(x[n..].to_vec());
+        tr.u.push(u);
+    }
+    Ok(tr)
+}
+
+fn results(net: &Network, s: &NetworkSpec, tr: &Trace) -> Vec<GenResult> {
+    (0..net.n())
+        .map(|i| {
+            let last_out = tr.omega.iter().rposition(|w| w[i].abs() > s.omega_ts);
+            let t_s = match last_out {
+                None => Some(0.0),
+                Some(k) if k + 1 < tr.omega.len() => Some((k + 1) as f64 * s.T_s),
+                Some(_) => None,
+            };
+            let max_u = tr.u.iter().map(|u| u[i].abs()).fold(0.0, f64::max);
+            GenResult {
+                bus: net.gen_bus[i],
+                t_s,
+                max_omega: tr.omega.iter().map(|w| w[i].abs()).fold(0.0, f64::max),
+                energy: tr.u.iter().map(|u| u[i] * u[i] * s.T_s).sum(),
+                max_u,
+                within_ps: max_u <= s.P_s,
+                max_comp_error: tr.comp_error[i],
+                outside_doa: tr.outside[i],
+            }
+        })
+        .collect()
+}
+
+/// Runs the study (families in parallel, then every case with the three controllers),
+/// writing CSV, JSON and SVG into `out`.
+pub fn run(
+    s: &Ieee39Scenario,
+    data: &str,
+    out: &std::path::Path,
+    progress: &(dyn Fn(&str, usize, usize) + Sync),
+) -> Result<Ieee39Summary> {
+    let ns = &s.network;
+    let net = Network::from_json(data, &ns.damping)?;
+    let n = net.n();
+    let mismatch = net
+        .pm
+        .iter()
+        .zip(&net.pg)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    let mut xe: Vec<f64> = net.delta_eq.iter().copied().chain(vec![0.0; n]).collect();
+    net.integrate(
+        &mut xe,
+        &vec![0.0; n],
+        &net.y,
+        ns.dt,
+        (1.0 / ns.dt) as usize,
+    );
+    let residual = net.rhs(&xe, &vec![0.0; n], &net.y)[n..]
+        .iter()
+        .fold(0.0f64, |a, v| a.max(v.abs()));
+    progress("families", 0, 1);
+    let start = std::time::Instant::now();
+    let (ctrls, ms): (Vec<Controller>, Vec<f64>) = design(&net, ns)?.into_iter().unzip();
+    let families_seconds = start.elapsed().as_secs_f64();
+    std::fs::create_dir_all(out)?;
+    let mut cases = Vec::new();
+    for (c, case) in s.cases.iter().enumerate() {
+        progress("cases", c, s.cases.len());
+        let laws = [
+            (Law::StMpc, "ST-MPC"),
+            (Law::Competitor, "[34]"),
+            (Law::None, "none"),
+        ];
+        let traces: Vec<Trace> = laws
+            .par_iter()
+            .map(|(law, _)| simulate(&net, ns, &ctrls, case, *law))
+            .collect::<Result<_>>()?;
+        write_case(out, &net, ns, case, &traces, &laws.map(|l| l.1))?;
+        cases.push(CaseResult {
+            name: case.name.clone(),
+            controllers: laws
+                .iter()
+                .zip(&traces)
+                .map(|((_, name), tr)| (name.to_string(), results(&net, ns, tr)))
+                .collect(),
+        });
+    }
+    progress("cases", s.cases.len(), s.cases.len());
+    let summary = Ieee39Summary {
+        scenario: s.name.clone(),
+        generators: (0..n)
+            .map(|i| {
+                (
+                    net.gen_bus[i],
+                    net.h[i],
+                    net.m[i],
+                    net.d[i],
+                    (-(net.d[i] / net.m[i]) * ns.T_s).exp(),
+                    ctrls[i].family().n(),
+                    ms[i],
+                )
+            })
+            .collect(),
+        power_flow_mismatch: mismatch,
+        equilibrium_residual: residual,
+        families_seconds,
+        cases,
+    };
+    std::fs::write(
+        out.join("ieee39_summary.json"),
+        serde_json::to_string_pretty(&summary)?,
+    )?;
+    Ok(summary)
+}
+
+fn write_case(
+    out: &std::path::Path,
+    net: &Network,
+    s: &NetworkSpec,
+    case: &CaseSpec,
+    traces: &[Trace],
+    names: &[&str; 3],
+) -> Result<()> {
+    let n = net.n();
+    let path = out.join(format!("ieee39_{}_timeseries.csv", case.name));
+    let mut csv = std::io::BufWriter::new(std::fs::File::create(path)?);
+    write!(csv, "t")?;
+    for name in ["stmpc", "competitor", "none"] {
+        for b in &net.gen_bus {
+            write!(csv, ",omega_{b}_{name}")?;
+        }
+        for b in &net.gen_bus {
+            write!(csv, ",u_{b}_{name}")?;
+        }
+    }
+    writeln!(csv)?;
+    for k in 0..traces[0].omega.len() {
+        write!(csv, "{}", k as f64 * s.T_s)?;
+        for tr in traces {
+            for i in 0..n {
+                write!(csv, ",{}", tr.omega[k][i])?;
+            }
+            for i in 0..n {
+                match tr.u.get(k) {
+                    Some(u) => write!(csv, ",{}", u[i])?,
+                    None => write!(csv, ",")?,
+                }
+            }
+        }
+        writeln!(csv)?;
+    }
+    csv.flush()?;
+    let panels: Vec<(String, String, Vec<Series>)> = traces
+        .iter()
+        .zip(names)
+        .map(|(tr, name)| {
+            (
+                format!("ω_i(t), {name} — case {}", case.name),
+                "ω [rad/s]".to_string(),
+                (0..n)
+                    .map(|i| {
+                        Series::new(
+                            format!("bus {}", net.gen_bus[i]),
+                            tr.omega
+                                .iter()
+                                .enumerate()
+                                .map(|(k, w)| (k as f64 * s.T_s, w[i]))
+                                .collect(),
+                        )
+                    })
+                    .collect(),
+            )
+        })
+        .collect();
+    plot::panels(
+        &out.join(format!("ieee39_{}_omega.svg", case.name)),
+        "t [s]",
+        &panels,
+    )
+}
