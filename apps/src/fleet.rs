@@ -246,32 +246,30 @@ fn graph_error(e: GraphError) -> anyhow::Error {
     }
 }
 
-/// Runs the study; `progress(step)` is called per simulated step.
-pub fn run(s: &FleetScenario, progress: &(dyn Fn(usize) + Sync)) -> Result<FleetRun> {
+/// Designs every class of a scenario in parallel (rayon; the caller's pool).
+///
+/// # Errors
+/// Validation, or the first class that cannot be designed.
+pub fn design_classes(s: &FleetScenario) -> Result<Vec<(VehicleClass, ClassSummary)>> {
     s.validate()?;
-    let f = &s.fleet;
-    let designed: Vec<(VehicleClass, ClassSummary)> = (0..f.classes.len())
+    (0..s.fleet.classes.len())
         .into_par_iter()
         .map(|c| design_class(s, c))
-        .collect::<Result<_>>()?;
-    let (classes, class_summaries): (Vec<_>, Vec<_>) = designed.into_iter().unzip();
-    let weight_fit = match &f.model.K_target {
-        Some(k) => {
-            let sys = system_of(s, 0)?;
-            let r = f.model.R[0][0];
-            let (q, e) =
-                fit_weights(sys.a(), sys.b(), &mat(k), r).context("fleet.model.K_target")?;
-            Some(WeightFit {
-                q: (0..q.nrows())
-                    .map(|i| (0..q.ncols()).map(|j| q[(i, j)]).collect())
-                    .collect(),
-                gain_error: e,
-            })
-        }
-        None => None,
-    };
+        .collect()
+}
+
+/// The validated fleet of a scenario, with its classes designed.
+///
+/// # Errors
+/// As [`design_classes`], and the fleet-level checks (eq. (65), domains).
+pub fn build_fleet(s: &FleetScenario) -> Result<Fleet> {
+    let (classes, _): (Vec<_>, Vec<_>) = design_classes(s)?.into_iter().unzip();
+    fleet_from(s, classes)
+}
+
+fn fleet_from(s: &FleetScenario, classes: Vec<VehicleClass>) -> Result<Fleet> {
+    let f = &s.fleet;
     let class_of = s.class_of();
-    let waypoints: Vec<Vec<[f64; 2]>> = f.vehicles.iter().map(|v| v.waypoints.points()).collect();
     let vehicles: Vec<Vehicle> = f
         .vehicles
         .iter()
@@ -280,7 +278,7 @@ pub fn run(s: &FleetScenario, progress: &(dyn Fn(usize) + Sync)) -> Result<Fleet
             id: v.id,
             class: class_of[k],
             x: v.x0.clone(),
-            waypoints: waypoints[k].clone(),
+            waypoints: v.waypoints.points(),
             k: 0,
             stopped_for: 0,
             stops: 0,
@@ -297,7 +295,31 @@ pub fn run(s: &FleetScenario, progress: &(dyn Fn(usize) + Sync)) -> Result<Fleet
         refine_after: f.refine_after,
         ..Default::default()
     };
-    let mut fleet = Fleet::new(classes, vehicles, settings).map_err(graph_error)?;
+    Fleet::new(classes, vehicles, settings).map_err(graph_error)
+}
+
+/// Runs the study; `progress(step)` is called per simulated step.
+pub fn run(s: &FleetScenario, progress: &(dyn Fn(usize) + Sync)) -> Result<FleetRun> {
+    let f = &s.fleet;
+    let (classes, class_summaries): (Vec<_>, Vec<_>) = design_classes(s)?.into_iter().unzip();
+    let weight_fit = match &f.model.K_target {
+        Some(k) => {
+            let sys = system_of(s, 0)?;
+            let r = f.model.R[0][0];
+            let (q, e) =
+                fit_weights(sys.a(), sys.b(), &mat(k), r).context("fleet.model.K_target")?;
+            Some(WeightFit {
+                q: (0..q.nrows())
+                    .map(|i| (0..q.ncols()).map(|j| q[(i, j)]).collect())
+                    .collect(),
+                gain_error: e,
+            })
+        }
+        None => None,
+    };
+    let class_of = s.class_of();
+    let mut fleet = fleet_from(s, classes)?;
+    let settings = fleet.settings;
     let sv = fleet.vehicles.len();
     let initial_index: Vec<usize> = fleet
         .reports(&|_| false)

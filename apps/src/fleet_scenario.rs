@@ -508,7 +508,7 @@ mod tests {
     #[test]
     fn shipped_fleet_scenarios_round_trip_through_serde() {
         let random =
-            toml::to_string(&crate::random_fleet::random_fleet(30, 4, 50, 100, 3)).unwrap();
+            toml::to_string(&crate::random_fleet::random_fleet(30, 4, 50, 100, 3, 25.0)).unwrap();
         for text in [
             include_str!("../scenarios/fleet.toml"),
             include_str!("../scenarios/fleet_seed_delta.toml"),

@@ -9,6 +9,7 @@ mod ieee39;
 mod network;
 mod plot;
 mod random_fleet;
+mod scale;
 mod scenario;
 
 use anyhow::{Context, Result};
@@ -80,6 +81,30 @@ enum Cmd {
         #[arg(long, default_value = "out/fleet")]
         out: PathBuf,
     },
+    /// Scaling studies: CSV and SVG per study into `--out` (see BENCHMARKS.md).
+    ///
+    /// Examples: `stmpc scale families`, `stmpc scale online --steps 1000000`,
+    /// `stmpc scale all --out out/scale`.
+    Scale {
+        /// Which study.
+        #[arg(value_enum)]
+        study: ScaleStudy,
+        /// Output directory.
+        #[arg(long, default_value = "out/scale")]
+        out: PathBuf,
+        /// Repetitions per timed point (families, fleet-precompute).
+        #[arg(long, default_value_t = 5)]
+        reps: usize,
+        /// Widen the grid generator's X by this factor (families).
+        #[arg(long, default_value_t = 1.0)]
+        x_scale: f64,
+        /// Timed decisions (online) or simulated steps (tm).
+        #[arg(long)]
+        steps: Option<usize>,
+        /// Budget per Pre step, seconds (dimension).
+        #[arg(long, default_value_t = 2.0)]
+        budget: f64,
+    },
     /// Compute a family for a scenario file, optionally certify it, export JSON.
     ///
     /// Example: `stmpc family --system apps/scenarios/grid.toml --certify --out out/fam`.
@@ -94,6 +119,23 @@ enum Cmd {
         #[arg(long, default_value = "out/family")]
         out: PathBuf,
     },
+}
+
+/// The scaling studies.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ScaleStudy {
+    /// Grid family against N.
+    Families,
+    /// Pre step against n and m.
+    Dimension,
+    /// 1,000 vehicles of 50 classes on 1 and 2 threads.
+    FleetPrecompute,
+    /// TM step against S.
+    Tm,
+    /// Online latency histograms.
+    Online,
+    /// All of them.
+    All,
 }
 
 const GRID_DEFAULT: &str = include_str!("../scenarios/grid.toml");
@@ -204,7 +246,7 @@ fn run(cli: Cli) -> Result<()> {
                     &std::fs::read_to_string(p)
                         .with_context(|| format!("reading {}", p.display()))?,
                 )?,
-                (None, Some(n)) => random_fleet::random_fleet(*n, *classes, 400, 1000, *seed),
+                (None, Some(n)) => random_fleet::random_fleet(*n, *classes, 400, 1000, *seed, 25.0),
                 (None, None) => fleet_scenario::FleetScenario::from_toml(FLEET_DEFAULT)?,
             };
             if let Some(t) = steps {
@@ -231,6 +273,81 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 print_fleet(&run.summary, s.fleet.T_s, out);
             }
+        }
+        Cmd::Scale {
+            study,
+            out,
+            reps,
+            x_scale,
+            steps,
+            budget,
+        } => {
+            anyhow::ensure!(
+                x_scale.is_finite() && *x_scale >= 1.0,
+                "--x-scale must be ≥ 1"
+            );
+            anyhow::ensure!(budget.is_finite() && *budget > 0.0, "--budget must be > 0");
+            std::fs::create_dir_all(out)?;
+            let all = *study == ScaleStudy::All;
+            let mut summary = serde_json::Map::new();
+            let say = |t: String| {
+                if !cli.json {
+                    println!("{t}");
+                }
+            };
+            if all || *study == ScaleStudy::Families {
+                let p = scale::families(out, *x_scale, *reps)?;
+                for q in &p {
+                    say(format!(
+                        "families: N = {:>4} (asked {:>4}): median {:>8.2} ms [{:.2}, {:.2}], {} facets, {} bytes",
+                        q.n, q.n_target, q.median_ms, q.range_ms[0], q.range_ms[1], q.facets, q.bytes
+                    ));
+                }
+                summary.insert("families".into(), serde_json::to_value(p)?);
+            }
+            if all || *study == ScaleStudy::Dimension {
+                let p = scale::dimension(out, *budget, 8, 1)?;
+                for q in &p {
+                    say(format!(
+                        "dimension: {:<6} n = {} m = {}: median {:>9.3} ms/step over {} steps, {} facets ({})",
+                        q.kind, q.n, q.m, q.median_step_ms, q.steps, q.facets, q.stopped
+                    ));
+                }
+                summary.insert("dimension".into(), serde_json::to_value(p)?);
+            }
+            if all || *study == ScaleStudy::FleetPrecompute {
+                let p = scale::fleet_precompute(out, 1000, 50, *reps)?;
+                say(format!(
+                    "fleet-precompute: {} vehicles, {} classes (cache hit rate {:.0} %): 1 thread {:.3} s [{:.3}, {:.3}], 2 threads {:.3} s [{:.3}, {:.3}], speedup {:.2}×",
+                    p.vehicles, p.classes, 100.0 * p.cache_hit_rate, p.seconds[0], p.ranges[0][0], p.ranges[0][1],
+                    p.seconds[1], p.ranges[1][0], p.ranges[1][1], p.speedup
+                ));
+                summary.insert("fleet_precompute".into(), serde_json::to_value(p)?);
+            }
+            if all || *study == ScaleStudy::Tm {
+                let p = scale::tm(out, &[10, 100, 1000, 10000], steps.unwrap_or(20))?;
+                for q in &p {
+                    say(format!(
+                        "tm: S = {:>5}: median {:>8.3} ms (max {:.3}), {} narrow tests, {} requesters (seed's LP count {})",
+                        q.vehicles, q.step_ms[0], q.step_ms[1], q.narrow_tests, q.requesters, q.seed_lp_count
+                    ));
+                }
+                summary.insert("tm".into(), serde_json::to_value(p)?);
+            }
+            if all || *study == ScaleStudy::Online {
+                let p = scale::online(out, steps.unwrap_or(1_000_000))?;
+                for q in &p {
+                    say(format!(
+                        "online: {} (m = {}), {} steps: p50 {:.2} µs, p99 {:.2} µs, max {:.1} µs",
+                        q.system, q.m, q.steps, q.micros[0], q.micros[1], q.micros[2]
+                    ));
+                }
+                summary.insert("online".into(), serde_json::to_value(p)?);
+            }
+            if cli.json {
+                println!("{}", serde_json::to_string_pretty(&summary)?);
+            }
+            say(format!("wrote CSV and SVG into {}", out.display()));
         }
         Cmd::Family {
             system,

@@ -104,8 +104,6 @@ pub struct Network {
     pub pg: Vec<f64>,
     /// `G + jB` of the pre-fault reduced network.
     pub y: Mat<c64>,
-    /// Nominal `ω_s = 2π f` (rad/s).
-    pub omega_s: f64,
     /// Bus ids, in the case's order.
     pub bus_ids: Vec<usize>,
     /// Everything needed to reduce with a faulted bus.
@@ -242,7 +240,6 @@ impl Network {
             pm: Vec::new(),
             pg,
             y: red,
-            omega_s,
             bus_ids: c.bus.iter().map(|b| b.id).collect(),
             y_bb,
             gen_rows,

@@ -46,13 +46,16 @@ pub fn seed_model() -> ModelSpec {
     }
 }
 
-/// `vehicles` vehicles of `classes` classes, `waypoints` waypoints each, from `seed`.
+/// `vehicles` vehicles of `classes` classes, `waypoints` waypoints each, from `seed`,
+/// starting on a lattice of `pitch` metres (25 m keeps the initial regions well apart;
+/// 10 m makes the traffic manager busy).
 pub fn random_fleet(
     vehicles: usize,
     classes: usize,
     waypoints: usize,
     steps: usize,
     seed: u64,
+    pitch: f64,
 ) -> FleetScenario {
     let mut r = StdRng::seed_from_u64(seed);
     let classes = classes.max(1);
@@ -78,7 +81,6 @@ pub fn random_fleet(
         })
         .collect();
     let side = (vehicles as f64).sqrt().ceil().max(1.0) as usize;
-    let pitch = 25.0;
     let vehicle_specs = (0..vehicles)
         .map(|k| {
             let c = k % classes;

@@ -229,3 +229,68 @@ fn fleet_seed_study_runs_without_collision() {
     let w: serde_json::Value = serde_json::from_str(&stdout2).unwrap();
     assert_eq!(v["vehicles"], w["vehicles"]);
 }
+
+/// `stmpc scale` writes its CSV and SVG (small runs; the full studies are in
+/// BENCHMARKS.md).
+#[test]
+fn scale_studies_write_csv_and_svg() {
+    let out = std::env::temp_dir().join(format!("stmpc-scale-{}", std::process::id()));
+    let dir = out.to_str().unwrap();
+    let (ok, stdout, stderr) = stmpc(&["scale", "families", "--json", "--reps", "1", "--out", dir]);
+    assert!(ok, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let fam = v["families"].as_array().unwrap();
+    // the seed's X: the family converges at N = 198 before 219
+    assert_eq!(fam.last().unwrap()["n"], 198);
+    let (ok, stdout, stderr) =
+        stmpc(&["scale", "online", "--json", "--steps", "2000", "--out", dir]);
+    assert!(ok, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    for p in v["online"].as_array().unwrap() {
+        let q = p["micros"].as_array().unwrap();
+        assert!(q[0].as_f64().unwrap() <= q[1].as_f64().unwrap());
+    }
+    for f in [
+        "families.csv",
+        "families_per_set.csv",
+        "families.svg",
+        "online_histogram.csv",
+        "online.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let (ok, _, stderr) = stmpc(&["scale", "families", "--x-scale", "0.5", "--out", dir]);
+    assert!(!ok && stderr.contains("--x-scale must be ≥ 1"), "{stderr}");
+}
+
+/// The 10-generator study: the reduced network reproduces the power flow, the
+/// equilibrium holds, and ST-MPC brings every unit into Ξ in the impulse cases.
+#[test]
+fn ieee39_study_runs() {
+    let out = std::env::temp_dir().join(format!("stmpc-ieee39-{}", std::process::id()));
+    let (ok, stdout, stderr) = stmpc(&[
+        "grid",
+        "--network",
+        "ieee39",
+        "--quiet",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert!(v["power_flow_mismatch"].as_f64().unwrap() < 1e-5);
+    assert!(v["equilibrium_residual"].as_f64().unwrap() < 1e-6);
+    assert_eq!(v["generators"].as_array().unwrap().len(), 10);
+    let e39 = v["generators"][9][4].as_f64().unwrap();
+    assert!((e39 - 0.997).abs() < 1e-9, "{e39}");
+    for case in v["cases"].as_array().unwrap() {
+        let (name, gens) = (
+            &case["controllers"][0][0],
+            case["controllers"][0][1].as_array().unwrap(),
+        );
+        assert_eq!(name, "ST-MPC");
+        assert!(gens.iter().all(|g| g["t_s"].as_f64().is_some()), "{case}");
+    }
+    assert!(out.join("ieee39_fault_bus16_omega.svg").exists());
+}
