@@ -27,6 +27,20 @@ pub enum QpBackend {
     Dense,
     /// clarabel.
     Clarabel,
+    /// Fault injection: every solve fails in the given way, so that the controller's
+    /// LP fallback (and its report in `Mode::Fallback`) can be exercised in tests and
+    /// drills. Never the right choice in production.
+    Injected(QpFault),
+}
+
+/// An injected QP failure ([`QpBackend::Injected`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum QpFault {
+    /// The solver reports an error.
+    Error,
+    /// The solver returns a point that violates the constraints (here `u = 10⁶·1`).
+    InfeasiblePoint,
 }
 
 /// A QP in `m` variables with `k` inequality rows, row-major.
@@ -364,5 +378,10 @@ pub fn solve(qp: &Qp<'_>, backend: QpBackend) -> Result<Vec<f64>> {
     match backend {
         QpBackend::Dense => solve_dense(qp),
         QpBackend::Clarabel => solve_clarabel(qp),
+        QpBackend::Injected(QpFault::Error) => Err(EngineError::Solver {
+            backend: "injected",
+            reason: "injected failure".into(),
+        }),
+        QpBackend::Injected(QpFault::InfeasiblePoint) => Ok(vec![1e6; qp.m()]),
     }
 }

@@ -63,6 +63,19 @@ pub struct SimConfig {
     pub process_set: Option<Disturbance>,
     /// Measurement noise, if any.
     pub noise: Option<MeasurementNoise>,
+    /// Measurement dropouts `(start, steps)`: during `start ≤ t < start + steps` no
+    /// measurement arrives and the controller acts on the model prediction
+    /// `ŷ(t) = A ŷ(t−1) + B u(t−1)` (disturbance-free).
+    ///
+    /// What the guarantee still covers: the prediction error after `j` dropped steps lies
+    /// in `E_j = D ⊕ A D ⊕ … ⊕ A^{j−1} D`, and the decisions steer the *prediction* into
+    /// `T̃ˡ⁻¹`, so during a dropout neither the index decrease nor `x ∈ Tˡ⁻¹` is
+    /// guaranteed (inputs stay in `U`, always). Once measurements return, if the true
+    /// state is still in `Tᴺ`, every guarantee resumes from there: the index decreases
+    /// strictly and `T⁰` is reached within `N` steps. A dropout that starts in `T⁰` keeps
+    /// the state in `T⁰ ⊕ E_j` (the terminal law is linear).
+    #[serde(default)]
+    pub dropouts: Vec<(usize, usize)>,
 }
 
 /// The recorded closed loop.
@@ -120,6 +133,7 @@ pub fn simulate(
             process: source.clone(),
             process_set: None,
             noise: None,
+            dropouts: Vec::new(),
         },
     )
 }
@@ -165,13 +179,15 @@ pub fn simulate_with(
         mode: Vec::new(),
     };
     let mut x = x0.to_vec();
+    let dropped = |t: usize| cfg.dropouts.iter().any(|&(s, k)| t >= s && t < s + k);
     for t in 0..steps {
-        let y: Vec<f64> = match noise.as_mut() {
-            Some((dr, set)) => {
+        let y: Vec<f64> = match (noise.as_mut(), tr.u.last()) {
+            (_, Some(u)) if dropped(t) => sys.step(&tr.y[t - 1], u),
+            (Some((dr, set)), _) => {
                 let v = dr.draw(set, t, None, ctrl)?;
                 x.iter().zip(&v).map(|(a, b)| a + b).collect()
             }
-            None => x.clone(),
+            (None, _) => x.clone(),
         };
         let dec = ctrl.step(&y)?;
         let nominal = sys.step(&x, &dec.u);

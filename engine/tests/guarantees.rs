@@ -41,6 +41,18 @@ fn initial_states(d: &Design, k: usize, seed: u64) -> Vec<Vec<f64>> {
 }
 
 fn check_run(ctrl: &Controller, d: &Design, x0: &[f64], source: &DisturbanceSource) {
+    check_run_with(ctrl, d, x0, source, false);
+}
+
+/// The guarantees on one run; `fallback_expected`: every `l > 0` decision must come
+/// from the LP fallback (injected QP faults) instead of the QP.
+fn check_run_with(
+    ctrl: &Controller,
+    d: &Design,
+    x0: &[f64],
+    source: &DisturbanceSource,
+    fallback_expected: bool,
+) {
     let n_sets = d.family.n();
     let steps = n_sets + 5;
     let tr = simulate(ctrl, x0, steps, source).unwrap();
@@ -55,10 +67,16 @@ fn check_run(ctrl: &Controller, d: &Design, x0: &[f64], source: &DisturbanceSour
             d.sys.u_set().contains_tol(&tr.u[t], &tol),
             "u ∉ U at t = {t}"
         );
-        assert!(
-            !matches!(tr.mode[t], Mode::Fallback { .. } | Mode::OutsideGuarantee),
-            "fallback at t = {t}"
-        );
+        assert!(!matches!(tr.mode[t], Mode::OutsideGuarantee), "outside at t = {t}");
+        if fallback_expected && l > 0 {
+            assert!(
+                matches!(&tr.mode[t], Mode::Fallback { reason } if reason.contains("inject") || reason.contains("infeasible input")),
+                "expected the LP fallback at t = {t}, got {:?}",
+                tr.mode[t]
+            );
+        } else {
+            assert!(!matches!(tr.mode[t], Mode::Fallback { .. }), "fallback at t = {t}");
+        }
         if t + 1 < steps {
             let next = tr.index[t + 1];
             if l > 0 {
@@ -90,10 +108,8 @@ fn check_run(ctrl: &Controller, d: &Design, x0: &[f64], source: &DisturbanceSour
         "T⁰ not reached within N = {n_sets} steps"
     );
     let m = metrics(ctrl, &tr, None);
-    assert_eq!(
-        (m.state_violations, m.input_violations, m.fallbacks),
-        (0, 0, 0)
-    );
+    assert_eq!((m.state_violations, m.input_violations), (0, 0));
+    assert_eq!(m.fallbacks > 0, fallback_expected && tr.index[0] > 0);
 }
 
 fn run_suite(d: &Design, runs: usize, seed: u64) {
@@ -117,16 +133,19 @@ fn grid_generator_guarantees_hold_in_1000_runs() {
     run_suite(&grid_design(), 1000, 100);
 }
 
-#[test]
-fn vehicle_guarantees_hold_in_1000_runs() {
-    let d = design(
+fn vehicle_design() -> Design {
+    design(
         vehicle_system([20.0, 15.0], 0.07),
         vehicle_q(),
         faer::Mat::identity(2, 2),
         &HPolytope::universe(4).unwrap(),
         &FamilySettings::fixed(20),
-    );
-    run_suite(&d, 1000, 200);
+    )
+}
+
+#[test]
+fn vehicle_guarantees_hold_in_1000_runs() {
+    run_suite(&vehicle_design(), 1000, 200);
 }
 
 #[test]
@@ -228,6 +247,7 @@ fn measurement_noise_at_its_bound_keeps_the_measured_index_decreasing() {
                     seed: 1000 + i as u64,
                 },
             }),
+            dropouts: Vec::new(),
         };
         // x0 is a measurement-space state; noise may push y(0) out of Tᴺ, so start inside by margin
         let Ok(tr) = simulate_with(&ctrl, x0, des.family.n() + 5, &cfg) else {
@@ -250,4 +270,61 @@ fn measurement_noise_at_its_bound_keeps_the_measured_index_decreasing() {
     }
     // only runs whose very first noisy measurement falls outside Tᴺ are skipped
     assert!(completed >= 190, "{completed} of 200 runs completed");
+}
+
+/// A QP that errors, or returns an infeasible point, is caught on every decision: the
+/// controller uses the LP fallback, says so in `Mode::Fallback`, and every guarantee
+/// still holds under vertex and adversarial disturbances.
+#[test]
+fn injected_qp_failures_fall_back_to_a_verified_input() {
+    use stmpc_engine::qp::{QpBackend, QpFault};
+    for d in [grid_design(), vehicle_design()] {
+        for fault in [QpFault::Error, QpFault::InfeasiblePoint] {
+            let ctrl = controller(&d, Cost::FASTEST).with_backend(QpBackend::Injected(fault));
+            for (i, x0) in initial_states(&d, 30, 5).iter().enumerate() {
+                let source = if i % 2 == 0 {
+                    DisturbanceSource::RandomVertex { seed: i as u64 }
+                } else {
+                    DisturbanceSource::Adversary
+                };
+                check_run_with(&ctrl, &d, x0, &source, true);
+            }
+        }
+    }
+}
+
+/// PMU dropouts of k steps on the grid generator under vertex disturbances: inputs stay
+/// in U and states in X throughout, and once measurements return the guarantees resume
+/// (strict index decrease, T⁰ within N steps of the return).
+#[test]
+fn pmu_dropouts_keep_constraints_and_guarantees_resume_after() {
+    use stmpc_engine::simulate::{simulate_with, SimConfig};
+    let d = grid_design();
+    let ctrl = controller(&d, Cost::FASTEST);
+    let n = d.family.n();
+    let tol = Tolerance::DEFAULT;
+    for (i, x0) in initial_states(&d, 60, 9).iter().enumerate() {
+        let (start, k) = (3 + i % 7, 1 + i % 5);
+        let cfg = SimConfig {
+            process: DisturbanceSource::RandomVertex { seed: 40 + i as u64 },
+            process_set: None,
+            noise: None,
+            dropouts: vec![(start, k)],
+        };
+        let tr = simulate_with(&ctrl, x0, start + k + n + 3, &cfg).unwrap();
+        // the controller acted on the model prediction, not on the (disturbed) state
+        assert_eq!(tr.y[start], d.sys.step(&tr.y[start - 1], &tr.u[start - 1]));
+        assert_ne!(tr.y[start], tr.x[start]);
+        for t in 0..tr.u.len() {
+            assert!(d.sys.u_set().contains_tol(&tr.u[t], &tol), "run {i}: u ∉ U at {t}");
+            assert!(d.sys.x_set().contains_tol(&tr.x[t], &tol), "run {i}: x ∉ X at {t}");
+        }
+        let back = start + k;
+        for t in back..tr.index.len() - 1 {
+            let (l, next) = (tr.index[t], tr.index[t + 1]);
+            assert!(if l > 0 { next < l } else { next == 0 }, "run {i}: {l} → {next} at {t}");
+        }
+        let reached = tr.index[back..].iter().position(|l| *l == 0);
+        assert!(reached.is_some_and(|t| t <= n), "run {i}: T⁰ not reached after the dropout");
+    }
 }
