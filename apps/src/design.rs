@@ -5,7 +5,7 @@ use anyhow::{Context, Result};
 use faer::Mat;
 use stmpc_engine::controller::{Controller, Cost};
 use stmpc_engine::disturbance::Disturbance;
-use stmpc_engine::family::{controllable_family, FamilySettings};
+use stmpc_engine::family::{controllable_family, FamilyProgress, FamilySettings};
 use stmpc_engine::lqr::lqr;
 use stmpc_engine::terminal::{
     check_rci_necessary, check_requirements, mrpi_outer, MrpiSettings, TerminalSet,
@@ -46,8 +46,14 @@ pub fn system(s: &Scenario) -> Result<LtiSystem> {
     Ok(LtiSystem::new(a, b, hbox(&sys.X)?, hbox(&sys.U)?, d)?)
 }
 
-/// Designs the controller of a scenario; `progress(l, facets)` is called per set.
-pub fn design(s: &Scenario, progress: &mut dyn FnMut(usize, usize)) -> Result<Designed> {
+/// Designs the controller of a scenario. `start(T⁰)` is called once the terminal set
+/// exists and `progress(p)` after every set (each may fail, e.g. on a full disk, which
+/// stops the family).
+pub fn design_with(
+    s: &Scenario,
+    start: &mut dyn FnMut(&HPolytope) -> Result<()>,
+    progress: &mut dyn FnMut(&FamilyProgress<'_>) -> Result<()>,
+) -> Result<Designed> {
     let sys = system(s)?;
     let region = match &s.terminal.region {
         Some(r) => hbox(r)?,
@@ -79,12 +85,20 @@ pub fn design(s: &Scenario, progress: &mut dyn FnMut(usize, usize)) -> Result<De
         facet_cap: s.family.facet_cap,
         ..Default::default()
     };
-    let start = std::time::Instant::now();
-    let family = controllable_family(&sys, &t0.set, &fs, &mut |p| {
-        progress(p.index, p.facets);
-        true
+    start(&t0.set)?;
+    let clock = std::time::Instant::now();
+    let mut hook_error = None;
+    let family = controllable_family(&sys, &t0.set, &fs, &mut |p| match progress(&p) {
+        Ok(()) => true,
+        Err(e) => {
+            hook_error = Some(e);
+            false
+        }
     })?;
-    let family_seconds = start.elapsed().as_secs_f64();
+    if let Some(e) = hook_error {
+        return Err(e.context(format!("family stopped after T^{}", family.n())));
+    }
+    let family_seconds = clock.elapsed().as_secs_f64();
     let cost = Cost {
         convergence: s.cost.convergence,
         effort: s.cost.effort,
@@ -95,5 +109,13 @@ pub fn design(s: &Scenario, progress: &mut dyn FnMut(usize, usize)) -> Result<De
         t0,
         ctrl,
         family_seconds,
+    })
+}
+
+/// [`design_with`] reporting `progress(l, facets)` per set.
+pub fn design(s: &Scenario, progress: &mut dyn FnMut(usize, usize)) -> Result<Designed> {
+    design_with(s, &mut |_| Ok(()), &mut |p| {
+        progress(p.index, p.facets);
+        Ok(())
     })
 }

@@ -145,16 +145,20 @@ fn polygon(p: &HPolytope) -> Vec<[f64; 2]> {
 
 /// Runs the study, writing CSV, JSON and SVG figures into `out`; `progress(k, total)`
 /// is called per family set and per Monte Carlo run.
+/// With `paranoid`, every on-line decision is re-checked (`x⁺ ∈ T̃ˡ⁻¹` by the linear
+/// scan, `u ∈ U`), and a failed check stops the study with the offending state.
 pub fn run(
     s: &Scenario,
     out: &std::path::Path,
+    paranoid: bool,
     progress: &(dyn Fn(&str, usize, usize) + Sync),
 ) -> Result<GridSummary> {
     let study = s
         .study
         .as_ref()
         .context("study: the grid study needs [study] x0 and steps")?;
-    let d: Designed = design(s, &mut |l, _| progress("family", l, s.family.max_sets))?;
+    let mut d: Designed = design(s, &mut |l, _| progress("family", l, s.family.max_sets))?;
+    d.ctrl = d.ctrl.clone().with_paranoid(paranoid);
     let ts = s.system.T_s.unwrap_or(0.2);
     let fam = d.ctrl.family();
     let (alpha, sv, eps) = match d.t0.method {

@@ -1,6 +1,8 @@
 //! `stmpc`: the command line of the stmpc engine.
 
+mod checkpoint;
 mod design;
+mod family_cmd;
 mod fleet;
 mod fleet_out;
 mod fleet_scenario;
@@ -16,9 +18,6 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
-use stmpc_engine::certify::certify;
-use stmpc_engine::stored::StoredController;
-use stmpc_geometry::Tolerance;
 
 /// Set-theoretic robust MPC: families of robust one-step controllable sets, certified.
 #[derive(Parser)]
@@ -52,6 +51,10 @@ enum Cmd {
         /// Network data (default: apps/data/ieee39.json, built in).
         #[arg(long, requires = "network")]
         data: Option<PathBuf>,
+        /// Re-check every on-line decision (x⁺ ∈ T̃ˡ⁻¹ independently, u ∈ U); a failed
+        /// check stops the study with the offending state (single generator).
+        #[arg(long, conflicts_with = "network")]
+        paranoid: bool,
         /// Output directory.
         #[arg(long, default_value = "out/grid")]
         out: PathBuf,
@@ -105,7 +108,11 @@ enum Cmd {
         #[arg(long, default_value_t = 2.0)]
         budget: f64,
     },
-    /// Compute a family for a scenario file, optionally certify it, export JSON.
+    /// Compute a family for a scenario file, optionally certify it, export JSON and SVG.
+    ///
+    /// Every set is appended to `OUT/family.partial.jsonl` as soon as it is computed, so
+    /// a killed run loses nothing already computed; `family.json` is written atomically
+    /// at the end, also when the recursion stops early (its status says why).
     ///
     /// Example: `stmpc family --system apps/scenarios/grid.toml --certify --out out/fam`.
     Family {
@@ -118,6 +125,18 @@ enum Cmd {
         /// Output directory (family.json).
         #[arg(long, default_value = "out/family")]
         out: PathBuf,
+    },
+    /// Re-verify a stored family independently: nesting, the Pre property vertex by
+    /// vertex (LPs), robust targets, Tˡ ⊆ X, T⁰ invariance.
+    ///
+    /// Example: `stmpc certify out/fam/family.json --sweep` (also reports how far the
+    /// tolerance policy can be tightened before certification fails).
+    Certify {
+        /// A `family.json` written by `stmpc family`.
+        file: PathBuf,
+        /// Also certify at eps × 10^k, k = −6 … 2.
+        #[arg(long)]
+        sweep: bool,
     },
 }
 
@@ -184,6 +203,7 @@ fn run(cli: Cli) -> Result<()> {
             network: Some(_),
             data,
             out,
+            ..
         } => {
             let text = match scenario {
                 Some(p) => std::fs::read_to_string(p)
@@ -215,11 +235,12 @@ fn run(cli: Cli) -> Result<()> {
             scenario,
             network: None,
             out,
+            paranoid,
             ..
         } => {
             let s = load(scenario.as_ref())?;
             let pb = bar(cli.quiet || cli.json, s.family.max_sets);
-            let summary = grid::run(&s, out, &|what, k, total| {
+            let summary = grid::run(&s, out, *paranoid, &|what, k, total| {
                 if pb.message() != what {
                     pb.set_message(what.to_string());
                     pb.set_length(total as u64);
@@ -356,57 +377,62 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let s = load(Some(system))?;
             let pb = bar(cli.quiet || cli.json, s.family.max_sets);
-            let d = design::design(&s, &mut |l, _| pb.set_position(l as u64))?;
+            pb.set_message("family");
+            let r = family_cmd::run(&s, out, *cert, &mut |l| pb.set_position(l as u64))?;
             pb.finish_and_clear();
-            let fam = d.ctrl.family();
-            std::fs::create_dir_all(out)?;
-            let stored = StoredController::from_controller(
-                &d.ctrl,
-                d.t0.method.clone(),
-                stmpc_engine::controller::Cost {
-                    convergence: s.cost.convergence,
-                    effort: s.cost.effort,
-                },
-            );
-            std::fs::write(out.join("family.json"), stored.to_json_string()?)?;
-            let certificate = if *cert {
-                let (x_eq, u_eq) = d.ctrl.equilibrium();
-                Some(certify(
-                    &d.sys,
-                    fam,
-                    d.ctrl.gain(),
-                    x_eq,
-                    u_eq,
-                    &Tolerance::DEFAULT,
-                )?)
-            } else {
-                None
-            };
-            let summary = serde_json::json!({
-                "scenario": s.name, "n_sets": fam.n(), "status": fam.status, "nested": fam.nested,
-                "terminal": d.t0.method, "family_seconds": d.family_seconds, "certificate": certificate,
-                "file": out.join("family.json"),
-            });
             if cli.json {
-                println!("{}", serde_json::to_string_pretty(&summary)?);
+                println!("{}", serde_json::to_string_pretty(&r)?);
             } else {
                 println!(
                     "{}: N = {} ({:?}), nested: {}, {:.2} ms",
-                    s.name,
-                    fam.n(),
-                    fam.status,
-                    fam.nested,
-                    1e3 * d.family_seconds
+                    r.scenario,
+                    r.n_sets,
+                    r.status,
+                    r.nested,
+                    1e3 * r.family_seconds
                 );
-                if let Some(c) = &certificate {
-                    println!("certified: {} (nesting margin {:.2e}, Pre margin {:.2e}, invariance margin {:.2e}, {} vertices)", c.certified, c.nesting_margin, c.pre_margin, c.invariance_margin, c.vertices_checked);
+                if let Some(c) = &r.certificate {
+                    print_certificate(c);
                 }
-                println!("wrote {}", out.join("family.json").display());
+                println!("wrote {} and family.svg", r.file.display());
             }
-            if certificate.as_ref().is_some_and(|c| !c.certified) {
+            if let stmpc_engine::family::FamilyStatus::Failed { index, error } = &r.status {
+                anyhow::bail!(
+                    "the family stopped at T^{index}: {error}; the {} sets computed before it are saved in {}",
+                    r.n_sets + 1,
+                    r.file.display()
+                );
+            }
+            if r.certificate.as_ref().is_some_and(|c| !c.certified) {
                 anyhow::bail!(
                     "certification failed at set {:?}",
-                    certificate.and_then(|c| c.first_failure)
+                    r.certificate.and_then(|c| c.first_failure)
+                );
+            }
+        }
+        Cmd::Certify { file, sweep } => {
+            let r = family_cmd::certify_file(file, *sweep)?;
+            if cli.json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                println!("{}: N = {} ({:?})", r.file.display(), r.n_sets, r.status);
+                print_certificate(&r.certificate);
+                for p in &r.sweep {
+                    println!(
+                        "  eps × {:>7.0e}: working tolerance {:.1e} → {}",
+                        p.factor,
+                        p.tolerance,
+                        if p.certified { "certified" } else { "FAILS" }
+                    );
+                }
+                if let Some(f) = r.smallest_certified_factor {
+                    println!("certification holds down to eps × {f:.0e} of the default policy");
+                }
+            }
+            if !r.certificate.certified {
+                anyhow::bail!(
+                    "certification failed at set {:?}",
+                    r.certificate.first_failure
                 );
             }
         }
@@ -630,5 +656,20 @@ fn print_ieee39(r: &ieee39::Ieee39Summary, out: &std::path::Path) {
     println!(
         "wrote {}/ieee39_summary.json, ieee39_<case>_timeseries.csv, ieee39_<case>_omega.svg",
         out.display()
+    );
+}
+
+fn print_certificate(c: &stmpc_engine::certify::Certificate) {
+    println!(
+        "certified: {} (tolerance {:.1e}; margins: nesting {:.2e}, Pre {:.2e}, robust {:.2e}, X {:.2e}, invariance {:.2e}, input {:.2e}; {} vertices)",
+        c.certified,
+        c.tolerance,
+        c.nesting_margin,
+        c.pre_margin,
+        c.robust_margin,
+        c.state_margin,
+        c.invariance_margin,
+        c.input_margin,
+        c.vertices_checked
     );
 }

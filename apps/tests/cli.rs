@@ -294,3 +294,110 @@ fn ieee39_study_runs() {
     }
     assert!(out.join("ieee39_fault_bus16_omega.svg").exists());
 }
+
+/// `kill -9` in the middle of a long family: every completed set is on disk in
+/// `family.partial.jsonl`, parses, and nests; no half-written `family.json` exists.
+#[test]
+fn a_killed_family_run_leaves_every_completed_set_on_disk() {
+    use std::io::BufRead;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures");
+    let out = std::env::temp_dir().join(format!("stmpc-kill-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_stmpc"))
+        .args(["family", "--quiet", "--system"])
+        .arg(dir.join("long_family.toml"))
+        .arg("--out")
+        .arg(&out)
+        .spawn()
+        .unwrap();
+    let partial = out.join("family.partial.jsonl");
+    let start = std::time::Instant::now();
+    while start.elapsed().as_secs() < 60 {
+        let lines = std::fs::File::open(&partial)
+            .map(|f| std::io::BufReader::new(f).lines().count())
+            .unwrap_or(0);
+        if lines > 60 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !out.join("family.json").exists(),
+        "a complete family was not expected"
+    );
+    let text = std::fs::read_to_string(&partial).unwrap();
+    let mut lines = text.lines();
+    let header: serde_json::Value = serde_json::from_str(lines.next().unwrap()).unwrap();
+    let mut prev: stmpc_geometry::HPolytope = serde_json::from_value(header["T0"].clone()).unwrap();
+    let mut n = 0;
+    for line in lines {
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(line) else {
+            break; // a torn last line
+        };
+        n += 1;
+        assert_eq!(v["index"], n);
+        let set: stmpc_geometry::HPolytope = serde_json::from_value(v["set"].clone()).unwrap();
+        let m = stmpc_geometry::ops::containment::containment_margin(&prev, &set).unwrap();
+        assert!(m <= 1e-6 * (1.0 + set.scale()), "T^{} ⊄ T^{n}: {m}", n - 1);
+        prev = set;
+    }
+    assert!(n >= 60, "{n} sets on disk");
+}
+
+/// `stmpc certify` re-verifies a stored family and sweeps the tolerance; a family
+/// stopped early (facet cap) is still written, with its status.
+#[test]
+fn certify_command_and_early_stops() {
+    let base = std::fs::read_to_string(scenario_dir().join("grid.toml")).unwrap();
+    let out = std::env::temp_dir().join(format!("stmpc-cert-{}", std::process::id()));
+    std::fs::create_dir_all(&out).unwrap();
+    let small = out.join("small.toml");
+    std::fs::write(&small, base.replace("max_sets = 219", "max_sets = 15")).unwrap();
+    let (ok, _, stderr) = stmpc(&[
+        "family",
+        "--quiet",
+        "--system",
+        small.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(!out.join("family.partial.jsonl").exists());
+    let file = out.join("family.json");
+    let (ok, stdout, stderr) = stmpc(&["certify", "--json", "--sweep", file.to_str().unwrap()]);
+    assert!(ok, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["certificate"]["certified"], true);
+    assert_eq!(v["sweep"].as_array().unwrap().len(), 9);
+    assert!(v["smallest_certified_factor"].as_f64().unwrap() <= 1.0);
+    // a corrupted file is a clear error, not a panic
+    let bad = out.join("bad.json");
+    std::fs::write(&bad, "{\"family\": 3}").unwrap();
+    let (ok, _, stderr) = stmpc(&["certify", bad.to_str().unwrap()]);
+    assert!(
+        !ok && stderr.contains("bad.json") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+    // facet cap: stops early, the sets so far are saved with the status
+    let capped = out.join("capped.toml");
+    std::fs::write(
+        &capped,
+        base.replace("max_sets = 219", "max_sets = 219\nfacet_cap = 140"),
+    )
+    .unwrap();
+    let dir2 = out.join("capped");
+    let (ok, _, stderr) = stmpc(&[
+        "family",
+        "--quiet",
+        "--system",
+        capped.to_str().unwrap(),
+        "--out",
+        dir2.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let stored: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir2.join("family.json")).unwrap()).unwrap();
+    assert_eq!(stored["family"]["status"]["status"], "facet_cap");
+}

@@ -160,9 +160,13 @@ pub enum FamilyStatus {
 
 /// Progress report passed to the callback after each set.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FamilyProgress {
+pub struct FamilyProgress<'a> {
     /// Index `l` just computed.
     pub index: usize,
+    /// `Tˡ` itself (for checkpointing: write it out as soon as it exists).
+    pub set: &'a HPolytope,
+    /// `T̃ˡ⁻¹ = Tˡ⁻¹ ⊖ D`.
+    pub tilde: &'a HPolytope,
     /// Its facet count.
     pub facets: usize,
     /// Seconds since the start.
@@ -230,7 +234,7 @@ pub fn controllable_family(
     sys: &LtiSystem,
     t0: &HPolytope,
     settings: &FamilySettings,
-    progress: &mut dyn FnMut(FamilyProgress) -> bool,
+    progress: &mut dyn FnMut(FamilyProgress<'_>) -> bool,
 ) -> Result<Family> {
     settings.validate()?;
     if t0.dim() != sys.n() {
@@ -314,6 +318,8 @@ pub fn controllable_family(
         fam.seconds.push(t_step.elapsed().as_secs_f64());
         let keep_going = progress(FamilyProgress {
             index: l,
+            set: &fam.sets[l],
+            tilde: &fam.tilde[l - 1],
             facets,
             elapsed: start.elapsed().as_secs_f64(),
             max_sets: settings.max_sets,

@@ -67,7 +67,10 @@ fn check_run_with(
             d.sys.u_set().contains_tol(&tr.u[t], &tol),
             "u ∉ U at t = {t}"
         );
-        assert!(!matches!(tr.mode[t], Mode::OutsideGuarantee), "outside at t = {t}");
+        assert!(
+            !matches!(tr.mode[t], Mode::OutsideGuarantee),
+            "outside at t = {t}"
+        );
         if fallback_expected && l > 0 {
             assert!(
                 matches!(&tr.mode[t], Mode::Fallback { reason } if reason.contains("inject") || reason.contains("infeasible input")),
@@ -75,7 +78,10 @@ fn check_run_with(
                 tr.mode[t]
             );
         } else {
-            assert!(!matches!(tr.mode[t], Mode::Fallback { .. }), "fallback at t = {t}");
+            assert!(
+                !matches!(tr.mode[t], Mode::Fallback { .. }),
+                "fallback at t = {t}"
+            );
         }
         if t + 1 < steps {
             let next = tr.index[t + 1];
@@ -306,7 +312,9 @@ fn pmu_dropouts_keep_constraints_and_guarantees_resume_after() {
     for (i, x0) in initial_states(&d, 60, 9).iter().enumerate() {
         let (start, k) = (3 + i % 7, 1 + i % 5);
         let cfg = SimConfig {
-            process: DisturbanceSource::RandomVertex { seed: 40 + i as u64 },
+            process: DisturbanceSource::RandomVertex {
+                seed: 40 + i as u64,
+            },
             process_set: None,
             noise: None,
             dropouts: vec![(start, k)],
@@ -316,15 +324,27 @@ fn pmu_dropouts_keep_constraints_and_guarantees_resume_after() {
         assert_eq!(tr.y[start], d.sys.step(&tr.y[start - 1], &tr.u[start - 1]));
         assert_ne!(tr.y[start], tr.x[start]);
         for t in 0..tr.u.len() {
-            assert!(d.sys.u_set().contains_tol(&tr.u[t], &tol), "run {i}: u ∉ U at {t}");
-            assert!(d.sys.x_set().contains_tol(&tr.x[t], &tol), "run {i}: x ∉ X at {t}");
+            assert!(
+                d.sys.u_set().contains_tol(&tr.u[t], &tol),
+                "run {i}: u ∉ U at {t}"
+            );
+            assert!(
+                d.sys.x_set().contains_tol(&tr.x[t], &tol),
+                "run {i}: x ∉ X at {t}"
+            );
         }
         let back = start + k;
         for t in back..tr.index.len() - 1 {
             let (l, next) = (tr.index[t], tr.index[t + 1]);
-            assert!(if l > 0 { next < l } else { next == 0 }, "run {i}: {l} → {next} at {t}");
+            assert!(
+                if l > 0 { next < l } else { next == 0 },
+                "run {i}: {l} → {next} at {t}"
+            );
         }
         let reached = tr.index[back..].iter().position(|l| *l == 0);
-        assert!(reached.is_some_and(|t| t <= n), "run {i}: T⁰ not reached after the dropout");
+        assert!(
+            reached.is_some_and(|t| t <= n),
+            "run {i}: T⁰ not reached after the dropout"
+        );
     }
 }
