@@ -25,6 +25,10 @@ use stmpc_engine::simulate::{metrics, simulate, DisturbanceSource, Trajectory};
 use stmpc_engine::terminal::TerminalMethod;
 use stmpc_geometry::{HPolytope, Support, Tolerance};
 
+/// One Monte Carlo run: ST-MPC `(t_s, e_s)`, competitor `(t_s, e_s)`, ST-MPC
+/// `[state, input]` violations and largest index increase.
+type RunRow = (Option<f64>, f64, Option<f64>, f64, [usize; 2], i64);
+
 /// Worst cases over the Monte Carlo runs (Table 3.3.1).
 #[derive(Debug, Clone, Serialize)]
 pub struct Table {
@@ -196,7 +200,7 @@ pub fn run(
     // Table 3.3.1
     let table = if study.runs > 0 {
         let done = std::sync::atomic::AtomicUsize::new(0);
-        let rows: Vec<(Option<f64>, f64, Option<f64>, f64, [usize; 2], i64)> = (0..study.runs)
+        let rows: Vec<RunRow> = (0..study.runs)
             .into_par_iter()
             .map(|k| -> Result<_> {
                 let seed = study.seed.wrapping_add(1 + k as u64);

@@ -11,6 +11,7 @@ mod ieee39;
 mod network;
 mod plot;
 mod random_fleet;
+mod report;
 mod scale;
 mod scenario;
 
@@ -57,6 +58,16 @@ enum Cmd {
         paranoid: bool,
         /// Output directory.
         #[arg(long, default_value = "out/grid")]
+        out: PathBuf,
+    },
+    /// Both seed studies with their default scenarios, figures and tables: the grid
+    /// (single generator into OUT/grid, the 10-generator system into OUT/ieee39) and the
+    /// fleet (OUT/fleet).
+    ///
+    /// Example: `stmpc seed --out out`.
+    Seed {
+        /// Output directory.
+        #[arg(long, default_value = "out")]
         out: PathBuf,
     },
     /// The seed's fleet study (section 4.4), a fleet scenario file, or a random fleet.
@@ -198,6 +209,11 @@ fn main() -> std::process::ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match &cli.cmd {
+        Cmd::Seed { out } => {
+            grid_cmd(&cli, None, &out.join("grid"), false)?;
+            ieee39_cmd(&cli, None, None, &out.join("ieee39"))?;
+            fleet_cmd(&cli, None, None, 5, 1, None, &out.join("fleet"))?;
+        }
         Cmd::Grid {
             scenario,
             network: Some(_),
@@ -205,31 +221,7 @@ fn run(cli: Cli) -> Result<()> {
             out,
             ..
         } => {
-            let text = match scenario {
-                Some(p) => std::fs::read_to_string(p)
-                    .with_context(|| format!("reading {}", p.display()))?,
-                None => IEEE39_DEFAULT.to_string(),
-            };
-            let s = ieee39::Ieee39Scenario::from_toml(&text)?;
-            let data = match data {
-                Some(p) => std::fs::read_to_string(p)
-                    .with_context(|| format!("reading {}", p.display()))?,
-                None => IEEE39_DATA.to_string(),
-            };
-            let pb = bar(cli.quiet || cli.json, 1);
-            let summary = ieee39::run(&s, &data, out, &|what, k, total| {
-                if pb.message() != what {
-                    pb.set_message(what.to_string());
-                    pb.set_length(total as u64);
-                }
-                pb.set_position(k as u64);
-            })?;
-            pb.finish_and_clear();
-            if cli.json {
-                println!("{}", serde_json::to_string_pretty(&summary)?);
-            } else {
-                print_ieee39(&summary, out);
-            }
+            ieee39_cmd(&cli, scenario.as_ref(), data.as_ref(), out)?;
         }
         Cmd::Grid {
             scenario,
@@ -238,21 +230,7 @@ fn run(cli: Cli) -> Result<()> {
             paranoid,
             ..
         } => {
-            let s = load(scenario.as_ref())?;
-            let pb = bar(cli.quiet || cli.json, s.family.max_sets);
-            let summary = grid::run(&s, out, *paranoid, &|what, k, total| {
-                if pb.message() != what {
-                    pb.set_message(what.to_string());
-                    pb.set_length(total as u64);
-                }
-                pb.set_position(k as u64);
-            })?;
-            pb.finish_and_clear();
-            if cli.json {
-                println!("{}", serde_json::to_string_pretty(&summary)?);
-            } else {
-                print_grid(&summary, out);
-            }
+            grid_cmd(&cli, scenario.as_ref(), out, *paranoid)?;
         }
         Cmd::Fleet {
             scenario,
@@ -262,38 +240,15 @@ fn run(cli: Cli) -> Result<()> {
             steps,
             out,
         } => {
-            let mut s = match (scenario, random) {
-                (Some(p), _) => fleet_scenario::FleetScenario::from_toml(
-                    &std::fs::read_to_string(p)
-                        .with_context(|| format!("reading {}", p.display()))?,
-                )?,
-                (None, Some(n)) => random_fleet::random_fleet(*n, *classes, 400, 1000, *seed, 25.0),
-                (None, None) => fleet_scenario::FleetScenario::from_toml(FLEET_DEFAULT)?,
-            };
-            if let Some(t) = steps {
-                s.fleet.steps = *t;
-            }
-            std::fs::create_dir_all(out)?;
-            std::fs::write(out.join("fleet_scenario.toml"), toml::to_string(&s)?)?;
-            let pb = if cli.quiet || cli.json {
-                ProgressBar::hidden()
-            } else {
-                let b = ProgressBar::new(s.fleet.steps as u64);
-                b.set_style(
-                    ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} steps")
-                        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-                );
-                b.set_message("fleet");
-                b
-            };
-            let run = fleet::run(&s, &|t| pb.set_position(t as u64))?;
-            pb.finish_and_clear();
-            fleet_out::write(&run, out, s.fleet.T_s)?;
-            if cli.json {
-                println!("{}", serde_json::to_string_pretty(&run.summary)?);
-            } else {
-                print_fleet(&run.summary, s.fleet.T_s, out);
-            }
+            fleet_cmd(
+                &cli,
+                scenario.as_ref(),
+                *random,
+                *classes,
+                *seed,
+                *steps,
+                out,
+            )?;
         }
         Cmd::Scale {
             study,
@@ -392,7 +347,7 @@ fn run(cli: Cli) -> Result<()> {
                     1e3 * r.family_seconds
                 );
                 if let Some(c) = &r.certificate {
-                    print_certificate(c);
+                    report::print_certificate(c);
                 }
                 println!("wrote {} and family.svg", r.file.display());
             }
@@ -416,7 +371,7 @@ fn run(cli: Cli) -> Result<()> {
                 println!("{}", serde_json::to_string_pretty(&r)?);
             } else {
                 println!("{}: N = {} ({:?})", r.file.display(), r.n_sets, r.status);
-                print_certificate(&r.certificate);
+                report::print_certificate(&r.certificate);
                 for p in &r.sweep {
                     println!(
                         "  eps × {:>7.0e}: working tolerance {:.1e} → {}",
@@ -440,236 +395,105 @@ fn run(cli: Cli) -> Result<()> {
     Ok(())
 }
 
-fn print_fleet(r: &fleet::FleetSummary, ts: f64, out: &std::path::Path) {
-    println!("scenario {}", r.scenario);
-    if let Some(w) = &r.weight_fit {
-        println!(
-            "LQR weights reproducing K_target (R = I): Q = {:?}  (max gain error {:.1e})",
-            w.q.iter()
-                .map(|row| row
-                    .iter()
-                    .map(|v| (v * 100.0).round() / 100.0)
-                    .collect::<Vec<_>>())
-                .collect::<Vec<_>>(),
-            w.gain_error
-        );
-    }
-    println!("class      N  (seed)      δ  (seed)   facets T⁰/Tᴺ   family");
-    let seed = [("UV1", 20, 2.56), ("UV2-3", 22, 2.61), ("UV4-5", 23, 3.89)];
-    for c in &r.classes {
-        let (sn, sd) = seed
-            .iter()
-            .find(|s| s.0 == c.name)
-            .map_or(("—".to_string(), "—".to_string()), |s| {
-                (s.1.to_string(), s.2.to_string())
-            });
-        println!(
-            "{:<8} {:>4}  ({sn:>4})  {:>6.3}{} ({sd:>4})   {:>5}/{:<5}   {:>7.2} ms",
-            c.name,
-            c.n,
-            c.delta,
-            if c.delta_computed { "*" } else { " " },
-            c.facets[0],
-            c.facets[1],
-            c.family_ms
-        );
-    }
-    println!("  * δ computed from the waypoints (the seed's printed δ is violated by (66))");
-    println!("vehicle  class   l(0)  switches  stops  stopped at t [s]");
-    for v in &r.vehicles {
-        let at: Vec<String> = v
-            .stopped_steps
-            .iter()
-            .take(12)
-            .map(|t| format!("{:.1}", *t as f64 * ts))
-            .collect();
-        let more = if v.stopped_steps.len() > 12 {
-            " …"
-        } else {
-            ""
-        };
-        println!(
-            "UV{:<6} {:<7} {:>4}  {:>8}  {:>5}  {}{more}",
-            v.id,
-            v.class,
-            v.initial_index,
-            v.waypoint,
-            v.stops,
-            at.join(" ")
-        );
-    }
-    println!(
-        "minimum pairwise distance {:.3} m at t = {:.1} s (d_min = {})",
-        r.min_distance.0,
-        r.min_distance.1 as f64 * ts,
-        r.d_min
-    );
-    println!(
-        "conflicts removed by the final verification: {}{}",
-        r.verification_stops.len(),
-        if r.verification_stops.is_empty() {
-            String::new()
-        } else {
-            format!(
-                " (step, vehicle position) {:?}{}",
-                &r.verification_stops[..r.verification_stops.len().min(8)],
-                if r.verification_stops.len() > 8 {
-                    " …"
-                } else {
-                    ""
-                }
-            )
+fn ieee39_cmd(
+    cli: &Cli,
+    scenario: Option<&PathBuf>,
+    data: Option<&PathBuf>,
+    out: &std::path::Path,
+) -> Result<()> {
+    let text = match scenario {
+        Some(p) => {
+            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?
         }
-    );
-    println!(
-        "fleet step (TM + local controllers): median {:.1} µs, max {:.1} µs; steps with a wait-for cycle: {}",
-        r.step_us[0], r.step_us[1], r.deadlock_steps
-    );
-    println!(
-        "wrote {}/fleet_timeseries.csv, fleet_summary.json, fleet_*.svg",
-        out.display()
-    );
+        None => IEEE39_DEFAULT.to_string(),
+    };
+    let s = ieee39::Ieee39Scenario::from_toml(&text)?;
+    let data = match data {
+        Some(p) => {
+            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?
+        }
+        None => IEEE39_DATA.to_string(),
+    };
+    let pb = bar(cli.quiet || cli.json, 1);
+    let summary = ieee39::run(&s, &data, out, &|what, k, total| {
+        if pb.message() != what {
+            pb.set_message(what.to_string());
+            pb.set_length(total as u64);
+        }
+        pb.set_position(k as u64);
+    })?;
+    pb.finish_and_clear();
+    if cli.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        report::print_ieee39(&summary, out);
+    }
+    Ok(())
 }
 
-fn print_grid(r: &grid::GridSummary, out: &std::path::Path) {
-    let f = |t: Option<f64>| t.map_or("never".to_string(), |v| format!("{v:.1} s"));
-    println!("scenario {}", r.scenario);
-    println!(
-        "T⁰: α = {:.4}, s = {}, ε = {:.4}, {} facets",
-        r.alpha, r.s, r.epsilon, r.terminal_facets
-    );
-    println!(
-        "family: N = {} ({}) in {:.2} ms   (seed: N = 219)",
-        r.n_sets,
-        r.status,
-        1e3 * r.family_seconds
-    );
-    println!(
-        "x₀ ∈ T^{}   (seed: T⁹²)",
-        r.x0_index
-            .map_or("— (outside the DoA)".into(), |l| l.to_string())
-    );
-    println!(
-        "                                    ours ST-MPC   ours [34]    seed ST-MPC  seed [34]"
-    );
-    println!(
-        "time to transient stability from x₀ {:>11} {:>11}    {:>9} {:>9}",
-        f(r.t_s_stmpc),
-        f(r.t_s_competitor),
-        "6.3 s",
-        "12.8 s"
-    );
-    if let Some(t) = &r.table {
-        println!(
-            "Table 3.3.1 ({} runs) worst t_s    {:>9.1} s {:>9.1} s{}   {:>9} {:>9}",
-            t.runs,
-            t.stmpc[0],
-            t.competitor[0],
-            if t.competitor_never > 0 {
-                format!(" ({} never)", t.competitor_never)
-            } else {
-                String::new()
-            },
-            "29.2 s",
-            "51.5 s"
-        );
-        println!(
-            "            worst e_s             {:>11.1} {:>11.1}    {:>9} {:>9}",
-            t.stmpc[1], t.competitor[1], "146.9", "338.8"
-        );
-        println!(
-            "bound t_s ≤ N·T_s = {:.1} s on every ST-MPC run: {}   (seed: 43.8 s); constraint violations {:?}; largest index increase {}",
-            r.t_s_bound, t.bound_holds, t.violations, t.max_index_increase
-        );
-    }
-    if !r.border.is_empty() {
-        println!("DoA border runs (x₀ → t_s ST-MPC / [34]):");
-        for b in &r.border {
-            println!(
-                "  [{:>8.2}, {:>7.3}] → {:>8} / {:>8}",
-                b.x0[0],
-                b.x0[1],
-                f(b.t_s[0]),
-                f(b.t_s[1])
-            );
+fn grid_cmd(
+    cli: &Cli,
+    scenario: Option<&PathBuf>,
+    out: &std::path::Path,
+    paranoid: bool,
+) -> Result<()> {
+    let s = load(scenario)?;
+    let pb = bar(cli.quiet || cli.json, s.family.max_sets);
+    let summary = grid::run(&s, out, paranoid, &|what, k, total| {
+        if pb.message() != what {
+            pb.set_message(what.to_string());
+            pb.set_length(total as u64);
         }
+        pb.set_position(k as u64);
+    })?;
+    pb.finish_and_clear();
+    if cli.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        report::print_grid(&summary, out);
     }
-    println!(
-        "competitor [34] acts on the same linear model and disturbances; the seed's [34] numbers come from the nonlinear machine"
-    );
-    println!(
-        "wrote {}/grid_timeseries.csv, grid_summary.json, grid_*.svg",
-        out.display()
-    );
+    Ok(())
 }
 
-fn print_ieee39(r: &ieee39::Ieee39Summary, out: &std::path::Path) {
-    println!("scenario {}", r.scenario);
-    println!(
-        "classical model: max |P_m − P_g| = {:.1e} p.u. (Kron-reduced network vs power flow); max |ω̇| at the equilibrium after 1 s = {:.1e}",
-        r.power_flow_mismatch, r.equilibrium_residual
-    );
-    println!(
-        "10 families in parallel: {:.1} ms wall",
-        1e3 * r.families_seconds
-    );
-    println!("bus      H [s]   M       D       e^(−D/M·T_s)   N    family");
-    for g in &r.generators {
-        println!(
-            "{:<6} {:>7.1} {:>7.4} {:>7.4}   {:>7.4}     {:>4}  {:>6.1} ms",
-            g.0, g.1, g.2, g.3, g.4, g.5, g.6
-        );
+fn fleet_cmd(
+    cli: &Cli,
+    scenario: Option<&PathBuf>,
+    random: Option<usize>,
+    classes: usize,
+    seed: u64,
+    steps: Option<usize>,
+    out: &std::path::Path,
+) -> Result<()> {
+    let mut s = match (scenario, random) {
+        (Some(p), _) => fleet_scenario::FleetScenario::from_toml(
+            &std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
+        )?,
+        (None, Some(n)) => random_fleet::random_fleet(n, classes, 400, 1000, seed, 25.0),
+        (None, None) => fleet_scenario::FleetScenario::from_toml(FLEET_DEFAULT)?,
+    };
+    if let Some(t) = steps {
+        s.fleet.steps = t;
     }
-    let f = |t: Option<f64>| t.map_or("never".to_string(), |v| format!("{v:.1}"));
-    for c in &r.cases {
-        println!(
-            "case {}: per generator t_s [s] / max|ω| / energy / max|u| ≤ P̄_s / max|ε|",
-            c.name
+    std::fs::create_dir_all(out)?;
+    std::fs::write(out.join("fleet_scenario.toml"), toml::to_string(&s)?)?;
+    let pb = if cli.quiet || cli.json {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new(s.fleet.steps as u64);
+        b.set_style(
+            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} steps")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
-        for (name, gens) in &c.controllers {
-            let row: Vec<String> = gens
-                .iter()
-                .map(|g| {
-                    format!(
-                        "{}:{}/{:.2}/{:.1}/{}/{:.2}",
-                        g.bus,
-                        f(g.t_s),
-                        g.max_omega,
-                        g.energy,
-                        if g.within_ps { "y" } else { "n" },
-                        g.max_comp_error
-                    )
-                })
-                .collect();
-            let outside: usize = gens.iter().map(|g| g.outside_doa).sum();
-            println!(
-                "  {name:<7} {}{}",
-                row.join("  "),
-                if outside > 0 {
-                    format!("  (steps outside the DoA: {outside})")
-                } else {
-                    String::new()
-                }
-            );
-        }
+        b.set_message("fleet");
+        b
+    };
+    let run = fleet::run(&s, &|t| pb.set_position(t as u64))?;
+    pb.finish_and_clear();
+    fleet_out::write(&run, out, s.fleet.T_s)?;
+    if cli.json {
+        println!("{}", serde_json::to_string_pretty(&run.summary)?);
+    } else {
+        report::print_fleet(&run.summary, s.fleet.T_s, out);
     }
-    println!(
-        "wrote {}/ieee39_summary.json, ieee39_<case>_timeseries.csv, ieee39_<case>_omega.svg",
-        out.display()
-    );
-}
-
-fn print_certificate(c: &stmpc_engine::certify::Certificate) {
-    println!(
-        "certified: {} (tolerance {:.1e}; margins: nesting {:.2e}, Pre {:.2e}, robust {:.2e}, X {:.2e}, invariance {:.2e}, input {:.2e}; {} vertices)",
-        c.certified,
-        c.tolerance,
-        c.nesting_margin,
-        c.pre_margin,
-        c.robust_margin,
-        c.state_margin,
-        c.invariance_margin,
-        c.input_margin,
-        c.vertices_checked
-    );
+    Ok(())
 }

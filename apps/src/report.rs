@@ -1,0 +1,239 @@
+//! Text reports of the studies (the `--json` output is the serialised summaries).
+
+/// The fleet study's table.
+pub fn print_fleet(r: &crate::fleet::FleetSummary, ts: f64, out: &std::path::Path) {
+    println!("scenario {}", r.scenario);
+    if let Some(w) = &r.weight_fit {
+        println!(
+            "LQR weights reproducing K_target (R = I): Q = {:?}  (max gain error {:.1e})",
+            w.q.iter()
+                .map(|row| row
+                    .iter()
+                    .map(|v| (v * 100.0).round() / 100.0)
+                    .collect::<Vec<_>>())
+                .collect::<Vec<_>>(),
+            w.gain_error
+        );
+    }
+    println!("class      N  (seed)      δ  (seed)   facets T⁰/Tᴺ   family");
+    let seed = [("UV1", 20, 2.56), ("UV2-3", 22, 2.61), ("UV4-5", 23, 3.89)];
+    for c in &r.classes {
+        let (sn, sd) = seed
+            .iter()
+            .find(|s| s.0 == c.name)
+            .map_or(("—".to_string(), "—".to_string()), |s| {
+                (s.1.to_string(), s.2.to_string())
+            });
+        println!(
+            "{:<8} {:>4}  ({sn:>4})  {:>6.3}{} ({sd:>4})   {:>5}/{:<5}   {:>7.2} ms",
+            c.name,
+            c.n,
+            c.delta,
+            if c.delta_computed { "*" } else { " " },
+            c.facets[0],
+            c.facets[1],
+            c.family_ms
+        );
+    }
+    println!("  * δ computed from the waypoints (the seed's printed δ is violated by (66))");
+    println!("vehicle  class   l(0)  switches  stops  stopped at t [s]");
+    for v in &r.vehicles {
+        let at: Vec<String> = v
+            .stopped_steps
+            .iter()
+            .take(12)
+            .map(|t| format!("{:.1}", *t as f64 * ts))
+            .collect();
+        let more = if v.stopped_steps.len() > 12 {
+            " …"
+        } else {
+            ""
+        };
+        println!(
+            "UV{:<6} {:<7} {:>4}  {:>8}  {:>5}  {}{more}",
+            v.id,
+            v.class,
+            v.initial_index,
+            v.waypoint,
+            v.stops,
+            at.join(" ")
+        );
+    }
+    println!(
+        "minimum pairwise distance {:.3} m at t = {:.1} s (d_min = {})",
+        r.min_distance.0,
+        r.min_distance.1 as f64 * ts,
+        r.d_min
+    );
+    println!(
+        "conflicts removed by the final verification: {}{}",
+        r.verification_stops.len(),
+        if r.verification_stops.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " (step, vehicle position) {:?}{}",
+                &r.verification_stops[..r.verification_stops.len().min(8)],
+                if r.verification_stops.len() > 8 {
+                    " …"
+                } else {
+                    ""
+                }
+            )
+        }
+    );
+    println!(
+        "fleet step (TM + local controllers): median {:.1} µs, max {:.1} µs; steps with a wait-for cycle: {}",
+        r.step_us[0], r.step_us[1], r.deadlock_steps
+    );
+    println!(
+        "wrote {}/fleet_timeseries.csv, fleet_summary.json, fleet_*.svg",
+        out.display()
+    );
+}
+
+/// The single-generator study's table, side by side with the seed's numbers.
+pub fn print_grid(r: &crate::grid::GridSummary, out: &std::path::Path) {
+    let f = |t: Option<f64>| t.map_or("never".to_string(), |v| format!("{v:.1} s"));
+    println!("scenario {}", r.scenario);
+    println!(
+        "T⁰: α = {:.4}, s = {}, ε = {:.4}, {} facets",
+        r.alpha, r.s, r.epsilon, r.terminal_facets
+    );
+    println!(
+        "family: N = {} ({}) in {:.2} ms   (seed: N = 219)",
+        r.n_sets,
+        r.status,
+        1e3 * r.family_seconds
+    );
+    println!(
+        "x₀ ∈ T^{}   (seed: T⁹²)",
+        r.x0_index
+            .map_or("— (outside the DoA)".into(), |l| l.to_string())
+    );
+    println!(
+        "                                    ours ST-MPC   ours [34]    seed ST-MPC  seed [34]"
+    );
+    println!(
+        "time to transient stability from x₀ {:>11} {:>11}    {:>9} {:>9}",
+        f(r.t_s_stmpc),
+        f(r.t_s_competitor),
+        "6.3 s",
+        "12.8 s"
+    );
+    if let Some(t) = &r.table {
+        println!(
+            "Table 3.3.1 ({} runs) worst t_s    {:>9.1} s {:>9.1} s{}   {:>9} {:>9}",
+            t.runs,
+            t.stmpc[0],
+            t.competitor[0],
+            if t.competitor_never > 0 {
+                format!(" ({} never)", t.competitor_never)
+            } else {
+                String::new()
+            },
+            "29.2 s",
+            "51.5 s"
+        );
+        println!(
+            "            worst e_s             {:>11.1} {:>11.1}    {:>9} {:>9}",
+            t.stmpc[1], t.competitor[1], "146.9", "338.8"
+        );
+        println!(
+            "bound t_s ≤ N·T_s = {:.1} s on every ST-MPC run: {}   (seed: 43.8 s); constraint violations {:?}; largest index increase {}",
+            r.t_s_bound, t.bound_holds, t.violations, t.max_index_increase
+        );
+    }
+    if !r.border.is_empty() {
+        println!("DoA border runs (x₀ → t_s ST-MPC / [34]):");
+        for b in &r.border {
+            println!(
+                "  [{:>8.2}, {:>7.3}] → {:>8} / {:>8}",
+                b.x0[0],
+                b.x0[1],
+                f(b.t_s[0]),
+                f(b.t_s[1])
+            );
+        }
+    }
+    println!(
+        "competitor [34] acts on the same linear model and disturbances; the seed's [34] numbers come from the nonlinear machine"
+    );
+    println!(
+        "wrote {}/grid_timeseries.csv, grid_summary.json, grid_*.svg",
+        out.display()
+    );
+}
+
+/// The 10-generator study's tables.
+pub fn print_ieee39(r: &crate::ieee39::Ieee39Summary, out: &std::path::Path) {
+    println!("scenario {}", r.scenario);
+    println!(
+        "classical model: max |P_m − P_g| = {:.1e} p.u. (Kron-reduced network vs power flow); max |ω̇| at the equilibrium after 1 s = {:.1e}",
+        r.power_flow_mismatch, r.equilibrium_residual
+    );
+    println!(
+        "10 families in parallel: {:.1} ms wall",
+        1e3 * r.families_seconds
+    );
+    println!("bus      H [s]   M       D       e^(−D/M·T_s)   N    family");
+    for g in &r.generators {
+        println!(
+            "{:<6} {:>7.1} {:>7.4} {:>7.4}   {:>7.4}     {:>4}  {:>6.1} ms",
+            g.0, g.1, g.2, g.3, g.4, g.5, g.6
+        );
+    }
+    let f = |t: Option<f64>| t.map_or("never".to_string(), |v| format!("{v:.1}"));
+    for c in &r.cases {
+        println!(
+            "case {}: per generator t_s [s] / max|ω| / energy / max|u| ≤ P̄_s / max|ε|",
+            c.name
+        );
+        for (name, gens) in &c.controllers {
+            let row: Vec<String> = gens
+                .iter()
+                .map(|g| {
+                    format!(
+                        "{}:{}/{:.2}/{:.1}/{}/{:.2}",
+                        g.bus,
+                        f(g.t_s),
+                        g.max_omega,
+                        g.energy,
+                        if g.within_ps { "y" } else { "n" },
+                        g.max_comp_error
+                    )
+                })
+                .collect();
+            let outside: usize = gens.iter().map(|g| g.outside_doa).sum();
+            println!(
+                "  {name:<7} {}{}",
+                row.join("  "),
+                if outside > 0 {
+                    format!("  (steps outside the DoA: {outside})")
+                } else {
+                    String::new()
+                }
+            );
+        }
+    }
+    println!(
+        "wrote {}/ieee39_summary.json, ieee39_<case>_timeseries.csv, ieee39_<case>_omega.svg",
+        out.display()
+    );
+}
+
+/// A certificate's verdict and margins.
+pub fn print_certificate(c: &stmpc_engine::certify::Certificate) {
+    println!(
+        "certified: {} (tolerance {:.1e}; margins: nesting {:.2e}, Pre {:.2e}, robust {:.2e}, X {:.2e}, invariance {:.2e}, input {:.2e}; {} vertices)",
+        c.certified,
+        c.tolerance,
+        c.nesting_margin,
+        c.pre_margin,
+        c.robust_margin,
+        c.state_margin,
+        c.invariance_margin,
+        c.input_margin,
+        c.vertices_checked
+    );
+}
