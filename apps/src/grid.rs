@@ -184,15 +184,20 @@ pub fn run(
         None => d.sys.x_set().clone(),
     };
     let gains = study.competitor;
+    // ST-MPC and the competitor from `x0` under one uniform disturbance realisation
+    let both = |x0: &[f64], seed: u64| -> Result<(Trajectory, Trajectory)> {
+        let a = simulate(
+            &d.ctrl,
+            x0,
+            study.steps,
+            &DisturbanceSource::Uniform { seed },
+        )?;
+        let b = competitor(&d, gains, x0, &a.d);
+        Ok((a, b))
+    };
     let settle = |tr: &Trajectory| metrics(&d.ctrl, tr, Some(&xi)).t_s.map(|k| k as f64 * ts);
     // the showcase run: one disturbance realisation for both controllers
-    let tr = simulate(
-        &d.ctrl,
-        &study.x0,
-        study.steps,
-        &DisturbanceSource::Uniform { seed: study.seed },
-    )?;
-    let comp = competitor(&d, gains, &study.x0, &tr.d);
+    let (tr, comp) = both(&study.x0, study.seed)?;
     let (t_s_stmpc, t_s_competitor) = (settle(&tr), settle(&comp));
     std::fs::create_dir_all(out)?;
     write_timeseries(out, ts, &tr, &comp)?;
@@ -206,13 +211,7 @@ pub fn run(
                 let seed = study.seed.wrapping_add(1 + k as u64);
                 let mut rng = StdRng::seed_from_u64(seed);
                 let x0 = sample_doa(&d.ctrl, &mut rng)?;
-                let a = simulate(
-                    &d.ctrl,
-                    &x0,
-                    study.steps,
-                    &DisturbanceSource::Uniform { seed },
-                )?;
-                let b = competitor(&d, gains, &x0, &a.d);
+                let (a, b) = both(&x0, seed)?;
                 let (ma, mb) = (
                     metrics(&d.ctrl, &a, Some(&xi)),
                     metrics(&d.ctrl, &b, Some(&xi)),
@@ -270,13 +269,7 @@ pub fn run(
             .fold(f64::INFINITY, f64::min);
         let x0 = vec![0.999 * t * dir[0], 0.999 * t * dir[1]];
         let seed = study.seed.wrapping_add(100_000 + j as u64);
-        let a = simulate(
-            &d.ctrl,
-            &x0,
-            study.steps,
-            &DisturbanceSource::Uniform { seed },
-        )?;
-        let b = competitor(&d, gains, &x0, &a.d);
+        let (a, b) = both(&x0, seed)?;
         border.push(BorderRun {
             x0: x0.clone(),
             t_s: [settle(&a), settle(&b)],

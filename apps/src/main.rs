@@ -168,6 +168,15 @@ enum ScaleStudy {
     All,
 }
 
+/// Moves a progress bar through named stages (`family`, `Monte Carlo`, …).
+fn staged(pb: &ProgressBar, what: &str, k: usize, total: usize) {
+    if pb.message() != what {
+        pb.set_message(what.to_string());
+        pb.set_length(total as u64);
+    }
+    pb.set_position(k as u64);
+}
+
 const GRID_DEFAULT: &str = include_str!("../scenarios/grid.toml");
 const IEEE39_DEFAULT: &str = include_str!("../scenarios/ieee39.toml");
 const IEEE39_DATA: &str = include_str!("../data/ieee39.json");
@@ -416,11 +425,7 @@ fn ieee39_cmd(
     };
     let pb = bar(cli.quiet || cli.json, 1);
     let summary = ieee39::run(&s, &data, out, &|what, k, total| {
-        if pb.message() != what {
-            pb.set_message(what.to_string());
-            pb.set_length(total as u64);
-        }
-        pb.set_position(k as u64);
+        staged(&pb, what, k, total)
     })?;
     pb.finish_and_clear();
     if cli.json {
@@ -440,11 +445,7 @@ fn grid_cmd(
     let s = load(scenario)?;
     let pb = bar(cli.quiet || cli.json, s.family.max_sets);
     let summary = grid::run(&s, out, paranoid, &|what, k, total| {
-        if pb.message() != what {
-            pb.set_message(what.to_string());
-            pb.set_length(total as u64);
-        }
-        pb.set_position(k as u64);
+        staged(&pb, what, k, total)
     })?;
     pb.finish_and_clear();
     if cli.json {

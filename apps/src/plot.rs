@@ -14,8 +14,6 @@ pub struct Series {
     pub name: String,
     /// Points.
     pub points: Vec<(f64, f64)>,
-    /// Dashed (drawn as points every few samples) instead of solid.
-    pub dashed: bool,
 }
 
 impl Series {
@@ -24,7 +22,6 @@ impl Series {
         Series {
             name: name.into(),
             points,
-            dashed: false,
         }
     }
 }
@@ -66,6 +63,33 @@ pub fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// Mesh, one line per series (points kept by `keep`), legend: the same for a linear
+/// and a logarithmic y axis (a macro because the two charts have different types).
+macro_rules! draw_lines {
+    ($c:expr, $series:expr, $xl:expr, $yl:expr, $keep:expr) => {{
+        $c.configure_mesh()
+            .x_desc($xl)
+            .y_desc($yl)
+            .draw()
+            .map_err(e)?;
+        for (k, s) in $series.iter().enumerate() {
+            let col = color(k);
+            $c.draw_series(LineSeries::new(
+                s.points.iter().copied().filter($keep),
+                col.stroke_width(2),
+            ))
+            .map_err(e)?
+            .label(&s.name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col));
+        }
+        $c.configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(e)?;
+    }};
+}
+
 /// Line chart into `area`.
 fn lines_into(
     area: &DrawingArea<SVGBackend<'_>, Shift>,
@@ -88,44 +112,12 @@ fn lines_into(
         let mut c = chart
             .build_cartesian_2d(x0..x1, (y0.max(1e-12)..y1).log_scale())
             .map_err(e)?;
-        c.configure_mesh().x_desc(xl).y_desc(yl).draw().map_err(e)?;
-        for (k, s) in series.iter().enumerate() {
-            let col = color(k);
-            c.draw_series(LineSeries::new(
-                s.points.iter().copied().filter(|p| p.1 > 0.0),
-                col.stroke_width(2),
-            ))
-            .map_err(e)?
-            .label(&s.name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col));
-        }
-        c.configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(e)?;
-        return Ok(());
+        draw_lines!(c, series, xl, yl, |p: &(f64, f64)| p.1 > 0.0);
+    } else {
+        let (y0, y1) = range(ys);
+        let mut c = chart.build_cartesian_2d(x0..x1, y0..y1).map_err(e)?;
+        draw_lines!(c, series, xl, yl, |_: &(f64, f64)| true);
     }
-    let (y0, y1) = range(ys);
-    let mut c = chart.build_cartesian_2d(x0..x1, y0..y1).map_err(e)?;
-    c.configure_mesh().x_desc(xl).y_desc(yl).draw().map_err(e)?;
-    for (k, s) in series.iter().enumerate() {
-        let col = color(k);
-        let style = if s.dashed {
-            col.stroke_width(1)
-        } else {
-            col.stroke_width(2)
-        };
-        c.draw_series(LineSeries::new(s.points.iter().copied(), style))
-            .map_err(e)?
-            .label(&s.name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col));
-    }
-    c.configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)?;
     Ok(())
 }
 

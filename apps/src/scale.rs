@@ -66,14 +66,14 @@ fn grid_system(x_scale: f64) -> Result<LtiSystem> {
     Ok(base.with_state_constraints(x)?)
 }
 
-fn grid_terminal(sys: &LtiSystem) -> Result<(Mat<f64>, HPolytope)> {
+fn grid_terminal(sys: &LtiSystem) -> Result<HPolytope> {
     let l = lqr(sys.a(), sys.b(), &Mat::identity(2, 2), &Mat::identity(1, 1))?;
     let t0 = mrpi_outer(
         &(sys.a() + sys.b() * &l.k),
         sys.disturbance(),
         &MrpiSettings::default(),
     )?;
-    Ok((l.k, t0.set))
+    Ok(t0.set)
 }
 
 /// One row of the families study.
@@ -96,7 +96,7 @@ pub struct FamilyPoint {
 /// `families`.
 pub fn families(out: &Path, x_scale: f64, reps: usize) -> Result<Vec<FamilyPoint>> {
     let sys = grid_system(x_scale)?;
-    let (_, t0) = grid_terminal(&sys)?;
+    let t0 = grid_terminal(&sys)?;
     let mut points = Vec::new();
     let mut per_set: Vec<Vec<String>> = Vec::new();
     for &n_target in &[50usize, 100, 219, 500, 1000, 2000] {
@@ -533,13 +533,10 @@ pub struct OnlinePoint {
     pub micros: [f64; 3],
 }
 
-fn vehicle_controller() -> Result<Controller> {
-    let sys = stmpc_engine::seed::double_integrator([20.0, 15.0], 0.07)?;
-    let q = Mat::from_fn(4, 4, |i, j| {
-        let m = crate::random_fleet::seed_model();
-        m.Q[i][j]
-    });
-    let l = lqr(sys.a(), sys.b(), &q, &Mat::identity(2, 2))?;
+/// A controller of `sys` with the LQR terminal law for `q` (R = I) and `max_sets` sets.
+fn controller_for(sys: LtiSystem, q: &Mat<f64>, max_sets: usize) -> Result<Controller> {
+    let (n, m) = (sys.n(), sys.m());
+    let l = lqr(sys.a(), sys.b(), q, &Mat::identity(m, m))?;
     let t0 = mrpi_outer(
         &(sys.a() + sys.b() * &l.k),
         sys.disturbance(),
@@ -549,7 +546,7 @@ fn vehicle_controller() -> Result<Controller> {
         &sys,
         &t0.set,
         &FamilySettings {
-            max_sets: 20,
+            max_sets,
             ..Default::default()
         },
         &mut |_| true,
@@ -558,32 +555,24 @@ fn vehicle_controller() -> Result<Controller> {
         sys,
         fam,
         l.k,
-        vec![0.0; 4],
-        vec![0.0; 2],
+        vec![0.0; n],
+        vec![0.0; m],
         Cost::FASTEST,
     )?)
 }
 
+fn vehicle_controller() -> Result<Controller> {
+    let m = crate::random_fleet::seed_model();
+    let q = Mat::from_fn(4, 4, |i, j| m.Q[i][j]);
+    controller_for(
+        stmpc_engine::seed::double_integrator([20.0, 15.0], 0.07)?,
+        &q,
+        20,
+    )
+}
+
 fn grid_controller() -> Result<Controller> {
-    let sys = grid_system(1.0)?;
-    let (k, t0) = grid_terminal(&sys)?;
-    let fam = controllable_family(
-        &sys,
-        &t0,
-        &FamilySettings {
-            max_sets: 219,
-            ..Default::default()
-        },
-        &mut |_| true,
-    )?;
-    Ok(Controller::new(
-        sys,
-        fam,
-        k,
-        vec![0.0; 2],
-        vec![0.0],
-        Cost::FASTEST,
-    )?)
+    controller_for(grid_system(1.0)?, &Mat::identity(2, 2), 219)
 }
 
 /// `online`: `steps` timed decisions per controller over states drawn from its DoA.

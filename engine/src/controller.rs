@@ -22,6 +22,7 @@ use crate::{EngineError, Result};
 use faer::Mat;
 use serde::{Deserialize, Serialize};
 use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
+use stmpc_geometry::planar::{PlanarCut, SectorPolygon};
 use stmpc_geometry::{HPolytope, Tolerance};
 
 /// The on-line cost (Remark 5).
@@ -125,6 +126,69 @@ struct TargetQp {
     e: Vec<f64>,
     /// `G L⁻ᵀ` for the dense path.
     gv: Vec<f64>,
+    /// `m = 1`: the rows split by the sign of `g`, for the allocation-free scalar path.
+    scalar: Option<ScalarRows>,
+}
+
+/// `m = 1`: `g u ≤ d − e·x` is `u ≤ (d − e·x)/g` for `g > 0` and `u ≥ (d − e·x)/g` for
+/// `g < 0`; rows stored as `[e₀ … e_{n−1}, d, 1/g]` (stride `n + 2`), rows with `g = 0` as
+/// `[e, d]` (stride `n + 1`).
+#[derive(Debug, Clone)]
+struct ScalarRows {
+    upper: Vec<f64>,
+    lower: Vec<f64>,
+    fixed: Vec<f64>,
+}
+
+impl ScalarRows {
+    fn new(g: &[f64], d: &[f64], e: &[f64], n: usize) -> Self {
+        let (mut upper, mut lower, mut fixed) = (Vec::new(), Vec::new(), Vec::new());
+        for (i, (&gi, &di)) in g.iter().zip(d).enumerate() {
+            let row = &e[i * n..(i + 1) * n];
+            let dst = if gi > 0.0 {
+                &mut upper
+            } else if gi < 0.0 {
+                &mut lower
+            } else {
+                &mut fixed
+            };
+            dst.extend_from_slice(row);
+            dst.push(di);
+            if gi != 0.0 {
+                dst.push(1.0 / gi);
+            }
+        }
+        ScalarRows {
+            upper,
+            lower,
+            fixed,
+        }
+    }
+
+    /// `[lo, hi]` of the admissible `u` at `x`, and `max |d − e·x|` (the scale of the
+    /// feasibility tolerance); `None` if a `g = 0` row is violated beyond `slack`.
+    #[inline]
+    fn interval(&self, x: &[f64], slack: f64) -> Option<(f64, f64, f64)> {
+        let n = x.len();
+        let h = |r: &[f64]| r[n] - r[..n].iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
+        let (mut lo, mut hi, mut scale) = (f64::NEG_INFINITY, f64::INFINITY, 1.0f64);
+        for r in self.upper.chunks_exact(n + 2) {
+            let hr = h(r);
+            scale = scale.max(hr.abs());
+            hi = hi.min(hr * r[n + 1]);
+        }
+        for r in self.lower.chunks_exact(n + 2) {
+            let hr = h(r);
+            scale = scale.max(hr.abs());
+            lo = lo.max(hr * r[n + 1]);
+        }
+        for r in self.fixed.chunks_exact(n + 1) {
+            if h(r) < -slack {
+                return None;
+            }
+        }
+        Some((lo, hi, scale))
+    }
 }
 
 /// The ST-MPC controller.
@@ -144,6 +208,9 @@ pub struct Controller {
     /// Each set's rows (row-major) and `b + tol.distance(scale)`, contiguous for the
     /// membership tests of the index search.
     set_rows: Vec<(Vec<f64>, Vec<f64>)>,
+    /// `n = 2`, nested: the same padded sets as [`SectorPolygon`]s around `x_eq`, for
+    /// `O(log k)` membership (the row path above is the reference, tested against it).
+    sectors: Option<Vec<SectorPolygon>>,
     hess: Vec<f64>,
     chol: Vec<f64>,
     u_box: (Vec<f64>, Vec<f64>),
@@ -202,7 +269,7 @@ impl Controller {
             .iter()
             .map(|t| Self::target_qp(&sys, t, &chol))
             .collect();
-        let set_rows = family
+        let set_rows: Vec<(Vec<f64>, Vec<f64>)> = family
             .sets
             .iter()
             .map(|s| {
@@ -213,8 +280,10 @@ impl Controller {
                 )
             })
             .collect();
+        let sectors = Self::sectors(&set_rows, &x_eq, family.nested);
         let ub = sys.u_set().bounding_box()?;
         Ok(Controller {
+            sectors,
             u_box: (ub.lo().to_vec(), ub.hi().to_vec()),
             sys,
             family,
@@ -231,6 +300,28 @@ impl Controller {
             hess,
             chol,
         })
+    }
+
+    /// The sector index of a nested 2-D family whose sets all hold `x_eq` strictly
+    /// inside; `None` otherwise (the row path is used).
+    fn sectors(
+        set_rows: &[(Vec<f64>, Vec<f64>)],
+        x_eq: &[f64],
+        nested: bool,
+    ) -> Option<Vec<SectorPolygon>> {
+        if x_eq.len() != 2 || !nested {
+            return None;
+        }
+        let c = [x_eq[0], x_eq[1]];
+        set_rows
+            .iter()
+            .map(|(rows, b)| {
+                match stmpc_geometry::planar::intersect_halfplanes(rows, b, &Tolerance::DEFAULT) {
+                    Ok(PlanarCut::Polygon { polygon, .. }) => SectorPolygon::new(&polygon, c).ok(),
+                    _ => None,
+                }
+            })
+            .collect()
     }
 
     fn target_qp(sys: &LtiSystem, t: &HPolytope, chol: &[f64]) -> TargetQp {
@@ -252,7 +343,14 @@ impl Controller {
         let gv = (0..d.len())
             .flat_map(|i| qp::forward(chol, &g[i * m..(i + 1) * m], m))
             .collect();
-        TargetQp { g, d, e, gv }
+        let scalar = (m == 1).then(|| ScalarRows::new(&g, &d, &e, n));
+        TargetQp {
+            g,
+            d,
+            e,
+            gv,
+            scalar,
+        }
     }
 
     /// Chooses the QP backend (default dense).
@@ -294,6 +392,12 @@ impl Controller {
         (&self.x_eq, &self.u_eq)
     }
 
+    /// Whether the index search uses the `O(log k)` 2-D sector path (nested 2-D
+    /// families whose sets hold `x_eq` strictly inside) instead of the row path.
+    pub fn uses_sector_index(&self) -> bool {
+        self.sectors.is_some()
+    }
+
     /// The tolerance policy.
     pub fn tolerance(&self) -> &Tolerance {
         &self.tol
@@ -320,7 +424,17 @@ impl Controller {
         if !self.family.nested {
             return sets.iter().position(|s| s.contains_tol(x, &self.tol));
         }
-        let n = sets.len() - 1;
+        if let Some(sec) = &self.sectors {
+            let p = [x[0], x[1]];
+            let theta = SectorPolygon::angle(sec[0].center(), p);
+            return Self::search(sets.len() - 1, |l| sec[l].contains_at(p, theta));
+        }
+        Self::search(sets.len() - 1, inside)
+    }
+
+    /// The smallest `l ≤ n` with `inside(l)` for a monotone `inside`, or `None`.
+    #[inline]
+    fn search(n: usize, inside: impl Fn(usize) -> bool) -> Option<usize> {
         if !inside(n) {
             return None;
         }
@@ -437,9 +551,44 @@ impl Controller {
             .collect()
     }
 
+    /// `m = 1`, dense backend: the QP is `min_u (u − u*)²` over an interval, so its
+    /// solution is `clamp(u*, lo, hi)`, computed in one allocation-free pass over the
+    /// rows; the general path (and its fallback) runs when the interval is empty.
+    fn scalar_step(&self, t: &TargetQp, x: &[f64], l: usize) -> Option<Decision> {
+        let rows = t.scalar.as_ref()?;
+        let n = x.len();
+        let b = self.sys.b();
+        let a = self.sys.a();
+        // u* = −q/H with q = −2(w_c Bᵀ(x_eq − Ax) + w_e u_eq), H = hess[0]
+        let mut btr = 0.0;
+        for i in 0..n {
+            let ax: f64 = (0..n).map(|j| a[(i, j)] * x[j]).sum();
+            btr += b[(i, 0)] * (self.x_eq[i] - ax);
+        }
+        let q = -2.0 * (self.cost.convergence * btr + self.cost.effort * self.u_eq[0]);
+        let u_star = -q / self.hess[0];
+        let (lo, hi, scale) = rows.interval(x, self.tol.distance(1.0))?;
+        let eps = self.tol.distance(scale);
+        // the interval is empty beyond the tolerance: leave it to the general path
+        if lo > hi + eps {
+            return None;
+        }
+        let u = u_star.clamp(lo, hi.max(lo));
+        Some(Decision {
+            index: l,
+            u: vec![u],
+            mode: Mode::Qp,
+        })
+    }
+
     fn qp_step(&self, x: &[f64], l: usize) -> Result<Decision> {
         let m = self.sys.m();
         let t = &self.targets[l - 1];
+        if self.backend == QpBackend::Dense {
+            if let Some(d) = self.scalar_step(t, x, l) {
+                return Ok(d);
+            }
+        }
         let h = self.rhs(t, x);
         let q = self.linear_term(x);
         let eps = self

@@ -40,16 +40,44 @@ fn vehicle_design() -> Design {
     )
 }
 
+/// The index search (2-D: sector path; 4-D: row path) against the linear scan of the
+/// family's own sets, on samples in the domain and on points pushed to the boundaries
+/// of the sets (where a wrong sector would show).
 #[test]
 fn binary_search_matches_linear_scan() {
-    for d in [grid_design(), vehicle_design()] {
+    for (d, sectors) in [(grid_design(), true), (vehicle_design(), false)] {
         let c = controller(&d, Cost::FASTEST);
-        for x in samples_in_domain(&d, 3000, 1) {
-            assert_eq!(
-                c.membership_index(&x),
-                d.family.membership_index_linear(&x, &Tolerance::DEFAULT)
-            );
+        assert_eq!(c.uses_sector_index(), sectors);
+        let mut pts = samples_in_domain(&d, 3000, 1);
+        if sectors {
+            // radial scalings of samples: many land just inside / outside some Tˡ
+            let extra: Vec<Vec<f64>> = pts
+                .iter()
+                .flat_map(|x| {
+                    [0.9, 0.99, 0.999, 1.001, 1.01].map(|f| x.iter().map(|v| v * f).collect())
+                })
+                .collect();
+            pts.extend(extra);
         }
+        let mut mismatch = 0;
+        for x in &pts {
+            let (a, b) = (
+                c.membership_index(x),
+                d.family.membership_index_linear(x, &Tolerance::DEFAULT),
+            );
+            if a != b {
+                // only within the tolerance band of a boundary
+                let l = a.unwrap_or(d.family.n()).min(b.unwrap_or(d.family.n()));
+                let v = d.family.sets[l].max_violation(x).abs();
+                assert!(v < 1e-6, "x = {x:?}: {a:?} vs {b:?} (violation {v:e})");
+                mismatch += 1;
+            }
+        }
+        assert!(
+            mismatch * 1000 <= pts.len(),
+            "{mismatch} mismatches of {}",
+            pts.len()
+        );
     }
 }
 

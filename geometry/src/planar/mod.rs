@@ -5,11 +5,13 @@
 //! LP-based paths are kept and the tests require both to agree on random polygons.
 //!
 //! Entry points: [`ConvexPolygon`], [`intersect_halfplanes`], [`polygon_of`],
-//! [`hpolytope_of`].
+//! [`hpolytope_of`], [`SectorPolygon`] (`O(log k)` membership).
 
 mod polygon;
+mod sector;
 
 pub use polygon::{intersect_halfplanes, ConvexPolygon, PlanarCut};
+pub use sector::SectorPolygon;
 
 use crate::{GeometryError, HPolytope, Result, Tolerance};
 

@@ -436,7 +436,7 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
 
 /// A monotone stand-in for `atan2(y, x)` with range `(−2, 2]` (a full turn is 4, a half
 /// turn exactly 2): the "diamond angle", without trigonometry.
-fn pseudo_angle(y: f64, x: f64) -> f64 {
+pub(crate) fn pseudo_angle(y: f64, x: f64) -> f64 {
     let p = y / (x.abs() + y.abs());
     if x >= 0.0 {
         p
