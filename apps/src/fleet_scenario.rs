@@ -533,3 +533,40 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod fuzz {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn config(cases: u32) -> ProptestConfig {
+        let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
+        ProptestConfig {
+            cases: env("STMPC_FUZZ_CASES").map_or(cases, |c| c as u32),
+            rng_seed: proptest::test_runner::RngSeed::Fixed(
+                env("STMPC_PROPTEST_SEED").unwrap_or(0xf1ee7),
+            ),
+            failure_persistence: None,
+            ..ProptestConfig::default()
+        }
+    }
+
+    proptest! {
+        #![proptest_config(config(256))]
+        /// Arbitrary text never panics the fleet loader.
+        #[test]
+        fn arbitrary_text_never_panics(text in ".{0,400}") {
+            let _ = FleetScenario::from_toml(&text);
+        }
+
+        /// The shipped fleet scenario with one byte replaced never panics the loader or
+        /// the waypoint generators it validates.
+        #[test]
+        fn mutated_fleet_text_never_panics(pos in 0usize..5000, byte in 0u8..128) {
+            let mut text = include_str!("../scenarios/fleet.toml").as_bytes().to_vec();
+            let p = pos % text.len();
+            text[p] = byte;
+            let _ = FleetScenario::from_toml(&String::from_utf8_lossy(&text));
+        }
+    }
+}

@@ -167,28 +167,62 @@ impl Ieee39Scenario {
         let s: Ieee39Scenario =
             toml::from_str(text).map_err(|e| anyhow::anyhow!("scenario: {}", e.message()))?;
         let n = &s.network;
-        let pos = |v: f64| v.is_finite() && v > 0.0;
-        if !pos(n.T_s) || !pos(n.dt) || n.dt > n.T_s || !pos(n.horizon) {
-            bail!("network: T_s, dt and horizon must be positive with dt ≤ T_s");
+        let positive = |name: &str, v: f64| -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                bail!("network.{name}: {v} must be positive")
+            }
+        };
+        let nonneg = |name: &str, v: f64| -> Result<()> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                bail!("network.{name}: {v} must be finite and ≥ 0")
+            }
+        };
+        positive("T_s", n.T_s)?;
+        positive("dt", n.dt)?;
+        if n.dt > n.T_s {
+            bail!("network.dt: {} must not exceed T_s = {}", n.dt, n.T_s);
         }
-        if !pos(n.U_c) || !pos(n.P_s) || !pos(n.omega_ts) {
-            bail!("network: U_c, P_s and omega_ts must be positive");
+        positive("horizon", n.horizon)?;
+        positive("U_c", n.U_c)?;
+        positive("P_s", n.P_s)?;
+        positive("omega_ts", n.omega_ts)?;
+        if !(n.alpha > 0.0 && n.alpha < 1.0) {
+            bail!("network.alpha: {} must lie in (0, 1)", n.alpha);
         }
-        if !(n.alpha > 0.0 && n.alpha < 1.0) || n.max_sets == 0 {
-            bail!("network: alpha must lie in (0, 1) and max_sets ≥ 1");
+        if n.max_sets == 0 {
+            bail!("network.max_sets: must be at least 1");
         }
-        let nonneg = |v: f64| v.is_finite() && v >= 0.0;
-        if !nonneg(n.e_pa) || !n.d_p.iter().chain(&n.d_m).all(|v| nonneg(*v)) {
-            bail!("network: e_pa, d_p and d_m must be finite and ≥ 0");
+        nonneg("e_pa", n.e_pa)?;
+        for (k, v) in n.d_p.iter().enumerate() {
+            nonneg(&format!("d_p[{k}]"), *v)?;
+        }
+        for (k, v) in n.d_m.iter().enumerate() {
+            nonneg(&format!("d_m[{k}]"), *v)?;
+        }
+        if let Some(k) = n.damping.iter().position(|d| !(d.is_finite() && *d >= 0.0)) {
+            bail!(
+                "network.damping[{k}]: {} must be finite and ≥ 0",
+                n.damping[k]
+            );
+        }
+        if n.competitor.iter().any(|v| !v.is_finite()) {
+            bail!("network.competitor: gains must be finite");
         }
         n.X.validate("network.X", 2)?;
         for (k, c) in s.cases.iter().enumerate() {
-            if !nonneg(c.t_clear)
-                || c.impulse
-                    .iter()
-                    .any(|i| !(i.1.is_finite() && i.2.is_finite()))
+            if !(c.t_clear.is_finite() && c.t_clear >= 0.0) {
+                bail!("cases[{k}].t_clear: {} must be finite and ≥ 0", c.t_clear);
+            }
+            if let Some(j) = c
+                .impulse
+                .iter()
+                .position(|i| !(i.1.is_finite() && i.2.is_finite()))
             {
-                bail!("cases[{k}]: t_clear must be ≥ 0 and perturbations finite");
+                bail!("cases[{k}].impulse[{j}]: perturbations must be finite");
             }
         }
         Ok(s)

@@ -150,6 +150,20 @@ fn bad_input_catalogue_gives_the_exact_errors() {
                 "--out",
                 std::env::temp_dir().join("stmpc-bad-x0").to_str().unwrap(),
             ])
+        } else if name.starts_with("ieee39_") {
+            stmpc(&[
+                "grid",
+                "--network",
+                "ieee39",
+                "--quiet",
+                "--scenario",
+                file.to_str().unwrap(),
+                "--out",
+                std::env::temp_dir()
+                    .join("stmpc-bad-ieee39")
+                    .to_str()
+                    .unwrap(),
+            ])
         } else if name.starts_with("fleet_") {
             stmpc(&[
                 "fleet",

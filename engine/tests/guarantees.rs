@@ -348,3 +348,33 @@ fn pmu_dropouts_keep_constraints_and_guarantees_resume_after() {
         );
     }
 }
+
+/// The grid generator with eq. (40)'s disturbance `D = T_s·D^p ⊕ B·D^{Pa}`: the
+/// compensation error e_Pa at its bound (zonotope vertices, and the index-maximising
+/// vertex) keeps every guarantee.
+#[test]
+fn compensation_error_at_its_bound_keeps_the_guarantees() {
+    use stmpc_engine::disturbance::{compose_eq40, Disturbance};
+    let base = grid_system(0.1);
+    let gp = faer::Mat::<f64>::identity(2, 2) * faer::Scale(0.2);
+    let z = compose_eq40(&gp, &[0.05, 0.05], base.b(), &[0.3], base.a(), &[0.0, 0.0]).unwrap();
+    let sys = base.with_disturbance(Disturbance::Zonotope(z)).unwrap();
+    let d = design(
+        sys,
+        faer::Mat::identity(2, 2),
+        faer::Mat::identity(1, 1),
+        &HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8]).unwrap(),
+        &FamilySettings::fixed(120),
+    );
+    let ctrl = controller(&d, Cost::FASTEST);
+    for (i, x0) in initial_states(&d, 200, 31).iter().enumerate() {
+        let source = if i % 2 == 0 {
+            DisturbanceSource::RandomVertex {
+                seed: 500 + i as u64,
+            }
+        } else {
+            DisturbanceSource::Adversary
+        };
+        check_run(&ctrl, &d, x0, &source);
+    }
+}
