@@ -540,15 +540,7 @@ mod fuzz {
     use proptest::prelude::*;
 
     fn config(cases: u32) -> ProptestConfig {
-        let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
-        ProptestConfig {
-            cases: env("STMPC_FUZZ_CASES").map_or(cases, |c| c as u32),
-            rng_seed: proptest::test_runner::RngSeed::Fixed(
-                env("STMPC_PROPTEST_SEED").unwrap_or(0xf1ee7),
-            ),
-            failure_persistence: None,
-            ..ProptestConfig::default()
-        }
+        crate::scenario::fuzz_config(cases, 0xf1ee7)
     }
 
     proptest! {

@@ -168,6 +168,22 @@ enum ScaleStudy {
     All,
 }
 
+/// Clears the bar, then prints the summary as JSON (`--json`) or as the text report.
+fn emit<T: serde::Serialize>(
+    cli: &Cli,
+    pb: &ProgressBar,
+    summary: &T,
+    text: impl FnOnce(),
+) -> Result<()> {
+    pb.finish_and_clear();
+    if cli.json {
+        println!("{}", serde_json::to_string_pretty(summary)?);
+    } else {
+        text();
+    }
+    Ok(())
+}
+
 /// Moves a progress bar through named stages (`family`, `Monte Carlo`, …).
 fn staged(pb: &ProgressBar, what: &str, k: usize, total: usize) {
     if pb.message() != what {
@@ -427,13 +443,7 @@ fn ieee39_cmd(
     let summary = ieee39::run(&s, &data, out, &|what, k, total| {
         staged(&pb, what, k, total)
     })?;
-    pb.finish_and_clear();
-    if cli.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
-    } else {
-        report::print_ieee39(&summary, out);
-    }
-    Ok(())
+    emit(cli, &pb, &summary, || report::print_ieee39(&summary, out))
 }
 
 fn grid_cmd(
@@ -447,13 +457,7 @@ fn grid_cmd(
     let summary = grid::run(&s, out, paranoid, &|what, k, total| {
         staged(&pb, what, k, total)
     })?;
-    pb.finish_and_clear();
-    if cli.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
-    } else {
-        report::print_grid(&summary, out);
-    }
-    Ok(())
+    emit(cli, &pb, &summary, || report::print_grid(&summary, out))
 }
 
 fn fleet_cmd(

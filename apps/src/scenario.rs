@@ -357,23 +357,28 @@ mod tests {
     }
 }
 
+/// `cases` from a fixed seed; `STMPC_FUZZ_CASES` and `STMPC_PROPTEST_SEED` override
+/// (long fuzzing runs: `STMPC_FUZZ_CASES=2000000 cargo test --release -p stmpc-apps fuzz`).
+#[cfg(test)]
+pub(crate) fn fuzz_config(cases: u32, default_seed: u64) -> proptest::prelude::ProptestConfig {
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
+    proptest::prelude::ProptestConfig {
+        cases: env("STMPC_FUZZ_CASES").map_or(cases, |c| c as u32),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(
+            env("STMPC_PROPTEST_SEED").unwrap_or(default_seed),
+        ),
+        failure_persistence: None,
+        ..proptest::prelude::ProptestConfig::default()
+    }
+}
+
 #[cfg(test)]
 mod fuzz {
     use super::*;
     use proptest::prelude::*;
 
-    /// `cases` from a fixed seed; `STMPC_FUZZ_CASES` and `STMPC_PROPTEST_SEED` override
-    /// (long fuzzing runs: `STMPC_FUZZ_CASES=2000000 cargo test --release -p stmpc-apps fuzz`).
     fn config(cases: u32) -> ProptestConfig {
-        let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
-        ProptestConfig {
-            cases: env("STMPC_FUZZ_CASES").map_or(cases, |c| c as u32),
-            rng_seed: proptest::test_runner::RngSeed::Fixed(
-                env("STMPC_PROPTEST_SEED").unwrap_or(0xf022),
-            ),
-            failure_persistence: None,
-            ..ProptestConfig::default()
-        }
+        fuzz_config(cases, 0xf022)
     }
 
     proptest! {
