@@ -312,14 +312,14 @@ pub fn conflict(
         )))
         .map_err(e)?;
     }
-    for k in 0..positions.len() {
+    for (k, label) in labels.iter().enumerate().take(positions.len()) {
         let p = node(k);
         c.draw_series(std::iter::once(Circle::new(p, 14, color(k).filled())))
             .map_err(e)?;
         let text = if stopped.contains(&k) {
-            format!("{} ×", labels[k])
+            format!("{label} ×")
         } else {
-            labels[k].clone()
+            label.clone()
         };
         c.draw_series(std::iter::once(Text::new(
             text,

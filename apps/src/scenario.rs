@@ -341,6 +341,7 @@ impl Scenario {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
@@ -373,6 +374,7 @@ pub(crate) fn fuzz_config(cases: u32, default_seed: u64) -> proptest::prelude::P
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod fuzz {
     use super::*;
     use proptest::prelude::*;

@@ -43,7 +43,7 @@ impl SectorPolygon {
             let (a0, a1) = (a0 / len, a1 / len);
             let b = a0 * p[0] + a1 * p[1];
             let slack = a0 * c[0] + a1 * c[1] - b;
-            if !(slack < 0.0) {
+            if slack >= 0.0 || slack.is_nan() {
                 return Err(GeometryError::InvalidArgument {
                     what: "SectorPolygon centre: signed distance to an edge",
                     value: slack,
