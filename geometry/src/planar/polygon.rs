@@ -79,9 +79,10 @@ impl ConvexPolygon {
         best
     }
 
-    /// `h(aᵢ)` for many directions in `O((V + m) log V)`: the extreme vertex in direction
-    /// `a` starts the first edge turning past `a`'s edge angle, found by binary search on
-    /// the edge angles (which increase around the polygon).
+    /// `h(aᵢ)` for many directions: the extreme vertex in direction `a` starts the first
+    /// edge turning past `a`'s edge angle. Directions already sorted by angle (cyclically;
+    /// e.g. another polygon's rows) are swept in one merge, `O(V + m)`; others use a
+    /// binary search on the edge angles each, `O(V + m log V)`.
     pub fn support_many(&self, dirs: impl Iterator<Item = [f64; 2]>) -> Vec<f64> {
         let k = self.v.len();
         let start = self.bottom();
@@ -98,16 +99,45 @@ impl ConvexPolygon {
         let edge_angle: Vec<f64> = (0..k)
             .map(|i| ang(sub(verts[(i + 1) % k], verts[i])))
             .collect();
-        dirs.map(|a| {
-            // edge direction with outward normal a: a rotated by +90°
-            let phi = ang([-a[1], a[0]]);
-            let j = edge_angle.partition_point(|t| *t < phi) % k;
+        let dirs: Vec<[f64; 2]> = dirs.collect();
+        // edge direction with outward normal a: a rotated by +90°
+        let phis: Vec<f64> = dirs.iter().map(|a| ang([-a[1], a[0]])).collect();
+        let value = |a: [f64; 2], j: usize| {
+            let j = j % k;
             let dot = |v: [f64; 2]| a[0] * v[0] + a[1] * v[1];
             dot(verts[j])
                 .max(dot(verts[(j + k - 1) % k]))
                 .max(dot(verts[(j + 1) % k]))
-        })
-        .collect()
+        };
+        let q = phis.len();
+        let descents: Vec<usize> = (0..q.saturating_sub(1))
+            .filter(|&i| phis[i + 1] < phis[i])
+            .collect();
+        let cyclic = match descents.as_slice() {
+            [] => Some(0),
+            [d] if phis[q - 1] <= phis[0] => Some(d + 1),
+            _ => None,
+        };
+        let Some(start) = cyclic else {
+            // unsorted directions: one binary search each
+            return dirs
+                .iter()
+                .zip(&phis)
+                .map(|(a, phi)| value(*a, edge_angle.partition_point(|t| t < phi)))
+                .collect();
+        };
+        // directions sorted by angle (e.g. the rows of another polygon, in order): one
+        // merge-like sweep, O(V + m)
+        let mut out = vec![0.0; q];
+        let mut j = 0usize;
+        for step in 0..q {
+            let i = (start + step) % q;
+            while j < k && edge_angle[j] < phis[i] {
+                j += 1;
+            }
+            out[i] = value(dirs[i], j);
+        }
+        out
     }
 
     /// The exact minimal H-representation: one unit outward normal per edge, as
@@ -637,5 +667,66 @@ fn clip(rows: &[f64], b: &[f64], tol: &Tolerance) -> PlanarCut {
     PlanarCut::Polygon {
         polygon,
         edges: v.iter().map(|x| x.1).collect(),
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod support_tests {
+    use super::*;
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    /// `support_many` against the brute-force maximum over the vertices, for directions
+    /// sorted by angle from every starting offset (the merge path) and in random order
+    /// (the binary-search path).
+    #[test]
+    fn support_many_matches_brute_force() {
+        let mut r = StdRng::seed_from_u64(23);
+        let tol = Tolerance::DEFAULT;
+        for case in 0..200 {
+            let pts: Vec<[f64; 2]> = (0..3 + case % 50)
+                .map(|_| [100.0 * r.random::<f64>() - 50.0, 3.0 * r.random::<f64>()])
+                .collect();
+            let Some(p) = ConvexPolygon::hull(&pts, &tol) else {
+                continue;
+            };
+            let other = ConvexPolygon::hull(
+                &(0..40)
+                    .map(|_| [r.random::<f64>() - 0.5, r.random::<f64>() - 0.5])
+                    .collect::<Vec<_>>(),
+                &tol,
+            )
+            .unwrap();
+            let (rows, _) = other.halfplanes();
+            let mut dirs: Vec<[f64; 2]> = rows.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
+            let brute = |a: [f64; 2]| {
+                p.vertices()
+                    .iter()
+                    .map(|v| a[0] * v[0] + a[1] * v[1])
+                    .fold(f64::NEG_INFINITY, f64::max)
+            };
+            for shift in [0, 1, dirs.len() / 2] {
+                dirs.rotate_left(shift);
+                let h = p.support_many(dirs.iter().copied());
+                for (a, hv) in dirs.iter().zip(&h) {
+                    assert!(
+                        (hv - brute(*a)).abs() <= 1e-9 * (1.0 + hv.abs()),
+                        "sorted, case {case}"
+                    );
+                }
+            }
+            // random order
+            for i in (1..dirs.len()).rev() {
+                dirs.swap(i, r.random_range(0..=i));
+            }
+            let h = p.support_many(dirs.iter().copied());
+            for (a, hv) in dirs.iter().zip(&h) {
+                assert!(
+                    (hv - brute(*a)).abs() <= 1e-9 * (1.0 + hv.abs()),
+                    "random, case {case}"
+                );
+            }
+        }
     }
 }
