@@ -321,14 +321,18 @@ pub fn run(
         &showcase,
         &[("x₀".to_string(), [study.x0[0], study.x0[1]])],
     )?;
+    // the first 60 s, as in the seed's figures (the CSV holds the whole run)
+    let shown = (60.0 / ts).round() as usize + 1;
     let time = |tr: &Trajectory, c: usize| -> Vec<(f64, f64)> {
         tr.x.iter()
+            .take(shown)
             .enumerate()
             .map(|(k, x)| (k as f64 * ts, x[c]))
             .collect()
     };
     let input = |tr: &Trajectory| -> Vec<(f64, f64)> {
         tr.u.iter()
+            .take(shown)
             .enumerate()
             .map(|(k, u)| (k as f64 * ts, u[0]))
             .collect()

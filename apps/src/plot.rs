@@ -219,7 +219,7 @@ fn draw_sets(
             }
         };
         let pts: Vec<(f64, f64)> = poly.iter().map(|p| (p[0], p[1])).collect();
-        c.draw_series(std::iter::once(Polygon::new(pts.clone(), col.mix(0.25))))
+        c.draw_series(std::iter::once(Polygon::new(pts.clone(), col.mix(0.12))))
             .map_err(e)?;
         let mut closed = pts;
         closed.push(closed[0]);
