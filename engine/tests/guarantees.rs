@@ -139,16 +139,6 @@ fn grid_generator_guarantees_hold_in_1000_runs() {
     run_suite(&grid_design(), 1000, 100);
 }
 
-fn vehicle_design() -> Design {
-    design(
-        vehicle_system([20.0, 15.0], 0.07),
-        vehicle_q(),
-        faer::Mat::identity(2, 2),
-        &HPolytope::universe(4).unwrap(),
-        &FamilySettings::fixed(20),
-    )
-}
-
 #[test]
 fn vehicle_guarantees_hold_in_1000_runs() {
     run_suite(&vehicle_design(), 1000, 200);

@@ -6,10 +6,9 @@ use common::*;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use stmpc_engine::controller::{Cost, Mode, OutsidePolicy};
-use stmpc_engine::family::FamilySettings;
 use stmpc_engine::qp::{solve_clarabel, solve_dense, Qp, QpBackend};
 use stmpc_engine::EngineError;
-use stmpc_geometry::{HPolytope, Tolerance};
+use stmpc_geometry::Tolerance;
 
 fn samples_in_domain(d: &Design, k: usize, seed: u64) -> Vec<Vec<f64>> {
     let top = d.family.sets.last().unwrap();
@@ -28,16 +27,6 @@ fn samples_in_domain(d: &Design, k: usize, seed: u64) -> Vec<Vec<f64>> {
         }
     }
     out
-}
-
-fn vehicle_design() -> Design {
-    design(
-        vehicle_system([20.0, 15.0], 0.07),
-        vehicle_q(),
-        faer::Mat::identity(2, 2),
-        &HPolytope::universe(4).unwrap(),
-        &FamilySettings::fixed(20),
-    )
 }
 
 /// The index search (2-D: sector path; 4-D: row path) against the linear scan of the

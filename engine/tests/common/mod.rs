@@ -82,3 +82,14 @@ pub fn controller(d: &Design, cost: Cost) -> Controller {
 pub fn vehicle_system(u_max: [f64; 2], d_max: f64) -> LtiSystem {
     stmpc_engine::seed::double_integrator(u_max, d_max).unwrap()
 }
+
+/// Vehicle 1 of section 4.4 with 20 sets.
+pub fn vehicle_design() -> Design {
+    design(
+        vehicle_system([20.0, 15.0], 0.07),
+        vehicle_q(),
+        Mat::identity(2, 2),
+        &HPolytope::universe(4).unwrap(),
+        &FamilySettings::fixed(20),
+    )
+}
