@@ -363,8 +363,11 @@ impl FleetScenario {
     /// Validates every field; the error names the field path.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         let f = &self.fleet;
-        if f.steps == 0 {
-            return Err(err("fleet.steps", "must be at least 1"));
+        if f.steps == 0 || f.steps > 10_000_000 {
+            return Err(err(
+                "fleet.steps",
+                format!("{} must lie in 1 ..= 10⁷", f.steps),
+            ));
         }
         if !(f.d_min.is_finite() && f.d_min >= 0.0) {
             return Err(err(

@@ -187,6 +187,13 @@ impl Ieee39Scenario {
             bail!("network.dt: {} must not exceed T_s = {}", n.dt, n.T_s);
         }
         positive("horizon", n.horizon)?;
+        if n.horizon / n.T_s > 1e7 || n.T_s / n.dt > 1e6 {
+            bail!(
+                "network: horizon/T_s = {:.0} steps and T_s/dt = {:.0} substeps must stay below 10⁷ and 10⁶",
+                n.horizon / n.T_s,
+                n.T_s / n.dt
+            );
+        }
         positive("U_c", n.U_c)?;
         positive("P_s", n.P_s)?;
         positive("omega_ts", n.omega_ts)?;

@@ -473,7 +473,13 @@ fn fleet_cmd(
         (Some(p), _) => fleet_scenario::FleetScenario::from_toml(
             &std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
         )?,
-        (None, Some(n)) => random_fleet::random_fleet(n, classes, 400, 1000, seed, 25.0),
+        (None, Some(n)) => {
+            anyhow::ensure!(
+                (1..=1_000_000).contains(&n) && (1..=n).contains(&classes),
+                "--random {n} --classes {classes}: need 1 ≤ classes ≤ vehicles ≤ 10⁶"
+            );
+            random_fleet::random_fleet(n, classes, 400, 1000, seed, 25.0)
+        }
         (None, None) => fleet_scenario::FleetScenario::from_toml(FLEET_DEFAULT)?,
     };
     if let Some(t) = steps {

@@ -329,8 +329,14 @@ impl Scenario {
             if st.x0.len() != n || st.x0.iter().any(|v| !v.is_finite()) {
                 return Err(err("study.x0", format!("expected {n} finite coordinates")));
             }
-            if st.steps == 0 {
-                return Err(err("study.steps", "must be at least 1"));
+            if st.steps == 0 || st.steps > 10_000_000 {
+                return Err(err(
+                    "study.steps",
+                    format!("{} must lie in 1 ..= 10⁷", st.steps),
+                ));
+            }
+            if st.runs > 1_000_000 || st.border > 10_000 {
+                return Err(err("study", "at most 10⁶ runs and 10⁴ border states"));
             }
             if st.competitor.iter().any(|v| !v.is_finite()) {
                 return Err(err("study.competitor", "gains must be finite"));
