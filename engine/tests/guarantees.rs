@@ -18,7 +18,7 @@ fn initial_states(d: &Design, k: usize, seed: u64) -> Vec<Vec<f64>> {
     let top = d.family.sets.last().unwrap();
     let bb = top.bounding_box().unwrap();
     let verts = top.vertices().unwrap();
-    let mut r = StdRng::seed_from_u64(seed);
+    let mut r = StdRng::seed_from_u64(seed.wrapping_add(salt()));
     let mut out = Vec::new();
     while out.len() < k {
         let x: Vec<f64> = if out.len() % 3 == 0 {
@@ -119,6 +119,7 @@ fn check_run_with(
 }
 
 fn run_suite(d: &Design, runs: usize, seed: u64) {
+    let seed = seed.wrapping_add(salt());
     let ctrl = controller(d, Cost::FASTEST);
     for (i, x0) in initial_states(d, runs, seed).iter().enumerate() {
         let source = match i % 3 {
@@ -235,12 +236,14 @@ fn measurement_noise_at_its_bound_keeps_the_measured_index_decreasing() {
     let mut completed = 0;
     for (i, x0) in initial_states(&des, 200, 77).iter().enumerate() {
         let cfg = SimConfig {
-            process: DisturbanceSource::RandomVertex { seed: i as u64 },
+            process: DisturbanceSource::RandomVertex {
+                seed: salt() + i as u64,
+            },
             process_set: Some(w.clone()),
             noise: Some(MeasurementNoise {
                 set: v.clone(),
                 source: DisturbanceSource::RandomVertex {
-                    seed: 1000 + i as u64,
+                    seed: salt() + 1000 + i as u64,
                 },
             }),
             dropouts: Vec::new(),
@@ -279,7 +282,9 @@ fn injected_qp_failures_fall_back_to_a_verified_input() {
             let ctrl = controller(&d, Cost::FASTEST).with_backend(QpBackend::Injected(fault));
             for (i, x0) in initial_states(&d, 30, 5).iter().enumerate() {
                 let source = if i % 2 == 0 {
-                    DisturbanceSource::RandomVertex { seed: i as u64 }
+                    DisturbanceSource::RandomVertex {
+                        seed: salt() + i as u64,
+                    }
                 } else {
                     DisturbanceSource::Adversary
                 };
@@ -303,7 +308,7 @@ fn pmu_dropouts_keep_constraints_and_guarantees_resume_after() {
         let (start, k) = (3 + i % 7, 1 + i % 5);
         let cfg = SimConfig {
             process: DisturbanceSource::RandomVertex {
-                seed: 40 + i as u64,
+                seed: salt() + 40 + i as u64,
             },
             process_set: None,
             noise: None,
@@ -360,7 +365,7 @@ fn compensation_error_at_its_bound_keeps_the_guarantees() {
     for (i, x0) in initial_states(&d, 200, 31).iter().enumerate() {
         let source = if i % 2 == 0 {
             DisturbanceSource::RandomVertex {
-                seed: 500 + i as u64,
+                seed: salt() + 500 + i as u64,
             }
         } else {
             DisturbanceSource::Adversary

@@ -51,8 +51,17 @@ fn classes() -> Vec<VehicleClass> {
 }
 
 /// `s` vehicles on a grid of pitch `pitch`, each with a random waypoint walk.
+/// Added to every seed: `STMPC_TEST_SEED=n cargo test` reruns the suites on other
+/// fleets and disturbance realisations (default 0).
+fn salt() -> u64 {
+    std::env::var("STMPC_TEST_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0)
+}
+
 fn random_fleet(classes: &[VehicleClass], s: usize, pitch: f64, seed: u64) -> Vec<Vehicle> {
-    let mut r = StdRng::seed_from_u64(seed);
+    let mut r = StdRng::seed_from_u64(seed.wrapping_add(salt()));
     let side = (s as f64).sqrt().ceil() as usize;
     (0..s)
         .map(|k| {
@@ -105,7 +114,8 @@ fn run(
     for t in 0..steps {
         // a random vertex of each vehicle's disturbance box, seeded per step
         let dist = |k: usize| {
-            let mut r = StdRng::seed_from_u64(seed ^ ((t as u64) << 20) ^ k as u64);
+            let mut r =
+                StdRng::seed_from_u64(seed.wrapping_add(salt()) ^ ((t as u64) << 20) ^ k as u64);
             (0..4)
                 .map(|_| {
                     if r.random::<bool>() {
@@ -285,7 +295,7 @@ fn waypoint_refinement_breaks_the_seeds_initial_wait_cycle() {
             ..Default::default()
         };
         let mut fleet = Fleet::new(cls, vehicles, settings).unwrap();
-        let mut r = StdRng::seed_from_u64(5);
+        let mut r = StdRng::seed_from_u64(5 + salt());
         for _ in 0..300 {
             let d: Vec<Vec<f64>> = (0..4)
                 .map(|_| {

@@ -93,3 +93,12 @@ pub fn vehicle_design() -> Design {
         &FamilySettings::fixed(20),
     )
 }
+
+/// Added to every seed of the closed-loop suites: `STMPC_TEST_SEED=n cargo test` reruns
+/// them on other initial states and disturbance realisations (default 0).
+pub fn salt() -> u64 {
+    std::env::var("STMPC_TEST_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0)
+}
