@@ -41,6 +41,5 @@ pub fn pontryagin_difference<S: Support + ?Sized>(
     for (bi, hi) in p.b().iter().zip(h) {
         b.push(bi - hi? - eps);
     }
-    let rows: Vec<f64> = (0..p.n_rows()).flat_map(|i| p.row(i).to_vec()).collect();
-    Ok(HPolytope::from_normalized(p.dim(), rows, b))
+    Ok(p.with_rhs(b))
 }

@@ -7,12 +7,11 @@ use crate::{GeometryError, HPolytope, Result};
 pub fn translated(p: &HPolytope, t: &[f64]) -> Result<HPolytope> {
     check_dim("translation length vs polytope dimension", p.dim(), t.len())?;
     check_finite_vec("translation", t)?;
-    let rows: Vec<f64> = (0..p.n_rows()).flat_map(|i| p.row(i).to_vec()).collect();
     let b = p
         .halfspaces()
         .map(|(a, bi)| bi + crate::sets::hpolytope::dot(a, t))
         .collect();
-    Ok(HPolytope::from_normalized(p.dim(), rows, b))
+    Ok(p.with_rhs(b))
 }
 
 /// `sP = {s x : x ∈ P}` for `s ≠ 0` (`s < 0` reflects through the origin).

@@ -97,6 +97,15 @@ impl HPolytope {
         HPolytope { at, b }
     }
 
+    /// The same rows with new right-hand sides (no copy through row-major data).
+    pub(crate) fn with_rhs(&self, b: Vec<f64>) -> Self {
+        debug_assert_eq!(b.len(), self.b.len());
+        HPolytope {
+            at: self.at.clone(),
+            b,
+        }
+    }
+
     /// Internal constructor from unnormalised but finite rows (normalises, drops zero
     /// rows). Used by operations whose rows come from arithmetic on valid sets.
     pub(crate) fn from_rows_unchecked(n: usize, rows: &[f64], b: &[f64]) -> Self {
