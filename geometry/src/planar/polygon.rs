@@ -102,20 +102,24 @@ impl ConvexPolygon {
         let dirs: Vec<[f64; 2]> = dirs.collect();
         // edge direction with outward normal a: a rotated by +90°
         let phis: Vec<f64> = dirs.iter().map(|a| ang([-a[1], a[0]])).collect();
+        // `j ≤ k`; the neighbours wrap without integer division
         let value = |a: [f64; 2], j: usize| {
-            let j = j % k;
+            let j = if j >= k { j - k } else { j };
+            let prev = if j == 0 { k - 1 } else { j - 1 };
+            let next = if j + 1 == k { 0 } else { j + 1 };
             let dot = |v: [f64; 2]| a[0] * v[0] + a[1] * v[1];
-            dot(verts[j])
-                .max(dot(verts[(j + k - 1) % k]))
-                .max(dot(verts[(j + 1) % k]))
+            dot(verts[j]).max(dot(verts[prev])).max(dot(verts[next]))
         };
         let q = phis.len();
+        // a descent larger than rounding is the wrap; rounding-sized ones (nearly parallel
+        // neighbours) are harmless: the value looks at the neighbouring vertices too
+        const ROUNDING: f64 = 1e-9;
         let descents: Vec<usize> = (0..q.saturating_sub(1))
-            .filter(|&i| phis[i + 1] < phis[i])
+            .filter(|&i| phis[i + 1] < phis[i] - ROUNDING)
             .collect();
         let cyclic = match descents.as_slice() {
             [] => Some(0),
-            [d] if phis[q - 1] <= phis[0] => Some(d + 1),
+            [d] if phis[q - 1] <= phis[0] + ROUNDING => Some(d + 1),
             _ => None,
         };
         let Some(start) = cyclic else {

@@ -93,7 +93,9 @@ impl HPolytope {
             .chunks(n.max(1))
             .all(|r| (r.iter().map(|v| v * v).sum::<f64>().sqrt() - 1.0).abs() < 1e-9));
         let m = b.len();
-        let at = Mat::from_fn(n, m, |j, i| rows[i * n + j]);
+        debug_assert_eq!(rows.len(), m * n);
+        // row-major m × n rows are the column-major storage of Aᵀ (n × m): one copy
+        let at = faer::MatRef::from_column_major_slice(&rows[..m * n], n, m).to_owned();
         HPolytope { at, b }
     }
 
