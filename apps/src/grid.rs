@@ -15,13 +15,10 @@ use crate::design::{design, Designed};
 use crate::plot::{self, Series};
 use crate::scenario::Scenario;
 use anyhow::{Context, Result};
-use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::io::Write;
-use stmpc_engine::controller::Controller;
-use stmpc_engine::simulate::{metrics, simulate, DisturbanceSource, Trajectory};
+use stmpc_engine::simulate::{metrics, sample_states, simulate, DisturbanceSource, Trajectory};
 use stmpc_engine::terminal::TerminalMethod;
 use stmpc_geometry::{HPolytope, Support, Tolerance};
 
@@ -121,25 +118,6 @@ fn competitor(d: &Designed, gains: [f64; 2], x0: &[f64], dist: &[Vec<f64>]) -> T
     tr
 }
 
-/// A point drawn uniformly from `Tᴺ` (rejection from its bounding box).
-fn sample_doa(ctrl: &Controller, rng: &mut StdRng) -> Result<Vec<f64>> {
-    let fam = ctrl.family();
-    let top = &fam.sets[fam.n()];
-    let bb = top.bounding_box()?;
-    for _ in 0..100_000 {
-        let x: Vec<f64> = bb
-            .lo()
-            .iter()
-            .zip(bb.hi())
-            .map(|(l, h)| l + (h - l) * rng.random::<f64>())
-            .collect();
-        if ctrl.membership_index(&x).is_some() {
-            return Ok(x);
-        }
-    }
-    anyhow::bail!("could not sample the domain of attraction")
-}
-
 /// The 2-D polygon of a set, for the figures.
 fn polygon(p: &HPolytope) -> Vec<[f64; 2]> {
     stmpc_geometry::planar::polygon_of(p, &Tolerance::DEFAULT)
@@ -209,8 +187,7 @@ pub fn run(
             .into_par_iter()
             .map(|k| -> Result<_> {
                 let seed = study.seed.wrapping_add(1 + k as u64);
-                let mut rng = StdRng::seed_from_u64(seed);
-                let x0 = sample_doa(&d.ctrl, &mut rng)?;
+                let x0 = sample_states(&fam.sets[fam.n()], 1, seed)?.remove(0);
                 let (a, b) = both(&x0, seed)?;
                 let (ma, mb) = (
                     metrics(&d.ctrl, &a, Some(&xi)),

@@ -585,20 +585,7 @@ pub fn online(out: &Path, steps: usize) -> Result<Vec<OnlinePoint>> {
         ("vehicle", vehicle_controller()?),
     ] {
         let fam = ctrl.family();
-        let bb = fam.sets[fam.n()].bounding_box()?;
-        let mut r = StdRng::seed_from_u64(1);
-        let mut states = Vec::new();
-        while states.len() < 4096 {
-            let x: Vec<f64> = bb
-                .lo()
-                .iter()
-                .zip(bb.hi())
-                .map(|(l, h)| l + (h - l) * r.random::<f64>())
-                .collect();
-            if ctrl.membership_index(&x).is_some() {
-                states.push(x);
-            }
-        }
+        let states = stmpc_engine::simulate::sample_states(&fam.sets[fam.n()], 4096, 1)?;
         let mut lat = Vec::with_capacity(steps);
         for k in 0..steps {
             let x = &states[k % states.len()];

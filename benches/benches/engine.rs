@@ -3,8 +3,6 @@
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
 use std::hint::black_box;
 use stmpc_benches::seed::*;
 use stmpc_engine::family::{FamilySettings, PreMethod};
@@ -89,21 +87,8 @@ fn online(c: &mut Criterion) {
         ("grid_m1", &grid, &k, fam),
         ("vehicle1_m2", &veh, &vk, vfam),
     ] {
-        let top = fam.sets.last().unwrap().clone();
-        let bb = top.bounding_box().unwrap();
-        let mut r = StdRng::seed_from_u64(1);
-        let mut states = Vec::new();
-        while states.len() < 1024 {
-            let x: Vec<f64> = bb
-                .lo()
-                .iter()
-                .zip(bb.hi())
-                .map(|(l, h)| l + r.random::<f64>() * (h - l))
-                .collect();
-            if top.contains(&x) {
-                states.push(x);
-            }
-        }
+        let states =
+            stmpc_engine::simulate::sample_states(fam.sets.last().unwrap(), 1024, 1).unwrap();
         for backend in [QpBackend::Dense, QpBackend::Clarabel] {
             let ctrl = controller(sys, k, fam.clone()).with_backend(backend);
             let mut i = 0;

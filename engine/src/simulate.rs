@@ -289,6 +289,42 @@ pub fn adversary(ctrl: &Controller, nominal: &[f64], verts: &[Vec<f64>]) -> Vec<
         .unwrap_or_else(|| vec![0.0; nominal.len()])
 }
 
+/// One point uniform in `set` by rejection from its bounding box, within `tries` draws.
+fn rejection(set: &HPolytope, rng: &mut StdRng, tries: usize) -> Result<Option<Vec<f64>>> {
+    let bb = set.bounding_box()?;
+    for _ in 0..tries {
+        let y: Vec<f64> = bb
+            .lo()
+            .iter()
+            .zip(bb.hi())
+            .map(|(l, h)| l + rng.random::<f64>() * (h - l))
+            .collect();
+        if set.contains(&y) {
+            return Ok(Some(y));
+        }
+    }
+    Ok(None)
+}
+
+/// `k` states drawn uniformly from `set` (rejection from its bounding box), from `seed`:
+/// the initial states of Monte Carlo studies and the sample sets of tests and benches.
+///
+/// # Errors
+/// An empty or unbounded `set`, or one that fills less than 1/100,000 of its bounding
+/// box (`EngineError::InvalidSetting`).
+pub fn sample_states(set: &HPolytope, k: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    (0..k)
+        .map(|_| {
+            rejection(set, &mut rng, 100_000)?.ok_or(EngineError::InvalidSetting {
+                what: "sample_states: rows of the set",
+                value: set.n_rows() as f64,
+                reason: "fewer than 1 in 100,000 bounding-box draws land in the set",
+            })
+        })
+        .collect()
+}
+
 fn sample_uniform(d: &Disturbance, rng: &mut StdRng) -> Result<Vec<f64>> {
     Ok(match d {
         Disturbance::Box(b) => b
@@ -305,21 +341,10 @@ fn sample_uniform(d: &Disturbance, rng: &mut StdRng) -> Result<Vec<f64>> {
             }
             x
         }
-        Disturbance::Polytope(p) => {
-            let bb = p.bounding_box()?;
-            for _ in 0..10_000 {
-                let y: Vec<f64> = bb
-                    .lo()
-                    .iter()
-                    .zip(bb.hi())
-                    .map(|(l, h)| l + rng.random::<f64>() * (h - l))
-                    .collect();
-                if p.contains(&y) {
-                    return Ok(y);
-                }
-            }
-            p.support(&vec![0.0; p.dim()])?.1
-        }
+        Disturbance::Polytope(p) => match rejection(p, rng, 10_000)? {
+            Some(y) => y,
+            None => p.support(&vec![0.0; p.dim()])?.1,
+        },
     })
 }
 

@@ -11,22 +11,7 @@ use stmpc_engine::EngineError;
 use stmpc_geometry::Tolerance;
 
 fn samples_in_domain(d: &Design, k: usize, seed: u64) -> Vec<Vec<f64>> {
-    let top = d.family.sets.last().unwrap();
-    let bb = top.bounding_box().unwrap();
-    let mut r = StdRng::seed_from_u64(seed);
-    let mut out = Vec::new();
-    while out.len() < k {
-        let x: Vec<f64> = bb
-            .lo()
-            .iter()
-            .zip(bb.hi())
-            .map(|(l, h)| l + r.random::<f64>() * (h - l))
-            .collect();
-        if top.contains(&x) {
-            out.push(x);
-        }
-    }
-    out
+    stmpc_engine::simulate::sample_states(d.family.sets.last().unwrap(), k, seed).unwrap()
 }
 
 /// The index search (2-D: sector path; 4-D: row path) against the linear scan of the
