@@ -11,9 +11,15 @@ use stmpc_geometry::{AxisBox, HPolytope, Support, Tolerance, Zonotope};
 
 const TOL: Tolerance = Tolerance::DEFAULT;
 
+/// 256 cases from a fixed seed, so that CI is reproducible; `STMPC_PROPTEST_SEED=n`
+/// reruns them on other inputs and `PROPTEST_CASES=n` changes the count.
 fn config() -> ProptestConfig {
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
     ProptestConfig {
-        cases: 256,
+        cases: env("PROPTEST_CASES").map_or(256, |c| c as u32),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(
+            env("STMPC_PROPTEST_SEED").unwrap_or(0x5e7_1de),
+        ),
         failure_persistence: None,
         ..ProptestConfig::default()
     }
@@ -312,6 +318,31 @@ fn zonotope_and_box_support_match_their_hreps() {
             assert!(
                 (b.support_value(&d).unwrap() - h_reference(&b.to_hpolytope(), &d)).abs() < 1e-9
             );
+        }
+    }
+}
+
+/// Regression, found by a random proptest seed (`seed = 10607210369948980106, n = 3` of
+/// `support_of_sum_is_sum_of_supports`): in the last Fourier–Motzkin step of this 3-D
+/// Minkowski sum (215 rows) a nearly cancelling combination, normalised, had
+/// `|b| ≈ 1.7·10⁴`; `minimize` scaled its tolerance by `max |bᵢ|` (eps = 1.7e-5), called
+/// five genuine facets weakly redundant and dropped them, and the sum came out larger than
+/// `P ⊕ Q` by 2.1e-6. The tolerance now follows the set's bounding box. The second seed
+/// (`6730618222535841934`, error 7.7e-6) needed the simplex's end-of-solve refactorisation
+/// and dual certificate (`lp::simplex`).
+#[test]
+fn minimize_tolerance_follows_the_set_not_far_away_rows() {
+    for seed in [10607210369948980106u64, 6730618222535841934] {
+        let n = 3;
+        let mut r = rng(seed);
+        let p = random_polytope(&mut r, n, 3 + (seed % 4) as usize);
+        let q = random_polytope(&mut r, n, 3).scaled(0.3).unwrap();
+        let s = p.minkowski_sum(&q).unwrap();
+        for _ in 0..8 {
+            let d = gaussian_unit(&mut r, n);
+            let lhs = h_reference(&s, &d);
+            let rhs = h_reference(&p, &d) + h_reference(&q, &d);
+            assert!((lhs - rhs).abs() <= 1e-6, "seed {seed}: {lhs} vs {rhs}");
         }
     }
 }

@@ -24,7 +24,7 @@ mod good_lp_backend;
 pub(crate) mod simplex;
 
 use crate::error::{check_dim, check_finite_vec};
-use crate::{Result, Tolerance};
+use crate::{GeometryError, Result, Tolerance};
 use serde::{Deserialize, Serialize};
 
 /// Which solver runs an LP.
@@ -204,7 +204,14 @@ pub fn maximize<S: RowSource>(
     )?;
     check_finite_vec("LP objective", c)?;
     match backend {
-        LpBackend::Simplex => simplex::maximize(rows, c, tol),
+        // the simplex certifies its optimum; on a breakdown the independent backend
+        // solves the same LP (rare: degenerate problems with many rows)
+        LpBackend::Simplex => match simplex::maximize(rows, c, tol) {
+            Err(GeometryError::Solver { .. }) => {
+                good_lp_backend::maximize(rows, c, LpBackend::Microlp, tol)
+            }
+            other => other,
+        },
         LpBackend::Clarabel | LpBackend::Microlp => {
             good_lp_backend::maximize(rows, c, backend, tol)
         }

@@ -18,7 +18,9 @@
 //! * Phase 2 unbounded proves the primal infeasible.
 //! * Pricing is Dantzig's rule; after a streak of degenerate pivots it switches to
 //!   Bland's rule, which cannot cycle. The basis inverse is refactorised from scratch
-//!   every [`REFACTOR_EVERY`] pivots.
+//!   every [`REFACTOR_EVERY`] pivots and once more at the optimum, which is then
+//!   re-priced and certified (the dual point must be non-negative); a basis that fails
+//!   the certificate is a solver breakdown and [`super::maximize`] re-solves with microlp.
 
 use super::{LpSolution, LpStatus, RowSource};
 use crate::{GeometryError, Result, Tolerance};
@@ -61,6 +63,13 @@ pub(crate) fn maximize<S: RowSource>(src: &S, c: &[f64], tol: &Tolerance) -> Res
     if !t.phase2()? {
         return Ok(LpSolution::infeasible());
     }
+    // a fresh basis inverse, priced again: drift in the updated inverse can make a
+    // non-optimal basis look optimal
+    t.refactor();
+    if !t.phase2()? {
+        return Ok(LpSolution::infeasible());
+    }
+    t.certify_dual()?;
     let x = t.multipliers(false);
     let value = c.iter().zip(&x).map(|(a, b)| a * b).sum();
     Ok(LpSolution {
@@ -162,6 +171,27 @@ impl<'a, S: RowSource> Tableau<'a, S> {
                 self.work[r] = self.binv[r * n + k] * self.sign[k];
             }
         }
+    }
+
+    /// The optimality certificate: the dual point `y = B⁻¹c` of the final basis, freshly
+    /// recomputed, must be non-negative (then `bᵀy = cᵀπ` proves `π` optimal). After
+    /// long degenerate pivot sequences round-off can leave a basis that prices out
+    /// (`π` feasible) while some `yᵣ < 0`, and `cᵀπ` is then below the maximum; that is
+    /// reported as a solver breakdown so that the caller can use another backend.
+    fn certify_dual(&self) -> Result<()> {
+        let n = self.n;
+        let scale = self.c.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        for r in 0..n {
+            let y: f64 = (0..n).map(|k| self.binv[r * n + k] * self.c[k]).sum();
+            let artificial = self.basis[r] >= self.m;
+            if (artificial && y.abs() > 1e-9 * scale) || (!artificial && y < -1e-9 * scale) {
+                return Err(GeometryError::Solver {
+                    backend: "simplex",
+                    reason: format!("final basis not dual feasible (y = {y:e})"),
+                });
+            }
+        }
+        Ok(())
     }
 
     fn artificial_sum(&self) -> f64 {

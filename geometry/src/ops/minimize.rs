@@ -215,7 +215,6 @@ fn minimal_rows_nd(
     report: &mut MinimizeReport,
 ) -> Result<Vec<usize>> {
     let n = p.dim();
-    let eps = tol.distance(p.scale());
     let cheb = crate::ops::chebyshev::interior_point(p, tol)?;
     let mut active = dedup(p, tol);
     report.duplicates = p.n_rows() - active.len();
@@ -228,6 +227,15 @@ fn minimal_rows_nd(
     // bounding box (also proves boundedness)
     let sub = select(p, &active);
     let bbox = crate::ops::bounding_box::bounding_box(&sub, tol)?;
+    // the working tolerance follows the size of the set, not `max |bᵢ|`: far-away rows
+    // (e.g. nearly cancelling Fourier–Motzkin combinations, normalised) can have huge
+    // `bᵢ`, and an `eps` scaled by them would call genuine facets weakly redundant
+    let extent = bbox
+        .lo()
+        .iter()
+        .chain(bbox.hi())
+        .fold(0.0f64, |a, v| a.max(v.abs()));
+    let eps = tol.distance(extent);
     let before = active.len();
     active.retain(|&i| {
         let a = p.row(i);
