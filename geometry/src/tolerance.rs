@@ -17,7 +17,7 @@
 //! |----------------------------------|----------------------------------------------|
 //! | `x ∈ P`                          | `maxᵢ (aᵢ·x − bᵢ) ≤ tol`                     |
 //! | `Q ⊆ P`                          | `h_Q(aᵢ) ≤ bᵢ + tol` for every row of `P`    |
-//! | row `i` redundant                | `max{aᵢ·x : other rows} ≤ bᵢ + tol`          |
+//! | row `i` redundant                | `max{aᵢ·x : other rows} ≤ bᵢ + tol`, with `σ` the extent of the set's bounding box (far-away rows must not loosen it) |
 //! | two rows duplicate               | `‖aᵢ − aⱼ‖∞ ≤ angle` (then keep `min b`)     |
 //! | set empty / flat                 | Chebyshev radius `< tol`                     |
 //!
