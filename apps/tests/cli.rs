@@ -313,7 +313,6 @@ fn ieee39_study_runs() {
 /// `family.partial.jsonl`, parses, and nests; no half-written `family.json` exists.
 #[test]
 fn a_killed_family_run_leaves_every_completed_set_on_disk() {
-    use std::io::BufRead;
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures");
     let out = std::env::temp_dir().join(format!("stmpc-kill-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
@@ -327,10 +326,11 @@ fn a_killed_family_run_leaves_every_completed_set_on_disk() {
     let partial = out.join("family.partial.jsonl");
     let start = std::time::Instant::now();
     while start.elapsed().as_secs() < 60 {
-        let lines = std::fs::File::open(&partial)
-            .map(|f| std::io::BufReader::new(f).lines().count())
+        // Count complete lines only: the last line may be half written when we look.
+        let complete = std::fs::read(&partial)
+            .map(|bytes| bytes.iter().filter(|&&b| b == b'\n').count())
             .unwrap_or(0);
-        if lines > 60 {
+        if complete > 60 {
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
