@@ -55,6 +55,12 @@ fn one_step_200(c: &mut Criterion) {
             b.iter(|| stmpc_engine::family::one_step(&grid, black_box(&t), m, &tol).unwrap())
         });
     }
+    // the step alone, as inside a family: the stepper's set-up (A⁻¹, −BU, the rows of X)
+    // is done once, outside the loop
+    let stepper = stmpc_engine::family::PlanarPre::new(&grid, &tol).unwrap();
+    g.bench_function("planar_prepared", |b| {
+        b.iter(|| stepper.step_polygon(black_box(&t)).unwrap())
+    });
     g.finish();
 }
 

@@ -590,7 +590,7 @@ impl PlanarPre {
             .ok_or_else(flat)?;
         let mut p = sum.mapped(self.a_inv, [0.0, 0.0]).ok_or_else(flat)?;
         for (a, b) in &self.x_rows {
-            p = p.clipped(*a, *b, &self.tol).ok_or_else(flat)?;
+            p = p.into_clipped(*a, *b, &self.tol).ok_or_else(flat)?;
         }
         Ok(p)
     }

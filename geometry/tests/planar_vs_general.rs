@@ -105,3 +105,53 @@ fn hull_agrees_with_polar_path_in_3d_slab() {
         assert_eq!(hull3.n_rows(), poly.n_rows() + 2, "case {case}");
     }
 }
+
+/// Clipping a polygon by a half-plane (Sutherland–Hodgman, `clipped` and the consuming
+/// `into_clipped`) against the H-polytope with the extra row, compared through the
+/// brute-force vertex enumeration (no shared code with the planar path).
+#[test]
+fn clipping_agrees_with_adding_the_row() {
+    let mut r = rng(24);
+    let mut cut = 0;
+    for case in 0..200 {
+        let p = random_polytope(&mut r, 2, 3 + case % 25);
+        let (poly, _) = planar::polygon_of(&p, &TOL).unwrap();
+        let a = gaussian_unit(&mut r, 2);
+        let (h, _) = poly.support([a[0], a[1]]);
+        // from "cuts nothing" (b above h) to "cuts most of it"
+        let b = h - (r.random::<f64>() * 1.4 - 0.2) * (1.0 + h.abs());
+        let clipped = poly.clipped([a[0], a[1]], b, &TOL);
+        let consumed = poly.clone().into_clipped([a[0], a[1]], b, &TOL);
+        assert_eq!(clipped, consumed, "case {case}");
+        let mut rows = p.rows();
+        rows.push(a.clone());
+        let mut rhs = p.b().to_vec();
+        rhs.push(b);
+        let q = HPolytope::from_halfspaces(&rows, &rhs).unwrap();
+        let reference = brute_force_vertices(&q, 1e-9);
+        match clipped {
+            None => assert!(
+                reference.len() < 3 || volume::volume(&q, &TOL).map_or(true, |v| v < 1e-6),
+                "case {case}"
+            ),
+            Some(c) => {
+                if b < h {
+                    cut += 1;
+                }
+                for v in c.vertices() {
+                    assert!(
+                        reference.iter().any(|w| dist(v, w) < 1e-7),
+                        "case {case}: {v:?}"
+                    );
+                }
+                for w in &reference {
+                    assert!(
+                        c.vertices().iter().any(|v| dist(v, w) < 1e-7),
+                        "case {case}: {w:?}"
+                    );
+                }
+            }
+        }
+    }
+    assert!(cut > 100, "only {cut} cases cut the polygon");
+}

@@ -14,6 +14,24 @@ fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 }
 
+/// True when `a` lies within distance `d` of the chord `o → q` or right of it:
+/// `cross(o, a, q) ≤ d·‖q − o‖` (cross = chord length × signed distance), compared in
+/// squares so that no square root (or `hypot`) is taken on the hot path; `hypot` only
+/// when the squares leave the finite range.
+fn within_chord(o: [f64; 2], a: [f64; 2], q: [f64; 2], d: f64) -> bool {
+    let c = cross(o, a, q);
+    if c <= 0.0 {
+        return true;
+    }
+    let (dx, dy) = (q[0] - o[0], q[1] - o[1]);
+    let (lhs, rhs) = (c * c, d * d * (dx * dx + dy * dy));
+    if lhs.is_finite() && rhs.is_finite() {
+        lhs <= rhs
+    } else {
+        c <= d * dx.hypot(dy)
+    }
+}
+
 impl ConvexPolygon {
     /// Vertices, counter-clockwise.
     pub fn vertices(&self) -> &[[f64; 2]] {
@@ -46,8 +64,7 @@ impl ConvexPolygon {
                 // drop h[-1] when it lies within `tol` of the chord h[-2] → q
                 // (cross = chord length × distance)
                 while h.len() >= start + 2 && {
-                    let (o, a) = (h[h.len() - 2], h[h.len() - 1]);
-                    cross(o, a, q) <= tol_d * ((q[0] - o[0]).hypot(q[1] - o[1]))
+                    within_chord(h[h.len() - 2], h[h.len() - 1], q, tol_d)
                 } {
                     h.pop();
                 }
@@ -176,8 +193,7 @@ impl ConvexPolygon {
                 continue;
             }
             while v.len() >= 2 {
-                let (o, a) = (v[v.len() - 2], v[v.len() - 1]);
-                if cross(o, a, q) <= d * (q[0] - o[0]).hypot(q[1] - o[1]) {
+                if within_chord(v[v.len() - 2], v[v.len() - 1], q, d) {
                     v.pop();
                 } else {
                     break;
@@ -197,13 +213,9 @@ impl ConvexPolygon {
             if k < 3 {
                 return None;
             }
-            if cross(v[k - 2], v[k - 1], v[0])
-                <= d * (v[0][0] - v[k - 2][0]).hypot(v[0][1] - v[k - 2][1])
-            {
+            if within_chord(v[k - 2], v[k - 1], v[0], d) {
                 v.pop();
-            } else if cross(v[k - 1], v[0], v[1])
-                <= d * (v[1][0] - v[k - 1][0]).hypot(v[1][1] - v[k - 1][1])
-            {
+            } else if within_chord(v[k - 1], v[0], v[1], d) {
                 v.remove(0);
             } else {
                 break;
@@ -333,6 +345,16 @@ impl ConvexPolygon {
         Self::simplify_loop(out, tol)
     }
 
+    /// [`ConvexPolygon::clipped`], consuming `self`: a half-plane that cuts nothing returns
+    /// the polygon itself, without a copy.
+    pub fn into_clipped(self, a: [f64; 2], b: f64, tol: &Tolerance) -> Option<ConvexPolygon> {
+        if self.v.iter().all(|p| a[0] * p[0] + a[1] * p[1] <= b) {
+            Some(self)
+        } else {
+            self.clipped(a, b, tol)
+        }
+    }
+
     /// Maps every vertex by the 2×2 matrix `m` (row-major) plus `t`; a map with negative
     /// determinant reverses the order, which is restored. `None` if `m` is singular.
     pub fn mapped(&self, m: [[f64; 2]; 2], t: [f64; 2]) -> Option<ConvexPolygon> {
@@ -399,7 +421,7 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
     // keep the tightest row of each direction (near-equal angles need not sort by b,
     // and the directions −π and π are the same)
     let mut uniq: Vec<(f64, usize)> = Vec::with_capacity(order.len());
-    for (theta, i) in order {
+    for &(theta, i) in &order {
         match uniq.last_mut() {
             Some(last) if theta - last.0 <= tol.angle => {
                 if b[i] < b[last.1] {
@@ -416,6 +438,7 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
         }
         uniq.pop();
     }
+    let sorted = order;
     let order = uniq;
     if !covers_all_directions(&order) {
         let dir = unbounded_direction(rows, &order);
@@ -460,7 +483,7 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
         dq.pop_front();
     }
     let lines: Vec<usize> = dq.into_iter().collect();
-    finish(rows, b, lines, tol, &meet)
+    finish(rows, b, &sorted, lines, tol, &meet)
         .or_else(|| Some(clip(rows, b, tol)))
         .ok_or(GeometryError::Solver {
             backend: "planar",
@@ -528,10 +551,12 @@ fn unbounded_direction(rows: &[f64], order: &[(f64, usize)]) -> [f64; 2] {
 
 type Meet<'a> = dyn Fn(usize, usize) -> Option<[f64; 2]> + 'a;
 
-/// Builds the polygon from the deque's lines and verifies it against every row.
+/// Builds the polygon from the deque's lines and verifies it against every row
+/// (`sorted`: every row as `(pseudo-angle, index)`, by increasing angle).
 fn finish(
     rows: &[f64],
     b: &[f64],
+    sorted: &[(f64, usize)],
     lines: Vec<usize>,
     tol: &Tolerance,
     meet: &Meet<'_>,
@@ -565,8 +590,9 @@ fn finish(
         }
     }
     // verification: the polygon is strictly convex and every input row holds at the
-    // vertex extreme in its normal direction, found by binary search on edge angles
-    // (`O(m log k)`, instead of checking every vertex against every row)
+    // vertex extreme in its normal direction. The rows come by increasing angle, so that
+    // vertex is found by one merge with the edge angles (`O(m + k)`, instead of checking
+    // every vertex against every row)
     let k = verts.len();
     if k < 3 {
         return None;
@@ -582,10 +608,13 @@ fn finish(
     if theta.windows(2).any(|w| w[1] <= w[0]) {
         return None;
     }
-    for i in 0..b.len() {
-        let phi = angle(i);
-        let j = theta.partition_point(|t| *t <= phi);
-        let j = if j == k { 0 } else { j };
+    // `first`: the first edge whose angle exceeds the row's (`partition_point`)
+    let mut first = 0usize;
+    for &(phi, i) in sorted {
+        while first < k && theta[first] <= phi {
+            first += 1;
+        }
+        let j = if first == k { 0 } else { first };
         for v in [verts[j], verts[(j + 1) % k], verts[(j + k - 1) % k]] {
             if rows[2 * i] * v[0] + rows[2 * i + 1] * v[1] - b[i] > 10.0 * eps {
                 return None;

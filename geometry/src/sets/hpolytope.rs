@@ -3,14 +3,16 @@
 use crate::error::{check_dim, check_finite, check_finite_vec};
 use crate::lp::RowSource;
 use crate::{GeometryError, Result, Tolerance};
-use faer::Mat;
+use faer::{Mat, MatRef};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// A polyhedron `{x ∈ ℝⁿ : A x ≤ b}` with unit-norm rows.
 ///
 /// Rows are normalised at construction (`‖aᵢ‖₂ = 1`, see [`crate::tolerance`]), zero rows
-/// with `bᵢ ≥ 0` are dropped, and non-finite input is refused. `A` is stored in faer,
-/// transposed (`n × m`), so that each row of `A` is one contiguous column.
+/// with `bᵢ ≥ 0` are dropped, and non-finite input is refused. `A` is stored row-major
+/// in one contiguous buffer of exactly `m·n` values (a faer `Mat` pads every column to a
+/// multiple of 8 values, which made a 2-D set four times larger than its data); faer
+/// views of `A` and `Aᵀ` borrow that buffer without copying.
 ///
 /// Boundedness and non-emptiness are *not* enforced here, since intermediate results
 /// may be empty; operations that need a polytope check and return
@@ -29,8 +31,10 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct HPolytope {
-    /// `Aᵀ`, `n × m`.
-    at: Mat<f64>,
+    /// The ambient dimension `n` (kept apart: `rows` is empty when `m = 0`).
+    n: usize,
+    /// `A`, row-major (`m · n` values): row `i` is `rows[i n .. (i + 1) n]`.
+    rows: Vec<f64>,
     b: Vec<f64>,
 }
 
@@ -94,16 +98,17 @@ impl HPolytope {
             .all(|r| (r.iter().map(|v| v * v).sum::<f64>().sqrt() - 1.0).abs() < 1e-9));
         let m = b.len();
         debug_assert_eq!(rows.len(), m * n);
-        // row-major m × n rows are the column-major storage of Aᵀ (n × m): one copy
-        let at = faer::MatRef::from_column_major_slice(&rows[..m * n], n, m).to_owned();
-        HPolytope { at, b }
+        let mut rows = rows;
+        rows.truncate(m * n);
+        HPolytope { n, rows, b }
     }
 
     /// The same rows with new right-hand sides (no copy through row-major data).
     pub(crate) fn with_rhs(&self, b: Vec<f64>) -> Self {
         debug_assert_eq!(b.len(), self.b.len());
         HPolytope {
-            at: self.at.clone(),
+            n: self.n,
+            rows: self.rows.clone(),
             b,
         }
     }
@@ -148,7 +153,7 @@ impl HPolytope {
 
     /// Ambient dimension `n`.
     pub fn dim(&self) -> usize {
-        self.at.nrows()
+        self.n
     }
 
     /// Number of rows `m`.
@@ -161,7 +166,12 @@ impl HPolytope {
     /// # Panics
     /// If `i ≥ m` (an index bug, not user input).
     pub fn row(&self, i: usize) -> &[f64] {
-        self.at.col_as_slice(i)
+        &self.rows[i * self.n..(i + 1) * self.n]
+    }
+
+    /// All rows of `A`, row-major (`m · n` values).
+    pub fn rows_flat(&self) -> &[f64] {
+        &self.rows
     }
 
     /// The right-hand side `b`.
@@ -169,14 +179,14 @@ impl HPolytope {
         &self.b
     }
 
-    /// `Aᵀ` as stored (`n × m`).
-    pub fn a_transposed(&self) -> &Mat<f64> {
-        &self.at
+    /// `Aᵀ` (`n × m`) as a faer view of the stored rows, without copying.
+    pub fn a_transposed(&self) -> MatRef<'_, f64> {
+        MatRef::from_column_major_slice(&self.rows, self.n, self.b.len())
     }
 
     /// `A` as a new `m × n` faer matrix.
     pub fn a(&self) -> Mat<f64> {
-        self.at.transpose().to_owned()
+        self.a_transposed().transpose().to_owned()
     }
 
     /// Rows of `A` as vectors (for serialisation and display).
@@ -223,7 +233,7 @@ impl HPolytope {
     /// # Panics
     /// If an invariant is broken.
     pub fn assert_well_formed(&self) {
-        assert_eq!(self.at.ncols(), self.b.len());
+        assert_eq!(self.rows.len(), self.n * self.b.len());
         for (a, b) in self.halfspaces() {
             let norm = dot(a, a).sqrt();
             assert!((norm - 1.0).abs() < 1e-12, "row norm {norm}");
