@@ -602,8 +602,7 @@ impl PlanarPre {
     /// # Errors
     /// An empty or flat `T ⊖ D` or result.
     pub fn step_polygon(&self, prev: &HPolytope) -> Result<(HPolytope, ConvexPolygon)> {
-        let t = prev.pontryagin_difference(self.sys.disturbance())?;
-        let poly = match planar::polygon_of(&t, &self.tol) {
+        let poly = match planar::pontryagin_polygon(prev, self.sys.disturbance(), &self.tol) {
             Ok((poly, _)) => poly,
             Err(stmpc_geometry::GeometryError::EmptySet { .. })
             | Err(stmpc_geometry::GeometryError::Flat { .. }) => {

@@ -29,17 +29,27 @@ pub fn pontryagin_difference<S: Support + ?Sized>(
     q: &S,
     tol: &Tolerance,
 ) -> Result<HPolytope> {
+    Ok(p.with_rhs(pontryagin_rhs(p, q, tol)?))
+}
+
+/// The right-hand sides of `P ⊖ Q` on `P`'s own rows, `bᵢ − h_Q(aᵢ) − ε` (for callers that
+/// intersect the rows themselves, e.g. [`crate::planar::pontryagin_polygon`], and need no
+/// copy of `A`).
+///
+/// # Errors
+/// A dimension mismatch, or an error of `h_Q` (an empty or unbounded `Q`).
+pub fn pontryagin_rhs<S: Support + ?Sized>(
+    p: &HPolytope,
+    q: &S,
+    tol: &Tolerance,
+) -> Result<Vec<f64>> {
     check_dim("Pontryagin difference operand dimensions", p.dim(), q.dim())?;
-    let shrink = |i: usize| q.support_value(p.row(i));
-    let h: Vec<Result<f64>> = if !q.is_closed_form() && p.n_rows() > 16 {
-        (0..p.n_rows()).into_par_iter().map(shrink).collect()
-    } else {
-        (0..p.n_rows()).map(shrink).collect()
-    };
     let eps = tol.distance(p.scale());
-    let mut b = Vec::with_capacity(p.n_rows());
-    for (bi, hi) in p.b().iter().zip(h) {
-        b.push(bi - hi? - eps);
+    let shrink = |(a, b): (&[f64], f64)| q.support_value(a).map(|h| b - h - eps);
+    if !q.is_closed_form() && p.n_rows() > 16 {
+        let rows: Vec<(&[f64], f64)> = p.halfspaces().collect();
+        rows.into_par_iter().map(shrink).collect()
+    } else {
+        p.halfspaces().map(shrink).collect()
     }
-    Ok(p.with_rhs(b))
 }

@@ -5,7 +5,7 @@
 //! LP-based paths are kept and the tests require both to agree on random polygons.
 //!
 //! Entry points: [`ConvexPolygon`], [`intersect_halfplanes`], [`polygon_of`],
-//! [`hpolytope_of`], [`SectorPolygon`] (`O(log k)` membership).
+//! [`pontryagin_polygon`], [`hpolytope_of`], [`SectorPolygon`] (`O(log k)` membership).
 
 mod polygon;
 mod sector;
@@ -22,11 +22,29 @@ use crate::{GeometryError, HPolytope, Result, Tolerance};
 /// or a dimension mismatch if `p` is not 2-D.
 pub fn polygon_of(p: &HPolytope, tol: &Tolerance) -> Result<(ConvexPolygon, Vec<usize>)> {
     crate::error::check_dim("planar path needs dimension 2", 2, p.dim())?;
-    let mut rows = Vec::with_capacity(2 * p.n_rows());
-    for i in 0..p.n_rows() {
-        rows.extend_from_slice(p.row(i));
-    }
-    match intersect_halfplanes(&rows, p.b(), tol)? {
+    cut_polygon(intersect_halfplanes(p.rows_flat(), p.b(), tol)?)
+}
+
+/// The polygon of `P ⊖ Q` for a 2-D `P`, in one pass on `P`'s rows: the right-hand sides
+/// of [`crate::ops::pontryagin::pontryagin_rhs`] (`bᵢ − h_Q(aᵢ) − ε`, a sound inner
+/// approximation), intersected exactly. The same set as
+/// `polygon_of(&p.pontryagin_difference(q)?)`, without building that H-polytope; the
+/// returned indices are `P`'s rows.
+///
+/// # Errors
+/// As [`polygon_of`] (an empty result is [`GeometryError::EmptySet`]), and as `h_Q`.
+pub fn pontryagin_polygon<S: crate::Support + ?Sized>(
+    p: &HPolytope,
+    q: &S,
+    tol: &Tolerance,
+) -> Result<(ConvexPolygon, Vec<usize>)> {
+    crate::error::check_dim("planar path needs dimension 2", 2, p.dim())?;
+    let rhs = crate::ops::pontryagin::pontryagin_rhs(p, q, tol)?;
+    cut_polygon(intersect_halfplanes(p.rows_flat(), &rhs, tol)?)
+}
+
+fn cut_polygon(cut: PlanarCut) -> Result<(ConvexPolygon, Vec<usize>)> {
+    match cut {
         PlanarCut::Polygon { polygon, edges } => Ok((polygon, edges)),
         PlanarCut::Empty => Err(GeometryError::EmptySet {
             what: "2-D polytope",

@@ -103,7 +103,11 @@ impl ConvexPolygon {
     pub fn support_many(&self, dirs: impl Iterator<Item = [f64; 2]>) -> Vec<f64> {
         let k = self.v.len();
         let start = self.bottom();
-        let verts: Vec<[f64; 2]> = (0..k).map(|i| self.v[(start + i) % k]).collect();
+        // vertex `i` counted from the bottom one (`i < 2k`), without integer division
+        let vert = |i: usize| {
+            let i = start + i;
+            self.v[if i >= k { i - k } else { i }]
+        };
         // from the bottom vertex, edge angles increase in [0, FULL_TURN)
         let ang = |e: [f64; 2]| {
             let a = pseudo_angle(e[1], e[0]);
@@ -113,38 +117,38 @@ impl ConvexPolygon {
                 a
             }
         };
-        let edge_angle: Vec<f64> = (0..k)
-            .map(|i| ang(sub(verts[(i + 1) % k], verts[i])))
-            .collect();
-        let dirs: Vec<[f64; 2]> = dirs.collect();
-        // edge direction with outward normal a: a rotated by +90°
-        let phis: Vec<f64> = dirs.iter().map(|a| ang([-a[1], a[0]])).collect();
+        let edge_angle: Vec<f64> = (0..k).map(|i| ang(sub(vert(i + 1), vert(i)))).collect();
+        // (direction, angle of the edge with outward normal a: a rotated by +90°)
+        let dirs: Vec<([f64; 2], f64)> = dirs.map(|a| (a, ang([-a[1], a[0]]))).collect();
         // `j ≤ k`; the neighbours wrap without integer division
         let value = |a: [f64; 2], j: usize| {
             let j = if j >= k { j - k } else { j };
             let prev = if j == 0 { k - 1 } else { j - 1 };
             let next = if j + 1 == k { 0 } else { j + 1 };
             let dot = |v: [f64; 2]| a[0] * v[0] + a[1] * v[1];
-            dot(verts[j]).max(dot(verts[prev])).max(dot(verts[next]))
+            dot(vert(j)).max(dot(vert(prev))).max(dot(vert(next)))
         };
-        let q = phis.len();
+        let q = dirs.len();
         // a descent larger than rounding is the wrap; rounding-sized ones (nearly parallel
         // neighbours) are harmless: the value looks at the neighbouring vertices too
         const ROUNDING: f64 = 1e-9;
-        let descents: Vec<usize> = (0..q.saturating_sub(1))
-            .filter(|&i| phis[i + 1] < phis[i] - ROUNDING)
-            .collect();
-        let cyclic = match descents.as_slice() {
-            [] => Some(0),
-            [d] if phis[q - 1] <= phis[0] + ROUNDING => Some(d + 1),
+        let (mut descents, mut first_descent) = (0usize, 0usize);
+        for i in 0..q.saturating_sub(1) {
+            if dirs[i + 1].1 < dirs[i].1 - ROUNDING {
+                descents += 1;
+                first_descent = i;
+            }
+        }
+        let cyclic = match descents {
+            0 => Some(0),
+            1 if dirs[q - 1].1 <= dirs[0].1 + ROUNDING => Some(first_descent + 1),
             _ => None,
         };
-        let Some(start) = cyclic else {
+        let Some(first) = cyclic else {
             // unsorted directions: one binary search each
             return dirs
                 .iter()
-                .zip(&phis)
-                .map(|(a, phi)| value(*a, edge_angle.partition_point(|t| t < phi)))
+                .map(|&(a, phi)| value(a, edge_angle.partition_point(|t| *t < phi)))
                 .collect();
         };
         // directions sorted by angle (e.g. the rows of another polygon, in order): one
@@ -152,11 +156,16 @@ impl ConvexPolygon {
         let mut out = vec![0.0; q];
         let mut j = 0usize;
         for step in 0..q {
-            let i = (start + step) % q;
-            while j < k && edge_angle[j] < phis[i] {
+            let i = if first + step >= q {
+                first + step - q
+            } else {
+                first + step
+            };
+            let (a, phi) = dirs[i];
+            while j < k && edge_angle[j] < phi {
                 j += 1;
             }
-            out[i] = value(dirs[i], j);
+            out[i] = value(a, j);
         }
         out
     }
