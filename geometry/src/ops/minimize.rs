@@ -251,9 +251,12 @@ fn minimal_rows_nd(
         .iter()
         .map(|&j| p.b()[j] - dot(p.row(j), c))
         .collect();
-    let hits: Vec<Option<usize>> = active
-        .par_iter()
-        .map(|&i| ray_hit(p, &active, &slack, p.row(i), eps))
+    // the active rows copied once, contiguous: the O(m²n) ray loop then walks them in
+    // order instead of gathering `p.row(j)` through `active`
+    let act_rows: Vec<f64> = active.iter().flat_map(|&j| p.row(j)).copied().collect();
+    let hits: Vec<Option<usize>> = act_rows
+        .par_chunks_exact(n)
+        .map(|d| ray_hit(&act_rows, n, &slack, d, eps))
         .collect();
     let mut certified = vec![false; active.len()];
     for k in hits.into_iter().flatten() {
@@ -294,12 +297,13 @@ fn minimal_rows_nd(
     Ok(kept.into_iter().map(|k| active[k]).collect())
 }
 
-/// Row (position in `active`) through which the ray `c + t·d` leaves `P`, if the exit
-/// point is strictly inside every other row.
-fn ray_hit(p: &HPolytope, active: &[usize], slack: &[f64], d: &[f64], eps: f64) -> Option<usize> {
+/// Row (position in `active`, whose rows `rows` holds contiguously, `n` values each)
+/// through which the ray `c + t·d` leaves `P`, if the exit point is strictly inside
+/// every other row.
+fn ray_hit(rows: &[f64], n: usize, slack: &[f64], d: &[f64], eps: f64) -> Option<usize> {
     let mut best = (f64::INFINITY, usize::MAX);
-    for (k, &j) in active.iter().enumerate() {
-        let den = dot(p.row(j), d);
+    for (k, a) in rows.chunks_exact(n).enumerate() {
+        let den = dot(a, d);
         if den > 1e-12 {
             let t = slack[k] / den;
             if t < best.0 {
@@ -311,10 +315,10 @@ fn ray_hit(p: &HPolytope, active: &[usize], slack: &[f64], d: &[f64], eps: f64) 
         return None;
     }
     let t = best.0;
-    let clear = active
-        .iter()
+    let clear = rows
+        .chunks_exact(n)
         .enumerate()
-        .all(|(k, &j)| k == best.1 || slack[k] - t * dot(p.row(j), d) > 10.0 * eps);
+        .all(|(k, a)| k == best.1 || slack[k] - t * dot(a, d) > 10.0 * eps);
     clear.then_some(best.1)
 }
 
