@@ -123,6 +123,14 @@ proptest! {
             if v.abs() < 1e-7 { continue; }
             prop_assert_eq!(m.max_violation(&x) <= 0.0, v <= 0.0);
         }
+        // Clarkson's stage alone keeps the same rows as the default order of the stages
+        if n > 2 {
+            let (mut a1, _) = minimize::minimal_rows(&p, &TOL).unwrap();
+            let (mut a2, _) = minimize::minimal_rows_clarkson(&p, &TOL).unwrap();
+            a1.sort_unstable();
+            a2.sort_unstable();
+            prop_assert_eq!(a1, a2);
+        }
         for i in 0..m.n_rows() {
             // maximise aᵢ·x over the other rows (row i relaxed by 1): must exceed bᵢ
             let rows = RelaxOne { p: &m, i };
@@ -344,5 +352,48 @@ fn minimize_tolerance_follows_the_set_not_far_away_rows() {
             let rhs = h_reference(&p, &d) + h_reference(&q, &d);
             assert!((lhs - rhs).abs() <= 1e-6, "seed {seed}: {lhs} vs {rhs}");
         }
+    }
+}
+
+/// More than 4,000 rows (the ray-shooting stage is skipped; Clarkson's stage decides):
+/// a polytope's facets hidden among 6,000 redundant rows, a third of them touching it at
+/// a vertex (weakly redundant, the hard case) and the rest strictly outside. The kept rows
+/// must be exactly the facets, a ground truth known by construction.
+#[test]
+fn clarkson_finds_the_facets_among_many_redundant_rows() {
+    let mut r = rng(31);
+    for n in [3usize, 4] {
+        let p0 = random_polytope(&mut r, n, 14).minimized().unwrap();
+        let verts = stmpc_geometry::ops::vertices::enumerate(&p0, &TOL)
+            .unwrap()
+            .vertices;
+        let mut a = p0.rows();
+        let mut b = p0.b().to_vec();
+        for k in 0..6000 {
+            let d = gaussian_unit(&mut r, n);
+            let h = verts
+                .iter()
+                .map(|v| v.iter().zip(&d).map(|(x, y)| x * y).sum::<f64>())
+                .fold(f64::NEG_INFINITY, f64::max);
+            a.push(d);
+            b.push(if k % 3 == 0 {
+                h
+            } else {
+                h + 0.01 + r.random::<f64>()
+            });
+        }
+        let p = HPolytope::from_halfspaces(&a, &b).unwrap();
+        let (mut kept, report) = minimize::minimal_rows(&p, &TOL).unwrap();
+        kept.sort_unstable();
+        assert_eq!(
+            kept,
+            (0..p0.n_rows()).collect::<Vec<_>>(),
+            "n = {n}: {report:?}"
+        );
+        assert_eq!(report.ray_certified, 0, "{report:?}");
+        assert!(
+            report.clarkson_redundant + report.bbox_redundant > 5900,
+            "{report:?}"
+        );
     }
 }

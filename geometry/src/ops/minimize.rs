@@ -12,7 +12,14 @@
 //!    through the row `j*` minimising `sⱼ / (aⱼ·aᵢ)` (`sⱼ = bⱼ − aⱼ·c`); if the exit point
 //!    is strictly inside every other row, `j*` supports a facet and is certified
 //!    irredundant. Run for every row, in parallel (rayon), `O(m²n)`.
-//! 4. **LPs** for the rows still undecided, in parallel: `max aᵢ·x` over the other rows
+//! 4. **Clarkson's stage** (output-sensitive): each undecided row is tested by an LP
+//!    over the rows certified so far plus a box around `P`, not over all `m` rows; a row
+//!    implied by those is redundant, and otherwise the ray towards the LP's optimum
+//!    certifies a new facet. Rounds of 128 rows run in parallel (rayon). Above 4,000
+//!    rows stage 3 is skipped and this stage finds the facets itself (one `O(m n)` ray
+//!    per LP instead of `O(m² n)` for all). See `clarkson` below for the argument.
+//! 5. **Full LPs** for the rows still undecided (a ray through a lower-dimensional face),
+//!    in parallel: `max aᵢ·x` over the other rows
 //!    with row `i` relaxed to `bᵢ + σ` (which keeps the LP bounded). Strictly redundant
 //!    rows are removed together, which is safe: if the exit point of a segment from the
 //!    interior were on one of them, that row would touch `P`. Weakly redundant rows
@@ -23,12 +30,13 @@
 //! In 2-D the exact half-plane intersection ([`crate::planar`]) gives the minimal rows
 //! directly, in `O(m log m)`.
 //!
-//! Clarkson's output-sensitive method (LPs over the kept rows only) was considered; on
-//! the benchmark inputs the ray-shooting certificate decides nearly every row before any
-//! LP runs, which leaves Clarkson nothing to save. The result is exact: the same set,
-//! with no redundant row (checked in the tests by an independent LP backend).
+//! On tangent-plane inputs the ray-shooting certificate decides nearly every row before
+//! any LP runs; on Fourier–Motzkin output (the n-D `Pre` step), where most rows are
+//! redundant, Clarkson's small LPs replace LPs over every row. The result is exact: the
+//! same set, with no redundant row (checked in the tests by an independent LP backend,
+//! and [`minimal_rows_clarkson`] against the default order of the stages).
 
-use crate::lp::{maximize, LpBackend, LpStatus, Relaxed, RowSource};
+use crate::lp::{maximize, DenseRows, LpBackend, LpStatus, Relaxed, RowSource};
 use crate::sets::hpolytope::dot;
 use crate::{GeometryError, HPolytope, Result, Tolerance};
 use rayon::prelude::*;
@@ -45,7 +53,11 @@ pub struct MinimizeReport {
     pub bbox_redundant: usize,
     /// Rows certified irredundant by ray shooting.
     pub ray_certified: usize,
-    /// LPs solved.
+    /// Rows removed by Clarkson's stage (an LP over the certified rows only).
+    pub clarkson_redundant: usize,
+    /// Rows certified irredundant by Clarkson's stage (a ray towards an LP optimum).
+    pub clarkson_certified: usize,
+    /// LPs solved (Clarkson's small ones and the full ones).
     pub lp_tests: usize,
     /// Rows removed by an LP.
     pub lp_redundant: usize,
@@ -84,7 +96,27 @@ pub fn minimal_rows(p: &HPolytope, tol: &Tolerance) -> Result<(Vec<usize>, Minim
             let (_, edges) = crate::planar::polygon_of(p, tol)?;
             edges
         }
-        _ => minimal_rows_nd(p, tol, &mut report)?,
+        _ => minimal_rows_nd(p, tol, &mut report, RAY_ALL_MAX)?,
+    };
+    report.kept = kept.len();
+    Ok((kept, report))
+}
+
+/// The n-D path with Clarkson's stage alone deciding every row (no ray shooting along
+/// every normal first, as for inputs of more than 4,000 rows); for cross-checking the
+/// two stages on small inputs.
+pub fn minimal_rows_clarkson(
+    p: &HPolytope,
+    tol: &Tolerance,
+) -> Result<(Vec<usize>, MinimizeReport)> {
+    let mut report = MinimizeReport {
+        input_rows: p.n_rows(),
+        ..Default::default()
+    };
+    let kept = if p.dim() == 1 {
+        minimal_rows_1d(p, tol)?
+    } else {
+        minimal_rows_nd(p, tol, &mut report, 0)?
     };
     report.kept = kept.len();
     Ok((kept, report))
@@ -103,7 +135,7 @@ pub fn minimal_rows_general(
     let kept = if p.dim() == 1 {
         minimal_rows_1d(p, tol)?
     } else {
-        minimal_rows_nd(p, tol, &mut report)?
+        minimal_rows_nd(p, tol, &mut report, RAY_ALL_MAX)?
     };
     report.kept = kept.len();
     Ok((kept, report))
@@ -213,6 +245,7 @@ fn minimal_rows_nd(
     p: &HPolytope,
     tol: &Tolerance,
     report: &mut MinimizeReport,
+    ray_all_max: usize,
 ) -> Result<Vec<usize>> {
     let n = p.dim();
     let cheb = crate::ops::chebyshev::interior_point(p, tol)?;
@@ -254,24 +287,49 @@ fn minimal_rows_nd(
     // the active rows copied once, contiguous: the O(m²n) ray loop then walks them in
     // order instead of gathering `p.row(j)` through `active`
     let act_rows: Vec<f64> = active.iter().flat_map(|&j| p.row(j)).copied().collect();
-    let hits: Vec<Option<usize>> = act_rows
-        .par_chunks_exact(n)
-        .map(|d| ray_hit(&act_rows, n, &slack, d, eps))
-        .collect();
     let mut certified = vec![false; active.len()];
-    for k in hits.into_iter().flatten() {
-        certified[k] = true;
+    if active.len() <= ray_all_max {
+        let hits: Vec<Option<usize>> = act_rows
+            .par_chunks_exact(n)
+            .map(|d| ray_hit(&act_rows, n, &slack, d, eps))
+            .collect();
+        for k in hits.into_iter().flatten() {
+            certified[k] = true;
+        }
     }
     report.ray_certified = certified.iter().filter(|c| **c).count();
-    // LPs for the rest
-    let undecided: Vec<usize> = (0..active.len()).filter(|&k| !certified[k]).collect();
-    report.lp_tests = undecided.len();
-    let sub = Subset { p, idx: &active };
+    // Clarkson: LPs over the certified rows only
+    let mut drop = vec![false; active.len()];
+    let undecided = clarkson(
+        &Rays {
+            rows: &act_rows,
+            n,
+            slack: &slack,
+            center: c,
+            eps,
+        },
+        p,
+        &active,
+        &bbox,
+        &mut certified,
+        &mut drop,
+        tol,
+        report,
+    )?;
+    // full LPs for the rest (rows whose ray left through a lower-dimensional face),
+    // against the rows not dropped (the same set: dropped rows are implied by kept ones)
+    report.lp_tests += undecided.len();
+    let alive: Vec<usize> = (0..active.len()).filter(|&k| !drop[k]).collect();
+    let alive_idx: Vec<usize> = alive.iter().map(|&k| active[k]).collect();
+    let sub = Subset { p, idx: &alive_idx };
+    let scale = p.scale();
     let verdicts: Vec<Result<Verdict>> = undecided
         .par_iter()
-        .map(|&k| classify(&sub, k, p.scale(), eps, tol))
+        .map(|&k| {
+            let pos = alive.binary_search(&k).unwrap_or(0);
+            classify(&sub, pos, scale, eps, tol)
+        })
         .collect();
-    let mut drop = vec![false; active.len()];
     let mut weak = Vec::new();
     for (&k, v) in undecided.iter().zip(verdicts) {
         match v? {
@@ -286,15 +344,179 @@ fn minimal_rows_nd(
         let Some(pos) = pos else { continue };
         let idx: Vec<usize> = kept.iter().map(|&x| active[x]).collect();
         let sub = Subset { p, idx: &idx };
-        if !matches!(
-            classify(&sub, pos, p.scale(), eps, tol)?,
-            Verdict::Irredundant
-        ) {
+        if !matches!(classify(&sub, pos, scale, eps, tol)?, Verdict::Irredundant) {
             kept.remove(pos);
         }
     }
-    report.lp_redundant = active.len() - kept.len();
+    report.lp_redundant = active.len() - kept.len() - report.clarkson_redundant;
     Ok(kept.into_iter().map(|k| active[k]).collect())
+}
+
+/// Above this many rows the ray-shooting stage along every normal (`O(m²n)`) is skipped
+/// and Clarkson's stage finds the facets with one ray per LP instead (`O(m n)` each).
+const RAY_ALL_MAX: usize = 4000;
+
+/// Rows certified per round of Clarkson's stage run in parallel; a round's new facets
+/// join the LPs of the next round.
+const CLARKSON_ROUND: usize = 128;
+
+/// The active rows, contiguous, with their slacks at the interior point `center`.
+struct Rays<'a> {
+    rows: &'a [f64],
+    n: usize,
+    slack: &'a [f64],
+    center: &'a [f64],
+    eps: f64,
+}
+
+/// The rows of `base` (the certified facets and a bounding box) followed by one more row.
+struct WithRow<'a> {
+    base: &'a DenseRows,
+    row: &'a [f64],
+    rhs: f64,
+}
+
+impl RowSource for WithRow<'_> {
+    fn dim(&self) -> usize {
+        self.base.dim()
+    }
+    fn n_rows(&self) -> usize {
+        self.base.n_rows() + 1
+    }
+    fn row(&self, i: usize) -> &[f64] {
+        if i < self.base.n_rows() {
+            self.base.row(i)
+        } else {
+            self.row
+        }
+    }
+    fn rhs(&self, i: usize) -> f64 {
+        if i < self.base.n_rows() {
+            self.base.rhs(i)
+        } else {
+            self.rhs
+        }
+    }
+}
+
+/// What one LP of Clarkson's stage found for row `k`.
+enum Found {
+    /// Implied by the certified rows.
+    Redundant,
+    /// The ray towards the LP's optimum leaves `P` through row `j` alone: `j` is a facet.
+    Facet(usize),
+    /// No conclusion (degenerate exit, or no progress): decide with a full LP.
+    Undecided,
+}
+
+/// Clarkson's output-sensitive stage. Row `k` is tested by one LP over the rows
+/// certified so far (`R`) plus a box around `P` (twice its bounding box, so that the LP
+/// is bounded; it contains `P` with a margin, so it cuts nothing near any facet):
+/// `max aₖ·x` over `R`, the box and `aₖ·x ≤ bₖ + σ`. Since `R` is a subset of the rows,
+/// that maximum bounds the true one from above, so `≤ bₖ + ε` proves `k` redundant (and
+/// safe to drop, the rows of `R` being kept). Otherwise the optimum `x*` lies outside
+/// `P`, and the ray from the interior point towards `x*` leaves `P` through a row not in
+/// `R`; if it leaves through that row alone, the row is a facet and joins `R`, and row `k`
+/// is tested again (unless it was the facet). Each LP has `|R| + 2n + 1` rows instead of
+/// `m`: on Fourier–Motzkin output, where most rows are redundant, that is the saving.
+///
+/// Returns the rows left undecided (positions in `active`), for the full LP test.
+#[allow(clippy::too_many_arguments)]
+fn clarkson(
+    rays: &Rays<'_>,
+    p: &HPolytope,
+    active: &[usize],
+    bbox: &crate::AxisBox,
+    certified: &mut [bool],
+    drop: &mut [bool],
+    tol: &Tolerance,
+    report: &mut MinimizeReport,
+) -> Result<Vec<usize>> {
+    let n = rays.n;
+    let scale = p.scale();
+    let mut container = DenseRows::new(n);
+    for j in 0..n {
+        let (lo, hi) = (bbox.lo()[j], bbox.hi()[j]);
+        let half = 0.5 * (hi - lo) + tol.distance(scale);
+        let mut e = vec![0.0; n];
+        e[j] = 1.0;
+        container.push(&e, hi + half);
+        e[j] = -1.0;
+        container.push(&e, -(lo - half));
+    }
+    let mut queue: std::collections::VecDeque<usize> =
+        (0..active.len()).filter(|&k| !certified[k]).collect();
+    let mut left = Vec::new();
+    while !queue.is_empty() {
+        let round: Vec<usize> = (0..CLARKSON_ROUND.min(queue.len()))
+            .filter_map(|_| queue.pop_front())
+            .filter(|&k| !certified[k] && !drop[k])
+            .collect();
+        let mut base = container.clone();
+        for (k, _) in certified.iter().enumerate().filter(|(_, c)| **c) {
+            base.push(&rays.rows[k * n..(k + 1) * n], p.b()[active[k]]);
+        }
+        report.lp_tests += round.len();
+        let found: Vec<Result<Found>> = round
+            .par_iter()
+            .map(|&k| clarkson_test(rays, &base, p.b()[active[k]], k, scale, tol))
+            .collect();
+        // rows of R in this round's LPs (a facet found twice in one round is progress
+        // for both rows; a facet that was already in R is not)
+        let in_base = certified.to_vec();
+        for (&k, f) in round.iter().zip(found) {
+            match f? {
+                Found::Redundant => drop[k] = true,
+                Found::Facet(j) if j == k => certified[k] = true,
+                Found::Facet(j) if !in_base[j] => {
+                    certified[j] = true;
+                    queue.push_back(k);
+                }
+                // a facet already in R cannot be the exit in exact arithmetic
+                Found::Facet(_) | Found::Undecided => left.push(k),
+            }
+        }
+    }
+    report.clarkson_redundant = drop.iter().filter(|d| **d).count();
+    report.clarkson_certified = certified.iter().filter(|c| **c).count() - report.ray_certified;
+    left.retain(|&k| !certified[k] && !drop[k]);
+    Ok(left)
+}
+
+/// One LP of [`clarkson`] for row `k` (position in the active rows).
+fn clarkson_test(
+    rays: &Rays<'_>,
+    base: &DenseRows,
+    bk: f64,
+    k: usize,
+    scale: f64,
+    tol: &Tolerance,
+) -> Result<Found> {
+    let n = rays.n;
+    let a = &rays.rows[k * n..(k + 1) * n];
+    let lp = WithRow {
+        base,
+        row: a,
+        rhs: bk + scale,
+    };
+    let s = maximize(&lp, a, LpBackend::Simplex, tol)?;
+    match s.status {
+        LpStatus::Optimal if s.value <= bk + rays.eps => Ok(Found::Redundant),
+        LpStatus::Optimal => {
+            let d: Vec<f64> = s.x.iter().zip(rays.center).map(|(x, c)| x - c).collect();
+            let len = dot(&d, &d).sqrt();
+            if !(len > 0.0 && len.is_finite()) {
+                return Ok(Found::Undecided);
+            }
+            let d: Vec<f64> = d.iter().map(|v| v / len).collect();
+            Ok(ray_hit(rays.rows, n, rays.slack, &d, rays.eps)
+                .map_or(Found::Undecided, Found::Facet))
+        }
+        LpStatus::Unbounded => Ok(Found::Undecided),
+        LpStatus::Infeasible => Err(GeometryError::EmptySet {
+            what: "polytope to minimise",
+        }),
+    }
 }
 
 /// Row (position in `active`, whose rows `rows` holds contiguously, `n` values each)
