@@ -104,3 +104,29 @@ fn degenerate_lp_terminates() {
         assert!((v - 1.0).abs() < 1e-6, "{b:?} {v}");
     }
 }
+
+/// A 4-variable, 128-row LP from the minimisation of a Fourier–Motzkin step of the 4-D
+/// chain of integrators (`stmpc scale dimension`): nearly parallel facet pairs (normals
+/// 4·10⁻⁵ apart). The simplex once returned a certified "optimum" 0.49 below the true
+/// maximum, which made a genuine facet look redundant. Every backend must agree.
+#[test]
+fn degenerate_sliver_lp_agrees_across_backends() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/degenerate_sliver_lp.json"
+    ))
+    .unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let c: Vec<f64> = serde_json::from_value(v["c"].clone()).unwrap();
+    let a: Vec<Vec<f64>> = serde_json::from_value(v["A"].clone()).unwrap();
+    let b: Vec<f64> = serde_json::from_value(v["b"].clone()).unwrap();
+    let mut rows = DenseRows::new(c.len());
+    for (r, bi) in a.iter().zip(&b) {
+        rows.push(r, *bi);
+    }
+    let all = solve_all(&rows, &c);
+    for (be, st, val) in &all {
+        assert_eq!(*st, LpStatus::Optimal, "{be:?}");
+        assert!((val - all[1].2).abs() < 1e-7, "{all:?}");
+    }
+}

@@ -19,8 +19,10 @@
 //! * Pricing is Dantzig's rule; after a streak of degenerate pivots it switches to
 //!   Bland's rule, which cannot cycle. The basis inverse is refactorised from scratch
 //!   every [`REFACTOR_EVERY`] pivots and once more at the optimum, which is then
-//!   re-priced and certified (the dual point must be non-negative); a basis that fails
-//!   the certificate is a solver breakdown and [`super::maximize`] re-solves with microlp.
+//!   re-priced and certified from the rows themselves (dual point non-negative and
+//!   reproducing `c`, primal point feasible, no duality gap); a basis that fails the
+//!   certificate, or that a refactorisation finds singular, is a solver breakdown and
+//!   [`super::maximize`] re-solves with microlp.
 
 use super::{LpSolution, LpStatus, RowSource};
 use crate::{GeometryError, Result, Tolerance};
@@ -100,6 +102,8 @@ struct Tableau<'a, S: RowSource> {
     pivots: usize,
     work: Vec<f64>,
     pi: Vec<f64>,
+    /// Set when a refactorisation found the basis singular.
+    singular: bool,
 }
 
 impl<'a, S: RowSource> Tableau<'a, S> {
@@ -128,6 +132,7 @@ impl<'a, S: RowSource> Tableau<'a, S> {
             pivots: 0,
             work: vec![0.0; n],
             pi: vec![0.0; n],
+            singular: false,
         }
     }
 
@@ -173,23 +178,59 @@ impl<'a, S: RowSource> Tableau<'a, S> {
         }
     }
 
-    /// The optimality certificate: the dual point `y = B⁻¹c` of the final basis, freshly
-    /// recomputed, must be non-negative (then `bᵀy = cᵀπ` proves `π` optimal). After
-    /// long degenerate pivot sequences round-off can leave a basis that prices out
-    /// (`π` feasible) while some `yᵣ < 0`, and `cᵀπ` is then below the maximum; that is
-    /// reported as a solver breakdown so that the caller can use another backend.
+    /// The optimality certificate, from the rows themselves rather than from the updated
+    /// basis inverse: the dual point `y = B⁻¹c` of the final basis must be non-negative
+    /// (zero on artificials) and reproduce `c` (`‖Σᵣ yᵣ a_{Bᵣ} − c‖∞` small), the primal
+    /// point `π` must satisfy every row, and the duality gap `Σᵣ yᵣ b_{Bᵣ} − cᵀπ` must
+    /// vanish; then `π` is optimal by weak duality. After long degenerate pivot sequences
+    /// round-off can leave a basis whose inverse no longer matches it: `π` prices out and
+    /// `y ≥ 0`, yet `cᵀπ` is far below the maximum (seen on nearly parallel facet pairs,
+    /// `tests/lp_backends.rs`). Any failed check is reported as a solver breakdown so that
+    /// the caller uses another backend.
     fn certify_dual(&self) -> Result<()> {
         let n = self.n;
         let scale = self.c.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        let breakdown = |reason: String| {
+            Err(GeometryError::Solver {
+                backend: "simplex",
+                reason,
+            })
+        };
+        let mut residual = self.c.to_vec();
+        let mut dual_value = 0.0;
         for r in 0..n {
             let y: f64 = (0..n).map(|k| self.binv[r * n + k] * self.c[k]).sum();
-            let artificial = self.basis[r] >= self.m;
+            let j = self.basis[r];
+            let artificial = j >= self.m;
             if (artificial && y.abs() > 1e-9 * scale) || (!artificial && y < -1e-9 * scale) {
-                return Err(GeometryError::Solver {
-                    backend: "simplex",
-                    reason: format!("final basis not dual feasible (y = {y:e})"),
-                });
+                return breakdown(format!("final basis not dual feasible (y = {y:e})"));
             }
+            if !artificial {
+                for (res, a) in residual.iter_mut().zip(self.src.row(j)) {
+                    *res -= y * a;
+                }
+                dual_value += y * self.src.rhs(j);
+            }
+        }
+        let res = residual.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        if res > 1e-7 * scale {
+            return breakdown(format!("dual residual ‖Aᵀy − c‖ = {res:e}"));
+        }
+        let pi = self.multipliers(false);
+        let bscale = (0..self.m).fold(1.0f64, |a, j| a.max(self.src.rhs(j).abs()));
+        let worst = (0..self.m)
+            .map(|j| {
+                let a = self.src.row(j);
+                a.iter().zip(&pi).map(|(x, y)| x * y).sum::<f64>() - self.src.rhs(j)
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        if worst > 1e-7 * bscale {
+            return breakdown(format!("primal point violates a row by {worst:e}"));
+        }
+        let primal_value: f64 = self.c.iter().zip(&pi).map(|(a, b)| a * b).sum();
+        let gap = dual_value - primal_value;
+        if gap.abs() > 1e-7 * scale * bscale {
+            return breakdown(format!("duality gap {gap:e}"));
         }
         Ok(())
     }
@@ -245,6 +286,12 @@ impl<'a, S: RowSource> Tableau<'a, S> {
     }
 
     fn step(&mut self, phase1: bool) -> Result<Step> {
+        if self.singular {
+            return Err(GeometryError::Solver {
+                backend: "simplex",
+                reason: "the basis became numerically singular".into(),
+            });
+        }
         let limit = 50 * (self.m + self.n) + 1000;
         if self.pivots > limit {
             return Err(GeometryError::Solver {
@@ -360,6 +407,10 @@ impl<'a, S: RowSource> Tableau<'a, S> {
             for r in 0..n {
                 self.xb[r] = (0..n).map(|k| self.binv[r * n + k] * self.c[k]).sum();
             }
+        } else {
+            // the basis is numerically singular (nearly parallel rows entered on tiny
+            // pivots): the updated inverse cannot be trusted any more
+            self.singular = true;
         }
     }
 

@@ -15,9 +15,10 @@
 //! 4. **Clarkson's stage** (output-sensitive): each undecided row is tested by an LP
 //!    over the rows certified so far plus a box around `P`, not over all `m` rows; a row
 //!    implied by those is redundant, and otherwise the ray towards the LP's optimum
-//!    certifies a new facet. Rounds of 128 rows run in parallel (rayon). Above 4,000
-//!    rows stage 3 is skipped and this stage finds the facets itself (one `O(m n)` ray
-//!    per LP instead of `O(m² n)` for all). See `clarkson` below for the argument.
+//!    certifies a new facet. Rounds of 128 rows run in parallel (rayon). It runs from
+//!    1,000 rows up (below, an LP over every row is cheap); above 4,000 rows stage 3 is
+//!    skipped and this stage finds the facets itself (one `O(m n)` ray per LP instead of
+//!    `O(m² n)` for all). See `clarkson` below for the argument.
 //! 5. **Full LPs** for the rows still undecided (a ray through a lower-dimensional face),
 //!    in parallel: `max aᵢ·x` over the other rows
 //!    with row `i` relaxed to `bᵢ + σ` (which keeps the LP bounded). Strictly redundant
@@ -96,7 +97,7 @@ pub fn minimal_rows(p: &HPolytope, tol: &Tolerance) -> Result<(Vec<usize>, Minim
             let (_, edges) = crate::planar::polygon_of(p, tol)?;
             edges
         }
-        _ => minimal_rows_nd(p, tol, &mut report, RAY_ALL_MAX)?,
+        _ => minimal_rows_nd(p, tol, &mut report, RAY_ALL_MAX, CLARKSON_MIN)?,
     };
     report.kept = kept.len();
     Ok((kept, report))
@@ -116,7 +117,7 @@ pub fn minimal_rows_clarkson(
     let kept = if p.dim() == 1 {
         minimal_rows_1d(p, tol)?
     } else {
-        minimal_rows_nd(p, tol, &mut report, 0)?
+        minimal_rows_nd(p, tol, &mut report, 0, 0)?
     };
     report.kept = kept.len();
     Ok((kept, report))
@@ -135,7 +136,7 @@ pub fn minimal_rows_general(
     let kept = if p.dim() == 1 {
         minimal_rows_1d(p, tol)?
     } else {
-        minimal_rows_nd(p, tol, &mut report, RAY_ALL_MAX)?
+        minimal_rows_nd(p, tol, &mut report, RAY_ALL_MAX, CLARKSON_MIN)?
     };
     report.kept = kept.len();
     Ok((kept, report))
@@ -246,6 +247,7 @@ fn minimal_rows_nd(
     tol: &Tolerance,
     report: &mut MinimizeReport,
     ray_all_max: usize,
+    clarkson_min: usize,
 ) -> Result<Vec<usize>> {
     let n = p.dim();
     let cheb = crate::ops::chebyshev::interior_point(p, tol)?;
@@ -300,22 +302,26 @@ fn minimal_rows_nd(
     report.ray_certified = certified.iter().filter(|c| **c).count();
     // Clarkson: LPs over the certified rows only
     let mut drop = vec![false; active.len()];
-    let undecided = clarkson(
-        &Rays {
-            rows: &act_rows,
-            n,
-            slack: &slack,
-            center: c,
-            eps,
-        },
-        p,
-        &active,
-        &bbox,
-        &mut certified,
-        &mut drop,
-        tol,
-        report,
-    )?;
+    let undecided = if active.len() < clarkson_min {
+        (0..active.len()).filter(|&k| !certified[k]).collect()
+    } else {
+        clarkson(
+            &Rays {
+                rows: &act_rows,
+                n,
+                slack: &slack,
+                center: c,
+                eps,
+            },
+            p,
+            &active,
+            &bbox,
+            &mut certified,
+            &mut drop,
+            tol,
+            report,
+        )?
+    };
     // full LPs for the rest (rows whose ray left through a lower-dimensional face),
     // against the rows not dropped (the same set: dropped rows are implied by kept ones)
     report.lp_tests += undecided.len();
@@ -355,6 +361,12 @@ fn minimal_rows_nd(
 /// Above this many rows the ray-shooting stage along every normal (`O(m²n)`) is skipped
 /// and Clarkson's stage finds the facets with one ray per LP instead (`O(m n)` each).
 const RAY_ALL_MAX: usize = 4000;
+
+/// Below this many rows the undecided rows go straight to the full LPs: an LP over every
+/// row is then cheap, and Clarkson's rounds re-test a row each time its ray finds
+/// another facet (on the 92-row 6-D vehicle projection: 348 small LPs against 73 full
+/// ones, 2× slower).
+const CLARKSON_MIN: usize = 1000;
 
 /// Rows certified per round of Clarkson's stage run in parallel; a round's new facets
 /// join the LPs of the next round.
