@@ -66,16 +66,7 @@ proptest! {
     /// h_{P⊕Q} = h_P + h_Q for two H-polytopes (2-D edge merge; 3-D lifted projection).
     #[test]
     fn support_of_sum_is_sum_of_supports(seed in any::<u64>(), n in 2usize..4) {
-        let mut r = rng(seed);
-        let p = random_polytope(&mut r, n, 3 + (seed % 4) as usize);
-        let q = random_polytope(&mut r, n, 3).scaled(0.3).unwrap();
-        let s = p.minkowski_sum(&q).unwrap();
-        for _ in 0..8 {
-            let d = gaussian_unit(&mut r, n);
-            let lhs = h_reference(&s, &d);
-            let rhs = h_reference(&p, &d) + h_reference(&q, &d);
-            prop_assert!((lhs - rhs).abs() <= 1e-6, "{lhs} vs {rhs}");
-        }
+        prop_assert_eq!(support_of_sum_error(seed, n), None);
     }
 
     /// x ∈ P ⊖ Q ⇔ x + vert(Q) ⊆ P, on sampled points away from the boundary.
@@ -341,18 +332,23 @@ fn zonotope_and_box_support_match_their_hreps() {
 #[test]
 fn minimize_tolerance_follows_the_set_not_far_away_rows() {
     for seed in [10607210369948980106u64, 6730618222535841934] {
-        let n = 3;
-        let mut r = rng(seed);
-        let p = random_polytope(&mut r, n, 3 + (seed % 4) as usize);
-        let q = random_polytope(&mut r, n, 3).scaled(0.3).unwrap();
-        let s = p.minkowski_sum(&q).unwrap();
-        for _ in 0..8 {
-            let d = gaussian_unit(&mut r, n);
-            let lhs = h_reference(&s, &d);
-            let rhs = h_reference(&p, &d) + h_reference(&q, &d);
-            assert!((lhs - rhs).abs() <= 1e-6, "seed {seed}: {lhs} vs {rhs}");
-        }
+        assert_eq!(support_of_sum_error(seed, 3), None, "seed {seed}");
     }
+}
+
+/// `h_{P⊕Q}(d) − h_P(d) − h_Q(d)` over 8 random directions for random `P`, `Q` drawn from
+/// `seed`: the first mismatch above 1e-6, if any.
+fn support_of_sum_error(seed: u64, n: usize) -> Option<String> {
+    let mut r = rng(seed);
+    let p = random_polytope(&mut r, n, 3 + (seed % 4) as usize);
+    let q = random_polytope(&mut r, n, 3).scaled(0.3).unwrap();
+    let s = p.minkowski_sum(&q).unwrap();
+    (0..8).find_map(|_| {
+        let d = gaussian_unit(&mut r, n);
+        let lhs = h_reference(&s, &d);
+        let rhs = h_reference(&p, &d) + h_reference(&q, &d);
+        ((lhs - rhs).abs() > 1e-6).then(|| format!("{lhs} vs {rhs}"))
+    })
 }
 
 /// More than 4,000 rows (the ray-shooting stage is skipped; Clarkson's stage decides):

@@ -87,20 +87,16 @@ pub fn minimized(p: &HPolytope, tol: &Tolerance) -> Result<HPolytope> {
 
 /// Indices (into `p`'s rows) of a minimal subset of rows, with the stage report.
 pub fn minimal_rows(p: &HPolytope, tol: &Tolerance) -> Result<(Vec<usize>, MinimizeReport)> {
-    let mut report = MinimizeReport {
-        input_rows: p.n_rows(),
-        ..Default::default()
-    };
-    let kept = match p.dim() {
-        1 => minimal_rows_1d(p, tol)?,
-        2 => {
-            let (_, edges) = crate::planar::polygon_of(p, tol)?;
-            edges
-        }
-        _ => minimal_rows_nd(p, tol, &mut report, RAY_ALL_MAX, CLARKSON_MIN)?,
-    };
-    report.kept = kept.len();
-    Ok((kept, report))
+    if p.dim() == 2 {
+        let (_, edges) = crate::planar::polygon_of(p, tol)?;
+        let report = MinimizeReport {
+            input_rows: p.n_rows(),
+            kept: edges.len(),
+            ..Default::default()
+        };
+        return Ok((edges, report));
+    }
+    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN)
 }
 
 /// The n-D path with Clarkson's stage alone deciding every row (no ray shooting along
@@ -110,17 +106,7 @@ pub fn minimal_rows_clarkson(
     p: &HPolytope,
     tol: &Tolerance,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
-    let mut report = MinimizeReport {
-        input_rows: p.n_rows(),
-        ..Default::default()
-    };
-    let kept = if p.dim() == 1 {
-        minimal_rows_1d(p, tol)?
-    } else {
-        minimal_rows_nd(p, tol, &mut report, 0, 0)?
-    };
-    report.kept = kept.len();
-    Ok((kept, report))
+    general_rows(p, tol, 0, 0)
 }
 
 /// The general (ray shooting + LP) path, also in 2-D; for cross-checking the exact
@@ -129,6 +115,16 @@ pub fn minimal_rows_general(
     p: &HPolytope,
     tol: &Tolerance,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
+    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN)
+}
+
+/// The 1-D rule or the n-D stages (with the given stage thresholds), and the report.
+fn general_rows(
+    p: &HPolytope,
+    tol: &Tolerance,
+    ray_all_max: usize,
+    clarkson_min: usize,
+) -> Result<(Vec<usize>, MinimizeReport)> {
     let mut report = MinimizeReport {
         input_rows: p.n_rows(),
         ..Default::default()
@@ -136,7 +132,7 @@ pub fn minimal_rows_general(
     let kept = if p.dim() == 1 {
         minimal_rows_1d(p, tol)?
     } else {
-        minimal_rows_nd(p, tol, &mut report, RAY_ALL_MAX, CLARKSON_MIN)?
+        minimal_rows_nd(p, tol, &mut report, ray_all_max, clarkson_min)?
     };
     report.kept = kept.len();
     Ok((kept, report))
