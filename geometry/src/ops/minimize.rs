@@ -327,9 +327,10 @@ fn minimal_rows_nd(
     let scale = p.scale();
     let verdicts: Vec<Result<Verdict>> = undecided
         .par_iter()
-        .map(|&k| {
-            let pos = alive.binary_search(&k).unwrap_or(0);
-            classify(&sub, pos, scale, eps, tol)
+        .map(|&k| match alive.binary_search(&k) {
+            Ok(pos) => classify(&sub, pos, scale, eps, tol),
+            // not reachable (undecided rows are never dropped); keeping a row is safe
+            Err(_) => Ok(Verdict::Irredundant),
         })
         .collect();
     let mut weak = Vec::new();
