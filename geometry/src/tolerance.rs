@@ -18,6 +18,7 @@
 //! | `x ∈ P`                          | `maxᵢ (aᵢ·x − bᵢ) ≤ tol`                     |
 //! | `Q ⊆ P`                          | `h_Q(aᵢ) ≤ bᵢ + tol` for every row of `P`    |
 //! | row `i` redundant                | `max{aᵢ·x : other rows} ≤ bᵢ + tol`, with `σ` the extent of the set's bounding box (far-away rows must not loosen it) |
+//! | row `i` redundant, Clarkson's stage | the same rule with the LP over the rows certified so far plus a box around the set: an upper bound of the LP above, so `≤ bᵢ + tol` still proves redundancy |
 //! | two rows duplicate               | `‖aᵢ − aⱼ‖∞ ≤ angle` (then keep `min b`)     |
 //! | set empty / flat                 | Chebyshev radius `< tol`                     |
 //!
@@ -31,7 +32,12 @@
 //! *inner* or *outer*.
 //!
 //! The simplex backend uses [`Tolerance::pivot`] for its pivots and
-//! [`Tolerance::optimality`] for reduced costs; both are relative to unit-norm rows.
+//! [`Tolerance::optimality`] for reduced costs; both are relative to unit-norm rows. Its
+//! optimality certificate (`lp::simplex`) has fixed breakdown detectors, which decide
+//! nothing about a set: a dual value below `−1e-9·‖c‖∞`, a dual residual
+//! `‖Aᵀy − c‖∞` or a basic row's slack above `1e-7` (times `‖c‖∞`, resp.
+//! `max(1, |b_B|)`), or a duality gap above `1e-7·‖c‖∞·max(1, |b_B|)` only send the LP
+//! to microlp. In `stmpc scale dimension` that happened to 174 of 936,825 LPs.
 
 use serde::{Deserialize, Serialize};
 
