@@ -3,14 +3,16 @@
 //! One interface, [`maximize`], three interchangeable backends ([`LpBackend`]):
 //!
 //! * [`LpBackend::Simplex`] (default): a dense revised simplex method run on the dual
-//!   `min bᵀy s.t. Aᵀy = c, y ≥ 0` ([`simplex`]). Its basis has only `n` rows, so every
+//!   `min bᵀy s.t. Aᵀy = c, y ≥ 0` (module `lp::simplex`). Its basis has only `n` rows, so every
 //!   iteration costs `O(m·n)`; for the 2–10 variable LPs that dominate set computations
 //!   it is one to two orders of magnitude faster than an interior-point method (see the
-//!   `lp` bench). The primal solution is read off the basis and *verified*: it satisfies
-//!   every row to the tolerance, and its objective equals the dual objective.
+//!   `lp` bench). The primal solution is read off the basis and *verified* from the rows:
+//!   the last pricing pass shows it satisfies every row to the tolerance, the basic rows
+//!   are tight, the dual point is non-negative and reproduces `c`, and the two
+//!   objectives agree. An LP that fails any of these is solved again by microlp.
 //! * [`LpBackend::Clarabel`]: good_lp's clarabel interior-point backend, the library
 //!   path. good_lp reports clarabel's `DualInfeasible` (an unbounded primal) as success,
-//!   so the raw clarabel status is mapped here, in [`good_lp_backend`], in one audited
+//!   so the raw clarabel status is mapped here, in module `good_lp_backend`, in one audited
 //!   `match`.
 //! * [`LpBackend::Microlp`]: good_lp's pure-Rust simplex, kept as a second independent
 //!   reference.
@@ -18,7 +20,7 @@
 //! The tests solve random LPs with all three and require the same status and value.
 //!
 //! Outcomes of a well-posed LP (optimal, infeasible, unbounded) are [`LpStatus`] values;
-//! only solver breakdown is a [`GeometryError`](crate::GeometryError).
+//! only solver breakdown is a [`crate::GeometryError`].
 
 mod good_lp_backend;
 pub(crate) mod simplex;
