@@ -27,6 +27,14 @@
 use super::{LpSolution, LpStatus, RowSource};
 use crate::{GeometryError, Result, Tolerance};
 
+/// A solver breakdown of this backend ([`super::maximize`] then re-solves with microlp).
+fn breakdown(reason: impl Into<String>) -> GeometryError {
+    GeometryError::Solver {
+        backend: "simplex",
+        reason: reason.into(),
+    }
+}
+
 /// Pivots between two refactorisations of the basis inverse.
 const REFACTOR_EVERY: usize = 40;
 
@@ -191,12 +199,6 @@ impl<'a, S: RowSource> Tableau<'a, S> {
     fn certify_dual(&self) -> Result<()> {
         let n = self.n;
         let scale = self.c.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-        let breakdown = |reason: String| {
-            Err(GeometryError::Solver {
-                backend: "simplex",
-                reason,
-            })
-        };
         let mut residual = self.c.to_vec();
         let mut dual_value = 0.0;
         for r in 0..n {
@@ -204,7 +206,9 @@ impl<'a, S: RowSource> Tableau<'a, S> {
             let j = self.basis[r];
             let artificial = j >= self.m;
             if (artificial && y.abs() > 1e-9 * scale) || (!artificial && y < -1e-9 * scale) {
-                return breakdown(format!("final basis not dual feasible (y = {y:e})"));
+                return Err(breakdown(format!(
+                    "final basis not dual feasible (y = {y:e})"
+                )));
             }
             if !artificial {
                 for (res, a) in residual.iter_mut().zip(self.src.row(j)) {
@@ -215,7 +219,7 @@ impl<'a, S: RowSource> Tableau<'a, S> {
         }
         let res = residual.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         if res > 1e-7 * scale {
-            return breakdown(format!("dual residual ‖Aᵀy − c‖ = {res:e}"));
+            return Err(breakdown(format!("dual residual ‖Aᵀy − c‖ = {res:e}")));
         }
         // the non-basic rows hold at π by the last pricing pass (their reduced costs are
         // their slacks); the basic rows must be tight, which a drifted inverse breaks
@@ -229,14 +233,14 @@ impl<'a, S: RowSource> Tableau<'a, S> {
             })
             .fold(0.0f64, f64::max);
         if worst > 1e-7 * bscale {
-            return breakdown(format!(
+            return Err(breakdown(format!(
                 "a basic row is off by {worst:e} at the primal point"
-            ));
+            )));
         }
         let primal_value: f64 = self.c.iter().zip(&pi).map(|(a, b)| a * b).sum();
         let gap = dual_value - primal_value;
         if gap.abs() > 1e-7 * scale * bscale {
-            return breakdown(format!("duality gap {gap:e}"));
+            return Err(breakdown(format!("duality gap {gap:e}")));
         }
         Ok(())
     }
@@ -284,26 +288,17 @@ impl<'a, S: RowSource> Tableau<'a, S> {
             Step::Pivoted => Ok(true),
             Step::Optimal => Ok(false),
             // Phase 1 is bounded below by 0; an unbounded ray means breakdown.
-            Step::Unbounded => Err(GeometryError::Solver {
-                backend: "simplex",
-                reason: "phase 1 reported an unbounded ray".into(),
-            }),
+            Step::Unbounded => Err(breakdown("phase 1 reported an unbounded ray")),
         }
     }
 
     fn step(&mut self, phase1: bool) -> Result<Step> {
         if self.singular {
-            return Err(GeometryError::Solver {
-                backend: "simplex",
-                reason: "the basis became numerically singular".into(),
-            });
+            return Err(breakdown("the basis became numerically singular"));
         }
         let limit = 50 * (self.m + self.n) + 1000;
         if self.pivots > limit {
-            return Err(GeometryError::Solver {
-                backend: "simplex",
-                reason: format!("iteration limit {limit} reached"),
-            });
+            return Err(breakdown(format!("iteration limit {limit} reached")));
         }
         self.pi = self.multipliers(phase1);
         let bland = self.pivots > 4 * (self.n + 10);
