@@ -1,17 +1,53 @@
 //! Independent certification of a family.
 //!
 //! [`certify`] re-checks, without using any of the family construction code:
+//! * the equilibrium: `‖A x_eq + B u_eq − x_eq‖∞ ≤ ε_X`, `u_eq ∈ U`, `x_eq ∈ T⁰`;
+//! * `Tˡ ⊆ X` for every `l` (so also `T⁰ ⊆ X`);
 //! * nesting `Tˡ⁻¹ ⊆ Tˡ` (support-function containment);
 //! * the `Pre` property vertex by vertex: for every vertex `v` of `Tˡ` (`l ≥ 1`), an LP
 //!   finds `u ∈ U` with `A v + B u ∈ T̃ˡ⁻¹`, and the robustness `T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹`
 //!   is checked by support functions; by convexity the vertices suffice;
-//! * `Tˡ ⊆ X`;
-//! * invariance of `T⁰` under the terminal law: `A_K T⁰ ⊕ D ⊆ T⁰` and `K T⁰ ⊆ U`.
+//! * invariance of `T⁰` under the terminal law `u = K(x − x_eq) + u_eq`, in deviation
+//!   coordinates and including the equilibrium residual `r = A x_eq + B u_eq − x_eq`:
+//!   `A_K (T⁰ − x_eq) ⊕ D ⊕ {r} ⊆ T⁰ − x_eq` and `K (T⁰ − x_eq) + u_eq ⊆ U`;
+//! * the stored status against the sets: `Converged` needs `N ≥ 1` and the fixed point
+//!   `Tᴺ ⊆ Tᴺ⁻¹` (with nesting, `Tᴺ = Tᴺ⁻¹`), `NotNested` is always a failure, the
+//!   stored `nested` flag must match the sets, `Failed { index }` must be `N + 1` and
+//!   `FacetCap { facets }` the facet count of `Tᴺ`.
 //!
-//! The report gives the worst margin of each check, so a user can see how much the
-//! tolerance policy could change before certification fails.
+//! # Scale and sign convention
+//!
+//! Every margin is a signed Euclidean distance in the coordinates of the set it is
+//! measured against (rows are unit-norm): `maxᵢ (h_inner(aᵢ) − bᵢ)` over the rows
+//! `aᵢ·x ≤ bᵢ` of the containing set, so a margin `≤ 0` means the check holds with that
+//! much room and a positive margin is the distance by which it is violated. A check
+//! passes when its margin is at most its tolerance:
+//!
+//! ```text
+//! ε_X = 10 · eps · σ_X,   σ_X = max(1, maxⱼ max(|loⱼ|, |hiⱼ|))  over X's bounding box
+//! ε_U = 10 · eps · σ_U,   σ_U  the same for U
+//! ```
+//!
+//! with `eps` the tolerance policy's relative distance tolerance (`1e-9` by default).
+//! The scales depend on the **system only**: the bounding box of `X` is the tightest
+//! one (support LPs), so redundant rows of `X` do not change it, and nothing in the
+//! family under test can enlarge it. State-space checks use `ε_X`, input-space checks
+//! (`u_eq ∈ U`, `K T⁰ ⊆ U`) use `ε_U`. The factor 10 allows for the independent LP
+//! solver's own accuracy. [`Certificate::relative`] divides a margin by its scale.
+//!
+//! # On-line inputs
+//!
+//! The certificate proves that some `u ∈ U` exists at every vertex. The on-line
+//! controller ([`crate::controller`]) projects every input it returns onto `U` (a
+//! clamp for box-shaped `U`), so inputs are in `U` exactly; the projection moves an input
+//! by at most the QP's feasibility tolerance, which moves `Ax + Bu` by at most
+//! `‖B‖` times that — far below `ε_X` — and every decision reports the distance moved
+//! ([`crate::controller::Decision::u_projection`]).
+//!
+//! The report gives the worst margin of each check and a [`Failure`] (naming the set
+//! and the check) for every check that does not hold.
 
-use crate::family::Family;
+use crate::family::{Family, FamilyStatus};
 use crate::system::LtiSystem;
 use crate::Result;
 use faer::Mat;
@@ -21,14 +57,93 @@ use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
 use stmpc_geometry::ops::containment::containment_margin;
 use stmpc_geometry::{HPolytope, LinearMap, MinkowskiSum, Tolerance};
 
-/// The outcome of [`certify`]; every margin is `≤ 0` (up to the tolerance) when the
-/// family is certified.
+/// One check of the certificate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Check {
+    /// `‖A x_eq + B u_eq − x_eq‖∞ ≤ ε_X`.
+    Equilibrium,
+    /// `u_eq ∈ U`.
+    EquilibriumInput,
+    /// `x_eq ∈ T⁰`.
+    EquilibriumInTerminal,
+    /// `Tˡ ⊆ X`.
+    StateConstraint,
+    /// `Tˡ⁻¹ ⊆ Tˡ`.
+    Nesting,
+    /// `T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹`.
+    Robust,
+    /// Every vertex of `Tˡ` reaches `T̃ˡ⁻¹` with some `u ∈ U`.
+    Pre,
+    /// `A_K T⁰ ⊕ D ⊕ {r} ⊆ T⁰` (deviation coordinates).
+    Invariance,
+    /// `K T⁰ + u_eq ⊆ U`.
+    TerminalInput,
+    /// The stored status, count and flags agree with the sets.
+    Status,
+    /// A set could not be processed (unbounded, empty, dimension).
+    Geometry,
+    /// The stored design hash does not match the file's content.
+    DesignHash,
+    /// The stored system differs from the scenario it is compared with.
+    Scenario,
+}
+
+impl std::fmt::Display for Check {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Check::Equilibrium => "equilibrium (A·x_eq + B·u_eq = x_eq)",
+            Check::EquilibriumInput => "equilibrium input (u_eq ∈ U)",
+            Check::EquilibriumInTerminal => "equilibrium state (x_eq ∈ T⁰)",
+            Check::StateConstraint => "state constraints (Tˡ ⊆ X)",
+            Check::Nesting => "nesting (Tˡ⁻¹ ⊆ Tˡ)",
+            Check::Robust => "robust target (T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹)",
+            Check::Pre => "Pre (vertex LPs: A·v + B·u ∈ T̃ˡ⁻¹, u ∈ U)",
+            Check::Invariance => "terminal invariance (A_K·T⁰ ⊕ D ⊆ T⁰)",
+            Check::TerminalInput => "terminal input (K·T⁰ + u_eq ⊆ U)",
+            Check::Status => "status",
+            Check::Geometry => "geometry",
+            Check::DesignHash => "design hash",
+            Check::Scenario => "scenario",
+        })
+    }
+}
+
+/// A check that does not hold.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Failure {
+    /// Which check.
+    pub check: Check,
+    /// The set index `l` (of `Tˡ`) concerned, if the check is about one set.
+    pub set: Option<usize>,
+    /// The margin found (a distance, `> tolerance`; `+∞` when not computable).
+    pub margin: f64,
+    /// The tolerance it was compared with.
+    pub tolerance: f64,
+    /// What fails, in words, naming the set and the check.
+    pub message: String,
+}
+
+/// The outcome of [`certify`]; every margin is `≤` its tolerance when the family is
+/// certified (module docs: sign convention and scales).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Certificate {
-    /// All checks passed within `tolerance`.
+    /// All checks passed.
     pub certified: bool,
-    /// The tolerance used.
+    /// `σ_X`: the largest coordinate magnitude of X's bounding box (at least 1).
+    pub scale: f64,
+    /// `σ_U`: the same for U.
+    pub input_scale: f64,
+    /// `ε_X = 10·eps·σ_X`, the tolerance of every state-space check.
     pub tolerance: f64,
+    /// `ε_U = 10·eps·σ_U`, the tolerance of the input-space checks.
+    pub input_tolerance: f64,
+    /// `‖A x_eq + B u_eq − x_eq‖∞`.
+    pub equilibrium_residual: f64,
+    /// `maxᵢ (fᵢ·u_eq − gᵢ)` over the rows of `U`.
+    pub equilibrium_input_margin: f64,
+    /// `maxᵢ (aᵢ·x_eq − bᵢ)` over the rows of `T⁰`.
+    pub equilibrium_margin: f64,
     /// `max_l max_i (h_{Tˡ⁻¹}(aᵢ) − bᵢ)` over rows of `Tˡ`.
     pub nesting_margin: f64,
     /// Worst `−s` of the vertex LPs (`s`: the largest slack of `Av + Bu` in `T̃ˡ⁻¹`).
@@ -37,17 +152,125 @@ pub struct Certificate {
     pub robust_margin: f64,
     /// Worst margin of `Tˡ ⊆ X`.
     pub state_margin: f64,
-    /// Margin of `A_K T⁰ ⊕ D ⊆ T⁰`.
+    /// Margin of `A_K T⁰ ⊕ D ⊕ {r} ⊆ T⁰`.
     pub invariance_margin: f64,
-    /// Margin of `K T⁰ ⊆ U` (around `u_eq`).
+    /// Margin of `K T⁰ + u_eq ⊆ U`.
     pub input_margin: f64,
+    /// For a `Converged` family: the margin of `Tᴺ ⊆ Tᴺ⁻¹` (the fixed point).
+    pub fixed_point_margin: Option<f64>,
     /// Vertices checked.
     pub vertices_checked: usize,
-    /// Index of the first failing set, if any.
+    /// Index of the first failing set, if any (`Some(0)` also for the equilibrium and
+    /// terminal checks).
     pub first_failure: Option<usize>,
+    /// Every check that does not hold.
+    pub failures: Vec<Failure>,
 }
 
-/// Certifies `family` for `sys` with terminal law `u = K(x − x_eq) + u_eq`.
+impl Certificate {
+    fn new(scale: f64, input_scale: f64, tolerance: f64, input_tolerance: f64) -> Self {
+        Certificate {
+            certified: true,
+            scale,
+            input_scale,
+            tolerance,
+            input_tolerance,
+            equilibrium_residual: f64::NEG_INFINITY,
+            equilibrium_input_margin: f64::NEG_INFINITY,
+            equilibrium_margin: f64::NEG_INFINITY,
+            nesting_margin: f64::NEG_INFINITY,
+            pre_margin: f64::NEG_INFINITY,
+            robust_margin: f64::NEG_INFINITY,
+            state_margin: f64::NEG_INFINITY,
+            invariance_margin: f64::NEG_INFINITY,
+            input_margin: f64::NEG_INFINITY,
+            fixed_point_margin: None,
+            vertices_checked: 0,
+            first_failure: None,
+            failures: Vec::new(),
+        }
+    }
+
+    /// Records a failed check (and the first failing set).
+    pub fn fail(
+        &mut self,
+        check: Check,
+        set: Option<usize>,
+        margin: f64,
+        tolerance: f64,
+        message: String,
+    ) {
+        self.certified = false;
+        if let Some(l) = set {
+            self.first_failure = Some(self.first_failure.map_or(l, |f| f.min(l)));
+        }
+        self.failures.push(Failure {
+            check,
+            set,
+            margin,
+            tolerance,
+            message,
+        });
+    }
+
+    /// `margin / σ` for a state-space margin (`input = false`) or an input-space one.
+    pub fn relative(&self, margin: f64, input: bool) -> f64 {
+        margin
+            / if input {
+                self.input_scale
+            } else {
+                self.scale
+            }
+    }
+
+    /// The failures as one line each.
+    pub fn failure_lines(&self) -> Vec<String> {
+        self.failures.iter().map(|f| f.message.clone()).collect()
+    }
+
+    /// Compares `margin` with the state tolerance and records a failure naming `T^l`.
+    fn check_state(&mut self, check: Check, l: usize, margin: f64, what: &str) {
+        if !(margin <= self.tolerance) {
+            let tol = self.tolerance;
+            self.fail(
+                check,
+                Some(l),
+                margin,
+                tol,
+                format!(
+                    "T^{l}: {check} fails: {what} violated by {margin:.6e} (tolerance ε_X = {tol:.1e} = 10·eps·σ_X, σ_X = {})",
+                    self.scale
+                ),
+            );
+        }
+    }
+}
+
+/// `(σ_X, σ_U)`: the largest coordinate magnitude of the bounding boxes of `X` and `U`
+/// (at least 1), the system-only scales of the certificate (module docs).
+///
+/// # Errors
+/// When `X` or `U` has no bounding box (empty or unbounded; [`LtiSystem::new`] refuses
+/// such systems).
+pub fn system_scales(sys: &LtiSystem) -> Result<(f64, f64)> {
+    let extent = |p: &HPolytope| -> Result<f64> {
+        let bb = p.bounding_box()?;
+        Ok(bb
+            .lo()
+            .iter()
+            .chain(bb.hi())
+            .fold(1.0f64, |a, v| a.max(v.abs())))
+    };
+    Ok((extent(sys.x_set())?, extent(sys.u_set())?))
+}
+
+/// Certifies `family` for `sys` with terminal law `u = K(x − x_eq) + u_eq` (module
+/// docs: the checks, their scales and tolerances).
+///
+/// # Errors
+/// Only when the system's own scales cannot be computed or an LP breaks down; every
+/// check that fails on the data, including a set that cannot be processed, is a
+/// [`Failure`] in the certificate.
 pub fn certify(
     sys: &LtiSystem,
     family: &Family,
@@ -56,69 +279,318 @@ pub fn certify(
     u_eq: &[f64],
     tol: &Tolerance,
 ) -> Result<Certificate> {
-    let eps = tol.distance(family.sets.iter().map(|s| s.scale()).fold(1.0, f64::max)) * 10.0;
-    let mut c = Certificate {
-        certified: true,
-        tolerance: eps,
-        nesting_margin: f64::NEG_INFINITY,
-        pre_margin: f64::NEG_INFINITY,
-        robust_margin: f64::NEG_INFINITY,
-        state_margin: f64::NEG_INFINITY,
-        invariance_margin: f64::NEG_INFINITY,
-        input_margin: f64::NEG_INFINITY,
-        vertices_checked: 0,
-        first_failure: None,
-    };
-    let d = sys.disturbance();
+    let (sx, su) = system_scales(sys)?;
+    let mut c = Certificate::new(sx, su, 10.0 * tol.eps * sx, 10.0 * tol.eps * su);
+    if family.sets.is_empty() || family.tilde.len() + 1 != family.sets.len() {
+        let msg = format!(
+            "family: {} sets but {} target sets (need one fewer)",
+            family.sets.len(),
+            family.tilde.len()
+        );
+        c.fail(Check::Status, Some(0), f64::INFINITY, 0.0, msg);
+        return Ok(c);
+    }
+    check_equilibrium(&mut c, sys, family, k, x_eq, u_eq);
     for l in 0..family.sets.len() {
-        let t = &family.sets[l];
-        let mut fail = false;
-        let sm = containment_margin(t, sys.x_set())?;
-        c.state_margin = c.state_margin.max(sm);
-        fail |= sm > eps;
-        if l >= 1 {
-            let nm = containment_margin(&family.sets[l - 1], t)?;
-            c.nesting_margin = c.nesting_margin.max(nm);
-            fail |= nm > eps;
-            let tilde = &family.tilde[l - 1];
-            let rm = containment_margin(&MinkowskiSum::new(tilde, d)?, &family.sets[l - 1])?;
-            c.robust_margin = c.robust_margin.max(rm);
-            fail |= rm > eps;
-            let verts = t.vertices()?;
-            let margins: Vec<Result<f64>> = verts
-                .par_iter()
-                .map(|v| best_slack(sys, tilde, v, tol).map(|s| -s))
-                .collect();
-            for pm in margins {
-                let pm = pm?;
-                c.pre_margin = c.pre_margin.max(pm);
-                c.vertices_checked += 1;
-                fail |= pm > eps;
-            }
-        }
-        if fail && c.first_failure.is_none() {
-            c.first_failure = Some(l);
+        if let Err(e) = check_set(&mut c, sys, family, l, tol) {
+            let tol = c.tolerance;
+            c.fail(
+                Check::Geometry,
+                Some(l),
+                f64::INFINITY,
+                tol,
+                format!("T^{l}: cannot be checked: {e}"),
+            );
         }
     }
-    // terminal invariance, in deviation coordinates
-    let t0 = family.sets[0].translated(&x_eq.iter().map(|v| -v).collect::<Vec<_>>())?;
-    let ak = sys.a() + sys.b() * k;
-    let im = MinkowskiSum::new(LinearMap::new(ak, &t0)?, d)?;
-    c.invariance_margin = containment_margin(&im, &t0)?;
-    let u_dev = sys
-        .u_set()
-        .translated(&u_eq.iter().map(|v| -v).collect::<Vec<_>>())?;
-    c.input_margin = containment_margin(&LinearMap::new(k.clone(), &t0)?, &u_dev)?;
-    if (c.invariance_margin > eps || c.input_margin > eps) && c.first_failure.is_none() {
-        c.first_failure = Some(0);
+    if let Err(e) = check_terminal(&mut c, sys, family, k, x_eq, u_eq) {
+        let tol = c.tolerance;
+        c.fail(
+            Check::Geometry,
+            Some(0),
+            f64::INFINITY,
+            tol,
+            format!("T^0: terminal checks cannot be run: {e}"),
+        );
     }
-    c.certified = c.first_failure.is_none();
+    check_status(&mut c, family);
     Ok(c)
 }
 
+/// `A x_eq + B u_eq = x_eq`, `u_eq ∈ U`, `x_eq ∈ T⁰`.
+fn check_equilibrium(
+    c: &mut Certificate,
+    sys: &LtiSystem,
+    family: &Family,
+    k: &Mat<f64>,
+    x_eq: &[f64],
+    u_eq: &[f64],
+) {
+    let (n, m) = (sys.n(), sys.m());
+    if x_eq.len() != n || u_eq.len() != m || k.nrows() != m || k.ncols() != n {
+        let msg = format!(
+            "equilibrium: x_eq has {} entries, u_eq {}, K is {}×{} (need n = {n}, m = {m})",
+            x_eq.len(),
+            u_eq.len(),
+            k.nrows(),
+            k.ncols()
+        );
+        c.fail(Check::Equilibrium, Some(0), f64::INFINITY, 0.0, msg);
+        return;
+    }
+    let next = sys.step(x_eq, u_eq);
+    let r = next
+        .iter()
+        .zip(x_eq)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    c.equilibrium_residual = r;
+    if !(r <= c.tolerance) {
+        let tol = c.tolerance;
+        c.fail(
+            Check::Equilibrium,
+            Some(0),
+            r,
+            tol,
+            format!(
+                "T^0: {}: ‖A·x_eq + B·u_eq − x_eq‖∞ = {r:.6e} exceeds ε_X = {tol:.1e} (x_eq = {x_eq:?}, u_eq = {u_eq:?})",
+                Check::Equilibrium
+            ),
+        );
+    }
+    let um = sys.u_set().max_violation(u_eq);
+    c.equilibrium_input_margin = um;
+    if !(um <= c.input_tolerance) {
+        let tol = c.input_tolerance;
+        c.fail(
+            Check::EquilibriumInput,
+            Some(0),
+            um,
+            tol,
+            format!(
+                "U: {}: u_eq = {u_eq:?} is outside U by {um:.6e} (tolerance ε_U = {tol:.1e})",
+                Check::EquilibriumInput
+            ),
+        );
+    }
+    let xm = family.sets[0].max_violation(x_eq);
+    c.equilibrium_margin = xm;
+    if !(xm <= c.tolerance) {
+        let tol = c.tolerance;
+        c.fail(
+            Check::EquilibriumInTerminal,
+            Some(0),
+            xm,
+            tol,
+            format!(
+                "T^0: {}: x_eq = {x_eq:?} is outside T^0 by {xm:.6e} (tolerance ε_X = {tol:.1e})",
+                Check::EquilibriumInTerminal
+            ),
+        );
+    }
+}
+
+/// `Tˡ ⊆ X`, and for `l ≥ 1` nesting, robustness and the vertex LPs.
+fn check_set(
+    c: &mut Certificate,
+    sys: &LtiSystem,
+    family: &Family,
+    l: usize,
+    tol: &Tolerance,
+) -> Result<()> {
+    let t = &family.sets[l];
+    if t.dim() != sys.n() {
+        return Err(crate::EngineError::Shape {
+            what: "family set (dimension)",
+            expected_rows: sys.n(),
+            expected_cols: 1,
+            rows: t.dim(),
+            cols: 1,
+        });
+    }
+    let sm = containment_margin(t, sys.x_set())?;
+    c.state_margin = c.state_margin.max(sm);
+    c.check_state(Check::StateConstraint, l, sm, &format!("T^{l} ⊆ X"));
+    if l == 0 {
+        return Ok(());
+    }
+    let nm = containment_margin(&family.sets[l - 1], t)?;
+    c.nesting_margin = c.nesting_margin.max(nm);
+    c.check_state(Check::Nesting, l, nm, &format!("T^{} ⊆ T^{l}", l - 1));
+    let tilde = &family.tilde[l - 1];
+    let d = sys.disturbance();
+    let rm = containment_margin(&MinkowskiSum::new(tilde, d)?, &family.sets[l - 1])?;
+    c.robust_margin = c.robust_margin.max(rm);
+    c.check_state(
+        Check::Robust,
+        l - 1,
+        rm,
+        &format!("T̃^{} ⊕ D ⊆ T^{}", l - 1, l - 1),
+    );
+    let verts = t.vertices()?;
+    let cap = c.scale;
+    let margins: Vec<Result<f64>> = verts
+        .par_iter()
+        .map(|v| best_slack(sys, tilde, v, cap, tol).map(|s| -s))
+        .collect();
+    let mut worst = (f64::NEG_INFINITY, 0usize);
+    for (i, pm) in margins.into_iter().enumerate() {
+        let pm = pm?;
+        c.vertices_checked += 1;
+        if pm > worst.0 || pm.is_nan() {
+            worst = (pm, i);
+        }
+    }
+    c.pre_margin = c.pre_margin.max(worst.0);
+    let what = format!(
+        "vertex {:?} of T^{l} reaching T̃^{} with u ∈ U",
+        verts.get(worst.1).cloned().unwrap_or_default(),
+        l - 1
+    );
+    c.check_state(Check::Pre, l, worst.0, &what);
+    Ok(())
+}
+
+/// Invariance of `T⁰` and `K T⁰ + u_eq ⊆ U`.
+fn check_terminal(
+    c: &mut Certificate,
+    sys: &LtiSystem,
+    family: &Family,
+    k: &Mat<f64>,
+    x_eq: &[f64],
+    u_eq: &[f64],
+) -> Result<()> {
+    if x_eq.len() != sys.n() || u_eq.len() != sys.m() {
+        return Ok(()); // reported by the equilibrium check
+    }
+    let neg = |v: &[f64]| v.iter().map(|x| -x).collect::<Vec<_>>();
+    let t0 = family.sets[0].translated(&neg(x_eq))?;
+    let r: Vec<f64> = sys
+        .step(x_eq, u_eq)
+        .iter()
+        .zip(x_eq)
+        .map(|(a, b)| a - b)
+        .collect();
+    let ak = sys.a() + sys.b() * k;
+    let im = MinkowskiSum::new(LinearMap::new(ak, &t0)?, sys.disturbance())?;
+    c.invariance_margin = containment_margin(&im, &t0.translated(&neg(&r))?)?;
+    let m = c.invariance_margin;
+    c.check_state(Check::Invariance, 0, m, "A_K·(T^0 − x_eq) ⊕ D ⊕ {r} ⊆ T^0 − x_eq");
+    let u_dev = sys.u_set().translated(&neg(u_eq))?;
+    c.input_margin = containment_margin(&LinearMap::new(k.clone(), &t0)?, &u_dev)?;
+    if !(c.input_margin <= c.input_tolerance) {
+        let (m, tol) = (c.input_margin, c.input_tolerance);
+        c.fail(
+            Check::TerminalInput,
+            Some(0),
+            m,
+            tol,
+            format!(
+                "T^0: {}: K·(T^0 − x_eq) + u_eq ⊆ U violated by {m:.6e} (tolerance ε_U = {tol:.1e}, σ_U = {})",
+                Check::TerminalInput,
+                c.input_scale
+            ),
+        );
+    }
+    Ok(())
+}
+
+/// The stored status, `nested` flag and counts against the sets.
+fn check_status(c: &mut Certificate, family: &Family) {
+    let n = family.sets.len() - 1;
+    let tol = c.tolerance;
+    let bad = |c: &mut Certificate, margin: f64, msg: String| {
+        c.fail(Check::Status, Some(n), margin, tol, msg);
+    };
+    match &family.status {
+        FamilyStatus::Converged if n == 0 => bad(
+            c,
+            f64::INFINITY,
+            "status: \"converged\" needs at least two sets, the file has only T^0".into(),
+        ),
+        FamilyStatus::Converged => {
+            match containment_margin(&family.sets[n], &family.sets[n - 1]) {
+                Ok(m) => {
+                    c.fixed_point_margin = Some(m);
+                    if !(m <= tol) {
+                        bad(
+                            c,
+                            m,
+                            format!(
+                                "T^{n}: status \"converged\" but T^{n} ⊄ T^{} (by {m:.6e}, tolerance ε_X = {tol:.1e}): the last two sets differ, the family is not at its fixed point (truncated?)",
+                                n - 1
+                            ),
+                        );
+                    }
+                }
+                Err(e) => bad(
+                    c,
+                    f64::INFINITY,
+                    format!("T^{n}: status \"converged\": the fixed point cannot be checked: {e}"),
+                ),
+            }
+        }
+        FamilyStatus::NotNested { index, margin } => bad(
+            c,
+            *margin,
+            format!(
+                "status: the family is not nested (T^{} ⊄ T^{index} by {margin:.6e}); a non-nested family is not a certified family",
+                index.saturating_sub(1)
+            ),
+        ),
+        FamilyStatus::Failed { index, .. } if *index != n + 1 => bad(
+            c,
+            f64::INFINITY,
+            format!(
+                "status: \"failed\" at index {index}, but the file holds T^0 … T^{n} (expected index {})",
+                n + 1
+            ),
+        ),
+        FamilyStatus::FacetCap { facets } if *facets != family.sets[n].n_rows() => bad(
+            c,
+            f64::INFINITY,
+            format!(
+                "status: \"facet_cap\" with {facets} facets, but T^{n} has {}",
+                family.sets[n].n_rows()
+            ),
+        ),
+        _ => {}
+    }
+    let sets_nested = c.nesting_margin <= tol;
+    if family.nested != sets_nested {
+        bad(
+            c,
+            c.nesting_margin,
+            format!(
+                "status: the stored flag nested = {} but the sets {} nested (worst margin {:.6e})",
+                family.nested,
+                if sets_nested { "are" } else { "are not" },
+                c.nesting_margin
+            ),
+        );
+    }
+    if family.seconds.len() != family.sets.len() {
+        bad(
+            c,
+            f64::INFINITY,
+            format!(
+                "status: {} timings for {} sets",
+                family.seconds.len(),
+                family.sets.len()
+            ),
+        );
+    }
+}
+
 /// `max_{u ∈ U} min_i (gᵢ − hᵢ·(Av + Bu))`: the largest slack of `Av + Bu` in `target`
-/// (rows unit-norm, so this is a distance), by an LP in `(u, s)`.
-fn best_slack(sys: &LtiSystem, target: &HPolytope, v: &[f64], tol: &Tolerance) -> Result<f64> {
+/// (rows unit-norm, so this is a distance), by an LP in `(u, s)` with `s ≤ cap`.
+fn best_slack(
+    sys: &LtiSystem,
+    target: &HPolytope,
+    v: &[f64],
+    cap: f64,
+    tol: &Tolerance,
+) -> Result<f64> {
     let (n, m) = (sys.n(), sys.m());
     let av = crate::linalg::mat_vec(sys.a(), v);
     let b = sys.b();
@@ -138,7 +610,7 @@ fn best_slack(sys: &LtiSystem, target: &HPolytope, v: &[f64], tol: &Tolerance) -
     }
     r.iter_mut().for_each(|x| *x = 0.0);
     r[m] = 1.0;
-    rows.push(&r, target.scale());
+    rows.push(&r, cap);
     let mut c = vec![0.0; m + 1];
     c[m] = 1.0;
     // clarabel, not the crate's simplex: the certificate uses an independent solver
@@ -147,4 +619,59 @@ fn best_slack(sys: &LtiSystem, target: &HPolytope, v: &[f64], tol: &Tolerance) -
         LpStatus::Optimal => s.x[m],
         _ => f64::NEG_INFINITY,
     })
+}
+
+/// The parts of two systems that differ, as `(part, detail)`: `A` and `B` entry by
+/// entry (relative to `max(1, max|A|, max|B|)`, beyond `eps`), `X`, `U` and `D` as sets
+/// (mutual support-function containment beyond `10·eps·σ` of the set concerned), so
+/// that two H-representations of the same set, or the same matrix after a JSON round
+/// trip, compare equal. Empty when the systems agree.
+///
+/// # Errors
+/// Only when a containment LP breaks down.
+pub fn compare_systems(
+    a: &LtiSystem,
+    b: &LtiSystem,
+    tol: &Tolerance,
+) -> Result<Vec<(&'static str, String)>> {
+    let mut out = Vec::new();
+    if a.n() != b.n() || a.m() != b.m() {
+        out.push((
+            "dimensions",
+            format!("(n, m) = ({}, {}) vs ({}, {})", a.n(), a.m(), b.n(), b.m()),
+        ));
+        return Ok(out);
+    }
+    let max_abs = |m: &Mat<f64>| {
+        (0..m.nrows())
+            .flat_map(|i| (0..m.ncols()).map(move |j| (i, j)))
+            .fold(0.0f64, |acc, (i, j)| acc.max(m[(i, j)].abs()))
+    };
+    let scale = [a.a(), a.b(), b.a(), b.b()]
+        .iter()
+        .fold(1.0f64, |acc, m| acc.max(max_abs(m)));
+    for (name, p, q) in [("A", a.a(), b.a()), ("B", a.b(), b.b())] {
+        let diff = max_abs(&(p - q));
+        if !(diff <= tol.eps * scale) {
+            out.push((name, format!("max entry difference {diff:e}")));
+        }
+    }
+    let (sx, su) = system_scales(a)?;
+    let sets: [(&'static str, HPolytope, HPolytope, f64); 3] = [
+        ("X", a.x_set().clone(), b.x_set().clone(), sx),
+        ("U", a.u_set().clone(), b.u_set().clone(), su),
+        (
+            "D",
+            a.disturbance().to_hpolytope()?,
+            b.disturbance().to_hpolytope()?,
+            sx,
+        ),
+    ];
+    for (name, p, q, s) in sets {
+        let m = containment_margin(&p, &q)?.max(containment_margin(&q, &p)?);
+        if !(m <= 10.0 * tol.eps * s) {
+            out.push((name, format!("the sets differ by {m:e} (support functions)")));
+        }
+    }
+    Ok(out)
 }

@@ -7,7 +7,11 @@
 //!    `J = w_conv‖Ax + Bu − x_eq‖² + w_eff‖u − u_eq‖²` (Remark 5: fastest convergence,
 //!    least effort, or a convex combination).
 //!
-//! Every input is verified against `U` and `T̃ˡ⁻¹` before it is returned. If the QP
+//! Every input is verified against `U` and `T̃ˡ⁻¹` before it is returned, and then
+//! projected onto `U` (a clamp when `U` is a box, otherwise a pull towards `U`'s
+//! Chebyshev centre), so that it lies in `U` exactly and not only within the QP's
+//! feasibility tolerance; [`Decision::u_projection`] reports how far it moved (at most
+//! that tolerance, `eps·max(1, max|h|)` for the QP rows `G u ≤ h`). If the QP
 //! fails or returns an infeasible point, the controller falls back to the most interior
 //! feasible input, `max s` s.t. `gᵢ·u + s‖gᵢ‖ ≤ hᵢ` (an LP on the same constraints), and
 //! reports it in [`Mode::Fallback`]. A state outside `Tᴺ` is an
@@ -116,6 +120,10 @@ pub struct Decision {
     pub u: Vec<f64>,
     /// How it was obtained.
     pub mode: Mode,
+    /// `‖u_returned − u_solver‖∞`: how far the projection onto `U` moved the input (0
+    /// when the solver's input already lay in `U`).
+    #[serde(default)]
+    pub u_projection: f64,
 }
 
 /// Precomputed constraint data of the QP for target `T̃ˡ⁻¹`: rows `G u ≤ d − E x`.
@@ -214,6 +222,10 @@ pub struct Controller {
     hess: Vec<f64>,
     chol: Vec<f64>,
     u_box: (Vec<f64>, Vec<f64>),
+    /// `U` is its bounding box (the projection onto `U` is a clamp).
+    u_is_box: bool,
+    /// `U`'s Chebyshev centre (the projection's anchor for a general `U`).
+    u_center: Vec<f64>,
 }
 
 impl Controller {
@@ -282,8 +294,12 @@ impl Controller {
             .collect();
         let sectors = Self::sectors(&set_rows, &x_eq, family.nested);
         let ub = sys.u_set().bounding_box()?;
+        let u_is_box = sys.u_set().contains_set(&ub)?;
+        let u_center = sys.u_set().chebyshev_ball()?.center;
         Ok(Controller {
             sectors,
+            u_is_box,
+            u_center,
             u_box: (ub.lo().to_vec(), ub.hi().to_vec()),
             sys,
             family,
@@ -478,11 +494,12 @@ impl Controller {
         let Some(l) = self.membership_index(x) else {
             return self.outside_domain(x);
         };
-        let d = if l == 0 {
+        let mut d = if l == 0 {
             self.terminal(x)
         } else {
             self.qp_step(x, l)?
         };
+        d.u_projection = self.project_onto_u(&mut d.u);
         if self.paranoid {
             self.audit(x, &d)?;
         }
@@ -500,6 +517,7 @@ impl Controller {
             index: 0,
             u,
             mode: Mode::Terminal,
+            u_projection: 0.0,
         }
     }
 
@@ -578,6 +596,7 @@ impl Controller {
             index: l,
             u: vec![u],
             mode: Mode::Qp,
+            u_projection: 0.0,
         })
     }
 
@@ -627,6 +646,7 @@ impl Controller {
                         index: l,
                         u,
                         mode: Mode::Qp,
+                        u_projection: 0.0,
                     });
                 }
                 format!("QP returned an infeasible input (violation {worst:e})")
@@ -638,7 +658,45 @@ impl Controller {
             index: l,
             u,
             mode: Mode::Fallback { reason },
+            u_projection: 0.0,
         })
+    }
+
+    /// Moves `u` into `U` and returns `‖Δu‖∞`: a clamp to the box when `U` is one (exact:
+    /// the rows are `±eⱼ`), otherwise `c + t(u − c)` towards the Chebyshev centre `c` with
+    /// the largest `t ≤ 1` that satisfies every row, shrunk until the rows hold exactly.
+    fn project_onto_u(&self, u: &mut [f64]) -> f64 {
+        let before = u.to_vec();
+        if self.u_is_box {
+            for (j, v) in u.iter_mut().enumerate() {
+                *v = v.clamp(self.u_box.0[j], self.u_box.1[j]);
+            }
+        } else {
+            let set = self.sys.u_set();
+            let c = &self.u_center;
+            for _ in 0..8 {
+                if set.max_violation(u) <= 0.0 {
+                    break;
+                }
+                let mut t = 1.0f64;
+                for (a, b) in set.halfspaces() {
+                    let ac: f64 = a.iter().zip(c).map(|(p, q)| p * q).sum();
+                    let ad: f64 = a.iter().zip(u.iter()).map(|(p, q)| p * q).sum::<f64>() - ac;
+                    if ad > 0.0 {
+                        t = t.min((b - ac) / ad);
+                    }
+                }
+                let t = t.clamp(0.0, 1.0) * (1.0 - 4.0 * f64::EPSILON);
+                for (v, cj) in u.iter_mut().zip(c) {
+                    *v = cj + t * (*v - cj);
+                }
+            }
+        }
+        before
+            .iter()
+            .zip(u.iter())
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
     }
 
     /// The most interior input: `max s` s.t. `gᵢ·u + s‖gᵢ‖ ≤ hᵢ`.
@@ -676,10 +734,11 @@ impl Controller {
         Ok(s.x[..m].to_vec())
     }
 
-    /// Re-checks a decision: `u ∈ U` and, for `l > 0`, `Ax + Bu ∈ T̃ˡ⁻¹` with the sets'
-    /// own membership test (independent of the QP data).
+    /// Re-checks a decision: `u ∈ U` exactly (inputs are projected onto `U`, so no
+    /// tolerance applies) and, for `l > 0`, `Ax + Bu ∈ T̃ˡ⁻¹` with the sets' own
+    /// membership test (independent of the QP data), within 10 times the tolerance.
     pub fn audit(&self, x: &[f64], d: &Decision) -> Result<()> {
-        if !self.sys.u_set().contains_tol(&d.u, &self.tol) {
+        if d.u.len() != self.sys.m() || !(self.sys.u_set().max_violation(&d.u) <= 0.0) {
             return Err(EngineError::NoFeasibleInput {
                 index: d.index,
                 reason: format!("audit: u = {:?} ∉ U", d.u),

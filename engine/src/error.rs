@@ -62,9 +62,10 @@ pub enum EngineError {
         /// Smallest eigenvalue of the symmetric part.
         min_eigenvalue: f64,
     },
-    /// `(A, B)` is not stabilisable: an eigenvalue outside the open unit disc is
-    /// uncontrollable (PBH test).
-    #[error("(A, B) is not stabilisable: the mode λ = {re} + {im}i (|λ| = {modulus}) is not controllable (PBH rank test, σ_min = {sigma_min:e})")]
+    /// `(A, B)` is not stabilisable to working precision: for an eigenvalue on or outside
+    /// the unit circle, the PBH matrix `[A − λI, B]` has a smallest singular value below
+    /// the relative rank threshold `1e-10·max(1, max|A|, max|B|)` (PBH test).
+    #[error("(A, B) is not stabilisable: the mode λ = {re} + {im}i (|λ| = {modulus}) fails the PBH rank test to working precision: σ_min([A − λI, B]) = {sigma_min:e} is below the threshold 1e-10·max(1, max|A|, max|B|) = {threshold:e} (max(1, max|A|, max|B|) = {scale:e}); the mode is uncontrollable, or too weakly controllable relative to the size of A and B (rescale the model, e.g. a smaller sampling time T_s or other units)")]
     NotStabilizable {
         /// Real part of the mode.
         re: f64,
@@ -74,6 +75,10 @@ pub enum EngineError {
         modulus: f64,
         /// Smallest singular value of `[A − λI, B]`.
         sigma_min: f64,
+        /// The threshold `σ_min` was compared with.
+        threshold: f64,
+        /// `max(1, max|A|, max|B|)`.
+        scale: f64,
     },
     /// The Riccati iteration failed to converge.
     #[error("the discrete algebraic Riccati equation did not converge after {iterations} doubling steps (residual {residual:e})")]
@@ -88,6 +93,20 @@ pub enum EngineError {
     UnstableClosedLoop {
         /// `ρ(A + BK)`.
         spectral_radius: f64,
+    },
+    /// `(x_eq, u_eq)` is not an equilibrium or lies outside its constraint set.
+    #[error("the equilibrium is not admissible: {check} fails for {set} by {margin:e} (tolerance {tolerance:e}){hint}")]
+    EquilibriumNotAdmissible {
+        /// What is checked (`"x_eq ∈ X"`, `"u_eq ∈ U"`, `"A·x_eq + B·u_eq = x_eq"`).
+        check: &'static str,
+        /// The set or equation concerned (`"X"`, `"U"`, `"the dynamics"`).
+        set: &'static str,
+        /// The violation (distance outside the set, or `‖A x_eq + B u_eq − x_eq‖∞`).
+        margin: f64,
+        /// The tolerance it exceeds.
+        tolerance: f64,
+        /// What to change, if known (starts with `"; "`).
+        hint: String,
     },
     /// A set required to contain another does not.
     #[error("{inner} ⊄ {outer}: violated by {violation:.6} along row {row} of {outer} (normal {normal:?})")]

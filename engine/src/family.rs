@@ -22,7 +22,9 @@
 //! The recursion stops ([`FamilyStatus`], never an error) at a fixed `N`, when `Tᴺ`
 //! contains given points or a given [`Support`] set (e.g. `B_δ ⊕ T⁰`, eq. (60)), at
 //! convergence (`Tˡ = Tˡ⁻¹`: the maximal robust controllable set), at a facet cap, or
-//! when a step fails — in which case every set computed so far is kept.
+//! when a step fails — in which case every set computed so far is kept. A set that does
+//! not contain its predecessor stops the recursion with [`FamilyStatus::NotNested`],
+//! which is an error status: such a family is never reported as converged.
 
 use crate::blocks::{split_blocks, Blocks};
 use crate::system::LtiSystem;
@@ -146,6 +148,16 @@ pub enum FamilyStatus {
     FacetCap {
         /// Its facet count.
         facets: usize,
+    },
+    /// `Tˡ⁻¹ ⊄ Tˡ` beyond the tolerance at `l = index`: an error, never a result (the
+    /// recursion stops; the sets up to `Tᴺ = T^index` are kept for inspection, and
+    /// [`crate::certify::certify`] rejects the family).
+    NotNested {
+        /// The index `l` of the first set that does not contain its predecessor.
+        index: usize,
+        /// `max_i (h_{Tˡ⁻¹}(aᵢ) − bᵢ)` over the rows of `Tˡ` (`f64::MAX` if not
+        /// computable).
+        margin: f64,
     },
     /// Step `index` failed; the sets before it are kept.
     Failed {
@@ -303,9 +315,8 @@ pub fn controllable_family(
                 None => containment_margin(inner, outer),
             }
         };
-        let nested = margin(prev, &prev_poly, &next)
-            .map(|m| m <= 10.0 * tol.distance(next.scale()))
-            .unwrap_or(false);
+        let nesting_margin = margin(prev, &prev_poly, &next).unwrap_or(f64::MAX);
+        let nested = nesting_margin <= 10.0 * tol.distance(next.scale());
         let converged = nested
             && margin(&next, &next_poly, prev)
                 .map(|m| m <= tol.distance(prev.scale()))
@@ -324,6 +335,13 @@ pub fn controllable_family(
             elapsed: start.elapsed().as_secs_f64(),
             max_sets: settings.max_sets,
         });
+        if !nested {
+            fam.status = FamilyStatus::NotNested {
+                index: l,
+                margin: nesting_margin,
+            };
+            return Ok(fam);
+        }
         match targets_met(&fam.sets[l], settings) {
             Ok(true) if has_targets(settings) => {
                 fam.status = FamilyStatus::ContainsTarget;

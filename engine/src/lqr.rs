@@ -11,7 +11,8 @@
 //!
 //! `Hₖ → P` quadratically. Inputs are validated first: `Q` symmetric PSD, `R` symmetric
 //! PD, and `(A, B)` stabilisable by the PBH test (`rank [A − λI, B] = n` for every
-//! eigenvalue `|λ| ≥ 1`). The result is checked: `ρ(A + BK) < 1` and the DARE residual.
+//! eigenvalue `|λ| ≥ 1`, decided numerically: `σ_min([A − λI, B]) ≥ 1e-10·max(1, max|A|,
+//! max|B|)`, a rank test relative to the size of the data). The result is checked: `ρ(A + BK) < 1` and the DARE residual.
 
 use crate::linalg::spectral_radius;
 use crate::{EngineError, Result};
@@ -156,7 +157,8 @@ fn check_weights(Q: &Mat<f64>, R: &Mat<f64>) -> Result<()> {
     Ok(())
 }
 
-/// PBH test for every eigenvalue on or outside the unit circle.
+/// PBH test for every eigenvalue on or outside the unit circle: `σ_min([A − λI, B])`
+/// must be at least `1e-10·max(1, max|A|, max|B|)` (relative numerical rank).
 #[allow(non_snake_case)]
 pub fn check_stabilizable(A: &Mat<f64>, B: &Mat<f64>) -> Result<()> {
     let (n, m) = (A.nrows(), B.ncols());
@@ -185,12 +187,15 @@ pub fn check_stabilizable(A: &Mat<f64>, B: &Mat<f64>) -> Result<()> {
             reason: format!("{e:?}"),
         })?;
         let sigma_min = sv.iter().copied().fold(f64::INFINITY, f64::min);
-        if sigma_min < 1e-10 * scale {
+        let threshold = 1e-10 * scale;
+        if sigma_min < threshold {
             return Err(EngineError::NotStabilizable {
                 re: lam.re,
                 im: lam.im,
                 modulus,
                 sigma_min,
+                threshold,
+                scale,
             });
         }
     }

@@ -1,11 +1,30 @@
 //! JSON files of a designed controller: the system, `K`, the equilibrium, `T⁰`'s
-//! parameters, the family and its stopping status, and the engine version. Loading a
-//! file gives an identical controller.
+//! parameters, the family and its stopping status, the engine version, and a content
+//! hash of the design. Loading a file gives an identical controller.
 //!
 //! Each set is `{"A": [[...]], "b": [...]}` with unit-norm rows, so a family loads in
 //! Python with `json.load` and NumPy, or in MATLAB/MPT3 with
 //! `Polyhedron('A', A, 'b', b)` per set.
+//!
+//! # Design hash (format version 2)
+//!
+//! [`StoredController::design_hash`] holds SHA-256 digests of the canonical JSON of each
+//! part of the design — `system.A`, `system.B`, `system.X`, `system.U`, `system.D`, `K`,
+//! `x_eq`, `u_eq`, `cost`, `terminal`, `family.status`, `family.nested`,
+//! `family.method`, `family.sets`, `family.tilde` — and one digest over all of them
+//! (`total`). The digests are computed from the values as a reader of the file gets
+//! them (after one JSON round trip), so a file loads with a matching hash, and
+//! [`StoredController::design_hash_mismatches`] names every part that was edited
+//! afterwards. The hash detects accidental or careless edits and files assembled from
+//! different designs; it is not a signature (whoever edits the file can recompute it),
+//! which is why [`crate::certify::certify`] re-checks the sets themselves and
+//! `stmpc certify --scenario` compares the system with its scenario. Excluded: the
+//! engine version, the timings (`family.seconds`) and the hash itself.
+//!
+//! Files of format version 1 (no hash) are refused with an error that says to re-run
+//! the design; version-2 files without `design_hash` are refused as well.
 
+use crate::certify::{certify, Certificate, Check};
 use crate::controller::{Controller, Cost};
 use crate::family::Family;
 use crate::linalg::{mat_from_rows, mat_to_rows};
@@ -13,9 +32,26 @@ use crate::system::{LtiSystem, LtiSystemJson};
 use crate::terminal::TerminalMethod;
 use crate::{EngineError, Result};
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use stmpc_geometry::Tolerance;
 
-/// Format version of [`StoredController`].
-pub const FORMAT_VERSION: u32 = 1;
+/// Format version of [`StoredController`] (2: with [`DesignHash`]).
+pub const FORMAT_VERSION: u32 = 2;
+
+/// The hash algorithm of [`DesignHash`].
+pub const HASH_ALGORITHM: &str = "sha256";
+
+/// Content hash of a stored design (module docs).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DesignHash {
+    /// `"sha256"`.
+    pub algorithm: String,
+    /// Digest of the parts' digests, in the order of the module docs (hex).
+    pub total: String,
+    /// Digest of each part's canonical JSON (hex), by part name.
+    pub parts: BTreeMap<String, String>,
+}
 
 /// A designed controller, as stored.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -39,13 +75,29 @@ pub struct StoredController {
     pub terminal: TerminalMethod,
     /// The family.
     pub family: Family,
+    /// Content hash of everything above but the engine version and the timings
+    /// (required from format version 2 on; `None` only while reading a file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design_hash: Option<DesignHash>,
+}
+
+fn hex_digest(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+fn part<T: Serialize + ?Sized>(v: &T) -> String {
+    // serialising plain data to a Vec cannot fail; an error would hash as empty
+    hex_digest(&serde_json::to_vec(v).unwrap_or_default())
 }
 
 impl StoredController {
-    /// Captures a controller.
+    /// Captures a controller, with its design hash.
     pub fn from_controller(c: &Controller, terminal: TerminalMethod, cost: Cost) -> Self {
         let (x_eq, u_eq) = c.equilibrium();
-        StoredController {
+        let mut s = StoredController {
             engine_version: env!("CARGO_PKG_VERSION").to_string(),
             format_version: FORMAT_VERSION,
             system: c.system().to_json(),
@@ -55,16 +107,116 @@ impl StoredController {
             cost,
             terminal,
             family: c.family().clone(),
+            design_hash: None,
+        };
+        s.design_hash = Some(s.reloaded().compute_design_hash());
+        s
+    }
+
+    /// The same content with its design hash recomputed, for tools that rewrite a
+    /// stored design on purpose (e.g. re-minimising its sets). [`StoredController::certify`]
+    /// still re-checks every set.
+    pub fn resealed(mut self) -> Self {
+        self.design_hash = None;
+        self.design_hash = Some(self.reloaded().compute_design_hash());
+        self
+    }
+
+    /// The values a reader of this file gets (one JSON round trip: number parsing and
+    /// row normalisation), or `self` if the round trip fails.
+    fn reloaded(&self) -> StoredController {
+        serde_json::to_string(self)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .unwrap_or_else(|| self.clone())
+    }
+
+    /// The parts of the design and their digests, in canonical order.
+    fn parts(&self) -> Vec<(&'static str, String)> {
+        let f = &self.family;
+        vec![
+            ("system.A", part(&self.system.a)),
+            ("system.B", part(&self.system.b)),
+            ("system.X", part(&self.system.x)),
+            ("system.U", part(&self.system.u)),
+            ("system.D", part(&self.system.d)),
+            ("K", part(&self.k)),
+            ("x_eq", part(&self.x_eq)),
+            ("u_eq", part(&self.u_eq)),
+            ("cost", part(&self.cost)),
+            ("terminal", part(&self.terminal)),
+            ("family.status", part(&f.status)),
+            ("family.nested", part(&f.nested)),
+            ("family.method", part(&f.method)),
+            ("family.sets", part(&f.sets)),
+            ("family.tilde", part(&f.tilde)),
+        ]
+    }
+
+    /// The design hash of the current content (module docs).
+    pub fn compute_design_hash(&self) -> DesignHash {
+        let parts = self.parts();
+        let joined: String = parts
+            .iter()
+            .map(|(k, v)| format!("{k}={v}\n"))
+            .collect();
+        DesignHash {
+            algorithm: HASH_ALGORITHM.to_string(),
+            total: hex_digest(joined.as_bytes()),
+            parts: parts
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v))
+                .collect(),
         }
     }
 
-    /// Rebuilds the controller (validated).
+    /// The parts whose content no longer matches the stored hash (empty when it
+    /// matches); `["design_hash"]` when the file has none or an unknown algorithm.
+    pub fn design_hash_mismatches(&self) -> Vec<String> {
+        let Some(stored) = &self.design_hash else {
+            return vec!["design_hash (missing)".into()];
+        };
+        if stored.algorithm != HASH_ALGORITHM {
+            return vec![format!("design_hash (algorithm {:?})", stored.algorithm)];
+        }
+        let now = self.compute_design_hash();
+        if now.total == stored.total && now.parts == stored.parts {
+            return Vec::new();
+        }
+        let mut diff: Vec<String> = now
+            .parts
+            .iter()
+            .filter(|(k, v)| stored.parts.get(*k) != Some(*v))
+            .map(|(k, _)| k.clone())
+            .collect();
+        if diff.is_empty() {
+            diff.push("design_hash.total".into());
+        }
+        diff
+    }
+
+    /// Rebuilds the controller (validated; the design hash is checked by
+    /// [`StoredController::certify`], not here).
+    ///
+    /// # Errors
+    /// [`EngineError::Format`] for another format version, a missing hash, or
+    /// inconsistent sizes; the controller's own validation errors.
     pub fn to_controller(&self) -> Result<Controller> {
+        if self.format_version == 1 {
+            return Err(EngineError::Format(
+                "format_version 1 has no design hash and is no longer read: re-run the design (`stmpc family`) to write a version-2 file".into(),
+            ));
+        }
         if self.format_version != FORMAT_VERSION {
             return Err(EngineError::Format(format!(
                 "format_version {} is not supported (expected {FORMAT_VERSION})",
                 self.format_version
             )));
+        }
+        if self.design_hash.is_none() {
+            return Err(EngineError::Format(
+                "design_hash: missing (required from format_version 2 on)".into(),
+            ));
         }
         let sys = LtiSystem::from_json(&self.system)?;
         let k = mat_from_rows("K", &self.k, Some((sys.m(), sys.n())))?;
@@ -75,13 +227,15 @@ impl StoredController {
                 self.family.tilde.len()
             )));
         }
-        for (l, s) in self.family.sets.iter().enumerate() {
-            if s.dim() != sys.n() {
-                return Err(EngineError::Format(format!(
-                    "family.sets[{l}]: dimension {} ≠ n = {}",
-                    s.dim(),
-                    sys.n()
-                )));
+        for (what, sets) in [("sets", &self.family.sets), ("tilde", &self.family.tilde)] {
+            for (l, s) in sets.iter().enumerate() {
+                if s.dim() != sys.n() {
+                    return Err(EngineError::Format(format!(
+                        "family.{what}[{l}]: dimension {} ≠ n = {}",
+                        s.dim(),
+                        sys.n()
+                    )));
+                }
             }
         }
         Controller::new(
@@ -92,6 +246,32 @@ impl StoredController {
             self.u_eq.clone(),
             self.cost,
         )
+    }
+
+    /// Certifies the stored design: the design hash, then [`certify`] on the stored
+    /// system, family, gain and equilibrium. A hash mismatch is a
+    /// [`Check::DesignHash`] failure naming the parts that differ.
+    ///
+    /// # Errors
+    /// As [`StoredController::to_controller`] and [`certify`].
+    pub fn certify(&self, tol: &Tolerance) -> Result<Certificate> {
+        let ctrl = self.to_controller()?;
+        let (x_eq, u_eq) = ctrl.equilibrium();
+        let mut c = certify(ctrl.system(), ctrl.family(), ctrl.gain(), x_eq, u_eq, tol)?;
+        let diff = self.design_hash_mismatches();
+        if !diff.is_empty() {
+            c.fail(
+                Check::DesignHash,
+                None,
+                f64::INFINITY,
+                0.0,
+                format!(
+                    "design hash: the file's content differs from the design it was written for in: {} (edited after the design, or assembled from different designs)",
+                    diff.join(", ")
+                ),
+            );
+        }
+        Ok(c)
     }
 
     /// Writes JSON.

@@ -255,6 +255,96 @@ impl LtiSystem {
         ))
     }
 
+    /// Checks that `(x_eq, u_eq)` is an admissible equilibrium before anything is built
+    /// around it: `‖A x_eq + B u_eq − x_eq‖∞`, the distance of `x_eq` outside `X` and of
+    /// `u_eq` outside `U`, each at most `tol.distance(σ)` with `σ` the largest coordinate
+    /// magnitude of `X`'s (resp. `U`'s) bounding box — the scale of
+    /// [`crate::certify::certify`], which checks the same.
+    ///
+    /// ```
+    /// use stmpc_engine::{disturbance::Disturbance, LtiSystem};
+    /// use stmpc_geometry::{AxisBox, HPolytope, Tolerance};
+    /// let sys = LtiSystem::new(faer::mat![[0.5]], faer::mat![[1.0]],
+    ///     HPolytope::from_box(&[1.0], &[2.0]).unwrap(), HPolytope::from_box(&[-1.0], &[1.0]).unwrap(),
+    ///     Disturbance::Box(AxisBox::symmetric(&[0.1]).unwrap())).unwrap();
+    /// // 0 ∉ X = [1, 2]
+    /// assert!(sys.check_equilibrium(&[0.0], &[0.0], &Tolerance::DEFAULT).is_err());
+    /// // 1.5 = 0.5·1.5 + 0.75 is an equilibrium inside X and U
+    /// assert!(sys.check_equilibrium(&[1.5], &[0.75], &Tolerance::DEFAULT).is_ok());
+    /// ```
+    ///
+    /// # Errors
+    /// [`EngineError::EquilibriumNotAdmissible`] naming the set and the margin, or a
+    /// shape error.
+    pub fn check_equilibrium(
+        &self,
+        x_eq: &[f64],
+        u_eq: &[f64],
+        tol: &stmpc_geometry::Tolerance,
+    ) -> Result<()> {
+        if x_eq.len() != self.n() || u_eq.len() != self.m() {
+            return Err(EngineError::Shape {
+                what: "equilibrium (x_eq, u_eq)",
+                expected_rows: self.n(),
+                expected_cols: self.m(),
+                rows: x_eq.len(),
+                cols: u_eq.len(),
+            });
+        }
+        let (sx, su) = crate::certify::system_scales(self)?;
+        let (tx, tu) = (tol.distance(sx), tol.distance(su));
+        let fail = |check, set, margin: f64, tolerance, hint: String| {
+            Err(EngineError::EquilibriumNotAdmissible {
+                check,
+                set,
+                margin,
+                tolerance,
+                hint,
+            })
+        };
+        let mx = self.x.max_violation(x_eq);
+        if !(mx <= tx) {
+            let bb = self.x.bounding_box()?;
+            return fail(
+                "x_eq ∈ X",
+                "X",
+                mx,
+                tx,
+                format!(
+                    "; x_eq = {x_eq:?} lies outside X (bounding box lo = {:?}, hi = {:?}): X must contain the equilibrium the terminal set is built around",
+                    bb.lo(),
+                    bb.hi()
+                ),
+            );
+        }
+        let mu = self.u.max_violation(u_eq);
+        if !(mu <= tu) {
+            return fail(
+                "u_eq ∈ U",
+                "U",
+                mu,
+                tu,
+                format!("; u_eq = {u_eq:?} lies outside U"),
+            );
+        }
+        let r = self
+            .step(x_eq, u_eq)
+            .iter()
+            .zip(x_eq)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        if !(r <= tx) {
+            return fail(
+                "A·x_eq + B·u_eq = x_eq",
+                "the dynamics",
+                r,
+                tx,
+                format!("; (x_eq, u_eq) = ({x_eq:?}, {u_eq:?}) is not a steady state"),
+            );
+        }
+        Ok(())
+    }
+
     /// Serialisable form.
     pub fn to_json(&self) -> LtiSystemJson {
         LtiSystemJson {

@@ -13,7 +13,10 @@
 //!   `M(s) = maxⱼ Σ_{i=0}^{s−1} max(h_D((A_Kⁱ)ᵀeⱼ), h_D(−(A_Kⁱ)ᵀeⱼ))`. The sum runs over
 //!   `A_K⁰ … A_Kˢ⁻¹` (not `A_K¹ … A_Kˢ`, a common off-by-one), and guarantees
 //!   `F(α, s) ⊆ F_∞ ⊕ B_∞(ε)`. With a box or zonotope `D` every `A_Kⁱ D` is a zonotope
-//!   and `F` is computed exactly as one.
+//!   and `F` is computed exactly as one. When `α°(s) = 0` (`A_K` nilpotent, e.g.
+//!   `A = 0`, where the exact mRPI set `D` leaves `T⁰ ⊖ D = {0}`), the largest admissible
+//!   `α` is used instead (`α_target`, or `ε / (ε + M(s))`): `F(α, s)` is RPI for every
+//!   `α ∈ [α°(s), 1)`, and its erosion by `D` has an interior.
 //! * [`max_rpi`]: the maximal RPI set of the closed loop inside a region, by
 //!   `O₀ = Ξ ∩ {x : Kx ∈ U}`, `Oₖ₊₁ = Oₖ ∩ A_K⁻¹(Oₖ ⊖ D)`, stopped at finite
 //!   determination (`Oₖ ⊆ A_K⁻¹(Oₖ ⊖ D)`).
@@ -168,6 +171,16 @@ pub fn mrpi_outer(ak: &Mat<f64>, d: &Disturbance, settings: &MrpiSettings) -> Re
             None => alpha <= settings.alpha_target,
         };
         if done {
+            // α°(s) = 0 (A_K nilpotent, e.g. A = 0): F(0, s) is the exact mRPI set, whose
+            // erosion by D can be flat ({0} for A = 0), which leaves the family nothing to
+            // grow from. Any α ∈ [α°(s), 1) gives an RPI set (A_Kˢ D ⊆ α° D ⊆ α D), so take
+            // the largest α the stopping rule admits: T⁰ ⊖ D then has an interior.
+            if alpha <= f64::EPSILON {
+                alpha = match settings.epsilon {
+                    Some(eps) => eps / (eps + m_s),
+                    None => settings.alpha_target,
+                };
+            }
             let set = minkowski_of_powers(&powers[..s], d, 1.0 / (1.0 - alpha))?;
             let facets = set.n_rows();
             let epsilon = alpha * m_s / (1.0 - alpha);
