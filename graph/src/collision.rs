@@ -1,18 +1,20 @@
 //! The collision graph: an edge for every pair of regions closer than `d_min`.
 //!
-//! * Broad phase: sort-and-sweep on the regions' bounding boxes, inflated by `d_min`,
-//!   along `x`; a pair is a candidate when the boxes overlap in `x` and `y`. At fixed
+//! * Broad phase: sort-and-sweep on the regions' bounding boxes (rounded outward),
+//!   inflated by `d_min` (rounded up), along `x`; a pair is a candidate when the boxes overlap in `x` and `y`. At fixed
 //!   density the candidate count grows linearly with the fleet, not as `S²`.
 //! * Narrow phase: the exact convex-polygon test [`crate::region::conflict`], on
-//!   candidates only.
+//!   candidates only. Both phases are conservative: no pair within `d_min` in exact
+//!   arithmetic is dropped.
 //!
 //! The seed's Remark 8 counts `|I_sw|·(S − 1)` LPs for the same graph; the statistics
 //! report both.
 
-use crate::region::{conflict, Region};
+use crate::region::{boxes_within, conflict, Region};
 use petgraph::graph::UnGraph;
 use rayon::prelude::*;
 use serde::Serialize;
+use stmpc_geometry::planar::separation::sum_up;
 
 /// How much work a graph build did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
@@ -39,14 +41,14 @@ pub fn conflicting_pairs(
     let mut candidates = Vec::new();
     let mut sweep = 0usize;
     for (k, &i) in order.iter().enumerate() {
-        let reach = boxes[i][1][0] + d_min;
+        // rounded up, so that the sweep never stops before a box within d_min
+        let reach = sum_up(boxes[i][1][0], d_min);
         for &j in &order[k + 1..] {
             if boxes[j][0][0] > reach {
                 break;
             }
             sweep += 1;
-            if boxes[j][0][1] <= boxes[i][1][1] + d_min && boxes[i][0][1] <= boxes[j][1][1] + d_min
-            {
+            if boxes_within(&boxes[i], &boxes[j], d_min) {
                 let (a, b) = if i < j { (i, j) } else { (j, i) };
                 if !skip(a, b) {
                     candidates.push((a, b));

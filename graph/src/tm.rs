@@ -235,10 +235,7 @@ fn verify(reports: &[Report], go: &mut [bool], d_min: f64) -> Result<(Vec<usize>
             }
             let other = final_region(j, go);
             let ob = other.aabb();
-            let overlap = ob[0][0] <= bb[1][0] + d_min
-                && bb[0][0] <= ob[1][0] + d_min
-                && ob[0][1] <= bb[1][1] + d_min
-                && bb[0][1] <= ob[1][1] + d_min;
+            let overlap = crate::region::boxes_within(&bb, &ob, d_min);
             if overlap {
                 total.narrow_tests += 1;
                 if crate::region::conflict(mine, other, d_min) {

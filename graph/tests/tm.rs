@@ -1,13 +1,12 @@
 //! The traffic manager: verification closes the seed's hole, the exact rule is never
-//! worse than greedy, and parry2d's test agrees with the exact one.
+//! worse than greedy, and the broad phase stays linear at fixed density (the conflict
+//! test itself is checked against an exact reference in `conflict.rs`).
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::sync::Arc;
-use stmpc_geometry::planar::ConvexPolygon;
-use stmpc_geometry::Tolerance;
-use stmpc_graph::region::{conflict, exact_distance, Region, Shape};
+use stmpc_graph::region::{conflict, Region, Shape};
 use stmpc_graph::selection::{exact_minimum, greedy_p1_p3, StopMethod, StopProblem};
 use stmpc_graph::tm::{decide, Report, TmSettings};
 
@@ -155,50 +154,6 @@ fn exact_is_optimal_by_brute_force_and_never_worse_than_greedy() {
         assert!(
             go.iter().filter(|g| **g).count() as u32 <= best,
             "case {case}"
-        );
-    }
-}
-
-fn random_polygon(r: &mut StdRng, c: [f64; 2]) -> Shape {
-    let pts: Vec<[f64; 2]> = (0..8)
-        .map(|_| {
-            [
-                c[0] + 2.0 * r.random::<f64>() - 1.0,
-                c[1] + 2.0 * r.random::<f64>() - 1.0,
-            ]
-        })
-        .collect();
-    Shape::from_polygon(
-        &ConvexPolygon::hull(&pts, &Tolerance::DEFAULT).unwrap(),
-        "random",
-    )
-    .unwrap()
-}
-
-#[test]
-fn parry_prefilter_agrees_with_the_exact_test() {
-    let mut r = StdRng::seed_from_u64(6);
-    for case in 0..3000 {
-        let a = Region::new(
-            Arc::new(random_polygon(&mut r, [0.0, 0.0])),
-            [1000.0, -2000.0],
-        );
-        let off = [
-            1000.0 + 4.0 * r.random::<f64>() - 2.0,
-            -2000.0 + 4.0 * r.random::<f64>() - 2.0,
-        ];
-        let b = Region::new(Arc::new(random_polygon(&mut r, [0.0, 0.0])), off);
-        let d_min = if case % 2 == 0 { 0.0 } else { 0.3 };
-        let exact = exact_distance(&a.vertices(), &b.vertices());
-        let expected = if d_min == 0.0 {
-            exact <= 0.0
-        } else {
-            exact < d_min
-        };
-        assert_eq!(
-            conflict(&a, &b, d_min),
-            expected,
-            "case {case}: exact distance {exact}"
         );
     }
 }

@@ -5,10 +5,14 @@
 //! LP-based paths are kept and the tests require both to agree on random polygons.
 //!
 //! Entry points: [`ConvexPolygon`], [`intersect_halfplanes`], [`polygon_of`],
-//! [`pontryagin_polygon`], [`hpolytope_of`], [`SectorPolygon`] (`O(log k)` membership).
+//! [`pontryagin_polygon`], [`hpolytope_of`], [`SectorPolygon`] (`O(log k)` membership),
+//! and the exact separation test of placed polygons, [`separation::farther_than`] on
+//! [`separation::ExactPolygon`] (big-integer predicates in [`exact`]).
 
+pub mod exact;
 mod polygon;
 mod sector;
+pub mod separation;
 
 pub use polygon::{intersect_halfplanes, ConvexPolygon, PlanarCut};
 pub use sector::SectorPolygon;
