@@ -35,6 +35,9 @@ fn grid_family_planar_equals_lifted_and_is_certified() {
     let mut head = d.family.clone();
     head.sets.truncate(41);
     head.tilde.truncate(40);
+    head.seconds.truncate(41);
+    // a truncated family is no longer at its fixed point: it says so
+    head.status = FamilyStatus::ReachedN;
     let cert = certify(
         &d.sys,
         &head,
