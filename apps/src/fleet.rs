@@ -191,6 +191,7 @@ fn design_class(s: &FleetScenario, c: usize) -> Result<(VehicleClass, ClassSumma
     }
     let settings = FamilySettings {
         max_sets: s.fleet.max_sets,
+        facet_cap: s.fleet.facet_cap,
         contains_points: points,
         contains_sets: vec![Arc::new(w)],
         ..Default::default()
@@ -200,9 +201,14 @@ fn design_class(s: &FleetScenario, c: usize) -> Result<(VehicleClass, ClassSumma
         .with_context(|| format!("{path}: family"))?;
     let family_ms = 1e3 * start.elapsed().as_secs_f64();
     if fam.status != FamilyStatus::ContainsTarget {
+        let raise = if matches!(fam.status, FamilyStatus::FacetCap { .. }) {
+            "fleet.facet_cap"
+        } else {
+            "fleet.max_sets"
+        };
         bail!(
             "{path}: after {} sets ({:?}) the family does not contain B_δ ⊕ T⁰ with δ = {delta:.4} \
-             (eq. (60)) and the initial states of its vehicles; raise fleet.max_sets, or the \
+             (eq. (60)) and the initial states of its vehicles; raise {raise}, or the \
              input bounds, or shorten the waypoint steps",
             fam.n(),
             fam.status

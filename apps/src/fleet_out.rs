@@ -3,22 +3,39 @@
 
 use crate::fleet::FleetRun;
 use crate::plot::{self, Series};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::Path;
 
 /// Writes everything into `out`; `ts` is the sampling time.
 pub fn write(run: &FleetRun, out: &Path, ts: f64) -> Result<()> {
-    std::fs::create_dir_all(out)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let ids: Vec<String> = run
         .summary
         .vehicles
         .iter()
         .map(|v| format!("UV{}", v.id))
         .collect();
-    let mut csv = std::io::BufWriter::new(std::fs::File::create(out.join("fleet_timeseries.csv"))?);
+    let path = out.join("fleet_timeseries.csv");
+    write_csv(run, &path, &ids, ts).with_context(|| format!("writing {}", path.display()))?;
+    let path = out.join("fleet_summary.json");
+    std::fs::write(
+        &path,
+        serde_json::to_string_pretty(&serde_json::json!({
+            "summary": run.summary, "snapshot": run.snapshot,
+        }))?,
+    )
+    .with_context(|| format!("writing {}", path.display()))?;
+    if ids.len() > 50 {
+        return Ok(());
+    }
+    figures(run, out, &ids, ts)
+}
+
+fn write_csv(run: &FleetRun, path: &Path, ids: &[String], ts: f64) -> Result<()> {
+    let mut csv = std::io::BufWriter::new(std::fs::File::create(path)?);
     write!(csv, "t")?;
-    for id in &ids {
+    for id in ids {
         write!(csv, ",{id}_x,{id}_y,{id}_l,{id}_stopped")?;
     }
     writeln!(csv)?;
@@ -37,15 +54,11 @@ pub fn write(run: &FleetRun, out: &Path, ts: f64) -> Result<()> {
         writeln!(csv)?;
     }
     csv.flush()?;
-    std::fs::write(
-        out.join("fleet_summary.json"),
-        serde_json::to_string_pretty(&serde_json::json!({
-            "summary": run.summary, "snapshot": run.snapshot,
-        }))?,
-    )?;
-    if ids.len() > 50 {
-        return Ok(());
-    }
+    Ok(())
+}
+
+/// Figs. 4.4.1–4.4.3.
+fn figures(run: &FleetRun, out: &Path, ids: &[String], ts: f64) -> Result<()> {
     // Fig. 4.4.1: trajectories and the waypoints they reached
     let mut paths: Vec<Series> = Vec::new();
     for (k, id) in ids.iter().enumerate() {
@@ -105,7 +118,7 @@ pub fn write(run: &FleetRun, out: &Path, ts: f64) -> Result<()> {
             ),
             &s.regions,
             &s.positions,
-            &ids,
+            ids,
             &s.edges,
             &s.stopped,
         )?;

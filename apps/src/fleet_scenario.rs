@@ -8,7 +8,7 @@
 //! steps = 1000; d_min = 0.0; stop_method = "greedy"   # or "exact"
 //! disturbance = "vertex"                               # or "uniform"
 //! refine_after = 3       # stopped this long: request an intermediate waypoint (0 = off)
-//! seed = 1; alpha = 0.1; max_sets = 300
+//! seed = 1; alpha = 0.1; max_sets = 300; facet_cap = 500
 //! [fleet.model]                   # shared by the classes that give no model of their own
 //! A = [[…]]; B = [[…]]            # or A_c, B_c, T_s
 //! X = { lo = […], hi = […] }      # state constraints around the waypoint
@@ -21,8 +21,19 @@
 //! id = 1; class = "UV1"; x0 = […]
 //! waypoints = { sine = { amplitude = 10.0, omega = 0.09, dy = 5.0, count = 400 } }
 //! # or waypoints = { points = [[0.0, 0.0], [1.0, 2.0]] }
+//! [limits]                        # optional, see crate::limits (defaults shown)
+//! max_memory_mb = 2048; max_steps = 1000000; max_sets = 10000
+//! max_vehicles = 10000; max_waypoints = 10000000      # waypoints of all vehicles
 //! ```
+//!
+//! `[limits]` is the resource budget ([`crate::limits`]): `fleet.steps`,
+//! `fleet.max_sets`, the number of vehicles and the total number of waypoints are
+//! capped (checked before any waypoint is generated), and the run's memory (every
+//! waypoint, every class's family up to `fleet.max_sets + 1` sets of `fleet.facet_cap`
+//! facets, the per-step record of every vehicle) is estimated and refused above
+//! `max_memory_mb`, naming the field.
 
+use crate::limits::{family_bytes, Budget, Cap, Limits};
 use crate::scenario::{BoxSpec, ScenarioError};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -136,6 +147,15 @@ pub enum WaypointSpec {
 }
 
 impl WaypointSpec {
+    /// The number of waypoints, without generating them.
+    pub fn count(&self) -> usize {
+        match self {
+            WaypointSpec::Points(p) => p.len(),
+            WaypointSpec::Sine(s) => s.count,
+            WaypointSpec::Walk(w) => w.count,
+        }
+    }
+
     /// The waypoint sequence.
     pub fn points(&self) -> Vec<[f64; 2]> {
         match self {
@@ -245,6 +265,10 @@ pub struct FleetSpec {
     /// Largest family size.
     #[serde(default = "default_max_sets")]
     pub max_sets: usize,
+    /// A class's family stops when a set has more facets than this (it bounds the
+    /// family's memory; the seed's classes stay below 100).
+    #[serde(default = "default_facet_cap")]
+    pub facet_cap: usize,
     /// The shared model.
     pub model: ModelSpec,
     /// Classes.
@@ -265,6 +289,19 @@ fn default_max_sets() -> usize {
     300
 }
 
+fn default_facet_cap() -> usize {
+    500
+}
+
+/// Bytes per waypoint: the generated point the fleet keeps, the scenario's own copy and
+/// its text in the `fleet_scenario.toml` written next to the results.
+const WAYPOINT_BYTES: f64 = 72.0;
+/// Bytes per simulated step and vehicle: position, index, stopped flag, the steps it was
+/// stopped at, and the figures' copy of its path.
+const STEP_BYTES_PER_VEHICLE: f64 = 49.0;
+/// Bytes per simulated step besides the vehicles' (row headers, the step time).
+const STEP_BYTES: f64 = 120.0;
+
 /// A fleet scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -276,6 +313,9 @@ pub struct FleetScenario {
     pub description: String,
     /// The fleet.
     pub fleet: FleetSpec,
+    /// The resource budget.
+    #[serde(default)]
+    pub limits: Limits,
 }
 
 impl ModelSpec {
@@ -317,9 +357,17 @@ impl ModelSpec {
 
 impl FleetScenario {
     /// Parses and validates TOML text.
+    #[cfg(test)]
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let s: FleetScenario =
+        Self::from_toml_with(text, &[])
+    }
+
+    /// Parses TOML text, applies the `--limit KEY=VALUE` overrides to its `[limits]`,
+    /// validates.
+    pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
+        let mut s: FleetScenario =
             toml::from_str(text).map_err(|e| err("scenario", e.message().to_string()))?;
+        s.limits.apply_all(overrides)?;
         s.validate()?;
         Ok(s)
     }
@@ -332,19 +380,73 @@ impl FleetScenario {
         }
     }
 
-    /// Class index per vehicle.
+    /// Class index per vehicle (the first class of a name; 0 for an unknown name, which
+    /// validation refuses).
     pub fn class_of(&self) -> Vec<usize> {
+        let mut by_name = HashMap::new();
+        for (c, cl) in self.fleet.classes.iter().enumerate() {
+            by_name.entry(cl.name.as_str()).or_insert(c);
+        }
         self.fleet
             .vehicles
             .iter()
-            .map(|v| {
-                self.fleet
-                    .classes
-                    .iter()
-                    .position(|c| c.name == v.class)
-                    .unwrap_or(0)
-            })
+            .map(|v| by_name.get(v.class.as_str()).copied().unwrap_or(0))
             .collect()
+    }
+
+    /// The caps of `[limits]` on steps, sets, vehicles and the total number of
+    /// waypoints, checked before any waypoint is generated.
+    fn check_caps(&self) -> Result<(), ScenarioError> {
+        let (f, l) = (&self.fleet, &self.limits);
+        l.cap("fleet.steps", f.steps as u128, "steps", Cap::Steps)?;
+        l.cap("fleet.max_sets", f.max_sets as u128, "sets", Cap::Sets)?;
+        l.cap(
+            "fleet.vehicles",
+            f.vehicles.len() as u128,
+            "vehicles",
+            Cap::Vehicles,
+        )?;
+        let total: u128 = f.vehicles.iter().map(|v| v.waypoints.count() as u128).sum();
+        l.cap(
+            "fleet.vehicles",
+            total,
+            "waypoints (all vehicles together)",
+            Cap::Waypoints,
+        )
+    }
+
+    /// The estimated memory of a run against `limits.max_memory_mb`; `dims` is the state
+    /// dimension of each class.
+    fn check_memory(&self, dims: &[usize]) -> Result<(), ScenarioError> {
+        let f = &self.fleet;
+        let waypoints: usize = f.vehicles.iter().map(|v| v.waypoints.count()).sum();
+        let sets = f.max_sets.saturating_add(1);
+        let families: f64 = dims
+            .iter()
+            .map(|&n| family_bytes(sets, f.facet_cap, n, false))
+            .sum();
+        let (steps, s) = (f.steps as f64 + 1.0, f.vehicles.len());
+        let mut b = Budget::new(&self.limits);
+        b.add(
+            "fleet.vehicles",
+            format!("{waypoints} waypoints"),
+            waypoints as f64 * WAYPOINT_BYTES,
+        )
+        .add(
+            "fleet.max_sets",
+            format!(
+                "{} class families of up to {sets} sets of {} facets (fleet.facet_cap)",
+                dims.len(),
+                f.facet_cap
+            ),
+            families,
+        )
+        .add(
+            "fleet.steps",
+            format!("{} steps × {s} vehicles", f.steps),
+            steps * (STEP_BYTES + STEP_BYTES_PER_VEHICLE * s as f64),
+        );
+        b.check()
     }
 
     /// δ of class `c`: given, or the largest waypoint step of its vehicles.
@@ -363,12 +465,10 @@ impl FleetScenario {
     /// Validates every field; the error names the field path.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         let f = &self.fleet;
-        if f.steps == 0 || f.steps > 10_000_000 {
-            return Err(err(
-                "fleet.steps",
-                format!("{} must lie in 1 ..= 10⁷", f.steps),
-            ));
+        if f.steps == 0 {
+            return Err(err("fleet.steps", "must be at least 1"));
         }
+        self.check_caps()?;
         if !(f.d_min.is_finite() && f.d_min >= 0.0) {
             return Err(err(
                 "fleet.d_min",
@@ -389,6 +489,9 @@ impl FleetScenario {
         }
         if f.max_sets == 0 {
             return Err(err("fleet.max_sets", "must be at least 1"));
+        }
+        if f.facet_cap == 0 {
+            return Err(err("fleet.facet_cap", "must be at least 1"));
         }
         f.model.validate("fleet.model")?;
         if f.classes.is_empty() {
@@ -424,6 +527,7 @@ impl FleetScenario {
         if f.vehicles.is_empty() {
             return Err(err("fleet.vehicles", "at least one vehicle is needed"));
         }
+        self.check_memory(&dims)?;
         let mut ids = HashMap::new();
         for (k, v) in f.vehicles.iter().enumerate() {
             let p = format!("fleet.vehicles[{k}]");
@@ -449,10 +553,10 @@ impl FleetScenario {
                 let finite = [s.amplitude, s.omega, s.dy, s.offset[0], s.offset[1]]
                     .iter()
                     .all(|x| x.is_finite());
-                if !finite || s.count == 0 || s.count > 1_000_000 {
+                if !finite || s.count == 0 {
                     return Err(err(
                         &format!("{p}.waypoints.sine"),
-                        "parameters must be finite and 1 ≤ count ≤ 10⁶",
+                        "parameters must be finite and count ≥ 1",
                     ));
                 }
             }
@@ -462,11 +566,11 @@ impl FleetScenario {
                     .all(|x| x.is_finite())
                     && 0.0 <= w.step_min
                     && w.step_min <= w.step_max
-                    && (1..=1_000_000).contains(&w.count);
+                    && w.count >= 1;
                 if !ok {
                     return Err(err(
                         &format!("{p}.waypoints.walk"),
-                        "parameters must be finite, 0 ≤ step_min ≤ step_max and 1 ≤ count ≤ 10⁶",
+                        "parameters must be finite, 0 ≤ step_min ≤ step_max and count ≥ 1",
                     ));
                 }
             }
@@ -525,6 +629,75 @@ mod tests {
             assert_eq!(s, back);
             assert_eq!(s.validate(), back.validate());
         }
+    }
+
+    /// Issue 11's reproducer (2,000 vehicles × 10⁶ waypoints) and its relatives are
+    /// refused from the counts alone, before a single waypoint is generated.
+    #[test]
+    fn fleets_over_the_budget_are_refused_before_generating_waypoints() {
+        let base = FleetScenario::from_toml(include_str!("../scenarios/fleet.toml")).unwrap();
+        base.validate().unwrap();
+        let sine = |count| {
+            WaypointSpec::Sine(SineSpec {
+                amplitude: 1.0,
+                omega: 0.1,
+                dy: 1.0,
+                count,
+                offset: [0.0, 0.0],
+            })
+        };
+        let mut s = base.clone();
+        let v = s.fleet.vehicles[0].clone();
+        s.fleet.vehicles = (0..2000)
+            .map(|k| VehicleSpec {
+                id: k,
+                waypoints: sine(1_000_000),
+                ..v.clone()
+            })
+            .collect();
+        let e = s.validate().unwrap_err();
+        assert_eq!(e.path, "fleet.vehicles");
+        assert!(
+            e.reason.contains("2000000000 waypoints (all vehicles together) above limits.max_waypoints = 10000000"),
+            "{e}"
+        );
+        s.limits.max_waypoints = u64::MAX;
+        let e = s.validate().unwrap_err();
+        assert!(
+            e.reason.starts_with("2000000000 waypoints needs ~134.1 GB"),
+            "{e}"
+        );
+        let mut s = base.clone();
+        s.fleet.steps = 10_000_000;
+        assert!(s
+            .validate()
+            .unwrap_err()
+            .reason
+            .contains("above limits.max_steps"));
+        s.limits.max_steps = 10_000_000;
+        s.fleet.vehicles = (0..5000)
+            .map(|k| VehicleSpec {
+                id: k,
+                waypoints: sine(10),
+                ..v.clone()
+            })
+            .collect();
+        let e = s.validate().unwrap_err();
+        assert_eq!(e.path, "fleet.steps");
+        assert!(
+            e.reason
+                .starts_with("10000000 steps × 5000 vehicles needs ~"),
+            "{e}"
+        );
+        let mut s = base.clone();
+        s.fleet.vehicles = (0..10_001)
+            .map(|k| VehicleSpec { id: k, ..v.clone() })
+            .collect();
+        assert!(s
+            .validate()
+            .unwrap_err()
+            .reason
+            .contains("10001 vehicles above limits.max_vehicles"));
     }
 
     #[test]

@@ -13,7 +13,7 @@
 
 use crate::design::{design, Designed};
 use crate::plot::{self, Series};
-use crate::scenario::Scenario;
+use crate::scenario::{Run, Scenario};
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -55,7 +55,7 @@ pub struct BorderRun {
 }
 
 /// What the study reports.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Clone, Serialize)]
 pub struct GridSummary {
     /// Scenario name.
     pub scenario: String,
@@ -139,6 +139,7 @@ pub fn run(
         .study
         .as_ref()
         .context("study: the grid study needs [study] x0 and steps")?;
+    s.check_budget(Run::Grid)?;
     let mut d: Designed = design(s, &mut |l, _| progress("family", l, s.family.max_sets))?;
     d.ctrl = d.ctrl.clone().with_paranoid(paranoid);
     let ts = s.system.T_s.unwrap_or(0.2);
@@ -177,8 +178,9 @@ pub fn run(
     // the showcase run: one disturbance realisation for both controllers
     let (tr, comp) = both(&study.x0, study.seed)?;
     let (t_s_stmpc, t_s_competitor) = (settle(&tr), settle(&comp));
-    std::fs::create_dir_all(out)?;
-    write_timeseries(out, ts, &tr, &comp)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let csv = out.join("grid_timeseries.csv");
+    write_timeseries(&csv, ts, &tr, &comp).with_context(|| format!("writing {}", csv.display()))?;
 
     // Table 3.3.1
     let table = if study.runs > 0 {
@@ -382,20 +384,19 @@ pub fn run(
         table,
         border,
     };
-    std::fs::write(
-        out.join("grid_summary.json"),
-        serde_json::to_string_pretty(&summary)?,
-    )?;
+    let path = out.join("grid_summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
+        .with_context(|| format!("writing {}", path.display()))?;
     Ok(summary)
 }
 
 fn write_timeseries(
-    out: &std::path::Path,
+    path: &std::path::Path,
     ts: f64,
     tr: &Trajectory,
     comp: &Trajectory,
 ) -> Result<()> {
-    let mut csv = std::io::BufWriter::new(std::fs::File::create(out.join("grid_timeseries.csv"))?);
+    let mut csv = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(
         csv,
         "t,delta_stmpc,omega_stmpc,u_stmpc,l_stmpc,delta_competitor,omega_competitor,u_competitor"

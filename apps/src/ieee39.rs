@@ -16,8 +16,30 @@
 //! `ε(t) = P̂_a(kT_s) − P_a(t)`. The families are robust to `|ε| ≤ e_pa`; the study
 //! reports the largest `|ε|` actually seen (the intra-sample change of `P_a` during a
 //! fast transient can exceed the bound, and then no guarantee holds for those steps).
+//!
+//! Scenario schema (every field is shown in `apps/scenarios/ieee39.toml`; defaults in
+//! [`NetworkSpec`]):
+//!
+//! ```toml
+//! name = "…"
+//! [network]   # damping, T_s, dt, horizon, U_c, P_s, omega_ts, X, e_pa, d_p, d_m, alpha,
+//!             # max_sets, facet_cap = 1000, competitor, seed
+//! [[cases]]   # name, impulse = [[bus, Δδ, Δω], …], fault_bus, t_clear
+//! [limits]    # optional (crate::limits): max_memory_mb = 2048, max_steps = 1000000,
+//!             # max_sets = 10000, max_buses = 2000
+//! ```
+//!
+//! `[limits]` is the resource budget ([`crate::limits`]): `network.horizon / T_s` steps,
+//! `network.max_sets` and the buses of the network data are capped, and before the
+//! network is built the run's memory (the dense admittance matrices, one family per
+//! generator of up to `max_sets + 1` sets of `facet_cap` facets, the three controllers'
+//! traces of a case) is estimated and refused above `max_memory_mb`. The network data
+//! is validated and must be a solved power flow ([`crate::network`]). Case names become
+//! file names through [`crate::names::file_component`] and must stay distinct there.
 
-use crate::network::Network;
+use crate::limits::{family_bytes, Budget, Cap, Limits};
+use crate::names;
+use crate::network::{Case, Network};
 use crate::plot::{self, Series};
 use crate::scenario::BoxSpec;
 use anyhow::{bail, Context, Result};
@@ -97,6 +119,10 @@ pub struct NetworkSpec {
     /// Largest family.
     #[serde(default = "default_max_sets")]
     pub max_sets: usize,
+    /// A family stops when a set has more facets than this (it bounds the family's
+    /// memory; the case39 families stay below 100).
+    #[serde(default = "default_facet_cap")]
+    pub facet_cap: usize,
     /// Competitor gains `(α, β)`.
     #[serde(default = "default_competitor")]
     pub competitor: [f64; 2],
@@ -142,6 +168,9 @@ fn default_alpha() -> f64 {
 fn default_max_sets() -> usize {
     219
 }
+fn default_facet_cap() -> usize {
+    1000
+}
 fn default_competitor() -> [f64; 2] {
     [2.5, 0.8]
 }
@@ -159,13 +188,30 @@ pub struct Ieee39Scenario {
     pub network: NetworkSpec,
     /// Perturbation cases.
     pub cases: Vec<CaseSpec>,
+    /// The resource budget.
+    #[serde(default)]
+    pub limits: Limits,
 }
 
 impl Ieee39Scenario {
     /// Parses and validates TOML text.
+    #[cfg(test)]
     pub fn from_toml(text: &str) -> Result<Self> {
-        let s: Ieee39Scenario =
+        Self::from_toml_with(text, &[])
+    }
+
+    /// Parses TOML text, applies the `--limit KEY=VALUE` overrides, validates.
+    pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self> {
+        let mut s: Ieee39Scenario =
             toml::from_str(text).map_err(|e| anyhow::anyhow!("scenario: {}", e.message()))?;
+        s.limits.apply_all(overrides)?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Validates every field; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        let s = self;
         let n = &s.network;
         let positive = |name: &str, v: f64| -> Result<()> {
             if v.is_finite() && v > 0.0 {
@@ -187,13 +233,21 @@ impl Ieee39Scenario {
             bail!("network.dt: {} must not exceed T_s = {}", n.dt, n.T_s);
         }
         positive("horizon", n.horizon)?;
-        if n.horizon / n.T_s > 1e7 || n.T_s / n.dt > 1e6 {
+        if n.dt < 1e-7 {
+            bail!("network.dt: {} must be at least 1e-7 s", n.dt);
+        }
+        if n.T_s / n.dt > 1e6 {
             bail!(
-                "network: horizon/T_s = {:.0} steps and T_s/dt = {:.0} substeps must stay below 10⁷ and 10⁶",
-                n.horizon / n.T_s,
+                "network.dt: T_s/dt = {:.0} substeps must stay below 10⁶",
                 n.T_s / n.dt
             );
         }
+        s.limits.cap(
+            "network.horizon",
+            (n.horizon / n.T_s).round() as u128,
+            "steps (horizon / T_s)",
+            Cap::Steps,
+        )?;
         positive("U_c", n.U_c)?;
         positive("P_s", n.P_s)?;
         positive("omega_ts", n.omega_ts)?;
@@ -202,6 +256,11 @@ impl Ieee39Scenario {
         }
         if n.max_sets == 0 {
             bail!("network.max_sets: must be at least 1");
+        }
+        s.limits
+            .cap("network.max_sets", n.max_sets as u128, "sets", Cap::Sets)?;
+        if n.facet_cap == 0 {
+            bail!("network.facet_cap: must be at least 1");
         }
         nonneg("e_pa", n.e_pa)?;
         for (k, v) in n.d_p.iter().enumerate() {
@@ -220,7 +279,15 @@ impl Ieee39Scenario {
             bail!("network.competitor: gains must be finite");
         }
         n.X.validate("network.X", 2)?;
+        let mut files = std::collections::HashMap::new();
         for (k, c) in s.cases.iter().enumerate() {
+            let file = names::file_component(&c.name);
+            if let Some(first) = files.insert(file.clone(), k) {
+                bail!(
+                    "cases[{k}].name: {:?} gives the same file names as cases[{first}] (ieee39_{file}_*)",
+                    c.name
+                );
+            }
             if !(c.t_clear.is_finite() && c.t_clear >= 0.0) {
                 bail!("cases[{k}].t_clear: {} must be finite and ≥ 0", c.t_clear);
             }
@@ -232,7 +299,41 @@ impl Ieee39Scenario {
                 bail!("cases[{k}].impulse[{j}]: perturbations must be finite");
             }
         }
-        Ok(s)
+        Ok(())
+    }
+
+    /// Refuses network data over `limits.max_buses`, or a run whose estimated memory
+    /// (the dense network model, one family per generator, a case's three traces) is
+    /// over `limits.max_memory_mb`; nothing has been allocated yet.
+    ///
+    /// # Errors
+    /// The cap or the budget, naming the field.
+    pub fn check_budget(&self, case: &Case) -> Result<()> {
+        let (n, l) = (&self.network, &self.limits);
+        let (nb, ng) = (case.buses(), case.generators());
+        l.cap("network data: bus", nb as u128, "buses", Cap::Buses)?;
+        let steps = (n.horizon / n.T_s).round() + 1.0;
+        let sets = n.max_sets.saturating_add(1);
+        let mut b = Budget::new(l);
+        b.add(
+            "network data: bus",
+            format!("{nb} buses (dense admittance matrices and their LU factors)"),
+            case.model_bytes(),
+        )
+        .add(
+            "network.max_sets",
+            format!(
+                "{ng} generator families of up to {sets} sets of {} facets (network.facet_cap)",
+                n.facet_cap
+            ),
+            ng as f64 * family_bytes(sets, n.facet_cap, 2, false),
+        )
+        .add(
+            "network.horizon",
+            format!("{steps} steps (horizon / T_s) × {ng} generators × 3 controllers"),
+            3.0 * steps * ng as f64 * (2.0 * (40.0 + 8.0) + 16.0),
+        );
+        Ok(b.check()?)
     }
 }
 
@@ -325,6 +426,7 @@ fn design(net: &Network, s: &NetworkSpec) -> Result<Vec<(Controller, f64)>> {
                 &t0.set,
                 &FamilySettings {
                     max_sets: s.max_sets,
+                    facet_cap: s.facet_cap,
                     ..Default::default()
                 },
                 &mut |_| true,
@@ -358,7 +460,12 @@ fn simulate(
             .gen_bus
             .iter()
             .position(|&b| b == bus)
-            .with_context(|| format!("case {}: no generator at bus {bus}", case.name))?;
+            .with_context(|| {
+                format!(
+                    "case {}: no generator at bus {bus}",
+                    names::terminal(&case.name)
+                )
+            })?;
         x[i] += dd;
         x[n + i] += dw;
     }
@@ -435,7 +542,7 @@ fn simulate(
         if x.iter().any(|v| !v.is_finite()) {
             bail!(
                 "case {}: the simulation diverged at t = {t:.2} s",
-                case.name
+                names::terminal(&case.name)
             );
         }
         tr.omega.push(x[n..].to_vec());
@@ -477,14 +584,12 @@ pub fn run(
     progress: &(dyn Fn(&str, usize, usize) + Sync),
 ) -> Result<Ieee39Summary> {
     let ns = &s.network;
-    let net = Network::from_json(data, &ns.damping)?;
+    let case = Case::from_json(data)?;
+    s.check_budget(&case)?;
+    let net = Network::from_case(&case, &ns.damping)?;
+    drop(case);
     let n = net.n();
-    let mismatch = net
-        .pm
-        .iter()
-        .zip(&net.pg)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let mismatch = net.power_flow_mismatch();
     let mut xe: Vec<f64> = net.delta_eq.iter().copied().chain(vec![0.0; n]).collect();
     net.integrate(
         &mut xe,
@@ -500,7 +605,7 @@ pub fn run(
     let start = std::time::Instant::now();
     let (ctrls, ms): (Vec<Controller>, Vec<f64>) = design(&net, ns)?.into_iter().unzip();
     let families_seconds = start.elapsed().as_secs_f64();
-    std::fs::create_dir_all(out)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut cases = Vec::new();
     for (c, case) in s.cases.iter().enumerate() {
         progress("cases", c, s.cases.len());
@@ -544,10 +649,9 @@ pub fn run(
         families_seconds,
         cases,
     };
-    std::fs::write(
-        out.join("ieee39_summary.json"),
-        serde_json::to_string_pretty(&summary)?,
-    )?;
+    let path = out.join("ieee39_summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
+        .with_context(|| format!("writing {}", path.display()))?;
     Ok(summary)
 }
 
@@ -557,10 +661,49 @@ fn write_case(
     s: &NetworkSpec,
     case: &CaseSpec,
     traces: &[Trace],
-    names: &[&str; 3],
+    labels: &[&str; 3],
 ) -> Result<()> {
     let n = net.n();
-    let path = out.join(format!("ieee39_{}_timeseries.csv", case.name));
+    let file = names::file_component(&case.name);
+    let path = out.join(format!("ieee39_{file}_timeseries.csv"));
+    write_csv(&path, net, s, traces).with_context(|| format!("writing {}", path.display()))?;
+    let shown = names::terminal(&case.name);
+    let panels: Vec<(String, String, Vec<Series>)> = traces
+        .iter()
+        .zip(labels)
+        .map(|(tr, name)| {
+            (
+                format!("ω_i(t), {name} — case {shown}"),
+                "ω [rad/s]".to_string(),
+                (0..n)
+                    .map(|i| {
+                        Series::new(
+                            format!("bus {}", net.gen_bus[i]),
+                            tr.omega
+                                .iter()
+                                .enumerate()
+                                .map(|(k, w)| (k as f64 * s.T_s, w[i]))
+                                .collect(),
+                        )
+                    })
+                    .collect(),
+            )
+        })
+        .collect();
+    plot::panels(
+        &out.join(format!("ieee39_{file}_omega.svg")),
+        "t [s]",
+        &panels,
+    )
+}
+
+fn write_csv(
+    path: &std::path::Path,
+    net: &Network,
+    s: &NetworkSpec,
+    traces: &[Trace],
+) -> Result<()> {
+    let n = net.n();
     let mut csv = std::io::BufWriter::new(std::fs::File::create(path)?);
     write!(csv, "t")?;
     for name in ["stmpc", "competitor", "none"] {
@@ -588,31 +731,5 @@ fn write_case(
         writeln!(csv)?;
     }
     csv.flush()?;
-    let panels: Vec<(String, String, Vec<Series>)> = traces
-        .iter()
-        .zip(names)
-        .map(|(tr, name)| {
-            (
-                format!("ω_i(t), {name} — case {}", case.name),
-                "ω [rad/s]".to_string(),
-                (0..n)
-                    .map(|i| {
-                        Series::new(
-                            format!("bus {}", net.gen_bus[i]),
-                            tr.omega
-                                .iter()
-                                .enumerate()
-                                .map(|(k, w)| (k as f64 * s.T_s, w[i]))
-                                .collect(),
-                        )
-                    })
-                    .collect(),
-            )
-        })
-        .collect();
-    plot::panels(
-        &out.join(format!("ieee39_{}_omega.svg", case.name)),
-        "t [s]",
-        &panels,
-    )
+    Ok(())
 }

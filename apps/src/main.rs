@@ -8,6 +8,8 @@ mod fleet_out;
 mod fleet_scenario;
 mod grid;
 mod ieee39;
+mod limits;
+mod names;
 mod network;
 mod plot;
 mod random_fleet;
@@ -30,6 +32,15 @@ struct Cli {
     /// Print a machine-readable JSON summary instead of text.
     #[arg(long, global = true)]
     json: bool,
+    /// Raise or lower one resource limit, overriding the scenario's `[limits]` table
+    /// (repeatable): max_memory_mb (2048), max_steps (10⁶), max_sets (10⁴),
+    /// max_vehicles (10⁴), max_waypoints (10⁷), max_buses (2,000). Runs over a limit
+    /// are refused up front with the field and the estimate.
+    ///
+    /// Example: `stmpc grid --scenario long.toml --limit max_steps=10000000 --limit
+    /// max_memory_mb=32768`.
+    #[arg(long = "limit", global = true, value_name = "KEY=VALUE")]
+    limits: Vec<String>,
     #[command(subcommand)]
     cmd: Cmd,
 }
@@ -211,22 +222,44 @@ fn bar(quiet: bool, len: usize) -> ProgressBar {
     b
 }
 
-fn load(path: Option<&PathBuf>) -> Result<scenario::Scenario> {
-    let text = match path {
-        Some(p) => {
-            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?
-        }
-        None => GRID_DEFAULT.to_string(),
-    };
-    Ok(scenario::Scenario::from_toml(&text)?)
+/// The default limits with the command line's `--limit` overrides (for what is checked
+/// before a scenario's own `[limits]` is known: input file sizes, `--random`, `scale`).
+fn cli_limits(cli: &Cli) -> Result<limits::Limits> {
+    let mut l = limits::Limits::default();
+    l.apply_all(&cli.limits)?;
+    Ok(l)
+}
+
+/// A scenario file's text (its size checked against the budget first), or `default`.
+fn scenario_text(cli: &Cli, path: Option<&PathBuf>, default: &str) -> Result<String> {
+    match path {
+        Some(p) => limits::read_input(p, &cli_limits(cli)?, limits::TOML_BYTES_PER_BYTE),
+        None => Ok(default.to_string()),
+    }
+}
+
+fn load(cli: &Cli, path: Option<&PathBuf>) -> Result<scenario::Scenario> {
+    let text = scenario_text(cli, path, GRID_DEFAULT)?;
+    Ok(scenario::Scenario::from_toml_with(&text, &cli.limits)?)
+}
+
+/// Creates `dir`, naming it in the error.
+fn create_dir(dir: &std::path::Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))
+}
+
+/// `path` for the terminal (control characters escaped).
+fn shown(path: &std::path::Path) -> PathBuf {
+    PathBuf::from(names::terminal(&path.display().to_string()))
 }
 
 fn main() -> std::process::ExitCode {
     match run(Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            // the whole context chain, no backtrace: the messages name the field
-            eprintln!("error: {e:#}");
+            // the whole context chain, no backtrace: the messages name the field; names
+            // from the files are escaped (no raw control characters on the terminal)
+            eprintln!("error: {}", names::terminal(&format!("{e:#}")));
             std::process::ExitCode::FAILURE
         }
     }
@@ -288,8 +321,22 @@ fn run(cli: Cli) -> Result<()> {
                 "--x-scale must be ≥ 1"
             );
             anyhow::ensure!(budget.is_finite() && *budget > 0.0, "--budget must be > 0");
-            std::fs::create_dir_all(out)?;
+            let lim = cli_limits(&cli)?;
             let all = *study == ScaleStudy::All;
+            if let Some(t) = steps {
+                let online = all || *study == ScaleStudy::Online;
+                let mut b = limits::Budget::new(&lim);
+                b.add(
+                    "--steps",
+                    format!("{t} timed decisions"),
+                    if online { 16.0 * *t as f64 } else { 0.0 },
+                );
+                b.check()?;
+                if all || *study == ScaleStudy::Tm {
+                    lim.cap("--steps", *t as u128, "steps", limits::Cap::Steps)?;
+                }
+            }
+            create_dir(out)?;
             let mut summary = serde_json::Map::new();
             let say = |t: String| {
                 if !cli.json {
@@ -326,7 +373,7 @@ fn run(cli: Cli) -> Result<()> {
                 summary.insert("fleet_precompute".into(), serde_json::to_value(p)?);
             }
             if all || *study == ScaleStudy::Tm {
-                let p = scale::tm(out, &[10, 100, 1000, 10000], steps.unwrap_or(20))?;
+                let p = scale::tm(out, &[10, 100, 1000, 10000], steps.unwrap_or(20), &lim)?;
                 for q in &p {
                     say(format!(
                         "tm: S = {:>5}: median {:>8.3} ms (max {:.3}), {} narrow tests, {} requesters (seed's LP count {})",
@@ -348,14 +395,16 @@ fn run(cli: Cli) -> Result<()> {
             if cli.json {
                 println!("{}", serde_json::to_string_pretty(&summary)?);
             }
-            say(format!("wrote CSV and SVG into {}", out.display()));
+            say(format!("wrote CSV and SVG into {}", shown(out).display()));
         }
         Cmd::Family {
             system,
             certify: cert,
             out,
         } => {
-            let s = load(Some(system))?;
+            let s = load(&cli, Some(system))?;
+            s.check_budget(scenario::Run::Family)?;
+            create_dir(out)?;
             let pb = bar(cli.quiet || cli.json, s.family.max_sets);
             pb.set_message("family");
             let r = family_cmd::run(&s, out, *cert, &mut |l| pb.set_position(l as u64))?;
@@ -365,7 +414,7 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 println!(
                     "{}: N = {} ({:?}), nested: {}, {:.2} ms",
-                    r.scenario,
+                    names::terminal(&r.scenario),
                     r.n_sets,
                     r.status,
                     r.nested,
@@ -374,13 +423,13 @@ fn run(cli: Cli) -> Result<()> {
                 if let Some(c) = &r.certificate {
                     report::print_certificate(c);
                 }
-                println!("wrote {} and family.svg", r.file.display());
+                println!("wrote {} and family.svg", shown(&r.file).display());
             }
             if let stmpc_engine::family::FamilyStatus::Failed { index, error } = &r.status {
                 anyhow::bail!(
                     "the family stopped at T^{index}: {error}; the {} sets computed before it are saved in {}",
                     r.n_sets + 1,
-                    r.file.display()
+                    shown(&r.file).display()
                 );
             }
             if r.certificate.as_ref().is_some_and(|c| !c.certified) {
@@ -395,7 +444,12 @@ fn run(cli: Cli) -> Result<()> {
             if cli.json {
                 println!("{}", serde_json::to_string_pretty(&r)?);
             } else {
-                println!("{}: N = {} ({:?})", r.file.display(), r.n_sets, r.status);
+                println!(
+                    "{}: N = {} ({:?})",
+                    shown(&r.file).display(),
+                    r.n_sets,
+                    r.status
+                );
                 report::print_certificate(&r.certificate);
                 for p in &r.sweep {
                     println!(
@@ -426,24 +480,24 @@ fn ieee39_cmd(
     data: Option<&PathBuf>,
     out: &std::path::Path,
 ) -> Result<()> {
-    let text = match scenario {
-        Some(p) => {
-            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?
-        }
-        None => IEEE39_DEFAULT.to_string(),
-    };
-    let s = ieee39::Ieee39Scenario::from_toml(&text)?;
+    let text = scenario_text(cli, scenario, IEEE39_DEFAULT)?;
+    let s = ieee39::Ieee39Scenario::from_toml_with(&text, &cli.limits)?;
     let data = match data {
-        Some(p) => {
-            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?
-        }
+        Some(p) => limits::read_input(p, &s.limits, limits::JSON_BYTES_PER_BYTE)?,
         None => IEEE39_DATA.to_string(),
     };
     let pb = bar(cli.quiet || cli.json, 1);
     let summary = ieee39::run(&s, &data, out, &|what, k, total| {
         staged(&pb, what, k, total)
     })?;
-    emit(cli, &pb, &summary, || report::print_ieee39(&summary, out))
+    emit(cli, &pb, &summary, || {
+        let mut shown_summary = summary.clone();
+        shown_summary.scenario = names::terminal(&summary.scenario);
+        for c in &mut shown_summary.cases {
+            c.name = names::terminal(&c.name);
+        }
+        report::print_ieee39(&shown_summary, &shown(out));
+    })
 }
 
 fn grid_cmd(
@@ -452,12 +506,49 @@ fn grid_cmd(
     out: &std::path::Path,
     paranoid: bool,
 ) -> Result<()> {
-    let s = load(scenario)?;
+    let s = load(cli, scenario)?;
     let pb = bar(cli.quiet || cli.json, s.family.max_sets);
     let summary = grid::run(&s, out, paranoid, &|what, k, total| {
         staged(&pb, what, k, total)
     })?;
-    emit(cli, &pb, &summary, || report::print_grid(&summary, out))
+    emit(cli, &pb, &summary, || {
+        let mut shown_summary = summary.clone();
+        shown_summary.scenario = names::terminal(&summary.scenario);
+        report::print_grid(&shown_summary, &shown(out));
+    })
+}
+
+/// The fleet scenario of the command line: a file, a random fleet, or the seed's.
+fn fleet_scenario(
+    cli: &Cli,
+    scenario: Option<&PathBuf>,
+    random: Option<usize>,
+    classes: usize,
+    seed: u64,
+) -> Result<fleet_scenario::FleetScenario> {
+    let Some(n) = random.filter(|_| scenario.is_none()) else {
+        let text = scenario_text(cli, scenario, FLEET_DEFAULT)?;
+        return Ok(fleet_scenario::FleetScenario::from_toml_with(
+            &text,
+            &cli.limits,
+        )?);
+    };
+    anyhow::ensure!(
+        n >= 1 && (1..=n).contains(&classes),
+        "--random {n} --classes {classes}: need 1 ≤ classes ≤ vehicles"
+    );
+    // the caps before anything is generated (400 waypoints per vehicle)
+    let lim = cli_limits(cli)?;
+    lim.cap("--random", n as u128, "vehicles", limits::Cap::Vehicles)?;
+    lim.cap(
+        "--random",
+        n as u128 * 400,
+        "waypoints (400 per vehicle)",
+        limits::Cap::Waypoints,
+    )?;
+    let mut s = random_fleet::random_fleet(n, classes, 400, 1000, seed, 25.0);
+    s.limits = lim;
+    Ok(s)
 }
 
 fn fleet_cmd(
@@ -469,24 +560,16 @@ fn fleet_cmd(
     steps: Option<usize>,
     out: &std::path::Path,
 ) -> Result<()> {
-    let mut s = match (scenario, random) {
-        (Some(p), _) => fleet_scenario::FleetScenario::from_toml(
-            &std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
-        )?,
-        (None, Some(n)) => {
-            anyhow::ensure!(
-                (1..=1_000_000).contains(&n) && (1..=n).contains(&classes),
-                "--random {n} --classes {classes}: need 1 ≤ classes ≤ vehicles ≤ 10⁶"
-            );
-            random_fleet::random_fleet(n, classes, 400, 1000, seed, 25.0)
-        }
-        (None, None) => fleet_scenario::FleetScenario::from_toml(FLEET_DEFAULT)?,
-    };
+    let mut s = fleet_scenario(cli, scenario, random, classes, seed)?;
     if let Some(t) = steps {
         s.fleet.steps = t;
     }
-    std::fs::create_dir_all(out)?;
-    std::fs::write(out.join("fleet_scenario.toml"), toml::to_string(&s)?)?;
+    // the limits again with the steps of the command line, before anything is written
+    s.validate()?;
+    create_dir(out)?;
+    let written = out.join("fleet_scenario.toml");
+    std::fs::write(&written, toml::to_string(&s)?)
+        .with_context(|| format!("writing {}", written.display()))?;
     let pb = if cli.quiet || cli.json {
         ProgressBar::hidden()
     } else {
@@ -504,7 +587,15 @@ fn fleet_cmd(
     if cli.json {
         println!("{}", serde_json::to_string_pretty(&run.summary)?);
     } else {
-        report::print_fleet(&run.summary, s.fleet.T_s, out);
+        let mut shown_summary = run.summary.clone();
+        shown_summary.scenario = names::terminal(&run.summary.scenario);
+        for c in &mut shown_summary.classes {
+            c.name = names::terminal(&c.name);
+        }
+        for v in &mut shown_summary.vehicles {
+            v.class = names::terminal(&v.class);
+        }
+        report::print_fleet(&shown_summary, s.fleet.T_s, &shown(out));
     }
     Ok(())
 }

@@ -20,11 +20,36 @@
 //! A three-phase fault at bus `f` grounds it (`V_f = 0`): the fault-on reduced matrix is
 //! the Kron reduction with bus `f` removed. Integration is fixed-step RK4 with the input
 //! held over each call.
+//!
+//! What is refused ([`Case::from_json`], [`Network::from_case`]), each error naming the
+//! JSON path (`bus[3].Vm`, `gen[10].bus`, …):
+//!
+//! * duplicate bus ids, a second generator in service at one bus (the classical model
+//!   has one machine per bus), duplicate or missing machine data, unknown buses;
+//! * values outside physical ranges: `Vm ∈ [0.5, 1.5]` p.u., `|Va| ≤ 360°`, powers and
+//!   shunts up to `10⁴` p.u. (`10⁴·baseMVA` MW), `r ≥ 0`, `|r|, |x|, |b| ≤ 10³` p.u.,
+//!   taps `0` (none) or in `(0, 10]`, `|shift| ≤ 360°`, `0 < H ≤ 10⁵` s,
+//!   `0 < x'_d ≤ 10³` p.u.;
+//! * data that is not a solved power flow: at every bus the injection
+//!   `V_i conj((Y V)_i)` must equal `(S_g − S_d)/baseMVA` within
+//!   [`POWER_FLOW_TOLERANCE`] (the published case39 holds to 2.9e-5 p.u.);
+//! * a reduced network that does not reproduce the power flow:
+//!   `|P_m,i − P_g,i| ≤` [`POWER_FLOW_TOLERANCE`] at every generator (7.5e-7 p.u. for
+//!   case39).
+//!
+//! The model is dense: [`Case::model_bytes`] is its memory (three `nb × nb` complex
+//! matrices at once during the reduction), for the caller to check against the budget
+//! before [`Network::from_case`] allocates anything.
 
 use anyhow::{bail, Context, Result};
 use faer::linalg::solvers::Solve;
 use faer::{c64, Mat};
 use serde::Deserialize;
+use std::collections::HashMap;
+
+/// The largest power-flow mismatch accepted, p.u. on `baseMVA`: at every bus of the data
+/// and between `P_m` and `P_g` at every generator of the reduced network.
+pub const POWER_FLOW_TOLERANCE: f64 = 1e-3;
 
 #[derive(Debug, Deserialize)]
 #[allow(non_snake_case)]
@@ -83,6 +108,171 @@ struct CaseJson {
     gen_dynamic_system_base: MachinesJson,
 }
 
+/// Network data that passed validation (ids resolved, ranges checked), not yet a model.
+#[derive(Debug)]
+pub struct Case {
+    data: CaseJson,
+    /// Bus id → row.
+    row: HashMap<usize, usize>,
+    /// The in-service generators, in the case's order.
+    gens: Vec<usize>,
+    /// The machine of each in-service generator.
+    machine_of: Vec<usize>,
+}
+
+/// `x` as `0.5`, `1000000` or `1e-300`.
+fn num(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e7).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// Refuses `v` outside `[lo, hi]` (`lo = f64::MIN_POSITIVE`: outside `(0, hi]`).
+fn within(path: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
+    if v.is_finite() && lo <= v && v <= hi {
+        return Ok(());
+    }
+    let range = if lo == f64::MIN_POSITIVE {
+        format!("(0, {}]", num(hi))
+    } else {
+        format!("[{}, {}]", num(lo), num(hi))
+    };
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
+    bail!("network data: {path}: {}{unit} outside {range}", num(v))
+}
+
+impl Case {
+    /// Parses and validates the JSON case text (see the module docs for what is refused).
+    ///
+    /// # Errors
+    /// Malformed JSON, or data refused with its JSON path.
+    pub fn from_json(text: &str) -> Result<Self> {
+        let c: CaseJson = serde_json::from_str(text).context("network data")?;
+        within("baseMVA", c.baseMVA, f64::MIN_POSITIVE, 1e6, "MVA")?;
+        within("f_nominal_Hz", c.f_nominal_Hz, f64::MIN_POSITIVE, 1e3, "Hz")?;
+        let pmax = 1e4 * c.baseMVA;
+        let mut row = HashMap::with_capacity(c.bus.len());
+        for (i, b) in c.bus.iter().enumerate() {
+            if let Some(first) = row.insert(b.id, i) {
+                bail!(
+                    "network data: bus[{i}].id: duplicate bus {} (also bus[{first}])",
+                    b.id
+                );
+            }
+            within(&format!("bus[{i}].Vm"), b.Vm, 0.5, 1.5, "p.u.")?;
+            within(&format!("bus[{i}].Va"), b.Va, -360.0, 360.0, "deg")?;
+            for (name, v) in [("Pd", b.Pd), ("Qd", b.Qd), ("Gs", b.Gs), ("Bs", b.Bs)] {
+                within(&format!("bus[{i}].{name}"), v, -pmax, pmax, "MW/MVAr")?;
+            }
+        }
+        let known = |path: String, id: usize| -> Result<usize> {
+            row.get(&id)
+                .copied()
+                .with_context(|| format!("network data: {path}: unknown bus {id}"))
+        };
+        for (k, br) in c.branch.iter().enumerate() {
+            let p = format!("branch[{k}]");
+            let (f, t) = (
+                known(format!("{p}.from"), br.from)?,
+                known(format!("{p}.to"), br.to)?,
+            );
+            if br.status == 0 {
+                continue;
+            }
+            if f == t {
+                bail!(
+                    "network data: {p}: from and to are the same bus {}",
+                    br.from
+                );
+            }
+            within(&format!("{p}.r"), br.r, 0.0, 1e3, "p.u.")?;
+            within(&format!("{p}.x"), br.x, -1e3, 1e3, "p.u.")?;
+            within(&format!("{p}.b"), br.b, -1e3, 1e3, "p.u.")?;
+            within(&format!("{p}.ratio"), br.ratio, 0.0, 10.0, "")?;
+            within(&format!("{p}.shift"), br.shift, -360.0, 360.0, "deg")?;
+            if br.r == 0.0 && br.x == 0.0 {
+                bail!("network data: {p}: zero impedance (r = x = 0)");
+            }
+        }
+        let machines = &c.gen_dynamic_system_base.machines;
+        let mut machine_at = HashMap::new();
+        for (k, m) in machines.iter().enumerate() {
+            let p = format!("gen_dynamic_system_base.machines[{k}]");
+            if let Some(first) = machine_at.insert(m.bus, k) {
+                bail!(
+                    "network data: {p}.bus: duplicate machine data for bus {} (also machines[{first}])",
+                    m.bus
+                );
+            }
+            within(&format!("{p}.H"), m.h, f64::MIN_POSITIVE, 1e5, "s")?;
+            within(
+                &format!("{p}.xd_prime"),
+                m.xd_prime,
+                f64::MIN_POSITIVE,
+                1e3,
+                "p.u.",
+            )?;
+        }
+        let (mut gens, mut machine_of, mut gen_at) = (vec![], vec![], HashMap::new());
+        for (k, g) in c.gen.iter().enumerate() {
+            known(format!("gen[{k}].bus"), g.bus)?;
+            if g.status == 0 {
+                continue;
+            }
+            if let Some(first) = gen_at.insert(g.bus, k) {
+                bail!(
+                    "network data: gen[{k}].bus: a second generator in service at bus {} (also \
+                     gen[{first}]); the classical model has one machine per bus",
+                    g.bus
+                );
+            }
+            within(&format!("gen[{k}].Pg"), g.Pg, -pmax, pmax, "MW")?;
+            within(&format!("gen[{k}].Qg"), g.Qg, -pmax, pmax, "MVAr")?;
+            let m = machine_at.get(&g.bus).copied().with_context(|| {
+                format!(
+                    "network data: gen[{k}]: no machine data for the generator at bus {}",
+                    g.bus
+                )
+            })?;
+            gens.push(k);
+            machine_of.push(m);
+        }
+        if gens.is_empty() {
+            bail!("network data: gen: no generator in service");
+        }
+        Ok(Case {
+            data: c,
+            row,
+            gens,
+            machine_of,
+        })
+    }
+
+    /// Buses.
+    pub fn buses(&self) -> usize {
+        self.data.bus.len()
+    }
+
+    /// Generators in service.
+    pub fn generators(&self) -> usize {
+        self.gens.len()
+    }
+
+    /// Upper bound of the dense model's memory, bytes: during the Kron reduction the
+    /// bus admittance matrix, its reduced copy and the LU factors (`nb × nb` complex
+    /// each), and the `nb × ng` right-hand sides and solutions.
+    pub fn model_bytes(&self) -> f64 {
+        let (nb, ng) = (self.buses() as f64, self.generators() as f64);
+        3.0 * 16.0 * nb * nb + 2.0 * 16.0 * nb * ng
+    }
+}
+
 /// The classical model of a network.
 #[derive(Debug, Clone)]
 pub struct Network {
@@ -113,42 +303,40 @@ pub struct Network {
 }
 
 impl Network {
-    /// Builds the model from the JSON case text; `damping` gives `D_i` per generator
-    /// (one value = the same for all).
+    /// Parses, validates and builds in one go (tests and small cases; the CLI checks
+    /// [`Case::model_bytes`] against its budget between the two).
     ///
     /// # Errors
-    /// Malformed JSON, unknown buses, machines missing for a generator, non-finite data,
-    /// or a singular network.
+    /// As [`Case::from_json`] and [`Network::from_case`].
+    #[cfg(test)]
     pub fn from_json(text: &str, damping: &[f64]) -> Result<Self> {
-        let c: CaseJson = serde_json::from_str(text).context("network data")?;
+        Network::from_case(&Case::from_json(text)?, damping)
+    }
+
+    /// Builds the model from validated data; `damping` gives `D_i` per generator (one
+    /// value = the same for all). Allocates [`Case::model_bytes`]: check it first.
+    ///
+    /// # Errors
+    /// Damping of the wrong length or sign, data that is not a solved power flow, a
+    /// singular network, or a reduced network that does not reproduce the power flow
+    /// (both within [`POWER_FLOW_TOLERANCE`], naming the bus).
+    pub fn from_case(case: &Case, damping: &[f64]) -> Result<Self> {
+        let c = &case.data;
         let nb = c.bus.len();
-        let idx = |id: usize, what: &str| -> Result<usize> {
-            c.bus
-                .iter()
-                .position(|b| b.id == id)
-                .with_context(|| format!("network data: {what} refers to unknown bus {id}"))
+        let ng = case.generators();
+        let damping = match damping.len() {
+            1 => vec![damping[0]; ng],
+            n if n == ng => damping.to_vec(),
+            n => bail!("network.damping: {n} values for {ng} generators (give 1 or {ng})"),
         };
-        if !(c.baseMVA > 0.0 && c.f_nominal_Hz > 0.0) {
-            bail!("network data: baseMVA and f_nominal_Hz must be positive");
+        if damping.iter().any(|d| !(d.is_finite() && *d >= 0.0)) {
+            bail!("network.damping: values must be finite and ≥ 0");
         }
         let base = c.baseMVA;
         let zero = c64::new(0.0, 0.0);
         let mut y = Mat::<c64>::from_fn(nb, nb, |_, _| zero);
-        for (k, br) in c.branch.iter().enumerate() {
-            if br.status == 0 {
-                continue;
-            }
-            if ![br.r, br.x, br.b, br.ratio, br.shift]
-                .iter()
-                .all(|v| v.is_finite())
-                || (br.r == 0.0 && br.x == 0.0)
-            {
-                bail!("network data: branch[{k}] has non-finite or zero impedance");
-            }
-            let (f, t) = (
-                idx(br.from, &format!("branch[{k}]"))?,
-                idx(br.to, &format!("branch[{k}]"))?,
-            );
+        for br in c.branch.iter().filter(|br| br.status != 0) {
+            let (f, t) = (case.row[&br.from], case.row[&br.to]);
             let ys = c64::new(1.0, 0.0) / c64::new(br.r, br.x);
             let bc = c64::new(0.0, br.b / 2.0);
             let ratio = if br.ratio == 0.0 { 1.0 } else { br.ratio };
@@ -171,52 +359,19 @@ impl Network {
             })
             .collect();
         for (i, b) in c.bus.iter().enumerate() {
-            if ![b.Pd, b.Qd, b.Gs, b.Bs, b.Vm, b.Va]
-                .iter()
-                .all(|x| x.is_finite())
-                || b.Vm <= 0.0
-            {
-                bail!("network data: bus {} has non-finite data or Vm ≤ 0", b.id);
-            }
-            // shunt and constant-admittance load
             y[(i, i)] += c64::new(b.Gs / base, b.Bs / base);
+        }
+        check_bus_injections(case, &y, &v)?;
+        for (i, b) in c.bus.iter().enumerate() {
+            // the constant-admittance load
             y[(i, i)] += c64::new(b.Pd, -b.Qd) / (base * b.Vm * b.Vm);
-        }
-        let gens: Vec<&GenJson> = c.gen.iter().filter(|g| g.status != 0).collect();
-        let ng = gens.len();
-        if ng == 0 {
-            bail!("network data: no generator in service");
-        }
-        let damping = match damping.len() {
-            1 => vec![damping[0]; ng],
-            n if n == ng => damping.to_vec(),
-            n => bail!("network.damping: {n} values for {ng} generators (give 1 or {ng})"),
-        };
-        if damping.iter().any(|d| !(d.is_finite() && *d >= 0.0)) {
-            bail!("network.damping: values must be finite and ≥ 0");
         }
         let omega_s = 2.0 * std::f64::consts::PI * c.f_nominal_Hz;
         let (mut gen_rows, mut xd, mut h, mut e_c, mut pg) =
             (vec![], vec![], vec![], vec![], vec![]);
-        for g in &gens {
-            let i = idx(g.bus, "gen")?;
-            let mac = c
-                .gen_dynamic_system_base
-                .machines
-                .iter()
-                .find(|m| m.bus == g.bus)
-                .with_context(|| {
-                    format!(
-                        "network data: no machine data for the generator at bus {}",
-                        g.bus
-                    )
-                })?;
-            if !(mac.h > 0.0 && mac.xd_prime > 0.0) {
-                bail!(
-                    "network data: machine at bus {}: H and x'_d must be positive",
-                    g.bus
-                );
-            }
+        for (&k, &mk) in case.gens.iter().zip(&case.machine_of) {
+            let (g, mac) = (&c.gen[k], &c.gen_dynamic_system_base.machines[mk]);
+            let i = case.row[&g.bus];
             let s = c64::new(g.Pg / base, g.Qg / base);
             let cur = (s / v[i]).conj();
             e_c.push(v[i] + c64::new(0.0, mac.xd_prime) * cur);
@@ -231,7 +386,7 @@ impl Network {
         }
         let red = reduce(&y_bb, &gen_rows, &xd, None)?;
         let mut net = Network {
-            gen_bus: gens.iter().map(|g| g.bus).collect(),
+            gen_bus: case.gens.iter().map(|&k| c.gen[k].bus).collect(),
             m: h.iter().map(|hh| 2.0 * hh / omega_s).collect(),
             h,
             d: damping,
@@ -246,7 +401,28 @@ impl Network {
             xd,
         };
         net.pm = net.pe(&net.delta_eq, &net.y);
+        let worst = (0..ng)
+            .map(|i| (i, (net.pm[i] - net.pg[i]).abs()))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((i, e)) = worst.filter(|w| !(w.1 <= POWER_FLOW_TOLERANCE)) {
+            bail!(
+                "network: the reduced network does not reproduce the power flow at the \
+                 generator at bus {} (gen[{}]): |P_m − P_g| = {e:.3e} p.u. above the tolerance \
+                 {POWER_FLOW_TOLERANCE:e} p.u.",
+                net.gen_bus[i],
+                case.gens[i]
+            );
+        }
         Ok(net)
+    }
+
+    /// The largest `|P_m − P_g|`, p.u. (at most [`POWER_FLOW_TOLERANCE`]).
+    pub fn power_flow_mismatch(&self) -> f64 {
+        self.pm
+            .iter()
+            .zip(&self.pg)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
     }
 
     /// Number of generators.
@@ -318,6 +494,48 @@ impl Network {
             }
         }
     }
+}
+
+/// Refuses data that is not a solved power flow: at each bus the injection
+/// `V_i conj((Y V)_i)` of the network `y` (branches and shunts) against the scheduled
+/// `(S_g − S_d)/baseMVA`, within [`POWER_FLOW_TOLERANCE`].
+fn check_bus_injections(case: &Case, y: &Mat<c64>, v: &[c64]) -> Result<()> {
+    let c = &case.data;
+    let base = c.baseMVA;
+    let mut scheduled: Vec<c64> = c
+        .bus
+        .iter()
+        .map(|b| c64::new(-b.Pd / base, -b.Qd / base))
+        .collect();
+    for &k in &case.gens {
+        let g = &c.gen[k];
+        scheduled[case.row[&g.bus]] += c64::new(g.Pg / base, g.Qg / base);
+    }
+    let nb = v.len();
+    let mut worst = (0, 0.0f64, c64::new(0.0, 0.0));
+    for i in 0..nb {
+        let mut current = c64::new(0.0, 0.0);
+        for k in 0..nb {
+            current += y[(i, k)] * v[k];
+        }
+        let d = v[i] * current.conj() - scheduled[i];
+        let e = d.norm();
+        if !(e <= worst.1) {
+            worst = (i, e, d);
+        }
+    }
+    let (i, e, d) = worst;
+    if !(e <= POWER_FLOW_TOLERANCE) {
+        bail!(
+            "network data: bus[{i}] (bus {}): the power flow does not hold: |ΔS| = {e:.3e} p.u. \
+             (ΔP = {:.3e}, ΔQ = {:.3e}) above the tolerance {POWER_FLOW_TOLERANCE:e} p.u.; \
+             Vm, Va, Pg and Qg must be a solved power flow of the network",
+            c.bus[i].id,
+            d.re,
+            d.im
+        );
+    }
+    Ok(())
 }
 
 /// Kron reduction to the internal nodes, optionally with bus `fault` grounded.
@@ -417,6 +635,73 @@ mod tests {
         assert!(Network::from_json(CASE, &[0.0, 1.0]).is_err());
         assert!(Network::from_json(CASE, &[f64::NAN]).is_err());
         let bad = CASE.replacen("\"from\": 1,", "\"from\": 777,", 1);
-        assert!(Network::from_json(&bad, &[0.0]).is_err());
+        let e = Network::from_json(&bad, &[0.0]).unwrap_err();
+        assert!(
+            e.to_string().contains("branch[0].from: unknown bus 777"),
+            "{e}"
+        );
+    }
+
+    /// Issue 11: a duplicate generator, Vm = 1e-300 and Pd = 1e300 gave exit 0 with a
+    /// 2–5 p.u. mismatch; now each is refused with its JSON path, and data that passes
+    /// the ranges but is not a solved power flow is refused naming the bus.
+    #[test]
+    fn data_the_model_cannot_reproduce_is_refused_with_its_path() {
+        let mut v: serde_json::Value = serde_json::from_str(CASE).unwrap();
+        let msg = |v: &serde_json::Value| {
+            Network::from_json(&v.to_string(), &[0.0])
+                .unwrap_err()
+                .to_string()
+        };
+        let mut dup = v.clone();
+        let g0 = dup["gen"][0].clone();
+        dup["gen"].as_array_mut().unwrap().push(g0);
+        assert!(
+            msg(&dup)
+                .contains("gen[10].bus: a second generator in service at bus 30 (also gen[0])"),
+            "{}",
+            msg(&dup)
+        );
+        let mut dup = v.clone();
+        let b5 = dup["bus"][5].clone();
+        dup["bus"].as_array_mut().unwrap().push(b5);
+        assert!(
+            msg(&dup).contains("bus[39].id: duplicate bus 6 (also bus[5])"),
+            "{}",
+            msg(&dup)
+        );
+        let mut tiny = v.clone();
+        tiny["bus"][3]["Vm"] = serde_json::json!(1e-300);
+        assert!(
+            msg(&tiny).contains("bus[3].Vm: 1e-300 p.u. outside [0.5, 1.5]"),
+            "{}",
+            msg(&tiny)
+        );
+        let mut huge = v.clone();
+        huge["bus"][3]["Pd"] = serde_json::json!(1e300);
+        assert!(
+            msg(&huge).contains("bus[3].Pd: 1e300 MW/MVAr outside [-1000000, 1000000]"),
+            "{}",
+            msg(&huge)
+        );
+        // within the ranges, but 50 MW more load at bus 4 than the power flow carries
+        v["bus"][3]["Pd"] = serde_json::json!(v["bus"][3]["Pd"].as_f64().unwrap() + 50.0);
+        let e = msg(&v);
+        assert!(
+            e.contains("bus[3] (bus 4): the power flow does not hold: |ΔS| = 5.000e-1 p.u."),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_model_size_is_known_before_it_is_allocated() {
+        let case = Case::from_json(CASE).unwrap();
+        assert_eq!((case.buses(), case.generators()), (39, 10));
+        assert_eq!(
+            case.model_bytes(),
+            3.0 * 16.0 * 39.0 * 39.0 + 2.0 * 16.0 * 390.0
+        );
+        let net = Network::from_case(&case, &[0.0]).unwrap();
+        assert!(net.power_flow_mismatch() < 1e-5);
     }
 }

@@ -3,7 +3,7 @@
 //! Every figure is a function of plain data (polygons, polylines), so the studies stay
 //! independent of the drawing.
 
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -126,7 +126,9 @@ pub fn lines(path: &Path, title: &str, xl: &str, yl: &str, series: &[Series]) ->
     let root = SVGBackend::new(path, (900, 500)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
     lines_into(&root, title, xl, yl, series, false)?;
-    root.present().map_err(e)
+    root.present()
+        .map_err(e)
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// A line chart with a logarithmic y axis.
@@ -134,7 +136,9 @@ pub fn lines_log(path: &Path, title: &str, xl: &str, yl: &str, series: &[Series]
     let root = SVGBackend::new(path, (900, 500)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
     lines_into(&root, title, xl, yl, series, true)?;
-    root.present().map_err(e)
+    root.present()
+        .map_err(e)
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Stacked line charts sharing the x axis: one panel per `(title, y label, series)`.
@@ -146,7 +150,9 @@ pub fn panels(path: &Path, xl: &str, panels: &[(String, String, Vec<Series>)]) -
     for (area, (title, yl, s)) in areas.iter().zip(panels) {
         lines_into(area, title, xl, yl, s, false)?;
     }
-    root.present().map_err(e)
+    root.present()
+        .map_err(e)
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Nested polygons (light fill, outline) with polylines on top, equal aspect not
@@ -162,7 +168,9 @@ pub fn sets_and_paths(
     let root = SVGBackend::new(path, (900, 650)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
     draw_sets(&root, title, labels, polygons, paths, marks, &[])?;
-    root.present().map_err(e)
+    root.present()
+        .map_err(e)
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Draws polygons (polygon `k` coloured `colors[k]` if given, else a blue ramp), paths
@@ -328,5 +336,7 @@ pub fn conflict(
         )))
         .map_err(e)?;
     }
-    root.present().map_err(e)
+    root.present()
+        .map_err(e)
+        .with_context(|| format!("writing {}", path.display()))
 }

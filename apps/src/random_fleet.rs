@@ -114,9 +114,11 @@ pub fn random_fleet(
             seed,
             alpha: 0.1,
             max_sets: 300,
+            facet_cap: 500,
             model: seed_model(),
             classes: class_specs,
             vehicles: vehicle_specs,
         },
+        limits: crate::limits::Limits::default(),
     }
 }

@@ -32,13 +32,16 @@ use stmpc_engine::LtiSystem;
 use stmpc_geometry::{AxisBox, HPolytope, Tolerance};
 
 fn csv(path: &Path, header: &str, rows: &[Vec<String>]) -> Result<()> {
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(f, "{header}")?;
-    for r in rows {
-        writeln!(f, "{}", r.join(","))?;
-    }
-    f.flush()?;
-    Ok(())
+    let write = || -> Result<()> {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+        writeln!(f, "{header}")?;
+        for r in rows {
+            writeln!(f, "{}", r.join(","))?;
+        }
+        f.flush()?;
+        Ok(())
+    };
+    write().with_context(|| format!("writing {}", path.display()))
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -442,11 +445,17 @@ pub struct TmPoint {
     pub seed_lp_count: f64,
 }
 
-/// `tm`.
-pub fn tm(out: &Path, sizes: &[usize], steps: usize) -> Result<Vec<TmPoint>> {
+/// `tm`: random fleets of `sizes` vehicles for `steps` steps within `limits`.
+pub fn tm(
+    out: &Path,
+    sizes: &[usize],
+    steps: usize,
+    limits: &crate::limits::Limits,
+) -> Result<Vec<TmPoint>> {
     let mut points = Vec::new();
     for &s in sizes {
-        let sc = crate::random_fleet::random_fleet(s, 5, 200, steps, 11, 10.0);
+        let mut sc = crate::random_fleet::random_fleet(s, 5, 200, steps, 11, 10.0);
+        sc.limits = *limits;
         let mut fleet = crate::fleet::build_fleet(&sc)?;
         let settings = fleet.settings.tm;
         let (mut t, mut narrow, mut req, mut lp) = (vec![], vec![], vec![], vec![]);

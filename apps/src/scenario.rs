@@ -14,8 +14,16 @@
 //! [family] max_sets = 219; contains_points = [[…]]           # stopping criteria
 //! [cost] convergence = 1.0; effort = 0.0                     # Remark 5
 //! [study] x0 = […]; steps = 800; seed = 1; runs = 500; border = 10; competitor = [2.5, 0.8]
+//! [limits] max_memory_mb = 2048; max_steps = 1000000; max_sets = 10000   # optional
 //! ```
+//!
+//! `[limits]` is the resource budget ([`crate::limits`]): `family.max_sets` and
+//! `study.steps` are capped, and before anything is computed the run's memory is
+//! estimated (up to `family.max_sets + 1` sets of `family.facet_cap` facets; for
+//! `stmpc grid` every trajectory the study holds at once) and refused above
+//! `max_memory_mb`, naming the field ([`Scenario::check_budget`]).
 
+use crate::limits::{family_bytes, Budget, Cap, Limits};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -222,6 +230,26 @@ pub struct Scenario {
     /// Showcase run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub study: Option<StudySpec>,
+    /// The resource budget.
+    #[serde(default)]
+    pub limits: Limits,
+}
+
+/// Which command a scenario's budget is checked for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Run {
+    /// `stmpc family`: the family, kept in memory and written as JSON.
+    Family,
+    /// `stmpc grid`: the family and the study's trajectories.
+    Grid,
+}
+
+/// Bytes one step of a simulated trajectory holds with `n` states and `m` inputs
+/// (measured state, state, disturbance and input vectors with their headers, the index
+/// and the mode).
+pub(crate) fn trajectory_step_bytes(n: usize, m: usize) -> f64 {
+    let vec = |len: usize| 40.0 + 8.0 * len as f64;
+    3.0 * vec(n) + vec(m) + 16.0
 }
 
 /// Checks a matrix's shape and finiteness; errors name `path[i][j]`.
@@ -263,8 +291,15 @@ pub(crate) fn matrix(
 impl Scenario {
     /// Parses and validates TOML text.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let s: Scenario =
+        Self::from_toml_with(text, &[])
+    }
+
+    /// Parses TOML text, applies the `--limit KEY=VALUE` overrides to its `[limits]`,
+    /// validates.
+    pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
+        let mut s: Scenario =
             toml::from_str(text).map_err(|e| err("scenario", e.message().to_string()))?;
+        s.limits.apply_all(overrides)?;
         s.validate()?;
         Ok(s)
     }
@@ -313,6 +348,15 @@ impl Scenario {
         if self.family.max_sets == 0 {
             return Err(err("family.max_sets", "must be at least 1"));
         }
+        self.limits.cap(
+            "family.max_sets",
+            self.family.max_sets as u128,
+            "sets",
+            Cap::Sets,
+        )?;
+        if self.family.facet_cap == 0 {
+            return Err(err("family.facet_cap", "must be at least 1"));
+        }
         for (i, p) in self.family.contains_points.iter().enumerate() {
             if p.len() != n || p.iter().any(|v| !v.is_finite()) {
                 return Err(err(
@@ -329,12 +373,11 @@ impl Scenario {
             if st.x0.len() != n || st.x0.iter().any(|v| !v.is_finite()) {
                 return Err(err("study.x0", format!("expected {n} finite coordinates")));
             }
-            if st.steps == 0 || st.steps > 10_000_000 {
-                return Err(err(
-                    "study.steps",
-                    format!("{} must lie in 1 ..= 10⁷", st.steps),
-                ));
+            if st.steps == 0 {
+                return Err(err("study.steps", "must be at least 1"));
             }
+            self.limits
+                .cap("study.steps", st.steps as u128, "steps", Cap::Steps)?;
             if st.runs > 1_000_000 || st.border > 10_000 {
                 return Err(err("study", "at most 10⁶ runs and 10⁴ border states"));
             }
@@ -343,6 +386,49 @@ impl Scenario {
             }
         }
         Ok((n, m))
+    }
+
+    /// Validates, then refuses a run whose estimated memory is over
+    /// `limits.max_memory_mb`, naming the field that drives it.
+    ///
+    /// # Errors
+    /// Validation, or the estimate over the budget, e.g. `family.max_sets: 10001 sets of
+    /// up to 10000 facets (family.facet_cap) in 2-D needs ~2.2 GB, above the budget …`.
+    pub fn check_budget(&self, run: Run) -> Result<(), ScenarioError> {
+        let (n, m) = self.validate()?;
+        let f = &self.family;
+        let mut b = Budget::new(&self.limits);
+        b.add(
+            "family.max_sets",
+            format!(
+                "{} sets of up to {} facets (family.facet_cap) in {n}-D",
+                f.max_sets as u128 + 1,
+                f.facet_cap
+            ),
+            family_bytes(
+                f.max_sets.saturating_add(1),
+                f.facet_cap,
+                n,
+                run == Run::Family,
+            ),
+        );
+        if let (Run::Grid, Some(st)) = (run, &self.study) {
+            // the showcase pair, a pair per Monte Carlo thread, a border pair, the
+            // figures' copy of the showcase and one stored path per border state
+            let threads = rayon::current_num_threads();
+            let held = 4 + 2 * threads;
+            let per_step =
+                held as f64 * trajectory_step_bytes(n, m) + 16.0 * (2 + st.border) as f64;
+            b.add(
+                "study.steps",
+                format!(
+                    "{} steps × {n} states ({held} trajectories at once, {} border paths)",
+                    st.steps, st.border
+                ),
+                st.steps as f64 * per_step,
+            );
+        }
+        b.check()
     }
 }
 
@@ -360,7 +446,56 @@ mod tests {
             let s = Scenario::from_toml(text).unwrap();
             let back = Scenario::from_toml(&toml::to_string(&s).unwrap()).unwrap();
             assert_eq!(s, back);
+            s.check_budget(Run::Grid).unwrap();
+            s.check_budget(Run::Family).unwrap();
         }
+    }
+
+    /// The reproducers of issue 11 are refused up front (nothing is allocated: only the
+    /// estimate runs), and raising `[limits]` admits them.
+    #[test]
+    fn steps_and_sets_over_the_budget_are_refused_up_front() {
+        let base = Scenario::from_toml(include_str!("../scenarios/grid.toml")).unwrap();
+        let mut s = base.clone();
+        s.study.as_mut().unwrap().steps = 10_000_000;
+        let e = s.check_budget(Run::Grid).unwrap_err();
+        assert_eq!(e.path, "study.steps");
+        assert!(
+            e.reason
+                .contains("10000000 steps above limits.max_steps = 1000000"),
+            "{e}"
+        );
+        s.limits.max_steps = 10_000_000;
+        let e = s.check_budget(Run::Grid).unwrap_err();
+        assert_eq!(e.path, "study.steps");
+        assert!(
+            e.reason.starts_with("10000000 steps × 2 states (")
+                && e.reason.contains(" needs ~")
+                && e.reason.contains("above the budget of ~2.0 GB")
+                && e.reason.contains("raise limits.max_memory_mb"),
+            "{e}"
+        );
+        // the family command never simulates: its budget ignores [study]
+        s.check_budget(Run::Family).unwrap();
+        s.limits.max_memory_mb = 1 << 20;
+        s.check_budget(Run::Grid).unwrap();
+
+        let mut s = base.clone();
+        s.family.max_sets = usize::MAX;
+        let e = s.check_budget(Run::Family).unwrap_err();
+        assert_eq!(e.path, "family.max_sets");
+        assert!(e.reason.contains("above limits.max_sets = 10000"), "{e}");
+        s.family.max_sets = 10_000;
+        let e = s.check_budget(Run::Family).unwrap_err();
+        assert!(
+            e.reason
+                .starts_with("10001 sets of up to 10000 facets (family.facet_cap) in 2-D needs ~"),
+            "{e}"
+        );
+        s.family.facet_cap = 500;
+        s.check_budget(Run::Family).unwrap();
+        s.family.facet_cap = 0;
+        assert_eq!(s.validate().unwrap_err().path, "family.facet_cap");
     }
 }
 
