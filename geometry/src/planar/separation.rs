@@ -123,13 +123,13 @@ impl ExactPolygon {
                 i + 2
             );
         }
-        // one turn: the vertex with the smallest (x, y) is followed by ascending angles
+        // one turn: the edge directions' angles advance by 2π in all
+        let angle = |i: usize| {
+            let (a, b) = (self.v[i % k], self.v[(i + 1) % k]);
+            (b[1] - a[1]).atan2(b[0] - a[0])
+        };
         let turn: f64 = (0..k)
-            .map(|i| {
-                let (a, b, c) = (self.v[i], self.v[(i + 1) % k], self.v[(i + 2) % k]);
-                let (u, w) = ([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]);
-                (u[0] * w[1] - u[1] * w[0]).atan2(u[0] * w[0] + u[1] * w[1])
-            })
+            .map(|i| (angle(i + 1) - angle(i)).rem_euclid(std::f64::consts::TAU))
             .sum();
         assert!(
             (turn - std::f64::consts::TAU).abs() < 1e-6,
@@ -224,8 +224,8 @@ fn relative(a: &ExactPolygon, oa: [f64; 2], b: &ExactPolygon, ob: [f64; 2]) -> O
     let shift = hx.abs().max(hy.abs()) + lx.abs().max(ly.abs());
     let delta = 4.0 * U * (b.radius + shift) + f64::MIN_POSITIVE;
     let radius = q.iter().flatten().fold(a.radius, |m, x| m.max(x.abs())) + delta;
-    (delta.is_finite() && radius.is_finite() && lx.is_finite() && ly.is_finite())
-        .then_some(Relative { q, delta, radius })
+    // products of coordinates must stay finite for the bounds to hold
+    (radius <= 1e150 && lx.is_finite() && ly.is_finite()).then_some(Relative { q, delta, radius })
 }
 
 /// What the `f64` separating-axis pass concluded.
@@ -318,6 +318,9 @@ fn filtered(
     ob: [f64; 2],
     d: f64,
 ) -> Option<bool> {
+    if d > 1e150 {
+        return None;
+    }
     let rel = relative(a, oa, b, ob)?;
     let on_a = sat_edges(&a.v, &a.v, &rel.q, rel.delta);
     let gap = match on_a {
