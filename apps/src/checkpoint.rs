@@ -13,6 +13,13 @@
 //! line, if any, is the only loss; readers skip it). The final `family.json` is written
 //! to a temporary file and renamed, so it is either absent or complete; the partial
 //! file is removed once it is.
+//!
+//! A new run into a directory that holds the `family.json` of an earlier run first
+//! renames it to `family.json.prev` (replacing an older `.prev`, and removing a stale
+//! `family.rejected.json`), when the checkpoint starts. So a killed run never leaves an
+//! old `family.json` next to its new partial file: the directory then holds
+//! `family.partial.jsonl` (this run) and `family.json.prev` (the earlier one; rename it
+//! back to use it). A run that writes its `family.json` removes the `.prev` file.
 
 use anyhow::{Context, Result};
 use serde_json::json;
@@ -28,9 +35,11 @@ pub struct Checkpoint {
 }
 
 impl Checkpoint {
-    /// Starts `dir/family.partial.jsonl` with its header.
+    /// Starts `dir/family.partial.jsonl` with its header, after retiring an earlier
+    /// run's outputs ([`retire_previous`]).
     pub fn start(dir: &Path, scenario: &str, t0: &HPolytope) -> Result<Self> {
-        std::fs::create_dir_all(dir)?;
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        retire_previous(dir)?;
         let path = dir.join("family.partial.jsonl");
         let f =
             std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
@@ -67,6 +76,31 @@ impl Checkpoint {
             .with_context(|| format!("removing {}", self.path.display()))
     }
 }
+
+/// `dir/family.json` of an earlier run → `dir/family.json.prev`; a stale
+/// `dir/family.rejected.json` is removed. Returns the `.prev` path if a file was moved.
+pub fn retire_previous(dir: &Path) -> Result<Option<PathBuf>> {
+    let rejected = dir.join(REJECTED_FILE);
+    if rejected.exists() {
+        std::fs::remove_file(&rejected)
+            .with_context(|| format!("removing {}", rejected.display()))?;
+    }
+    let old = dir.join(FAMILY_FILE);
+    if !old.exists() {
+        return Ok(None);
+    }
+    let prev = dir.join(PREVIOUS_FILE);
+    std::fs::rename(&old, &prev)
+        .with_context(|| format!("renaming {} to {}", old.display(), prev.display()))?;
+    Ok(Some(prev))
+}
+
+/// The file of a family that passed (or was not asked for) certification.
+pub const FAMILY_FILE: &str = "family.json";
+/// The file of a family that failed certification or is not nested.
+pub const REJECTED_FILE: &str = "family.rejected.json";
+/// An earlier run's `family.json`, while a new run is under way.
+pub const PREVIOUS_FILE: &str = "family.json.prev";
 
 /// Writes `text` to `path` through a temporary file and a rename.
 pub fn write_atomic(path: &Path, text: &str) -> Result<()> {

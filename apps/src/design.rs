@@ -1,4 +1,6 @@
-//! Scenario → designed controller: system, up-front RCI check, LQR, T⁰, family.
+//! Scenario → designed controller: system, up-front checks (the equilibrium
+//! `x_eq = 0, u_eq = 0` in X and U, the RCI necessary condition), LQR, T⁰ (inside Ξ and
+//! X, `K·T⁰ ⊆ U`), family.
 
 use crate::scenario::{BoxSpec, Scenario};
 use anyhow::{Context, Result};
@@ -11,7 +13,7 @@ use stmpc_engine::terminal::{
     check_rci_necessary, check_requirements, mrpi_outer, MrpiSettings, TerminalSet,
 };
 use stmpc_engine::LtiSystem;
-use stmpc_geometry::{AxisBox, HPolytope};
+use stmpc_geometry::{AxisBox, HPolytope, Tolerance};
 
 /// A designed controller and what it took.
 pub struct Designed {
@@ -55,6 +57,11 @@ pub fn design_with(
     progress: &mut dyn FnMut(&FamilyProgress<'_>) -> Result<()>,
 ) -> Result<Designed> {
     let sys = system(s)?;
+    let (n, m) = (sys.n(), sys.m());
+    // the design is built around (x_eq, u_eq) = (0, 0): refuse up front if X or U
+    // does not hold it, before any set is computed
+    sys.check_equilibrium(&vec![0.0; n], &vec![0.0; m], &Tolerance::DEFAULT)
+        .context("system (X, U): the equilibrium x_eq = 0, u_eq = 0")?;
     let region = match &s.terminal.region {
         Some(r) => hbox(r)?,
         None => sys.x_set().clone(),
@@ -68,7 +75,6 @@ pub fn design_with(
         ..Default::default()
     };
     let t0 = mrpi_outer(&ak, sys.disturbance(), &settings).context("terminal")?;
-    let (n, m) = (sys.n(), sys.m());
     check_requirements(
         &t0.set,
         &vec![0.0; n],
@@ -79,6 +85,17 @@ pub fn design_with(
         sys.u_set(),
     )
     .context("terminal.region (Ξ)")?;
+    // Ξ may reach beyond X: T⁰ must also lie in X (certify checks Tˡ ⊆ X for every l)
+    check_requirements(
+        &t0.set,
+        &vec![0.0; n],
+        sys.x_set(),
+        "X",
+        &l.k,
+        &vec![0.0; m],
+        sys.u_set(),
+    )
+    .context("system.X")?;
     let fs = FamilySettings {
         max_sets: s.family.max_sets,
         contains_points: s.family.contains_points.clone(),

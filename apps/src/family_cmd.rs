@@ -1,13 +1,13 @@
 //! `stmpc family` (compute, checkpoint, export, plot, certify) and `stmpc certify`
 //! (re-verify a stored family, with a tolerance sweep).
 
-use crate::checkpoint::{write_atomic, Checkpoint};
+use crate::checkpoint::{write_atomic, Checkpoint, FAMILY_FILE, PREVIOUS_FILE, REJECTED_FILE};
 use crate::plot;
 use crate::scenario::Scenario;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::Path;
-use stmpc_engine::certify::{certify, Certificate};
+use stmpc_engine::certify::{certify, compare_systems, Certificate, Check};
 use stmpc_engine::controller::{Controller, Cost};
 use stmpc_engine::family::FamilyStatus;
 use stmpc_engine::stored::StoredController;
@@ -56,15 +56,23 @@ pub fn plot_family(path: &Path, title: &str, sets: &[HPolytope]) -> Result<()> {
 }
 
 /// `stmpc family`: every set is checkpointed to `family.partial.jsonl` as it is
-/// computed; the final `family.json` is written atomically, also when the recursion
-/// stopped early (its status says why), and the stop is reported as an error.
+/// computed (an earlier run's `family.json` is first renamed to `family.json.prev`, see
+/// [`crate::checkpoint`]); the final file is written atomically, also when the
+/// recursion stopped early (its status says why), and the stop is reported as an error.
+///
+/// The final file is `family.json`, unless the family is rejected: a family that is not
+/// nested ([`FamilyStatus::NotNested`], an error returned here after the file is
+/// written) or, with `cert`, one that fails certification is written to
+/// `family.rejected.json` instead, so that no failed family is ever saved under the
+/// name the other commands read. Without `cert` the family is not certified here
+/// (`stmpc certify FILE` does it).
 pub fn run(
     s: &Scenario,
     out: &Path,
     cert: bool,
     progress: &mut dyn FnMut(usize),
 ) -> Result<FamilySummary> {
-    std::fs::create_dir_all(out)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let ckpt: std::cell::RefCell<Option<Checkpoint>> = std::cell::RefCell::new(None);
     let d = crate::design::design_with(
         s,
@@ -89,10 +97,21 @@ pub fn run(
             effort: s.cost.effort,
         },
     );
-    let file = out.join("family.json");
+    let certificate = if cert {
+        Some(stored.certify(&Tolerance::DEFAULT)?)
+    } else {
+        None
+    };
+    let not_nested = matches!(fam.status, FamilyStatus::NotNested { .. });
+    let rejected = not_nested || certificate.as_ref().is_some_and(|c| !c.certified);
+    let file = out.join(if rejected { REJECTED_FILE } else { FAMILY_FILE });
     write_atomic(&file, &stored.to_json_string()?)?;
     if let Some(c) = ckpt.into_inner() {
         c.finish()?;
+    }
+    let prev = out.join(PREVIOUS_FILE);
+    if !rejected && prev.exists() {
+        std::fs::remove_file(&prev).with_context(|| format!("removing {}", prev.display()))?;
     }
     if fam.sets[0].dim() >= 2 {
         plot_family(
@@ -101,19 +120,14 @@ pub fn run(
             &fam.sets,
         )?;
     }
-    let certificate = if cert {
-        let (x_eq, u_eq) = d.ctrl.equilibrium();
-        Some(certify(
-            &d.sys,
-            fam,
-            d.ctrl.gain(),
-            x_eq,
-            u_eq,
-            &Tolerance::DEFAULT,
-        )?)
-    } else {
-        None
-    };
+    if let FamilyStatus::NotNested { index, margin } = &fam.status {
+        anyhow::bail!(
+            "the family is not nested: T^{} ⊄ T^{index} (margin {margin:e}); a non-nested family is an error, its {} sets are saved for inspection in {} (not as family.json)",
+            index.saturating_sub(1),
+            fam.sets.len(),
+            file.display()
+        );
+    }
     Ok(FamilySummary {
         scenario: s.name.clone(),
         n_sets: fam.n(),
@@ -165,14 +179,44 @@ pub fn load(file: &Path) -> Result<(StoredController, Controller)> {
     Ok((stored, ctrl))
 }
 
-/// `stmpc certify FILE`: nesting, the Pre property vertex by vertex (LPs), robust
-/// targets, `Tˡ ⊆ X`, and `T⁰` invariance under the terminal law, independently of the
-/// code that built the family; with `sweep`, the same at `eps·10^k`, `k = −6 … 2`.
-pub fn certify_file(file: &Path, sweep: bool) -> Result<CertifyReport> {
+/// `stmpc certify FILE`: the design hash, the equilibrium, nesting, the Pre property
+/// vertex by vertex (LPs), robust targets, `Tˡ ⊆ X`, `T⁰` invariance under the terminal
+/// law and the stored status, independently of the code that built the family
+/// ([`StoredController::certify`]); with `sweep`, the geometric checks again at
+/// `eps·10^k`, `k = −6 … 2`.
+///
+/// With `scenario`, also a comparison of the stored system
+/// (`A`, `B`, `X`, `U`, `D`) with the scenario's: a difference is a
+/// [`Check::Scenario`] failure naming the part.
+pub fn certify_file(
+    file: &Path,
+    sweep: bool,
+    scenario: Option<&Path>,
+) -> Result<CertifyReport> {
     let (stored, ctrl) = load(file)?;
     let (x_eq, u_eq) = ctrl.equilibrium();
     let run = |tol: &Tolerance| certify(ctrl.system(), ctrl.family(), ctrl.gain(), x_eq, u_eq, tol);
-    let certificate = run(&Tolerance::DEFAULT)?;
+    let mut certificate = stored
+        .certify(&Tolerance::DEFAULT)
+        .with_context(|| format!("certifying {}", file.display()))?;
+    if let Some(path) = scenario {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        let scen = Scenario::from_toml(&text).with_context(|| path.display().to_string())?;
+        let sys = crate::design::system(&scen).with_context(|| path.display().to_string())?;
+        for (part, detail) in compare_systems(ctrl.system(), &sys, &Tolerance::DEFAULT)? {
+            certificate.fail(
+                Check::Scenario,
+                None,
+                f64::INFINITY,
+                0.0,
+                format!(
+                    "scenario: the stored {part} differs from {}'s: {detail}",
+                    path.display()
+                ),
+            );
+        }
+    }
     let mut points = Vec::new();
     if sweep {
         for k in -6..=2 {
@@ -198,4 +242,26 @@ pub fn certify_file(file: &Path, sweep: bool) -> Result<CertifyReport> {
         sweep: points,
         smallest_certified_factor: smallest,
     })
+}
+
+/// The error line of a failed certification: the first failure (naming the set and the
+/// check) and how many more there are.
+pub fn failure_summary(c: Option<&Certificate>) -> String {
+    let Some(c) = c else {
+        return "certification failed".into();
+    };
+    match c.failures.split_first() {
+        Some((first, rest)) if rest.is_empty() => {
+            format!("certification failed: {}", first.message)
+        }
+        Some((first, rest)) => format!(
+            "certification failed: {} (and {} more failures, listed above or in the JSON report)",
+            first.message,
+            rest.len()
+        ),
+        None => format!(
+            "certification failed at set {:?}",
+            c.first_failure
+        ),
+    }
 }

@@ -159,6 +159,9 @@ enum Cmd {
         /// Also certify at eps × 10^k, k = −6 … 2.
         #[arg(long)]
         sweep: bool,
+        /// Also compare the stored system (A, B, X, U, D) with this scenario file's.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
     },
 }
 
@@ -433,14 +436,11 @@ fn run(cli: Cli) -> Result<()> {
                 );
             }
             if r.certificate.as_ref().is_some_and(|c| !c.certified) {
-                anyhow::bail!(
-                    "certification failed at set {:?}",
-                    r.certificate.and_then(|c| c.first_failure)
-                );
+                anyhow::bail!(family_cmd::failure_summary(r.certificate.as_ref()));
             }
         }
-        Cmd::Certify { file, sweep } => {
-            let r = family_cmd::certify_file(file, *sweep)?;
+        Cmd::Certify { file, sweep, scenario } => {
+            let r = family_cmd::certify_file(file, *sweep, scenario.as_deref())?;
             if cli.json {
                 println!("{}", serde_json::to_string_pretty(&r)?);
             } else {
@@ -464,10 +464,7 @@ fn run(cli: Cli) -> Result<()> {
                 }
             }
             if !r.certificate.certified {
-                anyhow::bail!(
-                    "certification failed at set {:?}",
-                    r.certificate.first_failure
-                );
+                anyhow::bail!(family_cmd::failure_summary(Some(&r.certificate)));
             }
         }
     }

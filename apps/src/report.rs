@@ -222,18 +222,62 @@ pub fn print_ieee39(r: &crate::ieee39::Ieee39Summary, out: &std::path::Path) {
     );
 }
 
-/// A certificate's verdict and margins.
+/// A certificate's verdict, its scales, margins and failures.
+///
+/// Every margin is `maxᵢ (h_inner(aᵢ) − bᵢ)`, a signed distance: `≤ 0` holds with that
+/// much room, `> 0` is the violation. State-space margins are compared with
+/// `ε_X = 10·eps·σ_X` and shown also relative to `σ_X` (X's extent, from the system
+/// only); the input margins with `ε_U = 10·eps·σ_U` (U's extent).
 pub fn print_certificate(c: &stmpc_engine::certify::Certificate) {
     println!(
-        "certified: {} (tolerance {:.1e}; margins: nesting {:.2e}, Pre {:.2e}, robust {:.2e}, X {:.2e}, invariance {:.2e}, input {:.2e}; {} vertices)",
-        c.certified,
-        c.tolerance,
-        c.nesting_margin,
-        c.pre_margin,
-        c.robust_margin,
-        c.state_margin,
-        c.invariance_margin,
-        c.input_margin,
-        c.vertices_checked
+        "certified: {} ({} vertices; margins are h_inner(a) − b: ≤ 0 holds, > 0 is the violation)",
+        c.certified, c.vertices_checked
     );
+    println!(
+        "  scales from the system only: σ_X = {} (X's extent), σ_U = {} (U's extent); tolerances ε_X = 10·eps·σ_X = {:.1e}, ε_U = {:.1e}",
+        c.scale, c.input_scale, c.tolerance, c.input_tolerance
+    );
+    let x = |name: &str, m: f64| {
+        println!(
+            "  {name:<34} {m:>11.3e}  ({:>10.2e} σ_X)",
+            c.relative(m, false)
+        )
+    };
+    x("equilibrium residual", c.equilibrium_residual);
+    x("x_eq ∈ T⁰", c.equilibrium_margin);
+    x("nesting Tˡ⁻¹ ⊆ Tˡ", c.nesting_margin);
+    x("Pre (vertex LPs)", c.pre_margin);
+    x("robust T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹", c.robust_margin);
+    x("state Tˡ ⊆ X", c.state_margin);
+    x("invariance A_K T⁰ ⊕ D ⊆ T⁰", c.invariance_margin);
+    if let Some(m) = c.fixed_point_margin {
+        x("fixed point Tᴺ ⊆ Tᴺ⁻¹ (converged)", m);
+    }
+    for (name, m) in [
+        ("u_eq ∈ U", c.equilibrium_input_margin),
+        ("terminal input K T⁰ + u_eq ⊆ U", c.input_margin),
+    ] {
+        println!(
+            "  {name:<34} {m:>11.3e}  ({:>10.2e} σ_U)",
+            c.relative(m, true)
+        );
+    }
+    println!("  on-line inputs are projected onto U after the QP (each decision reports the distance moved, at most the QP's feasibility tolerance)");
+    for f in &c.failures {
+        println!("FAILED: {}", sanitize(&f.message));
+    }
+}
+
+/// `s` with control characters replaced by `\u{…}` escapes (names in files are printed
+/// to a terminal).
+fn sanitize(s: &str) -> String {
+    s.chars()
+        .map(|ch| {
+            if ch.is_control() {
+                format!("\\u{{{:x}}}", ch as u32)
+            } else {
+                ch.to_string()
+            }
+        })
+        .collect()
 }

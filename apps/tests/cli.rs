@@ -415,3 +415,176 @@ fn certify_command_and_early_stops() {
         serde_json::from_str(&std::fs::read_to_string(dir2.join("family.json")).unwrap()).unwrap();
     assert_eq!(stored["family"]["status"]["status"], "facet_cap");
 }
+
+/// Issue 11, defect 2 at the command line: tampered copies of a family written by
+/// `stmpc family` fail `stmpc certify` with a non-zero exit and a message naming the
+/// set and the check; the untampered file certifies; `--scenario` names a changed U.
+#[test]
+fn certify_rejects_tampered_files_naming_the_set_and_the_check() {
+    let base = std::fs::read_to_string(scenario_dir().join("grid.toml")).unwrap();
+    let out = std::env::temp_dir().join(format!("stmpc-tamper-{}", std::process::id()));
+    std::fs::create_dir_all(&out).unwrap();
+    let small = out.join("small.toml");
+    std::fs::write(&small, base.replace("max_sets = 219", "max_sets = 12")).unwrap();
+    let (ok, _, stderr) = stmpc(&[
+        "family",
+        "--quiet",
+        "--system",
+        small.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let file = out.join("family.json");
+    let (ok, stdout, stderr) = stmpc(&["certify", file.to_str().unwrap()]);
+    assert!(ok, "{stdout}{stderr}");
+    assert!(stdout.contains("σ_X = 200"), "{stdout}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let write = |name: &str, v: &serde_json::Value| {
+        let p = out.join(name);
+        std::fs::write(&p, serde_json::to_string(v).unwrap()).unwrap();
+        p
+    };
+    // u_eq = 0.5: not an equilibrium
+    let mut t = v.clone();
+    t["u_eq"] = serde_json::json!([0.5]);
+    let p = write("u_eq.json", &t);
+    let (ok, stdout, stderr) = stmpc(&["certify", p.to_str().unwrap()]);
+    assert!(!ok, "{stdout}");
+    assert!(
+        stderr.contains("T^0") && stderr.contains("equilibrium"),
+        "{stderr}"
+    );
+    assert!(
+        stdout.contains("FAILED") && stdout.contains("u_eq"),
+        "{stdout}"
+    );
+    // a far redundant row in T⁰ and T⁵ shifted by 10 along x₀
+    let mut t = v.clone();
+    t["family"]["sets"][0]["A"]
+        .as_array_mut()
+        .unwrap()
+        .push(serde_json::json!([1.0, 0.0]));
+    t["family"]["sets"][0]["b"]
+        .as_array_mut()
+        .unwrap()
+        .push(serde_json::json!(1e15));
+    let set5 = t["family"]["sets"][5].clone();
+    let shifted: Vec<f64> = set5["A"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(set5["b"].as_array().unwrap())
+        .map(|(a, b)| b.as_f64().unwrap() + 10.0 * a[0].as_f64().unwrap())
+        .collect();
+    t["family"]["sets"][5]["b"] = serde_json::json!(shifted);
+    let p = write("shifted.json", &t);
+    let (ok, stdout, stderr) = stmpc(&["certify", "--json", p.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("T^5") && stderr.contains("nesting"),
+        "{stderr}"
+    );
+    let r: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(r["certificate"]["tolerance"].as_f64().unwrap(), 2e-6);
+    assert_eq!(r["certificate"]["first_failure"], 5);
+    // a wider U: the hash names it, and so does the scenario comparison
+    let mut t = v.clone();
+    t["system"]["U"]["b"] = serde_json::json!([12.0, 12.0]);
+    let p = write("wide_u.json", &t);
+    let (ok, stdout, _) = stmpc(&[
+        "certify",
+        p.to_str().unwrap(),
+        "--scenario",
+        small.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(stdout.contains("system.U"), "{stdout}");
+    assert!(
+        stdout.contains("scenario: the stored U differs"),
+        "{stdout}"
+    );
+    // the untampered file agrees with its scenario
+    let (ok, stdout, stderr) = stmpc(&[
+        "certify",
+        file.to_str().unwrap(),
+        "--scenario",
+        small.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stdout}{stderr}");
+}
+
+/// An X that does not hold the equilibrium is refused before anything is computed or
+/// saved, naming X and the margin.
+#[test]
+fn x_without_the_equilibrium_is_refused_up_front() {
+    let base = std::fs::read_to_string(scenario_dir().join("grid.toml")).unwrap();
+    let out = std::env::temp_dir().join(format!("stmpc-xoff-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    let f = out.join("xoff.toml");
+    std::fs::write(
+        &f,
+        base.replace(
+            "X = { lo = [-200.0, -60.0], hi = [200.0, 60.0] }",
+            "X = { lo = [10.0, -60.0], hi = [200.0, 60.0] }",
+        ),
+    )
+    .unwrap();
+    let dir = out.join("fam");
+    let (ok, _, stderr) = stmpc(&[
+        "family",
+        "--quiet",
+        "--system",
+        f.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("x_eq ∈ X") && stderr.contains("fails for X by 1e1"),
+        "{stderr}"
+    );
+    assert!(!dir.join("family.json").exists() && !dir.join("family.rejected.json").exists());
+}
+
+/// A run killed in a directory that holds an earlier `family.json` leaves it renamed to
+/// `family.json.prev`, never next to the new partial file under its old name.
+#[test]
+fn a_killed_run_moves_the_earlier_family_aside() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures");
+    let out = std::env::temp_dir().join(format!("stmpc-prev-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("family.json"), "{\"earlier\": true}").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_stmpc"))
+        .args(["family", "--quiet", "--system"])
+        .arg(dir.join("long_family.toml"))
+        .arg("--out")
+        .arg(&out)
+        .spawn()
+        .unwrap();
+    let partial = out.join("family.partial.jsonl");
+    let start = std::time::Instant::now();
+    while start.elapsed().as_secs() < 60 {
+        let complete = std::fs::read(&partial)
+            .map(|bytes| bytes.iter().filter(|&&b| b == b'\n').count())
+            .unwrap_or(0);
+        if complete > 5 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(partial.exists());
+    assert!(
+        !out.join("family.json").exists(),
+        "the earlier family.json is still in place"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("family.json.prev")).unwrap(),
+        "{\"earlier\": true}"
+    );
+}
