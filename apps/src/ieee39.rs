@@ -194,12 +194,6 @@ pub struct Ieee39Scenario {
 }
 
 impl Ieee39Scenario {
-    /// Parses and validates TOML text.
-    #[cfg(test)]
-    pub fn from_toml(text: &str) -> Result<Self> {
-        Self::from_toml_with(text, &[])
-    }
-
     /// Parses TOML text, applies the `--limit KEY=VALUE` overrides, validates.
     pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self> {
         let mut s: Ieee39Scenario =
@@ -575,16 +569,16 @@ fn results(net: &Network, s: &NetworkSpec, tr: &Trace) -> Vec<GenResult> {
         .collect()
 }
 
-/// Runs the study (families in parallel, then every case with the three controllers),
-/// writing CSV, JSON and SVG into `out`.
+/// Runs the study on the network data `case` (families in parallel, then every case with
+/// the three controllers), writing CSV, JSON and SVG into `out`; the budget is checked
+/// before the network is built.
 pub fn run(
     s: &Ieee39Scenario,
-    data: &str,
+    case: Case,
     out: &std::path::Path,
     progress: &(dyn Fn(&str, usize, usize) + Sync),
 ) -> Result<Ieee39Summary> {
     let ns = &s.network;
-    let case = Case::from_json(data)?;
     s.check_budget(&case)?;
     let net = Network::from_case(&case, &ns.damping)?;
     drop(case);

@@ -483,10 +483,12 @@ fn ieee39_cmd(
         Some(p) => limits::read_input(p, &s.limits, limits::JSON_BYTES_PER_BYTE)?,
         None => IEEE39_DATA.to_string(),
     };
+    let case = network::Case::from_json(&data)?;
+    drop(data);
+    s.check_budget(&case)?;
+    create_dir(out)?;
     let pb = bar(cli.quiet || cli.json, 1);
-    let summary = ieee39::run(&s, &data, out, &|what, k, total| {
-        staged(&pb, what, k, total)
-    })?;
+    let summary = ieee39::run(&s, case, out, &|what, k, total| staged(&pb, what, k, total))?;
     emit(cli, &pb, &summary, || {
         let mut shown_summary = summary.clone();
         shown_summary.scenario = names::terminal(&summary.scenario);
@@ -504,6 +506,7 @@ fn grid_cmd(
     paranoid: bool,
 ) -> Result<()> {
     let s = load(cli, scenario)?;
+    create_dir(out)?;
     let pb = bar(cli.quiet || cli.json, s.family.max_sets);
     let summary = grid::run(&s, out, paranoid, &|what, k, total| {
         staged(&pb, what, k, total)

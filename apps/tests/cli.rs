@@ -127,74 +127,121 @@ fn bad_scenarios_name_the_field() {
     }
 }
 
-/// The catalogue `tests/fixtures/bad/`: every malformed scenario gives its exact error,
-/// and nothing panics.
+/// The arguments that replay fixture `name` of the catalogue (its prefix names the
+/// command, see the header of `EXPECTED.tsv`).
+fn catalogue_args(dir: &std::path::Path, name: &str) -> Vec<String> {
+    let tmp = |d: &str| std::env::temp_dir().join(d).to_string_lossy().into_owned();
+    let toml = dir
+        .join(format!("{name}.toml"))
+        .to_string_lossy()
+        .into_owned();
+    let v = |a: &[&str]| a.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    if name == "x0_outside_doa" || name.starts_with("grid_") {
+        v(&[
+            "grid",
+            "--quiet",
+            "--json",
+            "--scenario",
+            &toml,
+            "--out",
+            &tmp("stmpc-bad-grid"),
+        ])
+    } else if name.starts_with("netdata_") {
+        let json = dir
+            .join(format!("{name}.json"))
+            .to_string_lossy()
+            .into_owned();
+        v(&[
+            "grid",
+            "--network",
+            "ieee39",
+            "--quiet",
+            "--data",
+            &json,
+            "--out",
+            &tmp("stmpc-bad-netdata"),
+        ])
+    } else if name.starts_with("ieee39_") {
+        v(&[
+            "grid",
+            "--network",
+            "ieee39",
+            "--quiet",
+            "--scenario",
+            &toml,
+            "--out",
+            &tmp("stmpc-bad-ieee39"),
+        ])
+    } else if name.starts_with("fleet_") {
+        v(&[
+            "fleet",
+            "--quiet",
+            "--scenario",
+            &toml,
+            "--out",
+            &tmp("stmpc-bad-fleet"),
+        ])
+    } else {
+        v(&[
+            "family",
+            "--quiet",
+            "--system",
+            &toml,
+            "--out",
+            &tmp("stmpc-bad"),
+        ])
+    }
+}
+
+/// The catalogue `tests/fixtures/bad/`: every malformed scenario or network data file
+/// gives its exact error, nothing panics, every file in the directory is replayed, and
+/// the README states the catalogue's size.
 #[test]
 fn bad_input_catalogue_gives_the_exact_errors() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/bad");
     let table = std::fs::read_to_string(dir.join("EXPECTED.tsv")).unwrap();
-    let mut n = 0;
+    let mut names = Vec::new();
     for line in table
         .lines()
         .filter(|l| !l.starts_with('#') && !l.is_empty())
     {
         let (name, expect) = line.split_once('\t').unwrap();
-        let file = dir.join(format!("{name}.toml"));
-        let (ok, stdout, stderr) = if name == "x0_outside_doa" {
-            stmpc(&[
-                "grid",
-                "--quiet",
-                "--json",
-                "--scenario",
-                file.to_str().unwrap(),
-                "--out",
-                std::env::temp_dir().join("stmpc-bad-x0").to_str().unwrap(),
-            ])
-        } else if name.starts_with("ieee39_") {
-            stmpc(&[
-                "grid",
-                "--network",
-                "ieee39",
-                "--quiet",
-                "--scenario",
-                file.to_str().unwrap(),
-                "--out",
-                std::env::temp_dir()
-                    .join("stmpc-bad-ieee39")
-                    .to_str()
-                    .unwrap(),
-            ])
-        } else if name.starts_with("fleet_") {
-            stmpc(&[
-                "fleet",
-                "--quiet",
-                "--scenario",
-                file.to_str().unwrap(),
-                "--out",
-                std::env::temp_dir()
-                    .join("stmpc-bad-fleet")
-                    .to_str()
-                    .unwrap(),
-            ])
-        } else {
-            stmpc(&[
-                "family",
-                "--quiet",
-                "--system",
-                file.to_str().unwrap(),
-                "--out",
-                std::env::temp_dir().join("stmpc-bad").to_str().unwrap(),
-            ])
-        };
+        let args = catalogue_args(&dir, name);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (ok, _, stderr) = stmpc(&args);
         assert!(!stderr.contains("panicked"), "{name} panicked: {stderr}");
-        let _ = stdout;
         assert!(
             !ok && stderr.contains(expect),
             "{name}: expected «{expect}», got «{stderr}»"
         );
-        n += 1;
+        assert!(
+            !stderr.chars().any(|c| c.is_control() && c != '\n'),
+            "{name}: raw control characters on the terminal: {stderr:?}"
+        );
+        names.push(name.to_string());
     }
-    assert!(n >= 30, "{n} fixtures");
+    // every fixture file is in the table, and the README's count is true
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter_map(|f| {
+            f.strip_suffix(".toml")
+                .or_else(|| f.strip_suffix(".json"))
+                .map(str::to_string)
+        })
+        .collect();
+    files.sort();
+    names.sort();
+    assert_eq!(
+        files, names,
+        "fixtures without an EXPECTED.tsv line, or the reverse"
+    );
+    let readme = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../README.md"),
+    )
+    .unwrap();
+    let claim = format!("holds {} malformed files", names.len());
+    assert!(readme.contains(&claim), "README should say «{claim}»");
 }
 
 /// The seed's fleet: every vehicle progresses (waypoint refinement breaks the initial
@@ -587,4 +634,192 @@ fn a_killed_run_moves_the_earlier_family_aside() {
         std::fs::read_to_string(out.join("family.json.prev")).unwrap(),
         "{\"earlier\": true}"
     );
+}
+
+/// Issue 11: `grid --network ieee39 --data` with 100,039 buses ended in an allocation
+/// panic in faer (a 160 GB matrix). Now the bus count is capped and, when the cap is
+/// raised, the dense model's memory is estimated and refused before anything is
+/// allocated (this test parses a 28 MB file; nothing large is allocated).
+#[test]
+fn a_network_of_100039_buses_is_refused_before_allocation() {
+    let case = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/ieee39.json"),
+    )
+    .unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&case).unwrap();
+    for k in 0..100_000usize {
+        let id = 1000 + k;
+        v["bus"].as_array_mut().unwrap().push(serde_json::json!({
+            "id": id, "Pd": 0.0, "Qd": 0.0, "Gs": 0.0, "Bs": 0.0, "Vm": 1.0, "Va": 0.0
+        }));
+        v["branch"].as_array_mut().unwrap().push(serde_json::json!({
+            "from": if k == 0 { 1 } else { id - 1 }, "to": id, "r": 0.001, "x": 0.01,
+            "b": 0.0, "ratio": 0.0, "shift": 0.0, "status": 1
+        }));
+    }
+    let dir = std::env::temp_dir().join(format!("stmpc-big-net-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = dir.join("big.json");
+    std::fs::write(&data, v.to_string()).unwrap();
+    let out = dir.join("out");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "grid",
+            "--network",
+            "ieee39",
+            "--quiet",
+            "--data",
+            data.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        stmpc(&args)
+    };
+    let (ok, _, stderr) = run(&[]);
+    assert!(!ok && !stderr.contains("panicked"), "{stderr}");
+    assert!(
+        stderr.contains("network data: bus: 100039 buses above limits.max_buses = 2000"),
+        "{stderr}"
+    );
+    let (ok, _, stderr) = run(&["--limit", "max_buses=200000"]);
+    assert!(!ok && !stderr.contains("panicked"), "{stderr}");
+    assert!(
+        stderr.contains(
+            "network data: bus: 100039 buses (dense admittance matrices and their LU factors) \
+             needs ~447.4 GB"
+        ) && stderr.contains("above the budget of ~2.0 GB"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "nothing is written for a refused run");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every file and directory error names its path ("File exists (os error 17)" alone
+/// does not say which).
+#[test]
+fn os_errors_name_the_path() {
+    let dir = std::env::temp_dir().join(format!("stmpc-os-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let under = file.join("sub");
+    let (f, u) = (file.to_str().unwrap(), under.to_str().unwrap());
+    let grid = scenario_dir().join("grid.toml");
+    for args in [
+        vec!["grid", "--quiet", "--out", u],
+        vec!["fleet", "--quiet", "--steps", "2", "--out", f],
+        vec![
+            "family",
+            "--quiet",
+            "--system",
+            grid.to_str().unwrap(),
+            "--out",
+            f,
+        ],
+        vec!["scale", "online", "--steps", "10", "--out", u],
+        vec!["grid", "--quiet", "--scenario", dir.to_str().unwrap()],
+        vec!["fleet", "--quiet", "--scenario", u],
+        vec!["grid", "--network", "ieee39", "--quiet", "--data", u],
+        vec!["certify", u],
+    ] {
+        let (ok, _, stderr) = stmpc(&args);
+        let named = [f, u, dir.to_str().unwrap()]
+            .iter()
+            .any(|p| stderr.contains(&format!("{p}:")));
+        assert!(
+            !ok && named && stderr.contains("os error"),
+            "{args:?}: {stderr}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Names with control characters (an escape sequence that clears the screen, a carriage
+/// return, a bell) reach the terminal escaped; the JSON output keeps them exactly
+/// (serde escapes them), and nothing raw is printed.
+#[test]
+fn control_characters_in_names_are_escaped_on_the_terminal() {
+    let raw_name = "evil\u{1b}[2J\rname";
+    let dir = std::env::temp_dir().join(format!("stmpc-names-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fleet = std::fs::read_to_string(scenario_dir().join("fleet.toml"))
+        .unwrap()
+        .replacen(
+            "name = \"fleet-seed (section 4.4)\"",
+            "name = \"evil\\u001b[2J\\rname\"",
+            1,
+        )
+        .replace("\"UV1\"", "\"UV1\\u0007\"");
+    let f = dir.join("fleet.toml");
+    std::fs::write(&f, fleet).unwrap();
+    let out = dir.join("out");
+    let raw = |s: &str| s.chars().any(|c| c.is_control() && c != '\n');
+    let args = |json: bool| {
+        let mut a = vec![
+            "fleet",
+            "--quiet",
+            "--steps",
+            "3",
+            "--scenario",
+            f.to_str().unwrap(),
+        ];
+        a.extend(["--out", out.to_str().unwrap()]);
+        if json {
+            a.push("--json");
+        }
+        a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    let text = args(false);
+    let (ok, stdout, stderr) = stmpc(&text.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(ok, "{stderr}");
+    assert!(!raw(&stdout) && !raw(&stderr), "{stdout:?}");
+    assert!(
+        stdout.contains("scenario evil\\u{1b}[2J\\rname") && stdout.contains("UV1\\u{7}"),
+        "{stdout}"
+    );
+    let json = args(true);
+    let (ok, stdout, _) = stmpc(&json.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(ok && !raw(&stdout));
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["scenario"], raw_name);
+    // the single-system report and an error that carries a name
+    let grid = std::fs::read_to_string(scenario_dir().join("grid.toml"))
+        .unwrap()
+        .replacen(
+            "name = \"grid-generator (seed bounds × 0.1)\"",
+            "name = \"g\\u001b]0;title\\u0007\"",
+            1,
+        )
+        .replace(
+            "steps = 800\nseed = 1",
+            "steps = 800\nseed = 1\nruns = 2\nborder = 2",
+        );
+    let g = dir.join("grid.toml");
+    std::fs::write(&g, &grid).unwrap();
+    let (ok, stdout, stderr) = stmpc(&[
+        "grid",
+        "--quiet",
+        "--scenario",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(
+        !raw(&stdout) && stdout.contains("scenario g\\u{1b}]0;title\\u{7}"),
+        "{stdout}"
+    );
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        grid.replace("max_sets = 219", "max_sets = 219\n\"k\\u001b\" = 1"),
+    )
+    .unwrap();
+    let (ok, _, stderr) = stmpc(&["family", "--quiet", "--system", bad.to_str().unwrap()]);
+    assert!(
+        !ok && !raw(&stderr) && stderr.contains("k\\u{1b}"),
+        "{stderr:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
