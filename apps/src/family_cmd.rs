@@ -188,11 +188,7 @@ pub fn load(file: &Path) -> Result<(StoredController, Controller)> {
 /// With `scenario`, also a comparison of the stored system
 /// (`A`, `B`, `X`, `U`, `D`) with the scenario's: a difference is a
 /// [`Check::Scenario`] failure naming the part.
-pub fn certify_file(
-    file: &Path,
-    sweep: bool,
-    scenario: Option<&Path>,
-) -> Result<CertifyReport> {
+pub fn certify_file(file: &Path, sweep: bool, scenario: Option<&Path>) -> Result<CertifyReport> {
     let (stored, ctrl) = load(file)?;
     let (x_eq, u_eq) = ctrl.equilibrium();
     let run = |tol: &Tolerance| certify(ctrl.system(), ctrl.family(), ctrl.gain(), x_eq, u_eq, tol);
@@ -200,8 +196,8 @@ pub fn certify_file(
         .certify(&Tolerance::DEFAULT)
         .with_context(|| format!("certifying {}", file.display()))?;
     if let Some(path) = scenario {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("reading {}", path.display()))?;
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         let scen = Scenario::from_toml(&text).with_context(|| path.display().to_string())?;
         let sys = crate::design::system(&scen).with_context(|| path.display().to_string())?;
         for (part, detail) in compare_systems(ctrl.system(), &sys, &Tolerance::DEFAULT)? {
@@ -259,9 +255,6 @@ pub fn failure_summary(c: Option<&Certificate>) -> String {
             first.message,
             rest.len()
         ),
-        None => format!(
-            "certification failed at set {:?}",
-            c.first_failure
-        ),
+        None => format!("certification failed at set {:?}", c.first_failure),
     }
 }

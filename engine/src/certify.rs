@@ -215,12 +215,7 @@ impl Certificate {
 
     /// `margin / σ` for a state-space margin (`input = false`) or an input-space one.
     pub fn relative(&self, margin: f64, input: bool) -> f64 {
-        margin
-            / if input {
-                self.input_scale
-            } else {
-                self.scale
-            }
+        margin / if input { self.input_scale } else { self.scale }
     }
 
     /// The failures as one line each.
@@ -230,7 +225,7 @@ impl Certificate {
 
     /// Compares `margin` with the state tolerance and records a failure naming `T^l`.
     fn check_state(&mut self, check: Check, l: usize, margin: f64, what: &str) {
-        if !(margin <= self.tolerance) {
+        if !holds(margin, self.tolerance) {
             let tol = self.tolerance;
             self.fail(
                 check,
@@ -244,6 +239,15 @@ impl Certificate {
             );
         }
     }
+}
+
+/// `margin ≤ tolerance`, false for a NaN margin (a check that cannot be evaluated
+/// does not hold).
+pub fn holds(margin: f64, tolerance: f64) -> bool {
+    matches!(
+        margin.partial_cmp(&tolerance),
+        Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+    )
 }
 
 /// `(σ_X, σ_U)`: the largest coordinate magnitude of the bounding boxes of `X` and `U`
@@ -345,7 +349,7 @@ fn check_equilibrium(
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     c.equilibrium_residual = r;
-    if !(r <= c.tolerance) {
+    if !holds(r, c.tolerance) {
         let tol = c.tolerance;
         c.fail(
             Check::Equilibrium,
@@ -360,7 +364,7 @@ fn check_equilibrium(
     }
     let um = sys.u_set().max_violation(u_eq);
     c.equilibrium_input_margin = um;
-    if !(um <= c.input_tolerance) {
+    if !holds(um, c.input_tolerance) {
         let tol = c.input_tolerance;
         c.fail(
             Check::EquilibriumInput,
@@ -375,7 +379,7 @@ fn check_equilibrium(
     }
     let xm = family.sets[0].max_violation(x_eq);
     c.equilibrium_margin = xm;
-    if !(xm <= c.tolerance) {
+    if !holds(xm, c.tolerance) {
         let tol = c.tolerance;
         c.fail(
             Check::EquilibriumInTerminal,
@@ -475,10 +479,15 @@ fn check_terminal(
     let im = MinkowskiSum::new(LinearMap::new(ak, &t0)?, sys.disturbance())?;
     c.invariance_margin = containment_margin(&im, &t0.translated(&neg(&r))?)?;
     let m = c.invariance_margin;
-    c.check_state(Check::Invariance, 0, m, "A_K·(T^0 − x_eq) ⊕ D ⊕ {r} ⊆ T^0 − x_eq");
+    c.check_state(
+        Check::Invariance,
+        0,
+        m,
+        "A_K·(T^0 − x_eq) ⊕ D ⊕ {r} ⊆ T^0 − x_eq",
+    );
     let u_dev = sys.u_set().translated(&neg(u_eq))?;
     c.input_margin = containment_margin(&LinearMap::new(k.clone(), &t0)?, &u_dev)?;
-    if !(c.input_margin <= c.input_tolerance) {
+    if !holds(c.input_margin, c.input_tolerance) {
         let (m, tol) = (c.input_margin, c.input_tolerance);
         c.fail(
             Check::TerminalInput,
@@ -512,7 +521,7 @@ fn check_status(c: &mut Certificate, family: &Family) {
             match containment_margin(&family.sets[n], &family.sets[n - 1]) {
                 Ok(m) => {
                     c.fixed_point_margin = Some(m);
-                    if !(m <= tol) {
+                    if !holds(m, tol) {
                         bad(
                             c,
                             m,
@@ -652,7 +661,7 @@ pub fn compare_systems(
         .fold(1.0f64, |acc, m| acc.max(max_abs(m)));
     for (name, p, q) in [("A", a.a(), b.a()), ("B", a.b(), b.b())] {
         let diff = max_abs(&(p - q));
-        if !(diff <= tol.eps * scale) {
+        if !holds(diff, tol.eps * scale) {
             out.push((name, format!("max entry difference {diff:e}")));
         }
     }
@@ -669,8 +678,11 @@ pub fn compare_systems(
     ];
     for (name, p, q, s) in sets {
         let m = containment_margin(&p, &q)?.max(containment_margin(&q, &p)?);
-        if !(m <= 10.0 * tol.eps * s) {
-            out.push((name, format!("the sets differ by {m:e} (support functions)")));
+        if !holds(m, 10.0 * tol.eps * s) {
+            out.push((
+                name,
+                format!("the sets differ by {m:e} (support functions)"),
+            ));
         }
     }
     Ok(out)

@@ -738,7 +738,9 @@ impl Controller {
     /// tolerance applies) and, for `l > 0`, `Ax + Bu ∈ T̃ˡ⁻¹` with the sets' own
     /// membership test (independent of the QP data), within 10 times the tolerance.
     pub fn audit(&self, x: &[f64], d: &Decision) -> Result<()> {
-        if d.u.len() != self.sys.m() || !(self.sys.u_set().max_violation(&d.u) <= 0.0) {
+        if d.u.len() != self.sys.m()
+            || !crate::certify::holds(self.sys.u_set().max_violation(&d.u), 0.0)
+        {
             return Err(EngineError::NoFeasibleInput {
                 index: d.index,
                 reason: format!("audit: u = {:?} ∉ U", d.u),

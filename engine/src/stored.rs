@@ -156,17 +156,11 @@ impl StoredController {
     /// The design hash of the current content (module docs).
     pub fn compute_design_hash(&self) -> DesignHash {
         let parts = self.parts();
-        let joined: String = parts
-            .iter()
-            .map(|(k, v)| format!("{k}={v}\n"))
-            .collect();
+        let joined: String = parts.iter().map(|(k, v)| format!("{k}={v}\n")).collect();
         DesignHash {
             algorithm: HASH_ALGORITHM.to_string(),
             total: hex_digest(joined.as_bytes()),
-            parts: parts
-                .into_iter()
-                .map(|(k, v)| (k.to_string(), v))
-                .collect(),
+            parts: parts.into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
         }
     }
 

@@ -303,7 +303,7 @@ impl LtiSystem {
             })
         };
         let mx = self.x.max_violation(x_eq);
-        if !(mx <= tx) {
+        if !crate::certify::holds(mx, tx) {
             let bb = self.x.bounding_box()?;
             return fail(
                 "x_eq ∈ X",
@@ -318,7 +318,7 @@ impl LtiSystem {
             );
         }
         let mu = self.u.max_violation(u_eq);
-        if !(mu <= tu) {
+        if !crate::certify::holds(mu, tu) {
             return fail(
                 "u_eq ∈ U",
                 "U",
@@ -333,7 +333,7 @@ impl LtiSystem {
             .zip(x_eq)
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
-        if !(r <= tx) {
+        if !crate::certify::holds(r, tx) {
             return fail(
                 "A·x_eq + B·u_eq = x_eq",
                 "the dynamics",

@@ -2,7 +2,7 @@
 //! its test, `A = 0` has a terminal set and a family, an equilibrium outside `X` is
 //! refused up front, a non-nested family is an error status, and on-line inputs lie in
 //! `U` exactly.
-#![allow(missing_docs, clippy::unwrap_used)]
+#![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 mod common;
 use common::*;
@@ -70,7 +70,8 @@ fn zero_state_matrix_has_a_terminal_set_and_a_certified_family() {
     assert!(containment_margin(&d, &t0.set).unwrap() < -1e-3);
     let eroded = t0.set.pontryagin_difference(sys.disturbance()).unwrap();
     assert!(eroded.chebyshev_ball().unwrap().radius > 1e-3);
-    let fam = controllable_family(&sys, &t0.set, &FamilySettings::fixed(10), &mut |_| true).unwrap();
+    let fam =
+        controllable_family(&sys, &t0.set, &FamilySettings::fixed(10), &mut |_| true).unwrap();
     assert!(
         matches!(fam.status, FamilyStatus::Converged | FamilyStatus::ReachedN),
         "{:?}",
@@ -79,7 +80,15 @@ fn zero_state_matrix_has_a_terminal_set_and_a_certified_family() {
     assert!(fam.n() >= 1 && fam.nested);
     // T¹ = X: every state reaches T̃⁰ in one step
     assert!(containment_margin(sys.x_set(), &fam.sets[1]).unwrap() <= 1e-9);
-    let c = certify(&sys, &fam, &l.k, &[0.0, 0.0], &[0.0, 0.0], &Tolerance::DEFAULT).unwrap();
+    let c = certify(
+        &sys,
+        &fam,
+        &l.k,
+        &[0.0, 0.0],
+        &[0.0, 0.0],
+        &Tolerance::DEFAULT,
+    )
+    .unwrap();
     assert!(c.certified, "{:#?}", c.failures);
 }
 
@@ -100,17 +109,28 @@ fn equilibrium_outside_x_or_u_is_refused_naming_the_set_and_margin() {
     }
     assert!(e.to_string().contains("X"), "{e}");
     let grid = grid_system(0.1);
-    assert!(grid.check_equilibrium(&[0.0, 0.0], &[0.0], &Tolerance::DEFAULT).is_ok());
+    assert!(grid
+        .check_equilibrium(&[0.0, 0.0], &[0.0], &Tolerance::DEFAULT)
+        .is_ok());
     let e = grid
         .check_equilibrium(&[0.0, 0.0], &[7.0], &Tolerance::DEFAULT)
         .unwrap_err();
-    assert!(matches!(e, EngineError::EquilibriumNotAdmissible { set: "U", .. }), "{e}");
+    assert!(
+        matches!(e, EngineError::EquilibriumNotAdmissible { set: "U", .. }),
+        "{e}"
+    );
     // x = 0 with u = 0.5 is not a steady state of the grid model
     let e = grid
         .check_equilibrium(&[0.0, 0.0], &[0.5], &Tolerance::DEFAULT)
         .unwrap_err();
     assert!(
-        matches!(e, EngineError::EquilibriumNotAdmissible { set: "the dynamics", .. }),
+        matches!(
+            e,
+            EngineError::EquilibriumNotAdmissible {
+                set: "the dynamics",
+                ..
+            }
+        ),
         "{e}"
     );
 }
@@ -120,13 +140,8 @@ fn equilibrium_outside_x_or_u_is_refused_naming_the_set_and_margin() {
 #[test]
 fn a_family_that_is_not_nested_is_an_error_status() {
     let sys = grid_system(0.1);
-    let fam = controllable_family(
-        &sys,
-        sys.x_set(),
-        &FamilySettings::fixed(50),
-        &mut |_| true,
-    )
-    .unwrap();
+    let fam =
+        controllable_family(&sys, sys.x_set(), &FamilySettings::fixed(50), &mut |_| true).unwrap();
     match fam.status {
         FamilyStatus::NotNested { index, margin } => {
             assert_eq!(index, 1);
@@ -138,10 +153,9 @@ fn a_family_that_is_not_nested_is_an_error_status() {
     let k = faer::Mat::zeros(1, 2);
     let c = certify(&sys, &fam, &k, &[0.0, 0.0], &[0.0], &Tolerance::DEFAULT).unwrap();
     assert!(!c.certified);
-    assert!(c
-        .failures
-        .iter()
-        .any(|f| f.check == stmpc_engine::certify::Check::Status && f.message.contains("not nested")));
+    assert!(c.failures.iter().any(
+        |f| f.check == stmpc_engine::certify::Check::Status && f.message.contains("not nested")
+    ));
 }
 
 /// QP decisions at the vertices of every `Tˡ` (where the constraints are tightest) give

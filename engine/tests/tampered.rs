@@ -3,7 +3,7 @@
 //! tampering starts from an untampered family built here (the grid generator with a
 //! smaller X, so that the family converges quickly), stored and reloaded through JSON
 //! as `stmpc certify` does.
-#![allow(missing_docs, clippy::unwrap_used)]
+#![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 mod common;
 use common::*;
@@ -75,7 +75,12 @@ fn with_far_row(p: &HPolytope) -> HPolytope {
 #[test]
 fn untampered_and_harmlessly_edited_families_certify() {
     let d = small_design();
-    assert_eq!(d.family.status, FamilyStatus::Converged, "{:?}", d.family.status);
+    assert_eq!(
+        d.family.status,
+        FamilyStatus::Converged,
+        "{:?}",
+        d.family.status
+    );
     let n = d.family.n();
     assert!((5..=120).contains(&n), "N = {n}");
     let s = stored(&d);
@@ -102,7 +107,11 @@ fn untampered_and_harmlessly_edited_families_certify() {
     // … the file was edited after the design, which the hash reports, naming the part …
     let h = dup.certify(&Tolerance::DEFAULT).unwrap();
     fails_with(&h, Check::DesignHash, None);
-    let f = h.failures.iter().find(|f| f.check == Check::DesignHash).unwrap();
+    let f = h
+        .failures
+        .iter()
+        .find(|f| f.check == Check::DesignHash)
+        .unwrap();
     assert!(f.message.contains("family.sets"), "{}", f.message);
     assert_eq!(h.failures.len(), 1, "{:#?}", h.failures);
     // … and a deliberate rewrite that re-seals the hash certifies
@@ -118,10 +127,18 @@ fn far_row_in_t0_does_not_inflate_the_tolerance_shifted_t5_fails() {
     // the far row alone is harmless
     let g = geometric(&s);
     assert!(g.certified, "{:#?}", g.failures);
-    assert!((g.tolerance - 2e-7).abs() < 1e-20, "tolerance {}", g.tolerance);
+    assert!(
+        (g.tolerance - 2e-7).abs() < 1e-20,
+        "tolerance {}",
+        g.tolerance
+    );
     s.family.sets[5] = shifted(&s.family.sets[5], 10.0);
     let g = geometric(&s);
-    assert!((g.tolerance - 2e-7).abs() < 1e-20, "tolerance {}", g.tolerance);
+    assert!(
+        (g.tolerance - 2e-7).abs() < 1e-20,
+        "tolerance {}",
+        g.tolerance
+    );
     fails_with(&g, Check::Nesting, Some(5));
     assert_eq!(g.first_failure, Some(5));
     let h = s.certify(&Tolerance::DEFAULT).unwrap();
@@ -173,7 +190,11 @@ fn wrong_equilibrium_input_fails() {
     // |B·0.5|∞ = 0.5·0.0753…
     assert!((g.equilibrium_residual - 0.5 * d.sys.b()[(1, 0)]).abs() < 1e-12);
     let h = s.certify(&Tolerance::DEFAULT).unwrap();
-    let f = h.failures.iter().find(|f| f.check == Check::DesignHash).unwrap();
+    let f = h
+        .failures
+        .iter()
+        .find(|f| f.check == Check::DesignHash)
+        .unwrap();
     assert!(f.message.contains("u_eq"), "{}", f.message);
 }
 
@@ -189,12 +210,21 @@ fn truncated_family_still_saying_converged_fails() {
     let g = geometric(&s);
     fails_with(&g, Check::Status, Some(keep - 1));
     assert!(g.fixed_point_margin.is_some_and(|m| m > g.tolerance));
-    let msg = &g.failures.iter().find(|f| f.check == Check::Status).unwrap().message;
+    let msg = &g
+        .failures
+        .iter()
+        .find(|f| f.check == Check::Status)
+        .unwrap()
+        .message;
     assert!(msg.contains("converged"), "{msg}");
     // everything else about the truncated family holds
     assert_eq!(g.failures.len(), 1, "{:#?}", g.failures);
     let h = s.certify(&Tolerance::DEFAULT).unwrap();
-    let f = h.failures.iter().find(|f| f.check == Check::DesignHash).unwrap();
+    let f = h
+        .failures
+        .iter()
+        .find(|f| f.check == Check::DesignHash)
+        .unwrap();
     assert!(f.message.contains("family.sets") && f.message.contains("family.tilde"));
     // a single set cannot be "converged"
     let mut one = s.clone();
@@ -212,14 +242,20 @@ fn changed_input_set_is_reported_by_the_hash_and_the_scenario_comparison() {
     s.system.u = HPolytope::from_box(&[-12.0], &[12.0]).unwrap();
     let h = s.certify(&Tolerance::DEFAULT).unwrap();
     fails_with(&h, Check::DesignHash, None);
-    let f = h.failures.iter().find(|f| f.check == Check::DesignHash).unwrap();
+    let f = h
+        .failures
+        .iter()
+        .find(|f| f.check == Check::DesignHash)
+        .unwrap();
     assert!(f.message.contains("system.U"), "{}", f.message);
     assert!(!f.message.contains("system.D"), "{}", f.message);
     let sys = s.to_controller().unwrap().system().clone();
     let diff = compare_systems(&sys, &d.sys, &Tolerance::DEFAULT).unwrap();
     assert_eq!(diff.len(), 1, "{diff:?}");
     assert_eq!(diff[0].0, "U");
-    assert!(compare_systems(&d.sys, &d.sys, &Tolerance::DEFAULT).unwrap().is_empty());
+    assert!(compare_systems(&d.sys, &d.sys, &Tolerance::DEFAULT)
+        .unwrap()
+        .is_empty());
 }
 
 #[test]
@@ -229,7 +265,11 @@ fn changed_disturbance_is_reported() {
     // a smaller D passes every geometric check; the hash names it
     s.system.d = Disturbance::Box(AxisBox::symmetric(&[0.01, 0.01]).unwrap());
     let h = s.certify(&Tolerance::DEFAULT).unwrap();
-    let f = h.failures.iter().find(|f| f.check == Check::DesignHash).unwrap();
+    let f = h
+        .failures
+        .iter()
+        .find(|f| f.check == Check::DesignHash)
+        .unwrap();
     assert!(f.message.contains("system.D"), "{}", f.message);
     // a larger D also fails the robustness and invariance checks
     s.system.d = Disturbance::Box(AxisBox::symmetric(&[0.5, 0.6]).unwrap());
@@ -246,7 +286,10 @@ fn old_format_and_missing_hash_are_refused_in_words() {
     let mut v1 = s.clone();
     v1.format_version = 1;
     let e = v1.to_controller().unwrap_err().to_string();
-    assert!(e.contains("format_version 1") && e.contains("re-run"), "{e}");
+    assert!(
+        e.contains("format_version 1") && e.contains("re-run"),
+        "{e}"
+    );
     let mut none = s.clone();
     none.design_hash = None;
     let e = none.to_controller().unwrap_err().to_string();
