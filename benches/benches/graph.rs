@@ -1,4 +1,6 @@
-//! Traffic-manager step on random fleets with every vehicle requesting.
+//! Traffic-manager step on random fleets with every vehicle requesting, and the
+//! narrow phase alone: the exact conflict test against parry2d's `f32` distance query
+//! (the library baseline, not a safety test) on the same pairs.
 //! Run: `cargo bench -p stmpc-benches --bench graph`.
 
 #![allow(missing_docs, clippy::unwrap_used)]
@@ -8,7 +10,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::hint::black_box;
 use std::sync::Arc;
-use stmpc_graph::region::{Region, Shape};
+use stmpc_graph::region::{conflict, parry_distance, Region, Shape};
 use stmpc_graph::selection::StopMethod;
 use stmpc_graph::tm::{decide, Report, TmSettings};
 
@@ -25,17 +27,7 @@ pub fn reports(s: usize, seed: u64) -> Vec<Report> {
                     [rad * t.cos(), rad * t.sin()]
                 })
                 .collect();
-            Arc::new(
-                Shape::from_polygon(
-                    &stmpc_geometry::planar::ConvexPolygon::hull(
-                        &pts,
-                        &stmpc_geometry::Tolerance::DEFAULT,
-                    )
-                    .unwrap(),
-                    "oct",
-                )
-                .unwrap(),
-            )
+            Arc::new(Shape::from_vertices(&pts, "oct").unwrap())
         })
         .collect();
     let side = (s as f64).sqrt().ceil() as usize;
@@ -75,5 +67,65 @@ fn tm_step(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, tm_step);
+/// A regular `k`-gon of radius `rad`, rotated by `phase`.
+fn regular(k: usize, rad: f64, phase: f64) -> Arc<Shape> {
+    let pts: Vec<[f64; 2]> = (0..k)
+        .map(|j| {
+            let t = phase + j as f64 * std::f64::consts::TAU / k as f64;
+            [rad * t.cos(), rad * t.sin()]
+        })
+        .collect();
+    Arc::new(Shape::from_vertices(&pts, "k-gon").unwrap())
+}
+
+/// 1,000 pairs of `k`-gons of radius 1–2 m whose centres are at most 5 m apart (about
+/// half of them overlap), at world offsets near 10⁴ m.
+fn pairs(k: usize, seed: u64) -> Vec<(Region, Region)> {
+    let mut r = StdRng::seed_from_u64(seed);
+    (0..1000)
+        .map(|_| {
+            let base = [
+                1e4 + 100.0 * r.random::<f64>(),
+                -1e4 + 100.0 * r.random::<f64>(),
+            ];
+            let a = regular(k, 1.0 + r.random::<f64>(), r.random::<f64>());
+            let b = regular(k, 1.0 + r.random::<f64>(), r.random::<f64>());
+            let t = r.random::<f64>() * std::f64::consts::TAU;
+            let dist = 5.0 * r.random::<f64>();
+            let ob = [base[0] + dist * t.cos(), base[1] + dist * t.sin()];
+            (Region::new(a, base), Region::new(b, ob))
+        })
+        .collect()
+}
+
+fn narrow_phase(c: &mut Criterion) {
+    let mut g = c.benchmark_group("narrow_phase_1000_pairs");
+    for k in [8usize, 32, 128] {
+        let ps = pairs(k, 3);
+        for d_min in [0.0, 0.5] {
+            g.bench_with_input(
+                BenchmarkId::new(format!("exact_conflict/d_min={d_min}"), k),
+                &ps,
+                |b, ps| {
+                    b.iter(|| {
+                        ps.iter()
+                            .filter(|(a, b)| conflict(black_box(a), black_box(b), d_min))
+                            .count()
+                    })
+                },
+            );
+        }
+        g.bench_with_input(BenchmarkId::new("parry2d_distance", k), &ps, |b, ps| {
+            b.iter(|| {
+                ps.iter()
+                    .filter_map(|(a, b)| parry_distance(black_box(a), black_box(b)))
+                    .filter(|d| *d <= 0.0)
+                    .count()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, tm_step, narrow_phase);
 criterion_main!(benches);

@@ -322,6 +322,9 @@ fn filtered(
         return None;
     }
     let rel = relative(a, oa, b, ob)?;
+    if let Some(answer) = local_certificate(&a.v, &b.v, &rel, d) {
+        return Some(answer);
+    }
     let on_a = sat_edges(&a.v, &a.v, &rel.q, rel.delta);
     let gap = match on_a {
         Sat::Apart(g) => g,
@@ -344,6 +347,122 @@ fn filtered(
     } else {
         None
     }
+}
+
+/// Extreme vertices along `n`: `(argmax n·p over p, certified upper bound of that max)`
+/// for `sign = 1`, or `(argmin, certified lower bound of the min)` for `sign = −1`;
+/// `delta` bounds the coordinate error of `p`.
+fn extreme(p: &[[f64; 2]], n: [f64; 2], sign: f64, delta: f64) -> (usize, f64) {
+    let slack = 2.0 * (n[0].abs() + n[1].abs()) * delta + f64::MIN_POSITIVE;
+    let mut best = (0, f64::NEG_INFINITY);
+    for (i, v) in p.iter().enumerate() {
+        let (t0, t1) = (n[0] * v[0], n[1] * v[1]);
+        // sign·(n·v) rounded outward: 4u(|t₀| + |t₁|) covers two products and a sum
+        let value = sign * (t0 + t1) + 4.0 * U * (t0.abs() + t1.abs()) + slack;
+        if value > best.1 {
+            best = (i, value);
+        }
+    }
+    (best.0, sign * best.1)
+}
+
+/// A certified lower bound on the distance from the gap of the two polygons along `n`
+/// (`−∞` when they are not apart along `n`), with the extreme vertices.
+fn gap_along(a: &[[f64; 2]], q: &[[f64; 2]], delta: f64, n: [f64; 2]) -> (f64, usize, usize) {
+    let (ia, hi_a) = extreme(a, n, 1.0, 0.0);
+    let (ib, lo_b) = extreme(q, n, -1.0, delta);
+    let g = lo_b - hi_a;
+    let g = g - 4.0 * U * (lo_b.abs() + hi_a.abs());
+    let norm = n[0].hypot(n[1]) * (1.0 + 8.0 * U);
+    let gap = if g > 0.0 && norm > 0.0 {
+        (g / norm) * (1.0 - 4.0 * U)
+    } else {
+        f64::NEG_INFINITY
+    };
+    (gap, ia, ib)
+}
+
+/// `p` lies strictly inside the polygon whose edge directions come from `own` and whose
+/// vertices in the common frame are `anchor`, certified; `delta` bounds the coordinate
+/// error of whichever of `p` and `anchor` was rounded (never both).
+fn strictly_inside(p: [f64; 2], own: &[[f64; 2]], anchor: &[[f64; 2]], delta: f64) -> bool {
+    let k = own.len();
+    (0..k).all(|i| {
+        let (s, t) = (own[i], own[(i + 1) % k]);
+        let e = [t[0] - s[0], t[1] - s[1]];
+        let w = [p[0] - anchor[i][0], p[1] - anchor[i][1]];
+        let (p1, p2) = (e[0] * w[1], e[1] * w[0]);
+        let bound = 8.0 * U * (p1.abs() + p2.abs())
+            + 2.0 * (e[0].abs() + e[1].abs()) * delta
+            + f64::MIN_POSITIVE;
+        p1 - p2 > bound
+    })
+}
+
+/// The cheap stage of the filter, `O(k)` per probe: the gaps along a few directions
+/// (the centroids' difference, then the vertex–vertex direction and the edge normals at
+/// the extreme vertices, twice) bound the distance from below; point–edge distances at
+/// the extreme vertices bound it from above; an extreme vertex strictly inside the other
+/// polygon proves an overlap. `None` when none of these decides.
+fn local_certificate(a: &[[f64; 2]], own_b: &[[f64; 2]], rel: &Relative, d: f64) -> Option<bool> {
+    let q = &rel.q;
+    let mean = |p: &[[f64; 2]]| {
+        let s = p.iter().fold([0.0, 0.0], |s, v| [s[0] + v[0], s[1] + v[1]]);
+        [s[0] / p.len() as f64, s[1] / p.len() as f64]
+    };
+    let (ca, cb) = (mean(a), mean(q));
+    let mut n = [cb[0] - ca[0], cb[1] - ca[1]];
+    let (ka, kb) = (a.len(), q.len());
+    let normal = |p: &[[f64; 2]], i: usize, j: usize| {
+        // outward normal of the counter-clockwise edge p[i] → p[j]
+        [p[j][1] - p[i][1], p[i][0] - p[j][0]]
+    };
+    let mut best = f64::NEG_INFINITY;
+    let (mut ia, mut ib) = (0, 0);
+    for _ in 0..2 {
+        let (g, i, j) = gap_along(a, q, rel.delta, n);
+        (ia, ib) = (i, j);
+        best = best.max(g);
+        if best > d {
+            return Some(true);
+        }
+        let candidates = [
+            [q[ib][0] - a[ia][0], q[ib][1] - a[ia][1]],
+            normal(a, ia, (ia + 1) % ka),
+            normal(a, (ia + ka - 1) % ka, ia),
+            // B's outward normals point towards A: their opposites separate
+            normal(own_b, ib, (ib + 1) % kb).map(|x| -x),
+            normal(own_b, (ib + kb - 1) % kb, ib).map(|x| -x),
+        ];
+        let mut next = n;
+        let mut next_gap = f64::NEG_INFINITY;
+        for c in candidates {
+            let (g, _, _) = gap_along(a, q, rel.delta, c);
+            if g > next_gap {
+                (next, next_gap) = (c, g);
+            }
+        }
+        best = best.max(next_gap);
+        if best > d {
+            return Some(true);
+        }
+        n = next;
+    }
+    // upper bounds: the extreme vertex of each against the other's edges at its extreme
+    let err = 4.0 * rel.delta + 256.0 * U * rel.radius + f64::MIN_POSITIVE;
+    let near = [
+        point_segment(q[ib], a[ia], a[(ia + 1) % ka]),
+        point_segment(q[ib], a[(ia + ka - 1) % ka], a[ia]),
+        point_segment(a[ia], q[ib], q[(ib + 1) % kb]),
+        point_segment(a[ia], q[(ib + kb - 1) % kb], q[ib]),
+    ];
+    if near.iter().any(|&t| t + err <= d) {
+        return Some(false);
+    }
+    if strictly_inside(q[ib], a, a, rel.delta) || strictly_inside(a[ia], own_b, q, rel.delta) {
+        return Some(false);
+    }
+    None
 }
 
 /// The exact decision, in big integers on the common scale of all inputs.
