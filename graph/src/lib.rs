@@ -5,7 +5,7 @@
 //! their next waypoint so that no collision is possible.
 //!
 //! * [`region`]: the region a vehicle can occupy over the next step (eq. (61)),
-//!   projected exactly onto its position plane, with parry2d for the fast distance test.
+//!   projected onto its position plane, and the exact conflict test (`dist > d_min`).
 //! * [`collision`]: the collision graph (eq. (62)) — sort-and-sweep broad phase, exact
 //!   narrow phase, petgraph edges, and the work counted against the seed's Remark 8.
 //! * [`selection`]: the seed's greedy P1–P3 and an exact minimum (branch and bound).
