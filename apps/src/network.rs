@@ -404,7 +404,7 @@ impl Network {
         let worst = (0..ng)
             .map(|i| (i, (net.pm[i] - net.pg[i]).abs()))
             .max_by(|a, b| a.1.total_cmp(&b.1));
-        if let Some((i, e)) = worst.filter(|w| !(w.1 <= POWER_FLOW_TOLERANCE)) {
+        if let Some((i, e)) = worst.filter(|w| w.1.is_nan() || w.1 > POWER_FLOW_TOLERANCE) {
             bail!(
                 "network: the reduced network does not reproduce the power flow at the \
                  generator at bus {} (gen[{}]): |P_m − P_g| = {e:.3e} p.u. above the tolerance \
@@ -520,12 +520,12 @@ fn check_bus_injections(case: &Case, y: &Mat<c64>, v: &[c64]) -> Result<()> {
         }
         let d = v[i] * current.conj() - scheduled[i];
         let e = d.norm();
-        if !(e <= worst.1) {
+        if e.is_nan() || e > worst.1 {
             worst = (i, e, d);
         }
     }
     let (i, e, d) = worst;
-    if !(e <= POWER_FLOW_TOLERANCE) {
+    if e.is_nan() || e > POWER_FLOW_TOLERANCE {
         bail!(
             "network data: bus[{i}] (bus {}): the power flow does not hold: |ΔS| = {e:.3e} p.u. \
              (ΔP = {:.3e}, ΔQ = {:.3e}) above the tolerance {POWER_FLOW_TOLERANCE:e} p.u.; \
