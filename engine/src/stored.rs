@@ -11,7 +11,7 @@
 //! [`StoredController::design_hash`] holds SHA-256 digests of the canonical JSON of each
 //! part of the design — `system.A`, `system.B`, `system.X`, `system.U`, `system.D`, `K`,
 //! `x_eq`, `u_eq`, `cost`, `terminal`, `family.status`, `family.nested`,
-//! `family.method`, `family.sets`, `family.tilde` — and one digest over all of them
+//! `family.method` — and one digest over all of them
 //! (`total`). The digests are computed from the values as a reader of the file gets
 //! them (after one JSON round trip), so a file loads with a matching hash, and
 //! [`StoredController::design_hash_mismatches`] names every part that was edited
@@ -19,7 +19,10 @@
 //! different designs; it is not a signature (whoever edits the file can recompute it),
 //! which is why [`crate::certify::certify`] re-checks the sets themselves and
 //! `stmpc certify --scenario` compares the system with its scenario. Excluded: the
-//! engine version, the timings (`family.seconds`) and the hash itself.
+//! sets themselves (`family.sets`, `family.tilde`: the certificate decides whether they
+//! are right, so a harmless edit such as a duplicated row still certifies, and a
+//! truncated or shifted family fails the geometric checks), the engine version, the
+//! timings (`family.seconds`) and the hash itself.
 //!
 //! Files of format version 1 (no hash) are refused with an error that says to re-run
 //! the design; version-2 files without `design_hash` are refused as well.
@@ -148,8 +151,6 @@ impl StoredController {
             ("family.status", part(&f.status)),
             ("family.nested", part(&f.nested)),
             ("family.method", part(&f.method)),
-            ("family.sets", part(&f.sets)),
-            ("family.tilde", part(&f.tilde)),
         ]
     }
 

@@ -104,19 +104,9 @@ fn untampered_and_harmlessly_edited_families_certify() {
     let g = geometric(&dup);
     assert!(g.certified, "{:#?}", g.failures);
     assert_eq!(g.tolerance, c.tolerance);
-    // … the file was edited after the design, which the hash reports, naming the part …
+    // … and the sets are not part of the design hash: the stored file certifies too
     let h = dup.certify(&Tolerance::DEFAULT).unwrap();
-    fails_with(&h, Check::DesignHash, None);
-    let f = h
-        .failures
-        .iter()
-        .find(|f| f.check == Check::DesignHash)
-        .unwrap();
-    assert!(f.message.contains("family.sets"), "{}", f.message);
-    assert_eq!(h.failures.len(), 1, "{:#?}", h.failures);
-    // … and a deliberate rewrite that re-seals the hash certifies
-    let resealed = dup.resealed();
-    assert!(resealed.certify(&Tolerance::DEFAULT).unwrap().certified);
+    assert!(h.certified, "{:#?}", h.failures);
 }
 
 #[test]
@@ -141,9 +131,10 @@ fn far_row_in_t0_does_not_inflate_the_tolerance_shifted_t5_fails() {
     );
     fails_with(&g, Check::Nesting, Some(5));
     assert_eq!(g.first_failure, Some(5));
+    // the sets are not hashed: the stored file fails on the geometry alone
     let h = s.certify(&Tolerance::DEFAULT).unwrap();
     fails_with(&h, Check::Nesting, Some(5));
-    fails_with(&h, Check::DesignHash, None);
+    assert!(h.failures.iter().all(|f| f.check != Check::DesignHash));
 }
 
 #[test]
@@ -219,13 +210,10 @@ fn truncated_family_still_saying_converged_fails() {
     assert!(msg.contains("converged"), "{msg}");
     // everything else about the truncated family holds
     assert_eq!(g.failures.len(), 1, "{:#?}", g.failures);
+    // the stored file fails on the status check, not on the hash (sets are not hashed)
     let h = s.certify(&Tolerance::DEFAULT).unwrap();
-    let f = h
-        .failures
-        .iter()
-        .find(|f| f.check == Check::DesignHash)
-        .unwrap();
-    assert!(f.message.contains("family.sets") && f.message.contains("family.tilde"));
+    fails_with(&h, Check::Status, Some(keep - 1));
+    assert!(h.failures.iter().all(|f| f.check != Check::DesignHash));
     // a single set cannot be "converged"
     let mut one = s.clone();
     one.family.sets.truncate(1);

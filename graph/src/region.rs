@@ -87,7 +87,14 @@ impl Shape {
         self.bbox
     }
 
-    /// The position-plane projection of a state-space set onto coordinates `pos`.
+    /// The position-plane projection of a state-space set onto coordinates `pos`,
+    /// grown by the projection's accuracy so that it contains the exact projection.
+    ///
+    /// The polygon's vertices come from line intersections (2-D) or support LPs (the
+    /// shadow), each accurate to the tolerance `t = 10·tol.distance(set.scale())`; the
+    /// shape is the exact hull of the vertices shifted by `±t′` in both coordinates
+    /// (`t′ = t` plus the rounding of the shifted points), i.e. a superset of the
+    /// computed polygon ⊕ `[−t, t]²`, which contains every point within `t` of it.
     ///
     /// # Errors
     /// Projection failures (empty, unbounded or flat set).
@@ -97,7 +104,8 @@ impl Shape {
         } else {
             project_shadow_2d(set, pos, tol)?
         };
-        Self::from_polygon(&poly, what)
+        let grow = 10.0 * tol.distance(set.scale());
+        Self::from_vertices(&grown(poly.vertices(), grow), what)
     }
 
     /// An axis box (tests, scenarios).
@@ -107,6 +115,17 @@ impl Shape {
     pub fn rectangle(lo: [f64; 2], hi: [f64; 2]) -> Result<Self> {
         Self::from_vertices(&[lo, [hi[0], lo[1]], hi, [lo[0], hi[1]]], "rectangle")
     }
+}
+
+/// The vertices shifted by `±(t + rounding)` along both axes: their hull contains the
+/// hull of `v` ⊕ `[−t, t]²` although the shifted points are rounded (each is within
+/// `ulp/2` of its exact value, which the extra `4ε·|v|` covers).
+fn grown(v: &[[f64; 2]], t: f64) -> Vec<[f64; 2]> {
+    let r = v.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    let s = t + 4.0 * f64::EPSILON * (r + t) + f64::MIN_POSITIVE;
+    v.iter()
+        .flat_map(|p| [[-s, -s], [s, -s], [s, s], [-s, s]].map(|c| [p[0] + c[0], p[1] + c[1]]))
+        .collect()
 }
 
 /// A shape placed at an offset: the region of one vehicle for one step.

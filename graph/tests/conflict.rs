@@ -386,3 +386,47 @@ fn the_cases_cover_both_answers_and_the_boundary() {
         eprintln!("d ≤ {d_max}: {hit} of {total} conflict, {boundary} on the boundary");
     }
 }
+
+/// A region built from a state-space set contains the exact projection: here a 2-D
+/// box whose corners are not representable after the row normalisation, and a 4-D set
+/// whose shadow is a box; every corner of the exact projection lies in the region.
+#[test]
+fn regions_from_sets_contain_the_exact_projection() {
+    use stmpc_geometry::{HPolytope, Tolerance};
+    let tol = Tolerance::DEFAULT;
+    let lo = [0.1, -0.3];
+    let hi = [0.7, 1.9];
+    let b2 = HPolytope::from_box(&lo, &hi).unwrap();
+    let b4 = HPolytope::from_box(&[lo[0], lo[1], -5.0, -5.0], &[hi[0], hi[1], 5.0, 5.0]).unwrap();
+    let shapes = [
+        Shape::from_set(&b2, [0, 1], &tol, "2-D").unwrap(),
+        Shape::from_set(&b4, [0, 1], &tol, "4-D").unwrap(),
+    ];
+    for shape in shapes {
+        let region = Arc::new(shape);
+        for corner in [lo, [hi[0], lo[1]], hi, [lo[0], hi[1]]] {
+            // a tiny square at the exact corner must touch the region
+            let dot = Arc::new(
+                Shape::rectangle(
+                    [corner[0], corner[1]],
+                    [corner[0] + 1e-12, corner[1] + 1e-12],
+                )
+                .unwrap(),
+            );
+            assert!(conflict(
+                &Region::new(region.clone(), [0.0, 0.0]),
+                &Region::new(dot, [0.0, 0.0]),
+                0.0
+            ));
+        }
+        // and it is not much larger: 1e-6 outside a corner is free
+        let outside = Arc::new(
+            Shape::rectangle([hi[0] + 1e-6, hi[1] + 1e-6], [hi[0] + 1.0, hi[1] + 1.0]).unwrap(),
+        );
+        assert!(!conflict(
+            &Region::new(region.clone(), [0.0, 0.0]),
+            &Region::new(outside, [0.0, 0.0]),
+            0.0
+        ));
+    }
+}
