@@ -87,9 +87,9 @@ mod tests {
     fn common_scaling_keeps_ratios() {
         let v = to_integers(&[0.75, -3.0, 0.0, 2f64.powi(-40)]);
         // 2^-40 = 2^52 · 2^-92 has the smallest exponent: everything is scaled by 2^92
-        assert_eq!(v[3], BigInt::from(1) << 52);
-        assert_eq!(v[0], BigInt::from(3) << 90);
-        assert_eq!(v[1], -(BigInt::from(3) << 92));
+        assert_eq!(v[3], BigInt::from(1u8) << 52usize);
+        assert_eq!(v[0], BigInt::from(3u8) << 90usize);
+        assert_eq!(v[1], -(BigInt::from(3u8) << 92usize));
         assert_eq!(v[2], BigInt::ZERO);
     }
 
