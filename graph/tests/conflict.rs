@@ -204,6 +204,24 @@ fn case(d_max: i128) -> impl Strategy<Value = Case> {
         })
 }
 
+/// Vehicle 0 stays in `stay`; vehicle 1, now in `from`, asks to move to `to`.
+fn stay_and_move(stay: Region, from: Region, to: Region) -> Vec<Report> {
+    vec![
+        Report {
+            id: 0,
+            current: stay,
+            requested: None,
+            waited: 0,
+        },
+        Report {
+            id: 1,
+            current: from,
+            requested: Some(to),
+            waited: 0,
+        },
+    ]
+}
+
 /// Checks the conflict test and the TM on one case: a vehicle that stays in `a` and one
 /// that asks to move from far away into `b`.
 fn check(c: &Case) -> Result<(), TestCaseError> {
@@ -215,20 +233,7 @@ fn check(c: &Case) -> Result<(), TestCaseError> {
         rb.shape.clone(),
         [rb.offset[0] + 1e12 * c.h, rb.offset[1] - 1e12 * c.h],
     );
-    let reports = vec![
-        Report {
-            id: 0,
-            current: ra,
-            requested: None,
-            waited: 0,
-        },
-        Report {
-            id: 1,
-            current: away,
-            requested: Some(rb),
-            waited: 0,
-        },
-    ];
+    let reports = stay_and_move(ra, away, rb);
     for method in [StopMethod::Greedy, StopMethod::Exact { cap: 16 }] {
         let settings = TmSettings {
             d_min: c.d_min(),
@@ -264,27 +269,13 @@ fn the_reported_overlapping_pair_conflicts_and_the_tm_refuses_the_move() {
     let sb = Arc::new(Shape::from_vertices(&b, "B").unwrap());
     let ra = Region::new(sa, [0.0, 0.0]);
     let rb = Region::new(sb.clone(), [0.0, 0.0]);
-    // a point inside both: on the segment from A's vertex (−0.98, 0.48) to B's (−0.51,
-    // 0.28), near B's edge — check it with the shapes' own vertex lists
+    // (the overlap itself is proved by a witness point in the next test)
     assert!(conflict(&ra, &rb, 0.0));
     if let Some(d) = parry_distance(&ra, &rb) {
         // what the library baseline says; reported, not asserted
         eprintln!("parry2d distance of the overlapping pair: {d:e}");
     }
-    let reports = vec![
-        Report {
-            id: 0,
-            current: ra,
-            requested: None,
-            waited: 0,
-        },
-        Report {
-            id: 1,
-            current: Region::new(sb, [100.0, 100.0]),
-            requested: Some(rb),
-            waited: 0,
-        },
-    ];
+    let reports = stay_and_move(ra, Region::new(sb, [100.0, 100.0]), rb);
     for method in [StopMethod::Greedy, StopMethod::Exact { cap: 16 }] {
         let d = decide(&reports, &TmSettings { d_min: 0.0, method }).unwrap();
         assert_eq!(d.go, vec![false, false], "{method:?}");

@@ -150,6 +150,11 @@ pub fn sum_down(a: f64, b: f64) -> f64 {
     s - (s.abs() * f64::EPSILON + f64::MIN_POSITIVE)
 }
 
+/// Finite offsets and a finite `d ≥ 0`: the inputs the tests below can decide.
+fn valid(oa: [f64; 2], ob: [f64; 2], d: f64) -> bool {
+    oa.iter().chain(&ob).all(|x| x.is_finite()) && d.is_finite() && d >= 0.0
+}
+
 /// `true` iff the distance between `a + oa` and `b + ob` is `> d`, exactly (module
 /// docs). Non-finite offsets or `d`, or a negative `d`, answer `false` (not provably
 /// apart).
@@ -160,7 +165,7 @@ pub fn farther_than(
     ob: [f64; 2],
     d: f64,
 ) -> bool {
-    if !(oa.iter().chain(&ob).all(|x| x.is_finite()) && d.is_finite() && d >= 0.0) {
+    if !valid(oa, ob, d) {
         return false;
     }
     match filtered(a, oa, b, ob, d) {
@@ -178,7 +183,7 @@ pub fn farther_than_filtered(
     ob: [f64; 2],
     d: f64,
 ) -> Option<bool> {
-    if !(oa.iter().chain(&ob).all(|x| x.is_finite()) && d.is_finite() && d >= 0.0) {
+    if !valid(oa, ob, d) {
         return Some(false);
     }
     filtered(a, oa, b, ob, d)
@@ -192,7 +197,7 @@ pub fn farther_than_exact(
     ob: [f64; 2],
     d: f64,
 ) -> bool {
-    if !(oa.iter().chain(&ob).all(|x| x.is_finite()) && d.is_finite() && d >= 0.0) {
+    if !valid(oa, ob, d) {
         return false;
     }
     exact(a, oa, b, ob, d)
