@@ -169,6 +169,17 @@ pub enum EngineError {
     /// A serialised family could not be read.
     #[error("family file: {0}")]
     Format(String),
+    /// A stage of [`crate::design::Design::build`] failed: the stage and its error.
+    #[error("{stage}: {error}")]
+    Design {
+        /// The stage (which check or construction).
+        stage: crate::design::DesignStage,
+        /// What failed there, with its numbers.
+        error: Box<EngineError>,
+    },
+    /// A progress hook of [`crate::design::Design::build`] stopped the design.
+    #[error("the design was stopped by its progress hook after T⁰")]
+    DesignStopped,
     /// The system has no equilibrium for the requested target.
     #[error("no equilibrium reaches target {target:?}: residual {residual:e}")]
     NoEquilibrium {

@@ -10,6 +10,8 @@
 //! This crate knows one system and one controller, not a fleet.
 //!
 //! ## Entry points
+//! * [`design::Design`]: the whole off-line phase in one builder, from a system to a
+//!   certified controller (the checks, LQR, `T⁰`, the family, the controller).
 //! * [`LtiSystem`] ([`system`]), with ZOH discretisation and equilibria;
 //!   [`disturbance::Disturbance`] and eq. (40)'s composition.
 //! * [`lqr::lqr`]; [`terminal::mrpi_outer`], [`terminal::max_rpi`].
@@ -25,6 +27,7 @@
 pub mod blocks;
 pub mod certify;
 pub mod controller;
+pub mod design;
 pub mod disturbance;
 pub mod error;
 pub mod family;

@@ -4,9 +4,9 @@
 
 use faer::Mat;
 use stmpc_engine::controller::{Controller, Cost};
-use stmpc_engine::family::{controllable_family, Family, FamilySettings};
-use stmpc_engine::lqr::lqr;
-use stmpc_engine::terminal::{check_requirements, mrpi_outer, MrpiSettings, TerminalSet};
+use stmpc_engine::design::{Design as Builder, NoProgress};
+use stmpc_engine::family::{Family, FamilySettings};
+use stmpc_engine::terminal::TerminalSet;
 use stmpc_engine::LtiSystem;
 use stmpc_geometry::HPolytope;
 
@@ -24,6 +24,8 @@ pub struct Design {
     pub family: Family,
 }
 
+/// LQR, `T⁰` (checked inside `region` and X, `K·T⁰ ⊆ U`) and the family, through
+/// [`stmpc_engine::design::Design`].
 pub fn design(
     sys: LtiSystem,
     q: Mat<f64>,
@@ -31,27 +33,17 @@ pub fn design(
     region: &HPolytope,
     settings: &FamilySettings,
 ) -> Design {
-    let l = lqr(sys.a(), sys.b(), &q, &r).unwrap();
-    let ak = sys.a() + sys.b() * &l.k;
-    let t0 = mrpi_outer(&ak, sys.disturbance(), &MrpiSettings::default()).unwrap();
-    let n = sys.n();
-    let m = sys.m();
-    check_requirements(
-        &t0.set,
-        &vec![0.0; n],
-        region,
-        "Ξ",
-        &l.k,
-        &vec![0.0; m],
-        sys.u_set(),
-    )
-    .unwrap();
-    let family = controllable_family(&sys, &t0.set, settings, &mut |_| true).unwrap();
+    let d = Builder::new(sys.clone())
+        .lqr(q, r)
+        .require(region.clone())
+        .family(settings.clone())
+        .build(&mut NoProgress)
+        .unwrap();
     Design {
         sys,
-        k: l.k,
-        t0,
-        family,
+        k: d.gain,
+        t0: d.terminal,
+        family: d.controller.family().clone(),
     }
 }
 

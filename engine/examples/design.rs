@@ -1,0 +1,37 @@
+//! The README's "Using the engine": the seed's grid generator, from the system to a
+//! certified controller in one builder (`cargo run --release -p stmpc-engine --example design`).
+
+use faer::Mat;
+use stmpc_engine::design::{Design, NoProgress};
+use stmpc_engine::family::FamilySettings;
+use stmpc_engine::{disturbance::Disturbance, seed::grid_continuous, LtiSystem};
+use stmpc_geometry::{AxisBox, HPolytope};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    // README: begin
+    // the seed's grid generator (section 3.3), ZOH at T_s = 0.2 s (eq. (28))
+    let (a_c, b_c) = grid_continuous();
+    let (a, b) = LtiSystem::discretize(&a_c, &b_c, 0.2)?;
+    let x = HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0])?;
+    let u = HPolytope::from_box(&[-6.0], &[6.0])?;
+    let d = Disturbance::Box(AxisBox::symmetric(&[0.05, 0.06])?);
+    let sys = LtiSystem::new(a, b, x, u, d)?;
+    // checks (equilibrium, RCI on Ξ, T⁰ ⊆ Ξ, T⁰ ⊆ X, K·T⁰ ⊆ U), LQR, T⁰, family, controller
+    let designed = Design::new(sys)
+        .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
+        .require(HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8])?)
+        .family(FamilySettings::fixed(219))
+        .build(&mut NoProgress)?;
+    // the online step: the set index l(t), the input, how it was obtained
+    let decision = designed.controller.step(&[150.0, 0.0])?;
+    // README: end
+    println!(
+        "N = {}, T⁰ with {} facets, margins {:?}; x = (150, 0) → l = {}, u = {:?}",
+        designed.family.n,
+        designed.terminal.facets,
+        designed.report.checks,
+        decision.index,
+        decision.u
+    );
+    Ok(())
+}

@@ -1,0 +1,574 @@
+//! One builder from a system to a certified controller: the whole off-line phase.
+//!
+//! [`Design`] runs, in this order, and stops at the first check that fails:
+//!
+//! 1. **Equilibrium**: `x_eq = 0 ∈ X`, `u_eq = 0 ∈ U` and `A·0 + B·0 = 0`
+//!    ([`LtiSystem::check_equilibrium`]). The design works in deviation coordinates
+//!    around the origin.
+//! 2. **RCI necessary condition** on the required region `Ξ` (default `X`)
+//!    ([`check_rci_necessary`]): for every row `c·x ≤ r` of `Ξ` along a decoupled mode
+//!    `cᵀA = λcᵀ`, `h_{BU}(−c) ≥ h_D(c) − (1 − λ)r`; otherwise no robust control
+//!    invariant set exists in `Ξ` whatever the controller.
+//! 3. **Terminal gain** `K`: LQR for `(Q, R)` ([`lqr`]) or given.
+//! 4. **Terminal set** `T⁰`, RPI for `A_K = A + BK` under `D` ([`TerminalSpec`]).
+//! 5. **Requirements**, eq. (9)/(36): `T⁰ ⊆ Ξ`, `K·T⁰ ⊆ U`, and `T⁰ ⊆ X` when `Ξ ≠ X`
+//!    ([`check_requirements`]); the margins `maxᵢ h_{T⁰}(aᵢ) − bᵢ` (≤ 0 when the check
+//!    holds) are kept in the [`DesignReport`].
+//! 6. **Family** `Tˡ = Pre(Tˡ⁻¹ ⊖ D) ∩ X` ([`controllable_family`]), optionally grown
+//!    until it contains `S ⊕ T⁰` for given sets `S` (eq. (60): `S = B_δ`).
+//! 7. **Controller** ([`Controller::new`]).
+//!
+//! A failed step is [`EngineError::Design`], which names the [`DesignStage`] and carries
+//! the underlying error with its numbers (the violated row and by how much, the mode and
+//! the input authority it lacks, …). A family that stops without reaching its targets is
+//! not an error: its [`FamilyStatus`] is in [`Designed::family`].
+//!
+//! ## Entry points
+//! * [`Design::new`] → [`Design::lqr`] or [`Design::gain`], [`Design::terminal`],
+//!   [`Design::require`], [`Design::family`], [`Design::contains_plus_terminal`],
+//!   [`Design::cost`] → [`Design::build`] → [`Designed`]; or [`Design::prepare`] →
+//!   [`Prepared`] (checks, `K`, `T⁰`) → [`Prepared::build`] to time or vary the family.
+//! * [`DesignProgress`] (per-stage hooks; [`NoProgress`] for none).
+//!
+//! ## Example (the README's "Using the engine", from `engine/examples/design.rs`)
+//!
+#![doc = concat!("```\n", include_str!("../examples/design.rs"), "\n```")]
+
+use crate::controller::{Controller, Cost};
+use crate::family::{controllable_family, FamilyProgress, FamilySettings, FamilyStatus};
+use crate::lqr::{lqr, Lqr};
+use crate::terminal::{
+    check_rci_necessary, check_requirements, max_rpi, mrpi_outer, MrpiSettings, TerminalMethod,
+    TerminalSet,
+};
+use crate::{EngineError, LtiSystem, Result};
+use faer::Mat;
+use std::sync::Arc;
+use stmpc_geometry::ops::containment::containment_margin;
+use stmpc_geometry::{HPolytope, LinearMap, MinkowskiSum, Support};
+
+/// How the terminal set `T⁰` is obtained.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TerminalSpec {
+    /// The RKKM outer approximation of the mRPI set ([`mrpi_outer`]); the default.
+    Mrpi(MrpiSettings),
+    /// The maximal RPI set inside `Ξ ∩ {x : Kx ∈ U}` ([`max_rpi`]), with an iteration cap.
+    MaxRpi {
+        /// Iterations allowed before finite determination.
+        max_iter: usize,
+    },
+    /// A set supplied by the user (checked like any other: the requirements, and the
+    /// family's certificate for invariance).
+    Given(HPolytope),
+}
+
+impl Default for TerminalSpec {
+    fn default() -> Self {
+        TerminalSpec::Mrpi(MrpiSettings::default())
+    }
+}
+
+/// The stage of [`Design::build`] that failed (module docs, steps 1–7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DesignStage {
+    /// `(0, 0)` is an admissible equilibrium.
+    Equilibrium,
+    /// The RCI necessary condition on `Ξ`.
+    RciNecessary,
+    /// The LQR gain (or the shape of a given gain).
+    Gain,
+    /// The terminal set.
+    Terminal,
+    /// `T⁰ ⊆ Ξ` and `K·T⁰ ⊆ U`.
+    Requirements,
+    /// `T⁰ ⊆ X` (checked separately when `Ξ` is not `X`).
+    RequirementsX,
+    /// The family.
+    Family,
+    /// The controller.
+    Controller,
+}
+
+impl DesignStage {
+    /// A short name for messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            DesignStage::Equilibrium => "equilibrium x_eq = 0, u_eq = 0",
+            DesignStage::RciNecessary => "RCI necessary condition on Ξ",
+            DesignStage::Gain => "terminal gain",
+            DesignStage::Terminal => "terminal set",
+            DesignStage::Requirements => "requirement T⁰ ⊆ Ξ, K·T⁰ ⊆ U",
+            DesignStage::RequirementsX => "requirement T⁰ ⊆ X",
+            DesignStage::Family => "family",
+            DesignStage::Controller => "controller",
+        }
+    }
+}
+
+impl std::fmt::Display for DesignStage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Hooks called by [`Design::build`]; returning `false` stops the design
+/// ([`EngineError::DesignStopped`] from [`DesignProgress::terminal`]; from
+/// [`DesignProgress::set`] the family stops and is returned as it is).
+pub trait DesignProgress {
+    /// `T⁰` exists and passed the requirements (e.g. to checkpoint it).
+    fn terminal(&mut self, _t0: &TerminalSet) -> bool {
+        true
+    }
+    /// `Tˡ` was computed.
+    fn set(&mut self, p: &FamilyProgress<'_>) -> bool;
+}
+
+/// No progress reporting.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoProgress;
+
+impl DesignProgress for NoProgress {
+    fn set(&mut self, _p: &FamilyProgress<'_>) -> bool {
+        true
+    }
+}
+
+impl<F: FnMut(&FamilyProgress<'_>) -> bool> DesignProgress for F {
+    fn set(&mut self, p: &FamilyProgress<'_>) -> bool {
+        self(p)
+    }
+}
+
+/// One requirement that held, with its margin `maxᵢ h_inner(aᵢ) − bᵢ` over the rows of
+/// the outer set (≤ 0 up to the tolerance; the more negative, the more room).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckMargin {
+    /// `"T⁰ ⊆ Ξ"`, `"K·T⁰ ⊆ U"`, `"T⁰ ⊆ X"`.
+    pub check: &'static str,
+    /// The margin.
+    pub margin: f64,
+}
+
+/// What [`Design::build`] checked and how long the family took.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignReport {
+    /// The requirement checks that held, with their margins.
+    pub checks: Vec<CheckMargin>,
+    /// Wall-clock seconds of the family recursion.
+    pub family_seconds: f64,
+}
+
+/// The family's outcome (the sets themselves are in [`Controller::family`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FamilySummary {
+    /// Why the recursion stopped.
+    pub status: FamilyStatus,
+    /// `N`, the index of the last set.
+    pub n: usize,
+    /// Facet counts of `T⁰` and `Tᴺ`.
+    pub facets: [usize; 2],
+}
+
+/// A designed controller and what it took.
+#[derive(Debug, Clone)]
+pub struct Designed {
+    /// The controller (the family inside).
+    pub controller: Controller,
+    /// `T⁰` and how it was obtained.
+    pub terminal: TerminalSet,
+    /// The terminal gain `K` (`m × n`).
+    pub gain: Mat<f64>,
+    /// The LQR solution, when `K` came from [`Design::lqr`].
+    pub lqr: Option<Lqr>,
+    /// The family's outcome.
+    pub family: FamilySummary,
+    /// Margins and timings.
+    pub report: DesignReport,
+}
+
+enum GainSpec {
+    Lqr { q: Mat<f64>, r: Mat<f64> },
+    Given(Mat<f64>),
+}
+
+/// The builder (module docs).
+pub struct Design {
+    sys: LtiSystem,
+    gain: GainSpec,
+    terminal: TerminalSpec,
+    xi: Option<HPolytope>,
+    family: FamilySettings,
+    around_terminal: Vec<Box<dyn Support + Send + Sync>>,
+    cost: Cost,
+}
+
+impl Design {
+    /// Starts a design for `sys` with the defaults: LQR with `Q = I`, `R = I`, the mRPI
+    /// outer approximation with `α = 0.1`, `Ξ = X`, [`FamilySettings::default`] and
+    /// [`Cost::FASTEST`].
+    pub fn new(sys: LtiSystem) -> Self {
+        let (n, m) = (sys.n(), sys.m());
+        Design {
+            sys,
+            gain: GainSpec::Lqr {
+                q: Mat::identity(n, n),
+                r: Mat::identity(m, m),
+            },
+            terminal: TerminalSpec::default(),
+            xi: None,
+            family: FamilySettings::default(),
+            around_terminal: Vec::new(),
+            cost: Cost::FASTEST,
+        }
+    }
+
+    /// The terminal law `u = Kx` from the LQR weights `Q ⪰ 0`, `R ≻ 0`.
+    pub fn lqr(mut self, q: Mat<f64>, r: Mat<f64>) -> Self {
+        self.gain = GainSpec::Lqr { q, r };
+        self
+    }
+
+    /// A given terminal gain `K` (`m × n`); `A + BK` must be Schur stable.
+    pub fn gain(mut self, k: Mat<f64>) -> Self {
+        self.gain = GainSpec::Given(k);
+        self
+    }
+
+    /// How `T⁰` is obtained.
+    pub fn terminal(mut self, spec: TerminalSpec) -> Self {
+        self.terminal = spec;
+        self
+    }
+
+    /// The required region `Ξ` (eq. (9)): `T⁰ ⊆ Ξ` is checked, and `T⁰ ⊆ X` as well.
+    pub fn require(mut self, xi: HPolytope) -> Self {
+        self.xi = Some(xi);
+        self
+    }
+
+    /// The family's stopping criteria and `Pre` path.
+    pub fn family(mut self, settings: FamilySettings) -> Self {
+        self.family = settings;
+        self
+    }
+
+    /// Grows the family until `Tᴺ ⊇ S ⊕ T⁰` (eq. (60) with `S = B_δ`), added to the
+    /// family's containment targets once `T⁰` is known.
+    pub fn contains_plus_terminal(mut self, s: Box<dyn Support + Send + Sync>) -> Self {
+        self.around_terminal.push(s);
+        self
+    }
+
+    /// The online cost.
+    pub fn cost(mut self, cost: Cost) -> Self {
+        self.cost = cost;
+        self
+    }
+
+    /// Runs the whole design (module docs): [`Design::prepare`], then
+    /// [`Prepared::build`].
+    ///
+    /// # Errors
+    /// [`EngineError::Design`] naming the stage that failed, with its error inside;
+    /// [`EngineError::DesignStopped`] if `progress.terminal` returned `false`.
+    pub fn build<P: DesignProgress + ?Sized>(self, progress: &mut P) -> Result<Designed> {
+        let prepared = self.prepare()?;
+        if !progress.terminal(&prepared.terminal) {
+            return Err(EngineError::DesignStopped);
+        }
+        prepared.build(progress)
+    }
+
+    /// Steps 1–5 of the module docs: the checks, `K` and `T⁰`, without the family (for
+    /// benches and studies that time or vary the family on their own).
+    ///
+    /// # Errors
+    /// [`EngineError::Design`] naming the stage that failed, with its error inside.
+    pub fn prepare(self) -> Result<Prepared> {
+        let sys = self.sys;
+        let (n, m) = (sys.n(), sys.m());
+        let (x_eq, u_eq) = (vec![0.0; n], vec![0.0; m]);
+        sys.check_equilibrium(&x_eq, &u_eq, &self.family.tol)
+            .map_err(at(DesignStage::Equilibrium))?;
+        let region = self.xi.as_ref().unwrap_or(sys.x_set());
+        check_rci_necessary(sys.a(), sys.b(), sys.u_set(), sys.disturbance(), region)
+            .map_err(at(DesignStage::RciNecessary))?;
+        let (k, lqr_sol) = match self.gain {
+            GainSpec::Lqr { q, r } => {
+                let l = lqr(sys.a(), sys.b(), &q, &r).map_err(at(DesignStage::Gain))?;
+                (l.k.clone(), Some(l))
+            }
+            GainSpec::Given(k) => {
+                if k.nrows() != m || k.ncols() != n {
+                    return Err(at(DesignStage::Gain)(EngineError::Shape {
+                        what: "K",
+                        expected_rows: m,
+                        expected_cols: n,
+                        rows: k.nrows(),
+                        cols: k.ncols(),
+                    }));
+                }
+                (k, None)
+            }
+        };
+        let ak = sys.a() + sys.b() * &k;
+        let t0 = terminal_set(&self.terminal, &sys, &ak, &k, region)
+            .map_err(at(DesignStage::Terminal))?;
+        let mut checks = Vec::new();
+        let xi_name = if self.xi.is_some() { "Ξ" } else { "X" };
+        check_requirements(&t0.set, &x_eq, region, xi_name, &k, &u_eq, sys.u_set())
+            .map_err(at(DesignStage::Requirements))?;
+        let (mx, mu) =
+            margins(&t0.set, region, &k, sys.u_set()).map_err(at(DesignStage::Requirements))?;
+        checks.push(CheckMargin {
+            check: if self.xi.is_some() {
+                "T⁰ ⊆ Ξ"
+            } else {
+                "T⁰ ⊆ X"
+            },
+            margin: mx,
+        });
+        checks.push(CheckMargin {
+            check: "K·T⁰ ⊆ U",
+            margin: mu,
+        });
+        if self.xi.is_some() {
+            // Ξ may reach beyond X: T⁰ must also lie in X (certify checks Tˡ ⊆ X)
+            check_requirements(&t0.set, &x_eq, sys.x_set(), "X", &k, &u_eq, sys.u_set())
+                .map_err(at(DesignStage::RequirementsX))?;
+            let (mx, _) = margins(&t0.set, sys.x_set(), &k, sys.u_set())
+                .map_err(at(DesignStage::RequirementsX))?;
+            checks.push(CheckMargin {
+                check: "T⁰ ⊆ X",
+                margin: mx,
+            });
+        }
+        let mut family = self.family;
+        for s in self.around_terminal {
+            let w = MinkowskiSum::new(s, t0.set.clone())
+                .map_err(|e| at(DesignStage::Family)(e.into()))?;
+            family.contains_sets.push(Arc::new(w));
+        }
+        Ok(Prepared {
+            sys,
+            gain: k,
+            lqr: lqr_sol,
+            terminal: t0,
+            checks,
+            family,
+            cost: self.cost,
+        })
+    }
+}
+
+fn at(stage: DesignStage) -> impl Fn(EngineError) -> EngineError {
+    move |e| EngineError::Design {
+        stage,
+        error: Box::new(e),
+    }
+}
+
+/// A design whose checks held and whose `K` and `T⁰` exist ([`Design::prepare`]); the
+/// family settings include the `S ⊕ T⁰` targets.
+pub struct Prepared {
+    /// The system.
+    pub sys: LtiSystem,
+    /// `K`.
+    pub gain: Mat<f64>,
+    /// The LQR solution, when `K` came from [`Design::lqr`].
+    pub lqr: Option<Lqr>,
+    /// `T⁰`.
+    pub terminal: TerminalSet,
+    /// The requirement checks with their margins.
+    pub checks: Vec<CheckMargin>,
+    /// The family settings (with the `S ⊕ T⁰` targets added).
+    pub family: FamilySettings,
+    /// The online cost.
+    pub cost: Cost,
+}
+
+impl Prepared {
+    /// Steps 6–7 of the module docs: the family and the controller.
+    ///
+    /// # Errors
+    /// [`EngineError::Design`] at [`DesignStage::Family`] or [`DesignStage::Controller`].
+    pub fn build<P: DesignProgress + ?Sized>(self, progress: &mut P) -> Result<Designed> {
+        let (n, m) = (self.sys.n(), self.sys.m());
+        let clock = std::time::Instant::now();
+        let t0 = &self.terminal.set;
+        let family = controllable_family(&self.sys, t0, &self.family, &mut |p| progress.set(&p))
+            .map_err(at(DesignStage::Family))?;
+        let family_seconds = clock.elapsed().as_secs_f64();
+        let summary = FamilySummary {
+            status: family.status.clone(),
+            n: family.n(),
+            facets: [family.sets[0].n_rows(), family.sets[family.n()].n_rows()],
+        };
+        let k = self.gain;
+        let controller = Controller::new(
+            self.sys,
+            family,
+            k.clone(),
+            vec![0.0; n],
+            vec![0.0; m],
+            self.cost,
+        )
+        .map_err(at(DesignStage::Controller))?;
+        Ok(Designed {
+            controller,
+            terminal: self.terminal,
+            gain: k,
+            lqr: self.lqr,
+            family: summary,
+            report: DesignReport {
+                checks: self.checks,
+                family_seconds,
+            },
+        })
+    }
+}
+
+fn terminal_set(
+    spec: &TerminalSpec,
+    sys: &LtiSystem,
+    ak: &Mat<f64>,
+    k: &Mat<f64>,
+    region: &HPolytope,
+) -> Result<TerminalSet> {
+    match spec {
+        TerminalSpec::Mrpi(s) => mrpi_outer(ak, sys.disturbance(), s),
+        TerminalSpec::MaxRpi { max_iter } => {
+            max_rpi(ak, k, sys.u_set(), region, sys.disturbance(), *max_iter)
+        }
+        TerminalSpec::Given(set) => {
+            let set = set.minimized()?;
+            Ok(TerminalSet {
+                facets: set.n_rows(),
+                set,
+                method: TerminalMethod::Given,
+            })
+        }
+    }
+}
+
+/// `(max h_{T⁰}(aᵢ) − bᵢ over Ξ, max h_{K·T⁰}(cⱼ) − dⱼ over U)`.
+fn margins(t0: &HPolytope, xi: &HPolytope, k: &Mat<f64>, u: &HPolytope) -> Result<(f64, f64)> {
+    let mx = containment_margin(t0, xi)?;
+    let mu = containment_margin(&LinearMap::new(k.clone(), t0)?, u)?;
+    Ok((mx, mu))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::disturbance::Disturbance;
+    use stmpc_geometry::AxisBox;
+
+    fn double_integrator(u: f64) -> Result<LtiSystem> {
+        LtiSystem::new(
+            faer::mat![[1.0, 0.2], [0.0, 1.0]],
+            faer::mat![[0.02], [0.2]],
+            HPolytope::from_box(&[-10.0, -5.0], &[10.0, 5.0])?,
+            HPolytope::from_box(&[-u], &[u])?,
+            Disturbance::Box(AxisBox::symmetric(&[0.01, 0.01])?),
+        )
+    }
+
+    fn stage(r: Result<Designed>) -> Option<DesignStage> {
+        match r {
+            Err(EngineError::Design { stage, .. }) => Some(stage),
+            _ => None,
+        }
+    }
+
+    #[test]
+    fn builds_a_controller_with_margins() -> Result<()> {
+        let d = Design::new(double_integrator(2.0)?)
+            .family(FamilySettings::fixed(5))
+            .build(&mut NoProgress)?;
+        assert_eq!(d.family.n, 5);
+        assert_eq!(d.family.status, FamilyStatus::ReachedN);
+        assert!(d.lqr.is_some());
+        assert_eq!(d.report.checks.len(), 2);
+        assert!(d.report.checks.iter().all(|c| c.margin < 0.0));
+        assert_eq!(d.controller.family().n(), 5);
+        Ok(())
+    }
+
+    #[test]
+    fn xi_too_small_is_refused_with_the_row_and_margin() -> Result<()> {
+        let xi = HPolytope::from_box(&[-1e-4, -1e-4], &[1e-4, 1e-4])?;
+        let r = Design::new(double_integrator(2.0)?)
+            .require(xi)
+            .build(&mut NoProgress);
+        let msg = r.as_ref().err().map(|e| e.to_string()).unwrap_or_default();
+        assert_eq!(stage(r), Some(DesignStage::Requirements), "{msg}");
+        assert!(msg.contains("T⁰ ⊄ Ξ: violated by"), "{msg}");
+        Ok(())
+    }
+
+    #[test]
+    fn gain_leaving_u_is_refused() -> Result<()> {
+        let r = Design::new(double_integrator(1e-3)?).build(&mut NoProgress);
+        let msg = r.as_ref().err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(
+            msg.contains("K·T⁰ ⊄ U") || msg.contains("no robust control invariant"),
+            "{msg}"
+        );
+        Ok(())
+    }
+
+    #[test]
+    fn given_gain_must_have_the_right_shape_and_stabilise() -> Result<()> {
+        let sys = double_integrator(2.0)?;
+        let r = Design::new(sys.clone())
+            .gain(Mat::zeros(2, 2))
+            .build(&mut NoProgress);
+        assert_eq!(stage(r), Some(DesignStage::Gain));
+        let r = Design::new(sys)
+            .gain(Mat::zeros(1, 2))
+            .build(&mut NoProgress);
+        assert_eq!(stage(r), Some(DesignStage::Terminal));
+        Ok(())
+    }
+
+    #[test]
+    fn equilibrium_outside_x_is_refused_first() -> Result<()> {
+        let sys = LtiSystem::new(
+            faer::mat![[0.5]],
+            faer::mat![[1.0]],
+            HPolytope::from_box(&[1.0], &[2.0])?,
+            HPolytope::from_box(&[-1.0], &[1.0])?,
+            Disturbance::Box(AxisBox::symmetric(&[0.01])?),
+        )?;
+        assert_eq!(
+            stage(Design::new(sys).build(&mut NoProgress)),
+            Some(DesignStage::Equilibrium)
+        );
+        Ok(())
+    }
+
+    #[test]
+    fn progress_hook_can_stop_after_the_terminal_set() -> Result<()> {
+        struct Stop;
+        impl DesignProgress for Stop {
+            fn terminal(&mut self, _t0: &TerminalSet) -> bool {
+                false
+            }
+            fn set(&mut self, _p: &FamilyProgress<'_>) -> bool {
+                true
+            }
+        }
+        let r = Design::new(double_integrator(2.0)?).build(&mut Stop);
+        assert!(matches!(r, Err(EngineError::DesignStopped)));
+        let mut seen = 0;
+        Design::new(double_integrator(2.0)?)
+            .family(FamilySettings::fixed(3))
+            .build(&mut |_: &FamilyProgress<'_>| {
+                seen += 1;
+                true
+            })?;
+        assert_eq!(seen, 3);
+        Ok(())
+    }
+}
