@@ -1,8 +1,9 @@
 //! The collision graph: an edge for every pair of regions closer than `d_min`.
 //!
 //! * Broad phase: sort-and-sweep on the regions' bounding boxes (rounded outward),
-//!   inflated by `d_min` (rounded up), along `x`; a pair is a candidate when the boxes overlap in `x` and `y`. At fixed
-//!   density the candidate count grows linearly with the fleet, not as `S²`.
+//!   inflated by `d_min` (rounded up), along `x`; a pair is a candidate when the boxes
+//!   overlap in `x` and `y`. At fixed density the candidate count grows linearly with
+//!   the fleet, not as `S²`.
 //! * Narrow phase: the exact convex-polygon test [`crate::region::conflict`], on
 //!   candidates only. Both phases are conservative: no pair within `d_min` in exact
 //!   arithmetic is dropped.

@@ -164,9 +164,10 @@ impl Region {
 }
 
 /// `true` unless the outward-rounded boxes are provably more than `d` apart along `x`
-/// or `y`: the broad-phase test, conservative (it never drops a pair within `d`).
+/// or `y`: the broad-phase test, conservative (it never drops a pair within `d`, and
+/// a NaN anywhere keeps the pair for the narrow phase, which then conflicts).
 pub fn boxes_within(a: &[[f64; 2]; 2], b: &[[f64; 2]; 2], d: f64) -> bool {
-    (0..2).all(|k| b[0][k] <= sum_up(a[1][k], d) && a[0][k] <= sum_up(b[1][k], d))
+    (0..2).all(|k| !(b[0][k] > sum_up(a[1][k], d)) && !(a[0][k] > sum_up(b[1][k], d)))
 }
 
 /// `true` when the regions are not strictly farther apart than `d_min`: the seed's

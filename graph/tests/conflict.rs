@@ -421,3 +421,21 @@ fn regions_from_sets_contain_the_exact_projection() {
         ));
     }
 }
+
+/// A region at a non-finite offset conflicts with everything near or far: neither the
+/// broad phase nor the narrow phase clears it.
+#[test]
+fn non_finite_offsets_always_conflict() {
+    let s = Arc::new(Shape::rectangle([0.0, 0.0], [1.0, 1.0]).unwrap());
+    let a = Region::new(s.clone(), [0.0, 0.0]);
+    for bad in [
+        [f64::NAN, 0.0],
+        [0.0, f64::INFINITY],
+        [f64::NEG_INFINITY, f64::NAN],
+    ] {
+        let b = Region::new(s.clone(), bad);
+        assert!(conflict(&a, &b, 0.0));
+        let (edges, _) = stmpc_graph::collision::conflicting_pairs(&[&a, &b], 0.0, &|_, _| false);
+        assert_eq!(edges, vec![(0, 1)], "{bad:?}");
+    }
+}
