@@ -256,7 +256,28 @@ fn shown(path: &std::path::Path) -> PathBuf {
     PathBuf::from(names::terminal(&path.display().to_string()))
 }
 
+/// Writing to a closed pipe (`stmpc fleet | head`) ends the program quietly with
+/// success, as a SIGPIPE would in a C tool, instead of a panic message: `println!`
+/// panics when stdout is a pipe whose reader has gone. Every other panic keeps the
+/// default report.
+fn quiet_on_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let msg = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.starts_with("failed printing to stdout") && msg.contains("Broken pipe") {
+            std::process::exit(0);
+        }
+        default(info);
+    }));
+}
+
 fn main() -> std::process::ExitCode {
+    quiet_on_broken_pipe();
     match run(Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
@@ -439,7 +460,11 @@ fn run(cli: Cli) -> Result<()> {
                 anyhow::bail!(family_cmd::failure_summary(r.certificate.as_ref()));
             }
         }
-        Cmd::Certify { file, sweep, scenario } => {
+        Cmd::Certify {
+            file,
+            sweep,
+            scenario,
+        } => {
             let r = family_cmd::certify_file(file, *sweep, scenario.as_deref())?;
             if cli.json {
                 println!("{}", serde_json::to_string_pretty(&r)?);

@@ -823,3 +823,22 @@ fn control_characters_in_names_are_escaped_on_the_terminal() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `stmpc fleet | true`: the reader is gone before the first line is written; the
+/// program ends quietly (no panic message) and successfully.
+#[test]
+fn a_closed_stdout_pipe_ends_the_program_quietly() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_stmpc"))
+        .args(["fleet", "--quiet", "--steps", "50", "--out"])
+        .arg(std::env::temp_dir().join(format!("stmpc-pipe-{}", std::process::id())))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // close the read end now: every write to stdout hits a closed pipe
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+}
