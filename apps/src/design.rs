@@ -1,19 +1,18 @@
-//! Scenario → designed controller: system, up-front checks (the equilibrium
-//! `x_eq = 0, u_eq = 0` in X and U, the RCI necessary condition), LQR, T⁰ (inside Ξ and
-//! X, `K·T⁰ ⊆ U`), family.
+//! Scenario → designed controller through [`stmpc_engine::design::Design`]: system,
+//! up-front checks (the equilibrium `x_eq = 0, u_eq = 0` in X and U, the RCI necessary
+//! condition), LQR, T⁰ (inside Ξ and X, `K·T⁰ ⊆ U`), family; a failed stage is reported
+//! against the scenario field it concerns.
 
 use crate::scenario::{BoxSpec, Scenario};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use faer::Mat;
 use stmpc_engine::controller::{Controller, Cost};
+use stmpc_engine::design::{Design, DesignProgress, DesignStage, TerminalSpec};
 use stmpc_engine::disturbance::Disturbance;
-use stmpc_engine::family::{controllable_family, FamilyProgress, FamilySettings};
-use stmpc_engine::lqr::lqr;
-use stmpc_engine::terminal::{
-    check_rci_necessary, check_requirements, mrpi_outer, MrpiSettings, TerminalSet,
-};
-use stmpc_engine::LtiSystem;
-use stmpc_geometry::{AxisBox, HPolytope, Tolerance};
+use stmpc_engine::family::{FamilyProgress, FamilySettings};
+use stmpc_engine::terminal::{MrpiSettings, TerminalSet};
+use stmpc_engine::{EngineError, LtiSystem};
+use stmpc_geometry::{AxisBox, HPolytope};
 
 /// A designed controller and what it took.
 pub struct Designed {
@@ -48,84 +47,97 @@ pub fn system(s: &Scenario) -> Result<LtiSystem> {
     Ok(LtiSystem::new(a, b, hbox(&sys.X)?, hbox(&sys.U)?, d)?)
 }
 
-/// Designs the controller of a scenario. `start(T⁰)` is called once the terminal set
-/// exists and `progress(p)` after every set (each may fail, e.g. on a full disk, which
-/// stops the family).
+/// The scenario field a failed design stage points at.
+fn stage_context(stage: DesignStage) -> Option<&'static str> {
+    match stage {
+        DesignStage::Equilibrium => Some("system (X, U): the equilibrium x_eq = 0, u_eq = 0"),
+        DesignStage::RciNecessary | DesignStage::Requirements => Some("terminal.region (Ξ)"),
+        DesignStage::Gain => Some("lqr"),
+        DesignStage::Terminal => Some("terminal"),
+        DesignStage::RequirementsX => Some("system.X"),
+        _ => None,
+    }
+}
+
+/// A design error with the scenario field of its stage in front.
+pub(crate) fn design_error(e: EngineError) -> anyhow::Error {
+    match e {
+        EngineError::Design { stage, error } => match stage_context(stage) {
+            Some(c) => anyhow::Error::new(*error).context(c),
+            None => anyhow::Error::new(*error),
+        },
+        e => anyhow::Error::new(e),
+    }
+}
+
+/// The app's hooks as a [`DesignProgress`], keeping the first hook error.
+struct Hooks<'a, 'b> {
+    start: &'a mut dyn FnMut(&HPolytope) -> Result<()>,
+    progress: &'b mut dyn FnMut(&FamilyProgress<'_>) -> Result<()>,
+    error: Option<anyhow::Error>,
+}
+
+impl DesignProgress for Hooks<'_, '_> {
+    fn terminal(&mut self, t0: &TerminalSet) -> bool {
+        (self.start)(&t0.set)
+            .map_err(|e| self.error = Some(e))
+            .is_ok()
+    }
+    fn set(&mut self, p: &FamilyProgress<'_>) -> bool {
+        (self.progress)(p).map_err(|e| self.error = Some(e)).is_ok()
+    }
+}
+
+/// Designs the controller of a scenario with [`stmpc_engine::design::Design`].
+/// `start(T⁰)` is called once the terminal set exists and `progress(p)` after every set
+/// (each may fail, e.g. on a full disk, which stops the family).
 pub fn design_with(
     s: &Scenario,
     start: &mut dyn FnMut(&HPolytope) -> Result<()>,
     progress: &mut dyn FnMut(&FamilyProgress<'_>) -> Result<()>,
 ) -> Result<Designed> {
     let sys = system(s)?;
-    let (n, m) = (sys.n(), sys.m());
-    // the design is built around (x_eq, u_eq) = (0, 0): refuse up front if X or U
-    // does not hold it, before any set is computed
-    sys.check_equilibrium(&vec![0.0; n], &vec![0.0; m], &Tolerance::DEFAULT)
-        .context("system (X, U): the equilibrium x_eq = 0, u_eq = 0")?;
+    // Ξ defaults to X; it is always named Ξ in the checks' messages
     let region = match &s.terminal.region {
         Some(r) => hbox(r)?,
         None => sys.x_set().clone(),
     };
-    check_rci_necessary(sys.a(), sys.b(), sys.u_set(), sys.disturbance(), &region)
-        .context("terminal.region (Ξ)")?;
-    let l = lqr(sys.a(), sys.b(), &mat(&s.lqr.Q), &mat(&s.lqr.R)).context("lqr")?;
-    let ak = sys.a() + sys.b() * &l.k;
-    let settings = MrpiSettings {
-        alpha_target: s.terminal.alpha,
-        ..Default::default()
-    };
-    let t0 = mrpi_outer(&ak, sys.disturbance(), &settings).context("terminal")?;
-    check_requirements(
-        &t0.set,
-        &vec![0.0; n],
-        &region,
-        "Ξ",
-        &l.k,
-        &vec![0.0; m],
-        sys.u_set(),
-    )
-    .context("terminal.region (Ξ)")?;
-    // Ξ may reach beyond X: T⁰ must also lie in X (certify checks Tˡ ⊆ X for every l)
-    check_requirements(
-        &t0.set,
-        &vec![0.0; n],
-        sys.x_set(),
-        "X",
-        &l.k,
-        &vec![0.0; m],
-        sys.u_set(),
-    )
-    .context("system.X")?;
     let fs = FamilySettings {
         max_sets: s.family.max_sets,
         contains_points: s.family.contains_points.clone(),
         facet_cap: s.family.facet_cap,
         ..Default::default()
     };
-    start(&t0.set)?;
-    let clock = std::time::Instant::now();
-    let mut hook_error = None;
-    let family = controllable_family(&sys, &t0.set, &fs, &mut |p| match progress(&p) {
-        Ok(()) => true,
-        Err(e) => {
-            hook_error = Some(e);
-            false
-        }
-    })?;
-    if let Some(e) = hook_error {
-        return Err(e.context(format!("family stopped after T^{}", family.n())));
-    }
-    let family_seconds = clock.elapsed().as_secs_f64();
-    let cost = Cost {
-        convergence: s.cost.convergence,
-        effort: s.cost.effort,
+    let mut hooks = Hooks {
+        start,
+        progress,
+        error: None,
     };
-    let ctrl = Controller::new(sys.clone(), family, l.k, vec![0.0; n], vec![0.0; m], cost)?;
+    let built = Design::new(sys.clone())
+        .lqr(mat(&s.lqr.Q), mat(&s.lqr.R))
+        .terminal(TerminalSpec::Mrpi(MrpiSettings {
+            alpha_target: s.terminal.alpha,
+            ..Default::default()
+        }))
+        .require(region)
+        .family(fs)
+        .cost(Cost {
+            convergence: s.cost.convergence,
+            effort: s.cost.effort,
+        })
+        .build(&mut hooks);
+    if let Some(e) = hooks.error {
+        return Err(match &built {
+            Ok(d) => e.context(format!("family stopped after T^{}", d.family.n)),
+            Err(_) => e,
+        });
+    }
+    let d = built.map_err(design_error)?;
     Ok(Designed {
         sys,
-        t0,
-        ctrl,
-        family_seconds,
+        family_seconds: d.report.family_seconds,
+        t0: d.terminal,
+        ctrl: d.controller,
     })
 }
 

@@ -14,14 +14,14 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use serde::Serialize;
-use std::sync::Arc;
-use stmpc_engine::controller::{Controller, Cost};
+use stmpc_engine::controller::Cost;
+use stmpc_engine::design::{Design, DesignStage, NoProgress, TerminalSpec};
 use stmpc_engine::disturbance::Disturbance;
-use stmpc_engine::family::{controllable_family, FamilySettings, FamilyStatus};
-use stmpc_engine::lqr::{fit_weights, lqr};
-use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
-use stmpc_engine::LtiSystem;
-use stmpc_geometry::{AxisBox, Ball, HPolytope, LinearMap, MinkowskiSum};
+use stmpc_engine::family::{FamilySettings, FamilyStatus};
+use stmpc_engine::lqr::fit_weights;
+use stmpc_engine::terminal::MrpiSettings;
+use stmpc_engine::{EngineError, LtiSystem};
+use stmpc_geometry::{AxisBox, Ball, HPolytope, LinearMap};
 use stmpc_graph::fleet::{Fleet, FleetSettings, Vehicle, VehicleClass};
 use stmpc_graph::selection::StopMethod;
 use stmpc_graph::tm::{decide, TmSettings};
@@ -151,6 +151,23 @@ fn system_of(s: &FleetScenario, c: usize) -> Result<LtiSystem> {
         .with_context(|| format!("fleet.classes[{c}] ({})", cl.name))
 }
 
+/// A class's design error, prefixed with the class and the stage (`lqr`, `terminal set`,
+/// `family`, or the check that failed, e.g. `requirement T⁰ ⊆ Ξ, K·T⁰ ⊆ U` with Ξ = X).
+fn class_design_error(path: &str, e: EngineError) -> anyhow::Error {
+    match e {
+        EngineError::Design { stage, error } => {
+            let what = match stage {
+                DesignStage::Gain => "lqr",
+                DesignStage::Terminal => "terminal set",
+                DesignStage::Family => "family",
+                other => other.name(),
+            };
+            anyhow::Error::new(*error).context(format!("{path}: {what}"))
+        }
+        e => anyhow::Error::new(e).context(path.to_string()),
+    }
+}
+
 /// Designs class `c`: LQR, T⁰, the family to eq. (60) and the class's initial states.
 fn design_class(s: &FleetScenario, c: usize) -> Result<(VehicleClass, ClassSummary)> {
     let cl = &s.fleet.classes[c];
@@ -158,24 +175,7 @@ fn design_class(s: &FleetScenario, c: usize) -> Result<(VehicleClass, ClassSumma
     let (model, _) = s.model_of(c);
     let sys = system_of(s, c)?;
     let n = sys.n();
-    let l = lqr(sys.a(), sys.b(), &mat(&model.Q), &mat(&model.R))
-        .with_context(|| format!("{path}: lqr"))?;
-    let ak = sys.a() + sys.b() * &l.k;
-    let t0 = mrpi_outer(
-        &ak,
-        sys.disturbance(),
-        &MrpiSettings {
-            alpha_target: s.fleet.alpha,
-            ..Default::default()
-        },
-    )
-    .with_context(|| format!("{path}: terminal set"))?;
     let delta = s.delta_of(c);
-    let embed = Mat::from_fn(n, 2, |i, j| if i == model.pos[j] { 1.0 } else { 0.0 });
-    let w = MinkowskiSum::new(
-        LinearMap::new(embed, Ball::new(&[0.0, 0.0], delta)?)?,
-        t0.set.clone(),
-    )?;
     let selector = Mat::from_fn(2, n, |i, j| if j == model.pos[i] { 1.0 } else { 0.0 });
     let class_of = s.class_of();
     let mut points = Vec::new();
@@ -189,17 +189,29 @@ fn design_class(s: &FleetScenario, c: usize) -> Result<(VehicleClass, ClassSumma
             .with_context(|| format!("fleet.vehicles[{k}]: no equilibrium at r(0)"))?;
         points.push(v.x0.iter().zip(&xe).map(|(a, b)| a - b).collect());
     }
+    // B_δ in the position plane, embedded in the state space; the family must contain
+    // B_δ ⊕ T⁰ (eq. (60)) and the initial states
+    let embed = Mat::from_fn(n, 2, |i, j| if i == model.pos[j] { 1.0 } else { 0.0 });
+    let ball = LinearMap::new(embed, Ball::new(&[0.0, 0.0], delta)?)?;
     let settings = FamilySettings {
         max_sets: s.fleet.max_sets,
         facet_cap: s.fleet.facet_cap,
         contains_points: points,
-        contains_sets: vec![Arc::new(w)],
         ..Default::default()
     };
-    let start = std::time::Instant::now();
-    let fam = controllable_family(&sys, &t0.set, &settings, &mut |_| true)
-        .with_context(|| format!("{path}: family"))?;
-    let family_ms = 1e3 * start.elapsed().as_secs_f64();
+    let designed = Design::new(sys)
+        .lqr(mat(&model.Q), mat(&model.R))
+        .terminal(TerminalSpec::Mrpi(MrpiSettings {
+            alpha_target: s.fleet.alpha,
+            ..Default::default()
+        }))
+        .family(settings)
+        .contains_plus_terminal(Box::new(ball))
+        .cost(Cost::FASTEST)
+        .build(&mut NoProgress)
+        .map_err(|e| class_design_error(&path, e))?;
+    let family_ms = 1e3 * designed.report.family_seconds;
+    let fam = &designed.family;
     if fam.status != FamilyStatus::ContainsTarget {
         let raise = if matches!(fam.status, FamilyStatus::FacetCap { .. }) {
             "fleet.facet_cap"
@@ -210,31 +222,24 @@ fn design_class(s: &FleetScenario, c: usize) -> Result<(VehicleClass, ClassSumma
             "{path}: after {} sets ({:?}) the family does not contain B_δ ⊕ T⁰ with δ = {delta:.4} \
              (eq. (60)) and the initial states of its vehicles; raise {raise}, or the \
              input bounds, or shorten the waypoint steps",
-            fam.n(),
+            fam.n,
             fam.status
         );
     }
-    let facets = [fam.sets[0].n_rows(), fam.sets[fam.n()].n_rows()];
-    let gain = (0..l.k.nrows())
-        .map(|i| (0..l.k.ncols()).map(|j| l.k[(i, j)]).collect())
+    let k = &designed.gain;
+    let gain = (0..k.nrows())
+        .map(|i| (0..k.ncols()).map(|j| k[(i, j)]).collect())
         .collect();
     let summary = ClassSummary {
         name: cl.name.clone(),
-        n: fam.n(),
+        n: fam.n,
         delta,
         delta_computed: cl.delta.is_none(),
-        facets,
+        facets: fam.facets,
         family_ms,
         gain,
     };
-    let ctrl = Controller::new(
-        sys,
-        fam,
-        l.k,
-        vec![0.0; n],
-        vec![0.0; model.R.len()],
-        Cost::FASTEST,
-    )?;
+    let ctrl = designed.controller;
     let vc = VehicleClass::new(ctrl, model.pos, delta, c)?;
     Ok((vc, summary))
 }

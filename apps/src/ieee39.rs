@@ -50,11 +50,11 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use stmpc_engine::controller::{Controller, Cost, OutsidePolicy};
+use stmpc_engine::design::{Design, DesignStage, NoProgress, TerminalSpec};
 use stmpc_engine::disturbance::{compose_eq40, Disturbance};
-use stmpc_engine::family::{controllable_family, FamilySettings};
-use stmpc_engine::lqr::lqr;
-use stmpc_engine::terminal::{check_rci_necessary, mrpi_outer, MrpiSettings};
-use stmpc_engine::LtiSystem;
+use stmpc_engine::family::FamilySettings;
+use stmpc_engine::terminal::MrpiSettings;
+use stmpc_engine::{EngineError, LtiSystem};
 use stmpc_geometry::HPolytope;
 
 /// A perturbation case.
@@ -385,6 +385,23 @@ enum Law {
     None,
 }
 
+/// A unit's design error, prefixed with the generator and the stage (`Ξ` for the RCI
+/// condition and the requirements on Ξ, `T⁰`, `family`, or the stage's name).
+fn unit_design_error(what: &str, e: EngineError) -> anyhow::Error {
+    match e {
+        EngineError::Design { stage, error } => {
+            let at = match stage {
+                DesignStage::RciNecessary | DesignStage::Requirements => "Ξ",
+                DesignStage::Terminal => "T⁰",
+                DesignStage::Family => "family",
+                other => other.name(),
+            };
+            anyhow::Error::new(*error).context(format!("{what}: {at}"))
+        }
+        e => anyhow::Error::new(e).context(what.to_string()),
+    }
+}
+
 /// Designs the ten ST-MPCs.
 fn design(net: &Network, s: &NetworkSpec) -> Result<Vec<(Controller, f64)>> {
     (0..net.n())
@@ -402,31 +419,23 @@ fn design(net: &Network, s: &NetworkSpec) -> Result<Vec<(Controller, f64)>> {
             let u = HPolytope::from_box(&[-s.U_c], &[s.U_c])?;
             let sys = LtiSystem::new(a, b, x, u, Disturbance::Zonotope(z))?;
             let xi = HPolytope::from_box(&[s.X.lo[0], -s.omega_ts], &[s.X.hi[0], s.omega_ts])?;
-            check_rci_necessary(sys.a(), sys.b(), sys.u_set(), sys.disturbance(), &xi)
-                .with_context(|| format!("{what}: Ξ"))?;
-            let l = lqr(sys.a(), sys.b(), &Mat::identity(2, 2), &Mat::identity(1, 1))?;
-            let ak = sys.a() + sys.b() * &l.k;
-            let t0 = mrpi_outer(
-                &ak,
-                sys.disturbance(),
-                &MrpiSettings {
+            let designed = Design::new(sys)
+                .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
+                .terminal(TerminalSpec::Mrpi(MrpiSettings {
                     alpha_target: s.alpha,
                     ..Default::default()
-                },
-            )
-            .with_context(|| format!("{what}: T⁰"))?;
-            let fam = controllable_family(
-                &sys,
-                &t0.set,
-                &FamilySettings {
+                }))
+                .require(xi)
+                .family(FamilySettings {
                     max_sets: s.max_sets,
                     facet_cap: s.facet_cap,
                     ..Default::default()
-                },
-                &mut |_| true,
-            )
-            .with_context(|| format!("{what}: family"))?;
-            let c = Controller::new(sys, fam, l.k, vec![0.0; 2], vec![0.0], Cost::FASTEST)?
+                })
+                .cost(Cost::FASTEST)
+                .build(&mut NoProgress)
+                .map_err(|e| unit_design_error(&what, e))?;
+            let c = designed
+                .controller
                 .with_outside_policy(OutsidePolicy::SaturatedTerminal);
             Ok((c, 1e3 * start.elapsed().as_secs_f64()))
         })

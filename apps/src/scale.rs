@@ -24,10 +24,9 @@ use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 use stmpc_engine::controller::{Controller, Cost};
+use stmpc_engine::design::{Design, NoProgress};
 use stmpc_engine::disturbance::Disturbance;
 use stmpc_engine::family::{controllable_family, one_step, FamilySettings, PreMethod};
-use stmpc_engine::lqr::lqr;
-use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
 use stmpc_engine::LtiSystem;
 use stmpc_geometry::{AxisBox, HPolytope, Tolerance};
 
@@ -69,14 +68,14 @@ fn grid_system(x_scale: f64) -> Result<LtiSystem> {
     Ok(base.with_state_constraints(x)?)
 }
 
+/// `T⁰` of the grid generator (LQR with `Q = I`, `R = I`; the design's checks hold), for
+/// the family timings.
 fn grid_terminal(sys: &LtiSystem) -> Result<HPolytope> {
-    let l = lqr(sys.a(), sys.b(), &Mat::identity(2, 2), &Mat::identity(1, 1))?;
-    let t0 = mrpi_outer(
-        &(sys.a() + sys.b() * &l.k),
-        sys.disturbance(),
-        &MrpiSettings::default(),
-    )?;
-    Ok(t0.set)
+    let p = Design::new(sys.clone())
+        .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
+        .prepare()
+        .map_err(crate::design::design_error)?;
+    Ok(p.terminal.set)
 }
 
 /// One row of the families study.
@@ -544,30 +543,17 @@ pub struct OnlinePoint {
 
 /// A controller of `sys` with the LQR terminal law for `q` (R = I) and `max_sets` sets.
 fn controller_for(sys: LtiSystem, q: &Mat<f64>, max_sets: usize) -> Result<Controller> {
-    let (n, m) = (sys.n(), sys.m());
-    let l = lqr(sys.a(), sys.b(), q, &Mat::identity(m, m))?;
-    let t0 = mrpi_outer(
-        &(sys.a() + sys.b() * &l.k),
-        sys.disturbance(),
-        &MrpiSettings::default(),
-    )?;
-    let fam = controllable_family(
-        &sys,
-        &t0.set,
-        &FamilySettings {
+    let m = sys.m();
+    let d = Design::new(sys)
+        .lqr(q.clone(), Mat::identity(m, m))
+        .family(FamilySettings {
             max_sets,
             ..Default::default()
-        },
-        &mut |_| true,
-    )?;
-    Ok(Controller::new(
-        sys,
-        fam,
-        l.k,
-        vec![0.0; n],
-        vec![0.0; m],
-        Cost::FASTEST,
-    )?)
+        })
+        .cost(Cost::FASTEST)
+        .build(&mut NoProgress)
+        .map_err(crate::design::design_error)?;
+    Ok(d.controller)
 }
 
 fn vehicle_controller() -> Result<Controller> {

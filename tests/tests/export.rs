@@ -2,10 +2,9 @@
 //! plain `{"A": [[...]], "b": [...]}` JSON a NumPy or MPT3 user reads.
 #![allow(missing_docs, clippy::unwrap_used)]
 
+use stmpc_engine::design::{Design, NoProgress};
 use stmpc_engine::disturbance::Disturbance;
-use stmpc_engine::family::{controllable_family, FamilySettings};
-use stmpc_engine::lqr::lqr;
-use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
+use stmpc_engine::family::FamilySettings;
 use stmpc_engine::LtiSystem;
 use stmpc_geometry::{AxisBox, HPolytope};
 
@@ -19,21 +18,12 @@ fn exported_sets_reload_as_plain_a_b_arrays() {
         Disturbance::Box(AxisBox::symmetric(&[0.01, 0.01]).unwrap()),
     )
     .unwrap();
-    let l = lqr(
-        sys.a(),
-        sys.b(),
-        &faer::Mat::identity(2, 2),
-        &faer::Mat::identity(1, 1),
-    )
-    .unwrap();
-    let t0 = mrpi_outer(
-        &(sys.a() + sys.b() * &l.k),
-        sys.disturbance(),
-        &MrpiSettings::default(),
-    )
-    .unwrap();
-    let fam =
-        controllable_family(&sys, &t0.set, &FamilySettings::fixed(15), &mut |_| true).unwrap();
+    let designed = Design::new(sys)
+        .lqr(faer::Mat::identity(2, 2), faer::Mat::identity(1, 1))
+        .family(FamilySettings::fixed(15))
+        .build(&mut NoProgress)
+        .unwrap();
+    let fam = designed.controller.family();
     let text = serde_json::to_string(&fam).unwrap();
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     let sets = v["sets"].as_array().unwrap();
