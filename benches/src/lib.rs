@@ -133,9 +133,8 @@ pub fn vehicle1_lifted(s: usize) -> HPolytope {
 pub mod seed {
     use faer::Mat;
     use stmpc_engine::controller::{Controller, Cost};
+    use stmpc_engine::design::Design;
     use stmpc_engine::family::{controllable_family, Family, FamilySettings};
-    use stmpc_engine::lqr::lqr;
-    use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
     use stmpc_engine::LtiSystem;
     use stmpc_geometry::{Ball, HPolytope, LinearMap, MinkowskiSum};
 
@@ -151,12 +150,14 @@ pub mod seed {
 
     pub use stmpc_engine::seed::vehicle_q;
 
-    /// `(K, T⁰)` for a system.
+    /// `(K, T⁰)` for a system (LQR with `R = I`, the mRPI outer approximation, and the
+    /// design's checks: [`stmpc_engine::design::Design::prepare`]).
     pub fn terminal(sys: &LtiSystem, q: &Mat<f64>) -> (Mat<f64>, HPolytope) {
-        let l = lqr(sys.a(), sys.b(), q, &Mat::identity(sys.m(), sys.m())).unwrap();
-        let ak = sys.a() + sys.b() * &l.k;
-        let t0 = mrpi_outer(&ak, sys.disturbance(), &MrpiSettings::default()).unwrap();
-        (l.k, t0.set)
+        let p = Design::new(sys.clone())
+            .lqr(q.clone(), Mat::identity(sys.m(), sys.m()))
+            .prepare()
+            .unwrap();
+        (p.gain, p.terminal.set)
     }
 
     /// Settings growing the vehicle family until `Tᴺ ⊇ B_δ ⊕ T⁰` (eq. (60)).
