@@ -166,6 +166,7 @@ impl Region {
 /// `true` unless the outward-rounded boxes are provably more than `d` apart along `x`
 /// or `y`: the broad-phase test, conservative (it never drops a pair within `d`, and
 /// a NaN anywhere keeps the pair for the narrow phase, which then conflicts).
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > y)` is true for NaN, on purpose
 pub fn boxes_within(a: &[[f64; 2]; 2], b: &[[f64; 2]; 2], d: f64) -> bool {
     (0..2).all(|k| !(b[0][k] > sum_up(a[1][k], d)) && !(a[0][k] > sum_up(b[1][k], d)))
 }
