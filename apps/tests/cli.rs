@@ -356,18 +356,15 @@ fn ieee39_study_runs() {
     assert!(out.join("ieee39_fault_bus16_omega.svg").exists());
 }
 
-/// `kill -9` in the middle of a long family: every completed set is on disk in
-/// `family.partial.jsonl`, parses, and nests; no half-written `family.json` exists.
-#[test]
-fn a_killed_family_run_leaves_every_completed_set_on_disk() {
+/// Starts `stmpc family` on the long fixture into `out` and kills it once more than
+/// `sets` sets are checkpointed (or after 60 s); returns the checkpoint's path.
+fn kill_long_family_run(out: &std::path::Path, sets: usize) -> std::path::PathBuf {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures");
-    let out = std::env::temp_dir().join(format!("stmpc-kill-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
     let mut child = Command::new(env!("CARGO_BIN_EXE_stmpc"))
         .args(["family", "--quiet", "--system"])
         .arg(dir.join("long_family.toml"))
         .arg("--out")
-        .arg(&out)
+        .arg(out)
         .spawn()
         .unwrap();
     let partial = out.join("family.partial.jsonl");
@@ -377,13 +374,23 @@ fn a_killed_family_run_leaves_every_completed_set_on_disk() {
         let complete = std::fs::read(&partial)
             .map(|bytes| bytes.iter().filter(|&&b| b == b'\n').count())
             .unwrap_or(0);
-        if complete > 60 {
+        if complete > sets {
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
     child.kill().unwrap();
     child.wait().unwrap();
+    partial
+}
+
+/// `kill -9` in the middle of a long family: every completed set is on disk in
+/// `family.partial.jsonl`, parses, and nests; no half-written `family.json` exists.
+#[test]
+fn a_killed_family_run_leaves_every_completed_set_on_disk() {
+    let out = std::env::temp_dir().join(format!("stmpc-kill-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let partial = kill_long_family_run(&out, 60);
     assert!(
         !out.join("family.json").exists(),
         "a complete family was not expected"
@@ -600,31 +607,11 @@ fn x_without_the_equilibrium_is_refused_up_front() {
 /// `family.json.prev`, never next to the new partial file under its old name.
 #[test]
 fn a_killed_run_moves_the_earlier_family_aside() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures");
     let out = std::env::temp_dir().join(format!("stmpc-prev-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("family.json"), "{\"earlier\": true}").unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_stmpc"))
-        .args(["family", "--quiet", "--system"])
-        .arg(dir.join("long_family.toml"))
-        .arg("--out")
-        .arg(&out)
-        .spawn()
-        .unwrap();
-    let partial = out.join("family.partial.jsonl");
-    let start = std::time::Instant::now();
-    while start.elapsed().as_secs() < 60 {
-        let complete = std::fs::read(&partial)
-            .map(|bytes| bytes.iter().filter(|&&b| b == b'\n').count())
-            .unwrap_or(0);
-        if complete > 5 {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    let partial = kill_long_family_run(&out, 5);
     assert!(partial.exists());
     assert!(
         !out.join("family.json").exists(),
