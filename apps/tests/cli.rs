@@ -414,15 +414,21 @@ fn a_killed_family_run_leaves_every_completed_set_on_disk() {
     assert!(n >= 60, "{n} sets on disk");
 }
 
-/// `stmpc certify` re-verifies a stored family and sweeps the tolerance; a family
-/// stopped early (facet cap) is still written, with its status.
-#[test]
-fn certify_command_and_early_stops() {
+/// Writes the grid scenario with `max_sets = n` to a fresh temporary directory and runs
+/// `stmpc family` on it there: `(out dir, scenario file, success, stderr)`.
+fn small_grid_family(
+    tag: &str,
+    n: usize,
+) -> (std::path::PathBuf, std::path::PathBuf, bool, String) {
     let base = std::fs::read_to_string(scenario_dir().join("grid.toml")).unwrap();
-    let out = std::env::temp_dir().join(format!("stmpc-cert-{}", std::process::id()));
+    let out = std::env::temp_dir().join(format!("stmpc-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&out).unwrap();
     let small = out.join("small.toml");
-    std::fs::write(&small, base.replace("max_sets = 219", "max_sets = 15")).unwrap();
+    std::fs::write(
+        &small,
+        base.replace("max_sets = 219", &format!("max_sets = {n}")),
+    )
+    .unwrap();
     let (ok, _, stderr) = stmpc(&[
         "family",
         "--quiet",
@@ -431,6 +437,14 @@ fn certify_command_and_early_stops() {
         "--out",
         out.to_str().unwrap(),
     ]);
+    (out, small, ok, stderr)
+}
+
+/// `stmpc certify` re-verifies a stored family and sweeps the tolerance; a family
+/// stopped early (facet cap) is still written, with its status.
+#[test]
+fn certify_command_and_early_stops() {
+    let (out, _, ok, stderr) = small_grid_family("cert", 15);
     assert!(ok, "{stderr}");
     assert!(!out.join("family.partial.jsonl").exists());
     let file = out.join("family.json");
@@ -449,6 +463,7 @@ fn certify_command_and_early_stops() {
         "{stderr}"
     );
     // facet cap: stops early, the sets so far are saved with the status
+    let base = std::fs::read_to_string(scenario_dir().join("grid.toml")).unwrap();
     let capped = out.join("capped.toml");
     std::fs::write(
         &capped,
@@ -475,19 +490,7 @@ fn certify_command_and_early_stops() {
 /// set and the check; the untampered file certifies; `--scenario` names a changed U.
 #[test]
 fn certify_rejects_tampered_files_naming_the_set_and_the_check() {
-    let base = std::fs::read_to_string(scenario_dir().join("grid.toml")).unwrap();
-    let out = std::env::temp_dir().join(format!("stmpc-tamper-{}", std::process::id()));
-    std::fs::create_dir_all(&out).unwrap();
-    let small = out.join("small.toml");
-    std::fs::write(&small, base.replace("max_sets = 219", "max_sets = 12")).unwrap();
-    let (ok, _, stderr) = stmpc(&[
-        "family",
-        "--quiet",
-        "--system",
-        small.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (out, small, ok, stderr) = small_grid_family("tamper", 12);
     assert!(ok, "{stderr}");
     let file = out.join("family.json");
     let (ok, stdout, stderr) = stmpc(&["certify", file.to_str().unwrap()]);
