@@ -1,7 +1,7 @@
 //! Text reports of the studies (the `--json` output is the serialised summaries).
 
 /// The fleet study's table.
-pub fn print_fleet(r: &crate::fleet::FleetSummary, ts: f64, out: &std::path::Path) {
+pub fn print_fleet(r: &crate::studies::fleet::FleetSummary, ts: f64, out: &std::path::Path) {
     println!("scenario {}", r.scenario);
     if let Some(w) = &r.weight_fit {
         println!(
@@ -93,7 +93,7 @@ pub fn print_fleet(r: &crate::fleet::FleetSummary, ts: f64, out: &std::path::Pat
 }
 
 /// The single-generator study's table, side by side with the seed's numbers.
-pub fn print_grid(r: &crate::grid::GridSummary, out: &std::path::Path) {
+pub fn print_grid(r: &crate::studies::grid::GridSummary, out: &std::path::Path) {
     let f = |t: Option<f64>| t.map_or("never".to_string(), |v| format!("{v:.1} s"));
     println!("scenario {}", r.scenario);
     println!(
@@ -166,7 +166,7 @@ pub fn print_grid(r: &crate::grid::GridSummary, out: &std::path::Path) {
 }
 
 /// The 10-generator study's tables.
-pub fn print_ieee39(r: &crate::ieee39::Ieee39Summary, out: &std::path::Path) {
+pub fn print_ieee39(r: &crate::studies::ieee39::Ieee39Summary, out: &std::path::Path) {
     println!("scenario {}", r.scenario);
     println!(
         "classical model: max |P_m − P_g| = {:.1e} p.u. (Kron-reduced network vs power flow); max |ω̇| at the equilibrium after 1 s = {:.1e}",

@@ -3,11 +3,11 @@
 //! and waypoint step `δ`, each vehicle on a seeded random waypoint walk starting on a
 //! square lattice wide enough for disjoint initial regions.
 
-use crate::fleet_scenario::{
+use crate::scenario::fleet::{
     ClassSpec, DisturbanceKind, FleetScenario, FleetSpec, ModelSpec, StopRule, VehicleSpec,
     WalkSpec, WaypointSpec,
 };
-use crate::scenario::BoxSpec;
+use crate::scenario::single::BoxSpec;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -119,6 +119,6 @@ pub fn random_fleet(
             classes: class_specs,
             vehicles: vehicle_specs,
         },
-        limits: crate::limits::Limits::default(),
+        limits: crate::scenario::limits::Limits::default(),
     }
 }

@@ -3,7 +3,7 @@
 //! condition), LQR, T⁰ (inside Ξ and X, `K·T⁰ ⊆ U`), family; a failed stage is reported
 //! against the scenario field it concerns.
 
-use crate::scenario::{BoxSpec, Scenario};
+use crate::scenario::single::{BoxSpec, Scenario};
 use anyhow::Result;
 use faer::Mat;
 use stmpc_engine::controller::{Controller, Cost};

@@ -1,9 +1,11 @@
 //! `stmpc family` (compute, checkpoint, export, plot, certify) and `stmpc certify`
 //! (re-verify a stored family, with a tolerance sweep).
 
-use crate::checkpoint::{write_atomic, Checkpoint, FAMILY_FILE, PREVIOUS_FILE, REJECTED_FILE};
-use crate::plot;
-use crate::scenario::Scenario;
+use crate::output::checkpoint::{
+    write_atomic, Checkpoint, FAMILY_FILE, PREVIOUS_FILE, REJECTED_FILE,
+};
+use crate::output::plot;
+use crate::scenario::single::Scenario;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::Path;
@@ -57,7 +59,7 @@ pub fn plot_family(path: &Path, title: &str, sets: &[HPolytope]) -> Result<()> {
 
 /// `stmpc family`: every set is checkpointed to `family.partial.jsonl` as it is
 /// computed (an earlier run's `family.json` is first renamed to `family.json.prev`, see
-/// [`crate::checkpoint`]); the final file is written atomically, also when the
+/// [`crate::output::checkpoint`]); the final file is written atomically, also when the
 /// recursion stopped early (its status says why), and the stop is reported as an error.
 ///
 /// The final file is `family.json`, unless the family is rejected: a family that is not
@@ -74,7 +76,7 @@ pub fn run(
 ) -> Result<FamilySummary> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let ckpt: std::cell::RefCell<Option<Checkpoint>> = std::cell::RefCell::new(None);
-    let d = crate::design::design_with(
+    let d = crate::studies::design::design_with(
         s,
         &mut |t0| {
             *ckpt.borrow_mut() = Some(Checkpoint::start(out, &s.name, t0)?);
@@ -199,7 +201,8 @@ pub fn certify_file(file: &Path, sweep: bool, scenario: Option<&Path>) -> Result
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         let scen = Scenario::from_toml(&text).with_context(|| path.display().to_string())?;
-        let sys = crate::design::system(&scen).with_context(|| path.display().to_string())?;
+        let sys =
+            crate::studies::design::system(&scen).with_context(|| path.display().to_string())?;
         for (part, detail) in compare_systems(ctrl.system(), &sys, &Tolerance::DEFAULT)? {
             certificate.fail(
                 Check::Scenario,

@@ -588,7 +588,7 @@ fn reduce(
 mod tests {
     use super::*;
 
-    const CASE: &str = include_str!("../data/ieee39.json");
+    const CASE: &str = include_str!("../../data/ieee39.json");
 
     /// The internal-node injections `E_i conj(Σ_k Y_ik E_k)` equal the power-flow `S_g`
     /// (an independent check of steps 1–4: the Kron-reduced network reproduces the power

@@ -28,7 +28,7 @@
 //! Entry points: [`Limits`] (with [`Limits::cap`]), [`Budget`], [`read_input`],
 //! [`family_bytes`].
 
-use crate::scenario::ScenarioError;
+use crate::scenario::single::ScenarioError;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;

@@ -14,7 +14,7 @@
 //! * `online`: latency histograms, p50 / p99 / max, over 10⁶ steps (grid `m = 1`,
 //!   vehicle `m = 2`).
 
-use crate::plot::{self, Series};
+use crate::output::plot::{self, Series};
 use anyhow::{Context, Result};
 use faer::Mat;
 use rand::rngs::StdRng;
@@ -74,7 +74,7 @@ fn grid_terminal(sys: &LtiSystem) -> Result<HPolytope> {
     let p = Design::new(sys.clone())
         .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
         .prepare()
-        .map_err(crate::design::design_error)?;
+        .map_err(crate::studies::design::design_error)?;
     Ok(p.terminal.set)
 }
 
@@ -376,7 +376,7 @@ pub fn fleet_precompute(
     classes: usize,
     reps: usize,
 ) -> Result<PrecomputePoint> {
-    let s = crate::random_fleet::random_fleet(vehicles, classes, 20, 1, 7, 25.0);
+    let s = crate::scenario::random_fleet::random_fleet(vehicles, classes, 20, 1, 7, 25.0);
     let mut seconds = [0.0; 2];
     let mut ranges = [[0.0; 2]; 2];
     let mut rows = Vec::new();
@@ -388,7 +388,7 @@ pub fn fleet_precompute(
         let mut times = Vec::new();
         for _ in 0..reps.max(1) {
             let start = Instant::now();
-            let designed = pool.install(|| crate::fleet::design_classes(&s))?;
+            let designed = pool.install(|| crate::studies::fleet::design_classes(&s))?;
             let t = start.elapsed().as_secs_f64();
             anyhow::ensure!(
                 designed.len() == classes,
@@ -449,13 +449,13 @@ pub fn tm(
     out: &Path,
     sizes: &[usize],
     steps: usize,
-    limits: &crate::limits::Limits,
+    limits: &crate::scenario::limits::Limits,
 ) -> Result<Vec<TmPoint>> {
     let mut points = Vec::new();
     for &s in sizes {
-        let mut sc = crate::random_fleet::random_fleet(s, 5, 200, steps, 11, 10.0);
+        let mut sc = crate::scenario::random_fleet::random_fleet(s, 5, 200, steps, 11, 10.0);
         sc.limits = *limits;
-        let mut fleet = crate::fleet::build_fleet(&sc)?;
+        let mut fleet = crate::studies::fleet::build_fleet(&sc)?;
         let settings = fleet.settings.tm;
         let (mut t, mut narrow, mut req, mut lp) = (vec![], vec![], vec![], vec![]);
         let mut r = StdRng::seed_from_u64(3);
@@ -552,12 +552,12 @@ fn controller_for(sys: LtiSystem, q: &Mat<f64>, max_sets: usize) -> Result<Contr
         })
         .cost(Cost::FASTEST)
         .build(&mut NoProgress)
-        .map_err(crate::design::design_error)?;
+        .map_err(crate::studies::design::design_error)?;
     Ok(d.controller)
 }
 
 fn vehicle_controller() -> Result<Controller> {
-    let m = crate::random_fleet::seed_model();
+    let m = crate::scenario::random_fleet::seed_model();
     let q = Mat::from_fn(4, 4, |i, j| m.Q[i][j]);
     controller_for(
         stmpc_engine::seed::double_integrator([20.0, 15.0], 0.07)?,

@@ -21,20 +21,20 @@
 //! id = 1; class = "UV1"; x0 = […]
 //! waypoints = { sine = { amplitude = 10.0, omega = 0.09, dy = 5.0, count = 400 } }
 //! # or waypoints = { points = [[0.0, 0.0], [1.0, 2.0]] }
-//! [limits]                        # optional, see crate::limits (defaults shown)
+//! [limits]                        # optional, see crate::scenario::limits (defaults shown)
 //! max_memory_mb = 2048; max_steps = 1000000; max_sets = 10000
 //! max_vehicles = 10000; max_waypoints = 10000000      # waypoints of all vehicles
 //! ```
 //!
-//! `[limits]` is the resource budget ([`crate::limits`]): `fleet.steps`,
+//! `[limits]` is the resource budget ([`crate::scenario::limits`]): `fleet.steps`,
 //! `fleet.max_sets`, the number of vehicles and the total number of waypoints are
 //! capped (checked before any waypoint is generated), and the run's memory (every
 //! waypoint, every class's family up to `fleet.max_sets + 1` sets of `fleet.facet_cap`
 //! facets, the per-step record of every vehicle) is estimated and refused above
 //! `max_memory_mb`, naming the field.
 
-use crate::limits::{family_bytes, Budget, Cap, Limits};
-use crate::scenario::{BoxSpec, ScenarioError};
+use crate::scenario::limits::{family_bytes, Budget, Cap, Limits};
+use crate::scenario::single::{BoxSpec, ScenarioError};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
@@ -336,9 +336,9 @@ impl ModelSpec {
         };
         let an = if self.A.is_some() { "A" } else { "A_c" };
         let bn = if self.B.is_some() { "B" } else { "B_c" };
-        let (n, _) = crate::scenario::matrix(&format!("{path}.{an}"), a, None, None)?;
-        crate::scenario::matrix(&format!("{path}.{an}"), a, Some(n), Some(n))?;
-        let (_, m) = crate::scenario::matrix(&format!("{path}.{bn}"), b, Some(n), None)?;
+        let (n, _) = crate::scenario::single::matrix(&format!("{path}.{an}"), a, None, None)?;
+        crate::scenario::single::matrix(&format!("{path}.{an}"), a, Some(n), Some(n))?;
+        let (_, m) = crate::scenario::single::matrix(&format!("{path}.{bn}"), b, Some(n), None)?;
         self.X.validate(&format!("{path}.X"), n)?;
         if self.pos[0] >= n || self.pos[1] >= n || self.pos[0] == self.pos[1] {
             return Err(err(
@@ -346,10 +346,10 @@ impl ModelSpec {
                 format!("{:?} must be two distinct coordinates below {n}", self.pos),
             ));
         }
-        crate::scenario::matrix(&format!("{path}.Q"), &self.Q, Some(n), Some(n))?;
-        crate::scenario::matrix(&format!("{path}.R"), &self.R, Some(m), Some(m))?;
+        crate::scenario::single::matrix(&format!("{path}.Q"), &self.Q, Some(n), Some(n))?;
+        crate::scenario::single::matrix(&format!("{path}.R"), &self.R, Some(m), Some(m))?;
         if let Some(k) = &self.K_target {
-            crate::scenario::matrix(&format!("{path}.K_target"), k, Some(m), Some(n))?;
+            crate::scenario::single::matrix(&format!("{path}.K_target"), k, Some(m), Some(n))?;
         }
         Ok((n, m))
     }
@@ -615,12 +615,14 @@ mod tests {
 
     #[test]
     fn shipped_fleet_scenarios_round_trip_through_serde() {
-        let random =
-            toml::to_string(&crate::random_fleet::random_fleet(30, 4, 50, 100, 3, 25.0)).unwrap();
+        let random = toml::to_string(&crate::scenario::random_fleet::random_fleet(
+            30, 4, 50, 100, 3, 25.0,
+        ))
+        .unwrap();
         for text in [
-            include_str!("../scenarios/fleet.toml"),
-            include_str!("../scenarios/fleet_seed_delta.toml"),
-            include_str!("../scenarios/fleet_seed_absolute.toml"),
+            include_str!("../../scenarios/fleet.toml"),
+            include_str!("../../scenarios/fleet_seed_delta.toml"),
+            include_str!("../../scenarios/fleet_seed_absolute.toml"),
             &random,
         ] {
             // unvalidated: the printed-δ scenario is refused by validation
@@ -635,7 +637,7 @@ mod tests {
     /// refused from the counts alone, before a single waypoint is generated.
     #[test]
     fn fleets_over_the_budget_are_refused_before_generating_waypoints() {
-        let base = FleetScenario::from_toml(include_str!("../scenarios/fleet.toml")).unwrap();
+        let base = FleetScenario::from_toml(include_str!("../../scenarios/fleet.toml")).unwrap();
         base.validate().unwrap();
         let sine = |count| {
             WaypointSpec::Sine(SineSpec {
@@ -702,7 +704,7 @@ mod tests {
 
     #[test]
     fn the_seed_waypoints_step_at_least_five_metres() {
-        let s = FleetScenario::from_toml(include_str!("../scenarios/fleet.toml")).unwrap();
+        let s = FleetScenario::from_toml(include_str!("../../scenarios/fleet.toml")).unwrap();
         for v in &s.fleet.vehicles {
             let (step, _) = largest_step(&v.waypoints.points());
             assert!(step >= 5.0, "vehicle {}: {step}", v.id);
@@ -716,7 +718,7 @@ mod fuzz {
     use proptest::prelude::*;
 
     fn config(cases: u32) -> ProptestConfig {
-        crate::scenario::fuzz_config(cases, 0xf1ee7)
+        crate::scenario::single::fuzz_config(cases, 0xf1ee7)
     }
 
     proptest! {
@@ -731,7 +733,7 @@ mod fuzz {
         /// the waypoint generators it validates.
         #[test]
         fn mutated_fleet_text_never_panics(pos in 0usize..5000, byte in 0u8..128) {
-            let mut text = include_str!("../scenarios/fleet.toml").as_bytes().to_vec();
+            let mut text = include_str!("../../scenarios/fleet.toml").as_bytes().to_vec();
             let p = pos % text.len();
             text[p] = byte;
             let _ = FleetScenario::from_toml(&String::from_utf8_lossy(&text));

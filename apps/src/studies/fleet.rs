@@ -6,8 +6,8 @@
 //! of the class's actual waypoints unless the scenario fixes it. The classes are designed
 //! in parallel (rayon).
 
-use crate::fleet_scenario::{DisturbanceKind, FleetScenario, StopRule};
-use crate::scenario::BoxSpec;
+use crate::scenario::fleet::{DisturbanceKind, FleetScenario, StopRule};
+use crate::scenario::single::BoxSpec;
 use anyhow::{bail, Context, Result};
 use faer::Mat;
 use rand::rngs::StdRng;

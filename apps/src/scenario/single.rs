@@ -17,13 +17,13 @@
 //! [limits] max_memory_mb = 2048; max_steps = 1000000; max_sets = 10000   # optional
 //! ```
 //!
-//! `[limits]` is the resource budget ([`crate::limits`]): `family.max_sets` and
+//! `[limits]` is the resource budget ([`crate::scenario::limits`]): `family.max_sets` and
 //! `study.steps` are capped, and before anything is computed the run's memory is
 //! estimated (up to `family.max_sets + 1` sets of `family.facet_cap` facets; for
 //! `stmpc grid` every trajectory the study holds at once) and refused above
 //! `max_memory_mb`, naming the field ([`Scenario::check_budget`]).
 
-use crate::limits::{family_bytes, Budget, Cap, Limits};
+use crate::scenario::limits::{family_bytes, Budget, Cap, Limits};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -440,8 +440,8 @@ mod tests {
     #[test]
     fn shipped_scenarios_round_trip_through_serde() {
         for text in [
-            include_str!("../scenarios/grid.toml"),
-            include_str!("../scenarios/grid_seed_literal.toml"),
+            include_str!("../../scenarios/grid.toml"),
+            include_str!("../../scenarios/grid_seed_literal.toml"),
         ] {
             let s = Scenario::from_toml(text).unwrap();
             let back = Scenario::from_toml(&toml::to_string(&s).unwrap()).unwrap();
@@ -455,7 +455,7 @@ mod tests {
     /// estimate runs), and raising `[limits]` admits them.
     #[test]
     fn steps_and_sets_over_the_budget_are_refused_up_front() {
-        let base = Scenario::from_toml(include_str!("../scenarios/grid.toml")).unwrap();
+        let base = Scenario::from_toml(include_str!("../../scenarios/grid.toml")).unwrap();
         let mut s = base.clone();
         s.study.as_mut().unwrap().steps = 10_000_000;
         let e = s.check_budget(Run::Grid).unwrap_err();
@@ -535,7 +535,7 @@ mod fuzz {
         /// The shipped scenario with one byte replaced never panics the loader.
         #[test]
         fn mutated_scenario_text_never_panics(pos in 0usize..1500, byte in 0u8..128) {
-            let mut text = include_str!("../scenarios/grid.toml").as_bytes().to_vec();
+            let mut text = include_str!("../../scenarios/grid.toml").as_bytes().to_vec();
             let p = pos % text.len();
             text[p] = byte;
             let _ = Scenario::from_toml(&String::from_utf8_lossy(&text));
@@ -551,7 +551,7 @@ mod fuzz {
             u in -0.5f64..10.0, d1 in -0.01f64..0.2, d2 in -0.01f64..0.2, q in -0.2f64..5.0,
             r in -0.2f64..5.0, ts in -0.05f64..1.0, alpha in -0.05f64..1.05, xi in 0.0f64..2.0, n in 0usize..40,
         ) {
-            let mut s = Scenario::from_toml(include_str!("../scenarios/grid.toml")).unwrap();
+            let mut s = Scenario::from_toml(include_str!("../../scenarios/grid.toml")).unwrap();
             s.system.U = BoxSpec { lo: vec![-u], hi: vec![u] };
             s.system.D = BoxSpec { lo: vec![-d1, -d2], hi: vec![d1, d2] };
             s.lqr.Q = vec![vec![q, 0.0], vec![0.0, 1.0]];
@@ -560,7 +560,7 @@ mod fuzz {
             s.terminal.alpha = alpha;
             s.terminal.region = Some(BoxSpec { lo: vec![-200.0, -xi], hi: vec![200.0, xi] });
             s.family.max_sets = n;
-            let _ = crate::design::design(&s, &mut |_, _| {});
+            let _ = crate::studies::design::design(&s, &mut |_, _| {});
         }
     }
 }

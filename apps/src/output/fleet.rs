@@ -1,8 +1,8 @@
 //! Writes the fleet study: `fleet_timeseries.csv`, `fleet_summary.json` and the figures
 //! of section 4.4 (trajectories, conflict snapshot, membership indices).
 
-use crate::fleet::FleetRun;
-use crate::plot::{self, Series};
+use crate::output::plot::{self, Series};
+use crate::studies::fleet::FleetRun;
 use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::Path;

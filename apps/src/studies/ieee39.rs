@@ -1,6 +1,6 @@
 //! The 10-generator New England study (section 3.1 applied to every unit).
 //!
-//! The nonlinear classical model ([`crate::network`]) is integrated with RK4 at `dt`
+//! The nonlinear classical model ([`crate::studies::network`]) is integrated with RK4 at `dt`
 //! (1 ms) and every controller holds its input over `T_s`. Each generator uses
 //! `u_i = u_f + u_c`:
 //!
@@ -25,23 +25,23 @@
 //! [network]   # damping, T_s, dt, horizon, U_c, P_s, omega_ts, X, e_pa, d_p, d_m, alpha,
 //!             # max_sets, facet_cap = 1000, competitor, seed
 //! [[cases]]   # name, impulse = [[bus, Δδ, Δω], …], fault_bus, t_clear
-//! [limits]    # optional (crate::limits): max_memory_mb = 2048, max_steps = 1000000,
+//! [limits]    # optional (crate::scenario::limits): max_memory_mb = 2048, max_steps = 1000000,
 //!             # max_sets = 10000, max_buses = 2000
 //! ```
 //!
-//! `[limits]` is the resource budget ([`crate::limits`]): `network.horizon / T_s` steps,
+//! `[limits]` is the resource budget ([`crate::scenario::limits`]): `network.horizon / T_s` steps,
 //! `network.max_sets` and the buses of the network data are capped, and before the
 //! network is built the run's memory (the dense admittance matrices, one family per
 //! generator of up to `max_sets + 1` sets of `facet_cap` facets, the three controllers'
 //! traces of a case) is estimated and refused above `max_memory_mb`. The network data
-//! is validated and must be a solved power flow ([`crate::network`]). Case names become
-//! file names through [`crate::names::file_component`] and must stay distinct there.
+//! is validated and must be a solved power flow ([`crate::studies::network`]). Case names become
+//! file names through [`crate::output::names::file_component`] and must stay distinct there.
 
-use crate::limits::{family_bytes, Budget, Cap, Limits};
-use crate::names;
-use crate::network::{Case, Network};
-use crate::plot::{self, Series};
-use crate::scenario::BoxSpec;
+use crate::output::names;
+use crate::output::plot::{self, Series};
+use crate::scenario::limits::{family_bytes, Budget, Cap, Limits};
+use crate::scenario::single::BoxSpec;
+use crate::studies::network::{Case, Network};
 use anyhow::{bail, Context, Result};
 use faer::Mat;
 use rand::rngs::StdRng;

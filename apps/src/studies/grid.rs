@@ -11,9 +11,9 @@
 //! Both controllers act on the same linear model (the seed's competitor numbers come from
 //! the nonlinear machine with its own compensation, so the two are not comparable).
 
-use crate::design::{design, Designed};
-use crate::plot::{self, Series};
-use crate::scenario::{Run, Scenario};
+use crate::output::plot::{self, Series};
+use crate::scenario::single::{Run, Scenario};
+use crate::studies::design::{design, Designed};
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;

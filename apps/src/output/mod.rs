@@ -1,0 +1,8 @@
+//! What the studies write: figures, text reports, crash-safe family files, and names
+//! made safe for the terminal.
+
+pub mod checkpoint;
+pub mod fleet;
+pub mod names;
+pub mod plot;
+pub mod report;
