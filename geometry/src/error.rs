@@ -124,6 +124,12 @@ pub enum GeometryError {
         /// What the solver reported.
         reason: String,
     },
+    /// Every solver of an LP chain ([`crate::lp::Fallback`]) broke down on the same LP.
+    #[error("every LP solver failed: {}", crate::lp::solver::list_attempts(.attempts))]
+    LpSolversFailed {
+        /// The solvers tried, in order, with what each reported.
+        attempts: Vec<crate::lp::SolverAttempt>,
+    },
     /// A computation was refused because its output would exceed a size cap.
     #[error("{what}: size {size} exceeds the cap {cap}")]
     TooLarge {

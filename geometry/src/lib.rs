@@ -12,14 +12,16 @@
 //! * The [`Support`] trait, `support(d) -> (h(d), maximiser)`, implemented by every set
 //!   and by the lazy [`MinkowskiSum`], [`SumOf`] and [`LinearMap`] expressions.
 //! * Operations ([`ops`]), one per file, each also an [`HPolytope`] method.
-//! * The LP layer ([`lp`]): one interface over three backends (a dense dual simplex,
-//!   clarabel and microlp through good_lp).
+//! * The LP layer ([`lp`]): one solver trait, [`lp::LpSolver`], over three backends (a
+//!   dense dual simplex, clarabel and microlp through good_lp) and the fallback chain
+//!   [`lp::Fallback`].
 //!
 //! ## Tolerance policy
 //!
 //! One policy, [`Tolerance`], documented in [`tolerance`], is used by every operation:
 //! rows are unit-norm, so all tolerances are lengths, scaled by `max(1, maxᵢ|bᵢ|)`. Each
-//! operation states whether it is exact, inner or outer (table in [`ops`]).
+//! operation states whether it is exact, inner or outer (table in [`ops`]). [`Numerics`]
+//! carries it through a computation together with the LP backend and the thread count.
 //!
 //! ## Errors
 //!
@@ -51,4 +53,4 @@ pub mod tolerance;
 pub use error::{GeometryError, Result};
 pub use sets::{AxisBox, Ball, HPolytope, VPolytope, Zonotope};
 pub use support::{LinearMap, MinkowskiSum, SumOf, Support};
-pub use tolerance::Tolerance;
+pub use tolerance::{Numerics, Tolerance};

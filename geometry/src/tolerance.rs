@@ -38,7 +38,11 @@
 //! `‖Aᵀy − c‖∞` or a basic row's slack above `1e-7` (times `‖c‖∞`, resp.
 //! `max(1, |b_B|)`), or a duality gap above `1e-7·‖c‖∞·max(1, |b_B|)` only send the LP
 //! to microlp. In `stmpc scale dimension` that happened to 174 of 936,825 LPs.
+//!
+//! [`Numerics`] carries the policy through a computation together with the LP backend
+//! and the thread count.
 
+use crate::lp::{LpBackend, LpSolution, RowSource};
 use serde::{Deserialize, Serialize};
 
 /// Tolerance policy (see the module docs for how it is applied).
@@ -108,5 +112,88 @@ impl Tolerance {
             }
         }
         Ok(())
+    }
+}
+
+/// The numerical context of a computation: the tolerance policy, the LP backend and
+/// the parallelism, which travel together through a computation (a family of sets, a
+/// controller built from it).
+///
+/// The default is the crate's behaviour without a context: [`Tolerance::DEFAULT`], the
+/// certified simplex with its microlp fallback ([`LpBackend::Simplex`]) and rayon's
+/// global thread pool (`threads: None`). Fields can be read and assigned; new ones may be
+/// added, so build it from the default with the `with_*` methods.
+///
+/// ```
+/// use stmpc_geometry::lp::LpBackend;
+/// use stmpc_geometry::{Numerics, Tolerance};
+/// let n = Numerics::default().with_tol(Tolerance::DEFAULT.scaled(10.0)).with_threads(Some(1));
+/// assert_eq!(n.lp, LpBackend::Simplex);
+/// assert!(n.validate().is_ok());
+/// assert!(Numerics::default().with_threads(Some(0)).validate().is_err());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+#[non_exhaustive]
+pub struct Numerics {
+    /// The tolerance policy.
+    pub tol: Tolerance,
+    /// The LP backend of the computation's own LPs.
+    pub lp: LpBackend,
+    /// Worker threads for the parallel parts (`None`: rayon's global pool, sized to the
+    /// machine); results do not depend on it.
+    pub threads: Option<usize>,
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Numerics {
+            tol: Tolerance::DEFAULT,
+            lp: LpBackend::Simplex,
+            threads: None,
+        }
+    }
+}
+
+impl Numerics {
+    /// The same context with another tolerance policy.
+    pub fn with_tol(self, tol: Tolerance) -> Self {
+        Numerics { tol, ..self }
+    }
+
+    /// The same context with another LP backend.
+    pub fn with_lp(self, lp: LpBackend) -> Self {
+        Numerics { lp, ..self }
+    }
+
+    /// The same context with another thread count (`None`: rayon's global pool).
+    pub fn with_threads(self, threads: Option<usize>) -> Self {
+        Numerics { threads, ..self }
+    }
+
+    /// Checks the tolerance ([`Tolerance::validate`]) and that a thread count is ≥ 1.
+    pub fn validate(&self) -> crate::Result<()> {
+        self.tol.validate()?;
+        if self.threads == Some(0) {
+            return Err(crate::GeometryError::InvalidArgument {
+                what: "Numerics.threads",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        Ok(())
+    }
+
+    /// `maximize cᵀx s.t. aᵢ·x ≤ bᵢ` with this context's backend and tolerance
+    /// ([`crate::lp::maximize`]).
+    ///
+    /// # Errors
+    /// As [`crate::lp::maximize`].
+    pub fn maximize<S: RowSource + ?Sized>(
+        &self,
+        rows: &S,
+        c: &[f64],
+    ) -> crate::Result<LpSolution> {
+        crate::lp::maximize(rows, c, self.lp, &self.tol)
     }
 }

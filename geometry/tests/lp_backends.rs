@@ -1,11 +1,14 @@
 //! The three LP backends agree on status and value (the hand-written simplex against
-//! clarabel and microlp).
+//! clarabel and microlp); the fallback chain moves on only on a breakdown.
 
 mod common;
 use common::*;
 use rand::Rng;
-use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
-use stmpc_geometry::Tolerance;
+use stmpc_geometry::lp::{
+    maximize, maximize_with, Clarabel, DenseRows, DenseSimplex, Fallback, LpBackend, LpSolution,
+    LpSolver, LpStatus, Microlp, RowSource, CERTIFIED_SIMPLEX,
+};
+use stmpc_geometry::{GeometryError, Numerics, Tolerance};
 
 fn solve_all(rows: &DenseRows, c: &[f64]) -> Vec<(LpBackend, LpStatus, f64)> {
     LpBackend::ALL
@@ -129,4 +132,119 @@ fn degenerate_sliver_lp_agrees_across_backends() {
         assert_eq!(*st, LpStatus::Optimal, "{be:?}");
         assert!((val - all[1].2).abs() < 1e-7, "{all:?}");
     }
+}
+
+/// A backend that always breaks down, for the chain tests.
+struct Broken(&'static str);
+
+impl LpSolver for Broken {
+    fn name(&self) -> &'static str {
+        self.0
+    }
+    fn maximize<S: RowSource + ?Sized>(
+        &self,
+        _rows: &S,
+        _c: &[f64],
+        _tol: &Tolerance,
+    ) -> stmpc_geometry::Result<LpSolution> {
+        Err(GeometryError::Solver {
+            backend: self.0,
+            reason: "broken on purpose".into(),
+        })
+    }
+}
+
+fn unit_square() -> DenseRows {
+    let mut rows = DenseRows::new(2);
+    for (a, b) in [
+        ([1.0, 0.0], 1.0),
+        ([0.0, 1.0], 1.0),
+        ([-1.0, 0.0], 1.0),
+        ([0.0, -1.0], 1.0),
+    ] {
+        rows.push(&a, b);
+    }
+    rows
+}
+
+/// The chain hands the LP to the next solver when one breaks down, and the answer is the
+/// next solver's, for every status.
+#[test]
+fn chain_falls_back_when_a_solver_breaks_down() {
+    let tol = Tolerance::DEFAULT;
+    let rows = unit_square();
+    let chain = Fallback(Broken("first"), DenseSimplex);
+    assert_eq!(chain.name(), "first");
+    let s = maximize_with(&chain, &rows, &[1.0, 2.0], &tol).unwrap();
+    assert_eq!(
+        s,
+        maximize_with(&DenseSimplex, &rows, &[1.0, 2.0], &tol).unwrap()
+    );
+    assert_eq!(s.status, LpStatus::Optimal);
+    assert!((s.value - 3.0).abs() < 1e-12);
+    // three deep: two broken solvers, then microlp
+    let deep = Fallback(Broken("a"), Fallback(Broken("b"), Microlp));
+    let s = maximize_with(&deep, &rows, &[1.0, 0.0], &tol).unwrap();
+    assert!((s.value - 1.0).abs() < 1e-9);
+    // an infeasible LP is an answer, not a breakdown: the second solver is not asked
+    let mut empty = DenseRows::new(1);
+    empty.push(&[1.0], -1.0);
+    empty.push(&[-1.0], -1.0);
+    let s = maximize_with(
+        &Fallback(DenseSimplex, Broken("never")),
+        &empty,
+        &[1.0],
+        &tol,
+    );
+    assert_eq!(s.unwrap().status, LpStatus::Infeasible);
+    // input errors are not breakdowns either
+    let e = maximize_with(&Fallback(Broken("x"), DenseSimplex), &rows, &[1.0], &tol);
+    assert!(
+        matches!(e, Err(GeometryError::DimensionMismatch { .. })),
+        "{e:?}"
+    );
+}
+
+/// A chain whose solvers all break down returns one typed error that names every solver
+/// tried, in order, with its reason.
+#[test]
+fn all_failing_chain_names_every_solver_tried() {
+    let chain = Fallback(Broken("first"), Fallback(Broken("second"), Broken("third")));
+    let e = maximize_with(&chain, &unit_square(), &[1.0, 0.0], &Tolerance::DEFAULT).unwrap_err();
+    let GeometryError::LpSolversFailed { attempts } = &e else {
+        panic!("{e:?}");
+    };
+    let names: Vec<&str> = attempts.iter().map(|a| a.solver).collect();
+    assert_eq!(names, ["first", "second", "third"]);
+    assert!(attempts.iter().all(|a| a.reason == "broken on purpose"));
+    assert_eq!(
+        e.to_string(),
+        "every LP solver failed: first (broken on purpose); second (broken on purpose); \
+         third (broken on purpose)"
+    );
+}
+
+/// The selector maps to the solvers: `LpBackend::Simplex` is the certified chain, and
+/// each backend's answer is its solver's.
+#[test]
+fn backends_are_their_solvers() {
+    let tol = Tolerance::DEFAULT;
+    let rows = unit_square();
+    let c = [0.3, -0.7];
+    let by = |b| maximize(&rows, &c, b, &tol).unwrap();
+    assert_eq!(
+        by(LpBackend::Simplex),
+        maximize_with(&CERTIFIED_SIMPLEX, &rows, &c, &tol).unwrap()
+    );
+    assert_eq!(
+        by(LpBackend::Clarabel),
+        maximize_with(&Clarabel, &rows, &c, &tol).unwrap()
+    );
+    assert_eq!(
+        by(LpBackend::Microlp),
+        maximize_with(&Microlp, &rows, &c, &tol).unwrap()
+    );
+    assert_eq!(LpBackend::Simplex.name(), "simplex");
+    let n = Numerics::default();
+    assert_eq!(n.maximize(&rows, &c).unwrap(), by(LpBackend::Simplex));
 }

@@ -1,35 +1,46 @@
 //! The LP layer: `maximize cᵀx subject to A x ≤ b`, `x ∈ ℝⁿ` free.
 //!
-//! One interface, [`maximize`], three interchangeable backends ([`LpBackend`]):
+//! Backends implement one small trait, [`LpSolver`] (in the style of good_lp's
+//! `Solver`), and are called through [`maximize_with`]; [`maximize`] picks one by its
+//! serialisable selector [`LpBackend`]:
 //!
-//! * [`LpBackend::Simplex`] (default): a dense revised simplex method run on the dual
-//!   `min bᵀy s.t. Aᵀy = c, y ≥ 0` (module `lp::simplex`). Its basis has only `n` rows, so every
-//!   iteration costs `O(m·n)`; for the 2–10 variable LPs that dominate set computations
-//!   it is one to two orders of magnitude faster than an interior-point method (see the
-//!   `lp` bench). The primal solution is read off the basis and *verified* from the rows:
-//!   the last pricing pass shows it satisfies every row to the tolerance, the basic rows
-//!   are tight, the dual point is non-negative and reproduces `c`, and the two
-//!   objectives agree. An LP that fails any of these is solved again by microlp.
-//! * [`LpBackend::Clarabel`]: good_lp's clarabel interior-point backend, the library
-//!   path. good_lp reports clarabel's `DualInfeasible` (an unbounded primal) as success,
-//!   so the raw clarabel status is mapped here, in module `good_lp_backend`, in one audited
-//!   `match`.
-//! * [`LpBackend::Microlp`]: good_lp's pure-Rust simplex, kept as a second independent
-//!   reference.
+//! * [`LpBackend::Simplex`] (default) runs [`CertifiedSimplex`], the chain
+//!   [`Fallback`]`(`[`DenseSimplex`]`, `[`Microlp`]`)`. [`DenseSimplex`] is a dense
+//!   revised simplex method run on the dual `min bᵀy s.t. Aᵀy = c, y ≥ 0` (module
+//!   `lp::simplex`). Its basis has only `n` rows, so every iteration costs `O(m·n)`; for
+//!   the 2–10 variable LPs that dominate set computations it is one to two orders of
+//!   magnitude faster than an interior-point method (see the `lp` bench). The primal
+//!   solution is read off the basis and *verified* from the rows: the last pricing pass
+//!   shows it satisfies every row to the tolerance, the basic rows are tight, the dual
+//!   point is non-negative and reproduces `c`, and the two objectives agree. An LP that
+//!   fails any of these is a breakdown, and the chain solves it again with microlp.
+//! * [`LpBackend::Clarabel`] runs [`Clarabel`]: good_lp's clarabel interior-point
+//!   backend, the library path. good_lp reports clarabel's `DualInfeasible` (an
+//!   unbounded primal) as success, so the raw clarabel status is mapped here, in module
+//!   `good_lp_backend`, in one audited `match`.
+//! * [`LpBackend::Microlp`] runs [`Microlp`]: good_lp's pure-Rust simplex, kept as a
+//!   second independent reference.
 //!
 //! The tests solve random LPs with all three and require the same status and value.
 //!
 //! Outcomes of a well-posed LP (optimal, infeasible, unbounded) are [`LpStatus`] values;
-//! only solver breakdown is a [`crate::GeometryError`].
+//! only solver breakdown is a [`crate::GeometryError`] (`Solver` for one backend,
+//! `LpSolversFailed` naming every solver of a chain that broke down).
 
 mod good_lp_backend;
 pub(crate) mod simplex;
+pub(crate) mod solver;
+
+pub use good_lp_backend::{Clarabel, Microlp};
+pub use simplex::DenseSimplex;
+pub use solver::{CertifiedSimplex, Fallback, LpSolver, SolverAttempt, CERTIFIED_SIMPLEX};
 
 use crate::error::{check_dim, check_finite_vec};
-use crate::{GeometryError, Result, Tolerance};
+use crate::{Result, Tolerance};
 use serde::{Deserialize, Serialize};
 
-/// Which solver runs an LP.
+/// Which solver runs an LP: the serialisable selector of [`maximize`] (each variant
+/// names a [`LpSolver`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 pub enum LpBackend {
     /// The crate's dense dual simplex (default; fastest for few variables).
@@ -45,12 +56,12 @@ impl LpBackend {
     /// Every backend, for cross-checking.
     pub const ALL: [LpBackend; 3] = [LpBackend::Simplex, LpBackend::Clarabel, LpBackend::Microlp];
 
-    /// Name used in error messages.
+    /// Name used in error messages (its solver's [`LpSolver::name`]).
     pub fn name(self) -> &'static str {
         match self {
-            LpBackend::Simplex => "simplex",
-            LpBackend::Clarabel => "clarabel",
-            LpBackend::Microlp => "microlp",
+            LpBackend::Simplex => CERTIFIED_SIMPLEX.name(),
+            LpBackend::Clarabel => Clarabel.name(),
+            LpBackend::Microlp => Microlp.name(),
         }
     }
 }
@@ -177,7 +188,8 @@ impl<S: RowSource> RowSource for Relaxed<'_, S> {
     }
 }
 
-/// Solves `maximize cᵀx s.t. aᵢ·x ≤ bᵢ (all rows)` with the chosen backend.
+/// Solves `maximize cᵀx s.t. aᵢ·x ≤ bᵢ (all rows)` with the chosen backend:
+/// [`CertifiedSimplex`] for [`LpBackend::Simplex`], [`Clarabel`] or [`Microlp`].
 ///
 /// ```
 /// use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
@@ -193,10 +205,42 @@ impl<S: RowSource> RowSource for Relaxed<'_, S> {
 ///     assert!((s.value - 3.0).abs() < 1e-6);
 /// }
 /// ```
-pub fn maximize<S: RowSource>(
+///
+/// # Errors
+/// A wrong-length or non-finite objective, or a breakdown of the backend.
+pub fn maximize<S: RowSource + ?Sized>(
     rows: &S,
     c: &[f64],
     backend: LpBackend,
+    tol: &Tolerance,
+) -> Result<LpSolution> {
+    match backend {
+        LpBackend::Simplex => maximize_with(&CERTIFIED_SIMPLEX, rows, c, tol),
+        LpBackend::Clarabel => maximize_with(&Clarabel, rows, c, tol),
+        LpBackend::Microlp => maximize_with(&Microlp, rows, c, tol),
+    }
+}
+
+/// Solves `maximize cᵀx s.t. aᵢ·x ≤ bᵢ (all rows)` with any [`LpSolver`], after checking
+/// that `c` is finite and has one entry per variable.
+///
+/// ```
+/// use stmpc_geometry::lp::{maximize_with, DenseRows, DenseSimplex, Fallback, Microlp};
+/// use stmpc_geometry::Tolerance;
+/// // max −x  s.t.  −x ≤ 1 (x ≥ −1)
+/// let mut rows = DenseRows::new(1);
+/// rows.push(&[-1.0], 1.0);
+/// let chain = Fallback(DenseSimplex, Microlp);
+/// let s = maximize_with(&chain, &rows, &[-1.0], &Tolerance::DEFAULT).unwrap();
+/// assert!((s.value - 1.0).abs() < 1e-12);
+/// ```
+///
+/// # Errors
+/// A wrong-length or non-finite objective, or a breakdown of the solver.
+pub fn maximize_with<L: LpSolver, S: RowSource + ?Sized>(
+    solver: &L,
+    rows: &S,
+    c: &[f64],
     tol: &Tolerance,
 ) -> Result<LpSolution> {
     check_dim(
@@ -205,17 +249,5 @@ pub fn maximize<S: RowSource>(
         c.len(),
     )?;
     check_finite_vec("LP objective", c)?;
-    match backend {
-        // the simplex certifies its optimum; on a breakdown the independent backend
-        // solves the same LP (rare: degenerate problems with many rows)
-        LpBackend::Simplex => match simplex::maximize(rows, c, tol) {
-            Err(GeometryError::Solver { .. }) => {
-                good_lp_backend::maximize(rows, c, LpBackend::Microlp, tol)
-            }
-            other => other,
-        },
-        LpBackend::Clarabel | LpBackend::Microlp => {
-            good_lp_backend::maximize(rows, c, backend, tol)
-        }
-    }
+    solver.maximize(rows, c, tol)
 }

@@ -21,13 +21,35 @@
 //!   every [`REFACTOR_EVERY`] pivots and once more at the optimum, which is then
 //!   re-priced and certified from the rows themselves (dual point non-negative and
 //!   reproducing `c`, primal point feasible, no duality gap); a basis that fails the
-//!   certificate, or that a refactorisation finds singular, is a solver breakdown and
-//!   [`super::maximize`] re-solves with microlp.
+//!   certificate, or that a refactorisation finds singular, is a solver breakdown, on
+//!   which the default chain ([`super::CertifiedSimplex`]) re-solves with microlp.
 
-use super::{LpSolution, LpStatus, RowSource};
+use super::{LpSolution, LpSolver, LpStatus, RowSource};
 use crate::{GeometryError, Result, Tolerance};
 
-/// A solver breakdown of this backend ([`super::maximize`] then re-solves with microlp).
+/// The crate's dense revised simplex on the dual (module `lp::simplex`): fast for few
+/// variables, its optimum certified from the rows. A failed certificate is a breakdown
+/// ([`GeometryError::Solver`] naming `"simplex"`); use it inside
+/// [`CertifiedSimplex`](super::CertifiedSimplex) to have microlp take over then.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DenseSimplex;
+
+impl LpSolver for DenseSimplex {
+    fn name(&self) -> &'static str {
+        "simplex"
+    }
+
+    fn maximize<S: RowSource + ?Sized>(
+        &self,
+        rows: &S,
+        c: &[f64],
+        tol: &Tolerance,
+    ) -> Result<LpSolution> {
+        maximize(rows, c, tol)
+    }
+}
+
+/// A solver breakdown of this backend (the default chain then re-solves with microlp).
 fn breakdown(reason: impl Into<String>) -> GeometryError {
     GeometryError::Solver {
         backend: "simplex",
@@ -39,7 +61,7 @@ fn breakdown(reason: impl Into<String>) -> GeometryError {
 const REFACTOR_EVERY: usize = 40;
 
 /// Solves the LP; see the module docs.
-pub(crate) fn maximize<S: RowSource>(src: &S, c: &[f64], tol: &Tolerance) -> Result<LpSolution> {
+fn maximize<S: RowSource + ?Sized>(src: &S, c: &[f64], tol: &Tolerance) -> Result<LpSolution> {
     let n = src.dim();
     let m = src.n_rows();
     let cnorm = c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
@@ -94,7 +116,7 @@ enum Phase1 {
     Infeasible(Vec<f64>),
 }
 
-struct Tableau<'a, S: RowSource> {
+struct Tableau<'a, S: RowSource + ?Sized> {
     src: &'a S,
     n: usize,
     m: usize,
@@ -114,7 +136,7 @@ struct Tableau<'a, S: RowSource> {
     singular: bool,
 }
 
-impl<'a, S: RowSource> Tableau<'a, S> {
+impl<'a, S: RowSource + ?Sized> Tableau<'a, S> {
     fn new(src: &'a S, c: &'a [f64], tol: &Tolerance) -> Self {
         let n = src.dim();
         let m = src.n_rows();
