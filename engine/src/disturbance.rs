@@ -1,4 +1,5 @@
-//! Disturbance sets `D` and the composition of eq. (40).
+//! Disturbance sets `D` and the composition of eq. (40) ([`compose_error_sources`]) and
+//! of measured states ([`compose_measured`]).
 
 use crate::{EngineError, Result};
 use faer::Mat;
@@ -112,13 +113,14 @@ impl Support for Disturbance {
     }
 }
 
-/// Eq. (40): `D = G_p·D^p ⊕ B·D^{Pa} ⊕ A·D^m`, exactly, as a zonotope (all three
-/// terms are boxes mapped linearly).
+/// The disturbance of three error sources, eq. (40) of the seed:
+/// `D = G_p·D^p ⊕ B·D^{Pa} ⊕ A·D^m`, exactly, as a zonotope (all three terms are boxes
+/// mapped linearly).
 ///
 /// `dp` (`|d^p| ≤ dp`, n entries) bounds the model error, `dpa` (`|e_Pa| ≤ dpa`, m
 /// entries) the compensation error and `dm` (`|d^m| ≤ dm`, n entries) the measurement
 /// error.
-pub fn compose_eq40(
+pub fn compose_error_sources(
     gp: &Mat<f64>,
     dp: &[f64],
     b: &Mat<f64>,

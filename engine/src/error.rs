@@ -36,7 +36,7 @@ pub enum EngineError {
         /// Value.
         value: f64,
     },
-    /// A scalar setting is out of range.
+    /// A real-valued setting is out of range.
     #[error("{what} = {value}: {reason}")]
     InvalidSetting {
         /// The setting.
@@ -45,6 +45,26 @@ pub enum EngineError {
         value: f64,
         /// Why it is invalid.
         reason: &'static str,
+    },
+    /// A count setting (a number of sets, facets or terms, a row index, a dimension) is
+    /// out of range, or does not suit the method asked for.
+    #[error("{what} = {value}: {reason}")]
+    InvalidCount {
+        /// The setting.
+        what: &'static str,
+        /// Its value.
+        value: usize,
+        /// Why it is invalid.
+        reason: &'static str,
+    },
+    /// The thread pool asked for by [`stmpc_geometry::Numerics::threads`] could not be
+    /// started.
+    #[error("could not start a pool of {threads} threads: {reason}")]
+    ThreadPool {
+        /// The thread count asked for.
+        threads: usize,
+        /// What rayon reported.
+        reason: String,
     },
     /// `Q` is not symmetric positive semidefinite.
     #[error("LQR weight Q is not symmetric positive semidefinite (smallest eigenvalue {min_eigenvalue:e}, asymmetry {asymmetry:e})")]

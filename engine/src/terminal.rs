@@ -71,9 +71,9 @@ impl MrpiSettings {
             }
         }
         if self.s_max == 0 {
-            return Err(EngineError::InvalidSetting {
+            return Err(EngineError::InvalidCount {
                 what: "mrpi.s_max",
-                value: 0.0,
+                value: 0,
                 reason: "must be ≥ 1",
             });
         }
@@ -136,9 +136,9 @@ pub fn mrpi_outer(ak: &Mat<f64>, d: &Disturbance, settings: &MrpiSettings) -> Re
     }
     let dh = d.to_hpolytope()?;
     if let Some(i) = (0..dh.n_rows()).find(|&i| dh.b()[i] <= 0.0) {
-        return Err(EngineError::InvalidSetting {
+        return Err(EngineError::InvalidCount {
             what: "D: the mRPI approximation needs 0 in the interior of D; row",
-            value: i as f64,
+            value: i,
             reason: "has gᵢ ≤ 0",
         });
     }
@@ -249,8 +249,10 @@ fn minkowski_of_powers(powers: &[Mat<f64>], d: &Disturbance, scale: f64) -> Resu
     Ok(acc.scaled(scale)?.minimized()?)
 }
 
-/// Checks eq. (9)/(36): `T⁰ + x_eq ⊆ region` and `K·T⁰ + u_eq ⊆ U`, reporting the most
-/// violated row with its violation.
+/// Checks eq. (9)/(36): `T⁰ + x_eq ⊆ region` and `K·T⁰ + u_eq ⊆ U` (each up to
+/// `tol.distance` of the outer set's scale), reporting the most violated row with its
+/// violation.
+#[allow(clippy::too_many_arguments)]
 pub fn check_requirements(
     t0: &HPolytope,
     x_eq: &[f64],
@@ -259,12 +261,13 @@ pub fn check_requirements(
     k: &Mat<f64>,
     u_eq: &[f64],
     u: &HPolytope,
+    tol: &Tolerance,
 ) -> Result<()> {
     let shifted = t0.translated(x_eq)?;
-    worst_violation(&shifted, region, "T⁰", region_name)?;
+    worst_violation(&shifted, region, "T⁰", region_name, tol)?;
     let kt = LinearMap::new(k.clone(), t0)?;
     let u_dev = u.translated(&u_eq.iter().map(|v| -v).collect::<Vec<_>>())?;
-    worst_violation(&kt, &u_dev, "K·T⁰", "U")
+    worst_violation(&kt, &u_dev, "K·T⁰", "U", tol)
 }
 
 fn worst_violation<S: Support + ?Sized>(
@@ -272,8 +275,9 @@ fn worst_violation<S: Support + ?Sized>(
     outer: &HPolytope,
     iname: &'static str,
     oname: &'static str,
+    tol: &Tolerance,
 ) -> Result<()> {
-    let tol = Tolerance::DEFAULT.distance(outer.scale());
+    let tol = tol.distance(outer.scale());
     let margin = containment_margin(inner, outer)?;
     if margin <= tol {
         return Ok(());
@@ -295,7 +299,8 @@ fn worst_violation<S: Support + ?Sized>(
 }
 
 /// The maximal RPI set of `x⁺ = A_K x + d` inside `region ∩ {x : Kx ∈ U}` (module
-/// docs), or [`EngineError::NoInvariantSet`] if it is empty.
+/// docs), or [`EngineError::NoInvariantSet`] if it is empty; finite determination is
+/// decided up to `tol`.
 pub fn max_rpi(
     ak: &Mat<f64>,
     k: &Mat<f64>,
@@ -303,6 +308,7 @@ pub fn max_rpi(
     region: &HPolytope,
     d: &Disturbance,
     max_iter: usize,
+    tol: &Tolerance,
 ) -> Result<TerminalSet> {
     let ku = u.affine_preimage(k, None)?;
     let mut o = region.intersection(&ku)?.minimized()?;
@@ -315,7 +321,7 @@ pub fn max_rpi(
             });
         }
         let pre = shrunk.affine_preimage(ak, None)?;
-        if containment_margin(&o, &pre)? <= Tolerance::DEFAULT.distance(pre.scale()) {
+        if containment_margin(&o, &pre)? <= tol.distance(pre.scale()) {
             let facets = o.n_rows();
             return Ok(TerminalSet {
                 set: o,
@@ -348,7 +354,7 @@ pub fn max_rpi(
 /// scalar `s = c·x` obeys `s⁺ = λs + c·Bu + c·d`. An invariant set touching `s = m ≤ r`
 /// needs an input that pushes the top state back down against the worst disturbance:
 /// `h_{BU}(−c) ≥ h_D(c) − (1 − λ)m ≥ h_D(c) − (1 − λ)r`. If that fails, no RCI set exists
-/// in the region whatever the controller.
+/// in the region whatever the controller. The comparison allows `tol.distance(need)`.
 ///
 /// # Errors
 /// [`EngineError::NoInvariantSet`] naming the row, the numbers, and the disturbance
@@ -359,6 +365,7 @@ pub fn check_rci_necessary(
     u: &HPolytope,
     d: &Disturbance,
     region: &HPolytope,
+    tol: &Tolerance,
 ) -> Result<()> {
     let n = a.nrows();
     for (i, (c, r)) in region.halfspaces().enumerate() {
@@ -376,7 +383,7 @@ pub fn check_rci_necessary(
         let push = u.support_value(&neg_cb)?;
         let hd = d.support_value(c)?;
         let need = hd - (1.0 - lambda) * r;
-        if push < need - Tolerance::DEFAULT.distance(need.abs()) {
+        if push < need - tol.distance(need.abs()) {
             return Err(EngineError::NoInvariantSet {
                 region: "the required region",
                 explanation: format!(

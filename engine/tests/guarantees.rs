@@ -349,10 +349,11 @@ fn pmu_dropouts_keep_constraints_and_guarantees_resume_after() {
 /// vertex) keeps every guarantee.
 #[test]
 fn compensation_error_at_its_bound_keeps_the_guarantees() {
-    use stmpc_engine::disturbance::{compose_eq40, Disturbance};
+    use stmpc_engine::disturbance::{compose_error_sources, Disturbance};
     let base = grid_system(0.1);
     let gp = faer::Mat::<f64>::identity(2, 2) * faer::Scale(0.2);
-    let z = compose_eq40(&gp, &[0.05, 0.05], base.b(), &[0.3], base.a(), &[0.0, 0.0]).unwrap();
+    let z =
+        compose_error_sources(&gp, &[0.05, 0.05], base.b(), &[0.3], base.a(), &[0.0, 0.0]).unwrap();
     let sys = base.with_disturbance(Disturbance::Zonotope(z)).unwrap();
     let d = design(
         sys,

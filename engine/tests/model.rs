@@ -4,13 +4,15 @@
 mod common;
 use common::*;
 use faer::Mat;
-use stmpc_engine::disturbance::{compose_eq40, Disturbance};
+use stmpc_engine::disturbance::{compose_error_sources, Disturbance};
 use stmpc_engine::lqr::{check_stabilizable, lqr};
 use stmpc_engine::terminal::{
     check_requirements, max_rpi, mrpi_outer, MrpiSettings, TerminalMethod,
 };
 use stmpc_engine::{EngineError, LtiSystem};
-use stmpc_geometry::{AxisBox, HPolytope, Support};
+use stmpc_geometry::{AxisBox, HPolytope, Support, Tolerance};
+
+const TOL: Tolerance = Tolerance::DEFAULT;
 
 #[test]
 fn bus39_unit_discretises_to_the_seed_matrices() {
@@ -141,7 +143,16 @@ fn requirement_violations_are_measured() {
     let ak = sys.a() + sys.b() * &l.k;
     let t = mrpi_outer(&ak, sys.disturbance(), &MrpiSettings::default()).unwrap();
     let tight = HPolytope::from_box(&[-200.0, -0.01], &[200.0, 0.01]).unwrap();
-    match check_requirements(&t.set, &[0.0, 0.0], &tight, "Ξ", &l.k, &[0.0], sys.u_set()) {
+    match check_requirements(
+        &t.set,
+        &[0.0, 0.0],
+        &tight,
+        "Ξ",
+        &l.k,
+        &[0.0],
+        sys.u_set(),
+        &TOL,
+    ) {
         Err(EngineError::RequirementViolated {
             inner: "T⁰",
             outer: "Ξ",
@@ -152,7 +163,16 @@ fn requirement_violations_are_measured() {
     }
     let tiny_u = HPolytope::from_box(&[-1e-3], &[1e-3]).unwrap();
     assert!(matches!(
-        check_requirements(&t.set, &[0.0, 0.0], sys.x_set(), "X", &l.k, &[0.0], &tiny_u),
+        check_requirements(
+            &t.set,
+            &[0.0, 0.0],
+            sys.x_set(),
+            "X",
+            &l.k,
+            &[0.0],
+            &tiny_u,
+            &TOL
+        ),
         Err(EngineError::RequirementViolated {
             inner: "K·T⁰",
             outer: "U",
@@ -167,7 +187,7 @@ fn max_rpi_is_invariant_and_detects_infeasibility() {
     let l = lqr(sys.a(), sys.b(), &Mat::identity(2, 2), &Mat::identity(1, 1)).unwrap();
     let ak = sys.a() + sys.b() * &l.k;
     let xi = HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8]).unwrap();
-    let t = max_rpi(&ak, &l.k, sys.u_set(), &xi, sys.disturbance(), 500).unwrap();
+    let t = max_rpi(&ak, &l.k, sys.u_set(), &xi, sys.disturbance(), 500, &TOL).unwrap();
     let corners = sys.disturbance().vertices().unwrap();
     for v in t.set.vertices().unwrap() {
         let y = [
@@ -181,16 +201,17 @@ fn max_rpi_is_invariant_and_detects_infeasibility() {
     // the seed's printed bounds (ten times larger) admit no invariant set in Ξ
     let seed = grid_system(1.0);
     assert!(matches!(
-        max_rpi(&ak, &l.k, seed.u_set(), &xi, seed.disturbance(), 500),
+        max_rpi(&ak, &l.k, seed.u_set(), &xi, seed.disturbance(), 500, &TOL),
         Err(EngineError::NoInvariantSet { .. })
     ));
 }
 
 #[test]
-fn eq40_composition_is_the_exact_minkowski_sum() {
+fn error_source_composition_is_the_exact_minkowski_sum() {
     let sys = grid_system(0.1);
     let gp = Mat::<f64>::identity(2, 2) * faer::Scale(0.2);
-    let z = compose_eq40(&gp, &[0.1, 0.2], sys.b(), &[0.3], sys.a(), &[0.05, 0.01]).unwrap();
+    let z =
+        compose_error_sources(&gp, &[0.1, 0.2], sys.b(), &[0.3], sys.a(), &[0.05, 0.01]).unwrap();
     // h_D(d) = h_{GpDp}(d) + h_{BDpa}(d) + h_{ADm}(d)
     for d in [[1.0f64, 0.0], [0.3, -0.7], [-1.0, 2.0]] {
         let h1 = 0.2 * (0.1 * d[0].abs() + 0.2 * d[1].abs());
@@ -289,8 +310,15 @@ fn the_seed_literal_grid_disturbance_is_refused_up_front_in_words() {
     use stmpc_engine::terminal::check_rci_necessary;
     let xi = HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8]).unwrap();
     let seed = grid_system(1.0);
-    let e =
-        check_rci_necessary(seed.a(), seed.b(), seed.u_set(), seed.disturbance(), &xi).unwrap_err();
+    let e = check_rci_necessary(
+        seed.a(),
+        seed.b(),
+        seed.u_set(),
+        seed.disturbance(),
+        &xi,
+        &TOL,
+    )
+    .unwrap_err();
     let text = e.to_string();
     assert!(matches!(e, EngineError::NoInvariantSet { .. }));
     // the numbers: worst ω disturbance 0.6, pull-down available 6·0.0753 ≈ 0.452
@@ -300,9 +328,17 @@ fn the_seed_literal_grid_disturbance_is_refused_up_front_in_words() {
     );
     // the default scenario (bounds × 0.1) passes, and so does the bound the message names
     let ok = grid_system(0.1);
-    check_rci_necessary(ok.a(), ok.b(), ok.u_set(), ok.disturbance(), &xi).unwrap();
+    check_rci_necessary(ok.a(), ok.b(), ok.u_set(), ok.disturbance(), &xi, &TOL).unwrap();
     let edge = grid_system(0.454 / 0.6);
-    assert!(check_rci_necessary(edge.a(), edge.b(), edge.u_set(), edge.disturbance(), &xi).is_ok());
+    assert!(check_rci_necessary(
+        edge.a(),
+        edge.b(),
+        edge.u_set(),
+        edge.disturbance(),
+        &xi,
+        &TOL
+    )
+    .is_ok());
 }
 
 #[test]
