@@ -6,10 +6,14 @@ mod common;
 use common::*;
 use std::sync::Arc;
 use stmpc_engine::certify::certify;
-use stmpc_engine::family::{controllable_family, FamilySettings, FamilyStatus, PreMethod};
+use stmpc_engine::controller::{Controller, Cost};
+use stmpc_engine::family::{
+    controllable_family, Family, FamilyFailure, FamilySettings, FamilyStatus, PreMethod,
+};
 use stmpc_engine::stored::StoredController;
 use stmpc_engine::terminal::TerminalMethod;
-use stmpc_geometry::{Ball, HPolytope, LinearMap, MinkowskiSum, Tolerance};
+use stmpc_engine::EngineError;
+use stmpc_geometry::{Ball, HPolytope, LinearMap, MinkowskiSum, Numerics, Tolerance};
 
 fn same(p: &HPolytope, q: &HPolytope, eps: f64) -> bool {
     let m1 = stmpc_geometry::ops::containment::containment_margin(p, q).unwrap();
@@ -175,10 +179,136 @@ fn failure_mid_recursion_keeps_the_sets_computed() {
     match &f.status {
         FamilyStatus::Failed { index, error } => {
             assert_eq!(f.sets.len(), *index);
-            assert!(error.contains("disturbance"), "{error}");
+            assert!(
+                matches!(
+                    error,
+                    FamilyFailure::Step(EngineError::NoInvariantSet {
+                        region: "Tˡ⁻¹ ⊖ D",
+                        ..
+                    })
+                ),
+                "{error:?}"
+            );
+            assert!(error.to_string().contains("disturbance"), "{error}");
         }
         other => panic!("{other:?}"),
     }
+    // a family file keeps the failure as its message, in the form it always had
+    let json = serde_json::to_value(&f.status).unwrap();
+    assert_eq!(json["status"], "failed");
+    assert_eq!(
+        json["error"],
+        "no robust control invariant set exists inside Tˡ⁻¹ ⊖ D: the disturbance set does not fit inside the previous set"
+    );
+    let back: FamilyStatus = serde_json::from_value(json).unwrap();
+    assert_eq!(back, f.status);
+}
+
+/// Family files written before the family recorded its numerical context, or with a
+/// failure stored as a string, still load: the context is the default (what they were
+/// computed with) and the failure its message.
+#[test]
+fn old_family_files_load() {
+    let d = grid_design();
+    let mut head = d.family.clone();
+    head.sets.truncate(3);
+    head.tilde.truncate(2);
+    head.seconds.truncate(3);
+    head.status = FamilyStatus::Failed {
+        index: 3,
+        error: FamilyFailure::Stored("LP solver simplex failed: singular".into()),
+    };
+    let mut json = serde_json::to_value(&head).unwrap();
+    json.as_object_mut().unwrap().remove("numerics");
+    assert_eq!(
+        json["status"],
+        serde_json::json!({"status": "failed", "index": 3, "error": "LP solver simplex failed: singular"})
+    );
+    let old: Family = serde_json::from_str(&json.to_string()).unwrap();
+    assert_eq!(old.numerics, Numerics::default());
+    assert_eq!(old, head);
+}
+
+/// The family keeps the numerical context it was computed with, and the controller
+/// built from it uses that tolerance; the thread count changes no number.
+#[test]
+fn the_family_remembers_its_numerics_and_the_controller_uses_them() {
+    let d = grid_design();
+    let tol = Tolerance::DEFAULT.scaled(4.0);
+    let settings = FamilySettings {
+        numerics: Numerics::default().with_tol(tol),
+        ..FamilySettings::fixed(12)
+    };
+    let f = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |_| true).unwrap();
+    assert_eq!(f.numerics.tol, tol);
+    assert_eq!(f.tolerance(), &tol);
+    let c = Controller::new(
+        d.sys.clone(),
+        f.clone(),
+        d.k.clone(),
+        vec![0.0; 2],
+        vec![0.0],
+        Cost::FASTEST,
+    )
+    .unwrap();
+    assert_eq!(c.tolerance(), &tol);
+    assert_eq!(c.numerics(), &f.numerics);
+    // one worker thread: the same sets, bit for bit
+    let one = FamilySettings {
+        numerics: Numerics::default().with_threads(Some(1)),
+        ..FamilySettings::fixed(12)
+    };
+    let default = controllable_family(
+        &d.sys,
+        &d.family.sets[0],
+        &FamilySettings::fixed(12),
+        &mut |_| true,
+    )
+    .unwrap();
+    let single = controllable_family(&d.sys, &d.family.sets[0], &one, &mut |_| true).unwrap();
+    assert_eq!(single.sets, default.sets);
+    assert_eq!(single.tilde, default.tilde);
+    assert_eq!(single.status, default.status);
+    assert_eq!(single.numerics.threads, Some(1));
+    assert_eq!(default.sets[..], d.family.sets[..13]);
+}
+
+/// Counts in the settings are refused as counts, with today's message.
+#[test]
+fn invalid_counts_are_typed() {
+    let d = grid_design();
+    let run = |s: &FamilySettings| controllable_family(&d.sys, &d.family.sets[0], s, &mut |_| true);
+    let e = run(&FamilySettings::fixed(0)).unwrap_err();
+    assert!(matches!(
+        e,
+        EngineError::InvalidCount {
+            what: "family.max_sets",
+            value: 0,
+            ..
+        }
+    ));
+    assert_eq!(e.to_string(), "family.max_sets = 0: must be ≥ 1");
+    let e = run(&FamilySettings {
+        facet_cap: 2,
+        ..FamilySettings::fixed(3)
+    })
+    .unwrap_err();
+    assert_eq!(e.to_string(), "family.facet_cap = 2: must be ≥ 3");
+    let e = run(&FamilySettings {
+        method: PreMethod::Product,
+        ..FamilySettings::fixed(3)
+    })
+    .unwrap_err();
+    assert!(
+        matches!(e, EngineError::InvalidCount { value: 2, .. }),
+        "{e:?}"
+    );
+    let e = run(&FamilySettings {
+        numerics: Numerics::default().with_threads(Some(0)),
+        ..FamilySettings::fixed(3)
+    })
+    .unwrap_err();
+    assert!(e.to_string().contains("Numerics.threads"), "{e}");
 }
 
 #[test]

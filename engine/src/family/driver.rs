@@ -1,0 +1,355 @@
+//! The recursion `Tˡ = Pre(Tˡ⁻¹ ⊖ D) ∩ X` and its stopping rules ([`controllable_family`]),
+//! and one step on its own ([`one_step`]).
+
+use super::lifted::LiftedStep;
+use super::planar::PlanarPre;
+use super::product::ProductStep;
+use super::{
+    Family, FamilyFailure, FamilyProgress, FamilySettings, FamilyStatus, PreMethod, PreStep,
+};
+use crate::blocks::split_blocks;
+use crate::system::LtiSystem;
+use crate::{EngineError, Result};
+use std::time::Instant;
+use stmpc_geometry::ops::containment::{containment_margin, polygon_margin};
+use stmpc_geometry::planar::{self, ConvexPolygon};
+use stmpc_geometry::{HPolytope, Tolerance};
+
+/// Computes the family from `T⁰` (in the same coordinates as `X`).
+///
+/// The parallel parts (minimisations, Pontryagin differences, containment margins) run
+/// in a pool of `settings.numerics.threads` threads when that is set; the progress
+/// callback runs on the calling thread.
+///
+/// # Errors
+/// Setup errors only: invalid settings, `T⁰` of the wrong dimension or empty, a method
+/// that does not apply, or a thread pool that cannot be started. Failures during the
+/// recursion are reported as [`FamilyStatus::Failed`] with the sets computed so far.
+pub fn controllable_family(
+    sys: &LtiSystem,
+    t0: &HPolytope,
+    settings: &FamilySettings,
+    progress: &mut dyn FnMut(FamilyProgress<'_>) -> bool,
+) -> Result<Family> {
+    settings.validate()?;
+    if t0.dim() != sys.n() {
+        return Err(EngineError::Shape {
+            what: "T⁰ (dimension)",
+            expected_rows: sys.n(),
+            expected_cols: 1,
+            rows: t0.dim(),
+            cols: 1,
+        });
+    }
+    let workers = Workers::new(settings.numerics.threads)?;
+    let (t0, method, stepper) = workers.run(|| -> Result<_> {
+        let t0 = t0.minimized()?;
+        let method = resolve_method(sys, &t0, settings.method)?;
+        let stepper = stepper(sys, &t0, method, settings)?;
+        Ok((t0, method, stepper))
+    })?;
+    Recursion {
+        sys,
+        settings,
+        workers,
+        stepper,
+    }
+    .run(t0, method, progress)
+}
+
+/// The `Pre` path of a resolved method.
+fn stepper(
+    sys: &LtiSystem,
+    t0: &HPolytope,
+    method: PreMethod,
+    settings: &FamilySettings,
+) -> Result<Box<dyn PreStep>> {
+    let tol = settings.numerics.tol;
+    Ok(match method {
+        PreMethod::Planar => Box::new(PlanarPre::new(sys, &tol)?),
+        PreMethod::Lifted => Box::new(LiftedStep {
+            sys: sys.clone(),
+            tol,
+        }),
+        PreMethod::Product | PreMethod::Auto => Box::new(ProductStep::new(sys, t0, settings)?),
+    })
+}
+
+/// Where the parallel parts run: rayon's global pool, or a pool of their own.
+enum Workers {
+    Global,
+    Pool(rayon::ThreadPool),
+}
+
+impl Workers {
+    fn new(threads: Option<usize>) -> Result<Self> {
+        let Some(threads) = threads else {
+            return Ok(Workers::Global);
+        };
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map(Workers::Pool)
+            .map_err(|e| EngineError::ThreadPool {
+                threads,
+                reason: e.to_string(),
+            })
+    }
+
+    fn run<R: Send>(&self, op: impl FnOnce() -> R + Send) -> R {
+        match self {
+            Workers::Global => op(),
+            Workers::Pool(pool) => pool.install(op),
+        }
+    }
+}
+
+/// One computed step before it joins the family.
+struct Computed {
+    tilde: HPolytope,
+    next: HPolytope,
+    next_poly: Option<ConvexPolygon>,
+    nesting_margin: f64,
+    nested: bool,
+    converged: bool,
+}
+
+/// The state of one run of the recursion.
+struct Recursion<'a> {
+    sys: &'a LtiSystem,
+    settings: &'a FamilySettings,
+    workers: Workers,
+    stepper: Box<dyn PreStep>,
+}
+
+impl Recursion<'_> {
+    fn run(
+        mut self,
+        t0: HPolytope,
+        method: PreMethod,
+        progress: &mut dyn FnMut(FamilyProgress<'_>) -> bool,
+    ) -> Result<Family> {
+        let settings = self.settings;
+        let start = Instant::now();
+        let mut fam = Family {
+            sets: vec![t0],
+            tilde: Vec::new(),
+            status: FamilyStatus::ReachedN,
+            nested: true,
+            method,
+            seconds: vec![0.0],
+            numerics: settings.numerics,
+        };
+        if self.targets_met(&fam.sets[0])? {
+            fam.status = FamilyStatus::ContainsTarget;
+            return Ok(fam);
+        }
+        let mut prev_poly = if self.sys.n() == 2 {
+            planar::polygon_of(&fam.sets[0], &settings.numerics.tol)
+                .ok()
+                .map(|(p, _)| p)
+        } else {
+            None
+        };
+        for l in 1..=settings.max_sets {
+            let t_step = Instant::now();
+            let computed = match self.compute(&fam.sets[l - 1], &prev_poly, l) {
+                Ok(c) => c,
+                Err(e) => {
+                    fam.status = FamilyStatus::Failed {
+                        index: l,
+                        error: FamilyFailure::Step(e),
+                    };
+                    return Ok(fam);
+                }
+            };
+            prev_poly = computed.next_poly;
+            fam.nested &= computed.nested;
+            let facets = computed.next.n_rows();
+            fam.tilde.push(computed.tilde);
+            fam.sets.push(computed.next);
+            fam.seconds.push(t_step.elapsed().as_secs_f64());
+            let keep_going = progress(FamilyProgress {
+                index: l,
+                set: &fam.sets[l],
+                tilde: &fam.tilde[l - 1],
+                facets,
+                elapsed: start.elapsed().as_secs_f64(),
+                max_sets: settings.max_sets,
+            });
+            if !computed.nested {
+                fam.status = FamilyStatus::NotNested {
+                    index: l,
+                    margin: computed.nesting_margin,
+                };
+                return Ok(fam);
+            }
+            match self.targets_met(&fam.sets[l]) {
+                Ok(true) if has_targets(settings) => {
+                    fam.status = FamilyStatus::ContainsTarget;
+                    return Ok(fam);
+                }
+                Ok(_) => {}
+                Err(e) => {
+                    fam.status = FamilyStatus::Failed {
+                        index: l,
+                        error: FamilyFailure::TargetCheck(e),
+                    };
+                    return Ok(fam);
+                }
+            }
+            if computed.converged {
+                fam.status = FamilyStatus::Converged;
+                return Ok(fam);
+            }
+            if facets > settings.facet_cap {
+                fam.status = FamilyStatus::FacetCap { facets };
+                return Ok(fam);
+            }
+            if !keep_going {
+                fam.status = FamilyStatus::Interrupted;
+                return Ok(fam);
+            }
+        }
+        fam.status = if has_targets(settings) {
+            FamilyStatus::TargetNotReached
+        } else {
+            FamilyStatus::ReachedN
+        };
+        Ok(fam)
+    }
+
+    /// `(T̃ˡ⁻¹, Tˡ)` from `Tˡ⁻¹ = prev`, with the nesting and convergence tests (in 2-D
+    /// from the exact polygons, each computed once per set).
+    fn compute(
+        &mut self,
+        prev: &HPolytope,
+        prev_poly: &Option<ConvexPolygon>,
+        l: usize,
+    ) -> Result<Computed> {
+        let (sys, tol) = (self.sys, &self.settings.numerics.tol);
+        let stepper = &mut self.stepper;
+        self.workers.run(move || {
+            let (tilde, next) = stepper.step(prev, l)?;
+            let next_poly = match stepper.last_polygon() {
+                Some(p) => Some(p),
+                None if sys.n() == 2 => planar::polygon_of(&next, tol).ok().map(|(p, _)| p),
+                None => None,
+            };
+            let margin =
+                |inner: &HPolytope, inner_poly: &Option<ConvexPolygon>, outer: &HPolytope| {
+                    match inner_poly {
+                        Some(p) => Ok(polygon_margin(p, outer)),
+                        None => containment_margin(inner, outer),
+                    }
+                };
+            let nesting_margin = margin(prev, prev_poly, &next).unwrap_or(f64::MAX);
+            let nested = nesting_margin <= 10.0 * tol.distance(next.scale());
+            let converged = nested
+                && margin(&next, &next_poly, prev)
+                    .map(|m| m <= tol.distance(prev.scale()))
+                    .unwrap_or(false);
+            Ok(Computed {
+                tilde,
+                next,
+                next_poly,
+                nesting_margin,
+                nested,
+                converged,
+            })
+        })
+    }
+
+    fn targets_met(&self, t: &HPolytope) -> Result<bool> {
+        let settings = self.settings;
+        self.workers.run(move || targets_met(t, settings))
+    }
+}
+
+/// One step of the recursion on its own: `(T̃ = T ⊖ D, Pre(T̃) ∩ X)` for a given `T`,
+/// with the chosen path (`Auto` picks planar when it applies, else lifted; the product
+/// path needs a whole family and is not offered here).
+///
+/// # Errors
+/// As [`controllable_family`]'s steps: an empty `T ⊖ D`, or a method that does not
+/// apply.
+pub fn one_step(
+    sys: &LtiSystem,
+    t: &HPolytope,
+    method: PreMethod,
+    tol: &Tolerance,
+) -> Result<(HPolytope, HPolytope)> {
+    let planar = match method {
+        PreMethod::Planar if !PlanarPre::applicable(sys) => {
+            return Err(EngineError::InvalidCount {
+                what: "one_step: planar path needs n = 2, invertible A and a box U; n",
+                value: sys.n(),
+                reason: "not applicable",
+            })
+        }
+        PreMethod::Planar => true,
+        PreMethod::Auto => PlanarPre::applicable(sys),
+        PreMethod::Lifted => false,
+        PreMethod::Product => {
+            return Err(EngineError::InvalidCount {
+                what: "one_step: the product path runs per family; n",
+                value: sys.n(),
+                reason: "not applicable",
+            })
+        }
+    };
+    if planar {
+        PlanarPre::new(sys, tol)?.step(t, 1)
+    } else {
+        LiftedStep {
+            sys: sys.clone(),
+            tol: *tol,
+        }
+        .step(t, 1)
+    }
+}
+
+fn has_targets(s: &FamilySettings) -> bool {
+    !s.contains_points.is_empty() || !s.contains_sets.is_empty()
+}
+
+fn targets_met(t: &HPolytope, s: &FamilySettings) -> Result<bool> {
+    if !has_targets(s) {
+        return Ok(false);
+    }
+    let tol = &s.numerics.tol;
+    for p in &s.contains_points {
+        if !t.contains_tol(p, tol) {
+            return Ok(false);
+        }
+    }
+    for w in &s.contains_sets {
+        if containment_margin(w.as_ref(), t)? > tol.distance(t.scale()) {
+            return Ok(false);
+        }
+    }
+    Ok(true)
+}
+
+fn resolve_method(sys: &LtiSystem, t0: &HPolytope, m: PreMethod) -> Result<PreMethod> {
+    let planar_ok = PlanarPre::applicable(sys);
+    let blocks = split_blocks(sys, Some(t0));
+    match m {
+        PreMethod::Auto if blocks.as_ref().is_some_and(|b| b.len() > 1) => Ok(PreMethod::Product),
+        PreMethod::Auto if planar_ok => Ok(PreMethod::Planar),
+        PreMethod::Auto => Ok(PreMethod::Lifted),
+        PreMethod::Planar if !planar_ok => Err(EngineError::InvalidCount {
+            what: "family.method = planar needs n = 2, invertible A and a box U; n",
+            value: sys.n(),
+            reason: "not applicable",
+        }),
+        PreMethod::Product if !blocks.as_ref().is_some_and(|b| b.len() > 1) => {
+            Err(EngineError::InvalidCount {
+                what: "family.method = product: the system does not split into blocks; n",
+                value: sys.n(),
+                reason: "not applicable",
+            })
+        }
+        other => Ok(other),
+    }
+}

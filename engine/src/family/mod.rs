@@ -1,0 +1,135 @@
+//! The family of robust one-step controllable sets (Step 3 of the off-line phase).
+//!
+//! Recursion (10)/(55):
+//!
+//! ```text
+//! Tˡ = {x ∈ X : ∃u ∈ U, A x + B u ∈ T̃ˡ⁻¹},     T̃ˡ⁻¹ = Tˡ⁻¹ ⊖ D
+//! ```
+//!
+//! Each step is one Pontryagin difference (exact, inner by the tolerance) and one
+//! `Pre`, computed by one of three exact paths ([`PreMethod`]), one file each:
+//!
+//! * **Planar** (`planar.rs`, `n = 2`, `A` invertible, `U` a box):
+//!   `Pre(S) ∩ X = A⁻¹(S ⊕ (−B U)) ∩ X`, with `−BU` a 2-D zonotope; one half-plane
+//!   intersection, one `O(V)` edge merge, one linear map and one clip per row of `X`
+//!   ([`PlanarPre`]).
+//! * **Lifted** (`lifted.rs`, any `n`): the projection onto `x` of
+//!   `{(x, u) : H(Ax + Bu) ≤ g̃, u ∈ U, x ∈ X}` by Fourier–Motzkin with redundancy
+//!   removal after each eliminated input ([`pre_lifted`]).
+//! * **Product** (`product.rs`): when `A`, `B`, `X`, `U`, `D` and `T⁰` split into
+//!   independent coordinate blocks (see [`crate::blocks`]), the family is the Cartesian
+//!   product of the blocks' families, each computed by the planar or lifted path.
+//!
+//! The driver (`driver.rs`, [`controllable_family`], [`one_step`]) runs the recursion.
+//! It stops ([`FamilyStatus`], never an error) at a fixed `N`, when `Tᴺ` contains given
+//! points or a given [`Support`](stmpc_geometry::Support) set (e.g. `B_δ ⊕ T⁰`, eq.
+//! (60)), at convergence (`Tˡ = Tˡ⁻¹`: the maximal robust controllable set), at a facet
+//! cap, or when a step fails ([`FamilyFailure`]) — in which case every set computed so
+//! far is kept. A set that does not contain its predecessor stops the recursion with
+//! [`FamilyStatus::NotNested`], which is an error status: such a family is never
+//! reported as converged.
+//!
+//! The settings' [`Numerics`] (tolerance, LP backend, threads) is used throughout and
+//! kept in the [`Family`].
+
+mod driver;
+mod lifted;
+mod planar;
+mod product;
+mod settings;
+mod status;
+
+pub use driver::{controllable_family, one_step};
+pub use lifted::pre_lifted;
+pub use planar::PlanarPre;
+pub use settings::{FamilySettings, PreMethod};
+pub use status::{FamilyFailure, FamilyStatus};
+
+use crate::Result;
+use serde::{Deserialize, Serialize};
+use stmpc_geometry::planar::ConvexPolygon;
+use stmpc_geometry::{HPolytope, Numerics, Tolerance};
+
+/// Progress report passed to the callback after each set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FamilyProgress<'a> {
+    /// Index `l` just computed.
+    pub index: usize,
+    /// `Tˡ` itself (for checkpointing: write it out as soon as it exists).
+    pub set: &'a HPolytope,
+    /// `T̃ˡ⁻¹ = Tˡ⁻¹ ⊖ D`.
+    pub tilde: &'a HPolytope,
+    /// Its facet count.
+    pub facets: usize,
+    /// Seconds since the start.
+    pub elapsed: f64,
+    /// `max_sets`.
+    pub max_sets: usize,
+}
+
+/// The computed family `{Tˡ}` and the targets `T̃ˡ = Tˡ ⊖ D` of the online QP.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Family {
+    /// `T⁰, …, Tᴺ` (minimal H-representations).
+    pub sets: Vec<HPolytope>,
+    /// `T̃⁰, …, T̃ᴺ⁻¹`.
+    pub tilde: Vec<HPolytope>,
+    /// Why the recursion stopped.
+    pub status: FamilyStatus,
+    /// `Tˡ⁻¹ ⊆ Tˡ` verified for every `l`.
+    pub nested: bool,
+    /// The `Pre` path used.
+    pub method: PreMethod,
+    /// Seconds spent on each set (`seconds[0]` is 0 for `T⁰`).
+    pub seconds: Vec<f64>,
+    /// The numerical context the family was computed with (files written before it was
+    /// recorded load with the default, which is what they were computed with).
+    #[serde(default)]
+    pub numerics: Numerics,
+}
+
+impl Family {
+    /// `N` (the largest index).
+    pub fn n(&self) -> usize {
+        self.sets.len() - 1
+    }
+
+    /// The tolerance policy the family was computed with.
+    pub fn tolerance(&self) -> &Tolerance {
+        &self.numerics.tol
+    }
+
+    /// The family shifted by `t` (translation invariance: the family around
+    /// equilibrium `x_eq(r)` is the family around 0 shifted by `x_eq(r)`, valid when the
+    /// state constraints are not active, e.g. unbounded positions).
+    pub fn translated(&self, t: &[f64]) -> Result<Family> {
+        Ok(Family {
+            sets: self
+                .sets
+                .iter()
+                .map(|s| s.translated(t))
+                .collect::<std::result::Result<_, _>>()?,
+            tilde: self
+                .tilde
+                .iter()
+                .map(|s| s.translated(t))
+                .collect::<std::result::Result<_, _>>()?,
+            ..self.clone()
+        })
+    }
+
+    /// The smallest `l` with `x ∈ Tˡ`, by a linear scan (reference for the controller's
+    /// binary search).
+    pub fn membership_index_linear(&self, x: &[f64], tol: &Tolerance) -> Option<usize> {
+        self.sets.iter().position(|s| s.contains_tol(x, tol))
+    }
+}
+
+/// One step `Tˡ⁻¹ ↦ (T̃ˡ⁻¹, Tˡ)` of a `Pre` path.
+trait PreStep: Send {
+    fn step(&mut self, prev: &HPolytope, l: usize) -> Result<(HPolytope, HPolytope)>;
+    /// The exact polygon of the last `Tˡ`, when the step computed one (2-D).
+    fn last_polygon(&mut self) -> Option<ConvexPolygon> {
+        None
+    }
+}

@@ -1,0 +1,123 @@
+//! The planar path (`n = 2`, `A` invertible, `U` a box):
+//! `Pre(S) ∩ X = A⁻¹(S ⊕ (−B U)) ∩ X` on exact polygons, with `−BU` a 2-D zonotope.
+
+use super::PreStep;
+use crate::system::LtiSystem;
+use crate::{EngineError, Result};
+use stmpc_geometry::planar::{self, ConvexPolygon};
+use stmpc_geometry::{HPolytope, Tolerance};
+
+/// The exact 2-D path, reusable across steps: build once with [`PlanarPre::new`], then
+/// call [`PlanarPre::step_polygon`] (or [`one_step`](super::one_step)) for each target.
+pub struct PlanarPre {
+    sys: LtiSystem,
+    a_inv: [[f64; 2]; 2],
+    bu_center: [f64; 2],
+    bu_gens: Vec<[f64; 2]>,
+    x_rows: Vec<([f64; 2], f64)>,
+    tol: Tolerance,
+    last: Option<ConvexPolygon>,
+}
+
+impl PlanarPre {
+    /// `n = 2`, `A` invertible and `U` a box.
+    pub fn applicable(sys: &LtiSystem) -> bool {
+        let a = sys.a();
+        sys.n() == 2
+            && (a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)]).abs() > 1e-12
+            && sys
+                .u_set()
+                .bounding_box()
+                .is_ok_and(|bb| sys.u_set().contains_set(&bb).unwrap_or(false))
+    }
+
+    /// Precomputes `A⁻¹`, `−BU` and the rows of `X`.
+    ///
+    /// # Errors
+    /// When `U` has no bounding box (empty or unbounded).
+    pub fn new(sys: &LtiSystem, tol: &Tolerance) -> Result<Self> {
+        let a = sys.a();
+        let det = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)];
+        let a_inv = [
+            [a[(1, 1)] / det, -a[(0, 1)] / det],
+            [-a[(1, 0)] / det, a[(0, 0)] / det],
+        ];
+        let ub = sys.u_set().bounding_box()?;
+        let (c, r) = (ub.center(), ub.radii());
+        let b = sys.b();
+        // −B U = −B c + Σ [−rⱼ bⱼ, rⱼ bⱼ]
+        let bu_center = [
+            -(0..sys.m()).map(|j| b[(0, j)] * c[j]).sum::<f64>(),
+            -(0..sys.m()).map(|j| b[(1, j)] * c[j]).sum::<f64>(),
+        ];
+        let bu_gens = (0..sys.m())
+            .map(|j| [b[(0, j)] * r[j], b[(1, j)] * r[j]])
+            .collect();
+        let x_rows = sys
+            .x_set()
+            .halfspaces()
+            .map(|(a, b)| ([a[0], a[1]], b))
+            .collect();
+        Ok(PlanarPre {
+            sys: sys.clone(),
+            a_inv,
+            bu_center,
+            bu_gens,
+            x_rows,
+            tol: *tol,
+            last: None,
+        })
+    }
+
+    /// `A⁻¹(S ⊕ (−BU)) ∩ X` for a polygon `S`.
+    fn pre(&self, s: &ConvexPolygon) -> Result<ConvexPolygon> {
+        let flat = || {
+            EngineError::Geometry(stmpc_geometry::GeometryError::Flat {
+                what: "one-step set",
+                radius: 0.0,
+            })
+        };
+        let sum = s
+            .minkowski_sum_zonotope(self.bu_center, &self.bu_gens, &self.tol)
+            .ok_or_else(flat)?;
+        let mut p = sum.mapped(self.a_inv, [0.0, 0.0]).ok_or_else(flat)?;
+        for (a, b) in &self.x_rows {
+            p = p.into_clipped(*a, *b, &self.tol).ok_or_else(flat)?;
+        }
+        Ok(p)
+    }
+}
+
+impl PlanarPre {
+    /// `(T ⊖ D, Pre(T ⊖ D) ∩ X)` for a 2-D `T`, the second as its exact polygon.
+    ///
+    /// # Errors
+    /// An empty or flat `T ⊖ D` or result.
+    pub fn step_polygon(&self, prev: &HPolytope) -> Result<(HPolytope, ConvexPolygon)> {
+        let poly = match planar::pontryagin_polygon(prev, self.sys.disturbance(), &self.tol) {
+            Ok((poly, _)) => poly,
+            Err(stmpc_geometry::GeometryError::EmptySet { .. })
+            | Err(stmpc_geometry::GeometryError::Flat { .. }) => {
+                return Err(EngineError::NoInvariantSet {
+                    region: "Tˡ⁻¹ ⊖ D",
+                    explanation: "the disturbance set does not fit inside the previous set".into(),
+                })
+            }
+            Err(e) => return Err(e.into()),
+        };
+        let tilde = planar::hpolytope_of(&poly);
+        Ok((tilde, self.pre(&poly)?))
+    }
+}
+
+impl PreStep for PlanarPre {
+    fn step(&mut self, prev: &HPolytope, _l: usize) -> Result<(HPolytope, HPolytope)> {
+        let (tilde, next) = self.step_polygon(prev)?;
+        let h = planar::hpolytope_of(&next);
+        self.last = Some(next);
+        Ok((tilde, h))
+    }
+    fn last_polygon(&mut self) -> Option<ConvexPolygon> {
+        self.last.take()
+    }
+}

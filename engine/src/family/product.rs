@@ -1,0 +1,63 @@
+//! The product path: when the system splits into independent coordinate blocks
+//! ([`crate::blocks`]), one stepper per block, the sets recombined in the original
+//! coordinate order.
+
+use super::lifted::LiftedStep;
+use super::planar::PlanarPre;
+use super::{FamilySettings, PreStep};
+use crate::blocks::{split_blocks, Blocks};
+use crate::system::LtiSystem;
+use crate::{EngineError, Result};
+use stmpc_geometry::HPolytope;
+
+/// The product path: one stepper per block, sets recombined in the original order.
+pub(super) struct ProductStep {
+    blocks: Blocks,
+    steppers: Vec<Box<dyn PreStep>>,
+    current: Vec<HPolytope>,
+}
+
+impl ProductStep {
+    pub(super) fn new(sys: &LtiSystem, t0: &HPolytope, settings: &FamilySettings) -> Result<Self> {
+        let blocks = split_blocks(sys, Some(t0)).ok_or(EngineError::InvalidCount {
+            what: "product path: system does not split; n",
+            value: sys.n(),
+            reason: "not applicable",
+        })?;
+        let mut steppers: Vec<Box<dyn PreStep>> = Vec::new();
+        let mut current = Vec::new();
+        for k in 0..blocks.len() {
+            let sub = blocks.subsystem(sys, k)?;
+            current.push(blocks.restrict(t0, k)?);
+            steppers.push(if PlanarPre::applicable(&sub) {
+                Box::new(PlanarPre::new(&sub, &settings.numerics.tol)?)
+            } else {
+                Box::new(LiftedStep {
+                    sys: sub,
+                    tol: settings.numerics.tol,
+                })
+            });
+        }
+        Ok(ProductStep {
+            blocks,
+            steppers,
+            current,
+        })
+    }
+}
+
+impl PreStep for ProductStep {
+    fn step(&mut self, _prev: &HPolytope, l: usize) -> Result<(HPolytope, HPolytope)> {
+        let mut tildes = Vec::with_capacity(self.steppers.len());
+        let mut nexts = Vec::with_capacity(self.steppers.len());
+        for (st, cur) in self.steppers.iter_mut().zip(&self.current) {
+            let (t, n) = st.step(cur, l)?;
+            tildes.push(t);
+            nexts.push(n);
+        }
+        let tilde = self.blocks.combine(&tildes)?;
+        let next = self.blocks.combine(&nexts)?;
+        self.current = nexts;
+        Ok((tilde, next))
+    }
+}

@@ -1,0 +1,99 @@
+//! Why the recursion stopped ([`FamilyStatus`]) and, when a step failed, why
+//! ([`FamilyFailure`]).
+
+use crate::EngineError;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// Why the recursion stopped.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum FamilyStatus {
+    /// `N = max_sets` sets were computed and no containment target was given.
+    ReachedN,
+    /// `Tᴺ` contains every requested point and set.
+    ContainsTarget,
+    /// `max_sets` reached without containing the targets.
+    TargetNotReached,
+    /// `Tᴺ = Tᴺ⁻¹` within tolerance: the maximal robust controllable set.
+    Converged,
+    /// The last set exceeded the facet cap.
+    FacetCap {
+        /// Its facet count.
+        facets: usize,
+    },
+    /// `Tˡ⁻¹ ⊄ Tˡ` beyond the tolerance at `l = index`: an error, never a result (the
+    /// recursion stops; the sets up to `Tᴺ = T^index` are kept for inspection, and
+    /// [`crate::certify::certify`] rejects the family).
+    NotNested {
+        /// The index `l` of the first set that does not contain its predecessor.
+        index: usize,
+        /// `max_i (h_{Tˡ⁻¹}(aᵢ) − bᵢ)` over the rows of `Tˡ` (`f64::MAX` if not
+        /// computable).
+        margin: f64,
+    },
+    /// Step `index` failed; the sets before it are kept.
+    Failed {
+        /// The index that could not be computed.
+        index: usize,
+        /// What failed (stored in a family file as its message).
+        error: FamilyFailure,
+    },
+    /// The progress callback asked to stop.
+    Interrupted,
+}
+
+/// What failed at step `l` of the recursion ([`FamilyStatus::Failed`]).
+///
+/// A family file keeps the failure as its message (the `error` string of the status), so
+/// a failure read back from a file is [`FamilyFailure::Stored`]; two failures are equal
+/// when their messages are, which makes a written and re-read family equal to the
+/// original.
+///
+/// ```
+/// use stmpc_engine::family::{FamilyFailure, FamilyStatus};
+/// // the form family files have always had
+/// let old = r#"{"status":"failed","index":3,"error":"the disturbance does not fit"}"#;
+/// let s: FamilyStatus = serde_json::from_str(old).unwrap();
+/// assert_eq!(
+///     s,
+///     FamilyStatus::Failed { index: 3, error: FamilyFailure::Stored("the disturbance does not fit".into()) }
+/// );
+/// assert_eq!(serde_json::to_string(&s).unwrap(), old);
+/// ```
+#[derive(Debug, Clone)]
+pub enum FamilyFailure {
+    /// Computing `T̃ˡ⁻¹ = Tˡ⁻¹ ⊖ D` or `Tˡ = Pre(T̃ˡ⁻¹) ∩ X` failed; an empty `Tˡ⁻¹ ⊖ D`
+    /// (the disturbance does not fit) is [`EngineError::NoInvariantSet`].
+    Step(EngineError),
+    /// Deciding whether `Tˡ` contains the stopping targets failed.
+    TargetCheck(EngineError),
+    /// A failure read from a family file: its message.
+    Stored(String),
+}
+
+impl std::fmt::Display for FamilyFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FamilyFailure::Step(e) | FamilyFailure::TargetCheck(e) => e.fmt(f),
+            FamilyFailure::Stored(message) => f.write_str(message),
+        }
+    }
+}
+
+impl PartialEq for FamilyFailure {
+    fn eq(&self, other: &Self) -> bool {
+        self.to_string() == other.to_string()
+    }
+}
+
+impl Serialize for FamilyFailure {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for FamilyFailure {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        String::deserialize(deserializer).map(FamilyFailure::Stored)
+    }
+}
