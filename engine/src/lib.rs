@@ -13,10 +13,13 @@
 //! * [`design::Design`]: the whole off-line phase in one builder, from a system to a
 //!   certified controller (the checks, LQR, `T⁰`, the family, the controller).
 //! * [`LtiSystem`] ([`system`]), with ZOH discretisation and equilibria;
-//!   [`disturbance::Disturbance`] and eq. (40)'s composition.
+//!   [`disturbance::Disturbance`] and eq. (40)'s composition
+//!   ([`disturbance::compose_error_sources`]).
 //! * [`lqr::lqr`]; [`terminal::mrpi_outer`], [`terminal::max_rpi`].
-//! * [`family::controllable_family`] → [`family::Family`]; [`certify::certify`].
-//! * [`controller::Controller`] (`step(x) → Decision`), [`qp`] (dense and clarabel).
+//! * [`family::controllable_family`] → [`family::Family`] (which keeps the
+//!   [`stmpc_geometry::Numerics`] it was computed with); [`certify::certify`].
+//! * [`controller::Controller`] (`step(x) → Decision`), with the QP backends of [`qp`]
+//!   (dense and clarabel).
 //! * [`simulate`]: closed-loop runs with zero, uniform, vertex, user-supplied and
 //!   adversarial disturbances, and the seed's metrics.
 //! * [`stored`]: JSON files of a designed controller.
@@ -31,7 +34,7 @@ pub mod design;
 pub mod disturbance;
 pub mod error;
 pub mod family;
-pub mod linalg;
+pub(crate) mod linalg;
 pub mod lqr;
 pub mod qp;
 pub mod seed;

@@ -1,17 +1,19 @@
 //! The on-line QP `min ½uᵀHu + qᵀu s.t. G u ≤ h` (a handful of variables).
 //!
-//! * [`solve_dense`] (`m ≤ 3`): with `H = LLᵀ` and `v = Lᵀu` the problem is the
+//! The public part is the backend choice of the controller ([`QpBackend`], with the
+//! fault injection of [`QpFault`]); the solvers are internal to the crate.
+//!
+//! * `solve_dense` (`m ≤ 3`): with `H = LLᵀ` and `v = Lᵀu` the problem is the
 //!   Euclidean projection of `v* = −L⁻¹q` onto `{v : G L⁻ᵀ v ≤ h}`, solved exactly by a
 //!   dual active-set method. Starting from `v*`, the most violated row `j` is added;
 //!   the new point is the KKT point of the rows seen so far, found among the subsets
 //!   `T ∋ j` of the active set (at most `2ᵐ` tiny solves). The distance to `v*` grows
 //!   strictly, so the method terminates, and the final point, feasible for every row,
 //!   is the projection onto the whole polyhedron. `m = 1` reduces to clamping.
-//! * [`solve_clarabel`]: clarabel's interior-point method, the library path.
+//! * `solve_clarabel`: clarabel's interior-point method, the library path.
 //!
 //! The tests require both to agree to 1e-7 on random problems.
 
-use crate::{EngineError, Result};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
@@ -45,7 +47,7 @@ pub enum QpFault {
 
 /// A QP in `m` variables with `k` inequality rows, row-major.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Qp<'a> {
+pub(crate) struct Qp<'a> {
     /// `H` (`m × m`, symmetric positive definite).
     pub h: &'a [f64],
     /// `q` (`m`).
@@ -56,6 +58,26 @@ pub struct Qp<'a> {
     pub rhs: &'a [f64],
 }
 
+/// A breakdown of a QP solver: which one, and what it reported.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct QpFailure {
+    /// `"dense QP"`, `"clarabel"` or `"injected"`.
+    pub backend: &'static str,
+    /// What the solver reported.
+    pub reason: String,
+}
+
+impl QpFailure {
+    pub(crate) fn new(backend: &'static str, reason: impl Into<String>) -> Self {
+        QpFailure {
+            backend,
+            reason: reason.into(),
+        }
+    }
+}
+
+type Result<T> = std::result::Result<T, QpFailure>;
+
 impl Qp<'_> {
     fn m(&self) -> usize {
         self.q.len()
@@ -63,7 +85,7 @@ impl Qp<'_> {
 }
 
 /// Lower Cholesky factor of a small SPD matrix (row-major), `None` if not PD.
-pub fn cholesky(h: &[f64], m: usize) -> Option<Vec<f64>> {
+pub(crate) fn cholesky(h: &[f64], m: usize) -> Option<Vec<f64>> {
     let mut l = vec![0.0; m * m];
     for i in 0..m {
         for j in 0..=i {
@@ -83,7 +105,7 @@ pub fn cholesky(h: &[f64], m: usize) -> Option<Vec<f64>> {
 }
 
 /// Solves `L y = b` (forward substitution).
-pub fn forward(l: &[f64], b: &[f64], m: usize) -> Vec<f64> {
+pub(crate) fn forward(l: &[f64], b: &[f64], m: usize) -> Vec<f64> {
     let mut y = vec![0.0; m];
     for i in 0..m {
         y[i] = (b[i] - (0..i).map(|k| l[i * m + k] * y[k]).sum::<f64>()) / l[i * m + i];
@@ -92,7 +114,7 @@ pub fn forward(l: &[f64], b: &[f64], m: usize) -> Vec<f64> {
 }
 
 /// Solves `Lᵀ x = y` (back substitution).
-pub fn backward(l: &[f64], y: &[f64], m: usize) -> Vec<f64> {
+pub(crate) fn backward(l: &[f64], y: &[f64], m: usize) -> Vec<f64> {
     let mut x = vec![0.0; m];
     for i in (0..m).rev() {
         x[i] = (y[i] - (i + 1..m).map(|k| l[k * m + i] * x[k]).sum::<f64>()) / l[i * m + i];
@@ -103,7 +125,7 @@ pub fn backward(l: &[f64], y: &[f64], m: usize) -> Vec<f64> {
 /// The projection of `v0` onto `{v : gv·v ≤ rhs}` (`gv` row-major `k × m`), exactly,
 /// by the dual active-set method of the module docs. `None` if the polyhedron is empty
 /// (detected as no KKT point) or the iteration cap is hit.
-pub fn project(gv: &[f64], rhs: &[f64], v0: &[f64], tol: f64) -> Option<Vec<f64>> {
+pub(crate) fn project(gv: &[f64], rhs: &[f64], v0: &[f64], tol: f64) -> Option<Vec<f64>> {
     let m = v0.len();
     let k = rhs.len();
     let row = |i: usize| &gv[i * m..(i + 1) * m];
@@ -228,25 +250,15 @@ fn solve_small(a: &mut [f64], b: &mut [f64], p: usize) -> Option<Vec<f64>> {
 
 /// Dense exact solve (`m ≤ 3`, otherwise clarabel).
 ///
-/// ```
-/// use stmpc_engine::qp::{solve_dense, Qp};
-/// // min (u − 3)²  s.t.  u ≤ 1
-/// let s = solve_dense(&Qp { h: &[2.0], q: &[-6.0], g: &[1.0], rhs: &[1.0] }).unwrap();
-/// assert!((s[0] - 1.0).abs() < 1e-12);
-/// ```
-///
 /// # Errors
-/// [`EngineError::Solver`] if `H` is not positive definite or the feasible set is
-/// empty.
-pub fn solve_dense(qp: &Qp<'_>) -> Result<Vec<f64>> {
+/// A failure if `H` is not positive definite or the feasible set is empty.
+pub(crate) fn solve_dense(qp: &Qp<'_>) -> Result<Vec<f64>> {
     let m = qp.m();
     if m > 3 {
         return solve_clarabel(qp);
     }
-    let l = cholesky(qp.h, m).ok_or(EngineError::Solver {
-        backend: "dense QP",
-        reason: "H is not positive definite".into(),
-    })?;
+    let l = cholesky(qp.h, m)
+        .ok_or_else(|| QpFailure::new("dense QP", "H is not positive definite"))?;
     let (gv, v0) = transform(qp, &l);
     let v = project(
         &gv,
@@ -254,15 +266,12 @@ pub fn solve_dense(qp: &Qp<'_>) -> Result<Vec<f64>> {
         &v0,
         1e-12 * qp.rhs.iter().fold(1.0f64, |a, b| a.max(b.abs())),
     )
-    .ok_or(EngineError::Solver {
-        backend: "dense QP",
-        reason: "infeasible constraints".into(),
-    })?;
+    .ok_or_else(|| QpFailure::new("dense QP", "infeasible constraints"))?;
     Ok(backward(&l, &v, m))
 }
 
 /// `G L⁻ᵀ` (row-major) and `v* = −L⁻¹ q`.
-pub fn transform(qp: &Qp<'_>, l: &[f64]) -> (Vec<f64>, Vec<f64>) {
+fn transform(qp: &Qp<'_>, l: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let m = qp.m();
     let k = qp.rhs.len();
     let mut gv = Vec::with_capacity(k * m);
@@ -277,8 +286,8 @@ pub fn transform(qp: &Qp<'_>, l: &[f64]) -> (Vec<f64>, Vec<f64>) {
 /// clarabel solve.
 ///
 /// # Errors
-/// [`EngineError::Solver`] for any status other than solved.
-pub fn solve_clarabel(qp: &Qp<'_>) -> Result<Vec<f64>> {
+/// A failure for any status other than solved.
+pub(crate) fn solve_clarabel(qp: &Qp<'_>) -> Result<Vec<f64>> {
     let m = qp.m();
     let k = qp.rhs.len();
     // scale the objective to unit Hessian norm: clarabel's stopping tests are relative,
@@ -306,27 +315,16 @@ pub fn solve_clarabel(qp: &Qp<'_>) -> Result<Vec<f64>> {
         .tol_gap_rel(1e-10)
         .tol_feas(1e-10)
         .build()
-        .map_err(|e| EngineError::Solver {
-            backend: "clarabel",
-            reason: format!("{e:?}"),
-        })?;
-    let mut solver =
-        DefaultSolver::new(&p, &q_scaled, &a, qp.rhs, &cones, settings).map_err(|e| {
-            EngineError::Solver {
-                backend: "clarabel",
-                reason: format!("{e:?}"),
-            }
-        })?;
+        .map_err(|e| QpFailure::new("clarabel", format!("{e:?}")))?;
+    let mut solver = DefaultSolver::new(&p, &q_scaled, &a, qp.rhs, &cones, settings)
+        .map_err(|e| QpFailure::new("clarabel", format!("{e:?}")))?;
     solver.solve();
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
             let x = solver.solution.x.clone();
             Ok(polish(qp, &x).unwrap_or(x))
         }
-        s => Err(EngineError::Solver {
-            backend: "clarabel",
-            reason: format!("{s:?}"),
-        }),
+        s => Err(QpFailure::new("clarabel", format!("{s:?}"))),
     }
 }
 
@@ -374,14 +372,65 @@ fn polish(qp: &Qp<'_>, u: &[f64]) -> Option<Vec<f64>> {
 }
 
 /// Solves with the chosen backend.
-pub fn solve(qp: &Qp<'_>, backend: QpBackend) -> Result<Vec<f64>> {
+pub(crate) fn solve(qp: &Qp<'_>, backend: QpBackend) -> Result<Vec<f64>> {
     match backend {
         QpBackend::Dense => solve_dense(qp),
         QpBackend::Clarabel => solve_clarabel(qp),
-        QpBackend::Injected(QpFault::Error) => Err(EngineError::Solver {
-            backend: "injected",
-            reason: "injected failure".into(),
-        }),
+        QpBackend::Injected(QpFault::Error) => Err(QpFailure::new("injected", "injected failure")),
         QpBackend::Injected(QpFault::InfeasiblePoint) => Ok(vec![1e6; qp.m()]),
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::panic)]
+mod tests {
+    use super::*;
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn dense_clamps_a_scalar_qp() {
+        // min (u − 3)²  s.t.  u ≤ 1
+        let s = solve_dense(&Qp {
+            h: &[2.0],
+            q: &[-6.0],
+            g: &[1.0],
+            rhs: &[1.0],
+        });
+        assert!(s.is_ok_and(|u| (u[0] - 1.0).abs() < 1e-12));
+    }
+
+    /// The dense active-set method against clarabel on random strictly convex QPs.
+    #[test]
+    fn random_dense_qps_agree_with_clarabel() {
+        let mut r = StdRng::seed_from_u64(3);
+        for case in 0..3000 {
+            let m = 1 + case % 3;
+            let k = m + 2 + r.random_range(0..20);
+            let l: Vec<f64> = (0..m * m).map(|_| r.random::<f64>() - 0.5).collect();
+            let mut h = vec![0.0; m * m];
+            for i in 0..m {
+                for j in 0..m {
+                    h[i * m + j] = (0..m).map(|t| l[i * m + t] * l[j * m + t]).sum::<f64>()
+                        + if i == j { 0.1 } else { 0.0 };
+                }
+            }
+            let q: Vec<f64> = (0..m).map(|_| 4.0 * (r.random::<f64>() - 0.5)).collect();
+            let g: Vec<f64> = (0..k * m).map(|_| r.random::<f64>() - 0.5).collect();
+            let rhs: Vec<f64> = (0..k).map(|_| 0.1 + r.random::<f64>()).collect();
+            let qp = Qp {
+                h: &h,
+                q: &q,
+                g: &g,
+                rhs: &rhs,
+            };
+            let (a, b) = (solve_dense(&qp), solve_clarabel(&qp));
+            let (Ok(a), Ok(b)) = (&a, &b) else {
+                panic!("case {case}: {a:?} vs {b:?}");
+            };
+            for (x, y) in a.iter().zip(b) {
+                assert!((x - y).abs() < 1e-7, "case {case}: {a:?} vs {b:?}");
+            }
+        }
     }
 }

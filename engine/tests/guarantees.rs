@@ -8,7 +8,7 @@ mod common;
 use common::*;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use stmpc_engine::controller::{Controller, Cost, Mode};
+use stmpc_engine::controller::{Controller, Cost, FallbackReason, Mode};
 use stmpc_engine::family::FamilySettings;
 use stmpc_engine::simulate::{metrics, simulate, DisturbanceSource};
 use stmpc_geometry::{HPolytope, Tolerance};
@@ -73,7 +73,17 @@ fn check_run_with(
         );
         if fallback_expected && l > 0 {
             assert!(
-                matches!(&tr.mode[t], Mode::Fallback { reason } if reason.contains("inject") || reason.contains("infeasible input")),
+                matches!(
+                    &tr.mode[t],
+                    Mode::Fallback {
+                        reason: FallbackReason::InfeasibleInput { .. }
+                    }
+                ) || matches!(
+                    &tr.mode[t],
+                    Mode::Fallback {
+                        reason: FallbackReason::SolverFailed { backend, .. }
+                    } if backend == "injected"
+                ),
                 "expected the LP fallback at t = {t}, got {:?}",
                 tr.mode[t]
             );

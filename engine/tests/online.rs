@@ -1,12 +1,11 @@
-//! The on-line controller: index search, dense QP against clarabel, fallbacks.
+//! The on-line controller: index search, dense QP against clarabel, fallbacks (the QP
+//! solvers on their own are checked by the unit tests of `stmpc_engine::qp`).
 #![allow(missing_docs, clippy::unwrap_used)]
 
 mod common;
 use common::*;
-use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
 use stmpc_engine::controller::{Cost, Mode, OutsidePolicy};
-use stmpc_engine::qp::{solve_clarabel, solve_dense, Qp, QpBackend};
+use stmpc_engine::qp::QpBackend;
 use stmpc_engine::EngineError;
 use stmpc_geometry::Tolerance;
 
@@ -83,37 +82,6 @@ fn dense_qp_agrees_with_clarabel_on_10k_states() {
             }
         }
         assert!(qp_steps > 5000);
-    }
-}
-
-#[test]
-fn random_dense_qps_agree_with_clarabel() {
-    let mut r = StdRng::seed_from_u64(3);
-    for case in 0..3000 {
-        let m = 1 + case % 3;
-        let k = m + 2 + r.random_range(0..20);
-        let l: Vec<f64> = (0..m * m).map(|_| r.random::<f64>() - 0.5).collect();
-        let mut h = vec![0.0; m * m];
-        for i in 0..m {
-            for j in 0..m {
-                h[i * m + j] = (0..m).map(|t| l[i * m + t] * l[j * m + t]).sum::<f64>()
-                    + if i == j { 0.1 } else { 0.0 };
-            }
-        }
-        let q: Vec<f64> = (0..m).map(|_| 4.0 * (r.random::<f64>() - 0.5)).collect();
-        let g: Vec<f64> = (0..k * m).map(|_| r.random::<f64>() - 0.5).collect();
-        let rhs: Vec<f64> = (0..k).map(|_| 0.1 + r.random::<f64>()).collect();
-        let qp = Qp {
-            h: &h,
-            q: &q,
-            g: &g,
-            rhs: &rhs,
-        };
-        let a = solve_dense(&qp).unwrap();
-        let b = solve_clarabel(&qp).unwrap();
-        for (x, y) in a.iter().zip(&b) {
-            assert!((x - y).abs() < 1e-7, "case {case}: {a:?} vs {b:?}");
-        }
     }
 }
 
