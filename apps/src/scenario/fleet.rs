@@ -33,40 +33,22 @@
 //! facets, the per-step record of every vehicle) is estimated and refused above
 //! `max_memory_mb`, naming the field.
 
+use crate::scenario::dynamics::DynamicsSpec;
 use crate::scenario::limits::{family_bytes, Budget, Cap, Limits};
-use crate::scenario::single::{BoxSpec, ScenarioError};
+use crate::scenario::single::{err, matrix, BoxSpec, ScenarioError};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
-fn err(path: &str, reason: impl Into<String>) -> ScenarioError {
-    ScenarioError {
-        path: path.to_string(),
-        reason: reason.into(),
-    }
-}
-
-/// A vehicle model: dynamics, state constraints, position selector, LQR weights.
+/// A vehicle model: the dynamics and `X` ([`DynamicsSpec`], whose fields stand in this
+/// table; `X` is relative to the waypoint's equilibrium), the position selector and the
+/// LQR weights.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
 pub struct ModelSpec {
-    /// Discrete `A`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub A: Option<Vec<Vec<f64>>>,
-    /// Discrete `B`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub B: Option<Vec<Vec<f64>>>,
-    /// Continuous `A_c`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub A_c: Option<Vec<Vec<f64>>>,
-    /// Continuous `B_c`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub B_c: Option<Vec<Vec<f64>>>,
-    /// Sampling time of the continuous form.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub T_s: Option<f64>,
-    /// State constraints, relative to the waypoint's equilibrium.
-    pub X: BoxSpec,
+    /// `A`, `B` or `A_c`, `B_c`, `T_s`, and `X`.
+    #[serde(flatten)]
+    pub dynamics: DynamicsSpec,
     /// Position coordinates.
     pub pos: [usize; 2],
     /// LQR state weight.
@@ -319,37 +301,23 @@ pub struct FleetScenario {
 }
 
 impl ModelSpec {
-    /// `(n, m)`, validating shapes and values.
+    /// `(n, m)`, validating the dynamics ([`DynamicsSpec::validate`]), `pos` and the
+    /// weights; errors name the field under `path`.
+    ///
+    /// # Errors
+    /// The first field that is wrong, with its path.
     pub fn validate(&self, path: &str) -> Result<(usize, usize), ScenarioError> {
-        let (a, b) = match (&self.A, &self.B, &self.A_c, &self.B_c, self.T_s) {
-            (Some(a), Some(b), None, None, None) => (a, b),
-            (None, None, Some(a), Some(b), Some(ts)) => {
-                if !(ts.is_finite() && ts > 0.0) {
-                    return Err(err(
-                        &format!("{path}.T_s"),
-                        format!("sampling time {ts} must be positive"),
-                    ));
-                }
-                (a, b)
-            }
-            _ => return Err(err(path, "give either A and B, or A_c, B_c and T_s")),
-        };
-        let an = if self.A.is_some() { "A" } else { "A_c" };
-        let bn = if self.B.is_some() { "B" } else { "B_c" };
-        let (n, _) = crate::scenario::single::matrix(&format!("{path}.{an}"), a, None, None)?;
-        crate::scenario::single::matrix(&format!("{path}.{an}"), a, Some(n), Some(n))?;
-        let (_, m) = crate::scenario::single::matrix(&format!("{path}.{bn}"), b, Some(n), None)?;
-        self.X.validate(&format!("{path}.X"), n)?;
+        let (n, m) = self.dynamics.validate(path)?;
         if self.pos[0] >= n || self.pos[1] >= n || self.pos[0] == self.pos[1] {
             return Err(err(
                 &format!("{path}.pos"),
                 format!("{:?} must be two distinct coordinates below {n}", self.pos),
             ));
         }
-        crate::scenario::single::matrix(&format!("{path}.Q"), &self.Q, Some(n), Some(n))?;
-        crate::scenario::single::matrix(&format!("{path}.R"), &self.R, Some(m), Some(m))?;
+        matrix(&format!("{path}.Q"), &self.Q, Some(n), Some(n))?;
+        matrix(&format!("{path}.R"), &self.R, Some(m), Some(m))?;
         if let Some(k) = &self.K_target {
-            crate::scenario::single::matrix(&format!("{path}.K_target"), k, Some(m), Some(n))?;
+            matrix(&format!("{path}.K_target"), k, Some(m), Some(n))?;
         }
         Ok((n, m))
     }
@@ -510,10 +478,7 @@ impl FleetScenario {
             let (model, mp) = self.model_of(c);
             let (n, m) = model.validate(&mp)?;
             cl.U.validate(&format!("{p}.U"), m)?;
-            cl.D.validate(&format!("{p}.D"), n)?;
-            if cl.D.lo.iter().any(|v| *v > 0.0) || cl.D.hi.iter().any(|v| *v < 0.0) {
-                return Err(err(&format!("{p}.D"), "the disturbance set must contain 0"));
-            }
+            cl.D.validate_disturbance(&format!("{p}.D"), n)?;
             if let Some(d) = cl.delta {
                 if !(d.is_finite() && d >= 0.0) {
                     return Err(err(

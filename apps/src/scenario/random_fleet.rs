@@ -3,6 +3,7 @@
 //! and waypoint step `δ`, each vehicle on a seeded random waypoint walk starting on a
 //! square lattice wide enough for disjoint initial regions.
 
+use crate::scenario::dynamics::DynamicsSpec;
 use crate::scenario::fleet::{
     ClassSpec, DisturbanceKind, FleetScenario, FleetSpec, ModelSpec, StopRule, VehicleSpec,
     WalkSpec, WaypointSpec,
@@ -15,24 +16,26 @@ use rand::{Rng, SeedableRng};
 pub fn seed_model() -> ModelSpec {
     let q = [1999.9867, 121.0413, 9.9989];
     ModelSpec {
-        A: Some(vec![
-            vec![1.0, 0.0, 0.1, 0.0],
-            vec![0.0, 1.0, 0.0, 0.1],
-            vec![0.0, 0.0, 1.0, 0.0],
-            vec![0.0, 0.0, 0.0, 1.0],
-        ]),
-        B: Some(vec![
-            vec![0.005, 0.0],
-            vec![0.0, 0.005],
-            vec![0.1, 0.0],
-            vec![0.0, 0.1],
-        ]),
-        A_c: None,
-        B_c: None,
-        T_s: None,
-        X: BoxSpec {
-            lo: vec![-100.0, -100.0, -30.0, -30.0],
-            hi: vec![100.0, 100.0, 30.0, 30.0],
+        dynamics: DynamicsSpec {
+            A: Some(vec![
+                vec![1.0, 0.0, 0.1, 0.0],
+                vec![0.0, 1.0, 0.0, 0.1],
+                vec![0.0, 0.0, 1.0, 0.0],
+                vec![0.0, 0.0, 0.0, 1.0],
+            ]),
+            B: Some(vec![
+                vec![0.005, 0.0],
+                vec![0.0, 0.005],
+                vec![0.1, 0.0],
+                vec![0.0, 0.1],
+            ]),
+            A_c: None,
+            B_c: None,
+            T_s: None,
+            X: BoxSpec {
+                lo: vec![-100.0, -100.0, -30.0, -30.0],
+                hi: vec![100.0, 100.0, 30.0, 30.0],
+            },
         },
         pos: [0, 1],
         Q: vec![

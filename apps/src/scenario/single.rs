@@ -23,6 +23,7 @@
 //! `stmpc grid` every trajectory the study holds at once) and refused above
 //! `max_memory_mb`, naming the field ([`Scenario::check_budget`]).
 
+use crate::scenario::dynamics::DynamicsSpec;
 use crate::scenario::limits::{family_bytes, Budget, Cap, Limits};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -44,7 +45,8 @@ impl fmt::Display for ScenarioError {
 
 impl std::error::Error for ScenarioError {}
 
-fn err(path: &str, reason: impl Into<String>) -> ScenarioError {
+/// A [`ScenarioError`] at `path`.
+pub(crate) fn err(path: &str, reason: impl Into<String>) -> ScenarioError {
     ScenarioError {
         path: path.to_string(),
         reason: reason.into(),
@@ -62,8 +64,12 @@ pub struct BoxSpec {
 }
 
 impl BoxSpec {
-    /// Checks `dim` finite bounds with `lo ≤ hi`; errors name `path`.
-    pub(crate) fn validate(&self, path: &str, dim: usize) -> Result<(), ScenarioError> {
+    /// Checks `dim` finite bounds with `lo ≤ hi`; errors name `path` (and the
+    /// coordinate, `path[i]`, of an inverted bound).
+    ///
+    /// # Errors
+    /// A wrong number of bounds, a bound that is not finite, or `lo > hi`.
+    pub fn validate(&self, path: &str, dim: usize) -> Result<(), ScenarioError> {
         if self.lo.len() != dim || self.hi.len() != dim {
             return Err(err(
                 path,
@@ -91,28 +97,15 @@ impl BoxSpec {
     }
 }
 
-/// `[system]`.
+/// `[system]`: the dynamics and `X` ([`DynamicsSpec`], whose fields stand in this table),
+/// the input bounds `U` and the disturbance box `D`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
 pub struct SystemSpec {
-    /// Discrete `A`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub A: Option<Vec<Vec<f64>>>,
-    /// Discrete `B`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub B: Option<Vec<Vec<f64>>>,
-    /// Continuous `A_c`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub A_c: Option<Vec<Vec<f64>>>,
-    /// Continuous `B_c`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub B_c: Option<Vec<Vec<f64>>>,
-    /// Sampling time for the continuous form.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub T_s: Option<f64>,
-    /// State constraints.
-    pub X: BoxSpec,
+    /// `A`, `B` or `A_c`, `B_c`, `T_s`, and `X`.
+    #[serde(flatten)]
+    pub dynamics: DynamicsSpec,
     /// Input constraints.
     pub U: BoxSpec,
     /// Disturbance.
@@ -191,7 +184,7 @@ pub struct StudySpec {
     /// Initial states on the DoA border (Figs. 3.3.3, 3.3.4).
     #[serde(default = "default_border")]
     pub border: usize,
-    /// The competitor's gains: `u = sat(−α(δ − δ*) − βω)` (the seed's [34]: 2.5, 0.8).
+    /// The competitor's gains: `u = sat(−α(δ − δ*) − βω)` (the seed's \[34\]: 2.5, 0.8).
     #[serde(default = "default_competitor")]
     pub competitor: [f64; 2],
 }
@@ -307,33 +300,9 @@ impl Scenario {
     /// The `(n, m)` of the system, validating shapes and values along the way.
     pub fn validate(&self) -> Result<(usize, usize), ScenarioError> {
         let sys = &self.system;
-        let (n, m) = match (&sys.A, &sys.B, &sys.A_c, &sys.B_c, sys.T_s) {
-            (Some(a), Some(b), None, None, None) => {
-                let (n, _) = matrix("system.A", a, None, None)?;
-                matrix("system.A", a, Some(n), Some(n))?;
-                let (_, m) = matrix("system.B", b, Some(n), None)?;
-                (n, m)
-            }
-            (None, None, Some(a), Some(b), Some(ts)) => {
-                let (n, _) = matrix("system.A_c", a, None, None)?;
-                matrix("system.A_c", a, Some(n), Some(n))?;
-                let (_, m) = matrix("system.B_c", b, Some(n), None)?;
-                if !(ts.is_finite() && ts > 0.0) {
-                    return Err(err(
-                        "system.T_s",
-                        format!("sampling time {ts} must be positive"),
-                    ));
-                }
-                (n, m)
-            }
-            _ => return Err(err("system", "give either A and B, or A_c, B_c and T_s")),
-        };
-        sys.X.validate("system.X", n)?;
+        let (n, m) = sys.dynamics.validate("system")?;
         sys.U.validate("system.U", m)?;
-        sys.D.validate("system.D", n)?;
-        if sys.D.lo.iter().any(|v| *v > 0.0) || sys.D.hi.iter().any(|v| *v < 0.0) {
-            return Err(err("system.D", "the disturbance set must contain 0"));
-        }
+        sys.D.validate_disturbance("system.D", n)?;
         matrix("lqr.Q", &self.lqr.Q, Some(n), Some(n))?;
         matrix("lqr.R", &self.lqr.R, Some(m), Some(m))?;
         if !(self.terminal.alpha > 0.0 && self.terminal.alpha < 1.0) {
@@ -556,7 +525,7 @@ mod fuzz {
             s.system.D = BoxSpec { lo: vec![-d1, -d2], hi: vec![d1, d2] };
             s.lqr.Q = vec![vec![q, 0.0], vec![0.0, 1.0]];
             s.lqr.R = vec![vec![r]];
-            s.system.T_s = Some(ts);
+            s.system.dynamics.T_s = Some(ts);
             s.terminal.alpha = alpha;
             s.terminal.region = Some(BoxSpec { lo: vec![-200.0, -xi], hi: vec![200.0, xi] });
             s.family.max_sets = n;

@@ -3,16 +3,15 @@
 //! condition), LQR, T⁰ (inside Ξ and X, `K·T⁰ ⊆ U`), family; a failed stage is reported
 //! against the scenario field it concerns.
 
-use crate::scenario::single::{BoxSpec, Scenario};
+use crate::scenario::dynamics::mat;
+use crate::scenario::single::Scenario;
 use anyhow::Result;
-use faer::Mat;
 use stmpc_engine::controller::{Controller, Cost};
 use stmpc_engine::design::{Design, DesignProgress, DesignStage, TerminalSpec};
-use stmpc_engine::disturbance::Disturbance;
 use stmpc_engine::family::{FamilyProgress, FamilySettings};
 use stmpc_engine::terminal::{MrpiSettings, TerminalSet};
 use stmpc_engine::{EngineError, LtiSystem};
-use stmpc_geometry::{AxisBox, HPolytope};
+use stmpc_geometry::HPolytope;
 
 /// A designed controller and what it took.
 pub struct Designed {
@@ -26,25 +25,11 @@ pub struct Designed {
     pub family_seconds: f64,
 }
 
-fn mat(rows: &[Vec<f64>]) -> Mat<f64> {
-    Mat::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
-}
-
-fn hbox(b: &BoxSpec) -> Result<HPolytope> {
-    Ok(HPolytope::from_box(&b.lo, &b.hi)?)
-}
-
 /// The system of a scenario.
 pub fn system(s: &Scenario) -> Result<LtiSystem> {
     s.validate()?;
     let sys = &s.system;
-    let (a, b) = match (&sys.A, &sys.B, &sys.A_c, &sys.B_c, sys.T_s) {
-        (Some(a), Some(b), _, _, _) => (mat(a), mat(b)),
-        (_, _, Some(ac), Some(bc), Some(ts)) => LtiSystem::discretize(&mat(ac), &mat(bc), ts)?,
-        _ => anyhow::bail!("system: give either A and B, or A_c, B_c and T_s"),
-    };
-    let d = Disturbance::Box(AxisBox::new(&sys.D.lo, &sys.D.hi)?);
-    Ok(LtiSystem::new(a, b, hbox(&sys.X)?, hbox(&sys.U)?, d)?)
+    sys.dynamics.system("system", &sys.U, &sys.D)
 }
 
 /// The scenario field a failed design stage points at.
@@ -99,7 +84,7 @@ pub fn design_with(
     let sys = system(s)?;
     // Ξ defaults to X; it is always named Ξ in the checks' messages
     let region = match &s.terminal.region {
-        Some(r) => hbox(r)?,
+        Some(r) => r.polytope()?,
         None => sys.x_set().clone(),
     };
     let fs = FamilySettings {

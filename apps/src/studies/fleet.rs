@@ -6,8 +6,8 @@
 //! of the class's actual waypoints unless the scenario fixes it. The classes are designed
 //! in parallel (rayon).
 
+use crate::scenario::dynamics::mat;
 use crate::scenario::fleet::{DisturbanceKind, FleetScenario, StopRule};
-use crate::scenario::single::BoxSpec;
 use anyhow::{bail, Context, Result};
 use faer::Mat;
 use rand::rngs::StdRng;
@@ -16,24 +16,15 @@ use rayon::prelude::*;
 use serde::Serialize;
 use stmpc_engine::controller::Cost;
 use stmpc_engine::design::{Design, DesignStage, NoProgress, TerminalSpec};
-use stmpc_engine::disturbance::Disturbance;
 use stmpc_engine::family::{FamilySettings, FamilyStatus};
 use stmpc_engine::lqr::fit_weights;
 use stmpc_engine::terminal::MrpiSettings;
 use stmpc_engine::{EngineError, LtiSystem};
-use stmpc_geometry::{AxisBox, Ball, HPolytope, LinearMap};
+use stmpc_geometry::{Ball, LinearMap};
 use stmpc_graph::fleet::{Fleet, FleetSettings, Vehicle, VehicleClass};
 use stmpc_graph::selection::StopMethod;
 use stmpc_graph::tm::{decide, TmSettings};
 use stmpc_graph::GraphError;
-
-fn mat(rows: &[Vec<f64>]) -> Mat<f64> {
-    Mat::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
-}
-
-fn hbox(b: &BoxSpec) -> Result<HPolytope> {
-    Ok(HPolytope::from_box(&b.lo, &b.hi)?)
-}
 
 /// One designed class, as reported.
 #[derive(Debug, Clone, Serialize)]
@@ -140,14 +131,9 @@ pub struct FleetRun {
 
 fn system_of(s: &FleetScenario, c: usize) -> Result<LtiSystem> {
     let (m, path) = s.model_of(c);
-    let (a, b) = match (&m.A, &m.B, &m.A_c, &m.B_c, m.T_s) {
-        (Some(a), Some(b), _, _, _) => (mat(a), mat(b)),
-        (_, _, Some(ac), Some(bc), Some(ts)) => LtiSystem::discretize(&mat(ac), &mat(bc), ts)?,
-        _ => bail!("{path}: give either A and B, or A_c, B_c and T_s"),
-    };
     let cl = &s.fleet.classes[c];
-    let d = Disturbance::Box(AxisBox::new(&cl.D.lo, &cl.D.hi)?);
-    LtiSystem::new(a, b, hbox(&m.X)?, hbox(&cl.U)?, d)
+    m.dynamics
+        .system(&path, &cl.U, &cl.D)
         .with_context(|| format!("fleet.classes[{c}] ({})", cl.name))
 }
 

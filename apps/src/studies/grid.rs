@@ -142,7 +142,7 @@ pub fn run(
     s.check_budget(Run::Grid)?;
     let mut d: Designed = design(s, &mut |l, _| progress("family", l, s.family.max_sets))?;
     d.ctrl = d.ctrl.clone().with_paranoid(paranoid);
-    let ts = s.system.T_s.unwrap_or(0.2);
+    let ts = s.system.dynamics.T_s.unwrap_or(0.2);
     let fam = d.ctrl.family();
     let (alpha, sv, eps) = match d.t0.method {
         TerminalMethod::MrpiOuter {
