@@ -1,6 +1,6 @@
 //! Controllable families: the exact paths agree with each other, the families are
 //! nested and certified, and stopping criteria behave as documented.
-#![allow(missing_docs, clippy::unwrap_used)]
+#![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 mod common;
 use common::*;

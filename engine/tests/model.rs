@@ -1,5 +1,5 @@
 //! System model, ZOH discretisation, LQR and terminal sets, checked independently.
-#![allow(missing_docs, clippy::unwrap_used)]
+#![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 mod common;
 use common::*;

@@ -1,4 +1,5 @@
 //! Degenerate and malformed input gets a typed error, never a panic.
+#![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 use stmpc_geometry::ops::{minimize, projection};
 use stmpc_geometry::{

@@ -1,5 +1,6 @@
 //! Set identities, checked with references that share no code with the operations:
 //! microlp support values, sampled membership and brute-force vertices.
+#![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 mod common;
 use common::*;

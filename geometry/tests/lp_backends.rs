@@ -1,5 +1,6 @@
 //! The three LP backends agree on status and value (the hand-written simplex against
 //! clarabel and microlp); the fallback chain moves on only on a breakdown.
+#![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 mod common;
 use common::*;

@@ -1,5 +1,6 @@
 //! The exact 2-D paths agree with the general LP / double-description paths on random
 //! polygons.
+#![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 mod common;
 use common::*;

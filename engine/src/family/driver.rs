@@ -343,7 +343,7 @@ fn resolve_method(sys: &LtiSystem, t0: &HPolytope, m: PreMethod) -> Result<PreMe
             value: sys.n(),
             reason: "not applicable",
         }),
-        PreMethod::Product if !blocks.as_ref().is_some_and(|b| b.len() > 1) => {
+        PreMethod::Product if blocks.as_ref().is_none_or(|b| b.len() <= 1) => {
             Err(EngineError::InvalidCount {
                 what: "family.method = product: the system does not split into blocks; n",
                 value: sys.n(),

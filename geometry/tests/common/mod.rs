@@ -1,5 +1,5 @@
 //! Generators and independent references shared by the geometry tests.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::unwrap_used, clippy::needless_range_loop)]
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
