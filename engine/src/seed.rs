@@ -3,19 +3,27 @@
 //! * [`grid_generator`]: the bus-39 unit of section 3.3 (H = 500 s on 100 MVA,
 //!   M = 2H/ω_s, ω_s = 2π·60, damping with e^{−(D/M)T_s} = 0.997), ZOH at T_s = 0.2 s,
 //!   X = {|δ| ≤ 200, |ω| ≤ 60}, |u| ≤ 6, |d| ≤ scale·(0.5, 0.6).
-//! * [`double_integrator`]: the vehicles of section 4.4 (T_s = 0.1), with |p| ≤ 100 and
+//! * [`double_integrator`]: the vehicles of section 4.4 (T_s = 0.1 s), with |p| ≤ 100 and
 //!   |v| ≤ 30 around the waypoint (the seed gives no state constraints).
+//!
+//! Both systems carry their sampling time ([`LtiSystem::sampling_time`]).
 
 use crate::disturbance::Disturbance;
 use crate::{LtiSystem, Result};
 use faer::Mat;
 use stmpc_geometry::{AxisBox, HPolytope};
 
+/// The grid generator's sampling time `T_s = 0.2 s` (section 3.3).
+pub const GRID_SAMPLING_TIME: f64 = 0.2;
+
+/// The vehicles' sampling time `T_s = 0.1 s` (section 4.4).
+pub const VEHICLE_SAMPLING_TIME: f64 = 0.1;
+
 /// `(A_c, B_c)` of the grid generator.
 pub fn grid_continuous() -> (Mat<f64>, Mat<f64>) {
     let ws = 2.0 * std::f64::consts::PI * 60.0;
     let m = 2.0 * 500.0 / ws;
-    let d_over_m = -(0.997f64).ln() / 0.2;
+    let d_over_m = -(0.997f64).ln() / GRID_SAMPLING_TIME;
     (
         faer::mat![[0.0, 1.0], [0.0, -d_over_m]],
         faer::mat![[0.0], [1.0 / m]],
@@ -29,10 +37,10 @@ pub fn grid_continuous() -> (Mat<f64>, Mat<f64>) {
 /// Only for a non-finite or negative `scale`.
 pub fn grid_generator(scale: f64) -> Result<LtiSystem> {
     let (ac, bc) = grid_continuous();
-    let (a, b) = LtiSystem::discretize(&ac, &bc, 0.2)?;
-    LtiSystem::new(
-        a,
-        b,
+    LtiSystem::from_continuous(
+        &ac,
+        &bc,
+        GRID_SAMPLING_TIME,
         HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0])?,
         HPolytope::from_box(&[-6.0], &[6.0])?,
         Disturbance::Box(AxisBox::symmetric(&[0.5 * scale, 0.6 * scale])?),
@@ -57,7 +65,8 @@ pub fn double_integrator(u_max: [f64; 2], d_max: f64) -> Result<LtiSystem> {
         HPolytope::from_box(&[-100.0, -100.0, -30.0, -30.0], &[100.0, 100.0, 30.0, 30.0])?,
         HPolytope::from_box(&[-u_max[0], -u_max[1]], &u_max)?,
         Disturbance::Box(AxisBox::symmetric(&[d_max; 4])?),
-    )
+    )?
+    .with_sampling_time(VEHICLE_SAMPLING_TIME)
 }
 
 /// Diagonal weights closest to the seed's `K⁰ = [−27.3037, −7.6377]` per axis with

@@ -1,4 +1,12 @@
-//! [`LtiSystem`]: `x⁺ = A x + B u + d`, `x ∈ X`, `u ∈ U`, `d ∈ D` (eqs. (1)–(3)).
+//! [`LtiSystem`]: `x⁺ = A x + B u + d`, `x ∈ X`, `u ∈ U`, `d ∈ D` (eqs. (1)–(3)), with
+//! its sampling time `T_s` when it has one.
+//!
+//! ## Entry points
+//! * [`LtiSystem::new`] (a discrete-time model, no `T_s` unless stated with
+//!   [`LtiSystem::with_sampling_time`]); [`LtiSystem::from_continuous`] (ZOH, eq. (28),
+//!   which records `T_s`); [`LtiSystem::discretize`] for the matrices alone.
+//! * [`LtiSystem::equilibrium`], [`LtiSystem::check_equilibrium`].
+//! * [`LtiSystem::to_json`] / [`LtiSystem::from_json`] ([`LtiSystemJson`]).
 
 use crate::disturbance::Disturbance;
 use crate::linalg::{check_finite, expm, mat_from_rows, mat_to_rows, mat_vec};
@@ -8,7 +16,9 @@ use faer::Mat;
 use serde::{Deserialize, Serialize};
 use stmpc_geometry::HPolytope;
 
-/// A constrained discrete-time LTI system with additive disturbance.
+/// A constrained discrete-time LTI system with additive disturbance, and the sampling
+/// time `T_s` of its steps when it is known (a system discretised from a continuous
+/// model knows it; one given in discrete form knows it only when the user states it).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LtiSystem {
     a: Mat<f64>,
@@ -16,6 +26,7 @@ pub struct LtiSystem {
     x: HPolytope,
     u: HPolytope,
     d: Disturbance,
+    ts: Option<f64>,
 }
 
 /// Serialised form of [`LtiSystem`].
@@ -36,6 +47,10 @@ pub struct LtiSystemJson {
     /// Disturbance set `D`.
     #[serde(rename = "D")]
     pub d: Disturbance,
+    /// Sampling time `T_s` in seconds, when known (absent in files written before it
+    /// was stored, and for systems given in discrete form without one).
+    #[serde(rename = "T_s", default, skip_serializing_if = "Option::is_none")]
+    pub ts: Option<f64>,
 }
 
 impl LtiSystem {
@@ -93,7 +108,64 @@ impl LtiSystem {
             x: X,
             u: U,
             d: D,
+            ts: None,
         })
+    }
+
+    /// From a continuous-time model `ẋ = A_c x + B_c u` by zero-order hold with sampling
+    /// time `T_s` ([`LtiSystem::discretize`], eq. (28)); the system records `T_s`.
+    ///
+    /// ```
+    /// use stmpc_engine::{disturbance::Disturbance, LtiSystem};
+    /// use stmpc_geometry::{AxisBox, HPolytope};
+    /// // ẋ = u sampled at T_s = 0.1 s: x⁺ = x + 0.1·u
+    /// let sys = LtiSystem::from_continuous(&faer::mat![[0.0]], &faer::mat![[1.0]], 0.1,
+    ///     HPolytope::from_box(&[-1.0], &[1.0]).unwrap(), HPolytope::from_box(&[-1.0], &[1.0]).unwrap(),
+    ///     Disturbance::Box(AxisBox::symmetric(&[0.01]).unwrap())).unwrap();
+    /// assert_eq!(sys.sampling_time(), Some(0.1));
+    /// assert!((sys.b()[(0, 0)] - 0.1).abs() < 1e-15);
+    /// ```
+    ///
+    /// # Errors
+    /// As [`LtiSystem::discretize`] and [`LtiSystem::new`].
+    #[allow(non_snake_case)]
+    pub fn from_continuous(
+        A_c: &Mat<f64>,
+        B_c: &Mat<f64>,
+        ts: f64,
+        X: HPolytope,
+        U: HPolytope,
+        D: Disturbance,
+    ) -> Result<Self> {
+        let (a, b) = Self::discretize(A_c, B_c, ts)?;
+        Self::new(a, b, X, U, D)?.with_sampling_time(ts)
+    }
+
+    /// The same system with a stated sampling time `T_s` (seconds), e.g. for a model
+    /// given in discrete form.
+    ///
+    /// ```
+    /// use stmpc_engine::{disturbance::Disturbance, LtiSystem};
+    /// use stmpc_geometry::{AxisBox, HPolytope};
+    /// let sys = LtiSystem::new(faer::mat![[1.0]], faer::mat![[0.1]],
+    ///     HPolytope::from_box(&[-1.0], &[1.0]).unwrap(), HPolytope::from_box(&[-1.0], &[1.0]).unwrap(),
+    ///     Disturbance::Box(AxisBox::symmetric(&[0.01]).unwrap())).unwrap();
+    /// assert_eq!(sys.sampling_time(), None);
+    /// assert_eq!(sys.clone().with_sampling_time(0.1).unwrap().sampling_time(), Some(0.1));
+    /// assert!(sys.with_sampling_time(0.0).is_err());
+    /// ```
+    ///
+    /// # Errors
+    /// [`EngineError::InvalidSetting`] naming `T_s` unless it is finite and positive.
+    pub fn with_sampling_time(mut self, ts: f64) -> Result<Self> {
+        check_sampling_time(ts)?;
+        self.ts = Some(ts);
+        Ok(self)
+    }
+
+    /// The sampling time `T_s` in seconds, when known.
+    pub fn sampling_time(&self) -> Option<f64> {
+        self.ts
     }
 
     /// From a continuous-time model `ẋ = A_c x + B_c u` by zero-order hold with sampling
@@ -130,13 +202,7 @@ impl LtiSystem {
         }
         check_finite("A_c", ac)?;
         check_finite("B_c", bc)?;
-        if !(ts.is_finite() && ts > 0.0) {
-            return Err(EngineError::InvalidSetting {
-                what: "T_s",
-                value: ts,
-                reason: "sampling time must be positive",
-            });
-        }
+        check_sampling_time(ts)?;
         let m = bc.ncols();
         let aug = Mat::from_fn(n + m, n + m, |i, j| {
             if i < n && j < n {
@@ -190,26 +256,34 @@ impl LtiSystem {
         ax.iter().zip(&bu).map(|(p, q)| p + q).collect()
     }
 
-    /// The same system with another disturbance set.
+    /// The same system (and `T_s`) with another disturbance set.
+    ///
+    /// # Errors
+    /// As [`LtiSystem::new`].
     pub fn with_disturbance(&self, d: Disturbance) -> Result<Self> {
-        Self::new(
+        let s = Self::new(
             self.a.clone(),
             self.b.clone(),
             self.x.clone(),
             self.u.clone(),
             d,
-        )
+        )?;
+        Ok(LtiSystem { ts: self.ts, ..s })
     }
 
-    /// The same system with other state constraints.
+    /// The same system (and `T_s`) with other state constraints.
+    ///
+    /// # Errors
+    /// As [`LtiSystem::new`].
     pub fn with_state_constraints(&self, x: HPolytope) -> Result<Self> {
-        Self::new(
+        let s = Self::new(
             self.a.clone(),
             self.b.clone(),
             x,
             self.u.clone(),
             self.d.clone(),
-        )
+        )?;
+        Ok(LtiSystem { ts: self.ts, ..s })
     }
 
     /// An equilibrium `(x_eq, u_eq)` with `C x_eq = r` for a selector/output matrix `C`
@@ -353,10 +427,14 @@ impl LtiSystem {
             x: self.x.clone(),
             u: self.u.clone(),
             d: self.d.clone(),
+            ts: self.ts,
         }
     }
 
-    /// From the serialised form (validated).
+    /// From the serialised form (validated, `T_s` included when present).
+    ///
+    /// # Errors
+    /// As [`LtiSystem::new`] and [`LtiSystem::with_sampling_time`].
     pub fn from_json(j: &LtiSystemJson) -> Result<Self> {
         let a = mat_from_rows("A", &j.a, None)?;
         let n = a.nrows();
@@ -370,8 +448,24 @@ impl LtiSystem {
                 cols: b.ncols(),
             });
         }
-        Self::new(a, b, j.x.clone(), j.u.clone(), j.d.clone())
+        let sys = Self::new(a, b, j.x.clone(), j.u.clone(), j.d.clone())?;
+        match j.ts {
+            Some(ts) => sys.with_sampling_time(ts),
+            None => Ok(sys),
+        }
     }
+}
+
+/// `T_s` is finite and positive.
+fn check_sampling_time(ts: f64) -> Result<()> {
+    if ts.is_finite() && ts > 0.0 {
+        return Ok(());
+    }
+    Err(EngineError::InvalidSetting {
+        what: "T_s",
+        value: ts,
+        reason: "sampling time must be positive",
+    })
 }
 
 fn check_set(what: &'static str, s: &HPolytope, dim: usize) -> Result<()> {
@@ -396,4 +490,76 @@ fn check_set(what: &'static str, s: &HPolytope, dim: usize) -> Result<()> {
         .into());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use stmpc_geometry::AxisBox;
+
+    fn plant() -> Result<LtiSystem> {
+        LtiSystem::from_continuous(
+            &faer::mat![[0.0, 1.0], [0.0, 0.0]],
+            &faer::mat![[0.0], [1.0]],
+            0.2,
+            HPolytope::from_box(&[-1.0, -1.0], &[1.0, 1.0])?,
+            HPolytope::from_box(&[-1.0], &[1.0])?,
+            Disturbance::Box(AxisBox::symmetric(&[0.01, 0.01])?),
+        )
+    }
+
+    #[test]
+    fn sampling_time_travels_through_copies_and_json() -> Result<()> {
+        let sys = plant()?;
+        assert_eq!(sys.sampling_time(), Some(0.2));
+        let d = Disturbance::Box(AxisBox::symmetric(&[0.02, 0.02])?);
+        assert_eq!(sys.with_disturbance(d)?.sampling_time(), Some(0.2));
+        let x = HPolytope::from_box(&[-2.0, -2.0], &[2.0, 2.0])?;
+        assert_eq!(sys.with_state_constraints(x)?.sampling_time(), Some(0.2));
+        let text = serde_json::to_string(&sys.to_json())
+            .map_err(|e| EngineError::Format(e.to_string()))?;
+        assert!(text.contains("\"T_s\":0.2"), "{text}");
+        let j: LtiSystemJson =
+            serde_json::from_str(&text).map_err(|e| EngineError::Format(e.to_string()))?;
+        assert_eq!(LtiSystem::from_json(&j)?.sampling_time(), Some(0.2));
+        Ok(())
+    }
+
+    #[test]
+    fn a_system_without_sampling_time_writes_and_reads_none() -> Result<()> {
+        let sys = plant()?;
+        let discrete = LtiSystem::new(
+            sys.a().clone(),
+            sys.b().clone(),
+            sys.x_set().clone(),
+            sys.u_set().clone(),
+            sys.disturbance().clone(),
+        )?;
+        assert_eq!(discrete.sampling_time(), None);
+        let text = serde_json::to_string(&discrete.to_json())
+            .map_err(|e| EngineError::Format(e.to_string()))?;
+        assert!(!text.contains("T_s"), "{text}");
+        let j: LtiSystemJson =
+            serde_json::from_str(&text).map_err(|e| EngineError::Format(e.to_string()))?;
+        assert_eq!(LtiSystem::from_json(&j)?.sampling_time(), None);
+        Ok(())
+    }
+
+    #[test]
+    fn a_bad_sampling_time_is_refused_naming_the_field() -> Result<()> {
+        for ts in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+            let r = plant()?.with_sampling_time(ts);
+            assert!(
+                matches!(r, Err(EngineError::InvalidSetting { what: "T_s", .. })),
+                "{ts}: {r:?}"
+            );
+        }
+        let mut j = plant()?.to_json();
+        j.ts = Some(-1.0);
+        assert!(matches!(
+            LtiSystem::from_json(&j),
+            Err(EngineError::InvalidSetting { what: "T_s", .. })
+        ));
+        Ok(())
+    }
 }
