@@ -338,7 +338,7 @@ fn fleet_scenario(
     scenario: Option<&PathBuf>,
     random: Option<usize>,
     classes: usize,
-    seed: u64,
+    rng_seed: u64,
 ) -> Result<fleet_scenario::FleetScenario> {
     let Some(n) = random.filter(|_| scenario.is_none()) else {
         let text = scenario_text(cli, scenario, FLEET_DEFAULT)?;
@@ -360,7 +360,7 @@ fn fleet_scenario(
         "waypoints (400 per vehicle)",
         limits::Cap::Waypoints,
     )?;
-    let mut s = random_fleet::random_fleet(n, classes, 400, 1000, seed, 25.0);
+    let mut s = random_fleet::random_fleet(n, classes, 400, 1000, rng_seed, 25.0);
     s.limits = lim;
     Ok(s)
 }
@@ -371,11 +371,11 @@ pub fn fleet_cmd(
     scenario: Option<&PathBuf>,
     random: Option<usize>,
     classes: usize,
-    seed: u64,
+    rng_seed: u64,
     steps: Option<usize>,
     out: &Path,
 ) -> Result<()> {
-    let mut s = fleet_scenario(cli, scenario, random, classes, seed)?;
+    let mut s = fleet_scenario(cli, scenario, random, classes, rng_seed)?;
     if let Some(t) = steps {
         s.fleet.steps = t;
     }

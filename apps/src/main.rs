@@ -80,9 +80,10 @@ enum Cmd {
         /// Classes of the random fleet.
         #[arg(long, default_value_t = 5)]
         classes: usize,
-        /// Seed of the random fleet.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
+        /// Seed of the random number generator of the random fleet (`--seed` is read
+        /// too).
+        #[arg(long = "rng-seed", alias = "seed", default_value_t = 1)]
+        rng_seed: u64,
         /// Steps to simulate (default: the scenario's).
         #[arg(long)]
         steps: Option<usize>,
@@ -208,10 +209,18 @@ fn run(cli: Cli) -> Result<()> {
             scenario,
             random,
             classes,
-            seed,
+            rng_seed,
             steps,
             out,
-        } => commands::fleet_cmd(&g, scenario.as_ref(), random, classes, seed, steps, &out),
+        } => commands::fleet_cmd(
+            &g,
+            scenario.as_ref(),
+            random,
+            classes,
+            rng_seed,
+            steps,
+            &out,
+        ),
         Cmd::Scale {
             study,
             out,

@@ -291,6 +291,36 @@ fn fleet_seed_study_runs_without_collision() {
     assert_eq!(v["vehicles"], w["vehicles"]);
 }
 
+/// `--rng-seed` seeds the random fleet, and the old `--seed` is read as the same flag: the
+/// written scenarios agree and carry the key `rng_seed`.
+#[test]
+fn random_fleet_rng_seed_flag_and_its_old_name_agree() {
+    let base = std::env::temp_dir().join(format!("stmpc-rng-seed-{}", std::process::id()));
+    let mut written = Vec::new();
+    for flag in ["--rng-seed", "--seed"] {
+        let out = base.join(flag.trim_start_matches('-'));
+        let (ok, _, stderr) = stmpc(&[
+            "fleet",
+            "--quiet",
+            "--json",
+            "--random",
+            "4",
+            "--classes",
+            "2",
+            flag,
+            "3",
+            "--steps",
+            "5",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(ok, "{flag}: {stderr}");
+        written.push(std::fs::read_to_string(out.join("fleet_scenario.toml")).unwrap());
+    }
+    assert_eq!(written[0], written[1]);
+    assert!(written[0].contains("\nrng_seed = 3\n"), "{}", written[0]);
+}
+
 /// `stmpc scale` writes its CSV and SVG (small runs; the full studies are in
 /// BENCHMARKS.md).
 #[test]

@@ -27,7 +27,7 @@ fn families(c: &mut Criterion) {
     });
     let veh = vehicle_system();
     let (_, vt0) = terminal(&veh, &vehicle_q());
-    let s = eq60_settings(&vt0, 2.56);
+    let s = waypoint_step_settings(&vt0, 2.56);
     g.bench_function("vehicle1_eq60_product", |b| {
         b.iter(|| family(&veh, black_box(&vt0), &s))
     });
@@ -88,7 +88,7 @@ fn online(c: &mut Criterion) {
     let fam = family(&grid, &t0, &FamilySettings::fixed(219));
     let veh = vehicle_system();
     let (vk, vt0) = terminal(&veh, &vehicle_q());
-    let vfam = family(&veh, &vt0, &eq60_settings(&vt0, 2.56));
+    let vfam = family(&veh, &vt0, &waypoint_step_settings(&vt0, 2.56));
     for (name, sys, k, fam) in [
         ("grid_m1", &grid, &k, fam),
         ("vehicle1_m2", &veh, &vk, vfam),

@@ -16,8 +16,8 @@ use stmpc_graph::tm::{decide, Report, TmSettings};
 
 /// `s` vehicles on a jittered grid (pitch 6 m, fixed density), each requesting a move of
 /// up to 2.5 m; regions are octagons of radius 1–2 m.
-pub fn reports(s: usize, seed: u64) -> Vec<Report> {
-    let mut r = StdRng::seed_from_u64(seed);
+pub fn reports(s: usize, rng_seed: u64) -> Vec<Report> {
+    let mut r = StdRng::seed_from_u64(rng_seed);
     let shapes: Vec<Arc<Shape>> = (0..4)
         .map(|k| {
             let rad = 1.0 + 0.33 * k as f64;
@@ -80,8 +80,8 @@ fn regular(k: usize, rad: f64, phase: f64) -> Arc<Shape> {
 
 /// 1,000 pairs of `k`-gons of radius 1–2 m whose centres are at most 5 m apart (about
 /// half of them overlap), at world offsets near 10⁴ m.
-fn pairs(k: usize, seed: u64) -> Vec<(Region, Region)> {
-    let mut r = StdRng::seed_from_u64(seed);
+fn pairs(k: usize, rng_seed: u64) -> Vec<(Region, Region)> {
+    let mut r = StdRng::seed_from_u64(rng_seed);
     (0..1000)
         .map(|_| {
             let base = [

@@ -6,9 +6,10 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use stmpc_geometry::{HPolytope, Zonotope};
 
-/// `m` half-spaces tangent to the unit sphere in `ℝⁿ` (every one is a facet).
-pub fn tangent_halfspaces(n: usize, m: usize, seed: u64) -> HPolytope {
-    let mut r = StdRng::seed_from_u64(seed);
+/// `m` half-spaces tangent to the unit sphere in `ℝⁿ` (every one is a facet), drawn from
+/// the RNG seed `rng_seed`.
+pub fn tangent_halfspaces(n: usize, m: usize, rng_seed: u64) -> HPolytope {
+    let mut r = StdRng::seed_from_u64(rng_seed);
     let rows: Vec<Vec<f64>> = (0..m)
         .map(|_| loop {
             let v: Vec<f64> = (0..n).map(|_| r.random::<f64>() * 2.0 - 1.0).collect();
@@ -21,9 +22,10 @@ pub fn tangent_halfspaces(n: usize, m: usize, seed: u64) -> HPolytope {
     HPolytope::from_halfspaces(&rows, &vec![1.0; m]).unwrap()
 }
 
-/// A polygon with `m` facets (regular, slightly perturbed radii).
-pub fn polygon(m: usize, seed: u64) -> HPolytope {
-    let mut r = StdRng::seed_from_u64(seed);
+/// A polygon with `m` facets (regular, radii slightly perturbed from the RNG seed
+/// `rng_seed`).
+pub fn polygon(m: usize, rng_seed: u64) -> HPolytope {
+    let mut r = StdRng::seed_from_u64(rng_seed);
     let rows: Vec<Vec<f64>> = (0..m)
         .map(|k| {
             let t = 2.0 * std::f64::consts::PI * k as f64 / m as f64;
@@ -69,31 +71,23 @@ pub fn vehicle1() -> Vehicle1 {
 /// zonotope), with `s` terms and `α = 0.1`.
 pub fn vehicle1_terminal_zonotope(s: usize) -> Zonotope {
     let v = vehicle1();
-    let mut ak = [[0.0; 4]; 4];
-    for i in 0..4 {
-        for j in 0..4 {
-            ak[i][j] = v.a[i][j] + (0..2).map(|l| v.b[i][l] * v.k[l][j]).sum::<f64>();
-        }
-    }
+    let ak: [[f64; 4]; 4] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| v.a[i][j] + (0..2).map(|l| v.b[i][l] * v.k[l][j]).sum::<f64>())
+    });
     let mut gens = Vec::new();
     let mut pow = [[0.0; 4]; 4];
     for (i, row) in pow.iter_mut().enumerate() {
         row[i] = 1.0;
     }
     for _ in 0..s {
-        for j in 0..4 {
-            gens.push(
-                (0..4)
-                    .map(|i| pow[i][j] * v.d_max / 0.9)
-                    .collect::<Vec<f64>>(),
-            );
-        }
-        let mut next = [[0.0; 4]; 4];
-        for i in 0..4 {
-            for j in 0..4 {
-                next[i][j] = (0..4).map(|l| ak[i][l] * pow[l][j]).sum();
-            }
-        }
+        gens.extend((0..4).map(|j| {
+            (0..4)
+                .map(|i| pow[i][j] * v.d_max / 0.9)
+                .collect::<Vec<f64>>()
+        }));
+        let next: [[f64; 4]; 4] = std::array::from_fn(|i| {
+            std::array::from_fn(|j| (0..4).map(|l| ak[i][l] * pow[l][j]).sum())
+        });
         pow = next;
     }
     Zonotope::new(&[0.0; 4], &gens).unwrap()
@@ -160,8 +154,9 @@ pub mod seed {
         (p.gain, p.terminal.set)
     }
 
-    /// Settings growing the vehicle family until `Tᴺ ⊇ B_δ ⊕ T⁰` (eq. (60)).
-    pub fn eq60_settings(t0: &HPolytope, delta: f64) -> FamilySettings {
+    /// Settings growing the vehicle family until `Tᴺ ⊇ B_δ ⊕ T⁰` (eq. (60)), so that every
+    /// waypoint step of length at most `δ` starts inside the family.
+    pub fn waypoint_step_settings(t0: &HPolytope, delta: f64) -> FamilySettings {
         let embed = faer::mat![[1.0, 0.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0]];
         let ball = LinearMap::new(embed, Ball::new(&[0.0, 0.0], delta).unwrap()).unwrap();
         let w = MinkowskiSum::new(ball, t0.clone()).unwrap();

@@ -1,8 +1,9 @@
 //! Stop selection: which requesters may switch waypoint.
 //!
-//! * [`greedy_p1_p3`]: the seed's procedure, faithful to the text: on the graph of
-//!   eq. (62), repeatedly stop the requester of highest degree (ties: the one that
-//!   waited least, then the lowest index) and delete its edges, until no edge is left.
+//! * [`greedy_highest_degree`]: the seed's procedure P1–P3, faithful to the text: on the
+//!   graph of eq. (62), repeatedly stop the requester of highest degree (ties: the one
+//!   that waited least, then the lowest index) and delete its edges, until no edge is
+//!   left.
 //! * [`exact_minimum`]: each requester goes or stops; two requesters that both go must
 //!   not conflict (a vertex-cover edge); a requester may go only if its new region
 //!   does not conflict with any vehicle that keeps its current region — a non-requester
@@ -33,10 +34,11 @@ impl Default for StopMethod {
     }
 }
 
-/// The seed's P1–P3 on a graph with `n` nodes and `edges`; only `requester[k]` nodes can
-/// be stopped. `wait[k]` breaks degree ties (least waited first). Returns the stopped
-/// nodes in the order chosen.
-pub fn greedy_p1_p3(
+/// The seed's procedure P1–P3 on a graph with `n` nodes and `edges`: repeatedly stop the
+/// requester of highest degree and delete its edges, until no edge is left. Only
+/// `requester[k]` nodes can be stopped; `wait[k]` breaks degree ties (least waited
+/// first), then the lower index. Returns the stopped nodes in the order chosen.
+pub fn greedy_highest_degree(
     n: usize,
     edges: &[(usize, usize)],
     requester: &[bool],
@@ -305,7 +307,7 @@ mod tests {
         // nodes 1..5 as 0..4; I_sw = {1, 2, 3}; edges e12, e14, e15, e32, e34
         let edges = [(0, 1), (0, 3), (0, 4), (2, 1), (2, 3)];
         let req = [true, true, true, false, false];
-        let stopped = greedy_p1_p3(5, &edges, &req, &[0; 5]);
+        let stopped = greedy_highest_degree(5, &edges, &req, &[0; 5]);
         assert_eq!(stopped, vec![0, 2]);
     }
 
@@ -315,7 +317,7 @@ mod tests {
         // x1–y1, x2–y2: greedy stops c then x1, x2 (3); the minimum stops x1, x2 (2)
         let edges = [(0, 1), (0, 2), (1, 3), (2, 4)];
         let req = [true; 5];
-        let g = greedy_p1_p3(5, &edges, &req, &[0; 5]);
+        let g = greedy_highest_degree(5, &edges, &req, &[0; 5]);
         assert_eq!(g.len(), 3);
         let p = StopProblem {
             r: 5,
@@ -353,7 +355,7 @@ mod tests {
             wait: vec![1, 9],
         };
         assert_eq!(exact_minimum(&p, 24).go, vec![false, true]);
-        let g = greedy_p1_p3(2, &[(0, 1)], &[true, true], &[1, 9]);
+        let g = greedy_highest_degree(2, &[(0, 1)], &[true, true], &[1, 9]);
         assert_eq!(g, vec![0]);
     }
 }

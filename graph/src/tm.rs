@@ -19,7 +19,7 @@
 
 use crate::collision::{conflicting_pairs, to_graph, PhaseCounts};
 use crate::region::Region;
-use crate::selection::{exact_minimum, greedy_p1_p3, StopMethod, StopProblem};
+use crate::selection::{exact_minimum, greedy_highest_degree, StopMethod, StopProblem};
 use crate::{GraphError, Result};
 use petgraph::graph::UnGraph;
 use serde::Serialize;
@@ -112,7 +112,7 @@ pub fn decide(reports: &[Report], settings: &TmSettings) -> Result<TmDecision> {
     let mut go = requester.clone();
     let mut greedy_components = 0;
     let stopped_by_selection: Vec<usize> = match settings.method {
-        StopMethod::Greedy => greedy_p1_p3(n, &edges, &requester, &waited),
+        StopMethod::Greedy => greedy_highest_degree(n, &edges, &requester, &waited),
         StopMethod::Exact { cap } => {
             let (problem, index) = exact_problem(reports, &requester, d_min);
             let choice = exact_minimum(&problem, cap);

@@ -152,7 +152,7 @@ impl Case {
 /// rotated rectangle (an integer direction `(u, v)`, `l` times as long as wide).
 fn polygon() -> impl Strategy<Value = Vec<P>> {
     let blob = (3i128..=64).prop_flat_map(|r| {
-        prop::collection::vec(prop::array::uniform2(-r..=r), 3..=8).prop_map(|p| hull(p))
+        prop::collection::vec(prop::array::uniform2(-r..=r), 3..=8).prop_map(hull)
     });
     let thin = (1i128..=4, -4i128..=4, 4i128..=40).prop_map(|(u, v, l)| {
         // corners 0, l·(u, v), l·(u, v) + (−v, u), (−v, u): l times longer than wide

@@ -51,7 +51,7 @@ fn classes() -> Vec<VehicleClass> {
 }
 
 /// `s` vehicles on a grid of pitch `pitch`, each with a random waypoint walk.
-/// Added to every seed: `STMPC_TEST_SEED=n cargo test` reruns the suites on other
+/// Added to every RNG seed: `STMPC_TEST_SEED=n cargo test` reruns the suites on other
 /// fleets and disturbance realisations (default 0).
 fn salt() -> u64 {
     std::env::var("STMPC_TEST_SEED")
@@ -60,8 +60,8 @@ fn salt() -> u64 {
         .unwrap_or(0)
 }
 
-fn random_fleet(classes: &[VehicleClass], s: usize, pitch: f64, seed: u64) -> Vec<Vehicle> {
-    let mut r = StdRng::seed_from_u64(seed.wrapping_add(salt()));
+fn random_fleet(classes: &[VehicleClass], s: usize, pitch: f64, rng_seed: u64) -> Vec<Vehicle> {
+    let mut r = StdRng::seed_from_u64(rng_seed.wrapping_add(salt()));
     let side = (s as f64).sqrt().ceil() as usize;
     (0..s)
         .map(|k| {
@@ -94,11 +94,11 @@ fn run(
     steps: usize,
     d_min: f64,
     method: StopMethod,
-    seed: u64,
+    rng_seed: u64,
     lost_every: usize,
 ) -> (f64, usize, usize) {
     let cls = classes();
-    let vehicles = random_fleet(&cls, s, 6.0 + d_min, seed);
+    let vehicles = random_fleet(&cls, s, 6.0 + d_min, rng_seed);
     let d_max: Vec<f64> = vehicles
         .iter()
         .map(|v| [0.07, 0.08, 0.05][v.class])
@@ -114,8 +114,9 @@ fn run(
     for t in 0..steps {
         // a random vertex of each vehicle's disturbance box, seeded per step
         let dist = |k: usize| {
-            let mut r =
-                StdRng::seed_from_u64(seed.wrapping_add(salt()) ^ ((t as u64) << 20) ^ k as u64);
+            let mut r = StdRng::seed_from_u64(
+                rng_seed.wrapping_add(salt()) ^ ((t as u64) << 20) ^ k as u64,
+            );
             (0..4)
                 .map(|_| {
                     if r.random::<bool>() {
@@ -154,8 +155,8 @@ fn run(
 
 #[test]
 fn random_fleets_of_20_to_200_never_collide_over_2000_steps() {
-    for (s, seed) in [(20usize, 1u64), (200, 2)] {
-        let (min_dist, switches, _) = run(s, 2000, 0.0, StopMethod::Exact { cap: 16 }, seed, 0);
+    for (s, rng_seed) in [(20usize, 1u64), (200, 2)] {
+        let (min_dist, switches, _) = run(s, 2000, 0.0, StopMethod::Exact { cap: 16 }, rng_seed, 0);
         assert!(
             switches > 10 * s,
             "vehicles must actually travel: {switches} switches"

@@ -7,7 +7,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::sync::Arc;
 use stmpc_graph::region::{conflict, Region, Shape};
-use stmpc_graph::selection::{exact_minimum, greedy_p1_p3, StopMethod, StopProblem};
+use stmpc_graph::selection::{exact_minimum, greedy_highest_degree, StopMethod, StopProblem};
 use stmpc_graph::tm::{decide, Report, TmSettings};
 
 fn square(c: [f64; 2], h: f64) -> Region {
@@ -48,7 +48,7 @@ fn p1_p3_alone_grants_a_switch_into_a_stopped_vehicles_region_and_verification_r
     let (edges, _) =
         stmpc_graph::collision::conflicting_pairs(&intent, 0.0, &|a, b| !req[a] && !req[b]);
     assert_eq!(edges, vec![(1, 2)]);
-    assert_eq!(greedy_p1_p3(3, &edges, &req, &[0; 3]), vec![1]);
+    assert_eq!(greedy_highest_degree(3, &edges, &req, &[0; 3]), vec![1]);
     // ... which puts i's new region on top of stopped j's current region
     assert!(conflict(
         reports[0].requested.as_ref().unwrap(),
@@ -140,7 +140,7 @@ fn exact_is_optimal_by_brute_force_and_never_worse_than_greedy() {
         );
         // greedy on the exclusive graph, then forced/implied stops: never more goers
         let req = vec![true; n];
-        let stopped = greedy_p1_p3(n, &p.exclusive, &req, &p.wait);
+        let stopped = greedy_highest_degree(n, &p.exclusive, &req, &p.wait);
         let mut go: Vec<bool> = (0..n)
             .map(|i| !stopped.contains(&i) && !p.forced[i])
             .collect();

@@ -8,7 +8,7 @@
 //! steps = 1000; d_min = 0.0; stop_method = "greedy"   # or "exact"
 //! disturbance = "vertex"                               # or "uniform"
 //! refine_after = 3       # stopped this long: request an intermediate waypoint (0 = off)
-//! seed = 1; alpha = 0.1; max_sets = 300; facet_cap = 500
+//! rng_seed = 1; alpha = 0.1; max_sets = 300; facet_cap = 500   # `seed` is read too
 //! [fleet.model]                   # shared by the classes that give no model of their own
 //! A = [[…]]; B = [[…]]            # or A_c, B_c, T_s
 //! X = { lo = […], hi = […] }      # state constraints around the waypoint
@@ -112,8 +112,9 @@ pub struct WalkSpec {
     pub step_max: f64,
     /// Largest heading change per step, radians.
     pub turn: f64,
-    /// Seed.
-    pub seed: u64,
+    /// Seed of the walk's random number generator (the key `seed` is read too).
+    #[serde(alias = "seed")]
+    pub rng_seed: u64,
 }
 
 /// Waypoints: explicit, or generated.
@@ -153,7 +154,7 @@ impl WaypointSpec {
                 .collect(),
             WaypointSpec::Walk(w) => {
                 use rand::{Rng, SeedableRng};
-                let mut r = rand::rngs::StdRng::seed_from_u64(w.seed);
+                let mut r = rand::rngs::StdRng::seed_from_u64(w.rng_seed);
                 let mut p = w.start;
                 let mut heading = r.random::<f64>() * std::f64::consts::TAU;
                 let mut out = Vec::with_capacity(w.count);
@@ -238,9 +239,10 @@ pub struct FleetSpec {
     /// see `stmpc_graph::fleet::FleetSettings::refine_after`).
     #[serde(default)]
     pub refine_after: u64,
-    /// Seed of the disturbance draws.
-    #[serde(default)]
-    pub seed: u64,
+    /// Seed of the random number generator of the disturbance draws (the key `seed` is
+    /// read too).
+    #[serde(default, alias = "seed")]
+    pub rng_seed: u64,
     /// mRPI α target of every T⁰.
     #[serde(default = "default_alpha")]
     pub alpha: f64,
@@ -596,6 +598,21 @@ mod tests {
             assert_eq!(s, back);
             assert_eq!(s.validate(), back.validate());
         }
+    }
+
+    /// The RNG seeds were once written `seed`; that key still reads as `rng_seed`.
+    #[test]
+    fn the_old_seed_key_reads_as_rng_seed() {
+        let old = include_str!("../../scenarios/fleet.toml");
+        assert!(old.contains("\nseed = 1\n"));
+        let s = FleetScenario::from_toml(old).unwrap();
+        let new = old.replace("\nseed = 1\n", "\nrng_seed = 1\n");
+        assert_eq!(FleetScenario::from_toml(&new).unwrap(), s);
+        assert_eq!(s.fleet.rng_seed, 1);
+        let walk = "start = [0.0, 0.0]\ncount = 3\nstep_min = 1.0\nstep_max = 2.0\nturn = 0.1\n";
+        let a: WalkSpec = toml::from_str(&format!("{walk}seed = 9")).unwrap();
+        let b: WalkSpec = toml::from_str(&format!("{walk}rng_seed = 9")).unwrap();
+        assert_eq!((a, a.rng_seed), (b, 9));
     }
 
     /// Issue 11's reproducer (2,000 vehicles × 10⁶ waypoints) and its relatives are

@@ -13,7 +13,7 @@
 //! [terminal] alpha = 0.1; region = { lo = […], hi = […] }   # Ξ: T⁰ must fit inside
 //! [family] max_sets = 219; contains_points = [[…]]           # stopping criteria
 //! [cost] convergence = 1.0; effort = 0.0                     # Remark 5
-//! [study] x0 = […]; steps = 800; seed = 1; runs = 500; border = 10; competitor = [2.5, 0.8]
+//! [study] x0 = […]; steps = 800; rng_seed = 1; runs = 500; border = 10; competitor = [2.5, 0.8]
 //! [limits] max_memory_mb = 2048; max_steps = 1000000; max_sets = 10000   # optional
 //! ```
 //!
@@ -175,9 +175,10 @@ pub struct StudySpec {
     pub x0: Vec<f64>,
     /// Steps simulated.
     pub steps: usize,
-    /// Seed of the disturbance realisation.
-    #[serde(default)]
-    pub seed: u64,
+    /// Seed of the random number generator of the disturbance realisation (the key
+    /// `seed` is read too).
+    #[serde(default, alias = "seed")]
+    pub rng_seed: u64,
     /// Monte Carlo runs of Table 3.3.1 (random `x₀` in the DoA, random disturbances).
     #[serde(default = "default_runs")]
     pub runs: usize,
@@ -420,6 +421,18 @@ mod tests {
         }
     }
 
+    /// The RNG seed of `[study]` was once written `seed`; that key still reads as
+    /// `rng_seed`.
+    #[test]
+    fn the_old_seed_key_reads_as_rng_seed() {
+        let old = include_str!("../../scenarios/grid.toml");
+        assert!(old.contains("\nseed = 1\n"));
+        let s = Scenario::from_toml(old).unwrap();
+        let new = old.replace("\nseed = 1\n", "\nrng_seed = 1\n");
+        assert_eq!(Scenario::from_toml(&new).unwrap(), s);
+        assert_eq!(s.study.as_ref().map(|st| st.rng_seed), Some(1));
+    }
+
     /// The reproducers of issue 11 are refused up front (nothing is allocated: only the
     /// estimate runs), and raising `[limits]` admits them.
     #[test]
@@ -468,15 +481,15 @@ mod tests {
     }
 }
 
-/// `cases` from a fixed seed; `STMPC_FUZZ_CASES` and `STMPC_PROPTEST_SEED` override
+/// `cases` from a fixed RNG seed; `STMPC_FUZZ_CASES` and `STMPC_PROPTEST_SEED` override
 /// (long fuzzing runs: `STMPC_FUZZ_CASES=2000000 cargo test --release -p stmpc-apps fuzz`).
 #[cfg(test)]
-pub(crate) fn fuzz_config(cases: u32, default_seed: u64) -> proptest::prelude::ProptestConfig {
+pub(crate) fn fuzz_config(cases: u32, default_rng_seed: u64) -> proptest::prelude::ProptestConfig {
     let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
     proptest::prelude::ProptestConfig {
         cases: env("STMPC_FUZZ_CASES").map_or(cases, |c| c as u32),
         rng_seed: proptest::test_runner::RngSeed::Fixed(
-            env("STMPC_PROPTEST_SEED").unwrap_or(default_seed),
+            env("STMPC_PROPTEST_SEED").unwrap_or(default_rng_seed),
         ),
         failure_persistence: None,
         ..proptest::prelude::ProptestConfig::default()

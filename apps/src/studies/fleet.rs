@@ -328,7 +328,7 @@ pub fn run(s: &FleetScenario, progress: &(dyn Fn(usize) + Sync)) -> Result<Fleet
         .iter()
         .map(|&c| (f.classes[c].D.lo.clone(), f.classes[c].D.hi.clone()))
         .collect();
-    let mut rng = StdRng::seed_from_u64(f.seed);
+    let mut rng = StdRng::seed_from_u64(f.rng_seed);
     let pos_of = |fl: &Fleet| -> Vec<[f64; 2]> {
         fl.vehicles
             .iter()

@@ -176,7 +176,7 @@ pub fn run(
     };
     let settle = |tr: &Trajectory| metrics(&d.ctrl, tr, Some(&xi)).t_s.map(|k| k as f64 * ts);
     // the showcase run: one disturbance realisation for both controllers
-    let (tr, comp) = both(&study.x0, study.seed)?;
+    let (tr, comp) = both(&study.x0, study.rng_seed)?;
     let (t_s_stmpc, t_s_competitor) = (settle(&tr), settle(&comp));
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let csv = out.join("grid_timeseries.csv");
@@ -188,7 +188,7 @@ pub fn run(
         let rows: Vec<RunRow> = (0..study.runs)
             .into_par_iter()
             .map(|k| -> Result<_> {
-                let seed = study.seed.wrapping_add(1 + k as u64);
+                let seed = study.rng_seed.wrapping_add(1 + k as u64);
                 let x0 = sample_states(&fam.sets[fam.n()], 1, seed)?.remove(0);
                 let (a, b) = both(&x0, seed)?;
                 let (ma, mb) = (
@@ -247,7 +247,7 @@ pub fn run(
             })
             .fold(f64::INFINITY, f64::min);
         let x0 = vec![0.999 * t * dir[0], 0.999 * t * dir[1]];
-        let seed = study.seed.wrapping_add(100_000 + j as u64);
+        let seed = study.rng_seed.wrapping_add(100_000 + j as u64);
         let (a, b) = both(&x0, seed)?;
         border.push(BorderRun {
             x0: x0.clone(),
