@@ -85,8 +85,8 @@ fn axis_aligned_bounds(p: &HPolytope) -> Option<(Vec<f64>, Vec<f64>)> {
             }
         }
         match axis? {
-            (j, v) if v == 1.0 => hi[j] = hi[j].min(b),
-            (j, v) if v == -1.0 => lo[j] = lo[j].max(-b),
+            (j, 1.0) => hi[j] = hi[j].min(b),
+            (j, -1.0) => lo[j] = lo[j].max(-b),
             _ => return None,
         }
     }

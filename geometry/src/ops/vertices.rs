@@ -152,9 +152,9 @@ pub(crate) fn double_description(
             .collect();
         verts.push((v, z));
     }
-    for i in 0..m {
+    for (i, &bi) in b.iter().enumerate() {
         let a = p.row(i);
-        let s: Vec<f64> = verts.iter().map(|(v, _)| dot(a, v) - b[i]).collect();
+        let s: Vec<f64> = verts.iter().map(|(v, _)| dot(a, v) - bi).collect();
         let plus: Vec<usize> = (0..verts.len()).filter(|&k| s[k] > eps).collect();
         if plus.is_empty() {
             for (k, (_, z)) in verts.iter_mut().enumerate() {

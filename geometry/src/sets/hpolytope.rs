@@ -71,11 +71,11 @@ impl HPolytope {
         check_finite_vec("b", b)?;
         let mut cols: Vec<f64> = Vec::with_capacity(n * m);
         let mut rhs = Vec::with_capacity(m);
-        for i in 0..m {
+        for (i, &bi) in b.iter().enumerate() {
             let norm = (0..n).map(|j| a(i, j).powi(2)).sum::<f64>().sqrt();
             if norm <= f64::MIN_POSITIVE.sqrt() {
-                if b[i] < 0.0 {
-                    return Err(GeometryError::InfeasibleZeroRow { row: i, b: b[i] });
+                if bi < 0.0 {
+                    return Err(GeometryError::InfeasibleZeroRow { row: i, b: bi });
                 }
                 continue;
             }
@@ -86,7 +86,7 @@ impl HPolytope {
                 norm
             };
             cols.extend((0..n).map(|j| a(i, j) / norm));
-            rhs.push(b[i] / norm);
+            rhs.push(bi / norm);
         }
         Ok(Self::from_normalized(n, cols, rhs))
     }
