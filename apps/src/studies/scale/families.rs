@@ -1,0 +1,150 @@
+//! `stmpc scale families`: the grid generator's family for `N ∈ {50, 100, 219, 500, 1000,
+//! 2000}` (or until it stops growing): time per set, cumulative time, facets, bytes per
+//! set.
+
+use super::{csv, grid_system, median};
+use crate::output::plot::{self, Series};
+use anyhow::Result;
+use faer::Mat;
+use serde::Serialize;
+use std::path::Path;
+use std::time::Instant;
+use stmpc_engine::design::Design;
+use stmpc_engine::family::{controllable_family, FamilySettings};
+use stmpc_engine::LtiSystem;
+use stmpc_geometry::HPolytope;
+
+/// `T⁰` of the grid generator (LQR with `Q = I`, `R = I`; the design's checks hold), for
+/// the family timings.
+fn grid_terminal(sys: &LtiSystem) -> Result<HPolytope> {
+    let p = Design::new(sys.clone())
+        .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
+        .prepare()
+        .map_err(crate::studies::design::design_error)?;
+    Ok(p.terminal.set)
+}
+
+/// One row of the families study.
+#[derive(Debug, Clone, Serialize)]
+pub struct FamilyPoint {
+    /// Requested `N`.
+    pub n_target: usize,
+    /// `N` reached.
+    pub n: usize,
+    /// Median time of the family over `reps` repetitions, ms.
+    pub median_ms: f64,
+    /// Min and max over the repetitions, ms.
+    pub range_ms: [f64; 2],
+    /// Total facets over the family.
+    pub facets: usize,
+    /// Bytes of the H-representations (8·rows·(n+1)).
+    pub bytes: usize,
+}
+
+/// `families`.
+pub fn families(out: &Path, x_scale: f64, reps: usize) -> Result<Vec<FamilyPoint>> {
+    let sys = grid_system(x_scale)?;
+    let t0 = grid_terminal(&sys)?;
+    let mut points = Vec::new();
+    let mut per_set: Vec<Vec<String>> = Vec::new();
+    for &n_target in &[50usize, 100, 219, 500, 1000, 2000] {
+        let mut times = Vec::new();
+        let mut last = None;
+        for _ in 0..reps.max(1) {
+            let mut stamps = Vec::new();
+            let start = Instant::now();
+            let fam = controllable_family(
+                &sys,
+                &t0,
+                &FamilySettings {
+                    max_sets: n_target,
+                    ..Default::default()
+                },
+                &mut |p| {
+                    stamps.push((p.index, p.facets, start.elapsed().as_secs_f64()));
+                    true
+                },
+            )?;
+            times.push(1e3 * start.elapsed().as_secs_f64());
+            last = Some((fam, stamps));
+        }
+        let Some((fam, stamps)) = last else { continue };
+        if n_target == 2000 || fam.n() < n_target {
+            let mut prev = 0.0;
+            for (l, facets, t) in &stamps {
+                per_set.push(vec![
+                    l.to_string(),
+                    facets.to_string(),
+                    format!("{:.3}", 1e6 * (t - prev)),
+                    format!("{:.4}", 1e3 * t),
+                    (8 * facets * 3).to_string(),
+                ]);
+                prev = *t;
+            }
+        }
+        let facets: usize = fam.sets.iter().map(|s| s.n_rows()).sum();
+        let range = [
+            times.iter().copied().fold(f64::INFINITY, f64::min),
+            times.iter().copied().fold(0.0, f64::max),
+        ];
+        points.push(FamilyPoint {
+            n_target,
+            n: fam.n(),
+            median_ms: median(&mut times),
+            range_ms: range,
+            facets,
+            bytes: 8 * facets * 3,
+        });
+        if fam.n() < n_target {
+            break; // the family stopped growing
+        }
+    }
+    csv(
+        &out.join("families.csv"),
+        "n_target,n,median_ms,min_ms,max_ms,total_facets,bytes",
+        &points
+            .iter()
+            .map(|p| {
+                vec![
+                    p.n_target.to_string(),
+                    p.n.to_string(),
+                    format!("{:.3}", p.median_ms),
+                    format!("{:.3}", p.range_ms[0]),
+                    format!("{:.3}", p.range_ms[1]),
+                    p.facets.to_string(),
+                    p.bytes.to_string(),
+                ]
+            })
+            .collect::<Vec<_>>(),
+    )?;
+    csv(
+        &out.join("families_per_set.csv"),
+        "l,facets,time_us,cumulative_ms,bytes",
+        &per_set,
+    )?;
+    let cum: Vec<(f64, f64)> = per_set
+        .iter()
+        .filter_map(|r| Some((r[0].parse().ok()?, r[3].parse().ok()?)))
+        .collect();
+    let fac: Vec<(f64, f64)> = per_set
+        .iter()
+        .filter_map(|r| Some((r[0].parse().ok()?, r[1].parse().ok()?)))
+        .collect();
+    plot::panels(
+        &out.join("families.svg"),
+        "set index l",
+        &[
+            (
+                format!("grid family, X × {x_scale}: cumulative time"),
+                "ms".into(),
+                vec![Series::new("cumulative", cum)],
+            ),
+            (
+                "facets of Tˡ".into(),
+                "facets".into(),
+                vec![Series::new("facets", fac)],
+            ),
+        ],
+    )?;
+    Ok(points)
+}

@@ -1,0 +1,77 @@
+//! `stmpc scale`: the scaling studies (CSV plus an SVG per study).
+//!
+//! * [`families`]: the grid generator's family for `N ∈ {50, 100, 219, 500, 1000, 2000}`
+//!   (or until it stops growing): time per set, cumulative time, facets, bytes per set.
+//!   With the seed's `X` the family converges at `N = 198`; `--x-scale k` widens `X` by
+//!   `k` so that it keeps growing.
+//! * [`dimension`]: random stabilisable systems and chains of integrators, `n ∈ 2..=6`,
+//!   `m ∈ {1, 2}`: time per Pre step and facets, each point stopped when a step goes over
+//!   the budget.
+//! * [`fleet_precompute`]: 1,000 vehicles of 50 classes; wall time on 1 and on 2 threads
+//!   (rayon pools), speedup, cache hit rate (vehicles sharing a class share one family).
+//! * [`tm`]: traffic-manager step time and narrow-phase pair count for `S ∈ {10, 100, 1000,
+//!   10000}`.
+//! * [`online`]: latency histograms, p50 / p99 / max, over 10⁶ steps (grid `m = 1`,
+//!   vehicle `m = 2`).
+//!
+//! One file per study; this module holds what they share (CSV writing, medians and
+//! quantiles, the grid generator with a widened `X`).
+
+use anyhow::{Context, Result};
+use std::io::Write;
+use std::path::Path;
+use stmpc_engine::LtiSystem;
+use stmpc_geometry::HPolytope;
+
+mod dimension;
+mod families;
+mod fleet_precompute;
+mod online;
+mod tm;
+
+pub use dimension::{dimension, DimensionPoint};
+pub use families::{families, FamilyPoint};
+pub use fleet_precompute::{fleet_precompute, PrecomputePoint};
+pub use online::{online, OnlinePoint};
+pub use tm::{tm, TmPoint};
+
+/// Writes `header` and one comma-separated line per row to `path`.
+fn csv(path: &Path, header: &str, rows: &[Vec<String>]) -> Result<()> {
+    let write = || -> Result<()> {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+        writeln!(f, "{header}")?;
+        for r in rows {
+            writeln!(f, "{}", r.join(","))?;
+        }
+        f.flush()?;
+        Ok(())
+    };
+    write().with_context(|| format!("writing {}", path.display()))
+}
+
+/// The median of `v` (the upper one of an even count; NaN when empty), sorting `v`.
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v[v.len() / 2]
+}
+
+/// The `q`-quantile of a sorted slice (nearest rank; NaN when empty).
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+/// The grid generator with `X` widened by `x_scale`.
+fn grid_system(x_scale: f64) -> Result<LtiSystem> {
+    let base = stmpc_engine::seed::grid_generator(0.1)?;
+    let x = HPolytope::from_box(
+        &[-200.0 * x_scale, -60.0 * x_scale],
+        &[200.0 * x_scale, 60.0 * x_scale],
+    )?;
+    Ok(base.with_state_constraints(x)?)
+}
