@@ -36,6 +36,7 @@ pub mod error;
 pub mod family;
 pub(crate) mod linalg;
 pub mod lqr;
+pub mod plant;
 pub mod qp;
 pub mod seed;
 pub mod simulate;

@@ -1,4 +1,5 @@
-//! Closed-loop simulation of `x⁺ = Ax + Bu + d` under the ST-MPC controller.
+//! Closed-loop simulation of `x⁺ = Ax + Bu + d` under the ST-MPC controller: the
+//! [`LinearPlant`] driven by the [`crate::plant`] loop.
 //!
 //! Disturbance sources ([`DisturbanceSource`]): zero, seeded uniform over `D`, seeded
 //! random vertex of `D`, a user-supplied sequence, and an adversary that picks, at every
@@ -10,14 +11,25 @@
 //! has `∀t ≥ t_s^worst`, a typo for `∀t' ≥ t`), the average error
 //! `e_s = Σ_{k=0}^{N_p} ‖x(k) − x_eq‖₂ / N_p` (the seed writes `|·|` for a vector; the
 //! Euclidean norm is used), constraint violations and the largest index increase.
+//!
+//! ## Entry points
+//! * [`simulate`], [`simulate_with`] ([`SimConfig`]: process set, noise, dropouts) →
+//!   [`Trajectory`]; [`metrics`] → [`Metrics`].
+//! * [`LinearPlant`], the linear model as a [`crate::plant::Plant`] for other loops.
+//! * [`sample_states`] (initial states of Monte Carlo studies), [`adversary`].
 
 use crate::controller::{Controller, Mode};
 use crate::disturbance::Disturbance;
+use crate::plant::{ClosedLoop, Plant, RunStatus};
+use crate::system::LtiSystem;
 use crate::{EngineError, Result};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use stmpc_geometry::{HPolytope, Support};
+
+mod linear;
+pub use linear::LinearPlant;
 
 /// Where the disturbance comes from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -114,7 +126,8 @@ pub struct Metrics {
     pub fallbacks: usize,
 }
 
-/// Simulates `steps` steps from `x0`.
+/// Simulates `steps` steps from `x0` of the controller's own system
+/// ([`LinearPlant`] through [`ClosedLoop::run`]).
 ///
 /// # Errors
 /// The controller's errors (e.g. a state that leaves the domain of attraction, which the
@@ -146,8 +159,13 @@ pub fn simulate(
 /// the next measurement adds `v⁺`. The seed's eq. (40) omits the `v⁺` term, which
 /// guarantees the true state's membership but not the measured index's.
 ///
+/// The run is [`ClosedLoop::run`] of a [`LinearPlant`] of the controller's system (the
+/// adversary plays against `ctrl`) under `ctrl`.
+///
 /// # Errors
-/// As [`simulate`], and shape errors of the sets or sequences.
+/// As [`simulate`], and shape errors of the sets or sequences. A state that stops being
+/// finite ends the run with [`EngineError::NonFinite`], the error the controller gives
+/// for it.
 pub fn simulate_with(
     ctrl: &Controller,
     x0: &[f64],
@@ -156,114 +174,81 @@ pub fn simulate_with(
 ) -> Result<Trajectory> {
     let sys = ctrl.system();
     let w_set = cfg.process_set.as_ref().unwrap_or(sys.disturbance());
-    if w_set.dim() != sys.n() {
-        return Err(EngineError::Shape {
-            what: "process disturbance set",
-            expected_rows: sys.n(),
-            expected_cols: 1,
-            rows: w_set.dim(),
-            cols: 1,
+    let mut plant = LinearPlant::new(sys, x0)?
+        .with_disturbance_in(w_set, &cfg.process)?
+        .against(ctrl);
+    if let Some(nz) = &cfg.noise {
+        plant = plant.with_noise(nz)?;
+    }
+    let mut link = Dropouts {
+        plant,
+        model: sys,
+        windows: &cfg.dropouts,
+        t: 0,
+        last: None,
+    };
+    let run = ClosedLoop::new(steps).run(&mut link, &mut &*ctrl)?;
+    if let RunStatus::Diverged { step } = run.status {
+        let x = &run.x[step];
+        let row = x.iter().position(|v| !v.is_finite()).unwrap_or(0);
+        return Err(EngineError::NonFinite {
+            what: "state",
+            row,
+            col: 0,
+            value: x[row],
         });
     }
-    let mut process = Drawer::new(w_set, &cfg.process)?;
-    let mut noise = match &cfg.noise {
-        Some(nz) => Some((Drawer::new(&nz.set, &nz.source)?, &nz.set)),
-        None => None,
-    };
-    let mut tr = Trajectory {
-        y: Vec::new(),
-        x: vec![x0.to_vec()],
-        u: Vec::new(),
-        d: Vec::new(),
-        index: Vec::new(),
-        mode: Vec::new(),
-    };
-    let mut x = x0.to_vec();
-    let dropped = |t: usize| cfg.dropouts.iter().any(|&(s, k)| t >= s && t < s + k);
-    for t in 0..steps {
-        let y: Vec<f64> = match (noise.as_mut(), tr.u.last()) {
-            (_, Some(u)) if dropped(t) => sys.step(&tr.y[t - 1], u),
-            (Some((dr, set)), _) => {
-                let v = dr.draw(set, t, None, ctrl)?;
-                x.iter().zip(&v).map(|(a, b)| a + b).collect()
-            }
-            (None, _) => x.clone(),
-        };
-        let dec = ctrl.step(&y)?;
-        let nominal = sys.step(&x, &dec.u);
-        let d = process.draw(w_set, t, Some(&nominal), ctrl)?;
-        x = nominal.iter().zip(&d).map(|(a, b)| a + b).collect();
-        tr.y.push(y);
-        tr.index.push(dec.index);
-        tr.u.push(dec.u);
-        tr.mode.push(dec.mode);
-        tr.d.push(d);
-        tr.x.push(x.clone());
-    }
-    Ok(tr)
+    let (index, mode) = run.records.into_iter().unzip();
+    Ok(Trajectory {
+        y: run.y,
+        x: run.x,
+        u: run.u,
+        d: link.plant.into_disturbances(),
+        index,
+        mode,
+    })
 }
 
-/// Draws disturbances from one source over one set.
-struct Drawer {
-    source: DisturbanceSource,
-    verts: Vec<Vec<f64>>,
-    rng: StdRng,
+/// Measurement dropouts ([`SimConfig::dropouts`]): inside a window (once an input has
+/// been applied) no measurement is taken and the receiver substitutes the model
+/// prediction `ŷ(t) = A ŷ(t−1) + B u(t−1)`.
+struct Dropouts<'a, P> {
+    plant: P,
+    model: &'a LtiSystem,
+    windows: &'a [(usize, usize)],
+    t: usize,
+    /// `(ŷ(t−1), u(t−1))`.
+    last: Option<(Vec<f64>, Vec<f64>)>,
 }
 
-impl Drawer {
-    fn new(set: &Disturbance, source: &DisturbanceSource) -> Result<Self> {
-        let verts = match source {
-            DisturbanceSource::RandomVertex { .. } | DisturbanceSource::Adversary => {
-                set.vertices()?
-            }
-            _ => Vec::new(),
-        };
-        let seed = match source {
-            DisturbanceSource::Uniform { seed } | DisturbanceSource::RandomVertex { seed } => *seed,
-            _ => 0,
-        };
-        Ok(Drawer {
-            source: source.clone(),
-            verts,
-            rng: StdRng::seed_from_u64(seed),
-        })
+impl<P: Plant<Error = EngineError>> Plant for Dropouts<'_, P> {
+    type Error = EngineError;
+
+    fn state(&self) -> &[f64] {
+        self.plant.state()
     }
 
-    fn draw(
-        &mut self,
-        set: &Disturbance,
-        t: usize,
-        nominal: Option<&[f64]>,
-        ctrl: &Controller,
-    ) -> Result<Vec<f64>> {
-        let n = set.dim();
-        Ok(match &self.source {
-            DisturbanceSource::Zero => vec![0.0; n],
-            DisturbanceSource::Uniform { .. } => sample_uniform(set, &mut self.rng)?,
-            DisturbanceSource::RandomVertex { .. } => {
-                self.verts[self.rng.random_range(0..self.verts.len())].clone()
-            }
-            DisturbanceSource::Sequence { values } => {
-                let v = values
-                    .get(t % values.len().max(1))
-                    .cloned()
-                    .unwrap_or_else(|| vec![0.0; n]);
-                if v.len() != n {
-                    return Err(EngineError::Shape {
-                        what: "disturbance sequence entry",
-                        expected_rows: n,
-                        expected_cols: 1,
-                        rows: v.len(),
-                        cols: 1,
-                    });
-                }
-                v
-            }
-            DisturbanceSource::Adversary => match nominal {
-                Some(nom) => adversary(ctrl, nom, &self.verts),
-                None => self.verts[t % self.verts.len().max(1)].clone(),
-            },
-        })
+    fn measure(&mut self) -> Result<Vec<f64>> {
+        let t = self.t;
+        let dropped = self.windows.iter().any(|&(s, k)| t >= s && t < s + k);
+        let y = match &self.last {
+            Some((y, u)) if dropped => self.model.step(y, u),
+            _ => self.plant.measure()?,
+        };
+        self.last = Some((y.clone(), Vec::new()));
+        Ok(y)
+    }
+
+    fn step(&mut self, u: &[f64]) -> Result<()> {
+        if let Some(last) = self.last.as_mut() {
+            last.1 = u.to_vec();
+        }
+        self.t += 1;
+        self.plant.step(u)
+    }
+
+    fn sampling_time(&self) -> Option<f64> {
+        self.plant.sampling_time()
     }
 }
 
@@ -311,14 +296,14 @@ fn rejection(set: &HPolytope, rng: &mut StdRng, tries: usize) -> Result<Option<V
 ///
 /// # Errors
 /// An empty or unbounded `set`, or one that fills less than 1/100,000 of its bounding
-/// box (`EngineError::InvalidSetting`).
+/// box (`EngineError::InvalidCount`).
 pub fn sample_states(set: &HPolytope, k: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
     let mut rng = StdRng::seed_from_u64(seed);
     (0..k)
         .map(|_| {
-            rejection(set, &mut rng, 100_000)?.ok_or(EngineError::InvalidSetting {
+            rejection(set, &mut rng, 100_000)?.ok_or(EngineError::InvalidCount {
                 what: "sample_states: rows of the set",
-                value: set.n_rows() as f64,
+                value: set.n_rows(),
                 reason: "fewer than 1 in 100,000 bounding-box draws land in the set",
             })
         })
