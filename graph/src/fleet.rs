@@ -4,7 +4,9 @@
 //! Every step each vehicle (in parallel, rayon) finds `l_i(t)` in its class's family at
 //! its current waypoint, and if `l_i = 0` requests the next waypoint with its index `l'`
 //! there. The traffic manager ([`crate::tm::decide`]) answers Go or Stop; a vehicle that
-//! goes switches waypoint and is re-indexed; then every vehicle applies its ST-MPC input.
+//! goes switches waypoint and is re-indexed; then every vehicle applies its ST-MPC input
+//! ([`Tracking`]) to its dynamics ([`VehiclePlant`]) for one period of the engine's
+//! closed loop ([`stmpc_engine::plant::advance`]).
 //!
 //! Vehicles of one class share one family, computed once around the origin and shifted
 //! per waypoint (translation invariance: `Tˡ(r) = Tˡ + x_eq(r)`); their projected
@@ -23,7 +25,9 @@ use petgraph::graph::DiGraph;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::Arc;
-use stmpc_engine::controller::Controller;
+use stmpc_engine::controller::{Controller, Mode};
+use stmpc_engine::plant::{advance, Plant, Policy};
+use stmpc_engine::LtiSystem;
 use stmpc_geometry::Tolerance;
 
 /// One class of vehicles: dynamics, constraints, controller and family (around 0).
@@ -119,6 +123,92 @@ impl VehicleClass {
     /// Number of sets `N + 1`.
     pub fn n_sets(&self) -> usize {
         self.shapes.len()
+    }
+
+    /// The class's local controller tracking waypoint `r`.
+    pub fn tracking(&self, r: [f64; 2]) -> Tracking<'_> {
+        Tracking {
+            class: self,
+            waypoint: r,
+        }
+    }
+}
+
+/// A vehicle's dynamics over one step, as a [`Plant`]: its class's model
+/// `x⁺ = A x + B u + d` with the disturbance `d` of that step, measured exactly.
+pub struct VehiclePlant<'a> {
+    model: &'a LtiSystem,
+    x: Vec<f64>,
+    disturbance: Vec<f64>,
+}
+
+impl<'a> VehiclePlant<'a> {
+    /// The vehicle at state `x` under `model`, disturbed by `disturbance` in the next step.
+    pub fn new(model: &'a LtiSystem, x: Vec<f64>, disturbance: Vec<f64>) -> Self {
+        VehiclePlant {
+            model,
+            x,
+            disturbance,
+        }
+    }
+
+    /// The state, consuming the plant.
+    pub fn into_state(self) -> Vec<f64> {
+        self.x
+    }
+}
+
+impl Plant for VehiclePlant<'_> {
+    type Error = GraphError;
+
+    fn state(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// `x ← A x + B u + d`.
+    ///
+    /// # Errors
+    /// An input of the wrong length.
+    fn step(&mut self, u: &[f64]) -> Result<()> {
+        if u.len() != self.model.m() {
+            return Err(GraphError::Engine(stmpc_engine::EngineError::Shape {
+                what: "vehicle input",
+                expected_rows: self.model.m(),
+                expected_cols: 1,
+                rows: u.len(),
+                cols: 1,
+            }));
+        }
+        let mut xn = self.model.step(&self.x, u);
+        xn.iter_mut()
+            .zip(&self.disturbance)
+            .for_each(|(a, b)| *a += b);
+        self.x = xn;
+        Ok(())
+    }
+
+    fn sampling_time(&self) -> Option<f64> {
+        self.model.sampling_time()
+    }
+}
+
+/// A class's local ST-MPC tracking one waypoint `r`, as a [`Policy`]:
+/// `u = u_eq(r) + κ(x − x_eq(r))`, with the family around the origin; records `l(t)`
+/// and the mode.
+pub struct Tracking<'a> {
+    class: &'a VehicleClass,
+    waypoint: [f64; 2],
+}
+
+impl Policy for Tracking<'_> {
+    type Record = (usize, Mode);
+    type Error = GraphError;
+
+    fn decide(&mut self, y: &[f64]) -> Result<(Vec<f64>, (usize, Mode))> {
+        let (c, r) = (self.class, self.waypoint);
+        let dec = c.controller.step(&c.deviation(y, r))?;
+        let u: Vec<f64> = dec.u.iter().zip(c.u_eq(r)).map(|(a, b)| a + b).collect();
+        Ok((u, (dec.index, dec.mode)))
     }
 }
 
@@ -400,20 +490,16 @@ impl Fleet {
             .filter(|(_, v)| v.stopped_for > self.settings.starvation_steps)
             .map(|(k, _)| k)
             .collect();
-        // inputs and plant update
+        // inputs and plant update: one period of the engine's closed loop per vehicle
         let next: Vec<Result<Vec<f64>>> = self
             .vehicles
             .par_iter()
             .enumerate()
             .map(|(k, v)| {
                 let c = &classes[v.class];
-                let r = v.waypoints[v.k];
-                let dec = c.controller.step(&c.deviation(&v.x, r))?;
-                let u: Vec<f64> = dec.u.iter().zip(c.u_eq(r)).map(|(a, b)| a + b).collect();
-                let mut xn = c.controller.system().step(&v.x, &u);
-                let dk = d(k);
-                xn.iter_mut().zip(&dk).for_each(|(a, b)| *a += b);
-                Ok(xn)
+                let mut plant = VehiclePlant::new(c.controller.system(), v.x.clone(), d(k));
+                advance(&mut plant, &mut c.tracking(v.waypoints[v.k]))?;
+                Ok(plant.into_state())
             })
             .collect();
         for (v, xn) in self.vehicles.iter_mut().zip(next) {
@@ -489,4 +575,36 @@ fn wait_cycles(reports: &[Report], go: &[bool], d_min: f64) -> Vec<usize> {
         .collect();
     out.sort_unstable();
     out
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use stmpc_engine::plant::FnPolicy;
+
+    /// One period of the loop on a vehicle is its class's `A x + B u` plus the step's
+    /// disturbance.
+    #[test]
+    fn a_vehicle_plant_is_its_model_plus_the_step_disturbance() {
+        let sys = stmpc_engine::seed::double_integrator([20.0, 15.0], 0.07).unwrap();
+        let (x, d, u) = (
+            vec![1.0, -2.0, 0.5, 0.3],
+            vec![0.01, -0.02, 0.03, 0.0],
+            [0.2, -0.1],
+        );
+        let mut plant = VehiclePlant::new(&sys, x.clone(), d.clone());
+        let mut law = FnPolicy(|_: &[f64]| Ok::<_, GraphError>(u.to_vec()));
+        let tick = advance(&mut plant, &mut law).unwrap();
+        assert_eq!((tick.y, tick.u), (x.clone(), u.to_vec()));
+        let expected: Vec<f64> = sys
+            .step(&x, &u)
+            .iter()
+            .zip(&d)
+            .map(|(a, b)| a + b)
+            .collect();
+        assert_eq!(plant.state(), &expected[..]);
+        assert!(plant.step(&[0.0]).is_err());
+        assert_eq!(plant.into_state(), expected);
+    }
 }
