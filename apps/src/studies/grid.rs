@@ -1,5 +1,5 @@
 //! The single-generator study (section 3.3): ST-MPC against the competitor of the seed's
-//! reference [34], `u = sat(−α(δ − δ*) − βω, ±6)` with α = 2.5, β = 0.8, on the same
+//! reference \[34\], `u = sat(−α(δ − δ*) − βω, ±6)` with α = 2.5, β = 0.8, on the same
 //! model, sampling and disturbance realisations.
 //!
 //! * the showcase run from `x₀` (Figs. 3.3.1, 3.3.2);
@@ -8,8 +8,10 @@
 //! * `border` initial states on the DoA border (Figs. 3.3.3, 3.3.4);
 //! * the bound `t_s ≤ N·T_s` (eq. (47)) checked on every ST-MPC run.
 //!
-//! Both controllers act on the same linear model (the seed's competitor numbers come from
-//! the nonlinear machine with its own compensation, so the two are not comparable).
+//! Both controllers act on the same linear model, the engine's
+//! [`stmpc_engine::simulate::LinearPlant`] in its closed loop (the seed's competitor
+//! numbers come from the nonlinear machine with its own compensation, so the two are not
+//! comparable).
 
 use crate::output::plot::{self, Series};
 use crate::scenario::single::{Run, Scenario};
@@ -18,8 +20,12 @@ use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::io::Write;
-use stmpc_engine::simulate::{metrics, sample_states, simulate, DisturbanceSource, Trajectory};
+use stmpc_engine::plant::{ClosedLoop, FnPolicy};
+use stmpc_engine::simulate::{
+    metrics, sample_states, simulate, DisturbanceSource, LinearPlant, Trajectory,
+};
 use stmpc_engine::terminal::TerminalMethod;
+use stmpc_engine::EngineError;
 use stmpc_geometry::{HPolytope, Support, Tolerance};
 
 /// One Monte Carlo run: ST-MPC `(t_s, e_s)`, competitor `(t_s, e_s)`, ST-MPC
@@ -87,35 +93,36 @@ pub struct GridSummary {
     pub border: Vec<BorderRun>,
 }
 
-/// The competitor on the linear model with the disturbances of `d`.
-fn competitor(d: &Designed, gains: [f64; 2], x0: &[f64], dist: &[Vec<f64>]) -> Trajectory {
+/// The competitor on the linear model with the disturbances `dist` (those of the ST-MPC
+/// run it is compared with): `u = sat(−α(δ − δ*) − βω)` to the bounds of `U`, through
+/// the engine's closed loop.
+fn competitor(
+    d: &Designed,
+    gains: [f64; 2],
+    x0: &[f64],
+    dist: &[Vec<f64>],
+) -> Result<Trajectory, EngineError> {
     let u_set = d.sys.u_set();
     let (lo, hi) = (
         -u_set.support(&[-1.0]).map_or(f64::INFINITY, |s| s.0),
         u_set.support(&[1.0]).map_or(f64::INFINITY, |s| s.0),
     );
-    let mut x = x0.to_vec();
-    let mut tr = Trajectory {
-        y: Vec::new(),
-        x: vec![x.clone()],
-        u: Vec::new(),
-        d: dist.to_vec(),
+    let source = DisturbanceSource::Sequence {
+        values: dist.to_vec(),
+    };
+    let mut plant = LinearPlant::new(&d.sys, x0)?.with_disturbance(&source)?;
+    let mut law = FnPolicy(|x: &[f64]| {
+        Ok::<_, EngineError>(vec![(-gains[0] * x[0] - gains[1] * x[1]).clamp(lo, hi)])
+    });
+    let run = ClosedLoop::new(dist.len()).run(&mut plant, &mut law)?;
+    Ok(Trajectory {
+        y: run.y,
+        x: run.x,
+        u: run.u,
+        d: plant.into_disturbances(),
         index: Vec::new(),
         mode: Vec::new(),
-    };
-    for dk in dist {
-        let u = (-gains[0] * x[0] - gains[1] * x[1]).clamp(lo, hi);
-        x = d
-            .sys
-            .step(&x, &[u])
-            .iter()
-            .zip(dk)
-            .map(|(a, b)| a + b)
-            .collect();
-        tr.x.push(x.clone());
-        tr.u.push(vec![u]);
-    }
-    tr
+    })
 }
 
 /// The 2-D polygon of a set, for the figures.
@@ -171,7 +178,7 @@ pub fn run(
             study.steps,
             &DisturbanceSource::Uniform { seed },
         )?;
-        let b = competitor(&d, gains, x0, &a.d);
+        let b = competitor(&d, gains, x0, &a.d)?;
         Ok((a, b))
     };
     let settle = |tr: &Trajectory| metrics(&d.ctrl, tr, Some(&xi)).t_s.map(|k| k as f64 * ts);

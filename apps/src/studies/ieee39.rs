@@ -1,7 +1,9 @@
 //! The 10-generator New England study (section 3.1 applied to every unit).
 //!
-//! The nonlinear classical model ([`crate::studies::network`]) is integrated with RK4 at `dt`
-//! (1 ms) and every controller holds its input over `T_s`. Each generator uses
+//! The nonlinear classical model ([`stmpc_plants::network`]) is the plant
+//! ([`stmpc_plants::NetworkPlant`]: RK4 at `dt`, 1 ms, inside each `T_s` with the inputs
+//! held, PMU measurements), run by the engine's closed loop
+//! ([`stmpc_engine::plant::ClosedLoop`]) under one policy per law. Each generator uses
 //! `u_i = u_f + u_c`:
 //!
 //! * `u_f = −P̂_a,i`, the partial feedback-linearisation compensation, from the PMU
@@ -9,7 +11,7 @@
 //!   `|e| ≤ e_pa`, held over `T_s`;
 //! * `u_c`: its own ST-MPC on `x = [δ − δ*, ω]` with `A_i, B_i` from its own `M_i, D_i`
 //!   (ZOH at `T_s`) and `D_i = G_p D^p ⊕ B_i D^{Pa} ⊕ A_i D^m` (eq. (40)); the ten
-//!   families are computed in parallel. The competitor [34] uses the same `u_f` and
+//!   families are computed in parallel. The competitor \[34\] uses the same `u_f` and
 //!   `u_c = sat(−α(δ − δ*) − βω, ±U_c)`; "none" applies `u = 0`.
 //!
 //! What the guarantee covers: the compensated model is `M ω̇ = −Dω + u_c − ε` with
@@ -34,28 +36,27 @@
 //! network is built the run's memory (the dense admittance matrices, one family per
 //! generator of up to `max_sets + 1` sets of `facet_cap` facets, the three controllers'
 //! traces of a case) is estimated and refused above `max_memory_mb`. The network data
-//! is validated and must be a solved power flow ([`crate::studies::network`]). Case names become
+//! is validated and must be a solved power flow ([`stmpc_plants::case`]). Case names become
 //! file names through [`crate::output::names::file_component`] and must stay distinct there.
 
 use crate::output::names;
 use crate::output::plot::{self, Series};
 use crate::scenario::limits::{family_bytes, Budget, Cap, Limits};
 use crate::scenario::single::BoxSpec;
-use crate::studies::network::{Case, Network};
 use anyhow::{bail, Context, Result};
 use faer::Mat;
-use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
-use stmpc_engine::controller::{Controller, Cost, OutsidePolicy};
+use stmpc_engine::controller::{Controller, Cost, Mode, OutsidePolicy};
 use stmpc_engine::design::{Design, DesignStage, NoProgress, TerminalSpec};
-use stmpc_engine::disturbance::{compose_eq40, Disturbance};
+use stmpc_engine::disturbance::{compose_error_sources, Disturbance};
 use stmpc_engine::family::FamilySettings;
+use stmpc_engine::plant::{ClosedLoop, Policy, Run, RunStatus};
 use stmpc_engine::terminal::MrpiSettings;
 use stmpc_engine::{EngineError, LtiSystem};
 use stmpc_geometry::HPolytope;
+use stmpc_plants::{Case, Network, NetworkPlant, PmuErrors};
 
 /// A perturbation case.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -409,12 +410,10 @@ fn design(net: &Network, s: &NetworkSpec) -> Result<Vec<(Controller, f64)>> {
         .map(|i| -> Result<(Controller, f64)> {
             let start = std::time::Instant::now();
             let what = format!("generator at bus {}", net.gen_bus[i]);
-            let (m, d) = (net.m[i], net.d[i]);
-            let ac = faer::mat![[0.0, 1.0], [0.0, -d / m]];
-            let bc = faer::mat![[0.0], [1.0 / m]];
+            let (ac, bc) = net.compensated_unit(i);
             let (a, b) = LtiSystem::discretize(&ac, &bc, s.T_s)?;
             let gp = Mat::<f64>::identity(2, 2) * faer::Scale(s.T_s);
-            let z = compose_eq40(&gp, &s.d_p, &b, &[s.e_pa], &a, &s.d_m)?;
+            let z = compose_error_sources(&gp, &s.d_p, &b, &[s.e_pa], &a, &s.d_m)?;
             let x = HPolytope::from_box(&s.X.lo, &s.X.hi)?;
             let u = HPolytope::from_box(&[-s.U_c], &[s.U_c])?;
             let sys = LtiSystem::new(a, b, x, u, Disturbance::Zonotope(z))?;
@@ -442,11 +441,51 @@ fn design(net: &Network, s: &NetworkSpec) -> Result<Vec<(Controller, f64)>> {
         .collect()
 }
 
+/// The unit controllers of one law on the PMU measurement `y = [δ̂, ω̂, P̂_a]`: each
+/// generator applies `u_i = −P̂_a,i + u_c,i` (no input under [`Law::None`]); the record
+/// says which units were outside their domain of attraction.
+struct Units<'a> {
+    law: Law,
+    ctrls: &'a [Controller],
+    delta_eq: &'a [f64],
+    s: &'a NetworkSpec,
+}
+
+impl Policy for Units<'_> {
+    type Record = Vec<bool>;
+    type Error = anyhow::Error;
+
+    fn decide(&mut self, y: &[f64]) -> Result<(Vec<f64>, Vec<bool>)> {
+        let n = self.delta_eq.len();
+        let (s, mut outside) = (self.s, vec![false; n]);
+        let mut u = vec![0.0; n];
+        for i in 0..n {
+            let dev = [y[i] - self.delta_eq[i], y[n + i]];
+            let uc = match self.law {
+                Law::StMpc => {
+                    let dec = self.ctrls[i].step(&dev)?;
+                    outside[i] = matches!(dec.mode, Mode::OutsideGuarantee);
+                    dec.u[0]
+                }
+                Law::Competitor => {
+                    (-s.competitor[0] * dev[0] - s.competitor[1] * dev[1]).clamp(-s.U_c, s.U_c)
+                }
+                Law::None => 0.0,
+            };
+            u[i] = if self.law == Law::None {
+                0.0
+            } else {
+                -y[2 * n + i] + uc
+            };
+        }
+        Ok((u, outside))
+    }
+}
+
+/// One law's run of a case and the largest compensation error per generator.
 struct Trace {
-    omega: Vec<Vec<f64>>,
-    u: Vec<Vec<f64>>,
+    run: Run<Vec<bool>>,
     comp_error: Vec<f64>,
-    outside: Vec<usize>,
 }
 
 fn simulate(
@@ -456,123 +495,65 @@ fn simulate(
     case: &CaseSpec,
     law: Law,
 ) -> Result<Trace> {
-    let n = net.n();
-    let mut x: Vec<f64> = net.delta_eq.iter().copied().chain(vec![0.0; n]).collect();
+    let name = names::terminal(&case.name);
+    let mut plant = NetworkPlant::new(net, s.T_s, s.dt)?;
     for &(bus, dd, dw) in &case.impulse {
-        let i = net
-            .gen_bus
-            .iter()
-            .position(|&b| b == bus)
-            .with_context(|| {
-                format!(
-                    "case {}: no generator at bus {bus}",
-                    names::terminal(&case.name)
-                )
-            })?;
-        x[i] += dd;
-        x[n + i] += dw;
+        plant
+            .perturb(bus, dd, dw)
+            .with_context(|| format!("case {name}"))?;
     }
-    let y_fault = match case.fault_bus {
-        Some(b) => Some(net.faulted(b)?),
-        None => None,
+    if let Some(b) = case.fault_bus {
+        plant = plant.with_fault(b, case.t_clear)?;
+    }
+    let errors = PmuErrors {
+        delta: s.d_m[0],
+        omega: s.d_m[1],
+        accelerating_power: s.e_pa,
+    };
+    let mut plant = plant.with_pmu(errors, s.seed)?;
+    let mut units = Units {
+        law,
+        ctrls,
+        delta_eq: &net.delta_eq,
+        s,
     };
     let steps = (s.horizon / s.T_s).round() as usize;
-    let sub = (s.T_s / s.dt).round().max(1.0) as usize;
-    let h = s.T_s / sub as f64;
-    let mut rng = StdRng::seed_from_u64(s.seed);
-    let mut unif = |b: f64| {
-        if b > 0.0 {
-            b * (2.0 * rng.random::<f64>() - 1.0)
-        } else {
-            0.0
-        }
-    };
-    let mut tr = Trace {
-        omega: vec![x[n..].to_vec()],
-        u: Vec::new(),
-        comp_error: vec![0.0; n],
-        outside: vec![0; n],
-    };
-    let mut t = 0.0;
-    for _ in 0..steps {
-        let y_now = |t: f64| match &y_fault {
-            Some(yf) if t < case.t_clear - 1e-12 => yf,
-            _ => &net.y,
-        };
-        // PMU measurements
-        let dm: Vec<f64> = (0..n).map(|_| unif(s.d_m[0])).collect();
-        let wm: Vec<f64> = (0..n).map(|_| unif(s.d_m[1])).collect();
-        let delta_hat: Vec<f64> = (0..n).map(|i| x[i] + dm[i]).collect();
-        let pa_hat: Vec<f64> = net
-            .pa(&delta_hat, y_now(t))
-            .iter()
-            .map(|p| p + unif(s.e_pa))
-            .collect();
-        let mut u = vec![0.0; n];
-        for i in 0..n {
-            let dev = [delta_hat[i] - net.delta_eq[i], x[n + i] + wm[i]];
-            let uc = match law {
-                Law::StMpc => {
-                    let dec = ctrls[i].step(&dev)?;
-                    if matches!(dec.mode, stmpc_engine::controller::Mode::OutsideGuarantee) {
-                        tr.outside[i] += 1;
-                    }
-                    dec.u[0]
-                }
-                Law::Competitor => {
-                    (-s.competitor[0] * dev[0] - s.competitor[1] * dev[1]).clamp(-s.U_c, s.U_c)
-                }
-                Law::None => 0.0,
-            };
-            u[i] = if law == Law::None {
-                0.0
-            } else {
-                -pa_hat[i] + uc
-            };
-        }
-        // integrate T_s, recording the compensation error ε = P̂_a − P_a(t)
-        for _ in 0..sub {
-            let y = y_now(t);
-            if law != Law::None {
-                let pa = net.pa(&x[..n], y);
-                for i in 0..n {
-                    tr.comp_error[i] = tr.comp_error[i].max((pa_hat[i] - pa[i]).abs());
-                }
-            }
-            net.integrate(&mut x, &u, y, h, 1);
-            t += h;
-        }
-        if x.iter().any(|v| !v.is_finite()) {
-            bail!(
-                "case {}: the simulation diverged at t = {t:.2} s",
-                names::terminal(&case.name)
-            );
-        }
-        tr.omega.push(x[n..].to_vec());
-        tr.u.push(u);
+    let run = ClosedLoop::new(steps).run(&mut plant, &mut units)?;
+    if let RunStatus::Diverged { .. } = run.status {
+        bail!(
+            "case {name}: the simulation diverged at t = {:.2} s",
+            plant.time()
+        );
     }
-    Ok(tr)
+    // ε = P̂_a − P_a(t) is a compensation error only where P̂_a is compensated
+    let comp_error = match law {
+        Law::None => vec![0.0; net.n()],
+        _ => plant.held_measurement_error().to_vec(),
+    };
+    Ok(Trace { run, comp_error })
 }
 
 fn results(net: &Network, s: &NetworkSpec, tr: &Trace) -> Vec<GenResult> {
-    (0..net.n())
+    let n = net.n();
+    let (x, u) = (&tr.run.x, &tr.run.u);
+    (0..n)
         .map(|i| {
-            let last_out = tr.omega.iter().rposition(|w| w[i].abs() > s.omega_ts);
+            let last_out = x.iter().rposition(|x| x[n + i].abs() > s.omega_ts);
             let t_s = match last_out {
                 None => Some(0.0),
-                Some(k) if k + 1 < tr.omega.len() => Some((k + 1) as f64 * s.T_s),
+                Some(k) if k + 1 < x.len() => Some((k + 1) as f64 * s.T_s),
                 Some(_) => None,
             };
-            let max_u = tr.u.iter().map(|u| u[i].abs()).fold(0.0, f64::max);
+            let max_u = u.iter().map(|u| u[i].abs()).fold(0.0, f64::max);
             GenResult {
                 bus: net.gen_bus[i],
                 t_s,
-                max_omega: tr.omega.iter().map(|w| w[i].abs()).fold(0.0, f64::max),
-                energy: tr.u.iter().map(|u| u[i] * u[i] * s.T_s).sum(),
+                max_omega: x.iter().map(|x| x[n + i].abs()).fold(0.0, f64::max),
+                energy: u.iter().map(|u| u[i] * u[i] * s.T_s).sum(),
                 max_u,
                 within_ps: max_u <= s.P_s,
                 max_comp_error: tr.comp_error[i],
-                outside_doa: tr.outside[i],
+                outside_doa: tr.run.records.iter().filter(|r| r[i]).count(),
             }
         })
         .collect()
@@ -593,7 +574,7 @@ pub fn run(
     drop(case);
     let n = net.n();
     let mismatch = net.power_flow_mismatch();
-    let mut xe: Vec<f64> = net.delta_eq.iter().copied().chain(vec![0.0; n]).collect();
+    let mut xe = net.equilibrium();
     net.integrate(
         &mut xe,
         &vec![0.0; n],
@@ -682,10 +663,11 @@ fn write_case(
                     .map(|i| {
                         Series::new(
                             format!("bus {}", net.gen_bus[i]),
-                            tr.omega
+                            tr.run
+                                .x
                                 .iter()
                                 .enumerate()
-                                .map(|(k, w)| (k as f64 * s.T_s, w[i]))
+                                .map(|(k, x)| (k as f64 * s.T_s, x[n + i]))
                                 .collect(),
                         )
                     })
@@ -718,14 +700,14 @@ fn write_csv(
         }
     }
     writeln!(csv)?;
-    for k in 0..traces[0].omega.len() {
+    for k in 0..traces[0].run.x.len() {
         write!(csv, "{}", k as f64 * s.T_s)?;
         for tr in traces {
             for i in 0..n {
-                write!(csv, ",{}", tr.omega[k][i])?;
+                write!(csv, ",{}", tr.run.x[k][n + i])?;
             }
             for i in 0..n {
-                match tr.u.get(k) {
+                match tr.run.u.get(k) {
                     Some(u) => write!(csv, ",{}", u[i])?,
                     None => write!(csv, ",")?,
                 }
