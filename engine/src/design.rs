@@ -2,16 +2,20 @@
 //!
 //! [`Design`] runs, in this order, and stops at the first check that fails:
 //!
-//! 1. **Equilibrium**: `x_eq = 0 ∈ X`, `u_eq = 0 ∈ U` and `A·0 + B·0 = 0`
-//!    ([`LtiSystem::check_equilibrium`]). The design works in deviation coordinates
-//!    around the origin.
+//! 1. **Equilibrium** `(x_eq, u_eq)` ([`Design::equilibrium`], default `(0, 0)`):
+//!    finite, `x_eq ∈ X`, `u_eq ∈ U` and `A x_eq + B u_eq = x_eq`
+//!    ([`LtiSystem::check_equilibrium`]). `K` and `T⁰` are computed in deviation
+//!    coordinates `x − x_eq`, `u − u_eq`; `T⁰` is then shifted to `x_eq`, and the family
+//!    and the controller work in the system's own coordinates (terminal law
+//!    `u = K(x − x_eq) + u_eq`).
 //! 2. **RCI necessary condition** on the required region `Ξ` (default `X`)
 //!    ([`check_rci_necessary`]): for every row `c·x ≤ r` of `Ξ` along a decoupled mode
 //!    `cᵀA = λcᵀ`, `h_{BU}(−c) ≥ h_D(c) − (1 − λ)r`; otherwise no robust control
 //!    invariant set exists in `Ξ` whatever the controller.
 //! 3. **Terminal gain** `K`: LQR for `(Q, R)` ([`lqr`]) or given.
 //! 4. **Terminal set** `T⁰`, RPI for `A_K = A + BK` under `D` ([`TerminalSpec`]).
-//! 5. **Requirements**, eq. (9)/(36): `T⁰ ⊆ Ξ`, `K·T⁰ ⊆ U`, and `T⁰ ⊆ X` when `Ξ ≠ X`
+//! 5. **Requirements**, eq. (9)/(36): `T⁰ ⊆ Ξ`, `K·(T⁰ − x_eq) + u_eq ⊆ U`, and `T⁰ ⊆ X`
+//!    when `Ξ ≠ X`
 //!    ([`check_requirements`]); the margins `maxᵢ h_{T⁰}(aᵢ) − bᵢ` (≤ 0 when the check
 //!    holds) are kept in the [`DesignReport`].
 //! 6. **Family** `Tˡ = Pre(Tˡ⁻¹ ⊖ D) ∩ X` ([`controllable_family`]), optionally grown
@@ -23,16 +27,27 @@
 //! the input authority it lacks, …). A family that stops without reaching its targets is
 //! not an error: its [`FamilyStatus`] is in [`Designed::family`].
 //!
+//! [`Designed::settings`] records what the design was built from ([`DesignSettings`]:
+//! the weights or the gain, the terminal spec, `Ξ`, the family settings, the equilibrium,
+//! the cost), so that a stored controller can be designed again
+//! ([`Design::from_settings`], [`crate::stored::StoredController::rebuild`]).
+//!
 //! ## Entry points
 //! * [`Design::new`] → [`Design::lqr`] or [`Design::gain`], [`Design::terminal`],
 //!   [`Design::require`], [`Design::family`], [`Design::contains_plus_terminal`],
-//!   [`Design::cost`] → [`Design::build`] → [`Designed`]; or [`Design::prepare`] →
-//!   [`Prepared`] (checks, `K`, `T⁰`) → [`Prepared::build`] to time or vary the family.
+//!   [`Design::equilibrium`], [`Design::cost`] → [`Design::build`] → [`Designed`]; or
+//!   [`Design::prepare`] → [`Prepared`] (checks, `K`, `T⁰`) → [`Prepared::build`] to time
+//!   or vary the family.
+//! * [`Design::from_settings`]: the builder again from a system and [`DesignSettings`].
 //! * [`DesignProgress`] (per-stage hooks; [`NoProgress`] for none).
 //!
 //! ## Example (the README's "Using the engine", from `engine/examples/design.rs`)
 //!
 #![doc = concat!("```\n", include_str!("../examples/design.rs"), "\n```")]
+
+mod settings;
+
+pub use settings::{DesignSettings, FamilySettingsRecord, GainSettings};
 
 use crate::controller::{Controller, Cost};
 use crate::family::{controllable_family, FamilyProgress, FamilySettings, FamilyStatus};
@@ -43,12 +58,16 @@ use crate::terminal::{
 };
 use crate::{EngineError, LtiSystem, Result};
 use faer::Mat;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use stmpc_geometry::ops::containment::containment_margin;
-use stmpc_geometry::{HPolytope, LinearMap, MinkowskiSum, Support};
+use stmpc_geometry::{HPolytope, LinearMap, MinkowskiSum, Support, Tolerance};
 
-/// How the terminal set `T⁰` is obtained.
-#[derive(Debug, Clone, PartialEq)]
+/// How the terminal set `T⁰` is obtained (in deviation coordinates `x − x_eq`; stored as
+/// `{"kind": "mrpi", …}`, `{"kind": "max_rpi", "max_iter": …}` or
+/// `{"kind": "given", "A": …, "b": …}`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum TerminalSpec {
     /// The RKKM outer approximation of the mRPI set ([`mrpi_outer`]); the default.
     Mrpi(MrpiSettings),
@@ -57,8 +76,9 @@ pub enum TerminalSpec {
         /// Iterations allowed before finite determination.
         max_iter: usize,
     },
-    /// A set supplied by the user (checked like any other: the requirements, and the
-    /// family's certificate for invariance).
+    /// A set supplied by the user, around the origin of the deviation coordinates
+    /// (checked like any other: the requirements, and the family's certificate for
+    /// invariance).
     Given(HPolytope),
 }
 
@@ -71,7 +91,7 @@ impl Default for TerminalSpec {
 /// The stage of [`Design::build`] that failed (module docs, steps 1–7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DesignStage {
-    /// `(0, 0)` is an admissible equilibrium.
+    /// `(x_eq, u_eq)` is an admissible equilibrium.
     Equilibrium,
     /// The RCI necessary condition on `Ξ`.
     RciNecessary,
@@ -93,7 +113,7 @@ impl DesignStage {
     /// A short name for messages.
     pub fn name(self) -> &'static str {
         match self {
-            DesignStage::Equilibrium => "equilibrium x_eq = 0, u_eq = 0",
+            DesignStage::Equilibrium => "equilibrium (x_eq, u_eq)",
             DesignStage::RciNecessary => "RCI necessary condition on Ξ",
             DesignStage::Gain => "terminal gain",
             DesignStage::Terminal => "terminal set",
@@ -174,7 +194,7 @@ pub struct FamilySummary {
 pub struct Designed {
     /// The controller (the family inside).
     pub controller: Controller,
-    /// `T⁰` and how it was obtained.
+    /// `T⁰` (around `x_eq`, the family's first set) and how it was obtained.
     pub terminal: TerminalSet,
     /// The terminal gain `K` (`m × n`).
     pub gain: Mat<f64>,
@@ -184,6 +204,9 @@ pub struct Designed {
     pub family: FamilySummary,
     /// Margins and timings.
     pub report: DesignReport,
+    /// What the design was built from (stored with the controller by
+    /// [`crate::stored::StoredController::from_designed`]).
+    pub settings: DesignSettings,
 }
 
 enum GainSpec {
@@ -199,6 +222,7 @@ pub struct Design {
     xi: Option<HPolytope>,
     family: FamilySettings,
     around_terminal: Vec<Box<dyn Support + Send + Sync>>,
+    equilibrium: Option<(Vec<f64>, Vec<f64>)>,
     cost: Cost,
 }
 
@@ -218,6 +242,7 @@ impl Design {
             xi: None,
             family: FamilySettings::default(),
             around_terminal: Vec::new(),
+            equilibrium: None,
             cost: Cost::FASTEST,
         }
     }
@@ -259,6 +284,31 @@ impl Design {
         self
     }
 
+    /// The equilibrium `(x_eq, u_eq)` the controller regulates to (default `(0, 0)`),
+    /// checked first by [`Design::build`] ([`LtiSystem::check_equilibrium`]: finite,
+    /// inside `X` and `U`, and `A x_eq + B u_eq = x_eq` up to the tolerance).
+    ///
+    /// ```
+    /// use stmpc_engine::design::{Design, NoProgress};
+    /// use stmpc_engine::family::FamilySettings;
+    /// use stmpc_engine::{disturbance::Disturbance, LtiSystem};
+    /// use stmpc_geometry::{AxisBox, HPolytope};
+    /// let sys = LtiSystem::new(faer::mat![[1.0, 0.2], [0.0, 1.0]], faer::mat![[0.02], [0.2]],
+    ///     HPolytope::from_box(&[-10.0, -5.0], &[10.0, 5.0])?, HPolytope::from_box(&[-2.0], &[2.0])?,
+    ///     Disturbance::Box(AxisBox::symmetric(&[0.01, 0.01])?))?;
+    /// // any position at rest is an equilibrium of the double integrator
+    /// let d = Design::new(sys.clone()).equilibrium(vec![3.0, 0.0], vec![0.0])
+    ///     .family(FamilySettings::fixed(3)).build(&mut NoProgress)?;
+    /// assert_eq!(d.controller.step(&[3.0, 0.0])?.index, 0);
+    /// // moving is not
+    /// assert!(Design::new(sys).equilibrium(vec![0.0, 1.0], vec![0.0]).build(&mut NoProgress).is_err());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn equilibrium(mut self, x_eq: Vec<f64>, u_eq: Vec<f64>) -> Self {
+        self.equilibrium = Some((x_eq, u_eq));
+        self
+    }
+
     /// The online cost.
     pub fn cost(mut self, cost: Cost) -> Self {
         self.cost = cost;
@@ -285,70 +335,41 @@ impl Design {
     /// # Errors
     /// [`EngineError::Design`] naming the stage that failed, with its error inside.
     pub fn prepare(self) -> Result<Prepared> {
+        let mut settings = self.settings();
         let sys = self.sys;
-        let (n, m) = (sys.n(), sys.m());
-        let (x_eq, u_eq) = (vec![0.0; n], vec![0.0; m]);
-        sys.check_equilibrium(&x_eq, &u_eq, &self.family.tol)
+        let (x_eq, u_eq) = (settings.x_eq.clone(), settings.u_eq.clone());
+        check_equilibrium(&sys, &x_eq, &u_eq, &self.family)
             .map_err(at(DesignStage::Equilibrium))?;
+        let tol = self.family.numerics.tol;
         let region = self.xi.as_ref().unwrap_or(sys.x_set());
-        check_rci_necessary(sys.a(), sys.b(), sys.u_set(), sys.disturbance(), region)
-            .map_err(at(DesignStage::RciNecessary))?;
-        let (k, lqr_sol) = match self.gain {
-            GainSpec::Lqr { q, r } => {
-                let l = lqr(sys.a(), sys.b(), &q, &r).map_err(at(DesignStage::Gain))?;
-                (l.k.clone(), Some(l))
-            }
-            GainSpec::Given(k) => {
-                if k.nrows() != m || k.ncols() != n {
-                    return Err(at(DesignStage::Gain)(EngineError::Shape {
-                        what: "K",
-                        expected_rows: m,
-                        expected_cols: n,
-                        rows: k.nrows(),
-                        cols: k.ncols(),
-                    }));
-                }
-                (k, None)
-            }
-        };
+        check_rci_necessary(
+            sys.a(),
+            sys.b(),
+            sys.u_set(),
+            sys.disturbance(),
+            region,
+            &tol,
+        )
+        .map_err(at(DesignStage::RciNecessary))?;
+        let (k, lqr_sol) = terminal_gain(self.gain, &sys)?;
         let ak = sys.a() + sys.b() * &k;
-        let t0 = terminal_set(&self.terminal, &sys, &ak, &k, region)
+        let deviation =
+            Deviation::new(&sys, region, &x_eq, &u_eq).map_err(at(DesignStage::Terminal))?;
+        let t0 = terminal_set(&self.terminal, &sys, &ak, &k, &deviation, &tol)
             .map_err(at(DesignStage::Terminal))?;
-        let mut checks = Vec::new();
-        let xi_name = if self.xi.is_some() { "Ξ" } else { "X" };
-        check_requirements(&t0.set, &x_eq, region, xi_name, &k, &u_eq, sys.u_set())
-            .map_err(at(DesignStage::Requirements))?;
-        let (mx, mu) =
-            margins(&t0.set, region, &k, sys.u_set()).map_err(at(DesignStage::Requirements))?;
-        checks.push(CheckMargin {
-            check: if self.xi.is_some() {
-                "T⁰ ⊆ Ξ"
-            } else {
-                "T⁰ ⊆ X"
-            },
-            margin: mx,
-        });
-        checks.push(CheckMargin {
-            check: "K·T⁰ ⊆ U",
-            margin: mu,
-        });
-        if self.xi.is_some() {
-            // Ξ may reach beyond X: T⁰ must also lie in X (certify checks Tˡ ⊆ X)
-            check_requirements(&t0.set, &x_eq, sys.x_set(), "X", &k, &u_eq, sys.u_set())
-                .map_err(at(DesignStage::RequirementsX))?;
-            let (mx, _) = margins(&t0.set, sys.x_set(), &k, sys.u_set())
-                .map_err(at(DesignStage::RequirementsX))?;
-            checks.push(CheckMargin {
-                check: "T⁰ ⊆ X",
-                margin: mx,
-            });
-        }
+        let checks = requirement_checks(&t0.set, &sys, self.xi.as_ref(), &k, &deviation, &tol)?;
+        // from here on T⁰ is around x_eq, in the system's coordinates
+        let t0 = TerminalSet {
+            set: shifted(&t0.set, &x_eq).map_err(at(DesignStage::Terminal))?,
+            ..t0
+        };
         let mut family = self.family;
         for s in self.around_terminal {
             let w = MinkowskiSum::new(s, t0.set.clone())
                 .map_err(|e| at(DesignStage::Family)(e.into()))?;
             family.contains_sets.push(Arc::new(w));
         }
+        settings.family = FamilySettingsRecord::from_settings(&family);
         Ok(Prepared {
             sys,
             gain: k,
@@ -357,7 +378,90 @@ impl Design {
             checks,
             family,
             cost: self.cost,
+            settings,
         })
+    }
+}
+
+/// Step 5 for `T⁰` in deviation coordinates: `T⁰ + x_eq ⊆ Ξ`, `K·T⁰ + u_eq ⊆ U`, and
+/// `T⁰ + x_eq ⊆ X` when `Ξ` is given, with their margins.
+fn requirement_checks(
+    t0: &HPolytope,
+    sys: &LtiSystem,
+    xi: Option<&HPolytope>,
+    k: &Mat<f64>,
+    dev: &Deviation<'_>,
+    tol: &Tolerance,
+) -> Result<Vec<CheckMargin>> {
+    let (x_eq, u_eq) = (dev.x_eq, dev.u_eq);
+    let (region, xi_name, check) = match xi {
+        Some(xi) => (xi, "Ξ", "T⁰ ⊆ Ξ"),
+        None => (sys.x_set(), "X", "T⁰ ⊆ X"),
+    };
+    let u = sys.u_set();
+    check_requirements(t0, x_eq, region, xi_name, k, u_eq, u, tol)
+        .map_err(at(DesignStage::Requirements))?;
+    let (mx, mu) = margins(t0, dev, region, k).map_err(at(DesignStage::Requirements))?;
+    let mut checks = vec![
+        CheckMargin { check, margin: mx },
+        CheckMargin {
+            check: "K·T⁰ ⊆ U",
+            margin: mu,
+        },
+    ];
+    if xi.is_some() {
+        // Ξ may reach beyond X: T⁰ must also lie in X (certify checks Tˡ ⊆ X)
+        check_requirements(t0, x_eq, sys.x_set(), "X", k, u_eq, u, tol)
+            .map_err(at(DesignStage::RequirementsX))?;
+        let (mx, _) = margins(t0, dev, sys.x_set(), k).map_err(at(DesignStage::RequirementsX))?;
+        checks.push(CheckMargin {
+            check: "T⁰ ⊆ X",
+            margin: mx,
+        });
+    }
+    Ok(checks)
+}
+
+/// `(x_eq, u_eq)` finite, then [`LtiSystem::check_equilibrium`].
+fn check_equilibrium(
+    sys: &LtiSystem,
+    x_eq: &[f64],
+    u_eq: &[f64],
+    family: &FamilySettings,
+) -> Result<()> {
+    for (what, v) in [("x_eq", x_eq), ("u_eq", u_eq)] {
+        if let Some((row, value)) = v.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(EngineError::NonFinite {
+                what,
+                row,
+                col: 0,
+                value: *value,
+            });
+        }
+    }
+    sys.check_equilibrium(x_eq, u_eq, &family.numerics.tol)
+}
+
+/// `K` from the LQR weights or as given (shape-checked), with the LQR solution.
+fn terminal_gain(gain: GainSpec, sys: &LtiSystem) -> Result<(Mat<f64>, Option<Lqr>)> {
+    let (n, m) = (sys.n(), sys.m());
+    match gain {
+        GainSpec::Lqr { q, r } => {
+            let l = lqr(sys.a(), sys.b(), &q, &r).map_err(at(DesignStage::Gain))?;
+            Ok((l.k.clone(), Some(l)))
+        }
+        GainSpec::Given(k) => {
+            if k.nrows() != m || k.ncols() != n {
+                return Err(at(DesignStage::Gain)(EngineError::Shape {
+                    what: "K",
+                    expected_rows: m,
+                    expected_cols: n,
+                    rows: k.nrows(),
+                    cols: k.ncols(),
+                }));
+            }
+            Ok((k, None))
+        }
     }
 }
 
@@ -385,6 +489,9 @@ pub struct Prepared {
     pub family: FamilySettings,
     /// The online cost.
     pub cost: Cost,
+    /// What the design was started with ([`Prepared::build`] records the family
+    /// settings and the cost it is given in [`Designed::settings`]).
+    pub settings: DesignSettings,
 }
 
 impl Prepared {
@@ -393,7 +500,9 @@ impl Prepared {
     /// # Errors
     /// [`EngineError::Design`] at [`DesignStage::Family`] or [`DesignStage::Controller`].
     pub fn build<P: DesignProgress + ?Sized>(self, progress: &mut P) -> Result<Designed> {
-        let (n, m) = (self.sys.n(), self.sys.m());
+        let mut settings = self.settings;
+        settings.family = FamilySettingsRecord::from_settings(&self.family);
+        settings.cost = self.cost;
         let clock = std::time::Instant::now();
         let t0 = &self.terminal.set;
         let family = controllable_family(&self.sys, t0, &self.family, &mut |p| progress.set(&p))
@@ -409,8 +518,8 @@ impl Prepared {
             self.sys,
             family,
             k.clone(),
-            vec![0.0; n],
-            vec![0.0; m],
+            settings.x_eq.clone(),
+            settings.u_eq.clone(),
             self.cost,
         )
         .map_err(at(DesignStage::Controller))?;
@@ -424,22 +533,73 @@ impl Prepared {
                 checks: self.checks,
                 family_seconds,
             },
+            settings,
         })
     }
 }
 
+/// The deviation coordinates `x − x_eq`, `u − u_eq`: the equilibrium and the constraints
+/// `Ξ − x_eq`, `U − u_eq` (borrowed as they are for the equilibrium at the origin).
+struct Deviation<'a> {
+    x_eq: &'a [f64],
+    u_eq: &'a [f64],
+    region: std::borrow::Cow<'a, HPolytope>,
+    u: std::borrow::Cow<'a, HPolytope>,
+}
+
+impl<'a> Deviation<'a> {
+    fn new(
+        sys: &'a LtiSystem,
+        region: &'a HPolytope,
+        x_eq: &'a [f64],
+        u_eq: &'a [f64],
+    ) -> Result<Self> {
+        let neg = |v: &[f64]| v.iter().map(|x| -x).collect::<Vec<_>>();
+        Ok(Deviation {
+            x_eq,
+            u_eq,
+            region: shifted_cow(region, &neg(x_eq))?,
+            u: shifted_cow(sys.u_set(), &neg(u_eq))?,
+        })
+    }
+}
+
+/// `P + t`, borrowed when `t = 0` (so that a design around the origin computes exactly
+/// what it computed before equilibria were an option).
+fn shifted_cow<'a>(p: &'a HPolytope, t: &[f64]) -> Result<std::borrow::Cow<'a, HPolytope>> {
+    use std::borrow::Cow;
+    if t.iter().all(|v| *v == 0.0) {
+        Ok(Cow::Borrowed(p))
+    } else {
+        Ok(Cow::Owned(p.translated(t)?))
+    }
+}
+
+/// `P + t` (a copy when `t = 0`).
+fn shifted(p: &HPolytope, t: &[f64]) -> Result<HPolytope> {
+    Ok(shifted_cow(p, t)?.into_owned())
+}
+
+/// `T⁰` in deviation coordinates.
 fn terminal_set(
     spec: &TerminalSpec,
     sys: &LtiSystem,
     ak: &Mat<f64>,
     k: &Mat<f64>,
-    region: &HPolytope,
+    dev: &Deviation<'_>,
+    tol: &Tolerance,
 ) -> Result<TerminalSet> {
     match spec {
         TerminalSpec::Mrpi(s) => mrpi_outer(ak, sys.disturbance(), s),
-        TerminalSpec::MaxRpi { max_iter } => {
-            max_rpi(ak, k, sys.u_set(), region, sys.disturbance(), *max_iter)
-        }
+        TerminalSpec::MaxRpi { max_iter } => max_rpi(
+            ak,
+            k,
+            &dev.u,
+            &dev.region,
+            sys.disturbance(),
+            *max_iter,
+            tol,
+        ),
         TerminalSpec::Given(set) => {
             let set = set.minimized()?;
             Ok(TerminalSet {
@@ -451,10 +611,16 @@ fn terminal_set(
     }
 }
 
-/// `(max h_{T⁰}(aᵢ) − bᵢ over Ξ, max h_{K·T⁰}(cⱼ) − dⱼ over U)`.
-fn margins(t0: &HPolytope, xi: &HPolytope, k: &Mat<f64>, u: &HPolytope) -> Result<(f64, f64)> {
-    let mx = containment_margin(t0, xi)?;
-    let mu = containment_margin(&LinearMap::new(k.clone(), t0)?, u)?;
+/// `(max h_{T⁰ + x_eq}(aᵢ) − bᵢ over the rows of `outer`, max h_{K·T⁰}(cⱼ) − dⱼ over
+/// U − u_eq)` for `T⁰` in deviation coordinates.
+fn margins(
+    t0: &HPolytope,
+    dev: &Deviation<'_>,
+    outer: &HPolytope,
+    k: &Mat<f64>,
+) -> Result<(f64, f64)> {
+    let mx = containment_margin(shifted_cow(t0, dev.x_eq)?.as_ref(), outer)?;
+    let mu = containment_margin(&LinearMap::new(k.clone(), t0)?, dev.u.as_ref())?;
     Ok((mx, mu))
 }
 

@@ -1,18 +1,30 @@
-//! JSON files of a designed controller: the system, `K`, the equilibrium, `T⁰`'s
-//! parameters, the family and its stopping status, the engine version, and a content
-//! hash of the design. Loading a file gives an identical controller.
+//! JSON files of a designed controller: the system (with its sampling time `T_s` when
+//! known), `K`, the equilibrium, `T⁰`'s parameters, the family and its stopping status,
+//! the design settings it was built from, the engine version, and a content hash of the
+//! design. Loading a file gives an identical controller; a file with its design
+//! settings can be designed again and compared with what it stores.
+//!
+//! ## Entry points
+//! * [`StoredController::from_designed`] (with the settings) or
+//!   [`StoredController::from_controller`] (without) → [`StoredController::to_json_string`];
+//!   [`StoredController::from_json_str`] → [`StoredController::to_controller`].
+//! * [`StoredController::certify`]: the design hash and [`crate::certify::certify`].
+//! * [`StoredController::rebuild`] (the design again from the stored system and
+//!   [`DesignSettings`]) and [`StoredController::compare`] → [`Comparison`] (set by set).
 //!
 //! Each set is `{"A": [[...]], "b": [...]}` with unit-norm rows, so a family loads in
 //! Python with `json.load` and NumPy, or in MATLAB/MPT3 with
 //! `Polyhedron('A', A, 'b', b)` per set.
 //!
-//! # Design hash (format version 2)
+//! # Design hash (format versions 2 and 3)
 //!
 //! [`StoredController::design_hash`] holds SHA-256 digests of the canonical JSON of each
 //! part of the design — `system.A`, `system.B`, `system.X`, `system.U`, `system.D`, `K`,
 //! `x_eq`, `u_eq`, `cost`, `terminal`, `family.status`, `family.nested`,
-//! `family.method` — and one digest over all of them
-//! (`total`). The digests are computed from the values as a reader of the file gets
+//! `family.method`, then `system.T_s` and `design_settings` when the file has them — and
+//! one digest over all of them (`total`). The two optional parts enter only when
+//! present, so a version-2 file (which has neither) hashes as it did when it was
+//! written. The digests are computed from the values as a reader of the file gets
 //! them (after one JSON round trip), so a file loads with a matching hash, and
 //! [`StoredController::design_hash_mismatches`] names every part that was edited
 //! afterwards. The hash detects accidental or careless edits and files assembled from
@@ -24,11 +36,21 @@
 //! truncated or shifted family fails the geometric checks), the engine version, the
 //! timings (`family.seconds`) and the hash itself.
 //!
-//! Files of format version 1 (no hash) are refused with an error that says to re-run
-//! the design; version-2 files without `design_hash` are refused as well.
+//! # Format versions
+//! * 3 (written now): adds `system.T_s` (when the system has one) and
+//!   `design_settings` (when the file was written from a [`Designed`]).
+//! * 2: read as before (no sampling time, no settings: such a file loads and certifies,
+//!   but cannot be rebuilt).
+//! * 1 (no hash) is refused with an error that says to re-run the design; files without
+//!   `design_hash` are refused as well.
+
+mod compare;
+
+pub use compare::{Comparison, Difference, SetComparison};
 
 use crate::certify::{certify, Certificate, Check};
 use crate::controller::{Controller, Cost};
+use crate::design::{Design, DesignProgress, DesignSettings, Designed};
 use crate::family::Family;
 use crate::linalg::{mat_from_rows, mat_to_rows};
 use crate::system::{LtiSystem, LtiSystemJson};
@@ -39,8 +61,12 @@ use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use stmpc_geometry::Tolerance;
 
-/// Format version of [`StoredController`] (2: with [`DesignHash`]).
-pub const FORMAT_VERSION: u32 = 2;
+/// Format version written by [`StoredController`] (module docs: 3 adds the sampling time
+/// and the design settings; 2 is still read).
+pub const FORMAT_VERSION: u32 = 3;
+
+/// The oldest format version still read.
+pub const OLDEST_FORMAT_VERSION: u32 = 2;
 
 /// The hash algorithm of [`DesignHash`].
 pub const HASH_ALGORITHM: &str = "sha256";
@@ -78,6 +104,11 @@ pub struct StoredController {
     pub terminal: TerminalMethod,
     /// The family.
     pub family: Family,
+    /// What the design was built from (format version 3, from
+    /// [`StoredController::from_designed`]; `None` in older files and for controllers
+    /// stored without their design).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design_settings: Option<DesignSettings>,
     /// Content hash of everything above but the engine version and the timings
     /// (required from format version 2 on; `None` only while reading a file).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -97,7 +128,17 @@ fn part<T: Serialize + ?Sized>(v: &T) -> String {
 }
 
 impl StoredController {
-    /// Captures a controller, with its design hash.
+    /// Captures a designed controller with the settings it was built from
+    /// ([`Designed::settings`]) and its design hash.
+    pub fn from_designed(d: &Designed) -> Self {
+        let mut s =
+            Self::from_controller(&d.controller, d.terminal.method.clone(), d.settings.cost);
+        s.design_settings = Some(d.settings.clone());
+        s.resealed()
+    }
+
+    /// Captures a controller, with its design hash (no design settings: use
+    /// [`StoredController::from_designed`] for a file that can be rebuilt).
     pub fn from_controller(c: &Controller, terminal: TerminalMethod, cost: Cost) -> Self {
         let (x_eq, u_eq) = c.equilibrium();
         let mut s = StoredController {
@@ -110,6 +151,7 @@ impl StoredController {
             cost,
             terminal,
             family: c.family().clone(),
+            design_settings: None,
             design_hash: None,
         };
         s.design_hash = Some(s.reloaded().compute_design_hash());
@@ -134,10 +176,11 @@ impl StoredController {
             .unwrap_or_else(|| self.clone())
     }
 
-    /// The parts of the design and their digests, in canonical order.
+    /// The parts of the design and their digests, in canonical order (the optional
+    /// parts last and only when present, so that older files keep their hash).
     fn parts(&self) -> Vec<(&'static str, String)> {
         let f = &self.family;
-        vec![
+        let mut parts = vec![
             ("system.A", part(&self.system.a)),
             ("system.B", part(&self.system.b)),
             ("system.X", part(&self.system.x)),
@@ -151,7 +194,14 @@ impl StoredController {
             ("family.status", part(&f.status)),
             ("family.nested", part(&f.nested)),
             ("family.method", part(&f.method)),
-        ]
+        ];
+        if let Some(ts) = &self.system.ts {
+            parts.push(("system.T_s", part(ts)));
+        }
+        if let Some(settings) = &self.design_settings {
+            parts.push(("design_settings", part(settings)));
+        }
+        parts
     }
 
     /// The design hash of the current content (module docs).
@@ -184,6 +234,14 @@ impl StoredController {
             .filter(|(k, v)| stored.parts.get(*k) != Some(*v))
             .map(|(k, _)| k.clone())
             .collect();
+        // parts the hash covers but the content no longer has (a removed T_s or settings)
+        diff.extend(
+            stored
+                .parts
+                .keys()
+                .filter(|k| !now.parts.contains_key(*k))
+                .map(|k| format!("{k} (removed)")),
+        );
         if diff.is_empty() {
             diff.push("design_hash.total".into());
         }
@@ -199,12 +257,12 @@ impl StoredController {
     pub fn to_controller(&self) -> Result<Controller> {
         if self.format_version == 1 {
             return Err(EngineError::Format(
-                "format_version 1 has no design hash and is no longer read: re-run the design (`stmpc family`) to write a version-2 file".into(),
+                "format_version 1 has no design hash and is no longer read: re-run the design (`stmpc family`) to write a current file".into(),
             ));
         }
-        if self.format_version != FORMAT_VERSION {
+        if !(OLDEST_FORMAT_VERSION..=FORMAT_VERSION).contains(&self.format_version) {
             return Err(EngineError::Format(format!(
-                "format_version {} is not supported (expected {FORMAT_VERSION})",
+                "format_version {} is not supported (expected {OLDEST_FORMAT_VERSION} to {FORMAT_VERSION})",
                 self.format_version
             )));
         }
@@ -267,6 +325,25 @@ impl StoredController {
             );
         }
         Ok(c)
+    }
+
+    /// Designs the stored controller again: [`Design::from_settings`] on the stored
+    /// system and [`StoredController::design_settings`], then [`Design::build`]
+    /// (compare the result with [`StoredController::compare`]).
+    ///
+    /// # Errors
+    /// [`EngineError::Format`] when the file has no design settings (format version 2,
+    /// or stored with [`StoredController::from_controller`]) or settings that cannot be
+    /// rebuilt; the system's validation errors; the design's errors.
+    pub fn rebuild<P: DesignProgress + ?Sized>(&self, progress: &mut P) -> Result<Designed> {
+        let Some(settings) = &self.design_settings else {
+            return Err(EngineError::Format(format!(
+                "design_settings: missing (format_version {}; files of format_version 3 written from a design have them): this controller cannot be rebuilt",
+                self.format_version
+            )));
+        };
+        let sys = LtiSystem::from_json(&self.system)?;
+        Design::from_settings(sys, settings)?.build(progress)
     }
 
     /// Writes JSON.
