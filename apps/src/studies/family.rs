@@ -98,7 +98,8 @@ pub fn run(
             convergence: s.cost.convergence,
             effort: s.cost.effort,
         },
-    );
+    )
+    .with_design_settings(d.settings.clone());
     let certificate = if cert {
         Some(stored.certify(&Tolerance::DEFAULT)?)
     } else {
@@ -250,7 +251,7 @@ pub fn failure_summary(c: Option<&Certificate>) -> String {
         return "certification failed".into();
     };
     match c.failures.split_first() {
-        Some((first, rest)) if rest.is_empty() => {
+        Some((first, [])) => {
             format!("certification failed: {}", first.message)
         }
         Some((first, rest)) => format!(
