@@ -5,7 +5,7 @@
 
 use crate::output::{fleet as fleet_out, names, report};
 use crate::scenario::{fleet as fleet_scenario, limits, random_fleet, single as scenario};
-use crate::studies::{family as family_cmd, fleet, grid, ieee39, network, scale};
+use crate::studies::{family as family_cmd, fleet, grid, ieee39, scale};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -296,7 +296,7 @@ pub fn ieee39_cmd(
         Some(p) => limits::read_input(p, &s.limits, limits::JSON_BYTES_PER_BYTE)?,
         None => IEEE39_DATA.to_string(),
     };
-    let case = network::Case::from_json(&data)?;
+    let case = stmpc_plants::Case::from_json(&data)?;
     drop(data);
     s.check_budget(&case)?;
     create_dir(out)?;

@@ -20,7 +20,10 @@
 //!   [`stmpc_geometry::Numerics`] it was computed with); [`certify::certify`].
 //! * [`controller::Controller`] (`step(x) → Decision`), with the QP backends of [`qp`]
 //!   (dense and clarabel).
-//! * [`simulate`]: closed-loop runs with zero, uniform, vertex, user-supplied and
+//! * [`plant`]: the [`plant::Plant`] and [`plant::Policy`] traits and the one closed
+//!   loop ([`plant::ClosedLoop`]) that every study runs (the power network and the
+//!   fleet's vehicles implement `Plant` in their own crates).
+//! * [`simulate`]: the linear plant ([`simulate::LinearPlant`]) and closed-loop runs with zero, uniform, vertex, user-supplied and
 //!   adversarial disturbances, and the seed's metrics.
 //! * [`stored`]: JSON files of a designed controller.
 //! * [`seed`]: the seed's grid generator and vehicle.

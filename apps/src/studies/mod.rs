@@ -12,5 +12,4 @@ pub mod family;
 pub mod fleet;
 pub mod grid;
 pub mod ieee39;
-pub mod network;
 pub mod scale;
