@@ -131,10 +131,15 @@ impl StoredController {
     /// Captures a designed controller with the settings it was built from
     /// ([`Designed::settings`]) and its design hash.
     pub fn from_designed(d: &Designed) -> Self {
-        let mut s =
-            Self::from_controller(&d.controller, d.terminal.method.clone(), d.settings.cost);
-        s.design_settings = Some(d.settings.clone());
-        s.resealed()
+        Self::from_controller(&d.controller, d.terminal.method.clone(), d.settings.cost)
+            .with_design_settings(d.settings.clone())
+    }
+
+    /// The same file with the design settings it was built from, resealed (for
+    /// callers that keep [`Designed::settings`] but not the whole [`Designed`]).
+    pub fn with_design_settings(mut self, settings: DesignSettings) -> Self {
+        self.design_settings = Some(settings);
+        self.resealed()
     }
 
     /// Captures a controller, with its design hash (no design settings: use
