@@ -94,7 +94,9 @@ pub fn print_fleet(r: &crate::studies::fleet::FleetSummary, ts: f64, out: &std::
 
 /// The single-generator study's table, side by side with the seed's numbers.
 pub fn print_grid(r: &crate::studies::grid::GridSummary, out: &std::path::Path) {
-    let f = |t: Option<f64>| t.map_or("never".to_string(), |v| format!("{v:.1} s"));
+    // seconds, or steps for a system without T_s (crate::studies::grid's module docs)
+    let unit = if r.time_in_steps { "steps" } else { "s" };
+    let f = |t: Option<f64>| t.map_or("never".to_string(), |v| format!("{v:.1} {unit}"));
     println!("scenario {}", r.scenario);
     println!(
         "T⁰: α = {:.4}, s = {}, ε = {:.4}, {} facets",
@@ -123,7 +125,7 @@ pub fn print_grid(r: &crate::studies::grid::GridSummary, out: &std::path::Path) 
     );
     if let Some(t) = &r.table {
         println!(
-            "Table 3.3.1 ({} runs) worst t_s    {:>9.1} s {:>9.1} s{}   {:>9} {:>9}",
+            "Table 3.3.1 ({} runs) worst t_s    {:>9.1} {unit} {:>9.1} {unit}{}   {:>9} {:>9}",
             t.runs,
             t.stmpc[0],
             t.competitor[0],
@@ -140,7 +142,7 @@ pub fn print_grid(r: &crate::studies::grid::GridSummary, out: &std::path::Path) 
             t.stmpc[1], t.competitor[1], "146.9", "338.8"
         );
         println!(
-            "bound t_s ≤ N·T_s = {:.1} s on every ST-MPC run: {}   (seed: 43.8 s); constraint violations {:?}; largest index increase {}",
+            "bound t_s ≤ N·T_s = {:.1} {unit} on every ST-MPC run: {}   (seed: 43.8 s); constraint violations {:?}; largest index increase {}",
             r.t_s_bound, t.bound_holds, t.violations, t.max_index_increase
         );
     }

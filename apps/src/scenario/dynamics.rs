@@ -92,7 +92,8 @@ impl DynamicsSpec {
     }
 
     /// The system `x⁺ = A x + B u + d`, `x ∈ X`, `u ∈ U`, `d ∈ D` (the continuous form
-    /// discretised with a zero-order hold); `path` names the dynamics in the error.
+    /// discretised with a zero-order hold, the system then knowing its `T_s`; the
+    /// discrete form has none); `path` names the dynamics in the error.
     ///
     /// # Errors
     /// Invalid dynamics (as [`DynamicsSpec::validate`]), or the engine refusing the
@@ -104,13 +105,11 @@ impl DynamicsSpec {
             Some(ts) => LtiSystem::discretize(&mat(f.a.1), &mat(f.b.1), ts)?,
         };
         let dist = Disturbance::Box(AxisBox::new(&d.lo, &d.hi)?);
-        Ok(LtiSystem::new(
-            a,
-            b,
-            self.X.polytope()?,
-            u.polytope()?,
-            dist,
-        )?)
+        let sys = LtiSystem::new(a, b, self.X.polytope()?, u.polytope()?, dist)?;
+        Ok(match f.ts {
+            Some(ts) => sys.with_sampling_time(ts)?,
+            None => sys,
+        })
     }
 }
 

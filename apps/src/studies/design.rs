@@ -7,7 +7,7 @@ use crate::scenario::dynamics::mat;
 use crate::scenario::single::Scenario;
 use anyhow::Result;
 use stmpc_engine::controller::{Controller, Cost};
-use stmpc_engine::design::{Design, DesignProgress, DesignStage, TerminalSpec};
+use stmpc_engine::design::{Design, DesignProgress, DesignSettings, DesignStage, TerminalSpec};
 use stmpc_engine::family::{FamilyProgress, FamilySettings};
 use stmpc_engine::terminal::{MrpiSettings, TerminalSet};
 use stmpc_engine::{EngineError, LtiSystem};
@@ -23,6 +23,8 @@ pub struct Designed {
     pub ctrl: Controller,
     /// Seconds spent on the family.
     pub family_seconds: f64,
+    /// What the design was built from (stored with the controller).
+    pub settings: DesignSettings,
 }
 
 /// The system of a scenario.
@@ -123,6 +125,7 @@ pub fn design_with(
         family_seconds: d.report.family_seconds,
         t0: d.terminal,
         ctrl: d.controller,
+        settings: d.settings,
     })
 }
 

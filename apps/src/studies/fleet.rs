@@ -132,9 +132,15 @@ pub struct FleetRun {
 fn system_of(s: &FleetScenario, c: usize) -> Result<LtiSystem> {
     let (m, path) = s.model_of(c);
     let cl = &s.fleet.classes[c];
-    m.dynamics
+    let sys = m
+        .dynamics
         .system(&path, &cl.U, &cl.D)
-        .with_context(|| format!("fleet.classes[{c}] ({})", cl.name))
+        .with_context(|| format!("fleet.classes[{c}] ({})", cl.name))?;
+    // a model in discrete form runs at the fleet's sampling time
+    Ok(match sys.sampling_time() {
+        Some(_) => sys,
+        None => sys.with_sampling_time(s.fleet.T_s)?,
+    })
 }
 
 /// A class's design error, prefixed with the class and the stage (`lqr`, `terminal set`,

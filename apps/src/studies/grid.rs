@@ -8,6 +8,12 @@
 //! * `border` initial states on the DoA border (Figs. 3.3.3, 3.3.4);
 //! * the bound `t_s ≤ N·T_s` (eq. (47)) checked on every ST-MPC run.
 //!
+//! Times are in seconds at the system's own sampling time (`[system]` given as `A_c`,
+//! `B_c`, `T_s`). A system given in discrete form (`A`, `B`) has no `T_s`: its times are
+//! step counts, the figures' axes and the CSV's first column say `step`, the time
+//! figures show the whole run instead of the first 60 s, and the summary has
+//! `"time_in_steps": true`.
+//!
 //! Both controllers act on the same linear model, the engine's
 //! [`stmpc_engine::simulate::LinearPlant`] in its closed loop (the seed's competitor
 //! numbers come from the nonlinear machine with its own compensation, so the two are not
@@ -25,7 +31,7 @@ use stmpc_engine::simulate::{
     metrics, sample_states, simulate, DisturbanceSource, LinearPlant, Trajectory,
 };
 use stmpc_engine::terminal::TerminalMethod;
-use stmpc_engine::EngineError;
+use stmpc_engine::{EngineError, LtiSystem};
 use stmpc_geometry::{HPolytope, Support, Tolerance};
 
 /// One Monte Carlo run: ST-MPC `(t_s, e_s)`, competitor `(t_s, e_s)`, ST-MPC
@@ -87,6 +93,10 @@ pub struct GridSummary {
     pub t_s_competitor: Option<f64>,
     /// The bound `N·T_s`.
     pub t_s_bound: f64,
+    /// The times above are step counts, not seconds (a system without `T_s`; module
+    /// docs); written only when true.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub time_in_steps: bool,
     /// Table 3.3.1.
     pub table: Option<Table>,
     /// Border runs.
@@ -125,6 +135,56 @@ fn competitor(
     })
 }
 
+/// The study's clock: seconds at the system's `T_s`, or steps for a system without one
+/// (module docs).
+#[derive(Debug, Clone, Copy)]
+struct Clock {
+    ts: Option<f64>,
+}
+
+impl Clock {
+    fn of(sys: &LtiSystem) -> Self {
+        Clock {
+            ts: sys.sampling_time(),
+        }
+    }
+
+    /// The time of step `k`.
+    fn at(self, k: usize) -> f64 {
+        k as f64 * self.ts.unwrap_or(1.0)
+    }
+
+    /// The time axis of the figures.
+    fn axis(self) -> &'static str {
+        if self.ts.is_some() {
+            "t [s]"
+        } else {
+            "step"
+        }
+    }
+
+    /// The CSV's first column.
+    fn column(self) -> &'static str {
+        if self.ts.is_some() {
+            "t"
+        } else {
+            "step"
+        }
+    }
+
+    /// States shown in the time figures: the first 60 s as in the seed's figures (the
+    /// CSV holds the whole run), or the whole run.
+    fn shown(self) -> usize {
+        self.ts
+            .map_or(usize::MAX, |ts| (60.0 / ts).round() as usize + 1)
+    }
+
+    /// States shown in the border figures (the first 60 s, or the whole run).
+    fn shown_border(self) -> usize {
+        self.ts.map_or(usize::MAX, |ts| (60.0 / ts) as usize)
+    }
+}
+
 /// The 2-D polygon of a set, for the figures.
 fn polygon(p: &HPolytope) -> Vec<[f64; 2]> {
     stmpc_geometry::planar::polygon_of(p, &Tolerance::DEFAULT)
@@ -149,7 +209,7 @@ pub fn run(
     s.check_budget(Run::Grid)?;
     let mut d: Designed = design(s, &mut |l, _| progress("family", l, s.family.max_sets))?;
     d.ctrl = d.ctrl.clone().with_paranoid(paranoid);
-    let ts = s.system.dynamics.T_s.unwrap_or(0.2);
+    let clock = Clock::of(&d.sys);
     let fam = d.ctrl.family();
     let (alpha, sv, eps) = match d.t0.method {
         TerminalMethod::MrpiOuter {
@@ -181,13 +241,14 @@ pub fn run(
         let b = competitor(&d, gains, x0, &a.d)?;
         Ok((a, b))
     };
-    let settle = |tr: &Trajectory| metrics(&d.ctrl, tr, Some(&xi)).t_s.map(|k| k as f64 * ts);
+    let settle = |tr: &Trajectory| metrics(&d.ctrl, tr, Some(&xi)).t_s.map(|k| clock.at(k));
     // the showcase run: one disturbance realisation for both controllers
     let (tr, comp) = both(&study.x0, study.rng_seed)?;
     let (t_s_stmpc, t_s_competitor) = (settle(&tr), settle(&comp));
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let csv = out.join("grid_timeseries.csv");
-    write_timeseries(&csv, ts, &tr, &comp).with_context(|| format!("writing {}", csv.display()))?;
+    write_timeseries(&csv, clock, &tr, &comp)
+        .with_context(|| format!("writing {}", csv.display()))?;
 
     // Table 3.3.1
     let table = if study.runs > 0 {
@@ -205,9 +266,9 @@ pub fn run(
                 let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 progress("Monte Carlo", n + 1, study.runs);
                 Ok((
-                    ma.t_s.map(|t| t as f64 * ts),
+                    ma.t_s.map(|t| clock.at(t)),
                     ma.e_s,
-                    mb.t_s.map(|t| t as f64 * ts),
+                    mb.t_s.map(|t| clock.at(t)),
                     mb.e_s,
                     [ma.state_violations, ma.input_violations],
                     ma.max_index_increase,
@@ -215,7 +276,7 @@ pub fn run(
             })
             .collect::<Result<_>>()?;
         let worst = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, f64::max);
-        let bound = fam.n() as f64 * ts;
+        let bound = clock.at(fam.n());
         Some(Table {
             runs: study.runs,
             stmpc: [
@@ -264,14 +325,14 @@ pub fn run(
             format!("x₀ = [{:.0}, {:.1}]", x0[0], x0[1]),
             a.x.iter().map(|x| (x[0], x[1])).collect(),
         ));
-        let horizon = (60.0 / ts) as usize;
+        let horizon = clock.shown_border();
         border_omega.push((
             Series::new(
                 format!("ST-MPC {j}"),
                 a.x.iter()
                     .take(horizon)
                     .enumerate()
-                    .map(|(k, x)| (k as f64 * ts, x[1]))
+                    .map(|(k, x)| (clock.at(k), x[1]))
                     .collect(),
             ),
             Series::new(
@@ -279,7 +340,7 @@ pub fn run(
                 b.x.iter()
                     .take(horizon)
                     .enumerate()
-                    .map(|(k, x)| (k as f64 * ts, x[1]))
+                    .map(|(k, x)| (clock.at(k), x[1]))
                     .collect(),
             ),
         ));
@@ -307,25 +368,24 @@ pub fn run(
         &showcase,
         &[("x₀".to_string(), [study.x0[0], study.x0[1]])],
     )?;
-    // the first 60 s, as in the seed's figures (the CSV holds the whole run)
-    let shown = (60.0 / ts).round() as usize + 1;
+    let shown = clock.shown();
     let time = |tr: &Trajectory, c: usize| -> Vec<(f64, f64)> {
         tr.x.iter()
             .take(shown)
             .enumerate()
-            .map(|(k, x)| (k as f64 * ts, x[c]))
+            .map(|(k, x)| (clock.at(k), x[c]))
             .collect()
     };
     let input = |tr: &Trajectory| -> Vec<(f64, f64)> {
         tr.u.iter()
             .take(shown)
             .enumerate()
-            .map(|(k, u)| (k as f64 * ts, u[0]))
+            .map(|(k, u)| (clock.at(k), u[0]))
             .collect()
     };
     plot::panels(
         &out.join("grid_response.svg"),
-        "t [s]",
+        clock.axis(),
         &[
             (
                 "rotor angle δ(t) (Fig. 3.3.1)".into(),
@@ -368,7 +428,7 @@ pub fn run(
         let (a, b): (Vec<Series>, Vec<Series>) = border_omega.into_iter().unzip();
         plot::panels(
             &out.join("grid_border_omega.svg"),
-            "t [s]",
+            clock.axis(),
             &[
                 ("ω(t), ST-MPC (Fig. 3.3.4)".into(), "ω".into(), a),
                 ("ω(t), [34]".into(), "ω".into(), b),
@@ -387,7 +447,8 @@ pub fn run(
         x0_index,
         t_s_stmpc,
         t_s_competitor,
-        t_s_bound: fam.n() as f64 * ts,
+        t_s_bound: clock.at(fam.n()),
+        time_in_steps: clock.ts.is_none(),
         table,
         border,
     };
@@ -399,14 +460,15 @@ pub fn run(
 
 fn write_timeseries(
     path: &std::path::Path,
-    ts: f64,
+    clock: Clock,
     tr: &Trajectory,
     comp: &Trajectory,
 ) -> Result<()> {
     let mut csv = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(
         csv,
-        "t,delta_stmpc,omega_stmpc,u_stmpc,l_stmpc,delta_competitor,omega_competitor,u_competitor"
+        "{},delta_stmpc,omega_stmpc,u_stmpc,l_stmpc,delta_competitor,omega_competitor,u_competitor",
+        clock.column()
     )?;
     for (k, (x, c)) in tr.x.iter().zip(&comp.x).enumerate() {
         let su = tr.u.get(k).map_or(String::new(), |u| format!("{}", u[0]));
@@ -415,7 +477,7 @@ fn write_timeseries(
         writeln!(
             csv,
             "{},{},{},{su},{sl},{},{},{cu}",
-            k as f64 * ts,
+            clock.at(k),
             x[0],
             x[1],
             c[0],

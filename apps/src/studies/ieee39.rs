@@ -416,7 +416,8 @@ fn design(net: &Network, s: &NetworkSpec) -> Result<Vec<(Controller, f64)>> {
             let z = compose_error_sources(&gp, &s.d_p, &b, &[s.e_pa], &a, &s.d_m)?;
             let x = HPolytope::from_box(&s.X.lo, &s.X.hi)?;
             let u = HPolytope::from_box(&[-s.U_c], &[s.U_c])?;
-            let sys = LtiSystem::new(a, b, x, u, Disturbance::Zonotope(z))?;
+            let sys =
+                LtiSystem::new(a, b, x, u, Disturbance::Zonotope(z))?.with_sampling_time(s.T_s)?;
             let xi = HPolytope::from_box(&[s.X.lo[0], -s.omega_ts], &[s.X.hi[0], s.omega_ts])?;
             let designed = Design::new(sys)
                 .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
