@@ -32,6 +32,38 @@ pub fn write(run: &FleetRun, out: &Path, ts: f64) -> Result<()> {
     figures(run, out, &ids, ts)
 }
 
+/// Each vehicle's class `(index, name)`, classes numbered in order of first appearance.
+fn classes(run: &FleetRun) -> Vec<(usize, String)> {
+    let mut names: Vec<String> = Vec::new();
+    run.summary
+        .vehicles
+        .iter()
+        .map(|v| {
+            let c = names.iter().position(|n| *n == v.class).unwrap_or_else(|| {
+                names.push(v.class.clone());
+                names.len() - 1
+            });
+            (c, v.class.clone())
+        })
+        .collect()
+}
+
+/// A vehicle's series: its own colour and legend entry in a small fleet, its class's in
+/// a large one ([`plot::MAX_LEGEND`]).
+fn vehicle_series(
+    id: &str,
+    class: &(usize, String),
+    large: bool,
+    points: Vec<(f64, f64)>,
+) -> Series {
+    let s = Series::new(id, points);
+    if large {
+        s.in_class(class.0, format!("class {}", class.1))
+    } else {
+        s
+    }
+}
+
 fn write_csv(run: &FleetRun, path: &Path, ids: &[String], ts: f64) -> Result<()> {
     let mut csv = std::io::BufWriter::new(std::fs::File::create(path)?);
     write!(csv, "t")?;
@@ -60,10 +92,14 @@ fn write_csv(run: &FleetRun, path: &Path, ids: &[String], ts: f64) -> Result<()>
 /// Figs. 4.4.1–4.4.3.
 fn figures(run: &FleetRun, out: &Path, ids: &[String], ts: f64) -> Result<()> {
     // Fig. 4.4.1: trajectories and the waypoints they reached
+    let class = classes(run);
+    let large = ids.len() > plot::MAX_LEGEND;
     let mut paths: Vec<Series> = Vec::new();
     for (k, id) in ids.iter().enumerate() {
-        paths.push(Series::new(
-            id.clone(),
+        paths.push(vehicle_series(
+            id,
+            &class[k],
+            large,
             run.positions.iter().map(|p| (p[k][0], p[k][1])).collect(),
         ));
     }
@@ -89,8 +125,10 @@ fn figures(run: &FleetRun, out: &Path, ids: &[String], ts: f64) -> Result<()> {
         .iter()
         .enumerate()
         .map(|(k, id)| {
-            Series::new(
-                id.clone(),
+            vehicle_series(
+                id,
+                &class[k],
+                large,
                 (0..horizon)
                     .flat_map(|t| {
                         let l = run.index[t][k] as f64;
@@ -104,11 +142,17 @@ fn figures(run: &FleetRun, out: &Path, ids: &[String], ts: f64) -> Result<()> {
         &out.join("fleet_index.svg"),
         "set-membership indices l_i(t) (Fig. 4.4.3); flat at 0 = stopped",
         "t [s]",
-        "l_i(t)",
+        "set index l_i(t)",
         &series,
     )?;
     // Fig. 4.4.2: the first conflict
     if let Some(s) = &run.snapshot {
+        let colors: Vec<usize> = (0..ids.len().max(s.regions.len()))
+            .map(|k| match class.get(k) {
+                Some(c) if large => c.0,
+                _ => k,
+            })
+            .collect();
         plot::conflict(
             &out.join("fleet_conflict.svg"),
             &format!(
@@ -119,6 +163,7 @@ fn figures(run: &FleetRun, out: &Path, ids: &[String], ts: f64) -> Result<()> {
             &s.regions,
             &s.positions,
             ids,
+            &colors,
             &s.edges,
             &s.stopped,
         )?;

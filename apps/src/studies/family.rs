@@ -45,8 +45,19 @@ fn shadow(p: &HPolytope) -> Vec<[f64; 2]> {
     poly.map(|q| q.vertices().to_vec()).unwrap_or_default()
 }
 
-/// Plots the family (shadows onto `(x₀, x₁)`, at most 15 sets).
-pub fn plot_family(path: &Path, title: &str, sets: &[HPolytope]) -> Result<()> {
+/// The axes of a two-state family: a single-system scenario is a generator model with
+/// the state `[δ, ω]` (δ in degrees, ω = δ̇ in degrees per second), as the grid study
+/// names it; the scenario file has no field for state names.
+const GENERATOR_AXES: (&str, &str) = ("δ [deg]", "ω [deg/s]");
+
+/// Plots the family (shadows onto the first two states, at most 15 sets); the axes are
+/// named by `labels`.
+pub fn plot_family(
+    path: &Path,
+    title: &str,
+    labels: (&str, &str),
+    sets: &[HPolytope],
+) -> Result<()> {
     let n = sets.len().saturating_sub(1);
     let step = (n / 14).max(1);
     let mut polys: Vec<Vec<[f64; 2]>> = (0..=n)
@@ -54,7 +65,7 @@ pub fn plot_family(path: &Path, title: &str, sets: &[HPolytope]) -> Result<()> {
         .map(|l| shadow(&sets[l]))
         .collect();
     polys.reverse();
-    plot::sets_and_paths(path, title, ("x₀", "x₁"), &polys, &[], &[])
+    plot::sets_and_paths(path, title, labels, &polys, &[], &[])
 }
 
 /// `stmpc family`: every set is checkpointed to `family.partial.jsonl` as it is
@@ -101,7 +112,7 @@ pub fn run(
     )
     .with_design_settings(d.settings.clone());
     let certificate = if cert {
-        Some(stored.certify(&Tolerance::DEFAULT)?)
+        Some(stored.certify(fam.tolerance())?)
     } else {
         None
     };
@@ -117,9 +128,15 @@ pub fn run(
         std::fs::remove_file(&prev).with_context(|| format!("removing {}", prev.display()))?;
     }
     if fam.sets[0].dim() >= 2 {
+        let (labels, on) = if fam.sets[0].dim() == 2 {
+            (GENERATOR_AXES, "")
+        } else {
+            (("state 1", "state 2"), " (shadow on states 1, 2)")
+        };
         plot_family(
             &out.join("family.svg"),
-            &format!("{}: T⁰ … T^{} (shadow on x₀, x₁)", s.name, fam.n()),
+            &format!("{}: T⁰ … T^{}{on}", s.name, fam.n()),
+            labels,
             &fam.sets,
         )?;
     }
@@ -195,8 +212,10 @@ pub fn certify_file(file: &Path, sweep: bool, scenario: Option<&Path>) -> Result
     let (stored, ctrl) = load(file)?;
     let (x_eq, u_eq) = ctrl.equilibrium();
     let run = |tol: &Tolerance| certify(ctrl.system(), ctrl.family(), ctrl.gain(), x_eq, u_eq, tol);
+    // the tolerance policy the family was computed with (the default for older files)
+    let tol = *ctrl.family().tolerance();
     let mut certificate = stored
-        .certify(&Tolerance::DEFAULT)
+        .certify(&tol)
         .with_context(|| format!("certifying {}", file.display()))?;
     if let Some(path) = scenario {
         let text =
@@ -204,7 +223,7 @@ pub fn certify_file(file: &Path, sweep: bool, scenario: Option<&Path>) -> Result
         let scen = Scenario::from_toml(&text).with_context(|| path.display().to_string())?;
         let sys =
             crate::studies::design::system(&scen).with_context(|| path.display().to_string())?;
-        for (part, detail) in compare_systems(ctrl.system(), &sys, &Tolerance::DEFAULT)? {
+        for (part, detail) in compare_systems(ctrl.system(), &sys, &tol)? {
             certificate.fail(
                 Check::Scenario,
                 None,
@@ -221,7 +240,7 @@ pub fn certify_file(file: &Path, sweep: bool, scenario: Option<&Path>) -> Result
     if sweep {
         for k in -6..=2 {
             let factor = 10f64.powi(k);
-            let c = run(&Tolerance::DEFAULT.scaled(factor))?;
+            let c = run(&tol.scaled(factor))?;
             points.push(SweepPoint {
                 factor,
                 certified: c.certified,

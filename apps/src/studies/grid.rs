@@ -185,6 +185,12 @@ impl Clock {
     }
 }
 
+/// The figures' state axes: δ in degrees (the scenario's X bounds δ by 200), and ω its
+/// rate in degrees per second (the first row of A_c is δ̇ = ω).
+const DELTA: &str = "δ [deg]";
+/// See [`DELTA`].
+const OMEGA: &str = "ω [deg/s]";
+
 /// The 2-D polygon of a set, for the figures.
 fn polygon(p: &HPolytope) -> Vec<[f64; 2]> {
     stmpc_geometry::planar::polygon_of(p, &Tolerance::DEFAULT)
@@ -236,7 +242,7 @@ pub fn run(
             &d.ctrl,
             x0,
             study.steps,
-            &DisturbanceSource::Uniform { seed },
+            &DisturbanceSource::Uniform { rng_seed: seed },
         )?;
         let b = competitor(&d, gains, x0, &a.d)?;
         Ok((a, b))
@@ -357,16 +363,18 @@ pub fn run(
         Series::new("ST-MPC", tr.x.iter().map(|x| (x[0], x[1])).collect()),
         Series::new("[34]", comp.x.iter().map(|x| (x[0], x[1])).collect()),
     ];
-    plot::sets_and_paths(
+    let t0 = polygon(&fam.sets[0]);
+    plot::sets_and_paths_over(
         &out.join("grid_doa.svg"),
         &format!(
             "DoA: T⁰ … T^{} (every {step}th set) and trajectories from x₀ (Fig. 3.2.1)",
             fam.n()
         ),
-        ("δ [deg]", "ω"),
+        (DELTA, OMEGA),
         &sets,
         &showcase,
         &[("x₀".to_string(), [study.x0[0], study.x0[1]])],
+        ("T⁰ (terminal set)", &t0),
     )?;
     let shown = clock.shown();
     let time = |tr: &Trajectory, c: usize| -> Vec<(f64, f64)> {
@@ -389,7 +397,7 @@ pub fn run(
         &[
             (
                 "rotor angle δ(t) (Fig. 3.3.1)".into(),
-                "δ".into(),
+                DELTA.into(),
                 vec![
                     Series::new("ST-MPC", time(&tr, 0)),
                     Series::new("[34]", time(&comp, 0)),
@@ -397,7 +405,7 @@ pub fn run(
             ),
             (
                 "speed ω(t)".into(),
-                "ω".into(),
+                OMEGA.into(),
                 vec![
                     Series::new("ST-MPC", time(&tr, 1)),
                     Series::new("[34]", time(&comp, 1)),
@@ -405,7 +413,7 @@ pub fn run(
             ),
             (
                 "control u_c(t) (Fig. 3.3.2)".into(),
-                "u".into(),
+                "u_c [p.u.]".into(),
                 vec![
                     Series::new("ST-MPC", input(&tr)),
                     Series::new("[34]", input(&comp)),
@@ -420,7 +428,7 @@ pub fn run(
                 "{} initial states on the DoA border, ST-MPC (Fig. 3.3.3)",
                 border.len()
             ),
-            ("δ [deg]", "ω"),
+            (DELTA, OMEGA),
             &[polygon(top), polygon(&fam.sets[0])],
             &border_paths,
             &[],
@@ -430,8 +438,8 @@ pub fn run(
             &out.join("grid_border_omega.svg"),
             clock.axis(),
             &[
-                ("ω(t), ST-MPC (Fig. 3.3.4)".into(), "ω".into(), a),
-                ("ω(t), [34]".into(), "ω".into(), b),
+                ("ω(t), ST-MPC (Fig. 3.3.4)".into(), OMEGA.into(), a),
+                ("ω(t), [34]".into(), OMEGA.into(), b),
             ],
         )?;
     }

@@ -676,10 +676,11 @@ fn write_case(
             )
         })
         .collect();
-    plot::panels(
+    plot::panels_zoomed(
         &out.join(format!("ieee39_{file}_omega.svg")),
         "t [s]",
         &panels,
+        3.0,
     )
 }
 

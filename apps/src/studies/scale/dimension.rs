@@ -159,8 +159,8 @@ pub fn dimension(
     plot::lines_log(
         &out.join("dimension.svg"),
         "median time per Pre step",
-        "n",
-        "ms",
+        "state dimension n",
+        "time per Pre step [ms]",
         &series,
     )?;
     Ok(points)

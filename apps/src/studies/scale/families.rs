@@ -136,12 +136,12 @@ pub fn families(out: &Path, x_scale: f64, reps: usize) -> Result<Vec<FamilyPoint
         &[
             (
                 format!("grid family, X × {x_scale}: cumulative time"),
-                "ms".into(),
+                "cumulative time [ms]".into(),
                 vec![Series::new("cumulative", cum)],
             ),
             (
                 "facets of Tˡ".into(),
-                "facets".into(),
+                "facets [count]".into(),
                 vec![Series::new("facets", fac)],
             ),
         ],

@@ -78,7 +78,7 @@ pub fn fleet_precompute(
             p.speedup
         ),
         "threads",
-        "s",
+        "wall time [s]",
         &[Series::new(
             "median",
             vec![(1.0, seconds[0]), (2.0, seconds[1])],

@@ -116,8 +116,8 @@ pub fn online(out: &Path, steps: usize) -> Result<Vec<OnlinePoint>> {
     plot::lines_log(
         &out.join("online.svg"),
         &format!("online step latency over {steps} decisions"),
-        "log10(latency / µs)",
-        "count",
+        "log₁₀(latency / µs)",
+        "decisions per bin [count]",
         &hist_series,
     )?;
     Ok(points)

@@ -88,7 +88,7 @@ pub fn tm(
         &out.join("tm.svg"),
         "traffic-manager step (median) and narrow-phase tests",
         "vehicles S",
-        "ms / tests",
+        "step [ms] / narrow-phase tests [count]",
         &[
             Series::new(
                 "median step [ms]",
