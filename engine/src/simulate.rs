@@ -40,13 +40,15 @@ pub enum DisturbanceSource {
     /// Uniform over `D` (per-coordinate for boxes, per-generator for zonotopes,
     /// rejection sampling for polytopes), seeded.
     Uniform {
-        /// Seed.
-        seed: u64,
+        /// Seed of the random number generator (`seed` is read as an alias).
+        #[serde(alias = "seed")]
+        rng_seed: u64,
     },
     /// A uniformly chosen vertex of `D`, seeded.
     RandomVertex {
-        /// Seed.
-        seed: u64,
+        /// Seed of the random number generator (`seed` is read as an alias).
+        #[serde(alias = "seed")]
+        rng_seed: u64,
     },
     /// A given sequence (repeated cyclically).
     Sequence {
@@ -291,14 +293,14 @@ fn rejection(set: &HPolytope, rng: &mut StdRng, tries: usize) -> Result<Option<V
     Ok(None)
 }
 
-/// `k` states drawn uniformly from `set` (rejection from its bounding box), from `seed`:
+/// `k` states drawn uniformly from `set` (rejection from its bounding box), from `rng_seed`:
 /// the initial states of Monte Carlo studies and the sample sets of tests and benches.
 ///
 /// # Errors
 /// An empty or unbounded `set`, or one that fills less than 1/100,000 of its bounding
 /// box (`EngineError::InvalidCount`).
-pub fn sample_states(set: &HPolytope, k: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
-    let mut rng = StdRng::seed_from_u64(seed);
+pub fn sample_states(set: &HPolytope, k: usize, rng_seed: u64) -> Result<Vec<Vec<f64>>> {
+    let mut rng = StdRng::seed_from_u64(rng_seed);
     (0..k)
         .map(|_| {
             rejection(set, &mut rng, 100_000)?.ok_or(EngineError::InvalidCount {

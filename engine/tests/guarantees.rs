@@ -134,10 +134,10 @@ fn run_suite(d: &Design, runs: usize, seed: u64) {
     for (i, x0) in initial_states(d, runs, seed).iter().enumerate() {
         let source = match i % 3 {
             0 => DisturbanceSource::Uniform {
-                seed: seed + i as u64,
+                rng_seed: seed + i as u64,
             },
             1 => DisturbanceSource::RandomVertex {
-                seed: seed + i as u64,
+                rng_seed: seed + i as u64,
             },
             _ => DisturbanceSource::Adversary,
         };
@@ -247,13 +247,13 @@ fn measurement_noise_at_its_bound_keeps_the_measured_index_decreasing() {
     for (i, x0) in initial_states(&des, 200, 77).iter().enumerate() {
         let cfg = SimConfig {
             process: DisturbanceSource::RandomVertex {
-                seed: salt() + i as u64,
+                rng_seed: salt() + i as u64,
             },
             process_set: Some(w.clone()),
             noise: Some(MeasurementNoise {
                 set: v.clone(),
                 source: DisturbanceSource::RandomVertex {
-                    seed: salt() + 1000 + i as u64,
+                    rng_seed: salt() + 1000 + i as u64,
                 },
             }),
             dropouts: Vec::new(),
@@ -293,7 +293,7 @@ fn injected_qp_failures_fall_back_to_a_verified_input() {
             for (i, x0) in initial_states(&d, 30, 5).iter().enumerate() {
                 let source = if i % 2 == 0 {
                     DisturbanceSource::RandomVertex {
-                        seed: salt() + i as u64,
+                        rng_seed: salt() + i as u64,
                     }
                 } else {
                     DisturbanceSource::Adversary
@@ -318,7 +318,7 @@ fn pmu_dropouts_keep_constraints_and_guarantees_resume_after() {
         let (start, k) = (3 + i % 7, 1 + i % 5);
         let cfg = SimConfig {
             process: DisturbanceSource::RandomVertex {
-                seed: salt() + 40 + i as u64,
+                rng_seed: salt() + 40 + i as u64,
             },
             process_set: None,
             noise: None,
@@ -376,7 +376,7 @@ fn compensation_error_at_its_bound_keeps_the_guarantees() {
     for (i, x0) in initial_states(&d, 200, 31).iter().enumerate() {
         let source = if i % 2 == 0 {
             DisturbanceSource::RandomVertex {
-                seed: salt() + 500 + i as u64,
+                rng_seed: salt() + 500 + i as u64,
             }
         } else {
             DisturbanceSource::Adversary

@@ -242,7 +242,7 @@ pub fn run(
             &d.ctrl,
             x0,
             study.steps,
-            &DisturbanceSource::Uniform { seed },
+            &DisturbanceSource::Uniform { rng_seed: seed },
         )?;
         let b = competitor(&d, gains, x0, &a.d)?;
         Ok((a, b))

@@ -192,7 +192,8 @@ impl Drawer {
             _ => Vec::new(),
         };
         let seed = match source {
-            DisturbanceSource::Uniform { seed } | DisturbanceSource::RandomVertex { seed } => *seed,
+            DisturbanceSource::Uniform { rng_seed }
+            | DisturbanceSource::RandomVertex { rng_seed } => *rng_seed,
             _ => 0,
         };
         Ok(Drawer {
