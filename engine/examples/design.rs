@@ -11,11 +11,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // README: begin
     // the seed's grid generator (section 3.3), ZOH at T_s = 0.2 s (eq. (28))
     let (a_c, b_c) = grid_continuous();
-    let (a, b) = LtiSystem::discretize(&a_c, &b_c, 0.2)?;
     let x = HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0])?;
     let u = HPolytope::from_box(&[-6.0], &[6.0])?;
     let d = Disturbance::Box(AxisBox::symmetric(&[0.05, 0.06])?);
-    let sys = LtiSystem::new(a, b, x, u, d)?;
+    let sys = LtiSystem::from_continuous(&a_c, &b_c, 0.2, x, u, d)?; // knows T_s = 0.2 s
     // checks (equilibrium, RCI on Ξ, T⁰ ⊆ Ξ, T⁰ ⊆ X, K·T⁰ ⊆ U), LQR, T⁰, family, controller
     let designed = Design::new(sys)
         .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
