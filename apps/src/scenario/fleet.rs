@@ -479,6 +479,17 @@ impl FleetScenario {
             }
             let (model, mp) = self.model_of(c);
             let (n, m) = model.validate(&mp)?;
+            // every vehicle runs at the fleet's period: a continuous model discretised
+            // at another T_s would be a different plant
+            if let Some(ts) = model.dynamics.T_s.filter(|&ts| ts != f.T_s) {
+                return Err(err(
+                    &format!("{mp}.T_s"),
+                    format!(
+                        "{ts} differs from fleet.T_s = {}: the vehicles run at the fleet's sampling time",
+                        f.T_s
+                    ),
+                ));
+            }
             cl.U.validate(&format!("{p}.U"), m)?;
             cl.D.validate_disturbance(&format!("{p}.D"), n)?;
             if let Some(d) = cl.delta {
@@ -579,6 +590,35 @@ impl FleetScenario {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_model_sampled_at_another_period_than_the_fleet_is_refused() {
+        let mut s = FleetScenario::from_toml(include_str!("../../scenarios/fleet.toml")).unwrap();
+        // the seed's double integrator in continuous form
+        let continuous = |ts: f64| {
+            let mut model = s.fleet.model.clone();
+            let z = [0.0; 4];
+            let unit = |k: usize| (0..4).map(|j| f64::from(u8::from(j == k))).collect();
+            model.dynamics.A = None;
+            model.dynamics.B = None;
+            model.dynamics.A_c = Some(vec![unit(2), unit(3), z.to_vec(), z.to_vec()]);
+            model.dynamics.B_c = Some(vec![
+                vec![0.0; 2],
+                vec![0.0; 2],
+                vec![1.0, 0.0],
+                vec![0.0, 1.0],
+            ]);
+            model.dynamics.T_s = Some(ts);
+            model
+        };
+        let (twice, same) = (continuous(2.0 * s.fleet.T_s), continuous(s.fleet.T_s));
+        s.fleet.classes[0].model = Some(twice);
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("fleet.classes[0].model.T_s"), "{e}");
+        assert!(e.contains("differs from fleet.T_s"), "{e}");
+        s.fleet.classes[0].model = Some(same);
+        assert_eq!(s.validate().map_err(|e| e.to_string()), Ok(()));
+    }
 
     #[test]
     fn shipped_fleet_scenarios_round_trip_through_serde() {
