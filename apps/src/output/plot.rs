@@ -797,6 +797,22 @@ pub fn conflict(
     present(&root, path)
 }
 
+/// The text anchor of a label outside a node at `p` on the unit circle: the text extends
+/// away from the circle.
+fn outward(p: (f64, f64)) -> Pos {
+    let h = match p.0 {
+        x if x > 0.3 => HPos::Left,
+        x if x < -0.3 => HPos::Right,
+        _ => HPos::Center,
+    };
+    let v = match p.1 {
+        y if y > 0.3 => VPos::Bottom,
+        y if y < -0.3 => VPos::Top,
+        _ => VPos::Center,
+    };
+    Pos::new(h, v)
+}
+
 /// The collision graph on a circle; labels alternate between two radii past 20 nodes.
 fn graph_into(
     area: &Area<'_>,
@@ -831,8 +847,6 @@ fn graph_into(
     // a node's radius: under half the spacing on a circle of about 160 px
     let radius = (0.4 * std::f64::consts::TAU * 160.0 / n as f64).clamp(4.0, 14.0) as i32;
     let size = if n > 20 { 11 } else { 16 };
-    let style =
-        TextStyle::from(("sans-serif", size).into_font()).pos(Pos::new(HPos::Center, VPos::Center));
     for (k, label) in labels.iter().enumerate() {
         let p = node(k);
         let col = color(colors.get(k).copied().unwrap_or(k));
@@ -843,11 +857,11 @@ fn graph_into(
         } else {
             label.clone()
         };
-        let r = if n > 20 && k % 2 == 1 { 1.32 } else { 1.16 };
+        let r = if n > 20 && k % 2 == 1 { 1.3 } else { 1.12 };
         c.draw_series(std::iter::once(Text::new(
             text,
             (p.0 * r, p.1 * r),
-            style.clone(),
+            TextStyle::from(("sans-serif", size).into_font()).pos(outward(p)),
         )))
         .map_err(e)?;
     }
