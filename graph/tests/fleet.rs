@@ -3,43 +3,30 @@
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use std::sync::Arc;
-use stmpc_engine::controller::{Controller, Cost};
-use stmpc_engine::family::{controllable_family, FamilySettings, FamilyStatus};
-use stmpc_engine::lqr::lqr;
-use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
-use stmpc_geometry::{Ball, LinearMap, MinkowskiSum};
+use stmpc_engine::controller::Cost;
+use stmpc_engine::design::{Design, NoProgress};
+use stmpc_engine::family::{FamilySettings, FamilyStatus};
+use stmpc_geometry::{Ball, LinearMap};
 use stmpc_graph::fleet::{Fleet, FleetSettings, Vehicle, VehicleClass};
 use stmpc_graph::selection::StopMethod;
 use stmpc_graph::tm::TmSettings;
 use stmpc_graph::GraphError;
 
-/// A double-integrator class (T_s = 0.1) grown until Tᴺ ⊇ B_δ ⊕ T⁰ (eq. (60)).
+/// A double-integrator class (T_s = 0.1) grown until Tᴺ ⊇ B_δ ⊕ T⁰ (eq. (60)), through
+/// the one design pipeline (its checks included).
 fn class(u_max: [f64; 2], d_max: f64, delta: f64, id: usize) -> VehicleClass {
     let sys = stmpc_engine::seed::double_integrator(u_max, d_max).unwrap();
-    let q = stmpc_engine::seed::vehicle_q();
-    let l = lqr(sys.a(), sys.b(), &q, &faer::Mat::identity(2, 2)).unwrap();
-    let t0 = mrpi_outer(
-        &(sys.a() + sys.b() * &l.k),
-        sys.disturbance(),
-        &MrpiSettings::default(),
-    )
-    .unwrap();
     let embed = faer::mat![[1.0, 0.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0]];
-    let w = MinkowskiSum::new(
-        LinearMap::new(embed, Ball::new(&[0.0, 0.0], delta).unwrap()).unwrap(),
-        t0.set.clone(),
-    )
-    .unwrap();
-    let settings = FamilySettings {
-        max_sets: 200,
-        contains_sets: vec![Arc::new(w)],
-        ..Default::default()
-    };
-    let fam = controllable_family(&sys, &t0.set, &settings, &mut |_| true).unwrap();
-    assert_eq!(fam.status, FamilyStatus::ContainsTarget);
-    let ctrl = Controller::new(sys, fam, l.k, vec![0.0; 4], vec![0.0; 2], Cost::FASTEST).unwrap();
-    VehicleClass::new(ctrl, [0, 1], delta, id).unwrap()
+    let ball = LinearMap::new(embed, Ball::new(&[0.0, 0.0], delta).unwrap()).unwrap();
+    let d = Design::new(sys)
+        .lqr(stmpc_engine::seed::vehicle_q(), faer::Mat::identity(2, 2))
+        .family(FamilySettings::fixed(200))
+        .contains_plus_terminal(Box::new(ball))
+        .cost(Cost::FASTEST)
+        .build(&mut NoProgress)
+        .unwrap();
+    assert_eq!(d.family.status, FamilyStatus::ContainsTarget);
+    VehicleClass::new(d.controller, [0, 1], delta, id).unwrap()
 }
 
 fn classes() -> Vec<VehicleClass> {
