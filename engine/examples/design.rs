@@ -14,7 +14,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let x = HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0])?;
     let u = HPolytope::from_box(&[-6.0], &[6.0])?;
     let d = Disturbance::Box(AxisBox::symmetric(&[0.05, 0.06])?);
-    let sys = LtiSystem::from_continuous(&a_c, &b_c, 0.2, x, u, d)?; // knows T_s = 0.2 s
+    // the system knows its sampling time, T_s = 0.2 s
+    let sys = LtiSystem::from_continuous(&a_c, &b_c, 0.2, x, u, d)?;
     // checks (equilibrium, RCI on Ξ, T⁰ ⊆ Ξ, T⁰ ⊆ X, K·T⁰ ⊆ U), LQR, T⁰, family, controller
     let designed = Design::new(sys)
         .lqr(Mat::identity(2, 2), Mat::identity(1, 1))

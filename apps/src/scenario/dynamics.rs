@@ -43,6 +43,10 @@ pub struct DynamicsSpec {
     pub T_s: Option<f64>,
     /// State constraints (for a fleet model: relative to the waypoint's equilibrium).
     pub X: BoxSpec,
+    /// Names of the states with their units, e.g. `["δ [deg]", "ω [deg/s]"]`, for the
+    /// axes of the figures (default: `state 1`, `state 2`, …).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub states: Option<Vec<String>>,
 }
 
 /// Which of the two forms a [`DynamicsSpec`] gives, with the names of its matrices.
@@ -88,7 +92,26 @@ impl DynamicsSpec {
             ));
         }
         self.X.validate(&format!("{path}.X"), n)?;
+        if let Some(names) = &self.states {
+            if names.len() != n {
+                return Err(err(
+                    &format!("{path}.states"),
+                    format!("{} names for {n} states", names.len()),
+                ));
+            }
+            if let Some(k) = names.iter().position(|s| s.trim().is_empty()) {
+                return Err(err(&format!("{path}.states[{k}]"), "a state name is empty"));
+            }
+        }
         Ok((n, m))
+    }
+
+    /// The name of state `i` (`states[i]`, or `state i+1`).
+    pub fn state_name(&self, i: usize) -> String {
+        self.states
+            .as_ref()
+            .and_then(|s| s.get(i).cloned())
+            .unwrap_or_else(|| format!("state {}", i + 1))
     }
 
     /// The system `x⁺ = A x + B u + d`, `x ∈ X`, `u ∈ U`, `d ∈ D` (the continuous form
@@ -157,7 +180,27 @@ mod tests {
                 lo: vec![-1.0, -1.0],
                 hi: vec![1.0, 1.0],
             },
+            states: None,
         }
+    }
+
+    #[test]
+    fn state_names_are_one_per_state_and_not_empty() {
+        let mut s = spec();
+        assert_eq!(s.state_name(1), "state 2");
+        s.states = Some(vec!["p [m]".into()]);
+        assert_eq!(
+            s.validate("system").unwrap_err().to_string(),
+            "system.states: 1 names for 2 states"
+        );
+        s.states = Some(vec!["p [m]".into(), " ".into()]);
+        assert_eq!(
+            s.validate("system").unwrap_err().to_string(),
+            "system.states[1]: a state name is empty"
+        );
+        s.states = Some(vec!["p [m]".into(), "v [m/s]".into()]);
+        assert_eq!(s.validate("system").unwrap(), (2, 1));
+        assert_eq!(s.state_name(1), "v [m/s]");
     }
 
     #[test]

@@ -29,6 +29,7 @@ pub fn seed_model() -> ModelSpec {
                 vec![0.1, 0.0],
                 vec![0.0, 0.1],
             ]),
+            states: None,
             A_c: None,
             B_c: None,
             T_s: None,

@@ -7,6 +7,7 @@
 //! [system]                      # either A and B, or A_c, B_c and T_s (ZOH, eq. (28))
 //! A_c = [[…]]; B_c = [[…]]; T_s = 0.2
 //! X = { lo = […], hi = […] }    # state constraints (box)
+//! states = ["δ [deg]", "ω [deg/s]"]   # optional: state names (figure axes)
 //! U = { lo = […], hi = […] }    # input constraints (box)
 //! D = { lo = […], hi = […] }    # additive disturbance (box, must contain 0)
 //! [lqr]  Q = [[…]]; R = [[…]]

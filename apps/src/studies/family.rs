@@ -45,11 +45,6 @@ fn shadow(p: &HPolytope) -> Vec<[f64; 2]> {
     poly.map(|q| q.vertices().to_vec()).unwrap_or_default()
 }
 
-/// The axes of a two-state family: a single-system scenario is a generator model with
-/// the state `[δ, ω]` (δ in degrees, ω = δ̇ in degrees per second), as the grid study
-/// names it; the scenario file has no field for state names.
-const GENERATOR_AXES: (&str, &str) = ("δ [deg]", "ω [deg/s]");
-
 /// Plots the family (shadows onto the first two states, at most 15 sets); the axes are
 /// named by `labels`.
 pub fn plot_family(
@@ -128,11 +123,14 @@ pub fn run(
         std::fs::remove_file(&prev).with_context(|| format!("removing {}", prev.display()))?;
     }
     if fam.sets[0].dim() >= 2 {
-        let (labels, on) = if fam.sets[0].dim() == 2 {
-            (GENERATOR_AXES, "")
+        // the axes are the scenario's state names (`[system].states`), or state 1, 2
+        let names = [0, 1].map(|i| s.system.dynamics.state_name(i));
+        let on = if fam.sets[0].dim() == 2 {
+            String::new()
         } else {
-            (("state 1", "state 2"), " (shadow on states 1, 2)")
+            format!(" (shadow on {}, {})", names[0], names[1])
         };
+        let labels = (names[0].as_str(), names[1].as_str());
         plot_family(
             &out.join("family.svg"),
             &format!("{}: T⁰ … T^{}{on}", s.name, fam.n()),
