@@ -42,6 +42,7 @@
 
 #![warn(missing_docs)]
 
+pub mod dd;
 pub mod error;
 pub mod lp;
 pub mod ops;
@@ -50,6 +51,7 @@ pub mod sets;
 pub mod support;
 pub mod tolerance;
 
+pub use dd::DdPolytope;
 pub use error::{GeometryError, Result};
 pub use sets::{AxisBox, Ball, HPolytope, VPolytope, Zonotope};
 pub use support::{LinearMap, MinkowskiSum, SumOf, Support};

@@ -12,6 +12,7 @@
 //!   tight rows), and it returns the vertex-facet incidence, used by
 //!   [`crate::ops::volume`].
 
+use crate::dd::Bits;
 use crate::sets::hpolytope::dot;
 use crate::{HPolytope, Result, Tolerance};
 
@@ -91,31 +92,6 @@ fn tight(p: &HPolytope, v: &[f64], tol: &Tolerance) -> Vec<usize> {
         .filter(|(_, (a, b))| (dot(a, v) - b).abs() <= eps)
         .map(|(i, _)| i)
         .collect()
-}
-
-/// A fixed-width bitset of row ids.
-#[derive(Clone)]
-struct Bits(Vec<u64>);
-
-impl Bits {
-    fn new(len: usize) -> Self {
-        Bits(vec![0; len.div_ceil(64)])
-    }
-    fn set(&mut self, i: usize) {
-        self.0[i / 64] |= 1 << (i % 64);
-    }
-    fn get(&self, i: usize) -> bool {
-        self.0[i / 64] >> (i % 64) & 1 == 1
-    }
-    fn and(&self, o: &Bits) -> Bits {
-        Bits(self.0.iter().zip(&o.0).map(|(a, b)| a & b).collect())
-    }
-    fn count(&self) -> u32 {
-        self.0.iter().map(|w| w.count_ones()).sum()
-    }
-    fn contains(&self, o: &Bits) -> bool {
-        self.0.iter().zip(&o.0).all(|(a, b)| a & b == *b)
-    }
 }
 
 /// The cutting-plane double-description method (see the module docs). `p` must be

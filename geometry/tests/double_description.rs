@@ -1,0 +1,265 @@
+//! The double description ([`DdPolytope`]) against references that share no code with
+//! it: microlp support values, the LP redundancy removal of `ops::minimize`, and the
+//! one-variable Fourier–Motzkin Minkowski sum with a zonotope.
+#![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
+
+mod common;
+use common::*;
+use proptest::prelude::*;
+use stmpc_geometry::ops::minimize;
+use stmpc_geometry::{DdPolytope, HPolytope, Tolerance, Zonotope};
+
+const TOL: Tolerance = Tolerance::DEFAULT;
+
+fn config() -> ProptestConfig {
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
+    ProptestConfig {
+        cases: env("PROPTEST_CASES").map_or(64, |c| c as u32),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(env("STMPC_PROPTEST_SEED").unwrap_or(0xdd)),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
+}
+
+/// `h(d)` over the vertices.
+fn h_vertices(p: &DdPolytope, d: &[f64]) -> f64 {
+    p.vertices()
+        .iter()
+        .map(|v| v.iter().zip(d).map(|(a, b)| a * b).sum::<f64>())
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Both representations describe the same set, every row is a facet and every listed
+/// incidence is a tight row: the H-rep's support (microlp) equals the vertices' support,
+/// the row count equals the LP-minimised count, and each vertex is tight where it says.
+fn assert_consistent(p: &DdPolytope, rng_seed: u64) {
+    let h = p.to_hpolytope();
+    let mut r = rng(rng_seed);
+    let scale = 1.0 + p.b().iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    for _ in 0..40 {
+        let d = gaussian_unit(&mut r, p.dim());
+        let (hv, hh) = (h_vertices(p, &d), h_reference(&h, &d));
+        assert!(
+            (hv - hh).abs() <= 1e-7 * scale,
+            "support {hv} vs {hh} in {d:?}"
+        );
+    }
+    let minimal = minimize::minimized(&h, &TOL).unwrap();
+    assert_eq!(
+        p.n_rows(),
+        minimal.n_rows(),
+        "rows that are not facets remain"
+    );
+    for k in 0..p.n_vertices() {
+        let v = p.vertex(k);
+        assert!(h.max_violation(v) <= 1e-7 * scale, "vertex {k} outside");
+        for i in p.incidence(k) {
+            let s: f64 = p.row(i).iter().zip(v).map(|(a, b)| a * b).sum::<f64>() - p.b()[i];
+            assert!(s.abs() <= 1e-7 * scale, "vertex {k} not on row {i}: {s}");
+        }
+        assert!(
+            p.incidence(k).len() >= p.dim(),
+            "vertex {k} with too few rows"
+        );
+    }
+}
+
+#[test]
+fn cube_has_8_vertices_12_ridges_and_3_rows_per_vertex() {
+    let cube = HPolytope::from_box(&[0.0; 3], &[1.0; 3]).unwrap();
+    let p = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
+    assert_eq!((p.n_rows(), p.n_vertices()), (6, 8));
+    assert_eq!(p.ridges(|_, _| true).len(), 12);
+    assert_consistent(&p, 1);
+}
+
+#[test]
+fn cut_through_vertices_gives_the_prism() {
+    // x + y ≤ 1 passes through four vertices of the unit cube (a degenerate cut)
+    let cube = HPolytope::from_box(&[0.0; 3], &[1.0; 3]).unwrap();
+    let mut p = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
+    p.cut(&[1.0, 1.0, 0.0], 1.0).unwrap();
+    assert_eq!(p.prune(), 2, "x ≤ 1 and y ≤ 1 become redundant");
+    assert_eq!((p.n_rows(), p.n_vertices()), (5, 6));
+    assert_eq!(p.ridges(|_, _| true).len(), 9);
+    assert_consistent(&p, 2);
+}
+
+#[test]
+fn cuts_that_miss_or_empty_are_handled() {
+    let cube = HPolytope::from_box(&[0.0; 3], &[1.0; 3]).unwrap();
+    let mut p = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
+    let before = p.clone();
+    p.cut(&[1.0, 1.0, 1.0], 5.0).unwrap();
+    assert_eq!(p, before, "a cut that touches nothing adds nothing");
+    assert!(
+        p.cut(&[1.0, 0.0, 0.0], -1.0).is_err(),
+        "a cut that leaves nothing"
+    );
+    assert!(p.cut(&[0.0, 0.0, 0.0], 1.0).is_err(), "a zero normal");
+    assert!(p.cut(&[1.0, 0.0], 1.0).is_err(), "a wrong dimension");
+}
+
+#[test]
+fn random_cuts_match_lp_minimisation_in_3_to_5_d() {
+    for n in 3..=5 {
+        for seed in 0..6 {
+            let mut r = rng(100 * n as u64 + seed);
+            let start = HPolytope::from_box(&vec![-2.0; n], &vec![2.0; n]).unwrap();
+            let mut p = DdPolytope::from_hpolytope(&start, &TOL).unwrap();
+            for _ in 0..(3 * n) {
+                let a = gaussian_unit(&mut r, n);
+                p.cut(&a, 0.5 + rand::Rng::random::<f64>(&mut r)).unwrap();
+            }
+            p.prune();
+            assert_consistent(&p, seed);
+        }
+    }
+}
+
+#[test]
+fn segment_sums_equal_the_lifted_sum_on_degenerate_inputs() {
+    let cube = HPolytope::from_box(&[-1.0; 3], &[1.0; 3]).unwrap();
+    let simplex = HPolytope::from_halfspaces(
+        &[
+            vec![-1.0, 0.0, 0.0],
+            vec![0.0, -1.0, 0.0],
+            vec![0.0, 0.0, -1.0],
+            vec![1.0, 1.0, 1.0],
+        ],
+        &[0.0, 0.0, 0.0, 1.0],
+    )
+    .unwrap();
+    let prism = HPolytope::from_halfspaces(
+        &[
+            vec![-1.0, 0.0, 0.0],
+            vec![0.0, -1.0, 0.0],
+            vec![1.0, 1.0, 0.0],
+            vec![0.0, 0.0, 1.0],
+            vec![0.0, 0.0, -1.0],
+        ],
+        &[0.0, 0.0, 1.0, 1.0, 1.0],
+    )
+    .unwrap();
+    let gens = [
+        vec![0.0, 0.0, 0.5],  // along an axis: four facets parallel
+        vec![0.3, 0.3, 0.3],  // a diagonal: through vertices of the cube
+        vec![0.2, -0.1, 0.4], // generic
+    ];
+    for (name, p) in [("cube", &cube), ("simplex", &simplex), ("prism", &prism)] {
+        for g in &gens {
+            let dd = DdPolytope::from_hpolytope(p, &TOL)
+                .unwrap()
+                .minkowski_segment(g)
+                .unwrap();
+            assert_consistent(&dd, 7);
+            let z = Zonotope::new(&[0.0; 3], std::slice::from_ref(g)).unwrap();
+            let lifted = p.minkowski_sum_zonotope(&z).unwrap();
+            let mut r = rng(9);
+            for _ in 0..30 {
+                let d = gaussian_unit(&mut r, 3);
+                let (a, b) = (h_vertices(&dd, &d), h_reference(&lifted, &d));
+                assert!((a - b).abs() < 1e-9, "{name} ⊕ {g:?}: {a} vs {b}");
+            }
+        }
+    }
+}
+
+#[test]
+fn repeated_segments_keep_both_representations_consistent() {
+    // the same generator twice, then its negative: a zonotope-like prism stack
+    let cube = HPolytope::from_box(&[-1.0; 4], &[1.0; 4]).unwrap();
+    let mut p = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
+    for g in [
+        [0.1, 0.2, 0.0, -0.3],
+        [0.1, 0.2, 0.0, -0.3],
+        [-0.3, 0.0, 0.5, 0.1],
+    ] {
+        p = p.minkowski_segment(&g).unwrap();
+    }
+    assert_consistent(&p, 11);
+}
+
+#[test]
+fn preimage_and_translation_match_the_h_polytope_operations() {
+    let mut r = rng(5);
+    let p = random_polytope(&mut r, 4, 12);
+    let dd = DdPolytope::from_hpolytope(&p, &TOL).unwrap();
+    let m = vec![
+        vec![1.0, 0.1, 0.0, 0.0],
+        vec![0.0, 1.0, 0.1, 0.0],
+        vec![0.0, 0.0, 1.0, 0.1],
+        vec![0.2, 0.0, 0.0, 1.0],
+    ];
+    let inv = invert(&m);
+    let t = [0.3, -0.2, 0.1, 0.5];
+    let mapped = dd.preimage(&m, &inv).unwrap().translated(&t).unwrap();
+    assert_consistent(&mapped, 13);
+    let mat = faer::Mat::from_fn(4, 4, |i, j| m[i][j]);
+    let reference = p
+        .affine_preimage(&mat, None)
+        .unwrap()
+        .translated(&t)
+        .unwrap();
+    let mut r = rng(6);
+    for _ in 0..30 {
+        let d = gaussian_unit(&mut r, 4);
+        let (a, b) = (h_vertices(&mapped, &d), h_reference(&reference, &d));
+        assert!((a - b).abs() < 1e-8, "{a} vs {b}");
+    }
+}
+
+/// Gauss–Jordan inverse (test reference).
+fn invert(m: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let n = m.len();
+    let mut a: Vec<Vec<f64>> = m
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            r.iter()
+                .copied()
+                .chain((0..n).map(|j| f64::from(u8::from(i == j))))
+                .collect()
+        })
+        .collect();
+    for c in 0..n {
+        let p = (c..n)
+            .max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))
+            .unwrap();
+        a.swap(c, p);
+        let d = a[c][c];
+        a[c].iter_mut().for_each(|x| *x /= d);
+        for r in 0..n {
+            if r != c {
+                let f = a[r][c];
+                let row_c = a[c].clone();
+                a[r].iter_mut().zip(&row_c).for_each(|(x, y)| *x -= f * y);
+            }
+        }
+    }
+    a.into_iter().map(|r| r[n..].to_vec()).collect()
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    /// `h_{P ⊕ [−g, g]}(c) = h_P(c) + |c·g|`, with `P` random in 3–5-D and `h` read from
+    /// the sum's H-representation by microlp.
+    #[test]
+    fn segment_sum_support_identity(n in 3usize..=5, m in 4usize..14, seed in 0u64..1000) {
+        let mut r = rng(seed);
+        let p = random_polytope(&mut r, n, m);
+        let g: Vec<f64> = gaussian_unit(&mut r, n).iter().map(|x| 0.4 * x).collect();
+        let dd = DdPolytope::from_hpolytope(&p, &TOL).unwrap();
+        let sum = dd.minkowski_segment(&g).unwrap();
+        let h = sum.to_hpolytope();
+        for _ in 0..12 {
+            let c = gaussian_unit(&mut r, n);
+            let cg: f64 = c.iter().zip(&g).map(|(a, b)| a * b).sum();
+            let lhs = h_reference(&h, &c);
+            let rhs = h_vertices(&dd, &c) + cg.abs();
+            prop_assert!((lhs - rhs).abs() < 1e-8, "{} vs {}", lhs, rhs);
+        }
+        prop_assert_eq!(sum.n_rows(), minimize::minimized(&h, &TOL).unwrap().n_rows());
+    }
+}
