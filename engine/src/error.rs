@@ -114,6 +114,22 @@ pub enum EngineError {
         /// `ρ(A + BK)`.
         spectral_radius: f64,
     },
+    /// A gain given to the inverse LQR does not stabilise `(A, B)`, so it is no LQR gain.
+    #[error("the gain K is no LQR gain: it does not stabilise (A, B), the spectral radius of A + BK is {spectral_radius}")]
+    GainNotStabilising {
+        /// `ρ(A + BK)`.
+        spectral_radius: f64,
+    },
+    /// No weights of the structures tried reproduce a gain within the tolerance.
+    #[error("no LQR weights (diagonal or full Q, the given R) reproduce the gain K: the nearest gives max |K(Q, R) − K| = {gain_error:e} > {tolerance:e} (gain-condition residual {residual:e})")]
+    NotInverseOptimal {
+        /// `max |K(Q, R) − K|` of the nearest weights found.
+        gain_error: f64,
+        /// The tolerance asked for.
+        tolerance: f64,
+        /// The residual of the gain condition `(R + BᵀPB)K + BᵀPA = 0` at the optimum.
+        residual: f64,
+    },
     /// `(x_eq, u_eq)` is not an equilibrium or lies outside its constraint set.
     #[error("the equilibrium is not admissible: {check} fails for {set} by {margin:e} (tolerance {tolerance:e}){hint}")]
     EquilibriumNotAdmissible {

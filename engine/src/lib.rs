@@ -15,7 +15,8 @@
 //! * [`LtiSystem`] ([`system`]), with ZOH discretisation and equilibria;
 //!   [`disturbance::Disturbance`] and eq. (40)'s composition
 //!   ([`disturbance::compose_error_sources`]).
-//! * [`lqr::lqr`]; [`terminal::mrpi_outer`], [`terminal::max_rpi`].
+//! * [`lqr::lqr`]; [`inverse_lqr`] (weights behind a given gain, a convex program);
+//!   [`terminal::mrpi_outer`], [`terminal::max_rpi`].
 //! * [`family::controllable_family`] → [`family::Family`] (which keeps the
 //!   [`stmpc_geometry::Numerics`] it was computed with); [`certify::certify`].
 //! * [`controller::Controller`] (`step(x) → Decision`), with the QP backends of [`qp`]
@@ -37,6 +38,7 @@ pub mod design;
 pub mod disturbance;
 pub mod error;
 pub mod family;
+pub mod inverse_lqr;
 pub(crate) mod linalg;
 pub mod lqr;
 pub mod plant;

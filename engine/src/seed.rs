@@ -69,8 +69,14 @@ pub fn double_integrator(u_max: [f64; 2], d_max: f64) -> Result<LtiSystem> {
     .with_sampling_time(VEHICLE_SAMPLING_TIME)
 }
 
-/// Diagonal weights closest to the seed's `K⁰ = [−27.3037, −7.6377]` per axis with
-/// `R = I` (`lqr::fit_diagonal_weights`: `Q = diag(1914.3, 1914.3, 0, 0)`, gain error 0.22).
+/// The LQR weights of the seed's vehicle gain `K⁰ = [−27.3037, −7.6377]` per axis with
+/// `R = I`: `Q = diag(2000, 2000, 10, 10)`, which gives `K⁰ = [−27.30370, −7.63773]`
+/// (the simplest weights reproducing the printed digits,
+/// [`crate::inverse_lqr::reproducing_weights`]).
 pub fn vehicle_q() -> Mat<f64> {
-    Mat::from_fn(4, 4, |i, j| if i == j && i < 2 { 1914.2977 } else { 0.0 })
+    Mat::from_fn(4, 4, |i, j| match (i == j, i < 2) {
+        (true, true) => 2000.0,
+        (true, false) => 10.0,
+        _ => 0.0,
+    })
 }

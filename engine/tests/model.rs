@@ -341,29 +341,4 @@ fn the_seed_literal_grid_disturbance_is_refused_up_front_in_words() {
     .is_ok());
 }
 
-#[test]
-fn a_full_q_reproduces_the_seeds_k0() {
-    use stmpc_engine::lqr::{fit_diagonal_weights, fit_weights};
-    let a = faer::mat![[1.0, 0.1], [0.0, 1.0]];
-    let b = faer::mat![[0.005], [0.1]];
-    let k0 = faer::mat![[-27.3037, -7.6377]];
-    let (_, _, diag_err) = fit_diagonal_weights(&a, &b, &k0, 1.0).unwrap();
-    let (q, err) = fit_weights(&a, &b, &k0, 1.0).unwrap();
-    eprintln!("Q = {q:?}, error {err:e} (diagonal best: {diag_err})");
-    assert!(diag_err > 0.1, "no diagonal Q reproduces K⁰");
-    assert!(err < 1e-4, "full Q error {err}");
-    // and it is a genuine LQR solution for that Q
-    let l = lqr(&a, &b, &q, &faer::Mat::identity(1, 1)).unwrap();
-    assert!((l.k[(0, 0)] + 27.3037).abs() < 1e-4 && (l.k[(0, 1)] + 7.6377).abs() < 1e-4);
-}
-
-#[test]
-fn a_full_q_reproduces_the_seeds_k0_on_the_4d_vehicle() {
-    use stmpc_engine::lqr::fit_weights;
-    let sys = stmpc_engine::seed::double_integrator([20.0, 15.0], 0.07).unwrap();
-    let k0 = faer::mat![[-27.3037, 0.0, -7.6377, 0.0], [0.0, -27.3037, 0.0, -7.6377]];
-    let (q, err) = fit_weights(sys.a(), sys.b(), &k0, 1.0).unwrap();
-    assert!(err < 1e-4, "error {err}, Q = {q:?}");
-    let l = lqr(sys.a(), sys.b(), &q, &faer::Mat::identity(2, 2)).unwrap();
-    assert!((l.k[(1, 1)] + 27.3037).abs() < 1e-4 && (l.k[(0, 2)] + 7.6377).abs() < 1e-4);
-}
+// the weights behind the seed's K⁰: tests/inverse_lqr.rs
