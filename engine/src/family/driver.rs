@@ -2,8 +2,10 @@
 //! and one step on its own ([`one_step`]).
 
 use super::lifted::LiftedStep;
+use super::minkowski::MinkowskiStep;
 use super::planar::PlanarPre;
 use super::product::ProductStep;
+use super::Shape;
 use super::{
     Family, FamilyFailure, FamilyProgress, FamilySettings, FamilyStatus, PreMethod, PreStep,
 };
@@ -11,8 +13,8 @@ use crate::blocks::split_blocks;
 use crate::system::LtiSystem;
 use crate::{EngineError, Result};
 use std::time::Instant;
-use stmpc_geometry::ops::containment::{containment_margin, polygon_margin};
-use stmpc_geometry::planar::{self, ConvexPolygon};
+use stmpc_geometry::ops::containment::containment_margin;
+use stmpc_geometry::planar;
 use stmpc_geometry::{HPolytope, Tolerance};
 
 /// Computes the family from `T⁰` (in the same coordinates as `X`).
@@ -29,6 +31,38 @@ pub fn controllable_family(
     sys: &LtiSystem,
     t0: &HPolytope,
     settings: &FamilySettings,
+    progress: &mut dyn FnMut(FamilyProgress<'_>) -> bool,
+) -> Result<Family> {
+    controllable_family_resumed(sys, t0, settings, None, progress)
+}
+
+/// The sets of a family computed before an interruption (e.g. checkpointed by a
+/// service that was killed): `T⁰ … Tˡ` and `T̃⁰ … T̃ˡ⁻¹`, with their seconds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FamilyPrefix {
+    /// `T⁰ … Tˡ`.
+    pub sets: Vec<HPolytope>,
+    /// `T̃⁰ … T̃ˡ⁻¹`.
+    pub tilde: Vec<HPolytope>,
+    /// Seconds per set (`seconds[0]` for `T⁰`).
+    pub seconds: Vec<f64>,
+}
+
+/// [`controllable_family`] continued from a [`FamilyPrefix`]: the recursion restarts at
+/// `Tˡ` (recomputed from `Tˡ⁻¹`, so the stopping rules see it as in an uninterrupted
+/// run; every set before it is taken as it is). The recursion is deterministic, so the
+/// result equals an uninterrupted run's (but for the seconds). A prefix that does not
+/// fit — another `T⁰` (bit for bit, after minimisation), mismatched lengths, more sets
+/// than `max_sets`, or the product path (whose block families run as a whole) — is
+/// ignored and the family computed from `T⁰`.
+///
+/// # Errors
+/// As [`controllable_family`].
+pub fn controllable_family_resumed(
+    sys: &LtiSystem,
+    t0: &HPolytope,
+    settings: &FamilySettings,
+    prefix: Option<FamilyPrefix>,
     progress: &mut dyn FnMut(FamilyProgress<'_>) -> bool,
 ) -> Result<Family> {
     settings.validate()?;
@@ -48,13 +82,20 @@ pub fn controllable_family(
         let stepper = stepper(sys, &t0, method, settings)?;
         Ok((t0, method, stepper))
     })?;
+    let prefix = prefix.filter(|p| {
+        method != PreMethod::Product
+            && p.sets.first() == Some(&t0)
+            && p.tilde.len() + 1 == p.sets.len()
+            && p.seconds.len() == p.sets.len()
+            && p.sets.len() <= settings.max_sets + 1
+    });
     Recursion {
         sys,
         settings,
         workers,
         stepper,
     }
-    .run(t0, method, progress)
+    .run(t0, method, prefix, progress)
 }
 
 /// The `Pre` path of a resolved method.
@@ -64,15 +105,10 @@ fn stepper(
     method: PreMethod,
     settings: &FamilySettings,
 ) -> Result<Box<dyn PreStep>> {
-    let tol = settings.numerics.tol;
-    Ok(match method {
-        PreMethod::Planar => Box::new(PlanarPre::new(sys, &tol)?),
-        PreMethod::Lifted => Box::new(LiftedStep {
-            sys: sys.clone(),
-            tol,
-        }),
-        PreMethod::Product | PreMethod::Auto => Box::new(ProductStep::new(sys, t0, settings)?),
-    })
+    match method {
+        PreMethod::Product | PreMethod::Auto => Ok(Box::new(ProductStep::new(sys, t0, settings)?)),
+        single => single_stepper(sys, single, &settings.numerics.tol),
+    }
 }
 
 /// Where the parallel parts run: rayon's global pool, or a pool of their own.
@@ -108,7 +144,7 @@ impl Workers {
 struct Computed {
     tilde: HPolytope,
     next: HPolytope,
-    next_poly: Option<ConvexPolygon>,
+    next_shape: Option<Shape>,
     nesting_margin: f64,
     nested: bool,
     converged: bool,
@@ -127,6 +163,7 @@ impl Recursion<'_> {
         mut self,
         t0: HPolytope,
         method: PreMethod,
+        prefix: Option<FamilyPrefix>,
         progress: &mut dyn FnMut(FamilyProgress<'_>) -> bool,
     ) -> Result<Family> {
         let settings = self.settings;
@@ -140,20 +177,28 @@ impl Recursion<'_> {
             seconds: vec![0.0],
             numerics: settings.numerics,
         };
-        if self.targets_met(&fam.sets[0])? {
+        // a prefix restarts at its last set, recomputed (so its stopping rules run)
+        if let Some(mut p) = prefix.filter(|p| p.sets.len() > 1) {
+            p.sets.pop();
+            p.tilde.pop();
+            p.seconds.pop();
+            (fam.sets, fam.tilde, fam.seconds) = (p.sets, p.tilde, p.seconds);
+        }
+        let first = fam.sets.len();
+        if first == 1 && self.targets_met(&fam.sets[0])? {
             fam.status = FamilyStatus::ContainsTarget;
             return Ok(fam);
         }
-        let mut prev_poly = if self.sys.n() == 2 {
-            planar::polygon_of(&fam.sets[0], &settings.numerics.tol)
+        let mut prev_shape = if self.sys.n() == 2 {
+            planar::polygon_of(&fam.sets[first - 1], &settings.numerics.tol)
                 .ok()
-                .map(|(p, _)| p)
+                .map(|(p, _)| Shape::Polygon(p))
         } else {
             None
         };
-        for l in 1..=settings.max_sets {
+        for l in first..=settings.max_sets {
             let t_step = Instant::now();
-            let computed = match self.compute(&fam.sets[l - 1], &prev_poly, l) {
+            let computed = match self.compute(&fam.sets[l - 1], &prev_shape, l) {
                 Ok(c) => c,
                 Err(e) => {
                     fam.status = FamilyStatus::Failed {
@@ -163,7 +208,7 @@ impl Recursion<'_> {
                     return Ok(fam);
                 }
             };
-            prev_poly = computed.next_poly;
+            prev_shape = computed.next_shape;
             fam.nested &= computed.nested;
             let facets = computed.next.n_rows();
             fam.tilde.push(computed.tilde);
@@ -224,35 +269,36 @@ impl Recursion<'_> {
     fn compute(
         &mut self,
         prev: &HPolytope,
-        prev_poly: &Option<ConvexPolygon>,
+        prev_shape: &Option<Shape>,
         l: usize,
     ) -> Result<Computed> {
         let (sys, tol) = (self.sys, &self.settings.numerics.tol);
         let stepper = &mut self.stepper;
         self.workers.run(move || {
             let (tilde, next) = stepper.step(prev, l)?;
-            let next_poly = match stepper.last_polygon() {
+            let next_shape = match stepper.last_shape() {
                 Some(p) => Some(p),
-                None if sys.n() == 2 => planar::polygon_of(&next, tol).ok().map(|(p, _)| p),
+                None if sys.n() == 2 => planar::polygon_of(&next, tol)
+                    .ok()
+                    .map(|(p, _)| Shape::Polygon(p)),
                 None => None,
             };
-            let margin =
-                |inner: &HPolytope, inner_poly: &Option<ConvexPolygon>, outer: &HPolytope| {
-                    match inner_poly {
-                        Some(p) => Ok(polygon_margin(p, outer)),
-                        None => containment_margin(inner, outer),
-                    }
-                };
-            let nesting_margin = margin(prev, prev_poly, &next).unwrap_or(f64::MAX);
+            let margin = |inner: &HPolytope, inner_shape: &Option<Shape>, outer: &HPolytope| {
+                match inner_shape {
+                    Some(p) => Ok(p.margin(outer)),
+                    None => containment_margin(inner, outer),
+                }
+            };
+            let nesting_margin = margin(prev, prev_shape, &next).unwrap_or(f64::MAX);
             let nested = nesting_margin <= 10.0 * tol.distance(next.scale());
             let converged = nested
-                && margin(&next, &next_poly, prev)
+                && margin(&next, &next_shape, prev)
                     .map(|m| m <= tol.distance(prev.scale()))
                     .unwrap_or(false);
             Ok(Computed {
                 tilde,
                 next,
-                next_poly,
+                next_shape,
                 nesting_margin,
                 nested,
                 converged,
@@ -279,34 +325,39 @@ pub fn one_step(
     method: PreMethod,
     tol: &Tolerance,
 ) -> Result<(HPolytope, HPolytope)> {
-    let planar = match method {
-        PreMethod::Planar if !PlanarPre::applicable(sys) => {
-            return Err(EngineError::InvalidCount {
-                what: "one_step: planar path needs n = 2, invertible A and a box U; n",
-                value: sys.n(),
-                reason: "not applicable",
-            })
-        }
-        PreMethod::Planar => true,
-        PreMethod::Auto => PlanarPre::applicable(sys),
-        PreMethod::Lifted => false,
-        PreMethod::Product => {
-            return Err(EngineError::InvalidCount {
-                what: "one_step: the product path runs per family; n",
-                value: sys.n(),
-                reason: "not applicable",
-            })
-        }
+    single_stepper(sys, method, tol)?.step(t, 1)
+}
+
+/// The stepper of one system (no product): `Auto` picks planar, else Minkowski, else
+/// lifted; an explicit method that does not apply is refused.
+pub(super) fn single_stepper(
+    sys: &LtiSystem,
+    method: PreMethod,
+    tol: &Tolerance,
+) -> Result<Box<dyn PreStep>> {
+    let refuse = |what| EngineError::InvalidCount {
+        what,
+        value: sys.n(),
+        reason: "not applicable",
     };
-    if planar {
-        PlanarPre::new(sys, tol)?.step(t, 1)
-    } else {
-        LiftedStep {
+    Ok(match method {
+        PreMethod::Planar if !PlanarPre::applicable(sys) => {
+            return Err(refuse(
+                "planar path needs n = 2, invertible A and a box U; n",
+            ))
+        }
+        PreMethod::Product => return Err(refuse("the product path runs per family; n")),
+        PreMethod::Planar => Box::new(PlanarPre::new(sys, tol)?),
+        PreMethod::Auto if PlanarPre::applicable(sys) => Box::new(PlanarPre::new(sys, tol)?),
+        PreMethod::Minkowski => Box::new(MinkowskiStep::new(sys, tol)?),
+        PreMethod::Auto if MinkowskiStep::applicable(sys) => {
+            Box::new(MinkowskiStep::new(sys, tol)?)
+        }
+        PreMethod::Lifted | PreMethod::Auto => Box::new(LiftedStep {
             sys: sys.clone(),
             tol: *tol,
-        }
-        .step(t, 1)
-    }
+        }),
+    })
 }
 
 fn has_targets(s: &FamilySettings) -> bool {
@@ -337,7 +388,13 @@ fn resolve_method(sys: &LtiSystem, t0: &HPolytope, m: PreMethod) -> Result<PreMe
     match m {
         PreMethod::Auto if blocks.as_ref().is_some_and(|b| b.len() > 1) => Ok(PreMethod::Product),
         PreMethod::Auto if planar_ok => Ok(PreMethod::Planar),
+        PreMethod::Auto if MinkowskiStep::applicable(sys) => Ok(PreMethod::Minkowski),
         PreMethod::Auto => Ok(PreMethod::Lifted),
+        PreMethod::Minkowski if !MinkowskiStep::applicable(sys) => Err(EngineError::InvalidCount {
+            what: "family.method = minkowski needs an invertible A and a box U; n",
+            value: sys.n(),
+            reason: "not applicable",
+        }),
         PreMethod::Planar if !planar_ok => Err(EngineError::InvalidCount {
             what: "family.method = planar needs n = 2, invertible A and a box U; n",
             value: sys.n(),

@@ -16,6 +16,10 @@
 //! * **Lifted** (`lifted.rs`, any `n`): the projection onto `x` of
 //!   `{(x, u) : H(Ax + Bu) ≤ g̃, u ∈ U, x ∈ X}` by Fourier–Motzkin with redundancy
 //!   removal after each eliminated input ([`pre_lifted`]).
+//! * **Minkowski** (`minkowski.rs`, any `n`, `A` invertible, `U` a box): the same
+//!   identity on polytopes kept in both representations: segment sums by the ridge
+//!   formula, the preimage under `A`, double-description cuts for `∩ X` and `⊖ D`, and
+//!   redundancy removal from the incidence — no projection and no LP.
 //! * **Product** (`product.rs`): when `A`, `B`, `X`, `U`, `D` and `T⁰` split into
 //!   independent coordinate blocks (see [`crate::blocks`]), the family is the Cartesian
 //!   product of the blocks' families, each computed by the planar or lifted path.
@@ -34,12 +38,13 @@
 
 mod driver;
 mod lifted;
+mod minkowski;
 mod planar;
 mod product;
 mod settings;
 mod status;
 
-pub use driver::{controllable_family, one_step};
+pub use driver::{controllable_family, controllable_family_resumed, one_step, FamilyPrefix};
 pub use lifted::pre_lifted;
 pub use planar::PlanarPre;
 pub use settings::{FamilySettings, PreMethod};
@@ -128,8 +133,29 @@ impl Family {
 /// One step `Tˡ⁻¹ ↦ (T̃ˡ⁻¹, Tˡ)` of a `Pre` path.
 trait PreStep: Send {
     fn step(&mut self, prev: &HPolytope, l: usize) -> Result<(HPolytope, HPolytope)>;
-    /// The exact polygon of the last `Tˡ`, when the step computed one (2-D).
-    fn last_polygon(&mut self) -> Option<ConvexPolygon> {
+    /// The exact shape of the last `Tˡ`, when the step computed one.
+    fn last_shape(&mut self) -> Option<Shape> {
         None
+    }
+}
+
+/// The exact shape of a computed set, for containment tests without LPs.
+enum Shape {
+    /// The exact polygon (2-D).
+    Polygon(ConvexPolygon),
+    /// The vertices (any `n`).
+    Vertices(Vec<Vec<f64>>),
+}
+
+impl Shape {
+    /// `≤ 0` iff the shape lies in `outer` (the largest row violation over the shape).
+    fn margin(&self, outer: &HPolytope) -> f64 {
+        match self {
+            Shape::Polygon(p) => stmpc_geometry::ops::containment::polygon_margin(p, outer),
+            Shape::Vertices(v) => v
+                .iter()
+                .map(|x| outer.max_violation(x))
+                .fold(f64::NEG_INFINITY, f64::max),
+        }
     }
 }

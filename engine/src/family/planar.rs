@@ -1,7 +1,7 @@
 //! The planar path (`n = 2`, `A` invertible, `U` a box):
 //! `Pre(S) ∩ X = A⁻¹(S ⊕ (−B U)) ∩ X` on exact polygons, with `−BU` a 2-D zonotope.
 
-use super::PreStep;
+use super::{PreStep, Shape};
 use crate::system::LtiSystem;
 use crate::{EngineError, Result};
 use stmpc_geometry::planar::{self, ConvexPolygon};
@@ -25,10 +25,7 @@ impl PlanarPre {
         let a = sys.a();
         sys.n() == 2
             && (a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)]).abs() > 1e-12
-            && sys
-                .u_set()
-                .bounding_box()
-                .is_ok_and(|bb| sys.u_set().contains_set(&bb).unwrap_or(false))
+            && u_is_box(sys)
     }
 
     /// Precomputes `A⁻¹`, `−BU` and the rows of `X`.
@@ -88,6 +85,13 @@ impl PlanarPre {
     }
 }
 
+/// `U` equals its bounding box.
+pub(super) fn u_is_box(sys: &LtiSystem) -> bool {
+    sys.u_set()
+        .bounding_box()
+        .is_ok_and(|bb| sys.u_set().contains_set(&bb).unwrap_or(false))
+}
+
 impl PlanarPre {
     /// `(T ⊖ D, Pre(T ⊖ D) ∩ X)` for a 2-D `T`, the second as its exact polygon.
     ///
@@ -117,7 +121,7 @@ impl PreStep for PlanarPre {
         self.last = Some(next);
         Ok((tilde, h))
     }
-    fn last_polygon(&mut self) -> Option<ConvexPolygon> {
-        self.last.take()
+    fn last_shape(&mut self) -> Option<Shape> {
+        self.last.take().map(Shape::Polygon)
     }
 }

@@ -1,10 +1,9 @@
 //! The product path: when the system splits into independent coordinate blocks
-//! ([`crate::blocks`]), one stepper per block, the sets recombined in the original
+//! ([`crate::blocks`]), one stepper per block (planar, Minkowski or lifted), the sets recombined in the original
 //! coordinate order.
 
-use super::lifted::LiftedStep;
-use super::planar::PlanarPre;
-use super::{FamilySettings, PreStep};
+use super::driver::single_stepper;
+use super::{FamilySettings, PreMethod, PreStep};
 use crate::blocks::{split_blocks, Blocks};
 use crate::system::LtiSystem;
 use crate::{EngineError, Result};
@@ -29,14 +28,11 @@ impl ProductStep {
         for k in 0..blocks.len() {
             let sub = blocks.subsystem(sys, k)?;
             current.push(blocks.restrict(t0, k)?);
-            steppers.push(if PlanarPre::applicable(&sub) {
-                Box::new(PlanarPre::new(&sub, &settings.numerics.tol)?)
-            } else {
-                Box::new(LiftedStep {
-                    sys: sub,
-                    tol: settings.numerics.tol,
-                })
-            });
+            steppers.push(single_stepper(
+                &sub,
+                PreMethod::Auto,
+                &settings.numerics.tol,
+            )?);
         }
         Ok(ProductStep {
             blocks,

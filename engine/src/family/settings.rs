@@ -10,11 +10,15 @@ use stmpc_geometry::{Numerics, Support};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PreMethod {
-    /// Product if the system splits, else planar if possible, else lifted.
+    /// Product if the system splits, else planar if possible, else Minkowski if `A` is
+    /// invertible and `U` a box, else lifted.
     #[default]
     Auto,
     /// The 2-D path (refused if not applicable).
     Planar,
+    /// The n-D inverse-map path on double descriptions (refused unless `A` is
+    /// invertible and `U` a box).
+    Minkowski,
     /// The lifted projection (always applicable).
     Lifted,
     /// The product of block families (refused if the system does not split).

@@ -24,14 +24,6 @@ impl Bits {
     pub(crate) fn and(&self, o: &Bits) -> Bits {
         Bits(self.0.iter().zip(&o.0).map(|(a, b)| a & b).collect())
     }
-    /// The size of the intersection, without building it.
-    pub(crate) fn and_count(&self, o: &Bits) -> u32 {
-        self.0
-            .iter()
-            .zip(&o.0)
-            .map(|(a, b)| (a & b).count_ones())
-            .sum()
-    }
     /// The number of ids in the set.
     pub(crate) fn count(&self) -> u32 {
         self.0.iter().map(|w| w.count_ones()).sum()
@@ -85,7 +77,6 @@ mod tests {
         b.set(1);
         assert!(a.contains(&b) && !b.contains(&a));
         assert_eq!(a.and(&b).count(), 2);
-        assert_eq!(a.and_count(&b), 2);
         let map: Vec<Option<usize>> = (0..131).map(|i| (i != 63).then_some(i / 2)).collect();
         assert_eq!(
             a.remapped(&map, 66).ones().collect::<Vec<_>>(),

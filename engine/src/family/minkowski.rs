@@ -1,0 +1,159 @@
+//! The inverse-map path (any `n`, `A` invertible, `U` a box), on polytopes kept in both
+//! representations ([`DdPolytope`]):
+//!
+//! ```text
+//! Pre(S) ∩ X = A⁻¹(S ⊕ (−B U)) ∩ X,     −B U = −B c + Σⱼ [−rⱼ bⱼ, rⱼ bⱼ]
+//! ```
+//!
+//! for `U = c + Πⱼ[−rⱼ, rⱼ]`. Each step is `m` segment sums by the ridge formula
+//! ([`stmpc_geometry::dd::segment`]), a translation, the preimage under `A` (rows
+//! `a ↦ aA`, vertices `v ↦ A⁻¹v`), one double-description cut per row of `X`, and the
+//! Pontryagin difference `Tˡ ⊖ D` as one cut per row at the lowered offsets
+//! `bᵢ − h_D(aᵢ) − ε` of [`pontryagin_rhs`]. Redundant rows are dropped from the
+//! incidence ([`DdPolytope::prune`]); no step needs a projection or a redundancy LP, and
+//! the double description of `Tˡ` is carried to the next step.
+
+use super::{PreStep, Shape};
+use crate::system::LtiSystem;
+use crate::{EngineError, Result};
+use faer::linalg::solvers::DenseSolveCore;
+use stmpc_geometry::ops::pontryagin::pontryagin_rhs;
+use stmpc_geometry::{DdPolytope, GeometryError, HPolytope, Tolerance};
+
+/// The inverse-map path, reusable across steps.
+pub(super) struct MinkowskiStep {
+    sys: LtiSystem,
+    a: Vec<Vec<f64>>,
+    a_inv: Vec<Vec<f64>>,
+    /// `−B c`.
+    center: Vec<f64>,
+    /// `rⱼ bⱼ`.
+    gens: Vec<Vec<f64>>,
+    tol: Tolerance,
+    /// The last `Tˡ`, in both representations.
+    last: Option<(HPolytope, DdPolytope)>,
+    /// Vertices of the last `Tˡ`, handed to the driver once.
+    shape: Option<Shape>,
+}
+
+/// `A⁻¹` when `A` is invertible and well conditioned (`‖A‖∞ ‖A⁻¹‖∞ < 10¹²`, residual
+/// `‖AA⁻¹ − I‖∞ ≤ 10⁻⁹`), else `None`.
+pub(super) fn inverse(sys: &LtiSystem) -> Option<Vec<Vec<f64>>> {
+    let a = sys.a();
+    let n = sys.n();
+    let inv = a.partial_piv_lu().inverse();
+    let norm = |f: &dyn Fn(usize, usize) -> f64| {
+        (0..n)
+            .map(|i| (0..n).map(|j| f(i, j).abs()).sum::<f64>())
+            .fold(0.0f64, f64::max)
+    };
+    if (0..n).any(|i| (0..n).any(|j| !inv[(i, j)].is_finite())) {
+        return None;
+    }
+    let prod = a * &inv;
+    let residual = norm(&|i, j| prod[(i, j)] - f64::from(u8::from(i == j)));
+    let cond = norm(&|i, j| a[(i, j)]) * norm(&|i, j| inv[(i, j)]);
+    (cond.is_finite() && cond < 1e12 && residual <= 1e-9).then(|| {
+        (0..n)
+            .map(|i| (0..n).map(|j| inv[(i, j)]).collect())
+            .collect()
+    })
+}
+
+impl MinkowskiStep {
+    /// `A` invertible ([`inverse`]) and `U` a box.
+    pub(super) fn applicable(sys: &LtiSystem) -> bool {
+        inverse(sys).is_some() && super::planar::u_is_box(sys)
+    }
+
+    /// Precomputes `A⁻¹` and `−BU`.
+    ///
+    /// # Errors
+    /// [`EngineError::InvalidCount`] when the path does not apply; a geometry error when
+    /// `U` has no bounding box.
+    pub(super) fn new(sys: &LtiSystem, tol: &Tolerance) -> Result<Self> {
+        let a_inv = inverse(sys)
+            .filter(|_| super::planar::u_is_box(sys))
+            .ok_or(EngineError::InvalidCount {
+                what: "family.method = minkowski needs an invertible A and a box U; n",
+                value: sys.n(),
+                reason: "not applicable",
+            })?;
+        let (n, m) = (sys.n(), sys.m());
+        let (a, b) = (sys.a(), sys.b());
+        let ub = sys.u_set().bounding_box()?;
+        let (c, r) = (ub.center(), ub.radii());
+        let center = (0..n)
+            .map(|i| -(0..m).map(|j| b[(i, j)] * c[j]).sum::<f64>())
+            .collect();
+        let gens = (0..m)
+            .map(|j| (0..n).map(|i| b[(i, j)] * r[j]).collect())
+            .collect();
+        Ok(MinkowskiStep {
+            sys: sys.clone(),
+            a: (0..n)
+                .map(|i| (0..n).map(|j| a[(i, j)]).collect())
+                .collect(),
+            a_inv,
+            center,
+            gens,
+            tol: *tol,
+            last: None,
+            shape: None,
+        })
+    }
+
+    /// `T ⊖ D` from `T`'s double description.
+    fn shrink(&self, t: &DdPolytope) -> Result<DdPolytope> {
+        let h = t.to_hpolytope();
+        let rhs = pontryagin_rhs(&h, self.sys.disturbance(), &self.tol)?;
+        let mut out = t.clone();
+        for (i, beta) in rhs.iter().enumerate() {
+            out.cut(h.row(i), *beta).map_err(|e| match e {
+                GeometryError::EmptySet { .. } | GeometryError::Flat { .. } => {
+                    EngineError::NoInvariantSet {
+                        region: "Tˡ⁻¹ ⊖ D",
+                        explanation: "the disturbance set does not fit inside the previous set"
+                            .into(),
+                    }
+                }
+                e => e.into(),
+            })?;
+        }
+        out.prune();
+        Ok(out)
+    }
+
+    /// `A⁻¹(S ⊕ (−BU)) ∩ X`.
+    fn pre(&self, s: &DdPolytope) -> Result<DdPolytope> {
+        let mut q = s.clone();
+        for g in &self.gens {
+            q = q.minkowski_segment(g)?;
+        }
+        let mut q = q.translated(&self.center)?.preimage(&self.a, &self.a_inv)?;
+        for (a, b) in self.sys.x_set().halfspaces() {
+            q.cut(a, b)?;
+        }
+        q.prune();
+        Ok(q)
+    }
+}
+
+impl PreStep for MinkowskiStep {
+    fn step(&mut self, prev: &HPolytope, _l: usize) -> Result<(HPolytope, HPolytope)> {
+        let prev_dd = match self.last.take() {
+            Some((h, dd)) if &h == prev => dd,
+            _ => DdPolytope::from_hpolytope(prev, &self.tol)?,
+        };
+        let tilde = self.shrink(&prev_dd)?;
+        let next = self.pre(&tilde)?;
+        let h = next.to_hpolytope();
+        self.shape = Some(Shape::Vertices(next.vertices()));
+        self.last = Some((h.clone(), next));
+        Ok((tilde.to_hpolytope(), h))
+    }
+
+    fn last_shape(&mut self) -> Option<Shape> {
+        self.shape.take()
+    }
+}
