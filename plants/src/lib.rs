@@ -8,6 +8,8 @@
 //! * [`network`]: the classical multi-machine model of section 3.1 — bus admittance
 //!   matrix, constant-admittance loads, internal voltages, Kron reduction, swing
 //!   equations, RK4 — and each unit's compensated linear model.
+//! * [`benchmarks`]: the coupled n-D benchmark systems (`chain3`, `vehicle4_coupled`,
+//!   `generator4`, `quad6`, random stabilisable systems).
 //! * [`network_plant`]: [`NetworkPlant`], the network as a plant (RK4 at `dt` inside each
 //!   `T_s`, a fault cleared at a given time, PMU measurements with bounded errors).
 //!
@@ -20,6 +22,7 @@
 
 #![warn(missing_docs)]
 
+pub mod benchmarks;
 pub mod case;
 pub mod error;
 pub mod network;
