@@ -18,7 +18,7 @@
 //!    when `Ξ ≠ X`
 //!    ([`check_requirements`]); the margins `maxᵢ h_{T⁰}(aᵢ) − bᵢ` (≤ 0 when the check
 //!    holds) are kept in the [`DesignReport`].
-//! 6. **Family** `Tˡ = Pre(Tˡ⁻¹ ⊖ D) ∩ X` ([`controllable_family`]), optionally grown
+//! 6. **Family** `Tˡ = Pre(Tˡ⁻¹ ⊖ D) ∩ X` ([`crate::family::controllable_family`]), optionally grown
 //!    until it contains `S ⊕ T⁰` for given sets `S` (eq. (60): `S = B_δ`).
 //! 7. **Controller** ([`Controller::new`]).
 //!
@@ -50,7 +50,9 @@ mod settings;
 pub use settings::{DesignSettings, FamilySettingsRecord, GainSettings};
 
 use crate::controller::{Controller, Cost};
-use crate::family::{controllable_family, FamilyProgress, FamilySettings, FamilyStatus};
+use crate::family::{
+    controllable_family_resumed, FamilyPrefix, FamilyProgress, FamilySettings, FamilyStatus,
+};
 use crate::lqr::{lqr, Lqr};
 use crate::terminal::{
     check_rci_necessary, check_requirements, max_rpi, mrpi_outer, MrpiSettings, TerminalMethod,
@@ -76,10 +78,60 @@ pub enum TerminalSpec {
         /// Iterations allowed before finite determination.
         max_iter: usize,
     },
+    /// Chosen by the system's structure and a facet budget ([`TerminalSpec::auto_choice`]):
+    /// the mRPI outer approximation when every independent block of the system has at
+    /// most two states (where it stays small), else the maximal RPI set, refused when it
+    /// has more than `facet_budget` facets.
+    Auto {
+        /// The largest facet count accepted for `T⁰` in the max-RPI case.
+        facet_budget: usize,
+        /// Iterations allowed to the max-RPI finite determination.
+        max_iter: usize,
+        /// The mRPI settings, in the mRPI case.
+        mrpi: MrpiSettings,
+    },
     /// A set supplied by the user, around the origin of the deviation coordinates
     /// (checked like any other: the requirements, and the family's certificate for
     /// invariance).
     Given(HPolytope),
+}
+
+impl TerminalSpec {
+    /// The default automatic choice: a budget of 2,000 facets, 200 iterations, the
+    /// default mRPI settings.
+    pub fn auto() -> Self {
+        TerminalSpec::Auto {
+            facet_budget: 2000,
+            max_iter: 200,
+            mrpi: MrpiSettings::default(),
+        }
+    }
+
+    /// What [`TerminalSpec::Auto`] picks for `sys` (the spec itself otherwise), with the
+    /// reason in words.
+    pub fn auto_choice(&self, sys: &LtiSystem) -> (TerminalSpec, String) {
+        let TerminalSpec::Auto { max_iter, mrpi, .. } = self else {
+            return (self.clone(), "as requested".into());
+        };
+        let largest = crate::blocks::split_blocks(sys, None)
+            .map(|b| b.groups.iter().map(|g| g.0.len()).max().unwrap_or(sys.n()))
+            .unwrap_or(sys.n());
+        if largest <= 2 {
+            (
+                TerminalSpec::Mrpi(*mrpi),
+                format!(
+                    "mRPI outer approximation: the largest independent block has {largest} states"
+                ),
+            )
+        } else {
+            (
+                TerminalSpec::MaxRpi { max_iter: *max_iter },
+                format!(
+                    "maximal RPI set: a coupled block of {largest} states (the mRPI outer approximation's facet count grows too fast there)"
+                ),
+            )
+        }
+    }
 }
 
 impl Default for TerminalSpec {
@@ -500,13 +552,29 @@ impl Prepared {
     /// # Errors
     /// [`EngineError::Design`] at [`DesignStage::Family`] or [`DesignStage::Controller`].
     pub fn build<P: DesignProgress + ?Sized>(self, progress: &mut P) -> Result<Designed> {
+        self.build_resumed(None, progress)
+    }
+
+    /// [`Prepared::build`] continuing from the sets of an interrupted run
+    /// ([`crate::family::controllable_family_resumed`]: a prefix that does not fit is
+    /// ignored).
+    ///
+    /// # Errors
+    /// As [`Prepared::build`].
+    pub fn build_resumed<P: DesignProgress + ?Sized>(
+        self,
+        prefix: Option<FamilyPrefix>,
+        progress: &mut P,
+    ) -> Result<Designed> {
         let mut settings = self.settings;
         settings.family = FamilySettingsRecord::from_settings(&self.family);
         settings.cost = self.cost;
         let clock = std::time::Instant::now();
         let t0 = &self.terminal.set;
-        let family = controllable_family(&self.sys, t0, &self.family, &mut |p| progress.set(&p))
-            .map_err(at(DesignStage::Family))?;
+        let family = controllable_family_resumed(&self.sys, t0, &self.family, prefix, &mut |p| {
+            progress.set(&p)
+        })
+        .map_err(at(DesignStage::Family))?;
         let family_seconds = clock.elapsed().as_secs_f64();
         let summary = FamilySummary {
             status: family.status.clone(),
@@ -600,6 +668,25 @@ fn terminal_set(
             *max_iter,
             tol,
         ),
+        TerminalSpec::Auto { facet_budget, .. } => {
+            if *facet_budget < 2 * sys.n() {
+                return Err(EngineError::InvalidCount {
+                    what: "terminal.facet_budget",
+                    value: *facet_budget,
+                    reason: "must be at least 2n (a bounded n-D polytope has at least n + 1 facets, a box 2n)",
+                });
+            }
+            let (chosen, _) = spec.auto_choice(sys);
+            let t = terminal_set(&chosen, sys, ak, k, dev, tol)?;
+            if matches!(chosen, TerminalSpec::MaxRpi { .. }) && t.facets > *facet_budget {
+                return Err(EngineError::InvalidCount {
+                    what: "terminal.facet_budget (the maximal RPI set's facets)",
+                    value: t.facets,
+                    reason: "over the budget: raise terminal.facet_budget or shrink Ξ",
+                });
+            }
+            Ok(t)
+        }
         TerminalSpec::Given(set) => {
             let set = set.minimized()?;
             Ok(TerminalSet {
