@@ -9,6 +9,8 @@
 //!   [`StoredController::from_controller`] (without) → [`StoredController::to_json_string`];
 //!   [`StoredController::from_json_str`] → [`StoredController::to_controller`].
 //! * [`StoredController::certify`]: the design hash and [`crate::certify::certify`].
+//! * [`StoredController::to_npz`] / [`StoredController::from_npz`]: the compact
+//!   NumPy format ([`npz`]), bit for bit.
 //! * [`StoredController::rebuild`] (the design again from the stored system and
 //!   [`DesignSettings`]) and [`StoredController::compare`] → [`Comparison`] (set by set).
 //!
@@ -45,6 +47,7 @@
 //!   `design_hash` are refused as well.
 
 mod compare;
+pub mod npz;
 
 pub use compare::{Comparison, Difference, SetComparison};
 

@@ -1,0 +1,103 @@
+//! Errors of the service: [`ServiceError`] for setup (database, address, token file) and
+//! [`ApiError`] for a request, answered as JSON `{"error": {"status", "field", "message"}}`
+//! with the field path of the request that was wrong (never a panic or a stack trace).
+
+use axum::http::StatusCode;
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+
+/// A setup error of the service or its client.
+#[derive(Debug, thiserror::Error)]
+pub enum ServiceError {
+    /// The SQLite database.
+    #[error("database {path}: {source}")]
+    Database {
+        /// The database file.
+        path: String,
+        /// What SQLite said.
+        source: rusqlite::Error,
+    },
+    /// A file the service reads (the token file).
+    #[error("{path}: {source}")]
+    File {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A configuration value out of range.
+    #[error("{field}: {message}")]
+    Config {
+        /// The option (`--workers`, `--addr`, …).
+        field: &'static str,
+        /// Why.
+        message: String,
+    },
+    /// Binding or serving the address.
+    #[error("serving {addr}: {source}")]
+    Serve {
+        /// The address.
+        addr: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A request of the client failed.
+    #[error("{url}: {message}")]
+    Client {
+        /// The request's URL.
+        url: String,
+        /// The server's error (its JSON `message`) or the transport error.
+        message: String,
+    },
+}
+
+/// An error answer to a request.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ApiError {
+    /// The HTTP status.
+    #[serde(serialize_with = "status_code")]
+    pub status: StatusCode,
+    /// The field path of the request that was wrong (`settings.family.max_sets`,
+    /// `hash`, `body`), or `null`.
+    pub field: Option<String>,
+    /// What was wrong.
+    pub message: String,
+}
+
+fn status_code<S: serde::Serializer>(s: &StatusCode, ser: S) -> Result<S::Ok, S::Error> {
+    ser.serialize_u16(s.as_u16())
+}
+
+impl ApiError {
+    /// An error with a status, a field and a message.
+    pub fn new(status: StatusCode, field: Option<&str>, message: impl Into<String>) -> Self {
+        ApiError {
+            status,
+            field: field.map(str::to_string),
+            message: message.into(),
+        }
+    }
+    /// 400 naming `field`.
+    pub fn bad_request(field: &str, message: impl Into<String>) -> Self {
+        Self::new(StatusCode::BAD_REQUEST, Some(field), message)
+    }
+    /// 404 naming `field`.
+    pub fn not_found(field: &str, message: impl Into<String>) -> Self {
+        Self::new(StatusCode::NOT_FOUND, Some(field), message)
+    }
+    /// 500: the store failed (the message names the operation, no internals).
+    pub fn internal(what: &str, e: impl std::fmt::Display) -> Self {
+        Self::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            None,
+            format!("{what}: {e}"),
+        )
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        let body = serde_json::json!({ "error": &self });
+        (self.status, axum::Json(body)).into_response()
+    }
+}

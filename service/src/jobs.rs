@@ -1,0 +1,483 @@
+//! The job queue and its workers: a bounded queue of design jobs, `--workers` threads
+//! that compute them (checkpointing every set into the [`Store`]), deduplication of
+//! identical designs by content hash, progress for status and event streams, cancel,
+//! and resumption of unfinished jobs when the server starts again.
+
+use crate::error::ServiceError;
+use crate::metrics::Metrics;
+use crate::spec::{content_hash, from_json, DesignSpec, JobLimits};
+use crate::store::{CheckpointRow, Store};
+use serde::Serialize;
+use std::collections::{HashMap, HashSet, VecDeque};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use stmpc_engine::design::{Design, DesignProgress};
+use stmpc_engine::family::{FamilyPrefix, FamilyProgress, FamilyStatus};
+use stmpc_engine::stored::StoredController;
+use stmpc_engine::LtiSystem;
+use tokio::sync::watch;
+
+/// What a job's status and event stream report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Progress {
+    /// The job id.
+    pub job: String,
+    /// The content hash of its design.
+    pub hash: String,
+    /// `queued`, `running`, `done`, `failed` or `cancelled`.
+    pub state: String,
+    /// `queued`, `design` (checks, `K`, `T⁰`), `family`, `store`, `done`.
+    pub stage: String,
+    /// Sets `T¹ … Tˡ` done.
+    pub sets_done: usize,
+    /// `N` asked for (`settings.family.max_sets`).
+    pub max_sets: usize,
+    /// Why it failed or was cancelled.
+    pub error: Option<String>,
+}
+
+impl Progress {
+    /// Whether the job will not change any more.
+    pub fn finished(&self) -> bool {
+        matches!(self.state.as_str(), "done" | "failed" | "cancelled")
+    }
+}
+
+/// The outcome of a submission.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Submitted {
+    /// The family is stored: fetch it by hash.
+    Cached {
+        /// The content hash.
+        hash: String,
+    },
+    /// A job computes it (a new one, or the one already queued or running for the same
+    /// design: `deduplicated`).
+    Job {
+        /// The job id.
+        id: String,
+        /// The content hash.
+        hash: String,
+        /// Whether an identical job was already under way.
+        deduplicated: bool,
+    },
+    /// The queue is full (429).
+    QueueFull {
+        /// Its capacity.
+        capacity: usize,
+    },
+}
+
+/// Fault injection for tests: a worker that has checkpointed this many sets of a job
+/// stops as if the process had been killed (the job stays `running` in the database).
+pub type CrashAfter = Option<usize>;
+
+struct Active {
+    /// hash → job id of the queued or running job.
+    by_hash: HashMap<String, String>,
+    /// job id → its progress channel.
+    progress: HashMap<String, watch::Sender<Progress>>,
+    /// Cancel requests of running jobs.
+    cancel: HashSet<String>,
+    queue: VecDeque<String>,
+}
+
+/// The queue, the workers' shared state and the metrics.
+pub struct Jobs {
+    active: Mutex<Active>,
+    wake: Condvar,
+    capacity: usize,
+    db: PathBuf,
+    limits: JobLimits,
+    shutdown: AtomicBool,
+    crash_after: CrashAfter,
+    counter: AtomicU64,
+    /// The counters of `/v1/metrics`.
+    pub metrics: Metrics,
+}
+
+fn lock(m: &Mutex<Active>) -> MutexGuard<'_, Active> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+impl Jobs {
+    /// A queue of `capacity` jobs on the database `db`.
+    pub fn new(db: PathBuf, capacity: usize, limits: JobLimits, crash_after: CrashAfter) -> Self {
+        Jobs {
+            active: Mutex::new(Active {
+                by_hash: HashMap::new(),
+                progress: HashMap::new(),
+                cancel: HashSet::new(),
+                queue: VecDeque::new(),
+            }),
+            wake: Condvar::new(),
+            capacity,
+            db,
+            limits,
+            shutdown: AtomicBool::new(false),
+            crash_after,
+            counter: AtomicU64::new(0),
+            metrics: Metrics::default(),
+        }
+    }
+
+    /// Jobs waiting for a worker.
+    pub fn queue_len(&self) -> usize {
+        lock(&self.active).queue.len()
+    }
+
+    fn new_id(&self, hash: &str) -> String {
+        let c = self.counter.fetch_add(1, Ordering::Relaxed);
+        let t = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos())
+            .unwrap_or(0);
+        let d = <sha2::Sha256 as sha2::Digest>::digest(format!("{hash}/{c}/{t}").as_bytes());
+        format!("j{}", &crate::spec::hex(&d)[..32])
+    }
+
+    /// Submits a design: the stored family if there is one, the job already computing
+    /// it, or a new queued job (unless the queue is full). One submission at a time
+    /// passes this point, so identical concurrent submissions start one job.
+    ///
+    /// # Errors
+    /// [`ServiceError::Database`].
+    pub fn submit(&self, store: &Store, spec: &DesignSpec) -> Result<Submitted, ServiceError> {
+        let hash = content_hash(spec);
+        let mut a = lock(&self.active);
+        if store.has_family(&hash)? {
+            return Ok(Submitted::Cached { hash });
+        }
+        if let Some(id) = a.by_hash.get(&hash) {
+            self.metrics.deduplicated.fetch_add(1, Ordering::Relaxed);
+            return Ok(Submitted::Job {
+                id: id.clone(),
+                hash,
+                deduplicated: true,
+            });
+        }
+        if a.queue.len() >= self.capacity {
+            self.metrics.rejected_full.fetch_add(1, Ordering::Relaxed);
+            return Ok(Submitted::QueueFull {
+                capacity: self.capacity,
+            });
+        }
+        let id = self.new_id(&hash);
+        let text = serde_json::to_string(spec).map_err(|e| ServiceError::Config {
+            field: "spec",
+            message: e.to_string(),
+        })?;
+        store.insert_job(&id, &hash, &text)?;
+        self.enqueue(&mut a, &id, &hash, spec.settings.family.max_sets, 0);
+        Ok(Submitted::Job {
+            id,
+            hash,
+            deduplicated: false,
+        })
+    }
+
+    fn enqueue(&self, a: &mut Active, id: &str, hash: &str, max_sets: usize, done: usize) {
+        a.by_hash.insert(hash.to_string(), id.to_string());
+        let (tx, _) = watch::channel(Progress {
+            job: id.to_string(),
+            hash: hash.to_string(),
+            state: "queued".into(),
+            stage: "queued".into(),
+            sets_done: done,
+            max_sets,
+            error: None,
+        });
+        a.progress.insert(id.to_string(), tx);
+        a.queue.push_back(id.to_string());
+        self.wake.notify_one();
+    }
+
+    /// Queues again every job left `queued` or `running` by an earlier process (they
+    /// resume from their checkpoints).
+    ///
+    /// # Errors
+    /// [`ServiceError::Database`].
+    pub fn resume_unfinished(&self, store: &Store) -> Result<usize, ServiceError> {
+        let jobs = store.unfinished_jobs()?;
+        let mut a = lock(&self.active);
+        for j in &jobs {
+            let max_sets = store
+                .job_spec(&j.id)?
+                .and_then(|t| from_json::<DesignSpec>(t.as_bytes()).ok())
+                .map_or(0, |s| s.settings.family.max_sets);
+            if a.by_hash.contains_key(&j.hash) {
+                // two unfinished jobs of one design (not written by this server): one runs
+                store.update_job(
+                    &j.id,
+                    "cancelled",
+                    "cancelled",
+                    j.sets_done,
+                    Some("duplicate"),
+                )?;
+                continue;
+            }
+            self.enqueue(&mut a, &j.id, &j.hash, max_sets, j.sets_done);
+        }
+        Ok(jobs.len())
+    }
+
+    /// A receiver of a job's progress, while the job is known to this process.
+    pub fn watch(&self, id: &str) -> Option<watch::Receiver<Progress>> {
+        lock(&self.active).progress.get(id).map(|t| t.subscribe())
+    }
+
+    /// Cancels a queued or running job; `false` if it is not active here.
+    ///
+    /// # Errors
+    /// [`ServiceError::Database`].
+    pub fn cancel(&self, store: &Store, id: &str) -> Result<bool, ServiceError> {
+        let mut a = lock(&self.active);
+        let Some(tx) = a.progress.get(id).cloned() else {
+            return Ok(false);
+        };
+        if let Some(pos) = a.queue.iter().position(|q| q == id) {
+            a.queue.remove(pos);
+            let p = tx.borrow().clone();
+            a.by_hash.remove(&p.hash);
+            a.progress.remove(id);
+            store.update_job(id, "cancelled", "cancelled", p.sets_done, Some("cancelled"))?;
+            tx.send_replace(Progress {
+                state: "cancelled".into(),
+                stage: "cancelled".into(),
+                error: Some("cancelled".into()),
+                ..p
+            });
+        } else {
+            a.cancel.insert(id.to_string());
+        }
+        Ok(true)
+    }
+
+    /// Stops the workers after their current job.
+    pub fn shutdown(&self) {
+        self.shutdown.store(true, Ordering::SeqCst);
+        let _a = lock(&self.active);
+        self.wake.notify_all();
+    }
+
+    /// Starts `n` worker threads (each with its own database connection).
+    ///
+    /// # Errors
+    /// [`ServiceError::Database`] if a connection cannot be opened.
+    pub fn start_workers(
+        self: &Arc<Self>,
+        n: usize,
+    ) -> Result<Vec<std::thread::JoinHandle<()>>, ServiceError> {
+        (0..n)
+            .map(|k| {
+                let store = Store::open(&self.db)?;
+                let jobs = Arc::clone(self);
+                std::thread::Builder::new()
+                    .name(format!("stmpc-worker-{k}"))
+                    .spawn(move || jobs.worker(store))
+                    .map_err(|e| ServiceError::Config {
+                        field: "--workers",
+                        message: format!("cannot start a worker thread: {e}"),
+                    })
+            })
+            .collect()
+    }
+
+    fn next(&self) -> Option<String> {
+        let mut a = lock(&self.active);
+        loop {
+            if self.shutdown.load(Ordering::SeqCst) {
+                return None;
+            }
+            if let Some(id) = a.queue.pop_front() {
+                return Some(id);
+            }
+            a = self.wake.wait(a).unwrap_or_else(|p| p.into_inner());
+        }
+    }
+
+    fn worker(&self, mut store: Store) {
+        while let Some(id) = self.next() {
+            self.metrics.computations.fetch_add(1, Ordering::Relaxed);
+            let outcome = self.run(&mut store, &id);
+            let Some(tx) = lock(&self.active).progress.get(&id).cloned() else {
+                continue;
+            };
+            let mut p = tx.borrow().clone();
+            match outcome {
+                Ok(Outcome::Crashed) => return,
+                Ok(Outcome::Done(sets)) => {
+                    p.state = "done".into();
+                    p.stage = "done".into();
+                    p.sets_done = sets;
+                }
+                Ok(Outcome::Stopped(state, why)) | Err((state, why)) => {
+                    let _ = store.update_job(&id, state, state, p.sets_done, Some(&why));
+                    p.state = state.into();
+                    p.stage = state.into();
+                    p.error = Some(why);
+                }
+            }
+            let mut a = lock(&self.active);
+            a.by_hash.remove(&p.hash);
+            a.cancel.remove(&id);
+            a.progress.remove(&id);
+            drop(a);
+            tx.send_replace(p);
+        }
+    }
+
+    fn send(&self, id: &str, f: impl FnOnce(&mut Progress)) {
+        if let Some(tx) = lock(&self.active).progress.get(id) {
+            tx.send_modify(f);
+        }
+    }
+
+    fn run(&self, store: &mut Store, id: &str) -> Result<Outcome, (&'static str, String)> {
+        let failed = |e: String| ("failed", e);
+        let text = store
+            .job_spec(id)
+            .map_err(|e| failed(e.to_string()))?
+            .ok_or_else(|| failed("job missing from the database".into()))?;
+        let spec: DesignSpec = from_json(text.as_bytes()).map_err(|e| failed(e.message))?;
+        let hash = content_hash(&spec);
+        let _ = store.update_job(id, "running", "design", 0, None);
+        self.send(id, |p| {
+            p.state = "running".into();
+            p.stage = "design".into();
+        });
+        let sys = LtiSystem::from_json(&spec.system).map_err(|e| failed(format!("system: {e}")))?;
+        let n = sys.n();
+        let prepared = Design::from_settings(sys, &spec.settings)
+            .and_then(Design::prepare)
+            .map_err(|e| failed(e.to_string()))?;
+        let t0 = prepared
+            .terminal
+            .set
+            .minimized()
+            .map_err(|e| failed(format!("T⁰: {e}")))?;
+        let cps = store
+            .checkpoints(&hash, n)
+            .map_err(|e| failed(e.to_string()))?;
+        let resumed = cps.len();
+        self.metrics
+            .resumed_sets
+            .fetch_add(resumed as u64, Ordering::Relaxed);
+        let prefix = FamilyPrefix {
+            sets: std::iter::once(t0)
+                .chain(cps.iter().map(|c| c.set.clone()))
+                .collect(),
+            tilde: cps.iter().map(|c| c.tilde.clone()).collect(),
+            seconds: std::iter::once(0.0)
+                .chain(cps.iter().map(|c| c.seconds))
+                .collect(),
+        };
+        self.send(id, |p| {
+            p.stage = "family".into();
+            p.sets_done = resumed;
+        });
+        let mut hook = Hook {
+            jobs: self,
+            store,
+            id,
+            hash: &hash,
+            clock: std::time::Instant::now(),
+            last: 0.0,
+            stop: None,
+            error: None,
+        };
+        let built = prepared.build_resumed(Some(prefix), &mut hook);
+        let (stop, error) = (hook.stop, hook.error);
+        if let Some(e) = error {
+            return Err(failed(format!("checkpoint: {e}")));
+        }
+        match stop {
+            Some(Stop::Crash) => return Ok(Outcome::Crashed),
+            Some(Stop::Cancel) => return Ok(Outcome::Stopped("cancelled", "cancelled".into())),
+            Some(Stop::WallTime) => {
+                return Ok(Outcome::Stopped(
+                    "failed",
+                    format!(
+                        "wall time over this server's limit of {} s per job",
+                        self.limits.max_seconds
+                    ),
+                ))
+            }
+            None => {}
+        }
+        let designed = built.map_err(|e| failed(e.to_string()))?;
+        if let FamilyStatus::NotNested { index, margin } = &designed.controller.family().status {
+            return Err(failed(format!(
+                "the family is not nested at T^{index} (margin {margin:e})"
+            )));
+        }
+        self.send(id, |p| p.stage = "store".into());
+        let stored = StoredController::from_designed(&designed);
+        let json = stored.to_json_string().map_err(|e| failed(e.to_string()))?;
+        let npz = stored.to_npz().map_err(|e| failed(e.to_string()))?;
+        let sets = stored.family.n();
+        store
+            .finish(id, &hash, json.as_bytes(), &npz, sets)
+            .map_err(|e| failed(e.to_string()))?;
+        Ok(Outcome::Done(sets))
+    }
+}
+
+enum Outcome {
+    Done(usize),
+    Stopped(&'static str, String),
+    Crashed,
+}
+
+enum Stop {
+    Cancel,
+    WallTime,
+    Crash,
+}
+
+/// Checkpoints every set, reports progress, stops on cancel, wall time or injected
+/// crash.
+struct Hook<'a> {
+    jobs: &'a Jobs,
+    store: &'a Store,
+    id: &'a str,
+    hash: &'a str,
+    clock: std::time::Instant,
+    last: f64,
+    stop: Option<Stop>,
+    error: Option<ServiceError>,
+}
+
+impl DesignProgress for Hook<'_> {
+    fn set(&mut self, p: &FamilyProgress<'_>) -> bool {
+        let row = CheckpointRow {
+            index: p.index,
+            set: p.set.clone(),
+            tilde: p.tilde.clone(),
+            seconds: p.elapsed - self.last,
+        };
+        self.last = p.elapsed;
+        let written = self.store.checkpoint(self.hash, &row).and_then(|_| {
+            self.store
+                .update_job(self.id, "running", "family", p.index, None)
+        });
+        if let Err(e) = written {
+            self.error = Some(e);
+            return false;
+        }
+        self.jobs.send(self.id, |q| q.sets_done = p.index);
+        self.jobs
+            .metrics
+            .sets_computed
+            .fetch_add(1, Ordering::Relaxed);
+        if self.jobs.crash_after.is_some_and(|k| p.index >= k) {
+            self.stop = Some(Stop::Crash);
+        } else if lock(&self.jobs.active).cancel.contains(self.id) {
+            self.stop = Some(Stop::Cancel);
+        } else if self.clock.elapsed().as_secs_f64() > self.jobs.limits.max_seconds {
+            self.stop = Some(Stop::WallTime);
+        }
+        self.stop.is_none()
+    }
+}

@@ -1,0 +1,443 @@
+//! The real server on an ephemeral loopback port: submit, poll, fetch; the cache;
+//! tokens, limits and malformed input; a full queue; identical concurrent submissions;
+//! a job interrupted mid-family and resumed by a new server on the same database; the
+//! event stream; every route of the OpenAPI document answering. Every request loop is
+//! bounded, and every server stops when its guard drops (also when a test fails).
+#![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
+
+use faer::Mat;
+use serde_json::Value;
+use std::path::PathBuf;
+use std::time::Duration;
+use stmpc_engine::design::{Design, NoProgress};
+use stmpc_engine::family::FamilySettings;
+use stmpc_engine::stored::StoredController;
+use stmpc_geometry::HPolytope;
+use stmpc_service::client::Client;
+use stmpc_service::server::{ServerConfig, ROUTES};
+use stmpc_service::spec::{content_hash, BodyFormat, DesignSpec};
+
+const TOKEN: &str = "test-token-0123456789";
+const WAIT: Duration = Duration::from_secs(60);
+
+/// A database file removed when the test ends.
+struct TempDb(PathBuf);
+
+impl TempDb {
+    fn new(name: &str) -> TempDb {
+        let t = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_nanos();
+        let p = std::env::temp_dir().join(format!(
+            "stmpc-service-{name}-{}-{t}.db",
+            std::process::id()
+        ));
+        TempDb(p)
+    }
+}
+
+impl Drop for TempDb {
+    fn drop(&mut self) {
+        for ext in ["", "-wal", "-shm"] {
+            let _ = std::fs::remove_file(format!("{}{ext}", self.0.display()));
+        }
+    }
+}
+
+fn config(db: &TempDb) -> ServerConfig {
+    let mut c = ServerConfig::new(db.0.clone());
+    c.addr = "127.0.0.1:0".parse().unwrap();
+    c.token = Some(TOKEN.into());
+    c
+}
+
+/// The grid generator (X = [−200, 200] × [−60, 60], Ξ = [−200, 200] × [−0.8, 0.8]) with
+/// `N` sets and LQR weight `r` (distinct `r`, distinct designs).
+fn grid_spec(n: usize, r: f64) -> DesignSpec {
+    let sys = stmpc_engine::seed::grid_generator(0.1)
+        .unwrap()
+        .with_state_constraints(HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0]).unwrap())
+        .unwrap();
+    let p = Design::new(sys.clone())
+        .lqr(
+            Mat::identity(2, 2),
+            Mat::<f64>::identity(1, 1) * faer::Scale(r),
+        )
+        .require(HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8]).unwrap())
+        .family(FamilySettings::fixed(n))
+        .prepare()
+        .unwrap();
+    DesignSpec {
+        system: sys.to_json(),
+        settings: p.settings,
+    }
+}
+
+fn body(spec: &DesignSpec) -> Vec<u8> {
+    serde_json::to_vec(spec).unwrap()
+}
+
+/// The design computed in this process, without the service.
+fn in_process(spec: &DesignSpec) -> StoredController {
+    let sys = stmpc_engine::LtiSystem::from_json(&spec.system).unwrap();
+    let d = Design::from_settings(sys, &spec.settings)
+        .unwrap()
+        .build(&mut NoProgress)
+        .unwrap();
+    StoredController::from_designed(&d)
+}
+
+fn same_sets(a: &StoredController, b: &StoredController) {
+    assert_eq!(a.family.sets, b.family.sets);
+    assert_eq!(a.family.tilde, b.family.tilde);
+    assert_eq!(a.family.status, b.family.status);
+    assert_eq!(a.k, b.k);
+    assert_eq!(a.design_hash, b.design_hash);
+}
+
+fn metric(c: &Client, name: &str) -> f64 {
+    let text = String::from_utf8(c.get("/v1/metrics").unwrap().body).unwrap();
+    text.lines()
+        .find_map(|l| l.strip_prefix(&format!("{name} ")))
+        .unwrap_or_else(|| panic!("{name} not in {text}"))
+        .parse()
+        .unwrap()
+}
+
+fn post(c: &Client, path: &str, ct: &str, b: &[u8]) -> (u16, Value) {
+    let a = c.send("POST", path, ct, b).unwrap();
+    (a.status, a.json())
+}
+
+#[test]
+fn submit_poll_fetch_then_cached() {
+    let db = TempDb::new("submit");
+    let server = stmpc_service::start(config(&db), None).unwrap();
+    let c = Client::new(&server.url(), Some(TOKEN.into()));
+    let spec = grid_spec(60, 1.0);
+    let (status, v) = post(&c, "/v1/designs", "application/json", &body(&spec));
+    assert_eq!(status, 202, "{v}");
+    assert_eq!(v["hash"], content_hash(&spec));
+    let job = v["job"].as_str().unwrap().to_string();
+    let mut seen = Vec::new();
+    c.wait_job(&job, WAIT, &mut |k| seen.push(k)).unwrap();
+    assert!(seen.iter().all(|k| *k <= 60));
+    let hash = v["hash"].as_str().unwrap();
+    let json = c.family(hash, false).unwrap();
+    let served = StoredController::from_json_str(std::str::from_utf8(&json).unwrap()).unwrap();
+    let local = in_process(&spec);
+    same_sets(&served, &local);
+    assert_eq!(served.family.n(), 60);
+    // the .npz is the same controller, bit for bit
+    let npz = c.family(hash, true).unwrap();
+    assert_eq!(StoredController::from_npz(&npz).unwrap(), served);
+    let controller = c.get(&format!("/v1/controllers/{hash}")).unwrap();
+    assert_eq!(controller.body, json);
+    // the same design again: answered from the cache, no new computation
+    let (status, v) = post(&c, "/v1/designs", "application/json", &body(&spec));
+    assert_eq!(status, 200, "{v}");
+    assert_eq!(v["state"], "done");
+    assert_eq!(metric(&c, "stmpc_computations_total"), 1.0);
+    assert!(metric(&c, "stmpc_cache_hits_total") >= 1.0);
+    // the job's status after the fact, from the database
+    let st = c.get(&format!("/v1/jobs/{job}")).unwrap().json();
+    assert_eq!(st["state"], "done");
+    assert_eq!(st["sets_done"], 60);
+    // the event stream of a finished job: its state, then the end of the stream
+    let ev = String::from_utf8(c.get(&format!("/v1/jobs/{job}/events")).unwrap().body).unwrap();
+    assert!(ev.contains("event: progress"), "{ev}");
+    assert!(ev.contains("\"state\":\"done\""), "{ev}");
+}
+
+#[test]
+fn tokens_limits_and_bad_input() {
+    let db = TempDb::new("security");
+    let mut cfg = config(&db);
+    cfg.body_limit = 64 * 1024;
+    let server = stmpc_service::start(cfg, None).unwrap();
+    let url = server.url();
+    let anon = Client::new(&url, None);
+    let wrong = Client::new(&url, Some("wrong-token-0123456789".into()));
+    let c = Client::new(&url, Some(TOKEN.into()));
+    assert_eq!(anon.get("/v1/health").unwrap().status, 200);
+    for path in [
+        "/v1/metrics",
+        "/v1/openapi.json",
+        &format!("/v1/families/{}", "a".repeat(64)),
+    ] {
+        assert_eq!(anon.get(path).unwrap().status, 401, "{path}");
+        let a = wrong.get(path).unwrap();
+        assert_eq!(a.status, 401, "{path}");
+        assert_eq!(a.json()["error"]["field"], "Authorization");
+    }
+    let spec = grid_spec(4, 1.0);
+    assert_eq!(
+        post(&anon, "/v1/designs", "application/json", &body(&spec)).0,
+        401
+    );
+    // oversize body
+    let big = vec![b' '; 100 * 1024];
+    let (s, v) = post(&c, "/v1/designs", "application/json", &big);
+    assert_eq!(s, 413, "{v}");
+    assert_eq!(v["error"]["field"], "body");
+    // malformed: the field path
+    let mut v = serde_json::to_value(&spec).unwrap();
+    v["settings"]["family"]["max_sets"] = "many".into();
+    let (s, e) = post(
+        &c,
+        "/v1/designs",
+        "application/json",
+        &serde_json::to_vec(&v).unwrap(),
+    );
+    assert_eq!(s, 400, "{e}");
+    assert_eq!(e["error"]["field"], "settings.family.max_sets");
+    let mut v = serde_json::to_value(&spec).unwrap();
+    v["system"]["A"][1] = serde_json::json!([1.0]);
+    let (s, e) = post(
+        &c,
+        "/v1/designs",
+        "application/json",
+        &serde_json::to_vec(&v).unwrap(),
+    );
+    assert_eq!(s, 400, "{e}");
+    assert_eq!(e["error"]["field"], "system");
+    let (s, e) = post(&c, "/v1/designs", "application/json", b"{\"settings\": ");
+    assert_eq!(s, 400, "{e}");
+    let (s, _) = post(&c, "/v1/designs", "text/plain", &body(&spec));
+    assert_eq!(s, 415);
+    // no translator: a scenario file is refused, naming what is missing
+    let (s, e) = post(&c, "/v1/designs", "application/toml", b"[system]\nA = 1");
+    assert_eq!(s, 400, "{e}");
+    // over a per-job limit
+    let (s, e) = post(
+        &c,
+        "/v1/designs",
+        "application/json",
+        &body(&grid_spec(5_000, 1.0)),
+    );
+    assert_eq!(s, 422, "{e}");
+    assert_eq!(e["error"]["field"], "settings.family.max_sets");
+    // ids and hashes: validated before the database, unknown ones 404
+    let unknown = c.get(&format!("/v1/families/{}", "a".repeat(64))).unwrap();
+    assert_eq!(unknown.status, 404);
+    assert_eq!(unknown.json()["error"]["field"], "hash");
+    for bad in [
+        "..%2F..%2Fetc%2Fpasswd",
+        "1%27%20OR%20%271%27%3D%271",
+        "ABC",
+    ] {
+        let a = c.get(&format!("/v1/families/{bad}")).unwrap();
+        assert_eq!(a.status, 400, "{bad}");
+        let a = c.get(&format!("/v1/jobs/{bad}")).unwrap();
+        assert_eq!(a.status, 400, "{bad}");
+    }
+    let a = c.get(&format!("/v1/jobs/j{}", "0".repeat(32))).unwrap();
+    assert_eq!(a.status, 404);
+    let a = c
+        .get(&format!("/v1/families/{}?format=xml", "a".repeat(64)))
+        .unwrap();
+    assert_eq!(a.status, 400);
+    assert_eq!(metric(&c, "stmpc_http_5xx_total"), 0.0);
+}
+
+#[test]
+fn a_full_queue_answers_429_and_a_queued_job_cancels() {
+    let db = TempDb::new("queue");
+    let mut cfg = config(&db);
+    cfg.workers = 1;
+    cfg.queue_capacity = 1;
+    // the one worker stops for good after one set of the first job: nothing else runs
+    cfg.crash_after = Some(1);
+    let server = stmpc_service::start(cfg, None).unwrap();
+    let c = Client::new(&server.url(), Some(TOKEN.into()));
+    let (s, first) = post(
+        &c,
+        "/v1/designs",
+        "application/json",
+        &body(&grid_spec(20, 1.0)),
+    );
+    assert_eq!(s, 202);
+    // wait (bounded) until the worker has taken it off the queue
+    let job1 = first["job"].as_str().unwrap().to_string();
+    for _ in 0..2000 {
+        if c.get(&format!("/v1/jobs/{job1}")).unwrap().json()["sets_done"] == 1 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let (s, second) = post(
+        &c,
+        "/v1/designs",
+        "application/json",
+        &body(&grid_spec(20, 0.5)),
+    );
+    assert_eq!(s, 202, "{second}");
+    let (s, third) = post(
+        &c,
+        "/v1/designs",
+        "application/json",
+        &body(&grid_spec(20, 0.25)),
+    );
+    assert_eq!(s, 429, "{third}");
+    assert_eq!(metric(&c, "stmpc_queue_length"), 1.0);
+    assert_eq!(metric(&c, "stmpc_queue_full_total"), 1.0);
+    let job2 = second["job"].as_str().unwrap();
+    let a = c
+        .send("DELETE", &format!("/v1/jobs/{job2}"), "", b"")
+        .unwrap();
+    assert_eq!(a.status, 200);
+    assert_eq!(a.json()["state"], "cancelled");
+    assert_eq!(metric(&c, "stmpc_queue_length"), 0.0);
+    // room again
+    let (s, _) = post(
+        &c,
+        "/v1/designs",
+        "application/json",
+        &body(&grid_spec(20, 0.25)),
+    );
+    assert_eq!(s, 202);
+}
+
+#[test]
+fn identical_concurrent_submissions_compute_once() {
+    let db = TempDb::new("dedup");
+    let server = stmpc_service::start(config(&db), None).unwrap();
+    let url = server.url();
+    let spec = grid_spec(150, 0.75);
+    let b = body(&spec);
+    let answers: Vec<Value> = std::thread::scope(|s| {
+        let hs: Vec<_> = (0..8)
+            .map(|_| {
+                let (url, b) = (url.clone(), b.clone());
+                s.spawn(move || {
+                    let c = Client::new(&url, Some(TOKEN.into()));
+                    c.submit("/v1/designs", &b, BodyFormat::Json, WAIT).unwrap()
+                })
+            })
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let c = Client::new(&url, Some(TOKEN.into()));
+    let jobs: std::collections::BTreeSet<&str> =
+        answers.iter().filter_map(|a| a["job"].as_str()).collect();
+    assert!(jobs.len() <= 1, "{answers:?}");
+    assert!(answers.iter().all(|a| a["hash"] == content_hash(&spec)));
+    for j in &jobs {
+        c.wait_job(j, WAIT, &mut |_| {}).unwrap();
+    }
+    assert_eq!(metric(&c, "stmpc_computations_total"), 1.0);
+    let dedup = metric(&c, "stmpc_deduplicated_total");
+    let cached = answers.iter().filter(|a| a["state"] == "done").count();
+    assert_eq!(dedup as usize + cached + 1, 8, "{answers:?}");
+}
+
+#[test]
+fn an_interrupted_job_resumes_from_its_checkpoints() {
+    let db = TempDb::new("resume");
+    let spec = grid_spec(80, 1.0);
+    let job = {
+        let mut cfg = config(&db);
+        cfg.workers = 1;
+        cfg.crash_after = Some(30);
+        let server = stmpc_service::start(cfg, None).unwrap();
+        let c = Client::new(&server.url(), Some(TOKEN.into()));
+        let (s, v) = post(&c, "/v1/designs", "application/json", &body(&spec));
+        assert_eq!(s, 202);
+        let job = v["job"].as_str().unwrap().to_string();
+        let mut st = Value::Null;
+        for _ in 0..4000 {
+            st = c.get(&format!("/v1/jobs/{job}")).unwrap().json();
+            if st["sets_done"] == 30 {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        assert_eq!(st["sets_done"], 30, "{st}");
+        assert_eq!(st["state"], "running");
+        // never a half-written family
+        let a = c
+            .get(&format!("/v1/families/{}", v["hash"].as_str().unwrap()))
+            .unwrap();
+        assert_eq!(a.status, 404);
+        job
+        // the server is dropped here, its job left `running` with 30 sets checkpointed
+    };
+    let server = stmpc_service::start(config(&db), None).unwrap();
+    let c = Client::new(&server.url(), Some(TOKEN.into()));
+    c.wait_job(&job, WAIT, &mut |_| {}).unwrap();
+    assert_eq!(metric(&c, "stmpc_resumed_sets_total"), 30.0);
+    // T³⁰ is recomputed (its stopping rules run again), T³¹ … T⁸⁰ are new
+    assert_eq!(metric(&c, "stmpc_sets_computed_total"), 51.0);
+    let json = c.family(&content_hash(&spec), false).unwrap();
+    let served = StoredController::from_json_str(std::str::from_utf8(&json).unwrap()).unwrap();
+    same_sets(&served, &in_process(&spec));
+    assert_eq!(served.family.n(), 80);
+    // and after one more restart it is served from the database, no computation
+    drop(server);
+    let server = stmpc_service::start(config(&db), None).unwrap();
+    let c = Client::new(&server.url(), Some(TOKEN.into()));
+    let (s, _) = post(&c, "/v1/designs", "application/json", &body(&spec));
+    assert_eq!(s, 200);
+    assert_eq!(metric(&c, "stmpc_computations_total"), 0.0);
+}
+
+#[test]
+fn every_route_answers_and_a_fleet_maps_vehicles_to_classes() {
+    let db = TempDb::new("routes");
+    let server = stmpc_service::start(config(&db), None).unwrap();
+    let c = Client::new(&server.url(), Some(TOKEN.into()));
+    let fleet = serde_json::json!({
+        "classes": { "slow": grid_spec(10, 1.0), "fast": grid_spec(10, 0.5) },
+        "vehicles": { "v1": "slow", "v2": "fast", "v3": "slow" },
+    });
+    let (s, v) = post(
+        &c,
+        "/v1/fleets",
+        "application/json",
+        &serde_json::to_vec(&fleet).unwrap(),
+    );
+    assert!(s == 200 || s == 202, "{v}");
+    assert_eq!(v["vehicles"]["v1"], v["vehicles"]["v3"]);
+    assert_ne!(v["vehicles"]["v1"], v["vehicles"]["v2"]);
+    let job = v["classes"]["slow"]["job"]
+        .as_str()
+        .unwrap_or("")
+        .to_string();
+    for class in ["slow", "fast"] {
+        if let Some(j) = v["classes"][class]["job"].as_str() {
+            c.wait_job(j, WAIT, &mut |_| {}).unwrap();
+        }
+    }
+    let (s, again) = post(
+        &c,
+        "/v1/fleets",
+        "application/json",
+        &serde_json::to_vec(&fleet).unwrap(),
+    );
+    assert_eq!(s, 200, "{again}");
+    assert_eq!(again["pending"], 0);
+    let bad = serde_json::json!({ "classes": {}, "vehicles": { "v1": "none" } });
+    let (s, e) = post(
+        &c,
+        "/v1/fleets",
+        "application/json",
+        &serde_json::to_vec(&bad).unwrap(),
+    );
+    assert_eq!(s, 400);
+    assert_eq!(e["error"]["field"], "vehicles.v1");
+    // every route of the OpenAPI document is in the router (none hits the fallback)
+    let hash = v["vehicles"]["v1"].as_str().unwrap();
+    for (method, path) in ROUTES {
+        let p = path.replace("{id}", &job).replace("{hash}", hash);
+        let a = match *method {
+            "get" => c.get(&p).unwrap(),
+            "post" => c.send("POST", &p, "application/json", b"{}").unwrap(),
+            _ => c.send("DELETE", &p, "", b"").unwrap(),
+        };
+        let text = String::from_utf8_lossy(&a.body);
+        assert!(!text.contains("no such route"), "{method} {p}: {text}");
+        assert!(a.status < 500, "{method} {p}: {}", a.status);
+    }
+    assert_eq!(c.get("/v1/nope").unwrap().status, 404);
+}
