@@ -5,4 +5,5 @@ pub mod checkpoint;
 pub mod fleet;
 pub mod names;
 pub mod plot;
+pub mod raster;
 pub mod report;

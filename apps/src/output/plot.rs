@@ -1,4 +1,6 @@
-//! SVG figures (plotters, SVG backend only: no font or bitmap dependencies).
+//! Figures, each written as SVG and as PNG beside it from the same drawing code
+//! (plotters' SVG backend, and its bitmap backend with the text of the bundled DejaVu
+//! Sans, [`crate::output::raster`], so no system font is needed).
 //!
 //! Every figure is a function of plain data (polygons, polylines), so the studies stay
 //! independent of the drawing. Entry points: [`lines`], [`lines_log`], [`panels`],
@@ -7,6 +9,7 @@
 //! [`tick`] / [`tick_pow10`] (tick labels without float noise or "-0") and
 //! [`legend_corner`] (the legend goes into an empty corner, else outside the plot).
 
+use crate::output::raster::Raster;
 use anyhow::{anyhow, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -186,6 +189,17 @@ impl Axis {
         }
     }
 
+    /// Light (minor) grid lines per labelled interval: plotters' 10, and on an integer
+    /// axis only as many as keep them at integers (at most one per unit: none on a
+    /// short axis).
+    fn light_lines(self) -> usize {
+        if self.integer {
+            ((self.span / self.count() as f64).floor() as usize).min(10)
+        } else {
+            10
+        }
+    }
+
     /// Number of labels: one per integer on a short integer axis, else 10.
     fn count(self) -> usize {
         if self.integer && self.span < 10.0 {
@@ -308,8 +322,8 @@ fn legend_px(entries: &[(String, RGBColor)]) -> (i32, i32) {
 }
 
 /// Draws the legend box with its top-left corner at `at` (pixels of `area`).
-fn draw_legend(
-    area: &DrawingArea<SVGBackend<'_>, Shift>,
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
     at: (i32, i32),
     entries: &[(String, RGBColor)],
 ) -> Result<()> {
@@ -338,8 +352,8 @@ fn draw_legend(
 
 /// Where a legend of `entries` goes in `area`, given the polylines in unit coordinates:
 /// `Ok(corner)` inside, or `Err(width)` for a strip of that width right of the plot.
-fn place_legend(
-    area: &DrawingArea<SVGBackend<'_>, Shift>,
+fn place_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
     entries: &[(String, RGBColor)],
     unit_lines: &[Vec<(f64, f64)>],
     label_area: (u32, u32),
@@ -358,8 +372,8 @@ fn place_legend(
 
 /// Draws the legend inside the plotting area `(px, py)` (absolute pixel ranges) of a
 /// chart in `area`.
-fn legend_inside(
-    area: &DrawingArea<SVGBackend<'_>, Shift>,
+fn legend_inside<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
     plot: (std::ops::Range<i32>, std::ops::Range<i32>),
     corner: Corner,
     entries: &[(String, RGBColor)],
@@ -398,13 +412,13 @@ fn unit_lines(
         .collect()
 }
 
-type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+type Area<DB> = DrawingArea<DB, Shift>;
 
 /// The plot part of `area` and, for a legend outside, the strip right of it.
-fn split_for_legend<'a>(
-    area: &Area<'a>,
+fn split_for_legend<DB: DrawingBackend>(
+    area: &Area<DB>,
     place: &std::result::Result<Corner, i32>,
-) -> (Area<'a>, Option<Area<'a>>) {
+) -> (Area<DB>, Option<Area<DB>>) {
     match place {
         Err(w) => {
             let (a, b) = area.split_horizontally(area.dim_in_pixel().0 as i32 - w);
@@ -415,9 +429,9 @@ fn split_for_legend<'a>(
 }
 
 /// Draws the legend where `place` says (inside: in the chart's plotting pixels `plot`).
-fn finish_legend(
-    area: &Area<'_>,
-    strip: Option<Area<'_>>,
+fn finish_legend<DB: DrawingBackend>(
+    area: &Area<DB>,
+    strip: Option<Area<DB>>,
     place: std::result::Result<Corner, i32>,
     plot: (std::ops::Range<i32>, std::ops::Range<i32>),
     ents: &[(String, RGBColor)],
@@ -443,6 +457,8 @@ macro_rules! draw_lines {
             .y_desc($yl)
             .x_labels(xa.count())
             .y_labels(ya.count())
+            .x_max_light_lines(xa.light_lines())
+            .y_max_light_lines(ya.light_lines())
             .x_label_formatter(&|v: &f64| xa.label(*v))
             .y_label_formatter(&|v: &f64| ya.label(*v))
             .draw()
@@ -460,8 +476,8 @@ macro_rules! draw_lines {
 }
 
 /// Line chart into `area` (legend if `legend`).
-fn lines_into(
-    area: &Area<'_>,
+fn lines_into<DB: DrawingBackend>(
+    area: &Area<DB>,
     title: &str,
     (xl, yl): (&str, &str),
     series: &[Series],
@@ -515,38 +531,77 @@ fn lines_into(
     finish_legend(area, strip, place, plot, &ents)
 }
 
-fn present(root: &Area<'_>, path: &Path) -> Result<()> {
+fn present<DB: DrawingBackend>(root: &Area<DB>, path: &Path) -> Result<()> {
     root.present()
         .map_err(e)
         .with_context(|| format!("writing {}", path.display()))
 }
 
-/// A line chart.
+/// The PNG written beside an SVG figure: the same name with `.png`.
+pub fn png_path(svg: &Path) -> std::path::PathBuf {
+    svg.with_extension("png")
+}
+
+/// Writes an RGB buffer as an 8-bit PNG.
+fn write_png(path: &Path, (w, h): (u32, u32), rgb: &[u8]) -> Result<()> {
+    let what = || format!("writing {}", path.display());
+    let file = std::fs::File::create(path).with_context(what)?;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut writer = enc.write_header().with_context(what)?;
+    writer.write_image_data(rgb).with_context(what)?;
+    writer.finish().with_context(what)
+}
+
+/// Draws one figure twice from the same code: `$body` with `$root` a white drawing area
+/// of `$size` pixels, into the SVG at `$path` and into a PNG beside it
+/// ([`png_path`]).
+macro_rules! render {
+    ($path:expr, $size:expr, |$root:ident| $body:block) => {{
+        let path: &Path = $path;
+        let size: (u32, u32) = $size;
+        {
+            let $root = SVGBackend::new(path, size).into_drawing_area();
+            $root.fill(&WHITE).map_err(e)?;
+            $body
+            present(&$root, path)?;
+        }
+        let png = png_path(path);
+        let mut buf = vec![0u8; size.0 as usize * size.1 as usize * 3];
+        {
+            let $root = Raster::with_buffer(&mut buf, size)?.into_drawing_area();
+            $root.fill(&WHITE).map_err(e)?;
+            $body
+            present(&$root, &png)?;
+        }
+        write_png(&png, size, &buf)
+    }};
+}
+
+/// A line chart (SVG at `path`, PNG beside it).
 pub fn lines(path: &Path, title: &str, xl: &str, yl: &str, series: &[Series]) -> Result<()> {
-    let root = SVGBackend::new(path, (900, 500)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    lines_into(&root, title, (xl, yl), series, false, true)?;
-    present(&root, path)
+    render!(path, (900, 500), |root| {
+        lines_into(&root, title, (xl, yl), series, false, true)?;
+    })
 }
 
 /// A line chart with a logarithmic y axis (labelled in powers of ten, ending at the data).
 pub fn lines_log(path: &Path, title: &str, xl: &str, yl: &str, series: &[Series]) -> Result<()> {
-    let root = SVGBackend::new(path, (900, 500)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    lines_into(&root, title, (xl, yl), series, true, true)?;
-    present(&root, path)
+    render!(path, (900, 500), |root| {
+        lines_into(&root, title, (xl, yl), series, true, true)?;
+    })
 }
 
 /// Stacked line charts sharing the x axis: one panel per `(title, y label, series)`.
 pub fn panels(path: &Path, xl: &str, panels: &[(String, String, Vec<Series>)]) -> Result<()> {
     let h = 300 * panels.len().max(1) as u32;
-    let root = SVGBackend::new(path, (900, h)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let areas = root.split_evenly((panels.len().max(1), 1));
-    for (area, (title, yl, s)) in areas.iter().zip(panels) {
-        lines_into(area, title, (xl, yl), s, false, true)?;
-    }
-    present(&root, path)
+    render!(path, (900, h), |root| {
+        let areas = root.split_evenly((panels.len().max(1), 1));
+        for (area, (title, yl, s)) in areas.iter().zip(panels) {
+            lines_into(area, title, (xl, yl), s, false, true)?;
+        }
+    })
 }
 
 /// [`panels`] with, beside each panel, the same series on `x ≤ zoom` (a fast transient
@@ -558,30 +613,29 @@ pub fn panels_zoomed(
     zoom: f64,
 ) -> Result<()> {
     let h = 300 * panels.len().max(1) as u32;
-    let root = SVGBackend::new(path, (1300, h)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let rows = root.split_evenly((panels.len().max(1), 1));
-    for (row, (title, yl, s)) in rows.iter().zip(panels) {
-        let (full, near) = row.split_horizontally(880);
-        lines_into(&full, title, (xl, yl), s, false, true)?;
-        let zoomed: Vec<Series> = s
-            .iter()
-            .map(|s| Series {
-                name: s.name.clone(),
-                points: s.points.iter().copied().filter(|p| p.0 <= zoom).collect(),
-                class: s.class.clone(),
-            })
-            .collect();
-        lines_into(
-            &near,
-            &format!("first {zoom} s"),
-            (xl, yl),
-            &zoomed,
-            false,
-            false,
-        )?;
-    }
-    present(&root, path)
+    render!(path, (1300, h), |root| {
+        let rows = root.split_evenly((panels.len().max(1), 1));
+        for (row, (title, yl, s)) in rows.iter().zip(panels) {
+            let (full, near) = row.split_horizontally(880);
+            lines_into(&full, title, (xl, yl), s, false, true)?;
+            let zoomed: Vec<Series> = s
+                .iter()
+                .map(|s| Series {
+                    name: s.name.clone(),
+                    points: s.points.iter().copied().filter(|p| p.0 <= zoom).collect(),
+                    class: s.class.clone(),
+                })
+                .collect();
+            lines_into(
+                &near,
+                &format!("first {zoom} s"),
+                (xl, yl),
+                &zoomed,
+                false,
+                false,
+            )?;
+        }
+    })
 }
 
 /// Nested polygons (light fill, outline) with polylines on top, equal aspect not
@@ -594,19 +648,21 @@ pub fn sets_and_paths(
     paths: &[Series],
     marks: &[(String, [f64; 2])],
 ) -> Result<()> {
-    let root = SVGBackend::new(path, (900, 650)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
     let sets = Sets {
         polygons,
         colors: &[],
         top: None,
+        legend: true,
     };
-    draw_sets(&root, title, labels, &sets, paths, marks)?;
-    present(&root, path)
+    render!(path, (900, 650), |root| {
+        draw_sets(&root, title, labels, &sets, paths, marks)?;
+    })
 }
 
 /// [`sets_and_paths`] with one polygon `top = (key, vertices)` outlined in black over the
-/// polylines, with a legend entry.
+/// polylines, with a legend entry, and beside the figure an inset: the same picture
+/// zoomed to a window around `top` (twice its extent), so that a small `T⁰` in a large
+/// domain can be read.
 pub fn sets_and_paths_over(
     path: &Path,
     title: &str,
@@ -616,15 +672,185 @@ pub fn sets_and_paths_over(
     marks: &[(String, [f64; 2])],
     top: (&str, &[[f64; 2]]),
 ) -> Result<()> {
-    let root = SVGBackend::new(path, (900, 650)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
     let sets = Sets {
         polygons,
         colors: &[],
         top: Some(top),
+        legend: true,
     };
-    draw_sets(&root, title, labels, &sets, paths, marks)?;
-    present(&root, path)
+    let window = inset_window(top.1);
+    // the sets whose boundary crosses the window (a set covering all of it would only
+    // tint the inset)
+    let window_area = (window[1] - window[0]) * (window[3] - window[2]);
+    let clipped: Vec<Vec<[f64; 2]>> = polygons
+        .iter()
+        .map(|p| clip_polygon(p, window))
+        .filter(|c| c.len() >= 3 && area_of(c) < (1.0 - 1e-9) * window_area)
+        .collect();
+    let pieces: Vec<Series> = paths
+        .iter()
+        .enumerate()
+        .flat_map(|(k, s)| {
+            let class = s.class.as_ref().map_or(k + 1, |c| c.0);
+            clip_polyline(&s.points, window)
+                .into_iter()
+                .map(move |piece| Series::new("", piece).in_class(class, ""))
+        })
+        .collect();
+    let near_marks: Vec<(String, [f64; 2])> = marks
+        .iter()
+        .filter(|m| inside(m.1, window))
+        .cloned()
+        .collect();
+    let zoomed = Sets {
+        polygons: &clipped,
+        colors: &[],
+        top: Some(top),
+        legend: false,
+    };
+    let inset_title = format!("zoom around {}", top.0);
+    render!(path, (1300, 650), |root| {
+        let (main, inset) = root.split_horizontally(900);
+        draw_sets(&main, title, labels, &sets, paths, marks)?;
+        let (_, lower) = inset.split_vertically(80);
+        let (panel, _) = lower.split_vertically(480);
+        draw_sets(&panel, &inset_title, labels, &zoomed, &pieces, &near_marks)?;
+    })
+}
+
+/// `[x0, x1, y0, y1]`: the bounding box of `poly` scaled by 2 about its centre (at least
+/// a unit box for a degenerate polygon).
+fn inset_window(poly: &[[f64; 2]]) -> [f64; 4] {
+    let (x0, x1) = min_max(poly.iter().map(|p| p[0]));
+    let (y0, y1) = min_max(poly.iter().map(|p| p[1]));
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let (hx, hy) = ((x1 - x0).max(1e-9), (y1 - y0).max(1e-9));
+    [cx - hx, cx + hx, cy - hy, cy + hy]
+}
+
+fn min_max(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = v
+        .filter(|x| x.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+    if lo.is_finite() {
+        (lo, hi)
+    } else {
+        (-0.5, 0.5)
+    }
+}
+
+fn inside(p: [f64; 2], r: [f64; 4]) -> bool {
+    p[0] >= r[0] && p[0] <= r[1] && p[1] >= r[2] && p[1] <= r[3]
+}
+
+/// The area of a simple polygon (shoelace formula, absolute value).
+fn area_of(poly: &[[f64; 2]]) -> f64 {
+    let n = poly.len();
+    let twice: f64 = (0..n)
+        .map(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % n]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum();
+    0.5 * twice.abs()
+}
+
+/// Sutherland–Hodgman: the part of the polygon inside the box `[x0, x1, y0, y1]`.
+pub fn clip_polygon(poly: &[[f64; 2]], r: [f64; 4]) -> Vec<[f64; 2]> {
+    // each edge of the box as (axis, bound, keep ≥ bound)
+    let edges = [
+        (0, r[0], true),
+        (0, r[1], false),
+        (1, r[2], true),
+        (1, r[3], false),
+    ];
+    let mut out = poly.to_vec();
+    for (axis, bound, above) in edges {
+        let keep = |p: &[f64; 2]| {
+            if above {
+                p[axis] >= bound
+            } else {
+                p[axis] <= bound
+            }
+        };
+        let input = std::mem::take(&mut out);
+        for (i, cur) in input.iter().enumerate() {
+            let prev = input[(i + input.len() - 1) % input.len()];
+            let cross = |a: [f64; 2], b: [f64; 2]| {
+                let t = (bound - a[axis]) / (b[axis] - a[axis]);
+                [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+            };
+            match (keep(cur), keep(&prev)) {
+                (true, true) => out.push(*cur),
+                (true, false) => {
+                    out.push(cross(prev, *cur));
+                    out.push(*cur);
+                }
+                (false, true) => out.push(cross(prev, *cur)),
+                (false, false) => {}
+            }
+        }
+    }
+    out
+}
+
+/// The pieces of a polyline inside the box `[x0, x1, y0, y1]` (Liang–Barsky per segment).
+pub fn clip_polyline(points: &[(f64, f64)], r: [f64; 4]) -> Vec<Vec<(f64, f64)>> {
+    let mut pieces: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut open = false;
+    for w in points.windows(2) {
+        match clip_segment(w[0], w[1], r) {
+            Some((a, b)) => {
+                let joined = open && a == w[0];
+                match pieces.last_mut() {
+                    Some(last) if joined => last.push(b),
+                    _ => pieces.push(vec![a, b]),
+                }
+                open = b == w[1];
+            }
+            None => open = false,
+        }
+    }
+    pieces
+}
+
+fn clip_segment(a: (f64, f64), b: (f64, f64), r: [f64; 4]) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a.0 - r[0]),
+        (dx, r[1] - a.0),
+        (-dy, a.1 - r[2]),
+        (dy, r[3] - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let t = q / p;
+            if p < 0.0 {
+                t0 = t0.max(t);
+            } else {
+                t1 = t1.min(t);
+            }
+            if t0 > t1 {
+                return None;
+            }
+        }
+    }
+    let at = |t: f64| {
+        if t == 0.0 {
+            a
+        } else if t == 1.0 {
+            b
+        } else {
+            (a.0 + t * dx, a.1 + t * dy)
+        }
+    };
+    Some((at(t0), at(t1)))
 }
 
 /// The polygons of a set figure: polygon `k` coloured `colors[k]` if given, else a blue
@@ -633,6 +859,8 @@ struct Sets<'a> {
     polygons: &'a [Vec<[f64; 2]>],
     colors: &'a [usize],
     top: Option<(&'a str, &'a [[f64; 2]])>,
+    /// A legend for the paths and `top` (off for an inset).
+    legend: bool,
 }
 
 fn closed(poly: &[[f64; 2]]) -> Vec<(f64, f64)> {
@@ -644,8 +872,8 @@ fn closed(poly: &[[f64; 2]]) -> Vec<(f64, f64)> {
 }
 
 /// Draws the polygons, paths (colours from 1 on) and labelled marks into `area`.
-fn draw_sets(
-    area: &Area<'_>,
+fn draw_sets<DB: DrawingBackend>(
+    area: &Area<DB>,
     title: &str,
     labels: (&str, &str),
     sets: &Sets<'_>,
@@ -665,8 +893,12 @@ fn draw_sets(
     let pts: Vec<(f64, f64)> = all.collect();
     let (x0, x1) = range(pts.iter().map(|p| p.0));
     let (y0, y1) = range(pts.iter().map(|p| p.1));
-    let mut ents = entries(paths, 1);
-    if let Some((key, _)) = sets.top {
+    let mut ents = if sets.legend {
+        entries(paths, 1)
+    } else {
+        Vec::new()
+    };
+    if let (Some((key, _)), true) = (sets.top, sets.legend) {
         ents.push((key.to_string(), BLACK));
     }
     let label_area = (40u32, 60u32);
@@ -745,19 +977,78 @@ fn draw_sets(
         )))
         .map_err(e)?;
     }
-    for (k, (label, p)) in marks.iter().enumerate() {
+    for (k, (_, p)) in marks.iter().enumerate() {
         let col = sets.colors.get(k).map_or(BLACK, |&c| color(c));
         c.draw_series(std::iter::once(Circle::new((p[0], p[1]), 4, col.filled())))
             .map_err(e)?;
-        c.draw_series(std::iter::once(Text::new(
-            label.clone(),
-            (p[0], p[1]),
-            ("sans-serif", 13),
-        )))
-        .map_err(e)?;
     }
+    let pixels: Vec<(i32, i32)> = marks
+        .iter()
+        .map(|m| c.backend_coord(&(m.1[0], m.1[1])))
+        .collect();
     let plot = c.plotting_area().get_pixel_range();
+    label_marks(area, marks, &pixels)?;
     finish_legend(area, strip, place, plot, &ents)
+}
+
+/// Pixel boxes `[x0, y0, x1, y1]` that overlap (touching counts).
+fn boxes_meet(a: [i32; 4], b: [i32; 4]) -> bool {
+    a[0] <= b[2] && b[0] <= a[2] && a[1] <= b[3] && b[1] <= a[3]
+}
+
+/// Labels the marks at the absolute pixels `at` without any two labels (or a label and
+/// a mark) touching: each label tries right of its mark, above, left and below, and is
+/// left out (its mark stays) when all four are taken. Past [`MAX_LEGEND`] marks the text
+/// is smaller.
+fn label_marks<DB: DrawingBackend>(
+    area: &Area<DB>,
+    marks: &[(String, [f64; 2])],
+    at: &[(i32, i32)],
+) -> Result<()> {
+    let size = if marks.len() > MAX_LEGEND { 11 } else { 13 };
+    let font = ("sans-serif", size).into_font();
+    let base = area.get_base_pixel();
+    let mut taken: Vec<[i32; 4]> = at
+        .iter()
+        .map(|&(x, y)| [x - 5, y - 5, x + 5, y + 5])
+        .collect();
+    for ((label, _), &(x, y)) in marks.iter().zip(at) {
+        let style = TextStyle::from(font.clone()).pos(Pos::new(HPos::Left, VPos::Top));
+        let (w, h) = area.estimate_text_size(label, &style).map_err(e)?;
+        let (w, h) = (w as i32, h as i32);
+        let candidates = [
+            (x + 7, y - h / 2),
+            (x - w / 2, y - h - 7),
+            (x - w - 7, y - h / 2),
+            (x - w / 2, y + 7),
+        ];
+        let free = candidates
+            .into_iter()
+            .map(|(x0, y0)| [x0, y0, x0 + w, y0 + h])
+            .find(|b| {
+                let own = [x - 5, y - 5, x + 5, y + 5];
+                taken.iter().all(|t| *t == own || !boxes_meet(*b, *t))
+            });
+        if let Some(b) = free {
+            // a light backing keeps the label readable over the paths
+            area.draw(&Rectangle::new(
+                [
+                    (b[0] - base.0, b[1] - base.1),
+                    (b[2] - base.0, b[3] - base.1),
+                ],
+                WHITE.mix(0.75).filled(),
+            ))
+            .map_err(e)?;
+            area.draw(&Text::new(
+                label.clone(),
+                (b[0] - base.0, b[1] - base.1),
+                style.clone(),
+            ))
+            .map_err(e)?;
+            taken.push(b);
+        }
+    }
+    Ok(())
 }
 
 /// A conflict snapshot (Fig. 4.4.2): the regions and positions (left) and the collision
@@ -774,14 +1065,6 @@ pub fn conflict(
     edges: &[(usize, usize)],
     stopped: &[usize],
 ) -> Result<()> {
-    let root = SVGBackend::new(path, (1200, 640)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let (head, body) = root.split_vertically(40);
-    let centered =
-        TextStyle::from(("sans-serif", 17).into_font()).pos(Pos::new(HPos::Center, VPos::Center));
-    head.draw(&Text::new(title.to_string(), (600, 22), centered))
-        .map_err(e)?;
-    let (left, right) = body.split_horizontally(700);
     let marks: Vec<(String, [f64; 2])> = labels
         .iter()
         .cloned()
@@ -791,10 +1074,18 @@ pub fn conflict(
         polygons: regions,
         colors,
         top: None,
+        legend: true,
     };
-    draw_sets(&left, "", ("x [m]", "y [m]"), &sets, &[], &marks)?;
-    graph_into(&right, labels, colors, edges, stopped)?;
-    present(&root, path)
+    render!(path, (1200, 640), |root| {
+        let (head, body) = root.split_vertically(40);
+        let centered = TextStyle::from(("sans-serif", 17).into_font())
+            .pos(Pos::new(HPos::Center, VPos::Center));
+        head.draw(&Text::new(title.to_string(), (600, 22), centered))
+            .map_err(e)?;
+        let (left, right) = body.split_horizontally(700);
+        draw_sets(&left, "", ("x [m]", "y [m]"), &sets, &[], &marks)?;
+        graph_into(&right, labels, colors, edges, stopped)?;
+    })
 }
 
 /// The text anchor of a label outside a node at `p` on the unit circle: the text extends
@@ -814,8 +1105,8 @@ fn outward(p: (f64, f64)) -> Pos {
 }
 
 /// The collision graph on a circle; labels alternate between two radii past 20 nodes.
-fn graph_into(
-    area: &Area<'_>,
+fn graph_into<DB: DrawingBackend>(
+    area: &Area<DB>,
     labels: &[String],
     colors: &[usize],
     edges: &[(usize, usize)],
@@ -928,6 +1219,61 @@ mod tests {
         assert_eq!(a.label(1.5), "");
         assert!(integral([1.0, 2.0, 7.0].into_iter()));
         assert!(!integral([1.0, 2.5].into_iter()));
+        // no minor grid line between integers: none on a short axis, at most one per
+        // unit on a long one
+        assert_eq!(Axis::linear(-0.5, 6.5, true).light_lines(), 0);
+        assert_eq!(Axis::linear(-0.5, 15.5, true).light_lines(), 1);
+        assert_eq!(Axis::linear(0.0, 1000.0, true).light_lines(), 10);
+        assert_eq!(Axis::linear(0.0, 1.0, false).light_lines(), 10);
+    }
+
+    #[test]
+    fn clipping_keeps_what_is_inside_the_window() {
+        let r = [0.0, 1.0, 0.0, 1.0];
+        let sq = clip_polygon(&[[-1.0, -1.0], [2.0, -1.0], [2.0, 2.0], [-1.0, 2.0]], r);
+        let area: f64 = (0..sq.len())
+            .map(|i| {
+                let (a, b) = (sq[i], sq[(i + 1) % sq.len()]);
+                0.5 * (a[0] * b[1] - b[0] * a[1])
+            })
+            .sum();
+        assert!((area - 1.0).abs() < 1e-12, "{sq:?}");
+        assert!(sq.iter().all(|p| inside(*p, r)));
+        // a path that leaves and re-enters becomes two pieces
+        let path = [(0.5, 0.5), (1.5, 0.5), (1.5, 0.7), (0.5, 0.7)];
+        let pieces = clip_polyline(&path, r);
+        assert_eq!(pieces.len(), 2, "{pieces:?}");
+        assert_eq!(pieces[0], vec![(0.5, 0.5), (1.0, 0.5)]);
+        assert_eq!(pieces[1], vec![(1.0, 0.7), (0.5, 0.7)]);
+        assert!(clip_polyline(&[(2.0, 2.0), (3.0, 3.0)], r).is_empty());
+    }
+
+    #[test]
+    fn every_figure_is_written_as_svg_and_png() {
+        let dir = std::env::temp_dir().join(format!("stmpc-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let svg = dir.join("t.svg");
+        let s = [Series::new(
+            "a δ [deg] ω [rad/s] T⁰",
+            vec![(0.0, 1.0), (1.0, 2.0)],
+        )];
+        lines(&svg, "title", "t [s]", "y", &s).unwrap();
+        let text = std::fs::read_to_string(&svg).unwrap();
+        assert!(text.contains("<svg") && text.contains("T⁰"));
+        let png = std::fs::read(png_path(&svg)).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+        // the bitmap has text: not every pixel of the title row is white
+        let decoder = png::Decoder::new(std::io::Cursor::new(png));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), (900, 500));
+        let title_rows = &buf[..info.line_size * 30];
+        assert!(
+            title_rows.iter().any(|&v| v < 128),
+            "no dark pixel in the title band"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -43,7 +43,7 @@ pub struct DynamicsSpec {
     pub T_s: Option<f64>,
     /// State constraints (for a fleet model: relative to the waypoint's equilibrium).
     pub X: BoxSpec,
-    /// Names of the states with their units, e.g. `["δ [deg]", "ω [deg/s]"]`, for the
+    /// Names of the states with their units, e.g. `["δ [deg]", "ω [rad/s]"]`, for the
     /// axes of the figures (default: `state 1`, `state 2`, …).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub states: Option<Vec<String>>,

@@ -14,7 +14,7 @@ use rand::{Rng, SeedableRng};
 
 /// The seed's vehicle model with the weights that reproduce its `K⁰`.
 pub fn seed_model() -> ModelSpec {
-    let q = [1999.9867, 121.0413, 9.9989];
+    let q = [2000.0, 0.0, 10.0];
     ModelSpec {
         dynamics: DynamicsSpec {
             A: Some(vec![

@@ -7,7 +7,7 @@
 //! [system]                      # either A and B, or A_c, B_c and T_s (ZOH, eq. (28))
 //! A_c = [[…]]; B_c = [[…]]; T_s = 0.2
 //! X = { lo = […], hi = […] }    # state constraints (box)
-//! states = ["δ [deg]", "ω [deg/s]"]   # optional: state names (figure axes)
+//! states = ["δ [deg]", "ω [rad/s]"]   # optional: state names (figure axes)
 //! U = { lo = […], hi = […] }    # input constraints (box)
 //! D = { lo = […], hi = […] }    # additive disturbance (box, must contain 0)
 //! [lqr]  Q = [[…]]; R = [[…]]
@@ -15,6 +15,7 @@
 //! [family] max_sets = 219; contains_points = [[…]]           # stopping criteria
 //! [cost] convergence = 1.0; effort = 0.0                     # Remark 5
 //! [study] x0 = […]; steps = 800; rng_seed = 1; runs = 500; border = 10; competitor = [2.5, 0.8]
+//!         competitor_reading = "delta_in_radians"   # or "literal" (README: the competitor [34])
 //! [limits] max_memory_mb = 2048; max_steps = 1000000; max_sets = 10000   # optional
 //! ```
 //!
@@ -189,6 +190,39 @@ pub struct StudySpec {
     /// The competitor's gains: `u = sat(−α(δ − δ*) − βω)` (the seed's \[34\]: 2.5, 0.8).
     #[serde(default = "default_competitor")]
     pub competitor: [f64; 2],
+    /// How \[34\]'s law reads the state ([`CompetitorReading`]; default
+    /// `"delta_in_radians"`).
+    #[serde(default)]
+    pub competitor_reading: CompetitorReading,
+}
+
+/// How the competitor's law `u = sat(−α(δ − δ*) − βω)` of the seed's reference \[34\]
+/// reads the state. \[34\] states its law with δ in radians; the seed's grid state has δ in
+/// degrees (x₀ = [−50, 15]) and ω in rad/s (Ξ: |ω| ≤ 0.8 is "0.2 %" of ω_s = 377 rad/s).
+/// With δ in radians the seed's α = 2.5, β = 0.8 settle from x₀ in 9.8 s (seed: 12.8 s)
+/// with a worst t_s of 62.4 s over Table 3.3.1's 500 runs (seed: 51.5 s); applied to the
+/// degrees literally they take 115.2 s and 176 of the 500 runs never settle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CompetitorReading {
+    /// `u = sat(−α·(π/180)·δ − βω)`: δ converted from the state's degrees to \[34\]'s
+    /// radians (the default).
+    #[default]
+    DeltaInRadians,
+    /// `u = sat(−αδ − βω)` on the state as it is.
+    Literal,
+}
+
+impl StudySpec {
+    /// The gains `[α', β]` applied to the state: `α' = α·π/180` for
+    /// [`CompetitorReading::DeltaInRadians`], `α` for [`CompetitorReading::Literal`].
+    pub fn competitor_gains(&self) -> [f64; 2] {
+        let [alpha, beta] = self.competitor;
+        match self.competitor_reading {
+            CompetitorReading::DeltaInRadians => [alpha.to_radians(), beta],
+            CompetitorReading::Literal => [alpha, beta],
+        }
+    }
 }
 
 fn default_runs() -> usize {

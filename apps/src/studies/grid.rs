@@ -1,6 +1,7 @@
 //! The single-generator study (section 3.3): ST-MPC against the competitor of the seed's
-//! reference \[34\], `u = sat(−α(δ − δ*) − βω, ±6)` with α = 2.5, β = 0.8, on the same
-//! model, sampling and disturbance realisations.
+//! reference \[34\], `u = sat(−α(δ − δ*) − βω, ±6)` with α = 2.5, β = 0.8 and δ in radians
+//! (`study.competitor_reading`, [`crate::scenario::single::CompetitorReading`]), on the
+//! same model, sampling and disturbance realisations.
 //!
 //! * the showcase run from `x₀` (Figs. 3.3.1, 3.3.2);
 //! * Table 3.3.1: `runs` seeded runs from random `x₀ ∈ DoA` with random disturbances,
@@ -185,11 +186,13 @@ impl Clock {
     }
 }
 
-/// The figures' state axes: δ in degrees (the scenario's X bounds δ by 200), and ω its
-/// rate in degrees per second (the first row of A_c is δ̇ = ω).
+/// The figures' state axes: δ in degrees (the scenario's X bounds δ by 200, x₀ = −50),
+/// ω in rad/s (the seed's Ξ, |ω| ≤ 0.8, is "0.2 %" of ω_s = 377 rad/s, and B_c = 1/M with
+/// M = 2H/ω_s is per rad/s); the seed's δ̇ = ω mixes the two (README, seed
+/// inconsistencies).
 const DELTA: &str = "δ [deg]";
 /// See [`DELTA`].
-const OMEGA: &str = "ω [deg/s]";
+const OMEGA: &str = "ω [rad/s]";
 
 /// The 2-D polygon of a set, for the figures.
 fn polygon(p: &HPolytope) -> Vec<[f64; 2]> {
@@ -235,7 +238,7 @@ pub fn run(
         Some(r) => HPolytope::from_box(&r.lo, &r.hi)?,
         None => d.sys.x_set().clone(),
     };
-    let gains = study.competitor;
+    let gains = study.competitor_gains();
     // ST-MPC and the competitor from `x0` under one uniform disturbance realisation
     let both = |x0: &[f64], seed: u64| -> Result<(Trajectory, Trajectory)> {
         let a = simulate(
