@@ -448,7 +448,12 @@ impl Program {
 
     fn q_of(&self, x: &[f64]) -> Mat<f64> {
         Mat::from_fn(self.n, self.n, |i, j| {
-            self.q_form(i, j).iter().map(|&(v, c)| c * x[v]).sum()
+            // + 0.0: an empty sum is −0.0
+            self.q_form(i, j)
+                .iter()
+                .map(|&(v, c)| c * x[v])
+                .sum::<f64>()
+                + 0.0
         })
     }
 

@@ -71,6 +71,8 @@ fn the_simplest_weights_of_k0_are_diag_2000_10_per_axis() {
     });
     assert_eq!(q4, expect);
     assert_eq!(q4, stmpc_engine::seed::vehicle_q());
+    // no "-0.0" in a printed Q
+    assert!(!format!("{q4:?}").contains("-0.0"), "{q4:?}");
     assert!(err4 <= 5e-5, "{err4}");
 }
 
