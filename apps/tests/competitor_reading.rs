@@ -7,6 +7,7 @@
 //! and the seed's competitor runs on its nonlinear machine). The literal reading must
 //! miss the seed's 12.8 s by more than a factor of 5 (it gives 115.2 s), so the test
 //! fails if the two readings stop being told apart.
+#![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 use stmpc_apps::scenario::single::{CompetitorReading, Scenario};
 use stmpc_apps::studies::grid;

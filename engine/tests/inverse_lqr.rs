@@ -1,5 +1,6 @@
 //! The inverse LQR (`stmpc_engine::inverse_lqr`): weights recovered from gains, checked
 //! through the forward LQR, and gains that are no LQR gain refused.
+#![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 use faer::Mat;
 use rand::rngs::StdRng;
