@@ -197,9 +197,8 @@ pub fn reproducing_weights(
         });
     }
     for digits in 1..=15 {
-        let q = Mat::from_fn(n_of(&best.q), n_of(&best.q), |i, j| {
-            round_significant(best.q[(i, j)], digits)
-        });
+        let n = best.q.nrows();
+        let q = Mat::from_fn(n, n, |i, j| round_significant(best.q[(i, j)], digits));
         if let Ok(forward) = lqr(A, B, &q, R) {
             let gain_error = max_abs(&(&forward.k - K));
             if gain_error <= tolerance {
@@ -250,10 +249,6 @@ pub fn fit_weights(
     let R = Mat::<f64>::identity(B.ncols(), B.ncols()) * faer::Scale(r);
     let w = reproducing_weights(A, B, k_target, &R, printed_tolerance(k_target))?;
     Ok((w.q, w.gain_error))
-}
-
-fn n_of(q: &Mat<f64>) -> usize {
-    q.nrows()
 }
 
 fn round_significant(v: f64, digits: i32) -> f64 {

@@ -202,6 +202,6 @@ pub fn check_stabilizable(A: &Mat<f64>, B: &Mat<f64>) -> Result<()> {
     Ok(())
 }
 
-/// The weights behind a given gain: see [`crate::inverse_lqr`] (a convex program, the
-/// replacement of an earlier local search).
+/// The simplest weights whose LQR gain is a given, printed gain: see
+/// [`crate::inverse_lqr`], where the inverse problem is solved as a convex program.
 pub use crate::inverse_lqr::fit_weights;
