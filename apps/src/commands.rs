@@ -38,20 +38,43 @@ pub enum ScaleStudy {
     All,
 }
 
-/// Clears the bar, then prints the summary as JSON (`--json`) or as the text report.
+/// Clears the bar, then prints the text report (without `--json`) and returns the
+/// summary as JSON, for the caller to print ([`print_json`]) or gather (`stmpc seed`).
 fn emit<T: serde::Serialize>(
     cli: &Global,
     pb: &ProgressBar,
     summary: &T,
     text: impl FnOnce(),
-) -> Result<()> {
+) -> Result<serde_json::Value> {
     pb.finish_and_clear();
-    if cli.json {
-        println!("{}", serde_json::to_string_pretty(summary)?);
-    } else {
+    if !cli.json {
         text();
     }
+    Ok(serde_json::to_value(summary)?)
+}
+
+/// With `--json`, prints `v` as the one JSON document of the invocation.
+fn print_json(cli: &Global, v: &serde_json::Value) -> Result<()> {
+    if cli.json {
+        println!("{}", serde_json::to_string_pretty(v)?);
+    }
     Ok(())
+}
+
+/// A warning on stderr (with `--json` too: stdout holds only the JSON document).
+fn warn(what: &str) {
+    eprintln!("warning: {}", names::terminal(what));
+}
+
+/// The warning for `family.contains_points` targets outside `Tᴺ`.
+fn warn_unreached(points: &[Vec<f64>], n: usize, status: &str) {
+    if !points.is_empty() {
+        warn(&format!(
+            "family.contains_points: T^{n} ({status}) does not contain {} of the targets, e.g. {:?}; the family cannot grow to them (`targets_reached: false` in the JSON)",
+            points.len(),
+            points[0]
+        ));
+    }
 }
 
 /// Moves a progress bar through named stages (`family`, `Monte Carlo`, …).
@@ -63,10 +86,8 @@ fn staged(pb: &ProgressBar, what: &str, k: usize, total: usize) {
     pb.set_position(k as u64);
 }
 
-const GRID_DEFAULT: &str = include_str!("../scenarios/grid.toml");
-const IEEE39_DEFAULT: &str = include_str!("../scenarios/ieee39.toml");
+use crate::scenario::{FLEET_DEFAULT, GRID_DEFAULT, IEEE39_DEFAULT};
 const IEEE39_DATA: &str = include_str!("../data/ieee39.json");
-const FLEET_DEFAULT: &str = include_str!("../scenarios/fleet.toml");
 
 fn bar(quiet: bool, len: usize) -> ProgressBar {
     if quiet {
@@ -113,11 +134,23 @@ fn shown(path: &Path) -> PathBuf {
 }
 
 /// `stmpc seed`: both seed studies with their default scenarios into `out/grid`,
-/// `out/ieee39` and `out/fleet`.
+/// `out/ieee39` and `out/fleet`; with `--json` one document, an object keyed by study
+/// (`grid`, `ieee39`, `fleet`), each the summary its own command prints.
 pub fn seed(cli: &Global, out: &Path) -> Result<()> {
-    grid_cmd(cli, None, &out.join("grid"), false)?;
-    ieee39_cmd(cli, None, None, &out.join("ieee39"))?;
-    fleet_cmd(cli, None, None, 5, 1, None, &out.join("fleet"))
+    let mut all = serde_json::Map::new();
+    all.insert(
+        "grid".into(),
+        grid_study(cli, None, &out.join("grid"), false)?,
+    );
+    all.insert(
+        "ieee39".into(),
+        ieee39_study(cli, None, None, &out.join("ieee39"))?,
+    );
+    all.insert(
+        "fleet".into(),
+        fleet_study(cli, None, None, 5, 1, None, &out.join("fleet"))?,
+    );
+    print_json(cli, &serde_json::Value::Object(all))
 }
 
 /// `stmpc scale`: the scaling studies (see BENCHMARKS.md).
@@ -222,6 +255,7 @@ pub fn family(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<
     pb.set_message("family");
     let r = family_cmd::run(&s, out, certify, &mut |l| pb.set_position(l as u64))?;
     pb.finish_and_clear();
+    warn_unreached(&r.unreached_points, r.n_sets, &status_name(&r.status));
     if cli.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
@@ -251,10 +285,34 @@ pub fn family(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<
     Ok(())
 }
 
+/// The `status` tag of a family status (`converged`, `reached_n`, …).
+fn status_name(s: &stmpc_engine::family::FamilyStatus) -> String {
+    serde_json::to_value(s)
+        .ok()
+        .and_then(|v| v["status"].as_str().map(str::to_string))
+        .unwrap_or_else(|| format!("{s:?}"))
+}
+
 /// `stmpc certify`: re-verifies a stored family, optionally with a tolerance sweep and
-/// a comparison with a scenario file's system.
+/// a comparison with a scenario file's system; a progress bar on stderr (hidden with
+/// `--quiet` or `--json`, and when stderr is not a terminal) shows the stage.
 pub fn certify(cli: &Global, file: &Path, sweep: bool, scenario: Option<&Path>) -> Result<()> {
-    let r = family_cmd::certify_file(file, sweep, scenario)?;
+    let pb = if cli.quiet || cli.json {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new(1);
+        b.set_style(
+            ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {pos}/{len} ({elapsed})")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b.enable_steady_tick(std::time::Duration::from_millis(200));
+        b
+    };
+    let r = family_cmd::certify_file_with(file, sweep, scenario, &|what, k, total| {
+        staged(&pb, what, k, total)
+    });
+    pb.finish_and_clear();
+    let r = r?;
     if cli.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
@@ -283,13 +341,13 @@ pub fn certify(cli: &Global, file: &Path, sweep: bool, scenario: Option<&Path>) 
     Ok(())
 }
 
-/// `stmpc grid --network ieee39`: the 10-generator study.
-pub fn ieee39_cmd(
+/// The 10-generator study: its text report, and its summary as JSON.
+fn ieee39_study(
     cli: &Global,
     scenario: Option<&PathBuf>,
     data: Option<&PathBuf>,
     out: &Path,
-) -> Result<()> {
+) -> Result<serde_json::Value> {
     let text = scenario_text(cli, scenario, IEEE39_DEFAULT)?;
     let s = ieee39::Ieee39Scenario::from_toml_with(&text, &cli.limits)?;
     let data = match data {
@@ -312,6 +370,17 @@ pub fn ieee39_cmd(
     })
 }
 
+/// `stmpc grid --network ieee39`: the 10-generator study.
+pub fn ieee39_cmd(
+    cli: &Global,
+    scenario: Option<&PathBuf>,
+    data: Option<&PathBuf>,
+    out: &Path,
+) -> Result<()> {
+    let v = ieee39_study(cli, scenario, data, out)?;
+    print_json(cli, &v)
+}
+
 /// `stmpc grid`: the single-generator study.
 pub fn grid_cmd(
     cli: &Global,
@@ -319,12 +388,29 @@ pub fn grid_cmd(
     out: &Path,
     paranoid: bool,
 ) -> Result<()> {
+    let v = grid_study(cli, scenario, out, paranoid)?;
+    print_json(cli, &v)
+}
+
+/// The single-generator study: its text report, and its summary as JSON. The scenario
+/// is checked for the study (two states, one input, `[study]`) and the budget before
+/// anything is computed or written.
+fn grid_study(
+    cli: &Global,
+    scenario: Option<&PathBuf>,
+    out: &Path,
+    paranoid: bool,
+) -> Result<serde_json::Value> {
     let s = load(cli, scenario)?;
+    grid::check_scenario(&s)?;
+    s.check_budget(scenario::Run::Grid)?;
     create_dir(out)?;
     let pb = bar(cli.quiet || cli.json, s.family.max_sets);
     let summary = grid::run(&s, out, paranoid, &|what, k, total| {
         staged(&pb, what, k, total)
     })?;
+    pb.finish_and_clear();
+    warn_unreached(&summary.unreached_points, summary.n_sets, &summary.status);
     emit(cli, &pb, &summary, || {
         let mut shown_summary = summary.clone();
         shown_summary.scenario = names::terminal(&summary.scenario);
@@ -375,6 +461,21 @@ pub fn fleet_cmd(
     steps: Option<usize>,
     out: &Path,
 ) -> Result<()> {
+    let v = fleet_study(cli, scenario, random, classes, rng_seed, steps, out)?;
+    print_json(cli, &v)
+}
+
+/// The fleet study: its text report, and its summary as JSON; a fleet that spends most
+/// steps in a wait-for cycle is warned about on stderr.
+fn fleet_study(
+    cli: &Global,
+    scenario: Option<&PathBuf>,
+    random: Option<usize>,
+    classes: usize,
+    rng_seed: u64,
+    steps: Option<usize>,
+    out: &Path,
+) -> Result<serde_json::Value> {
     let mut s = fleet_scenario(cli, scenario, random, classes, rng_seed)?;
     if let Some(t) = steps {
         s.fleet.steps = t;
@@ -399,9 +500,17 @@ pub fn fleet_cmd(
     let run = fleet::run(&s, &|t| pb.set_position(t as u64))?;
     pb.finish_and_clear();
     fleet_out::write(&run, out, s.fleet.T_s)?;
-    if cli.json {
-        println!("{}", serde_json::to_string_pretty(&run.summary)?);
-    } else {
+    let r = &run.summary;
+    if r.starved {
+        warn(&format!(
+            "starvation: {} of {} steps ({:.0} %) had a wait-for cycle (stopped vehicles each waiting on the next one's region); {} vehicles waited more than 50 steps in a row (`starved: true` in the JSON)",
+            r.deadlock_steps,
+            r.steps,
+            100.0 * r.deadlock_fraction,
+            r.starving_vehicles.len()
+        ));
+    }
+    if !cli.json {
         let mut shown_summary = run.summary.clone();
         shown_summary.scenario = names::terminal(&run.summary.scenario);
         for c in &mut shown_summary.classes {
@@ -412,5 +521,5 @@ pub fn fleet_cmd(
         }
         report::print_fleet(&shown_summary, s.fleet.T_s, &shown(out));
     }
-    Ok(())
+    Ok(serde_json::to_value(&run.summary)?)
 }

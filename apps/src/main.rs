@@ -121,10 +121,10 @@ enum Cmd {
     /// a killed run loses nothing already computed; `family.json` is written atomically
     /// at the end, also when the recursion stops early (its status says why).
     ///
-    /// Example: `stmpc family --system apps/scenarios/grid.toml --certify --out out/fam`.
+    /// Example: `stmpc family --scenario apps/scenarios/grid.toml --certify --out out/fam`.
     Family {
-        /// Scenario file.
-        #[arg(long)]
+        /// Scenario file (`--system` is read too).
+        #[arg(long = "scenario", alias = "system")]
         system: PathBuf,
         /// Re-verify the family independently (nesting, Pre vertex by vertex, T⁰).
         #[arg(long)]
@@ -132,6 +132,15 @@ enum Cmd {
         /// Output directory (family.json).
         #[arg(long, default_value = "out/family")]
         out: PathBuf,
+    },
+    /// Scenario files: `stmpc scenario template grid|fleet|ieee39` prints an annotated
+    /// template with every key, its default and its meaning (reference:
+    /// docs/scenarios.md).
+    ///
+    /// Example: `stmpc scenario template grid > my.toml && stmpc grid --scenario my.toml`.
+    Scenario {
+        #[command(subcommand)]
+        action: ScenarioAction,
     },
     /// Re-verify a stored family independently: nesting, the Pre property vertex by
     /// vertex (LPs), robust targets, Tˡ ⊆ X, T⁰ invariance.
@@ -147,6 +156,18 @@ enum Cmd {
         /// Also compare the stored system (A, B, X, U, D) with this scenario file's.
         #[arg(long)]
         scenario: Option<PathBuf>,
+    },
+}
+
+/// `stmpc scenario …`.
+#[derive(Subcommand)]
+enum ScenarioAction {
+    /// Print the annotated template of a scenario file (every key, its default, its
+    /// meaning); it loads and runs as it is.
+    Template {
+        /// Which kind of scenario.
+        #[arg(value_enum, default_value = "grid")]
+        kind: stmpc_apps::scenario::template::Template,
     },
 }
 
@@ -234,6 +255,17 @@ fn run(cli: Cli) -> Result<()> {
             certify,
             out,
         } => commands::family(&g, &system, certify, &out),
+        Cmd::Scenario {
+            action: ScenarioAction::Template { kind },
+        } => {
+            if g.json {
+                let doc = serde_json::json!({ "kind": kind.name(), "template": kind.text() });
+                println!("{}", serde_json::to_string_pretty(&doc)?);
+            } else {
+                print!("{}", kind.text());
+            }
+            Ok(())
+        }
         Cmd::Certify {
             file,
             sweep,

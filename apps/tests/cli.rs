@@ -58,7 +58,7 @@ fn family_command_certifies_and_exports() {
         "--quiet",
         "--json",
         "--certify",
-        "--system",
+        "--scenario",
         f.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
@@ -260,7 +260,7 @@ fn fleet_seed_study_runs_without_collision() {
     ]);
     assert!(ok, "{stderr}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
-    assert!(v["min_distance"][0].as_f64().unwrap() > 0.0);
+    assert!(v["min_distance"]["value"].as_f64().unwrap() > 0.0);
     assert!(v["weight_fit"]["gain_error"].as_f64().unwrap() < 1e-4);
     for veh in v["vehicles"].as_array().unwrap() {
         assert!(veh["waypoint"].as_u64().unwrap() > 5, "{veh}");
@@ -373,12 +373,13 @@ fn ieee39_study_runs() {
     assert!(v["power_flow_mismatch"].as_f64().unwrap() < 1e-5);
     assert!(v["equilibrium_residual"].as_f64().unwrap() < 1e-6);
     assert_eq!(v["generators"].as_array().unwrap().len(), 10);
-    let e39 = v["generators"][9][4].as_f64().unwrap();
+    assert_eq!(v["generators"][9]["bus"], 39);
+    let e39 = v["generators"][9]["omega_decay"].as_f64().unwrap();
     assert!((e39 - 0.997).abs() < 1e-9, "{e39}");
     for case in v["cases"].as_array().unwrap() {
         let (name, gens) = (
-            &case["controllers"][0][0],
-            case["controllers"][0][1].as_array().unwrap(),
+            &case["controllers"][0]["controller"],
+            case["controllers"][0]["generators"].as_array().unwrap(),
         );
         assert_eq!(name, "ST-MPC");
         assert!(gens.iter().all(|g| g["t_s"].as_f64().is_some()), "{case}");
@@ -861,4 +862,136 @@ fn a_closed_stdout_pipe_ends_the_program_quietly() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(out.status.success(), "{:?}: {stderr}", out.status);
+}
+
+#[test]
+fn grid_refuses_a_three_state_scenario_before_computing_or_writing() {
+    let dir = std::env::temp_dir().join(format!("stmpc-grid3-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string(scenario_dir().join("grid.toml")).unwrap();
+    let three = base
+        .replace(
+            "A_c = [[0.0, 1.0], [0.0, -0.015022556399609]]",
+            "A_c = [[0.0, 1.0, 0.0], [0.0, -0.015022556399609, 0.0], [0.0, 0.0, -1.0]]",
+        )
+        .replace(
+            "B_c = [[0.0], [0.376991118430775]]",
+            "B_c = [[0.0], [0.376991118430775], [0.1]]",
+        )
+        .replace(
+            "lo = [-200.0, -60.0], hi = [200.0, 60.0]",
+            "lo = [-200.0, -60.0, -1.0], hi = [200.0, 60.0, 1.0]",
+        )
+        .replace("states = [\"δ [deg]\", \"ω [rad/s]\"]", "")
+        .replace(
+            "lo = [-0.05, -0.06], hi = [0.05, 0.06]",
+            "lo = [-0.05, -0.06, -0.01], hi = [0.05, 0.06, 0.01]",
+        )
+        .replace(
+            "Q = [[1.0, 0.0], [0.0, 1.0]]",
+            "Q = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]",
+        )
+        .replace(
+            "lo = [-200.0, -0.8], hi = [200.0, 0.8]",
+            "lo = [-200.0, -0.8, -1.0], hi = [200.0, 0.8, 1.0]",
+        )
+        .replace("x0 = [-50.0, 15.0]", "x0 = [-50.0, 15.0, 0.0]");
+    let file = dir.join("three.toml");
+    std::fs::write(&file, three).unwrap();
+    let out = dir.join("out");
+    let (ok, stdout, stderr) = stmpc(&[
+        "grid",
+        "--quiet",
+        "--scenario",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok, "{stdout}");
+    assert!(
+        stderr.contains("system.A_c: the grid study needs 2 states (δ, ω), found 3"),
+        "{stderr}"
+    );
+    // refused before anything was computed or written
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_custom_grid_scenario_prints_no_seed_columns_and_explains_34() {
+    let dir = std::env::temp_dir().join(format!("stmpc-custom-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string(scenario_dir().join("grid.toml")).unwrap();
+    let custom = base
+        .replace(
+            "name = \"grid-generator (seed bounds × 0.1)\"",
+            "name = \"my generator\"",
+        )
+        .replace(
+            "x0 = [-50.0, 15.0]",
+            "x0 = [-40.0, 10.0]\nruns = 20\nborder = 2",
+        );
+    let file = dir.join("custom.toml");
+    std::fs::write(&file, custom).unwrap();
+    let out = dir.join("out");
+    let (ok, stdout, stderr) = stmpc(&[
+        "grid",
+        "--quiet",
+        "--scenario",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(!stdout.contains("seed"), "{stdout}");
+    assert!(stdout.contains("[34]: the competitor"), "{stdout}");
+    let svg = std::fs::read_to_string(out.join("grid_response.svg")).unwrap();
+    assert!(
+        !svg.contains("Fig. 3.3"),
+        "a custom scenario's figure names a seed figure"
+    );
+    // the seed scenario keeps its comparison
+    let out = dir.join("seed");
+    let (ok, stdout, stderr) = stmpc(&["grid", "--quiet", "--out", out.to_str().unwrap()]);
+    assert!(ok, "{stderr}");
+    assert!(
+        stdout.contains("seed ST-MPC") && stdout.contains("(seed: N = 219)"),
+        "{stdout}"
+    );
+    let svg = std::fs::read_to_string(out.join("grid_response.svg")).unwrap();
+    assert!(svg.contains("Fig. 3.3.1"));
+}
+
+#[test]
+fn toml_errors_give_the_field_path_line_and_column() {
+    let dir = std::env::temp_dir().join(format!("stmpc-tomlerr-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string(scenario_dir().join("grid.toml")).unwrap();
+    let cases = [
+        (
+            base.replace("lo = [-200.0, -60.0]", "lo = -200.0"),
+            "system.X.lo: invalid type: floating point `-200.0`, expected a sequence (line ",
+        ),
+        (
+            base.replace(
+                "name = \"grid-generator (seed bounds × 0.1)\"",
+                "name = grid",
+            ),
+            "scenario: ",
+        ),
+        (
+            base.replace("[cost]", "[cost]\nweight = 1.0"),
+            "cost.weight: unknown field `weight`, expected `convergence` or `effort` (line ",
+        ),
+    ];
+    for (k, (text, expected)) in cases.iter().enumerate() {
+        let file = dir.join(format!("bad{k}.toml"));
+        std::fs::write(&file, text).unwrap();
+        let (ok, _, stderr) = stmpc(&["family", "--quiet", "--scenario", file.to_str().unwrap()]);
+        assert!(!ok);
+        assert!(stderr.contains(expected), "{expected}: {stderr}");
+        assert!(
+            stderr.contains("line ") && stderr.contains("column "),
+            "{stderr}"
+        );
+    }
 }

@@ -32,6 +32,15 @@ pub fn write(run: &FleetRun, out: &Path, ts: f64) -> Result<()> {
     figures(run, out, &ids, ts)
 }
 
+/// ` (Fig. n)` for the seed scenario, else nothing.
+fn fig(run: &FleetRun, n: &str) -> String {
+    if run.summary.seed_scenario {
+        format!(" (Fig. {n})")
+    } else {
+        String::new()
+    }
+}
+
 /// Each vehicle's class `(index, name)`, classes numbered in order of first appearance.
 fn classes(run: &FleetRun) -> Vec<(usize, String)> {
     let mut names: Vec<String> = Vec::new();
@@ -111,8 +120,9 @@ fn figures(run: &FleetRun, out: &Path, ids: &[String], ts: f64) -> Result<()> {
     plot::sets_and_paths(
         &out.join("fleet_trajectories.svg"),
         &format!(
-            "vehicle trajectories, t ∈ [0, {:.0}] s (Fig. 4.4.1)",
-            (run.positions.len() - 1) as f64 * ts
+            "vehicle trajectories, t ∈ [0, {:.0}] s{}",
+            (run.positions.len() - 1) as f64 * ts,
+            fig(run, "4.4.1")
         ),
         ("x [m]", "y [m]"),
         &[],
@@ -140,7 +150,10 @@ fn figures(run: &FleetRun, out: &Path, ids: &[String], ts: f64) -> Result<()> {
         .collect();
     plot::lines(
         &out.join("fleet_index.svg"),
-        "set-membership indices l_i(t) (Fig. 4.4.3); flat at 0 = stopped",
+        &format!(
+            "set-membership indices l_i(t){}; flat at 0 = stopped",
+            fig(run, "4.4.3")
+        ),
         "t [s]",
         "set index l_i(t)",
         &series,
@@ -156,9 +169,10 @@ fn figures(run: &FleetRun, out: &Path, ids: &[String], ts: f64) -> Result<()> {
         plot::conflict(
             &out.join("fleet_conflict.svg"),
             &format!(
-                "potential collisions at t = {:.1} s (Fig. 4.4.2): requested regions of the \
+                "potential collisions at t = {:.1} s{}: requested regions of the \
                  requesters, current regions of the others",
-                s.step as f64 * ts
+                s.step as f64 * ts,
+                fig(run, "4.4.2")
             ),
             &s.regions,
             &s.positions,

@@ -15,8 +15,20 @@ pub fn print_fleet(r: &crate::studies::fleet::FleetSummary, ts: f64, out: &std::
             w.gain_error
         );
     }
-    println!("class      N  (seed)      δ  (seed)   facets T⁰/Tᴺ   family");
+    // the seed's N and δ per class, printed for the seed scenario only
     let seed = [("UV1", 20, 2.56), ("UV2-3", 22, 2.61), ("UV4-5", 23, 3.89)];
+    let col = |text: String| {
+        if r.seed_scenario {
+            format!(" ({text:>4})")
+        } else {
+            String::new()
+        }
+    };
+    println!(
+        "class      N{}      δ{}   facets T⁰/Tᴺ   family",
+        col("seed".into()),
+        col("seed".into())
+    );
     for c in &r.classes {
         let (sn, sd) = seed
             .iter()
@@ -25,17 +37,28 @@ pub fn print_fleet(r: &crate::studies::fleet::FleetSummary, ts: f64, out: &std::
                 (s.1.to_string(), s.2.to_string())
             });
         println!(
-            "{:<8} {:>4}  ({sn:>4})  {:>6.3}{} ({sd:>4})   {:>5}/{:<5}   {:>7.2} ms",
+            "{:<8} {:>4} {}  {:>6.3}{}{}   {:>5}/{:<5}   {:>7.2} ms",
             c.name,
             c.n,
+            col(sn),
             c.delta,
             if c.delta_computed { "*" } else { " " },
-            c.facets[0],
-            c.facets[1],
+            col(sd),
+            c.facets.terminal,
+            c.facets.last,
             c.family_ms
         );
     }
-    println!("  * δ computed from the waypoints (the seed's printed δ is violated by (66))");
+    if r.classes.iter().any(|c| c.delta_computed) {
+        println!(
+            "  * δ computed from the waypoints (the largest step between consecutive waypoints){}",
+            if r.seed_scenario {
+                "; the seed's printed δ is violated by (66)"
+            } else {
+                ""
+            }
+        );
+    }
     println!("vehicle  class   l(0)  switches  stops  stopped at t [s]");
     for v in &r.vehicles {
         let at: Vec<String> = v
@@ -61,8 +84,8 @@ pub fn print_fleet(r: &crate::studies::fleet::FleetSummary, ts: f64, out: &std::
     }
     println!(
         "minimum pairwise distance {:.3} m at t = {:.1} s (d_min = {})",
-        r.min_distance.0,
-        r.min_distance.1 as f64 * ts,
+        r.min_distance.value,
+        r.min_distance.step as f64 * ts,
         r.d_min
     );
     println!(
@@ -72,8 +95,12 @@ pub fn print_fleet(r: &crate::studies::fleet::FleetSummary, ts: f64, out: &std::
             String::new()
         } else {
             format!(
-                " (step, vehicle position) {:?}{}",
-                &r.verification_stops[..r.verification_stops.len().min(8)],
+                " (step, vehicle position) {}{}",
+                r.verification_stops[..r.verification_stops.len().min(8)]
+                    .iter()
+                    .map(|v| format!("({}, {})", v.step, v.vehicle))
+                    .collect::<Vec<_>>()
+                    .join(" "),
                 if r.verification_stops.len() > 8 {
                     " …"
                 } else {
@@ -84,66 +111,100 @@ pub fn print_fleet(r: &crate::studies::fleet::FleetSummary, ts: f64, out: &std::
     );
     println!(
         "fleet step (TM + local controllers): median {:.1} µs, max {:.1} µs; steps with a wait-for cycle: {}",
-        r.step_us[0], r.step_us[1], r.deadlock_steps
+        r.step_us.median, r.step_us.max, r.deadlock_steps
     );
+    if r.starved {
+        println!(
+            "STARVATION: {:.0} % of the steps had a wait-for cycle; {} vehicles waited more than 50 steps in a row",
+            100.0 * r.deadlock_fraction,
+            r.starving_vehicles.len()
+        );
+    }
     println!(
         "wrote {}/fleet_timeseries.csv, fleet_summary.json, fleet_*.svg",
         out.display()
     );
 }
 
-/// The single-generator study's table, side by side with the seed's numbers.
+/// The footnote that explains the competitor's name wherever it appears.
+pub const COMPETITOR_NOTE: &str = "[34]: the competitor, the saturated PD law u = sat(−α(δ − δ*) − βω) of the thesis's reference [34], [α, β] = study.competitor (δ read as study.competitor_reading says)";
+
+/// The single-generator study's table; for the built-in seed scenario
+/// (`GridSummary::seed_scenario`) side by side with the seed's numbers.
 pub fn print_grid(r: &crate::studies::grid::GridSummary, out: &std::path::Path) {
     // seconds, or steps for a system without T_s (crate::studies::grid's module docs)
     let unit = if r.time_in_steps { "steps" } else { "s" };
     let f = |t: Option<f64>| t.map_or("never".to_string(), |v| format!("{v:.1} {unit}"));
+    // the seed's numbers, printed for the seed scenario only
+    let seed = |text: &str| {
+        if r.seed_scenario {
+            text.to_string()
+        } else {
+            String::new()
+        }
+    };
+    let cols = |a: &str, b: &str| seed(&format!("    {a:>9} {b:>9}"));
     println!("scenario {}", r.scenario);
     println!(
         "T⁰: α = {:.4}, s = {}, ε = {:.4}, {} facets",
         r.alpha, r.s, r.epsilon, r.terminal_facets
     );
     println!(
-        "family: N = {} ({}) in {:.2} ms   (seed: N = 219)",
+        "family: N = {} ({}) in {:.2} ms{}",
         r.n_sets,
         r.status,
-        1e3 * r.family_seconds
+        1e3 * r.family_seconds,
+        seed("   (seed: N = 219)")
     );
+    if r.targets_reached == Some(false) {
+        println!(
+            "  family.contains_points NOT reached: Tᴺ misses {} of the targets",
+            r.unreached_points.len()
+        );
+    }
     println!(
-        "x₀ ∈ T^{}   (seed: T⁹²)",
+        "x₀ ∈ T^{}{}",
         r.x0_index
-            .map_or("— (outside the DoA)".into(), |l| l.to_string())
+            .map_or("— (outside the DoA)".into(), |l| l.to_string()),
+        seed("   (seed: T⁹²)")
     );
     println!(
-        "                                    ours ST-MPC   ours [34]    seed ST-MPC  seed [34]"
+        "                                    ours ST-MPC   ours [34]{}",
+        seed("    seed ST-MPC  seed [34]")
     );
     println!(
-        "time to transient stability from x₀ {:>11} {:>11}    {:>9} {:>9}",
+        "time to transient stability from x₀ {:>11} {:>11}{}",
         f(r.t_s_stmpc),
         f(r.t_s_competitor),
-        "6.3 s",
-        "12.8 s"
+        cols("6.3 s", "12.8 s")
     );
     if let Some(t) = &r.table {
         println!(
-            "Table 3.3.1 ({} runs) worst t_s    {:>9.1} {unit} {:>9.1} {unit}{}   {:>9} {:>9}",
+            "Table 3.3.1 ({} runs) worst t_s    {:>9.1} {unit} {:>9.1} {unit}{}{}",
             t.runs,
-            t.stmpc[0],
-            t.competitor[0],
+            t.stmpc.t_s,
+            t.competitor.t_s,
             if t.competitor_never > 0 {
                 format!(" ({} never)", t.competitor_never)
             } else {
                 String::new()
             },
-            "29.2 s",
-            "51.5 s"
+            cols("29.2 s", "51.5 s")
         );
         println!(
-            "            worst e_s             {:>11.1} {:>11.1}    {:>9} {:>9}",
-            t.stmpc[1], t.competitor[1], "146.9", "338.8"
+            "            worst e_s             {:>11.1} {:>11.1}{}",
+            t.stmpc.e_s,
+            t.competitor.e_s,
+            cols("146.9", "338.8")
         );
         println!(
-            "bound t_s ≤ N·T_s = {:.1} {unit} on every ST-MPC run: {}   (seed: 43.8 s); constraint violations {:?}; largest index increase {}",
-            r.t_s_bound, t.bound_holds, t.violations, t.max_index_increase
+            "bound t_s ≤ N·T_s = {:.1} {unit} on every ST-MPC run: {}{}; constraint violations: state {}, input {}; largest index increase {}",
+            r.t_s_bound,
+            t.bound_holds,
+            seed("   (seed: 43.8 s)"),
+            t.violations.state,
+            t.violations.input,
+            t.max_index_increase
         );
     }
     if !r.border.is_empty() {
@@ -153,14 +214,15 @@ pub fn print_grid(r: &crate::studies::grid::GridSummary, out: &std::path::Path) 
                 "  [{:>8.2}, {:>7.3}] → {:>8} / {:>8}",
                 b.x0[0],
                 b.x0[1],
-                f(b.t_s[0]),
-                f(b.t_s[1])
+                f(b.t_s.stmpc),
+                f(b.t_s.competitor)
             );
         }
     }
-    println!(
-        "competitor [34] acts on the same linear model and disturbances; the seed's [34] numbers come from the nonlinear machine"
-    );
+    println!("{COMPETITOR_NOTE}; it acts on the same linear model and disturbances as ST-MPC");
+    if r.seed_scenario {
+        println!("the seed's [34] numbers come from its nonlinear machine");
+    }
     println!(
         "wrote {}/grid_timeseries.csv, grid_summary.json, grid_*.svg",
         out.display()
@@ -182,7 +244,7 @@ pub fn print_ieee39(r: &crate::studies::ieee39::Ieee39Summary, out: &std::path::
     for g in &r.generators {
         println!(
             "{:<6} {:>7.1} {:>7.4} {:>7.4}   {:>7.4}     {:>4}  {:>6.1} ms",
-            g.0, g.1, g.2, g.3, g.4, g.5, g.6
+            g.bus, g.h, g.m, g.d, g.omega_decay, g.n_sets, g.family_ms
         );
     }
     let f = |t: Option<f64>| t.map_or("never".to_string(), |v| format!("{v:.1}"));
@@ -191,7 +253,8 @@ pub fn print_ieee39(r: &crate::studies::ieee39::Ieee39Summary, out: &std::path::
             "case {}: per generator t_s [s] / max|ω| / energy / max|u| ≤ P̄_s / max|ε|",
             c.name
         );
-        for (name, gens) in &c.controllers {
+        for ctrl in &c.controllers {
+            let (name, gens) = (&ctrl.controller, &ctrl.generators);
             let row: Vec<String> = gens
                 .iter()
                 .map(|g| {

@@ -22,7 +22,9 @@ use stmpc_geometry::{AxisBox, HPolytope};
 /// The dynamics `(A, B)` or `(A_c, B_c, T_s)` and the state constraints `X`.
 ///
 /// In a file its fields stand directly in the table that holds it (`[system]`,
-/// `[fleet.model]`): the enclosing specs flatten it.
+/// `[fleet.model]`): the tables as written
+/// ([`SystemTable`](crate::scenario::single::SystemTable),
+/// [`ModelTable`](crate::scenario::fleet::ModelTable)) repeat its keys.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[allow(non_snake_case)]
 pub struct DynamicsSpec {

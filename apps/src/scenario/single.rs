@@ -101,17 +101,86 @@ impl BoxSpec {
 
 /// `[system]`: the dynamics and `X` ([`DynamicsSpec`], whose fields stand in this table),
 /// the input bounds `U` and the disturbance box `D`.
+///
+/// Read and written through [`SystemTable`], the table as it stands in the file (one
+/// flat struct instead of `#[serde(flatten)]`, so that an unknown key is reported with
+/// the list of the keys the table accepts).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(from = "SystemTable", into = "SystemTable")]
 #[allow(non_snake_case)]
 pub struct SystemSpec {
     /// `A`, `B` or `A_c`, `B_c`, `T_s`, and `X`.
-    #[serde(flatten)]
     pub dynamics: DynamicsSpec,
     /// Input constraints.
     pub U: BoxSpec,
     /// Disturbance.
     pub D: BoxSpec,
+}
+
+/// `[system]` as it stands in the file: [`DynamicsSpec`]'s keys, `U` and `D`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+pub struct SystemTable {
+    /// Discrete `A`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub A: Option<Vec<Vec<f64>>>,
+    /// Discrete `B`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub B: Option<Vec<Vec<f64>>>,
+    /// Continuous `A_c`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub A_c: Option<Vec<Vec<f64>>>,
+    /// Continuous `B_c`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub B_c: Option<Vec<Vec<f64>>>,
+    /// Sampling time of the continuous form, seconds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub T_s: Option<f64>,
+    /// State constraints.
+    pub X: BoxSpec,
+    /// State names for the figures' axes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub states: Option<Vec<String>>,
+    /// Input constraints.
+    pub U: BoxSpec,
+    /// Disturbance.
+    pub D: BoxSpec,
+}
+
+impl From<SystemTable> for SystemSpec {
+    fn from(t: SystemTable) -> Self {
+        SystemSpec {
+            dynamics: DynamicsSpec {
+                A: t.A,
+                B: t.B,
+                A_c: t.A_c,
+                B_c: t.B_c,
+                T_s: t.T_s,
+                X: t.X,
+                states: t.states,
+            },
+            U: t.U,
+            D: t.D,
+        }
+    }
+}
+
+impl From<SystemSpec> for SystemTable {
+    fn from(s: SystemSpec) -> Self {
+        let d = s.dynamics;
+        SystemTable {
+            A: d.A,
+            B: d.B,
+            A_c: d.A_c,
+            B_c: d.B_c,
+            T_s: d.T_s,
+            X: d.X,
+            states: d.states,
+            U: s.U,
+            D: s.D,
+        }
+    }
 }
 
 /// `[lqr]`.
@@ -129,9 +198,20 @@ pub struct LqrSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TerminalSpec {
+    /// How `T⁰` is built: `"auto"` (the default: the mRPI outer approximation when every
+    /// independent block has ≤ 2 states, else the maximal RPI set within
+    /// `facet_budget`), `"mrpi"` or `"max_rpi"`.
+    #[serde(default)]
+    pub kind: TerminalKind,
     /// mRPI α target.
     #[serde(default = "default_alpha")]
     pub alpha: f64,
+    /// Largest facet count of a maximal RPI `T⁰` chosen by `kind = "auto"`.
+    #[serde(default = "default_facet_budget")]
+    pub facet_budget: usize,
+    /// Iterations allowed to the maximal RPI set's finite determination.
+    #[serde(default = "default_max_iter")]
+    pub max_iter: usize,
     /// The region `T⁰` must fit in (default: `X`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub region: Option<BoxSpec>,
@@ -140,6 +220,31 @@ pub struct TerminalSpec {
 fn default_alpha() -> f64 {
     0.1
 }
+
+fn default_facet_budget() -> usize {
+    2000
+}
+
+fn default_max_iter() -> usize {
+    200
+}
+
+/// `terminal.kind`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TerminalKind {
+    /// By the system's structure and `facet_budget`.
+    #[default]
+    Auto,
+    /// The mRPI outer approximation (α target `alpha`).
+    Mrpi,
+    /// The maximal RPI set inside `Ξ ∩ {Kx ∈ U}` (`max_iter` iterations).
+    MaxRpi,
+}
+
+/// `family.method`: which exact `Pre` path (`"auto"` picks product, planar, Minkowski or
+/// lifted, in that order of preference, by what applies).
+pub type PreMethodSpec = stmpc_engine::family::PreMethod;
 
 /// `[family]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -153,6 +258,9 @@ pub struct FamilySpec {
     /// Facet cap.
     #[serde(default = "default_cap")]
     pub facet_cap: usize,
+    /// The `Pre` path (`auto`, `planar`, `minkowski`, `lifted`, `product`).
+    #[serde(default)]
+    pub method: PreMethodSpec,
 }
 
 fn default_cap() -> usize {
@@ -326,8 +434,7 @@ impl Scenario {
     /// Parses TOML text, applies the `--limit KEY=VALUE` overrides to its `[limits]`,
     /// validates.
     pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let mut s: Scenario =
-            toml::from_str(text).map_err(|e| err("scenario", e.message().to_string()))?;
+        let mut s: Scenario = crate::scenario::parse::from_toml(text)?;
         s.limits.apply_all(overrides)?;
         s.validate()?;
         Ok(s)
@@ -349,6 +456,19 @@ impl Scenario {
         }
         if let Some(r) = &self.terminal.region {
             r.validate("terminal.region", n)?;
+        }
+        if self.terminal.facet_budget < 2 * n {
+            return Err(err(
+                "terminal.facet_budget",
+                format!(
+                    "{} is below 2n = {} (a bounded {n}-D set needs at least n + 1 facets, a box 2n)",
+                    self.terminal.facet_budget,
+                    2 * n
+                ),
+            ));
+        }
+        if self.terminal.max_iter == 0 {
+            return Err(err("terminal.max_iter", "must be at least 1"));
         }
         if self.family.max_sets == 0 {
             return Err(err("family.max_sets", "must be at least 1"));

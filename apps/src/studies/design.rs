@@ -93,6 +93,7 @@ pub fn design_with(
         max_sets: s.family.max_sets,
         contains_points: s.family.contains_points.clone(),
         facet_cap: s.family.facet_cap,
+        method: s.family.method,
         ..Default::default()
     };
     let mut hooks = Hooks {
@@ -102,10 +103,7 @@ pub fn design_with(
     };
     let built = Design::new(sys.clone())
         .lqr(mat(&s.lqr.Q), mat(&s.lqr.R))
-        .terminal(TerminalSpec::Mrpi(MrpiSettings {
-            alpha_target: s.terminal.alpha,
-            ..Default::default()
-        }))
+        .terminal(terminal_spec(&s.terminal))
         .require(region)
         .family(fs)
         .cost(Cost {
@@ -127,6 +125,26 @@ pub fn design_with(
         ctrl: d.controller,
         settings: d.settings,
     })
+}
+
+/// The engine's terminal specification of a scenario's `[terminal]`.
+pub fn terminal_spec(t: &crate::scenario::single::TerminalSpec) -> TerminalSpec {
+    use crate::scenario::single::TerminalKind;
+    let mrpi = MrpiSettings {
+        alpha_target: t.alpha,
+        ..Default::default()
+    };
+    match t.kind {
+        TerminalKind::Auto => TerminalSpec::Auto {
+            facet_budget: t.facet_budget,
+            max_iter: t.max_iter,
+            mrpi,
+        },
+        TerminalKind::Mrpi => TerminalSpec::Mrpi(mrpi),
+        TerminalKind::MaxRpi => TerminalSpec::MaxRpi {
+            max_iter: t.max_iter,
+        },
+    }
 }
 
 /// [`design_with`] reporting `progress(l, facets)` per set.

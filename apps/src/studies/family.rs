@@ -32,7 +32,18 @@ pub struct FamilySummary {
     pub certificate: Option<Certificate>,
     /// The stored file.
     pub file: std::path::PathBuf,
+    /// Whether `Tᴺ` holds every `family.contains_points` target: `None` when the
+    /// scenario gives none, `false` when the recursion stopped (converged, facet cap,
+    /// `N`) without them (a warning on stderr too).
+    pub targets_reached: Option<bool>,
+    /// The `family.contains_points` targets outside `Tᴺ`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub unreached_points: Vec<Vec<f64>>,
 }
+
+/// How to read every margin of a certificate (also in `stmpc certify --json` as
+/// `sign_convention`).
+pub const SIGN_CONVENTION: &str = "every margin is a signed distance max_i (h_inner(a_i) - b_i): <= 0 holds with that much room, > 0 is the violation; a check passes when its margin is at most its tolerance (epsilon_X = 10 eps sigma_X for state-space checks, epsilon_U for input checks)";
 
 /// The 2-D shadow (first two coordinates) of a set, as a vertex list.
 fn shadow(p: &HPolytope) -> Vec<[f64; 2]> {
@@ -146,7 +157,10 @@ pub fn run(
             file.display()
         );
     }
+    let unreached = crate::studies::grid::unreached_points(s, &fam.sets[fam.n()], fam.tolerance());
     Ok(FamilySummary {
+        targets_reached: (!s.family.contains_points.is_empty()).then_some(unreached.is_empty()),
+        unreached_points: unreached,
         scenario: s.name.clone(),
         n_sets: fam.n(),
         status: fam.status.clone(),
@@ -171,6 +185,8 @@ pub struct SweepPoint {
 /// What `stmpc certify` reports.
 #[derive(Debug, Serialize)]
 pub struct CertifyReport {
+    /// How to read the margins ([`SIGN_CONVENTION`]).
+    pub sign_convention: &'static str,
     /// The file.
     pub file: std::path::PathBuf,
     /// `N`.
@@ -207,7 +223,19 @@ pub fn load(file: &Path) -> Result<(StoredController, Controller)> {
 /// (`A`, `B`, `X`, `U`, `D`) with the scenario's: a difference is a
 /// [`Check::Scenario`] failure naming the part.
 pub fn certify_file(file: &Path, sweep: bool, scenario: Option<&Path>) -> Result<CertifyReport> {
+    certify_file_with(file, sweep, scenario, &|_, _, _| {})
+}
+
+/// [`certify_file`] reporting `progress(stage, k, total)`: `certify` (0 of 1, then 1),
+/// then `sweep` (`k` of 9 tolerances done).
+pub fn certify_file_with(
+    file: &Path,
+    sweep: bool,
+    scenario: Option<&Path>,
+    progress: &dyn Fn(&str, usize, usize),
+) -> Result<CertifyReport> {
     let (stored, ctrl) = load(file)?;
+    progress("certify", 0, 1);
     let (x_eq, u_eq) = ctrl.equilibrium();
     let run = |tol: &Tolerance| certify(ctrl.system(), ctrl.family(), ctrl.gain(), x_eq, u_eq, tol);
     // the tolerance policy the family was computed with (the default for older files)
@@ -234,9 +262,11 @@ pub fn certify_file(file: &Path, sweep: bool, scenario: Option<&Path>) -> Result
             );
         }
     }
+    progress("certify", 1, 1);
     let mut points = Vec::new();
     if sweep {
         for k in -6..=2 {
+            progress("sweep (eps × 10^k, k = −6 … 2)", (k + 6) as usize, 9);
             let factor = 10f64.powi(k);
             let c = run(&tol.scaled(factor))?;
             points.push(SweepPoint {
@@ -251,7 +281,11 @@ pub fn certify_file(file: &Path, sweep: bool, scenario: Option<&Path>) -> Result
         .filter(|p| p.certified)
         .map(|p| p.factor)
         .reduce(f64::min);
+    if sweep {
+        progress("sweep (eps × 10^k, k = −6 … 2)", 9, 9);
+    }
     Ok(CertifyReport {
+        sign_convention: SIGN_CONVENTION,
         file: file.to_path_buf(),
         n_sets: stored.family.n(),
         status: stored.family.status.clone(),

@@ -38,12 +38,64 @@ pub struct ClassSummary {
     /// Whether δ was computed from the waypoints (not given).
     pub delta_computed: bool,
     /// Facets of `T⁰` and of `Tᴺ`.
-    pub facets: [usize; 2],
+    pub facets: Facets,
     /// Family time, milliseconds.
     pub family_ms: f64,
     /// The terminal gain `K⁰`.
     pub gain: Vec<Vec<f64>>,
 }
+
+/// Facet counts of a class's family.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Facets {
+    /// Facets of `T⁰`.
+    pub terminal: usize,
+    /// Facets of `Tᴺ`.
+    pub last: usize,
+}
+
+/// The smallest pairwise distance of the run.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct MinDistance {
+    /// Distance between the two closest vehicle positions, m.
+    pub value: f64,
+    /// The step at which it occurred.
+    pub step: usize,
+}
+
+/// A vehicle the final verification stopped.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct VerificationStop {
+    /// The step.
+    pub step: usize,
+    /// The vehicle's position in `vehicles` (not its id).
+    pub vehicle: usize,
+}
+
+/// Wall time of one fleet step, µs.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct StepTimes {
+    /// Median over the steps.
+    pub median: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+/// An edge `{i, j}` of the collision graph (positions in `vehicles`).
+#[derive(Debug, Clone, Copy, Serialize)]
+struct Edge {
+    i: usize,
+    j: usize,
+}
+
+/// Edges as `{"i": …, "j": …}` objects.
+fn named_edges<S: serde::Serializer>(edges: &[(usize, usize)], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(edges.iter().map(|&(i, j)| Edge { i, j }))
+}
+
+/// The fraction of steps with a wait-for cycle above which a run is reported as starved
+/// (`FleetSummary::starved`, and a warning on stderr).
+pub const STARVATION_FRACTION: f64 = 0.5;
 
 /// One vehicle's run, as reported.
 #[derive(Debug, Clone, Serialize)]
@@ -82,19 +134,40 @@ pub struct FleetSummary {
     pub classes: Vec<ClassSummary>,
     /// Per vehicle.
     pub vehicles: Vec<VehicleSummary>,
-    /// Smallest pairwise position distance over the run, and its step.
-    pub min_distance: (f64, usize),
+    /// Smallest pairwise position distance over the run, and its step (not computed
+    /// above 500 vehicles: `value` is then infinite, written as `null`).
+    pub min_distance: MinDistance,
     /// The safety distance.
     pub d_min: f64,
     /// Conflicts the final verification removed (vehicles it stopped in addition), with
     /// their steps.
-    pub verification_stops: Vec<(usize, usize)>,
-    /// Steps with a wait-for cycle.
+    pub verification_stops: Vec<VerificationStop>,
+    /// Steps with a wait-for cycle (stopped vehicles each waiting on the current region
+    /// of the next).
     pub deadlock_steps: usize,
+    /// `deadlock_steps / steps`.
+    pub deadlock_fraction: f64,
+    /// More than [`STARVATION_FRACTION`] of the steps had a wait-for cycle: the fleet
+    /// mostly waits instead of moving (a warning on stderr says so).
+    pub starved: bool,
+    /// Ids of the vehicles that were stopped for more than the starvation threshold
+    /// (50 steps) in a row at some step.
+    pub starving_vehicles: Vec<usize>,
     /// Median and max wall time of a fleet step (TM plus all local controllers), µs.
-    pub step_us: [f64; 2],
+    pub step_us: StepTimes,
     /// Weights reproducing `K_target`, when the scenario gives one.
     pub weight_fit: Option<WeightFit>,
+    /// The scenario is the built-in seed fleet (`apps/scenarios/fleet.toml`): only then
+    /// does the report print the seed's numbers and the figures its figure numbers.
+    pub seed_scenario: bool,
+}
+
+/// Whether `s` is the built-in seed fleet (its `[limits]` aside).
+pub fn is_seed_scenario(s: &FleetScenario) -> bool {
+    FleetScenario::from_toml_with(crate::scenario::FLEET_DEFAULT, &[]).is_ok_and(|mut seed| {
+        seed.limits = s.limits;
+        seed == *s
+    })
 }
 
 /// The regions and graph at the first step where the traffic manager stopped someone.
@@ -109,7 +182,8 @@ pub struct Snapshot {
     pub regions: Vec<Vec<[f64; 2]>>,
     /// Whether each vehicle requested a switch.
     pub requested: Vec<bool>,
-    /// Edges of the collision graph.
+    /// Edges of the collision graph (serialised as `{"i": …, "j": …}`).
+    #[serde(serialize_with = "named_edges")]
     pub edges: Vec<(usize, usize)>,
     /// Vehicles stopped, in the order the selection stopped them.
     pub stopped: Vec<usize>,
@@ -227,7 +301,10 @@ fn design_class(s: &FleetScenario, c: usize) -> Result<(VehicleClass, ClassSumma
         n: fam.n,
         delta,
         delta_computed: cl.delta.is_none(),
-        facets: fam.facets,
+        facets: Facets {
+            terminal: fam.facets[0],
+            last: fam.facets[1],
+        },
         family_ms,
         gain,
     };
@@ -347,7 +424,11 @@ pub fn run(s: &FleetScenario, progress: &(dyn Fn(usize) + Sync)) -> Result<Fleet
     let mut stopped_steps = vec![Vec::new(); sv];
     let mut verification_stops = Vec::new();
     let mut deadlock_steps = 0;
-    let mut min_distance = (f64::INFINITY, 0);
+    let mut starving = vec![false; sv];
+    let mut min_distance = MinDistance {
+        value: f64::INFINITY,
+        step: 0,
+    };
     let mut times = Vec::with_capacity(f.steps);
     let mut snapshot = None;
     let brute_force_distance = sv <= 500;
@@ -384,15 +465,24 @@ pub fn run(s: &FleetScenario, progress: &(dyn Fn(usize) + Sync)) -> Result<Fleet
             stopped_steps[k].push(t);
         }
         for &k in &rep.stopped_by_verification {
-            verification_stops.push((t, k));
+            verification_stops.push(VerificationStop {
+                step: t,
+                vehicle: k,
+            });
         }
         if !rep.deadlocked.is_empty() {
             deadlock_steps += 1;
         }
+        for &k in &rep.starving {
+            starving[k] = true;
+        }
         if brute_force_distance {
             let dmin = fleet.min_pairwise_distance();
-            if dmin < min_distance.0 {
-                min_distance = (dmin, t + 1);
+            if dmin < min_distance.value {
+                min_distance = MinDistance {
+                    value: dmin,
+                    step: t + 1,
+                };
             }
         }
         positions.push(pos_of(&fleet));
@@ -401,10 +491,11 @@ pub fn run(s: &FleetScenario, progress: &(dyn Fn(usize) + Sync)) -> Result<Fleet
         progress(t + 1);
     }
     times.sort_by(f64::total_cmp);
-    let step_us = [
-        times.get(times.len() / 2).copied().unwrap_or(0.0),
-        times.last().copied().unwrap_or(0.0),
-    ];
+    let step_us = StepTimes {
+        median: times.get(times.len() / 2).copied().unwrap_or(0.0),
+        max: times.last().copied().unwrap_or(0.0),
+    };
+    let deadlock_fraction = deadlock_steps as f64 / f.steps.max(1) as f64;
     let vehicles = fleet
         .vehicles
         .iter()
@@ -428,8 +519,18 @@ pub fn run(s: &FleetScenario, progress: &(dyn Fn(usize) + Sync)) -> Result<Fleet
             d_min: f.d_min,
             verification_stops,
             deadlock_steps,
+            deadlock_fraction,
+            starved: deadlock_fraction > STARVATION_FRACTION,
+            starving_vehicles: fleet
+                .vehicles
+                .iter()
+                .zip(&starving)
+                .filter(|(_, s)| **s)
+                .map(|(v, _)| v.id)
+                .collect(),
             step_us,
             weight_fit,
+            seed_scenario: is_seed_scenario(s),
         },
         positions,
         index,

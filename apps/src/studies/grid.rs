@@ -39,21 +39,48 @@ use stmpc_geometry::{HPolytope, Support, Tolerance};
 /// `[state, input]` violations and largest index increase.
 type RunRow = (Option<f64>, f64, Option<f64>, f64, [usize; 2], i64);
 
+/// The worst cases of one controller over the Monte Carlo runs.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Worst {
+    /// Worst time to transient stability `t_s` (s, or steps with `time_in_steps`).
+    pub t_s: f64,
+    /// Worst mean deviation `e_s = Σ‖x(k) − x_eq‖₂ / N_p`.
+    pub e_s: f64,
+}
+
+/// Constraint violations counted over runs.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct Violations {
+    /// Steps with `x ∉ X`.
+    pub state: usize,
+    /// Steps with `u ∉ U`.
+    pub input: usize,
+}
+
+/// `t_s` of the two controllers from one initial state (None: never settled).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Settling {
+    /// ST-MPC.
+    pub stmpc: Option<f64>,
+    /// The competitor \[34\].
+    pub competitor: Option<f64>,
+}
+
 /// Worst cases over the Monte Carlo runs (Table 3.3.1).
 #[derive(Debug, Clone, Serialize)]
 pub struct Table {
     /// Runs.
     pub runs: usize,
-    /// ST-MPC: worst `t_s` (s) and worst `e_s`.
-    pub stmpc: [f64; 2],
-    /// Competitor: worst `t_s` over the runs that settled (s) and worst `e_s`.
-    pub competitor: [f64; 2],
+    /// ST-MPC: worst `t_s` and worst `e_s`.
+    pub stmpc: Worst,
+    /// Competitor: worst `t_s` over the runs that settled and worst `e_s`.
+    pub competitor: Worst,
     /// Competitor runs that never settled within `N_p` steps.
     pub competitor_never: usize,
     /// Whether every ST-MPC run settled within `N·T_s` (eq. (47)).
     pub bound_holds: bool,
-    /// Constraint violations over all ST-MPC runs (state, input).
-    pub violations: [usize; 2],
+    /// Constraint violations over all ST-MPC runs.
+    pub violations: Violations,
     /// Largest index increase over all ST-MPC runs (negative or 0: never increased).
     pub max_index_increase: i64,
 }
@@ -64,7 +91,7 @@ pub struct BorderRun {
     /// The initial state (on the border of `Tᴺ`, scaled by 0.999).
     pub x0: Vec<f64>,
     /// `t_s` of ST-MPC and of the competitor (s; None: never).
-    pub t_s: [Option<f64>; 2],
+    pub t_s: Settling,
 }
 
 /// What the study reports.
@@ -102,6 +129,81 @@ pub struct GridSummary {
     pub table: Option<Table>,
     /// Border runs.
     pub border: Vec<BorderRun>,
+    /// Whether `Tᴺ` holds every `family.contains_points` target: `None` when the
+    /// scenario gives none, `false` when the family stopped (converged, facet cap, `N`)
+    /// without them — a warning, not an error ([`unreached_points`] lists them).
+    pub targets_reached: Option<bool>,
+    /// The `family.contains_points` targets that `Tᴺ` does not hold.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub unreached_points: Vec<Vec<f64>>,
+    /// The scenario is the built-in seed scenario (`apps/scenarios/grid.toml`): only
+    /// then does the text report print the seed's numbers beside ours and the figures
+    /// the seed's figure numbers.
+    pub seed_scenario: bool,
+}
+
+/// The legend entry of the competitor: the saturated PD law of the seed's reference
+/// \[34\] (`u = sat(−α(δ − δ*) − βω)`, `study.competitor` = [α, β]).
+pub const COMPETITOR_LABEL: &str = "[34] competitor";
+
+/// Whether `s` is the built-in seed scenario (its `[limits]` aside).
+pub fn is_seed_scenario(s: &Scenario) -> bool {
+    Scenario::from_toml(crate::scenario::GRID_DEFAULT).is_ok_and(|mut seed| {
+        seed.limits = s.limits;
+        seed == *s
+    })
+}
+
+/// The `family.contains_points` targets outside `Tᴺ` (none when the scenario gives no
+/// target or the family holds them all, within the family's tolerance).
+pub fn unreached_points(s: &Scenario, last: &HPolytope, tol: &Tolerance) -> Vec<Vec<f64>> {
+    s.family
+        .contains_points
+        .iter()
+        .filter(|p| !last.contains_tol(p, tol))
+        .cloned()
+        .collect()
+}
+
+/// The checks of the grid study before anything is computed: the scenario must give
+/// `[study]` and a generator, two states (δ, ω: the figures, the border rays and the
+/// competitor `u = sat(−α(δ − δ*) − βω)` use both) and one input.
+///
+/// # Errors
+/// A [`ScenarioError`](crate::scenario::single::ScenarioError) naming the field:
+/// `study`, the system's `A`/`A_c` for `n ≠ 2`, its `B`/`B_c` for `m ≠ 1`.
+pub fn check_scenario(s: &Scenario) -> Result<(), crate::scenario::single::ScenarioError> {
+    use crate::scenario::single::ScenarioError;
+    let (n, m) = s.validate()?;
+    let dynamics = &s.system.dynamics;
+    let (a, b) = if dynamics.A.is_some() {
+        ("system.A", "system.B")
+    } else {
+        ("system.A_c", "system.B_c")
+    };
+    let refuse = |path: &str, reason: String| ScenarioError {
+        path: path.to_string(),
+        reason,
+    };
+    if n != 2 {
+        return Err(refuse(
+            a,
+            format!("the grid study needs 2 states (δ, ω), found {n} (use `stmpc family` for other systems)"),
+        ));
+    }
+    if m != 1 {
+        return Err(refuse(
+            b,
+            format!("the grid study needs 1 input (u_c), found {m} (use `stmpc family` for other systems)"),
+        ));
+    }
+    if s.study.is_none() {
+        return Err(refuse(
+            "study",
+            "the grid study needs [study] with x0 and steps".into(),
+        ));
+    }
+    Ok(())
 }
 
 /// The competitor on the linear model with the disturbances `dist` (those of the ST-MPC
@@ -211,11 +313,21 @@ pub fn run(
     paranoid: bool,
     progress: &(dyn Fn(&str, usize, usize) + Sync),
 ) -> Result<GridSummary> {
+    check_scenario(s)?;
     let study = s
         .study
         .as_ref()
         .context("study: the grid study needs [study] x0 and steps")?;
     s.check_budget(Run::Grid)?;
+    let seed_scenario = is_seed_scenario(s);
+    // the seed's figure number after a title, for the seed scenario only
+    let fig = |n: &str| {
+        if seed_scenario {
+            format!(" (Fig. {n})")
+        } else {
+            String::new()
+        }
+    };
     let mut d: Designed = design(s, &mut |l, _| progress("family", l, s.family.max_sets))?;
     d.ctrl = d.ctrl.clone().with_paranoid(paranoid);
     let clock = Clock::of(&d.sys);
@@ -288,19 +400,20 @@ pub fn run(
         let bound = clock.at(fam.n());
         Some(Table {
             runs: study.runs,
-            stmpc: [
-                worst(&mut rows.iter().map(|r| r.0.unwrap_or(f64::INFINITY))),
-                worst(&mut rows.iter().map(|r| r.1)),
-            ],
-            competitor: [
-                worst(&mut rows.iter().filter_map(|r| r.2)),
-                worst(&mut rows.iter().map(|r| r.3)),
-            ],
+            stmpc: Worst {
+                t_s: worst(&mut rows.iter().map(|r| r.0.unwrap_or(f64::INFINITY))),
+                e_s: worst(&mut rows.iter().map(|r| r.1)),
+            },
+            competitor: Worst {
+                t_s: worst(&mut rows.iter().filter_map(|r| r.2)),
+                e_s: worst(&mut rows.iter().map(|r| r.3)),
+            },
             competitor_never: rows.iter().filter(|r| r.2.is_none()).count(),
             bound_holds: rows.iter().all(|r| r.0.is_some_and(|t| t <= bound + 1e-9)),
-            violations: rows
-                .iter()
-                .fold([0, 0], |a, r| [a[0] + r.4[0], a[1] + r.4[1]]),
+            violations: rows.iter().fold(Violations::default(), |a, r| Violations {
+                state: a.state + r.4[0],
+                input: a.input + r.4[1],
+            }),
             max_index_increase: rows.iter().map(|r| r.5).max().unwrap_or(0),
         })
     } else {
@@ -328,7 +441,10 @@ pub fn run(
         let (a, b) = both(&x0, seed)?;
         border.push(BorderRun {
             x0: x0.clone(),
-            t_s: [settle(&a), settle(&b)],
+            t_s: Settling {
+                stmpc: settle(&a),
+                competitor: settle(&b),
+            },
         });
         border_paths.push(Series::new(
             format!("x₀ = [{:.0}, {:.1}]", x0[0], x0[1]),
@@ -345,7 +461,7 @@ pub fn run(
                     .collect(),
             ),
             Series::new(
-                format!("[34] {j}"),
+                format!("{COMPETITOR_LABEL} {j}"),
                 b.x.iter()
                     .take(horizon)
                     .enumerate()
@@ -364,14 +480,18 @@ pub fn run(
     sets.reverse();
     let showcase = vec![
         Series::new("ST-MPC", tr.x.iter().map(|x| (x[0], x[1])).collect()),
-        Series::new("[34]", comp.x.iter().map(|x| (x[0], x[1])).collect()),
+        Series::new(
+            COMPETITOR_LABEL,
+            comp.x.iter().map(|x| (x[0], x[1])).collect(),
+        ),
     ];
     let t0 = polygon(&fam.sets[0]);
     plot::sets_and_paths_over(
         &out.join("grid_doa.svg"),
         &format!(
-            "DoA: T⁰ … T^{} (every {step}th set) and trajectories from x₀ (Fig. 3.2.1)",
-            fam.n()
+            "DoA: T⁰ … T^{} (every {step}th set) and trajectories from x₀{}",
+            fam.n(),
+            fig("3.2.1")
         ),
         (DELTA, OMEGA),
         &sets,
@@ -399,11 +519,11 @@ pub fn run(
         clock.axis(),
         &[
             (
-                "rotor angle δ(t) (Fig. 3.3.1)".into(),
+                format!("rotor angle δ(t){}", fig("3.3.1")),
                 DELTA.into(),
                 vec![
                     Series::new("ST-MPC", time(&tr, 0)),
-                    Series::new("[34]", time(&comp, 0)),
+                    Series::new(COMPETITOR_LABEL, time(&comp, 0)),
                 ],
             ),
             (
@@ -411,15 +531,15 @@ pub fn run(
                 OMEGA.into(),
                 vec![
                     Series::new("ST-MPC", time(&tr, 1)),
-                    Series::new("[34]", time(&comp, 1)),
+                    Series::new(COMPETITOR_LABEL, time(&comp, 1)),
                 ],
             ),
             (
-                "control u_c(t) (Fig. 3.3.2)".into(),
+                format!("control u_c(t){}", fig("3.3.2")),
                 "u_c [p.u.]".into(),
                 vec![
                     Series::new("ST-MPC", input(&tr)),
-                    Series::new("[34]", input(&comp)),
+                    Series::new(COMPETITOR_LABEL, input(&comp)),
                 ],
             ),
         ],
@@ -428,8 +548,9 @@ pub fn run(
         plot::sets_and_paths(
             &out.join("grid_border.svg"),
             &format!(
-                "{} initial states on the DoA border, ST-MPC (Fig. 3.3.3)",
-                border.len()
+                "{} initial states on the DoA border, ST-MPC{}",
+                border.len(),
+                fig("3.3.3")
             ),
             (DELTA, OMEGA),
             &[polygon(top), polygon(&fam.sets[0])],
@@ -441,8 +562,8 @@ pub fn run(
             &out.join("grid_border_omega.svg"),
             clock.axis(),
             &[
-                ("ω(t), ST-MPC (Fig. 3.3.4)".into(), OMEGA.into(), a),
-                ("ω(t), [34]".into(), OMEGA.into(), b),
+                (format!("ω(t), ST-MPC{}", fig("3.3.4")), OMEGA.into(), a),
+                (format!("ω(t), {COMPETITOR_LABEL}"), OMEGA.into(), b),
             ],
         )?;
     }
@@ -462,6 +583,10 @@ pub fn run(
         time_in_steps: clock.ts.is_none(),
         table,
         border,
+        targets_reached: (!s.family.contains_points.is_empty())
+            .then(|| unreached_points(s, &fam.sets[fam.n()], fam.tolerance()).is_empty()),
+        unreached_points: unreached_points(s, &fam.sets[fam.n()], fam.tolerance()),
+        seed_scenario,
     };
     let path = out.join("grid_summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary)?)

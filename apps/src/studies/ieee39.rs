@@ -197,8 +197,7 @@ pub struct Ieee39Scenario {
 impl Ieee39Scenario {
     /// Parses TOML text, applies the `--limit KEY=VALUE` overrides, validates.
     pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self> {
-        let mut s: Ieee39Scenario =
-            toml::from_str(text).map_err(|e| anyhow::anyhow!("scenario: {}", e.message()))?;
+        let mut s: Ieee39Scenario = crate::scenario::parse::from_toml(text)?;
         s.limits.apply_all(overrides)?;
         s.validate()?;
         Ok(s)
@@ -359,7 +358,35 @@ pub struct CaseResult {
     /// Case name.
     pub name: String,
     /// `[ST-MPC, competitor, none]`, each per generator.
-    pub controllers: Vec<(String, Vec<GenResult>)>,
+    pub controllers: Vec<ControllerResult>,
+}
+
+/// One controller's results in one case.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControllerResult {
+    /// `ST-MPC`, `[34]` (the seed's reference competitor) or `none`.
+    pub controller: String,
+    /// Per generator.
+    pub generators: Vec<GenResult>,
+}
+
+/// One generator's model and family.
+#[derive(Debug, Clone, Serialize)]
+pub struct GeneratorSummary {
+    /// Bus.
+    pub bus: usize,
+    /// Inertia constant `H`, s.
+    pub h: f64,
+    /// `M = 2H/ω_s`.
+    pub m: f64,
+    /// Damping `D`.
+    pub d: f64,
+    /// `e^{−(D/M)T_s}`: the sampled ω-decay per period.
+    pub omega_decay: f64,
+    /// `N`: sets of the unit's family.
+    pub n_sets: usize,
+    /// Time of the unit's family, ms.
+    pub family_ms: f64,
 }
 
 /// The study's summary.
@@ -368,7 +395,7 @@ pub struct Ieee39Summary {
     /// Scenario name.
     pub scenario: String,
     /// Per generator: bus, H, M, D, `e^{−(D/M)T_s}`, `N`, family ms.
-    pub generators: Vec<(usize, f64, f64, f64, f64, usize, f64)>,
+    pub generators: Vec<GeneratorSummary>,
     /// `max |P_m − P_g|` (p.u.): the reduced network against the power flow.
     pub power_flow_mismatch: f64,
     /// `max |ω̇|` at the equilibrium after 1 s unperturbed.
@@ -609,7 +636,10 @@ pub fn run(
             controllers: laws
                 .iter()
                 .zip(&traces)
-                .map(|((_, name), tr)| (name.to_string(), results(&net, ns, tr)))
+                .map(|((_, name), tr)| ControllerResult {
+                    controller: name.to_string(),
+                    generators: results(&net, ns, tr),
+                })
                 .collect(),
         });
     }
@@ -617,16 +647,14 @@ pub fn run(
     let summary = Ieee39Summary {
         scenario: s.name.clone(),
         generators: (0..n)
-            .map(|i| {
-                (
-                    net.gen_bus[i],
-                    net.h[i],
-                    net.m[i],
-                    net.d[i],
-                    (-(net.d[i] / net.m[i]) * ns.T_s).exp(),
-                    ctrls[i].family().n(),
-                    ms[i],
-                )
+            .map(|i| GeneratorSummary {
+                bus: net.gen_bus[i],
+                h: net.h[i],
+                m: net.m[i],
+                d: net.d[i],
+                omega_decay: (-(net.d[i] / net.m[i]) * ns.T_s).exp(),
+                n_sets: ctrls[i].family().n(),
+                family_ms: ms[i],
             })
             .collect(),
         power_flow_mismatch: mismatch,
