@@ -995,3 +995,34 @@ fn toml_errors_give_the_field_path_line_and_column() {
         );
     }
 }
+
+#[test]
+fn a_random_fleet_that_mostly_waits_is_reported_as_starved() {
+    // 50 random vehicles (rng seed 1) spend most of their 1,000 steps in wait-for cycles
+    let out = std::env::temp_dir().join(format!("stmpc-starve-{}", std::process::id()));
+    let (ok, stdout, stderr) = stmpc(&[
+        "fleet",
+        "--quiet",
+        "--json",
+        "--random",
+        "50",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let steps = v["steps"].as_f64().unwrap();
+    let waiting = v["deadlock_steps"].as_f64().unwrap();
+    assert!(waiting > 0.5 * steps, "{waiting} of {steps}");
+    assert_eq!(v["starved"], true);
+    assert!((v["deadlock_fraction"].as_f64().unwrap() - waiting / steps).abs() < 1e-12);
+    assert!(stderr.contains("warning: starvation:"), "{stderr}");
+    // the seed's fleet moves: no warning
+    let out = std::env::temp_dir().join(format!("stmpc-nostarve-{}", std::process::id()));
+    let (ok, stdout, stderr) =
+        stmpc(&["fleet", "--quiet", "--json", "--out", out.to_str().unwrap()]);
+    assert!(ok, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["starved"], false);
+    assert!(!stderr.contains("starvation"), "{stderr}");
+}

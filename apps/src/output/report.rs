@@ -281,6 +281,7 @@ pub fn print_ieee39(r: &crate::studies::ieee39::Ieee39Summary, out: &std::path::
             );
         }
     }
+    println!("[34]: the competitor, the saturated PD law u = sat(−α(δ − δ*) − βω) of the thesis's reference [34] on each compensated unit, [α, β] = network.competitor; none: no control");
     println!(
         "wrote {}/ieee39_summary.json, ieee39_<case>_timeseries.csv, ieee39_<case>_omega.svg",
         out.display()
