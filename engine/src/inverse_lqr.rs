@@ -25,8 +25,9 @@
 //! 2. with `t ≤ t*` (plus a relative slack of 1e-9), minimise the entrywise ℓ₁ norm of
 //!    `Q`, which favours sparse (diagonal) weights among the many that may fit.
 //!
-//! `R` is fixed by the caller (the problem is invariant under scaling `(P, Q, R)`, so for
-//! one input `R = r` is only a normalisation). `Q ⪰ 0` is imposed exactly as a cone that
+//! `R` is fixed by the caller ([`inverse_lqr`]; the problem is invariant under scaling
+//! `(P, Q, R)`, so for one input `R = r` is only a normalisation) or a positive diagonal
+//! variable normalised by `R ⪰ I` ([`inverse_lqr_free_r`]). `Q ⪰ 0` is imposed exactly as a cone that
 //! clarabel's default build supports: for [`WeightStructure::Diagonal`] it is `Qᵢᵢ ≥ 0`
 //! (the program is an LP); for [`WeightStructure::Full`] `Q` is a sum of non-negative
 //! diagonal entries and one PSD 2 × 2 block per pair of states, each block a second-order
@@ -41,7 +42,8 @@
 //! [`InverseLqr::gain_error`].
 //!
 //! ## Entry points
-//! * [`inverse_lqr`]: the weights of one structure nearest to a gain.
+//! * [`inverse_lqr`]: the weights of one structure nearest to a gain, for a given `R`;
+//!   [`inverse_lqr_free_r`] with a diagonal `R` found too.
 //! * [`reproducing_weights`]: the simplest weights (diagonal first, then full, with the
 //!   fewest significant digits) that reproduce a gain within a tolerance.
 //! * [`printed_tolerance`]: half a unit in the last printed digit of a gain.
@@ -82,7 +84,7 @@ impl WeightStructure {
 pub struct InverseLqr {
     /// `Q` (`n × n`, symmetric PSD).
     pub q: Mat<f64>,
-    /// `R` (`m × m`), as given.
+    /// `R` (`m × m`), as given or as found.
     pub r: Mat<f64>,
     /// The forward LQR of `(Q, R)`: its gain and Riccati solution `P`.
     pub forward: crate::lqr::Lqr,
@@ -120,11 +122,51 @@ pub fn inverse_lqr(
     R: &Mat<f64>,
     structure: WeightStructure,
 ) -> Result<InverseLqr> {
+    shape("R", R, B.ncols(), B.ncols())?;
+    solve(A, B, K, Some(R), structure)
+}
+
+/// [`inverse_lqr`] with `R` a variable too: `R = diag(r)`, normalised by `r ≥ 1` (the
+/// problem is invariant under scaling `(P, Q, R)`, so any positive diagonal `R` has a
+/// multiple in that set); phase 2 minimises `‖Q‖₁ + Σ rᵢ`. For a system with several
+/// inputs, gains that no `R = r·I` produces.
+///
+/// ```
+/// use stmpc_engine::inverse_lqr::{inverse_lqr_free_r, WeightStructure};
+/// use stmpc_engine::lqr::lqr;
+/// let (a, b) = (faer::mat![[0.9, 0.2], [0.0, 1.1]], faer::mat![[1.0, 0.0], [0.0, 1.0]]);
+/// // a gain of R = diag(1, 10)
+/// let k = lqr(&a, &b, &faer::mat![[1.0, 0.0], [0.0, 1.0]], &faer::mat![[1.0, 0.0], [0.0, 10.0]])
+///     .unwrap()
+///     .k;
+/// let w = inverse_lqr_free_r(&a, &b, &k, WeightStructure::Diagonal).unwrap();
+/// assert!(w.gain_error < 1e-6);
+/// ```
+///
+/// # Errors
+/// Those of [`inverse_lqr`].
+#[allow(non_snake_case)]
+pub fn inverse_lqr_free_r(
+    A: &Mat<f64>,
+    B: &Mat<f64>,
+    K: &Mat<f64>,
+    structure: WeightStructure,
+) -> Result<InverseLqr> {
+    solve(A, B, K, None, structure)
+}
+
+#[allow(non_snake_case)]
+fn solve(
+    A: &Mat<f64>,
+    B: &Mat<f64>,
+    K: &Mat<f64>,
+    R: Option<&Mat<f64>>,
+    structure: WeightStructure,
+) -> Result<InverseLqr> {
     let (n, m) = (A.nrows(), B.ncols());
     shape("A", A, n, n)?;
     shape("B", B, n, m)?;
     shape("K", K, m, n)?;
-    shape("R", R, m, m)?;
     let a_cl = A + B * K;
     let rho = spectral_radius(&a_cl)?;
     if rho.is_nan() || rho >= 1.0 {
@@ -138,11 +180,12 @@ pub fn inverse_lqr(
     let slack = 1e-9 * program.scale;
     let phase2 = program.solve(Some(t_star * (1.0 + 1e-9) + slack))?;
     let q = psd_repaired(program.q_of(&phase2))?;
-    let forward = lqr(A, B, &q, R)?;
+    let r = program.r_of(&phase2, R);
+    let forward = lqr(A, B, &q, &r)?;
     let gain_error = max_abs(&(&forward.k - K));
     Ok(InverseLqr {
         q,
-        r: R.clone(),
+        r,
         forward,
         structure,
         residual: t_star,
@@ -322,8 +365,11 @@ struct Program {
     equalities: Vec<(Form, f64)>,
     inequalities: Vec<(Form, f64)>,
     socs: Vec<[Form; 3]>,
-    /// `max |RK|`, the size of the gain-condition residual.
+    /// `max |RK|` (`max |K|` for a free `R`), the size of the gain-condition residual.
     scale: f64,
+    /// The offset of the diagonal of `R` when it is a variable (`R = diag(r)`, `r ≥ 1`).
+    r_free: Option<usize>,
+    m: usize,
 }
 
 impl Program {
@@ -332,7 +378,7 @@ impl Program {
         A: &Mat<f64>,
         B: &Mat<f64>,
         K: &Mat<f64>,
-        R: &Mat<f64>,
+        R: Option<&Mat<f64>>,
         a_cl: &Mat<f64>,
         structure: WeightStructure,
     ) -> Program {
@@ -353,15 +399,20 @@ impl Program {
             blocks,
             abs_b,
             t,
-            vars: t + 1,
+            vars: t + 1 + if R.is_none() { m } else { 0 },
             pairs,
             equalities: Vec::new(),
             inequalities: Vec::new(),
             socs: Vec::new(),
-            scale: max_abs(&(R * K)).max(f64::MIN_POSITIVE),
+            scale: max_abs(&R.map_or_else(|| K.clone(), |R| R * K)).max(f64::MIN_POSITIVE),
+            r_free: R.is_none().then_some(t + 1),
+            m,
         };
-        let rk = R * K;
-        let krk = K.transpose() * R * K;
+        // a fixed R enters as constants RK and KᵀRK, a free one as its variables
+        let zero_r = Mat::<f64>::zeros(m, m);
+        let r_fixed = R.unwrap_or(&zero_r);
+        let rk = r_fixed * K;
+        let krk = K.transpose() * r_fixed * K;
         // Lyapunov: P − A_clᵀ P A_cl − Q = KᵀRK, upper triangle
         for i in 0..n {
             for j in i..n {
@@ -372,6 +423,9 @@ impl Program {
                     }
                 }
                 form.extend(prog.q_form(i, j).into_iter().map(|(v, c)| (v, -c)));
+                if let Some(r0) = prog.r_free {
+                    form.extend((0..m).map(|a| (r0 + a, -K[(a, i)] * K[(a, j)])));
+                }
                 prog.equalities.push((form, krk[(i, j)]));
             }
         }
@@ -384,6 +438,9 @@ impl Program {
                         form.push((prog.p(k, l), B[(k, r)] * a_cl[(l, c)]));
                     }
                 }
+                if let Some(r0) = prog.r_free {
+                    form.push((r0 + r, K[(r, c)]));
+                }
                 let neg: Form = form.iter().map(|&(v, x)| (v, -x)).collect();
                 // form·x + rk ≤ t  ⇔  form·x − t + s = −rk
                 let mut up = form;
@@ -392,6 +449,12 @@ impl Program {
                 let mut down = neg;
                 down.push((prog.t, -1.0));
                 prog.inequalities.push((down, rk[(r, c)]));
+            }
+        }
+        // R ⪰ I for a free R (the problem is invariant under scaling (P, Q, R))
+        if let Some(r0) = prog.r_free {
+            for a in 0..m {
+                prog.inequalities.push((vec![(r0 + a, -1.0)], -1.0));
             }
         }
         // Q ⪰ 0: d ≥ 0, blocks in the second-order cone, |b| ≤ abs_b
@@ -441,6 +504,22 @@ impl Program {
         form
     }
 
+    /// `R` at the point `x`: `fixed`, or the variables of a free `R`.
+    fn r_of(&self, x: &[f64], fixed: Option<&Mat<f64>>) -> Mat<f64> {
+        match (self.r_free, fixed) {
+            (None, Some(r)) => r.clone(),
+            (r0, _) => Mat::from_fn(self.m, self.m, |i, j| {
+                if i == j {
+                    r0.and_then(|r0| x.get(r0 + i).copied())
+                        .unwrap_or(1.0)
+                        .max(1.0)
+                } else {
+                    0.0
+                }
+            }),
+        }
+    }
+
     fn q_of(&self, x: &[f64]) -> Mat<f64> {
         Mat::from_fn(self.n, self.n, |i, j| {
             // + 0.0: an empty sum is −0.0
@@ -468,6 +547,11 @@ impl Program {
                 }
                 for p in 0..self.pairs.len() {
                     objective[self.abs_b + p] = 2.0;
+                }
+                if let Some(r0) = self.r_free {
+                    for a in 0..self.m {
+                        objective[r0 + a] = 1.0;
+                    }
                 }
             }
         }

@@ -6,7 +6,8 @@ use faer::Mat;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use stmpc_engine::inverse_lqr::{
-    fit_weights, inverse_lqr, printed_tolerance, reproducing_weights, WeightStructure,
+    fit_weights, inverse_lqr, inverse_lqr_free_r, printed_tolerance, reproducing_weights,
+    WeightStructure,
 };
 use stmpc_engine::lqr::lqr;
 use stmpc_engine::EngineError;
@@ -146,6 +147,50 @@ fn random_full_lqr_gains_are_recovered() {
         assert!(simple.gain_error <= 1e-6);
         checked += 1;
     }
+}
+
+#[test]
+fn gains_of_a_non_identity_r_are_recovered_with_r_free() {
+    let mut rng = StdRng::seed_from_u64(18);
+    let mut checked = 0;
+    let mut missed_with_identity = 0;
+    while checked < 10 {
+        let n = rng.random_range(2..=4);
+        let (a, b) = random_system(&mut rng, n, 2);
+        let q = Mat::from_fn(n, n, |i, j| {
+            if i == j {
+                rng.random_range(0.5..5.0)
+            } else {
+                0.0
+            }
+        });
+        let r = faer::mat![[1.0, 0.0], [0.0, 10f64.powf(rng.random_range(1.0..2.0))]];
+        let Ok(l) = lqr(&a, &b, &q, &r) else {
+            continue;
+        };
+        let w = inverse_lqr_free_r(&a, &b, &l.k, WeightStructure::Diagonal).unwrap();
+        assert!(
+            w.gain_error < 1e-6 * max_abs(&l.k).max(1.0),
+            "n = {n}: gain error {} (R found {:?})",
+            w.gain_error,
+            w.r
+        );
+        assert!(w.r[(0, 0)] >= 1.0 - 1e-9 && w.r[(1, 1)] >= 1.0 - 1e-9);
+        let fixed = inverse_lqr(
+            &a,
+            &b,
+            &l.k,
+            &Mat::identity(2, 2),
+            WeightStructure::Diagonal,
+        )
+        .unwrap();
+        if fixed.gain_error > 1e-4 {
+            missed_with_identity += 1;
+        }
+        checked += 1;
+    }
+    // R = I cannot stand in for R = diag(1, 10…100) in general
+    assert!(missed_with_identity > 0);
 }
 
 #[test]
