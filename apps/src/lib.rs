@@ -11,4 +11,5 @@
 pub mod commands;
 pub mod output;
 pub mod scenario;
+pub mod serve;
 pub mod studies;

@@ -132,7 +132,19 @@ enum Cmd {
         /// Output directory (family.json).
         #[arg(long, default_value = "out/family")]
         out: PathBuf,
+        /// `json` (family.json and the figure) or `npz` (family.npz: NumPy arrays, no
+        /// figure; README "The compact format").
+        #[arg(long, value_enum, default_value = "json")]
+        format: stmpc_apps::serve::FamilyFormat,
+        /// Ask a `stmpc serve` server at this URL (e.g. http://127.0.0.1:7878) instead
+        /// of computing here (token from STMPC_TOKEN_FILE or STMPC_TOKEN).
+        #[arg(long, conflicts_with = "certify")]
+        server: Option<String>,
     },
+    /// A precomputation service: designs and fleets over HTTP, cached in SQLite.
+    ///
+    /// Example: `stmpc serve --db stmpc.db --token-file token.txt` (README "stmpc serve").
+    Serve(stmpc_apps::serve::ServeArgs),
     /// Scenario files: `stmpc scenario template grid|fleet|ieee39` prints an annotated
     /// template with every key, its default and its meaning (reference:
     /// docs/scenarios.md).
@@ -254,7 +266,16 @@ fn run(cli: Cli) -> Result<()> {
             system,
             certify,
             out,
-        } => commands::family(&g, &system, certify, &out),
+            format,
+            server,
+        } => match (server, format) {
+            (Some(url), f) => stmpc_apps::serve::family_remote(&g, &system, f, &out, &url),
+            (None, stmpc_apps::serve::FamilyFormat::Npz) => {
+                stmpc_apps::serve::family_npz(&g, &system, certify, &out)
+            }
+            (None, _) => commands::family(&g, &system, certify, &out),
+        },
+        Cmd::Serve(a) => stmpc_apps::serve::serve(&g, &a),
         Cmd::Scenario {
             action: ScenarioAction::Template { kind },
         } => {

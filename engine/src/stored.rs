@@ -176,12 +176,37 @@ impl StoredController {
     }
 
     /// The values a reader of this file gets (one JSON round trip: number parsing and
-    /// row normalisation), or `self` if the round trip fails.
+    /// row normalisation), or `self` if the round trip fails; without the sets, which
+    /// the hash does not cover (so that sealing a family of thousands of sets does not
+    /// format and parse all of them).
     fn reloaded(&self) -> StoredController {
-        serde_json::to_string(self)
+        let f = &self.family;
+        let light = StoredController {
+            engine_version: self.engine_version.clone(),
+            format_version: self.format_version,
+            system: self.system.clone(),
+            k: self.k.clone(),
+            x_eq: self.x_eq.clone(),
+            u_eq: self.u_eq.clone(),
+            cost: self.cost,
+            terminal: self.terminal.clone(),
+            family: Family {
+                sets: Vec::new(),
+                tilde: Vec::new(),
+                seconds: Vec::new(),
+                status: f.status.clone(),
+                nested: f.nested,
+                method: f.method,
+                numerics: f.numerics,
+                lifted_from: f.lifted_from,
+            },
+            design_settings: self.design_settings.clone(),
+            design_hash: self.design_hash.clone(),
+        };
+        serde_json::to_string(&light)
             .ok()
             .and_then(|t| serde_json::from_str(&t).ok())
-            .unwrap_or_else(|| self.clone())
+            .unwrap_or(light)
     }
 
     /// The parts of the design and their digests, in canonical order (the optional

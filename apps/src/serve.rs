@@ -1,0 +1,445 @@
+//! The service glue of the `stmpc` binary: `stmpc serve` (the server of
+//! [`stmpc_service`] with this crate's scenario files accepted through
+//! [`ScenarioTranslator`]), `stmpc family --server URL` (the same family computed and
+//! cached by a server), and `stmpc family --format npz` (the compact NumPy file
+//! instead of JSON, [`stmpc_engine::stored::npz`]).
+//!
+//! A client finds its token in the file named by `STMPC_TOKEN_FILE` (or in
+//! `STMPC_TOKEN`).
+
+use crate::commands::Global;
+use crate::scenario::single::{Run, Scenario};
+use crate::scenario::{limits, single};
+use anyhow::{Context, Result};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use stmpc_engine::controller::Cost;
+use stmpc_engine::design::Design;
+use stmpc_engine::family::{FamilySettings, FamilyStatus};
+use stmpc_engine::stored::StoredController;
+use stmpc_service::spec::{BodyFormat, DesignSpec, FleetSpec, Translator};
+use stmpc_service::{ApiError, ServerConfig};
+
+/// The options of `stmpc serve`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServeArgs {
+    /// Address to listen on (a non-loopback address needs `--token-file`).
+    #[arg(long, default_value = "127.0.0.1:7878")]
+    pub addr: std::net::SocketAddr,
+    /// The SQLite database (created if missing): jobs, checkpoints, families.
+    #[arg(long, default_value = "stmpc.db")]
+    pub db: PathBuf,
+    /// Worker threads computing designs.
+    #[arg(long, default_value_t = 2)]
+    pub workers: usize,
+    /// A file whose first line is the bearer token every endpoint but
+    /// `/v1/health` requires (at least 16 characters).
+    #[arg(long)]
+    pub token_file: Option<PathBuf>,
+    /// Jobs that may wait for a worker (a submission beyond it gets 429).
+    #[arg(long, default_value_t = 64)]
+    pub queue: usize,
+    /// The largest request body, MiB (413 beyond).
+    #[arg(long, default_value_t = 4)]
+    pub max_body_mb: usize,
+}
+
+/// The file format of `stmpc family`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum FamilyFormat {
+    /// `family.json` (the stored controller as JSON, with `family.svg`).
+    #[default]
+    Json,
+    /// `family.npz` (the same content as NumPy arrays, README "compact format"; no
+    /// figure).
+    Npz,
+}
+
+/// Scenario files of this crate (single systems, TOML or JSON) as canonical designs.
+pub struct ScenarioTranslator;
+
+impl Translator for ScenarioTranslator {
+    fn design(&self, body: &str, format: BodyFormat) -> Result<DesignSpec, ApiError> {
+        let s = match format {
+            BodyFormat::Toml => Scenario::from_toml(body).map_err(|e| scenario_error(&e))?,
+            BodyFormat::Json => {
+                let s: Scenario = stmpc_service::spec::from_json(body.as_bytes())?;
+                s.validate().map_err(|e| scenario_error(&e))?;
+                s
+            }
+        };
+        design_spec(&s).map_err(|e| ApiError::bad_request("scenario", format!("{e:#}")))
+    }
+
+    fn fleet(&self, _body: &str, _format: BodyFormat) -> Result<FleetSpec, ApiError> {
+        Err(ApiError::bad_request(
+            "classes",
+            "fleet scenario files are not accepted: their classes' target B_δ ⊕ T⁰ (eq. (60)) is a support function that stored design settings cannot carry; send {\"classes\": {name: {system, settings}}, \"vehicles\": {id: name}}",
+        ))
+    }
+}
+
+/// A scenario error as a 400 naming its field (the text before the first `: `).
+fn scenario_error(e: &dyn std::fmt::Display) -> ApiError {
+    let text = e.to_string();
+    let field = text
+        .split_once(": ")
+        .map(|(f, _)| f)
+        .filter(|f| !f.contains(' '))
+        .unwrap_or("scenario")
+        .to_string();
+    ApiError::bad_request(&field, text)
+}
+
+/// The canonical design of a scenario: the system and the settings `stmpc family`
+/// records for it (the same builder as [`crate::studies::design::design_with`], up to
+/// `T⁰`; a test holds the two equal on every shipped scenario).
+///
+/// # Errors
+/// The scenario's validation and the design's checks (equilibrium, RCI, `T⁰ ⊆ Ξ`, …)
+/// naming the field.
+pub fn design_spec(s: &Scenario) -> Result<DesignSpec> {
+    let sys = crate::studies::design::system(s)?;
+    let region = match &s.terminal.region {
+        Some(r) => r.polytope()?,
+        None => sys.x_set().clone(),
+    };
+    let fs = FamilySettings {
+        max_sets: s.family.max_sets,
+        contains_points: s.family.contains_points.clone(),
+        facet_cap: s.family.facet_cap,
+        method: s.family.method,
+        ..Default::default()
+    };
+    let p = Design::new(sys.clone())
+        .lqr(
+            crate::scenario::dynamics::mat(&s.lqr.Q),
+            crate::scenario::dynamics::mat(&s.lqr.R),
+        )
+        .terminal(crate::studies::design::terminal_spec(&s.terminal))
+        .require(region)
+        .family(fs)
+        .cost(Cost {
+            convergence: s.cost.convergence,
+            effort: s.cost.effort,
+        })
+        .prepare()
+        .map_err(crate::studies::design::design_error)?;
+    Ok(DesignSpec {
+        system: sys.to_json(),
+        settings: p.settings,
+    })
+}
+
+/// `stmpc serve`.
+pub fn serve(cli: &Global, a: &ServeArgs) -> Result<()> {
+    let mut cfg = ServerConfig::new(a.db.clone());
+    cfg.addr = a.addr;
+    cfg.workers = a.workers;
+    cfg.queue_capacity = a.queue;
+    cfg.body_limit = a.max_body_mb.saturating_mul(1 << 20);
+    cfg.token = match &a.token_file {
+        Some(p) => Some(stmpc_service::server::read_token_file(p)?),
+        None => None,
+    };
+    let lim = {
+        let mut l = limits::Limits::default();
+        l.apply_all(&cli.limits)?;
+        l
+    };
+    cfg.limits.max_sets = usize::try_from(lim.max_sets).unwrap_or(usize::MAX);
+    cfg.limits.max_vehicles = usize::try_from(lim.max_vehicles).unwrap_or(usize::MAX);
+    let running = stmpc_service::start(cfg, Some(Arc::new(ScenarioTranslator)))?;
+    if !cli.quiet {
+        eprintln!(
+            "stmpc serve: listening on {} (database {}, {} workers{}); Ctrl-C stops",
+            running.url(),
+            a.db.display(),
+            a.workers,
+            if a.token_file.is_some() {
+                ", bearer token required"
+            } else {
+                ", no token"
+            }
+        );
+    }
+    running.wait();
+    Ok(())
+}
+
+/// The client's token: the file named by `STMPC_TOKEN_FILE`, else `STMPC_TOKEN`.
+fn client_token() -> Result<Option<String>> {
+    if let Ok(p) = std::env::var("STMPC_TOKEN_FILE") {
+        return Ok(Some(stmpc_service::server::read_token_file(Path::new(&p))?));
+    }
+    Ok(std::env::var("STMPC_TOKEN").ok())
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))
+}
+
+/// The file name of a family in `format`.
+pub fn family_file(format: FamilyFormat) -> &'static str {
+    match format {
+        FamilyFormat::Json => "family.json",
+        FamilyFormat::Npz => "family.npz",
+    }
+}
+
+/// `stmpc family --server URL`: the scenario is sent as TOML, the job followed, the
+/// family fetched in `format` into `OUT/family.json` or `OUT/family.npz`.
+pub fn family_remote(
+    cli: &Global,
+    system: &Path,
+    format: FamilyFormat,
+    out: &Path,
+    server: &str,
+) -> Result<()> {
+    let mut lim = limits::Limits::default();
+    lim.apply_all(&cli.limits)?;
+    let text = limits::read_input(system, &lim, limits::TOML_BYTES_PER_BYTE)?;
+    let client = stmpc_service::client::Client::new(server, client_token()?);
+    let wait = std::time::Duration::from_secs(24 * 3600);
+    let (hash, bytes) = client.design(
+        text.as_bytes(),
+        BodyFormat::Toml,
+        format == FamilyFormat::Npz,
+        wait,
+        &mut |_| {},
+    )?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let file = out.join(family_file(format));
+    write_atomic(&file, &bytes)?;
+    if cli.json {
+        println!(
+            "{}",
+            serde_json::json!({ "hash": hash, "file": file, "server": server })
+        );
+    } else {
+        println!("{hash}: wrote {} from {server}", file.display());
+    }
+    Ok(())
+}
+
+/// Crash-safe binary checkpoint of `stmpc family --format npz`:
+/// `OUT/family.partial.f64`, one record per set `l ≥ 1`, flushed as it is computed:
+/// `l, n, rows` as little-endian `u64`, then `Tˡ`'s rows (`rows × n`) and right-hand
+/// sides (`rows`) as little-endian `f64`, then the same for `T̃ˡ⁻¹`.
+struct BinaryCheckpoint {
+    path: PathBuf,
+    file: std::io::BufWriter<std::fs::File>,
+}
+
+impl BinaryCheckpoint {
+    const FILE: &'static str = "family.partial.f64";
+
+    fn start(dir: &Path) -> Result<Self> {
+        let path = dir.join(Self::FILE);
+        let f =
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+        Ok(BinaryCheckpoint {
+            path,
+            file: std::io::BufWriter::new(f),
+        })
+    }
+
+    fn set(&mut self, l: usize, sets: [&stmpc_geometry::HPolytope; 2]) -> Result<()> {
+        let mut buf = Vec::new();
+        for p in sets {
+            for v in [l, p.dim(), p.n_rows()] {
+                buf.extend_from_slice(&(v as u64).to_le_bytes());
+            }
+            for v in p.rows_flat().iter().chain(p.b()) {
+                buf.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        self.file
+            .write_all(&buf)
+            .and_then(|_| self.file.flush())
+            .with_context(|| format!("writing {}", self.path.display()))
+    }
+
+    fn finish(self) -> Result<()> {
+        drop(self.file);
+        std::fs::remove_file(&self.path)
+            .with_context(|| format!("removing {}", self.path.display()))
+    }
+}
+
+/// `stmpc family --format npz`: the family computed as `stmpc family` does, every set
+/// checkpointed in binary ([`BinaryCheckpoint`]), `OUT/family.npz` written atomically
+/// (`OUT/family.rejected.npz` for a family that is not nested or, with `certify`,
+/// fails certification). No JSON and no figure.
+pub fn family_npz(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<()> {
+    let mut lim = limits::Limits::default();
+    lim.apply_all(&cli.limits)?;
+    let text = limits::read_input(system, &lim, limits::TOML_BYTES_PER_BYTE)?;
+    let s = single::Scenario::from_toml_with(&text, &cli.limits)?;
+    s.check_budget(Run::Family)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let ckpt = std::cell::RefCell::new(None);
+    let d = crate::studies::design::design_with(
+        &s,
+        &mut |_| {
+            *ckpt.borrow_mut() = Some(BinaryCheckpoint::start(out)?);
+            Ok(())
+        },
+        &mut |p| match ckpt.borrow_mut().as_mut() {
+            Some(c) => c.set(p.index, [p.set, p.tilde]),
+            None => Ok(()),
+        },
+    )?;
+    let stored = StoredController::from_controller(
+        &d.ctrl,
+        d.t0.method.clone(),
+        Cost {
+            convergence: s.cost.convergence,
+            effort: s.cost.effort,
+        },
+    )
+    .with_design_settings(d.settings.clone());
+    let fam = d.ctrl.family();
+    let certificate = if certify {
+        Some(stored.certify(fam.tolerance())?)
+    } else {
+        None
+    };
+    let not_nested = matches!(fam.status, FamilyStatus::NotNested { .. });
+    let rejected = not_nested || certificate.as_ref().is_some_and(|c| !c.certified);
+    let file = out.join(if rejected {
+        "family.rejected.npz"
+    } else {
+        "family.npz"
+    });
+    write_atomic(&file, &stored.to_npz()?)?;
+    if let Some(c) = ckpt.into_inner() {
+        c.finish()?;
+    }
+    let summary = serde_json::json!({
+        "scenario": s.name, "n_sets": fam.n(), "status": fam.status, "nested": fam.nested,
+        "family_seconds": d.family_seconds, "certified": certificate.as_ref().map(|c| c.certified),
+        "file": file,
+    });
+    if cli.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        println!(
+            "{}: N = {} ({:?}), nested: {}, {:.2} ms",
+            crate::output::names::terminal(&s.name),
+            fam.n(),
+            fam.status,
+            fam.nested,
+            1e3 * d.family_seconds
+        );
+        if let Some(c) = &certificate {
+            crate::output::report::print_certificate(c);
+        }
+        println!("wrote {}", file.display());
+    }
+    if not_nested {
+        anyhow::bail!(
+            "the family is not nested ({:?}); its sets are saved for inspection in {}",
+            fam.status,
+            file.display()
+        );
+    }
+    if let FamilyStatus::Failed { index, error } = &fam.status {
+        anyhow::bail!(
+            "the family stopped at T^{index}: {error}; the sets computed before it are saved in {}",
+            file.display()
+        );
+    }
+    if certificate.as_ref().is_some_and(|c| !c.certified) {
+        anyhow::bail!(crate::studies::family::failure_summary(
+            certificate.as_ref()
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::panic)]
+    use super::*;
+
+    fn shipped(name: &str) -> Scenario {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(name);
+        Scenario::from_toml(&std::fs::read_to_string(p).unwrap()).unwrap()
+    }
+
+    /// The spec a server designs from is what `stmpc family` records, and the family it
+    /// computes is the one `stmpc family` writes.
+    #[test]
+    fn the_served_design_is_the_one_stmpc_family_computes() {
+        let s = shipped("grid.toml");
+        let spec = design_spec(&s).unwrap();
+        let local =
+            crate::studies::design::design_with(&s, &mut |_| Ok(()), &mut |_| Ok(())).unwrap();
+        assert_eq!(spec.settings, local.settings);
+        assert_eq!(spec.system, local.sys.to_json());
+        let dir = std::env::temp_dir().join(format!("stmpc-serve-test-{}", std::process::id()));
+        let db = dir.join("s.db");
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut cfg = ServerConfig::new(db);
+        cfg.addr = "127.0.0.1:0".parse().unwrap();
+        let server = stmpc_service::start(cfg, Some(Arc::new(ScenarioTranslator))).unwrap();
+        let c = stmpc_service::client::Client::new(&server.url(), None);
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/grid.toml"),
+        )
+        .unwrap();
+        let wait = std::time::Duration::from_secs(120);
+        let (_, json) = c
+            .design(text.as_bytes(), BodyFormat::Toml, false, wait, &mut |_| {})
+            .unwrap();
+        let served = StoredController::from_json_str(std::str::from_utf8(&json).unwrap()).unwrap();
+        let written = StoredController::from_controller(
+            &local.ctrl,
+            local.t0.method.clone(),
+            Cost {
+                convergence: s.cost.convergence,
+                effort: s.cost.effort,
+            },
+        )
+        .with_design_settings(local.settings.clone());
+        let written = StoredController::from_json_str(&written.to_json_string().unwrap()).unwrap();
+        assert_eq!(served.family.sets, written.family.sets);
+        assert_eq!(served.family.tilde, written.family.tilde);
+        assert_eq!(served.design_hash, written.design_hash);
+        // a malformed scenario: 400 with the field
+        let a = c
+            .send("POST", "/v1/designs", "application/toml", b"name = 3")
+            .unwrap();
+        assert_eq!(a.status, 400, "{:?}", a.json());
+        drop(server);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn family_npz_writes_the_same_controller_as_json() {
+        let dir = std::env::temp_dir().join(format!("stmpc-npz-test-{}", std::process::id()));
+        let g = Global {
+            quiet: true,
+            json: true,
+            limits: Vec::new(),
+        };
+        let grid = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/grid.toml");
+        family_npz(&g, &grid, false, &dir).unwrap();
+        let bytes = std::fs::read(dir.join("family.npz")).unwrap();
+        let back = StoredController::from_npz(&bytes).unwrap();
+        assert!(back.design_hash_mismatches().is_empty());
+        assert!(!dir.join(BinaryCheckpoint::FILE).exists());
+        let s = shipped("grid.toml");
+        let local =
+            crate::studies::design::design_with(&s, &mut |_| Ok(()), &mut |_| Ok(())).unwrap();
+        assert_eq!(back.family.sets, local.ctrl.family().sets);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
