@@ -73,6 +73,16 @@ pub enum GeometryError {
         /// Its Chebyshev radius.
         radius: f64,
     },
+    /// A double description's incidence missed a facet (features of the polytope below
+    /// the tolerance): the row would have been dropped although the other rows do not
+    /// imply it.
+    #[error("the double description lost track of row {row}: the other rows allow {excess:e} beyond it (features below the tolerance); recompute the set by LPs")]
+    IncidenceLost {
+        /// The row that is a facet.
+        row: usize,
+        /// How far the other rows allow past it.
+        excess: f64,
+    },
     /// An interval or box has a lower bound above its upper bound.
     #[error("{what}[{index}]: lower bound {lo} above upper bound {hi}")]
     InvertedBounds {

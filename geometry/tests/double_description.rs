@@ -79,7 +79,7 @@ fn cut_through_vertices_gives_the_prism() {
     let cube = HPolytope::from_box(&[0.0; 3], &[1.0; 3]).unwrap();
     let mut p = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
     p.cut(&[1.0, 1.0, 0.0], 1.0).unwrap();
-    assert_eq!(p.prune(), 2, "x ≤ 1 and y ≤ 1 become redundant");
+    assert_eq!(p.prune().unwrap(), 2, "x ≤ 1 and y ≤ 1 become redundant");
     assert_eq!((p.n_rows(), p.n_vertices()), (5, 6));
     assert_eq!(p.ridges(|_, _| true).len(), 9);
     assert_consistent(&p, 2);
@@ -111,7 +111,7 @@ fn random_cuts_match_lp_minimisation_in_3_to_5_d() {
                 let a = gaussian_unit(&mut r, n);
                 p.cut(&a, 0.5 + rand::Rng::random::<f64>(&mut r)).unwrap();
             }
-            p.prune();
+            p.prune().unwrap();
             assert_consistent(&p, seed);
         }
     }
@@ -262,4 +262,34 @@ proptest! {
         }
         prop_assert_eq!(sum.n_rows(), minimize::minimized(&h, &TOL).unwrap().n_rows());
     }
+}
+
+#[test]
+fn moved_facets_keep_the_type_or_say_so() {
+    let mut r = rng(21);
+    for n in 3..=5 {
+        let p = random_polytope(&mut r, n, 3 * n);
+        let dd = DdPolytope::from_hpolytope(&p, &TOL).unwrap();
+        let inner: Vec<f64> = dd.b().iter().map(|b| b - 1e-3).collect();
+        let moved = dd
+            .with_offsets(&inner)
+            .expect("a small move keeps the type");
+        assert_consistent(&moved, 22);
+        let reference = HPolytope::from_halfspaces(&dd.to_hpolytope().rows(), &inner).unwrap();
+        let mut r2 = rng(23);
+        for _ in 0..20 {
+            let d = gaussian_unit(&mut r2, n);
+            assert!((h_vertices(&moved, &d) - h_reference(&reference, &d)).abs() < 1e-9);
+        }
+    }
+    // a prism whose slanted facet is pushed past a vertex changes type
+    let cube = HPolytope::from_box(&[0.0; 3], &[1.0; 3]).unwrap();
+    let mut dd = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
+    dd.cut(&[1.0, 1.0, 1.0], 2.5).unwrap();
+    dd.prune().unwrap();
+    let mut b = dd.b().to_vec();
+    let last = b.len() - 1;
+    b[last] = 2.0 / 3f64.sqrt(); // through the vertices (1,1,0), (1,0,1), (0,1,1)
+    assert!(dd.with_offsets(&b).is_none());
+    assert!(dd.with_offsets(&b[1..]).is_none(), "wrong length");
 }

@@ -1,7 +1,7 @@
 //! Designs each coupled benchmark system (LQR with `Q = I`, `R = I`, the automatic
 //! terminal set) and times its family on the Minkowski path and, where it finishes
 //! within the same number of steps, on the lifted path:
-//! `cargo run --release -p stmpc-plants --example nd_families`.
+//! `cargo run --release -p stmpc-plants --example nd_families [NAME] [--no-lifted]`.
 
 use std::time::Instant;
 use stmpc_engine::design::{Design, NoProgress, TerminalSpec};
@@ -9,6 +9,11 @@ use stmpc_engine::family::{controllable_family, FamilySettings, PreMethod};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let only: Option<String> = std::env::args().nth(1);
+    let methods: &[PreMethod] = if std::env::args().any(|a| a == "--no-lifted") {
+        &[PreMethod::Minkowski]
+    } else {
+        &[PreMethod::Minkowski, PreMethod::Lifted]
+    };
     for b in stmpc_plants::benchmarks::named()? {
         if only.as_deref().is_some_and(|o| o != b.name) {
             continue;
@@ -31,7 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             d.terminal.facets,
             t.elapsed().as_secs_f64()
         );
-        for method in [PreMethod::Minkowski, PreMethod::Lifted] {
+        for &method in methods {
             let settings = FamilySettings {
                 method,
                 facet_cap: b.facet_cap,

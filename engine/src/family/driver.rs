@@ -176,6 +176,7 @@ impl Recursion<'_> {
             method,
             seconds: vec![0.0],
             numerics: settings.numerics,
+            lifted_from: None,
         };
         // a prefix restarts at its last set, recomputed (so its stopping rules run)
         if let Some(mut p) = prefix.filter(|p| p.sets.len() > 1) {
@@ -209,6 +210,7 @@ impl Recursion<'_> {
                 }
             };
             prev_shape = computed.next_shape;
+            fam.lifted_from = self.stepper.lifted_from();
             fam.nested &= computed.nested;
             let facets = computed.next.n_rows();
             fam.tilde.push(computed.tilde);

@@ -8,11 +8,17 @@
 //! for `U = c + Πⱼ[−rⱼ, rⱼ]`. Each step is `m` segment sums by the ridge formula
 //! ([`stmpc_geometry::dd::segment`]), a translation, the preimage under `A` (rows
 //! `a ↦ aA`, vertices `v ↦ A⁻¹v`), one double-description cut per row of `X`, and the
-//! Pontryagin difference `Tˡ ⊖ D` as one cut per row at the lowered offsets
-//! `bᵢ − h_D(aᵢ) − ε` of [`pontryagin_rhs`]. Redundant rows are dropped from the
-//! incidence ([`DdPolytope::prune`]); no step needs a projection or a redundancy LP, and
-//! the double description of `Tˡ` is carried to the next step.
+//! Pontryagin difference `Tˡ ⊖ D` at the lowered offsets `bᵢ − h_D(aᵢ) − ε` of
+//! [`pontryagin_rhs`]: every facet moved at once when the combinatorial type stays
+//! ([`DdPolytope::with_offsets`]), else one cut per row. Redundant rows are dropped from the
+//! incidence ([`DdPolytope::prune`], with an LP only for the rows the incidence alone
+//! cannot decide); no step needs a projection, and the double description of `Tˡ` is
+//! carried to the next step. When the incidence loses track of a facet (features below
+//! the tolerance), the lifted path takes over from that step ([`Family::lifted_from`]).
+//!
+//! [`Family::lifted_from`]: super::Family::lifted_from
 
+use super::lifted::LiftedStep;
 use super::{PreStep, Shape};
 use crate::system::LtiSystem;
 use crate::{EngineError, Result};
@@ -34,6 +40,9 @@ pub(super) struct MinkowskiStep {
     last: Option<(HPolytope, DdPolytope)>,
     /// Vertices of the last `Tˡ`, handed to the driver once.
     shape: Option<Shape>,
+    /// The lifted path, and the index from which it took over.
+    lifted: LiftedStep,
+    lifted_from: Option<usize>,
 }
 
 /// `A⁻¹` when `A` is invertible and well conditioned (`‖A‖∞ ‖A⁻¹‖∞ < 10¹²`, residual
@@ -100,6 +109,11 @@ impl MinkowskiStep {
             tol: *tol,
             last: None,
             shape: None,
+            lifted: LiftedStep {
+                sys: sys.clone(),
+                tol: *tol,
+            },
+            lifted_from: None,
         })
     }
 
@@ -107,6 +121,9 @@ impl MinkowskiStep {
     fn shrink(&self, t: &DdPolytope) -> Result<DdPolytope> {
         let h = t.to_hpolytope();
         let rhs = pontryagin_rhs(&h, self.sys.disturbance(), &self.tol)?;
+        if let Some(same_type) = t.with_offsets(&rhs) {
+            return Ok(same_type);
+        }
         let mut out = t.clone();
         for (i, beta) in rhs.iter().enumerate() {
             out.cut(h.row(i), *beta).map_err(|e| match e {
@@ -120,7 +137,7 @@ impl MinkowskiStep {
                 e => e.into(),
             })?;
         }
-        out.prune();
+        out.prune()?;
         Ok(out)
     }
 
@@ -131,16 +148,44 @@ impl MinkowskiStep {
             q = q.minkowski_segment(g)?;
         }
         let mut q = q.translated(&self.center)?.preimage(&self.a, &self.a_inv)?;
+        q.refine();
         for (a, b) in self.sys.x_set().halfspaces() {
             q.cut(a, b)?;
         }
-        q.prune();
+        q.refine();
+        q.prune()?;
         Ok(q)
     }
 }
 
 impl PreStep for MinkowskiStep {
-    fn step(&mut self, prev: &HPolytope, _l: usize) -> Result<(HPolytope, HPolytope)> {
+    /// One step on the double descriptions; when they lose track of a facet
+    /// ([`GeometryError::IncidenceLost`]), this and every later step is computed by the
+    /// lifted path instead (exact, by LPs), and [`PreStep::lifted_from`] says from where.
+    fn step(&mut self, prev: &HPolytope, l: usize) -> Result<(HPolytope, HPolytope)> {
+        if self.lifted_from.is_none() {
+            match self.step_dd(prev) {
+                Err(EngineError::Geometry(GeometryError::IncidenceLost { .. })) => {
+                    self.lifted_from = Some(l);
+                    self.last = None;
+                }
+                other => return other,
+            }
+        }
+        self.lifted.step(prev, l)
+    }
+
+    fn last_shape(&mut self) -> Option<Shape> {
+        self.shape.take()
+    }
+
+    fn lifted_from(&self) -> Option<usize> {
+        self.lifted_from
+    }
+}
+
+impl MinkowskiStep {
+    fn step_dd(&mut self, prev: &HPolytope) -> Result<(HPolytope, HPolytope)> {
         let prev_dd = match self.last.take() {
             Some((h, dd)) if &h == prev => dd,
             _ => DdPolytope::from_hpolytope(prev, &self.tol)?,
@@ -151,9 +196,5 @@ impl PreStep for MinkowskiStep {
         self.shape = Some(Shape::Vertices(next.vertices()));
         self.last = Some((h.clone(), next));
         Ok((tilde.to_hpolytope(), h))
-    }
-
-    fn last_shape(&mut self) -> Option<Shape> {
-        self.shape.take()
     }
 }

@@ -91,6 +91,11 @@ pub struct Family {
     /// recorded load with the default, which is what they were computed with).
     #[serde(default)]
     pub numerics: Numerics,
+    /// The first index computed by the lifted path after the Minkowski path handed over
+    /// to it (its double description lost track of a facet, see
+    /// [`stmpc_geometry::GeometryError::IncidenceLost`]); `None` when it did not.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lifted_from: Option<usize>,
 }
 
 impl Family {
@@ -135,6 +140,10 @@ trait PreStep: Send {
     fn step(&mut self, prev: &HPolytope, l: usize) -> Result<(HPolytope, HPolytope)>;
     /// The exact shape of the last `Tˡ`, when the step computed one.
     fn last_shape(&mut self) -> Option<Shape> {
+        None
+    }
+    /// The index from which the step handed over to the lifted path, if it did.
+    fn lifted_from(&self) -> Option<usize> {
         None
     }
 }

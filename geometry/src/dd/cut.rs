@@ -25,7 +25,7 @@ impl DdPolytope {
         crate::error::check_dim("cut normal", n, a.len())?;
         crate::error::check_finite_vec("cut normal", a)?;
         let norm = dot(a, a).sqrt();
-        if !(norm > f64::MIN_POSITIVE.sqrt()) || !beta.is_finite() {
+        if norm.is_nan() || norm <= f64::MIN_POSITIVE.sqrt() || !beta.is_finite() {
             return Err(GeometryError::NonFinite {
                 what: "cut (zero normal or non-finite offset)",
                 row: 0,

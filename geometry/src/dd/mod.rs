@@ -21,6 +21,7 @@
 
 mod bits;
 mod cut;
+mod offsets;
 mod prune;
 pub mod segment;
 
@@ -175,7 +176,7 @@ impl DdPolytope {
                 .map(|j| (0..n).map(|k| a[k] * m[k][j]).sum())
                 .collect();
             let norm = dot(&r, &r).sqrt();
-            if !(norm > f64::MIN_POSITIVE.sqrt()) {
+            if norm.is_nan() || norm <= f64::MIN_POSITIVE.sqrt() {
                 return Err(GeometryError::Flat {
                     what: "preimage under a singular map",
                     radius: 0.0,
@@ -188,8 +189,8 @@ impl DdPolytope {
             out.b[i] = self.b[i] / norm;
         }
         for (k, v) in self.verts.chunks(n).enumerate() {
-            for j in 0..n {
-                out.verts[k * n + j] = dot(&m_inv[j], v);
+            for (j, r) in m_inv.iter().enumerate() {
+                out.verts[k * n + j] = dot(r, v);
             }
         }
         Ok(out)

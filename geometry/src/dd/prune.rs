@@ -7,18 +7,30 @@
 //! every vertex of `V(i)`, so it is searched only among the rows tight at one of them.
 
 use super::{Bits, DdPolytope};
+use crate::{GeometryError, HPolytope, Result};
 
 impl DdPolytope {
     /// Drops every row that is not a facet; returns how many were dropped.
-    pub fn prune(&mut self) -> usize {
+    ///
+    /// A row with no tight vertex is dropped on the incidence alone. A row that is tight
+    /// somewhere but whose vertices lie in another row's is dropped only after an LP
+    /// confirms that the other rows imply it (within [`DdPolytope::eps`]): on polytopes
+    /// with features below the tolerance the incidence can be incomplete, and a facet
+    /// dropped on its word would make the set larger than it is.
+    ///
+    /// # Errors
+    /// [`GeometryError::IncidenceLost`] when the LP finds such a row to be a facet (the
+    /// polytope is left unchanged; recompute it by another method), or an LP failure.
+    pub fn prune(&mut self) -> Result<usize> {
         let n = self.n;
         let m = self.n_rows();
         let lists = self.vertex_lists(None);
         let keep: Vec<bool> = (0..m).map(|i| self.is_facet(i, &lists, n)).collect();
         let dropped = keep.iter().filter(|k| !**k).count();
         if dropped == 0 {
-            return 0;
+            return Ok(0);
         }
+        self.confirm_redundant(&keep, &lists)?;
         let mut map = vec![None; m];
         let mut next = 0;
         let (mut rows, mut b) = (Vec::new(), Vec::new());
@@ -31,7 +43,37 @@ impl DdPolytope {
         self.rows = rows;
         self.b = b;
         self.inc = self.inc.iter().map(|z| z.remapped(&map, next)).collect();
-        dropped
+        Ok(dropped)
+    }
+
+    /// Every dropped row that is tight at some vertex is implied by the kept rows.
+    fn confirm_redundant(&self, keep: &[bool], lists: &[Vec<usize>]) -> Result<()> {
+        let doubtful: Vec<usize> = (0..keep.len())
+            .filter(|&i| !keep[i] && !lists[i].is_empty())
+            .collect();
+        if doubtful.is_empty() {
+            return Ok(());
+        }
+        let (mut rows, mut b) = (Vec::new(), Vec::new());
+        for i in (0..keep.len()).filter(|&i| keep[i]) {
+            rows.extend_from_slice(self.row(i));
+            b.push(self.b[i]);
+        }
+        let kept = HPolytope::from_normalized(self.n, rows, b);
+        let eps = self.eps();
+        for i in doubtful {
+            let s =
+                crate::lp::maximize(&kept, self.row(i), crate::lp::LpBackend::Simplex, &self.tol)?;
+            let excess = match s.status {
+                crate::lp::LpStatus::Optimal => s.value - self.b[i],
+                crate::lp::LpStatus::Unbounded => f64::INFINITY,
+                crate::lp::LpStatus::Infeasible => continue,
+            };
+            if excess > eps {
+                return Err(GeometryError::IncidenceLost { row: i, excess });
+            }
+        }
+        Ok(())
     }
 
     fn is_facet(&self, i: usize, lists: &[Vec<usize>], n: usize) -> bool {
@@ -42,12 +84,71 @@ impl DdPolytope {
         let mut mask = Bits::new(self.n_vertices());
         vi.iter().for_each(|&k| mask.set(k));
         // rows tight at every vertex of V(i): candidates from its first vertex
-        !self.inc[vi[0]].ones().any(|k| {
+        let dominated = self.inc[vi[0]].ones().find(|&k| {
             k != i
                 && lists[k].len() >= vi.len()
                 && vi.iter().all(|&v| self.inc[v].get(k))
                 && (lists[k].len() > vi.len() || (self.b[k], k) < (self.b[i], i))
-        })
+        });
+        match dominated {
+            None => true,
+            // The incidence says "not a facet". Near-degenerate vertices (closer to a
+            // hyperplane than the tolerance) can be marked tight where they are not, so
+            // the verdict is checked geometrically: a row whose tight vertices span a
+            // hyperplane is a facet, unless it is the same hyperplane as `k`.
+            Some(k) => self.spans_hyperplane(vi) && !self.same_hyperplane(i, k),
+        }
+    }
+
+    /// The points `V(i)` have affine rank `n − 1` (Gaussian elimination of the
+    /// differences with full pivoting, relative threshold `10⁻⁹`).
+    fn spans_hyperplane(&self, vi: &[usize]) -> bool {
+        let n = self.n;
+        let v0 = self.vertex(vi[0]);
+        let mut m: Vec<Vec<f64>> = vi[1..]
+            .iter()
+            .map(|&k| self.vertex(k).iter().zip(v0).map(|(a, b)| a - b).collect())
+            .collect();
+        let scale = m.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+        if scale == 0.0 {
+            return n == 1;
+        }
+        let mut rank = 0;
+        let mut cols: Vec<usize> = (0..n).collect();
+        while rank < n && rank < m.len() {
+            let (mut br, mut bc, mut best) = (rank, rank, 0.0);
+            for (r, row) in m.iter().enumerate().skip(rank) {
+                for (c, &col) in cols.iter().enumerate().skip(rank) {
+                    if row[col].abs() > best {
+                        (br, bc, best) = (r, c, row[col].abs());
+                    }
+                }
+            }
+            if best <= 1e-9 * scale {
+                break;
+            }
+            m.swap(rank, br);
+            cols.swap(rank, bc);
+            let p = m[rank].clone();
+            let pc = cols[rank];
+            for row in m.iter_mut().skip(rank + 1) {
+                let f = row[pc] / p[pc];
+                row.iter_mut().zip(&p).for_each(|(a, b)| *a -= f * b);
+            }
+            rank += 1;
+        }
+        rank + 1 >= n
+    }
+
+    /// Rows `i` and `k` describe the same hyperplane (normals within the angle
+    /// tolerance, offsets within [`DdPolytope::eps`]).
+    fn same_hyperplane(&self, i: usize, k: usize) -> bool {
+        let close = self
+            .row(i)
+            .iter()
+            .zip(self.row(k))
+            .all(|(a, b)| (a - b).abs() <= self.tol.angle.max(1e-9));
+        close && (self.b[i] - self.b[k]).abs() <= self.eps()
     }
 
     /// The pairs of facets `(i, j)`, `i < j`, that meet in a ridge (an `(n − 2)`-face),
