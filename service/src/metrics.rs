@@ -130,6 +130,12 @@ impl Metrics {
             format!("stmpc_resumed_sets_total {}", c(&self.resumed_sets)),
         );
         line(
+            "stmpc_sets_computed_total",
+            "Sets computed by the workers.",
+            "counter",
+            format!("stmpc_sets_computed_total {}", c(&self.sets_computed)),
+        );
+        line(
             "stmpc_queue_length",
             "Jobs waiting for a worker.",
             "gauge",
