@@ -272,7 +272,8 @@ impl BinaryCheckpoint {
 }
 
 /// `stmpc family --format npz`: the family computed as `stmpc family` does, every set
-/// checkpointed in binary ([`BinaryCheckpoint`]), `OUT/family.npz` written atomically
+/// checkpointed in binary (`OUT/family.partial.f64`, removed at the end; the record
+/// layout is in the source), `OUT/family.npz` written atomically
 /// (`OUT/family.rejected.npz` for a family that is not nested or, with `certify`,
 /// fails certification). No JSON and no figure.
 pub fn family_npz(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<()> {
