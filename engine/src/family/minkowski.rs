@@ -88,16 +88,8 @@ impl MinkowskiStep {
                 value: sys.n(),
                 reason: "not applicable",
             })?;
-        let (n, m) = (sys.n(), sys.m());
-        let (a, b) = (sys.a(), sys.b());
-        let ub = sys.u_set().bounding_box()?;
-        let (c, r) = (ub.center(), ub.radii());
-        let center = (0..n)
-            .map(|i| -(0..m).map(|j| b[(i, j)] * c[j]).sum::<f64>())
-            .collect();
-        let gens = (0..m)
-            .map(|j| (0..n).map(|i| b[(i, j)] * r[j]).collect())
-            .collect();
+        let (n, a) = (sys.n(), sys.a());
+        let (center, gens) = super::planar::minus_bu(sys)?;
         Ok(MinkowskiStep {
             sys: sys.clone(),
             a: (0..n)

@@ -39,17 +39,9 @@ impl PlanarPre {
             [a[(1, 1)] / det, -a[(0, 1)] / det],
             [-a[(1, 0)] / det, a[(0, 0)] / det],
         ];
-        let ub = sys.u_set().bounding_box()?;
-        let (c, r) = (ub.center(), ub.radii());
-        let b = sys.b();
-        // −B U = −B c + Σ [−rⱼ bⱼ, rⱼ bⱼ]
-        let bu_center = [
-            -(0..sys.m()).map(|j| b[(0, j)] * c[j]).sum::<f64>(),
-            -(0..sys.m()).map(|j| b[(1, j)] * c[j]).sum::<f64>(),
-        ];
-        let bu_gens = (0..sys.m())
-            .map(|j| [b[(0, j)] * r[j], b[(1, j)] * r[j]])
-            .collect();
+        let (center, gens) = minus_bu(sys)?;
+        let bu_center = [center[0], center[1]];
+        let bu_gens = gens.iter().map(|g| [g[0], g[1]]).collect();
         let x_rows = sys
             .x_set()
             .halfspaces()
@@ -90,6 +82,24 @@ pub(super) fn u_is_box(sys: &LtiSystem) -> bool {
     sys.u_set()
         .bounding_box()
         .is_ok_and(|bb| sys.u_set().contains_set(&bb).unwrap_or(false))
+}
+
+/// `−B U = −B c + Σⱼ [−rⱼ bⱼ, rⱼ bⱼ]` for the box `U = c + Πⱼ[−rⱼ, rⱼ]`, as its centre
+/// `−B c` and generators `rⱼ bⱼ` (the segments' sign does not matter).
+///
+/// # Errors
+/// When `U` has no bounding box (empty or unbounded).
+pub(super) fn minus_bu(sys: &LtiSystem) -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
+    let ub = sys.u_set().bounding_box()?;
+    let (c, r) = (ub.center(), ub.radii());
+    let (b, n, m) = (sys.b(), sys.n(), sys.m());
+    let center = (0..n)
+        .map(|i| -(0..m).map(|j| b[(i, j)] * c[j]).sum::<f64>())
+        .collect();
+    let gens = (0..m)
+        .map(|j| (0..n).map(|i| b[(i, j)] * r[j]).collect())
+        .collect();
+    Ok((center, gens))
 }
 
 impl PlanarPre {
