@@ -148,7 +148,7 @@ pub fn seed(cli: &Global, out: &Path) -> Result<()> {
     );
     all.insert(
         "fleet".into(),
-        fleet_study(cli, None, None, 5, 1, None, &out.join("fleet"))?,
+        fleet_study(cli, None, None, 5, 1, None, &out.join("fleet"), None)?,
     );
     print_json(cli, &serde_json::Value::Object(all))
 }
@@ -195,7 +195,7 @@ pub fn scale_cmd(
         for q in &p {
             say(format!(
                 "families: N = {:>4} (asked {:>4}): median {:>8.2} ms [{:.2}, {:.2}], {} facets, {} bytes",
-                q.n, q.n_target, q.median_ms, q.range_ms[0], q.range_ms[1], q.facets, q.bytes
+                q.n, q.n_target, q.median_ms, q.range_ms.min, q.range_ms.max, q.facets, q.bytes
             ));
         }
         summary.insert("families".into(), serde_json::to_value(p)?);
@@ -214,8 +214,8 @@ pub fn scale_cmd(
         let p = scale::fleet_precompute(out, 1000, 50, reps)?;
         say(format!(
             "fleet-precompute: {} vehicles, {} classes (cache hit rate {:.0} %): 1 thread {:.3} s [{:.3}, {:.3}], 2 threads {:.3} s [{:.3}, {:.3}], speedup {:.2}×",
-            p.vehicles, p.classes, 100.0 * p.cache_hit_rate, p.seconds[0], p.ranges[0][0], p.ranges[0][1],
-            p.seconds[1], p.ranges[1][0], p.ranges[1][1], p.speedup
+            p.vehicles, p.classes, 100.0 * p.cache_hit_rate, p.threads[0].median_s, p.threads[0].range_s.min, p.threads[0].range_s.max,
+            p.threads[1].median_s, p.threads[1].range_s.min, p.threads[1].range_s.max, p.speedup
         ));
         summary.insert("fleet_precompute".into(), serde_json::to_value(p)?);
     }
@@ -224,7 +224,7 @@ pub fn scale_cmd(
         for q in &p {
             say(format!(
                 "tm: S = {:>5}: median {:>8.3} ms (max {:.3}), {} narrow tests, {} requesters (seed's LP count {})",
-                q.vehicles, q.step_ms[0], q.step_ms[1], q.narrow_tests, q.requesters, q.seed_lp_count
+                q.vehicles, q.step_ms.median, q.step_ms.max, q.narrow_tests, q.requesters, q.seed_lp_count
             ));
         }
         summary.insert("tm".into(), serde_json::to_value(p)?);
@@ -234,7 +234,7 @@ pub fn scale_cmd(
         for q in &p {
             say(format!(
                 "online: {} (m = {}), {} steps: p50 {:.2} µs, p99 {:.2} µs, max {:.1} µs",
-                q.system, q.m, q.steps, q.micros[0], q.micros[1], q.micros[2]
+                q.system, q.m, q.steps, q.micros.p50, q.micros.p99, q.micros.max
             ));
         }
         summary.insert("online".into(), serde_json::to_value(p)?);
@@ -452,6 +452,7 @@ fn fleet_scenario(
 }
 
 /// `stmpc fleet`: a fleet scenario file, a random fleet, or the seed's fleet.
+#[allow(clippy::too_many_arguments)]
 pub fn fleet_cmd(
     cli: &Global,
     scenario: Option<&PathBuf>,
@@ -460,13 +461,16 @@ pub fn fleet_cmd(
     rng_seed: u64,
     steps: Option<usize>,
     out: &Path,
+    remote: Option<&crate::fleet_client::Remote>,
 ) -> Result<()> {
-    let v = fleet_study(cli, scenario, random, classes, rng_seed, steps, out)?;
+    let v = fleet_study(cli, scenario, random, classes, rng_seed, steps, out, remote)?;
     print_json(cli, &v)
 }
 
 /// The fleet study: its text report, and its summary as JSON; a fleet that spends most
-/// steps in a wait-for cycle is warned about on stderr.
+/// steps in a wait-for cycle is warned about on stderr. With `remote`, a server designs
+/// the classes ([`crate::fleet_client`]).
+#[allow(clippy::too_many_arguments)]
 fn fleet_study(
     cli: &Global,
     scenario: Option<&PathBuf>,
@@ -475,6 +479,7 @@ fn fleet_study(
     rng_seed: u64,
     steps: Option<usize>,
     out: &Path,
+    remote: Option<&crate::fleet_client::Remote>,
 ) -> Result<serde_json::Value> {
     let mut s = fleet_scenario(cli, scenario, random, classes, rng_seed)?;
     if let Some(t) = steps {
@@ -497,7 +502,13 @@ fn fleet_study(
         b.set_message("fleet");
         b
     };
-    let run = fleet::run(&s, &|t| pb.set_position(t as u64))?;
+    let run = match remote {
+        None => fleet::run(&s, &|t| pb.set_position(t as u64))?,
+        Some(r) => {
+            let designed = crate::fleet_client::design_classes_remote(&s, r, &mut |_, _| {})?;
+            fleet::run_designed(&s, designed, &|t| pb.set_position(t as u64))?
+        }
+    };
     pb.finish_and_clear();
     fleet_out::write(&run, out, s.fleet.T_s)?;
     let r = &run.summary;

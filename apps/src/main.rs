@@ -90,6 +90,17 @@ enum Cmd {
         /// Output directory.
         #[arg(long, default_value = "out/fleet")]
         out: PathBuf,
+        /// Have a `stmpc serve` server at this URL (e.g. http://127.0.0.1:7878) design
+        /// the classes (cached there), then run the study here with its families.
+        #[arg(long)]
+        server: Option<String>,
+        /// The server's bearer token: the first line of this file (default: the file
+        /// named by STMPC_TOKEN_FILE, or STMPC_TOKEN).
+        #[arg(long, requires = "server")]
+        token_file: Option<PathBuf>,
+        /// Give up on the server after this many seconds.
+        #[arg(long, default_value_t = 3600.0, requires = "server")]
+        timeout: f64,
     },
     /// Scaling studies: CSV and SVG per study into `--out` (see BENCHMARKS.md).
     ///
@@ -137,9 +148,12 @@ enum Cmd {
         #[arg(long, value_enum, default_value = "json")]
         format: stmpc_apps::serve::FamilyFormat,
         /// Ask a `stmpc serve` server at this URL (e.g. http://127.0.0.1:7878) instead
-        /// of computing here (token from STMPC_TOKEN_FILE or STMPC_TOKEN).
+        /// of computing here (token from --token-file, STMPC_TOKEN_FILE or STMPC_TOKEN).
         #[arg(long, conflicts_with = "certify")]
         server: Option<String>,
+        /// The server's bearer token: the first line of this file.
+        #[arg(long, requires = "server")]
+        token_file: Option<PathBuf>,
     },
     /// A precomputation service: designs and fleets over HTTP, cached in SQLite.
     ///
@@ -245,15 +259,30 @@ fn run(cli: Cli) -> Result<()> {
             rng_seed,
             steps,
             out,
-        } => commands::fleet_cmd(
-            &g,
-            scenario.as_ref(),
-            random,
-            classes,
-            rng_seed,
-            steps,
-            &out,
-        ),
+            server,
+            token_file,
+            timeout,
+        } => {
+            let remote = match server {
+                Some(url) => Some(stmpc_apps::fleet_client::Remote {
+                    url,
+                    token: stmpc_apps::serve::client_token(token_file.as_deref())?,
+                    timeout: std::time::Duration::try_from_secs_f64(timeout)
+                        .map_err(|e| anyhow::anyhow!("--timeout {timeout}: {e}"))?,
+                }),
+                None => None,
+            };
+            commands::fleet_cmd(
+                &g,
+                scenario.as_ref(),
+                random,
+                classes,
+                rng_seed,
+                steps,
+                &out,
+                remote.as_ref(),
+            )
+        }
         Cmd::Scale {
             study,
             out,
@@ -268,8 +297,12 @@ fn run(cli: Cli) -> Result<()> {
             out,
             format,
             server,
+            token_file,
         } => match (server, format) {
-            (Some(url), f) => stmpc_apps::serve::family_remote(&g, &system, f, &out, &url),
+            (Some(url), f) => {
+                let token = stmpc_apps::serve::client_token(token_file.as_deref())?;
+                stmpc_apps::serve::family_remote(&g, &system, f, &out, &url, token)
+            }
             (None, stmpc_apps::serve::FamilyFormat::Npz) => {
                 stmpc_apps::serve::family_npz(&g, &system, certify, &out)
             }

@@ -4,10 +4,11 @@
 //! cached by a server), and `stmpc family --format npz` (the compact NumPy file
 //! instead of JSON, [`stmpc_engine::stored::npz`]).
 //!
-//! A client finds its token in the file named by `STMPC_TOKEN_FILE` (or in
-//! `STMPC_TOKEN`).
+//! A client finds its token in the file given by `--token-file`, else in the file named
+//! by `STMPC_TOKEN_FILE` (or in `STMPC_TOKEN`).
 
 use crate::commands::Global;
+use crate::scenario::fleet::FleetScenario;
 use crate::scenario::single::{Run, Scenario};
 use crate::scenario::{limits, single};
 use anyhow::{Context, Result};
@@ -72,11 +73,22 @@ impl Translator for ScenarioTranslator {
         design_spec(&s).map_err(|e| ApiError::bad_request("scenario", format!("{e:#}")))
     }
 
-    fn fleet(&self, _body: &str, _format: BodyFormat) -> Result<FleetSpec, ApiError> {
-        Err(ApiError::bad_request(
-            "classes",
-            "fleet scenario files are not accepted: their classes' target B_δ ⊕ T⁰ (eq. (60)) is a support function that stored design settings cannot carry; send {\"classes\": {name: {system, settings}}, \"vehicles\": {id: name}}",
-        ))
+    /// A fleet scenario file (TOML or JSON): each class as `stmpc fleet --server` sends
+    /// it ([`crate::fleet_client::fleet_spec`]; the classes' `T⁰` and checks are computed
+    /// here, before the answer).
+    fn fleet(&self, body: &str, format: BodyFormat) -> Result<FleetSpec, ApiError> {
+        let s = match format {
+            BodyFormat::Toml => {
+                FleetScenario::from_toml_with(body, &[]).map_err(|e| scenario_error(&e))?
+            }
+            BodyFormat::Json => {
+                let s: FleetScenario = stmpc_service::spec::from_json(body.as_bytes())?;
+                s.validate().map_err(|e| scenario_error(&e))?;
+                s
+            }
+        };
+        crate::fleet_client::fleet_spec(&s)
+            .map_err(|e| ApiError::bad_request("fleet", format!("{e:#}")))
     }
 }
 
@@ -129,6 +141,7 @@ pub fn design_spec(s: &Scenario) -> Result<DesignSpec> {
     Ok(DesignSpec {
         system: sys.to_json(),
         settings: p.settings,
+        contains_plus_terminal: Vec::new(),
     })
 }
 
@@ -168,8 +181,15 @@ pub fn serve(cli: &Global, a: &ServeArgs) -> Result<()> {
     Ok(())
 }
 
-/// The client's token: the file named by `STMPC_TOKEN_FILE`, else `STMPC_TOKEN`.
-fn client_token() -> Result<Option<String>> {
+/// The client's token: the first line of `file` (`--token-file`), else of the file named
+/// by `STMPC_TOKEN_FILE`, else `STMPC_TOKEN`, else none.
+///
+/// # Errors
+/// The token file cannot be read or its token is too short.
+pub fn client_token(file: Option<&Path>) -> Result<Option<String>> {
+    if let Some(p) = file {
+        return Ok(Some(stmpc_service::server::read_token_file(p)?));
+    }
     if let Ok(p) = std::env::var("STMPC_TOKEN_FILE") {
         return Ok(Some(stmpc_service::server::read_token_file(Path::new(&p))?));
     }
@@ -199,11 +219,12 @@ pub fn family_remote(
     format: FamilyFormat,
     out: &Path,
     server: &str,
+    token: Option<String>,
 ) -> Result<()> {
     let mut lim = limits::Limits::default();
     lim.apply_all(&cli.limits)?;
     let text = limits::read_input(system, &lim, limits::TOML_BYTES_PER_BYTE)?;
-    let client = stmpc_service::client::Client::new(server, client_token()?);
+    let client = stmpc_service::client::Client::new(server, token);
     let wait = std::time::Duration::from_secs(24 * 3600);
     let (hash, bytes) = client.design(
         text.as_bytes(),

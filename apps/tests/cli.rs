@@ -338,8 +338,8 @@ fn scale_studies_write_csv_and_svg() {
     assert!(ok, "{stderr}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     for p in v["online"].as_array().unwrap() {
-        let q = p["micros"].as_array().unwrap();
-        assert!(q[0].as_f64().unwrap() <= q[1].as_f64().unwrap());
+        let q = &p["micros"];
+        assert!(q["p50"].as_f64().unwrap() <= q["p99"].as_f64().unwrap());
     }
     for f in [
         "families.csv",
@@ -1025,4 +1025,139 @@ fn a_random_fleet_that_mostly_waits_is_reported_as_starved() {
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(v["starved"], false);
     assert!(!stderr.contains("starvation"), "{stderr}");
+}
+
+/// Every file under `dir`, by path relative to it, with its bytes.
+fn files(dir: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            (name, std::fs::read(&p).unwrap())
+        })
+        .collect()
+}
+
+/// A fleet summary without its timings (the family's and the steps' wall times).
+fn untimed(mut v: serde_json::Value) -> serde_json::Value {
+    v.as_object_mut().unwrap().remove("step_us").unwrap();
+    for c in v["classes"].as_array_mut().unwrap() {
+        c.as_object_mut().unwrap().remove("family_ms").unwrap();
+    }
+    v
+}
+
+/// `stmpc fleet --server URL` (a real server on an ephemeral loopback port, with a token)
+/// gives the same study as the local run: the same summary but for the timings, and the
+/// same files byte for byte; submitted again, every class comes from the cache.
+#[test]
+fn a_fleet_designed_by_the_server_runs_as_the_local_one() {
+    let base = std::env::temp_dir().join(format!("stmpc-fleet-server-{}", std::process::id()));
+    std::fs::create_dir_all(&base).unwrap();
+    let token = base.join("token.txt");
+    std::fs::write(&token, "a-test-token-of-32-characters-ok\n").unwrap();
+    let mut cfg = stmpc_service::ServerConfig::new(base.join("s.db"));
+    cfg.addr = "127.0.0.1:0".parse().unwrap();
+    cfg.token = Some(stmpc_service::server::read_token_file(&token).unwrap());
+    // stopped when dropped, also when an assertion fails
+    let server = stmpc_service::start(
+        cfg,
+        Some(std::sync::Arc::new(stmpc_apps::serve::ScenarioTranslator)),
+    )
+    .unwrap();
+    let url = server.url();
+    let run = |out: &std::path::Path, remote: &[&str]| {
+        let mut args = vec![
+            "fleet",
+            "--quiet",
+            "--json",
+            "--random",
+            "6",
+            "--classes",
+            "2",
+            "--steps",
+            "40",
+            "--out",
+        ];
+        args.push(out.to_str().unwrap());
+        args.extend_from_slice(remote);
+        let (ok, stdout, stderr) = stmpc(&args);
+        assert!(ok, "{args:?}: {stderr}");
+        serde_json::from_str::<serde_json::Value>(&stdout).unwrap()
+    };
+    let local = run(&base.join("local"), &[]);
+    let t = token.to_str().unwrap();
+    let remote_args = [
+        "--server",
+        url.as_str(),
+        "--token-file",
+        t,
+        "--timeout",
+        "120",
+    ];
+    let remote = run(&base.join("remote"), &remote_args);
+    assert_eq!(untimed(remote.clone()), untimed(local.clone()));
+    let (mut a, mut b) = (files(&base.join("local")), files(&base.join("remote")));
+    for f in [&mut a, &mut b] {
+        let summary = f.remove("fleet_summary.json").unwrap();
+        assert_eq!(
+            serde_json::from_slice::<serde_json::Value>(&summary).unwrap()["summary"]["steps"],
+            40
+        );
+    }
+    assert!(a.len() >= 3, "{:?}", a.keys());
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, bytes) in &a {
+        assert!(bytes == &b[name], "{name} differs");
+    }
+    // warm: both classes from the cache; without the token: refused with the status
+    let metrics = || {
+        let c = stmpc_service::client::Client::new(
+            &url,
+            std::fs::read_to_string(&token)
+                .ok()
+                .map(|t| t.trim().to_string()),
+        );
+        String::from_utf8(c.get("/v1/metrics").unwrap().body).unwrap()
+    };
+    let misses = |m: &str| -> u64 {
+        m.lines()
+            .find_map(|l| l.strip_prefix("stmpc_cache_misses_total "))
+            .unwrap()
+            .trim()
+            .parse()
+            .unwrap()
+    };
+    let before = misses(&metrics());
+    assert_eq!(before, 2, "the two classes were computed once each");
+    let warm = run(&base.join("warm"), &remote_args);
+    assert_eq!(untimed(warm.clone()), untimed(local));
+    assert_eq!(
+        misses(&metrics()),
+        before,
+        "resubmitted: nothing computed again"
+    );
+    // the server's family time is reported for a cached family as well
+    assert_eq!(
+        warm["classes"][0]["family_ms"],
+        remote["classes"][0]["family_ms"]
+    );
+    let (ok, _, stderr) = stmpc(&[
+        "fleet",
+        "--quiet",
+        "--random",
+        "6",
+        "--classes",
+        "2",
+        "--steps",
+        "40",
+        "--out",
+        base.join("refused").to_str().unwrap(),
+        "--server",
+        url.as_str(),
+    ]);
+    assert!(!ok && stderr.contains("401"), "{stderr}");
+    drop(server);
+    let _ = std::fs::remove_dir_all(&base);
 }

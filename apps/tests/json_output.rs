@@ -179,10 +179,143 @@ fn a_random_fleet_and_a_scaling_study_print_one_document_each() {
     assert!(v["online"].is_array(), "{v}");
 }
 
+/// No array of numbers anywhere in `v`: every number of a scaling study's summary is a
+/// named field (`{"min": …, "max": …}`, `{"p50": …, "p99": …, "max": …}`); a timing pair
+/// such as `"range_ms": [3.1, 3.9]` is all floats, so [`no_tuples`] alone lets it pass.
+fn no_number_arrays(v: &Value, at: &str) {
+    match v {
+        Value::Array(items) => {
+            assert!(
+                !items.iter().any(Value::is_number),
+                "{at}: an array of bare numbers {v} (use a named record)"
+            );
+            for (i, x) in items.iter().enumerate() {
+                no_number_arrays(x, &format!("{at}[{i}]"));
+            }
+        }
+        Value::Object(m) => {
+            for (k, x) in m {
+                no_number_arrays(x, &format!("{at}.{k}"));
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The keys of the object at `v`, sorted.
+fn keys(v: &Value) -> Vec<&str> {
+    let mut k: Vec<&str> = v
+        .as_object()
+        .unwrap_or_else(|| panic!("not an object: {v}"))
+        .keys()
+        .map(String::as_str)
+        .collect();
+    k.sort_unstable();
+    k
+}
+
+/// Every `stmpc scale` summary is named records: the two studies quick enough to run here
+/// (`families`, `online`) through the binary, and every study's row type (the same
+/// `Serialize` the binary prints) built directly, so that `tm`, `dimension` and
+/// `fleet-precompute` (seconds to minutes) are checked too.
+#[test]
+fn scale_summaries_have_no_unlabelled_pairs() {
+    use stmpc_apps::studies::scale::*;
+    let out = tmp("scale-named");
+    let dir = out.to_str().unwrap();
+    let fam = json(&["scale", "families", "--reps", "2", "--out", dir]);
+    no_tuples(&fam, "");
+    no_number_arrays(&fam, "");
+    let row = &fam["families"][0];
+    assert_eq!(keys(&row["range_ms"]), ["max", "min"], "{row}");
+    assert!(row["range_ms"]["min"].as_f64().unwrap() <= row["range_ms"]["max"].as_f64().unwrap());
+    let online = json(&["scale", "online", "--steps", "300", "--out", dir]);
+    no_number_arrays(&online, "");
+    let q = &online["online"][0]["micros"];
+    assert_eq!(keys(q), ["max", "p50", "p99"], "{q}");
+    assert!(q["p50"].as_f64().unwrap() <= q["p99"].as_f64().unwrap());
+    let range = MinMax { min: 1.0, max: 2.0 };
+    let rows = serde_json::json!({
+        "tm": [TmPoint {
+            vehicles: 10,
+            step_ms: StepMs { median: 0.1, max: 0.2 },
+            narrow_tests: 3.0,
+            requesters: 2.0,
+            seed_lp_count: 9.0,
+        }],
+        "fleet_precompute": PrecomputePoint {
+            vehicles: 1000,
+            classes: 50,
+            cache_hit_rate: 0.95,
+            threads: vec![
+                ThreadTimes { threads: 1, median_s: 1.5, range_s: range },
+                ThreadTimes { threads: 2, median_s: 0.8, range_s: range },
+            ],
+            speedup: 1.9,
+        },
+        "dimension": [DimensionPoint {
+            kind: "chain".into(),
+            n: 3,
+            m: 1,
+            median_step_ms: 0.5,
+            steps: 4,
+            facets: 12,
+            stopped: "done".into(),
+        }],
+    });
+    no_tuples(&rows, "");
+    no_number_arrays(&rows, "");
+    assert_eq!(keys(&rows["tm"][0]["step_ms"]), ["max", "median"]);
+    assert_eq!(
+        keys(&rows["fleet_precompute"]["threads"][1]),
+        ["median_s", "range_s", "threads"]
+    );
+}
+
+/// An ieee39 case's impulse is `{bus, delta, omega}` in the scenario and in the JSON
+/// summary; the older `[bus, Δδ, Δω]` form is still read, to the same value.
+#[test]
+fn an_ieee39_impulse_is_a_named_record() {
+    use stmpc_apps::studies::ieee39::{Ieee39Scenario, Impulse};
+    let template = stmpc_apps::scenario::template::Template::Ieee39.text();
+    let named = Ieee39Scenario::from_toml_with(template, &[]).unwrap();
+    let old = template.replace(
+        "impulse = [{ bus = 39, delta = -0.436332313, omega = 1.5 }]",
+        "impulse = [[39, -0.436332313, 1.5]]",
+    );
+    assert_ne!(old, template, "the template's impulse line changed");
+    let alias = Ieee39Scenario::from_toml_with(&old, &[]).unwrap();
+    assert_eq!(named, alias);
+    let want = Impulse {
+        bus: 39,
+        delta: -0.436332313,
+        omega: 1.5,
+    };
+    assert_eq!(named.cases[0].impulse, [want]);
+    let v = serde_json::to_value(&named.cases[0]).unwrap();
+    assert_eq!(keys(&v["impulse"][0]), ["bus", "delta", "omega"], "{v}");
+    for bad in [
+        "[[39, 0.1]]",
+        "[[39, 0.1, 0.2, 0.3]]",
+        "[{ bus = 39, delta = 0.1 }]",
+    ] {
+        let text = template.replace("[{ bus = 39, delta = -0.436332313, omega = 1.5 }]", bad);
+        let e = Ieee39Scenario::from_toml_with(&text, &[]).unwrap_err();
+        assert!(format!("{e:#}").contains("impulse"), "{bad}: {e:#}");
+    }
+}
+
 #[test]
 fn the_tuple_check_can_fail() {
     let bad: Value = serde_json::json!({ "min_distance": [1.35, 57] });
     let caught = std::panic::catch_unwind(|| no_tuples(&bad, ""));
     assert!(caught.is_err());
+    let pair: Value = serde_json::json!({ "families": [{ "range_ms": [3.1, 3.9] }] });
+    no_tuples(&pair, "");
+    assert!(std::panic::catch_unwind(|| no_number_arrays(&pair, "")).is_err());
+    no_number_arrays(
+        &serde_json::json!({ "range_ms": { "min": 3.1, "max": 3.9 } }),
+        "",
+    );
     no_tuples(&serde_json::json!({ "x0": [-50.0, 15.0] }), "");
 }

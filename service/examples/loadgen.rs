@@ -29,6 +29,7 @@ fn grid_spec(n: usize, x: f64) -> DesignSpec {
     DesignSpec {
         system: sys.to_json(),
         settings: p.settings,
+        contains_plus_terminal: Vec::new(),
     }
 }
 

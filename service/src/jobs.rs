@@ -12,7 +12,7 @@ use std::collections::{HashMap, HashSet, VecDeque};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
-use stmpc_engine::design::{Design, DesignProgress};
+use stmpc_engine::design::DesignProgress;
 use stmpc_engine::family::{FamilyPrefix, FamilyProgress, FamilyStatus};
 use stmpc_engine::stored::StoredController;
 use stmpc_engine::LtiSystem;
@@ -349,8 +349,10 @@ impl Jobs {
         });
         let sys = LtiSystem::from_json(&spec.system).map_err(|e| failed(format!("system: {e}")))?;
         let n = sys.n();
-        let prepared = Design::from_settings(sys, &spec.settings)
-            .and_then(Design::prepare)
+        let prepared = spec
+            .design()
+            .map_err(|e| failed(e.message))?
+            .prepare()
             .map_err(|e| failed(e.to_string()))?;
         let t0 = prepared
             .terminal

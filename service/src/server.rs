@@ -473,7 +473,14 @@ async fn submit_fleet(
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
     let body = body_of(body)?;
-    let fleet: FleetSpec = parse(&app, &headers, &body, "classes", |t, s, f| t.fleet(s, f))?;
+    // a front end's fleet scenario is translated off the async threads (its classes'
+    // terminal sets are computed there)
+    let a = Arc::clone(&app);
+    let fleet: FleetSpec = tokio::task::spawn_blocking(move || {
+        parse(&a, &headers, &body, "classes", |t, s, f| t.fleet(s, f))
+    })
+    .await
+    .map_err(|e| ApiError::internal("translating the fleet", e))??;
     if fleet.vehicles.len() > app.limits.max_vehicles {
         return Err(ApiError::new(
             StatusCode::UNPROCESSABLE_ENTITY,

@@ -8,8 +8,9 @@ use crate::error::ApiError;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
-use stmpc_engine::design::DesignSettings;
+use stmpc_engine::design::{Design, DesignSettings};
 use stmpc_engine::system::LtiSystemJson;
+use stmpc_geometry::{Ball, LinearMap};
 
 /// A design as the engine knows it: [`stmpc_engine::design::Design::from_settings`] on
 /// the system gives the controller.
@@ -21,6 +22,80 @@ pub struct DesignSpec {
     /// The design settings (gain, terminal set, `Ξ`, family, equilibrium, cost), as in
     /// a stored controller's `design_settings`.
     pub settings: DesignSettings,
+    /// Targets `B ⊕ T⁰` the family must also contain (a fleet class's eq. (60): the
+    /// ball of the waypoint step around `T⁰`), each counted in
+    /// `settings.family.support_targets`. Absent or empty for a single system.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub contains_plus_terminal: Vec<BallTarget>,
+}
+
+/// A target `B ⊕ T⁰` of [`DesignSpec::contains_plus_terminal`]: `B` is the ball
+/// `{x : ‖(x_{c₁}, …, x_{c_k})‖₂ ≤ radius, x_j = 0 otherwise}` in the state coordinates
+/// `coordinates` (a vehicle's position plane), as
+/// [`Design::contains_plus_terminal`] takes it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BallTarget {
+    /// The state coordinates the ball spans (distinct, each `< n`).
+    pub coordinates: Vec<usize>,
+    /// Its radius (finite, `≥ 0`).
+    pub radius: f64,
+}
+
+impl BallTarget {
+    /// The ball embedded in `n` states, as a support function.
+    ///
+    /// # Errors
+    /// A coordinate `≥ n` or repeated, or a radius that is not finite and `≥ 0`.
+    pub fn support(&self, n: usize) -> Result<LinearMap<Ball>, String> {
+        let c = &self.coordinates;
+        if c.is_empty() || c.iter().any(|&i| i >= n) {
+            return Err(format!("coordinates {c:?}: at least one, each < n = {n}"));
+        }
+        if (1..c.len()).any(|k| c[..k].contains(&c[k])) {
+            return Err(format!("coordinates {c:?}: repeated"));
+        }
+        if !(self.radius.is_finite() && self.radius >= 0.0) {
+            return Err(format!("radius {}: must be finite and ≥ 0", self.radius));
+        }
+        let embed = faer::Mat::from_fn(n, c.len(), |i, j| if i == c[j] { 1.0 } else { 0.0 });
+        let ball = Ball::new(&vec![0.0; c.len()], self.radius).map_err(|e| e.to_string())?;
+        LinearMap::new(embed, ball).map_err(|e| e.to_string())
+    }
+}
+
+impl DesignSpec {
+    /// The engine's builder for this spec: [`Design::from_settings`] with the
+    /// [`DesignSpec::contains_plus_terminal`] targets added back.
+    ///
+    /// # Errors
+    /// The system's, the settings' or a target's error, naming the field.
+    pub fn design(&self) -> Result<Design, ApiError> {
+        let sys = stmpc_engine::LtiSystem::from_json(&self.system)
+            .map_err(|e| ApiError::bad_request("system", e.to_string()))?;
+        let n = sys.n();
+        let mut settings = self.settings.clone();
+        let targets = self.contains_plus_terminal.len();
+        if settings.family.support_targets != targets {
+            return Err(ApiError::bad_request(
+                "settings.family.support_targets",
+                format!(
+                    "{} support-function targets, but contains_plus_terminal gives {targets}",
+                    settings.family.support_targets
+                ),
+            ));
+        }
+        settings.family.support_targets = 0;
+        let mut d = Design::from_settings(sys, &settings)
+            .map_err(|e| ApiError::bad_request("settings", e.to_string()))?;
+        for (k, t) in self.contains_plus_terminal.iter().enumerate() {
+            let ball = t
+                .support(n)
+                .map_err(|e| ApiError::bad_request(&format!("contains_plus_terminal[{k}]"), e))?;
+            d = d.contains_plus_terminal(Box::new(ball));
+        }
+        Ok(d)
+    }
 }
 
 /// A fleet: classes by name and the class of every vehicle.
@@ -54,7 +129,8 @@ pub trait Translator: Send + Sync + 'static {
 /// The version of the engine whose designs this service stores (part of every hash).
 pub const ENGINE_VERSION: &str = env!("CARGO_PKG_VERSION");
 
-/// SHA-256 (hex) of the canonical JSON of `{engine_version, system, settings}`: equal
+/// SHA-256 (hex) of the canonical JSON of `{engine_version, system, settings}` (with the
+/// [`DesignSpec::contains_plus_terminal`] targets hashed in when there are any): equal
 /// designs have equal hashes whether they came as JSON, TOML or a scenario file.
 pub fn content_hash(spec: &DesignSpec) -> String {
     let canonical = serde_json::json!({
@@ -63,7 +139,15 @@ pub fn content_hash(spec: &DesignSpec) -> String {
         "system": spec.system,
         "settings": spec.settings,
     });
-    hex(&Sha256::digest(canonical.to_string().as_bytes()))
+    let base = hex(&Sha256::digest(canonical.to_string().as_bytes()));
+    // the targets only when there are any, so that single-system hashes stay as they were
+    if spec.contains_plus_terminal.is_empty() {
+        return base;
+    }
+    let targets = serde_json::json!(spec.contains_plus_terminal).to_string();
+    hex(&Sha256::digest(
+        format!("{base}/contains_plus_terminal/{targets}").as_bytes(),
+    ))
 }
 
 /// Lower-case hex of bytes.
@@ -160,10 +244,12 @@ impl JobLimits {
                 ));
             }
         }
-        // the engine validates the rest (shapes, finiteness) when the job starts; the
-        // shapes are checked here so that a malformed system is a 400 at once
-        stmpc_engine::LtiSystem::from_json(&spec.system)
-            .map_err(|e| ApiError::bad_request(&format!("{prefix}system"), e.to_string()))?;
+        // the engine validates the rest (finiteness, the design's checks) when the job
+        // starts; the shapes and the targets are checked here, a 400 at once
+        spec.design().map_err(|e| ApiError {
+            field: e.field.map(|f| format!("{prefix}{f}")),
+            ..e
+        })?;
         Ok(())
     }
 }
@@ -209,6 +295,55 @@ mod tests {
         }
         assert!(validate_job_id("id", &format!("j{}", "0".repeat(32))).is_ok());
         assert!(validate_job_id("id", &"0".repeat(33)).is_err());
+    }
+
+    #[test]
+    fn ball_targets_are_checked_and_hashed() {
+        let sys = stmpc_engine::seed::grid_generator(0.1).unwrap();
+        let p = Design::new(sys.clone())
+            .family(stmpc_engine::family::FamilySettings::fixed(2))
+            .prepare()
+            .unwrap();
+        let mut spec = DesignSpec {
+            system: sys.to_json(),
+            settings: p.settings,
+            contains_plus_terminal: Vec::new(),
+        };
+        let plain = content_hash(&spec);
+        assert!(spec.design().is_ok());
+        let ball = |coordinates: Vec<usize>, radius: f64| BallTarget {
+            coordinates,
+            radius,
+        };
+        // a target the settings do not count
+        spec.contains_plus_terminal = vec![ball(vec![0], 0.1)];
+        let Err(e) = spec.design() else {
+            panic!("accepted")
+        };
+        assert_eq!(e.field.as_deref(), Some("settings.family.support_targets"));
+        spec.settings.family.support_targets = 1;
+        assert!(spec.design().is_ok());
+        let with = content_hash(&spec);
+        assert_ne!(with, plain);
+        spec.contains_plus_terminal[0].radius = 0.2;
+        assert_ne!(content_hash(&spec), with);
+        for bad in [
+            ball(vec![2], 0.1),
+            ball(vec![0, 0], 0.1),
+            ball(vec![], 0.1),
+            ball(vec![1], -1.0),
+            ball(vec![1], f64::NAN),
+        ] {
+            spec.contains_plus_terminal = vec![bad];
+            let Err(e) = spec.design() else {
+                panic!("accepted")
+            };
+            assert_eq!(
+                e.field.as_deref(),
+                Some("contains_plus_terminal[0]"),
+                "{e:?}"
+            );
+        }
     }
 
     #[test]

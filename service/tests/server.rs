@@ -71,6 +71,7 @@ fn grid_spec(n: usize, r: f64) -> DesignSpec {
     DesignSpec {
         system: sys.to_json(),
         settings: p.settings,
+        contains_plus_terminal: Vec::new(),
     }
 }
 

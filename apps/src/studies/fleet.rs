@@ -219,7 +219,7 @@ fn system_of(s: &FleetScenario, c: usize) -> Result<LtiSystem> {
 
 /// A class's design error, prefixed with the class and the stage (`lqr`, `terminal set`,
 /// `family`, or the check that failed, e.g. `requirement T⁰ ⊆ Ξ, K·T⁰ ⊆ U` with Ξ = X).
-fn class_design_error(path: &str, e: EngineError) -> anyhow::Error {
+pub(crate) fn class_design_error(path: &str, e: EngineError) -> anyhow::Error {
     match e {
         EngineError::Design { stage, error } => {
             let what = match stage {
@@ -234,8 +234,26 @@ fn class_design_error(path: &str, e: EngineError) -> anyhow::Error {
     }
 }
 
-/// Designs class `c`: LQR, T⁰, the family to eq. (60) and the class's initial states.
-fn design_class(s: &FleetScenario, c: usize) -> Result<(VehicleClass, ClassSummary)> {
+/// What class `c` is designed from: the engine's builder (LQR, T⁰, the family to
+/// eq. (60) and the class's initial states), the ball `B_δ` in its position plane, and
+/// the path naming it in errors.
+pub struct ClassDesign {
+    /// The builder, with `B_δ ⊕ T⁰` added ([`Design::contains_plus_terminal`]).
+    pub design: Design,
+    /// The state coordinates of the vehicle's position (`B_δ` lies in their plane).
+    pub pos: [usize; 2],
+    /// δ, the radius of `B_δ`.
+    pub delta: f64,
+    /// `fleet.classes[c] (name)`, for errors.
+    pub path: String,
+}
+
+/// The design of class `c` before anything is computed (the service's client submits
+/// it, [`crate::fleet_client`]).
+///
+/// # Errors
+/// The class's model, or a vehicle with no equilibrium at `r(0)`.
+pub fn class_design(s: &FleetScenario, c: usize) -> Result<ClassDesign> {
     let cl = &s.fleet.classes[c];
     let path = format!("fleet.classes[{c}] ({})", cl.name);
     let (model, _) = s.model_of(c);
@@ -265,7 +283,7 @@ fn design_class(s: &FleetScenario, c: usize) -> Result<(VehicleClass, ClassSumma
         contains_points: points,
         ..Default::default()
     };
-    let designed = Design::new(sys)
+    let design = Design::new(sys)
         .lqr(mat(&model.Q), mat(&model.R))
         .terminal(TerminalSpec::Mrpi(MrpiSettings {
             alpha_target: s.fleet.alpha,
@@ -273,11 +291,44 @@ fn design_class(s: &FleetScenario, c: usize) -> Result<(VehicleClass, ClassSumma
         }))
         .family(settings)
         .contains_plus_terminal(Box::new(ball))
-        .cost(Cost::FASTEST)
+        .cost(Cost::FASTEST);
+    Ok(ClassDesign {
+        design,
+        pos: model.pos,
+        delta,
+        path,
+    })
+}
+
+/// Designs class `c`: [`class_design`], built here.
+fn design_class(s: &FleetScenario, c: usize) -> Result<(VehicleClass, ClassSummary)> {
+    let cd = class_design(s, c)?;
+    let designed = cd
+        .design
         .build(&mut NoProgress)
-        .map_err(|e| class_design_error(&path, e))?;
+        .map_err(|e| class_design_error(&cd.path, e))?;
     let family_ms = 1e3 * designed.report.family_seconds;
-    let fam = &designed.family;
+    class_from(s, c, designed.controller, family_ms)
+}
+
+/// Class `c` with its designed controller (computed here or by a server): the check of
+/// eq. (60), the summary, the vehicle class.
+///
+/// # Errors
+/// The family does not contain `B_δ ⊕ T⁰` and the initial states (raise
+/// `fleet.max_sets` or `fleet.facet_cap`), or the class's controller does not fit its
+/// model.
+pub fn class_from(
+    s: &FleetScenario,
+    c: usize,
+    ctrl: stmpc_engine::controller::Controller,
+    family_ms: f64,
+) -> Result<(VehicleClass, ClassSummary)> {
+    let cl = &s.fleet.classes[c];
+    let path = format!("fleet.classes[{c}] ({})", cl.name);
+    let (model, _) = s.model_of(c);
+    let delta = s.delta_of(c);
+    let fam = ctrl.family();
     if fam.status != FamilyStatus::ContainsTarget {
         let raise = if matches!(fam.status, FamilyStatus::FacetCap { .. }) {
             "fleet.facet_cap"
@@ -288,27 +339,26 @@ fn design_class(s: &FleetScenario, c: usize) -> Result<(VehicleClass, ClassSumma
             "{path}: after {} sets ({:?}) the family does not contain B_δ ⊕ T⁰ with δ = {delta:.4} \
              (eq. (60)) and the initial states of its vehicles; raise {raise}, or the \
              input bounds, or shorten the waypoint steps",
-            fam.n,
+            fam.n(),
             fam.status
         );
     }
-    let k = &designed.gain;
+    let k = ctrl.gain();
     let gain = (0..k.nrows())
         .map(|i| (0..k.ncols()).map(|j| k[(i, j)]).collect())
         .collect();
     let summary = ClassSummary {
         name: cl.name.clone(),
-        n: fam.n,
+        n: fam.n(),
         delta,
         delta_computed: cl.delta.is_none(),
         facets: Facets {
-            terminal: fam.facets[0],
-            last: fam.facets[1],
+            terminal: fam.sets[0].n_rows(),
+            last: fam.sets[fam.n()].n_rows(),
         },
         family_ms,
         gain,
     };
-    let ctrl = designed.controller;
     let vc = VehicleClass::new(ctrl, model.pos, delta, c)?;
     Ok((vc, summary))
 }
@@ -380,8 +430,18 @@ fn fleet_from(s: &FleetScenario, classes: Vec<VehicleClass>) -> Result<Fleet> {
 
 /// Runs the study; `progress(step)` is called per simulated step.
 pub fn run(s: &FleetScenario, progress: &(dyn Fn(usize) + Sync)) -> Result<FleetRun> {
+    run_designed(s, design_classes(s)?, progress)
+}
+
+/// Runs the study with its classes designed already ([`design_classes`], or a server's
+/// families through [`class_from`]), in the scenario's class order.
+pub fn run_designed(
+    s: &FleetScenario,
+    designed: Vec<(VehicleClass, ClassSummary)>,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<FleetRun> {
     let f = &s.fleet;
-    let (classes, class_summaries): (Vec<_>, Vec<_>) = design_classes(s)?.into_iter().unzip();
+    let (classes, class_summaries): (Vec<_>, Vec<_>) = designed.into_iter().unzip();
     let weight_fit = match &f.model.K_target {
         Some(k) => {
             let sys = system_of(s, 0)?;

@@ -26,7 +26,7 @@
 //! name = "…"
 //! [network]   # damping, T_s, dt, horizon, U_c, P_s, omega_ts, X, e_pa, d_p, d_m, alpha,
 //!             # max_sets, facet_cap = 1000, competitor, seed
-//! [[cases]]   # name, impulse = [[bus, Δδ, Δω], …], fault_bus, t_clear
+//! [[cases]]   # name, impulse = [{ bus, delta, omega }, …], fault_bus, t_clear
 //! [limits]    # optional (crate::scenario::limits): max_memory_mb = 2048, max_steps = 1000000,
 //!             # max_sets = 10000, max_buses = 2000
 //! ```
@@ -58,15 +58,72 @@ use stmpc_engine::{EngineError, LtiSystem};
 use stmpc_geometry::HPolytope;
 use stmpc_plants::{Case, Network, NetworkPlant, PmuErrors};
 
+/// An impulsive perturbation of one unit's state at `t = 0`.
+///
+/// Written `{ bus = 39, delta = -0.4363, omega = 1.5 }`; the array
+/// `[39, -0.4363, 1.5]` (bus, Δδ, Δω) is accepted as an alias on input.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Impulse {
+    /// The unit's bus.
+    pub bus: usize,
+    /// Δδ, rad.
+    pub delta: f64,
+    /// Δω, rad/s.
+    pub omega: f64,
+}
+
+/// Reads an impulse as a table (`{ bus, delta, omega }`) or as the array
+/// `[bus, Δδ, Δω]`.
+fn impulse_any<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Impulse>, D::Error> {
+    struct One(Impulse);
+    impl<'de> Deserialize<'de> for One {
+        fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            d.deserialize_any(OneVisitor)
+        }
+    }
+    struct OneVisitor;
+    impl<'de> serde::de::Visitor<'de> for OneVisitor {
+        type Value = One;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a table { bus, delta, omega } or an array [bus, Δδ, Δω]")
+        }
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut a: A) -> Result<One, A::Error> {
+            use serde::de::Error;
+            let bus = a
+                .next_element()?
+                .ok_or_else(|| A::Error::invalid_length(0, &self))?;
+            let delta = a
+                .next_element()?
+                .ok_or_else(|| A::Error::invalid_length(1, &self))?;
+            let omega = a
+                .next_element()?
+                .ok_or_else(|| A::Error::invalid_length(2, &self))?;
+            if a.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                return Err(A::Error::invalid_length(4, &self));
+            }
+            Ok(One(Impulse { bus, delta, omega }))
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, a: A) -> Result<One, A::Error> {
+            Impulse::deserialize(serde::de::value::MapAccessDeserializer::new(a)).map(One)
+        }
+    }
+    Ok(Vec::<One>::deserialize(d)?
+        .into_iter()
+        .map(|o| o.0)
+        .collect())
+}
+
 /// A perturbation case.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CaseSpec {
     /// Name (file names).
     pub name: String,
-    /// Impulsive state perturbations: `(bus, Δδ rad, Δω rad/s)`.
-    #[serde(default)]
-    pub impulse: Vec<(usize, f64, f64)>,
+    /// Impulsive state perturbations, `{ bus, delta, omega }` each (the older
+    /// `[bus, Δδ, Δω]` form is read too).
+    #[serde(default, deserialize_with = "impulse_any")]
+    pub impulse: Vec<Impulse>,
     /// A bolted three-phase fault at this bus from t = 0 …
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fault_bus: Option<usize>,
@@ -288,7 +345,7 @@ impl Ieee39Scenario {
             if let Some(j) = c
                 .impulse
                 .iter()
-                .position(|i| !(i.1.is_finite() && i.2.is_finite()))
+                .position(|i| !(i.delta.is_finite() && i.omega.is_finite()))
             {
                 bail!("cases[{k}].impulse[{j}]: perturbations must be finite");
             }
@@ -357,6 +414,10 @@ pub struct GenResult {
 pub struct CaseResult {
     /// Case name.
     pub name: String,
+    /// The case's impulsive perturbations (`{bus, delta, omega}`).
+    pub impulse: Vec<Impulse>,
+    /// The faulted bus, if any.
+    pub fault_bus: Option<usize>,
     /// `[ST-MPC, competitor, none]`, each per generator.
     pub controllers: Vec<ControllerResult>,
 }
@@ -525,9 +586,9 @@ fn simulate(
 ) -> Result<Trace> {
     let name = names::terminal(&case.name);
     let mut plant = NetworkPlant::new(net, s.T_s, s.dt)?;
-    for &(bus, dd, dw) in &case.impulse {
+    for i in &case.impulse {
         plant
-            .perturb(bus, dd, dw)
+            .perturb(i.bus, i.delta, i.omega)
             .with_context(|| format!("case {name}"))?;
     }
     if let Some(b) = case.fault_bus {
@@ -633,6 +694,8 @@ pub fn run(
         write_case(out, &net, ns, case, &traces, &laws.map(|l| l.1))?;
         cases.push(CaseResult {
             name: case.name.clone(),
+            impulse: case.impulse.clone(),
+            fault_bus: case.fault_bus,
             controllers: laws
                 .iter()
                 .zip(&traces)

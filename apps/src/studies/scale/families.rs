@@ -2,7 +2,7 @@
 //! 2000}` (or until it stops growing): time per set, cumulative time, facets, bytes per
 //! set.
 
-use super::{csv, grid_system, median};
+use super::{csv, grid_system, median, MinMax};
 use crate::output::plot::{self, Series};
 use anyhow::Result;
 use faer::Mat;
@@ -34,7 +34,7 @@ pub struct FamilyPoint {
     /// Median time of the family over `reps` repetitions, ms.
     pub median_ms: f64,
     /// Min and max over the repetitions, ms.
-    pub range_ms: [f64; 2],
+    pub range_ms: MinMax,
     /// Total facets over the family.
     pub facets: usize,
     /// Bytes of the H-representations (8·rows·(n+1)).
@@ -83,10 +83,7 @@ pub fn families(out: &Path, x_scale: f64, reps: usize) -> Result<Vec<FamilyPoint
             }
         }
         let facets: usize = fam.sets.iter().map(|s| s.n_rows()).sum();
-        let range = [
-            times.iter().copied().fold(f64::INFINITY, f64::min),
-            times.iter().copied().fold(0.0, f64::max),
-        ];
+        let range = MinMax::of(&times);
         points.push(FamilyPoint {
             n_target,
             n: fam.n(),
@@ -109,8 +106,8 @@ pub fn families(out: &Path, x_scale: f64, reps: usize) -> Result<Vec<FamilyPoint
                     p.n_target.to_string(),
                     p.n.to_string(),
                     format!("{:.3}", p.median_ms),
-                    format!("{:.3}", p.range_ms[0]),
-                    format!("{:.3}", p.range_ms[1]),
+                    format!("{:.3}", p.range_ms.min),
+                    format!("{:.3}", p.range_ms.max),
                     p.facets.to_string(),
                     p.bytes.to_string(),
                 ]

@@ -2,7 +2,7 @@
 //! vehicles of 50 classes) on 1 and on 2 threads (rayon pools): wall time, speedup, cache
 //! hit rate (vehicles sharing a class share one family).
 
-use super::{csv, median};
+use super::{csv, median, MinMax};
 use crate::output::plot::{self, Series};
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -18,12 +18,21 @@ pub struct PrecomputePoint {
     pub classes: usize,
     /// Cache hit rate `1 − classes/vehicles`.
     pub cache_hit_rate: f64,
-    /// Median wall time on 1 and on 2 threads, s.
-    pub seconds: [f64; 2],
-    /// Min–max per thread count, s.
-    pub ranges: [[f64; 2]; 2],
-    /// `seconds[0]/seconds[1]`.
+    /// Wall times on 1 and on 2 threads.
+    pub threads: Vec<ThreadTimes>,
+    /// The median on 1 thread over the median on 2.
     pub speedup: f64,
+}
+
+/// The wall times of the design of every class on one pool size, s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ThreadTimes {
+    /// Threads of the rayon pool.
+    pub threads: usize,
+    /// Median over the repetitions, s.
+    pub median_s: f64,
+    /// Min and max over the repetitions, s.
+    pub range_s: MinMax,
 }
 
 /// `fleet-precompute`: the design of every class of a random fleet (families, T⁰, the
@@ -35,10 +44,9 @@ pub fn fleet_precompute(
     reps: usize,
 ) -> Result<PrecomputePoint> {
     let s = crate::scenario::random_fleet::random_fleet(vehicles, classes, 20, 1, 7, 25.0);
-    let mut seconds = [0.0; 2];
-    let mut ranges = [[0.0; 2]; 2];
+    let mut timed = Vec::new();
     let mut rows = Vec::new();
-    for (k, threads) in [1usize, 2].iter().enumerate() {
+    for threads in [1usize, 2].iter() {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(*threads)
             .build()
@@ -56,19 +64,19 @@ pub fn fleet_precompute(
             times.push(t);
             rows.push(vec![threads.to_string(), format!("{t:.4}")]);
         }
-        ranges[k] = [
-            times.iter().copied().fold(f64::INFINITY, f64::min),
-            times.iter().copied().fold(0.0, f64::max),
-        ];
-        seconds[k] = median(&mut times);
+        timed.push(ThreadTimes {
+            threads: *threads,
+            range_s: MinMax::of(&times),
+            median_s: median(&mut times),
+        });
     }
+    let seconds = [timed[0].median_s, timed[1].median_s];
     csv(&out.join("fleet_precompute.csv"), "threads,seconds", &rows)?;
     let p = PrecomputePoint {
         vehicles,
         classes,
         cache_hit_rate: 1.0 - classes as f64 / vehicles.max(1) as f64,
-        seconds,
-        ranges,
+        threads: timed,
         speedup: seconds[0] / seconds[1],
     };
     plot::lines(

@@ -18,6 +18,7 @@
 //! quantiles, the grid generator with a widened `X`).
 
 use anyhow::{Context, Result};
+use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
 use stmpc_engine::LtiSystem;
@@ -31,9 +32,28 @@ mod tm;
 
 pub use dimension::{dimension, DimensionPoint};
 pub use families::{families, FamilyPoint};
-pub use fleet_precompute::{fleet_precompute, PrecomputePoint};
-pub use online::{online, OnlinePoint};
-pub use tm::{tm, TmPoint};
+pub use fleet_precompute::{fleet_precompute, PrecomputePoint, ThreadTimes};
+pub use online::{online, Latency, OnlinePoint};
+pub use tm::{tm, StepMs, TmPoint};
+
+/// The least and the greatest of a set of timings (the unit is the field's).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MinMax {
+    /// Smallest.
+    pub min: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+impl MinMax {
+    /// The min and max of `v` (`min = ∞`, `max = 0` when empty).
+    fn of(v: &[f64]) -> Self {
+        MinMax {
+            min: v.iter().copied().fold(f64::INFINITY, f64::min),
+            max: v.iter().copied().fold(0.0, f64::max),
+        }
+    }
+}
 
 /// Writes `header` and one comma-separated line per row to `path`.
 fn csv(path: &Path, header: &str, rows: &[Vec<String>]) -> Result<()> {

@@ -13,6 +13,17 @@ use stmpc_engine::design::{Design, NoProgress};
 use stmpc_engine::family::FamilySettings;
 use stmpc_engine::LtiSystem;
 
+/// Quantiles of the on-line step's latency, µs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Latency {
+    /// Median.
+    pub p50: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// Largest.
+    pub max: f64,
+}
+
 /// Latency quantiles of one controller.
 #[derive(Debug, Clone, Serialize)]
 pub struct OnlinePoint {
@@ -23,7 +34,7 @@ pub struct OnlinePoint {
     /// Steps timed.
     pub steps: usize,
     /// p50, p99, max, µs.
-    pub micros: [f64; 3],
+    pub micros: Latency,
 }
 
 /// A controller of `sys` with the LQR terminal law for `q` (R = I) and `max_sets` sets.
@@ -80,11 +91,11 @@ pub fn online(out: &Path, steps: usize) -> Result<Vec<OnlinePoint>> {
             system: name.into(),
             m,
             steps,
-            micros: [
-                quantile(&lat, 0.5),
-                quantile(&lat, 0.99),
-                lat.last().copied().unwrap_or(0.0),
-            ],
+            micros: Latency {
+                p50: quantile(&lat, 0.5),
+                p99: quantile(&lat, 0.99),
+                max: lat.last().copied().unwrap_or(0.0),
+            },
         });
         // log-spaced histogram, 10 bins per decade from 0.1 µs
         let mut counts = vec![0usize; 60];

@@ -10,13 +10,22 @@ use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
 
+/// The traffic manager's step time over the simulated steps, ms.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StepMs {
+    /// Median.
+    pub median: f64,
+    /// Largest.
+    pub max: f64,
+}
+
 /// One row of the tm study.
 #[derive(Debug, Clone, Serialize)]
 pub struct TmPoint {
     /// Vehicles.
     pub vehicles: usize,
     /// Median and max TM step (the decision only), ms.
-    pub step_ms: [f64; 2],
+    pub step_ms: StepMs,
     /// Median narrow-phase tests per step.
     pub narrow_tests: f64,
     /// Median requesters per step.
@@ -61,7 +70,10 @@ pub fn tm(
         let max = t.iter().copied().fold(0.0, f64::max);
         points.push(TmPoint {
             vehicles: s,
-            step_ms: [median(&mut t), max],
+            step_ms: StepMs {
+                median: median(&mut t),
+                max,
+            },
             narrow_tests: median(&mut narrow),
             requesters: median(&mut req),
             seed_lp_count: median(&mut lp),
@@ -75,8 +87,8 @@ pub fn tm(
             .map(|p| {
                 vec![
                     p.vehicles.to_string(),
-                    format!("{:.4}", p.step_ms[0]),
-                    format!("{:.4}", p.step_ms[1]),
+                    format!("{:.4}", p.step_ms.median),
+                    format!("{:.4}", p.step_ms.max),
                     p.narrow_tests.to_string(),
                     p.requesters.to_string(),
                     p.seed_lp_count.to_string(),
@@ -94,7 +106,7 @@ pub fn tm(
                 "median step [ms]",
                 points
                     .iter()
-                    .map(|p| (p.vehicles as f64, p.step_ms[0]))
+                    .map(|p| (p.vehicles as f64, p.step_ms.median))
                     .collect(),
             ),
             Series::new(

@@ -1,0 +1,149 @@
+//! `stmpc fleet --server URL`: the fleet's classes designed by a `stmpc serve` server
+//! instead of here, and the same fleet study run locally with the families it returns.
+//!
+//! Each class is sent as the canonical design the local run builds ([`fleet_spec`]: the
+//! system, the design settings, and the target `B_δ ⊕ T⁰` of eq. (60) as a
+//! [`BallTarget`]), so the server computes the very family `stmpc fleet` would compute,
+//! and its cache answers a class it has seen before, from any fleet. The output (files,
+//! report, JSON) is that of the local run but for the timings (`family_ms` is then the
+//! server's time for the family, `step_us` the local simulation's).
+//!
+//! Entry points: [`fleet_spec`], [`design_classes_remote`]; the same body is what a
+//! curl user sends to `POST /v1/fleets` (README "stmpc serve"), which also takes the
+//! fleet scenario file itself ([`crate::serve::ScenarioTranslator`]).
+
+use crate::scenario::fleet::FleetScenario;
+use crate::studies::fleet::{class_design, class_from, ClassSummary};
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+use stmpc_engine::stored::StoredController;
+use stmpc_graph::fleet::VehicleClass;
+use stmpc_service::client::Client;
+use stmpc_service::spec::{BallTarget, BodyFormat, DesignSpec, FleetSpec};
+
+/// Where and how to ask: the server, its token, and how long to wait for the fleet.
+#[derive(Debug, Clone)]
+pub struct Remote {
+    /// The server's URL (`http://127.0.0.1:7878`).
+    pub url: String,
+    /// The bearer token, if the server wants one.
+    pub token: Option<String>,
+    /// The longest wait for all the classes' families (submission, queue, computation).
+    pub timeout: Duration,
+}
+
+/// The canonical design of class `c`: what [`crate::studies::fleet`] builds for it,
+/// prepared (LQR, `T⁰`, the design's checks) to read its settings.
+///
+/// # Errors
+/// As the local design: the class's model, an initial state with no equilibrium, a
+/// check of the design that fails (naming the class and the stage).
+fn class_spec(s: &FleetScenario, c: usize) -> Result<DesignSpec> {
+    let cd = class_design(s, c)?;
+    let p = cd
+        .design
+        .prepare()
+        .map_err(|e| crate::studies::fleet::class_design_error(&cd.path, e))?;
+    Ok(DesignSpec {
+        system: p.sys.to_json(),
+        settings: p.settings,
+        contains_plus_terminal: vec![BallTarget {
+            coordinates: cd.pos.to_vec(),
+            radius: cd.delta,
+        }],
+    })
+}
+
+/// The fleet as the service takes it: every class's canonical design by class name, and
+/// every vehicle's class by its id (prepared in parallel, rayon).
+///
+/// # Errors
+/// The scenario's validation, or the first class whose design fails its checks.
+pub fn fleet_spec(s: &FleetScenario) -> Result<FleetSpec> {
+    s.validate()?;
+    let specs: Vec<DesignSpec> = (0..s.fleet.classes.len())
+        .into_par_iter()
+        .map(|c| class_spec(s, c))
+        .collect::<Result<_>>()?;
+    let classes = s
+        .fleet
+        .classes
+        .iter()
+        .map(|cl| cl.name.clone())
+        .zip(specs)
+        .collect();
+    let vehicles = s
+        .fleet
+        .vehicles
+        .iter()
+        .map(|v| (v.id.to_string(), v.class.clone()))
+        .collect();
+    Ok(FleetSpec { classes, vehicles })
+}
+
+/// What a fleet submission answered for one class: its hash, and the job computing it
+/// unless the family was cached.
+fn submitted(answer: &serde_json::Value, class: &str) -> Result<(String, Option<String>)> {
+    let a = &answer["classes"][class];
+    let hash = a["hash"]
+        .as_str()
+        .with_context(|| format!("the server's answer has no classes.{class}.hash: {answer}"))?;
+    Ok((hash.to_string(), a["job"].as_str().map(str::to_string)))
+}
+
+/// Every class of `s` designed by the server: the fleet submitted once (its classes
+/// deduplicated and computed in parallel there), each job followed until it is done or
+/// `remote.timeout` has passed, each family fetched as JSON, checked as the local run
+/// checks it ([`class_from`]). `progress(done, total)` after each class.
+///
+/// # Errors
+/// The server refusing the fleet (with its field), a failed or cancelled job, the
+/// timeout, a family that does not load or does not meet eq. (60).
+pub fn design_classes_remote(
+    s: &FleetScenario,
+    remote: &Remote,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<(VehicleClass, ClassSummary)>> {
+    let start = Instant::now();
+    let spec = fleet_spec(s)?;
+    let client = Client::new(&remote.url, remote.token.clone());
+    let body = serde_json::to_vec(&spec)?;
+    let answer = client.submit("/v1/fleets", &body, BodyFormat::Json, remote.timeout)?;
+    let total = s.fleet.classes.len();
+    let mut hashes = BTreeMap::new();
+    for cl in &s.fleet.classes {
+        let (hash, job) = submitted(&answer, &cl.name)?;
+        if let Some(job) = job {
+            let left = remote.timeout.saturating_sub(start.elapsed());
+            client
+                .wait_job(&job, left, &mut |_| {})
+                .with_context(|| format!("class {:?} (job {job})", cl.name))?;
+        }
+        progress(hashes.len() + 1, total);
+        hashes.insert(cl.name.clone(), hash);
+    }
+    let families: Vec<(usize, Vec<u8>)> = s
+        .fleet
+        .classes
+        .iter()
+        .enumerate()
+        .map(|(c, cl)| Ok((c, client.family(&hashes[&cl.name], false)?)))
+        .collect::<Result<_>>()?;
+    families
+        .into_par_iter()
+        .map(|(c, bytes)| {
+            let name = &s.fleet.classes[c].name;
+            let text = std::str::from_utf8(&bytes)
+                .with_context(|| format!("class {name:?}: the family is not UTF-8 JSON"))?;
+            let stored = StoredController::from_json_str(text)
+                .with_context(|| format!("class {name:?}: the server's family"))?;
+            let ctrl = stored
+                .to_controller()
+                .with_context(|| format!("class {name:?}: the server's family"))?;
+            let family_ms = 1e3 * ctrl.family().seconds.iter().sum::<f64>();
+            class_from(s, c, ctrl, family_ms)
+        })
+        .collect()
+}
