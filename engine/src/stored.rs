@@ -125,6 +125,31 @@ fn hex_digest(bytes: &[u8]) -> String {
         .collect()
 }
 
+/// The content hash of a design before it is built: SHA-256 (hex) of the canonical JSON
+/// of `{engine_version, format_version, system, settings}`. Equal designs have equal
+/// hashes however they were written (the service's cache key, and the Python package's
+/// deduplication of fleet classes).
+///
+/// ```
+/// use stmpc_engine::design::Design;
+/// use stmpc_engine::seed::grid_generator;
+/// use stmpc_engine::stored::design_content_hash;
+/// let sys = grid_generator(0.1)?;
+/// let a = design_content_hash(&sys.to_json(), &Design::new(sys.clone()).settings());
+/// let b = design_content_hash(&sys.to_json(), &Design::new(sys).settings());
+/// assert_eq!((a.len(), a == b), (64, true));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn design_content_hash(system: &LtiSystemJson, settings: &DesignSettings) -> String {
+    let canonical = serde_json::json!({
+        "engine_version": env!("CARGO_PKG_VERSION"),
+        "format_version": FORMAT_VERSION,
+        "system": system,
+        "settings": settings,
+    });
+    hex_digest(canonical.to_string().as_bytes())
+}
+
 fn part<T: Serialize + ?Sized>(v: &T) -> String {
     // serialising plain data to a Vec cannot fail; an error would hash as empty
     hex_digest(&serde_json::to_vec(v).unwrap_or_default())
@@ -199,6 +224,7 @@ impl StoredController {
                 method: f.method,
                 numerics: f.numerics,
                 lifted_from: f.lifted_from,
+                inner: Vec::new(),
             },
             design_settings: self.design_settings.clone(),
             design_hash: self.design_hash.clone(),

@@ -118,3 +118,93 @@ fn outside_domain_is_a_typed_error_or_a_flagged_fallback() {
     assert_eq!(dec.mode, Mode::OutsideGuarantee);
     assert!(dec.u[0].abs() <= 6.0);
 }
+
+/// The README's grid design (`engine/examples/design.rs`).
+fn readme_design() -> stmpc_engine::design::Designed {
+    use faer::Mat;
+    use stmpc_engine::design::{Design, NoProgress};
+    use stmpc_engine::family::FamilySettings;
+    use stmpc_engine::{disturbance::Disturbance, seed::grid_continuous, LtiSystem};
+    use stmpc_geometry::{AxisBox, HPolytope};
+    let (a_c, b_c) = grid_continuous();
+    let x = HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0]).unwrap();
+    let u = HPolytope::from_box(&[-6.0], &[6.0]).unwrap();
+    let d = Disturbance::Box(AxisBox::symmetric(&[0.05, 0.06]).unwrap());
+    let sys = LtiSystem::from_continuous(&a_c, &b_c, 0.2, x, u, d).unwrap();
+    Design::new(sys)
+        .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
+        .require(HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8]).unwrap())
+        .family(FamilySettings::fixed(219))
+        .build(&mut NoProgress)
+        .unwrap()
+}
+
+/// Every state the index search admits gets an input: states on the boundary of every
+/// set, pushed outward by half the membership padding (inside the padded set, outside
+/// the exact one), where the target can be reached only up to that padding. Found by
+/// sampling 10⁶ states from Python: `(45.58577883300367, −18.09904549542678)`, 9.2e-8
+/// outside `T⁸³`, had its fallback input refused (it misses the target by 6.2e-7, the
+/// best any input can do from there).
+#[test]
+fn states_within_the_membership_padding_get_an_input() {
+    let d = readme_design();
+    let c = &d.controller;
+    let fam = c.family();
+    let x = [
+        f64::from_bits(0x4046_cafa_cd01_384c),
+        -f64::from_bits(0x4032_195b_0bab_ac94),
+    ];
+    assert_eq!((x[0], x[1]), (45.58577883300367, -18.09904549542678));
+    let dec = c.step(&x).unwrap();
+    assert_eq!(dec.index, 83);
+    let tol = *fam.tolerance();
+    let (mut stepped, mut fallbacks, mut worst) = (0, 0, 0.0f64);
+    for l in 1..fam.sets.len() {
+        let set = &fam.sets[l];
+        let pad = tol.distance(set.scale());
+        let verts = set.vertices().unwrap();
+        for (i, row) in set.rows().iter().enumerate() {
+            // the facet's two vertices: the midpoint of their segment, pushed outward
+            let on: Vec<&Vec<f64>> = verts
+                .iter()
+                .filter(|v| {
+                    (row.iter().zip(v.iter()).map(|(a, b)| a * b).sum::<f64>() - set.b()[i]).abs()
+                        < 1e-9 * set.scale()
+                })
+                .collect();
+            if on.len() != 2 {
+                continue;
+            }
+            let x: Vec<f64> = (0..2)
+                .map(|j| 0.5 * (on[0][j] + on[1][j]) + 0.5 * pad * row[j])
+                .collect();
+            let Some(_) = c.membership_index(&x) else {
+                continue;
+            };
+            let dec = c
+                .step(&x)
+                .unwrap_or_else(|e| panic!("T^{l} facet {i}, x = {x:?}: {e}"));
+            if let Mode::Fallback { .. } = dec.mode {
+                fallbacks += 1;
+            }
+            if dec.index > 0 {
+                // inside the exact set: the QP's tolerance; admitted by the padding:
+                // still at the tolerance level (1e-5 of the set's scale)
+                let next = d.controller.system().step(&x, &dec.u);
+                let t = &fam.tilde[dec.index - 1];
+                let own = &fam.sets[dec.index];
+                let allowed = if own.max_violation(&x) > 0.0 {
+                    1e-5 * own.scale()
+                } else {
+                    tol.distance(t.scale().max(own.scale()))
+                };
+                let v = t.max_violation(&next);
+                assert!(v <= allowed, "x = {x:?}: misses T̃ by {v:e} > {allowed:e}");
+                worst = worst.max(v / pad);
+            }
+            stepped += 1;
+        }
+    }
+    assert!(stepped > 1000, "{stepped} boundary states stepped");
+    println!("{stepped} boundary states stepped, {fallbacks} by the fallback; worst miss {worst:.1} paddings");
+}

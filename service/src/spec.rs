@@ -129,18 +129,12 @@ pub trait Translator: Send + Sync + 'static {
 /// The version of the engine whose designs this service stores (part of every hash).
 pub const ENGINE_VERSION: &str = env!("CARGO_PKG_VERSION");
 
-/// SHA-256 (hex) of the canonical JSON of `{engine_version, system, settings}` (with the
+/// [`stmpc_engine::stored::design_content_hash`] of the system and settings (with the
 /// [`DesignSpec::contains_plus_terminal`] targets hashed in when there are any): equal
 /// designs have equal hashes whether they came as JSON, TOML or a scenario file.
 pub fn content_hash(spec: &DesignSpec) -> String {
-    let canonical = serde_json::json!({
-        "engine_version": ENGINE_VERSION,
-        "format_version": stmpc_engine::stored::FORMAT_VERSION,
-        "system": spec.system,
-        "settings": spec.settings,
-    });
-    let base = hex(&Sha256::digest(canonical.to_string().as_bytes()));
-    // the targets only when there are any, so that single-system hashes stay as they were
+    let base = stmpc_engine::stored::design_content_hash(&spec.system, &spec.settings);
+    // the targets only when there are any, so that single-system hashes stay the engine's
     if spec.contains_plus_terminal.is_empty() {
         return base;
     }
@@ -310,6 +304,10 @@ mod tests {
             contains_plus_terminal: Vec::new(),
         };
         let plain = content_hash(&spec);
+        assert_eq!(
+            plain,
+            stmpc_engine::stored::design_content_hash(&spec.system, &spec.settings)
+        );
         assert!(spec.design().is_ok());
         let ball = |coordinates: Vec<usize>, radius: f64| BallTarget {
             coordinates,

@@ -47,7 +47,27 @@ impl std::fmt::Display for FallbackReason {
 impl Controller {
     /// The most interior input: `max s` s.t. `gᵢ·u + s‖gᵢ‖ ≤ hᵢ`, solved with the
     /// family's LP backend.
-    pub(super) fn fallback(&self, t: &TargetQp, h: &[f64], l: usize) -> Result<Vec<f64>> {
+    ///
+    /// It is accepted when its violation `maxᵢ (gᵢ·u − hᵢ)` of the target's rows (a
+    /// length in state space, measured like the QP's) is at most `eps`, the tolerance
+    /// the QP's input is accepted with. A state admitted to `Tˡ` only by the index
+    /// search's padding (`padded`: it lies outside the exact `Tˡ`, within the padding)
+    /// can reach the target only up to a multiple of its own violation, the multiple set
+    /// by the geometry of `A`, `B` and the sets (on the README's grid family: 6.2e-7
+    /// from 9.2e-8 outside `T⁸³`, and at worst 36 paddings from half a padding outside,
+    /// over the midpoints of all facets of all sets; `engine/tests/online.rs`). No
+    /// input does better than this LP's, so for such a state its input is accepted
+    /// whenever the LP is solved, and flagged [`Mode::Fallback`](super::Mode::Fallback):
+    /// the loop keeps an input at the tolerance level, where the index may fail to
+    /// decrease for a step.
+    pub(super) fn fallback(
+        &self,
+        t: &TargetQp,
+        h: &[f64],
+        l: usize,
+        eps: f64,
+        padded: bool,
+    ) -> Result<Vec<f64>> {
         let m = self.sys.m();
         let mut rows = DenseRows::new(m + 1);
         let mut r = vec![0.0; m + 1];
@@ -69,11 +89,17 @@ impl Controller {
                 index: l,
                 reason: e.to_string(),
             })?;
-        if s.status != LpStatus::Optimal || s.x[m] < -self.tol().distance(1.0) {
+        let violation = if s.status == LpStatus::Optimal {
+            super::target::max_row_violation(&t.g, h, &s.x[..m])
+        } else {
+            f64::INFINITY
+        };
+        let allowed = if padded { f64::MAX } else { eps };
+        if violation > allowed {
             return Err(EngineError::NoFeasibleInput {
                 index: l,
                 reason: format!(
-                    "the fallback LP ended {:?} with slack {:?}",
+                    "the fallback LP ended {:?} with slack {:?}, violating the target by {violation:e} (tolerance {allowed:e})",
                     s.status,
                     s.x.get(m)
                 ),

@@ -233,7 +233,10 @@ impl Controller {
                 reason: e.reason,
             },
         };
-        let u = self.fallback(t, &h, l)?;
+        // a state admitted by the index search's padding alone: the fallback's input may
+        // miss the target by a multiple of its violation (`fallback`)
+        let padded = self.family.sets[l].max_violation(x) > 0.0;
+        let u = self.fallback(t, &h, l, eps, padded)?;
         Ok(Decision {
             index: l,
             u,
@@ -244,7 +247,7 @@ impl Controller {
 }
 
 /// `maxᵢ (gᵢ·u − hᵢ)`.
-fn max_row_violation(g: &[f64], h: &[f64], u: &[f64]) -> f64 {
+pub(super) fn max_row_violation(g: &[f64], h: &[f64], u: &[f64]) -> f64 {
     let m = u.len();
     h.iter()
         .enumerate()

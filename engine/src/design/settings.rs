@@ -46,6 +46,9 @@ pub struct FamilySettingsRecord {
     /// [`FamilySettings::method`].
     #[serde(default)]
     pub method: PreMethod,
+    /// [`FamilySettings::facet_budget`] (absent: every set exact).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub facet_budget: Option<usize>,
     /// [`FamilySettings::numerics`] (the tolerance, the LP backend, the threads).
     #[serde(default)]
     pub numerics: Numerics,
@@ -65,6 +68,7 @@ impl FamilySettingsRecord {
             contains_points: settings.contains_points.clone(),
             facet_cap: settings.facet_cap,
             method: settings.method,
+            facet_budget: settings.facet_budget,
             numerics: settings.numerics,
             support_targets: settings.contains_sets.len(),
         }
@@ -87,6 +91,7 @@ impl FamilySettingsRecord {
             contains_points: self.contains_points.clone(),
             facet_cap: self.facet_cap,
             method: self.method,
+            facet_budget: self.facet_budget,
             numerics: self.numerics,
             ..Default::default()
         })
@@ -119,7 +124,7 @@ pub struct DesignSettings {
 impl Design {
     /// The settings of this builder (the family record without the `S ⊕ T⁰` targets,
     /// which [`Design::prepare`] adds).
-    pub(super) fn settings(&self) -> DesignSettings {
+    pub fn settings(&self) -> DesignSettings {
         let (n, m) = (self.sys.n(), self.sys.m());
         let (x_eq, u_eq) = self
             .equilibrium

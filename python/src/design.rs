@@ -1,0 +1,597 @@
+//! `stmpc.DesignSpec`, `stmpc.design`, `stmpc.Design`, `stmpc.certify`, `stmpc.load`.
+
+use crate::controller::Controller;
+use crate::convert::{array1, matrix, rows, rows_array, vector};
+use crate::errors::{engine, value, Interrupted};
+use crate::polytope::{extract, type_name, wrap_all, Polytope};
+use crate::system::System;
+use numpy::{PyArray1, PyArray2};
+use pyo3::exceptions::PyKeyboardInterrupt;
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict};
+use std::sync::Arc;
+use stmpc_engine::certify::Certificate as RustCertificate;
+use stmpc_engine::design::{Design as RustDesign, DesignProgress, DesignSettings, TerminalSpec};
+use stmpc_engine::family::{FamilyProgress, FamilySettings, PreMethod};
+use stmpc_engine::stored::{design_content_hash, StoredController};
+use stmpc_engine::terminal::MrpiSettings;
+use stmpc_engine::LtiSystem;
+
+/// Everything a design is built from: the system and the design settings (gain, `T⁰`,
+/// `Ξ`, the family's stopping rule and `Pre` path, the equilibrium).
+///
+/// `DesignSpec(system, Q=None, R=None, K=None, terminal="auto", N=None, max_sets=1000,
+/// contains=None, facet_cap=10000, method="auto", require=None, equilibrium=None,
+/// threads=None)`; `stmpc.design` takes the same arguments. It pickles (as the JSON the
+/// `stmpc serve` service accepts, `to_json()`), and `.hash` is its content hash (equal
+/// designs have equal hashes; the service uses the same).
+#[pyclass(module = "stmpc._stmpc", name = "DesignSpec", frozen)]
+#[derive(Clone)]
+pub struct DesignSpec {
+    system: LtiSystem,
+    settings: DesignSettings,
+}
+
+fn terminal_spec(t: Option<&Bound<'_, PyAny>>) -> PyResult<TerminalSpec> {
+    let Some(t) = t else {
+        return Ok(TerminalSpec::auto());
+    };
+    if let Ok(s) = t.extract::<String>() {
+        return match s.as_str() {
+            "auto" => Ok(TerminalSpec::auto()),
+            "mrpi" => Ok(TerminalSpec::Mrpi(MrpiSettings::default())),
+            "max_rpi" => Ok(TerminalSpec::MaxRpi { max_iter: 200 }),
+            other => Err(value(
+                "terminal",
+                format!("unknown kind {other:?} (expected \"auto\", \"mrpi\", \"max_rpi\" or a Polytope)"),
+            )),
+        };
+    }
+    if t.is_none() {
+        return Ok(TerminalSpec::auto());
+    }
+    extract("terminal", t).map(TerminalSpec::Given)
+}
+
+fn pre_method(m: &str) -> PyResult<PreMethod> {
+    Ok(match m {
+        "auto" => PreMethod::Auto,
+        "planar" => PreMethod::Planar,
+        "minkowski" => PreMethod::Minkowski,
+        "lifted" => PreMethod::Lifted,
+        "product" => PreMethod::Product,
+        other => {
+            return Err(value(
+                "method",
+                format!(
+                "unknown Pre path {other:?} (expected auto, planar, minkowski, lifted or product)"
+            ),
+            ))
+        }
+    })
+}
+
+#[pymethods]
+impl DesignSpec {
+    /// Class docs.
+    #[new]
+    #[pyo3(signature = (system, Q=None, R=None, K=None, terminal=None, N=None, max_sets=1000,
+        contains=None, facet_cap=10_000, method="auto", require=None, equilibrium=None, threads=None))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn py_new(
+        system: &Bound<'_, PyAny>,
+        Q: Option<&Bound<'_, PyAny>>,
+        R: Option<&Bound<'_, PyAny>>,
+        K: Option<&Bound<'_, PyAny>>,
+        terminal: Option<&Bound<'_, PyAny>>,
+        N: Option<usize>,
+        max_sets: usize,
+        contains: Option<&Bound<'_, PyAny>>,
+        facet_cap: usize,
+        method: &str,
+        require: Option<&Bound<'_, PyAny>>,
+        equilibrium: Option<(Bound<'_, PyAny>, Bound<'_, PyAny>)>,
+        threads: Option<usize>,
+    ) -> PyResult<Self> {
+        let sys = system
+            .extract::<PyRef<'_, System>>()
+            .map_err(|_| {
+                value(
+                    "system",
+                    format!("expected a stmpc.System, got {}", type_name(system)),
+                )
+            })?
+            .inner
+            .clone();
+        let (n, m) = (sys.n(), sys.m());
+        let mut fam = FamilySettings {
+            max_sets: N.unwrap_or(max_sets),
+            facet_cap,
+            method: pre_method(method)?,
+            ..FamilySettings::default()
+        };
+        if let Some(p) = contains {
+            let pts = rows("contains", p)?;
+            if let Some(i) = pts.iter().position(|r| r.len() != n) {
+                return Err(value(
+                    "contains",
+                    format!("point {i} has length {}, expected {n}", pts[i].len()),
+                ));
+            }
+            fam.contains_points = pts;
+        }
+        if let Some(t) = threads {
+            fam.numerics.threads = Some(t);
+        }
+        let mut d = RustDesign::new(sys.clone())
+            .terminal(terminal_spec(terminal)?)
+            .family(fam);
+        d = match (K, Q, R) {
+            (Some(k), None, None) => d.gain(matrix("K", k, (Some(m), Some(n)))?),
+            (Some(_), _, _) => {
+                return Err(value("K", "give either K or the weights Q and R, not both"))
+            }
+            (None, q, r) => {
+                let q = match q {
+                    Some(q) => matrix("Q", q, (Some(n), Some(n)))?,
+                    None => faer::Mat::identity(n, n),
+                };
+                let r = match r {
+                    Some(r) => matrix("R", r, (Some(m), Some(m)))?,
+                    None => faer::Mat::identity(m, m),
+                };
+                d.lqr(q, r)
+            }
+        };
+        if let Some(xi) = require {
+            d = d.require(extract("require", xi)?);
+        }
+        if let Some((x_eq, u_eq)) = equilibrium {
+            d = d.equilibrium(
+                vector("equilibrium[0] (x_eq)", &x_eq)?,
+                vector("equilibrium[1] (u_eq)", &u_eq)?,
+            );
+        }
+        let settings = d.settings();
+        // validate now (shapes, counts), so that a bad spec fails where it is written
+        RustDesign::from_settings(sys.clone(), &settings).map_err(engine)?;
+        fam_validate(&settings)?;
+        Ok(DesignSpec {
+            system: sys,
+            settings,
+        })
+    }
+
+    /// The content hash (SHA-256, hex) of the canonical design.
+    #[getter]
+    fn hash(&self) -> String {
+        design_content_hash(&self.system.to_json(), &self.settings)
+    }
+
+    /// The system.
+    #[getter]
+    fn system(&self) -> System {
+        System {
+            inner: self.system.clone(),
+        }
+    }
+
+    /// The design as the JSON body the `stmpc serve` service accepts
+    /// (`{"system": …, "settings": …}`).
+    fn to_json(&self) -> PyResult<String> {
+        let j = serde_json::json!({ "system": self.system.to_json(), "settings": self.settings });
+        Ok(j.to_string())
+    }
+
+    /// The design from `to_json()`'s JSON.
+    #[staticmethod]
+    fn from_json(s: &str) -> PyResult<Self> {
+        #[derive(serde::Deserialize)]
+        struct Body {
+            system: stmpc_engine::system::LtiSystemJson,
+            settings: DesignSettings,
+        }
+        let b: Body = serde_json::from_str(s).map_err(|e| value("design", e))?;
+        let system = LtiSystem::from_json(&b.system).map_err(engine)?;
+        Ok(DesignSpec {
+            system,
+            settings: b.settings,
+        })
+    }
+
+    /// Builds the design (module function `design` docs): the checks, the LQR gain,
+    /// `T⁰`, the family and the controller. Releases the GIL; `progress(index, facets,
+    /// seconds)` is called after every set (return `False` to stop: the design is
+    /// returned with status `"interrupted"`); Ctrl-C raises `stmpc.Interrupted`, whose
+    /// `.design` keeps the sets computed so far.
+    #[pyo3(signature = (progress=None))]
+    fn build(&self, py: Python<'_>, progress: Option<Py<PyAny>>) -> PyResult<Design> {
+        build(py, self, progress)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "DesignSpec(n={}, m={}, hash={})",
+            self.system.n(),
+            self.system.m(),
+            &self.hash()[..12]
+        )
+    }
+
+    /// Pickling, through `to_json()`.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let f = slf.get_type().getattr("from_json")?;
+        Ok((f, (slf.get().to_json()?,)))
+    }
+}
+
+fn fam_validate(s: &DesignSettings) -> PyResult<()> {
+    s.family
+        .to_settings()
+        .and_then(|f| f.validate())
+        .map_err(engine)
+}
+
+/// Progress from the engine to Python: checks for Ctrl-C and calls the callback.
+struct PyProgress {
+    callback: Option<Py<PyAny>>,
+    error: Option<PyErr>,
+}
+
+impl DesignProgress for PyProgress {
+    fn set(&mut self, p: &FamilyProgress<'_>) -> bool {
+        Python::attach(|py| {
+            if let Err(e) = py.check_signals() {
+                self.error = Some(e);
+                return false;
+            }
+            let Some(cb) = &self.callback else {
+                return true;
+            };
+            match cb.call1(py, (p.index, p.facets, p.elapsed)) {
+                Ok(r) => !r.bind(py).is(&*pyo3::types::PyBool::new(py, false)),
+                Err(e) => {
+                    self.error = Some(e);
+                    false
+                }
+            }
+        })
+    }
+}
+
+fn build(py: Python<'_>, spec: &DesignSpec, progress: Option<Py<PyAny>>) -> PyResult<Design> {
+    let mut prog = PyProgress {
+        callback: progress,
+        error: None,
+    };
+    let (sys, settings) = (spec.system.clone(), spec.settings.clone());
+    let built =
+        py.detach(|| RustDesign::from_settings(sys, &settings).and_then(|d| d.build(&mut prog)));
+    let designed = built.map_err(engine)?;
+    let design = Design::from_designed(&designed)?;
+    if let Some(e) = prog.error {
+        if e.is_instance_of::<PyKeyboardInterrupt>(py) {
+            let err = Interrupted::new_err(
+                "design interrupted (Ctrl-C); `.design` holds the sets computed so far",
+            );
+            err.value(py).setattr("design", Py::new(py, design)?)?;
+            return Err(err);
+        }
+        return Err(e);
+    }
+    Ok(design)
+}
+
+/// `stmpc.design(system, **settings)`: `DesignSpec(system, **settings).build(progress)`.
+#[pyfunction]
+#[pyo3(signature = (system, *, progress=None, **settings))]
+pub fn design(
+    py: Python<'_>,
+    system: &Bound<'_, PyAny>,
+    progress: Option<Py<PyAny>>,
+    settings: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Design> {
+    let cls = py.get_type::<DesignSpec>();
+    let spec = cls.call((system,), settings)?;
+    let spec = spec.extract::<PyRef<'_, DesignSpec>>()?;
+    build(py, &spec, progress)
+}
+
+/// A designed controller: the family, `T⁰`, the gain, the controller, and what the
+/// design was built from. From `stmpc.design`, `DesignSpec.build` or `stmpc.load`.
+#[pyclass(module = "stmpc._stmpc", name = "Design", frozen)]
+pub struct Design {
+    stored: Arc<StoredController>,
+    controller: Py<Controller>,
+    report: Option<String>,
+}
+
+impl Design {
+    fn from_designed(d: &stmpc_engine::design::Designed) -> PyResult<Self> {
+        let stored = StoredController::from_designed(d);
+        let checks: Vec<_> = d
+            .report
+            .checks
+            .iter()
+            .map(|c| serde_json::json!({"check": c.check, "margin": c.margin}))
+            .collect();
+        let report = serde_json::json!({
+            "checks": checks,
+            "family_seconds": d.report.family_seconds,
+        });
+        Python::attach(|py| {
+            Ok(Design {
+                controller: Py::new(py, Controller::new(d.controller.clone()))?,
+                stored: Arc::new(stored),
+                report: Some(report.to_string()),
+            })
+        })
+    }
+
+    fn from_stored(py: Python<'_>, stored: StoredController) -> PyResult<Self> {
+        let c = stored.to_controller().map_err(engine)?;
+        Ok(Design {
+            controller: Py::new(py, Controller::new(c))?,
+            stored: Arc::new(stored),
+            report: None,
+        })
+    }
+}
+
+fn json_value(py: Python<'_>, s: &str) -> PyResult<Py<PyAny>> {
+    Ok(py.import("json")?.call_method1("loads", (s,))?.unbind())
+}
+
+#[pymethods]
+impl Design {
+    /// `T⁰, …, Tᴺ` (minimal H-representations, around the equilibrium `x_eq`).
+    #[getter]
+    fn family(&self) -> Vec<Polytope> {
+        wrap_all(&self.stored.family.sets)
+    }
+
+    /// The targets of the online QP, `T̃ˡ = Tˡ ⊖ D` for `l = 0, …, N − 1`.
+    #[getter]
+    fn targets(&self) -> Vec<Polytope> {
+        wrap_all(&self.stored.family.tilde)
+    }
+
+    /// `T⁰`, the robust invariant terminal set.
+    #[getter]
+    fn terminal(&self) -> Polytope {
+        Polytope::new(self.stored.family.sets[0].clone())
+    }
+
+    /// `N`, the index of the last set.
+    #[getter(N)]
+    fn n(&self) -> usize {
+        self.stored.family.n()
+    }
+
+    /// The terminal gain `K` (m × n): `u = K (x − x_eq) + u_eq` in `T⁰`.
+    #[getter(K)]
+    fn k<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.stored.system.a.len();
+        rows_array(py, &self.stored.k, n)
+    }
+
+    /// `x_eq`.
+    #[getter]
+    fn x_eq<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, self.stored.x_eq.clone())
+    }
+
+    /// `u_eq`.
+    #[getter]
+    fn u_eq<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, self.stored.u_eq.clone())
+    }
+
+    /// Why the family stopped: `"converged"`, `"reached_n"`, `"contains_target"`,
+    /// `"target_not_reached"`, `"facet_cap"`, `"interrupted"`, `"failed"`, …
+    #[getter]
+    fn status(&self) -> PyResult<String> {
+        let v = serde_json::to_value(&self.stored.family.status).map_err(|e| value("status", e))?;
+        Ok(v["status"].as_str().unwrap_or("unknown").to_string())
+    }
+
+    /// The status with its details (e.g. the failing index and message), as a dict.
+    #[getter]
+    fn status_detail(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let s =
+            serde_json::to_string(&self.stored.family.status).map_err(|e| value("status", e))?;
+        json_value(py, &s)
+    }
+
+    /// The `Pre` path the family was computed with (`"planar"`, `"minkowski"`, …).
+    #[getter]
+    fn method(&self) -> PyResult<String> {
+        let v = serde_json::to_value(self.stored.family.method).map_err(|e| value("method", e))?;
+        Ok(v.as_str().unwrap_or("unknown").to_string())
+    }
+
+    /// Seconds spent on each set.
+    #[getter]
+    fn seconds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, self.stored.family.seconds.clone())
+    }
+
+    /// The on-line controller.
+    #[getter]
+    fn controller(&self, py: Python<'_>) -> Py<Controller> {
+        self.controller.clone_ref(py)
+    }
+
+    /// The system.
+    #[getter]
+    fn system(&self) -> PyResult<System> {
+        LtiSystem::from_json(&self.stored.system)
+            .map(|inner| System { inner })
+            .map_err(engine)
+    }
+
+    /// The stored design hash (SHA-256 over the system, gain, sets and settings).
+    #[getter]
+    fn hash(&self) -> Option<String> {
+        self.stored.design_hash.as_ref().map(|h| h.total.clone())
+    }
+
+    /// The requirement checks and the family's time (`None` for a loaded design).
+    #[getter]
+    fn report(&self, py: Python<'_>) -> PyResult<Option<Py<PyAny>>> {
+        self.report
+            .as_deref()
+            .map(|s| json_value(py, s))
+            .transpose()
+    }
+
+    /// Writes the design: `.json` (the stored-controller JSON of `stmpc family`) or
+    /// `.npz` (the compact format; `numpy.load` reads it); `format` overrides the
+    /// extension.
+    #[pyo3(signature = (path, format=None))]
+    fn save(&self, py: Python<'_>, path: std::path::PathBuf, format: Option<&str>) -> PyResult<()> {
+        let fmt = match format {
+            Some(f) => f.to_string(),
+            None => path
+                .extension()
+                .and_then(|e| e.to_str())
+                .unwrap_or("")
+                .to_ascii_lowercase(),
+        };
+        let bytes = match fmt.as_str() {
+            "json" => self.stored.to_json_string().map_err(engine)?.into_bytes(),
+            "npz" => py.detach(|| self.stored.to_npz()).map_err(engine)?,
+            other => {
+                return Err(value(
+                    "format",
+                    format!("unknown format {other:?} (expected \"json\" or \"npz\")"),
+                ))
+            }
+        };
+        std::fs::write(&path, bytes)
+            .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())))
+    }
+
+    /// The design as stored-controller JSON.
+    fn to_json(&self) -> PyResult<String> {
+        self.stored.to_json_string().map_err(engine)
+    }
+
+    /// The design as `.npz` bytes.
+    fn to_npz<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        let b = py.detach(|| self.stored.to_npz()).map_err(engine)?;
+        Ok(PyBytes::new(py, &b))
+    }
+
+    /// A design from stored-controller JSON (its design hash is checked).
+    #[staticmethod]
+    fn from_json(py: Python<'_>, s: &str) -> PyResult<Self> {
+        let stored = StoredController::from_json_str(s).map_err(engine)?;
+        Design::from_stored(py, stored)
+    }
+
+    /// A design from `.npz` bytes.
+    #[staticmethod]
+    fn from_npz(py: Python<'_>, b: &[u8]) -> PyResult<Self> {
+        let stored = py
+            .detach(|| StoredController::from_npz(b))
+            .map_err(engine)?;
+        Design::from_stored(py, stored)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Design(n={}, N={}, status={:?}, T0 rows={})",
+            self.stored.system.a.len(),
+            self.stored.family.n(),
+            self.status().unwrap_or_default(),
+            self.stored.family.sets[0].n_rows()
+        )
+    }
+
+    /// Pickling, through the compact format.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
+        let f = slf.get_type().getattr("from_npz")?;
+        Ok((f, (slf.get().to_npz(slf.py())?,)))
+    }
+}
+
+/// The outcome of `stmpc.certify`: every check of the family, with its margin (≤ its
+/// tolerance when certified; the more negative, the more room).
+#[pyclass(module = "stmpc._stmpc", name = "Certificate", frozen)]
+pub struct Certificate {
+    inner: RustCertificate,
+}
+
+#[pymethods]
+impl Certificate {
+    /// All checks passed.
+    #[getter]
+    fn certified(&self) -> bool {
+        self.inner.certified
+    }
+
+    /// One line per failed check (empty when certified).
+    #[getter]
+    fn failures(&self) -> Vec<String> {
+        self.inner.failure_lines()
+    }
+
+    /// The index of the first failing set, or `None`.
+    #[getter]
+    fn first_failure(&self) -> Option<usize> {
+        self.inner.first_failure
+    }
+
+    /// The number of vertices checked.
+    #[getter]
+    fn vertices_checked(&self) -> usize {
+        self.inner.vertices_checked
+    }
+
+    /// Every margin and tolerance, as a dict (the `stmpc certify --json` fields).
+    fn to_dict(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let s = serde_json::to_string(&self.inner).map_err(|e| value("certificate", e))?;
+        json_value(py, &s)
+    }
+
+    fn __bool__(&self) -> bool {
+        self.inner.certified
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Certificate(certified={}, vertices_checked={}, failures={})",
+            self.inner.certified,
+            self.inner.vertices_checked,
+            self.inner.failures.len()
+        )
+    }
+}
+
+/// `stmpc.certify(design)`: checks the stored family independently (LP certificates at
+/// every vertex: nesting, robust one-step controllability into the previous set,
+/// `Tˡ ⊆ X`, invariance of `T⁰` under the terminal law, `K·T⁰ ⊆ U`). Releases the GIL.
+#[pyfunction]
+pub fn certify(py: Python<'_>, design: PyRef<'_, Design>) -> PyResult<Certificate> {
+    let stored = design.stored.clone();
+    let tol = *stored.family.tolerance();
+    let c = py.detach(|| stored.certify(&tol)).map_err(engine)?;
+    Ok(Certificate { inner: c })
+}
+
+/// `stmpc.load(path)`: a design from a `.json` or `.npz` file (told apart by content).
+#[pyfunction]
+pub fn load(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Design> {
+    let bytes = std::fs::read(&path)
+        .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())))?;
+    if bytes.starts_with(b"PK") {
+        Design::from_npz(py, &bytes)
+    } else {
+        let s = String::from_utf8(bytes)
+            .map_err(|e| value("file", format!("{}: {e}", path.display())))?;
+        Design::from_json(py, &s)
+    }
+}

@@ -1,0 +1,216 @@
+//! `stmpc.System`: a constrained discrete-time LTI system `x⁺ = A x + B u + d`.
+
+use crate::convert::{array1, mat, matrix, vector};
+use crate::errors::{engine, value};
+use crate::polytope::{extract, Polytope};
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use stmpc_engine::disturbance::Disturbance;
+use stmpc_engine::system::LtiSystemJson;
+use stmpc_engine::LtiSystem;
+use stmpc_geometry::{AxisBox, HPolytope};
+
+/// A constrained LTI system `x⁺ = A x + B u + d`, `x ∈ X`, `u ∈ U`, `d ∈ D`.
+///
+/// `System(A, B, X, U, D, Ts=None)` takes the discrete matrices and the three sets as
+/// `Polytope`s (a box `D` is recognised and kept as a box, which makes every Pontryagin
+/// difference closed-form); `Ts` is the sampling time in seconds when it is known.
+/// `System.from_continuous(Ac, Bc, Ts, X, U, D)` discretises `ẋ = Ac x + Bc u` with a
+/// zero-order hold.
+#[pyclass(module = "stmpc._stmpc", name = "System", frozen)]
+#[derive(Clone)]
+pub struct System {
+    /// The system.
+    pub inner: LtiSystem,
+}
+
+/// `D` as the engine's disturbance: a box when its rows are the ± unit vectors of every
+/// axis, the polytope otherwise.
+fn disturbance(d: HPolytope) -> PyResult<Disturbance> {
+    let n = d.dim();
+    let (mut lo, mut hi) = (vec![f64::NEG_INFINITY; n], vec![f64::INFINITY; n]);
+    let mut axis_rows = true;
+    for (row, b) in d.halfspaces() {
+        let nz: Vec<usize> = (0..n).filter(|&j| row[j] != 0.0).collect();
+        match nz.as_slice() {
+            [j] if row[*j] == 1.0 => hi[*j] = hi[*j].min(b),
+            [j] if row[*j] == -1.0 => lo[*j] = lo[*j].max(-b),
+            _ => axis_rows = false,
+        }
+    }
+    if axis_rows && lo.iter().chain(&hi).all(|v| v.is_finite()) {
+        if let Ok(b) = AxisBox::new(&lo, &hi) {
+            return Ok(Disturbance::Box(b));
+        }
+    }
+    Ok(Disturbance::Polytope(d))
+}
+
+fn sets(
+    x: &Bound<'_, PyAny>,
+    u: &Bound<'_, PyAny>,
+    d: &Bound<'_, PyAny>,
+) -> PyResult<(HPolytope, HPolytope, Disturbance)> {
+    Ok((
+        extract("X", x)?,
+        extract("U", u)?,
+        disturbance(extract("D", d)?)?,
+    ))
+}
+
+#[pymethods]
+impl System {
+    /// `System(A, B, X, U, D, Ts=None)` (class docs).
+    #[new]
+    #[pyo3(signature = (A, B, X, U, D, Ts=None))]
+    #[allow(non_snake_case)]
+    fn py_new(
+        A: &Bound<'_, PyAny>,
+        B: &Bound<'_, PyAny>,
+        X: &Bound<'_, PyAny>,
+        U: &Bound<'_, PyAny>,
+        D: &Bound<'_, PyAny>,
+        Ts: Option<f64>,
+    ) -> PyResult<Self> {
+        let a = matrix("A", A, (None, None))?;
+        let n = a.nrows();
+        let b = matrix("B", B, (Some(n), None))?;
+        let (x, u, d) = sets(X, U, D)?;
+        let sys = LtiSystem::new(a, b, x, u, d).map_err(engine)?;
+        let sys = match Ts {
+            Some(ts) => sys.with_sampling_time(ts).map_err(engine)?,
+            None => sys,
+        };
+        Ok(System { inner: sys })
+    }
+
+    /// `ẋ = Ac x + Bc u` sampled with a zero-order hold at `Ts` seconds.
+    #[staticmethod]
+    #[pyo3(signature = (Ac, Bc, Ts, X, U, D))]
+    #[allow(non_snake_case)]
+    fn from_continuous(
+        Ac: &Bound<'_, PyAny>,
+        Bc: &Bound<'_, PyAny>,
+        Ts: f64,
+        X: &Bound<'_, PyAny>,
+        U: &Bound<'_, PyAny>,
+        D: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let ac = matrix("Ac", Ac, (None, None))?;
+        let n = ac.nrows();
+        let bc = matrix("Bc", Bc, (Some(n), None))?;
+        let (x, u, d) = sets(X, U, D)?;
+        LtiSystem::from_continuous(&ac, &bc, Ts, x, u, d)
+            .map(|inner| System { inner })
+            .map_err(engine)
+    }
+
+    /// The state dimension n.
+    #[getter]
+    fn n(&self) -> usize {
+        self.inner.n()
+    }
+
+    /// The input dimension m.
+    #[getter]
+    fn m(&self) -> usize {
+        self.inner.m()
+    }
+
+    /// `A` (n × n).
+    #[getter(A)]
+    fn a<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        mat(py, self.inner.a())
+    }
+
+    /// `B` (n × m).
+    #[getter(B)]
+    fn b<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        mat(py, self.inner.b())
+    }
+
+    /// The state constraints X.
+    #[getter(X)]
+    fn x(&self) -> Polytope {
+        Polytope::new(self.inner.x_set().clone())
+    }
+
+    /// The input constraints U.
+    #[getter(U)]
+    fn u(&self) -> Polytope {
+        Polytope::new(self.inner.u_set().clone())
+    }
+
+    /// The disturbance set D (as a polytope, whatever its form inside).
+    #[getter(D)]
+    fn d(&self) -> PyResult<Polytope> {
+        self.inner
+            .disturbance()
+            .to_hpolytope()
+            .map(Polytope::new)
+            .map_err(engine)
+    }
+
+    /// The sampling time in seconds, or `None`.
+    #[getter(Ts)]
+    fn ts(&self) -> Option<f64> {
+        self.inner.sampling_time()
+    }
+
+    /// `A x + B u + d` (`d = 0` when not given).
+    #[pyo3(signature = (x, u, d=None))]
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        u: &Bound<'py, PyAny>,
+        d: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (n, m) = (self.inner.n(), self.inner.m());
+        let x = sized("x", vector("x", x)?, n)?;
+        let u = sized("u", vector("u", u)?, m)?;
+        let mut y = self.inner.step(&x, &u);
+        if let Some(d) = d {
+            let d = sized("d", vector("d", d)?, n)?;
+            y.iter_mut().zip(&d).for_each(|(y, d)| *y += d);
+        }
+        Ok(array1(py, y))
+    }
+
+    /// The system as JSON (the `system` of a stored controller and of the service's
+    /// designs).
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.inner.to_json()).map_err(|e| value("system", e))
+    }
+
+    /// The system from JSON (as written by `to_json`).
+    #[staticmethod]
+    fn from_json(s: &str) -> PyResult<Self> {
+        let j: LtiSystemJson = serde_json::from_str(s).map_err(|e| value("system", e))?;
+        LtiSystem::from_json(&j)
+            .map(|inner| System { inner })
+            .map_err(engine)
+    }
+
+    fn __repr__(&self) -> String {
+        let ts = self
+            .inner
+            .sampling_time()
+            .map_or(String::new(), |t| format!(", Ts={t}"));
+        format!("System(n={}, m={}{ts})", self.inner.n(), self.inner.m())
+    }
+
+    /// Pickling, through JSON.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let f = slf.get_type().getattr("from_json")?;
+        Ok((f, (slf.get().to_json()?,)))
+    }
+}
+
+/// `v` with length `n`, or an error naming it.
+pub fn sized(what: &str, v: Vec<f64>, n: usize) -> PyResult<Vec<f64>> {
+    if v.len() != n {
+        return Err(value(what, format!("expected length {n}, got {}", v.len())));
+    }
+    Ok(v)
+}

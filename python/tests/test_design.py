@@ -1,0 +1,201 @@
+"""design, certify, save/load, pickling, progress and interruption; the controller's
+guarantees in closed loop under vertex disturbances."""
+
+import _thread
+import os
+import pathlib
+import pickle
+import subprocess
+import threading
+import zipfile
+
+import numpy as np
+import pytest
+
+import stmpc
+from conftest import double_integrator, grid_spec
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def test_grid_design_matches_the_rust_example(grid):
+    # `cargo run --release -p stmpc-engine --example design` prints
+    # "N = 198, T⁰ with 128 facets, …; x = (150, 0) → l = 88, u = [-6.0]"
+    assert grid.N == 198 and grid.status == "converged" and grid.method == "planar"
+    assert grid.terminal.n_rows == 128 and len(grid.family) == 199 and len(grid.targets) == 198
+    index, u, mode = grid.controller.step([150.0, 0.0])
+    assert (index, mode) == (88, "qp")
+    np.testing.assert_allclose(u, [-6.0])
+    assert grid.K.shape == (1, 2) and grid.report["checks"][0]["check"] == "T⁰ ⊆ Ξ"
+
+
+def test_certified_and_nested(di, grid):
+    cert = stmpc.certify(di)
+    assert cert and cert.certified and cert.failures == [] and cert.vertices_checked > 100
+    d = cert.to_dict()
+    assert d["certified"] is True and d["nesting_margin"] <= d["tolerance"]
+    fam = grid.family
+    for l in range(1, len(fam), 17):
+        assert fam[l - 1] <= fam[l]
+
+
+def test_closed_loop_guarantees_under_vertex_disturbances(grid):
+    sysm = grid.system
+    X, U = sysm.X, sysm.U
+    rng = np.random.default_rng(3)
+    V = grid.family[-1].vertices()
+    starts = [V[i] * 0.999 for i in rng.choice(len(V), 12, replace=False)]
+    for k, x0 in enumerate(starts):
+        tr = stmpc.simulate(grid, x0, grid.N + 5, disturbance="vertex", seed=k)
+        idx = tr.index
+        reached = np.flatnonzero(idx == 0)
+        assert reached.size and reached[0] <= grid.N, f"start {k}: T⁰ not reached within N"
+        for t in range(len(idx) - 1):
+            if idx[t] > 0:
+                assert idx[t + 1] < idx[t], f"start {k}, step {t}: {idx[t]} → {idx[t + 1]}"
+            else:
+                assert idx[t + 1] == 0, f"start {k}: left T⁰ at step {t}"
+        assert X.contains(tr.x).all() and U.contains(tr.u).all()
+
+
+def test_step_many_equals_step(grid):
+    rng = np.random.default_rng(5)
+    lo, hi = grid.family[-1].bounding_box()
+    pts = rng.uniform(lo, hi, size=(4000, 2))
+    pts = pts[grid.family[-1].contains(pts)]
+    idx, U, modes = grid.controller.step_many(pts)
+    assert idx.dtype == np.int64 and U.shape == (len(pts), 1) and modes.dtype == np.uint8
+    for i in range(0, len(pts), 97):
+        l, u, mode = grid.controller.step(pts[i])
+        assert (l, mode) == (idx[i], stmpc.MODES[modes[i]])
+        np.testing.assert_array_equal(u, U[i])
+
+
+def test_step_many_releases_the_gil(grid):
+    rng = np.random.default_rng(6)
+    pts = rng.uniform([-5, -0.2], [5, 0.2], size=(1_500_000, 2))
+    t = threading.Thread(target=grid.controller.step_many, args=(pts,))
+    ticks = 0
+    t.start()
+    while t.is_alive():
+        ticks += 1
+    t.join()
+    # with the GIL held the main thread could not run until step_many returned
+    assert ticks > 1000
+
+
+def test_outside_domain_and_bad_input(grid, di):
+    with pytest.raises(stmpc.OutsideDomainError, match="outside"):
+        grid.controller.step([199.0, 59.0])
+    l, u, mode = grid.controller.with_outside("saturate").step([199.0, 59.0])
+    assert mode == "outside" and abs(u[0]) <= 6 and l == grid.N + 1
+    with pytest.raises(ValueError, match=r"X\[1\]"):
+        grid.controller.step_many(np.array([[0.0, 0.0], [199.0, 59.0]]))
+    with pytest.raises(stmpc.StmpcError, match="state"):
+        grid.controller.step([1.0])
+    sys = double_integrator()
+    with pytest.raises(ValueError, match=r"Q: expected shape \(2, 2\), got \(3, 3\)"):
+        stmpc.design(sys, Q=np.eye(3))
+    with pytest.raises(ValueError, match='terminal: unknown kind "rpi"'):
+        stmpc.design(sys, terminal="rpi")
+    with pytest.raises(ValueError, match="method: unknown Pre path"):
+        stmpc.DesignSpec(sys, method="fm")
+    with pytest.raises(ValueError, match="K: give either K or the weights"):
+        stmpc.DesignSpec(sys, K=[[0.1, 0.1]], Q=np.eye(2))
+    with pytest.raises(stmpc.StmpcError, match="max_sets"):
+        stmpc.DesignSpec(sys, N=0)
+    with pytest.raises(ValueError, match="system: expected a stmpc.System"):
+        stmpc.design("grid")
+
+
+def test_save_and_load_json_and_npz(tmp_path, di):
+    for name in ("d.json", "d.npz"):
+        di.save(tmp_path / name)
+        back = stmpc.load(tmp_path / name)
+        assert back.N == di.N and back.hash == di.hash and back.status == di.status
+        for P, Q in zip(back.family, di.family):
+            np.testing.assert_array_equal(P.A, Q.A)
+            np.testing.assert_array_equal(P.b, Q.b)
+        np.testing.assert_array_equal(back.controller.step([0.2, 0.0])[1], di.controller.step([0.2, 0.0])[1])
+    with pytest.raises(ValueError, match='format: unknown format "csv"'):
+        di.save(tmp_path / "d.csv")
+    (tmp_path / "bad.json").write_text('{"engine_version": 1}')
+    with pytest.raises(stmpc.StmpcError):
+        stmpc.load(tmp_path / "bad.json")
+    with pytest.raises(OSError, match="missing.json"):
+        stmpc.load(tmp_path / "missing.json")
+
+
+def test_npz_reads_with_plain_numpy(tmp_path, di):
+    """The compact format needs no custom code: numpy.load gives the stacked sets."""
+    di.save(tmp_path / "d.npz")
+    with np.load(tmp_path / "d.npz") as z:
+        names = set(z.files)
+        assert {"sets_A", "sets_b", "sets_offsets", "metadata"} <= names, names
+        A, b, off = z["sets_A"], z["sets_b"], z["sets_offsets"]
+    assert len(off) == len(di.family) + 1
+    for l, P in enumerate(di.family):
+        np.testing.assert_array_equal(A[off[l]:off[l + 1]], P.A)
+        np.testing.assert_array_equal(b[off[l]:off[l + 1]], P.b)
+
+
+def stmpc_binary():
+    exe = ROOT / "target" / "release" / "stmpc"
+    if not exe.exists():
+        if os.environ.get("STMPC_REQUIRE_BIN"):
+            pytest.fail(f"{exe} not built (cargo build --release -p stmpc-apps)")
+        pytest.skip("the stmpc binary is not built")
+    return exe
+
+
+def test_cli_npz_loads_in_python(tmp_path):
+    """`stmpc family --format npz` writes what `stmpc.load` and numpy read."""
+    subprocess.run([str(stmpc_binary()), "family", "--scenario", str(ROOT / "apps/scenarios/grid.toml"),
+                    "--format", "npz", "--out", str(tmp_path)], check=True, capture_output=True, timeout=300)
+    out = tmp_path / "family.npz"
+    assert zipfile.is_zipfile(out)
+    d = stmpc.load(out)
+    assert d.N > 10 and d.status == "converged"
+    with np.load(out) as z:
+        off = z["sets_offsets"]
+        assert len(off) == d.N + 2 and off[-1] == z["sets_A"].shape[0]
+        for l in (0, d.N // 2, d.N):
+            np.testing.assert_array_equal(z["sets_A"][off[l]:off[l + 1]], d.family[l].A)
+            np.testing.assert_array_equal(z["sets_b"][off[l]:off[l + 1]], d.family[l].b)
+
+
+def test_pickle_specs_and_designs(di):
+    spec = stmpc.DesignSpec(double_integrator(), N=25)
+    again = pickle.loads(pickle.dumps(spec))
+    assert again.hash == spec.hash and len(spec.hash) == 64
+    assert stmpc.DesignSpec(double_integrator(), N=26).hash != spec.hash
+    assert stmpc.DesignSpec(double_integrator(0.06), N=25).hash != spec.hash
+    back = pickle.loads(pickle.dumps(di))
+    assert back.hash == di.hash and back.N == di.N
+    sysm = pickle.loads(pickle.dumps(double_integrator()))
+    np.testing.assert_array_equal(sysm.A, double_integrator().A)
+
+
+def test_progress_callback_and_stop():
+    seen = []
+
+    def progress(index, facets, seconds):
+        seen.append((index, facets, seconds))
+        return index < 7
+
+    d = grid_spec().build(progress=progress)
+    assert [s[0] for s in seen] == list(range(1, 8))
+    assert d.status == "interrupted" and d.N == 7 and all(f > 0 for _, f, _ in seen)
+    with pytest.raises(ZeroDivisionError):
+        grid_spec().build(progress=lambda i, f, s: 1 / 0)
+
+
+def test_ctrl_c_raises_interrupted_with_the_sets_so_far():
+    def progress(index, facets, seconds):
+        if index == 4:
+            _thread.interrupt_main()  # as Ctrl-C would
+
+    with pytest.raises(stmpc.Interrupted) as e:
+        grid_spec().build(progress=progress)
+    assert isinstance(e.value, KeyboardInterrupt)
+    assert e.value.design.N >= 4 and e.value.design.status == "interrupted"
