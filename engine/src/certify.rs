@@ -12,8 +12,15 @@
 //!   `A_K (T⁰ − x_eq) ⊕ D ⊕ {r} ⊆ T⁰ − x_eq` and `K (T⁰ − x_eq) + u_eq ⊆ U`;
 //! * the stored status against the sets: `Converged` needs `N ≥ 1` and the fixed point
 //!   `Tᴺ ⊆ Tᴺ⁻¹` (with nesting, `Tᴺ = Tᴺ⁻¹`), `NotNested` is always a failure, the
-//!   stored `nested` flag must match the sets, `Failed { index }` must be `N + 1` and
-//!   `FacetCap { facets }` the facet count of `Tᴺ`.
+//!   stored `nested` flag must match the sets, `Failed { index }` and `Budget { index }`
+//!   must be `N + 1` and `FacetCap { facets }` the facet count of `Tᴺ`.
+//!
+//! Nothing here assumes that a set is the exact `Pre(T̃ˡ⁻¹) ∩ X`: a set replaced by an
+//! inner approximation under a facet budget ([`crate::family::InnerApproximation`]) is
+//! checked like every other (the vertex LPs prove it lies in `Pre(T̃ˡ⁻¹)`, nesting and
+//! `Tˡ ⊆ X` hold or fail on the set as stored), and a `Converged` status only needs the
+//! stored fixed point `Tᴺ ⊆ Tᴺ⁻¹`. The records of the approximations must name sets of the
+//! file with their stored facet counts.
 //!
 //! # Scale and sign convention
 //!
@@ -564,6 +571,33 @@ fn check_status(c: &mut Certificate, family: &Family) {
             ),
         ),
         _ => {}
+    }
+    // inner approximations are checked like every other set (above); their records
+    // must name sets of the file, in order, with the stored facet counts
+    let mut last = 0;
+    for r in &family.inner {
+        if r.index == 0 || r.index > n || r.index <= last {
+            bad(
+                c,
+                f64::INFINITY,
+                format!(
+                    "status: an inner approximation is recorded for T^{} (the file holds T^0 … T^{n}; T^0 is never approximated, records in increasing order)",
+                    r.index
+                ),
+            );
+        } else if r.facets != family.sets[r.index].n_rows() {
+            bad(
+                c,
+                f64::INFINITY,
+                format!(
+                    "T^{}: recorded as an inner approximation with {} facets, but the set has {}",
+                    r.index,
+                    r.facets,
+                    family.sets[r.index].n_rows()
+                ),
+            );
+        }
+        last = r.index;
     }
     let sets_nested = c.nesting_margin <= tol;
     if family.nested != sets_nested {

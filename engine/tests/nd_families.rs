@@ -183,3 +183,197 @@ fn chain3_family_equals_the_lifted_family_and_is_certified() {
     let cert = certify(&sys, &bad, &designed.gain, &[0.0; 3], &[0.0], &TOL).unwrap();
     assert!(!cert.certified);
 }
+
+/// `vehicle4_coupled` (the scenario's system): drag and a yaw-rate coupling between
+/// the velocity axes, T_s = 0.1 s.
+fn vehicle4() -> LtiSystem {
+    let ac = Mat::from_fn(4, 4, |i, j| match (i, j) {
+        (0, 2) | (1, 3) => 1.0,
+        (2, 2) | (3, 3) => -0.1,
+        (2, 3) => 0.2,
+        (3, 2) => -0.2,
+        _ => 0.0,
+    });
+    let bc = Mat::from_fn(4, 2, |i, j| f64::from(u8::from(i == j + 2)));
+    let (a, b) = LtiSystem::discretize(&ac, &bc, 0.1).unwrap();
+    LtiSystem::new(
+        a,
+        b,
+        HPolytope::from_box(&[-20.0, -20.0, -5.0, -5.0], &[20.0, 20.0, 5.0, 5.0]).unwrap(),
+        boxed(2, 2.0),
+        Disturbance::Box(AxisBox::symmetric(&[0.005, 0.005, 0.01, 0.01]).unwrap()),
+    )
+    .unwrap()
+}
+
+fn vehicle4_design(settings: FamilySettings) -> stmpc_engine::design::Designed {
+    Design::new(vehicle4())
+        .lqr(Mat::identity(4, 4), Mat::identity(2, 2))
+        .terminal(TerminalSpec::auto())
+        .family(settings)
+        .build(&mut NoProgress)
+        .unwrap()
+}
+
+#[test]
+#[ignore = "measurement: cargo test --release -p stmpc-engine --test nd_families -- --ignored --nocapture"]
+fn measure_vehicle4_under_budgets() {
+    let budgets: Vec<Option<usize>> = std::env::var("BUDGETS")
+        .unwrap_or_else(|_| "200".into())
+        .split(',')
+        .map(|b| b.parse().ok())
+        .collect();
+    for budget in budgets {
+        let t = std::time::Instant::now();
+        let t0 = std::time::Instant::now();
+        let last = std::sync::Mutex::new(String::new());
+        let d = vehicle4_design(FamilySettings {
+            facet_budget: budget,
+            time_budget_s: Some(60.0),
+            on_stage: Some(std::sync::Arc::new(move |p| {
+                let mut l = last.lock().unwrap();
+                if *l != p.stage {
+                    eprintln!(
+                        "{:8.2} s T^{} {} {}/{}",
+                        t0.elapsed().as_secs_f64(),
+                        p.index,
+                        p.stage,
+                        p.done,
+                        p.total
+                    );
+                    *l = p.stage.to_string();
+                }
+            })),
+            ..FamilySettings::fixed(30)
+        });
+        let fam = d.controller.family();
+        let facets: Vec<usize> = fam.sets.iter().map(|s| s.n_rows()).collect();
+        println!(
+            "budget {budget:?}: N = {} in {:.2} s, {:?}, facets {facets:?}",
+            fam.n(),
+            t.elapsed().as_secs_f64(),
+            fam.status
+        );
+        for r in &fam.inner {
+            println!(
+                "  T^{}: exact {} facets / {} vertices -> {} facets / {} vertices, ratio {:.3} ({:?})",
+                r.index, r.exact_facets, r.exact_vertices, r.facets, r.vertices, r.volume_ratio, r.volume
+            );
+        }
+        let t = std::time::Instant::now();
+        let cert = certify(&vehicle4(), fam, &d.gain, &[0.0; 4], &[0.0; 2], &TOL).unwrap();
+        println!(
+            "  certified {} in {:.2} s",
+            cert.certified,
+            t.elapsed().as_secs_f64()
+        );
+    }
+}
+
+/// Under a facet budget the sets that exceed it are inner approximations: each inside
+/// the exact `Pre(T̃ˡ⁻¹) ∩ X` computed here again (vertex containment), within the
+/// budget, with a volume ratio in (0, 1]; the family certifies, survives a JSON round
+/// trip, and an approximated set grown beyond its exact set (scaled by 1.02) is caught.
+#[test]
+fn approximated_sets_are_inner_certified_and_a_tampered_one_is_caught() {
+    let sys = vehicle4();
+    let budget = 200;
+    let d = vehicle4_design(FamilySettings {
+        facet_budget: Some(budget),
+        ..FamilySettings::fixed(1)
+    });
+    let fam = d.controller.family();
+    assert!(!fam.inner.is_empty(), "{:?}", fam.status);
+    for r in &fam.inner {
+        let l = r.index;
+        let q = &fam.sets[l];
+        assert!(q.n_rows() <= budget && r.facets == q.n_rows(), "T^{l}");
+        assert!(r.exact_facets > budget, "T^{l}");
+        assert!(
+            r.volume_ratio > 0.0 && r.volume_ratio <= 1.0,
+            "T^{l}: {r:?}"
+        );
+        let (_, exact) = one_step(&sys, &fam.sets[l - 1], PreMethod::Minkowski, &TOL).unwrap();
+        let worst = q
+            .vertices()
+            .unwrap()
+            .iter()
+            .map(|v| exact.max_violation(v))
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            worst <= 1e-7,
+            "T^{l}: a vertex is outside the exact set by {worst:e}"
+        );
+    }
+    let cert = certify(&sys, fam, &d.gain, &[0.0; 4], &[0.0; 2], &TOL).unwrap();
+    assert!(cert.certified, "{:?}", cert.failures);
+    let text = serde_json::to_string(fam).unwrap();
+    let back: stmpc_engine::family::Family = serde_json::from_str(&text).unwrap();
+    assert_eq!(&back, fam);
+    // the approximated set scaled by 1.02 about the equilibrium: its vertices on the
+    // boundary of the exact set (they are vertices of it) leave it
+    let l = fam.inner[0].index;
+    let q = &fam.sets[l];
+    let mut bad = fam.clone();
+    let b: Vec<f64> = q.b().iter().map(|b| 1.02 * b).collect();
+    bad.sets[l] = HPolytope::from_halfspaces(&q.rows(), &b).unwrap();
+    let cert = certify(&sys, &bad, &d.gain, &[0.0; 4], &[0.0; 2], &TOL).unwrap();
+    assert!(!cert.certified);
+    assert!(
+        cert.failures
+            .iter()
+            .any(|f| f.set == Some(l) && f.check == stmpc_engine::certify::Check::Pre),
+        "{:?}",
+        cert.failures
+    );
+}
+
+/// A facet budget below 2n is refused, naming the field and the reason.
+#[test]
+fn a_facet_budget_below_2n_is_refused() {
+    let e = controllable_family(
+        &vehicle4(),
+        &boxed(4, 0.1),
+        &FamilySettings {
+            facet_budget: Some(7),
+            ..FamilySettings::fixed(3)
+        },
+        &mut |_| true,
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("family.facet_budget = 7: must be ≥ 2n"),
+        "{e}"
+    );
+}
+
+/// A wall-time budget far below what the exact family takes stops it with the budget
+/// status, keeping every set computed so far (the sets of an unbudgeted run).
+#[test]
+fn a_tiny_time_budget_stops_vehicle4_with_its_sets() {
+    let sys = vehicle4();
+    let d = vehicle4_design(FamilySettings {
+        time_budget_s: Some(0.3),
+        ..FamilySettings::fixed(30)
+    });
+    let fam = d.controller.family();
+    match &fam.status {
+        stmpc_engine::family::FamilyStatus::Budget {
+            which: stmpc_engine::family::Budget::Time { limit_s, .. },
+            index,
+        } => {
+            assert_eq!(*limit_s, 0.3);
+            assert_eq!(*index, fam.n() + 1);
+        }
+        other => panic!("status {other:?}"),
+    }
+    assert!(fam.n() < 30 && fam.sets.len() == fam.tilde.len() + 1);
+    assert!(fam.nested && fam.seconds.len() == fam.sets.len());
+    // the sets kept are the exact ones of an unbudgeted run
+    let exact =
+        controllable_family(&sys, &fam.sets[0], &FamilySettings::fixed(1), &mut |_| true).unwrap();
+    if fam.n() >= 1 {
+        assert!(support_gap(&fam.sets[1], &exact.sets[1], 1) < 1e-9);
+    }
+}

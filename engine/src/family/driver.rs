@@ -1,18 +1,20 @@
 //! The recursion `Tˡ = Pre(Tˡ⁻¹ ⊖ D) ∩ X` and its stopping rules ([`controllable_family`]),
 //! and one step on its own ([`one_step`]).
 
+use super::inner::{inner_approximation, InnerApproximation};
 use super::lifted::LiftedStep;
 use super::minkowski::MinkowskiStep;
 use super::planar::PlanarPre;
 use super::product::ProductStep;
 use super::Shape;
 use super::{
-    Family, FamilyFailure, FamilyProgress, FamilySettings, FamilyStatus, PreMethod, PreStep,
+    Budget, Family, FamilyFailure, FamilyProgress, FamilySettings, FamilyStatus, PreMethod,
+    PreStep, StepHooks,
 };
 use crate::blocks::split_blocks;
 use crate::system::LtiSystem;
 use crate::{EngineError, Result};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 use stmpc_geometry::ops::containment::containment_margin;
 use stmpc_geometry::planar;
 use stmpc_geometry::{HPolytope, Tolerance};
@@ -65,7 +67,7 @@ pub fn controllable_family_resumed(
     prefix: Option<FamilyPrefix>,
     progress: &mut dyn FnMut(FamilyProgress<'_>) -> bool,
 ) -> Result<Family> {
-    settings.validate()?;
+    settings.validate_for(sys.n())?;
     if t0.dim() != sys.n() {
         return Err(EngineError::Shape {
             what: "T⁰ (dimension)",
@@ -76,6 +78,14 @@ pub fn controllable_family_resumed(
         });
     }
     let workers = Workers::new(settings.numerics.threads)?;
+    if let Some(f) = &settings.on_stage {
+        f(&super::StageProgress {
+            index: 0,
+            stage: "minimising T⁰",
+            done: 0,
+            total: 1,
+        });
+    }
     let (t0, method, stepper) = workers.run(|| -> Result<_> {
         let t0 = t0.minimized()?;
         let method = resolve_method(sys, &t0, settings.method)?;
@@ -177,7 +187,16 @@ impl Recursion<'_> {
             seconds: vec![0.0],
             numerics: settings.numerics,
             lifted_from: None,
+            inner: Vec::new(),
         };
+        let deadline = settings
+            .time_budget_s
+            .map(|t| start + Duration::from_secs_f64(t));
+        let hooks = StepHooks {
+            on_stage: settings.on_stage.clone(),
+            deadline,
+        };
+        self.stepper.set_hooks(hooks.clone());
         // a prefix restarts at its last set, recomputed (so its stopping rules run)
         if let Some(mut p) = prefix.filter(|p| p.sets.len() > 1) {
             p.sets.pop();
@@ -197,10 +216,25 @@ impl Recursion<'_> {
         } else {
             None
         };
+        let out_of_time = |index: usize| FamilyStatus::Budget {
+            which: Budget::Time {
+                limit_s: settings.time_budget_s.unwrap_or(f64::INFINITY),
+                elapsed_s: start.elapsed().as_secs_f64(),
+            },
+            index,
+        };
         for l in first..=settings.max_sets {
+            if hooks.expired() {
+                fam.status = out_of_time(l);
+                return Ok(fam);
+            }
             let t_step = Instant::now();
-            let computed = match self.compute(&fam.sets[l - 1], &prev_shape, l) {
+            let mut computed = match self.compute(&fam.sets[l - 1], &prev_shape, l) {
                 Ok(c) => c,
+                Err(_) if self.stepper.out_of_time() => {
+                    fam.status = out_of_time(l);
+                    return Ok(fam);
+                }
                 Err(e) => {
                     fam.status = FamilyStatus::Failed {
                         index: l,
@@ -209,6 +243,48 @@ impl Recursion<'_> {
                     return Ok(fam);
                 }
             };
+            let mut stop_after = None;
+            if let Some(budget) = settings
+                .facet_budget
+                .filter(|&b| computed.next.n_rows() > b && computed.nested && !computed.converged)
+            {
+                let exact_facets = computed.next.n_rows();
+                let no_room = FamilyStatus::Budget {
+                    which: Budget::Facets {
+                        budget,
+                        exact_facets,
+                    },
+                    index: l,
+                };
+                if method == PreMethod::Product {
+                    fam.status = no_room;
+                    return Ok(fam);
+                }
+                match self.approximate(l, &fam.sets[l - 1], &prev_shape, computed, budget, &hooks) {
+                    Ok(Some((c, record, stopped))) => {
+                        computed = c;
+                        fam.inner.push(record);
+                        if stopped {
+                            stop_after = Some(out_of_time(l + 1));
+                        }
+                    }
+                    Ok(None) if hooks.expired() => {
+                        fam.status = out_of_time(l);
+                        return Ok(fam);
+                    }
+                    Ok(None) => {
+                        fam.status = no_room;
+                        return Ok(fam);
+                    }
+                    Err(e) => {
+                        fam.status = FamilyStatus::Failed {
+                            index: l,
+                            error: FamilyFailure::Step(e),
+                        };
+                        return Ok(fam);
+                    }
+                }
+            }
             prev_shape = computed.next_shape;
             fam.lifted_from = self.stepper.lifted_from();
             fam.nested &= computed.nested;
@@ -255,6 +331,10 @@ impl Recursion<'_> {
             }
             if !keep_going {
                 fam.status = FamilyStatus::Interrupted;
+                return Ok(fam);
+            }
+            if let Some(status) = stop_after {
+                fam.status = status;
                 return Ok(fam);
             }
         }
@@ -308,6 +388,64 @@ impl Recursion<'_> {
         })
     }
 
+    /// Replaces the exact `Tˡ` of `computed` by its inner approximation within `budget`
+    /// facets containing `prev = Tˡ⁻¹` (`None` when it cannot grow beyond `prev`), with
+    /// the nesting test redone on it; `true` when the deadline cut the growth short.
+    fn approximate(
+        &mut self,
+        l: usize,
+        prev: &HPolytope,
+        prev_shape: &Option<Shape>,
+        computed: Computed,
+        budget: usize,
+        hooks: &StepHooks,
+    ) -> Result<Option<(Computed, InnerApproximation, bool)>> {
+        let settings = self.settings;
+        let tol = &settings.numerics.tol;
+        self.workers.run(move || {
+            hooks.tick(l, "vertices of the exact Tˡ", 0, 1);
+            let exact_vertices = match &computed.next_shape {
+                Some(Shape::Vertices(v)) => v.clone(),
+                Some(Shape::Polygon(p)) => p.vertices().iter().map(|v| v.to_vec()).collect(),
+                None => computed.next.vertices()?,
+            };
+            let a = inner_approximation(
+                l,
+                &computed.next,
+                &exact_vertices,
+                prev,
+                budget,
+                settings.volume_samples,
+                tol,
+                &mut |added| {
+                    hooks.tick(l, "inner approximation (vertices added)", added, 0);
+                    hooks.expired()
+                },
+            )?;
+            if a.added == 0 {
+                return Ok(None);
+            }
+            hooks.tick(l, "nesting test of the inner set", 0, 1);
+            let nesting_margin = match prev_shape {
+                Some(p) => p.margin(&a.set),
+                None => containment_margin(prev, &a.set).unwrap_or(f64::MAX),
+            };
+            let nested = nesting_margin <= 10.0 * tol.distance(a.set.scale());
+            Ok(Some((
+                Computed {
+                    tilde: computed.tilde,
+                    next: a.set,
+                    next_shape: Some(Shape::Vertices(a.vertices)),
+                    nesting_margin,
+                    nested,
+                    converged: false,
+                },
+                a.record,
+                a.stopped,
+            )))
+        })
+    }
+
     fn targets_met(&self, t: &HPolytope) -> Result<bool> {
         let settings = self.settings;
         self.workers.run(move || targets_met(t, settings))
@@ -358,6 +496,7 @@ pub(super) fn single_stepper(
         PreMethod::Lifted | PreMethod::Auto => Box::new(LiftedStep {
             sys: sys.clone(),
             tol: *tol,
+            hooks: Default::default(),
         }),
     })
 }

@@ -2,7 +2,7 @@
 //! `{(x, u) : H(Ax + Bu) ≤ g, u ∈ U, x ∈ X}`, by Fourier–Motzkin elimination of the
 //! inputs with redundancy removal after each one.
 
-use super::PreStep;
+use super::{PreStep, StepHooks};
 use crate::system::LtiSystem;
 use crate::{EngineError, Result};
 use stmpc_geometry::{HPolytope, Tolerance};
@@ -11,12 +11,21 @@ use stmpc_geometry::{HPolytope, Tolerance};
 pub(super) struct LiftedStep {
     pub(super) sys: LtiSystem,
     pub(super) tol: Tolerance,
+    /// Progress reports (the projection itself cannot be interrupted).
+    pub(super) hooks: StepHooks,
 }
 
 impl PreStep for LiftedStep {
-    fn step(&mut self, prev: &HPolytope, _l: usize) -> Result<(HPolytope, HPolytope)> {
+    fn step(&mut self, prev: &HPolytope, l: usize) -> Result<(HPolytope, HPolytope)> {
+        self.hooks.tick(l, "Tˡ⁻¹ ⊖ D", 0, 2);
         let tilde = shrink(prev, &self.sys)?;
+        self.hooks
+            .tick(l, "lifted projection (Fourier–Motzkin)", 1, 2);
         Ok((tilde.clone(), pre_lifted(&self.sys, &tilde, &self.tol)?))
+    }
+
+    fn set_hooks(&mut self, hooks: StepHooks) {
+        self.hooks = hooks;
     }
 }
 

@@ -19,7 +19,7 @@
 //! [`Family::lifted_from`]: super::Family::lifted_from
 
 use super::lifted::LiftedStep;
-use super::{PreStep, Shape};
+use super::{PreStep, Shape, StepHooks};
 use crate::system::LtiSystem;
 use crate::{EngineError, Result};
 use faer::linalg::solvers::DenseSolveCore;
@@ -43,6 +43,11 @@ pub(super) struct MinkowskiStep {
     /// The lifted path, and the index from which it took over.
     lifted: LiftedStep,
     lifted_from: Option<usize>,
+    /// Progress reports and the deadline; the index of the step under way.
+    hooks: StepHooks,
+    index: usize,
+    /// The last step stopped at the deadline.
+    timed_out: bool,
 }
 
 /// `A⁻¹` when `A` is invertible and well conditioned (`‖A‖∞ ‖A⁻¹‖∞ < 10¹²`, residual
@@ -104,13 +109,29 @@ impl MinkowskiStep {
             lifted: LiftedStep {
                 sys: sys.clone(),
                 tol: *tol,
+                hooks: Default::default(),
             },
             lifted_from: None,
+            hooks: StepHooks::default(),
+            index: 0,
+            timed_out: false,
         })
     }
 
+    /// Reports `stage` and fails (with [`MinkowskiStep::timed_out`] set) once the
+    /// deadline has passed.
+    fn checkpoint(&mut self, stage: &'static str, done: usize, total: usize) -> Result<()> {
+        self.hooks.tick(self.index, stage, done, total);
+        if self.hooks.expired() {
+            self.timed_out = true;
+            return Err(EngineError::DesignStopped);
+        }
+        Ok(())
+    }
+
     /// `T ⊖ D` from `T`'s double description.
-    fn shrink(&self, t: &DdPolytope) -> Result<DdPolytope> {
+    fn shrink(&mut self, t: &DdPolytope) -> Result<DdPolytope> {
+        self.checkpoint("Tˡ⁻¹ ⊖ D", 0, 1)?;
         let h = t.to_hpolytope();
         let rhs = pontryagin_rhs(&h, self.sys.disturbance(), &self.tol)?;
         if let Some(same_type) = t.with_offsets(&rhs) {
@@ -118,6 +139,7 @@ impl MinkowskiStep {
         }
         let mut out = t.clone();
         for (i, beta) in rhs.iter().enumerate() {
+            self.checkpoint("Tˡ⁻¹ ⊖ D (cuts)", i, rhs.len())?;
             out.cut(h.row(i), *beta).map_err(|e| match e {
                 GeometryError::EmptySet { .. } | GeometryError::Flat { .. } => {
                     EngineError::NoInvariantSet {
@@ -129,22 +151,28 @@ impl MinkowskiStep {
                 e => e.into(),
             })?;
         }
+        self.checkpoint("Tˡ⁻¹ ⊖ D (redundancy)", 0, 1)?;
         out.prune()?;
         Ok(out)
     }
 
     /// `A⁻¹(S ⊕ (−BU)) ∩ X`.
-    fn pre(&self, s: &DdPolytope) -> Result<DdPolytope> {
+    fn pre(&mut self, s: &DdPolytope) -> Result<DdPolytope> {
         let mut q = s.clone();
-        for g in &self.gens {
+        let gens = self.gens.clone();
+        for (j, g) in gens.iter().enumerate() {
+            self.checkpoint("⊕ (−BU): segment sums", j, gens.len())?;
             q = q.minkowski_segment(g)?;
         }
         let mut q = q.translated(&self.center)?.preimage(&self.a, &self.a_inv)?;
         q.refine();
-        for (a, b) in self.sys.x_set().halfspaces() {
+        let x = self.sys.x_set().clone();
+        for (i, (a, b)) in x.halfspaces().enumerate() {
+            self.checkpoint("∩ X (cuts)", i, x.n_rows())?;
             q.cut(a, b)?;
         }
         q.refine();
+        self.checkpoint("redundancy (from the incidence)", 0, 1)?;
         q.prune()?;
         Ok(q)
     }
@@ -155,8 +183,11 @@ impl PreStep for MinkowskiStep {
     /// ([`GeometryError::IncidenceLost`]), this and every later step is computed by the
     /// lifted path instead (exact, by LPs), and [`PreStep::lifted_from`] says from where.
     fn step(&mut self, prev: &HPolytope, l: usize) -> Result<(HPolytope, HPolytope)> {
+        self.index = l;
+        self.timed_out = false;
         if self.lifted_from.is_none() {
             match self.step_dd(prev) {
+                Err(e) if self.timed_out => return Err(e),
                 Err(EngineError::Geometry(GeometryError::IncidenceLost { .. })) => {
                     self.lifted_from = Some(l);
                     self.last = None;
@@ -174,13 +205,25 @@ impl PreStep for MinkowskiStep {
     fn lifted_from(&self) -> Option<usize> {
         self.lifted_from
     }
+
+    fn set_hooks(&mut self, hooks: StepHooks) {
+        self.lifted.hooks = hooks.clone();
+        self.hooks = hooks;
+    }
+
+    fn out_of_time(&self) -> bool {
+        self.timed_out
+    }
 }
 
 impl MinkowskiStep {
     fn step_dd(&mut self, prev: &HPolytope) -> Result<(HPolytope, HPolytope)> {
         let prev_dd = match self.last.take() {
             Some((h, dd)) if &h == prev => dd,
-            _ => DdPolytope::from_hpolytope(prev, &self.tol)?,
+            _ => {
+                self.checkpoint("vertices of Tˡ⁻¹", 0, 1)?;
+                DdPolytope::from_hpolytope(prev, &self.tol)?
+            }
         };
         let tilde = self.shrink(&prev_dd)?;
         let next = self.pre(&tilde)?;

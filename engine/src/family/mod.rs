@@ -33,10 +33,18 @@
 //! [`FamilyStatus::NotNested`], which is an error status: such a family is never
 //! reported as converged.
 //!
+//! Complexity control (`inner.rs`): under a facet budget
+//! ([`FamilySettings::facet_budget`]) a set with too many facets is replaced by a
+//! certified inner approximation ([`InnerApproximation`], recorded in [`Family::inner`]
+//! with its volume ratio); a wall-time budget ([`FamilySettings::time_budget_s`]) stops
+//! the recursion between or inside steps with [`FamilyStatus::Budget`], keeping every
+//! set; [`FamilySettings::on_stage`] reports progress inside each step.
+//!
 //! The settings' [`Numerics`] (tolerance, LP backend, threads) is used throughout and
 //! kept in the [`Family`].
 
 mod driver;
+mod inner;
 mod lifted;
 mod minkowski;
 mod planar;
@@ -45,10 +53,11 @@ mod settings;
 mod status;
 
 pub use driver::{controllable_family, controllable_family_resumed, one_step, FamilyPrefix};
+pub use inner::{InnerApproximation, VolumeEstimate};
 pub use lifted::pre_lifted;
 pub use planar::PlanarPre;
-pub use settings::{FamilySettings, PreMethod};
-pub use status::{FamilyFailure, FamilyStatus};
+pub use settings::{FamilySettings, PreMethod, StageHook, StageProgress};
+pub use status::{Budget, FamilyFailure, FamilyStatus};
 
 use crate::Result;
 use serde::{Deserialize, Serialize};
@@ -96,6 +105,11 @@ pub struct Family {
     /// [`stmpc_geometry::GeometryError::IncidenceLost`]); `None` when it did not.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lifted_from: Option<usize>,
+    /// The sets replaced by inner approximations under a facet budget
+    /// ([`FamilySettings::facet_budget`]), in increasing index; empty when every set is
+    /// exact (and in files written before budgets existed).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inner: Vec<InnerApproximation>,
 }
 
 impl Family {
@@ -145,6 +159,38 @@ trait PreStep: Send {
     /// The index from which the step handed over to the lifted path, if it did.
     fn lifted_from(&self) -> Option<usize> {
         None
+    }
+    /// Progress reports and the wall-time deadline for the parts of each step.
+    fn set_hooks(&mut self, _hooks: StepHooks) {}
+    /// The last step stopped at the deadline of [`StepHooks`] (its error is then not a
+    /// failure of the step).
+    fn out_of_time(&self) -> bool {
+        false
+    }
+}
+
+/// What a step reports to, and when it must stop ([`PreStep::set_hooks`]).
+#[derive(Clone, Default)]
+struct StepHooks {
+    on_stage: Option<StageHook>,
+    deadline: Option<std::time::Instant>,
+}
+
+impl StepHooks {
+    fn tick(&self, index: usize, stage: &'static str, done: usize, total: usize) {
+        if let Some(f) = &self.on_stage {
+            f(&StageProgress {
+                index,
+                stage,
+                done,
+                total,
+            });
+        }
+    }
+
+    fn expired(&self) -> bool {
+        self.deadline
+            .is_some_and(|d| std::time::Instant::now() >= d)
     }
 }
 

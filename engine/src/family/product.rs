@@ -3,7 +3,7 @@
 //! coordinate order.
 
 use super::driver::single_stepper;
-use super::{FamilySettings, PreMethod, PreStep};
+use super::{FamilySettings, PreMethod, PreStep, StepHooks};
 use crate::blocks::{split_blocks, Blocks};
 use crate::system::LtiSystem;
 use crate::{EngineError, Result};
@@ -55,5 +55,15 @@ impl PreStep for ProductStep {
         let next = self.blocks.combine(&nexts)?;
         self.current = nexts;
         Ok((tilde, next))
+    }
+
+    fn set_hooks(&mut self, hooks: StepHooks) {
+        self.steppers
+            .iter_mut()
+            .for_each(|s| s.set_hooks(hooks.clone()));
+    }
+
+    fn out_of_time(&self) -> bool {
+        self.steppers.iter().any(|s| s.out_of_time())
     }
 }

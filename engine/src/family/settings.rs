@@ -6,6 +6,25 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use stmpc_geometry::{Numerics, Support};
 
+/// What a long stage of the recursion is doing, for progress displays
+/// ([`FamilySettings::on_stage`]): reported between the parts of a step (the Pontryagin
+/// difference, the segment sums, each cut by a row of `X`, the redundancy removal, the
+/// inner approximation, the volume estimate), so that no stage is silent for long.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StageProgress {
+    /// The index `l` of the set being computed.
+    pub index: usize,
+    /// The stage, in words (`"Tˡ⁻¹ ⊖ D"`, `"∩ X"`, `"inner approximation"`, …).
+    pub stage: &'static str,
+    /// Parts of the stage done.
+    pub done: usize,
+    /// Parts in all (`0` when not known in advance).
+    pub total: usize,
+}
+
+/// A callback receiving [`StageProgress`] reports (called from worker threads).
+pub type StageHook = Arc<dyn Fn(&StageProgress) + Send + Sync>;
+
 /// Which exact `Pre` path to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -36,6 +55,25 @@ pub struct FamilySettings {
     pub contains_sets: Vec<Arc<dyn Support + Send + Sync>>,
     /// Stop when a set has more facets than this.
     pub facet_cap: usize,
+    /// Complexity control (`None`, the default: every set exact). A set `Tˡ` with more
+    /// facets than this is replaced by a certified inner approximation
+    /// ([`InnerApproximation`](super::InnerApproximation)): the hull of `Tˡ⁻¹` and of
+    /// vertices of `Tˡ`, grown farthest vertex first while it has at most this many
+    /// facets (or as many as `Tˡ⁻¹`, if `T⁰` has more). Each set stays robustly one-step
+    /// controllable into the previous one. When the budget lets a set grow no further
+    /// the recursion stops with [`FamilyStatus::Budget`](super::FamilyStatus::Budget).
+    /// At least `2n` (refused otherwise).
+    pub facet_budget: Option<usize>,
+    /// Uniform samples of the Monte-Carlo volume ratio of an inner approximation in
+    /// `n ≥ 3` (default 20,000; `n = 2` uses exact areas).
+    pub volume_samples: usize,
+    /// Wall-time budget in seconds (`None`: none). Checked before every step, inside
+    /// the n-D steps between their parts, and during inner approximations; when it runs
+    /// out, the recursion stops with [`FamilyStatus::Budget`](super::FamilyStatus::Budget)
+    /// and keeps every set computed so far.
+    pub time_budget_s: Option<f64>,
+    /// Progress within each step ([`StageProgress`]; `None`: no reports).
+    pub on_stage: Option<StageHook>,
     /// Which `Pre` path.
     pub method: PreMethod,
     /// The numerical context (tolerance policy, LP backend, threads); the computed
@@ -51,6 +89,10 @@ impl Default for FamilySettings {
             contains_points: Vec::new(),
             contains_sets: Vec::new(),
             facet_cap: 10_000,
+            facet_budget: None,
+            volume_samples: 20_000,
+            time_budget_s: None,
+            on_stage: None,
             method: PreMethod::Auto,
             numerics: Numerics::default(),
         }
@@ -64,6 +106,10 @@ impl std::fmt::Debug for FamilySettings {
             .field("contains_points", &self.contains_points)
             .field("contains_sets", &self.contains_sets.len())
             .field("facet_cap", &self.facet_cap)
+            .field("facet_budget", &self.facet_budget)
+            .field("volume_samples", &self.volume_samples)
+            .field("time_budget_s", &self.time_budget_s)
+            .field("on_stage", &self.on_stage.is_some())
             .field("method", &self.method)
             .field("numerics", &self.numerics)
             .finish()
@@ -82,9 +128,11 @@ impl FamilySettings {
     /// Validates the settings.
     ///
     /// # Errors
-    /// [`EngineError::InvalidCount`] for `max_sets = 0` or `facet_cap < 3`, a geometry
-    /// error for an invalid [`Numerics`], [`EngineError::InvalidSetting`] for a
-    /// non-finite target point.
+    /// [`EngineError::InvalidCount`] for `max_sets = 0`, `facet_cap < 3`, a facet budget
+    /// below 3 or `volume_samples = 0`, a geometry error for an invalid [`Numerics`],
+    /// [`EngineError::InvalidSetting`] for a non-finite target point or a time budget that
+    /// is not positive. (The budget's lower bound `2n` needs the system:
+    /// [`FamilySettings::validate_for`].)
     pub fn validate(&self) -> Result<()> {
         if self.max_sets == 0 {
             return Err(EngineError::InvalidCount {
@@ -100,6 +148,27 @@ impl FamilySettings {
                 reason: "must be ≥ 3",
             });
         }
+        if let Some(b) = self.facet_budget.filter(|&b| b < 3) {
+            return Err(EngineError::InvalidCount {
+                what: "family.facet_budget",
+                value: b,
+                reason: "must be ≥ 2n (a polytope in n dimensions has at least n + 1 facets; the budget keeps room for a box's 2n)",
+            });
+        }
+        if self.volume_samples == 0 {
+            return Err(EngineError::InvalidCount {
+                what: "family.volume_samples",
+                value: 0,
+                reason: "must be ≥ 1",
+            });
+        }
+        if let Some(t) = self.time_budget_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
+            return Err(EngineError::InvalidSetting {
+                what: "family.time_budget_s",
+                value: t,
+                reason: "must be a positive number of seconds",
+            });
+        }
         self.numerics.validate()?;
         for p in &self.contains_points {
             if p.iter().any(|v| !v.is_finite()) {
@@ -111,5 +180,25 @@ impl FamilySettings {
             }
         }
         Ok(())
+    }
+}
+
+impl FamilySettings {
+    /// [`FamilySettings::validate`], and a facet budget of at least `2n` for a system of
+    /// `n` states.
+    ///
+    /// # Errors
+    /// As [`FamilySettings::validate`], and [`EngineError::InvalidCount`] naming
+    /// `family.facet_budget` for a budget below `2n`.
+    pub fn validate_for(&self, n: usize) -> Result<()> {
+        self.validate()?;
+        match self.facet_budget {
+            Some(b) if b < 2 * n => Err(EngineError::InvalidCount {
+                what: "family.facet_budget",
+                value: b,
+                reason: "must be ≥ 2n (a polytope in n dimensions has at least n + 1 facets; the budget keeps room for a box's 2n)",
+            }),
+            _ => Ok(()),
+        }
     }
 }

@@ -40,6 +40,36 @@ pub enum FamilyStatus {
     },
     /// The progress callback asked to stop.
     Interrupted,
+    /// A budget of the settings stopped the recursion before `T^index`; every set before
+    /// it is kept (the family is a valid, shorter family).
+    Budget {
+        /// Which budget, with its numbers.
+        which: Budget,
+        /// The index `l` that was not computed (`N + 1`).
+        index: usize,
+    },
+}
+
+/// The budget that stopped a recursion ([`FamilyStatus::Budget`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Budget {
+    /// [`FamilySettings::time_budget_s`](super::FamilySettings::time_budget_s) ran out.
+    Time {
+        /// The budget (s).
+        limit_s: f64,
+        /// Seconds spent when the recursion stopped.
+        elapsed_s: f64,
+    },
+    /// [`FamilySettings::facet_budget`](super::FamilySettings::facet_budget): the inner
+    /// approximation of the next set could not grow beyond the last set within the
+    /// budget (or the product path, whose sets are products, cannot be approximated).
+    Facets {
+        /// The budget.
+        budget: usize,
+        /// Facets of the exact next set.
+        exact_facets: usize,
+    },
 }
 
 /// What failed at step `l` of the recursion ([`FamilyStatus::Failed`]).

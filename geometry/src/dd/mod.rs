@@ -12,7 +12,9 @@
 //!   no redundancy LPs;
 //! * [`DdPolytope::minkowski_segment`] adds a segment `[−g, g]` by the ridge formula
 //!   (module [`segment`]), with no LP and no projection;
-//! * [`DdPolytope::preimage`] and [`DdPolytope::translated`] map both representations.
+//! * [`DdPolytope::preimage`] and [`DdPolytope::translated`] map both representations;
+//! * [`DdPolytope::polar`] swaps them, and [`DdPolytope::grown_hull`] grows a convex hull
+//!   point by point within a facet budget (cuts of the polar).
 //!
 //! Adjacency is decided from incidence, not by counting tight rows, so degenerate
 //! polytopes (more than `n` facets through a vertex) are handled. The H-representation
@@ -21,11 +23,13 @@
 
 mod bits;
 mod cut;
+mod hull;
 mod offsets;
 mod prune;
 pub mod segment;
 
 pub(crate) use bits::Bits;
+pub use hull::HullGrowth;
 
 use crate::error::check_dim;
 use crate::sets::hpolytope::dot;
