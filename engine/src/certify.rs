@@ -562,6 +562,14 @@ fn check_status(c: &mut Certificate, family: &Family) {
                 n + 1
             ),
         ),
+        FamilyStatus::Budget { index, which } if *index != n + 1 => bad(
+            c,
+            f64::INFINITY,
+            format!(
+                "status: \"budget\" ({which:?}) before index {index}, but the file holds T^0 … T^{n} (expected index {})",
+                n + 1
+            ),
+        ),
         FamilyStatus::FacetCap { facets } if *facets != family.sets[n].n_rows() => bad(
             c,
             f64::INFINITY,
