@@ -33,5 +33,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         decision.index,
         decision.u
     );
+    // `--repeat K`: the median time of K more builds of the same design (the Python
+    // package's benchmark, benches/python/bench_stmpc.py, compares against it)
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(k) = args
+        .iter()
+        .position(|a| a == "--repeat")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|k| k.parse::<usize>().ok())
+    {
+        let mut times: Vec<f64> = (0..k.max(1))
+            .map(|_| {
+                let t = std::time::Instant::now();
+                Design::new(designed.controller.system().clone())
+                    .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
+                    .require(HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8])?)
+                    .family(FamilySettings::fixed(219))
+                    .build(&mut NoProgress)?;
+                Ok(t.elapsed().as_secs_f64())
+            })
+            .collect::<Result<_, Box<dyn std::error::Error>>>()?;
+        times.sort_by(f64::total_cmp);
+        println!(
+            "design median over {k} builds: {:.3} ms",
+            1e3 * times[times.len() / 2]
+        );
+    }
     Ok(())
 }

@@ -52,6 +52,11 @@ impl Controller {
         Controller { inner: Arc::new(c) }
     }
 
+    /// Wraps a shared controller.
+    pub fn from_arc(inner: Arc<RustController>) -> Self {
+        Controller { inner }
+    }
+
     fn decide(&self, x: &[f64]) -> PyResult<Decision> {
         self.inner.step(x).map_err(engine)
     }

@@ -4,11 +4,24 @@
 
 use crate::errors::value;
 use faer::Mat;
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods,
+};
 use pyo3::prelude::*;
 
 /// A vector argument (1-D, or a 2-D array with one row or column), finite.
 pub fn vector(what: &str, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    // the common case first: a contiguous float64 array, copied as a slice
+    if let Ok(a) = x.cast::<PyArray1<f64>>() {
+        if let Ok(r) = a.try_readonly() {
+            if let Ok(s) = r.as_slice() {
+                if let Some(i) = s.iter().position(|x| !x.is_finite()) {
+                    return Err(value(what, format!("entry {i} is {}", s[i])));
+                }
+                return Ok(s.to_vec());
+            }
+        }
+    }
     let v: Vec<f64> = if let Ok(a) = x.extract::<PyArrayLike1<'_, f64, AllowTypeChange>>() {
         a.as_array().iter().copied().collect()
     } else if let Ok(a) = x.extract::<PyArrayLike2<'_, f64, AllowTypeChange>>() {

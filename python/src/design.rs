@@ -1,7 +1,7 @@
 //! `stmpc.DesignSpec`, `stmpc.design`, `stmpc.Design`, `stmpc.certify`, `stmpc.load`.
 
 use crate::controller::Controller;
-use crate::convert::{array1, matrix, rows, rows_array, vector};
+use crate::convert::{array1, matrix, rows, vector};
 use crate::errors::{engine, value, Interrupted};
 use crate::polytope::{extract, type_name, wrap_all, Polytope};
 use crate::system::System;
@@ -9,9 +9,12 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use stmpc_engine::certify::Certificate as RustCertificate;
-use stmpc_engine::design::{Design as RustDesign, DesignProgress, DesignSettings, TerminalSpec};
+use stmpc_engine::controller::Controller as RustController;
+use stmpc_engine::design::{
+    Design as RustDesign, DesignProgress, DesignSettings, Designed, TerminalSpec,
+};
 use stmpc_engine::family::{FamilyProgress, FamilySettings, PreMethod};
 use stmpc_engine::stored::{design_content_hash, StoredController};
 use stmpc_engine::terminal::MrpiSettings;
@@ -268,7 +271,7 @@ fn build(py: Python<'_>, spec: &DesignSpec, progress: Option<Py<PyAny>>) -> PyRe
     let built =
         py.detach(|| RustDesign::from_settings(sys, &settings).and_then(|d| d.build(&mut prog)));
     let designed = built.map_err(engine)?;
-    let design = Design::from_designed(&designed)?;
+    let design = Design::from_designed(designed)?;
     if let Some(e) = prog.error {
         if e.is_instance_of::<PyKeyboardInterrupt>(py) {
             let err = Interrupted::new_err(
@@ -301,14 +304,29 @@ pub fn design(
 /// design was built from. From `stmpc.design`, `DesignSpec.build` or `stmpc.load`.
 #[pyclass(module = "stmpc._stmpc", name = "Design", frozen)]
 pub struct Design {
-    stored: Arc<StoredController>,
+    /// The stored form (with its design hash), made when first needed: hashing every
+    /// set is a good part of a small design's time.
+    stored: OnceLock<Arc<StoredController>>,
+    /// What a design built here was built from (`None` for a loaded one, whose stored
+    /// form is set from the start).
+    designed: Option<Box<Designed>>,
+    inner: Arc<RustController>,
     controller: Py<Controller>,
     report: Option<String>,
 }
 
 impl Design {
-    fn from_designed(d: &stmpc_engine::design::Designed) -> PyResult<Self> {
-        let stored = StoredController::from_designed(d);
+    fn stored(&self) -> &Arc<StoredController> {
+        self.stored.get_or_init(|| {
+            let d = self
+                .designed
+                .as_ref()
+                .expect("a Design has its stored form or what it was built from");
+            Arc::new(StoredController::from_designed(d))
+        })
+    }
+
+    fn from_designed(d: Designed) -> PyResult<Self> {
         let checks: Vec<_> = d
             .report
             .checks
@@ -319,22 +337,31 @@ impl Design {
             "checks": checks,
             "family_seconds": d.report.family_seconds,
         });
+        let inner = Arc::new(d.controller.clone());
         Python::attach(|py| {
             Ok(Design {
-                controller: Py::new(py, Controller::new(d.controller.clone()))?,
-                stored: Arc::new(stored),
+                controller: Py::new(py, Controller::from_arc(inner.clone()))?,
+                inner,
+                stored: OnceLock::new(),
+                designed: Some(Box::new(d)),
                 report: Some(report.to_string()),
             })
         })
     }
 
     fn from_stored(py: Python<'_>, stored: StoredController) -> PyResult<Self> {
-        let c = stored.to_controller().map_err(engine)?;
+        let inner = Arc::new(stored.to_controller().map_err(engine)?);
         Ok(Design {
-            controller: Py::new(py, Controller::new(c))?,
-            stored: Arc::new(stored),
+            controller: Py::new(py, Controller::from_arc(inner.clone()))?,
+            inner,
+            stored: OnceLock::from(Arc::new(stored)),
+            designed: None,
             report: None,
         })
+    }
+
+    fn family_ref(&self) -> &stmpc_engine::family::Family {
+        self.inner.family()
     }
 }
 
@@ -347,73 +374,71 @@ impl Design {
     /// `T⁰, …, Tᴺ` (minimal H-representations, around the equilibrium `x_eq`).
     #[getter]
     fn family(&self) -> Vec<Polytope> {
-        wrap_all(&self.stored.family.sets)
+        wrap_all(&self.family_ref().sets)
     }
 
     /// The targets of the online QP, `T̃ˡ = Tˡ ⊖ D` for `l = 0, …, N − 1`.
     #[getter]
     fn targets(&self) -> Vec<Polytope> {
-        wrap_all(&self.stored.family.tilde)
+        wrap_all(&self.family_ref().tilde)
     }
 
     /// `T⁰`, the robust invariant terminal set.
     #[getter]
     fn terminal(&self) -> Polytope {
-        Polytope::new(self.stored.family.sets[0].clone())
+        Polytope::new(self.family_ref().sets[0].clone())
     }
 
     /// `N`, the index of the last set.
     #[getter(N)]
     fn n(&self) -> usize {
-        self.stored.family.n()
+        self.family_ref().n()
     }
 
     /// The terminal gain `K` (m × n): `u = K (x − x_eq) + u_eq` in `T⁰`.
     #[getter(K)]
     fn k<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let n = self.stored.system.a.len();
-        rows_array(py, &self.stored.k, n)
+        crate::convert::mat(py, self.inner.gain())
     }
 
     /// `x_eq`.
     #[getter]
     fn x_eq<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array1(py, self.stored.x_eq.clone())
+        array1(py, self.inner.equilibrium().0.to_vec())
     }
 
     /// `u_eq`.
     #[getter]
     fn u_eq<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array1(py, self.stored.u_eq.clone())
+        array1(py, self.inner.equilibrium().1.to_vec())
     }
 
     /// Why the family stopped: `"converged"`, `"reached_n"`, `"contains_target"`,
     /// `"target_not_reached"`, `"facet_cap"`, `"interrupted"`, `"failed"`, …
     #[getter]
     fn status(&self) -> PyResult<String> {
-        let v = serde_json::to_value(&self.stored.family.status).map_err(|e| value("status", e))?;
+        let v = serde_json::to_value(&self.family_ref().status).map_err(|e| value("status", e))?;
         Ok(v["status"].as_str().unwrap_or("unknown").to_string())
     }
 
     /// The status with its details (e.g. the failing index and message), as a dict.
     #[getter]
     fn status_detail(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        let s =
-            serde_json::to_string(&self.stored.family.status).map_err(|e| value("status", e))?;
+        let s = serde_json::to_string(&self.family_ref().status).map_err(|e| value("status", e))?;
         json_value(py, &s)
     }
 
     /// The `Pre` path the family was computed with (`"planar"`, `"minkowski"`, …).
     #[getter]
     fn method(&self) -> PyResult<String> {
-        let v = serde_json::to_value(self.stored.family.method).map_err(|e| value("method", e))?;
+        let v = serde_json::to_value(self.family_ref().method).map_err(|e| value("method", e))?;
         Ok(v.as_str().unwrap_or("unknown").to_string())
     }
 
     /// Seconds spent on each set.
     #[getter]
     fn seconds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array1(py, self.stored.family.seconds.clone())
+        array1(py, self.family_ref().seconds.clone())
     }
 
     /// The on-line controller.
@@ -424,16 +449,16 @@ impl Design {
 
     /// The system.
     #[getter]
-    fn system(&self) -> PyResult<System> {
-        LtiSystem::from_json(&self.stored.system)
-            .map(|inner| System { inner })
-            .map_err(engine)
+    fn system(&self) -> System {
+        System {
+            inner: self.inner.system().clone(),
+        }
     }
 
     /// The stored design hash (SHA-256 over the system, gain, sets and settings).
     #[getter]
     fn hash(&self) -> Option<String> {
-        self.stored.design_hash.as_ref().map(|h| h.total.clone())
+        self.stored().design_hash.as_ref().map(|h| h.total.clone())
     }
 
     /// The requirement checks and the family's time (`None` for a loaded design).
@@ -459,8 +484,8 @@ impl Design {
                 .to_ascii_lowercase(),
         };
         let bytes = match fmt.as_str() {
-            "json" => self.stored.to_json_string().map_err(engine)?.into_bytes(),
-            "npz" => py.detach(|| self.stored.to_npz()).map_err(engine)?,
+            "json" => self.stored().to_json_string().map_err(engine)?.into_bytes(),
+            "npz" => py.detach(|| self.stored().to_npz()).map_err(engine)?,
             other => {
                 return Err(value(
                     "format",
@@ -474,12 +499,12 @@ impl Design {
 
     /// The design as stored-controller JSON.
     fn to_json(&self) -> PyResult<String> {
-        self.stored.to_json_string().map_err(engine)
+        self.stored().to_json_string().map_err(engine)
     }
 
     /// The design as `.npz` bytes.
     fn to_npz<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
-        let b = py.detach(|| self.stored.to_npz()).map_err(engine)?;
+        let b = py.detach(|| self.stored().to_npz()).map_err(engine)?;
         Ok(PyBytes::new(py, &b))
     }
 
@@ -502,10 +527,10 @@ impl Design {
     fn __repr__(&self) -> String {
         format!(
             "Design(n={}, N={}, status={:?}, T0 rows={})",
-            self.stored.system.a.len(),
-            self.stored.family.n(),
+            self.inner.system().n(),
+            self.family_ref().n(),
             self.status().unwrap_or_default(),
-            self.stored.family.sets[0].n_rows()
+            self.family_ref().sets[0].n_rows()
         )
     }
 
@@ -576,7 +601,7 @@ impl Certificate {
 /// `Tˡ ⊆ X`, invariance of `T⁰` under the terminal law, `K·T⁰ ⊆ U`). Releases the GIL.
 #[pyfunction]
 pub fn certify(py: Python<'_>, design: PyRef<'_, Design>) -> PyResult<Certificate> {
-    let stored = design.stored.clone();
+    let stored = design.stored().clone();
     let tol = *stored.family.tolerance();
     let c = py.detach(|| stored.certify(&tol)).map_err(engine)?;
     Ok(Certificate { inner: c })

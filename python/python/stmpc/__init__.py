@@ -11,8 +11,12 @@ package wraps it (arrays are NumPy ``float64``, long computations release the GI
 >>> U = stmpc.Polytope.from_box([-1], [1])
 >>> D = stmpc.Polytope.from_box([-0.01, -0.01], [0.01, 0.01])
 >>> sys = stmpc.System([[1, 0.1], [0, 1]], [[0.005], [0.1]], X, U, D)
->>> d = stmpc.design(sys, Q=np.eye(2), R=[[1.0]], N=10)
+>>> d = stmpc.design(sys, Q=np.eye(2), R=[[1.0]])   # until the family converges
+>>> d
+Design(n=2, N=124, status="converged", T0 rows=168)
 >>> index, u, mode = d.controller.step([2.0, 0.0])
+>>> index, mode, bool(u[0] < 0)
+(29, 'qp', True)
 
 Submodules: ``stmpc.tm`` (the fleet's traffic manager), ``stmpc.plot`` (matplotlib
 helpers, ``pip install stmpc[plot]``), ``stmpc.distributed`` (fleet precomputation on a

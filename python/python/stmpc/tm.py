@@ -1,9 +1,12 @@
 """The fleet's traffic manager (chapter 4 of the seed), with regions as ``Polytope``s.
 
+>>> from stmpc import Polytope
 >>> from stmpc.tm import Report, decide
->>> decision = decide([Report(0, current=A0), Report(1, current=A1, requested=R1)])  # doctest: +SKIP
->>> decision.go  # doctest: +SKIP
-[False, True]
+>>> sq = lambda x: Polytope.from_box([x - 0.5, -0.5], [x + 0.5, 0.5])
+>>> both_into_one_place = [Report(0, current=sq(0), requested=sq(1)),
+...                        Report(1, current=sq(2.2), requested=sq(1.2))]
+>>> decide(both_into_one_place).go.count(True)   # one of them goes
+1
 
 Each vehicle reports its region if it keeps its waypoint (``current``) and, if it asks
 to switch, its region at the new waypoint (``requested``). ``decide`` stops the fewest
