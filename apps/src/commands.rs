@@ -252,8 +252,29 @@ pub fn family(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<
     s.check_budget(scenario::Run::Family)?;
     create_dir(out)?;
     let pb = bar(cli.quiet || cli.json, s.family.max_sets);
-    pb.set_message("family");
-    let r = family_cmd::run(&s, out, certify, &mut |l| pb.set_position(l as u64))?;
+    pb.set_style(
+        ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    pb.set_message("terminal set T⁰");
+    // the spinner redraws on its own, so no stage is silent (T⁰, a long Pre step)
+    pb.enable_steady_tick(std::time::Duration::from_millis(250));
+    let stage_bar = pb.clone();
+    let on_stage: stmpc_engine::family::StageHook = std::sync::Arc::new(move |p| {
+        let part = if p.total > 0 {
+            format!(" {}/{}", p.done, p.total)
+        } else {
+            format!(" {}", p.done)
+        };
+        stage_bar.set_message(format!("T^{}: {}{part}", p.index, p.stage));
+    });
+    let r = family_cmd::run(
+        &s,
+        out,
+        certify,
+        &mut |l| pb.set_position(l as u64),
+        Some(on_stage),
+    )?;
     pb.finish_and_clear();
     warn_unreached(&r.unreached_points, r.n_sets, &status_name(&r.status));
     if cli.json {
@@ -267,6 +288,20 @@ pub fn family(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<
             r.nested,
             1e3 * r.family_seconds
         );
+        for a in &r.inner {
+            println!(
+                "  T^{}: inner approximation, {} facets (exact {}), volume ratio {:.3}{}",
+                a.index,
+                a.facets,
+                a.exact_facets,
+                a.volume_ratio,
+                match a.volume {
+                    stmpc_engine::family::VolumeEstimate::Exact => " (exact)".to_string(),
+                    stmpc_engine::family::VolumeEstimate::MonteCarlo { samples, .. } =>
+                        format!(" ({samples} samples)"),
+                }
+            );
+        }
         if let Some(c) = &r.certificate {
             report::print_certificate(c);
         }

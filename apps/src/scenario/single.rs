@@ -261,6 +261,14 @@ pub struct FamilySpec {
     /// The `Pre` path (`auto`, `planar`, `minkowski`, `lifted`, `product`).
     #[serde(default)]
     pub method: PreMethodSpec,
+    /// Complexity control: a set with more facets is replaced by a certified inner
+    /// approximation with at most this many (none: every set exact; at least `2n`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub facet_budget: Option<usize>,
+    /// Wall-time budget of the family in seconds (none: no limit); the run then stops
+    /// with status `budget` and keeps every set computed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_budget_s: Option<f64>,
 }
 
 fn default_cap() -> usize {
@@ -481,6 +489,22 @@ impl Scenario {
         )?;
         if self.family.facet_cap == 0 {
             return Err(err("family.facet_cap", "must be at least 1"));
+        }
+        if let Some(b) = self.family.facet_budget.filter(|&b| b < 2 * n) {
+            return Err(err(
+                "family.facet_budget",
+                format!("{b} is below 2n = {}: a polytope in {n} dimensions has at least n + 1 facets, and the budget keeps room for a box's 2n", 2 * n),
+            ));
+        }
+        if let Some(t) = self
+            .family
+            .time_budget_s
+            .filter(|t| !(t.is_finite() && *t > 0.0))
+        {
+            return Err(err(
+                "family.time_budget_s",
+                format!("{t}: must be a positive number of seconds"),
+            ));
         }
         for (i, p) in self.family.contains_points.iter().enumerate() {
             if p.len() != n || p.iter().any(|v| !v.is_finite()) {

@@ -8,7 +8,7 @@ use crate::scenario::single::Scenario;
 use anyhow::Result;
 use stmpc_engine::controller::{Controller, Cost};
 use stmpc_engine::design::{Design, DesignProgress, DesignSettings, DesignStage, TerminalSpec};
-use stmpc_engine::family::{FamilyProgress, FamilySettings};
+use stmpc_engine::family::{FamilyProgress, FamilySettings, StageHook};
 use stmpc_engine::terminal::{MrpiSettings, TerminalSet};
 use stmpc_engine::{EngineError, LtiSystem};
 use stmpc_geometry::HPolytope;
@@ -83,6 +83,17 @@ pub fn design_with(
     start: &mut dyn FnMut(&HPolytope) -> Result<()>,
     progress: &mut dyn FnMut(&FamilyProgress<'_>) -> Result<()>,
 ) -> Result<Designed> {
+    design_with_stages(s, start, progress, None)
+}
+
+/// [`design_with`], with `on_stage` receiving the progress inside each family step
+/// ([`stmpc_engine::family::FamilySettings::on_stage`]).
+pub fn design_with_stages(
+    s: &Scenario,
+    start: &mut dyn FnMut(&HPolytope) -> Result<()>,
+    progress: &mut dyn FnMut(&FamilyProgress<'_>) -> Result<()>,
+    on_stage: Option<StageHook>,
+) -> Result<Designed> {
     let sys = system(s)?;
     // Ξ defaults to X; it is always named Ξ in the checks' messages
     let region = match &s.terminal.region {
@@ -94,6 +105,9 @@ pub fn design_with(
         contains_points: s.family.contains_points.clone(),
         facet_cap: s.family.facet_cap,
         method: s.family.method,
+        facet_budget: s.family.facet_budget,
+        time_budget_s: s.family.time_budget_s,
+        on_stage,
         ..Default::default()
     };
     let mut hooks = Hooks {

@@ -11,7 +11,7 @@ use serde::Serialize;
 use std::path::Path;
 use stmpc_engine::certify::{certify, compare_systems, Certificate, Check};
 use stmpc_engine::controller::{Controller, Cost};
-use stmpc_engine::family::FamilyStatus;
+use stmpc_engine::family::{FamilyStatus, InnerApproximation, StageHook};
 use stmpc_engine::stored::StoredController;
 use stmpc_geometry::{HPolytope, Tolerance};
 
@@ -39,6 +39,9 @@ pub struct FamilySummary {
     /// The `family.contains_points` targets outside `Tᴺ`.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub unreached_points: Vec<Vec<f64>>,
+    /// The sets replaced by inner approximations under `family.facet_budget`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub inner: Vec<InnerApproximation>,
 }
 
 /// How to read every margin of a certificate (also in `stmpc certify --json` as
@@ -90,10 +93,11 @@ pub fn run(
     out: &Path,
     cert: bool,
     progress: &mut dyn FnMut(usize),
+    on_stage: Option<StageHook>,
 ) -> Result<FamilySummary> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let ckpt: std::cell::RefCell<Option<Checkpoint>> = std::cell::RefCell::new(None);
-    let d = crate::studies::design::design_with(
+    let d = crate::studies::design::design_with_stages(
         s,
         &mut |t0| {
             *ckpt.borrow_mut() = Some(Checkpoint::start(out, &s.name, t0)?);
@@ -106,6 +110,7 @@ pub fn run(
                 None => Ok(()),
             }
         },
+        on_stage,
     )?;
     let fam = d.ctrl.family();
     let stored = StoredController::from_controller(
@@ -168,6 +173,7 @@ pub fn run(
         family_seconds: d.family_seconds,
         certificate,
         file,
+        inner: fam.inner.clone(),
     })
 }
 
