@@ -154,6 +154,7 @@ pub fn seed(cli: &Global, out: &Path) -> Result<()> {
 }
 
 /// `stmpc scale`: the scaling studies (see BENCHMARKS.md).
+#[allow(clippy::too_many_arguments)]
 pub fn scale_cmd(
     cli: &Global,
     study: ScaleStudy,
@@ -162,6 +163,7 @@ pub fn scale_cmd(
     x_scale: f64,
     steps: Option<usize>,
     budget: f64,
+    served: bool,
 ) -> Result<()> {
     anyhow::ensure!(
         x_scale.is_finite() && x_scale >= 1.0,
@@ -211,12 +213,18 @@ pub fn scale_cmd(
         summary.insert("dimension".into(), serde_json::to_value(p)?);
     }
     if all || study == ScaleStudy::FleetPrecompute {
-        let p = scale::fleet_precompute(out, 1000, 50, reps)?;
+        let p = scale::fleet_precompute(out, 1000, 50, reps, served)?;
         say(format!(
             "fleet-precompute: {} vehicles, {} classes (cache hit rate {:.0} %): 1 thread {:.3} s [{:.3}, {:.3}], 2 threads {:.3} s [{:.3}, {:.3}], speedup {:.2}×",
             p.vehicles, p.classes, 100.0 * p.cache_hit_rate, p.threads[0].median_s, p.threads[0].range_s.min, p.threads[0].range_s.max,
             p.threads[1].median_s, p.threads[1].range_s.min, p.threads[1].range_s.max, p.speedup
         ));
+        if let Some(v) = &p.served {
+            say(format!(
+                "fleet-precompute through a server ({} workers, loopback): cold {:.3} s ({:.2}× the in-process 2 threads), warm {:.3} s (of which {:.3} s preparing the designs here; the service's part, submit and fetch {:.1} ms)",
+                v.workers, v.cold_s, v.cold_over_in_process, v.warm_s, v.warm_prepare_s, 1e3 * v.warm_service_s
+            ));
+        }
         summary.insert("fleet_precompute".into(), serde_json::to_value(p)?);
     }
     if all || study == ScaleStudy::Tm {

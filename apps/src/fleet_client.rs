@@ -95,8 +95,9 @@ fn submitted(answer: &serde_json::Value, class: &str) -> Result<(String, Option<
 
 /// Every class of `s` designed by the server: the fleet submitted once (its classes
 /// deduplicated and computed in parallel there), each job followed until it is done or
-/// `remote.timeout` has passed, each family fetched as JSON, checked as the local run
-/// checks it ([`class_from`]). `progress(done, total)` after each class.
+/// `remote.timeout` has passed, each family fetched as `.npz` (the stored controller bit
+/// for bit, faster to read than its JSON) and checked as the local run checks it
+/// ([`class_from`]). `progress(done, total)` after each class's job.
 ///
 /// # Errors
 /// The server refusing the fleet (with its field), a failed or cancelled job, the
@@ -124,20 +125,14 @@ pub fn design_classes_remote(
         progress(hashes.len() + 1, total);
         hashes.insert(cl.name.clone(), hash);
     }
-    let families: Vec<(usize, Vec<u8>)> = s
-        .fleet
-        .classes
-        .iter()
-        .enumerate()
-        .map(|(c, cl)| Ok((c, client.family(&hashes[&cl.name], false)?)))
-        .collect::<Result<_>>()?;
-    families
+    // fetched and loaded in parallel (the client is shared: one agent, a connection per
+    // thread); `.npz` is the stored controller bit for bit and reads faster than JSON
+    (0..total)
         .into_par_iter()
-        .map(|(c, bytes)| {
+        .map(|c| {
             let name = &s.fleet.classes[c].name;
-            let text = std::str::from_utf8(&bytes)
-                .with_context(|| format!("class {name:?}: the family is not UTF-8 JSON"))?;
-            let stored = StoredController::from_json_str(text)
+            let bytes = client.family(&hashes[name], true)?;
+            let stored = StoredController::from_npz(&bytes)
                 .with_context(|| format!("class {name:?}: the server's family"))?;
             let ctrl = stored
                 .to_controller()

@@ -125,6 +125,10 @@ enum Cmd {
         /// Budget per Pre step, seconds (dimension).
         #[arg(long, default_value_t = 2.0)]
         budget: f64,
+        /// fleet-precompute: also through a `stmpc serve` server on loopback (a fresh
+        /// database, 2 workers), cold and warm, in the same run.
+        #[arg(long)]
+        served: bool,
     },
     /// Compute a family for a scenario file, optionally certify it, export JSON and SVG.
     ///
@@ -290,7 +294,8 @@ fn run(cli: Cli) -> Result<()> {
             x_scale,
             steps,
             budget,
-        } => commands::scale_cmd(&g, study, &out, reps, x_scale, steps, budget),
+            served,
+        } => commands::scale_cmd(&g, study, &out, reps, x_scale, steps, budget, served),
         Cmd::Family {
             system,
             certify,

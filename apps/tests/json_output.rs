@@ -252,6 +252,14 @@ fn scale_summaries_have_no_unlabelled_pairs() {
                 ThreadTimes { threads: 2, median_s: 0.8, range_s: range },
             ],
             speedup: 1.9,
+            served: Some(Served {
+                workers: 2,
+                cold_s: 1.6,
+                warm_s: 0.2,
+                warm_prepare_s: 0.05,
+                warm_service_s: 0.04,
+                cold_over_in_process: 2.0,
+            }),
         },
         "dimension": [DimensionPoint {
             kind: "chain".into(),

@@ -4,7 +4,8 @@
 //! 10,000) from `CLIENTS` threads (default 32), each with its own keep-alive
 //! connection, for each family and format; prints p50, p99, max and the throughput.
 //!
-//! `cargo run --release -p stmpc-service --example loadgen [REQUESTS] [CLIENTS]`
+//! `cargo run --release -p stmpc-service --example loadgen [REQUESTS] [CLIENTS] [FAMILY]`
+//! (`FAMILY`: `grid` or `small` for one family only)
 #![allow(clippy::unwrap_used, clippy::panic, missing_docs)]
 
 use faer::Mat;
@@ -73,7 +74,12 @@ fn main() {
         );
         families.push((name, hash));
     }
-    for (name, hash) in &families {
+    // a third argument keeps only the families whose name starts with it (`small`)
+    let only = std::env::args().nth(3).unwrap_or_default();
+    for (name, hash) in families
+        .iter()
+        .filter(|(n, _)| n.starts_with(only.as_str()))
+    {
         for format in ["npz", "json"] {
             let path = format!("/v1/families/{hash}?format={format}");
             let per = requests.div_ceil(clients);

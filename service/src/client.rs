@@ -111,12 +111,26 @@ impl Client {
         mut r: ureq::http::Response<ureq::Body>,
     ) -> Result<Answer, ServiceError> {
         let status = r.status().as_u16();
-        let body = r
-            .body_mut()
-            .with_config()
-            .limit(MAX_RESPONSE_BYTES)
-            .read_to_vec()
-            .map_err(|e| self.fail(path, e))?;
+        // one allocation of the announced length: reading into a growing Vec spent a
+        // third of a loopback lookup's CPU time in realloc copies and in zeroing the
+        // grown capacity (perf on examples/loadgen, README "stmpc serve")
+        let announced = r
+            .headers()
+            .get(ureq::http::header::CONTENT_LENGTH)
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.parse::<u64>().ok())
+            .unwrap_or(0)
+            .min(MAX_RESPONSE_BYTES);
+        let mut body = Vec::with_capacity(usize::try_from(announced).unwrap_or(0));
+        std::io::Read::read_to_end(
+            &mut r
+                .body_mut()
+                .with_config()
+                .limit(MAX_RESPONSE_BYTES)
+                .reader(),
+            &mut body,
+        )
+        .map_err(|e| self.fail(path, e))?;
         Ok(Answer { status, body })
     }
 
@@ -200,7 +214,7 @@ impl Client {
                 }
                 _ => {
                     std::thread::sleep(pause);
-                    pause = (pause * 2).min(Duration::from_millis(250));
+                    pause = (pause * 2).min(Duration::from_millis(25));
                 }
             }
         }

@@ -32,7 +32,7 @@ mod tm;
 
 pub use dimension::{dimension, DimensionPoint};
 pub use families::{families, FamilyPoint};
-pub use fleet_precompute::{fleet_precompute, PrecomputePoint, ThreadTimes};
+pub use fleet_precompute::{fleet_precompute, PrecomputePoint, Served, ThreadTimes};
 pub use online::{online, Latency, OnlinePoint};
 pub use tm::{tm, StepMs, TmPoint};
 
