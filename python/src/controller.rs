@@ -23,6 +23,16 @@ pub struct Controller {
     inner: Arc<RustController>,
 }
 
+/// `step_many`'s result: indices, inputs, mode codes.
+type Batch<'py> = (
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<u8>>,
+);
+
+/// One decision of a batch: index, mode code, input.
+type Step = (i64, u8, Vec<f64>);
+
 /// The names of the modes, by code.
 pub const MODES: [&str; 4] = ["terminal", "qp", "fallback", "outside"];
 
@@ -85,11 +95,7 @@ impl Controller {
         &self,
         py: Python<'py>,
         X: PyArrayLike2<'py, f64, AllowTypeChange>,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<i64>>,
-        Bound<'py, PyArray2<f64>>,
-        Bound<'py, PyArray1<u8>>,
-    )> {
+    ) -> PyResult<Batch<'py>> {
         let (n, m) = (self.inner.system().n(), self.inner.system().m());
         let view = X.as_array();
         if view.ncols() != n {
@@ -105,7 +111,7 @@ impl Controller {
         let k = view.nrows();
         let flat: Vec<f64> = view.iter().copied().collect();
         let inner = self.inner.clone();
-        let out: Result<Vec<(i64, u8, Vec<f64>)>, (usize, String)> = py.detach(|| {
+        let out: Result<Vec<Step>, (usize, String)> = py.detach(|| {
             flat.par_chunks(n)
                 .enumerate()
                 .map(|(i, x)| {

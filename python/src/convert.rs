@@ -13,13 +13,11 @@ use pyo3::prelude::*;
 pub fn vector(what: &str, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     // the common case first: a contiguous float64 array, copied as a slice
     if let Ok(a) = x.cast::<PyArray1<f64>>() {
-        if let Ok(r) = a.try_readonly() {
-            if let Ok(s) = r.as_slice() {
-                if let Some(i) = s.iter().position(|x| !x.is_finite()) {
-                    return Err(value(what, format!("entry {i} is {}", s[i])));
-                }
-                return Ok(s.to_vec());
+        if let Ok(v) = a.to_vec() {
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(value(what, format!("entry {i} is {}", v[i])));
             }
+            return Ok(v);
         }
     }
     let v: Vec<f64> = if let Ok(a) = x.extract::<PyArrayLike1<'_, f64, AllowTypeChange>>() {

@@ -51,6 +51,9 @@ impl Polytope {
     }
 }
 
+/// Two vectors (a box's corners).
+type Pair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// Lists of polytopes for Python.
 pub fn wrap_all(sets: &[HPolytope]) -> Vec<Polytope> {
     sets.iter().cloned().map(Polytope::new).collect()
@@ -255,7 +258,7 @@ impl Polytope {
     fn bounding_box<'py>(
         &self,
         py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<Pair<'py>> {
         let b = py.detach(|| self.inner.bounding_box()).map_err(geometry)?;
         Ok((array1(py, b.lo().to_vec()), array1(py, b.hi().to_vec())))
     }
