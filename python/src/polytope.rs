@@ -255,10 +255,7 @@ impl Polytope {
     }
 
     /// `(lo, hi)` of the bounding box.
-    fn bounding_box<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<Pair<'py>> {
+    fn bounding_box<'py>(&self, py: Python<'py>) -> PyResult<Pair<'py>> {
         let b = py.detach(|| self.inner.bounding_box()).map_err(geometry)?;
         Ok((array1(py, b.lo().to_vec()), array1(py, b.hi().to_vec())))
     }
