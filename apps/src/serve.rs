@@ -15,10 +15,7 @@ use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use stmpc_engine::controller::Cost;
-use stmpc_engine::design::Design;
-use stmpc_engine::family::{FamilySettings, FamilyStatus};
-use stmpc_engine::stored::StoredController;
+use stmpc_engine::family::FamilyStatus;
 use stmpc_service::spec::{BodyFormat, DesignSpec, FleetSpec, Translator};
 use stmpc_service::{ApiError, ServerConfig};
 
@@ -105,37 +102,15 @@ fn scenario_error(e: &dyn std::fmt::Display) -> ApiError {
 }
 
 /// The canonical design of a scenario: the system and the settings `stmpc family`
-/// records for it (the same builder as [`crate::studies::design::design_with`], up to
-/// `T⁰`; a test holds the two equal on every shipped scenario).
+/// records for it ([`crate::studies::design::builder`], prepared up to `T⁰`; a test
+/// holds the two equal).
 ///
 /// # Errors
 /// The scenario's validation and the design's checks (equilibrium, RCI, `T⁰ ⊆ Ξ`, …)
 /// naming the field.
 pub fn design_spec(s: &Scenario) -> Result<DesignSpec> {
-    let sys = crate::studies::design::system(s)?;
-    let region = match &s.terminal.region {
-        Some(r) => r.polytope()?,
-        None => sys.x_set().clone(),
-    };
-    let fs = FamilySettings {
-        max_sets: s.family.max_sets,
-        contains_points: s.family.contains_points.clone(),
-        facet_cap: s.family.facet_cap,
-        method: s.family.method,
-        ..Default::default()
-    };
-    let p = Design::new(sys.clone())
-        .lqr(
-            crate::scenario::dynamics::mat(&s.lqr.Q),
-            crate::scenario::dynamics::mat(&s.lqr.R),
-        )
-        .terminal(crate::studies::design::terminal_spec(&s.terminal))
-        .require(region)
-        .family(fs)
-        .cost(Cost {
-            convergence: s.cost.convergence,
-            effort: s.cost.effort,
-        })
+    let (sys, design) = crate::studies::design::builder(s, None)?;
+    let p = design
         .prepare()
         .map_err(crate::studies::design::design_error)?;
     Ok(DesignSpec {
@@ -316,15 +291,7 @@ pub fn family_npz(cli: &Global, system: &Path, certify: bool, out: &Path) -> Res
             None => Ok(()),
         },
     )?;
-    let stored = StoredController::from_controller(
-        &d.ctrl,
-        d.t0.method.clone(),
-        Cost {
-            convergence: s.cost.convergence,
-            effort: s.cost.effort,
-        },
-    )
-    .with_design_settings(d.settings.clone());
+    let stored = d.stored(&s);
     let fam = d.ctrl.family();
     let certificate = if certify {
         Some(stored.certify(fam.tolerance())?)
@@ -388,6 +355,7 @@ pub fn family_npz(cli: &Global, system: &Path, certify: bool, out: &Path) -> Res
 mod tests {
     #![allow(clippy::unwrap_used, clippy::panic)]
     use super::*;
+    use stmpc_engine::stored::StoredController;
 
     fn shipped(name: &str) -> Scenario {
         let p = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -422,15 +390,7 @@ mod tests {
             .design(text.as_bytes(), BodyFormat::Toml, false, wait, &mut |_| {})
             .unwrap();
         let served = StoredController::from_json_str(std::str::from_utf8(&json).unwrap()).unwrap();
-        let written = StoredController::from_controller(
-            &local.ctrl,
-            local.t0.method.clone(),
-            Cost {
-                convergence: s.cost.convergence,
-                effort: s.cost.effort,
-            },
-        )
-        .with_design_settings(local.settings.clone());
+        let written = local.stored(&s);
         let written = StoredController::from_json_str(&written.to_json_string().unwrap()).unwrap();
         assert_eq!(served.family.sets, written.family.sets);
         assert_eq!(served.family.tilde, written.family.tilde);

@@ -94,6 +94,36 @@ pub fn design_with_stages(
     progress: &mut dyn FnMut(&FamilyProgress<'_>) -> Result<()>,
     on_stage: Option<StageHook>,
 ) -> Result<Designed> {
+    let (sys, design) = builder(s, on_stage)?;
+    let mut hooks = Hooks {
+        start,
+        progress,
+        error: None,
+    };
+    let built = design.build(&mut hooks);
+    if let Some(e) = hooks.error {
+        return Err(match &built {
+            Ok(d) => e.context(format!("family stopped after T^{}", d.family.n)),
+            Err(_) => e,
+        });
+    }
+    let d = built.map_err(design_error)?;
+    Ok(Designed {
+        sys,
+        family_seconds: d.report.family_seconds,
+        t0: d.terminal,
+        ctrl: d.controller,
+        settings: d.settings,
+    })
+}
+
+/// The engine's builder of a scenario's design (LQR, T⁰, Ξ, family settings, cost),
+/// nothing computed yet, and its system: what [`design_with`] builds and what
+/// `stmpc serve` hashes and computes ([`crate::serve::design_spec`]).
+///
+/// # Errors
+/// The scenario's validation, its system, or its `terminal.region`.
+pub fn builder(s: &Scenario, on_stage: Option<StageHook>) -> Result<(LtiSystem, Design)> {
     let sys = system(s)?;
     // Ξ defaults to X; it is always named Ξ in the checks' messages
     let region = match &s.terminal.region {
@@ -110,35 +140,34 @@ pub fn design_with_stages(
         on_stage,
         ..Default::default()
     };
-    let mut hooks = Hooks {
-        start,
-        progress,
-        error: None,
-    };
-    let built = Design::new(sys.clone())
+    let design = Design::new(sys.clone())
         .lqr(mat(&s.lqr.Q), mat(&s.lqr.R))
         .terminal(terminal_spec(&s.terminal))
         .require(region)
         .family(fs)
-        .cost(Cost {
-            convergence: s.cost.convergence,
-            effort: s.cost.effort,
-        })
-        .build(&mut hooks);
-    if let Some(e) = hooks.error {
-        return Err(match &built {
-            Ok(d) => e.context(format!("family stopped after T^{}", d.family.n)),
-            Err(_) => e,
-        });
+        .cost(scenario_cost(s));
+    Ok((sys, design))
+}
+
+/// The on-line cost of a scenario's `[cost]`.
+fn scenario_cost(s: &Scenario) -> Cost {
+    Cost {
+        convergence: s.cost.convergence,
+        effort: s.cost.effort,
     }
-    let d = built.map_err(design_error)?;
-    Ok(Designed {
-        sys,
-        family_seconds: d.report.family_seconds,
-        t0: d.terminal,
-        ctrl: d.controller,
-        settings: d.settings,
-    })
+}
+
+impl Designed {
+    /// The stored controller of this design (the file `stmpc family` writes), with its
+    /// terminal method, the scenario's cost and the design settings.
+    pub fn stored(&self, s: &Scenario) -> stmpc_engine::stored::StoredController {
+        stmpc_engine::stored::StoredController::from_controller(
+            &self.ctrl,
+            self.t0.method.clone(),
+            scenario_cost(s),
+        )
+        .with_design_settings(self.settings.clone())
+    }
 }
 
 /// The engine's terminal specification of a scenario's `[terminal]`.

@@ -10,7 +10,7 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::Path;
 use stmpc_engine::certify::{certify, compare_systems, Certificate, Check};
-use stmpc_engine::controller::{Controller, Cost};
+use stmpc_engine::controller::Controller;
 use stmpc_engine::family::{FamilyStatus, InnerApproximation, StageHook};
 use stmpc_engine::stored::StoredController;
 use stmpc_geometry::{HPolytope, Tolerance};
@@ -113,15 +113,7 @@ pub fn run(
         on_stage,
     )?;
     let fam = d.ctrl.family();
-    let stored = StoredController::from_controller(
-        &d.ctrl,
-        d.t0.method.clone(),
-        Cost {
-            convergence: s.cost.convergence,
-            effort: s.cost.effort,
-        },
-    )
-    .with_design_settings(d.settings.clone());
+    let stored = d.stored(s);
     let certificate = if cert {
         Some(stored.certify(fam.tolerance())?)
     } else {
