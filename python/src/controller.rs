@@ -1,6 +1,6 @@
 //! `stmpc.Controller`: the on-line ST-MPC step.
 
-use crate::convert::{array2, vector};
+use crate::convert::{array2, vector, vector_of};
 use crate::errors::{engine, value};
 use crate::polytope::{wrap_all, Polytope};
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike2};
@@ -135,17 +135,7 @@ impl Controller {
 
     /// The smallest `l` with `x ∈ Tˡ`, or `None` outside `Tᴺ`.
     fn index(&self, x: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
-        let x = vector("x", x)?;
-        if x.len() != self.inner.system().n() {
-            return Err(value(
-                "x",
-                format!(
-                    "expected length {}, got {}",
-                    self.inner.system().n(),
-                    x.len()
-                ),
-            ));
-        }
+        let x = vector_of("x", x, self.inner.system().n())?;
         Ok(self.inner.membership_index(&x))
     }
 

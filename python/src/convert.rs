@@ -44,6 +44,15 @@ pub fn vector(what: &str, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     Ok(v)
 }
 
+/// A vector argument of length `n` (as [`vector`]; another length is an error naming it).
+pub fn vector_of(what: &str, x: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f64>> {
+    let v = vector(what, x)?;
+    if v.len() != n {
+        return Err(value(what, format!("expected length {n}, got {}", v.len())));
+    }
+    Ok(v)
+}
+
 /// A matrix argument (2-D; a 1-D array is one row), finite, as rows.
 pub fn rows(what: &str, x: &Bound<'_, PyAny>) -> PyResult<Vec<Vec<f64>>> {
     let r: Vec<Vec<f64>> = if let Ok(a) = x.extract::<PyArrayLike2<'_, f64, AllowTypeChange>>() {

@@ -1,6 +1,6 @@
 //! `stmpc.Polytope`: an H-polytope `{x : A x ≤ b}` of the geometry crate.
 
-use crate::convert::{array1, matrix, rows, rows_array, vector};
+use crate::convert::{array1, matrix, rows, rows_array, vector, vector_of};
 use crate::errors::{geometry, value};
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike2};
 use pyo3::basic::CompareOp;
@@ -168,10 +168,7 @@ impl Polytope {
                 .collect();
             return Ok(numpy::PyArray1::from_vec(py, out).into_any().unbind());
         }
-        let v = vector("x", x)?;
-        if v.len() != n {
-            return Err(value("x", format!("expected length {n}, got {}", v.len())));
-        }
+        let v = vector_of("x", x, n)?;
         Ok(self
             .inner
             .contains_tol(&v, &Self::tol())
@@ -183,13 +180,7 @@ impl Polytope {
 
     /// `x in P`, for one point.
     fn __contains__(&self, x: &Bound<'_, PyAny>) -> PyResult<bool> {
-        let v = vector("x", x)?;
-        if v.len() != self.inner.dim() {
-            return Err(value(
-                "x",
-                format!("expected length {}, got {}", self.inner.dim(), v.len()),
-            ));
-        }
+        let v = vector_of("x", x, self.inner.dim())?;
         Ok(self.inner.contains_tol(&v, &Self::tol()))
     }
 
@@ -378,14 +369,7 @@ impl Polytope {
 
 impl Polytope {
     fn direction(&self, d: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-        let d = vector("d", d)?;
-        if d.len() != self.inner.dim() {
-            return Err(value(
-                "d",
-                format!("expected length {}, got {}", self.inner.dim(), d.len()),
-            ));
-        }
-        Ok(d)
+        vector_of("d", d, self.inner.dim())
     }
 }
 

@@ -1,6 +1,6 @@
 //! `stmpc.System`: a constrained discrete-time LTI system `x⁺ = A x + B u + d`.
 
-use crate::convert::{array1, mat, matrix, vector};
+use crate::convert::{array1, mat, matrix, vector_of};
 use crate::errors::{engine, value};
 use crate::polytope::{extract, Polytope};
 use numpy::{PyArray1, PyArray2};
@@ -167,11 +167,11 @@ impl System {
         d: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (n, m) = (self.inner.n(), self.inner.m());
-        let x = sized("x", vector("x", x)?, n)?;
-        let u = sized("u", vector("u", u)?, m)?;
+        let x = vector_of("x", x, n)?;
+        let u = vector_of("u", u, m)?;
         let mut y = self.inner.step(&x, &u);
         if let Some(d) = d {
-            let d = sized("d", vector("d", d)?, n)?;
+            let d = vector_of("d", d, n)?;
             y.iter_mut().zip(&d).for_each(|(y, d)| *y += d);
         }
         Ok(array1(py, y))
@@ -205,12 +205,4 @@ impl System {
         let f = slf.get_type().getattr("from_json")?;
         Ok((f, (slf.get().to_json()?,)))
     }
-}
-
-/// `v` with length `n`, or an error naming it.
-pub fn sized(what: &str, v: Vec<f64>, n: usize) -> PyResult<Vec<f64>> {
-    if v.len() != n {
-        return Err(value(what, format!("expected length {n}, got {}", v.len())));
-    }
-    Ok(v)
 }

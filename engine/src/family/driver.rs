@@ -216,6 +216,10 @@ impl Recursion<'_> {
         } else {
             None
         };
+        let step_failed = |index: usize, e| FamilyStatus::Failed {
+            index,
+            error: FamilyFailure::Step(e),
+        };
         let out_of_time = |index: usize| FamilyStatus::Budget {
             which: Budget::Time {
                 limit_s: settings.time_budget_s.unwrap_or(f64::INFINITY),
@@ -236,10 +240,7 @@ impl Recursion<'_> {
                     return Ok(fam);
                 }
                 Err(e) => {
-                    fam.status = FamilyStatus::Failed {
-                        index: l,
-                        error: FamilyFailure::Step(e),
-                    };
+                    fam.status = step_failed(l, e);
                     return Ok(fam);
                 }
             };
@@ -277,10 +278,7 @@ impl Recursion<'_> {
                         return Ok(fam);
                     }
                     Err(e) => {
-                        fam.status = FamilyStatus::Failed {
-                            index: l,
-                            error: FamilyFailure::Step(e),
-                        };
+                        fam.status = step_failed(l, e);
                         return Ok(fam);
                     }
                 }
