@@ -1161,3 +1161,141 @@ fn a_fleet_designed_by_the_server_runs_as_the_local_one() {
     drop(server);
     let _ = std::fs::remove_dir_all(&base);
 }
+
+/// A `stmpc serve` child process, killed (SIGKILL) and reaped when dropped, also when an
+/// assertion fails.
+struct ServeChild(std::process::Child);
+
+impl ServeChild {
+    /// `stmpc serve` on an ephemeral loopback port with `db` and `token`; its URL is read
+    /// from the line it prints on stderr (`listening on http://…`), within 30 s.
+    fn start(
+        dir: &std::path::Path,
+        db: &std::path::Path,
+        token: &std::path::Path,
+    ) -> (Self, String) {
+        let log = dir.join(format!(
+            "serve-{}.err",
+            std::time::UNIX_EPOCH.elapsed().unwrap().as_nanos()
+        ));
+        let child = Command::new(env!("CARGO_BIN_EXE_stmpc"))
+            .args(["serve", "--addr", "127.0.0.1:0", "--workers", "1", "--db"])
+            .arg(db)
+            .arg("--token-file")
+            .arg(token)
+            .stderr(std::fs::File::create(&log).unwrap())
+            .spawn()
+            .unwrap();
+        let guard = ServeChild(child);
+        let start = std::time::Instant::now();
+        loop {
+            let text = std::fs::read_to_string(&log).unwrap_or_default();
+            if let Some(url) = text
+                .split_whitespace()
+                .find(|w| w.starts_with("http://127.0.0.1:"))
+            {
+                return (guard, url.to_string());
+            }
+            assert!(
+                start.elapsed().as_secs() < 30,
+                "no address from stmpc serve: {text:?}"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+    }
+}
+
+impl Drop for ServeChild {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn metric(c: &stmpc_service::client::Client, name: &str) -> u64 {
+    let text = String::from_utf8(c.get("/v1/metrics").unwrap().body).unwrap();
+    text.lines()
+        .find_map(|l| l.strip_prefix(&format!("{name} ")))
+        .unwrap_or_else(|| panic!("{name} not in {text}"))
+        .trim()
+        .parse()
+        .unwrap()
+}
+
+/// The real `stmpc serve` killed with SIGKILL in the middle of a job and started again on
+/// the same database: the job resumes from its checkpoints (none lost), finishes, and its
+/// family has the sets of an uninterrupted run in this process.
+#[test]
+fn a_killed_server_resumes_its_job_after_a_restart() {
+    const N: u64 = 600;
+    let dir = std::env::temp_dir().join(format!("stmpc-serve-kill-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let token = dir.join("token.txt");
+    std::fs::write(&token, "a-test-token-of-32-characters-ok\n").unwrap();
+    let db = dir.join("s.db");
+    // the long fixture (X × 10⁴: the family never stops growing) cut to N sets
+    let fixture =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/long_family.toml");
+    let toml = std::fs::read_to_string(fixture)
+        .unwrap()
+        .replace("max_sets = 20000", &format!("max_sets = {N}"));
+    let client = |url: &str| {
+        stmpc_service::client::Client::new(url, Some("a-test-token-of-32-characters-ok".into()))
+    };
+    let (server, url) = ServeChild::start(&dir, &db, &token);
+    let c = client(&url);
+    let a = c
+        .send("POST", "/v1/designs", "application/toml", toml.as_bytes())
+        .unwrap();
+    assert_eq!(a.status, 202, "{:?}", a.json());
+    let (job, hash) = (
+        a.json()["job"].as_str().unwrap().to_string(),
+        a.json()["hash"].as_str().unwrap().to_string(),
+    );
+    let start = std::time::Instant::now();
+    let seen = loop {
+        let st = c.get(&format!("/v1/jobs/{job}")).unwrap().json();
+        let done = st["sets_done"].as_u64().unwrap_or(0);
+        assert!(st["state"] == "queued" || st["state"] == "running", "{st}");
+        if done >= 20 {
+            break done;
+        }
+        assert!(start.elapsed().as_secs() < 60, "{st}");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    };
+    drop(server); // SIGKILL
+    let (_server, url) = ServeChild::start(&dir, &db, &token);
+    let c = client(&url);
+    c.wait_job(&job, std::time::Duration::from_secs(120), &mut |_| {})
+        .unwrap();
+    let resumed = metric(&c, "stmpc_resumed_sets_total");
+    assert!(
+        resumed >= seen,
+        "{resumed} sets resumed, {seen} seen checkpointed before the kill"
+    );
+    assert!(resumed < N, "the job was finished before the kill");
+    // the last checkpointed set is computed again (its stopping rules run), then the rest
+    assert_eq!(metric(&c, "stmpc_sets_computed_total"), N - resumed + 1);
+    let json = c.family(&hash, false).unwrap();
+    let served =
+        stmpc_engine::stored::StoredController::from_json_str(std::str::from_utf8(&json).unwrap())
+            .unwrap();
+    let s = stmpc_apps::scenario::single::Scenario::from_toml(&toml).unwrap();
+    let spec = stmpc_apps::serve::design_spec(&s).unwrap();
+    let sys = stmpc_engine::LtiSystem::from_json(&spec.system).unwrap();
+    let local = stmpc_engine::design::Design::from_settings(sys, &spec.settings)
+        .unwrap()
+        .build(&mut stmpc_engine::design::NoProgress)
+        .unwrap();
+    let local = stmpc_engine::stored::StoredController::from_designed(&local);
+    assert_eq!(served.family.n() as u64, N);
+    assert!(
+        served.family.sets == local.family.sets,
+        "the sets differ from an uninterrupted run"
+    );
+    assert!(served.family.tilde == local.family.tilde);
+    assert_eq!(served.design_hash, local.design_hash);
+    drop(_server);
+    let _ = std::fs::remove_dir_all(&dir);
+}
