@@ -21,6 +21,7 @@ use axum::middleware::{self, Next};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{delete, get, post};
+use axum::serve::ListenerExt;
 use axum::{Json, Router};
 use serde_json::json;
 use sha2::{Digest, Sha256};
@@ -280,6 +281,10 @@ pub fn start(
                         _ = tokio::signal::ctrl_c() => {},
                     }
                 };
+                // answers leave at once (no Nagle wait behind an unacknowledged segment)
+                let listener = listener.tap_io(|s| {
+                    let _ = s.set_nodelay(true);
+                });
                 let _ = axum::serve(listener, router)
                     .with_graceful_shutdown(stop)
                     .await;
