@@ -267,8 +267,13 @@ pub fn run(a: &Args) -> bool {
         println!("transport error: {e}");
     }
     let (hwm, rss) = memory("self");
+    let who = if a.url.is_some() {
+        "the clients"
+    } else {
+        "the in-process server and the clients"
+    };
     println!(
-        "this process (the in-process server and the clients): peak RSS {hwm:.1} MiB, now {rss:.1} MiB (after setup {:.1} MiB)",
+        "this process ({who}): peak RSS {hwm:.1} MiB, now {rss:.1} MiB (after setup {:.1} MiB)",
         before.1
     );
     if let Some(pid) = a.server_pid {
