@@ -119,12 +119,23 @@ enum Cmd {
         /// Widen the grid generator's X by this factor (families).
         #[arg(long, default_value_t = 1.0)]
         x_scale: f64,
-        /// Timed decisions (online) or simulated steps (tm).
+        /// Timed decisions (online), simulated steps (tm), or the family length N of
+        /// every system (dimension; default each system's own).
         #[arg(long)]
         steps: Option<usize>,
-        /// Budget per Pre step, seconds (dimension).
-        #[arg(long, default_value_t = 2.0)]
-        budget: f64,
+        /// Wall-time budget of each family run, seconds (dimension; `--budget` too).
+        #[arg(long = "budget-s", alias = "budget", default_value_t = 30.0)]
+        budget_s: f64,
+        /// Facet budget of the systems with n ≥ 5 (dimension): larger sets are replaced
+        /// by certified inner approximations.
+        #[arg(long)]
+        facet_budget: Option<usize>,
+        /// Dimension: only the Minkowski path (no lifted runs beside it).
+        #[arg(long)]
+        no_lifted: bool,
+        /// Dimension: only the systems whose name contains this (e.g. chain3, random5).
+        #[arg(long)]
+        system: Option<String>,
         /// fleet-precompute: also through a `stmpc serve` server on loopback (a fresh
         /// database, 2 workers), cold and warm, in the same run.
         #[arg(long)]
@@ -293,9 +304,22 @@ fn run(cli: Cli) -> Result<()> {
             reps,
             x_scale,
             steps,
-            budget,
+            budget_s,
+            facet_budget,
+            no_lifted,
+            system,
             served,
-        } => commands::scale_cmd(&g, study, &out, reps, x_scale, steps, budget, served),
+        } => {
+            let dim = stmpc_apps::studies::scale::DimensionSettings {
+                budget_s,
+                steps,
+                facet_budget,
+                lifted: !no_lifted,
+                only: system,
+                ..Default::default()
+            };
+            commands::scale_cmd(&g, study, &out, reps, x_scale, steps, &dim, served)
+        }
         Cmd::Family {
             system,
             certify,

@@ -234,6 +234,49 @@ fn scale_summaries_have_no_unlabelled_pairs() {
     let q = &online["online"][0]["micros"];
     assert_eq!(keys(q), ["max", "p50", "p99"], "{q}");
     assert!(q["p50"].as_f64().unwrap() <= q["p99"].as_f64().unwrap());
+    // dimension on one small system (both paths, 3 steps): named records, the two paths
+    // side by side over the same steps, the files
+    let settings = DimensionSettings {
+        only: Some("random3".into()),
+        steps: Some(3),
+        budget_s: 20.0,
+        ..Default::default()
+    };
+    let mut events = 0;
+    let dim = dimension(&out, &settings, &mut |_| events += 1).unwrap();
+    let v = serde_json::to_value(&dim).unwrap();
+    no_tuples(&v, "");
+    no_number_arrays(&v, "");
+    assert_eq!(events, 3, "two runs and a comparison");
+    let methods: Vec<&str> = dim.runs.iter().map(|r| r.method.as_str()).collect();
+    assert_eq!(methods, ["minkowski", "lifted"]);
+    for r in &dim.runs {
+        assert_eq!((r.n, r.m, r.steps, r.sets.len()), (3, 1, 3, 4), "{r:?}");
+        assert_eq!(r.status, "reached N", "{r:?}");
+        assert_eq!(r.sets[0].facets, r.terminal_facets);
+    }
+    // T⁰'s vertices (Minkowski run only): a 3-D polytope has at least 4
+    assert!(dim.runs[0].sets[0].vertices.is_some_and(|k| k >= 4));
+    let c = &dim.comparisons[0];
+    assert_eq!(
+        (c.common_steps, c.same_steps, c.facet_difference),
+        (3, true, 0)
+    );
+    assert!(c.speedup.is_finite() && c.speedup > 0.0);
+    for f in [
+        "dimension.csv",
+        "dimension_runs.csv",
+        "dimension.svg",
+        "dimension_facets.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let bad = DimensionSettings {
+        budget_s: 0.0,
+        ..settings
+    };
+    let e = dimension(&out, &bad, &mut |_| {}).unwrap_err();
+    assert!(e.to_string().contains("--budget-s"), "{e}");
     let range = MinMax { min: 1.0, max: 2.0 };
     let rows = serde_json::json!({
         "tm": [TmPoint {
@@ -261,15 +304,51 @@ fn scale_summaries_have_no_unlabelled_pairs() {
                 cold_over_in_process: 2.0,
             }),
         },
-        "dimension": [DimensionPoint {
-            kind: "chain".into(),
-            n: 3,
-            m: 1,
-            median_step_ms: 0.5,
-            steps: 4,
-            facets: 12,
-            stopped: "done".into(),
-        }],
+        "dimension": DimensionStudy {
+            runs: vec![DimensionRun {
+                system: "chain3".into(),
+                kind: "benchmark".into(),
+                n: 3,
+                m: 1,
+                method: "minkowski".into(),
+                method_used: "minkowski".into(),
+                terminal: "max_rpi".into(),
+                terminal_facets: 42,
+                facet_budget: Some(2000),
+                budget_s: 30.0,
+                steps_asked: 50,
+                steps: 1,
+                status: "converged".into(),
+                family_status: Some(stmpc_engine::family::FamilyStatus::Converged),
+                total_s: 0.5,
+                median_step_s: 0.01,
+                lifted_from: None,
+                sets: vec![
+                    DimensionSet { index: 0, facets: 42, vertices: Some(80), seconds: 0.0 },
+                    DimensionSet { index: 1, facets: 46, vertices: None, seconds: 0.01 },
+                ],
+                inner: vec![DimensionInner {
+                    index: 1,
+                    exact_facets: 50,
+                    exact_vertices: 90,
+                    facets: 46,
+                    vertices: 84,
+                    volume_ratio: 0.9,
+                }],
+            }],
+            comparisons: vec![DimensionComparison {
+                system: "chain3".into(),
+                minkowski_steps: 1,
+                lifted_steps: 1,
+                common_steps: 1,
+                minkowski_s: 0.01,
+                lifted_s: 1.0,
+                speedup: 100.0,
+                same_steps: true,
+                facet_difference: 0,
+            }],
+            total_s: 1.5,
+        },
     });
     no_tuples(&rows, "");
     no_number_arrays(&rows, "");

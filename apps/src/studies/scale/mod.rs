@@ -4,9 +4,9 @@
 //!   (or until it stops growing): time per set, cumulative time, facets, bytes per set.
 //!   With the seed's `X` the family converges at `N = 198`; `--x-scale k` widens `X` by
 //!   `k` so that it keeps growing.
-//! * [`dimension`]: random stabilisable systems and chains of integrators, `n ∈ 2..=6`,
-//!   `m ∈ {1, 2}`: time per Pre step and facets, each point stopped when a step goes over
-//!   the budget.
+//! * [`dimension`]: the coupled benchmark systems and random systems `n = 3…6`: each
+//!   family on the Minkowski path under a time budget, beside the lifted path at
+//!   `n ≤ 4`; seconds, facets and vertices per set, and the speed-up.
 //! * [`fleet_precompute`]: 1,000 vehicles of 50 classes; wall time on 1 and on 2 threads
 //!   (rayon pools), speedup, cache hit rate (vehicles sharing a class share one family).
 //! * [`tm`]: traffic-manager step time and narrow-phase pair count for `S ∈ {10, 100, 1000,
@@ -30,7 +30,10 @@ mod fleet_precompute;
 mod online;
 mod tm;
 
-pub use dimension::{dimension, DimensionPoint};
+pub use dimension::{
+    dimension, DimensionComparison, DimensionEvent, DimensionInner, DimensionRun, DimensionSet,
+    DimensionSettings, DimensionStudy,
+};
 pub use families::{families, FamilyPoint};
 pub use fleet_precompute::{fleet_precompute, PrecomputePoint, Served, ThreadTimes};
 pub use online::{online, Latency, OnlinePoint};
