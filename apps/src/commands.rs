@@ -206,31 +206,7 @@ pub fn scale_cmd(
         summary.insert("families".into(), serde_json::to_value(p)?);
     }
     if all || study == ScaleStudy::Dimension {
-        let p = scale::dimension(out, dim, &mut |e| match e {
-            scale::DimensionEvent::Run(q) => {
-                say(format!(
-                    "dimension: {:<16} n = {} m = {} {:<9} T⁰ {} ({} facets): N = {:>2} in {:>7.2} s, median {:>8.4} s/step, {} facets at the end, {}{}",
-                    q.system, q.n, q.m, q.method, q.terminal, q.terminal_facets, q.steps, q.total_s, q.median_step_s,
-                    q.sets.last().map_or(0, |s| s.facets), q.status,
-                    q.lifted_from.map(|l| format!(" (lifted from T^{l})")).unwrap_or_default()
-                ));
-                for a in &q.inner {
-                    say(format!(
-                        "dimension: {:<16}   T^{} inner: {} facets / {} vertices of the exact {} / {}, volume ratio {:.3}",
-                        q.system, a.index, a.facets, a.vertices, a.exact_facets, a.exact_vertices, a.volume_ratio
-                    ));
-                }
-            }
-            scale::DimensionEvent::Comparison(c) if c.common_steps == 0 => say(format!(
-                "dimension: {:<16} no step done by both paths (N = {} and {})",
-                c.system, c.minkowski_steps, c.lifted_steps
-            )),
-            scale::DimensionEvent::Comparison(c) => say(format!(
-                "dimension: {:<16} Minkowski {:.3} s against lifted {:.3} s over T¹…T^{} (N = {} and {}): {:.1}× faster, facet counts within {}",
-                c.system, c.minkowski_s, c.lifted_s, c.common_steps, c.minkowski_steps, c.lifted_steps, c.speedup,
-                c.facet_difference
-            )),
-        })?;
+        let p = scale::dimension(out, dim, &mut |e| e.lines().into_iter().for_each(say))?;
         say(format!("dimension: {:.1} s in all", p.total_s));
         summary.insert("dimension".into(), serde_json::to_value(p)?);
     }

@@ -196,6 +196,41 @@ pub enum DimensionEvent<'a> {
     Comparison(&'a DimensionComparison),
 }
 
+impl DimensionEvent<'_> {
+    /// The event in words, one line per run, inner approximation or comparison (what
+    /// `stmpc scale dimension` prints).
+    pub fn lines(&self) -> Vec<String> {
+        match self {
+            DimensionEvent::Run(q) => {
+                let handed = q.lifted_from.map(|l| format!(" (lifted from T^{l})"));
+                let mut v = vec![format!(
+                    "dimension: {:<16} n = {} m = {} {:<9} T⁰ {} ({} facets): N = {:>2} in {:>7.2} s, median {:>8.4} s/step, {} facets at the end, {}{}",
+                    q.system, q.n, q.m, q.method, q.terminal, q.terminal_facets, q.steps,
+                    q.total_s, q.median_step_s, q.sets.last().map_or(0, |s| s.facets),
+                    q.status, handed.unwrap_or_default()
+                )];
+                v.extend(q.inner.iter().map(|a| {
+                    format!(
+                        "dimension: {:<16}   T^{} inner: {} facets / {} vertices of the exact {} / {}, volume ratio {:.3}",
+                        q.system, a.index, a.facets, a.vertices, a.exact_facets,
+                        a.exact_vertices, a.volume_ratio
+                    )
+                }));
+                v
+            }
+            DimensionEvent::Comparison(c) if c.common_steps == 0 => vec![format!(
+                "dimension: {:<16} no step done by both paths (N = {} and {})",
+                c.system, c.minkowski_steps, c.lifted_steps
+            )],
+            DimensionEvent::Comparison(c) => vec![format!(
+                "dimension: {:<16} Minkowski {:.3} s against lifted {:.3} s over T¹…T^{} (N = {} and {}): {:.1}× faster, facet counts within {}",
+                c.system, c.minkowski_s, c.lifted_s, c.common_steps, c.minkowski_steps,
+                c.lifted_steps, c.speedup, c.facet_difference
+            )],
+        }
+    }
+}
+
 /// A system of the study.
 struct Case {
     name: String,
