@@ -173,6 +173,16 @@ impl App {
     }
 }
 
+impl App {
+    /// Whether the family `hash` is in the in-memory cache of fetched families.
+    fn in_memory(&self, hash: &str) -> bool {
+        let c = self.cache.read().unwrap_or_else(|p| p.into_inner());
+        [false, true]
+            .iter()
+            .any(|npz| c.contains_key(&(hash.to_string(), *npz)))
+    }
+}
+
 /// A running server: its address; [`Running::stop`] (or drop) shuts it down.
 pub struct Running {
     addr: SocketAddr,
@@ -460,8 +470,14 @@ async fn submit_design(
     let body = body_of(body)?;
     let spec: DesignSpec = parse(&app, &headers, &body, "settings", |t, s, f| t.design(s, f))?;
     app.limits.check("", &spec)?;
-    let jobs = Arc::clone(&app.jobs);
-    let s = app.db(move |store| jobs.submit(store, &spec)).await?;
+    // a family fetched before is stored (families are never removed): no database trip
+    let hash = crate::spec::content_hash(&spec);
+    let s = if app.in_memory(&hash) {
+        Submitted::Cached { hash }
+    } else {
+        let jobs = Arc::clone(&app.jobs);
+        app.db(move |store| jobs.submit(store, &spec)).await?
+    };
     count(&app, &s);
     let (status, v) = submitted_json(&s);
     let mut r = (status, Json(v)).into_response();
