@@ -5,10 +5,12 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use stmpc_benches::seed::*;
-use stmpc_engine::family::{FamilySettings, PreMethod};
+use stmpc_engine::design::{Design, NoProgress, TerminalSpec};
+use stmpc_engine::family::{controllable_family, FamilySettings, PreMethod};
 use stmpc_engine::lqr::lqr;
 use stmpc_engine::qp::QpBackend;
 use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
+use stmpc_plants::benchmarks;
 
 fn families(c: &mut Criterion) {
     let mut g = c.benchmark_group("family");
@@ -109,5 +111,105 @@ fn online(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, families, one_step_200, terminal_sets, online);
+/// `T⁰` of a benchmark system through the design pipeline (LQR `Q = I`, `R = I`,
+/// `TerminalSpec::auto()`), as `stmpc scale dimension` builds it.
+fn nd_terminal(sys: &stmpc_engine::LtiSystem) -> stmpc_geometry::HPolytope {
+    let (n, m) = (sys.n(), sys.m());
+    Design::new(sys.clone())
+        .lqr(faer::Mat::identity(n, n), faer::Mat::identity(m, m))
+        .terminal(TerminalSpec::auto())
+        .prepare()
+        .unwrap()
+        .terminal
+        .set
+}
+
+/// Issue 13's family targets: `chain3`, 50 exact steps (≤ 1 s); `generator4`, 30 steps
+/// or until it converges (≤ 2 s), both on the Minkowski path from the automatic `T⁰`.
+fn nd_families(c: &mut Criterion) {
+    let mut g = c.benchmark_group("nd_family");
+    g.sample_size(10);
+    for (b, steps) in [
+        (benchmarks::chain3().unwrap(), 50),
+        (benchmarks::generator4().unwrap(), 30),
+    ] {
+        let t0 = nd_terminal(&b.sys);
+        let s = FamilySettings {
+            method: PreMethod::Minkowski,
+            facet_cap: b.facet_cap,
+            ..FamilySettings::fixed(steps)
+        };
+        g.bench_function(format!("{}_N{steps}_minkowski", b.name), |bch| {
+            bch.iter(|| controllable_family(&b.sys, black_box(&t0), &s, &mut |_| true).unwrap())
+        });
+    }
+    g.finish();
+}
+
+/// Issue 13's online target: `Controller::step` with ~2,000-facet sets at `n = 6`,
+/// `m = 3` (`quad6`'s exact `T¹`, built once in setup), at fixed pseudo-random states of
+/// `T¹ \ T⁰` (a QP) and of `T⁰` (the terminal law); and the index search alone.
+fn online_nd(c: &mut Criterion) {
+    let b = benchmarks::quad6().unwrap();
+    let (n, m) = (b.sys.n(), b.sys.m());
+    let ctrl = Design::new(b.sys.clone())
+        .lqr(faer::Mat::identity(n, n), faer::Mat::identity(m, m))
+        .terminal(TerminalSpec::auto())
+        .family(FamilySettings {
+            method: PreMethod::Minkowski,
+            ..FamilySettings::fixed(1)
+        })
+        .build(&mut NoProgress)
+        .unwrap()
+        .controller;
+    let fam = ctrl.family();
+    eprintln!(
+        "quad6: T⁰ {} facets, T¹ {} facets ({:?})",
+        fam.sets[0].n_rows(),
+        fam.sets[fam.n()].n_rows(),
+        fam.status
+    );
+    let drawn = stmpc_engine::simulate::sample_states(&fam.sets[fam.n()], 4096, 7).unwrap();
+    let (outer, inner): (Vec<_>, Vec<_>) = drawn
+        .into_iter()
+        .partition(|x| ctrl.membership_index(x) == Some(1));
+    let inner = if inner.is_empty() {
+        stmpc_engine::simulate::sample_states(&fam.sets[0], 256, 8).unwrap()
+    } else {
+        inner
+    };
+    eprintln!(
+        "quad6: {} states in T¹ \\ T⁰, {} in T⁰",
+        outer.len(),
+        inner.len()
+    );
+    let mut g = c.benchmark_group("online_nd");
+    for (name, states) in [("quad6_T1_minus_T0", &outer), ("quad6_in_T0", &inner)] {
+        let mut i = 0;
+        g.bench_function(format!("{name}_step"), |bch| {
+            bch.iter(|| {
+                i = (i + 1) % states.len();
+                ctrl.step(black_box(&states[i])).unwrap()
+            })
+        });
+        let mut i = 0;
+        g.bench_function(format!("{name}_index"), |bch| {
+            bch.iter(|| {
+                i = (i + 1) % states.len();
+                ctrl.membership_index(black_box(&states[i]))
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    families,
+    one_step_200,
+    terminal_sets,
+    online,
+    nd_families,
+    online_nd
+);
 criterion_main!(benches);
