@@ -1216,7 +1216,8 @@ fn metric(c: &stmpc_service::client::Client, name: &str) -> u64 {
     let text = String::from_utf8(c.get("/v1/metrics").unwrap().body).unwrap();
     text.lines()
         .find_map(|l| l.strip_prefix(&format!("{name} ")))
-        .unwrap_or_else(|| panic!("{name} not in {text}"))
+        .ok_or_else(|| format!("{name} not in {text}"))
+        .unwrap()
         .trim()
         .parse()
         .unwrap()
