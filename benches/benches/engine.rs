@@ -139,6 +139,8 @@ fn nd_families(c: &mut Criterion) {
             facet_cap: b.facet_cap,
             ..FamilySettings::fixed(steps)
         };
+        let once = controllable_family(&b.sys, &t0, &s, &mut |_| true).unwrap();
+        eprintln!("{}: N = {} ({:?})", b.name, once.n(), once.status);
         g.bench_function(format!("{}_N{steps}_minkowski", b.name), |bch| {
             bch.iter(|| controllable_family(&b.sys, black_box(&t0), &s, &mut |_| true).unwrap())
         });
