@@ -7,7 +7,7 @@ use common::*;
 use proptest::prelude::*;
 use rand::Rng;
 use stmpc_geometry::lp::{maximize, LpBackend, LpStatus, RowSource};
-use stmpc_geometry::ops::{minimize, projection};
+use stmpc_geometry::ops::{containment, minimize, projection};
 use stmpc_geometry::{AxisBox, HPolytope, Support, Tolerance, Zonotope};
 
 const TOL: Tolerance = Tolerance::DEFAULT;
@@ -184,6 +184,38 @@ proptest! {
         if worst.abs() > 1e-6 {
             prop_assert_eq!(p.contains_set(&q).unwrap(), worst <= 0.0);
         }
+    }
+
+    /// The blocked matrix-product scan of points against rows visits exactly the pairs
+    /// above the floor and finds the same largest violation as one dot product per pair
+    /// (more points than one block, rows not a multiple of the lane width).
+    #[test]
+    fn scan_violations_equals_row_by_row(seed in any::<u64>(), n in 2usize..7, m in 8usize..40, k in 0usize..300) {
+        let mut r = rng(seed);
+        let p = random_polytope(&mut r, n, m);
+        let pts: Vec<f64> = (0..k * n).map(|_| 3.0 * r.random::<f64>() - 1.5).collect();
+        let floor = 0.25 * r.random::<f64>() - 0.1;
+        let mut seen = Vec::new();
+        let worst = containment::scan_violations(&pts, &p, floor, |k, i, v| { seen.push((k, i, v)); true });
+        let mut expected = Vec::new();
+        let mut brute = f64::NEG_INFINITY;
+        for (kk, x) in pts.chunks(n).enumerate() {
+            for (i, (a, b)) in p.halfspaces().enumerate() {
+                let v: f64 = a.iter().zip(x).map(|(a, x)| a * x).sum::<f64>() - b;
+                brute = brute.max(v);
+                if v > floor + 1e-12 {
+                    expected.push((kk, i));
+                }
+            }
+        }
+        prop_assert!((worst - brute).abs() <= 1e-12 * (1.0 + brute.abs()) || (k == 0 && worst == f64::NEG_INFINITY));
+        prop_assert!((containment::points_margin(&pts, &p) - worst).abs() <= 1e-12 * (1.0 + worst.abs()) || k == 0);
+        let got: Vec<(usize, usize)> = seen.iter().map(|&(k, i, _)| (k, i)).collect();
+        for e in &expected {
+            prop_assert!(got.contains(e), "pair {:?} above the floor not visited", e);
+        }
+        prop_assert!(seen.iter().all(|&(_, _, v)| v > floor));
+        prop_assert_eq!(containment::points_exceed(&pts, &p, floor), k > 0 && brute > floor);
     }
 }
 

@@ -372,9 +372,12 @@ impl Recursion<'_> {
             let nesting_margin = margin(prev, prev_shape, &next).unwrap_or(f64::MAX);
             let nested = nesting_margin <= 10.0 * tol.distance(next.scale());
             let converged = nested
-                && margin(&next, &next_shape, prev)
-                    .map(|m| m <= tol.distance(prev.scale()))
-                    .unwrap_or(false);
+                && match &next_shape {
+                    Some(p) => !p.exceeds(prev, tol.distance(prev.scale())),
+                    None => containment_margin(&next, prev)
+                        .map(|m| m <= tol.distance(prev.scale()))
+                        .unwrap_or(false),
+                };
             Ok(Computed {
                 tilde,
                 next,

@@ -207,10 +207,20 @@ impl Shape {
     fn margin(&self, outer: &HPolytope) -> f64 {
         match self {
             Shape::Polygon(p) => stmpc_geometry::ops::containment::polygon_margin(p, outer),
-            Shape::Vertices(v) => v
-                .iter()
-                .map(|x| outer.max_violation(x))
-                .fold(f64::NEG_INFINITY, f64::max),
+            Shape::Vertices(v) => {
+                stmpc_geometry::ops::containment::points_margin(&v.concat(), outer)
+            }
+        }
+    }
+
+    /// Whether [`Shape::margin`] exceeds `threshold` (the vertex scan stops at the first
+    /// vertex that does).
+    fn exceeds(&self, outer: &HPolytope, threshold: f64) -> bool {
+        match self {
+            Shape::Polygon(_) => self.margin(outer) > threshold,
+            Shape::Vertices(v) => {
+                stmpc_geometry::ops::containment::points_exceed(&v.concat(), outer, threshold)
+            }
         }
     }
 }

@@ -24,6 +24,21 @@ impl Bits {
     pub(crate) fn and(&self, o: &Bits) -> Bits {
         Bits(self.0.iter().zip(&o.0).map(|(a, b)| a & b).collect())
     }
+    /// `|self ∩ o|`, without building the intersection.
+    pub(crate) fn and_count(&self, o: &Bits) -> u32 {
+        self.0
+            .iter()
+            .zip(&o.0)
+            .map(|(a, b)| (a & b).count_ones())
+            .sum()
+    }
+    /// Whether `self ⊇ a ∩ b`, without building the intersection.
+    pub(crate) fn contains_and(&self, a: &Bits, b: &Bits) -> bool {
+        a.0.iter()
+            .zip(&b.0)
+            .enumerate()
+            .all(|(k, (x, y))| self.0.get(k).copied().unwrap_or(0) & x & y == x & y)
+    }
     /// The number of ids in the set.
     pub(crate) fn count(&self) -> u32 {
         self.0.iter().map(|w| w.count_ones()).sum()

@@ -99,11 +99,12 @@ impl DdPolytope {
                         continue;
                     }
                     seen[w] = u;
-                    let common = self.inc[u].and(&self.inc[w]);
-                    if common.count() + 1 < n as u32 || !self.adjacent(u, w, &common, &lists) {
+                    if self.inc[u].and_count(&self.inc[w]) + 1 < n as u32
+                        || !self.adjacent(u, w, &lists)
+                    {
                         continue;
                     }
-                    let mut z = common;
+                    let mut z = self.inc[u].and(&self.inc[w]);
                     z.set(new_row);
                     born.push((self.crossing(u, w, s), z));
                 }
@@ -122,15 +123,20 @@ impl DdPolytope {
             .collect()
     }
 
-    /// No vertex but `u` and `w` is tight at every row of `common` (searched among the
-    /// vertices of the row of `common` with the fewest).
-    pub(super) fn adjacent(&self, u: usize, w: usize, common: &Bits, lists: &[Vec<usize>]) -> bool {
-        let Some(f) = common.ones().min_by_key(|&i| lists[i].len()) else {
+    /// No vertex but `u` and `w` is tight at every row of `Z(u) ∩ Z(w)` (searched among
+    /// the vertices of the row of `Z(u) ∩ Z(w)` with the fewest).
+    fn adjacent(&self, u: usize, w: usize, lists: &[Vec<usize>]) -> bool {
+        let (zu, zw) = (&self.inc[u], &self.inc[w]);
+        let Some(f) = zu
+            .ones()
+            .filter(|&i| zw.get(i))
+            .min_by_key(|&i| lists[i].len())
+        else {
             return false;
         };
         !lists[f]
             .iter()
-            .any(|&r| r != u && r != w && self.inc[r].contains(common))
+            .any(|&r| r != u && r != w && self.inc[r].contains_and(zu, zw))
     }
 
     /// Drops the outside vertices, marks those on the hyperplane, appends `born`.

@@ -137,10 +137,7 @@ impl DdPolytope {
     /// `max_k maxᵢ (aᵢ·v_k − bᵢ)` over `self`'s vertices and `q`'s rows: `≤ 0` iff
     /// `self ⊆ q` (exact, no LP).
     pub fn containment_margin(&self, q: &HPolytope) -> f64 {
-        self.verts
-            .chunks(self.n)
-            .map(|v| q.max_violation(v))
-            .fold(f64::NEG_INFINITY, f64::max)
+        crate::ops::containment::points_margin(&self.verts, q)
     }
 
     /// `{x : x − t ∈ P}`.

@@ -29,15 +29,17 @@ impl DdPolytope {
             out.verts[k * n..(k + 1) * n].copy_from_slice(&v);
         }
         // strictly inside every row that is not tight
-        for k in 0..out.n_vertices() {
-            let v = out.vertex(k);
-            for (i, bi) in b.iter().enumerate() {
-                if !out.inc[k].get(i) && dot(out.row(i), v) - bi > -eps {
-                    return None;
-                }
-            }
-        }
-        Some(out)
+        let mut inside = true;
+        crate::ops::containment::scan_violations(
+            &out.verts,
+            &out.to_hpolytope(),
+            -eps,
+            |k, i, _| {
+                inside = out.inc[k].get(i);
+                inside
+            },
+        );
+        inside.then_some(out)
     }
 }
 

@@ -29,6 +29,105 @@ pub fn containment_margin<S: Support + ?Sized>(s: &S, p: &HPolytope) -> Result<f
         .try_fold(f64::NEG_INFINITY, |acc, m| m.map(|m| acc.max(m)))
 }
 
+/// Points per block of [`scan_violations`]: the block's values (`rows × 128`) stay in cache.
+const BLOCK: usize = 128;
+
+/// `aᵢ·p_k − bᵢ` for every point `p_k` of `points` (row-major, `n` coordinates each) and
+/// every row `i` of `q`: calls `visit(k, i, value)` for each value above `floor` and
+/// returns the largest value (`−∞` when there are no points or no rows). The values are
+/// computed by blocks of points as one matrix product each (faer), which is what makes
+/// vertex-based containment cheap on sets with thousands of rows and vertices.
+///
+/// `visit` returns `false` to stop the scan early; the value returned is then the
+/// largest seen so far.
+///
+/// # Panics
+/// Never; a `points` length that is not a multiple of `q.dim()` ignores the remainder.
+///
+/// ```
+/// use stmpc_geometry::{HPolytope, ops::containment::scan_violations};
+/// let q = HPolytope::from_box(&[-1.0, -1.0], &[1.0, 1.0]).unwrap();
+/// let pts = [0.0, 0.0, 2.0, 0.5];
+/// let mut outside = Vec::new();
+/// let worst = scan_violations(&pts, &q, 0.0, |k, i, v| { outside.push((k, i, v)); true });
+/// assert_eq!(worst, 1.0);
+/// assert_eq!(outside.len(), 1);
+/// ```
+pub fn scan_violations(
+    points: &[f64],
+    q: &HPolytope,
+    floor: f64,
+    mut visit: impl FnMut(usize, usize, f64) -> bool,
+) -> f64 {
+    let (n, m) = (q.dim(), q.n_rows());
+    if n == 0 || m == 0 {
+        return f64::NEG_INFINITY;
+    }
+    let total = points.len() / n;
+    let rows = faer::MatRef::from_row_major_slice(q.rows_flat(), m, n);
+    let b = q.b();
+    let mut vals = faer::Mat::<f64>::zeros(m, BLOCK.min(total));
+    let mut worst = f64::NEG_INFINITY;
+    for k0 in (0..total).step_by(BLOCK) {
+        let kb = BLOCK.min(total - k0);
+        let pts = faer::MatRef::from_row_major_slice(&points[k0 * n..(k0 + kb) * n], kb, n);
+        let mut dst = vals.as_mut().subcols_mut(0, kb);
+        faer::linalg::matmul::matmul(
+            &mut dst,
+            faer::Accum::Replace,
+            rows,
+            pts.transpose(),
+            1.0,
+            faer::Par::Seq,
+        );
+        for j in 0..kb {
+            let col = vals.col_as_slice(j);
+            let top = column_max(col, b);
+            worst = worst.max(top);
+            if top <= floor {
+                continue;
+            }
+            for (i, (v, bi)) in col.iter().zip(b).enumerate() {
+                let d = v - bi;
+                if d > floor && !visit(k0 + j, i, d) {
+                    return worst;
+                }
+            }
+        }
+    }
+    worst
+}
+
+/// `maxᵢ (vᵢ − bᵢ)` in four lanes (so that it vectorises); `−∞` for empty slices.
+fn column_max(v: &[f64], b: &[f64]) -> f64 {
+    let mut lanes = [f64::NEG_INFINITY; 4];
+    let (vc, bc) = (v.chunks_exact(4), b.chunks_exact(4));
+    let (vr, br) = (vc.remainder(), bc.remainder());
+    for (x, y) in vc.zip(bc) {
+        for k in 0..4 {
+            let d = x[k] - y[k];
+            lanes[k] = if d > lanes[k] { d } else { lanes[k] };
+        }
+    }
+    let tail = vr.iter().zip(br).map(|(x, y)| x - y);
+    lanes
+        .into_iter()
+        .chain(tail)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// `max_k maxᵢ (aᵢ·p_k − bᵢ)` over `points` (row-major, `q.dim()` coordinates each):
+/// `≤ 0` iff their hull lies in `q` (exact, no LP). See [`scan_violations`].
+pub fn points_margin(points: &[f64], q: &HPolytope) -> f64 {
+    scan_violations(points, q, f64::INFINITY, |_, _, _| true)
+}
+
+/// Whether some point of `points` violates a row of `q` by more than `threshold`
+/// (stops at the first such point). See [`scan_violations`].
+pub fn points_exceed(points: &[f64], q: &HPolytope, threshold: f64) -> bool {
+    scan_violations(points, q, threshold, |_, _, _| false) > threshold
+}
+
 /// `S ⊆ P` within `tol.distance(scale of P)`.
 pub fn is_subset<S: Support + ?Sized>(s: &S, p: &HPolytope, tol: &Tolerance) -> Result<bool> {
     Ok(containment_margin(s, p)? <= tol.distance(p.scale()))
