@@ -632,11 +632,22 @@ fn write(out: &Path, study: &DimensionStudy) -> Result<()> {
         "system,n,m,method,method_used,terminal,terminal_facets,facet_budget,steps,total_s,median_step_s,last_facets,lifted_from,status",
         &rows,
     )?;
-    let series = |f: &dyn Fn(&DimensionSet) -> f64, from: usize| -> Vec<Series> {
+    // One figure per question, each with a legend (at most plot::MAX_LEGEND series):
+    // every system on the Minkowski path, and the systems run on both paths side by side.
+    let lifted: Vec<&str> = study
+        .runs
+        .iter()
+        .filter(|r| r.method == "lifted")
+        .map(|r| r.system.as_str())
+        .collect();
+    let series = |f: &dyn Fn(&DimensionSet) -> f64,
+                  from: usize,
+                  keep: &dyn Fn(&DimensionRun) -> bool|
+     -> Vec<Series> {
         study
             .runs
             .iter()
-            .filter(|r| r.steps > 0)
+            .filter(|r| r.steps > 0 && keep(r))
             .map(|r| {
                 Series::new(
                     format!("{} ({})", r.system, r.method),
@@ -649,19 +660,28 @@ fn write(out: &Path, study: &DimensionStudy) -> Result<()> {
             })
             .collect()
     };
+    let minkowski = |r: &DimensionRun| r.method != "lifted";
+    let both = |r: &DimensionRun| lifted.contains(&r.system.as_str());
     plot::lines_log(
         &out.join("dimension.svg"),
-        "seconds per Pre step (Minkowski and lifted paths)",
+        "seconds per Pre step (Minkowski path)",
         "set index l",
         "seconds for Tˡ",
-        &series(&|s| s.seconds, 1),
+        &series(&|s| s.seconds, 1, &minkowski),
+    )?;
+    plot::lines_log(
+        &out.join("dimension_lifted.svg"),
+        "seconds per Pre step, both paths from the same T⁰",
+        "set index l",
+        "seconds for Tˡ",
+        &series(&|s| s.seconds, 1, &both),
     )?;
     plot::lines_log(
         &out.join("dimension_facets.svg"),
-        "facets per set",
+        "facets per set (Minkowski path)",
         "set index l",
         "facets of Tˡ",
-        &series(&|s| s.facets as f64, 0),
+        &series(&|s| s.facets as f64, 0, &minkowski),
     )?;
     Ok(())
 }
