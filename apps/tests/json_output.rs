@@ -327,13 +327,20 @@ fn scale_summaries_have_no_unlabelled_pairs() {
                     DimensionSet { index: 0, facets: 42, vertices: Some(80), seconds: 0.0 },
                     DimensionSet { index: 1, facets: 46, vertices: None, seconds: 0.01 },
                 ],
-                inner: vec![DimensionInner {
+                inner: vec![stmpc_engine::family::InnerApproximation {
                     index: 1,
                     exact_facets: 50,
                     exact_vertices: 90,
                     facets: 46,
                     vertices: 84,
                     volume_ratio: 0.9,
+                    volume: stmpc_engine::family::VolumeEstimate::MonteCarlo {
+                        samples: 1000,
+                        in_exact: 500,
+                        in_inner: 450,
+                        seed: 1,
+                    },
+                    inner_margin: -1e-3,
                 }],
             }],
             comparisons: vec![DimensionComparison {

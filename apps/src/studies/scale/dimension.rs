@@ -29,7 +29,8 @@ use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
 use stmpc_engine::design::{Design, TerminalSpec};
 use stmpc_engine::family::{
-    controllable_family, Budget, Family, FamilySettings, FamilyStatus, PreMethod,
+    controllable_family, Budget, Family, FamilySettings, FamilyStatus, InnerApproximation,
+    PreMethod,
 };
 use stmpc_engine::LtiSystem;
 use stmpc_geometry::{DdPolytope, HPolytope, Tolerance};
@@ -87,23 +88,6 @@ pub struct DimensionSet {
     pub seconds: f64,
 }
 
-/// A set replaced by an inner approximation under the facet budget.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct DimensionInner {
-    /// Its index `l`.
-    pub index: usize,
-    /// Facets and vertices of the exact set.
-    pub exact_facets: usize,
-    /// Vertices of the exact set.
-    pub exact_vertices: usize,
-    /// Facets of the stored inner set.
-    pub facets: usize,
-    /// Vertices of the stored inner set.
-    pub vertices: usize,
-    /// `vol(inner) / vol(exact)` (Monte-Carlo in `n ≥ 3`).
-    pub volume_ratio: f64,
-}
-
 /// One family run: a system on one `Pre` path.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DimensionRun {
@@ -147,7 +131,7 @@ pub struct DimensionRun {
     /// Every set `T⁰ … Tᴺ`.
     pub sets: Vec<DimensionSet>,
     /// The inner approximations under the facet budget.
-    pub inner: Vec<DimensionInner>,
+    pub inner: Vec<InnerApproximation>,
 }
 
 /// The Minkowski path against the lifted path on one system, over the steps both did.
@@ -493,18 +477,7 @@ fn fill(run: &mut DimensionRun, fam: &Family, total_s: f64) {
             seconds,
         })
         .collect();
-    run.inner = fam
-        .inner
-        .iter()
-        .map(|a| DimensionInner {
-            index: a.index,
-            exact_facets: a.exact_facets,
-            exact_vertices: a.exact_vertices,
-            facets: a.facets,
-            vertices: a.vertices,
-            volume_ratio: a.volume_ratio,
-        })
-        .collect();
+    run.inner = fam.inner.clone();
 }
 
 /// Vertices of each set within the limits of the module docs (`None` past them, and

@@ -31,8 +31,8 @@ mod online;
 mod tm;
 
 pub use dimension::{
-    dimension, DimensionComparison, DimensionEvent, DimensionInner, DimensionRun, DimensionSet,
-    DimensionSettings, DimensionStudy,
+    dimension, DimensionComparison, DimensionEvent, DimensionRun, DimensionSet, DimensionSettings,
+    DimensionStudy,
 };
 pub use families::{families, FamilyPoint};
 pub use fleet_precompute::{fleet_precompute, PrecomputePoint, Served, ThreadTimes};
