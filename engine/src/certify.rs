@@ -6,7 +6,13 @@
 //! * nesting `Tˡ⁻¹ ⊆ Tˡ` (support-function containment);
 //! * the `Pre` property vertex by vertex: for every vertex `v` of `Tˡ` (`l ≥ 1`), an LP
 //!   finds `u ∈ U` with `A v + B u ∈ T̃ˡ⁻¹`, and the robustness `T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹`
-//!   is checked by support functions; by convexity the vertices suffice;
+//!   is checked by support functions; by convexity the vertices suffice. The vertices
+//!   are enumerated with a threshold a hundred times below `ε_X`'s
+//!   ([`enumerate_fine`]): with the default enumeration, sets with features near the
+//!   tolerance (generator4's families have ~40 % degenerate vertices) had vertices
+//!   outside their set by up to `2·10⁻⁸`, which the LPs then reported as `Pre`
+//!   failures of that size. How far the checked vertices lie outside their sets is
+//!   reported ([`Certificate::vertex_residual`]);
 //! * invariance of `T⁰` under the terminal law `u = K(x − x_eq) + u_eq`, in deviation
 //!   coordinates and including the equilibrium residual `r = A x_eq + B u_eq − x_eq`:
 //!   `A_K (T⁰ − x_eq) ⊕ D ⊕ {r} ⊆ T⁰ − x_eq` and `K (T⁰ − x_eq) + u_eq ⊆ U`;
@@ -62,6 +68,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
 use stmpc_geometry::ops::containment::containment_margin;
+use stmpc_geometry::ops::vertices::enumerate_fine;
 use stmpc_geometry::{HPolytope, LinearMap, MinkowskiSum, Tolerance};
 
 /// One check of the certificate.
@@ -167,6 +174,13 @@ pub struct Certificate {
     pub fixed_point_margin: Option<f64>,
     /// Vertices checked.
     pub vertices_checked: usize,
+    /// `max_l max_v maxᵢ (aᵢ·v − bᵢ)` over the vertices `v` checked by the `Pre` LPs and
+    /// the rows of their set `Tˡ`: how far the enumerated vertices lie outside their set
+    /// (the vertices come from [`enumerate_fine`], accurate to `tol.distance / 10`; a
+    /// vertex outside its set only makes its `Pre` margin larger, never smaller); `0`
+    /// when every checked vertex is inside.
+    #[serde(default)]
+    pub vertex_residual: f64,
     /// Index of the first failing set, if any (`Some(0)` also for the equilibrium and
     /// terminal checks).
     pub first_failure: Option<usize>,
@@ -193,6 +207,7 @@ impl Certificate {
             input_margin: f64::NEG_INFINITY,
             fixed_point_margin: None,
             vertices_checked: 0,
+            vertex_residual: 0.0,
             first_failure: None,
             failures: Vec::new(),
         }
@@ -438,7 +453,12 @@ fn check_set(
         rm,
         &format!("T̃^{} ⊕ D ⊆ T^{}", l - 1, l - 1),
     );
-    let verts = t.vertices()?;
+    let verts = enumerate_fine(t, tol)?.vertices;
+    let residual = verts
+        .iter()
+        .map(|v| t.max_violation(v))
+        .fold(f64::NEG_INFINITY, f64::max);
+    c.vertex_residual = c.vertex_residual.max(residual);
     let cap = c.scale;
     let margins: Vec<Result<f64>> = verts
         .par_iter()

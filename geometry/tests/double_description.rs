@@ -293,3 +293,87 @@ fn moved_facets_keep_the_type_or_say_so() {
     assert!(dd.with_offsets(&b).is_none());
     assert!(dd.with_offsets(&b[1..]).is_none(), "wrong length");
 }
+
+/// Random polytopes with corners cut off by slivers 10⁻⁹–10⁻⁸ deep (below the
+/// enumeration threshold of `enumerate`): `enumerate_fine`'s vertices lie inside `P`
+/// within 10⁻¹¹, every vertex the coarse enumeration finds has a fine vertex nearby, and the support of the fine vertices equals the LP support (microlp)
+/// in random directions.
+#[test]
+fn fine_enumeration_keeps_slivers_and_stays_inside() {
+    use stmpc_geometry::ops::vertices::{enumerate, enumerate_fine};
+    let mut worse = 0;
+    for n in 3..=5 {
+        for seed in 0..4 {
+            let mut r = rng(700 + 10 * n as u64 + seed);
+            let p0 = random_polytope(&mut r, n, 3 * n);
+            let e0 = enumerate(&p0, &TOL).unwrap();
+            let (mut rows, mut b): (Vec<Vec<f64>>, Vec<f64>) = e0
+                .facets
+                .halfspaces()
+                .map(|(a, bi)| (a.to_vec(), bi))
+                .unzip();
+            for (v, z) in e0.vertices.iter().zip(&e0.incidence).take(4) {
+                // a direction inside v's normal cone (a positive mix of its tight rows)
+                let mut a = vec![0.0; n];
+                for &i in z {
+                    let w = 0.5 + rand::Rng::random::<f64>(&mut r);
+                    a.iter_mut()
+                        .zip(e0.facets.row(i))
+                        .for_each(|(x, y)| *x += w * y);
+                }
+                let norm = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+                a.iter_mut().for_each(|x| *x /= norm);
+                let depth = 5e-9 + 1e-8 * rand::Rng::random::<f64>(&mut r);
+                b.push(a.iter().zip(v).map(|(x, y)| x * y).sum::<f64>() - depth);
+                rows.push(a);
+            }
+            let p = HPolytope::from_halfspaces(&rows, &b).unwrap();
+            let coarse = enumerate(&p, &TOL).unwrap();
+            let e = enumerate_fine(&p, &TOL).unwrap();
+            let outside = |q: &HPolytope, vs: &[Vec<f64>]| {
+                vs.iter()
+                    .map(|v| q.max_violation(v))
+                    .fold(f64::NEG_INFINITY, f64::max)
+            };
+            // against the minimised rows the fine vertices are accurate; the minimisation
+            // itself may drop a row needed by at most `tol.distance`
+            let fine = &e.vertices;
+            assert!(
+                outside(&e.facets, fine) <= 1e-11,
+                "n = {n}: {:e}",
+                outside(&e.facets, fine)
+            );
+            assert!(outside(&p, fine) <= TOL.distance(p.scale()));
+            worse += usize::from(outside(&coarse.facets, &coarse.vertices) > 1e-10);
+            let coarse = coarse.vertices;
+            for v in &coarse {
+                let near = fine
+                    .iter()
+                    .map(|w| dist(v, w))
+                    .fold(f64::INFINITY, f64::min);
+                // slivers at acute corners put the cut vertices up to ~10⁻⁷ from the corner
+                assert!(
+                    near <= 1e-6,
+                    "n = {n}: a coarse vertex {near:e} from the fine ones"
+                );
+            }
+            for _ in 0..30 {
+                let d = gaussian_unit(&mut r, n);
+                let hv = fine
+                    .iter()
+                    .map(|v| v.iter().zip(&d).map(|(a, b)| a * b).sum::<f64>())
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let hl = h_reference(&p, &d);
+                assert!(
+                    (hv - hl).abs() <= 1e-9 * (1.0 + hl.abs()),
+                    "n = {n}: {hv} vs {hl}"
+                );
+            }
+        }
+    }
+    // the test's slivers are below the coarse threshold: it must see them
+    assert!(
+        worse > 0,
+        "no sliver was below the coarse enumeration's threshold"
+    );
+}

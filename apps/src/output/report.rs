@@ -313,6 +313,7 @@ pub fn print_certificate(c: &stmpc_engine::certify::Certificate) {
     x("x_eq ∈ T⁰", c.equilibrium_margin);
     x("nesting Tˡ⁻¹ ⊆ Tˡ", c.nesting_margin);
     x("Pre (vertex LPs)", c.pre_margin);
+    x("  checked vertices outside Tˡ by", c.vertex_residual);
     x("robust T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹", c.robust_margin);
     x("state Tˡ ⊆ X", c.state_margin);
     x("invariance A_K T⁰ ⊕ D ⊆ T⁰", c.invariance_margin);

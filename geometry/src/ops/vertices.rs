@@ -65,19 +65,66 @@ pub fn enumerate(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
             facets,
         });
     }
-    enumerate_dd(facets, tol)
+    enumerate_dd(facets, tol, COARSE)
 }
 
 /// The general (double-description) path of [`enumerate`], also in 1-D and 2-D; for
 /// cross-checking the exact planar path.
 pub fn enumerate_general(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
-    enumerate_dd(crate::ops::minimize::minimized(p, tol)?, tol)
+    enumerate_dd(crate::ops::minimize::minimized(p, tol)?, tol, COARSE)
 }
 
-fn enumerate_dd(facets: HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
+/// [`enumerate`] with vertices accurate to a hundredth of the tolerance, for checks that
+/// compare margins at vertices with the tolerance itself (certificates).
+///
+/// The double-description steps decide "on the hyperplane" within `ε = 10 ·
+/// tol.distance(scale)`, and a vertex within `ε` outside a later row is kept where it
+/// is: on polytopes with features smaller than `ε` (slivers, near-degenerate vertices)
+/// [`enumerate`]'s vertices can lie outside `P` by up to `ε`. Here the threshold is
+/// `tol.distance(scale) / 10`, so every vertex lies within about that of `P`; such
+/// polytopes then have more (closely spaced) vertices. Minimisation uses `tol` as
+/// [`enumerate`] does. In 1-D and 2-D this is [`enumerate`] (exact paths).
+///
+/// ```
+/// use stmpc_geometry::{ops::vertices::enumerate_fine, HPolytope, Tolerance};
+/// // the corner (1, 1, 1) of the cube, cut off by a sliver 10⁻⁸ deep
+/// let s = 3f64.sqrt();
+/// let mut rows = vec![vec![1.0 / s; 3]];
+/// let mut b = vec![s - 1e-8];
+/// for j in 0..3 {
+///     let mut e = vec![0.0; 3];
+///     e[j] = 1.0;
+///     rows.push(e.clone());
+///     b.push(1.0);
+///     e[j] = -1.0;
+///     rows.push(e);
+///     b.push(1.0);
+/// }
+/// let p = HPolytope::from_halfspaces(&rows, &b).unwrap();
+/// let e = enumerate_fine(&p, &Tolerance::default()).unwrap();
+/// assert_eq!(e.vertices.len(), 10);
+/// let outside = e.vertices.iter().map(|v| p.max_violation(v)).fold(f64::MIN, f64::max);
+/// assert!(outside <= 1e-12);
+/// ```
+///
+/// # Errors
+/// Those of [`enumerate`].
+pub fn enumerate_fine(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
+    if p.dim() <= 2 {
+        return enumerate(p, tol);
+    }
+    enumerate_dd(crate::ops::minimize::minimized(p, tol)?, tol, FINE)
+}
+
+/// The double-description threshold of [`enumerate`], in multiples of `tol.distance`.
+const COARSE: f64 = 10.0;
+/// The threshold of [`enumerate_fine`].
+const FINE: f64 = 0.1;
+
+fn enumerate_dd(facets: HPolytope, tol: &Tolerance, factor: f64) -> Result<VertexEnumeration> {
     let center = crate::ops::chebyshev::interior_point(&facets, tol)?.center;
     let bbox = crate::ops::bounding_box::bounding_box(&facets, tol)?;
-    let (vertices, incidence) = double_description(&facets, &center, bbox.lo(), bbox.hi(), tol);
+    let (vertices, incidence) = dd_with(&facets, &center, bbox.lo(), bbox.hi(), tol, factor);
     Ok(VertexEnumeration {
         vertices,
         incidence,
@@ -103,11 +150,23 @@ pub(crate) fn double_description(
     hi: &[f64],
     tol: &Tolerance,
 ) -> (Vec<Vec<f64>>, Vec<Vec<usize>>) {
+    dd_with(p, center, lo, hi, tol, COARSE)
+}
+
+/// [`double_description`] deciding "on the hyperplane" within `factor · tol.distance`.
+fn dd_with(
+    p: &HPolytope,
+    center: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    tol: &Tolerance,
+    factor: f64,
+) -> (Vec<Vec<f64>>, Vec<Vec<usize>>) {
     let n = p.dim();
     let m = p.n_rows();
     let b: Vec<f64> = p.halfspaces().map(|(a, bi)| bi - dot(a, center)).collect();
     let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-    let eps = tol.distance(scale) * 10.0;
+    let eps = tol.distance(scale) * factor;
     let total = m + 2 * n;
     let mut verts: Vec<(Vec<f64>, Bits)> = Vec::with_capacity(1 << n);
     let margin: Vec<f64> = (0..n)
