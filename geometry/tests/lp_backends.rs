@@ -187,7 +187,8 @@ fn chain_falls_back_when_a_solver_breaks_down() {
     let deep = Fallback(Broken("a"), Fallback(Broken("b"), Microlp));
     let s = maximize_with(&deep, &rows, &[1.0, 0.0], &tol).unwrap();
     assert!((s.value - 1.0).abs() < 1e-9);
-    // an infeasible LP is an answer, not a breakdown: the second solver is not asked
+    // an infeasible verdict is an answer, not a breakdown: the second solver confirms it,
+    // and one that breaks down leaves it as it was
     let mut empty = DenseRows::new(1);
     empty.push(&[1.0], -1.0);
     empty.push(&[-1.0], -1.0);
@@ -204,6 +205,45 @@ fn chain_falls_back_when_a_solver_breaks_down() {
         matches!(e, Err(GeometryError::DimensionMismatch { .. })),
         "{e:?}"
     );
+}
+
+/// A solver that calls every LP infeasible (a wrong verdict, as the dense simplex's
+/// phase 1 gave on a 1,948-row Fourier–Motzkin polytope of `random4_m2`).
+struct SaysInfeasible;
+
+impl LpSolver for SaysInfeasible {
+    fn name(&self) -> &'static str {
+        "says-infeasible"
+    }
+
+    fn maximize<S: RowSource + ?Sized>(
+        &self,
+        _rows: &S,
+        _c: &[f64],
+        _tol: &Tolerance,
+    ) -> stmpc_geometry::Result<LpSolution> {
+        Ok(LpSolution {
+            status: LpStatus::Infeasible,
+            x: Vec::new(),
+            value: f64::NEG_INFINITY,
+        })
+    }
+}
+
+/// An infeasible verdict of the first solver is checked by the second: a point the
+/// second finds overrules it, and a genuinely empty LP stays infeasible.
+#[test]
+fn an_infeasible_verdict_is_confirmed_by_the_next_solver() {
+    let tol = Tolerance::DEFAULT;
+    let chain = Fallback(SaysInfeasible, DenseSimplex);
+    let s = maximize_with(&chain, &unit_square(), &[1.0, 2.0], &tol).unwrap();
+    assert_eq!(s.status, LpStatus::Optimal);
+    assert!((s.value - 3.0).abs() < 1e-12);
+    let mut empty = DenseRows::new(1);
+    empty.push(&[1.0], -1.0);
+    empty.push(&[-1.0], -1.0);
+    let s = maximize_with(&Fallback(SaysInfeasible, Microlp), &empty, &[1.0], &tol).unwrap();
+    assert_eq!(s.status, LpStatus::Infeasible);
 }
 
 /// A chain whose solvers all break down returns one typed error that names every solver

@@ -7,7 +7,7 @@
 //! [`CertifiedSimplex`], is the chain `Fallback(DenseSimplex, Microlp)`; longer chains
 //! nest (`Fallback(a, Fallback(b, c))`).
 
-use super::{LpSolution, RowSource};
+use super::{LpSolution, LpStatus, RowSource};
 use crate::{GeometryError, Result, Tolerance};
 
 /// An LP backend: `maximize cᵀx s.t. aᵢ·x ≤ bᵢ` (all rows), `x ∈ ℝⁿ` free.
@@ -60,12 +60,19 @@ impl std::fmt::Display for SolverAttempt {
     }
 }
 
-/// The solver `.0`, and `.1` on the same LP when `.0` breaks down.
+/// The solver `.0`, and `.1` on the same LP when `.0` breaks down or calls it infeasible.
 ///
-/// Only a breakdown moves on ([`GeometryError::Solver`] or an inner chain's
-/// [`GeometryError::LpSolversFailed`]); input errors and every [`LpSolution`] are
+/// A breakdown moves on ([`GeometryError::Solver`] or an inner chain's
+/// [`GeometryError::LpSolversFailed`]); input errors, optima and unbounded rays are
 /// returned as they are. When both break down the error is
 /// [`GeometryError::LpSolversFailed`], listing every solver tried, in order.
+///
+/// An `Infeasible` verdict of `.0` is confirmed by `.1`: when `.1` finds a point (optimal
+/// or unbounded), its answer is returned, otherwise the verdict stands (also when `.1`
+/// breaks down). The dense simplex certifies its optima by a dual check but decides
+/// infeasibility by a phase-1 threshold, and on a 1,948-row Fourier–Motzkin polytope
+/// (`random4_m2`'s `T⁵`) it called a redundancy LP over a non-empty set infeasible;
+/// LPs over empty sets are rare in set computations, so the second opinion costs little.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Fallback<A, B>(pub A, pub B);
 
@@ -88,6 +95,13 @@ impl<A: LpSolver, B: LpSolver> LpSolver for Fallback<A, B> {
         tol: &Tolerance,
     ) -> Result<LpSolution> {
         let tried = match self.0.maximize(rows, c, tol) {
+            Ok(s) if s.status == LpStatus::Infeasible => {
+                // confirmed by the second solver; a point it finds overrules the verdict
+                return match self.1.maximize(rows, c, tol) {
+                    Ok(t) if t.status != LpStatus::Infeasible => Ok(t),
+                    _ => Ok(s),
+                };
+            }
             Ok(s) => return Ok(s),
             Err(e) => into_attempts(e)?,
         };
