@@ -40,10 +40,12 @@ impl Bits {
             .all(|(k, (x, y))| self.0.get(k).copied().unwrap_or(0) & x & y == x & y)
     }
     /// The number of ids in the set.
+    #[cfg(test)]
     pub(crate) fn count(&self) -> u32 {
         self.0.iter().map(|w| w.count_ones()).sum()
     }
     /// Whether `self ⊇ o`.
+    #[cfg(test)]
     pub(crate) fn contains(&self, o: &Bits) -> bool {
         o.0.iter()
             .enumerate()

@@ -78,6 +78,30 @@ impl DdPolytope {
         })
     }
 
+    /// The box `[lo, hi]` (`lo < hi` coordinate-wise; rows `+e_j ≤ hi_j` at `2j`,
+    /// `−e_j ≤ −lo_j` at `2j + 1`), the start of [`crate::ops::vertices`]'s enumeration.
+    pub(crate) fn from_box(lo: &[f64], hi: &[f64], tol: &Tolerance) -> Self {
+        let n = lo.len();
+        let mut rows = vec![0.0; 2 * n * n];
+        let mut b = Vec::with_capacity(2 * n);
+        for j in 0..n {
+            rows[2 * j * n + j] = 1.0;
+            rows[(2 * j + 1) * n + j] = -1.0;
+            b.extend([hi[j], -lo[j]]);
+        }
+        let (mut verts, mut inc) = (Vec::with_capacity(n << n), Vec::with_capacity(1 << n));
+        for mask in 0..(1usize << n) {
+            let mut z = Bits::new(2 * n);
+            for j in 0..n {
+                let up = mask >> j & 1 == 1;
+                verts.push(if up { hi[j] } else { lo[j] });
+                z.set(if up { 2 * j } else { 2 * j + 1 });
+            }
+            inc.push(z);
+        }
+        DdPolytope::from_parts(n, rows, b, verts, inc, *tol)
+    }
+
     /// The ambient dimension.
     pub fn dim(&self) -> usize {
         self.n

@@ -83,7 +83,7 @@ pub fn from_vertices(points: &[Vec<f64>], tol: &Tolerance) -> Result<HPolytope> 
     let bbox = crate::ops::bounding_box::bounding_box(&polar, tol)?;
     let zero = vec![0.0; n];
     let (ys, _) =
-        crate::ops::vertices::double_description(&polar, &zero, bbox.lo(), bbox.hi(), tol);
+        crate::ops::vertices::double_description(&polar, &zero, bbox.lo(), bbox.hi(), tol)?;
     let mut frows = Vec::with_capacity(ys.len() * n);
     let mut fb = Vec::with_capacity(ys.len());
     for y in &ys {

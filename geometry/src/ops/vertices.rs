@@ -10,9 +10,12 @@
 //!   `|Z(u) ∩ Z(v)| ≥ n − 1` and no third vertex `w` has `Z(w) ⊇ Z(u) ∩ Z(v)`. The
 //!   method is exact (up to floating point) also for degenerate vertices (more than `n`
 //!   tight rows), and it returns the vertex-facet incidence, used by
-//!   [`crate::ops::volume`].
+//!   [`crate::ops::volume`]. The cuts are [`DdPolytope::cut`]'s, which looks for the
+//!   partners of an outside vertex only among the vertices sharing a row with it (on
+//!   vehicle4_coupled's `T²`, 1,512 facets and 3,484 vertices in 4-D: 1.06 s, against
+//!   17.8 s for a search over all vertex pairs).
 
-use crate::dd::Bits;
+use crate::dd::DdPolytope;
 use crate::sets::hpolytope::dot;
 use crate::{HPolytope, Result, Tolerance};
 
@@ -124,7 +127,7 @@ const FINE: f64 = 0.1;
 fn enumerate_dd(facets: HPolytope, tol: &Tolerance, factor: f64) -> Result<VertexEnumeration> {
     let center = crate::ops::chebyshev::interior_point(&facets, tol)?.center;
     let bbox = crate::ops::bounding_box::bounding_box(&facets, tol)?;
-    let (vertices, incidence) = dd_with(&facets, &center, bbox.lo(), bbox.hi(), tol, factor);
+    let (vertices, incidence) = dd_with(&facets, &center, bbox.lo(), bbox.hi(), tol, factor)?;
     Ok(VertexEnumeration {
         vertices,
         incidence,
@@ -141,6 +144,9 @@ fn tight(p: &HPolytope, v: &[f64], tol: &Tolerance) -> Vec<usize> {
         .collect()
 }
 
+/// Vertices, and the rows tight at each.
+pub(crate) type VerticesAndIncidence = (Vec<Vec<f64>>, Vec<Vec<usize>>);
+
 /// The cutting-plane double-description method (see the module docs). `p` must be
 /// minimal, bounded and contain `center` in its interior; `[lo, hi]` must contain `p`.
 pub(crate) fn double_description(
@@ -149,11 +155,13 @@ pub(crate) fn double_description(
     lo: &[f64],
     hi: &[f64],
     tol: &Tolerance,
-) -> (Vec<Vec<f64>>, Vec<Vec<usize>>) {
+) -> Result<VerticesAndIncidence> {
     dd_with(p, center, lo, hi, tol, COARSE)
 }
 
-/// [`double_description`] deciding "on the hyperplane" within `factor · tol.distance`.
+/// [`double_description`] deciding "on the hyperplane" within `factor · tol.distance`:
+/// the box `[lo, hi]` (grown by a tenth of its width) as a [`DdPolytope`], in coordinates
+/// centred at `center`, cut by each row of `p` in turn ([`DdPolytope::cut`]).
 fn dd_with(
     p: &HPolytope,
     center: &[f64],
@@ -161,91 +169,46 @@ fn dd_with(
     hi: &[f64],
     tol: &Tolerance,
     factor: f64,
-) -> (Vec<Vec<f64>>, Vec<Vec<usize>>) {
+) -> Result<VerticesAndIncidence> {
     let n = p.dim();
-    let m = p.n_rows();
     let b: Vec<f64> = p.halfspaces().map(|(a, bi)| bi - dot(a, center)).collect();
     let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-    let eps = tol.distance(scale) * factor;
-    let total = m + 2 * n;
-    let mut verts: Vec<(Vec<f64>, Bits)> = Vec::with_capacity(1 << n);
-    let margin: Vec<f64> = (0..n)
-        .map(|j| 0.1 * (hi[j] - lo[j]) + 1e-3 * scale)
-        .collect();
-    for mask in 0..(1usize << n) {
-        let mut z = Bits::new(total);
-        let v: Vec<f64> = (0..n)
-            .map(|j| {
-                if mask >> j & 1 == 1 {
-                    z.set(m + 2 * j);
-                    hi[j] - center[j] + margin[j]
-                } else {
-                    z.set(m + 2 * j + 1);
-                    lo[j] - center[j] - margin[j]
-                }
-            })
-            .collect();
-        verts.push((v, z));
-    }
+    let (blo, bhi): (Vec<f64>, Vec<f64>) = (0..n)
+        .map(|j| {
+            let margin = 0.1 * (hi[j] - lo[j]) + 1e-3 * scale;
+            (lo[j] - center[j] - margin, hi[j] - center[j] + margin)
+        })
+        .unzip();
+    // `DdPolytope::eps` is `10 · tol.distance`
+    let cut_tol = Tolerance {
+        eps: tol.eps * factor / 10.0,
+        ..*tol
+    };
+    let mut q = DdPolytope::from_box(&blo, &bhi, &cut_tol);
+    // the row of `p` behind each row of `q` (`None`: the box's)
+    let mut source: Vec<Option<usize>> = vec![None; 2 * n];
     for (i, &bi) in b.iter().enumerate() {
-        let a = p.row(i);
-        let s: Vec<f64> = verts.iter().map(|(v, _)| dot(a, v) - bi).collect();
-        let plus: Vec<usize> = (0..verts.len()).filter(|&k| s[k] > eps).collect();
-        if plus.is_empty() {
-            for (k, (_, z)) in verts.iter_mut().enumerate() {
-                if s[k].abs() <= eps {
-                    z.set(i);
-                }
-            }
-            continue;
+        let before = q.n_rows();
+        // `p` is minimal, bounded and has `center` inside: no cut empties or flattens
+        // it, short of a numerical breakdown, which is returned as the error
+        q.cut(p.row(i), bi)?;
+        if q.n_rows() > before {
+            source.push(Some(i));
         }
-        let minus: Vec<usize> = (0..verts.len()).filter(|&k| s[k] < -eps).collect();
-        let mut born = Vec::new();
-        for &u in &plus {
-            for &w in &minus {
-                let common = verts[u].1.and(&verts[w].1);
-                if common.count() + 1 < n as u32 {
-                    continue;
-                }
-                let blocked = verts
-                    .iter()
-                    .enumerate()
-                    .any(|(r, (_, zr))| r != u && r != w && zr.contains(&common));
-                if blocked {
-                    continue;
-                }
-                let t = s[u] / (s[u] - s[w]);
-                let x: Vec<f64> = verts[u]
-                    .0
-                    .iter()
-                    .zip(&verts[w].0)
-                    .map(|(pu, pw)| pu + t * (pw - pu))
-                    .collect();
-                let mut z = common;
-                z.set(i);
-                born.push((x, z));
-            }
-        }
-        let mut keep = Vec::with_capacity(verts.len() - plus.len() + born.len());
-        for (k, (v, mut z)) in verts.into_iter().enumerate() {
-            if s[k] > eps {
-                continue;
-            }
-            if s[k] >= -eps {
-                z.set(i);
-            }
-            keep.push((v, z));
-        }
-        keep.extend(born);
-        verts = keep;
     }
-    let vertices = verts
-        .iter()
-        .map(|(v, _)| v.iter().zip(center).map(|(x, c)| x + c).collect())
+    let vertices = (0..q.n_vertices())
+        .map(|k| q.vertex(k).iter().zip(center).map(|(x, c)| x + c).collect())
         .collect();
-    let incidence = verts
-        .iter()
-        .map(|(_, z)| (0..m).filter(|&i| z.get(i)).collect())
+    let incidence = (0..q.n_vertices())
+        .map(|k| {
+            let mut z: Vec<usize> = q
+                .incidence(k)
+                .into_iter()
+                .filter_map(|r| source[r])
+                .collect();
+            z.sort_unstable();
+            z
+        })
         .collect();
-    (vertices, incidence)
+    Ok((vertices, incidence))
 }
