@@ -377,3 +377,26 @@ fn fine_enumeration_keeps_slivers_and_stays_inside() {
         "no sliver was below the coarse enumeration's threshold"
     );
 }
+
+/// A row that touches fewer than `n` vertices within the tolerance (the corner of a cube
+/// shaved by 10⁻¹⁰): `cut` leaves it out, `cut_keep` adds it to the H-representation, and
+/// `prune` then drops it only after its LP check (it is needed by less than the
+/// tolerance). `prune_or_rebuild` on a consistent polytope prunes without rebuilding.
+#[test]
+fn cut_keep_adds_a_row_the_vertices_do_not_show() {
+    let cube = HPolytope::from_box(&[-1.0; 3], &[1.0; 3]).unwrap();
+    let s = 3f64.sqrt();
+    let a = [1.0 / s; 3];
+    let beta = s - 1e-10;
+    let mut plain = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
+    plain.cut(&a, beta).unwrap();
+    assert_eq!(plain.n_rows(), 6);
+    let mut kept = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
+    kept.cut_keep(&a, beta).unwrap();
+    assert_eq!(kept.n_rows(), 7);
+    assert!((kept.b()[6] - beta).abs() < 1e-15);
+    assert_eq!(kept.clone().prune().unwrap(), 1);
+    assert!(!kept.prune_or_rebuild().unwrap());
+    assert_eq!(kept.n_rows(), 6);
+    assert_consistent(&kept, 3);
+}

@@ -9,6 +9,10 @@
 //!   within `N` steps;
 //! * after every decision, `Ax + Bu + d ∈ T^{max(l−1, 0)}` for **every** vertex `d` of
 //!   `D` (not only the one drawn).
+//!
+//! generator4's `N = 10` crosses `T⁹`, where the double description loses track of a
+//! facet and is rebuilt from its rows (`DdPolytope::prune_or_rebuild`); the family must
+//! stay on the Minkowski path.
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use rand::rngs::StdRng;
@@ -139,5 +143,5 @@ fn vehicle4_coupled_guarantees_hold_in_closed_loop() {
 #[test]
 fn generator4_guarantees_hold_in_closed_loop() {
     let b = stmpc_plants::benchmarks::generator4().unwrap();
-    check_suite("generator4", &design(&b.sys, 8), 12, 51);
+    check_suite("generator4", &design(&b.sys, 10), 12, 51);
 }

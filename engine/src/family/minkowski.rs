@@ -10,11 +10,16 @@
 //! `a ↦ aA`, vertices `v ↦ A⁻¹v`), one double-description cut per row of `X`, and the
 //! Pontryagin difference `Tˡ ⊖ D` at the lowered offsets `bᵢ − h_D(aᵢ) − ε` of
 //! [`pontryagin_rhs`]: every facet moved at once when the combinatorial type stays
-//! ([`DdPolytope::with_offsets`]), else one cut per row. Redundant rows are dropped from the
-//! incidence ([`DdPolytope::prune`], with an LP only for the rows the incidence alone
-//! cannot decide); no step needs a projection, and the double description of `Tˡ` is
-//! carried to the next step. When the incidence loses track of a facet (features below
-//! the tolerance), the lifted path takes over from that step ([`Family::lifted_from`]).
+//! ([`DdPolytope::with_offsets`]), else one cut per row, each lowered row kept in the
+//! H-representation whatever the vertices say ([`DdPolytope::cut_keep`]). Redundant rows
+//! are dropped from the incidence ([`DdPolytope::prune`], with an LP only for the rows the
+//! incidence alone cannot decide); no step needs a projection, and the double description
+//! of `Tˡ` is carried to the next step. When the incidence loses track of a facet
+//! (features below the tolerance: generator4 from `T⁹` on), both representations are
+//! rebuilt from the rows, which are exact whatever the vertices
+//! ([`DdPolytope::prune_or_rebuild`]: LP minimisation and a fresh enumeration), and the
+//! path goes on. Should a step still report lost incidence, the lifted path takes over
+//! from it ([`Family::lifted_from`]).
 //!
 //! [`Family::lifted_from`]: super::Family::lifted_from
 
@@ -25,6 +30,9 @@ use crate::{EngineError, Result};
 use faer::linalg::solvers::DenseSolveCore;
 use stmpc_geometry::ops::pontryagin::pontryagin_rhs;
 use stmpc_geometry::{DdPolytope, GeometryError, HPolytope, Tolerance};
+
+/// The stage reported when a double description is rebuilt from its rows.
+const REBUILT: &str = "double description rebuilt from the rows (incidence lost)";
 
 /// The inverse-map path, reusable across steps.
 pub(super) struct MinkowskiStep {
@@ -140,7 +148,7 @@ impl MinkowskiStep {
         let mut out = t.clone();
         for (i, beta) in rhs.iter().enumerate() {
             self.checkpoint("Tˡ⁻¹ ⊖ D (cuts)", i, rhs.len())?;
-            out.cut(h.row(i), *beta).map_err(|e| match e {
+            out.cut_keep(h.row(i), *beta).map_err(|e| match e {
                 GeometryError::EmptySet { .. } | GeometryError::Flat { .. } => {
                     EngineError::NoInvariantSet {
                         region: "Tˡ⁻¹ ⊖ D",
@@ -152,7 +160,9 @@ impl MinkowskiStep {
             })?;
         }
         self.checkpoint("Tˡ⁻¹ ⊖ D (redundancy)", 0, 1)?;
-        out.prune()?;
+        if out.prune_or_rebuild()? {
+            self.hooks.tick(self.index, REBUILT, 1, 1);
+        }
         Ok(out)
     }
 
@@ -173,7 +183,9 @@ impl MinkowskiStep {
         }
         q.refine();
         self.checkpoint("redundancy (from the incidence)", 0, 1)?;
-        q.prune()?;
+        if q.prune_or_rebuild()? {
+            self.hooks.tick(self.index, REBUILT, 1, 1);
+        }
         Ok(q)
     }
 }

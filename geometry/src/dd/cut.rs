@@ -21,6 +21,23 @@ impl DdPolytope {
     /// no vertex is strictly inside, and [`GeometryError::Flat`] when fewer than `n + 1`
     /// vertices remain.
     pub fn cut(&mut self, a: &[f64], beta: f64) -> Result<()> {
+        self.cut_with(a, beta, false)
+    }
+
+    /// [`DdPolytope::cut`], adding the row also when it cuts nothing off and fewer than
+    /// `n` vertices lie on it. For rows that must be in the H-representation whatever the
+    /// vertices say (a Pontryagin difference lowers every row a little, often by less
+    /// than [`DdPolytope::eps`]; a vertex set that misses some vertices of the face would
+    /// otherwise drop the lowered row); [`DdPolytope::prune`] then removes it, with an LP
+    /// check, when it is not a facet.
+    ///
+    /// # Errors
+    /// Those of [`DdPolytope::cut`].
+    pub fn cut_keep(&mut self, a: &[f64], beta: f64) -> Result<()> {
+        self.cut_with(a, beta, true)
+    }
+
+    fn cut_with(&mut self, a: &[f64], beta: f64, always: bool) -> Result<()> {
         let n = self.n;
         crate::error::check_dim("cut normal", n, a.len())?;
         crate::error::check_finite_vec("cut normal", a)?;
@@ -41,7 +58,7 @@ impl DdPolytope {
         let outside: Vec<usize> = (0..s.len()).filter(|&k| s[k] > eps).collect();
         if outside.is_empty() {
             let on: Vec<usize> = (0..s.len()).filter(|&k| s[k].abs() <= eps).collect();
-            if on.len() >= n {
+            if always || on.len() >= n {
                 on.iter().for_each(|&k| self.inc[k].set(new_row));
                 self.push_row(&a, beta);
             }

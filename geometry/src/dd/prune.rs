@@ -46,6 +46,25 @@ impl DdPolytope {
         Ok(dropped)
     }
 
+    /// [`DdPolytope::prune`], and when the incidence has lost track of a facet
+    /// ([`GeometryError::IncidenceLost`]), both representations anew from the
+    /// H-representation ([`DdPolytope::from_hpolytope`]):
+    /// the rows are exact whatever the vertices, so nothing is lost but time. Returns
+    /// whether it rebuilt.
+    ///
+    /// # Errors
+    /// An LP failure, or those of [`DdPolytope::from_hpolytope`].
+    pub fn prune_or_rebuild(&mut self) -> Result<bool> {
+        match self.prune() {
+            Ok(_) => Ok(false),
+            Err(GeometryError::IncidenceLost { .. }) => {
+                *self = DdPolytope::from_hpolytope(&self.to_hpolytope(), &self.tol)?;
+                Ok(true)
+            }
+            Err(e) => Err(e),
+        }
+    }
+
     /// Every dropped row that is tight at some vertex is implied by the kept rows.
     fn confirm_redundant(&self, keep: &[bool], lists: &[Vec<usize>]) -> Result<()> {
         let doubtful: Vec<usize> = (0..keep.len())
