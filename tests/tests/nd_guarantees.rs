@@ -20,7 +20,7 @@ use rand::{Rng, SeedableRng};
 use stmpc_engine::controller::{Controller, Mode};
 use stmpc_engine::design::{Design, NoProgress, TerminalSpec};
 use stmpc_engine::family::{FamilySettings, PreMethod};
-use stmpc_engine::simulate::{simulate, DisturbanceSource};
+use stmpc_engine::simulate::{sample_states, simulate, DisturbanceSource};
 use stmpc_engine::LtiSystem;
 use stmpc_geometry::Tolerance;
 
@@ -40,30 +40,23 @@ fn design(sys: &LtiSystem, sets: usize) -> Controller {
 }
 
 /// Starts: every third state 99.9 % of the way from `Tᴺ`'s Chebyshev centre to one of
-/// its vertices, the others uniform in `Tᴺ`.
+/// its vertices, the others uniform in `Tᴺ` (`simulate::sample_states`).
 fn starts(ctrl: &Controller, k: usize, seed: u64) -> Vec<Vec<f64>> {
     let top = ctrl.family().sets.last().unwrap();
     let verts = top.vertices().unwrap();
     let c = top.chebyshev_ball().unwrap().center;
-    let bb = top.bounding_box().unwrap();
     let mut r = StdRng::seed_from_u64(seed);
-    let mut out = Vec::new();
-    while out.len() < k {
-        let x: Vec<f64> = if out.len() % 3 == 0 {
-            let v = &verts[r.random_range(0..verts.len())];
-            c.iter().zip(v).map(|(a, b)| a + 0.999 * (b - a)).collect()
-        } else {
-            bb.lo()
-                .iter()
-                .zip(bb.hi())
-                .map(|(l, h)| l + r.random::<f64>() * (h - l))
-                .collect()
-        };
-        if top.contains(&x) {
-            out.push(x);
-        }
-    }
-    out
+    let mut uniform = sample_states(top, k, seed).unwrap().into_iter();
+    (0..k)
+        .map(|i| {
+            if i % 3 == 0 {
+                let v = &verts[r.random_range(0..verts.len())];
+                c.iter().zip(v).map(|(a, b)| a + 0.999 * (b - a)).collect()
+            } else {
+                uniform.next().unwrap()
+            }
+        })
+        .collect()
 }
 
 fn check_suite(name: &str, ctrl: &Controller, runs: usize, seed: u64) {
