@@ -64,6 +64,17 @@ impl Bits {
             })
         })
     }
+    /// Calls `f` with each id of `self ∩ o`, in increasing order, without building the
+    /// intersection.
+    pub(crate) fn for_each_common(&self, o: &Bits, mut f: impl FnMut(usize)) {
+        for (k, (&a, &b)) in self.0.iter().zip(&o.0).enumerate() {
+            let mut w = a & b;
+            while w != 0 {
+                f(64 * k + w.trailing_zeros() as usize);
+                w &= w - 1;
+            }
+        }
+    }
     /// The set with every id mapped through `map` (`None` drops it).
     pub(crate) fn remapped(&self, map: &[Option<usize>], len: usize) -> Bits {
         let mut out = Bits::new(len);
@@ -94,6 +105,9 @@ mod tests {
         b.set(1);
         assert!(a.contains(&b) && !b.contains(&a));
         assert_eq!(a.and(&b).count(), 2);
+        let mut common = Vec::new();
+        a.for_each_common(&b, |i| common.push(i));
+        assert_eq!(common, vec![1, 64]);
         let map: Vec<Option<usize>> = (0..131).map(|i| (i != 63).then_some(i / 2)).collect();
         assert_eq!(
             a.remapped(&map, 66).ones().collect::<Vec<_>>(),

@@ -109,8 +109,15 @@ impl DdPolytope {
             born.iter_mut().for_each(|(_, z)| z.set(new_row));
             return born;
         }
+        let mut scan = Vec::new();
         for &u in outside {
-            for i in self.inc[u].ones() {
+            // a neighbour shares `n − 1` rows of `Z(u)`, so it is tight at one of any
+            // `|Z(u)| − n + 2` of them: the shortest lists suffice
+            scan.clear();
+            scan.extend(self.inc[u].ones());
+            scan.sort_unstable_by_key(|&i| lists[i].len());
+            scan.truncate((scan.len() + 2).saturating_sub(n));
+            for &i in &scan {
                 for &w in &lists[i] {
                     if seen[w] == u || s[w] >= -eps {
                         continue;
@@ -184,3 +191,4 @@ impl DdPolytope {
         self.b.push(beta);
     }
 }
+

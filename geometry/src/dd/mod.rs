@@ -245,10 +245,9 @@ impl DdPolytope {
     fn vertex_lists(&self, which: Option<&Bits>) -> Vec<Vec<usize>> {
         let mut lists = vec![Vec::new(); self.n_rows()];
         for (k, z) in self.inc.iter().enumerate() {
-            for i in z.ones() {
-                if which.is_none_or(|w| w.get(i)) {
-                    lists[i].push(k);
-                }
+            match which {
+                Some(w) => z.for_each_common(w, |i| lists[i].push(k)),
+                None => z.ones().for_each(|i| lists[i].push(k)),
             }
         }
         lists
