@@ -400,3 +400,77 @@ fn cut_keep_adds_a_row_the_vertices_do_not_show() {
     assert_eq!(kept.n_rows(), 6);
     assert_consistent(&kept, 3);
 }
+
+/// The vertices with their incidence, sorted: the vertex order is the only freedom.
+fn sorted_vertices(p: &DdPolytope) -> Vec<(Vec<f64>, Vec<usize>)> {
+    let mut v: Vec<_> = (0..p.n_vertices())
+        .map(|k| (p.vertex(k).to_vec(), p.incidence(k)))
+        .collect();
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v
+}
+
+#[test]
+fn a_batch_of_cuts_equals_the_cuts_one_by_one() {
+    // random cuts, cuts through vertices of the cube (degenerate) and lowered rows
+    // (`cut_keep`, as the Pontryagin difference does), long enough to compact the batch
+    for n in 3..=5 {
+        for seed in 0..4 {
+            let mut r = rng(700 + 10 * n as u64 + seed);
+            let cube = HPolytope::from_box(&vec![-1.0; n], &vec![1.0; n]).unwrap();
+            let mut cuts: Vec<(Vec<f64>, f64, bool)> = Vec::new();
+            for k in 0..(6 * n) {
+                let a = gaussian_unit(&mut r, n);
+                cuts.push((a, 0.6 + 0.5 * rand::Rng::random::<f64>(&mut r), false));
+                let mut e = vec![0.0; n];
+                e[k % n] = 1.0;
+                e[(k + 1) % n] = if k % 2 == 0 { 1.0 } else { -1.0 };
+                cuts.push((e, 1.0, false));
+            }
+            let mut one_by_one = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
+            for (a, b, _) in &cuts {
+                one_by_one.cut(a, *b).unwrap();
+            }
+            let h = one_by_one.to_hpolytope();
+            for i in 0..h.n_rows() {
+                cuts.push((h.row(i).to_vec(), h.b()[i] - 1e-9 * (1 + i % 3) as f64, true));
+            }
+            let mut one_by_one = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
+            let mut batched = one_by_one.clone();
+            let mut batch = batched.cuts();
+            for (a, b, keep) in &cuts {
+                if *keep {
+                    one_by_one.cut_keep(a, *b).unwrap();
+                    batch.cut_keep(a, *b).unwrap();
+                } else {
+                    one_by_one.cut(a, *b).unwrap();
+                    batch.cut(a, *b).unwrap();
+                }
+                assert_eq!(batch.n_rows(), one_by_one.n_rows());
+                assert_eq!(batch.n_vertices(), one_by_one.n_vertices());
+            }
+            drop(batch);
+            assert_eq!(batched.to_hpolytope(), one_by_one.to_hpolytope(), "n = {n}");
+            assert_eq!(sorted_vertices(&batched), sorted_vertices(&one_by_one));
+            batched.prune().unwrap();
+            assert_consistent(&batched, seed);
+        }
+    }
+}
+
+#[test]
+fn a_batch_stopped_by_an_error_leaves_a_valid_polytope() {
+    let cube = HPolytope::from_box(&[-1.0; 4], &[1.0; 4]).unwrap();
+    let mut p = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
+    let mut batch = p.cuts();
+    batch.cut(&[1.0, 1.0, 0.0, 0.0], 0.5).unwrap();
+    batch.cut(&[1.0, -1.0, 0.0, 0.0], 0.5).unwrap();
+    assert!(batch.cut(&[1.0, 0.0, 0.0, 0.0], -5.0).is_err(), "leaves nothing");
+    drop(batch);
+    let mut reference = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
+    reference.cut(&[1.0, 1.0, 0.0, 0.0], 0.5).unwrap();
+    reference.cut(&[1.0, -1.0, 0.0, 0.0], 0.5).unwrap();
+    assert_eq!(sorted_vertices(&p), sorted_vertices(&reference));
+    p.prune().unwrap();
+    assert_consistent(&p, 5);
+}

@@ -146,9 +146,10 @@ impl MinkowskiStep {
             return Ok(same_type);
         }
         let mut out = t.clone();
+        let mut cuts = out.cuts();
         for (i, beta) in rhs.iter().enumerate() {
             self.checkpoint("Tˡ⁻¹ ⊖ D (cuts)", i, rhs.len())?;
-            out.cut_keep(h.row(i), *beta).map_err(|e| match e {
+            cuts.cut_keep(h.row(i), *beta).map_err(|e| match e {
                 GeometryError::EmptySet { .. } | GeometryError::Flat { .. } => {
                     EngineError::NoInvariantSet {
                         region: "Tˡ⁻¹ ⊖ D",
@@ -159,6 +160,7 @@ impl MinkowskiStep {
                 e => e.into(),
             })?;
         }
+        drop(cuts);
         self.checkpoint("Tˡ⁻¹ ⊖ D (redundancy)", 0, 1)?;
         if out.prune_or_rebuild()? {
             self.hooks.tick(self.index, REBUILT, 1, 1);
@@ -177,10 +179,12 @@ impl MinkowskiStep {
         let mut q = q.translated(&self.center)?.preimage(&self.a, &self.a_inv)?;
         q.refine();
         let x = self.sys.x_set().clone();
+        let mut cuts = q.cuts();
         for (i, (a, b)) in x.halfspaces().enumerate() {
             self.checkpoint("∩ X (cuts)", i, x.n_rows())?;
-            q.cut(a, b)?;
+            cuts.cut(a, b)?;
         }
+        drop(cuts);
         q.refine();
         self.checkpoint("redundancy (from the incidence)", 0, 1)?;
         if q.prune_or_rebuild()? {

@@ -7,6 +7,12 @@
 //! has `Z(r) ⊇ Z(u) ∩ Z(w)`. Candidates `w` are only the vertices sharing a row with `u`,
 //! and `r` is searched only among the vertices of one row of `Z(u) ∩ Z(w)`, so a cut that
 //! touches few vertices costs little however large `P` is.
+//!
+//! A long sequence of cuts goes through [`CutBatch`] ([`DdPolytope::cuts`]): the
+//! row→vertex lists are built once and kept up to date, the vertices cut off stay in
+//! place, marked dead, until they are as many as the live ones, and the batch compacts
+//! them away when it is dropped. Each cut then costs what it changes plus one pass of
+//! dot products, instead of a rebuild of the lists of every row it touches.
 
 use super::{Bits, DdPolytope};
 use crate::sets::hpolytope::dot;
@@ -21,7 +27,7 @@ impl DdPolytope {
     /// no vertex is strictly inside, and [`GeometryError::Flat`] when fewer than `n + 1`
     /// vertices remain.
     pub fn cut(&mut self, a: &[f64], beta: f64) -> Result<()> {
-        self.cut_with(a, beta, false)
+        self.cut_in(a, beta, false, None)
     }
 
     /// [`DdPolytope::cut`], adding the row also when it cuts nothing off and fewer than
@@ -34,10 +40,36 @@ impl DdPolytope {
     /// # Errors
     /// Those of [`DdPolytope::cut`].
     pub fn cut_keep(&mut self, a: &[f64], beta: f64) -> Result<()> {
-        self.cut_with(a, beta, true)
+        self.cut_in(a, beta, true, None)
     }
 
-    fn cut_with(&mut self, a: &[f64], beta: f64, always: bool) -> Result<()> {
+    /// A batch of cuts sharing their row→vertex lists (see the module docs): cut by
+    /// [`CutBatch::cut`] and [`CutBatch::cut_keep`], with the same results as
+    /// [`DdPolytope::cut`] and [`DdPolytope::cut_keep`] one after the other. `self` is
+    /// compacted when the batch is dropped, also after an error.
+    pub fn cuts(&mut self) -> CutBatch<'_> {
+        let lists = self.vertex_lists(None);
+        let dead = vec![false; self.inc.len()];
+        let b_scale = self.b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        let mut live = Live {
+            lists,
+            dead,
+            n_dead: 0,
+            b_scale,
+            v_scale: (0.0, 0),
+        };
+        live.v_scale = self.vertex_scale(&live.dead);
+        CutBatch { p: self, live }
+    }
+
+    /// One cut; with `live`, on the batch's lists and dead marks.
+    fn cut_in(
+        &mut self,
+        a: &[f64],
+        beta: f64,
+        always: bool,
+        mut live: Option<&mut Live>,
+    ) -> Result<()> {
         let n = self.n;
         crate::error::check_dim("cut normal", n, a.len())?;
         crate::error::check_finite_vec("cut normal", a)?;
@@ -52,8 +84,20 @@ impl DdPolytope {
         }
         let a: Vec<f64> = a.iter().map(|x| x / norm).collect();
         let beta = beta / norm;
-        let eps = self.eps();
-        let s: Vec<f64> = self.verts.chunks(n).map(|v| dot(&a, v) - beta).collect();
+        let dead = live.as_ref().map(|l| &l.dead[..]);
+        let is_dead = |k: usize| dead.is_some_and(|d| d[k]);
+        let eps = match &live {
+            // `eps()` over the live vertices, from the batch's running maxima
+            Some(l) => 10.0 * self.tol.distance(l.b_scale.max(l.v_scale.0)),
+            None => self.eps(),
+        };
+        // a dead vertex's distance is NaN: neither outside, nor on, nor strictly inside
+        let s: Vec<f64> = self
+            .verts
+            .chunks(n)
+            .enumerate()
+            .map(|(k, v)| if is_dead(k) { f64::NAN } else { dot(&a, v) - beta })
+            .collect();
         let new_row = self.n_rows();
         let outside: Vec<usize> = (0..s.len()).filter(|&k| s[k] > eps).collect();
         if outside.is_empty() {
@@ -61,18 +105,50 @@ impl DdPolytope {
             if always || on.len() >= n {
                 on.iter().for_each(|&k| self.inc[k].set(new_row));
                 self.push_row(&a, beta);
+                if let Some(l) = live {
+                    l.lists.push(on);
+                    l.b_scale = l.b_scale.max(beta.abs());
+                }
             }
             return Ok(());
         }
-        if s.iter().all(|&v| v >= -eps) {
+        if !s.iter().any(|&v| v < -eps) {
             return Err(GeometryError::EmptySet {
                 what: "intersection with a half-space (no vertex strictly inside)",
             });
         }
-        let born = self.crossings(&s, &outside, eps, new_row);
-        self.keep_inside(&s, eps, new_row, born);
-        self.push_row(&a, beta);
-        if self.n_vertices() <= n {
+        let born = match live.as_deref_mut() {
+            Some(l) => self.crossings(&s, &outside, eps, new_row, &l.lists),
+            None => {
+                let mut touched = Bits::new(self.n_rows());
+                for &u in &outside {
+                    for i in self.inc[u].ones() {
+                        touched.set(i);
+                    }
+                }
+                let lists = self.vertex_lists(Some(&touched));
+                self.crossings(&s, &outside, eps, new_row, &lists)
+            }
+        };
+        let n_live = match live {
+            Some(l) => {
+                self.mark_inside(&s, eps, new_row, born, &outside, l);
+                self.push_row(&a, beta);
+                l.b_scale = l.b_scale.max(beta.abs());
+                if l.n_dead > self.inc.len() - l.n_dead {
+                    self.compact(l);
+                    l.lists = self.vertex_lists(None);
+                    l.v_scale = self.vertex_scale(&l.dead);
+                }
+                self.inc.len() - l.n_dead
+            }
+            None => {
+                self.keep_inside(&s, eps, new_row, born);
+                self.push_row(&a, beta);
+                self.n_vertices()
+            }
+        };
+        if n_live <= n {
             return Err(GeometryError::Flat {
                 what: "intersection with a half-space",
                 radius: 0.0,
@@ -88,15 +164,9 @@ impl DdPolytope {
         outside: &[usize],
         eps: f64,
         new_row: usize,
+        lists: &[Vec<usize>],
     ) -> Vec<(Vec<f64>, Bits)> {
         let n = self.n;
-        let mut touched = Bits::new(self.n_rows());
-        for &u in outside {
-            for i in self.inc[u].ones() {
-                touched.set(i);
-            }
-        }
-        let lists = self.vertex_lists(Some(&touched));
         let mut seen = vec![usize::MAX; s.len()];
         let mut born = Vec::new();
         if n == 1 {
@@ -119,12 +189,13 @@ impl DdPolytope {
             scan.truncate((scan.len() + 2).saturating_sub(n));
             for &i in &scan {
                 for &w in &lists[i] {
-                    if seen[w] == u || s[w] >= -eps {
+                    // a dead vertex (NaN) is no partner
+                    if seen[w] == u || s[w].is_nan() || s[w] >= -eps {
                         continue;
                     }
                     seen[w] = u;
                     if self.inc[u].and_count(&self.inc[w]) + 1 < n as u32
-                        || !self.adjacent(u, w, &lists)
+                        || !self.adjacent(u, w, lists, s)
                     {
                         continue;
                     }
@@ -148,8 +219,9 @@ impl DdPolytope {
     }
 
     /// No vertex but `u` and `w` is tight at every row of `Z(u) ∩ Z(w)` (searched among
-    /// the vertices of the row of `Z(u) ∩ Z(w)` with the fewest).
-    fn adjacent(&self, u: usize, w: usize, lists: &[Vec<usize>]) -> bool {
+    /// the vertices of the row of `Z(u) ∩ Z(w)` with the fewest; a dead vertex, whose
+    /// distance in `s` is NaN, does not count).
+    fn adjacent(&self, u: usize, w: usize, lists: &[Vec<usize>], s: &[f64]) -> bool {
         let (zu, zw) = (&self.inc[u], &self.inc[w]);
         let Some(f) = zu
             .ones()
@@ -160,7 +232,7 @@ impl DdPolytope {
         };
         !lists[f]
             .iter()
-            .any(|&r| r != u && r != w && self.inc[r].contains_and(zu, zw))
+            .any(|&r| r != u && r != w && !s[r].is_nan() && self.inc[r].contains_and(zu, zw))
     }
 
     /// Drops the outside vertices, marks those on the hyperplane, appends `born`.
@@ -186,9 +258,132 @@ impl DdPolytope {
         self.inc = inc;
     }
 
+    /// The batch's [`DdPolytope::keep_inside`]: marks the outside vertices dead, those on
+    /// the hyperplane tight, appends `born`, and keeps the lists up to date.
+    fn mark_inside(
+        &mut self,
+        s: &[f64],
+        eps: f64,
+        new_row: usize,
+        born: Vec<(Vec<f64>, Bits)>,
+        outside: &[usize],
+        l: &mut Live,
+    ) {
+        for &k in outside {
+            l.dead[k] = true;
+        }
+        l.n_dead += outside.len();
+        let mut on: Vec<usize> = (0..s.len()).filter(|&k| s[k].abs() <= eps).collect();
+        on.iter().for_each(|&k| self.inc[k].set(new_row));
+        for (x, z) in born {
+            let k = self.inc.len();
+            z.ones().filter(|&i| i < new_row).for_each(|i| l.lists[i].push(k));
+            // a crossing is between two vertices, but rounding may take it an ulp out
+            let big = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if big > l.v_scale.0 {
+                l.v_scale = (big, k);
+            }
+            on.push(k);
+            self.verts.extend(x);
+            self.inc.push(z);
+            l.dead.push(false);
+        }
+        l.lists.push(on);
+        if l.dead[l.v_scale.1] {
+            l.v_scale = self.vertex_scale(&l.dead);
+        }
+    }
+
+    /// Drops the dead vertices (the lists are stale afterwards).
+    fn compact(&mut self, l: &mut Live) {
+        if l.n_dead == 0 {
+            return;
+        }
+        let n = self.n;
+        let mut k = 0;
+        self.verts.retain(|_| {
+            let keep = !l.dead[k / n];
+            k += 1;
+            keep
+        });
+        let mut k = 0;
+        self.inc.retain(|_| {
+            let keep = !l.dead[k];
+            k += 1;
+            keep
+        });
+        l.dead = vec![false; self.inc.len()];
+        l.n_dead = 0;
+    }
+
+    /// The largest `|coordinate|` of a live vertex, and a vertex where it is reached.
+    fn vertex_scale(&self, dead: &[bool]) -> (f64, usize) {
+        let mut best = (0.0f64, 0);
+        for (k, v) in self.verts.chunks(self.n).enumerate() {
+            let big = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            if !dead[k] && big > best.0 {
+                best = (big, k);
+            }
+        }
+        best
+    }
+
     fn push_row(&mut self, a: &[f64], beta: f64) {
         self.rows.extend_from_slice(a);
         self.b.push(beta);
     }
 }
 
+
+/// The lists and dead marks of a [`CutBatch`].
+struct Live {
+    /// `lists[i]`: the vertices (dead ones included) tight at row `i`.
+    lists: Vec<Vec<usize>>,
+    dead: Vec<bool>,
+    n_dead: usize,
+    /// `max(1, maxᵢ |bᵢ|)`.
+    b_scale: f64,
+    /// The largest `|coordinate|` of a live vertex and a vertex where it is reached:
+    /// recomputed only when that vertex dies.
+    v_scale: (f64, usize),
+}
+
+/// A batch of cuts on one [`DdPolytope`] ([`DdPolytope::cuts`]).
+pub struct CutBatch<'a> {
+    p: &'a mut DdPolytope,
+    live: Live,
+}
+
+impl CutBatch<'_> {
+    /// [`DdPolytope::cut`] within the batch.
+    ///
+    /// # Errors
+    /// Those of [`DdPolytope::cut`].
+    pub fn cut(&mut self, a: &[f64], beta: f64) -> Result<()> {
+        self.p.cut_in(a, beta, false, Some(&mut self.live))
+    }
+
+    /// [`DdPolytope::cut_keep`] within the batch.
+    ///
+    /// # Errors
+    /// Those of [`DdPolytope::cut`].
+    pub fn cut_keep(&mut self, a: &[f64], beta: f64) -> Result<()> {
+        self.p.cut_in(a, beta, true, Some(&mut self.live))
+    }
+
+    /// The number of rows so far.
+    pub fn n_rows(&self) -> usize {
+        self.p.n_rows()
+    }
+
+    /// The number of live vertices.
+    pub fn n_vertices(&self) -> usize {
+        self.p.n_vertices() - self.live.n_dead
+    }
+}
+
+impl Drop for CutBatch<'_> {
+    fn drop(&mut self) {
+        self.p.compact(&mut self.live);
+    }
+}

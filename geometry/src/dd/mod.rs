@@ -29,6 +29,7 @@ mod prune;
 pub mod segment;
 
 pub(crate) use bits::Bits;
+pub use cut::CutBatch;
 pub use hull::HullGrowth;
 
 use crate::error::check_dim;

@@ -187,15 +187,17 @@ fn dd_with(
     let mut q = DdPolytope::from_box(&blo, &bhi, &cut_tol);
     // the row of `p` behind each row of `q` (`None`: the box's)
     let mut source: Vec<Option<usize>> = vec![None; 2 * n];
+    let mut cuts = q.cuts();
     for (i, &bi) in b.iter().enumerate() {
-        let before = q.n_rows();
+        let before = cuts.n_rows();
         // `p` is minimal, bounded and has `center` inside: no cut empties or flattens
         // it, short of a numerical breakdown, which is returned as the error
-        q.cut(p.row(i), bi)?;
-        if q.n_rows() > before {
+        cuts.cut(p.row(i), bi)?;
+        if cuts.n_rows() > before {
             source.push(Some(i));
         }
     }
+    drop(cuts);
     let vertices = (0..q.n_vertices())
         .map(|k| q.vertex(k).iter().zip(center).map(|(x, c)| x + c).collect())
         .collect();
