@@ -53,20 +53,9 @@ impl Controller {
     /// `l(x) = min{l : x ∈ Tˡ}`, or `None` outside `Tᴺ`.
     pub fn membership_index(&self, x: &[f64]) -> Option<usize> {
         let sets = &self.family.sets;
-        let n = x.len();
         let inside = |l: usize| {
             let (rows, b) = &self.set_rows[l];
-            if n == 2 {
-                // the planar case, unrolled: two products per row
-                let (x0, x1) = (x[0], x[1]);
-                rows.chunks_exact(2)
-                    .zip(b)
-                    .all(|(a, bi)| a[0] * x0 + a[1] * x1 <= *bi)
-            } else {
-                rows.chunks_exact(n)
-                    .zip(b)
-                    .all(|(a, bi)| a.iter().zip(x).map(|(p, q)| p * q).sum::<f64>() <= *bi)
-            }
+            holds(rows, b, x)
         };
         if !self.family.nested {
             return sets.iter().position(|s| s.contains_tol(x, self.tol()));
@@ -86,6 +75,51 @@ impl Controller {
     }
 }
 
+/// Whether `aᵢ·x ≤ bᵢ` for every row `aᵢ` of `rows` (row-major, `x.len()` columns; a
+/// NaN product counts as outside). Rows go in blocks of four with independent sums, so
+/// the products pipeline, and the scan stops at the first block with a row violated;
+/// each sum is taken in the order of a plain dot product, so the verdicts are the
+/// plain loop's. Dimensions 1 to 8 are unrolled at compile time.
+pub(super) fn holds(rows: &[f64], b: &[f64], x: &[f64]) -> bool {
+    macro_rules! unrolled {
+        ($($n:literal)*) => {
+            match x.len() {
+                $($n => holds_n::<$n>(rows, b, x.try_into().expect("the length was matched")),)*
+                n => rows
+                    .chunks_exact(n)
+                    .zip(b)
+                    .all(|(a, bi)| a.iter().zip(x).map(|(p, q)| p * q).sum::<f64>() <= *bi),
+            }
+        };
+    }
+    unrolled!(1 2 3 4 5 6 7 8)
+}
+
+#[inline]
+fn holds_n<const N: usize>(rows: &[f64], b: &[f64], x: &[f64; N]) -> bool {
+    let dot = |a: &[f64]| {
+        let mut s = 0.0;
+        for j in 0..N {
+            s += a[j] * x[j];
+        }
+        s
+    };
+    let mut blocks = rows.chunks_exact(4 * N);
+    let mut bounds = b.chunks_exact(4);
+    for (r, bi) in (&mut blocks).zip(&mut bounds) {
+        let s = [dot(&r[..N]), dot(&r[N..2 * N]), dot(&r[2 * N..3 * N]), dot(&r[3 * N..])];
+        // `!(s ≤ b)` so that a NaN is outside
+        if !((s[0] <= bi[0]) & (s[1] <= bi[1]) & (s[2] <= bi[2]) & (s[3] <= bi[3])) {
+            return false;
+        }
+    }
+    blocks
+        .remainder()
+        .chunks_exact(N)
+        .zip(bounds.remainder())
+        .all(|(a, bi)| dot(a) <= *bi)
+}
+
 /// The smallest `l ≤ n` with `inside(l)` for a monotone `inside`, or `None`.
 #[inline]
 fn search(n: usize, inside: impl Fn(usize) -> bool) -> Option<usize> {
@@ -102,4 +136,44 @@ fn search(n: usize, inside: impl Fn(usize) -> bool) -> Option<usize> {
         }
     }
     Some(lo)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::holds;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The blocked, unrolled scan gives the plain loop's verdict, for every dimension
+        /// it unrolls and one past, at row counts around the block size, for points on,
+        /// inside and outside the rows.
+        #[test]
+        fn blocked_scan_is_the_plain_loop(
+            n in 1usize..10,
+            k in 0usize..11,
+            seed in proptest::collection::vec(-1.0f64..1.0, 200),
+            pick in 0usize..11,
+            shift in prop_oneof![Just(0.0), -1e-3f64..1e-3],
+        ) {
+            let rows: Vec<f64> = (0..k * n).map(|i| seed[i % 200] + 0.01 * (i / 200) as f64).collect();
+            let x: Vec<f64> = (0..n).map(|j| seed[(7 * j + 3) % 200]).collect();
+            let dot = |a: &[f64]| a.iter().zip(&x).map(|(p, q)| p * q).sum::<f64>();
+            let mut b: Vec<f64> = rows.chunks_exact(n).map(|a| dot(a) + 0.5).collect();
+            if pick < k {
+                // one row exactly tight, then moved by `shift`
+                b[pick] = dot(&rows[pick * n..(pick + 1) * n]) + shift;
+            }
+            let plain = rows.chunks_exact(n).zip(&b).all(|(a, bi)| dot(a) <= *bi);
+            prop_assert_eq!(holds(&rows, &b, &x), plain);
+        }
+    }
+
+    #[test]
+    fn a_nan_state_is_outside() {
+        let rows = [1.0, 0.0, 0.0, 1.0, -1.0, 0.0, 0.0, -1.0];
+        let b = [1.0; 4];
+        assert!(holds(&rows, &b, &[0.5, 0.5]));
+        assert!(!holds(&rows, &b, &[f64::NAN, 0.5]));
+        assert!(!holds(&rows[..6], &b[..3], &[0.5, f64::NAN]));
+    }
 }
