@@ -433,7 +433,11 @@ fn a_batch_of_cuts_equals_the_cuts_one_by_one() {
             }
             let h = one_by_one.to_hpolytope();
             for i in 0..h.n_rows() {
-                cuts.push((h.row(i).to_vec(), h.b()[i] - 1e-9 * (1 + i % 3) as f64, true));
+                cuts.push((
+                    h.row(i).to_vec(),
+                    h.b()[i] - 1e-9 * (1 + i % 3) as f64,
+                    true,
+                ));
             }
             let mut one_by_one = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
             let mut batched = one_by_one.clone();
@@ -465,7 +469,10 @@ fn a_batch_stopped_by_an_error_leaves_a_valid_polytope() {
     let mut batch = p.cuts();
     batch.cut(&[1.0, 1.0, 0.0, 0.0], 0.5).unwrap();
     batch.cut(&[1.0, -1.0, 0.0, 0.0], 0.5).unwrap();
-    assert!(batch.cut(&[1.0, 0.0, 0.0, 0.0], -5.0).is_err(), "leaves nothing");
+    assert!(
+        batch.cut(&[1.0, 0.0, 0.0, 0.0], -5.0).is_err(),
+        "leaves nothing"
+    );
     drop(batch);
     let mut reference = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
     reference.cut(&[1.0, 1.0, 0.0, 0.0], 0.5).unwrap();

@@ -107,7 +107,12 @@ fn holds_n<const N: usize>(rows: &[f64], b: &[f64], x: &[f64; N]) -> bool {
     let mut blocks = rows.chunks_exact(4 * N);
     let mut bounds = b.chunks_exact(4);
     for (r, bi) in (&mut blocks).zip(&mut bounds) {
-        let s = [dot(&r[..N]), dot(&r[N..2 * N]), dot(&r[2 * N..3 * N]), dot(&r[3 * N..])];
+        let s = [
+            dot(&r[..N]),
+            dot(&r[N..2 * N]),
+            dot(&r[2 * N..3 * N]),
+            dot(&r[3 * N..]),
+        ];
         // `!(s ≤ b)` so that a NaN is outside
         if !((s[0] <= bi[0]) & (s[1] <= bi[1]) & (s[2] <= bi[2]) & (s[3] <= bi[3])) {
             return false;

@@ -96,7 +96,13 @@ impl DdPolytope {
             .verts
             .chunks(n)
             .enumerate()
-            .map(|(k, v)| if is_dead(k) { f64::NAN } else { dot(&a, v) - beta })
+            .map(|(k, v)| {
+                if is_dead(k) {
+                    f64::NAN
+                } else {
+                    dot(&a, v) - beta
+                }
+            })
             .collect();
         let new_row = self.n_rows();
         let outside: Vec<usize> = (0..s.len()).filter(|&k| s[k] > eps).collect();
@@ -277,7 +283,9 @@ impl DdPolytope {
         on.iter().for_each(|&k| self.inc[k].set(new_row));
         for (x, z) in born {
             let k = self.inc.len();
-            z.ones().filter(|&i| i < new_row).for_each(|i| l.lists[i].push(k));
+            z.ones()
+                .filter(|&i| i < new_row)
+                .for_each(|i| l.lists[i].push(k));
             // a crossing is between two vertices, but rounding may take it an ulp out
             let big = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             if big > l.v_scale.0 {
@@ -333,7 +341,6 @@ impl DdPolytope {
         self.b.push(beta);
     }
 }
-
 
 /// The lists and dead marks of a [`CutBatch`].
 struct Live {
