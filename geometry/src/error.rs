@@ -140,6 +140,13 @@ pub enum GeometryError {
         /// The solvers tried, in order, with what each reported.
         attempts: Vec<crate::lp::SolverAttempt>,
     },
+    /// A long computation reached its [`crate::Deadline`] and stopped, leaving its input
+    /// as it was.
+    #[error("{what}: stopped at the deadline")]
+    Interrupted {
+        /// The computation that stopped.
+        what: &'static str,
+    },
     /// A computation was refused because its output would exceed a size cap.
     #[error("{what}: size {size} exceeds the cap {cap}")]
     TooLarge {

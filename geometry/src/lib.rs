@@ -43,6 +43,7 @@
 #![warn(missing_docs)]
 
 pub mod dd;
+pub mod deadline;
 pub mod error;
 pub mod lp;
 pub mod ops;
@@ -52,6 +53,7 @@ pub mod support;
 pub mod tolerance;
 
 pub use dd::DdPolytope;
+pub use deadline::Deadline;
 pub use error::{GeometryError, Result};
 pub use sets::{AxisBox, Ball, HPolytope, VPolytope, Zonotope};
 pub use support::{LinearMap, MinkowskiSum, SumOf, Support};

@@ -29,7 +29,7 @@ use crate::system::LtiSystem;
 use crate::{EngineError, Result};
 use faer::linalg::solvers::DenseSolveCore;
 use stmpc_geometry::ops::pontryagin::pontryagin_rhs;
-use stmpc_geometry::{DdPolytope, GeometryError, HPolytope, Tolerance};
+use stmpc_geometry::{DdPolytope, Deadline, GeometryError, HPolytope, Tolerance};
 
 /// The stage reported when a double description is rebuilt from its rows.
 const REBUILT: &str = "double description rebuilt from the rows (incidence lost)";
@@ -137,6 +137,21 @@ impl MinkowskiStep {
         Ok(())
     }
 
+    /// Runs a geometry computation that checks the step's deadline itself; its
+    /// [`GeometryError::Interrupted`] stops the step as [`MinkowskiStep::checkpoint`] does.
+    fn until_deadline<T>(
+        &mut self,
+        f: impl FnOnce(Deadline) -> std::result::Result<T, GeometryError>,
+    ) -> Result<T> {
+        match f(Deadline::from(self.hooks.deadline)) {
+            Err(GeometryError::Interrupted { .. }) => {
+                self.timed_out = true;
+                Err(EngineError::DesignStopped)
+            }
+            other => other.map_err(Into::into),
+        }
+    }
+
     /// `T ⊖ D` from `T`'s double description.
     fn shrink(&mut self, t: &DdPolytope) -> Result<DdPolytope> {
         self.checkpoint("Tˡ⁻¹ ⊖ D", 0, 1)?;
@@ -162,7 +177,7 @@ impl MinkowskiStep {
         }
         drop(cuts);
         self.checkpoint("Tˡ⁻¹ ⊖ D (redundancy)", 0, 1)?;
-        if out.prune_or_rebuild()? {
+        if self.until_deadline(|d| out.prune_or_rebuild_until(d))? {
             self.hooks.tick(self.index, REBUILT, 1, 1);
         }
         Ok(out)
@@ -187,7 +202,7 @@ impl MinkowskiStep {
         drop(cuts);
         q.refine();
         self.checkpoint("redundancy (from the incidence)", 0, 1)?;
-        if q.prune_or_rebuild()? {
+        if self.until_deadline(|d| q.prune_or_rebuild_until(d))? {
             self.hooks.tick(self.index, REBUILT, 1, 1);
         }
         Ok(q)
@@ -238,7 +253,8 @@ impl MinkowskiStep {
             Some((h, dd)) if &h == prev => dd,
             _ => {
                 self.checkpoint("vertices of Tˡ⁻¹", 0, 1)?;
-                DdPolytope::from_hpolytope(prev, &self.tol)?
+                let tol = self.tol;
+                self.until_deadline(|d| DdPolytope::from_hpolytope_until(prev, &tol, d))?
             }
         };
         let tilde = self.shrink(&prev_dd)?;

@@ -34,7 +34,7 @@ pub use hull::HullGrowth;
 
 use crate::error::check_dim;
 use crate::sets::hpolytope::dot;
-use crate::{GeometryError, HPolytope, Result, Tolerance};
+use crate::{Deadline, GeometryError, HPolytope, Result, Tolerance};
 
 /// A bounded, full-dimensional polytope in H- and V-representation with incidence.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,7 +57,21 @@ impl DdPolytope {
     /// # Errors
     /// Those of minimisation and enumeration: an empty, flat or unbounded `P`.
     pub fn from_hpolytope(p: &HPolytope, tol: &Tolerance) -> Result<Self> {
-        let e = crate::ops::vertices::enumerate(p, tol)?;
+        Self::from_hpolytope_until(p, tol, Deadline::NONE)
+    }
+
+    /// [`DdPolytope::from_hpolytope`], checking `deadline` as
+    /// [`crate::ops::vertices::enumerate_until`] does.
+    ///
+    /// # Errors
+    /// Those of [`DdPolytope::from_hpolytope`], and [`crate::GeometryError::Interrupted`]
+    /// once `deadline` has passed.
+    pub fn from_hpolytope_until(
+        p: &HPolytope,
+        tol: &Tolerance,
+        deadline: Deadline,
+    ) -> Result<Self> {
+        let e = crate::ops::vertices::enumerate_until(p, tol, deadline)?;
         let m = e.facets.n_rows();
         let n = p.dim();
         let inc = e

@@ -7,7 +7,7 @@
 //! every vertex of `V(i)`, so it is searched only among the rows tight at one of them.
 
 use super::{Bits, DdPolytope};
-use crate::{GeometryError, HPolytope, Result};
+use crate::{Deadline, GeometryError, HPolytope, Result};
 
 impl DdPolytope {
     /// Drops every row that is not a facet; returns how many were dropped.
@@ -22,6 +22,15 @@ impl DdPolytope {
     /// [`GeometryError::IncidenceLost`] when the LP finds such a row to be a facet (the
     /// polytope is left unchanged; recompute it by another method), or an LP failure.
     pub fn prune(&mut self) -> Result<usize> {
+        self.prune_until(Deadline::NONE)
+    }
+
+    /// [`DdPolytope::prune`], checking `deadline` before each LP.
+    ///
+    /// # Errors
+    /// Those of [`DdPolytope::prune`], and [`GeometryError::Interrupted`] once `deadline`
+    /// has passed (the polytope is then unchanged).
+    pub fn prune_until(&mut self, deadline: Deadline) -> Result<usize> {
         let n = self.n;
         let m = self.n_rows();
         let lists = self.vertex_lists(None);
@@ -30,7 +39,7 @@ impl DdPolytope {
         if dropped == 0 {
             return Ok(0);
         }
-        self.confirm_redundant(&keep, &lists)?;
+        self.confirm_redundant(&keep, &lists, deadline)?;
         let mut map = vec![None; m];
         let mut next = 0;
         let (mut rows, mut b) = (Vec::new(), Vec::new());
@@ -55,10 +64,21 @@ impl DdPolytope {
     /// # Errors
     /// An LP failure, or those of [`DdPolytope::from_hpolytope`].
     pub fn prune_or_rebuild(&mut self) -> Result<bool> {
-        match self.prune() {
+        self.prune_or_rebuild_until(Deadline::NONE)
+    }
+
+    /// [`DdPolytope::prune_or_rebuild`], checking `deadline` before each LP of the
+    /// pruning and as [`DdPolytope::from_hpolytope_until`] does in the rebuild.
+    ///
+    /// # Errors
+    /// Those of [`DdPolytope::prune_or_rebuild`], and [`GeometryError::Interrupted`] once
+    /// `deadline` has passed (the polytope is then unchanged).
+    pub fn prune_or_rebuild_until(&mut self, deadline: Deadline) -> Result<bool> {
+        match self.prune_until(deadline) {
             Ok(_) => Ok(false),
             Err(GeometryError::IncidenceLost { .. }) => {
-                *self = DdPolytope::from_hpolytope(&self.to_hpolytope(), &self.tol)?;
+                *self =
+                    DdPolytope::from_hpolytope_until(&self.to_hpolytope(), &self.tol, deadline)?;
                 Ok(true)
             }
             Err(e) => Err(e),
@@ -66,7 +86,12 @@ impl DdPolytope {
     }
 
     /// Every dropped row that is tight at some vertex is implied by the kept rows.
-    fn confirm_redundant(&self, keep: &[bool], lists: &[Vec<usize>]) -> Result<()> {
+    fn confirm_redundant(
+        &self,
+        keep: &[bool],
+        lists: &[Vec<usize>],
+        deadline: Deadline,
+    ) -> Result<()> {
         let doubtful: Vec<usize> = (0..keep.len())
             .filter(|&i| !keep[i] && !lists[i].is_empty())
             .collect();
@@ -81,6 +106,7 @@ impl DdPolytope {
         let kept = HPolytope::from_normalized(self.n, rows, b);
         let eps = self.eps();
         for i in doubtful {
+            deadline.check("redundancy removal from the incidence (LP confirmations)")?;
             let s =
                 crate::lp::maximize(&kept, self.row(i), crate::lp::LpBackend::Simplex, &self.tol)?;
             let excess = match s.status {

@@ -39,7 +39,7 @@
 
 use crate::lp::{maximize, DenseRows, LpBackend, LpStatus, Relaxed, RowSource};
 use crate::sets::hpolytope::dot;
-use crate::{GeometryError, HPolytope, Result, Tolerance};
+use crate::{Deadline, GeometryError, HPolytope, Result, Tolerance};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -85,8 +85,30 @@ pub fn minimized(p: &HPolytope, tol: &Tolerance) -> Result<HPolytope> {
     minimize_with_report(p, tol).map(|(q, _)| q)
 }
 
+/// [`minimized`], checking `deadline` between the rounds of LPs.
+///
+/// # Errors
+/// Those of [`minimized`], and [`GeometryError::Interrupted`] once `deadline` has passed.
+pub fn minimized_until(p: &HPolytope, tol: &Tolerance, deadline: Deadline) -> Result<HPolytope> {
+    let (kept, _) = minimal_rows_until(p, tol, deadline)?;
+    Ok(select(p, &kept))
+}
+
 /// Indices (into `p`'s rows) of a minimal subset of rows, with the stage report.
 pub fn minimal_rows(p: &HPolytope, tol: &Tolerance) -> Result<(Vec<usize>, MinimizeReport)> {
+    minimal_rows_until(p, tol, Deadline::NONE)
+}
+
+/// [`minimal_rows`], checking `deadline` between the rounds of LPs.
+///
+/// # Errors
+/// Those of [`minimal_rows`], and [`GeometryError::Interrupted`] once `deadline` has
+/// passed.
+pub fn minimal_rows_until(
+    p: &HPolytope,
+    tol: &Tolerance,
+    deadline: Deadline,
+) -> Result<(Vec<usize>, MinimizeReport)> {
     if p.dim() == 2 {
         let (_, edges) = crate::planar::polygon_of(p, tol)?;
         let report = MinimizeReport {
@@ -96,7 +118,7 @@ pub fn minimal_rows(p: &HPolytope, tol: &Tolerance) -> Result<(Vec<usize>, Minim
         };
         return Ok((edges, report));
     }
-    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN)
+    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN, deadline)
 }
 
 /// The n-D path with Clarkson's stage alone deciding every row (no ray shooting along
@@ -106,7 +128,7 @@ pub fn minimal_rows_clarkson(
     p: &HPolytope,
     tol: &Tolerance,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
-    general_rows(p, tol, 0, 0)
+    general_rows(p, tol, 0, 0, Deadline::NONE)
 }
 
 /// The general (ray shooting + LP) path, also in 2-D; for cross-checking the exact
@@ -115,7 +137,7 @@ pub fn minimal_rows_general(
     p: &HPolytope,
     tol: &Tolerance,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
-    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN)
+    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN, Deadline::NONE)
 }
 
 /// The 1-D rule or the n-D stages (with the given stage thresholds), and the report.
@@ -124,6 +146,7 @@ fn general_rows(
     tol: &Tolerance,
     ray_all_max: usize,
     clarkson_min: usize,
+    deadline: Deadline,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
     let mut report = MinimizeReport {
         input_rows: p.n_rows(),
@@ -132,7 +155,7 @@ fn general_rows(
     let kept = if p.dim() == 1 {
         minimal_rows_1d(p, tol)?
     } else {
-        minimal_rows_nd(p, tol, &mut report, ray_all_max, clarkson_min)?
+        minimal_rows_nd(p, tol, &mut report, ray_all_max, clarkson_min, deadline)?
     };
     report.kept = kept.len();
     Ok((kept, report))
@@ -244,6 +267,7 @@ fn minimal_rows_nd(
     report: &mut MinimizeReport,
     ray_all_max: usize,
     clarkson_min: usize,
+    deadline: Deadline,
 ) -> Result<Vec<usize>> {
     let n = p.dim();
     let cheb = crate::ops::chebyshev::interior_point(p, tol)?;
@@ -316,23 +340,27 @@ fn minimal_rows_nd(
             &mut drop,
             tol,
             report,
+            deadline,
         )?
     };
     // full LPs for the rest (rows whose ray left through a lower-dimensional face),
-    // against the rows not dropped (the same set: dropped rows are implied by kept ones)
+    // against the rows not dropped (the same set: dropped rows are implied by kept ones),
+    // in rounds with the deadline checked before each (and once before them all)
+    deadline.check("redundancy removal (full LPs)")?;
     report.lp_tests += undecided.len();
     let alive: Vec<usize> = (0..active.len()).filter(|&k| !drop[k]).collect();
     let alive_idx: Vec<usize> = alive.iter().map(|&k| active[k]).collect();
     let sub = Subset { p, idx: &alive_idx };
     let scale = p.scale();
-    let verdicts: Vec<Result<Verdict>> = undecided
-        .par_iter()
-        .map(|&k| match alive.binary_search(&k) {
+    let mut verdicts: Vec<Result<Verdict>> = Vec::with_capacity(undecided.len());
+    for round in undecided.chunks(FULL_LP_ROUND) {
+        deadline.check("redundancy removal (full LPs)")?;
+        verdicts.par_extend(round.par_iter().map(|&k| match alive.binary_search(&k) {
             Ok(pos) => classify(&sub, pos, scale, eps, tol),
             // not reachable (undecided rows are never dropped); keeping a row is safe
             Err(_) => Ok(Verdict::Irredundant),
-        })
-        .collect();
+        }));
+    }
     let mut weak = Vec::new();
     for (&k, v) in undecided.iter().zip(verdicts) {
         match v? {
@@ -368,6 +396,10 @@ const CLARKSON_MIN: usize = 1000;
 /// Rows certified per round of Clarkson's stage run in parallel; a round's new facets
 /// join the LPs of the next round.
 const CLARKSON_ROUND: usize = 128;
+/// The full LPs of [`minimal_rows_nd`] per round between two deadline checks (an LP over
+/// thousands of rows in 6-D is slow: quad6's T² under a facet budget spent minutes in
+/// this stage).
+const FULL_LP_ROUND: usize = 16;
 
 /// The active rows, contiguous, with their slacks at the interior point `center`.
 struct Rays<'a> {
@@ -440,6 +472,7 @@ fn clarkson(
     drop: &mut [bool],
     tol: &Tolerance,
     report: &mut MinimizeReport,
+    deadline: Deadline,
 ) -> Result<Vec<usize>> {
     let n = rays.n;
     let scale = p.scale();
@@ -457,6 +490,7 @@ fn clarkson(
         (0..active.len()).filter(|&k| !certified[k]).collect();
     let mut left = Vec::new();
     while !queue.is_empty() {
+        deadline.check("redundancy removal (Clarkson's LPs)")?;
         let round: Vec<usize> = (0..CLARKSON_ROUND.min(queue.len()))
             .filter_map(|_| queue.pop_front())
             .filter(|&k| !certified[k] && !drop[k])

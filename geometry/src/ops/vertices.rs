@@ -17,7 +17,7 @@
 
 use crate::dd::DdPolytope;
 use crate::sets::hpolytope::dot;
-use crate::{HPolytope, Result, Tolerance};
+use crate::{Deadline, HPolytope, Result, Tolerance};
 
 /// The vertices of a polytope, with the rows (of the polytope as given) tight at each.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,7 +47,21 @@ pub fn vertices(p: &HPolytope, tol: &Tolerance) -> Result<Vec<Vec<f64>>> {
 
 /// Vertices, incidence and minimal facets of `P`.
 pub fn enumerate(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
-    let facets = crate::ops::minimize::minimized(p, tol)?;
+    enumerate_until(p, tol, Deadline::NONE)
+}
+
+/// [`enumerate`], checking `deadline` between the rounds of the minimisation's LPs and
+/// between the double description's cuts.
+///
+/// # Errors
+/// Those of [`enumerate`], and [`crate::GeometryError::Interrupted`] once `deadline`
+/// has passed.
+pub fn enumerate_until(
+    p: &HPolytope,
+    tol: &Tolerance,
+    deadline: Deadline,
+) -> Result<VertexEnumeration> {
+    let facets = crate::ops::minimize::minimized_until(p, tol, deadline)?;
     if p.dim() == 1 {
         let bb = crate::ops::bounding_box::bounding_box(&facets, tol)?;
         let vertices = vec![vec![bb.lo()[0]], vec![bb.hi()[0]]];
@@ -68,13 +82,18 @@ pub fn enumerate(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
             facets,
         });
     }
-    enumerate_dd(facets, tol, COARSE)
+    enumerate_dd(facets, tol, COARSE, deadline)
 }
 
 /// The general (double-description) path of [`enumerate`], also in 1-D and 2-D; for
 /// cross-checking the exact planar path.
 pub fn enumerate_general(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
-    enumerate_dd(crate::ops::minimize::minimized(p, tol)?, tol, COARSE)
+    enumerate_dd(
+        crate::ops::minimize::minimized(p, tol)?,
+        tol,
+        COARSE,
+        Deadline::NONE,
+    )
 }
 
 /// [`enumerate`] with vertices accurate to a hundredth of the tolerance, for checks that
@@ -116,7 +135,12 @@ pub fn enumerate_fine(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeratio
     if p.dim() <= 2 {
         return enumerate(p, tol);
     }
-    enumerate_dd(crate::ops::minimize::minimized(p, tol)?, tol, FINE)
+    enumerate_dd(
+        crate::ops::minimize::minimized(p, tol)?,
+        tol,
+        FINE,
+        Deadline::NONE,
+    )
 }
 
 /// The double-description threshold of [`enumerate`], in multiples of `tol.distance`.
@@ -124,10 +148,23 @@ const COARSE: f64 = 10.0;
 /// The threshold of [`enumerate_fine`].
 const FINE: f64 = 0.1;
 
-fn enumerate_dd(facets: HPolytope, tol: &Tolerance, factor: f64) -> Result<VertexEnumeration> {
+fn enumerate_dd(
+    facets: HPolytope,
+    tol: &Tolerance,
+    factor: f64,
+    deadline: Deadline,
+) -> Result<VertexEnumeration> {
     let center = crate::ops::chebyshev::interior_point(&facets, tol)?.center;
     let bbox = crate::ops::bounding_box::bounding_box(&facets, tol)?;
-    let (vertices, incidence) = dd_with(&facets, &center, bbox.lo(), bbox.hi(), tol, factor)?;
+    let (vertices, incidence) = dd_with(
+        &facets,
+        &center,
+        bbox.lo(),
+        bbox.hi(),
+        tol,
+        factor,
+        deadline,
+    )?;
     Ok(VertexEnumeration {
         vertices,
         incidence,
@@ -156,7 +193,7 @@ pub(crate) fn double_description(
     hi: &[f64],
     tol: &Tolerance,
 ) -> Result<VerticesAndIncidence> {
-    dd_with(p, center, lo, hi, tol, COARSE)
+    dd_with(p, center, lo, hi, tol, COARSE, Deadline::NONE)
 }
 
 /// [`double_description`] deciding "on the hyperplane" within `factor · tol.distance`:
@@ -169,6 +206,7 @@ fn dd_with(
     hi: &[f64],
     tol: &Tolerance,
     factor: f64,
+    deadline: Deadline,
 ) -> Result<VerticesAndIncidence> {
     let n = p.dim();
     let b: Vec<f64> = p.halfspaces().map(|(a, bi)| bi - dot(a, center)).collect();
@@ -189,6 +227,7 @@ fn dd_with(
     let mut source: Vec<Option<usize>> = vec![None; 2 * n];
     let mut cuts = q.cuts();
     for (i, &bi) in b.iter().enumerate() {
+        deadline.check("vertex enumeration (cuts)")?;
         let before = cuts.n_rows();
         // `p` is minimal, bounded and has `center` inside: no cut empties or flattens
         // it, short of a numerical breakdown, which is returned as the error
