@@ -296,16 +296,18 @@ pub fn family(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<
         );
         for a in &r.inner {
             println!(
-                "  T^{}: inner approximation, {} facets (exact {}), volume ratio {:.3}{}",
+                "  T^{}: inner approximation, {} facets ({} {}), volume ratio {:.3}{}, shrunk by {:.6}",
                 a.index,
                 a.facets,
+                a.reference,
                 a.exact_facets,
                 a.volume_ratio,
                 match a.volume {
                     stmpc_engine::family::VolumeEstimate::Exact => " (exact)".to_string(),
                     stmpc_engine::family::VolumeEstimate::MonteCarlo { samples, .. } =>
                         format!(" ({samples} samples)"),
-                }
+                },
+                a.shrink
             );
         }
         if let Some(c) = &r.certificate {

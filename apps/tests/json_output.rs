@@ -341,6 +341,8 @@ fn scale_summaries_have_no_unlabelled_pairs() {
                         seed: 1,
                     },
                     inner_margin: -1e-3,
+                    shrink: 0.999,
+                    reference: stmpc_engine::family::Reference::Exact,
                 }],
             }],
             comparisons: vec![DimensionComparison {

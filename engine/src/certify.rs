@@ -3,7 +3,11 @@
 //! [`certify`] re-checks, without using any of the family construction code:
 //! * the equilibrium: `‖A x_eq + B u_eq − x_eq‖∞ ≤ ε_X`, `u_eq ∈ U`, `x_eq ∈ T⁰`;
 //! * `Tˡ ⊆ X` for every `l` (so also `T⁰ ⊆ X`);
-//! * nesting `Tˡ⁻¹ ⊆ Tˡ` (support-function containment);
+//! * nesting `Tˡ⁻¹ ⊆ Tˡ` (support-function containment) when the family is stored as
+//!   nested (`nested = true`: its on-line index is a binary search); a family stored as
+//!   not nested (a free inner approximation under a facet budget,
+//!   [`crate::family::InnerMode::Free`]) needs only the `Pre` property below, since the
+//!   index `min{l : x ∈ Tˡ}` then drops by one per step whatever the nesting;
 //! * the `Pre` property vertex by vertex: for every vertex `v` of `Tˡ` (`l ≥ 1`), an LP
 //!   finds `u ∈ U` with `A v + B u ∈ T̃ˡ⁻¹`, and the robustness `T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹`
 //!   is checked by support functions; by convexity the vertices suffice. The vertices
@@ -17,8 +21,8 @@
 //!   coordinates and including the equilibrium residual `r = A x_eq + B u_eq − x_eq`:
 //!   `A_K (T⁰ − x_eq) ⊕ D ⊕ {r} ⊆ T⁰ − x_eq` and `K (T⁰ − x_eq) + u_eq ⊆ U`;
 //! * the stored status against the sets: `Converged` needs `N ≥ 1` and the fixed point
-//!   `Tᴺ ⊆ Tᴺ⁻¹` (with nesting, `Tᴺ = Tᴺ⁻¹`), `NotNested` is always a failure, the
-//!   stored `nested` flag must match the sets, `Failed { index }` and `Budget { index }`
+//!   `Tᴺ ⊆ Tᴺ⁻¹` (with nesting, `Tᴺ = Tᴺ⁻¹`), `NotNested` is always a failure, a
+//!   stored `nested = true` must hold for the sets, `Failed { index }` and `Budget { index }`
 //!   must be `N + 1` and `FacetCap { facets }` the facet count of `Tᴺ`.
 //!
 //! Nothing here assumes that a set is the exact `Pre(T̃ˡ⁻¹) ∩ X`: a set replaced by an
@@ -442,7 +446,11 @@ fn check_set(
     }
     let nm = containment_margin(&family.sets[l - 1], t)?;
     c.nesting_margin = c.nesting_margin.max(nm);
-    c.check_state(Check::Nesting, l, nm, &format!("T^{} ⊆ T^{l}", l - 1));
+    if family.nested {
+        // a family stored as not nested claims only the Pre property (its on-line
+        // index scans the sets in order)
+        c.check_state(Check::Nesting, l, nm, &format!("T^{} ⊆ T^{l}", l - 1));
+    }
     let tilde = &family.tilde[l - 1];
     let d = sys.disturbance();
     let rm = containment_margin(&MinkowskiSum::new(tilde, d)?, &family.sets[l - 1])?;
@@ -627,15 +635,12 @@ fn check_status(c: &mut Certificate, family: &Family) {
         }
         last = r.index;
     }
-    let sets_nested = c.nesting_margin <= tol;
-    if family.nested != sets_nested {
+    if family.nested && c.nesting_margin > tol {
         bad(
             c,
             c.nesting_margin,
             format!(
-                "status: the stored flag nested = {} but the sets {} nested (worst margin {:.6e})",
-                family.nested,
-                if sets_nested { "are" } else { "are not" },
+                "status: the stored flag nested = true but the sets are not nested (worst margin {:.6e})",
                 c.nesting_margin
             ),
         );

@@ -10,7 +10,7 @@ use rand::{Rng, SeedableRng};
 use stmpc_engine::certify::certify;
 use stmpc_engine::design::{Design, NoProgress, TerminalSpec};
 use stmpc_engine::disturbance::Disturbance;
-use stmpc_engine::family::{controllable_family, one_step, FamilySettings, PreMethod};
+use stmpc_engine::family::{controllable_family, one_step, FamilySettings, InnerMode, PreMethod};
 use stmpc_engine::LtiSystem;
 use stmpc_geometry::{AxisBox, HPolytope, Support, Tolerance};
 
@@ -267,6 +267,9 @@ fn measure_vehicle4_under_budgets() {
             cert.certified,
             t.elapsed().as_secs_f64()
         );
+        for f in cert.failures.iter().take(5) {
+            println!("  failure: {}", f.message);
+        }
     }
 }
 
@@ -276,24 +279,40 @@ fn measure_vehicle4_under_budgets() {
 /// trip, and an approximated set grown beyond its exact set (scaled by 1.02) is caught.
 #[test]
 fn approximated_sets_are_inner_certified_and_a_tampered_one_is_caught() {
+    for mode in [InnerMode::Free, InnerMode::Nested] {
+        approximated_sets_are_inner_certified(mode);
+    }
+}
+
+fn approximated_sets_are_inner_certified(mode: InnerMode) {
     let sys = vehicle4();
     let budget = 200;
     let d = vehicle4_design(FamilySettings {
         facet_budget: Some(budget),
-        ..FamilySettings::fixed(1)
+        inner: mode,
+        ..FamilySettings::fixed(if mode == InnerMode::Free { 3 } else { 1 })
     });
     let fam = d.controller.family();
+    if mode == InnerMode::Nested {
+        assert!(fam.nested);
+    }
     assert!(!fam.inner.is_empty(), "{:?}", fam.status);
     for r in &fam.inner {
         let l = r.index;
         let q = &fam.sets[l];
         assert!(q.n_rows() <= budget && r.facets == q.n_rows(), "T^{l}");
-        assert!(r.exact_facets > budget, "T^{l}");
+        // after the first free inner set every set is approximated (and proved by LPs)
+        let first = fam.inner[0].index;
+        assert!(
+            r.exact_facets > budget || (mode == InnerMode::Free && l > first),
+            "T^{l}"
+        );
         assert!(
             r.volume_ratio > 0.0 && r.volume_ratio <= 1.0,
             "T^{l}: {r:?}"
         );
-        let (_, exact) = one_step(&sys, &fam.sets[l - 1], PreMethod::Minkowski, &TOL).unwrap();
+        assert!(r.shrink > 0.5 && r.shrink <= 1.0, "T^{l}: {r:?}");
+        let (_, exact) = one_step(&sys, &fam.sets[l - 1], PreMethod::Lifted, &TOL).unwrap();
         let worst = q
             .vertices()
             .unwrap()
@@ -307,6 +326,17 @@ fn approximated_sets_are_inner_certified_and_a_tampered_one_is_caught() {
     }
     let cert = certify(&sys, fam, &d.gain, &[0.0; 4], &[0.0; 2], &TOL).unwrap();
     assert!(cert.certified, "{:?}", cert.failures);
+    if !fam.nested {
+        // a family that is not nested, stored as nested, claims a binary-search index
+        let mut claimed = fam.clone();
+        claimed.nested = true;
+        let cert = certify(&sys, &claimed, &d.gain, &[0.0; 4], &[0.0; 2], &TOL).unwrap();
+        assert!(!cert.certified);
+        assert!(cert
+            .failures
+            .iter()
+            .any(|f| f.check == stmpc_engine::certify::Check::Nesting));
+    }
     let text = serde_json::to_string(fam).unwrap();
     let back: stmpc_engine::family::Family = serde_json::from_str(&text).unwrap();
     assert_eq!(&back, fam);

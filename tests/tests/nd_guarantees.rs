@@ -25,24 +25,51 @@ use stmpc_engine::LtiSystem;
 use stmpc_geometry::Tolerance;
 
 fn design(sys: &LtiSystem, sets: usize) -> Controller {
+    design_with(sys, FamilySettings::fixed(sets))
+}
+
+fn design_with(sys: &LtiSystem, settings: FamilySettings) -> Controller {
     let (n, m) = (sys.n(), sys.m());
+    let sets = settings.max_sets;
     let d = Design::new(sys.clone())
         .lqr(faer::Mat::identity(n, n), faer::Mat::identity(m, m))
         .terminal(TerminalSpec::auto())
-        .family(FamilySettings::fixed(sets))
+        .family(settings)
         .build(&mut NoProgress)
         .unwrap();
     let fam = d.controller.family();
     assert_eq!(fam.method, PreMethod::Minkowski);
     assert_eq!(fam.lifted_from, None, "the Minkowski path handed over");
-    assert_eq!(fam.n(), sets);
+    assert_eq!(fam.n(), sets, "{:?}", fam.status);
     d.controller
 }
 
 /// Starts: every third state 99.9 % of the way from `Tᴺ`'s Chebyshev centre to one of
-/// its vertices, the others uniform in `Tᴺ` (`simulate::sample_states`).
+/// its vertices, the others uniform in `Tᴺ` (`simulate::sample_states`); for a family
+/// that is not nested, from `T^{N−k mod N}` in turn, so that the sets below the top
+/// are tried too.
 fn starts(ctrl: &Controller, k: usize, seed: u64) -> Vec<Vec<f64>> {
-    let top = ctrl.family().sets.last().unwrap();
+    let fam = ctrl.family();
+    if !fam.nested {
+        let n = fam.n();
+        return (0..k)
+            .flat_map(|i| {
+                let l = n - i % n;
+                let set = &fam.sets[l];
+                let c = set.chebyshev_ball().unwrap().center;
+                let v = set.vertices().unwrap();
+                let mut x = sample_states(set, 1, seed + i as u64).unwrap();
+                x.push(
+                    c.iter()
+                        .zip(&v[i % v.len()])
+                        .map(|(a, b)| a + 0.999 * (b - a))
+                        .collect(),
+                );
+                x.into_iter().nth(i % 2)
+            })
+            .collect();
+    }
+    let top = fam.sets.last().unwrap();
     let verts = top.vertices().unwrap();
     let c = top.chebyshev_ball().unwrap().center;
     let mut r = StdRng::seed_from_u64(seed);
@@ -131,6 +158,28 @@ fn chain3_guarantees_hold_in_closed_loop() {
 fn vehicle4_coupled_guarantees_hold_in_closed_loop() {
     let b = stmpc_plants::benchmarks::vehicle4_coupled().unwrap();
     check_suite("vehicle4_coupled", &design(&b.sys, 2), 12, 41);
+}
+
+/// Under a facet budget with free inner approximations (the default) the family need
+/// not be nested; every set is still robustly one-step controllable into the previous
+/// one, so the first set holding the state (the on-line index, a scan) drops at every
+/// step. Starts from every set, not only the top one.
+#[test]
+fn vehicle4_coupled_guarantees_hold_under_a_facet_budget() {
+    let b = stmpc_plants::benchmarks::vehicle4_coupled().unwrap();
+    let ctrl = design_with(
+        &b.sys,
+        FamilySettings {
+            facet_budget: Some(300),
+            ..FamilySettings::fixed(8)
+        },
+    );
+    let fam = ctrl.family();
+    assert!(fam.inner.len() >= 5, "{:?}", fam.inner);
+    assert!(fam.inner.iter().all(|r| r.facets <= 300));
+    // the free sets are not nested here, so the scan path of the index is the one tried
+    assert!(!fam.nested);
+    check_suite("vehicle4_coupled (facet budget 300)", &ctrl, 16, 43);
 }
 
 #[test]

@@ -265,6 +265,11 @@ pub struct FamilySpec {
     /// approximation with at most this many (none: every set exact; at least `2n`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub facet_budget: Option<usize>,
+    /// How a set over `facet_budget` is approximated: `"free"` (the default: the hull
+    /// of vertices of the exact set; the family need not be nested) or `"nested"` (the
+    /// hull of the previous set and vertices of the exact set).
+    #[serde(default)]
+    pub inner: stmpc_engine::family::InnerMode,
     /// Wall-time budget of the family in seconds (none: no limit); the run then stops
     /// with status `budget` and keeps every set computed.
     #[serde(default, skip_serializing_if = "Option::is_none")]

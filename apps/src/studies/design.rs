@@ -136,6 +136,7 @@ pub fn builder(s: &Scenario, on_stage: Option<StageHook>) -> Result<(LtiSystem, 
         facet_cap: s.family.facet_cap,
         method: s.family.method,
         facet_budget: s.family.facet_budget,
+        inner: s.family.inner,
         time_budget_s: s.family.time_budget_s,
         on_stage,
         ..Default::default()

@@ -58,7 +58,9 @@ impl Controller {
             holds(rows, b, x)
         };
         if !self.family.nested {
-            return sets.iter().position(|s| s.contains_tol(x, self.tol()));
+            // the first set holding x: every set is robustly one-step controllable into
+            // the previous one, so the index still drops by one per step
+            return (0..sets.len()).find(|&l| inside(l));
         }
         if let Some(sec) = &self.sectors {
             let p = [x[0], x[1]];

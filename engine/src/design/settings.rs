@@ -4,7 +4,7 @@
 
 use super::{Design, GainSpec, TerminalSpec};
 use crate::controller::Cost;
-use crate::family::{FamilySettings, PreMethod};
+use crate::family::{FamilySettings, InnerMode, PreMethod};
 use crate::linalg::{mat_from_rows, mat_to_rows};
 use crate::{EngineError, LtiSystem, Result};
 use serde::{Deserialize, Serialize};
@@ -32,6 +32,10 @@ pub enum GainSettings {
     },
 }
 
+fn nested() -> InnerMode {
+    InnerMode::Nested
+}
+
 /// The serialisable part of [`FamilySettings`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
@@ -49,6 +53,10 @@ pub struct FamilySettingsRecord {
     /// [`FamilySettings::facet_budget`] (absent: every set exact).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub facet_budget: Option<usize>,
+    /// [`FamilySettings::inner`] (absent: [`InnerMode::Nested`], what records written
+    /// before the field were computed with).
+    #[serde(default = "nested", skip_serializing_if = "InnerMode::is_nested")]
+    pub inner: InnerMode,
     /// [`FamilySettings::numerics`] (the tolerance, the LP backend, the threads).
     #[serde(default)]
     pub numerics: Numerics,
@@ -69,6 +77,7 @@ impl FamilySettingsRecord {
             facet_cap: settings.facet_cap,
             method: settings.method,
             facet_budget: settings.facet_budget,
+            inner: settings.inner,
             numerics: settings.numerics,
             support_targets: settings.contains_sets.len(),
         }
@@ -92,6 +101,7 @@ impl FamilySettingsRecord {
             facet_cap: self.facet_cap,
             method: self.method,
             facet_budget: self.facet_budget,
+            inner: self.inner,
             numerics: self.numerics,
             ..Default::default()
         })

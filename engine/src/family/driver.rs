@@ -1,23 +1,24 @@
 //! The recursion `Tˡ = Pre(Tˡ⁻¹ ⊖ D) ∩ X` and its stopping rules ([`controllable_family`]),
 //! and one step on its own ([`one_step`]).
 
-use super::inner::{inner_approximation, InnerApproximation};
+use super::inner::{inner_approximation, InnerApproximation, Reach, Reference};
 use super::lifted::LiftedStep;
 use super::minkowski::MinkowskiStep;
 use super::planar::PlanarPre;
 use super::product::ProductStep;
 use super::Shape;
 use super::{
-    Budget, Family, FamilyFailure, FamilyProgress, FamilySettings, FamilyStatus, PreMethod,
-    PreStep, StepHooks,
+    Budget, Family, FamilyFailure, FamilyProgress, FamilySettings, FamilyStatus, InnerMode,
+    PreMethod, PreStep, StepHooks,
 };
 use crate::blocks::split_blocks;
 use crate::system::LtiSystem;
 use crate::{EngineError, Result};
 use std::time::{Duration, Instant};
 use stmpc_geometry::ops::containment::containment_margin;
+use stmpc_geometry::ops::pontryagin::pontryagin_rhs;
 use stmpc_geometry::planar;
-use stmpc_geometry::{HPolytope, Tolerance};
+use stmpc_geometry::{DdPolytope, HPolytope, Tolerance};
 
 /// Computes the family from `T⁰` (in the same coordinates as `X`).
 ///
@@ -157,6 +158,8 @@ struct Computed {
     next_shape: Option<Shape>,
     nesting_margin: f64,
     nested: bool,
+    /// `Tˡ ⊆ Tˡ⁻¹` (within the tolerance).
+    within_prev: bool,
     converged: bool,
 }
 
@@ -233,6 +236,8 @@ impl Recursion<'_> {
                 return Ok(fam);
             }
             let t_step = Instant::now();
+            // after a free inner approximation the sets need not be nested (InnerMode)
+            let free = settings.inner == InnerMode::Free && !fam.inner.is_empty();
             let mut computed = match self.compute(&fam.sets[l - 1], &prev_shape, l) {
                 Ok(c) => c,
                 Err(_) if self.stepper.out_of_time() => {
@@ -244,11 +249,23 @@ impl Recursion<'_> {
                     return Ok(fam);
                 }
             };
+            if free && !computed.nested && computed.within_prev {
+                // Tˡ ⊆ Tˡ⁻¹ and the sets after it only shrink: the family cannot grow
+                fam.status = FamilyStatus::Budget {
+                    which: Budget::Facets {
+                        budget: settings.facet_budget.unwrap_or(0),
+                        exact_facets: computed.next.n_rows(),
+                    },
+                    index: l,
+                };
+                return Ok(fam);
+            }
             let mut stop_after = None;
-            if let Some(budget) = settings
-                .facet_budget
-                .filter(|&b| computed.next.n_rows() > b && computed.nested && !computed.converged)
-            {
+            // after a free inner set every set is approximated: its exact set comes from
+            // the hull's rows, so it is proved by LPs rather than taken as computed
+            if let Some(budget) = settings.facet_budget.filter(|&b| {
+                (computed.next.n_rows() > b && computed.nested && !computed.converged) || free
+            }) {
                 let exact_facets = computed.next.n_rows();
                 let no_room = FamilyStatus::Budget {
                     which: Budget::Facets {
@@ -262,9 +279,13 @@ impl Recursion<'_> {
                     return Ok(fam);
                 }
                 match self.approximate(l, &fam.sets[l - 1], &prev_shape, computed, budget, &hooks) {
-                    Ok(Some((c, record, stopped))) => {
+                    Ok(Some((c, record, stopped, dd))) => {
+                        self.stepper.reuse(&c.next, dd);
                         computed = c;
                         fam.inner.push(record);
+                        if settings.inner == InnerMode::Free {
+                            self.stepper.set_candidates_only();
+                        }
                         if stopped {
                             stop_after = Some(out_of_time(l + 1));
                         }
@@ -298,7 +319,8 @@ impl Recursion<'_> {
                 elapsed: start.elapsed().as_secs_f64(),
                 max_sets: settings.max_sets,
             });
-            if !computed.nested {
+            let may_leave_nesting = settings.inner == InnerMode::Free && !fam.inner.is_empty();
+            if !computed.nested && !may_leave_nesting {
                 fam.status = FamilyStatus::NotNested {
                     index: l,
                     margin: computed.nesting_margin,
@@ -371,20 +393,20 @@ impl Recursion<'_> {
             };
             let nesting_margin = margin(prev, prev_shape, &next).unwrap_or(f64::MAX);
             let nested = nesting_margin <= 10.0 * tol.distance(next.scale());
-            let converged = nested
-                && match &next_shape {
-                    Some(p) => !p.exceeds(prev, tol.distance(prev.scale())),
-                    None => containment_margin(&next, prev)
-                        .map(|m| m <= tol.distance(prev.scale()))
-                        .unwrap_or(false),
-                };
+            let within_prev = match &next_shape {
+                Some(p) => !p.exceeds(prev, tol.distance(prev.scale())),
+                None => containment_margin(&next, prev)
+                    .map(|m| m <= tol.distance(prev.scale()))
+                    .unwrap_or(false),
+            };
             Ok(Computed {
                 tilde,
                 next,
                 next_shape,
                 nesting_margin,
                 nested,
-                converged,
+                within_prev,
+                converged: nested && within_prev,
             })
         })
     }
@@ -400,10 +422,26 @@ impl Recursion<'_> {
         computed: Computed,
         budget: usize,
         hooks: &StepHooks,
-    ) -> Result<Option<(Computed, InnerApproximation, bool)>> {
-        let settings = self.settings;
+    ) -> Result<Option<(Computed, InnerApproximation, bool, DdPolytope)>> {
+        let (sys, settings) = (self.sys, self.settings);
         let tol = &settings.numerics.tol;
+        let candidates_only = self.stepper.candidates_only();
         self.workers.run(move || {
+            // the free hull is proved into the row-wise T̃ˡ⁻¹ = Tˡ⁻¹ ⊖ D, which is
+            // exact in H-representation, and that is the target stored with it
+            let target = match settings.inner {
+                InnerMode::Free => Some(HPolytope::from_halfspaces(
+                    &prev.rows(),
+                    &pontryagin_rhs(prev, sys.disturbance(), tol)?,
+                )?),
+                InnerMode::Nested => None,
+            };
+            let reach = target.as_ref().map(|target| Reach {
+                sys,
+                target,
+                lp: settings.numerics.lp,
+                tol: *tol,
+            });
             hooks.tick(l, "vertices of the exact Tˡ", 0, 1);
             let exact_vertices = match &computed.next_shape {
                 Some(Shape::Vertices(v)) => v.clone(),
@@ -415,6 +453,13 @@ impl Recursion<'_> {
                 &computed.next,
                 &exact_vertices,
                 prev,
+                settings.inner,
+                if candidates_only {
+                    Reference::HomothetPre
+                } else {
+                    Reference::Exact
+                },
+                reach.as_ref(),
                 budget,
                 settings.volume_samples,
                 tol,
@@ -434,15 +479,17 @@ impl Recursion<'_> {
             let nested = nesting_margin <= 10.0 * tol.distance(a.set.scale());
             Ok(Some((
                 Computed {
-                    tilde: computed.tilde,
+                    tilde: target.unwrap_or(computed.tilde),
                     next: a.set,
                     next_shape: Some(Shape::Vertices(a.vertices)),
                     nesting_margin,
                     nested,
+                    within_prev: false,
                     converged: false,
                 },
                 a.record,
                 a.stopped,
+                a.dd,
             )))
         })
     }

@@ -1,29 +1,45 @@
 //! Complexity control that keeps the guarantee: a set `Tˡ` with more facets than the
 //! budget ([`FamilySettings::facet_budget`](super::FamilySettings::facet_budget)) is
-//! replaced by an inner approximation `Qˡ`,
+//! replaced by an inner approximation `Qˡ ⊆ Tˡ = Pre(T̃ˡ⁻¹) ∩ X`, the hull of some of its
+//! vertices grown farthest vertex first while it keeps at most the budget of facets
+//! ([`DdPolytope::grown_hull`], cuts of the polar). Two kinds
+//! ([`InnerMode`]):
 //!
-//! ```text
-//! Tˡ⁻¹ ⊆ Qˡ = conv(Tˡ⁻¹ ∪ S) ⊆ Tˡ,     S ⊆ vert(Tˡ),
-//! ```
+//! * **free** (the default): `Qˡ = conv(S)`, `S ⊆ vert(Tˡ)`, grown from a small box at
+//!   the centroid `c` of `Tˡ`'s vertices. The whole budget goes to `Tˡ`'s own shape, and
+//!   `Qˡ` need not contain `Qˡ⁻¹`. The hull is then shrunk about `c` by the largest
+//!   factor `s ≤ 1` that puts every vertex `100·tol.distance` inside the rows of `Tˡ` and
+//!   — by one LP in `(s, u)` per vertex ([`Reach`]) — inside `Pre(T̃ˡ⁻¹) ∩ X` for the
+//!   row-wise `T̃ˡ⁻¹ = Qˡ⁻¹ ⊖ D` (exact in H-representation, and stored as the step's
+//!   target). So the guarantee of each set is proved from the stored rows, not taken
+//!   from the double description that supplied the candidates (after a hull, whose
+//!   facets come from nearly coplanar vertices, that description is accurate only to
+//!   `~10⁻⁷` of the scale). From the first free set on, every set is approximated so,
+//!   and the `Pre` step skips its redundancy removal (its vertices are only
+//!   candidates).
+//! * **nested**: `Qˡ = conv(Qˡ⁻¹ ∪ S)`, grown from `Qˡ⁻¹` (which `Tˡ` contains): the
+//!   family stays nested, but each set keeps its predecessor's facets within the budget,
+//!   so growth stops early.
 //!
-//! grown from `Tˡ⁻¹` (which `Tˡ` contains) by adding the vertex of `Tˡ` farthest outside,
-//! one at a time, as long as the hull keeps at most the budget of facets
-//! ([`DdPolytope::grown_hull`], cuts of the polar). Since `Qˡ ⊆ Tˡ = Pre(T̃ˡ⁻¹) ∩ X`, every
-//! point of `Qˡ` still reaches `T̃ˡ⁻¹ = Tˡ⁻¹ ⊖ D` with some `u ∈ U`, and the next step
-//! starts from `Qˡ`: the family stays nested, each set robustly one-step controllable
-//! into the previous one, and `T⁰` is reached within `N` steps. Inner-ness is verified,
-//! not assumed: the vertices of `Qˡ`, enumerated again from its minimal H-representation,
-//! must lie in `Tˡ` (within `10·tol.distance`), else the step fails naming the set.
+//! Since `Qˡ ⊆ Pre(T̃ˡ⁻¹) ∩ X`, every point of `Qˡ` reaches `T̃ˡ⁻¹` with some `u ∈ U`: each
+//! set is robustly one-step controllable into the previous one, the index
+//! `min{l : x ∈ Qˡ}` drops by one per step, and `T⁰` is reached within `N` steps.
+//! Inner-ness is verified, not assumed: the vertices of `Qˡ`, enumerated again from its
+//! minimal H-representation, must lie in `Tˡ` (within `10·tol.distance`), else the step
+//! fails naming the set; `certify` then checks every set like any other.
 //!
 //! The volume ratio `vol Qˡ / vol Tˡ` is exact in 2-D (polygon areas) and otherwise a
 //! Monte-Carlo estimate: uniform samples in the bounding box of `Tˡ` from a generator
 //! seeded by `l`, `ratio = #(in Qˡ) / #(in Tˡ)` ([`VolumeEstimate`]).
 
+use super::InnerMode;
+use crate::system::LtiSystem;
 use crate::{EngineError, Result};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use stmpc_geometry::dd::HullGrowth;
+use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
 use stmpc_geometry::{DdPolytope, HPolytope, Tolerance};
 
 /// How the volume ratio of an inner approximation was obtained.
@@ -66,12 +82,143 @@ pub struct InnerApproximation {
     /// The largest row violation of the inner set's vertices in the exact set (`≤ 0` up
     /// to the tolerance: the inner-ness check).
     pub inner_margin: f64,
+    /// The factor by which the hull was shrunk about its centre to lie inside the exact
+    /// set and `Pre(T̃ˡ⁻¹) ∩ X` with room ([`InnerMode::Free`]; 1: not shrunk).
+    #[serde(default = "one")]
+    pub shrink: f64,
+    /// What the `exact_*` fields and `volume_ratio` refer to.
+    #[serde(default, skip_serializing_if = "Reference::is_exact")]
+    pub reference: Reference,
+}
+
+/// The set an [`InnerApproximation`] is measured against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Reference {
+    /// The exact `Tˡ = Pre(T̃ˡ⁻¹) ∩ X`.
+    #[default]
+    Exact,
+    /// `Pre(H) ∩ X` for the largest homothet `H` of `Tˡ⁻¹` inside `T̃ˡ⁻¹`, which is
+    /// inside the exact `Tˡ`: the volume ratio is then an upper bound of the ratio to
+    /// the exact set (from the second free set on, where the exact set is not
+    /// computed; [`InnerMode::Free`]).
+    HomothetPre,
+}
+
+impl Reference {
+    fn is_exact(&self) -> bool {
+        *self == Reference::Exact
+    }
+}
+
+impl std::fmt::Display for Reference {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Reference::Exact => "exact",
+            Reference::HomothetPre => "inner Pre",
+        })
+    }
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// `Pre(target) ∩ X` of a system, for the LP check of a free inner approximation:
+/// each vertex `v` of the hull is moved towards the centre `c` until
+/// `A(c + s(v − c)) + Bu ∈ target` for some `u ∈ U` and `c + s(v − c) ∈ X`, with `margin`
+/// to spare (one LP in `(s, u)` per vertex, in parallel); by convexity the hull scaled
+/// by the smallest `s` lies in `Pre(target) ∩ X`. This proves the step's guarantee from
+/// the stored rows alone, whatever the accuracy of the double description that gave
+/// the candidate vertices.
+pub(super) struct Reach<'a> {
+    pub(super) sys: &'a LtiSystem,
+    /// `T̃ˡ⁻¹`.
+    pub(super) target: &'a HPolytope,
+    pub(super) lp: LpBackend,
+    pub(super) tol: Tolerance,
+}
+
+impl Reach<'_> {
+    /// The smallest `s ∈ [0, 1]` over `vertices` (type docs).
+    ///
+    /// # Errors
+    /// [`EngineError::NoInvariantSet`] when `c` itself does not reach the target; an LP
+    /// that breaks down.
+    fn factor(&self, vertices: &[Vec<f64>], c: &[f64], margin: f64) -> Result<f64> {
+        use rayon::prelude::*;
+        let (n, m) = (self.sys.n(), self.sys.m());
+        let (a, b) = (self.sys.a(), self.sys.b());
+        let ac = crate::linalg::mat_vec(a, c);
+        // rows over (s, u): h·A·d·s + h·B·u ≤ g − margin − h·A·c
+        let hb: Vec<Vec<f64>> = self
+            .target
+            .halfspaces()
+            .map(|(h, _)| {
+                (0..m)
+                    .map(|j| (0..n).map(|i| h[i] * b[(i, j)]).sum())
+                    .collect()
+            })
+            .collect();
+        let factors: Vec<Result<f64>> = vertices
+            .par_iter()
+            .map(|v| {
+                let d: Vec<f64> = v.iter().zip(c).map(|(x, ci)| x - ci).collect();
+                let ad = crate::linalg::mat_vec(a, &d);
+                let mut rows = DenseRows::new(m + 1);
+                let mut r = vec![0.0; m + 1];
+                for ((h, g), hb) in self.target.halfspaces().zip(&hb) {
+                    r[0] = dot(h, &ad);
+                    r[1..].copy_from_slice(hb);
+                    rows.push(&r, g - margin - dot(h, &ac));
+                }
+                for (f, e) in self.sys.u_set().halfspaces() {
+                    r[0] = 0.0;
+                    r[1..].copy_from_slice(f);
+                    rows.push(&r, e);
+                }
+                r[1..].iter_mut().for_each(|x| *x = 0.0);
+                for (x, e) in self.sys.x_set().halfspaces() {
+                    r[0] = dot(x, &d);
+                    rows.push(&r, e - margin - dot(x, c));
+                }
+                r[0] = 1.0;
+                rows.push(&r, 1.0);
+                r[0] = -1.0;
+                rows.push(&r, 0.0);
+                let mut obj = vec![0.0; m + 1];
+                obj[0] = 1.0;
+                let sol = maximize(&rows, &obj, self.lp, &self.tol)?;
+                Ok(match sol.status {
+                    LpStatus::Optimal => sol.x[0],
+                    _ => f64::NEG_INFINITY,
+                })
+            })
+            .collect();
+        let mut s = 1.0f64;
+        for f in factors {
+            s = s.min(f?);
+        }
+        if s == f64::NEG_INFINITY {
+            return Err(EngineError::NoInvariantSet {
+                region: "Tˡ (inner approximation)",
+                explanation: "the centre of the exact set's vertices does not reach T̃ˡ⁻¹ with the inputs in U (the exact set as computed is not inside Pre(T̃ˡ⁻¹) ∩ X)".into(),
+            });
+        }
+        Ok(s)
+    }
+}
+
+fn dot(a: &[f64], x: &[f64]) -> f64 {
+    a.iter().zip(x).map(|(p, q)| p * q).sum()
 }
 
 /// The inner set of one step and what it took.
 pub(super) struct Approximated {
     pub(super) set: HPolytope,
     pub(super) vertices: Vec<Vec<f64>>,
+    /// Both representations of `set` (for the next step).
+    pub(super) dd: DdPolytope,
     pub(super) record: InnerApproximation,
     /// Vertices of `Tˡ` added to `Tˡ⁻¹` (0: the budget lets the set grow no further).
     pub(super) added: usize,
@@ -93,26 +240,29 @@ pub(super) fn inner_approximation(
     exact: &HPolytope,
     exact_vertices: &[Vec<f64>],
     prev: &HPolytope,
+    mode: InnerMode,
+    reference: Reference,
+    reach: Option<&Reach<'_>>,
     budget: usize,
     samples: usize,
     tol: &Tolerance,
     stop: &mut dyn FnMut(usize) -> bool,
 ) -> Result<Approximated> {
-    let n = exact.dim();
-    let start = DdPolytope::from_hpolytope(prev, tol)?;
-    let k = start.n_vertices().max(1) as f64;
-    let center: Vec<f64> = (0..n)
-        .map(|j| {
-            (0..start.n_vertices())
-                .map(|v| start.vertex(v)[j])
-                .sum::<f64>()
-                / k
-        })
-        .collect();
     let scale = exact.scale();
     // gains below this are not worth a facet (and would leave features below the
     // tolerance, which the next step's double description cannot resolve)
     let min_gain = 1e-6 * scale;
+    let (start, center) = match mode {
+        InnerMode::Nested => {
+            let start = DdPolytope::from_hpolytope(prev, tol)?;
+            let center = centroid(
+                (0..start.n_vertices()).map(|v| start.vertex(v)),
+                exact.dim(),
+            );
+            (start, center)
+        }
+        InnerMode::Free => seed_box(exact, exact_vertices, tol)?,
+    };
     let mut added = 0;
     let (hull, growth) =
         start.grown_hull(&center, exact_vertices, budget, min_gain, 8, &mut |a| {
@@ -120,8 +270,32 @@ pub(super) fn inner_approximation(
             stop(a)
         })?;
     let stopped = growth == HullGrowth::Stopped;
-    let e = stmpc_geometry::ops::vertices::enumerate(&hull.to_hpolytope(), tol)?;
-    let (set, vertices) = (e.facets, e.vertices);
+    // both representations again from the rows, which is what is stored
+    let mut dd = DdPolytope::from_hpolytope(&hull.to_hpolytope(), tol)?;
+    let mut shrink = 1.0;
+    if mode == InnerMode::Free {
+        // the candidates are the exact set's vertices as computed, outside its rows by
+        // up to their rounding; a hull of them is pulled inside by a margin far above it
+        let margin = 100.0 * tol.distance(scale);
+        let vertices = dd.vertices();
+        shrink = room_factor(&vertices, &center, exact, margin);
+        if let Some(r) = reach {
+            // and into Pre(T̃ˡ⁻¹) ∩ X itself, proved by LPs at its vertices
+            shrink = shrink.min(r.factor(&vertices, &center, margin)?);
+        }
+        if !(shrink.is_finite() && shrink > 0.5) {
+            return Err(EngineError::NoInvariantSet {
+                region: "Tˡ (inner approximation)",
+                explanation: format!(
+                    "the hull of the exact set's vertices would have to shrink by the factor {shrink:e} about its centre to lie {margin:e} inside Pre(T̃ˡ⁻¹) ∩ X"
+                ),
+            });
+        }
+        if shrink < 1.0 {
+            dd = dd.homothety(&center, shrink, &center)?;
+        }
+    }
+    let (set, vertices) = (dd.to_hpolytope(), dd.vertices());
     let mut inner_margin = f64::NEG_INFINITY;
     for v in &vertices {
         inner_margin = inner_margin.max(exact.max_violation(v));
@@ -157,14 +331,80 @@ pub(super) fn inner_approximation(
         volume_ratio,
         volume,
         inner_margin,
+        shrink,
+        reference,
     };
     Ok(Approximated {
         set,
         vertices,
+        dd,
         record,
         added: if grew { added.max(1) } else { 0 },
         stopped,
     })
+}
+
+/// The largest `s ≤ 1` that keeps every point `c + s·(v − c)` at least `margin` inside
+/// every row of `exact`.
+fn room_factor(vertices: &[Vec<f64>], c: &[f64], exact: &HPolytope, margin: f64) -> f64 {
+    let mut s = 1.0f64;
+    for v in vertices {
+        let d: Vec<f64> = v.iter().zip(c).map(|(x, ci)| x - ci).collect();
+        for (a, b) in exact.halfspaces() {
+            let ad = dot(a, &d);
+            if ad > 0.0 {
+                s = s.min((b - margin - dot(a, c)) / ad);
+            }
+        }
+    }
+    s
+}
+
+/// The mean of `points` (`n` coordinates each).
+fn centroid<'a>(points: impl Iterator<Item = &'a [f64]>, n: usize) -> Vec<f64> {
+    let mut c = vec![0.0; n];
+    let mut k = 0usize;
+    for p in points {
+        for (cj, pj) in c.iter_mut().zip(p) {
+            *cj += pj;
+        }
+        k += 1;
+    }
+    let k = k.max(1) as f64;
+    c.iter_mut().for_each(|cj| *cj /= k);
+    c
+}
+
+/// The start of a free hull: a small box about the centroid `c` of `exact`'s vertices,
+/// of half-width a hundredth of `minᵢ (bᵢ − aᵢ·c)/‖aᵢ‖₁` (so it lies strictly inside
+/// `exact`); the first vertices added swallow it.
+fn seed_box(
+    exact: &HPolytope,
+    exact_vertices: &[Vec<f64>],
+    tol: &Tolerance,
+) -> Result<(DdPolytope, Vec<f64>)> {
+    let n = exact.dim();
+    let c = centroid(exact_vertices.iter().map(Vec::as_slice), n);
+    let depth = exact
+        .halfspaces()
+        .map(|(a, b)| {
+            (b - a.iter().zip(&c).map(|(p, q)| p * q).sum::<f64>())
+                / a.iter().map(|x| x.abs()).sum::<f64>()
+        })
+        .fold(f64::INFINITY, f64::min);
+    if !(depth.is_finite() && depth > 0.0) {
+        return Err(EngineError::NoInvariantSet {
+            region: "Tˡ (inner approximation)",
+            explanation: format!(
+                "the centroid of the exact set's vertices is not inside it (depth {depth:e})"
+            ),
+        });
+    }
+    let r = 0.01 * depth;
+    let lo: Vec<f64> = c.iter().map(|x| x - r).collect();
+    let hi: Vec<f64> = c.iter().map(|x| x + r).collect();
+    let start = DdPolytope::from_hpolytope(&HPolytope::from_box(&lo, &hi)?, tol)?;
+    Ok((start, c))
 }
 
 /// `vol(inner) / vol(exact)` for `inner ⊆ exact`: polygon areas in 2-D, else a seeded

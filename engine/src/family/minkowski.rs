@@ -28,6 +28,7 @@ use super::{PreStep, Shape, StepHooks};
 use crate::system::LtiSystem;
 use crate::{EngineError, Result};
 use faer::linalg::solvers::DenseSolveCore;
+use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
 use stmpc_geometry::ops::pontryagin::pontryagin_rhs;
 use stmpc_geometry::{DdPolytope, Deadline, GeometryError, HPolytope, Tolerance};
 
@@ -56,6 +57,8 @@ pub(super) struct MinkowskiStep {
     index: usize,
     /// The last step stopped at the deadline.
     timed_out: bool,
+    /// [`PreStep::set_candidates_only`]: the final redundancy removal is skipped.
+    candidates_only: bool,
 }
 
 /// `A⁻¹` when `A` is invertible and well conditioned (`‖A‖∞ ‖A⁻¹‖∞ < 10¹²`, residual
@@ -123,6 +126,7 @@ impl MinkowskiStep {
             hooks: StepHooks::default(),
             index: 0,
             timed_out: false,
+            candidates_only: false,
         })
     }
 
@@ -152,11 +156,15 @@ impl MinkowskiStep {
         }
     }
 
-    /// `T ⊖ D` from `T`'s double description.
+    /// `T ⊖ D` from `T`'s double description (in candidates-only mode, the largest
+    /// homothet of `T` inside it, [`MinkowskiStep::homothet_inside`]).
     fn shrink(&mut self, t: &DdPolytope) -> Result<DdPolytope> {
         self.checkpoint("Tˡ⁻¹ ⊖ D", 0, 1)?;
         let h = t.to_hpolytope();
         let rhs = pontryagin_rhs(&h, self.sys.disturbance(), &self.tol)?;
+        if self.candidates_only {
+            return self.homothet_inside(t, &h, &rhs);
+        }
         if let Some(same_type) = t.with_offsets(&rhs) {
             return Ok(same_type);
         }
@@ -183,6 +191,54 @@ impl MinkowskiStep {
         Ok(out)
     }
 
+    /// The largest homothet `t + s·(T − c)` (`c` the centroid of `T`'s vertices, `s ≤ 1`)
+    /// inside `T ⊖ D = {aᵢ·x ≤ rhsᵢ}`, by one LP in `(t, s)`:
+    /// `aᵢ·t + s·(bᵢ − aᵢ·c) ≤ rhsᵢ`, which holds iff the homothet's support in `aᵢ` is
+    /// within `rhsᵢ` (`h_T(aᵢ) ≤ bᵢ`). It keeps `T`'s combinatorics: after a hull `T` is
+    /// highly degenerate (hundreds of facets through each vertex in 6-D), and the exact
+    /// difference splits each such vertex into many (quad6: a 1,992-facet hull gave a
+    /// `Pre` of 66,205 facets). A `Pre` of a subset of `T ⊖ D` is a subset of the exact
+    /// one, so its vertices remain candidates for the inner approximation, which is
+    /// proved against the exact `T ⊖ D` afterwards.
+    fn homothet_inside(
+        &mut self,
+        t: &DdPolytope,
+        h: &HPolytope,
+        rhs: &[f64],
+    ) -> Result<DdPolytope> {
+        let n = t.dim();
+        let k = t.n_vertices().max(1) as f64;
+        let c: Vec<f64> = (0..n)
+            .map(|j| (0..t.n_vertices()).map(|v| t.vertex(v)[j]).sum::<f64>() / k)
+            .collect();
+        let mut rows = DenseRows::new(n + 1);
+        let mut r = vec![0.0; n + 1];
+        for ((a, b), g) in h.halfspaces().zip(rhs) {
+            r[..n].copy_from_slice(a);
+            r[n] = b - a.iter().zip(&c).map(|(p, q)| p * q).sum::<f64>();
+            rows.push(&r, *g);
+        }
+        r.iter_mut().for_each(|x| *x = 0.0);
+        r[n] = 1.0;
+        rows.push(&r, 1.0);
+        let mut obj = vec![0.0; n + 1];
+        obj[n] = 1.0;
+        let sol = maximize(&rows, &obj, LpBackend::Simplex, &self.tol)?;
+        let s = match sol.status {
+            LpStatus::Optimal => sol.x[n],
+            _ => f64::NEG_INFINITY,
+        };
+        if s.is_nan() || s <= 0.0 {
+            return Err(EngineError::NoInvariantSet {
+                region: "Tˡ⁻¹ ⊖ D",
+                explanation: format!(
+                    "no homothet of the previous set fits inside it (largest factor {s:e}): the disturbance set does not fit"
+                ),
+            });
+        }
+        Ok(t.homothety(&c, s, &sol.x[..n])?)
+    }
+
     /// `A⁻¹(S ⊕ (−BU)) ∩ X`.
     fn pre(&mut self, s: &DdPolytope) -> Result<DdPolytope> {
         let mut q = s.clone();
@@ -201,6 +257,9 @@ impl MinkowskiStep {
         }
         drop(cuts);
         q.refine();
+        if self.candidates_only {
+            return Ok(q);
+        }
         self.checkpoint("redundancy (from the incidence)", 0, 1)?;
         if self.until_deadline(|d| q.prune_or_rebuild_until(d))? {
             self.hooks.tick(self.index, REBUILT, 1, 1);
@@ -244,6 +303,18 @@ impl PreStep for MinkowskiStep {
 
     fn out_of_time(&self) -> bool {
         self.timed_out
+    }
+
+    fn set_candidates_only(&mut self) {
+        self.candidates_only = true;
+    }
+
+    fn candidates_only(&self) -> bool {
+        self.candidates_only
+    }
+
+    fn reuse(&mut self, set: &HPolytope, dd: DdPolytope) {
+        self.last = Some((set.clone(), dd));
     }
 }
 

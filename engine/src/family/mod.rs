@@ -29,9 +29,11 @@
 //! points or a given [`Support`](stmpc_geometry::Support) set (e.g. `B_δ ⊕ T⁰`, eq.
 //! (60)), at convergence (`Tˡ = Tˡ⁻¹`: the maximal robust controllable set), at a facet
 //! cap, or when a step fails ([`FamilyFailure`]) — in which case every set computed so
-//! far is kept. A set that does not contain its predecessor stops the recursion with
-//! [`FamilyStatus::NotNested`], which is an error status: such a family is never
-//! reported as converged.
+//! far is kept. An exact set that does not contain its predecessor stops the recursion
+//! with [`FamilyStatus::NotNested`], which is an error status: such a family is never
+//! reported as converged. (After a free inner approximation, [`InnerMode::Free`], the
+//! sets need not be nested: [`Family::nested`] says whether they are, and the on-line
+//! index scans them in order.)
 //!
 //! Complexity control (`inner.rs`): under a facet budget
 //! ([`FamilySettings::facet_budget`]) a set with too many facets is replaced by a
@@ -53,10 +55,10 @@ mod settings;
 mod status;
 
 pub use driver::{controllable_family, controllable_family_resumed, one_step, FamilyPrefix};
-pub use inner::{InnerApproximation, VolumeEstimate};
+pub use inner::{InnerApproximation, Reference, VolumeEstimate};
 pub use lifted::pre_lifted;
 pub use planar::PlanarPre;
-pub use settings::{FamilySettings, PreMethod, StageHook, StageProgress};
+pub use settings::{FamilySettings, InnerMode, PreMethod, StageHook, StageProgress};
 pub use status::{Budget, FamilyFailure, FamilyStatus};
 
 use crate::Result;
@@ -90,7 +92,9 @@ pub struct Family {
     pub tilde: Vec<HPolytope>,
     /// Why the recursion stopped.
     pub status: FamilyStatus,
-    /// `Tˡ⁻¹ ⊆ Tˡ` verified for every `l`.
+    /// `Tˡ⁻¹ ⊆ Tˡ` verified for every `l` (always for an exact family; a family with
+    /// free inner approximations, [`InnerMode::Free`], need not be nested, and its
+    /// on-line index is then the first set holding the state, by a scan).
     pub nested: bool,
     /// The `Pre` path used.
     pub method: PreMethod,
@@ -167,6 +171,19 @@ trait PreStep: Send {
     fn out_of_time(&self) -> bool {
         false
     }
+    /// From now on the sets are candidates for a free inner approximation, whose
+    /// guarantee is proved by LPs afterwards: a step may skip what makes its result
+    /// minimal (its rows stay valid rows of the exact set, some of them redundant; its
+    /// vertices are candidates, as accurate as the double description keeps them).
+    fn set_candidates_only(&mut self) {}
+    /// Whether the steps are in candidates-only mode ([`PreStep::set_candidates_only`]
+    /// honoured).
+    fn candidates_only(&self) -> bool {
+        false
+    }
+    /// Both representations of the set that the next step starts from, when the
+    /// driver replaced the step's own result by it (an inner approximation).
+    fn reuse(&mut self, _set: &HPolytope, _dd: stmpc_geometry::DdPolytope) {}
 }
 
 /// What a step reports to, and when it must stop ([`PreStep::set_hooks`]).

@@ -44,6 +44,34 @@ pub enum PreMethod {
     Product,
 }
 
+/// How a set over the facet budget ([`FamilySettings::facet_budget`]) is replaced by an
+/// inner approximation `Qˡ ⊆ Tˡ` ([`InnerApproximation`](super::InnerApproximation)).
+/// Either way every point of `Qˡ` reaches `T̃ˡ⁻¹` with some `u ∈ U`, so the index
+/// `min{l : x ∈ Qˡ}` drops by at least one per step and `T⁰` is reached within `N`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InnerMode {
+    /// `Qˡ = conv(S)`, `S ⊆ vert(Tˡ)` grown from the centre of `Tˡ`, farthest vertex
+    /// first: the whole budget goes to `Tˡ`'s own shape. `Qˡ` need not contain `Qˡ⁻¹`,
+    /// so the family need not be nested ([`Family::nested`](super::Family::nested) says
+    /// whether it is; the on-line index then scans the sets in order). The recursion
+    /// stops with [`FamilyStatus::Budget`](super::FamilyStatus::Budget) when a set no
+    /// longer reaches outside its predecessor.
+    #[default]
+    Free,
+    /// `Qˡ = conv(Qˡ⁻¹ ∪ S)`: the family stays nested (the on-line index is a binary
+    /// search), but each set must keep its predecessor's facets within the budget, so
+    /// the layers are thin and growth stops early once the predecessor fills the budget.
+    Nested,
+}
+
+impl InnerMode {
+    /// `Nested`: what a stored family record without the field was computed with.
+    pub fn is_nested(&self) -> bool {
+        *self == InnerMode::Nested
+    }
+}
+
 /// Stopping criteria and options for [`controllable_family`](super::controllable_family).
 #[derive(Clone)]
 pub struct FamilySettings {
@@ -57,13 +85,17 @@ pub struct FamilySettings {
     pub facet_cap: usize,
     /// Complexity control (`None`, the default: every set exact). A set `Tˡ` with more
     /// facets than this is replaced by a certified inner approximation
-    /// ([`InnerApproximation`](super::InnerApproximation)): the hull of `Tˡ⁻¹` and of
-    /// vertices of `Tˡ`, grown farthest vertex first while it has at most this many
-    /// facets (or as many as `Tˡ⁻¹`, if `T⁰` has more). Each set stays robustly one-step
-    /// controllable into the previous one. When the budget lets a set grow no further
-    /// the recursion stops with [`FamilyStatus::Budget`](super::FamilyStatus::Budget).
+    /// ([`InnerApproximation`](super::InnerApproximation)) with at most this many facets
+    /// (with [`InnerMode::Nested`], or as many as `Tˡ⁻¹` if `T⁰` has more): the hull of
+    /// vertices of `Tˡ` (and, nested, of `Tˡ⁻¹`), grown farthest vertex first. Each set stays
+    /// robustly one-step controllable into the previous one. When the budget lets the
+    /// family grow no further the recursion stops with
+    /// [`FamilyStatus::Budget`](super::FamilyStatus::Budget).
     /// At least `2n` (refused otherwise).
     pub facet_budget: Option<usize>,
+    /// How a set over the budget is approximated from inside ([`InnerMode`]; default
+    /// [`InnerMode::Free`]).
+    pub inner: InnerMode,
     /// Uniform samples of the Monte-Carlo volume ratio of an inner approximation in
     /// `n ≥ 3` (default 20,000; `n = 2` uses exact areas).
     pub volume_samples: usize,
@@ -90,6 +122,7 @@ impl Default for FamilySettings {
             contains_sets: Vec::new(),
             facet_cap: 10_000,
             facet_budget: None,
+            inner: InnerMode::Free,
             volume_samples: 20_000,
             time_budget_s: None,
             on_stage: None,
@@ -107,6 +140,7 @@ impl std::fmt::Debug for FamilySettings {
             .field("contains_sets", &self.contains_sets.len())
             .field("facet_cap", &self.facet_cap)
             .field("facet_budget", &self.facet_budget)
+            .field("inner", &self.inner)
             .field("volume_samples", &self.volume_samples)
             .field("time_budget_s", &self.time_budget_s)
             .field("on_stage", &self.on_stage.is_some())

@@ -17,6 +17,7 @@ use super::{Bits, DdPolytope};
 use crate::sets::hpolytope::dot;
 use crate::{GeometryError, Result};
 use rayon::prelude::*;
+use std::collections::BinaryHeap;
 
 /// How [`DdPolytope::grown_hull`] ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,8 +81,16 @@ impl DdPolytope {
     /// hull would then have more than `max(max_facets, current facets)` facets, in which
     /// case it is set aside and the next one tried; growth ends when no candidate is
     /// outside by more than `min_gain`, after `patience` refusals in a row, or when
-    /// `stop()` returns `true` (asked once per added point). `c` must be strictly
-    /// inside `self`.
+    /// `stop(added)` returns `true` (asked before the first point and after each added
+    /// one). `c` must be strictly inside `self`.
+    ///
+    /// The farthest candidate is found lazily: each candidate keeps the violation last
+    /// computed for it, a bound on its current one up to the change of facets (the hull
+    /// only grows), and only the candidate on top is measured again against the current
+    /// hull — `O(facets)` per measurement instead of `O(candidates × facets)` per added
+    /// point. After each added point the hull's facets are recomputed from their tight
+    /// points ([`DdPolytope::refine`] on the polar), so that rounding does not
+    /// accumulate over hundreds of cuts.
     ///
     /// The result contains `self` and lies in the convex hull of `self` and the
     /// candidates; its vertices are (copies of) vertices of `self` and candidates.
@@ -102,73 +111,108 @@ impl DdPolytope {
             crate::error::check_dim("hull candidate", n, p.len())?;
         }
         let mut polar = self.polar(c)?;
-        let mut alive: Vec<Vec<f64>> = candidates
+        let points: Vec<Vec<f64>> = candidates
             .iter()
             .filter(|p| p.iter().all(|x| x.is_finite()))
             .map(|p| p.iter().zip(c).map(|(x, ci)| x - ci).collect())
             .collect();
+        let mut facets = hull_facets(&polar);
+        let mut queue: BinaryHeap<Gain> = points
+            .par_iter()
+            .map(|p| violation(&facets, p))
+            .collect::<Vec<f64>>()
+            .into_iter()
+            .enumerate()
+            .filter(|&(_, g)| g > min_gain)
+            .map(|(k, g)| Gain(g, k))
+            .collect();
         let mut added = 0usize;
+        let mut refusals = 0usize;
+        if stop(added) {
+            return Ok((back_to_primal(&polar, c)?, HullGrowth::Stopped));
+        }
         let outcome = loop {
-            if stop(added) {
-                break HullGrowth::Stopped;
-            }
-            let gains = polar_violations(&polar, &alive);
-            let mut order: Vec<usize> = (0..alive.len()).filter(|&k| gains[k] > min_gain).collect();
-            if order.is_empty() {
+            let Some(Gain(_, k)) = queue.pop() else {
                 break HullGrowth::Complete;
+            };
+            let g = violation(&facets, &points[k]);
+            if g <= min_gain {
+                continue; // inside, and stays inside as the hull grows
             }
-            order.sort_by(|&i, &j| gains[j].total_cmp(&gains[i]));
+            if queue.peek().is_some_and(|next| next.0 > g) {
+                queue.push(Gain(g, k));
+                continue;
+            }
             let cap = max_facets.max(polar.n_vertices());
-            let mut accepted = None;
-            for &k in order.iter().take(patience.max(1)) {
-                let mut trial = polar.clone();
-                if trial.cut(&alive[k], 1.0).is_ok()
-                    && trial.prune().is_ok()
-                    && trial.n_vertices() <= cap
-                {
-                    accepted = Some((k, trial));
-                    break;
+            let mut trial = polar.clone();
+            if trial.cut(&points[k], 1.0).is_ok()
+                && trial.prune().is_ok()
+                && trial.n_vertices() <= cap
+            {
+                trial.refine();
+                polar = trial;
+                facets = hull_facets(&polar);
+                added += 1;
+                refusals = 0;
+                if stop(added) {
+                    break HullGrowth::Stopped;
+                }
+            } else {
+                refusals += 1;
+                if refusals >= patience.max(1) {
+                    break HullGrowth::Budget;
                 }
             }
-            let Some((k, trial)) = accepted else {
-                break HullGrowth::Budget;
-            };
-            polar = trial;
-            added += 1;
-            // the points inside stay inside: drop them, and the one just added
-            let mut keep = order;
-            keep.retain(|&i| i != k);
-            keep.sort_unstable();
-            alive = keep
-                .into_iter()
-                .map(|i| std::mem::take(&mut alive[i]))
-                .collect();
         };
-        let origin = vec![0.0; n];
-        Ok((polar.polar(&origin)?.translated(c)?, outcome))
+        Ok((back_to_primal(&polar, c)?, outcome))
     }
 }
 
-/// For each point `p` (relative to the polar's centre), the largest violation of the
-/// hull's facets `y·x ≤ 1` (`y` a vertex of the polar), as a distance `(y·p − 1)/‖y‖`.
-fn polar_violations(polar: &DdPolytope, points: &[Vec<f64>]) -> Vec<f64> {
-    let facets: Vec<(Vec<f64>, f64)> = polar
+/// The hull (about `c`) of which `polar` is the polar, in the original coordinates.
+fn back_to_primal(polar: &DdPolytope, c: &[f64]) -> Result<DdPolytope> {
+    polar.polar(&vec![0.0; polar.n])?.translated(c)
+}
+
+/// A candidate's last measured violation, ordered for a max-heap.
+struct Gain(f64, usize);
+
+impl PartialEq for Gain {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == std::cmp::Ordering::Equal
+    }
+}
+impl Eq for Gain {}
+impl PartialOrd for Gain {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Gain {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        // ties by index, the lower first, so that the order is deterministic
+        self.0.total_cmp(&o.0).then(o.1.cmp(&self.1))
+    }
+}
+
+/// The hull's facets `a·x ≤ b` (unit `a`, relative to the polar's centre) from the
+/// polar's vertices `y`: `a = y/‖y‖`, `b = 1/‖y‖`.
+fn hull_facets(polar: &DdPolytope) -> Vec<(Vec<f64>, f64)> {
+    polar
         .verts
         .chunks(polar.n)
         .map(|y| {
             let norm = dot(y, y).sqrt();
             (y.iter().map(|v| v / norm).collect(), 1.0 / norm)
         })
-        .collect();
-    points
-        .par_iter()
-        .map(|p| {
-            facets
-                .iter()
-                .map(|(a, b)| dot(a, p) - b)
-                .fold(f64::NEG_INFINITY, f64::max)
-        })
         .collect()
+}
+
+/// The largest violation of `facets` at `p` (a distance).
+fn violation(facets: &[(Vec<f64>, f64)], p: &[f64]) -> f64 {
+    facets
+        .iter()
+        .map(|(a, b)| dot(a, p) - b)
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 #[cfg(test)]

@@ -196,6 +196,37 @@ impl DdPolytope {
         Ok(out)
     }
 
+    /// The homothet `t + s·(P − c)` for `s > 0`: rows unchanged at offsets
+    /// `aᵢ·t + s·(bᵢ − aᵢ·c)`, vertices `t + s·(v − c)`, incidence unchanged.
+    ///
+    /// # Errors
+    /// A dimension mismatch, non-finite `c` or `t`, and [`GeometryError::Flat`] for
+    /// `s ≤ 0` (or not finite).
+    pub fn homothety(&self, c: &[f64], s: f64, t: &[f64]) -> Result<Self> {
+        check_dim("homothety centre", self.n, c.len())?;
+        check_dim("homothety image of the centre", self.n, t.len())?;
+        crate::error::check_finite_vec("homothety centre", c)?;
+        crate::error::check_finite_vec("homothety image of the centre", t)?;
+        if !(s.is_finite() && s > 0.0) {
+            return Err(GeometryError::Flat {
+                what: "homothety with a factor that is not positive",
+                radius: s,
+            });
+        }
+        let n = self.n;
+        let mut out = self.clone();
+        for (i, bi) in out.b.iter_mut().enumerate() {
+            let a = &self.rows[i * n..(i + 1) * n];
+            *bi = dot(a, t) + s * (*bi - dot(a, c));
+        }
+        for v in out.verts.chunks_mut(n) {
+            for j in 0..n {
+                v[j] = t[j] + s * (v[j] - c[j]);
+            }
+        }
+        Ok(out)
+    }
+
     /// `{x : M x ∈ P}` for an invertible `M` given with its inverse (`m_inv · m = I`):
     /// rows `aᵢ ↦ aᵢ M` (renormalised), vertices `v ↦ M⁻¹ v`, incidence unchanged.
     ///

@@ -56,9 +56,14 @@ impl DdPolytope {
         let mut kept = 0;
         for k in 0..self.n_vertices() {
             let z: Vec<usize> = self.inc[k].ones().collect();
+            let old = &self.verts[k * n..(k + 1) * n];
             match solve_tight(self, &z, &self.b, eps) {
-                Some(v) => self.verts[k * n..(k + 1) * n].copy_from_slice(&v),
-                None => kept += 1,
+                // a move beyond the tolerance is not rounding: the tight rows are
+                // nearly dependent and do not pin the vertex down
+                Some(v) if v.iter().zip(old).all(|(a, b)| (a - b).abs() <= eps) => {
+                    self.verts[k * n..(k + 1) * n].copy_from_slice(&v);
+                }
+                _ => kept += 1,
             }
         }
         kept
@@ -94,4 +99,38 @@ fn solve_tight(p: &DdPolytope, z: &[usize], b: &[f64], eps: f64) -> Option<Vec<f
     z.iter()
         .all(|&i| (dot(p.row(i), &v) - b[i]).abs() <= eps)
         .then_some(v)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::dd::Bits;
+    use crate::Tolerance;
+
+    /// Two tight rows at a vertex that are nearly parallel pin it down only along one
+    /// axis: solving them moves the vertex far along the other (here by ~500), which is
+    /// not rounding; `refine` keeps the vertex where it was. A well-posed vertex is
+    /// recomputed exactly.
+    #[test]
+    fn refine_keeps_a_vertex_its_tight_rows_do_not_pin_down() {
+        let d: f64 = 1e-11;
+        let norm = (1.0 + d * d).sqrt();
+        let near = [1.0 / norm, d / norm];
+        let rows = vec![1.0, 0.0, near[0], near[1], 0.0, 1.0];
+        // row 1 is tight at (1, 0) within the tolerance, exactly at (1, −500)
+        let b = vec![1.0, near[0] - 5e-9, 2.0];
+        let mut inc = vec![Bits::new(3), Bits::new(3)];
+        inc[0].set(0);
+        inc[0].set(1);
+        inc[1].set(0);
+        inc[1].set(2);
+        // the second vertex is (1, 2) up to a rounding-size error
+        let verts = vec![1.0, 0.0, 1.0 + 1e-13, 2.0 - 1e-13];
+        let mut p = DdPolytope::from_parts(2, rows, b, verts, inc, Tolerance::DEFAULT);
+        assert!(p.eps() > 5e-9);
+        assert_eq!(p.refine(), 1);
+        assert_eq!(p.vertex(0), &[1.0, 0.0]);
+        assert_eq!(p.vertex(1), &[1.0, 2.0]);
+    }
 }

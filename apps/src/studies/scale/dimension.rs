@@ -195,8 +195,8 @@ impl DimensionEvent<'_> {
                 )];
                 v.extend(q.inner.iter().map(|a| {
                     format!(
-                        "dimension: {:<16}   T^{} inner: {} facets / {} vertices of the exact {} / {}, volume ratio {:.3}",
-                        q.system, a.index, a.facets, a.vertices, a.exact_facets,
+                        "dimension: {:<16}   T^{} inner: {} facets / {} vertices of the {} {} / {}, volume ratio {:.3}",
+                        q.system, a.index, a.facets, a.vertices, a.reference, a.exact_facets,
                         a.exact_vertices, a.volume_ratio
                     )
                 }));
