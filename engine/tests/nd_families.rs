@@ -256,8 +256,8 @@ fn measure_vehicle4_under_budgets() {
         );
         for r in &fam.inner {
             println!(
-                "  T^{}: exact {} facets / {} vertices -> {} facets / {} vertices, ratio {:.3} ({:?})",
-                r.index, r.exact_facets, r.exact_vertices, r.facets, r.vertices, r.volume_ratio, r.volume
+                "  T^{}: {} {} facets / {} vertices -> {} facets / {} vertices, ratio {:.3} ({:?}), shrink {}",
+                r.index, r.reference, r.exact_facets, r.exact_vertices, r.facets, r.vertices, r.volume_ratio, r.volume, r.shrink
             );
         }
         let t = std::time::Instant::now();

@@ -270,8 +270,7 @@ pub(super) fn inner_approximation(
             stop(a)
         })?;
     let stopped = growth == HullGrowth::Stopped;
-    // both representations again from the rows, which is what is stored
-    let mut dd = DdPolytope::from_hpolytope(&hull.to_hpolytope(), tol)?;
+    let mut dd = fresh_hull(&hull, &center, tol)?;
     let mut shrink = 1.0;
     if mode == InnerMode::Free {
         // the candidates are the exact set's vertices as computed, outside its rows by
@@ -342,6 +341,29 @@ pub(super) fn inner_approximation(
         added: if grew { added.max(1) } else { 0 },
         stopped,
     })
+}
+
+/// Both representations of `conv(vert(hull))` computed afresh from its vertices, not
+/// from the cuts that grew it: the polar `W = {y : (v − c)·y ≤ 1}` of the vertices is
+/// enumerated from its rows ([`DdPolytope::from_hpolytope`], which drops the points
+/// that are not vertices), and its polar is the hull, with its facets from `W`'s
+/// vertices. `W` has one row per point (hundreds), where the hull has up to the budget
+/// of facets through few, highly degenerate vertices (in 6-D, enumerating those rows
+/// took three quarters of quad6's time). The stored rows are then those of an
+/// enumeration as trustworthy as any other, and the vertices are the points themselves.
+fn fresh_hull(hull: &DdPolytope, c: &[f64], tol: &Tolerance) -> Result<DdPolytope> {
+    let n = hull.dim();
+    let (mut rows, mut b) = (Vec::with_capacity(hull.n_vertices()), Vec::new());
+    for k in 0..hull.n_vertices() {
+        let d: Vec<f64> = hull.vertex(k).iter().zip(c).map(|(x, ci)| x - ci).collect();
+        let norm = dot(&d, &d).sqrt();
+        rows.push(d.iter().map(|x| x / norm).collect::<Vec<f64>>());
+        b.push(1.0 / norm);
+    }
+    let w = HPolytope::from_halfspaces(&rows, &b)?;
+    Ok(DdPolytope::from_hpolytope(&w, tol)?
+        .polar(&vec![0.0; n])?
+        .translated(c)?)
 }
 
 /// The largest `s ≤ 1` that keeps every point `c + s·(v − c)` at least `margin` inside
