@@ -75,6 +75,10 @@ use stmpc_geometry::ops::containment::containment_margin;
 use stmpc_geometry::ops::vertices::enumerate_fine;
 use stmpc_geometry::{HPolytope, LinearMap, MinkowskiSum, Tolerance};
 
+fn yes() -> bool {
+    true
+}
+
 /// One check of the certificate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -164,6 +168,10 @@ pub struct Certificate {
     pub equilibrium_margin: f64,
     /// `max_l max_i (h_{Tˡ⁻¹}(aᵢ) − bᵢ)` over rows of `Tˡ`.
     pub nesting_margin: f64,
+    /// Whether nesting was required: the family is stored as nested (a family stored as
+    /// not nested needs only the `Pre` property; module docs).
+    #[serde(default = "yes")]
+    pub nesting_required: bool,
     /// Worst `−s` of the vertex LPs (`s`: the largest slack of `Av + Bu` in `T̃ˡ⁻¹`).
     pub pre_margin: f64,
     /// Worst margin of `T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹`.
@@ -204,6 +212,7 @@ impl Certificate {
             equilibrium_input_margin: f64::NEG_INFINITY,
             equilibrium_margin: f64::NEG_INFINITY,
             nesting_margin: f64::NEG_INFINITY,
+            nesting_required: true,
             pre_margin: f64::NEG_INFINITY,
             robust_margin: f64::NEG_INFINITY,
             state_margin: f64::NEG_INFINITY,
@@ -311,6 +320,7 @@ pub fn certify(
 ) -> Result<Certificate> {
     let (sx, su) = system_scales(sys)?;
     let mut c = Certificate::new(sx, su, 10.0 * tol.eps * sx, 10.0 * tol.eps * su);
+    c.nesting_required = family.nested;
     if family.sets.is_empty() || family.tilde.len() + 1 != family.sets.len() {
         let msg = format!(
             "family: {} sets but {} target sets (need one fewer)",

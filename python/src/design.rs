@@ -15,7 +15,7 @@ use stmpc_engine::controller::Controller as RustController;
 use stmpc_engine::design::{
     Design as RustDesign, DesignProgress, DesignSettings, Designed, TerminalSpec,
 };
-use stmpc_engine::family::{FamilyProgress, FamilySettings, PreMethod};
+use stmpc_engine::family::{FamilyProgress, FamilySettings, InnerMode, PreMethod};
 use stmpc_engine::stored::{design_content_hash, StoredController};
 use stmpc_engine::terminal::MrpiSettings;
 use stmpc_engine::LtiSystem;
@@ -25,7 +25,11 @@ use stmpc_engine::LtiSystem;
 ///
 /// `DesignSpec(system, Q=None, R=None, K=None, terminal="auto", N=None, max_sets=1000,
 /// contains=None, facet_cap=10000, method="auto", require=None, equilibrium=None,
-/// threads=None)`; `stmpc.design` takes the same arguments. It pickles (as the JSON the
+/// threads=None, facet_budget=None, inner="free")`; `stmpc.design` takes the same
+/// arguments. `facet_budget` replaces a set with more facets by a certified inner
+/// approximation with at most that many (≥ 2n); `inner` is how (`"free"`: the hull of
+/// vertices of the exact set, proved by LPs, the family need not be nested; `"nested"`:
+/// the hull of the previous set and vertices of the exact set). It pickles (as the JSON the
 /// `stmpc serve` service accepts, `to_json()`), and `.hash` is its content hash (equal
 /// designs have equal hashes; the service uses the same).
 #[pyclass(module = "stmpc._stmpc", name = "DesignSpec", frozen)]
@@ -74,12 +78,24 @@ fn pre_method(m: &str) -> PyResult<PreMethod> {
     })
 }
 
+fn inner_mode(m: &str) -> PyResult<InnerMode> {
+    match m {
+        "free" => Ok(InnerMode::Free),
+        "nested" => Ok(InnerMode::Nested),
+        other => Err(value(
+            "inner",
+            format!("unknown inner approximation {other:?} (expected \"free\" or \"nested\")"),
+        )),
+    }
+}
+
 #[pymethods]
 impl DesignSpec {
     /// Class docs.
     #[new]
     #[pyo3(signature = (system, Q=None, R=None, K=None, terminal=None, N=None, max_sets=1000,
-        contains=None, facet_cap=10_000, method="auto", require=None, equilibrium=None, threads=None))]
+        contains=None, facet_cap=10_000, method="auto", require=None, equilibrium=None, threads=None,
+        facet_budget=None, inner="free"))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn py_new(
         system: &Bound<'_, PyAny>,
@@ -95,6 +111,8 @@ impl DesignSpec {
         require: Option<&Bound<'_, PyAny>>,
         equilibrium: Option<(Bound<'_, PyAny>, Bound<'_, PyAny>)>,
         threads: Option<usize>,
+        facet_budget: Option<usize>,
+        inner: &str,
     ) -> PyResult<Self> {
         let sys = system
             .extract::<PyRef<'_, System>>()
@@ -107,10 +125,18 @@ impl DesignSpec {
             .inner
             .clone();
         let (n, m) = (sys.n(), sys.m());
+        if let Some(b) = facet_budget.filter(|&b| b < 2 * n) {
+            return Err(value(
+                "facet_budget",
+                format!("{b}: must be ≥ 2n = {} (a polytope in n dimensions has at least n + 1 facets; the budget keeps room for a box's 2n)", 2 * n),
+            ));
+        }
         let mut fam = FamilySettings {
             max_sets: N.unwrap_or(max_sets),
             facet_cap,
             method: pre_method(method)?,
+            facet_budget,
+            inner: inner_mode(inner)?,
             ..FamilySettings::default()
         };
         if let Some(p) = contains {
@@ -425,6 +451,22 @@ impl Design {
     #[getter]
     fn status_detail(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let s = serde_json::to_string(&self.family_ref().status).map_err(|e| value("status", e))?;
+        json_value(py, &s)
+    }
+
+    /// Whether `Tˡ⁻¹ ⊆ Tˡ` for every `l` (always for an exact family; free inner
+    /// approximations under `facet_budget` need not be nested, and the controller's
+    /// index is then the first set holding the state).
+    #[getter]
+    fn nested(&self) -> bool {
+        self.family_ref().nested
+    }
+
+    /// The sets replaced by inner approximations under `facet_budget`, one dict each
+    /// (`index`, `facets`, `exact_facets`, `volume_ratio`, `volume`, `shrink`, …).
+    #[getter]
+    fn inner(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let s = serde_json::to_string(&self.family_ref().inner).map_err(|e| value("inner", e))?;
         json_value(py, &s)
     }
 

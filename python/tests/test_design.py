@@ -202,3 +202,33 @@ def test_ctrl_c_raises_interrupted_with_the_sets_so_far():
         grid_spec().build(progress=progress)
     assert isinstance(e.value, KeyboardInterrupt)
     assert e.value.design.N == 4 and e.value.design.status == "interrupted"
+
+
+def test_a_facet_budget_gives_certified_inner_sets_and_the_guarantees_hold():
+    # the double integrator's sets grow to 20+ edges; under a budget of 8 each larger
+    # set is a certified inner approximation with at most 8
+    d = stmpc.design(double_integrator(), N=15, facet_budget=8)
+    assert d.N == 15 and d.inner, d.status_detail
+    first = d.inner[0]["index"]
+    assert all(r["facets"] <= 8 and 0.5 < r["shrink"] <= 1.0 for r in d.inner)
+    assert all(P.n_rows <= 8 for P in d.family[first:])
+    assert 0.0 < first and all(0.0 < r["volume_ratio"] <= 1.0 for r in d.inner)
+    cert = stmpc.certify(d)
+    assert cert.certified, cert.failures
+    assert isinstance(d.nested, bool)
+    with pytest.raises(ValueError, match="inner"):
+        stmpc.design(double_integrator(), N=3, facet_budget=8, inner="outer")
+    with pytest.raises(ValueError, match="facet_budget"):
+        stmpc.design(double_integrator(), N=3, facet_budget=3)
+    rng = np.random.default_rng(5)
+    for k, l in enumerate([d.N, d.N // 2, first]):
+        V = d.family[l].vertices()
+        x0 = V[rng.integers(len(V))] * 0.999
+        tr = stmpc.simulate(d, x0, d.N + 5, disturbance="vertex", seed=k)
+        idx = tr.index
+        assert idx[0] <= l
+        for t in range(len(idx) - 1):
+            if idx[t] > 0:
+                assert idx[t + 1] < idx[t], f"start {k}, step {t}: {idx[t]} → {idx[t + 1]}"
+            else:
+                assert idx[t + 1] == 0

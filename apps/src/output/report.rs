@@ -311,7 +311,11 @@ pub fn print_certificate(c: &stmpc_engine::certify::Certificate) {
     };
     x("equilibrium residual", c.equilibrium_residual);
     x("x_eq ∈ T⁰", c.equilibrium_margin);
-    x("nesting Tˡ⁻¹ ⊆ Tˡ", c.nesting_margin);
+    if c.nesting_required {
+        x("nesting Tˡ⁻¹ ⊆ Tˡ", c.nesting_margin);
+    } else {
+        x("nesting (not required: not nested)", c.nesting_margin);
+    }
     x("Pre (vertex LPs)", c.pre_margin);
     x("  checked vertices outside Tˡ by", c.vertex_residual);
     x("robust T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹", c.robust_margin);
