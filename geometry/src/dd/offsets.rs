@@ -49,7 +49,9 @@ impl DdPolytope {
     /// in the vertices: the incidence decides the combinatorics, and the vertices must
     /// stay within the tolerance of their rows for the next cut to read it right. A
     /// vertex whose rows do not determine a point within the tolerance keeps its
-    /// coordinates. Returns how many vertices were kept as they were.
+    /// coordinates, and so does one whose rows would move it beyond the tolerance to a
+    /// point outside another row (nearly dependent tight rows). Returns how many
+    /// vertices were kept as they were.
     pub fn refine(&mut self) -> usize {
         let n = self.n;
         let eps = self.eps();
@@ -58,9 +60,13 @@ impl DdPolytope {
             let z: Vec<usize> = self.inc[k].ones().collect();
             let old = &self.verts[k * n..(k + 1) * n];
             match solve_tight(self, &z, &self.b, eps) {
-                // a move beyond the tolerance is not rounding: the tight rows are
-                // nearly dependent and do not pin the vertex down
-                Some(v) if v.iter().zip(old).all(|(a, b)| (a - b).abs() <= eps) => {
+                // a move beyond the tolerance is kept only if the new point is inside
+                // every row: nearly dependent tight rows do not pin a vertex down, and
+                // their solution can lie far outside the polytope
+                Some(v)
+                    if v.iter().zip(old).all(|(a, b)| (a - b).abs() <= eps)
+                        || (0..self.n_rows()).all(|i| dot(self.row(i), &v) <= self.b[i] + eps) =>
+                {
                     self.verts[k * n..(k + 1) * n].copy_from_slice(&v);
                 }
                 _ => kept += 1,
@@ -109,18 +115,19 @@ mod tests {
     use crate::Tolerance;
 
     /// Two tight rows at a vertex that are nearly parallel pin it down only along one
-    /// axis: solving them moves the vertex far along the other (here by ~500), which is
-    /// not rounding; `refine` keeps the vertex where it was. A well-posed vertex is
-    /// recomputed exactly.
+    /// axis: solving them moves the vertex far along the other (here by ~500, outside
+    /// another row), which is not rounding; `refine` keeps the vertex where it was. A
+    /// well-posed vertex is recomputed exactly.
     #[test]
     fn refine_keeps_a_vertex_its_tight_rows_do_not_pin_down() {
         let d: f64 = 1e-11;
         let norm = (1.0 + d * d).sqrt();
         let near = [1.0 / norm, d / norm];
-        let rows = vec![1.0, 0.0, near[0], near[1], 0.0, 1.0];
-        // row 1 is tight at (1, 0) within the tolerance, exactly at (1, −500)
-        let b = vec![1.0, near[0] - 5e-9, 2.0];
-        let mut inc = vec![Bits::new(3), Bits::new(3)];
+        let rows = vec![1.0, 0.0, near[0], near[1], 0.0, 1.0, 0.0, -1.0];
+        // row 1 is tight at (1, 0) within the tolerance, exactly at (1, −500), which
+        // row 3 (y ≥ −1) excludes
+        let b = vec![1.0, near[0] - 5e-9, 2.0, 1.0];
+        let mut inc = vec![Bits::new(4), Bits::new(4)];
         inc[0].set(0);
         inc[0].set(1);
         inc[1].set(0);
