@@ -53,8 +53,9 @@ pub struct FamilySettingsRecord {
     /// [`FamilySettings::facet_budget`] (absent: every set exact).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub facet_budget: Option<usize>,
-    /// [`FamilySettings::inner`] (absent: [`InnerMode::Nested`], what records written
-    /// before the field were computed with).
+    /// [`FamilySettings::inner`] when there is a facet budget (absent:
+    /// [`InnerMode::Nested`], what records written before the field were computed with;
+    /// also the value recorded without a budget, where it does not matter).
     #[serde(default = "nested", skip_serializing_if = "InnerMode::is_nested")]
     pub inner: InnerMode,
     /// [`FamilySettings::numerics`] (the tolerance, the LP backend, the threads).
@@ -77,7 +78,12 @@ impl FamilySettingsRecord {
             facet_cap: settings.facet_cap,
             method: settings.method,
             facet_budget: settings.facet_budget,
-            inner: settings.inner,
+            // without a budget the kind of inner approximation is moot: recorded as a
+            // record without the field reads, so that it changes no design hash
+            inner: match settings.facet_budget {
+                Some(_) => settings.inner,
+                None => InnerMode::Nested,
+            },
             numerics: settings.numerics,
             support_targets: settings.contains_sets.len(),
         }
