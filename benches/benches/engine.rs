@@ -150,7 +150,8 @@ fn nd_families(c: &mut Criterion) {
 
 /// Issue 13's online target: `Controller::step` with ~2,000-facet sets at `n = 6`,
 /// `m = 3` (`quad6`'s exact `T¹`, built once in setup), at fixed pseudo-random states of
-/// `T¹ \ T⁰` (a QP) and of `T⁰` (the terminal law); and the index search alone.
+/// `T¹ \ T⁰` (a QP) and of `T⁰` (the terminal law); and the index search alone. The
+/// same for quad6's 15-set family under a 2,000-facet budget (not nested: a scan).
 fn online_nd(c: &mut Criterion) {
     let b = benchmarks::quad6().unwrap();
     let (n, m) = (b.sys.n(), b.sys.m());
@@ -202,6 +203,43 @@ fn online_nd(c: &mut Criterion) {
             })
         });
     }
+    // quad6's family under a 2,000-facet budget (free inner sets, not nested: the index
+    // scans the 16 sets in order), at uniform states of each set in turn
+    let free = Design::new(b.sys.clone())
+        .lqr(faer::Mat::identity(n, n), faer::Mat::identity(m, m))
+        .terminal(TerminalSpec::auto())
+        .family(FamilySettings {
+            facet_budget: Some(2000),
+            ..FamilySettings::fixed(15)
+        })
+        .build(&mut NoProgress)
+        .unwrap()
+        .controller;
+    let fam = free.family();
+    eprintln!(
+        "quad6 under 2,000 facets: N = {} ({:?}), nested {}, facets {:?}",
+        fam.n(),
+        fam.status,
+        fam.nested,
+        fam.sets.iter().map(|s| s.n_rows()).collect::<Vec<_>>()
+    );
+    let states: Vec<Vec<f64>> = (1..=fam.n())
+        .flat_map(|l| stmpc_engine::simulate::sample_states(&fam.sets[l], 64, l as u64).unwrap())
+        .collect();
+    let mut i = 0;
+    g.bench_function("quad6_budget2000_family_step", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % states.len();
+            free.step(black_box(&states[i])).unwrap()
+        })
+    });
+    let mut i = 0;
+    g.bench_function("quad6_budget2000_family_index", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % states.len();
+            free.membership_index(black_box(&states[i]))
+        })
+    });
     g.finish();
 }
 
