@@ -155,16 +155,19 @@ fn nd_families(c: &mut Criterion) {
 fn online_nd(c: &mut Criterion) {
     let b = benchmarks::quad6().unwrap();
     let (n, m) = (b.sys.n(), b.sys.m());
-    let ctrl = Design::new(b.sys.clone())
-        .lqr(faer::Mat::identity(n, n), faer::Mat::identity(m, m))
-        .terminal(TerminalSpec::auto())
-        .family(FamilySettings {
-            method: PreMethod::Minkowski,
-            ..FamilySettings::fixed(1)
-        })
-        .build(&mut NoProgress)
-        .unwrap()
-        .controller;
+    let design = |family: FamilySettings| {
+        Design::new(b.sys.clone())
+            .lqr(faer::Mat::identity(n, n), faer::Mat::identity(m, m))
+            .terminal(TerminalSpec::auto())
+            .family(family)
+            .build(&mut NoProgress)
+            .unwrap()
+            .controller
+    };
+    let ctrl = design(FamilySettings {
+        method: PreMethod::Minkowski,
+        ..FamilySettings::fixed(1)
+    });
     let fam = ctrl.family();
     eprintln!(
         "quad6: T⁰ {} facets, T¹ {} facets ({:?})",
@@ -205,16 +208,10 @@ fn online_nd(c: &mut Criterion) {
     }
     // quad6's family under a 2,000-facet budget (free inner sets, not nested: the index
     // scans the 16 sets in order), at uniform states of each set in turn
-    let free = Design::new(b.sys.clone())
-        .lqr(faer::Mat::identity(n, n), faer::Mat::identity(m, m))
-        .terminal(TerminalSpec::auto())
-        .family(FamilySettings {
-            facet_budget: Some(2000),
-            ..FamilySettings::fixed(15)
-        })
-        .build(&mut NoProgress)
-        .unwrap()
-        .controller;
+    let free = design(FamilySettings {
+        facet_budget: Some(2000),
+        ..FamilySettings::fixed(15)
+    });
     let fam = free.family();
     eprintln!(
         "quad6 under 2,000 facets: N = {} ({:?}), nested {}, facets {:?}",

@@ -409,10 +409,7 @@ fn seed_box(
     let c = centroid(exact_vertices.iter().map(Vec::as_slice), n);
     let depth = exact
         .halfspaces()
-        .map(|(a, b)| {
-            (b - a.iter().zip(&c).map(|(p, q)| p * q).sum::<f64>())
-                / a.iter().map(|x| x.abs()).sum::<f64>()
-        })
+        .map(|(a, b)| (b - dot(a, &c)) / a.iter().map(|x| x.abs()).sum::<f64>())
         .fold(f64::INFINITY, f64::min);
     if !(depth.is_finite() && depth > 0.0) {
         return Err(EngineError::NoInvariantSet {
@@ -498,5 +495,5 @@ fn inside(p: &HPolytope, x: &[f64]) -> bool {
 
 /// `aᵢ·x − bᵢ` for row `i` of `P`.
 fn row_violation(p: &HPolytope, i: usize, x: &[f64]) -> f64 {
-    p.row(i).iter().zip(x).map(|(a, v)| a * v).sum::<f64>() - p.b()[i]
+    dot(p.row(i), x) - p.b()[i]
 }
