@@ -122,24 +122,222 @@ pub(crate) fn backward(l: &[f64], y: &[f64], m: usize) -> Vec<f64> {
     x
 }
 
-/// The projection of `v0` onto `{v : gv·v ≤ rhs}` (`gv` row-major `k × m`), exactly,
-/// by the dual active-set method of the module docs. `None` if the polyhedron is empty
-/// (detected as no KKT point) or the iteration cap is hit.
-pub(crate) fn project(gv: &[f64], rhs: &[f64], v0: &[f64], tol: f64) -> Option<Vec<f64>> {
+/// A `k × m` matrix stored by column (`data[j·k + i]` is row `i`, column `j`), so that
+/// the passes over all `k` rows of the on-line QP (`m ≤ 3`, `k` up to thousands) are
+/// `m` vectorised sweeps instead of `k` short dot products.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Columns {
+    k: usize,
+    data: Vec<f64>,
+}
+
+impl Columns {
+    /// The columns of `rows` (row-major, `m` columns).
+    pub(crate) fn from_rows(rows: &[f64], m: usize) -> Self {
+        let k = rows.len().checked_div(m).unwrap_or(0);
+        let data = (0..m)
+            .flat_map(|j| (0..k).map(move |i| rows[i * m + j]))
+            .collect();
+        Columns { k, data }
+    }
+
+    /// The number of columns.
+    fn cols(&self) -> usize {
+        self.data.len().checked_div(self.k).unwrap_or(0)
+    }
+
+    /// Entry `(i, j)`.
+    #[inline]
+    fn at(&self, i: usize, j: usize) -> f64 {
+        self.data[j * self.k + i]
+    }
+
+    /// `row i · v`.
+    #[inline]
+    fn row_dot(&self, i: usize, v: &[f64]) -> f64 {
+        v.iter().enumerate().map(|(j, vj)| self.at(i, j) * vj).sum()
+    }
+
+    /// `out[i] = row i · v − offset[i]` for every row, column by column.
+    pub(crate) fn residuals_into(&self, v: &[f64], offset: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(offset.iter().map(|o| -o));
+        for (col, vj) in self.data.chunks_exact(self.k.max(1)).zip(v) {
+            out.iter_mut().zip(col).for_each(|(o, c)| *o += c * vj);
+        }
+    }
+
+    /// The row with the largest `row i · v − offset[i]` above `floor`, and that value:
+    /// [`largest_above`] of [`Columns::residuals_into`], each residual summed in the
+    /// same order, in one pass without the buffer for `m ≤ 3` (four rows at a time in
+    /// independent lanes).
+    pub(crate) fn most_violated(
+        &self,
+        v: &[f64],
+        offset: &[f64],
+        floor: f64,
+    ) -> Option<(usize, f64)> {
+        match v.len() {
+            1 => self.most_violated_n::<1>(v, offset, floor),
+            2 => self.most_violated_n::<2>(v, offset, floor),
+            3 => self.most_violated_n::<3>(v, offset, floor),
+            _ => {
+                let mut r = Vec::with_capacity(offset.len());
+                self.residuals_into(v, offset, &mut r);
+                largest_above(&r, floor)
+            }
+        }
+    }
+
+    #[inline]
+    fn most_violated_n<const M: usize>(
+        &self,
+        v: &[f64],
+        offset: &[f64],
+        floor: f64,
+    ) -> Option<(usize, f64)> {
+        let k = self.k;
+        let cols: [&[f64]; M] = std::array::from_fn(|j| &self.data[j * k..(j + 1) * k]);
+        let mut lanes = Lanes::default();
+        let blocks = k / 4;
+        for c in 0..blocks {
+            let i = 4 * c;
+            let mut e: [f64; 4] = std::array::from_fn(|l| -offset[i + l]);
+            for (col, vj) in cols.iter().zip(v) {
+                let col = &col[i..i + 4];
+                for l in 0..4 {
+                    e[l] += col[l] * vj;
+                }
+            }
+            lanes.add(&e, c as f64);
+        }
+        let tail: Vec<f64> = (4 * blocks..k)
+            .map(|i| {
+                let mut e = -offset[i];
+                for (col, vj) in cols.iter().zip(v) {
+                    e += col[i] * vj;
+                }
+                e
+            })
+            .collect();
+        lanes.finish(&tail, 4 * blocks, floor, || {
+            (0..k).find(|&i| {
+                let mut e = -offset[i];
+                for (col, vj) in cols.iter().zip(v) {
+                    e += col[i] * vj;
+                }
+                e.is_nan()
+            })
+        })
+    }
+}
+
+/// The running maximum of [`largest_above`]: four lanes, each with its largest value
+/// and the block where it was first seen, and whether a NaN was seen.
+struct Lanes {
+    best: [f64; 4],
+    // the block as f64 (exact below 2⁵³), so that the select works on one register type
+    at: [f64; 4],
+    nan: bool,
+}
+
+impl Default for Lanes {
+    fn default() -> Self {
+        Lanes {
+            best: [f64::NEG_INFINITY; 4],
+            at: [0.0; 4],
+            nan: false,
+        }
+    }
+}
+
+impl Lanes {
+    /// One block of four values, branch-free.
+    #[inline]
+    fn add(&mut self, e: &[f64; 4], block: f64) {
+        for ((best, at), &x) in self.best.iter_mut().zip(&mut self.at).zip(e) {
+            let up = x > *best;
+            *best = if up { x } else { *best };
+            *at = if up { block } else { *at };
+            self.nan |= x.is_nan();
+        }
+    }
+
+    /// The largest value above `floor` over the lanes and the values `tail` (positions
+    /// from `start`), the first position on ties; a NaN's position (from `first_nan`)
+    /// before anything else.
+    #[inline]
+    fn finish(
+        self,
+        tail: &[f64],
+        start: usize,
+        floor: f64,
+        first_nan: impl FnOnce() -> Option<usize>,
+    ) -> Option<(usize, f64)> {
+        let mut found: Option<(usize, f64)> = None;
+        for l in 0..4 {
+            let (i, b) = (4 * self.at[l] as usize + l, self.best[l]);
+            let better = match found {
+                None => b > floor,
+                Some((j, v)) => b > v || (b == v && i < j),
+            };
+            if better {
+                found = Some((i, b));
+            }
+        }
+        let mut nan = self.nan;
+        for (i, &e) in tail.iter().enumerate() {
+            nan |= e.is_nan();
+            if e > found.map_or(floor, |(_, v)| v) {
+                found = Some((start + i, e));
+            }
+        }
+        if nan {
+            return first_nan().map(|i| (i, f64::NAN));
+        }
+        found
+    }
+}
+
+/// The index and value of the largest entry above `floor`, if any; a NaN entry (the
+/// first one) is returned before any other, so that a NaN residual is never read as
+/// feasible. The maximum and where it was seen are kept in four independent lanes
+/// (branch-free selects, which vectorise); ties go to the first position.
+pub(crate) fn largest_above(values: &[f64], floor: f64) -> Option<(usize, f64)> {
+    let mut lanes = Lanes::default();
+    let mut chunks = values.chunks_exact(4);
+    for (c, chunk) in (&mut chunks).enumerate() {
+        let e: [f64; 4] = std::array::from_fn(|l| chunk[l]);
+        lanes.add(&e, c as f64);
+    }
+    let tail = chunks.remainder();
+    lanes.finish(tail, values.len() - tail.len(), floor, || {
+        values.iter().position(|e| e.is_nan())
+    })
+}
+
+/// The largest `m` of the dense path.
+const MAX_M: usize = 3;
+
+/// The projection of `v0` onto `{v : gv·v ≤ rhs}`, exactly, by the dual active-set
+/// method of the module docs (`m ≤ 3`, without allocations).
+/// `None` if the polyhedron is empty (detected as no KKT point), the iteration cap is
+/// hit, a residual is NaN or `m > 3`.
+pub(crate) fn project(gv: &Columns, rhs: &[f64], v0: &[f64], tol: f64) -> Option<Vec<f64>> {
     let m = v0.len();
     let k = rhs.len();
-    let row = |i: usize| &gv[i * m..(i + 1) * m];
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    let viol = |v: &[f64], i: usize| dot(row(i), v) - rhs[i];
+    if m > MAX_M {
+        return None;
+    }
     if m == 1 {
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-        for i in 0..k {
-            let g = gv[i];
+        for (i, &ri) in rhs.iter().enumerate() {
+            let g = gv.at(i, 0);
             if g > 0.0 {
-                hi = hi.min(rhs[i] / g);
+                hi = hi.min(ri / g);
             } else if g < 0.0 {
-                lo = lo.max(rhs[i] / g);
-            } else if rhs[i] < -tol {
+                lo = lo.max(ri / g);
+            } else if ri < -tol {
                 return None;
             }
         }
@@ -148,51 +346,47 @@ pub(crate) fn project(gv: &[f64], rhs: &[f64], v0: &[f64], tol: f64) -> Option<V
         }
         return Some(vec![v0[0].clamp(lo, hi.max(lo))]);
     }
-    let mut v = v0.to_vec();
-    let mut active: Vec<usize> = Vec::new();
+    let viol = |v: &[f64], i: usize| gv.row_dot(i, v) - rhs[i];
+    let mut v = [0.0; MAX_M];
+    v[..m].copy_from_slice(v0);
+    // the active rows; with the new row `j` they are `seen`
+    let mut active = RowSet::default();
     for _ in 0..10 * (k + m) {
-        let (mut worst, mut j) = (tol, usize::MAX);
-        for i in 0..k {
-            let e = viol(&v, i);
-            if e > worst {
-                worst = e;
-                j = i;
-            }
+        let Some((j, worst)) = gv.most_violated(&v[..m], rhs, tol) else {
+            return Some(v[..m].to_vec());
+        };
+        if worst.is_nan() {
+            return None;
         }
-        if j == usize::MAX {
-            return Some(v);
-        }
-        let mut s = active.clone();
-        s.push(j);
-        let mut best: Option<(f64, Vec<f64>, Vec<usize>)> = None;
-        // subsets T of s containing j (j is the last element), |T| ≤ m
-        for mask in 0..(1usize << active.len()) {
-            let t: Vec<usize> = active
-                .iter()
-                .enumerate()
-                .filter(|(b, _)| mask >> b & 1 == 1)
-                .map(|(_, &r)| r)
-                .chain(std::iter::once(j))
-                .collect();
-            if t.len() > m {
+        let mut seen = active;
+        seen.push(j);
+        let mut best: Option<(f64, [f64; MAX_M], RowSet)> = None;
+        // subsets T of `seen` containing j (j is the last element), |T| ≤ m
+        for mask in 0..(1usize << active.len) {
+            let mut t = RowSet::default();
+            for (b, &r) in active.rows().iter().enumerate() {
+                if mask >> b & 1 == 1 {
+                    t.push(r);
+                }
+            }
+            if t.len >= m {
                 continue;
             }
-            let Some(lambda) = kkt(gv, rhs, v0, &t, m) else {
-                continue;
-            };
-            if lambda.iter().any(|l| *l < -tol) {
-                continue;
-            }
-            let mut cand = v0.to_vec();
-            for (idx, &r) in t.iter().enumerate() {
-                cand.iter_mut()
-                    .zip(row(r))
-                    .for_each(|(c, g)| *c -= lambda[idx] * g);
-            }
-            if s.iter().any(|&r| viol(&cand, r) > tol) {
+            t.push(j);
+            let mut lambda = [0.0; MAX_M];
+            if !kkt(gv, rhs, v0, t.rows(), &mut lambda) {
                 continue;
             }
-            let d: f64 = cand.iter().zip(v0).map(|(a, b)| (a - b).powi(2)).sum();
+            if lambda[..t.len].iter().any(|l| *l < -tol) {
+                continue;
+            }
+            let mut cand = [0.0; MAX_M];
+            cand[..m].copy_from_slice(v0);
+            step_along(gv, &mut cand[..m], t.rows(), &lambda);
+            if seen.rows().iter().any(|&r| viol(&cand[..m], r) > tol) {
+                continue;
+            }
+            let d: f64 = cand[..m].iter().zip(v0).map(|(a, b)| (a - b).powi(2)).sum();
             if best.as_ref().is_none_or(|(bd, _, _)| d < *bd) {
                 best = Some((d, cand, t));
             }
@@ -204,30 +398,68 @@ pub(crate) fn project(gv: &[f64], rhs: &[f64], v0: &[f64], tol: f64) -> Option<V
     None
 }
 
-/// Multipliers of the equality-constrained projection onto rows `t`:
-/// `(G_T G_Tᵀ) λ = G_T v0 − h_T`.
-fn kkt(gv: &[f64], rhs: &[f64], v0: &[f64], t: &[usize], m: usize) -> Option<Vec<f64>> {
-    let p = t.len();
-    let row = |i: usize| &gv[i * m..(i + 1) * m];
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    let mut a = vec![0.0; p * p];
-    let mut b = vec![0.0; p];
-    for (x, &i) in t.iter().enumerate() {
-        for (y, &j) in t.iter().enumerate() {
-            a[x * p + y] = dot(row(i), row(j));
-        }
-        b[x] = dot(row(i), v0) - rhs[i];
-    }
-    solve_small(&mut a, &mut b, p)
+/// At most `MAX_M + 1` row indices (the active set and the row being added).
+#[derive(Debug, Clone, Copy, Default)]
+struct RowSet {
+    rows: [usize; MAX_M + 1],
+    len: usize,
 }
 
-/// Gaussian elimination with partial pivoting on a tiny system; `None` if singular.
-fn solve_small(a: &mut [f64], b: &mut [f64], p: usize) -> Option<Vec<f64>> {
+impl RowSet {
+    fn push(&mut self, r: usize) {
+        self.rows[self.len] = r;
+        self.len += 1;
+    }
+
+    fn rows(&self) -> &[usize] {
+        &self.rows[..self.len]
+    }
+}
+
+/// `v ← v − Σ λ_r g_r` over the rows `t`.
+fn step_along(gv: &Columns, v: &mut [f64], t: &[usize], lambda: &[f64]) {
+    for (&r, l) in t.iter().zip(lambda) {
+        v.iter_mut()
+            .enumerate()
+            .for_each(|(j, c)| *c -= l * gv.at(r, j));
+    }
+}
+
+/// Multipliers of the equality-constrained projection onto rows `t`,
+/// `(G_T G_Tᵀ) λ = G_T v0 − h_T`, written to `lambda`; `false` if singular. Allocation
+/// free for `|t| ≤ 3`.
+fn kkt(gv: &Columns, rhs: &[f64], v0: &[f64], t: &[usize], lambda: &mut [f64]) -> bool {
+    let p = t.len();
+    let m = gv.cols();
+    let mut small = [0.0; MAX_M * MAX_M];
+    let mut large = Vec::new();
+    let a: &mut [f64] = if p <= MAX_M {
+        &mut small[..p * p]
+    } else {
+        large.resize(p * p, 0.0);
+        &mut large
+    };
+    for (x, &i) in t.iter().enumerate() {
+        for (y, &j) in t.iter().enumerate() {
+            a[x * p + y] = (0..m).map(|c| gv.at(i, c) * gv.at(j, c)).sum();
+        }
+        lambda[x] = gv.row_dot(i, v0) - rhs[i];
+    }
+    solve_small(a, &mut lambda[..p])
+}
+
+/// Gaussian elimination with partial pivoting on a tiny system `a x = b`, `x` written
+/// to `b`; `false` if singular.
+fn solve_small(a: &mut [f64], b: &mut [f64]) -> bool {
+    let p = b.len();
     let scale = a.iter().fold(0.0f64, |s, v| s.max(v.abs())).max(1e-300);
     for c in 0..p {
-        let piv = (c..p).max_by(|&x, &y| a[x * p + c].abs().total_cmp(&a[y * p + c].abs()))?;
+        let Some(piv) = (c..p).max_by(|&x, &y| a[x * p + c].abs().total_cmp(&a[y * p + c].abs()))
+        else {
+            return false;
+        };
         if a[piv * p + c].abs() < 1e-12 * scale {
-            return None;
+            return false;
         }
         for k in 0..p {
             a.swap(piv * p + k, c * p + k);
@@ -241,11 +473,10 @@ fn solve_small(a: &mut [f64], b: &mut [f64], p: usize) -> Option<Vec<f64>> {
             b[r] -= f * b[c];
         }
     }
-    let mut x = vec![0.0; p];
     for i in (0..p).rev() {
-        x[i] = (b[i] - (i + 1..p).map(|k| a[i * p + k] * x[k]).sum::<f64>()) / a[i * p + i];
+        b[i] = (b[i] - (i + 1..p).map(|k| a[i * p + k] * b[k]).sum::<f64>()) / a[i * p + i];
     }
-    Some(x)
+    true
 }
 
 /// Dense exact solve (`m ≤ 3`, otherwise clarabel).
@@ -270,17 +501,16 @@ pub(crate) fn solve_dense(qp: &Qp<'_>) -> Result<Vec<f64>> {
     Ok(backward(&l, &v, m))
 }
 
-/// `G L⁻ᵀ` (row-major) and `v* = −L⁻¹ q`.
-fn transform(qp: &Qp<'_>, l: &[f64]) -> (Vec<f64>, Vec<f64>) {
+/// `G L⁻ᵀ` (by column) and `v* = −L⁻¹ q`.
+fn transform(qp: &Qp<'_>, l: &[f64]) -> (Columns, Vec<f64>) {
     let m = qp.m();
-    let k = qp.rhs.len();
-    let mut gv = Vec::with_capacity(k * m);
-    for i in 0..k {
-        // row gᵢ L⁻ᵀ = (L⁻¹ gᵢᵀ)ᵀ
-        gv.extend(forward(l, &qp.g[i * m..(i + 1) * m], m));
-    }
+    // row gᵢ L⁻ᵀ = (L⁻¹ gᵢᵀ)ᵀ
+    let rows: Vec<f64> =
+        qp.g.chunks_exact(m)
+            .flat_map(|g| forward(l, g, m))
+            .collect();
     let v0: Vec<f64> = forward(l, qp.q, m).iter().map(|x| -x).collect();
-    (gv, v0)
+    (Columns::from_rows(&rows, m), v0)
 }
 
 /// clarabel solve.
@@ -355,16 +585,15 @@ fn polish(qp: &Qp<'_>, u: &[f64]) -> Option<Vec<f64>> {
     let v = if active.is_empty() {
         v0.clone()
     } else {
-        let lambda = kkt(&gv, qp.rhs, &v0, &active, m)?;
+        let mut lambda = vec![0.0; active.len()];
+        if !kkt(&gv, qp.rhs, &v0, &active, &mut lambda) {
+            return None;
+        }
         if lambda.iter().any(|x| *x < -1e-9) {
             return None;
         }
         let mut v = v0.clone();
-        for (idx, &r) in active.iter().enumerate() {
-            v.iter_mut()
-                .zip(&gv[r * m..(r + 1) * m])
-                .for_each(|(c, g)| *c -= lambda[idx] * g);
-        }
+        step_along(&gv, &mut v, &active, &lambda);
         v
     };
     let x = backward(&l, &v, m);
@@ -398,6 +627,123 @@ mod tests {
             rhs: &[1.0],
         });
         assert!(s.is_ok_and(|u| (u[0] - 1.0).abs() < 1e-12));
+    }
+
+    /// The plain maximum: the first largest entry above `floor`, a NaN first.
+    fn plain_largest(values: &[f64], floor: f64) -> Option<(usize, f64)> {
+        if let Some(i) = values.iter().position(|e| e.is_nan()) {
+            return Some((i, f64::NAN));
+        }
+        let mut best: Option<(usize, f64)> = None;
+        for (i, &e) in values.iter().enumerate() {
+            if e > best.map_or(floor, |(_, b)| b) {
+                best = Some((i, e));
+            }
+        }
+        best
+    }
+
+    fn same(a: Option<(usize, f64)>, b: Option<(usize, f64)>) -> bool {
+        match (a, b) {
+            (None, None) => true,
+            (Some((i, x)), Some((j, y))) => i == j && (x == y || (x.is_nan() && y.is_nan())),
+            _ => false,
+        }
+    }
+
+    proptest::proptest! {
+        /// The lane maximum is the plain loop's, on values drawn from a few levels (so
+        /// that ties are common), with NaNs and infinities, at every length mod 4.
+        #[test]
+        fn lane_maximum_is_the_plain_maximum(
+            picks in proptest::collection::vec(0usize..9, 0..40),
+            floor_pick in 0usize..4,
+        ) {
+            let levels = [-3.0, -1.0, 0.0, 0.5, 2.0, 2.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN];
+            let values: Vec<f64> = picks.iter().map(|&p| levels[p]).collect();
+            let floor = [f64::NEG_INFINITY, -1.0, 0.5, 10.0][floor_pick];
+            proptest::prop_assert!(same(largest_above(&values, floor), plain_largest(&values, floor)));
+        }
+
+        /// The fused scan of `Columns::most_violated` is `largest_above` of
+        /// `residuals_into` (the residuals are summed in the same order, so the two
+        /// agree exactly), for m = 1…4 and any number of rows; rows and offsets on a
+        /// coarse grid so that ties occur.
+        #[test]
+        fn fused_scan_is_the_two_pass_scan(
+            m in 1usize..5,
+            k in 0usize..23,
+            seed in 0u64..1000,
+            floor_pick in 0usize..3,
+        ) {
+            let mut r = StdRng::seed_from_u64(seed);
+            let grid = |r: &mut StdRng| f64::from(r.random_range(-4i32..5)) / 2.0;
+            let rows: Vec<f64> = (0..k * m).map(|_| grid(&mut r)).collect();
+            let offset: Vec<f64> = (0..k).map(|_| grid(&mut r)).collect();
+            let v: Vec<f64> = (0..m).map(|_| grid(&mut r)).collect();
+            let cols = Columns::from_rows(&rows, m);
+            let mut res = Vec::new();
+            cols.residuals_into(&v, &offset, &mut res);
+            let floor = [f64::NEG_INFINITY, 0.0, 1.0][floor_pick];
+            proptest::prop_assert!(same(cols.most_violated(&v, &offset, floor), largest_above(&res, floor)));
+            // and the residuals are the row-major dot products
+            for i in 0..k {
+                let dot: f64 = -offset[i] + (0..m).map(|j| rows[i * m + j] * v[j]).sum::<f64>();
+                proptest::prop_assert!((res[i] - dot).abs() <= 1e-12);
+            }
+        }
+    }
+
+    /// A NaN residual is reported as the most violated row, never as feasible.
+    #[test]
+    fn a_nan_row_is_never_feasible() {
+        let cols = Columns::from_rows(&[1.0, 0.0, f64::NAN, 1.0, 0.0, 1.0], 2);
+        let hit = cols.most_violated(&[0.0, 0.0], &[1.0, 1.0, 1.0], 0.0);
+        assert!(hit.is_some_and(|(i, v)| i == 1 && v.is_nan()));
+        assert!(project(&cols, &[1.0, 1.0, 1.0], &[0.0, 0.0], 1e-12).is_none());
+    }
+
+    /// The dense active-set method against clarabel on QPs with hundreds of rows (the
+    /// on-line targets have thousands), so that the lanes and the remainder of the
+    /// scans are both exercised.
+    #[test]
+    fn dense_qps_with_many_rows_agree_with_clarabel() {
+        let mut r = StdRng::seed_from_u64(11);
+        for case in 0..60 {
+            let m = 2 + case % 2;
+            let k = 200 + r.random_range(0..203);
+            let h: Vec<f64> = (0..m * m)
+                .map(|i| {
+                    if i % (m + 1) == 0 {
+                        1.0 + r.random::<f64>()
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let q: Vec<f64> = (0..m).map(|_| 40.0 * (r.random::<f64>() - 0.5)).collect();
+            // rows tangent to the unit sphere: the optimum sits on a few of them
+            let mut g = Vec::with_capacity(k * m);
+            for _ in 0..k {
+                let d: Vec<f64> = (0..m).map(|_| r.random::<f64>() - 0.5).collect();
+                let n = d.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-9);
+                g.extend(d.iter().map(|x| x / n));
+            }
+            let rhs = vec![1.0; k];
+            let qp = Qp {
+                h: &h,
+                q: &q,
+                g: &g,
+                rhs: &rhs,
+            };
+            let (a, b) = (solve_dense(&qp), solve_clarabel(&qp));
+            let (Ok(a), Ok(b)) = (&a, &b) else {
+                panic!("case {case}: {a:?} vs {b:?}");
+            };
+            for (x, y) in a.iter().zip(b) {
+                assert!((x - y).abs() < 1e-6, "case {case}: {a:?} vs {b:?}");
+            }
+        }
     }
 
     /// The dense active-set method against clarabel on random strictly convex QPs.

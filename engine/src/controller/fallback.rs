@@ -90,7 +90,7 @@ impl Controller {
                 reason: e.to_string(),
             })?;
         let violation = if s.status == LpStatus::Optimal {
-            super::target::max_row_violation(&t.g, h, &s.x[..m])
+            t.max_violation(h, &s.x[..m])
         } else {
             f64::INFINITY
         };

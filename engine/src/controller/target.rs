@@ -4,19 +4,25 @@
 
 use super::{Controller, Decision, FallbackReason, Mode};
 use crate::linalg::mat_vec;
-use crate::qp::{self, Qp, QpBackend};
+use crate::qp::{self, Columns, Qp, QpBackend};
 use crate::system::LtiSystem;
 use crate::Result;
 use stmpc_geometry::HPolytope;
 
 /// Precomputed constraint data of the QP for target `T̃ˡ⁻¹`: rows `G u ≤ d − E x`.
+/// The passes over all rows (`d − E x`, the dense QP's residuals, the check of its
+/// input) run on column-major copies, so that targets of thousands of rows stay cheap.
 #[derive(Debug, Clone)]
 pub(super) struct TargetQp {
+    /// `G`, row-major (the fallback LP and clarabel).
     pub(super) g: Vec<f64>,
+    /// `G` by column.
+    g_cols: Columns,
     d: Vec<f64>,
-    e: Vec<f64>,
-    /// `G L⁻ᵀ` for the dense path.
-    gv: Vec<f64>,
+    /// `E` by column.
+    e: Columns,
+    /// `G L⁻ᵀ` by column, for the dense path.
+    gv: Columns,
     /// `m = 1`: the rows split by the sign of `g`, for the allocation-free scalar path.
     scalar: Option<ScalarRows>,
 }
@@ -40,33 +46,34 @@ impl TargetQp {
             e.extend(std::iter::repeat_n(0.0, n));
             d.push(fi);
         }
-        let gv = (0..d.len())
-            .flat_map(|i| qp::forward(chol, &g[i * m..(i + 1) * m], m))
+        let gv: Vec<f64> = g
+            .chunks_exact(m)
+            .flat_map(|gi| qp::forward(chol, gi, m))
             .collect();
         let scalar = (m == 1).then(|| ScalarRows::new(&g, &d, &e, n));
         TargetQp {
+            g_cols: Columns::from_rows(&g, m),
             g,
             d,
-            e,
-            gv,
+            e: Columns::from_rows(&e, n),
+            gv: Columns::from_rows(&gv, m),
             scalar,
         }
     }
 
     /// `h = d − E x`.
     fn rhs(&self, x: &[f64]) -> Vec<f64> {
-        let n = x.len();
-        self.d
-            .iter()
-            .enumerate()
-            .map(|(i, di)| {
-                di - self.e[i * n..(i + 1) * n]
-                    .iter()
-                    .zip(x)
-                    .map(|(a, b)| a * b)
-                    .sum::<f64>()
-            })
-            .collect()
+        let mut h = Vec::with_capacity(self.d.len());
+        self.e.residuals_into(x, &self.d, &mut h);
+        h.iter_mut().for_each(|v| *v = -*v);
+        h
+    }
+
+    /// `maxᵢ (gᵢ·u − hᵢ)` (`−∞` without rows, NaN if a residual is).
+    pub(super) fn max_violation(&self, h: &[f64], u: &[f64]) -> f64 {
+        self.g_cols
+            .most_violated(u, h, f64::NEG_INFINITY)
+            .map_or(f64::NEG_INFINITY, |(_, v)| v)
     }
 }
 
@@ -217,7 +224,7 @@ impl Controller {
         };
         let reason = match solved {
             Ok(u) => {
-                let violation = max_row_violation(&t.g, &h, &u);
+                let violation = t.max_violation(&h, &u);
                 if violation <= eps {
                     return Ok(Decision {
                         index: l,
@@ -244,20 +251,4 @@ impl Controller {
             u_projection: 0.0,
         })
     }
-}
-
-/// `maxᵢ (gᵢ·u − hᵢ)`.
-pub(super) fn max_row_violation(g: &[f64], h: &[f64], u: &[f64]) -> f64 {
-    let m = u.len();
-    h.iter()
-        .enumerate()
-        .map(|(i, hi)| {
-            g[i * m..(i + 1) * m]
-                .iter()
-                .zip(u)
-                .map(|(a, b)| a * b)
-                .sum::<f64>()
-                - hi
-        })
-        .fold(f64::NEG_INFINITY, f64::max)
 }
