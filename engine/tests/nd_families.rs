@@ -10,7 +10,10 @@ use rand::{Rng, SeedableRng};
 use stmpc_engine::certify::certify;
 use stmpc_engine::design::{Design, NoProgress, TerminalSpec};
 use stmpc_engine::disturbance::Disturbance;
-use stmpc_engine::family::{controllable_family, one_step, FamilySettings, InnerMode, PreMethod};
+use stmpc_engine::family::{
+    controllable_family, one_step, Budget, FamilySettings, FamilyStatus, InnerMode, PreMethod,
+    VERTICES_PER_BUDGET_FACET,
+};
 use stmpc_engine::LtiSystem;
 use stmpc_geometry::{AxisBox, HPolytope, Support, Tolerance};
 
@@ -304,7 +307,9 @@ fn approximated_sets_are_inner_certified(mode: InnerMode) {
         // after the first free inner set every set is approximated (and proved by LPs)
         let first = fam.inner[0].index;
         assert!(
-            r.exact_facets > budget || (mode == InnerMode::Free && l > first),
+            r.exact_facets > budget
+                || r.exact_vertices > VERTICES_PER_BUDGET_FACET * budget
+                || (mode == InnerMode::Free && l > first),
             "T^{l}"
         );
         assert!(
@@ -356,6 +361,56 @@ fn approximated_sets_are_inner_certified(mode: InnerMode) {
         "{:?}",
         cert.failures
     );
+}
+
+/// A set within the facet budget but with more than `VERTICES_PER_BUDGET_FACET` times as
+/// many vertices is not kept exact (its next exact step would carry them all): on
+/// `x⁺ = 1.2x + u` in 8-D every exact set is a box, 16 facets and 256 vertices; under a
+/// budget of 50 facets (250 vertices) `T¹` is approximated, and as no hull of at most 50
+/// facets on the box's corners grows beyond `T⁰`, the family stops there with the
+/// budget's status; without a budget the same family reaches `N` with exact boxes.
+#[test]
+fn a_set_over_the_vertex_bound_is_not_kept_exact() {
+    let n = 8;
+    let sys = system(
+        Mat::<f64>::identity(n, n) * faer::Scale(1.2),
+        Mat::identity(n, n),
+        4.0,
+        1.0,
+        0.02,
+    );
+    let budget = 50;
+    assert!(1 << n > VERTICES_PER_BUDGET_FACET * budget && 2 * n <= budget);
+    let build = |facet_budget| {
+        Design::new(sys.clone())
+            .lqr(Mat::identity(n, n), Mat::identity(n, n))
+            .terminal(TerminalSpec::auto())
+            .family(FamilySettings {
+                // the system splits by axis; the product path would never see an 8-D set
+                method: PreMethod::Minkowski,
+                facet_budget,
+                ..FamilySettings::fixed(3)
+            })
+            .build(&mut NoProgress)
+            .unwrap()
+    };
+    let exact = build(None);
+    let fam = exact.controller.family();
+    assert_eq!(fam.status, FamilyStatus::ReachedN);
+    assert!(fam.sets.iter().all(|s| s.n_rows() == 2 * n));
+    let budgeted = build(Some(budget));
+    let fam = budgeted.controller.family();
+    assert_eq!(
+        fam.status,
+        FamilyStatus::Budget {
+            which: Budget::Facets {
+                budget,
+                exact_facets: 2 * n
+            },
+            index: 1
+        }
+    );
+    assert_eq!(fam.sets.len(), 1);
 }
 
 /// A facet budget below 2n is refused, naming the field and the reason.

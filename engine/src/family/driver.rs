@@ -263,9 +263,10 @@ impl Recursion<'_> {
             let mut stop_after = None;
             // after a free inner set every set is approximated: its exact set comes from
             // the hull's rows, so it is proved by LPs rather than taken as computed
-            if let Some(budget) = settings.facet_budget.filter(|&b| {
-                (computed.next.n_rows() > b && computed.nested && !computed.converged) || free
-            }) {
+            if let Some(budget) = settings
+                .facet_budget
+                .filter(|&b| (over_budget(&computed, b) && !computed.converged) || free)
+            {
                 let exact_facets = computed.next.n_rows();
                 let no_room = FamilyStatus::Budget {
                     which: Budget::Facets {
@@ -598,4 +599,22 @@ fn resolve_method(sys: &LtiSystem, t0: &HPolytope, m: PreMethod) -> Result<PreMe
         }
         other => Ok(other),
     }
+}
+
+/// Vertices an exact set may carry per facet of the budget before it is approximated
+/// ([`FamilySettings::facet_budget`]).
+pub const VERTICES_PER_BUDGET_FACET: usize = 5;
+
+/// Whether the exact, nested `Tˡ` of `computed` is over the facet budget `b`: more
+/// facets than `b`, or more vertices than [`VERTICES_PER_BUDGET_FACET`]` · b` (the next
+/// exact step's cost grows with both: in 6-D a set of exactly 2,000 facets can carry
+/// 14,000 vertices, and its next step then takes minutes).
+fn over_budget(computed: &Computed, b: usize) -> bool {
+    let vertices = match &computed.next_shape {
+        Some(Shape::Vertices(v)) => v.len(),
+        Some(Shape::Polygon(p)) => p.vertices().len(),
+        None => 0,
+    };
+    computed.nested
+        && (computed.next.n_rows() > b || vertices > VERTICES_PER_BUDGET_FACET.saturating_mul(b))
 }

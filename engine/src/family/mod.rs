@@ -54,7 +54,10 @@ mod product;
 mod settings;
 mod status;
 
-pub use driver::{controllable_family, controllable_family_resumed, one_step, FamilyPrefix};
+pub use driver::{
+    controllable_family, controllable_family_resumed, one_step, FamilyPrefix,
+    VERTICES_PER_BUDGET_FACET,
+};
 pub use inner::{InnerApproximation, Reference, VolumeEstimate};
 pub use lifted::pre_lifted;
 pub use planar::PlanarPre;

@@ -84,7 +84,9 @@ pub struct FamilySettings {
     /// Stop when a set has more facets than this.
     pub facet_cap: usize,
     /// Complexity control (`None`, the default: every set exact). A set `Tˡ` with more
-    /// facets than this is replaced by a certified inner approximation
+    /// facets than this, or more than
+    /// [`VERTICES_PER_BUDGET_FACET`](super::VERTICES_PER_BUDGET_FACET) times as many
+    /// vertices, is replaced by a certified inner approximation
     /// ([`InnerApproximation`](super::InnerApproximation)) with at most this many facets
     /// (with [`InnerMode::Nested`], or as many as `Tˡ⁻¹` if `T⁰` has more): the hull of
     /// vertices of `Tˡ` (and, nested, of `Tˡ⁻¹`), grown farthest vertex first. Each set stays
