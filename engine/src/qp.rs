@@ -703,6 +703,25 @@ mod tests {
         assert!(project(&cols, &[1.0, 1.0, 1.0], &[0.0, 0.0], 1e-12).is_none());
     }
 
+    /// `solve_dense` and `solve_clarabel` both solve the QP, to within `tol` of each other.
+    fn dense_agrees_with_clarabel(
+        h: &[f64],
+        q: &[f64],
+        g: &[f64],
+        rhs: &[f64],
+        tol: f64,
+        case: usize,
+    ) {
+        let qp = Qp { h, q, g, rhs };
+        let (a, b) = (solve_dense(&qp), solve_clarabel(&qp));
+        let (Ok(a), Ok(b)) = (&a, &b) else {
+            panic!("case {case}: {a:?} vs {b:?}");
+        };
+        for (x, y) in a.iter().zip(b) {
+            assert!((x - y).abs() < tol, "case {case}: {a:?} vs {b:?}");
+        }
+    }
+
     /// The dense active-set method against clarabel on QPs with hundreds of rows (the
     /// on-line targets have thousands), so that the lanes and the remainder of the
     /// scans are both exercised.
@@ -730,19 +749,7 @@ mod tests {
                 g.extend(d.iter().map(|x| x / n));
             }
             let rhs = vec![1.0; k];
-            let qp = Qp {
-                h: &h,
-                q: &q,
-                g: &g,
-                rhs: &rhs,
-            };
-            let (a, b) = (solve_dense(&qp), solve_clarabel(&qp));
-            let (Ok(a), Ok(b)) = (&a, &b) else {
-                panic!("case {case}: {a:?} vs {b:?}");
-            };
-            for (x, y) in a.iter().zip(b) {
-                assert!((x - y).abs() < 1e-6, "case {case}: {a:?} vs {b:?}");
-            }
+            dense_agrees_with_clarabel(&h, &q, &g, &rhs, 1e-6, case);
         }
     }
 
@@ -764,19 +771,7 @@ mod tests {
             let q: Vec<f64> = (0..m).map(|_| 4.0 * (r.random::<f64>() - 0.5)).collect();
             let g: Vec<f64> = (0..k * m).map(|_| r.random::<f64>() - 0.5).collect();
             let rhs: Vec<f64> = (0..k).map(|_| 0.1 + r.random::<f64>()).collect();
-            let qp = Qp {
-                h: &h,
-                q: &q,
-                g: &g,
-                rhs: &rhs,
-            };
-            let (a, b) = (solve_dense(&qp), solve_clarabel(&qp));
-            let (Ok(a), Ok(b)) = (&a, &b) else {
-                panic!("case {case}: {a:?} vs {b:?}");
-            };
-            for (x, y) in a.iter().zip(b) {
-                assert!((x - y).abs() < 1e-7, "case {case}: {a:?} vs {b:?}");
-            }
+            dense_agrees_with_clarabel(&h, &q, &g, &rhs, 1e-7, case);
         }
     }
 }
