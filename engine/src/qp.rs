@@ -211,16 +211,14 @@ impl Columns {
             }
             lanes.add(&e, c as f64);
         }
-        let tail: Vec<f64> = (4 * blocks..k)
-            .map(|i| {
-                let mut e = -offset[i];
-                for (col, vj) in cols.iter().zip(v) {
-                    e += col[i] * vj;
-                }
-                e
-            })
-            .collect();
-        lanes.finish(&tail, 4 * blocks, floor, || {
+        let mut tail = [0.0; 3];
+        for (t, i) in tail.iter_mut().zip(4 * blocks..k) {
+            *t = -offset[i];
+            for (col, vj) in cols.iter().zip(v) {
+                *t += col[i] * vj;
+            }
+        }
+        lanes.finish(&tail[..k - 4 * blocks], 4 * blocks, floor, || {
             (0..k).find(|&i| {
                 let mut e = -offset[i];
                 for (col, vj) in cols.iter().zip(v) {
