@@ -211,21 +211,20 @@ impl Columns {
             }
             lanes.add(&e, c as f64);
         }
+        // one row's residual, summed in the blocks' order
+        let residual = |i: usize| {
+            let mut e = -offset[i];
+            for (col, vj) in cols.iter().zip(v) {
+                e += col[i] * vj;
+            }
+            e
+        };
         let mut tail = [0.0; 3];
         for (t, i) in tail.iter_mut().zip(4 * blocks..k) {
-            *t = -offset[i];
-            for (col, vj) in cols.iter().zip(v) {
-                *t += col[i] * vj;
-            }
+            *t = residual(i);
         }
         lanes.finish(&tail[..k - 4 * blocks], 4 * blocks, floor, || {
-            (0..k).find(|&i| {
-                let mut e = -offset[i];
-                for (col, vj) in cols.iter().zip(v) {
-                    e += col[i] * vj;
-                }
-                e.is_nan()
-            })
+            (0..k).find(|&i| residual(i).is_nan())
         })
     }
 }
