@@ -8,6 +8,7 @@ use crate::scenario::{fleet as fleet_scenario, limits, random_fleet, single as s
 use crate::studies::{family as family_cmd, fleet, grid, ieee39, scale};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// The options every command takes.
@@ -258,6 +259,8 @@ pub fn family(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<
     s.check_budget(scenario::Run::Family)?;
     create_dir(out)?;
     let pb = bar(cli.quiet || cli.json, s.family.max_sets);
+    // the bar draws only on a terminal; elsewhere (a log file, CI) a line per set
+    let log_lines = !(cli.quiet || cli.json) && !std::io::stderr().is_terminal();
     pb.set_style(
         ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} {elapsed}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -278,7 +281,12 @@ pub fn family(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<
         &s,
         out,
         certify,
-        &mut |l| pb.set_position(l as u64),
+        &mut |p| {
+            pb.set_position(p.index as u64);
+            if log_lines {
+                eprintln!("T^{}: {} facets ({:.2} s)", p.index, p.facets, p.elapsed);
+            }
+        },
         Some(on_stage),
     )?;
     pb.finish_and_clear();
@@ -287,7 +295,7 @@ pub fn family(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
         println!(
-            "{}: N = {} ({:?}), nested: {}, {:.2} ms",
+            "{}: N = {} ({}), nested: {}, {:.2} ms",
             names::terminal(&r.scenario),
             r.n_sets,
             r.status,

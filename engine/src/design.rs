@@ -329,6 +329,15 @@ impl Design {
         self
     }
 
+    /// A wall-time budget for the family ([`FamilySettings::time_budget_s`]; `None`:
+    /// none). It bounds a run, it is not a design choice: it is not part of
+    /// [`Design::settings`] (nor of the design hash), and a family it stopped says so in
+    /// its status ([`crate::family::FamilyStatus::Budget`]).
+    pub fn time_budget(mut self, seconds: Option<f64>) -> Self {
+        self.family.time_budget_s = seconds;
+        self
+    }
+
     /// Grows the family until `Tᴺ ⊇ S ⊕ T⁰` (eq. (60) with `S = B_δ`), added to the
     /// family's containment targets once `T⁰` is known.
     pub fn contains_plus_terminal(mut self, s: Box<dyn Support + Send + Sync>) -> Self {

@@ -405,7 +405,8 @@ fn a_set_over_the_vertex_bound_is_not_kept_exact() {
         FamilyStatus::Budget {
             which: Budget::Facets {
                 budget,
-                exact_facets: 2 * n
+                exact_facets: 2 * n,
+                exact_vertices: 1 << n,
             },
             index: 1
         }

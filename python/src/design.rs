@@ -232,10 +232,18 @@ impl DesignSpec {
     /// `T⁰`, the family and the controller. Releases the GIL; `progress(index, facets,
     /// seconds)` is called after every set (return `False` to stop: the design is
     /// returned with status `"interrupted"`); Ctrl-C raises `stmpc.Interrupted`, whose
-    /// `.design` keeps the sets computed so far.
-    #[pyo3(signature = (progress=None))]
-    fn build(&self, py: Python<'_>, progress: Option<Py<PyAny>>) -> PyResult<Design> {
-        build(py, self, progress)
+    /// `.design` keeps the sets computed so far. `time_budget_s` bounds the family's
+    /// wall time: when it runs out the design is returned with status `"budget"`
+    /// (`status_detail["kind"] == "time"`) and every set computed so far; it is a limit of
+    /// this run, not part of the spec (nor of its hash).
+    #[pyo3(signature = (progress=None, time_budget_s=None))]
+    fn build(
+        &self,
+        py: Python<'_>,
+        progress: Option<Py<PyAny>>,
+        time_budget_s: Option<f64>,
+    ) -> PyResult<Design> {
+        build(py, self, progress, time_budget_s)
     }
 
     fn __repr__(&self) -> String {
@@ -288,14 +296,27 @@ impl DesignProgress for PyProgress {
     }
 }
 
-fn build(py: Python<'_>, spec: &DesignSpec, progress: Option<Py<PyAny>>) -> PyResult<Design> {
+fn build(
+    py: Python<'_>,
+    spec: &DesignSpec,
+    progress: Option<Py<PyAny>>,
+    time_budget_s: Option<f64>,
+) -> PyResult<Design> {
+    if let Some(t) = time_budget_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        return Err(value(
+            "time_budget_s",
+            format!("{t}: must be a positive number of seconds"),
+        ));
+    }
     let mut prog = PyProgress {
         callback: progress,
         error: None,
     };
     let (sys, settings) = (spec.system.clone(), spec.settings.clone());
-    let built =
-        py.detach(|| RustDesign::from_settings(sys, &settings).and_then(|d| d.build(&mut prog)));
+    let built = py.detach(|| {
+        RustDesign::from_settings(sys, &settings)
+            .and_then(|d| d.time_budget(time_budget_s).build(&mut prog))
+    });
     let designed = built.map_err(engine)?;
     let design = Design::from_designed(designed)?;
     if let Some(e) = prog.error {
@@ -311,19 +332,21 @@ fn build(py: Python<'_>, spec: &DesignSpec, progress: Option<Py<PyAny>>) -> PyRe
     Ok(design)
 }
 
-/// `stmpc.design(system, **settings)`: `DesignSpec(system, **settings).build(progress)`.
+/// `stmpc.design(system, *, progress=None, time_budget_s=None, **settings)`:
+/// `DesignSpec(system, **settings).build(progress, time_budget_s)`.
 #[pyfunction]
-#[pyo3(signature = (system, *, progress=None, **settings))]
+#[pyo3(signature = (system, *, progress=None, time_budget_s=None, **settings))]
 pub fn design(
     py: Python<'_>,
     system: &Bound<'_, PyAny>,
     progress: Option<Py<PyAny>>,
+    time_budget_s: Option<f64>,
     settings: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Design> {
     let cls = py.get_type::<DesignSpec>();
     let spec = cls.call((system,), settings)?;
     let spec = spec.extract::<PyRef<'_, DesignSpec>>()?;
-    build(py, &spec, progress)
+    build(py, &spec, progress, time_budget_s)
 }
 
 /// A designed controller: the family, `T⁰`, the gain, the controller, and what the

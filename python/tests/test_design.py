@@ -6,6 +6,7 @@ import pathlib
 import pickle
 import subprocess
 import threading
+import time
 import zipfile
 
 import numpy as np
@@ -187,6 +188,28 @@ def test_progress_callback_and_stop():
     assert d.status == "interrupted" and d.N == 7 and all(f > 0 for _, f, _ in seen)
     with pytest.raises(ZeroDivisionError):
         grid_spec().build(progress=lambda i, f, s: 1 / 0)
+
+
+def test_a_time_budget_stops_the_family_and_keeps_its_sets():
+    # the callback outlasts the budget at T^3, so the check before T^4 stops the run
+    def slow(index, facets, seconds):
+        if index == 3:
+            time.sleep(0.3)
+
+    d = grid_spec().build(progress=slow, time_budget_s=0.2)
+    assert d.status == "budget" and d.N == 3, d.status_detail
+    detail = d.status_detail
+    assert detail["which"]["kind"] == "time" and detail["index"] == 4, detail
+    assert detail["which"]["limit_s"] == 0.2 and detail["which"]["elapsed_s"] >= 0.3
+    assert stmpc.certify(d).certified
+    full = grid_spec().build()
+    assert full.N > 3 and d.hash == full.hash
+    np.testing.assert_array_equal(d.family[3].A, full.family[3].A)
+    d = stmpc.design(double_integrator(), N=40, progress=slow, time_budget_s=0.2)
+    assert d.status == "budget" and d.N == 3
+    for bad in [0.0, -1.0, float("nan"), float("inf")]:
+        with pytest.raises(ValueError, match="time_budget_s"):
+            grid_spec().build(time_budget_s=bad)
 
 
 def test_ctrl_c_raises_interrupted_with_the_sets_so_far():

@@ -11,7 +11,7 @@ use serde::Serialize;
 use std::path::Path;
 use stmpc_engine::certify::{certify, compare_systems, Certificate, Check};
 use stmpc_engine::controller::Controller;
-use stmpc_engine::family::{FamilyStatus, InnerApproximation, StageHook};
+use stmpc_engine::family::{FamilyProgress, FamilyStatus, InnerApproximation, StageHook};
 use stmpc_engine::stored::StoredController;
 use stmpc_geometry::{HPolytope, Tolerance};
 
@@ -92,7 +92,7 @@ pub fn run(
     s: &Scenario,
     out: &Path,
     cert: bool,
-    progress: &mut dyn FnMut(usize),
+    progress: &mut dyn FnMut(&FamilyProgress<'_>),
     on_stage: Option<StageHook>,
 ) -> Result<FamilySummary> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
@@ -104,7 +104,7 @@ pub fn run(
             Ok(())
         },
         &mut |p| {
-            progress(p.index);
+            progress(p);
             match ckpt.borrow_mut().as_mut() {
                 Some(c) => c.set(p),
                 None => Ok(()),

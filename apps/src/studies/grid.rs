@@ -109,7 +109,7 @@ pub struct GridSummary {
     pub terminal_facets: usize,
     /// `N` computed.
     pub n_sets: usize,
-    /// Stopping status.
+    /// Stopping status, in words (the family status's `Display`).
     pub status: String,
     /// Family time, seconds.
     pub family_seconds: f64,
@@ -574,7 +574,7 @@ pub fn run(
         epsilon: eps,
         terminal_facets: d.t0.facets,
         n_sets: fam.n(),
-        status: format!("{:?}", fam.status),
+        status: fam.status.to_string(),
         family_seconds: d.family_seconds,
         x0_index,
         t_s_stmpc,

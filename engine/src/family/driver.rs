@@ -163,6 +163,17 @@ struct Computed {
     converged: bool,
 }
 
+impl Computed {
+    /// Vertices of `Tˡ` where the step enumerated them (0 otherwise: the lifted path).
+    fn vertex_count(&self) -> usize {
+        match &self.next_shape {
+            Some(Shape::Vertices(v)) => v.len(),
+            Some(Shape::Polygon(p)) => p.vertices().len(),
+            None => 0,
+        }
+    }
+}
+
 /// The state of one run of the recursion.
 struct Recursion<'a> {
     sys: &'a LtiSystem,
@@ -251,13 +262,7 @@ impl Recursion<'_> {
             };
             if free && !computed.nested && computed.within_prev {
                 // Tˡ ⊆ Tˡ⁻¹ and the sets after it only shrink: the family cannot grow
-                fam.status = FamilyStatus::Budget {
-                    which: Budget::Facets {
-                        budget: settings.facet_budget.unwrap_or(0),
-                        exact_facets: computed.next.n_rows(),
-                    },
-                    index: l,
-                };
+                fam.status = no_room(settings.facet_budget.unwrap_or(0), &computed, l);
                 return Ok(fam);
             }
             let mut stop_after = None;
@@ -267,14 +272,7 @@ impl Recursion<'_> {
                 .facet_budget
                 .filter(|&b| (over_budget(&computed, b) && !computed.converged) || free)
             {
-                let exact_facets = computed.next.n_rows();
-                let no_room = FamilyStatus::Budget {
-                    which: Budget::Facets {
-                        budget,
-                        exact_facets,
-                    },
-                    index: l,
-                };
+                let no_room = no_room(budget, &computed, l);
                 if method == PreMethod::Product {
                     fam.status = no_room;
                     return Ok(fam);
@@ -610,11 +608,20 @@ pub const VERTICES_PER_BUDGET_FACET: usize = 5;
 /// exact step's cost grows with both: in 6-D a set of exactly 2,000 facets can carry
 /// 14,000 vertices, and its next step then takes minutes).
 fn over_budget(computed: &Computed, b: usize) -> bool {
-    let vertices = match &computed.next_shape {
-        Some(Shape::Vertices(v)) => v.len(),
-        Some(Shape::Polygon(p)) => p.vertices().len(),
-        None => 0,
-    };
     computed.nested
-        && (computed.next.n_rows() > b || vertices > VERTICES_PER_BUDGET_FACET.saturating_mul(b))
+        && (computed.next.n_rows() > b
+            || computed.vertex_count() > VERTICES_PER_BUDGET_FACET.saturating_mul(b))
+}
+
+/// [`FamilyStatus::Budget`] for a facet budget `budget` that stopped the recursion
+/// before `T^index`, with the exact set's counts.
+fn no_room(budget: usize, computed: &Computed, index: usize) -> FamilyStatus {
+    FamilyStatus::Budget {
+        which: Budget::Facets {
+            budget,
+            exact_facets: computed.next.n_rows(),
+            exact_vertices: computed.vertex_count(),
+        },
+        index,
+    }
 }

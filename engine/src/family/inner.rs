@@ -383,7 +383,7 @@ fn room_factor(vertices: &[Vec<f64>], c: &[f64], exact: &HPolytope, margin: f64)
 }
 
 /// The mean of `points` (`n` coordinates each).
-fn centroid<'a>(points: impl Iterator<Item = &'a [f64]>, n: usize) -> Vec<f64> {
+pub(super) fn centroid<'a>(points: impl Iterator<Item = &'a [f64]>, n: usize) -> Vec<f64> {
     let mut c = vec![0.0; n];
     let mut k = 0usize;
     for p in points {

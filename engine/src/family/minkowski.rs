@@ -207,10 +207,7 @@ impl MinkowskiStep {
         rhs: &[f64],
     ) -> Result<DdPolytope> {
         let n = t.dim();
-        let k = t.n_vertices().max(1) as f64;
-        let c: Vec<f64> = (0..n)
-            .map(|j| (0..t.n_vertices()).map(|v| t.vertex(v)[j]).sum::<f64>() / k)
-            .collect();
+        let c = super::inner::centroid((0..t.n_vertices()).map(|v| t.vertex(v)), n);
         let mut rows = DenseRows::new(n + 1);
         let mut r = vec![0.0; n + 1];
         for ((a, b), g) in h.halfspaces().zip(rhs) {

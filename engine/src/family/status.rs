@@ -69,7 +69,86 @@ pub enum Budget {
         budget: usize,
         /// Facets of the exact next set.
         exact_facets: usize,
+        /// Vertices of the exact next set, where they were counted (0 when not: the
+        /// lifted and product paths, and family files written before the field). A set
+        /// with more than [`VERTICES_PER_BUDGET_FACET`](super::VERTICES_PER_BUDGET_FACET)
+        /// `· budget` vertices is over the budget whatever its facets.
+        #[serde(default)]
+        exact_vertices: usize,
     },
+}
+
+impl std::fmt::Display for Budget {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Budget::Time { limit_s, elapsed_s } => {
+                write!(
+                    f,
+                    "time budget of {limit_s} s ran out ({elapsed_s:.1} s spent)"
+                )
+            }
+            Budget::Facets {
+                budget,
+                exact_facets,
+                exact_vertices,
+            } => {
+                write!(
+                    f,
+                    "facet budget {budget}: the exact set has {exact_facets} facets"
+                )?;
+                if *exact_vertices > 0 {
+                    write!(f, " and {exact_vertices} vertices")?;
+                }
+                let bound = super::VERTICES_PER_BUDGET_FACET.saturating_mul(*budget);
+                if exact_facets <= budget && *exact_vertices > bound {
+                    write!(f, " (over the vertex bound {bound})")?;
+                }
+                f.write_str(
+                    ", and no inner approximation within the budget grows beyond the previous set",
+                )
+            }
+        }
+    }
+}
+
+/// The status in words, as the command line prints it:
+///
+/// ```
+/// use stmpc_engine::family::{Budget, FamilyStatus};
+/// let s = FamilyStatus::Budget {
+///     which: Budget::Facets { budget: 50, exact_facets: 16, exact_vertices: 256 },
+///     index: 1,
+/// };
+/// assert_eq!(
+///     s.to_string(),
+///     "stopped before T^1: facet budget 50: the exact set has 16 facets and 256 vertices \
+///      (over the vertex bound 250), and no inner approximation within the budget grows \
+///      beyond the previous set"
+/// );
+/// assert_eq!(FamilyStatus::ReachedN.to_string(), "reached N");
+/// ```
+impl std::fmt::Display for FamilyStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FamilyStatus::ReachedN => f.write_str("reached N"),
+            FamilyStatus::ContainsTarget => f.write_str("contains the targets"),
+            FamilyStatus::TargetNotReached => f.write_str("max_sets reached without the targets"),
+            FamilyStatus::Converged => {
+                f.write_str("converged (the maximal robust controllable set)")
+            }
+            FamilyStatus::FacetCap { facets } => {
+                write!(f, "facet cap: the last set has {facets} facets")
+            }
+            FamilyStatus::NotNested { index, margin } => write!(
+                f,
+                "not nested: T^{} is not inside T^{index} (margin {margin:.2e})",
+                index.saturating_sub(1)
+            ),
+            FamilyStatus::Failed { index, error } => write!(f, "failed at T^{index}: {error}"),
+            FamilyStatus::Interrupted => f.write_str("interrupted"),
+            FamilyStatus::Budget { which, index } => write!(f, "stopped before T^{index}: {which}"),
+        }
+    }
 }
 
 /// What failed at step `l` of the recursion ([`FamilyStatus::Failed`]).

@@ -72,8 +72,28 @@ impl DdPolytope {
         deadline: Deadline,
     ) -> Result<Self> {
         let e = crate::ops::vertices::enumerate_until(p, tol, deadline)?;
+        Ok(Self::from_enumeration(e, tol))
+    }
+
+    /// [`DdPolytope::from_hpolytope_until`] with the minimisation's certificate rays
+    /// shot towards `targets` ([`crate::ops::minimize`]'s `minimal_rows_towards_until`):
+    /// the same polytope, sooner when the targets lie on the facets.
+    pub(crate) fn from_hpolytope_towards_until(
+        p: &HPolytope,
+        targets: &[Option<Vec<f64>>],
+        tol: &Tolerance,
+        deadline: Deadline,
+    ) -> Result<Self> {
+        let (kept, _) =
+            crate::ops::minimize::minimal_rows_towards_until(p, targets, tol, deadline)?;
+        let facets = crate::ops::minimize::select(p, &kept);
+        let e = crate::ops::vertices::enumerate_minimal_until(facets, tol, deadline)?;
+        Ok(Self::from_enumeration(e, tol))
+    }
+
+    fn from_enumeration(e: crate::ops::vertices::VertexEnumeration, tol: &Tolerance) -> Self {
         let m = e.facets.n_rows();
-        let n = p.dim();
+        let n = e.facets.dim();
         let inc = e
             .incidence
             .iter()
@@ -83,14 +103,14 @@ impl DdPolytope {
                 bits
             })
             .collect();
-        Ok(DdPolytope {
+        DdPolytope {
             n,
             rows: e.facets.rows_flat().to_vec(),
             b: e.facets.b().to_vec(),
             verts: e.vertices.concat(),
             inc,
             tol: *tol,
-        })
+        }
     }
 
     /// The box `[lo, hi]` (`lo < hi` coordinate-wise; rows `+e_j ≤ hi_j` at `2j`,

@@ -58,8 +58,12 @@ impl DdPolytope {
     /// [`DdPolytope::prune`], and when the incidence has lost track of a facet
     /// ([`GeometryError::IncidenceLost`]), both representations anew from the
     /// H-representation ([`DdPolytope::from_hpolytope`]):
-    /// the rows are exact whatever the vertices, so nothing is lost but time. Returns
-    /// whether it rebuilt.
+    /// the rows are exact whatever the vertices, so nothing is lost but time. The
+    /// vertices, inexact as they are, still point at the facets: the minimisation's
+    /// certificate rays are shot towards the centroid of each row's tight vertices
+    /// (the result is the same; on vehicle4_coupled's exact `T⁴`, rebuilt from 13,942
+    /// rows, 9,020 facets are certified so and its step went from 46–54 s to 37 s).
+    /// Returns whether it rebuilt.
     ///
     /// # Errors
     /// An LP failure, or those of [`DdPolytope::from_hpolytope`].
@@ -77,12 +81,33 @@ impl DdPolytope {
         match self.prune_until(deadline) {
             Ok(_) => Ok(false),
             Err(GeometryError::IncidenceLost { .. }) => {
-                *self =
-                    DdPolytope::from_hpolytope_until(&self.to_hpolytope(), &self.tol, deadline)?;
+                let targets: Vec<Option<Vec<f64>>> = self
+                    .vertex_lists(None)
+                    .iter()
+                    .map(|l| (!l.is_empty()).then(|| self.mean_of(l)))
+                    .collect();
+                *self = DdPolytope::from_hpolytope_towards_until(
+                    &self.to_hpolytope(),
+                    &targets,
+                    &self.tol,
+                    deadline,
+                )?;
                 Ok(true)
             }
             Err(e) => Err(e),
         }
+    }
+
+    /// The mean of the vertices `vs`.
+    fn mean_of(&self, vs: &[usize]) -> Vec<f64> {
+        let mut c = vec![0.0; self.n];
+        for &k in vs {
+            c.iter_mut()
+                .zip(self.vertex(k))
+                .for_each(|(ci, x)| *ci += x);
+        }
+        c.iter_mut().for_each(|ci| *ci /= vs.len().max(1) as f64);
+        c
     }
 
     /// Every dropped row that is tight at some vertex is implied by the kept rows.
@@ -240,5 +265,93 @@ impl DdPolytope {
         !self.inc[common[0]]
             .ones()
             .any(|k| k != i && k != j && common.iter().all(|&v| self.inc[v].get(k)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::Tolerance;
+    use proptest::prelude::*;
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    fn unit(r: &mut StdRng, n: usize) -> Vec<f64> {
+        loop {
+            let v: Vec<f64> = (0..n).map(|_| r.random_range(-1.0..1.0)).collect();
+            let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if norm > 0.1 {
+                return v.iter().map(|x| x / norm).collect();
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+
+        /// The rebuild's certificate rays towards targets keep the rows that the rays
+        /// along the normals keep, and give the same vertices, whatever the targets:
+        /// the centroids of the facets' vertices (as in the rebuild), random points, or
+        /// none. The input: tangent rows of the unit ball (every one a facet), its box,
+        /// strictly redundant rows, duplicates and a near-duplicate.
+        #[test]
+        fn rays_towards_targets_keep_the_same_rows(seed in any::<u64>(), n in 3usize..6, k in 8usize..50) {
+            let mut r = StdRng::seed_from_u64(seed);
+            let tol = Tolerance::default();
+            let (mut rows, mut b) = (Vec::new(), Vec::new());
+            for j in 0..n {
+                for s in [1.0, -1.0] {
+                    let mut e = vec![0.0; n];
+                    e[j] = s;
+                    rows.push(e);
+                    b.push(1.0);
+                }
+            }
+            for _ in 0..k {
+                rows.push(unit(&mut r, n));
+                b.push(1.0);
+            }
+            let exact = DdPolytope::from_hpolytope(&HPolytope::from_halfspaces(&rows, &b).unwrap(), &tol).unwrap();
+            let lists = exact.vertex_lists(None);
+            let mut targets: Vec<Option<Vec<f64>>> = (0..exact.n_rows())
+                .map(|i| match i % 3 {
+                    0 => Some(exact.mean_of(&lists[i])),
+                    1 => Some((0..n).map(|_| r.random_range(-2.0..2.0)).collect()),
+                    _ => None,
+                })
+                .collect();
+            let (mut rows, mut b): (Vec<Vec<f64>>, Vec<f64>) =
+                exact.to_hpolytope().halfspaces().map(|(a, bi)| (a.to_vec(), bi)).unzip();
+            for i in 0..3 {
+                // redundant rows that the bounding box does not remove: just outside
+                // `P`, and touching it at a vertex (weakly redundant), each with the
+                // vertex of its support as the target
+                let a = unit(&mut r, n);
+                let (h, v) = (0..exact.n_vertices())
+                    .map(|j| (a.iter().zip(exact.vertex(j)).map(|(x, y)| x * y).sum::<f64>(), j))
+                    .fold((f64::NEG_INFINITY, 0), |m, c| if c.0 > m.0 { c } else { m });
+                for (lift, target) in [(0.02, exact.vertex(v).to_vec()), (0.0, exact.vertex(v).to_vec()), (0.25, exact.mean_of(&lists[i]))] {
+                    rows.push(if lift == 0.25 { rows[i].clone() } else { a.clone() });
+                    b.push(if lift == 0.25 { b[i] + lift } else { h + lift });
+                    targets.push(Some(target));
+                }
+            }
+            let mut near = rows[3].clone();
+            near[0] -= 1e-14;
+            rows.push(near);
+            b.push(b[3] + 0.3);
+            targets.push(None);
+            let h = HPolytope::from_halfspaces(&rows, &b).unwrap();
+            let (along, _) = crate::ops::minimize::minimal_rows(&h, &tol).unwrap();
+            let (towards, report) =
+                crate::ops::minimize::minimal_rows_towards_until(&h, &targets, &tol, Deadline::NONE).unwrap();
+            prop_assert_eq!(&along, &towards);
+            prop_assert_eq!(along.len(), exact.n_rows());
+            prop_assert!(report.ray_certified > 0);
+            let rebuilt = DdPolytope::from_hpolytope_towards_until(&h, &targets, &tol, Deadline::NONE).unwrap();
+            let plain = DdPolytope::from_hpolytope(&h, &tol).unwrap();
+            prop_assert_eq!(rebuilt, plain);
+        }
     }
 }

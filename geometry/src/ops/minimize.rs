@@ -11,7 +11,10 @@
 //! 3. **Ray shooting** from the Chebyshev centre `c`: the ray `c + t aᵢ` leaves `P`
 //!    through the row `j*` minimising `sⱼ / (aⱼ·aᵢ)` (`sⱼ = bⱼ − aⱼ·c`); if the exit point
 //!    is strictly inside every other row, `j*` supports a facet and is certified
-//!    irredundant. Run for every row, in parallel (rayon), `O(m²n)`.
+//!    irredundant. Run for every row, in parallel (rayon), `O(m²n)`. A double
+//!    description being rebuilt knows a point on nearly every facet (the centroid of
+//!    its tight vertices) and shoots the rays towards those instead, whatever the
+//!    number of rows (`minimal_rows_towards_until`, crate-internal).
 //! 4. **Clarkson's stage** (output-sensitive): each undecided row is tested by an LP
 //!    over the rows certified so far plus a box around `P`, not over all `m` rows; a row
 //!    implied by those is redundant, and otherwise the ray towards the LP's optimum
@@ -118,7 +121,29 @@ pub fn minimal_rows_until(
         };
         return Ok((edges, report));
     }
-    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN, deadline)
+    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN, None, deadline)
+}
+
+/// [`minimal_rows_until`] with the certificate rays of stage 3 shot from the interior
+/// point towards `targets[i]` instead of along row `i`'s normal, for every row
+/// whatever their number (a row without a target: along its normal). For rows that are
+/// nearly all facets with a point on each known: the rows of a double description being
+/// rebuilt, with the centroids of their tight vertices. Along the normals, rays from the
+/// Chebyshev centre of an elongated polytope mostly leave through other rows, and above
+/// 4,000 rows they are not shot at all, so Clarkson's stage solves an LP over thousands of
+/// rows for every row (vehicle4_coupled's exact `T⁴`: over 80 % of its 51 s). The
+/// certificate is the same (the exit point strictly inside every other row), so the
+/// result does not depend on the targets, only the time does.
+pub(crate) fn minimal_rows_towards_until(
+    p: &HPolytope,
+    targets: &[Option<Vec<f64>>],
+    tol: &Tolerance,
+    deadline: Deadline,
+) -> Result<(Vec<usize>, MinimizeReport)> {
+    if p.dim() <= 2 {
+        return minimal_rows_until(p, tol, deadline);
+    }
+    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN, Some(targets), deadline)
 }
 
 /// The n-D path with Clarkson's stage alone deciding every row (no ray shooting along
@@ -128,7 +153,7 @@ pub fn minimal_rows_clarkson(
     p: &HPolytope,
     tol: &Tolerance,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
-    general_rows(p, tol, 0, 0, Deadline::NONE)
+    general_rows(p, tol, 0, 0, None, Deadline::NONE)
 }
 
 /// The general (ray shooting + LP) path, also in 2-D; for cross-checking the exact
@@ -137,7 +162,7 @@ pub fn minimal_rows_general(
     p: &HPolytope,
     tol: &Tolerance,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
-    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN, Deadline::NONE)
+    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN, None, Deadline::NONE)
 }
 
 /// The 1-D rule or the n-D stages (with the given stage thresholds), and the report.
@@ -146,6 +171,7 @@ fn general_rows(
     tol: &Tolerance,
     ray_all_max: usize,
     clarkson_min: usize,
+    targets: Option<&[Option<Vec<f64>>]>,
     deadline: Deadline,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
     let mut report = MinimizeReport {
@@ -155,7 +181,12 @@ fn general_rows(
     let kept = if p.dim() == 1 {
         minimal_rows_1d(p, tol)?
     } else {
-        minimal_rows_nd(p, tol, &mut report, ray_all_max, clarkson_min, deadline)?
+        let stages = Stages {
+            ray_all_max,
+            clarkson_min,
+            targets,
+        };
+        minimal_rows_nd(p, tol, &mut report, &stages, deadline)?
     };
     report.kept = kept.len();
     Ok((kept, report))
@@ -265,8 +296,7 @@ fn minimal_rows_nd(
     p: &HPolytope,
     tol: &Tolerance,
     report: &mut MinimizeReport,
-    ray_all_max: usize,
-    clarkson_min: usize,
+    stages: &Stages<'_>,
     deadline: Deadline,
 ) -> Result<Vec<usize>> {
     let n = p.dim();
@@ -310,7 +340,22 @@ fn minimal_rows_nd(
     // order instead of gathering `p.row(j)` through `active`
     let act_rows: Vec<f64> = active.iter().flat_map(|&j| p.row(j)).copied().collect();
     let mut certified = vec![false; active.len()];
-    if active.len() <= ray_all_max {
+    if let Some(targets) = stages.targets {
+        let hits: Vec<Option<usize>> = (0..active.len())
+            .into_par_iter()
+            .map(|k| {
+                let normal = &act_rows[k * n..(k + 1) * n];
+                let towards = targets.get(active[k]).and_then(|t| t.as_deref());
+                match towards.and_then(|t| unit_direction(c, t)) {
+                    Some(d) => ray_hit(&act_rows, n, &slack, &d, eps),
+                    None => ray_hit(&act_rows, n, &slack, normal, eps),
+                }
+            })
+            .collect();
+        for k in hits.into_iter().flatten() {
+            certified[k] = true;
+        }
+    } else if active.len() <= stages.ray_all_max {
         let hits: Vec<Option<usize>> = act_rows
             .par_chunks_exact(n)
             .map(|d| ray_hit(&act_rows, n, &slack, d, eps))
@@ -322,7 +367,7 @@ fn minimal_rows_nd(
     report.ray_certified = certified.iter().filter(|c| **c).count();
     // Clarkson: LPs over the certified rows only
     let mut drop = vec![false; active.len()];
-    let undecided = if active.len() < clarkson_min {
+    let undecided = if active.len() < stages.clarkson_min {
         (0..active.len()).filter(|&k| !certified[k]).collect()
     } else {
         clarkson(
@@ -381,6 +426,22 @@ fn minimal_rows_nd(
     }
     report.lp_redundant = active.len() - kept.len() - report.clarkson_redundant;
     Ok(kept.into_iter().map(|k| active[k]).collect())
+}
+
+/// The stage thresholds of [`minimal_rows_nd`] (below) and the targets of its rays
+/// ([`minimal_rows_towards_until`]; `None`: along the normals).
+struct Stages<'a> {
+    ray_all_max: usize,
+    clarkson_min: usize,
+    targets: Option<&'a [Option<Vec<f64>>]>,
+}
+
+/// `(t − c) / ‖t − c‖`, or `None` when `t` is (numerically) `c` or not finite.
+fn unit_direction(c: &[f64], t: &[f64]) -> Option<Vec<f64>> {
+    let d: Vec<f64> = t.iter().zip(c).map(|(a, b)| a - b).collect();
+    let norm = dot(&d, &d).sqrt();
+    let scale = c.iter().chain(t).fold(1.0f64, |a, v| a.max(v.abs()));
+    (norm.is_finite() && norm > 1e-9 * scale).then(|| d.iter().map(|x| x / norm).collect())
 }
 
 /// Above this many rows the ray-shooting stage along every normal (`O(m²n)`) is skipped

@@ -62,7 +62,16 @@ pub fn enumerate_until(
     deadline: Deadline,
 ) -> Result<VertexEnumeration> {
     let facets = crate::ops::minimize::minimized_until(p, tol, deadline)?;
-    if p.dim() == 1 {
+    enumerate_minimal_until(facets, tol, deadline)
+}
+
+/// [`enumerate_until`] of a polytope whose rows are minimal already.
+pub(crate) fn enumerate_minimal_until(
+    facets: HPolytope,
+    tol: &Tolerance,
+    deadline: Deadline,
+) -> Result<VertexEnumeration> {
+    if facets.dim() == 1 {
         let bb = crate::ops::bounding_box::bounding_box(&facets, tol)?;
         let vertices = vec![vec![bb.lo()[0]], vec![bb.hi()[0]]];
         let incidence = vertices.iter().map(|v| tight(&facets, v, tol)).collect();
@@ -72,7 +81,7 @@ pub fn enumerate_until(
             facets,
         });
     }
-    if p.dim() == 2 {
+    if facets.dim() == 2 {
         let (poly, _) = crate::planar::polygon_of(&facets, tol)?;
         let vertices: Vec<Vec<f64>> = poly.vertices().iter().map(|v| v.to_vec()).collect();
         let incidence = vertices.iter().map(|v| tight(&facets, v, tol)).collect();

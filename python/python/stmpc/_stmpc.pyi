@@ -129,7 +129,9 @@ class DesignSpec:
     @staticmethod
     def from_json(s: str) -> "DesignSpec": ...
     def build(
-        self, progress: Optional[Callable[[int, int, float], Optional[bool]]] = None
+        self,
+        progress: Optional[Callable[[int, int, float], Optional[bool]]] = None,
+        time_budget_s: Optional[float] = None,
     ) -> "Design": ...
 
 class Controller:
@@ -211,6 +213,7 @@ def design(
     system: System,
     *,
     progress: Optional[Callable[[int, int, float], Optional[bool]]] = None,
+    time_budget_s: Optional[float] = None,
     Q: Optional[ArrayLike] = None,
     R: Optional[ArrayLike] = None,
     K: Optional[ArrayLike] = None,
