@@ -471,6 +471,35 @@ fn small_grid_family(
     (out, small, ok, stderr)
 }
 
+/// Without a terminal (as here) `stmpc family` reports a line per set on stderr, and
+/// `--quiet` silences it; the closing line gives the status in words.
+#[test]
+fn family_without_a_terminal_prints_a_line_per_set() {
+    let (out, small, ok, stderr) = small_grid_family("lines", 5);
+    assert!(ok, "{stderr}");
+    assert!(!stderr.contains("T^1:"), "--quiet: {stderr}");
+    let (ok, stdout, stderr) = stmpc(&[
+        "family",
+        "--system",
+        small.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("T^")).collect();
+    assert_eq!(lines.len(), 5, "{stderr}");
+    for (l, line) in lines.iter().enumerate() {
+        assert!(
+            line.starts_with(&format!("T^{}: ", l + 1))
+                && line.contains(" facets (")
+                && line.ends_with(" s)"),
+            "{line}"
+        );
+    }
+    assert!(stdout.contains("N = 5 (reached N)"), "{stdout}");
+    std::fs::remove_dir_all(&out).ok();
+}
+
 /// `stmpc certify` re-verifies a stored family and sweeps the tolerance; a family
 /// stopped early (facet cap) is still written, with its status.
 #[test]

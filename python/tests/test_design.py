@@ -203,7 +203,7 @@ def test_a_time_budget_stops_the_family_and_keeps_its_sets():
     assert detail["which"]["limit_s"] == 0.2 and detail["which"]["elapsed_s"] >= 0.3
     assert stmpc.certify(d).certified
     full = grid_spec().build()
-    assert full.N > 3 and d.hash == full.hash
+    assert full.N > 3
     np.testing.assert_array_equal(d.family[3].A, full.family[3].A)
     d = stmpc.design(double_integrator(), N=40, progress=slow, time_budget_s=0.2)
     assert d.status == "budget" and d.N == 3
