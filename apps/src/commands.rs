@@ -260,7 +260,7 @@ pub fn family(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<
     create_dir(out)?;
     let pb = bar(cli.quiet || cli.json, s.family.max_sets);
     // the bar draws only on a terminal; elsewhere (a log file, CI) a line per set
-    let log_lines = !(cli.quiet || cli.json) && !std::io::stderr().is_terminal();
+    let log_lines = !(cli.quiet || cli.json || std::io::stderr().is_terminal());
     pb.set_style(
         ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} {elapsed}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),

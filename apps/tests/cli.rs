@@ -110,6 +110,16 @@ fn bad_scenarios_name_the_field() {
             "max_sets = 219\nbogus = 1",
             "unknown field `bogus`",
         ),
+        (
+            "max_sets = 219",
+            "max_sets = 219\nvertex_budget = 100",
+            "family.vertex_budget: 100: needs family.facet_budget",
+        ),
+        (
+            "max_sets = 219",
+            "max_sets = 219\nfacet_budget = 40\nvertex_budget = 2",
+            "family.vertex_budget: 2 is below n + 1 = 3",
+        ),
     ];
     for (from, to, expect) in cases {
         assert!(base.contains(from), "{from}");

@@ -381,7 +381,7 @@ fn a_set_over_the_vertex_bound_is_not_kept_exact() {
     );
     let budget = 50;
     assert!(1 << n > VERTICES_PER_BUDGET_FACET * budget && 2 * n <= budget);
-    let build = |facet_budget| {
+    let build = |facet_budget, vertex_budget| {
         Design::new(sys.clone())
             .lqr(Mat::identity(n, n), Mat::identity(n, n))
             .terminal(TerminalSpec::auto())
@@ -389,29 +389,73 @@ fn a_set_over_the_vertex_bound_is_not_kept_exact() {
                 // the system splits by axis; the product path would never see an 8-D set
                 method: PreMethod::Minkowski,
                 facet_budget,
+                vertex_budget,
                 ..FamilySettings::fixed(3)
             })
             .build(&mut NoProgress)
             .unwrap()
     };
-    let exact = build(None);
+    let exact = build(None, None);
     let fam = exact.controller.family();
     assert_eq!(fam.status, FamilyStatus::ReachedN);
     assert!(fam.sets.iter().all(|s| s.n_rows() == 2 * n));
-    let budgeted = build(Some(budget));
-    let fam = budgeted.controller.family();
-    assert_eq!(
-        fam.status,
-        FamilyStatus::Budget {
-            which: Budget::Facets {
-                budget,
-                exact_facets: 2 * n,
-                exact_vertices: 1 << n,
+    // the default bound (5 · 50 = 250 < 256 vertices) and a tighter one stop at T¹
+    for (vertex_budget, bound) in [(None, 5 * budget), (Some(100), 100)] {
+        let budgeted = build(Some(budget), vertex_budget);
+        let fam = budgeted.controller.family();
+        assert_eq!(
+            fam.status,
+            FamilyStatus::Budget {
+                which: Budget::Facets {
+                    budget,
+                    exact_facets: 2 * n,
+                    exact_vertices: 1 << n,
+                    vertex_budget: bound,
+                },
+                index: 1
+            }
+        );
+        assert_eq!(fam.sets.len(), 1);
+        assert!(fam
+            .status
+            .to_string()
+            .contains(&format!("over the vertex budget {bound}")));
+    }
+    // a vertex budget above the boxes' 256 vertices keeps every set exact
+    let roomy = build(Some(budget), Some(300));
+    let fam = roomy.controller.family();
+    assert_eq!(fam.status, FamilyStatus::ReachedN);
+    assert!(fam.inner.is_empty() && fam.sets.iter().all(|s| s.n_rows() == 2 * n));
+}
+
+/// A vertex budget without a facet budget, or below `n + 1`, is refused, naming the
+/// field and the reason.
+#[test]
+fn a_vertex_budget_needs_a_facet_budget_and_n_plus_one_vertices() {
+    let family = |facet_budget, vertex_budget| {
+        controllable_family(
+            &vehicle4(),
+            &boxed(4, 0.1),
+            &FamilySettings {
+                facet_budget,
+                vertex_budget,
+                ..FamilySettings::fixed(3)
             },
-            index: 1
-        }
+            &mut |_| true,
+        )
+        .unwrap_err()
+        .to_string()
+    };
+    let e = family(None, Some(100));
+    assert!(
+        e.starts_with("family.vertex_budget = 100: needs family.facet_budget"),
+        "{e}"
     );
-    assert_eq!(fam.sets.len(), 1);
+    let e = family(Some(100), Some(4));
+    assert!(
+        e.starts_with("family.vertex_budget = 4: must be ≥ n + 1"),
+        "{e}"
+    );
 }
 
 /// A facet budget below 2n is refused, naming the field and the reason.

@@ -25,9 +25,10 @@ use stmpc_engine::LtiSystem;
 ///
 /// `DesignSpec(system, Q=None, R=None, K=None, terminal="auto", N=None, max_sets=1000,
 /// contains=None, facet_cap=10000, method="auto", require=None, equilibrium=None,
-/// threads=None, facet_budget=None, inner="free")`; `stmpc.design` takes the same
-/// arguments. `facet_budget` replaces a set with more facets by a certified inner
-/// approximation with at most that many (≥ 2n); `inner` is how (`"free"`: the hull of
+/// threads=None, facet_budget=None, inner="free", vertex_budget=None)`; `stmpc.design`
+/// takes the same arguments. `facet_budget` replaces a set with more facets, or more
+/// vertices than `vertex_budget` (default 5 × `facet_budget`, ≥ n + 1), by a certified
+/// inner approximation with at most that many facets (≥ 2n); `inner` is how (`"free"`: the hull of
 /// vertices of the exact set, proved by LPs, the family need not be nested; `"nested"`:
 /// the hull of the previous set and vertices of the exact set). It pickles (as the JSON the
 /// `stmpc serve` service accepts, `to_json()`), and `.hash` is its content hash (equal
@@ -95,7 +96,7 @@ impl DesignSpec {
     #[new]
     #[pyo3(signature = (system, Q=None, R=None, K=None, terminal=None, N=None, max_sets=1000,
         contains=None, facet_cap=10_000, method="auto", require=None, equilibrium=None, threads=None,
-        facet_budget=None, inner="free"))]
+        facet_budget=None, inner="free", vertex_budget=None))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn py_new(
         system: &Bound<'_, PyAny>,
@@ -113,6 +114,7 @@ impl DesignSpec {
         threads: Option<usize>,
         facet_budget: Option<usize>,
         inner: &str,
+        vertex_budget: Option<usize>,
     ) -> PyResult<Self> {
         let sys = system
             .extract::<PyRef<'_, System>>()
@@ -131,11 +133,27 @@ impl DesignSpec {
                 format!("{b}: must be ≥ 2n = {} (a polytope in n dimensions has at least n + 1 facets; the budget keeps room for a box's 2n)", 2 * n),
             ));
         }
+        match vertex_budget {
+            Some(v) if facet_budget.is_none() => {
+                return Err(value(
+                    "vertex_budget",
+                    format!("{v}: needs facet_budget (the inner approximations that replace a set over the vertex budget are bounded by facets)"),
+                ))
+            }
+            Some(v) if v < n + 1 => {
+                return Err(value(
+                    "vertex_budget",
+                    format!("{v}: must be ≥ n + 1 = {} (a polytope in n dimensions has at least n + 1 vertices)", n + 1),
+                ))
+            }
+            _ => {}
+        }
         let mut fam = FamilySettings {
             max_sets: N.unwrap_or(max_sets),
             facet_cap,
             method: pre_method(method)?,
             facet_budget,
+            vertex_budget,
             inner: inner_mode(inner)?,
             ..FamilySettings::default()
         };

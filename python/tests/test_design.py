@@ -243,6 +243,16 @@ def test_a_facet_budget_gives_certified_inner_sets_and_the_guarantees_hold():
         stmpc.design(double_integrator(), N=3, facet_budget=8, inner="outer")
     with pytest.raises(ValueError, match="facet_budget"):
         stmpc.design(double_integrator(), N=3, facet_budget=3)
+    with pytest.raises(ValueError, match="vertex_budget.*needs facet_budget"):
+        stmpc.design(double_integrator(), N=3, vertex_budget=10)
+    with pytest.raises(ValueError, match="vertex_budget.*n \\+ 1"):
+        stmpc.design(double_integrator(), N=3, facet_budget=8, vertex_budget=2)
+    # a tighter vertex budget approximates no later, and the spec records it
+    tight = stmpc.DesignSpec(double_integrator(), N=15, facet_budget=8, vertex_budget=6)
+    assert tight.hash != stmpc.DesignSpec(double_integrator(), N=15, facet_budget=8).hash
+    t = tight.build()
+    assert t.inner and t.inner[0]["index"] <= first, (t.inner[0], first)
+    assert all(r["vertices"] <= 8 for r in t.inner) and stmpc.certify(t).certified
     rng = np.random.default_rng(5)
     for k, l in enumerate([d.N, d.N // 2, first]):
         V = d.family[l].vertices()

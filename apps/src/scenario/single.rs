@@ -265,6 +265,10 @@ pub struct FamilySpec {
     /// approximation with at most this many (none: every set exact; at least `2n`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub facet_budget: Option<usize>,
+    /// With `facet_budget`: a set with more vertices is approximated too (default:
+    /// 5 × `facet_budget`; at least `n + 1`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertex_budget: Option<usize>,
     /// How a set over `facet_budget` is approximated: `"free"` (the default: the hull
     /// of vertices of the exact set; the family need not be nested) or `"nested"` (the
     /// hull of the previous set and vertices of the exact set).
@@ -500,6 +504,20 @@ impl Scenario {
                 "family.facet_budget",
                 format!("{b} is below 2n = {}: a polytope in {n} dimensions has at least n + 1 facets, and the budget keeps room for a box's 2n", 2 * n),
             ));
+        }
+        if let Some(v) = self.family.vertex_budget {
+            if self.family.facet_budget.is_none() {
+                return Err(err(
+                    "family.vertex_budget",
+                    format!("{v}: needs family.facet_budget (the inner approximations that replace a set over the vertex budget are bounded by facets)"),
+                ));
+            }
+            if v < n + 1 {
+                return Err(err(
+                    "family.vertex_budget",
+                    format!("{v} is below n + 1 = {}: a polytope in {n} dimensions has at least n + 1 vertices", n + 1),
+                ));
+            }
         }
         if let Some(t) = self
             .family

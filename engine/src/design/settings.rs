@@ -53,6 +53,9 @@ pub struct FamilySettingsRecord {
     /// [`FamilySettings::facet_budget`] (absent: every set exact).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub facet_budget: Option<usize>,
+    /// [`FamilySettings::vertex_budget`] (absent: the default bound).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertex_budget: Option<usize>,
     /// [`FamilySettings::inner`] when there is a facet budget (absent:
     /// [`InnerMode::Nested`], what records written before the field were computed with;
     /// also the value recorded without a budget, where it does not matter).
@@ -78,6 +81,7 @@ impl FamilySettingsRecord {
             facet_cap: settings.facet_cap,
             method: settings.method,
             facet_budget: settings.facet_budget,
+            vertex_budget: settings.vertex_budget,
             // without a budget the kind of inner approximation is moot: recorded as a
             // record without the field reads, so that it changes no design hash
             inner: match settings.facet_budget {
@@ -107,6 +111,7 @@ impl FamilySettingsRecord {
             facet_cap: self.facet_cap,
             method: self.method,
             facet_budget: self.facet_budget,
+            vertex_budget: self.vertex_budget,
             inner: self.inner,
             numerics: self.numerics,
             ..Default::default()

@@ -262,17 +262,17 @@ impl Recursion<'_> {
             };
             if free && !computed.nested && computed.within_prev {
                 // Tˡ ⊆ Tˡ⁻¹ and the sets after it only shrink: the family cannot grow
-                fam.status = no_room(settings.facet_budget.unwrap_or(0), &computed, l);
+                fam.status = no_room(settings, &computed, l);
                 return Ok(fam);
             }
             let mut stop_after = None;
             // after a free inner set every set is approximated: its exact set comes from
             // the hull's rows, so it is proved by LPs rather than taken as computed
-            if let Some(budget) = settings
-                .facet_budget
-                .filter(|&b| (over_budget(&computed, b) && !computed.converged) || free)
-            {
-                let no_room = no_room(budget, &computed, l);
+            let vertex_bound = settings.vertex_bound().unwrap_or(usize::MAX);
+            if let Some(budget) = settings.facet_budget.filter(|&b| {
+                (over_budget(&computed, b, vertex_bound) && !computed.converged) || free
+            }) {
+                let no_room = no_room(settings, &computed, l);
                 if method == PreMethod::Product {
                     fam.status = no_room;
                     return Ok(fam);
@@ -603,24 +603,23 @@ fn resolve_method(sys: &LtiSystem, t0: &HPolytope, m: PreMethod) -> Result<PreMe
 /// ([`FamilySettings::facet_budget`]).
 pub const VERTICES_PER_BUDGET_FACET: usize = 5;
 
-/// Whether the exact, nested `Tˡ` of `computed` is over the facet budget `b`: more
-/// facets than `b`, or more vertices than [`VERTICES_PER_BUDGET_FACET`]` · b` (the next
+/// Whether the exact, nested `Tˡ` of `computed` is over the budget: more facets than
+/// `facets`, or more vertices than `vertices` ([`FamilySettings::vertex_bound`]; the next
 /// exact step's cost grows with both: in 6-D a set of exactly 2,000 facets can carry
 /// 14,000 vertices, and its next step then takes minutes).
-fn over_budget(computed: &Computed, b: usize) -> bool {
-    computed.nested
-        && (computed.next.n_rows() > b
-            || computed.vertex_count() > VERTICES_PER_BUDGET_FACET.saturating_mul(b))
+fn over_budget(computed: &Computed, facets: usize, vertices: usize) -> bool {
+    computed.nested && (computed.next.n_rows() > facets || computed.vertex_count() > vertices)
 }
 
-/// [`FamilyStatus::Budget`] for a facet budget `budget` that stopped the recursion
+/// [`FamilyStatus::Budget`] for the facet budget of `settings` that stopped the recursion
 /// before `T^index`, with the exact set's counts.
-fn no_room(budget: usize, computed: &Computed, index: usize) -> FamilyStatus {
+fn no_room(settings: &FamilySettings, computed: &Computed, index: usize) -> FamilyStatus {
     FamilyStatus::Budget {
         which: Budget::Facets {
-            budget,
+            budget: settings.facet_budget.unwrap_or(0),
             exact_facets: computed.next.n_rows(),
             exact_vertices: computed.vertex_count(),
+            vertex_budget: settings.vertex_bound().unwrap_or(0),
         },
         index,
     }

@@ -84,9 +84,8 @@ pub struct FamilySettings {
     /// Stop when a set has more facets than this.
     pub facet_cap: usize,
     /// Complexity control (`None`, the default: every set exact). A set `Tˡ` with more
-    /// facets than this, or more than
-    /// [`VERTICES_PER_BUDGET_FACET`](super::VERTICES_PER_BUDGET_FACET) times as many
-    /// vertices, is replaced by a certified inner approximation
+    /// facets than this, or more vertices than [`FamilySettings::vertex_budget`], is
+    /// replaced by a certified inner approximation
     /// ([`InnerApproximation`](super::InnerApproximation)) with at most this many facets
     /// (with [`InnerMode::Nested`], or as many as `Tˡ⁻¹` if `T⁰` has more): the hull of
     /// vertices of `Tˡ` (and, nested, of `Tˡ⁻¹`), grown farthest vertex first. Each set stays
@@ -95,6 +94,14 @@ pub struct FamilySettings {
     /// [`FamilyStatus::Budget`](super::FamilyStatus::Budget).
     /// At least `2n` (refused otherwise).
     pub facet_budget: Option<usize>,
+    /// With a facet budget: a set with more vertices than this is approximated as well,
+    /// whatever its facets (the next exact step's cost grows with its vertices: in 6-D a
+    /// set of exactly 2,000 facets can carry 14,000). `None`, the default:
+    /// [`VERTICES_PER_BUDGET_FACET`](super::VERTICES_PER_BUDGET_FACET) times the facet
+    /// budget ([`FamilySettings::vertex_bound`]). The inner approximations themselves are
+    /// bounded by facets (they have far fewer vertices: 40–170 in the benchmarks). At
+    /// least `n + 1`, and refused without a facet budget.
+    pub vertex_budget: Option<usize>,
     /// How a set over the budget is approximated from inside ([`InnerMode`]; default
     /// [`InnerMode::Free`]).
     pub inner: InnerMode,
@@ -124,6 +131,7 @@ impl Default for FamilySettings {
             contains_sets: Vec::new(),
             facet_cap: 10_000,
             facet_budget: None,
+            vertex_budget: None,
             inner: InnerMode::Free,
             volume_samples: 20_000,
             time_budget_s: None,
@@ -142,6 +150,7 @@ impl std::fmt::Debug for FamilySettings {
             .field("contains_sets", &self.contains_sets.len())
             .field("facet_cap", &self.facet_cap)
             .field("facet_budget", &self.facet_budget)
+            .field("vertex_budget", &self.vertex_budget)
             .field("inner", &self.inner)
             .field("volume_samples", &self.volume_samples)
             .field("time_budget_s", &self.time_budget_s)
@@ -159,6 +168,25 @@ impl FamilySettings {
             max_sets: n,
             ..Default::default()
         }
+    }
+
+    /// The vertex count above which a set is approximated under the facet budget:
+    /// [`FamilySettings::vertex_budget`], or
+    /// [`VERTICES_PER_BUDGET_FACET`](super::VERTICES_PER_BUDGET_FACET) times the facet
+    /// budget; `None` without a facet budget.
+    ///
+    /// ```
+    /// use stmpc_engine::family::FamilySettings;
+    /// let mut s = FamilySettings { facet_budget: Some(500), ..FamilySettings::fixed(30) };
+    /// assert_eq!(s.vertex_bound(), Some(2500));
+    /// s.vertex_budget = Some(800);
+    /// assert_eq!(s.vertex_bound(), Some(800));
+    /// ```
+    pub fn vertex_bound(&self) -> Option<usize> {
+        self.facet_budget.map(|b| {
+            self.vertex_budget
+                .unwrap_or_else(|| super::VERTICES_PER_BUDGET_FACET.saturating_mul(b))
+        })
     }
 
     /// Validates the settings.
@@ -191,6 +219,23 @@ impl FamilySettings {
                 reason: "must be ≥ 2n (a polytope in n dimensions has at least n + 1 facets; the budget keeps room for a box's 2n)",
             });
         }
+        if let Some(v) = self.vertex_budget {
+            if self.facet_budget.is_none() {
+                return Err(EngineError::InvalidCount {
+                    what: "family.vertex_budget",
+                    value: v,
+                    reason: "needs family.facet_budget (the inner approximations that replace a set over the vertex budget are bounded by facets)",
+                });
+            }
+            if v < 2 {
+                return Err(EngineError::InvalidCount {
+                    what: "family.vertex_budget",
+                    value: v,
+                    reason:
+                        "must be ≥ n + 1 (a polytope in n dimensions has at least n + 1 vertices)",
+                });
+            }
+        }
         if self.volume_samples == 0 {
             return Err(EngineError::InvalidCount {
                 what: "family.volume_samples",
@@ -220,21 +265,29 @@ impl FamilySettings {
 }
 
 impl FamilySettings {
-    /// [`FamilySettings::validate`], and a facet budget of at least `2n` for a system of
-    /// `n` states.
+    /// [`FamilySettings::validate`], a facet budget of at least `2n` and a vertex budget
+    /// of at least `n + 1` for a system of `n` states.
     ///
     /// # Errors
     /// As [`FamilySettings::validate`], and [`EngineError::InvalidCount`] naming
-    /// `family.facet_budget` for a budget below `2n`.
+    /// `family.facet_budget` for a budget below `2n` or `family.vertex_budget` for one
+    /// below `n + 1`.
     pub fn validate_for(&self, n: usize) -> Result<()> {
         self.validate()?;
-        match self.facet_budget {
-            Some(b) if b < 2 * n => Err(EngineError::InvalidCount {
+        if let Some(b) = self.facet_budget.filter(|&b| b < 2 * n) {
+            return Err(EngineError::InvalidCount {
                 what: "family.facet_budget",
                 value: b,
                 reason: "must be ≥ 2n (a polytope in n dimensions has at least n + 1 facets; the budget keeps room for a box's 2n)",
-            }),
-            _ => Ok(()),
+            });
         }
+        if let Some(v) = self.vertex_budget.filter(|&v| v < n + 1) {
+            return Err(EngineError::InvalidCount {
+                what: "family.vertex_budget",
+                value: v,
+                reason: "must be ≥ n + 1 (a polytope in n dimensions has at least n + 1 vertices)",
+            });
+        }
+        Ok(())
     }
 }

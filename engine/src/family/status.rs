@@ -70,11 +70,15 @@ pub enum Budget {
         /// Facets of the exact next set.
         exact_facets: usize,
         /// Vertices of the exact next set, where they were counted (0 when not: the
-        /// lifted and product paths, and family files written before the field). A set
-        /// with more than [`VERTICES_PER_BUDGET_FACET`](super::VERTICES_PER_BUDGET_FACET)
-        /// `· budget` vertices is over the budget whatever its facets.
+        /// lifted and product paths, and family files written before the field).
         #[serde(default)]
         exact_vertices: usize,
+        /// The vertex bound in force
+        /// ([`FamilySettings::vertex_bound`](super::FamilySettings::vertex_bound)): a
+        /// set with more vertices is over the budget whatever its facets (0 in family
+        /// files written before the field).
+        #[serde(default)]
+        vertex_budget: usize,
     },
 }
 
@@ -91,6 +95,7 @@ impl std::fmt::Display for Budget {
                 budget,
                 exact_facets,
                 exact_vertices,
+                vertex_budget,
             } => {
                 write!(
                     f,
@@ -99,9 +104,8 @@ impl std::fmt::Display for Budget {
                 if *exact_vertices > 0 {
                     write!(f, " and {exact_vertices} vertices")?;
                 }
-                let bound = super::VERTICES_PER_BUDGET_FACET.saturating_mul(*budget);
-                if exact_facets <= budget && *exact_vertices > bound {
-                    write!(f, " (over the vertex bound {bound})")?;
+                if exact_facets <= budget && *vertex_budget > 0 && exact_vertices > vertex_budget {
+                    write!(f, " (over the vertex budget {vertex_budget})")?;
                 }
                 f.write_str(
                     ", and no inner approximation within the budget grows beyond the previous set",
@@ -116,13 +120,13 @@ impl std::fmt::Display for Budget {
 /// ```
 /// use stmpc_engine::family::{Budget, FamilyStatus};
 /// let s = FamilyStatus::Budget {
-///     which: Budget::Facets { budget: 50, exact_facets: 16, exact_vertices: 256 },
+///     which: Budget::Facets { budget: 50, exact_facets: 16, exact_vertices: 256, vertex_budget: 250 },
 ///     index: 1,
 /// };
 /// assert_eq!(
 ///     s.to_string(),
 ///     "stopped before T^1: facet budget 50: the exact set has 16 facets and 256 vertices \
-///      (over the vertex bound 250), and no inner approximation within the budget grows \
+///      (over the vertex budget 250), and no inner approximation within the budget grows \
 ///      beyond the previous set"
 /// );
 /// assert_eq!(FamilyStatus::ReachedN.to_string(), "reached N");

@@ -517,11 +517,13 @@ pub fn status_words(s: &FamilyStatus) -> String {
                 budget,
                 exact_facets,
                 exact_vertices: 0,
+                ..
             } => format!("budget (facets: {budget}, exact T^{index} has {exact_facets})"),
             Budget::Facets {
                 budget,
                 exact_facets,
                 exact_vertices,
+                ..
             } => format!(
                 "budget (facets: {budget}, exact T^{index} has {exact_facets}, {exact_vertices} vertices)"
             ),
