@@ -331,11 +331,15 @@ mod tests {
                 let (h, v) = (0..exact.n_vertices())
                     .map(|j| (a.iter().zip(exact.vertex(j)).map(|(x, y)| x * y).sum::<f64>(), j))
                     .fold((f64::NEG_INFINITY, 0), |m, c| if c.0 > m.0 { c } else { m });
-                for (lift, target) in [(0.02, exact.vertex(v).to_vec()), (0.0, exact.vertex(v).to_vec()), (0.25, exact.mean_of(&lists[i]))] {
-                    rows.push(if lift == 0.25 { rows[i].clone() } else { a.clone() });
-                    b.push(if lift == 0.25 { b[i] + lift } else { h + lift });
-                    targets.push(Some(target));
+                for lift in [0.02, 0.0] {
+                    rows.push(a.clone());
+                    b.push(h + lift);
+                    targets.push(Some(exact.vertex(v).to_vec()));
                 }
+                // and a looser copy of a facet, aimed at that facet's centroid
+                rows.push(rows[i].clone());
+                b.push(b[i] + 0.25);
+                targets.push(Some(exact.mean_of(&lists[i])));
             }
             let mut near = rows[3].clone();
             near[0] -= 1e-14;
