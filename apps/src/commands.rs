@@ -347,7 +347,13 @@ fn status_name(s: &stmpc_engine::family::FamilyStatus) -> String {
 /// `stmpc certify`: re-verifies a stored family, optionally with a tolerance sweep and
 /// a comparison with a scenario file's system; a progress bar on stderr (hidden with
 /// `--quiet` or `--json`, and when stderr is not a terminal) shows the stage.
-pub fn certify(cli: &Global, file: &Path, sweep: bool, scenario: Option<&Path>) -> Result<()> {
+pub fn certify(
+    cli: &Global,
+    file: &Path,
+    sweep: bool,
+    scenario: Option<&Path>,
+    eps: Option<f64>,
+) -> Result<()> {
     let pb = if cli.quiet || cli.json {
         ProgressBar::hidden()
     } else {
@@ -359,7 +365,7 @@ pub fn certify(cli: &Global, file: &Path, sweep: bool, scenario: Option<&Path>) 
         b.enable_steady_tick(std::time::Duration::from_millis(200));
         b
     };
-    let r = family_cmd::certify_file_with(file, sweep, scenario, &|what, k, total| {
+    let r = family_cmd::certify_file_with(file, sweep, scenario, eps, &|what, k, total| {
         staged(&pb, what, k, total)
     });
     pb.finish_and_clear();

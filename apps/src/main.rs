@@ -197,6 +197,10 @@ enum Cmd {
         /// Also compare the stored system (A, B, X, U, D) with this scenario file's.
         #[arg(long)]
         scenario: Option<PathBuf>,
+        /// The verifier's relative tolerance `eps` (default 1e-9, the default policy);
+        /// the file's own `family.numerics` tolerance is reported beside it, never used.
+        #[arg(long)]
+        eps: Option<f64>,
     },
 }
 
@@ -353,6 +357,7 @@ fn run(cli: Cli) -> Result<()> {
             file,
             sweep,
             scenario,
-        } => commands::certify(&g, &file, sweep, scenario.as_deref()),
+            eps,
+        } => commands::certify(&g, &file, sweep, scenario.as_deref(), eps),
     }
 }

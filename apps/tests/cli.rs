@@ -642,6 +642,61 @@ fn certify_rejects_tampered_files_naming_the_set_and_the_check() {
     assert!(ok, "{stdout}{stderr}");
 }
 
+/// A family file cannot loosen its own certificate: `stmpc certify` uses its own policy
+/// (`--eps`, default 1e-9), reports the file's beside it, and a truncated family fails
+/// against its stored settings.
+#[test]
+fn certify_uses_its_own_tolerance_and_the_stored_settings() {
+    use stmpc_engine::stored::StoredController;
+    let (out, _, ok, stderr) = small_grid_family("loosen", 12);
+    assert!(ok, "{stderr}");
+    let file = out.join("family.json");
+    let s = StoredController::from_json_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    // eps = 1e-3 in the file (and in its settings, resealed) and T⁶'s first facet out by 0.5
+    let loose = stmpc_geometry::Tolerance::DEFAULT.scaled(1e6);
+    let mut t = s.clone();
+    t.family.numerics.tol = loose;
+    let mut settings = t.design_settings.clone().unwrap();
+    settings.family.numerics.tol = loose;
+    let mut t = t.with_design_settings(settings);
+    let mut b = t.family.sets[6].b().to_vec();
+    b[0] += 0.5;
+    t.family.sets[6] =
+        stmpc_geometry::HPolytope::from_halfspaces(&t.family.sets[6].rows(), &b).unwrap();
+    let p = out.join("loose.json");
+    std::fs::write(&p, t.to_json_string().unwrap()).unwrap();
+    let (ok, stdout, stderr) = stmpc(&["certify", p.to_str().unwrap()]);
+    assert!(!ok, "{stdout}");
+    assert!(stderr.contains("T^6") || stderr.contains("T^7"), "{stderr}");
+    assert!(
+        stdout.contains("verifier's eps = 1.0e-9")
+            && stdout.contains("records eps = 1.0e-3 (differs"),
+        "{stdout}"
+    );
+    // the caller may choose a loose policy on purpose
+    let (ok, stdout, stderr) = stmpc(&["certify", "--eps", "1e-3", p.to_str().unwrap()]);
+    assert!(ok, "{stdout}{stderr}");
+    for bad in ["0", "-1e-9", "NaN", "inf", "1e308x"] {
+        let arg = format!("--eps={bad}");
+        let (ok, _, stderr) = stmpc(&["certify", &arg, file.to_str().unwrap()]);
+        assert!(!ok && stderr.contains("eps"), "--eps {bad}: {stderr}");
+    }
+    // T⁰ … T⁵ of a family that reached N = 12
+    let mut cut = s.clone();
+    cut.family.sets.truncate(6);
+    cut.family.tilde.truncate(5);
+    cut.family.seconds.truncate(6);
+    let p = out.join("cut.json");
+    std::fs::write(&p, cut.to_json_string().unwrap()).unwrap();
+    let (ok, stdout, stderr) = stmpc(&["certify", p.to_str().unwrap()]);
+    assert!(!ok, "{stdout}");
+    assert!(stderr.contains("truncated"), "{stderr}");
+    assert!(
+        stdout.contains("N = 5 of the requested max_sets = 12"),
+        "{stdout}"
+    );
+}
+
 /// An X that does not hold the equilibrium is refused before anything is computed or
 /// saved, naming X and the margin.
 #[test]

@@ -45,7 +45,11 @@
 //! ε_U = 10 · eps · σ_U,   σ_U  the same for U
 //! ```
 //!
-//! with `eps` the tolerance policy's relative distance tolerance (`1e-9` by default).
+//! with `eps` the **verifier's** relative distance tolerance: the policy the caller passes
+//! (`1e-9` by default: [`Tolerance::DEFAULT`]), never the one the family records
+//! (`family.numerics.tol`), which the file under test could loosen (a family file with
+//! `eps = 1e-3` would otherwise excuse a facet moved out by `0.15`). The family's own
+//! `eps` is reported beside it ([`Certificate::family_eps`]).
 //! The scales depend on the **system only**: the bounding box of `X` is the tightest
 //! one (support LPs), so redundant rows of `X` do not change it, and nothing in the
 //! family under test can enlarge it. State-space checks use `ε_X`, input-space checks
@@ -160,6 +164,18 @@ pub struct Certificate {
     pub tolerance: f64,
     /// `ε_U = 10·eps·σ_U`, the tolerance of the input-space checks.
     pub input_tolerance: f64,
+    /// The verifier's relative tolerance `eps` (its own policy, the default or the
+    /// caller's: never the family's own, which a file could loosen; module docs).
+    #[serde(default)]
+    pub eps: f64,
+    /// The `eps` the family records it was computed with (`family.numerics.tol.eps`),
+    /// reported beside the verifier's; it decides nothing.
+    #[serde(default)]
+    pub family_eps: f64,
+    /// What the family covers: `T⁰ … Tᴺ`, the requested `N` where the file records it,
+    /// and the status.
+    #[serde(default)]
+    pub coverage: Coverage,
     /// `‖A x_eq + B u_eq − x_eq‖∞`.
     pub equilibrium_residual: f64,
     /// `maxᵢ (fᵢ·u_eq − gᵢ)` over the rows of `U`.
@@ -200,14 +216,44 @@ pub struct Certificate {
     pub failures: Vec<Failure>,
 }
 
+/// What a certified family covers ([`Certificate::coverage`]).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Coverage {
+    /// `N`: the file holds `T⁰ … Tᴺ`.
+    pub n: usize,
+    /// The requested largest index (`design_settings.family.max_sets`), where the file
+    /// records its design settings.
+    pub max_sets: Option<usize>,
+    /// The stored status, in words.
+    pub status: String,
+}
+
+impl std::fmt::Display for Coverage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "T^0 … T^{} (N = {}", self.n, self.n)?;
+        match self.max_sets {
+            Some(m) => write!(f, " of the requested max_sets = {m}")?,
+            None => f.write_str(", requested N not recorded")?,
+        }
+        write!(f, "), status: {}", self.status)
+    }
+}
+
 impl Certificate {
-    fn new(scale: f64, input_scale: f64, tolerance: f64, input_tolerance: f64) -> Self {
+    fn new(scale: f64, input_scale: f64, tol: &Tolerance, family: &Family) -> Self {
         Certificate {
             certified: true,
             scale,
             input_scale,
-            tolerance,
-            input_tolerance,
+            tolerance: 10.0 * tol.eps * scale,
+            input_tolerance: 10.0 * tol.eps * input_scale,
+            eps: tol.eps,
+            family_eps: family.numerics.tol.eps,
+            coverage: Coverage {
+                n: family.sets.len().saturating_sub(1),
+                max_sets: None,
+                status: family.status.to_string(),
+            },
             equilibrium_residual: f64::NEG_INFINITY,
             equilibrium_input_margin: f64::NEG_INFINITY,
             equilibrium_margin: f64::NEG_INFINITY,
@@ -319,7 +365,7 @@ pub fn certify(
     tol: &Tolerance,
 ) -> Result<Certificate> {
     let (sx, su) = system_scales(sys)?;
-    let mut c = Certificate::new(sx, su, 10.0 * tol.eps * sx, 10.0 * tol.eps * su);
+    let mut c = Certificate::new(sx, su, tol, family);
     c.nesting_required = family.nested;
     if family.sets.is_empty() || family.tilde.len() + 1 != family.sets.len() {
         let msg = format!(
@@ -355,6 +401,77 @@ pub fn certify(
     }
     check_status(&mut c, family);
     Ok(c)
+}
+
+/// The stored status against the stored design settings (the hash covers both, the sets
+/// neither; [`crate::stored::StoredController::certify`] runs it when the file has its
+/// settings): the file holds no more than `max_sets + 1` sets; `reached_n` and
+/// `target_not_reached` mean exactly `N = max_sets` (a family cut short after its design
+/// fails here); `reached_n` means no containment target was given and
+/// `contains_target`/`target_not_reached` that some was; the stored target points lie in
+/// `Tᴺ` for `contains_target`; `facet_cap` means more facets than the cap; a facet budget
+/// status names the budget of the settings. Records what the family covers in [`Certificate::coverage`].
+pub fn check_against_settings(
+    c: &mut Certificate,
+    family: &Family,
+    settings: &crate::design::FamilySettingsRecord,
+) {
+    let Some(n) = family.sets.len().checked_sub(1) else {
+        return;
+    };
+    let max = settings.max_sets;
+    c.coverage.max_sets = Some(max);
+    let tol = c.tolerance;
+    let bad = |c: &mut Certificate, msg: String| {
+        c.fail(Check::Status, Some(n), f64::INFINITY, tol, msg);
+    };
+    let words = family.status.to_string();
+    if n > max {
+        bad(
+            c,
+            format!("status: the file holds T^0 … T^{n}, more than the requested max_sets = {max}"),
+        );
+    }
+    let targets = !settings.contains_points.is_empty() || settings.support_targets > 0;
+    match &family.status {
+        FamilyStatus::ReachedN | FamilyStatus::TargetNotReached if n != max => bad(
+            c,
+            format!("status \"{words}\" means N = max_sets = {max}, but the file holds T^0 … T^{n} (truncated?)"),
+        ),
+        FamilyStatus::ReachedN if targets => bad(
+            c,
+            format!("status \"{words}\", but the settings give containment targets (expected \"contains_target\" or \"target_not_reached\")"),
+        ),
+        FamilyStatus::ContainsTarget | FamilyStatus::TargetNotReached if !targets => bad(
+            c,
+            format!("status \"{words}\", but the settings give no containment target"),
+        ),
+        FamilyStatus::ContainsTarget => {
+            let last = &family.sets[n];
+            for (i, p) in settings.contains_points.iter().enumerate() {
+                let m = if p.len() == last.dim() { last.max_violation(p) } else { f64::INFINITY };
+                if !holds(m, tol) {
+                    bad(
+                        c,
+                        format!("T^{n}: status \"{words}\", but target point {i} ({p:?}) is outside T^{n} by {m:.6e} (tolerance ε_X = {tol:.1e})"),
+                    );
+                }
+            }
+        }
+        FamilyStatus::FacetCap { facets } if *facets <= settings.facet_cap => bad(
+            c,
+            format!("status \"{words}\", but {facets} facets are within the settings' facet_cap = {}", settings.facet_cap),
+        ),
+        FamilyStatus::Budget { which: crate::family::Budget::Facets { budget, .. }, .. }
+            if settings.facet_budget != Some(*budget) =>
+        {
+            bad(
+                c,
+                format!("status \"{words}\", but the settings' facet_budget is {:?}", settings.facet_budget),
+            )
+        }
+        _ => {}
+    }
 }
 
 /// `A x_eq + B u_eq = x_eq`, `u_eq ∈ U`, `x_eq ∈ T⁰`.

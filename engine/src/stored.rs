@@ -51,7 +51,7 @@ pub mod npz;
 
 pub use compare::{Comparison, Difference, SetComparison};
 
-use crate::certify::{certify, Certificate, Check};
+use crate::certify::{certify, check_against_settings, Certificate, Check};
 use crate::controller::{Controller, Cost};
 use crate::design::{Design, DesignProgress, DesignSettings, Designed};
 use crate::family::Family;
@@ -307,13 +307,26 @@ impl StoredController {
         diff
     }
 
+    /// Rebuilds the controller under the default tolerance policy
+    /// ([`StoredController::to_controller_with`] with [`Tolerance::DEFAULT`]).
+    ///
+    /// # Errors
+    /// As [`StoredController::to_controller_with`].
+    pub fn to_controller(&self) -> Result<Controller> {
+        self.to_controller_with(&Tolerance::DEFAULT)
+    }
+
     /// Rebuilds the controller (validated; the design hash is checked by
-    /// [`StoredController::certify`], not here).
+    /// [`StoredController::certify`], not here) with the loader's tolerance policy
+    /// `tol` for its membership tests and QPs: the file's own `family.numerics.tol` is
+    /// not trusted, since a file could widen the sets' padding with it (the LP backend
+    /// and the thread count are kept from the file).
     ///
     /// # Errors
     /// [`EngineError::Format`] for another format version, a missing hash, or
     /// inconsistent sizes; the controller's own validation errors.
-    pub fn to_controller(&self) -> Result<Controller> {
+    pub fn to_controller_with(&self, tol: &Tolerance) -> Result<Controller> {
+        tol.validate()?;
         if self.format_version == 1 {
             return Err(EngineError::Format(
                 "format_version 1 has no design hash and is no longer read: re-run the design (`stmpc family`) to write a current file".into(),
@@ -350,9 +363,11 @@ impl StoredController {
                 }
             }
         }
+        let mut family = self.family.clone();
+        family.numerics.tol = *tol;
         Controller::new(
             sys,
-            self.family.clone(),
+            family,
             k,
             self.x_eq.clone(),
             self.u_eq.clone(),
@@ -360,16 +375,37 @@ impl StoredController {
         )
     }
 
-    /// Certifies the stored design: the design hash, then [`certify`] on the stored
-    /// system, family, gain and equilibrium. A hash mismatch is a
-    /// [`Check::DesignHash`] failure naming the parts that differ.
+    /// Certifies the stored design under the verifier's tolerance policy `tol` (the
+    /// default, or the caller's; never the file's own `family.numerics.tol`, which is
+    /// reported beside it): the design hash, then [`certify`] on the stored system,
+    /// family, gain and equilibrium, then the stored status against the stored design
+    /// settings ([`check_against_settings`]: a family that reached `N` must hold the
+    /// requested `N` sets, so a truncated file fails). A hash mismatch is a
+    /// [`Check::DesignHash`] failure naming the parts that differ; numerics that differ
+    /// from the hashed design settings' are one too.
     ///
     /// # Errors
     /// As [`StoredController::to_controller`] and [`certify`].
     pub fn certify(&self, tol: &Tolerance) -> Result<Certificate> {
-        let ctrl = self.to_controller()?;
+        let ctrl = self.to_controller_with(tol)?;
         let (x_eq, u_eq) = ctrl.equilibrium();
-        let mut c = certify(ctrl.system(), ctrl.family(), ctrl.gain(), x_eq, u_eq, tol)?;
+        // the file's own family (its recorded numerics reported, not used)
+        let mut c = certify(ctrl.system(), &self.family, ctrl.gain(), x_eq, u_eq, tol)?;
+        if let Some(settings) = &self.design_settings {
+            check_against_settings(&mut c, &self.family, &settings.family);
+            if settings.family.numerics != self.family.numerics {
+                c.fail(
+                    Check::DesignHash,
+                    None,
+                    f64::INFINITY,
+                    0.0,
+                    format!(
+                        "family.numerics ({:?}) differs from the hashed design_settings.family.numerics ({:?}): edited after the design",
+                        self.family.numerics, settings.family.numerics
+                    ),
+                );
+            }
+        }
         let diff = self.design_hash_mismatches();
         if !diff.is_empty() {
             c.fail(

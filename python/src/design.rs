@@ -659,6 +659,25 @@ impl Certificate {
         self.inner.vertices_checked
     }
 
+    /// The verifier's relative tolerance (its own policy; `certify(design, eps=)`).
+    #[getter]
+    fn eps(&self) -> f64 {
+        self.inner.eps
+    }
+
+    /// The relative tolerance the design records it was computed with (reported, not
+    /// used).
+    #[getter]
+    fn family_eps(&self) -> f64 {
+        self.inner.family_eps
+    }
+
+    /// What the family covers, in words (`T^0 … T^N`, the requested `N`, the status).
+    #[getter]
+    fn covers(&self) -> String {
+        self.inner.coverage.to_string()
+    }
+
     /// Every margin and tolerance, as a dict (the `stmpc certify --json` fields).
     fn to_dict(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let s = serde_json::to_string(&self.inner).map_err(|e| value("certificate", e))?;
@@ -679,13 +698,25 @@ impl Certificate {
     }
 }
 
-/// `stmpc.certify(design)`: checks the stored family independently (LP certificates at
-/// every vertex: nesting, robust one-step controllability into the previous set,
-/// `Tˡ ⊆ X`, invariance of `T⁰` under the terminal law, `K·T⁰ ⊆ U`). Releases the GIL.
+/// `stmpc.certify(design, eps=None)`: checks the stored family independently (LP
+/// certificates at every vertex: nesting, robust one-step controllability into the
+/// previous set, `Tˡ ⊆ X`, invariance of `T⁰` under the terminal law, `K·T⁰ ⊆ U`, the
+/// status against the design settings) under the verifier's tolerance `eps` (default
+/// `1e-9`); the design's own recorded tolerance is reported (`family_eps`), never used.
+/// Releases the GIL.
 #[pyfunction]
-pub fn certify(py: Python<'_>, design: PyRef<'_, Design>) -> PyResult<Certificate> {
+#[pyo3(signature = (design, eps=None))]
+pub fn certify(
+    py: Python<'_>,
+    design: PyRef<'_, Design>,
+    eps: Option<f64>,
+) -> PyResult<Certificate> {
     let stored = design.stored().clone();
-    let tol = *stored.family.tolerance();
+    let tol = stmpc_geometry::Tolerance {
+        eps: eps.unwrap_or(stmpc_geometry::Tolerance::DEFAULT.eps),
+        ..stmpc_geometry::Tolerance::DEFAULT
+    };
+    tol.validate().map_err(|e| value("eps", e))?;
     let c = py.detach(|| stored.certify(&tol)).map_err(engine)?;
     Ok(Certificate { inner: c })
 }

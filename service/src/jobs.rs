@@ -363,9 +363,6 @@ impl Jobs {
             .checkpoints(&hash, n)
             .map_err(|e| failed(e.to_string()))?;
         let resumed = cps.len();
-        self.metrics
-            .resumed_sets
-            .fetch_add(resumed as u64, Ordering::Relaxed);
         let prefix = FamilyPrefix {
             sets: std::iter::once(t0)
                 .chain(cps.iter().map(|c| c.set.clone()))
@@ -388,6 +385,7 @@ impl Jobs {
             last: 0.0,
             stop: None,
             error: None,
+            started: false,
         };
         let built = prepared.build_resumed(Some(prefix), &mut hook);
         let (stop, error) = (hook.stop, hook.error);
@@ -449,10 +447,20 @@ struct Hook<'a> {
     last: f64,
     stop: Option<Stop>,
     error: Option<ServiceError>,
+    /// A set was reported: the first report tells whether the engine used the
+    /// checkpoints (it restarts at the last one) or ignored them (it restarts at `T¹`).
+    started: bool,
 }
 
 impl DesignProgress for Hook<'_> {
     fn set(&mut self, p: &FamilyProgress<'_>) -> bool {
+        if !std::mem::replace(&mut self.started, true) && p.index > 1 {
+            // the engine resumed: T¹ … T^{index−1} are the checkpoints, T^index again
+            self.jobs
+                .metrics
+                .resumed_sets
+                .fetch_add(p.index as u64, Ordering::Relaxed);
+        }
         let row = CheckpointRow {
             index: p.index,
             set: p.set.clone(),

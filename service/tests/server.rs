@@ -384,6 +384,48 @@ fn an_interrupted_job_resumes_from_its_checkpoints() {
 }
 
 #[test]
+fn an_interrupted_budgeted_job_equals_the_uninterrupted_one() {
+    // under a facet budget the engine does not resume from the checkpoints (the inner
+    // approximations carry state the sets do not determine): it computes the family
+    // again from T⁰, and the result is the uninterrupted family, inner records and all
+    let db = TempDb::new("resume-budget");
+    let mut spec = grid_spec(40, 1.0);
+    spec.settings.family.facet_budget = Some(12);
+    let local = in_process(&spec);
+    assert!(!local.family.inner.is_empty(), "{:?}", local.family.status);
+    let crash = local.family.n() / 2;
+    let job = {
+        let mut cfg = config(&db);
+        cfg.workers = 1;
+        cfg.crash_after = Some(crash);
+        let server = stmpc_service::start(cfg, None).unwrap();
+        let c = Client::new(&server.url(), Some(TOKEN.into()));
+        let (s, v) = post(&c, "/v1/designs", "application/json", &body(&spec));
+        assert_eq!(s, 202, "{v}");
+        let job = v["job"].as_str().unwrap().to_string();
+        let mut st = Value::Null;
+        for _ in 0..4000 {
+            st = c.get(&format!("/v1/jobs/{job}")).unwrap().json();
+            if st["sets_done"] == crash {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        assert_eq!(st["sets_done"], crash, "{st}");
+        job
+    };
+    let server = stmpc_service::start(config(&db), None).unwrap();
+    let c = Client::new(&server.url(), Some(TOKEN.into()));
+    c.wait_job(&job, WAIT, &mut |_| {}).unwrap();
+    assert_eq!(metric(&c, "stmpc_resumed_sets_total"), 0.0);
+    let json = c.family(&content_hash(&spec), false).unwrap();
+    let served = StoredController::from_json_str(std::str::from_utf8(&json).unwrap()).unwrap();
+    same_sets(&served, &local);
+    assert_eq!(served.family.inner, local.family.inner);
+    assert_eq!(served.family.nested, local.family.nested);
+}
+
+#[test]
 fn every_route_answers_and_a_fleet_maps_vehicles_to_classes() {
     let db = TempDb::new("routes");
     let server = stmpc_service::start(config(&db), None).unwrap();

@@ -303,6 +303,16 @@ pub fn print_certificate(c: &stmpc_engine::certify::Certificate) {
         "  scales from the system only: σ_X = {} (X's extent), σ_U = {} (U's extent); tolerances ε_X = 10·eps·σ_X = {:.1e}, ε_U = {:.1e}",
         c.scale, c.input_scale, c.tolerance, c.input_tolerance
     );
+    print!(
+        "  verifier's eps = {:.1e}; the family records eps = {:.1e}",
+        c.eps, c.family_eps
+    );
+    if c.eps == c.family_eps {
+        println!();
+    } else {
+        println!(" (differs: the verifier's own policy decides, the file's is not used)");
+    }
+    println!("  covers {}", c.coverage);
     let x = |name: &str, m: f64| {
         println!(
             "  {name:<34} {m:>11.3e}  ({:>10.2e} σ_X)",

@@ -221,23 +221,41 @@ pub fn load(file: &Path) -> Result<(StoredController, Controller)> {
 /// (`A`, `B`, `X`, `U`, `D`) with the scenario's: a difference is a
 /// [`Check::Scenario`] failure naming the part.
 pub fn certify_file(file: &Path, sweep: bool, scenario: Option<&Path>) -> Result<CertifyReport> {
-    certify_file_with(file, sweep, scenario, &|_, _, _| {})
+    certify_file_with(file, sweep, scenario, None, &|_, _, _| {})
 }
 
-/// [`certify_file`] reporting `progress(stage, k, total)`: `certify` (0 of 1, then 1),
-/// then `sweep` (`k` of 9 tolerances done).
+/// The verifier's tolerance policy: the default with `eps` when given (validated: a
+/// positive, finite number), never the file's own.
+///
+/// # Errors
+/// An `eps` that is not a positive finite number, naming `--eps`.
+pub fn verifier_policy(eps: Option<f64>) -> Result<Tolerance> {
+    let tol = Tolerance {
+        eps: eps.unwrap_or(Tolerance::DEFAULT.eps),
+        ..Tolerance::DEFAULT
+    };
+    tol.validate()
+        .with_context(|| format!("--eps {}", tol.eps))?;
+    Ok(tol)
+}
+
+/// [`certify_file`] under the verifier's `eps` ([`verifier_policy`]) reporting
+/// `progress(stage, k, total)`: `certify` (0 of 1, then 1), then `sweep` (`k` of 9
+/// tolerances done).
 pub fn certify_file_with(
     file: &Path,
     sweep: bool,
     scenario: Option<&Path>,
+    eps: Option<f64>,
     progress: &dyn Fn(&str, usize, usize),
 ) -> Result<CertifyReport> {
+    // the verifier's own policy, not the one the file records (which it could loosen)
+    let tol = verifier_policy(eps)?;
     let (stored, ctrl) = load(file)?;
     progress("certify", 0, 1);
     let (x_eq, u_eq) = ctrl.equilibrium();
-    let run = |tol: &Tolerance| certify(ctrl.system(), ctrl.family(), ctrl.gain(), x_eq, u_eq, tol);
-    // the tolerance policy the family was computed with (the default for older files)
-    let tol = *ctrl.family().tolerance();
+    let run =
+        |tol: &Tolerance| certify(ctrl.system(), &stored.family, ctrl.gain(), x_eq, u_eq, tol);
     let mut certificate = stored
         .certify(&tol)
         .with_context(|| format!("certifying {}", file.display()))?;

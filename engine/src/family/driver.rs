@@ -53,11 +53,16 @@ pub struct FamilyPrefix {
 
 /// [`controllable_family`] continued from a [`FamilyPrefix`]: the recursion restarts at
 /// `Tˡ` (recomputed from `Tˡ⁻¹`, so the stopping rules see it as in an uninterrupted
-/// run; every set before it is taken as it is). The recursion is deterministic, so the
-/// result equals an uninterrupted run's (but for the seconds). A prefix that does not
-/// fit — another `T⁰` (bit for bit, after minimisation), mismatched lengths, more sets
-/// than `max_sets`, or the product path (whose block families run as a whole) — is
-/// ignored and the family computed from `T⁰`.
+/// run; every set before it is taken as it is, after the step `Tˡ⁻²  → Tˡ⁻¹` is computed
+/// again to recover the exact shape an uninterrupted run carries, and must give
+/// `Tˡ⁻¹` bit for bit). The recursion is deterministic, so the result equals an
+/// uninterrupted run's bit for bit (but for the seconds). A prefix is used only on the
+/// paths whose steps depend on the previous set alone (planar and lifted, without a
+/// facet budget); a prefix that does not fit — another `T⁰` (bit for bit, after
+/// minimisation), mismatched lengths, more sets than `max_sets`, a last step that does
+/// not replay bit for bit — or a path that carries more state between steps (Minkowski,
+/// product, any facet budget) is ignored and the family computed from `T⁰`, which
+/// equals the uninterrupted family at the cost of the recomputation.
 ///
 /// # Errors
 /// As [`controllable_family`].
@@ -94,7 +99,7 @@ pub fn controllable_family_resumed(
         Ok((t0, method, stepper))
     })?;
     let prefix = prefix.filter(|p| {
-        method != PreMethod::Product
+        resumable(method, settings)
             && p.sets.first() == Some(&t0)
             && p.tilde.len() + 1 == p.sets.len()
             && p.seconds.len() == p.sets.len()
@@ -107,6 +112,17 @@ pub fn controllable_family_resumed(
         stepper,
     }
     .run(t0, method, prefix, progress)
+}
+
+/// Whether a recursion with this method and these settings can continue from its sets
+/// alone: the planar and lifted paths without a facet budget, whose steps depend on
+/// nothing but the previous set (the one exact shape the driver carries between steps
+/// is recovered by replaying the prefix's last step, [`Recursion::replay`]). The others
+/// carry state that the sets do not determine bit for bit: the Minkowski path its
+/// double descriptions and its hand-over to the lifted path, a facet budget the inner
+/// approximations' records and hulls, the product path its block families.
+fn resumable(method: PreMethod, settings: &FamilySettings) -> bool {
+    settings.facet_budget.is_none() && matches!(method, PreMethod::Planar | PreMethod::Lifted)
 }
 
 /// The `Pre` path of a resolved method.
@@ -212,23 +228,29 @@ impl Recursion<'_> {
         };
         self.stepper.set_hooks(hooks.clone());
         // a prefix restarts at its last set, recomputed (so its stopping rules run)
+        let mut replayed = None;
         if let Some(mut p) = prefix.filter(|p| p.sets.len() > 1) {
             p.sets.pop();
             p.tilde.pop();
             p.seconds.pop();
-            (fam.sets, fam.tilde, fam.seconds) = (p.sets, p.tilde, p.seconds);
+            replayed = self.replay(&p);
+            if replayed.is_some() || p.sets.len() == 1 {
+                (fam.sets, fam.tilde, fam.seconds) = (p.sets, p.tilde, p.seconds);
+            }
         }
         let first = fam.sets.len();
         if first == 1 && self.targets_met(&fam.sets[0])? {
             fam.status = FamilyStatus::ContainsTarget;
             return Ok(fam);
         }
-        let mut prev_shape = if self.sys.n() == 2 {
-            planar::polygon_of(&fam.sets[first - 1], &settings.numerics.tol)
-                .ok()
-                .map(|(p, _)| Shape::Polygon(p))
-        } else {
-            None
+        let mut prev_shape = match replayed {
+            Some(shape) if first >= 2 => shape,
+            _ if self.sys.n() == 2 => {
+                planar::polygon_of(&fam.sets[first - 1], &settings.numerics.tol)
+                    .ok()
+                    .map(|(p, _)| Shape::Polygon(p))
+            }
+            _ => None,
         };
         let step_failed = |index: usize, e| FamilyStatus::Failed {
             index,
@@ -363,6 +385,19 @@ impl Recursion<'_> {
             FamilyStatus::ReachedN
         };
         Ok(fam)
+    }
+
+    /// The state an uninterrupted run carries into the step after the prefix `p`
+    /// (`T⁰ … Tᵏ`, `k ≥ 1`): the exact shape of `Tᵏ`, recovered by computing the step
+    /// `Tᵏ⁻¹ → Tᵏ` again. `None` when that step does not give `Tᵏ` and `T̃ᵏ⁻¹` bit for bit
+    /// (the prefix comes from another computation, and is then not used).
+    fn replay(&mut self, p: &FamilyPrefix) -> Option<Option<Shape>> {
+        let k = p.sets.len() - 1;
+        if k == 0 {
+            return Some(None);
+        }
+        let again = self.compute(&p.sets[k - 1], &None, k).ok()?;
+        (again.next == p.sets[k] && again.tilde == p.tilde[k - 1]).then_some(again.next_shape)
     }
 
     /// `(T̃ˡ⁻¹, Tˡ)` from `Tˡ⁻¹ = prev`, with the nesting and convergence tests (in 2-D
