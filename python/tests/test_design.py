@@ -39,6 +39,17 @@ def test_certified_and_nested(di, grid):
         assert fam[l - 1] <= fam[l]
 
 
+def test_certify_uses_its_own_tolerance_and_says_what_the_family_covers(di):
+    cert = stmpc.certify(di)
+    assert cert.eps == 1e-9 and cert.family_eps == 1e-9
+    assert "requested max_sets" in cert.covers, cert.covers
+    loose = stmpc.certify(di, eps=1e-6)
+    assert loose.certified and loose.eps == 1e-6 and loose.to_dict()["tolerance"] > cert.to_dict()["tolerance"]
+    for bad in (0.0, -1e-9, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="eps"):
+            stmpc.certify(di, eps=bad)
+
+
 def test_closed_loop_guarantees_under_vertex_disturbances(grid):
     sysm = grid.system
     X, U = sysm.X, sysm.U
