@@ -331,6 +331,20 @@ pub fn certify(
         return Ok(c);
     }
     check_equilibrium(&mut c, sys, family, k, x_eq, u_eq);
+    let (n, m) = (sys.n(), sys.m());
+    if x_eq.len() != n || u_eq.len() != m || (k.nrows(), k.ncols()) != (m, n) {
+        // K, x_eq or u_eq do not fit the system (a failure check_equilibrium recorded):
+        // the other checks would index past them
+        return Ok(c);
+    }
+    if let Some((what, l, s)) = (family.sets.iter().enumerate().map(|(l, s)| ("T", l, s)))
+        .chain(family.tilde.iter().enumerate().map(|(l, s)| ("T̃", l, s)))
+        .find(|(_, _, s)| s.dim() != n)
+    {
+        let msg = format!("{what}^{l}: dimension {} ≠ n = {n}", s.dim());
+        c.fail(Check::Geometry, Some(l), f64::INFINITY, 0.0, msg);
+        return Ok(c);
+    }
     for l in 0..family.sets.len() {
         if let Err(e) = check_set(&mut c, sys, family, l, tol) {
             let tol = c.tolerance;

@@ -396,6 +396,7 @@ impl Design {
     /// # Errors
     /// [`EngineError::Design`] naming the stage that failed, with its error inside.
     pub fn prepare(self) -> Result<Prepared> {
+        self.check_dimensions()?;
         let mut settings = self.settings();
         let sys = self.sys;
         let (x_eq, u_eq) = (settings.x_eq.clone(), settings.u_eq.clone());
@@ -441,6 +442,58 @@ impl Design {
             cost: self.cost,
             settings,
         })
+    }
+}
+
+impl Design {
+    /// Every argument of the builder has the system's dimensions (`n` states, `m`
+    /// inputs): the equilibrium, `Ξ`, the weights or the gain, a given `T⁰`, the
+    /// containment targets. Run first by [`Design::prepare`] and by
+    /// [`Design::from_settings`], so that no later stage indexes past a vector.
+    ///
+    /// # Errors
+    /// [`EngineError::Design`] at the stage that uses the argument, holding
+    /// [`EngineError::Dimension`] or [`EngineError::Shape`] naming it.
+    fn check_dimensions(&self) -> Result<()> {
+        use crate::error::check_dimension as dim;
+        let (n, m) = (self.sys.n(), self.sys.m());
+        if let Some((x_eq, u_eq)) = &self.equilibrium {
+            dim("x_eq (Design::equilibrium)", n, x_eq.len())
+                .and_then(|_| dim("u_eq (Design::equilibrium)", m, u_eq.len()))
+                .map_err(at(DesignStage::Equilibrium))?;
+        }
+        if let Some(xi) = &self.xi {
+            dim("Ξ (Design::require)", n, xi.dim()).map_err(at(DesignStage::RciNecessary))?;
+        }
+        let shape = |what, (rows, cols): (usize, usize), k: &Mat<f64>| {
+            if (k.nrows(), k.ncols()) == (rows, cols) {
+                Ok(())
+            } else {
+                Err(at(DesignStage::Gain)(EngineError::Shape {
+                    what,
+                    expected_rows: rows,
+                    expected_cols: cols,
+                    rows: k.nrows(),
+                    cols: k.ncols(),
+                }))
+            }
+        };
+        match &self.gain {
+            GainSpec::Lqr { q, r } => {
+                shape("Q (Design::lqr)", (n, n), q)?;
+                shape("R (Design::lqr)", (m, m), r)?;
+            }
+            GainSpec::Given(k) => shape("K (Design::gain)", (m, n), k)?,
+        }
+        if let TerminalSpec::Given(t0) = &self.terminal {
+            dim("T⁰ (TerminalSpec::Given)", n, t0.dim()).map_err(at(DesignStage::Terminal))?;
+        }
+        let family = |e| at(DesignStage::Family)(e);
+        self.family.check_dimensions(n).map_err(family)?;
+        for s in &self.around_terminal {
+            dim("S (Design::contains_plus_terminal)", n, s.dim()).map_err(family)?;
+        }
+        Ok(())
     }
 }
 

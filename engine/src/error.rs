@@ -24,6 +24,17 @@ pub enum EngineError {
         /// Columns found.
         cols: usize,
     },
+    /// A vector or set given to a public entry point does not have the dimension of the
+    /// system (the state's `n` or the input's `m`).
+    #[error("{what}: expected dimension {expected}, found {found}")]
+    Dimension {
+        /// The argument (`"Ξ (Design::require)"`, `"state x"`, …).
+        what: &'static str,
+        /// The dimension it must have.
+        expected: usize,
+        /// The dimension it has.
+        found: usize,
+    },
     /// A matrix or vector entry is NaN or infinite.
     #[error("{what}: entry ({row}, {col}) is not finite ({value})")]
     NonFinite {
@@ -224,6 +235,19 @@ pub enum EngineError {
         /// Least-squares residual.
         residual: f64,
     },
+}
+
+/// `Ok` when `found == expected`, else [`EngineError::Dimension`] naming `what`.
+pub(crate) fn check_dimension(what: &'static str, expected: usize, found: usize) -> Result<()> {
+    if expected == found {
+        Ok(())
+    } else {
+        Err(EngineError::Dimension {
+            what,
+            expected,
+            found,
+        })
+    }
 }
 
 /// Shorthand for results in this crate.

@@ -358,7 +358,8 @@ pub fn max_rpi(
 ///
 /// # Errors
 /// [`EngineError::NoInvariantSet`] naming the row, the numbers, and the disturbance
-/// bound or input bound that would make the condition hold.
+/// bound or input bound that would make the condition hold; [`EngineError::Dimension`]
+/// when `B`, `U`, `D` or the region do not fit the `n × n` matrix `A`.
 pub fn check_rci_necessary(
     a: &Mat<f64>,
     b: &Mat<f64>,
@@ -367,7 +368,13 @@ pub fn check_rci_necessary(
     region: &HPolytope,
     tol: &Tolerance,
 ) -> Result<()> {
+    use crate::error::check_dimension as dim;
     let n = a.nrows();
+    dim("A (columns)", n, a.ncols())?;
+    dim("B (rows)", n, b.nrows())?;
+    dim("U", b.ncols(), u.dim())?;
+    dim("D", n, d.dim())?;
+    dim("the required region Ξ", n, region.dim())?;
     for (i, (c, r)) in region.halfspaces().enumerate() {
         let ca = crate::linalg::mat_t_vec(a, c);
         let lambda: f64 = ca.iter().zip(c).map(|(x, y)| x * y).sum();

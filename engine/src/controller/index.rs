@@ -50,8 +50,13 @@ pub(super) fn sectors(
 }
 
 impl Controller {
-    /// `l(x) = min{l : x ∈ Tˡ}`, or `None` outside `Tᴺ`.
+    /// `l(x) = min{l : x ∈ Tˡ}`, or `None` outside `Tᴺ`. A point of the wrong length
+    /// is in no set (as for [`stmpc_geometry::HPolytope::contains`]): `None`
+    /// ([`Controller::step`] refuses it with [`crate::EngineError::Shape`]).
     pub fn membership_index(&self, x: &[f64]) -> Option<usize> {
+        if x.len() != self.sys.n() {
+            return None;
+        }
         let sets = &self.family.sets;
         let inside = |l: usize| {
             let (rows, b) = &self.set_rows[l];

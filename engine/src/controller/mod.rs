@@ -171,6 +171,22 @@ pub struct Controller {
     u_center: Vec<f64>,
 }
 
+/// The family fits a system of `n` states: at least one set, one target set fewer than
+/// sets, every set in `n` dimensions.
+fn check_family(family: &Family, n: usize) -> Result<()> {
+    if family.sets.is_empty() || family.tilde.len() + 1 != family.sets.len() {
+        return Err(EngineError::Format(format!(
+            "family: {} sets but {} target sets (need at least one set, and one target set fewer)",
+            family.sets.len(),
+            family.tilde.len()
+        )));
+    }
+    for s in family.sets.iter().chain(&family.tilde) {
+        crate::error::check_dimension("family set", n, s.dim())?;
+    }
+    Ok(())
+}
+
 impl Controller {
     /// Builds the controller; precomputes the QP data of every target set. The
     /// controller works with the family's numerical context ([`Family::numerics`]).
@@ -205,6 +221,7 @@ impl Controller {
                 cols: u_eq.len(),
             });
         }
+        check_family(&family, n)?;
         cost.validate()?;
         let b = sys.b();
         let mut hess = vec![0.0; m * m];

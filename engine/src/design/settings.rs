@@ -186,8 +186,9 @@ impl Design {
     /// ```
     ///
     /// # Errors
-    /// Shape errors for matrices that do not fit `sys`; [`EngineError::Format`] for
-    /// settings with support-function targets (not stored).
+    /// Shape errors for matrices that do not fit `sys`, dimension errors for vectors and
+    /// sets that do not (`x_eq`, `u_eq`, `Ξ`, a given `T⁰`, target points);
+    /// [`EngineError::Format`] for settings with support-function targets (not stored).
     pub fn from_settings(sys: LtiSystem, settings: &DesignSettings) -> Result<Design> {
         let (n, m) = (sys.n(), sys.m());
         let family = settings.family.to_settings()?;
@@ -203,9 +204,11 @@ impl Design {
             ),
             GainSettings::Given { k } => design.gain(mat_from_rows("K", k, Some((m, n)))?),
         };
-        Ok(match &settings.xi {
+        let design = match &settings.xi {
             Some(xi) => design.require(xi.clone()),
             None => design,
-        })
+        };
+        design.check_dimensions()?;
+        Ok(design)
     }
 }

@@ -174,6 +174,15 @@ impl Computed {
     }
 }
 
+/// The instant `seconds` after `start`, or `None` (no deadline) for a budget that no
+/// [`Duration`] or [`Instant`] can hold (e.g. `1e308` s, or `9.3e18` s past the clock's
+/// range): such a budget never runs out, so the run is as without one.
+fn deadline_after(start: Instant, seconds: f64) -> Option<Instant> {
+    Duration::try_from_secs_f64(seconds)
+        .ok()
+        .and_then(|d| start.checked_add(d))
+}
+
 /// The state of one run of the recursion.
 struct Recursion<'a> {
     sys: &'a LtiSystem,
@@ -205,7 +214,7 @@ impl Recursion<'_> {
         };
         let deadline = settings
             .time_budget_s
-            .map(|t| start + Duration::from_secs_f64(t));
+            .and_then(|t| deadline_after(start, t));
         let hooks = StepHooks {
             on_stage: settings.on_stage.clone(),
             deadline,

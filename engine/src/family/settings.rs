@@ -111,7 +111,9 @@ pub struct FamilySettings {
     /// Wall-time budget in seconds (`None`: none). Checked before every step, inside
     /// the n-D steps between their parts, and during inner approximations; when it runs
     /// out, the recursion stops with [`FamilyStatus::Budget`](super::FamilyStatus::Budget)
-    /// and keeps every set computed so far.
+    /// and keeps every set computed so far. Any finite positive number is accepted; a
+    /// budget beyond what the clock can represent (about 10¹⁸ s and above, e.g. `1e308`)
+    /// never runs out and is the same as none.
     pub time_budget_s: Option<f64>,
     /// Progress within each step ([`StageProgress`]; `None`: no reports).
     pub on_stage: Option<StageHook>,
@@ -265,7 +267,25 @@ impl FamilySettings {
 }
 
 impl FamilySettings {
-    /// [`FamilySettings::validate`], a facet budget of at least `2n` and a vertex budget
+    /// The containment targets are in `n` dimensions: every point of
+    /// [`FamilySettings::contains_points`] has `n` coordinates and every set of
+    /// [`FamilySettings::contains_sets`] is in `n` dimensions.
+    ///
+    /// # Errors
+    /// [`EngineError::Dimension`] naming the target list (the first wrong entry's
+    /// dimension is `found`).
+    pub fn check_dimensions(&self, n: usize) -> Result<()> {
+        use crate::error::check_dimension;
+        for p in &self.contains_points {
+            check_dimension("family.contains_points entry", n, p.len())?;
+        }
+        for s in &self.contains_sets {
+            check_dimension("family.contains_sets entry", n, s.dim())?;
+        }
+        Ok(())
+    }
+
+    /// [`FamilySettings::validate`], [`FamilySettings::check_dimensions`], a facet budget of at least `2n` and a vertex budget
     /// of at least `n + 1` for a system of `n` states.
     ///
     /// # Errors
@@ -274,6 +294,7 @@ impl FamilySettings {
     /// below `n + 1`.
     pub fn validate_for(&self, n: usize) -> Result<()> {
         self.validate()?;
+        self.check_dimensions(n)?;
         if let Some(b) = self.facet_budget.filter(|&b| b < 2 * n) {
             return Err(EngineError::InvalidCount {
                 what: "family.facet_budget",
