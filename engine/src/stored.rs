@@ -348,6 +348,14 @@ impl StoredController {
                         sys.n()
                     )));
                 }
+                if s.n_rows() < sys.n() + 1 {
+                    return Err(EngineError::Format(format!(
+                        "family.{what}[{l}]: {} rows: a bounded set in n = {} dimensions has at least {}",
+                        s.n_rows(),
+                        sys.n(),
+                        sys.n() + 1
+                    )));
+                }
             }
         }
         Controller::new(

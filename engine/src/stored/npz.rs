@@ -219,13 +219,24 @@ impl Arrays {
         let rhs = self.vector(&b, shape[0])?;
         polytope(&a, n, shape, &rows, &rhs)
     }
-    /// The sets of `{prefix}_A`, `{prefix}_b`, `{prefix}_offsets`.
-    fn sets(&self, prefix: &str, n: usize) -> Result<Vec<HPolytope>> {
+    /// The sets of `{prefix}_A`, `{prefix}_b`, `{prefix}_offsets` (at least `min_sets`
+    /// of them, each with at least `n + 1` rows: fewer bound no set in `n` dimensions).
+    fn sets(&self, prefix: &str, n: usize, min_sets: usize) -> Result<Vec<HPolytope>> {
         let a_name = format!("{prefix}_A");
         let (shape, rows) = self.f64s(&a_name, 2)?;
         let b = self.vector(&format!("{prefix}_b"), shape[0])?;
         let off_name = format!("{prefix}_offsets");
         let off = self.i64s(&off_name)?;
+        if off.len() < min_sets + 1 {
+            return Err(err(
+                &off_name,
+                format!(
+                    "{} entries: {min_sets} or more sets need at least {}",
+                    off.len(),
+                    min_sets + 1
+                ),
+            ));
+        }
         let mut sets = Vec::with_capacity(off.len().saturating_sub(1));
         for (l, w) in off.windows(2).enumerate() {
             let (lo, hi) = (w[0], w[1]);
@@ -237,6 +248,16 @@ impl Arrays {
             }
             let (lo, hi) = (lo as usize, hi as usize);
             let what = format!("{a_name}[{lo}:{hi}] (set {l})");
+            if hi - lo < n + 1 {
+                return Err(err(
+                    &what,
+                    format!(
+                        "{} rows: a bounded set in n = {n} dimensions has at least {}",
+                        hi - lo,
+                        n + 1
+                    ),
+                ));
+            }
             sets.push(polytope(
                 &what,
                 n,
@@ -350,9 +371,16 @@ impl StoredController {
 
     /// Reads an archive written by [`StoredController::to_npz`].
     ///
+    /// Every array is checked before it is used: its dtype, its number of dimensions and
+    /// its shape against `n` and `m` (from `A` and `B`), its data length against the
+    /// shape its header declares, the offsets against the row counts (each set with at
+    /// least `n + 1` rows, one target set fewer than sets), and no member larger than
+    /// the archive; the memory used is a small multiple of the archive's size.
+    ///
     /// # Errors
     /// [`EngineError::Format`] naming the array: not a zip, a missing array, a wrong
-    /// dtype or shape, offsets out of range, non-finite rows, bad metadata JSON.
+    /// dtype or shape, a truncated member, offsets out of range, a set with too few
+    /// rows, non-finite rows, bad metadata JSON.
     pub fn from_npz(bytes: &[u8]) -> Result<Self> {
         let arrays = read_arrays(bytes)?;
         let version = arrays.i64s("npz_version")?;
@@ -365,21 +393,36 @@ impl StoredController {
         let meta = &arrays.get("metadata", "|u1", 1)?.data;
         let mut s: StoredController =
             serde_json::from_slice(meta).map_err(|e| err("metadata", e))?;
-        let a = arrays.matrix("A", None)?;
-        let n = a.len();
+        let n = arrays.get("A", "<f8", 2)?.shape[0];
+        if n == 0 {
+            return Err(err("A", "0 rows: the system needs at least one state"));
+        }
         s.system.a = arrays.matrix("A", Some(n))?;
         s.system.b = arrays.matrix("B", None)?;
         let m = arrays.get("B", "<f8", 2)?.shape[1];
         if s.system.b.len() != n {
             return Err(err("B", format!("{} rows ≠ n = {n}", s.system.b.len())));
         }
+        if m == 0 {
+            return Err(err("B", "0 columns: the system needs at least one input"));
+        }
         s.k = arrays.matrix("K", Some(n))?;
         s.x_eq = arrays.vector("x_eq", n)?;
         s.u_eq = arrays.vector("u_eq", m)?;
         s.system.x = arrays.polytope("X", n)?;
         s.system.u = arrays.polytope("U", m)?;
-        s.family.sets = arrays.sets("sets", n)?;
-        s.family.tilde = arrays.sets("tilde", n)?;
+        s.family.sets = arrays.sets("sets", n, 1)?;
+        s.family.tilde = arrays.sets("tilde", n, 0)?;
+        if s.family.tilde.len() + 1 != s.family.sets.len() {
+            return Err(err(
+                "tilde_offsets",
+                format!(
+                    "{} target sets for {} sets in sets_offsets (need one fewer)",
+                    s.family.tilde.len(),
+                    s.family.sets.len()
+                ),
+            ));
+        }
         s.family.seconds = arrays.vector("seconds", s.family.sets.len())?;
         Ok(s)
     }
@@ -401,11 +444,26 @@ fn read_arrays(bytes: &[u8]) -> Result<Arrays> {
         let Some(stem) = name.strip_suffix(".npy") else {
             continue;
         };
-        if f.size() > MAX_NPZ_BYTES {
-            return Err(err(&name, format!("{} bytes > {MAX_NPZ_BYTES}", f.size())));
+        // stored members (the only method this reader has) are no larger than the
+        // archive: a declared size beyond it is a lie, and no read goes past it
+        let cap = bytes.len() as u64;
+        if f.size() > cap {
+            return Err(err(
+                &name,
+                format!(
+                    "declares {} bytes, more than the whole archive ({cap} bytes)",
+                    f.size()
+                ),
+            ));
         }
         let mut buf = Vec::with_capacity(f.size() as usize);
-        f.read_to_end(&mut buf).map_err(|e| err(&name, e))?;
+        f.by_ref()
+            .take(cap + 1)
+            .read_to_end(&mut buf)
+            .map_err(|e| err(&name, e))?;
+        if buf.len() as u64 > cap {
+            return Err(err(&name, "more data than the whole archive"));
+        }
         out.insert(stem.to_string(), parse_npy(&name, &buf)?);
     }
     Ok(Arrays(out))
