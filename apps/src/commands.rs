@@ -359,7 +359,8 @@ pub fn certify(cli: &Global, file: &Path, sweep: bool, scenario: Option<&Path>) 
         b.enable_steady_tick(std::time::Duration::from_millis(200));
         b
     };
-    let r = family_cmd::certify_file_with(file, sweep, scenario, &|what, k, total| {
+    let limits = cli_limits(cli)?;
+    let r = family_cmd::certify_file_with(file, sweep, scenario, &limits, &|what, k, total| {
         staged(&pb, what, k, total)
     });
     pb.finish_and_clear();
@@ -368,7 +369,7 @@ pub fn certify(cli: &Global, file: &Path, sweep: bool, scenario: Option<&Path>) 
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
         println!(
-            "{}: N = {} ({:?})",
+            "{}: N = {} ({})",
             shown(&r.file).display(),
             r.n_sets,
             r.status

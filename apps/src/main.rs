@@ -189,7 +189,8 @@ enum Cmd {
     /// Example: `stmpc certify out/fam/family.json --sweep` (also reports how far the
     /// tolerance policy can be tightened before certification fails).
     Certify {
-        /// A `family.json` written by `stmpc family`.
+        /// A `family.json` or `family.npz` written by `stmpc family` (told apart by
+        /// content: the zip magic, or the `.npz` extension).
         file: PathBuf,
         /// Also certify at eps × 10^k, k = −6 … 2.
         #[arg(long)]

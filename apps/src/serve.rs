@@ -318,7 +318,7 @@ pub fn family_npz(cli: &Global, system: &Path, certify: bool, out: &Path) -> Res
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
         println!(
-            "{}: N = {} ({:?}), nested: {}, {:.2} ms",
+            "{}: N = {} ({}), nested: {}, {:.2} ms",
             crate::output::names::terminal(&s.name),
             fam.n(),
             fam.status,
@@ -332,7 +332,7 @@ pub fn family_npz(cli: &Global, system: &Path, certify: bool, out: &Path) -> Res
     }
     if not_nested {
         anyhow::bail!(
-            "the family is not nested ({:?}); its sets are saved for inspection in {}",
+            "the family is not nested ({}); its sets are saved for inspection in {}",
             fam.status,
             file.display()
         );

@@ -510,6 +510,134 @@ fn family_without_a_terminal_prints_a_line_per_set() {
     std::fs::remove_dir_all(&out).ok();
 }
 
+/// Every input file is capped by the bytes read, not by the size the file system
+/// reports: `/dev/zero` (size 0) is refused at the cap, naming the path, instead of
+/// filling memory.
+#[cfg(unix)]
+#[test]
+fn endless_input_files_are_refused_at_the_cap() {
+    let z = "/dev/zero";
+    let out = std::env::temp_dir().join(format!("stmpc-zero-{}", std::process::id()));
+    let o = out.to_str().unwrap();
+    for args in [
+        vec!["certify", z],
+        vec!["family", "--quiet", "--scenario", z, "--out", o],
+        vec![
+            "family",
+            "--quiet",
+            "--format",
+            "npz",
+            "--scenario",
+            z,
+            "--out",
+            o,
+        ],
+        vec!["grid", "--quiet", "--scenario", z, "--out", o],
+        vec!["fleet", "--quiet", "--scenario", z, "--out", o],
+        vec![
+            "grid",
+            "--quiet",
+            "--network",
+            "ieee39",
+            "--data",
+            z,
+            "--out",
+            o,
+        ],
+        vec![
+            "grid",
+            "--quiet",
+            "--network",
+            "ieee39",
+            "--scenario",
+            z,
+            "--out",
+            o,
+        ],
+    ] {
+        let mut args = args;
+        args.extend(["--limit", "max_memory_mb=8"]);
+        let (ok, _, stderr) = stmpc(&args);
+        assert!(
+            !ok && stderr.contains("/dev/zero: more than ") && stderr.contains("reading stopped"),
+            "{args:?}: {stderr}"
+        );
+    }
+    // certify --scenario reads its scenario under the same cap
+    let (small, _, ok, stderr) = small_grid_family("zero-cert", 3);
+    assert!(ok, "{stderr}");
+    let fam = small.join("family.json");
+    let (ok, _, stderr) = stmpc(&[
+        "certify",
+        fam.to_str().unwrap(),
+        "--scenario",
+        z,
+        "--limit",
+        "max_memory_mb=64",
+    ]);
+    assert!(!ok && stderr.contains("/dev/zero: more than "), "{stderr}");
+    std::fs::remove_dir_all(&out).ok();
+    std::fs::remove_dir_all(&small).ok();
+}
+
+/// `stmpc certify` reads the compact format by content (the zip magic) or by the `.npz`
+/// extension, says what it expected of a file that is neither, and prints the status in
+/// words, as `stmpc family --format npz` does.
+#[test]
+fn certify_reads_npz_and_prints_the_status_in_words() {
+    let (out, small, ok, stderr) = small_grid_family("npz-cert", 5);
+    assert!(ok, "{stderr}");
+    let (ok, stdout, stderr) = stmpc(&[
+        "family",
+        "--quiet",
+        "--format",
+        "npz",
+        "--system",
+        small.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        ok && stdout.contains("N = 5 (reached N)"),
+        "{stdout}{stderr}"
+    );
+    let npz = out.join("family.npz");
+    let renamed = out.join("family.bin");
+    std::fs::copy(&npz, &renamed).unwrap();
+    for f in [&npz, &renamed] {
+        let (ok, stdout, stderr) = stmpc(&["certify", "--quiet", f.to_str().unwrap()]);
+        assert!(ok, "{stderr}");
+        assert!(
+            stdout.contains("N = 5 (reached N)") && stdout.contains("certified: true"),
+            "{stdout}"
+        );
+    }
+    let (ok, stdout, _) = stmpc(&[
+        "certify",
+        "--quiet",
+        out.join("family.json").to_str().unwrap(),
+    ]);
+    assert!(ok && stdout.contains("N = 5 (reached N)"), "{stdout}");
+    // neither format: said in words
+    let junk = out.join("junk.bin");
+    std::fs::write(&junk, [0xff, 0xfe, 0x00, 0x9f]).unwrap();
+    let (ok, _, stderr) = stmpc(&["certify", junk.to_str().unwrap()]);
+    assert!(
+        !ok && stderr.contains("junk.bin: not a family file: expected the JSON of `stmpc family`")
+            && stderr.contains("or a .npz archive"),
+        "{stderr}"
+    );
+    // named .npz but not an archive: the npz reader's error
+    let fake = out.join("fake.npz");
+    std::fs::write(&fake, "{}").unwrap();
+    let (ok, _, stderr) = stmpc(&["certify", fake.to_str().unwrap()]);
+    assert!(
+        !ok && stderr.contains("fake.npz: family file: npz: archive"),
+        "{stderr}"
+    );
+    std::fs::remove_dir_all(&out).ok();
+}
+
 /// `stmpc certify` re-verifies a stored family and sweeps the tolerance; a family
 /// stopped early (facet cap) is still written, with its status.
 #[test]

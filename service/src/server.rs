@@ -115,14 +115,37 @@ impl ServerConfig {
     }
 }
 
-/// Reads a token file (its first line, trimmed).
+/// The most bytes of a token file read ([`read_token_file`]).
+pub const MAX_TOKEN_FILE_BYTES: u64 = 64 * 1024;
+
+/// Reads a token file (its first line, trimmed). At most [`MAX_TOKEN_FILE_BYTES`] are
+/// read, whatever size the file system reports (`/dev/zero` and FIFOs report 0).
 ///
 /// # Errors
-/// [`ServiceError::File`] naming the file; [`ServiceError::Config`] for an empty one.
+/// [`ServiceError::File`] naming the file; [`ServiceError::Config`] for an empty one, one
+/// over the cap, or one that is not UTF-8 text.
 pub fn read_token_file(path: &std::path::Path) -> Result<String, ServiceError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ServiceError::File {
+    use std::io::Read;
+    let file_error = |source| ServiceError::File {
         path: path.display().to_string(),
         source,
+    };
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_TOKEN_FILE_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(file_error)?;
+    if bytes.len() as u64 > MAX_TOKEN_FILE_BYTES {
+        return Err(ServiceError::Config {
+            field: "--token-file",
+            message: format!(
+                "{}: more than {MAX_TOKEN_FILE_BYTES} bytes (reading stopped there); a token file holds one line",
+                path.display()
+            ),
+        });
+    }
+    let text = String::from_utf8(bytes).map_err(|_| ServiceError::Config {
+        field: "--token-file",
+        message: format!("{}: not UTF-8 text", path.display()),
     })?;
     let t = text.lines().next().unwrap_or("").trim().to_string();
     if t.is_empty() {
@@ -756,5 +779,16 @@ mod tests {
         c.addr = SocketAddr::from(([0, 0, 0, 0], 0));
         let e = start(c, None).err().unwrap();
         assert!(e.to_string().starts_with("--addr"), "{e}");
+    }
+
+    /// The token file's cap holds for the bytes read: `/dev/zero` reports a size of 0.
+    #[cfg(unix)]
+    #[test]
+    fn an_endless_token_file_is_refused_at_the_cap() {
+        let e = read_token_file(std::path::Path::new("/dev/zero")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "--token-file: /dev/zero: more than 65536 bytes (reading stopped there); a token file holds one line"
+        );
     }
 }

@@ -25,8 +25,12 @@
 //! and the text of an input file while it is parsed ([`read_input`]). They are not
 //! measurements: a family typically stays far below its facet cap.
 //!
+//! The cap on an input file holds for the bytes actually read ([`read_input_bytes`]), so
+//! `/dev/zero`, a FIFO or a pipe, whose reported size is 0, is refused after
+//! [`input_cap`] bytes like a regular file of that size.
+//!
 //! Entry points: [`Limits`] (with [`Limits::cap`]), [`Budget`], [`read_input`],
-//! [`family_bytes`].
+//! [`read_input_bytes`], [`input_cap`], [`family_bytes`].
 
 use crate::scenario::single::ScenarioError;
 use anyhow::{Context, Result};
@@ -260,23 +264,61 @@ impl Budget {
 
 /// Reads an input file after checking that parsing it fits the budget (`per_byte`:
 /// [`TOML_BYTES_PER_BYTE`] or [`JSON_BYTES_PER_BYTE`]); every error names the path.
+/// The text must be UTF-8 ([`read_input_bytes`] for the bytes).
 ///
 /// # Errors
-/// A file that cannot be read, or one too large to parse within the budget.
+/// As [`read_input_bytes`], and a file that is not UTF-8 text.
 pub fn read_input(path: &Path, limits: &Limits, per_byte: f64) -> Result<String> {
-    let meta = std::fs::metadata(path).with_context(|| format!("reading {}", path.display()))?;
-    let need = meta.len() as f64 * per_byte;
-    if need > limits.memory_bytes() {
+    let bytes = read_input_bytes(path, limits, per_byte)?;
+    String::from_utf8(bytes)
+        .map_err(|e| anyhow::anyhow!("{}: not UTF-8 text ({e})", path.display()))
+}
+
+/// The largest input file whose parsing fits the budget: `max_memory_mb` MiB over
+/// `per_byte` bytes of memory per byte of input.
+pub fn input_cap(limits: &Limits, per_byte: f64) -> u64 {
+    // a float to integer cast saturates: a huge budget caps at u64::MAX
+    (limits.memory_bytes() / per_byte.max(1.0)) as u64
+}
+
+/// The bytes of an input file, at most [`input_cap`] of them. The cap holds for the
+/// bytes actually read, not the size the file system reports (which is 0 for
+/// `/dev/zero`, a FIFO or a pipe): a regular file over the cap is refused before it is
+/// read, any other is read up to one byte past the cap and refused there. Every error
+/// names the path.
+///
+/// # Errors
+/// A file that cannot be opened or read, or one over the cap.
+pub fn read_input_bytes(path: &Path, limits: &Limits, per_byte: f64) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let cap = input_cap(limits, per_byte);
+    let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let meta = file
+        .metadata()
+        .with_context(|| format!("reading {}", path.display()))?;
+    if meta.is_file() && meta.len() > cap {
         anyhow::bail!(
             "{}: a file of {} bytes needs {} to parse, above the budget of {} (pass --limit \
              max_memory_mb=N)",
             path.display(),
             meta.len(),
-            human(need),
+            human(meta.len() as f64 * per_byte),
             human(limits.memory_bytes())
         );
     }
-    std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))
+    let mut buf = Vec::new();
+    file.take(cap.saturating_add(1))
+        .read_to_end(&mut buf)
+        .with_context(|| format!("reading {}", path.display()))?;
+    if buf.len() as u64 > cap {
+        anyhow::bail!(
+            "{}: more than {cap} bytes (reading stopped there), the most whose parsing fits \
+             the budget of {} (pass --limit max_memory_mb=N)",
+            path.display(),
+            human(limits.memory_bytes())
+        );
+    }
+    Ok(buf)
 }
 
 #[cfg(test)]
@@ -337,5 +379,65 @@ mod tests {
         assert!(read_input(&f, &Limits::default(), TOML_BYTES_PER_BYTE).is_ok());
         let e = read_input(&dir.join("missing.toml"), &tiny, 1.0).unwrap_err();
         assert!(format!("{e:#}").contains("missing.toml"), "{e:#}");
+    }
+
+    /// `/dev/zero` and a FIFO report a size of 0: the cap holds for the bytes read.
+    #[cfg(unix)]
+    #[test]
+    fn endless_and_unsized_inputs_stop_at_the_cap() {
+        let tiny = Limits {
+            max_memory_mb: 1,
+            ..Limits::default()
+        };
+        let cap = input_cap(&tiny, TOML_BYTES_PER_BYTE);
+        assert_eq!(cap, 26214);
+        let e = read_input(Path::new("/dev/zero"), &tiny, TOML_BYTES_PER_BYTE).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("/dev/zero: more than 26214 bytes (reading stopped there)"),
+            "{e}"
+        );
+        // the default budget: ~52 MB read, then refused
+        let e = read_input_bytes(Path::new("/dev/zero"), &Limits::default(), 40.0).unwrap_err();
+        assert!(e.to_string().contains("more than 53687091 bytes"), "{e}");
+        // a FIFO fed more than the cap by a writer thread
+        let dir = std::env::temp_dir().join(format!("stmpc-fifo-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let fifo = dir.join("in.toml");
+        let _ = std::fs::remove_file(&fifo);
+        let ok = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .is_ok_and(|s| s.success());
+        if ok {
+            let path = fifo.clone();
+            let writer = std::thread::spawn(move || {
+                use std::io::Write;
+                let mut f = std::fs::OpenOptions::new().write(true).open(path).unwrap();
+                // the reader closes its end at the cap: a broken pipe ends the writer
+                for _ in 0..100 {
+                    if f.write_all(&[b'#'; 4096]).is_err() {
+                        break;
+                    }
+                }
+            });
+            let e = read_input(&fifo, &tiny, TOML_BYTES_PER_BYTE).unwrap_err();
+            assert!(
+                e.to_string().contains("in.toml: more than 26214 bytes"),
+                "{e}"
+            );
+            writer.join().unwrap();
+        }
+        // a sparse regular file of 1 TB is refused by its size, without reading it
+        let sparse = dir.join("sparse.toml");
+        let f = std::fs::File::create(&sparse).unwrap();
+        f.set_len(1 << 40).unwrap();
+        let e = read_input(&sparse, &Limits::default(), TOML_BYTES_PER_BYTE).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("sparse.toml: a file of 1099511627776 bytes needs ~40960.0 GB"),
+            "{e}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -5,6 +5,7 @@ use crate::output::checkpoint::{
     write_atomic, Checkpoint, FAMILY_FILE, PREVIOUS_FILE, REJECTED_FILE,
 };
 use crate::output::plot;
+use crate::scenario::limits::{self, Limits};
 use crate::scenario::single::Scenario;
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -199,12 +200,35 @@ pub struct CertifyReport {
     pub smallest_certified_factor: Option<f64>,
 }
 
-/// Loads a stored controller.
-pub fn load(file: &Path) -> Result<(StoredController, Controller)> {
-    let text =
-        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
-    let stored =
-        StoredController::from_json_str(&text).with_context(|| file.display().to_string())?;
+/// The zip magic at the start of a `.npz` archive.
+const ZIP_MAGIC: &[u8] = b"PK\x03\x04";
+
+/// Loads a stored controller from a family file: the compact `.npz` format when the file
+/// starts with the zip magic `PK\x03\x04` or is named `*.npz`, else the JSON of
+/// `stmpc family`. The bytes read are capped by `limits` (the JSON budget,
+/// [`crate::scenario::limits::read_input_bytes`]).
+///
+/// # Errors
+/// A file that cannot be read or is over the cap, one that is neither format (said in
+/// words, with what was expected), a malformed family (naming the array or field), or a
+/// family that does not make a controller.
+pub fn load(file: &Path, limits: &Limits) -> Result<(StoredController, Controller)> {
+    let bytes = limits::read_input_bytes(file, limits, limits::JSON_BYTES_PER_BYTE)?;
+    let npz_name = file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("npz"));
+    let stored = if bytes.starts_with(ZIP_MAGIC) || npz_name {
+        StoredController::from_npz(&bytes).with_context(|| file.display().to_string())?
+    } else {
+        let text = std::str::from_utf8(&bytes).map_err(|_| {
+            anyhow::anyhow!(
+                "{}: not a family file: expected the JSON of `stmpc family` (UTF-8 text) or a \
+                 .npz archive (starting with the zip magic PK\\x03\\x04); it is neither",
+                file.display()
+            )
+        })?;
+        StoredController::from_json_str(text).with_context(|| file.display().to_string())?
+    };
     let ctrl = stored
         .to_controller()
         .with_context(|| format!("{}: not a valid controller", file.display()))?;
@@ -220,19 +244,26 @@ pub fn load(file: &Path) -> Result<(StoredController, Controller)> {
 /// With `scenario`, also a comparison of the stored system
 /// (`A`, `B`, `X`, `U`, `D`) with the scenario's: a difference is a
 /// [`Check::Scenario`] failure naming the part.
-pub fn certify_file(file: &Path, sweep: bool, scenario: Option<&Path>) -> Result<CertifyReport> {
-    certify_file_with(file, sweep, scenario, &|_, _, _| {})
+pub fn certify_file(
+    file: &Path,
+    sweep: bool,
+    scenario: Option<&Path>,
+    limits: &Limits,
+) -> Result<CertifyReport> {
+    certify_file_with(file, sweep, scenario, limits, &|_, _, _| {})
 }
 
 /// [`certify_file`] reporting `progress(stage, k, total)`: `certify` (0 of 1, then 1),
-/// then `sweep` (`k` of 9 tolerances done).
+/// then `sweep` (`k` of 9 tolerances done). The files read are capped by `limits`
+/// ([`load`], [`crate::scenario::limits::read_input`]).
 pub fn certify_file_with(
     file: &Path,
     sweep: bool,
     scenario: Option<&Path>,
+    limits: &Limits,
     progress: &dyn Fn(&str, usize, usize),
 ) -> Result<CertifyReport> {
-    let (stored, ctrl) = load(file)?;
+    let (stored, ctrl) = load(file, limits)?;
     progress("certify", 0, 1);
     let (x_eq, u_eq) = ctrl.equilibrium();
     let run = |tol: &Tolerance| certify(ctrl.system(), ctrl.family(), ctrl.gain(), x_eq, u_eq, tol);
@@ -242,8 +273,7 @@ pub fn certify_file_with(
         .certify(&tol)
         .with_context(|| format!("certifying {}", file.display()))?;
     if let Some(path) = scenario {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let text = limits::read_input(path, limits, limits::TOML_BYTES_PER_BYTE)?;
         let scen = Scenario::from_toml(&text).with_context(|| path.display().to_string())?;
         let sys =
             crate::studies::design::system(&scen).with_context(|| path.display().to_string())?;
