@@ -6,6 +6,33 @@
 //! writes them, everything else as is); file names get [`file_component`] (only
 //! `[A-Za-z0-9._-]`, the rest replaced by `_`). JSON output needs neither: serde_json
 //! escapes control characters itself.
+//!
+//! Every name is at most [`MAX_NAME_CHARS`] characters ([`check_name`], run by the
+//! scenario validators): a name is drawn into figures, file names and terminal lines, at
+//! a cost per character.
+
+/// The longest scenario, class or case name, in characters (Unicode scalar values).
+pub const MAX_NAME_CHARS: usize = 200;
+
+/// `Ok` for a name of at most [`MAX_NAME_CHARS`] characters; otherwise the error names
+/// `path`, the length and the limit.
+///
+/// # Errors
+/// A name over the limit.
+pub fn check_name(path: &str, name: &str) -> Result<(), crate::scenario::single::ScenarioError> {
+    // counting stops past the limit: a name of 10⁹ characters costs no more than one of 201
+    let chars = name.chars().take(MAX_NAME_CHARS + 1).count();
+    if chars <= MAX_NAME_CHARS {
+        return Ok(());
+    }
+    Err(crate::scenario::single::ScenarioError {
+        path: path.to_string(),
+        reason: format!(
+            "{} characters, above the limit of {MAX_NAME_CHARS} (names are drawn into figures, file names and terminal lines)",
+            name.chars().count()
+        ),
+    })
+}
 
 /// `s` with every control character escaped (`\u{1b}`, `\n`, `\r`, `\t`, …).
 pub fn terminal(s: &str) -> String {

@@ -33,6 +33,7 @@
 //! facets, the per-step record of every vehicle) is estimated and refused above
 //! `max_memory_mb`, naming the field.
 
+use crate::output::names::check_name;
 use crate::scenario::dynamics::DynamicsSpec;
 use crate::scenario::limits::{family_bytes, Budget, Cap, Limits};
 use crate::scenario::single::{err, matrix, BoxSpec, ScenarioError};
@@ -513,6 +514,7 @@ impl FleetScenario {
     /// Validates every field; the error names the field path.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         let f = &self.fleet;
+        check_name("name", &self.name)?;
         if f.steps == 0 {
             return Err(err("fleet.steps", "must be at least 1"));
         }
@@ -549,6 +551,7 @@ impl FleetScenario {
         let mut dims = Vec::new();
         for (c, cl) in f.classes.iter().enumerate() {
             let p = format!("fleet.classes[{c}]");
+            check_name(&format!("{p}.name"), &cl.name)?;
             if let Some(first) = names.insert(cl.name.clone(), c) {
                 return Err(err(
                     &format!("{p}.name"),
@@ -593,6 +596,7 @@ impl FleetScenario {
                     format!("duplicate id {} (also fleet.vehicles[{first}])", v.id),
                 ));
             }
+            check_name(&format!("{p}.class"), &v.class)?;
             let Some(&c) = names.get(&v.class) else {
                 return Err(err(
                     &format!("{p}.class"),

@@ -24,9 +24,24 @@ pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+/// The longest error message kept whole, in characters: a message quoting a long value
+/// (`invalid type: string "xxx…"`) keeps its start and says how long it was.
+const MAX_MESSAGE_CHARS: usize = 300;
+
+/// `message`, cut to [`MAX_MESSAGE_CHARS`] characters when longer.
+fn shortened(message: &str) -> String {
+    let total = message.chars().count();
+    if total <= MAX_MESSAGE_CHARS {
+        return message.to_string();
+    }
+    let head: String = message.chars().take(MAX_MESSAGE_CHARS).collect();
+    format!("{head}… (a message of {total} characters, cut)")
+}
+
 /// `message (line L, column C)`, or the message alone when the error has no position.
 fn located(text: &str, e: &toml::de::Error) -> String {
-    let message = e.message().trim_end();
+    let message = shortened(e.message().trim_end());
+    let message = message.as_str();
     match e.span() {
         Some(span) => {
             let (line, column) = line_column(text, span.start);

@@ -459,6 +459,7 @@ impl Scenario {
 
     /// The `(n, m)` of the system, validating shapes and values along the way.
     pub fn validate(&self) -> Result<(usize, usize), ScenarioError> {
+        crate::output::names::check_name("name", &self.name)?;
         let sys = &self.system;
         let (n, m) = sys.dynamics.validate("system")?;
         sys.U.validate("system.U", m)?;
@@ -723,6 +724,147 @@ mod fuzz {
             let p = pos % text.len();
             text[p] = byte;
             let _ = Scenario::from_toml(&String::from_utf8_lossy(&text));
+        }
+    }
+
+    /// Values of every kind for a key: 0, negatives, NaN, ±∞, 1e308, 2⁶³ and beyond,
+    /// integers and floats where the other is expected, strings, booleans, arrays,
+    /// tables, a 10⁶-character string.
+    fn hostile_values() -> Vec<String> {
+        let mut v: Vec<String> = [
+            "0",
+            "-1",
+            "-0.0",
+            "1",
+            "3",
+            "4",
+            "2.5",
+            "1e-300",
+            "nan",
+            "-nan",
+            "inf",
+            "-inf",
+            "1e308",
+            "9.3e18",
+            "9223372036854775807",
+            "9223372036854775808",
+            "18446744073709551616",
+            "-9223372036854775808",
+            "\"free\"",
+            "\"nested\"",
+            "\"NESTED\"",
+            "\"\"",
+            "\"1\"",
+            "true",
+            "[]",
+            "[1, 2]",
+            "{}",
+            "{ a = 1 }",
+            "1979-05-27",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        v.push(format!("\"{}\"", "x".repeat(1_000_000)));
+        v
+    }
+
+    /// The grid scenario with `max_sets = 3`.
+    fn small_grid() -> String {
+        include_str!("../../scenarios/grid.toml").replace("max_sets = 219", "max_sets = 3")
+    }
+
+    /// The grid scenario, `max_sets = 3`, with `key = value` under `[family]` (`T_s`,
+    /// `name`: in place of the scenario's own).
+    fn with_key(key: &str, value: &str) -> String {
+        let base = small_grid();
+        match key {
+            "T_s" => base.replace("T_s = 0.2", &format!("T_s = {value}")),
+            "name" => base.replacen(
+                "name = \"grid-generator (seed bounds × 0.1)\"",
+                &format!("name = {value}"),
+                1,
+            ),
+            _ => base.replace("max_sets = 3", &format!("max_sets = 3\n{key} = {value}")),
+        }
+    }
+
+    /// Loads `text` and, when it validates, designs it: an error or a design, never a
+    /// panic. A `T_s` past 1e30 is only loaded: the matrix exponential's cost for such a
+    /// step is another check's (the model translation's bound), not this loader's.
+    fn load_and_design(text: &str) -> Result<(), String> {
+        let s = Scenario::from_toml(text).map_err(|e| e.to_string())?;
+        let ts = s.system.dynamics.T_s.unwrap_or(0.0);
+        if ts > 1e30 {
+            return Ok(());
+        }
+        crate::studies::design::design(&s, &mut |_, _| {})
+            .map(|_| ())
+            .map_err(|e| format!("{e:#}"))
+    }
+
+    /// Every hostile value of every new key (`facet_budget`, `vertex_budget`, `inner`,
+    /// `time_budget_s`, `T_s`, and the scenario `name`) loads and designs, or is refused
+    /// with an error naming the key; none panics, and no error repeats a 10⁶-character
+    /// value.
+    #[test]
+    fn every_hostile_value_of_the_new_keys_is_an_error_or_a_design() {
+        let keys = [
+            "facet_budget",
+            "vertex_budget",
+            "inner",
+            "time_budget_s",
+            "T_s",
+            "name",
+        ];
+        for key in keys {
+            for value in hostile_values() {
+                let mut text = with_key(key, &value);
+                if key == "vertex_budget" {
+                    // needs a facet budget to be more than refused for lacking one
+                    text = text.replace("max_sets = 3", "max_sets = 3\nfacet_budget = 8");
+                }
+                let shown = &value[..value.len().min(40)];
+                let r = std::panic::catch_unwind(|| load_and_design(&text));
+                let r = r.unwrap_or_else(|_| panic!("{key} = {shown}: panicked"));
+                if let Err(e) = r {
+                    assert!(
+                        e.contains(key),
+                        "{key} = {shown}: the error does not name it: {e}"
+                    );
+                    assert!(
+                        e.len() < 10_000,
+                        "{key} = {shown}: an error of {} bytes",
+                        e.len()
+                    );
+                }
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(config(64))]
+        /// The new keys together, each absent or any hostile value: an error or a
+        /// design, never a panic.
+        #[test]
+        fn hostile_combinations_of_the_new_keys_never_panic(
+            picks in prop::collection::vec(prop::option::of(0usize..64), 5),
+        ) {
+            let values = hostile_values();
+            let keys = ["facet_budget", "vertex_budget", "inner", "time_budget_s", "T_s"];
+            let mut text = small_grid();
+            for (key, pick) in keys.iter().zip(&picks) {
+                if let Some(i) = pick {
+                    // the 10⁶-character string is the exhaustive test's: kept cheap here
+                    let v = &values[i % (values.len() - 1)];
+                    text = match *key {
+                        "T_s" => text.replace("T_s = 0.2", &format!("T_s = {v}")),
+                        _ => text.replace("max_sets = 3", &format!("max_sets = 3\n{key} = {v}")),
+                    };
+                }
+            }
+            let r = std::panic::catch_unwind(|| load_and_design(&text));
+            prop_assert!(r.is_ok(), "panicked on {text}");
         }
     }
 

@@ -331,7 +331,9 @@ impl Ieee39Scenario {
         }
         n.X.validate("network.X", 2)?;
         let mut files = std::collections::HashMap::new();
+        names::check_name("name", &s.name)?;
         for (k, c) in s.cases.iter().enumerate() {
+            names::check_name(&format!("cases[{k}].name"), &c.name)?;
             let file = names::file_component(&c.name);
             if let Some(first) = files.insert(file.clone(), k) {
                 bail!(
