@@ -68,7 +68,7 @@ impl Controller {
     }
 
     fn decide(&self, x: &[f64]) -> PyResult<Decision> {
-        self.inner.step(x).map_err(engine)
+        crate::errors::guarded(|| self.inner.step(x))?.map_err(engine)
     }
 }
 
@@ -81,6 +81,7 @@ impl Controller {
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
     ) -> PyResult<(usize, Bound<'py, PyArray1<f64>>, Bound<'py, PyString>)> {
+        // the length is the engine's check (`stmpc.StmpcError` naming the state)
         let x = vector("x", x)?;
         let d = self.decide(&x)?;
         let mode = mode_name(py, code(&d.mode));
@@ -111,7 +112,7 @@ impl Controller {
         let k = view.nrows();
         let flat: Vec<f64> = view.iter().copied().collect();
         let inner = self.inner.clone();
-        let out: Result<Vec<Step>, (usize, String)> = py.detach(|| {
+        let out: Result<Vec<Step>, (usize, String)> = crate::errors::detach(py, || {
             flat.par_chunks(n)
                 .enumerate()
                 .map(|(i, x)| {
@@ -121,7 +122,7 @@ impl Controller {
                         .map_err(|e| (i, e.to_string()))
                 })
                 .collect()
-        });
+        })?;
         let out = out.map_err(|(i, e)| value(&format!("X[{i}]"), e))?;
         let idx: Vec<i64> = out.iter().map(|o| o.0).collect();
         let modes: Vec<u8> = out.iter().map(|o| o.1).collect();
@@ -136,7 +137,7 @@ impl Controller {
     /// The smallest `l` with `x ∈ Tˡ`, or `None` outside `Tᴺ`.
     fn index(&self, x: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
         let x = vector_of("x", x, self.inner.system().n())?;
-        Ok(self.inner.membership_index(&x))
+        crate::errors::guarded(|| self.inner.membership_index(&x))
     }
 
     /// The same controller with another policy outside `Tᴺ`: `"error"` (raise

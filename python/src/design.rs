@@ -1,7 +1,7 @@
 //! `stmpc.DesignSpec`, `stmpc.design`, `stmpc.Design`, `stmpc.certify`, `stmpc.load`.
 
 use crate::controller::Controller;
-use crate::convert::{array1, matrix, rows, vector};
+use crate::convert::{array1, matrix, rows, vector_of};
 use crate::errors::{engine, value, Interrupted};
 use crate::polytope::{extract, type_name, wrap_all, Polytope};
 use crate::system::System;
@@ -59,6 +59,19 @@ fn terminal_spec(t: Option<&Bound<'_, PyAny>>) -> PyResult<TerminalSpec> {
         return Ok(TerminalSpec::auto());
     }
     extract("terminal", t).map(TerminalSpec::Given)
+}
+
+/// A `Polytope` argument in `n` dimensions (another dimension is a `ValueError` naming
+/// the argument).
+fn polytope_of(what: &str, x: &Bound<'_, PyAny>, n: usize) -> PyResult<stmpc_geometry::HPolytope> {
+    let p = extract(what, x)?;
+    if p.dim() != n {
+        return Err(value(
+            what,
+            format!("expected a Polytope in n = {n} dimensions, got {}", p.dim()),
+        ));
+    }
+    Ok(p)
 }
 
 fn pre_method(m: &str) -> PyResult<PreMethod> {
@@ -170,9 +183,19 @@ impl DesignSpec {
         if let Some(t) = threads {
             fam.numerics.threads = Some(t);
         }
-        let mut d = RustDesign::new(sys.clone())
-            .terminal(terminal_spec(terminal)?)
-            .family(fam);
+        let terminal = terminal_spec(terminal)?;
+        if let TerminalSpec::Given(t0) = &terminal {
+            if t0.dim() != n {
+                return Err(value(
+                    "terminal",
+                    format!(
+                        "expected a Polytope in n = {n} dimensions, got {}",
+                        t0.dim()
+                    ),
+                ));
+            }
+        }
+        let mut d = RustDesign::new(sys.clone()).terminal(terminal).family(fam);
         d = match (K, Q, R) {
             (Some(k), None, None) => d.gain(matrix("K", k, (Some(m), Some(n)))?),
             (Some(_), _, _) => {
@@ -191,12 +214,12 @@ impl DesignSpec {
             }
         };
         if let Some(xi) = require {
-            d = d.require(extract("require", xi)?);
+            d = d.require(polytope_of("require", xi, n)?);
         }
         if let Some((x_eq, u_eq)) = equilibrium {
             d = d.equilibrium(
-                vector("equilibrium[0] (x_eq)", &x_eq)?,
-                vector("equilibrium[1] (u_eq)", &u_eq)?,
+                vector_of("equilibrium[0] (x_eq)", &x_eq, n)?,
+                vector_of("equilibrium[1] (u_eq)", &u_eq, m)?,
             );
         }
         let settings = d.settings();
@@ -331,10 +354,10 @@ fn build(
         error: None,
     };
     let (sys, settings) = (spec.system.clone(), spec.settings.clone());
-    let built = py.detach(|| {
+    let built = crate::errors::detach(py, || {
         RustDesign::from_settings(sys, &settings)
             .and_then(|d| d.time_budget(time_budget_s).build(&mut prog))
-    });
+    })?;
     let designed = built.map_err(engine)?;
     let design = Design::from_designed(designed)?;
     if let Some(e) = prog.error {
@@ -417,7 +440,7 @@ impl Design {
     }
 
     fn from_stored(py: Python<'_>, stored: StoredController) -> PyResult<Self> {
-        let inner = Arc::new(stored.to_controller().map_err(engine)?);
+        let inner = Arc::new(crate::errors::guarded(|| stored.to_controller())?.map_err(engine)?);
         Ok(Design {
             controller: Py::new(py, Controller::from_arc(inner.clone()))?,
             inner,
@@ -568,7 +591,7 @@ impl Design {
         };
         let bytes = match fmt.as_str() {
             "json" => self.stored().to_json_string().map_err(engine)?.into_bytes(),
-            "npz" => py.detach(|| self.stored().to_npz()).map_err(engine)?,
+            "npz" => crate::errors::detach(py, || self.stored().to_npz())?.map_err(engine)?,
             other => {
                 return Err(value(
                     "format",
@@ -587,7 +610,7 @@ impl Design {
 
     /// The design as `.npz` bytes.
     fn to_npz<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
-        let b = py.detach(|| self.stored().to_npz()).map_err(engine)?;
+        let b = crate::errors::detach(py, || self.stored().to_npz())?.map_err(engine)?;
         Ok(PyBytes::new(py, &b))
     }
 
@@ -601,9 +624,8 @@ impl Design {
     /// A design from `.npz` bytes.
     #[staticmethod]
     fn from_npz(py: Python<'_>, b: &[u8]) -> PyResult<Self> {
-        let stored = py
-            .detach(|| StoredController::from_npz(b))
-            .map_err(engine)?;
+        let stored =
+            crate::errors::detach(py, || StoredController::from_npz(b))?.map_err(engine)?;
         Design::from_stored(py, stored)
     }
 
@@ -686,15 +708,55 @@ impl Certificate {
 pub fn certify(py: Python<'_>, design: PyRef<'_, Design>) -> PyResult<Certificate> {
     let stored = design.stored().clone();
     let tol = *stored.family.tolerance();
-    let c = py.detach(|| stored.certify(&tol)).map_err(engine)?;
+    let c = crate::errors::detach(py, || stored.certify(&tol))?.map_err(engine)?;
     Ok(Certificate { inner: c })
 }
 
-/// `stmpc.load(path)`: a design from a `.json` or `.npz` file (told apart by content).
+/// The default cap on the bytes `stmpc.load` reads (1 GiB).
+const LOAD_MAX_BYTES: u64 = 1 << 30;
+
+/// At most `cap` bytes of `path`, whatever size the file system reports (0 for
+/// `/dev/zero`, a FIFO or a pipe): one byte past the cap is a `ValueError` naming the path
+/// and the cap.
+fn read_capped(path: &std::path::Path, cap: u64) -> PyResult<Vec<u8>> {
+    use std::io::Read;
+    let os = |e: std::io::Error| {
+        pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display()))
+    };
+    let file = std::fs::File::open(path).map_err(os)?;
+    let size = file.metadata().map_err(os)?;
+    if size.is_file() && size.len() > cap {
+        return Err(value(
+            "path",
+            format!(
+                "{}: {} bytes, above max_bytes = {cap}",
+                path.display(),
+                size.len()
+            ),
+        ));
+    }
+    let mut bytes = Vec::new();
+    file.take(cap.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(os)?;
+    if bytes.len() as u64 > cap {
+        return Err(value(
+            "path",
+            format!(
+                "{}: more than max_bytes = {cap} bytes (reading stopped there)",
+                path.display()
+            ),
+        ));
+    }
+    Ok(bytes)
+}
+
+/// `stmpc.load(path, max_bytes=2**30)`: a design from a `.json` or `.npz` file (told
+/// apart by content); at most `max_bytes` are read.
 #[pyfunction]
-pub fn load(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Design> {
-    let bytes = std::fs::read(&path)
-        .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())))?;
+#[pyo3(signature = (path, max_bytes=LOAD_MAX_BYTES))]
+pub fn load(py: Python<'_>, path: std::path::PathBuf, max_bytes: u64) -> PyResult<Design> {
+    let bytes = read_capped(&path, max_bytes)?;
     if bytes.starts_with(b"PK") {
         Design::from_npz(py, &bytes)
     } else {

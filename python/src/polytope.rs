@@ -101,7 +101,7 @@ impl Polytope {
     #[allow(non_snake_case)]
     fn from_vertices(py: Python<'_>, V: &Bound<'_, PyAny>) -> PyResult<Self> {
         let v = rows("V", V)?;
-        py.detach(|| HPolytope::from_vertices(&v))
+        crate::errors::detach(py, || HPolytope::from_vertices(&v))?
             .map(Polytope::new)
             .map_err(geometry)
     }
@@ -138,7 +138,7 @@ impl Polytope {
     /// The vertices, shape `(k, n)` (exact 2-D path in the plane, double description
     /// above). Errors for an empty or unbounded set.
     fn vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let v = py.detach(|| self.inner.vertices()).map_err(geometry)?;
+        let v = crate::errors::detach(py, || self.inner.vertices())?.map_err(geometry)?;
         rows_array(py, &v, self.inner.dim())
     }
 
@@ -187,7 +187,7 @@ impl Polytope {
     /// The support function `h(d) = max {d·x : x ∈ P}`.
     fn support(&self, py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<f64> {
         let d = self.direction(d)?;
-        py.detach(|| self.inner.support_value(&d)).map_err(geometry)
+        crate::errors::detach(py, || self.inner.support_value(&d))?.map_err(geometry)
     }
 
     /// A maximiser of `d·x` over P.
@@ -197,19 +197,19 @@ impl Polytope {
         d: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let d = self.direction(d)?;
-        let (_, x) = py.detach(|| self.inner.support(&d)).map_err(geometry)?;
+        let (_, x) = crate::errors::detach(py, || self.inner.support(&d))?.map_err(geometry)?;
         Ok(array1(py, x))
     }
 
     /// The volume (exact in 2-D, by cone decomposition above; meant for n ≤ 3, where it
     /// is cheap). Errors for an empty, flat or unbounded set.
     fn volume(&self, py: Python<'_>) -> PyResult<f64> {
-        py.detach(|| self.inner.volume()).map_err(geometry)
+        crate::errors::detach(py, || self.inner.volume())?.map_err(geometry)
     }
 
     /// The same set without redundant rows.
     fn minimized(&self, py: Python<'_>) -> PyResult<Self> {
-        py.detach(|| self.inner.minimized())
+        crate::errors::detach(py, || self.inner.minimized())?
             .map(Polytope::new)
             .map_err(geometry)
     }
@@ -223,7 +223,7 @@ impl Polytope {
                 format!("coordinate {d} out of range for dimension {n}"),
             ));
         }
-        py.detach(|| self.inner.projection(&dims))
+        crate::errors::detach(py, || self.inner.projection(&dims))?
             .map(Polytope::new)
             .map_err(geometry)
     }
@@ -239,47 +239,46 @@ impl Polytope {
 
     /// `(center, radius)` of the largest inscribed Euclidean ball (radius < 0: empty).
     fn chebyshev_ball<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
-        let c = py
-            .detach(|| self.inner.chebyshev_ball())
-            .map_err(geometry)?;
+        let c = crate::errors::detach(py, || self.inner.chebyshev_ball())?.map_err(geometry)?;
         Ok((array1(py, c.center), c.radius))
     }
 
     /// `(lo, hi)` of the bounding box.
     fn bounding_box<'py>(&self, py: Python<'py>) -> PyResult<Pair<'py>> {
-        let b = py.detach(|| self.inner.bounding_box()).map_err(geometry)?;
+        let b = crate::errors::detach(py, || self.inner.bounding_box())?.map_err(geometry)?;
         Ok((array1(py, b.lo().to_vec()), array1(py, b.hi().to_vec())))
     }
 
     /// Whether the set is empty.
     fn is_empty(&self, py: Python<'_>) -> PyResult<bool> {
-        py.detach(|| self.inner.is_empty()).map_err(geometry)
+        crate::errors::detach(py, || self.inner.is_empty())?.map_err(geometry)
     }
 
     /// Whether the set is bounded.
     fn is_bounded(&self, py: Python<'_>) -> PyResult<bool> {
-        py.detach(|| self.inner.is_bounded()).map_err(geometry)
+        crate::errors::detach(py, || self.inner.is_bounded())?.map_err(geometry)
     }
 
     /// `Q ⊆ P` (LP certificates, within the tolerance).
     fn contains_set(&self, py: Python<'_>, other: &Polytope) -> PyResult<bool> {
         self.same_dim(other, "contains_set")?;
-        py.detach(|| self.inner.contains_set(&other.inner))
-            .map_err(geometry)
+        crate::errors::detach(py, || self.inner.contains_set(&other.inner))?.map_err(geometry)
     }
 
     /// The containment margin `maxᵢ (h_Q(aᵢ) − bᵢ)` of `Q ⊆ P` over P's rows (≤ 0 when
     /// Q lies inside P; the more negative, the more room).
     fn margin(&self, py: Python<'_>, other: &Polytope) -> PyResult<f64> {
         self.same_dim(other, "margin")?;
-        py.detach(|| hpolytope_margin(&other.inner, &self.inner, &Self::tol()))
-            .map_err(geometry)
+        crate::errors::detach(py, || {
+            hpolytope_margin(&other.inner, &self.inner, &Self::tol())
+        })?
+        .map_err(geometry)
     }
 
     /// `P + Q`: the Minkowski sum.
     fn __add__(&self, py: Python<'_>, other: &Polytope) -> PyResult<Self> {
         self.same_dim(other, "P + Q")?;
-        py.detach(|| self.inner.minkowski_sum(&other.inner))
+        crate::errors::detach(py, || self.inner.minkowski_sum(&other.inner))?
             .map(Polytope::new)
             .map_err(geometry)
     }
@@ -287,7 +286,7 @@ impl Polytope {
     /// `P - Q`: the Pontryagin difference `{x : x + Q ⊆ P}`.
     fn __sub__(&self, py: Python<'_>, other: &Polytope) -> PyResult<Self> {
         self.same_dim(other, "P - Q")?;
-        py.detach(|| self.inner.pontryagin_difference(&other.inner))
+        crate::errors::detach(py, || self.inner.pontryagin_difference(&other.inner))?
             .map(Polytope::new)
             .map_err(geometry)
     }
@@ -306,7 +305,7 @@ impl Polytope {
     fn __rmatmul__(&self, py: Python<'_>, m: &Bound<'_, PyAny>) -> PyResult<Self> {
         let n = self.inner.dim();
         let m = matrix("M", m, (Some(n), Some(n)))?;
-        py.detach(|| self.inner.affine_image(&m, None))
+        crate::errors::detach(py, || self.inner.affine_image(&m, None))?
             .map(Polytope::new)
             .map_err(geometry)
     }
@@ -324,7 +323,9 @@ impl Polytope {
     /// `P <= Q` (P ⊆ Q), `P >= Q`, `P == Q` (both), `P != Q`; `<` and `>` are not
     /// defined.
     fn __richcmp__(&self, py: Python<'_>, other: &Polytope, op: CompareOp) -> PyResult<Py<PyAny>> {
-        let sub = |p: &HPolytope, q: &HPolytope| py.detach(|| q.contains_set(p)).map_err(geometry);
+        let sub = |p: &HPolytope, q: &HPolytope| {
+            crate::errors::detach(py, || q.contains_set(p))?.map_err(geometry)
+        };
         let r = match op {
             CompareOp::Le => sub(&self.inner, &other.inner)?,
             CompareOp::Ge => sub(&other.inner, &self.inner)?,

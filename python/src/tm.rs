@@ -79,7 +79,7 @@ pub fn tm_decide(
         });
     }
     let settings = TmSettings { d_min, method };
-    let d = py.detach(|| decide(&reports, &settings)).map_err(graph)?;
+    let d = crate::errors::detach(py, || decide(&reports, &settings))?.map_err(graph)?;
     let out = PyDict::new(py);
     out.set_item("go", d.go)?;
     out.set_item("stopped_by_selection", d.stopped_by_selection)?;
