@@ -364,6 +364,41 @@ fn scale_studies_write_csv_and_svg() {
     assert!(!ok && stderr.contains("--x-scale must be ≥ 1"), "{stderr}");
 }
 
+/// `scale dimension --budget-s`: a budget no Duration holds runs as without a limit, one
+/// that is not a positive number is refused by name; neither panics.
+#[test]
+fn a_scale_budget_beyond_the_clock_runs_and_a_bad_one_is_refused() {
+    let out = std::env::temp_dir().join(format!("stmpc-scale-budget-{}", std::process::id()));
+    let dir = out.to_str().unwrap();
+    let run = |budget: &str| {
+        stmpc(&[
+            "--quiet",
+            "scale",
+            "dimension",
+            &format!("--budget-s={budget}"),
+            "--system",
+            "chain3",
+            "--steps",
+            "2",
+            "--no-lifted",
+            "--out",
+            dir,
+        ])
+    };
+    for budget in ["1e308", "9.3e18"] {
+        let (ok, _, stderr) = run(budget);
+        assert!(ok && !stderr.contains("panicked"), "{budget}: {stderr}");
+    }
+    for budget in ["0", "-1", "nan", "inf"] {
+        let (ok, _, stderr) = run(budget);
+        assert!(
+            !ok && stderr.contains("--budget-s must be > 0"),
+            "{budget}: {stderr}"
+        );
+    }
+    std::fs::remove_dir_all(&out).ok();
+}
+
 /// The 10-generator study: the reduced network reproduces the power flow, the
 /// equilibrium holds, and ST-MPC brings every unit into Ξ in the impulse cases.
 #[test]

@@ -384,7 +384,10 @@ fn family_run(
         run.status = format!("error: no thread: {e}");
         return run;
     }
-    let hard = Duration::from_secs_f64(s.budget_s + s.budget_s.max(GRACE_S));
+    // a budget beyond what a Duration holds (1e308 s) waits without a limit, as the
+    // family's own budget then does (recv_timeout falls back to recv past the clock)
+    let hard =
+        Duration::try_from_secs_f64(s.budget_s + s.budget_s.max(GRACE_S)).unwrap_or(Duration::MAX);
     match rx.recv_timeout(hard) {
         Ok((Ok(fam), total_s)) => fill(&mut run, &fam, total_s),
         Ok((Err(e), total_s)) => {
