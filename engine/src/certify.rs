@@ -392,7 +392,10 @@ fn check_equilibrium(
         c.fail(Check::Equilibrium, Some(0), f64::INFINITY, 0.0, msg);
         return;
     }
-    let next = sys.step(x_eq, u_eq);
+    // the lengths were checked above: an error cannot happen
+    let Ok(next) = sys.step(x_eq, u_eq) else {
+        return;
+    };
     let r = next
         .iter()
         .zip(x_eq)
@@ -529,7 +532,7 @@ fn check_terminal(
     let neg = |v: &[f64]| v.iter().map(|x| -x).collect::<Vec<_>>();
     let t0 = family.sets[0].translated(&neg(x_eq))?;
     let r: Vec<f64> = sys
-        .step(x_eq, u_eq)
+        .step(x_eq, u_eq)?
         .iter()
         .zip(x_eq)
         .map(|(a, b)| a - b)

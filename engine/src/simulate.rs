@@ -234,7 +234,7 @@ impl<P: Plant<Error = EngineError>> Plant for Dropouts<'_, P> {
         let t = self.t;
         let dropped = self.windows.iter().any(|&(s, k)| t >= s && t < s + k);
         let y = match &self.last {
-            Some((y, u)) if dropped => self.model.step(y, u),
+            Some((y, u)) if dropped => self.model.step(y, u)?,
             _ => self.plant.measure()?,
         };
         self.last = Some((y.clone(), Vec::new()));

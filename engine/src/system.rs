@@ -250,10 +250,15 @@ impl LtiSystem {
     }
 
     /// `A x + B u` (no disturbance).
-    pub fn step(&self, x: &[f64], u: &[f64]) -> Vec<f64> {
+    ///
+    /// # Errors
+    /// [`EngineError::Dimension`] when `x` does not have `n` entries or `u` not `m`.
+    pub fn step(&self, x: &[f64], u: &[f64]) -> Result<Vec<f64>> {
+        crate::error::check_dimension("state x", self.n(), x.len())?;
+        crate::error::check_dimension("input u", self.m(), u.len())?;
         let ax = mat_vec(&self.a, x);
         let bu = mat_vec(&self.b, u);
-        ax.iter().zip(&bu).map(|(p, q)| p + q).collect()
+        Ok(ax.iter().zip(&bu).map(|(p, q)| p + q).collect())
     }
 
     /// The same system (and `T_s`) with another disturbance set.
@@ -402,7 +407,7 @@ impl LtiSystem {
             );
         }
         let r = self
-            .step(x_eq, u_eq)
+            .step(x_eq, u_eq)?
             .iter()
             .zip(x_eq)
             .map(|(a, b)| (a - b).abs())

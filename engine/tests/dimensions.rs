@@ -179,10 +179,16 @@ fn controller_certify_and_simulate_refuse_wrong_lengths() {
             simulate(c, &x, 3, &DisturbanceSource::Zero)
         });
     }
+    let sys = c.system();
+    refused("LtiSystem::step(x of 1)", "state x", || {
+        sys.step(&[0.0], &[0.0])
+    });
+    refused("LtiSystem::step(u of 2)", "input u", || {
+        sys.step(&[0.0, 0.0], &[0.0, 0.0])
+    });
     let fam = c.family();
     let tol = Tolerance::default();
     let (x_eq, u_eq) = c.equilibrium();
-    let sys = c.system();
     let k = c.gain();
     type Case<'a> = (&'a str, Mat<f64>, Vec<f64>, Vec<f64>);
     let cases: Vec<Case<'_>> = vec![

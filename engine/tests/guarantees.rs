@@ -105,7 +105,7 @@ fn check_run_with(
             }
         }
         // x⁺ ∈ T^{max(l−1,0)} for every vertex of D
-        let nominal = d.sys.step(x, &tr.u[t]);
+        let nominal = d.sys.step(x, &tr.u[t]).unwrap();
         let target = &d.family.sets[l.saturating_sub(1)];
         for w in &corners {
             let y: Vec<f64> = nominal.iter().zip(w).map(|(a, b)| a + b).collect();
@@ -326,7 +326,10 @@ fn pmu_dropouts_keep_constraints_and_guarantees_resume_after() {
         };
         let tr = simulate_with(&ctrl, x0, start + k + n + 3, &cfg).unwrap();
         // the controller acted on the model prediction, not on the (disturbed) state
-        assert_eq!(tr.y[start], d.sys.step(&tr.y[start - 1], &tr.u[start - 1]));
+        assert_eq!(
+            tr.y[start],
+            d.sys.step(&tr.y[start - 1], &tr.u[start - 1]).unwrap()
+        );
         assert_ne!(tr.y[start], tr.x[start]);
         for t in 0..tr.u.len() {
             assert!(

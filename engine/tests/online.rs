@@ -93,7 +93,7 @@ fn every_decision_is_feasible_and_audited() {
         let dec = c.step(&x).unwrap();
         assert!(d.sys.u_set().contains(&dec.u));
         if dec.index > 0 {
-            let next = d.sys.step(&x, &dec.u);
+            let next = d.sys.step(&x, &dec.u).unwrap();
             assert!(d.family.tilde[dec.index - 1].contains(&next));
         }
     }
@@ -190,7 +190,7 @@ fn states_within_the_membership_padding_get_an_input() {
             if dec.index > 0 {
                 // inside the exact set: the QP's tolerance; admitted by the padding:
                 // still at the tolerance level (1e-5 of the set's scale)
-                let next = d.controller.system().step(&x, &dec.u);
+                let next = d.controller.system().step(&x, &dec.u).unwrap();
                 let t = &fam.tilde[dec.index - 1];
                 let own = &fam.sets[dec.index];
                 let allowed = if own.max_violation(&x) > 0.0 {

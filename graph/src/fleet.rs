@@ -179,7 +179,7 @@ impl Plant for VehiclePlant<'_> {
                 cols: 1,
             }));
         }
-        let mut xn = self.model.step(&self.x, u);
+        let mut xn = self.model.step(&self.x, u)?;
         xn.iter_mut()
             .zip(&self.disturbance)
             .for_each(|(a, b)| *a += b);
@@ -599,6 +599,7 @@ mod tests {
         assert_eq!((tick.y, tick.u), (x.clone(), u.to_vec()));
         let expected: Vec<f64> = sys
             .step(&x, &u)
+            .unwrap()
             .iter()
             .zip(&d)
             .map(|(a, b)| a + b)

@@ -169,7 +169,7 @@ impl System {
         let (n, m) = (self.inner.n(), self.inner.m());
         let x = vector_of("x", x, n)?;
         let u = vector_of("u", u, m)?;
-        let mut y = self.inner.step(&x, &u);
+        let mut y = self.inner.step(&x, &u).map_err(engine)?;
         if let Some(d) = d {
             let d = vector_of("d", d, n)?;
             y.iter_mut().zip(&d).for_each(|(y, d)| *y += d);

@@ -124,7 +124,7 @@ fn check_suite(name: &str, ctrl: &Controller, runs: usize, seed: u64) {
                     assert_eq!(next, 0, "left T⁰: {}", at(t));
                 }
             }
-            let nominal = sys.step(x, u);
+            let nominal = sys.step(x, u).unwrap();
             let target = &fam.sets[l.saturating_sub(1)];
             for w in &corners {
                 let y: Vec<f64> = nominal.iter().zip(w).map(|(a, b)| a + b).collect();

@@ -59,7 +59,7 @@ impl Controller {
             });
         }
         if d.index >= 1 && d.index <= self.family.n() {
-            let next = self.sys.step(x, &d.u);
+            let next = self.sys.step(x, &d.u)?;
             let t = &self.family.tilde[d.index - 1];
             if !t.contains_tol(&next, &self.tol().scaled(10.0)) {
                 return Err(EngineError::NoFeasibleInput {

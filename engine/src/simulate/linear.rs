@@ -26,7 +26,7 @@ use rand::{Rng, SeedableRng};
 /// let w = DisturbanceSource::Sequence { values: vec![vec![0.1, -0.1]] };
 /// let mut plant = LinearPlant::new(&sys, &[1.0, 0.0]).unwrap().with_disturbance(&w).unwrap();
 /// plant.step(&[0.0]).unwrap();
-/// let nominal = sys.step(&[1.0, 0.0], &[0.0]);
+/// let nominal = sys.step(&[1.0, 0.0], &[0.0]).unwrap();
 /// assert_eq!(plant.state(), &[nominal[0] + 0.1, nominal[1] - 0.1]);
 /// ```
 pub struct LinearPlant<'a> {
@@ -137,7 +137,7 @@ impl Plant for LinearPlant<'_> {
         if u.len() != self.sys.m() {
             return Err(shape("input", self.sys.m(), u.len()));
         }
-        let nominal = self.sys.step(&self.x, u);
+        let nominal = self.sys.step(&self.x, u)?;
         let w = self
             .process
             .draw(self.w_set, self.t, Some((&nominal, self.adversary)))?;
