@@ -250,7 +250,7 @@ fn an_equilibrium_that_is_not_one_is_refused_with_its_residual() {
         .build(&mut NoProgress);
     assert!(
         matches!(&r, Err(EngineError::Design { stage: DesignStage::Equilibrium, error })
-            if matches!(**error, EngineError::Shape { .. })),
+            if matches!(**error, EngineError::Dimension { what: "x_eq (Design::equilibrium)", expected: 2, found: 1 })),
         "{:?}",
         r.err()
     );
