@@ -365,16 +365,18 @@ pub fn certify(
         b.enable_steady_tick(std::time::Duration::from_millis(200));
         b
     };
-    let r = family_cmd::certify_file_with(file, sweep, scenario, eps, &|what, k, total| {
-        staged(&pb, what, k, total)
-    });
+    let limits = cli_limits(cli)?;
+    let r =
+        family_cmd::certify_file_with(file, sweep, scenario, eps, &limits, &|what, k, total| {
+            staged(&pb, what, k, total)
+        });
     pb.finish_and_clear();
     let r = r?;
     if cli.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
         println!(
-            "{}: N = {} ({:?})",
+            "{}: N = {} ({})",
             shown(&r.file).display(),
             r.n_sets,
             r.status
