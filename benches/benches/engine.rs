@@ -76,7 +76,13 @@ fn terminal_sets(c: &mut Criterion) {
         let ak = sys.a() + sys.b() * &l.k;
         g.bench_function(name, |b| {
             b.iter(|| {
-                mrpi_outer(black_box(&ak), sys.disturbance(), &MrpiSettings::default()).unwrap()
+                mrpi_outer(
+                    black_box(&ak),
+                    sys.disturbance(),
+                    &MrpiSettings::default(),
+                    &stmpc_geometry::Deadline::NONE,
+                )
+                .unwrap()
             })
         });
     }

@@ -329,12 +329,42 @@ impl Design {
         self
     }
 
-    /// A wall-time budget for the family ([`FamilySettings::time_budget_s`]; `None`:
-    /// none). It bounds a run, it is not a design choice: it is not part of
-    /// [`Design::settings`] (nor of the design hash), and a family it stopped says so in
-    /// its status ([`crate::family::FamilyStatus::Budget`]).
+    /// A wall-time budget for the design ([`FamilySettings::time_budget_s`]; `None`:
+    /// none), counted from the start of [`Design::prepare`]: the terminal set and the
+    /// family share it. It bounds a run, it is not a design choice: it is not part of
+    /// [`Design::settings`] (nor of the design hash). A family it stopped says so in its
+    /// status ([`crate::family::FamilyStatus::Budget`]); a terminal set it stopped is
+    /// [`EngineError::Stopped`].
     pub fn time_budget(mut self, seconds: Option<f64>) -> Self {
         self.family.time_budget_s = seconds;
+        self
+    }
+
+    /// A stop request polled by every long stage ([`FamilySettings::stop`]: the terminal
+    /// set's computation and the family's steps check it, with the time budget, between
+    /// their parts): when it returns `true`, a terminal set under way stops with
+    /// [`EngineError::Stopped`] and a family with
+    /// [`crate::family::FamilyStatus::Interrupted`], keeping its sets.
+    ///
+    /// ```
+    /// use stmpc_engine::design::{Design, NoProgress, StopReason};
+    /// use stmpc_engine::family::{FamilySettings, FamilyStatus};
+    /// use stmpc_engine::{seed::grid_generator, EngineError};
+    /// use std::sync::Arc;
+    /// let sys = grid_generator(0.1)?;
+    /// // a stop requested from the start: the terminal set does not get computed
+    /// let r = Design::new(sys.clone()).stop_when(Arc::new(|| true)).build(&mut NoProgress);
+    /// assert!(matches!(r, Err(EngineError::Stopped { reason: StopReason::Requested, .. })));
+    /// // requested after T⁰: the family stops and keeps T⁰
+    /// let p = Design::new(sys).family(FamilySettings::fixed(50)).prepare()?;
+    /// let mut p = p;
+    /// p.family.stop = Some(Arc::new(|| true));
+    /// let d = p.build(&mut NoProgress)?;
+    /// assert_eq!((d.family.status, d.family.n), (FamilyStatus::Interrupted, 0));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn stop_when(mut self, stop: stmpc_geometry::StopCheck) -> Self {
+        self.family.stop = Some(stop);
         self
     }
 
@@ -395,7 +425,11 @@ impl Design {
     ///
     /// # Errors
     /// [`EngineError::Design`] naming the stage that failed, with its error inside.
-    pub fn prepare(self) -> Result<Prepared> {
+    pub fn prepare(mut self) -> Result<Prepared> {
+        // the time budget counts from here: T⁰ and the family share it
+        let start = std::time::Instant::now();
+        self.family.budget_from.get_or_insert(start);
+        let deadline = self.family.deadline(start);
         let mut settings = self.settings();
         let sys = self.sys;
         let (x_eq, u_eq) = (settings.x_eq.clone(), settings.u_eq.clone());
@@ -416,8 +450,9 @@ impl Design {
         let ak = sys.a() + sys.b() * &k;
         let deviation =
             Deviation::new(&sys, region, &x_eq, &u_eq).map_err(at(DesignStage::Terminal))?;
-        let t0 = terminal_set(&self.terminal, &sys, &ak, &k, &deviation, &tol)
-            .map_err(at(DesignStage::Terminal))?;
+        let t0 = terminal_set(&self.terminal, &sys, &ak, &k, &deviation, &tol, &deadline).map_err(
+            stopped_or_at(DesignStage::Terminal, &self.family, &deadline),
+        )?;
         let checks = requirement_checks(&t0.set, &sys, self.xi.as_ref(), &k, &deviation, &tol)?;
         // from here on T⁰ is around x_eq, in the system's coordinates
         let t0 = TerminalSet {
@@ -523,6 +558,56 @@ fn terminal_gain(gain: GainSpec, sys: &LtiSystem) -> Result<(Mat<f64>, Option<Lq
             }
             Ok((k, None))
         }
+    }
+}
+
+/// Why a stage stopped before it had a result ([`EngineError::Stopped`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum StopReason {
+    /// [`FamilySettings::time_budget_s`] ran out.
+    TimeBudget {
+        /// The budget (s).
+        limit_s: f64,
+        /// Seconds spent when the stage stopped.
+        elapsed_s: f64,
+    },
+    /// [`FamilySettings::stop`] asked to stop (a cancel, a Ctrl-C).
+    Requested,
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StopReason::TimeBudget { limit_s, elapsed_s } => write!(
+                f,
+                "stopped: the time budget of {limit_s} s ran out ({elapsed_s:.1} s spent)"
+            ),
+            StopReason::Requested => f.write_str("stopped on request (a cancel or Ctrl-C)"),
+        }
+    }
+}
+
+/// [`at`], but [`EngineError::Stopped`] for a computation that `deadline` interrupted.
+fn stopped_or_at<'a>(
+    stage: DesignStage,
+    family: &'a FamilySettings,
+    deadline: &'a stmpc_geometry::Deadline,
+) -> impl Fn(EngineError) -> EngineError + 'a {
+    move |e| match e {
+        EngineError::Geometry(stmpc_geometry::GeometryError::Interrupted { .. }) => {
+            let reason = if deadline.time_passed() || !deadline.stop_requested() {
+                StopReason::TimeBudget {
+                    limit_s: family.time_budget_s.unwrap_or(f64::INFINITY),
+                    elapsed_s: family
+                        .budget_from
+                        .map_or(0.0, |t| t.elapsed().as_secs_f64()),
+                }
+            } else {
+                StopReason::Requested
+            };
+            EngineError::Stopped { stage, reason }
+        }
+        e => at(stage)(e),
     }
 }
 
@@ -657,7 +742,7 @@ fn shifted(p: &HPolytope, t: &[f64]) -> Result<HPolytope> {
     Ok(shifted_cow(p, t)?.into_owned())
 }
 
-/// `T⁰` in deviation coordinates.
+/// `T⁰` in deviation coordinates, stopping at `deadline`.
 fn terminal_set(
     spec: &TerminalSpec,
     sys: &LtiSystem,
@@ -665,9 +750,10 @@ fn terminal_set(
     k: &Mat<f64>,
     dev: &Deviation<'_>,
     tol: &Tolerance,
+    deadline: &stmpc_geometry::Deadline,
 ) -> Result<TerminalSet> {
     match spec {
-        TerminalSpec::Mrpi(s) => mrpi_outer(ak, sys.disturbance(), s),
+        TerminalSpec::Mrpi(s) => mrpi_outer(ak, sys.disturbance(), s, deadline),
         TerminalSpec::MaxRpi { max_iter } => max_rpi(
             ak,
             k,
@@ -676,6 +762,7 @@ fn terminal_set(
             sys.disturbance(),
             *max_iter,
             tol,
+            deadline,
         ),
         TerminalSpec::Auto { facet_budget, .. } => {
             if *facet_budget < 2 * sys.n() {
@@ -686,7 +773,7 @@ fn terminal_set(
                 });
             }
             let (chosen, _) = spec.auto_choice(sys);
-            let t = terminal_set(&chosen, sys, ak, k, dev, tol)?;
+            let t = terminal_set(&chosen, sys, ak, k, dev, tol, deadline)?;
             if matches!(chosen, TerminalSpec::MaxRpi { .. }) && t.facets > *facet_budget {
                 return Err(EngineError::InvalidCount {
                     what: "terminal.facet_budget (the maximal RPI set's facets)",
@@ -697,7 +784,8 @@ fn terminal_set(
             Ok(t)
         }
         TerminalSpec::Given(set) => {
-            let set = set.minimized()?;
+            let set =
+                stmpc_geometry::ops::minimize::minimized_until(set, &Tolerance::DEFAULT, deadline)?;
             Ok(TerminalSet {
                 facets: set.n_rows(),
                 set,
@@ -724,6 +812,7 @@ fn margins(
 mod tests {
     use super::*;
     use crate::disturbance::Disturbance;
+    use crate::terminal::MrpiSettings;
     use stmpc_geometry::AxisBox;
 
     fn double_integrator(u: f64) -> Result<LtiSystem> {
@@ -807,6 +896,83 @@ mod tests {
             stage(Design::new(sys).build(&mut NoProgress)),
             Some(DesignStage::Equilibrium)
         );
+        Ok(())
+    }
+
+    /// The 4-D coupled vehicle (apps/scenarios/vehicle4_coupled.toml) with the mRPI
+    /// terminal set at `α = 0.5`: cheap to start, more than a minute to finish (the
+    /// zonotope's 10⁵ candidate facets are minimised by LPs).
+    fn vehicle4_mrpi() -> Result<Design> {
+        let sys = LtiSystem::from_continuous(
+            &faer::mat![
+                [0.0, 0.0, 1.0, 0.0],
+                [0.0, 0.0, 0.0, 1.0],
+                [0.0, 0.0, -0.1, 0.2],
+                [0.0, 0.0, -0.2, -0.1]
+            ],
+            &faer::mat![[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+            0.1,
+            HPolytope::from_box(&[-20.0, -20.0, -5.0, -5.0], &[20.0, 20.0, 5.0, 5.0])?,
+            HPolytope::from_box(&[-2.0, -2.0], &[2.0, 2.0])?,
+            Disturbance::Box(AxisBox::new(
+                &[-0.005, -0.005, -0.01, -0.01],
+                &[0.005, 0.005, 0.01, 0.01],
+            )?),
+        )?;
+        Ok(Design::new(sys).terminal(TerminalSpec::Mrpi(MrpiSettings {
+            alpha_target: 0.5,
+            ..Default::default()
+        })))
+    }
+
+    /// Runs `f` on a thread of its own and waits for it for at most 120 s (a stage that
+    /// ignores the deadline would run for minutes: the test fails instead of hanging).
+    fn bounded<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(f());
+        });
+        rx.recv_timeout(std::time::Duration::from_secs(120))
+            .expect("the terminal set ignored its deadline")
+    }
+
+    /// The time budget and a stop request reach the terminal set's computation inside
+    /// its LPs: both stop it with a typed outcome naming the stage.
+    #[test]
+    fn the_time_budget_and_a_stop_request_stop_the_terminal_set() -> Result<()> {
+        let d = vehicle4_mrpi()?.time_budget(Some(0.3));
+        let r = bounded(move || d.build(&mut NoProgress).map(|_| ()));
+        match r {
+            Err(EngineError::Stopped {
+                stage: DesignStage::Terminal,
+                reason: StopReason::TimeBudget { limit_s, .. },
+            }) => assert_eq!(limit_s, 0.3),
+            other => panic!("{other:?}"),
+        }
+        // a cancel flag set by another thread, while the terminal set is under way
+        let flag = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let f = Arc::clone(&flag);
+        let d = vehicle4_mrpi()?.stop_when(Arc::new(move || {
+            f.load(std::sync::atomic::Ordering::Relaxed)
+        }));
+        let setter = std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_millis(300));
+            flag.store(true, std::sync::atomic::Ordering::Relaxed);
+        });
+        let r = bounded(move || d.build(&mut NoProgress).map(|_| ()));
+        let _ = setter.join();
+        match r {
+            Err(
+                e @ EngineError::Stopped {
+                    stage: DesignStage::Terminal,
+                    reason: StopReason::Requested,
+                },
+            ) => assert_eq!(
+                e.to_string(),
+                "terminal set: stopped on request (a cancel or Ctrl-C)"
+            ),
+            other => panic!("{other:?}"),
+        }
         Ok(())
     }
 

@@ -213,6 +213,43 @@ pub enum EngineError {
         /// What failed there, with its numbers.
         error: Box<EngineError>,
     },
+    /// The zero-order hold of a continuous-time model at a sampling time too long for
+    /// double precision ([`crate::LtiSystem::discretize`]).
+    #[error("T_s = {ts}: ‖[A_c B_c]‖₁·T_s = {norm:e} is beyond ln(f64::MAX) ≈ 709.78, what double precision can exponentiate (e^(A_c·T_s) would overflow or keep no correct digit): choose a smaller T_s")]
+    SamplingTimeTooLong {
+        /// `T_s`.
+        ts: f64,
+        /// `‖[A_c B_c]‖₁·T_s` (infinite when it overflows).
+        norm: f64,
+    },
+    /// A matrix exponential `e^M` beyond double precision (`‖M‖₁` not finite or above
+    /// `ln(f64::MAX)`).
+    #[error("matrix exponential e^M: ‖M‖₁ = {norm:e} is not finite or beyond ln(f64::MAX) ≈ 709.78, what double precision can exponentiate")]
+    ExponentTooLarge {
+        /// `‖M‖₁`.
+        norm: f64,
+    },
+    /// A stage of the design stopped before it had a result: the time budget
+    /// ([`crate::family::FamilySettings::time_budget_s`]) ran out or a stop was requested
+    /// ([`crate::family::FamilySettings::stop`]). (A family that stops so is no error: it
+    /// keeps its sets and says so in its status.)
+    #[error("{stage}: {reason}")]
+    Stopped {
+        /// The stage that stopped (the terminal set, the requirement checks).
+        stage: crate::design::DesignStage,
+        /// Why.
+        reason: crate::design::StopReason,
+    },
+    /// A field of [`crate::design::DesignSettings`] is out of range
+    /// ([`crate::design::DesignSettings::validate_for`]): its path and the error.
+    #[error("{error}")]
+    Setting {
+        /// The field path in the settings (`family.max_sets`, `terminal.alpha_target`,
+        /// `cost.convergence`, `x_eq`, …).
+        field: String,
+        /// What is wrong with it.
+        error: Box<EngineError>,
+    },
     /// A progress hook of [`crate::design::Design::build`] stopped the design.
     #[error("the design was stopped by its progress hook after T⁰")]
     DesignStopped,
@@ -224,6 +261,22 @@ pub enum EngineError {
         /// Least-squares residual.
         residual: f64,
     },
+}
+
+impl EngineError {
+    /// The setting or matrix an error names (`what` of [`EngineError::InvalidSetting`],
+    /// [`EngineError::InvalidCount`], [`EngineError::Shape`],
+    /// [`EngineError::NonFinite`]; the field of [`EngineError::Setting`]), if any.
+    pub fn field_name(&self) -> Option<&str> {
+        match self {
+            EngineError::InvalidSetting { what, .. }
+            | EngineError::InvalidCount { what, .. }
+            | EngineError::Shape { what, .. }
+            | EngineError::NonFinite { what, .. } => Some(what),
+            EngineError::Setting { field, .. } => Some(field),
+            _ => None,
+        }
+    }
 }
 
 /// Shorthand for results in this crate.

@@ -22,13 +22,21 @@
 //!   determination (`Oₖ ⊆ A_K⁻¹(Oₖ ⊖ D)`).
 //!
 //! [`check_requirements`] verifies eq. (9)/(36): `T⁰ ⊆ Ξ` and `K T⁰ ⊆ U`.
+//!
+//! Both constructions take a [`Deadline`] (a wall-clock instant and a stop request:
+//! [`crate::design::Design::prepare`] passes the design's time budget and
+//! [`crate::family::FamilySettings::stop`]): they check it between their iterations and
+//! inside every long geometric operation (the zonotope's facets, the redundancy
+//! removals, the containment LPs), and stop with
+//! [`stmpc_geometry::GeometryError::Interrupted`].
 
 use crate::disturbance::Disturbance;
 use crate::{EngineError, Result};
 use faer::Mat;
 use serde::{Deserialize, Serialize};
-use stmpc_geometry::ops::containment::containment_margin;
-use stmpc_geometry::{HPolytope, LinearMap, Support, Tolerance, Zonotope};
+use stmpc_geometry::ops::containment::{containment_margin, containment_margin_until};
+use stmpc_geometry::ops::minimize::minimized_until;
+use stmpc_geometry::{Deadline, HPolytope, LinearMap, Support, Tolerance, Zonotope};
 
 /// How to stop the mRPI iteration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -120,12 +128,19 @@ fn akt_times(p: &Mat<f64>, f: &[f64]) -> Vec<f64> {
     crate::linalg::mat_t_vec(p, f)
 }
 
-/// RKKM outer approximation of the mRPI set of `A_K` under `D` (module docs).
+/// RKKM outer approximation of the mRPI set of `A_K` under `D` (module docs), stopping
+/// at `deadline`.
 ///
 /// # Errors
-/// [`EngineError::UnstableClosedLoop`], [`EngineError::MrpiNotConverged`], or a
-/// disturbance without interior (`gᵢ ≤ 0`).
-pub fn mrpi_outer(ak: &Mat<f64>, d: &Disturbance, settings: &MrpiSettings) -> Result<TerminalSet> {
+/// [`EngineError::UnstableClosedLoop`], [`EngineError::MrpiNotConverged`], a
+/// disturbance without interior (`gᵢ ≤ 0`), or
+/// [`stmpc_geometry::GeometryError::Interrupted`] once `deadline` has passed.
+pub fn mrpi_outer(
+    ak: &Mat<f64>,
+    d: &Disturbance,
+    settings: &MrpiSettings,
+    deadline: &Deadline,
+) -> Result<TerminalSet> {
     settings.validate()?;
     let n = ak.nrows();
     let rho = crate::linalg::spectral_radius(ak)?;
@@ -147,6 +162,7 @@ pub fn mrpi_outer(ak: &Mat<f64>, d: &Disturbance, settings: &MrpiSettings) -> Re
     let mut msum_pos = vec![0.0; n];
     let mut msum_neg = vec![0.0; n];
     for s in 1..=settings.s_max {
+        deadline.check("mRPI outer approximation (terms)")?;
         let prev = &powers[s - 1];
         for j in 0..n {
             let mut e = vec![0.0; n];
@@ -181,7 +197,7 @@ pub fn mrpi_outer(ak: &Mat<f64>, d: &Disturbance, settings: &MrpiSettings) -> Re
                     None => settings.alpha_target,
                 };
             }
-            let set = minkowski_of_powers(&powers[..s], d, 1.0 / (1.0 - alpha))?;
+            let set = minkowski_of_powers(&powers[..s], d, 1.0 / (1.0 - alpha), deadline)?;
             let facets = set.n_rows();
             let epsilon = alpha * m_s / (1.0 - alpha);
             return Ok(TerminalSet {
@@ -206,7 +222,12 @@ pub fn mrpi_outer(ak: &Mat<f64>, d: &Disturbance, settings: &MrpiSettings) -> Re
 }
 
 /// `scale · ⊕ᵢ Pᵢ D` as a minimal H-polytope (exact zonotope path for box/zonotope `D`).
-fn minkowski_of_powers(powers: &[Mat<f64>], d: &Disturbance, scale: f64) -> Result<HPolytope> {
+fn minkowski_of_powers(
+    powers: &[Mat<f64>],
+    d: &Disturbance,
+    scale: f64,
+    deadline: &Deadline,
+) -> Result<HPolytope> {
     let n = powers[0].nrows();
     let z = match d {
         Disturbance::Box(b) => Some(b.to_zonotope()),
@@ -228,7 +249,7 @@ fn minkowski_of_powers(powers: &[Mat<f64>], d: &Disturbance, scale: f64) -> Resu
             let c = crate::linalg::mat_vec(p, z.center());
             center.iter_mut().zip(&c).for_each(|(a, b)| *a += scale * b);
         }
-        return Ok(Zonotope::new(&center, &gens)?.to_hpolytope()?);
+        return Ok(Zonotope::new(&center, &gens)?.to_hpolytope_until(deadline)?);
     }
     let Disturbance::Polytope(dp) = d else {
         return Err(EngineError::Format("internal: disturbance kind".into()));
@@ -236,6 +257,7 @@ fn minkowski_of_powers(powers: &[Mat<f64>], d: &Disturbance, scale: f64) -> Resu
     // general D: exact H-polytope Minkowski sums of the images A_Kⁱ D (A_K invertible)
     let mut acc: Option<HPolytope> = None;
     for p in powers {
+        deadline.check("mRPI outer approximation (Minkowski sums)")?;
         let img = dp.affine_image(p, None)?;
         acc = Some(match acc {
             None => img,
@@ -246,7 +268,11 @@ fn minkowski_of_powers(powers: &[Mat<f64>], d: &Disturbance, scale: f64) -> Resu
         s_max: 0,
         alpha: f64::NAN,
     })?;
-    Ok(acc.scaled(scale)?.minimized()?)
+    Ok(minimized_until(
+        &acc.scaled(scale)?,
+        &Tolerance::DEFAULT,
+        deadline,
+    )?)
 }
 
 /// Checks eq. (9)/(36): `T⁰ + x_eq ⊆ region` and `K·T⁰ + u_eq ⊆ U` (each up to
@@ -300,7 +326,13 @@ fn worst_violation<S: Support + ?Sized>(
 
 /// The maximal RPI set of `x⁺ = A_K x + d` inside `region ∩ {x : Kx ∈ U}` (module
 /// docs), or [`EngineError::NoInvariantSet`] if it is empty; finite determination is
-/// decided up to `tol`.
+/// decided up to `tol`. Stops at `deadline` (checked every iteration and inside its
+/// redundancy removals and containment LPs).
+///
+/// # Errors
+/// [`EngineError::NoInvariantSet`], a geometric failure, or
+/// [`stmpc_geometry::GeometryError::Interrupted`] once `deadline` has passed.
+#[allow(clippy::too_many_arguments)]
 pub fn max_rpi(
     ak: &Mat<f64>,
     k: &Mat<f64>,
@@ -309,10 +341,12 @@ pub fn max_rpi(
     d: &Disturbance,
     max_iter: usize,
     tol: &Tolerance,
+    deadline: &Deadline,
 ) -> Result<TerminalSet> {
     let ku = u.affine_preimage(k, None)?;
-    let mut o = region.intersection(&ku)?.minimized()?;
+    let mut o = minimized_until(&region.intersection(&ku)?, &Tolerance::DEFAULT, deadline)?;
     for it in 1..=max_iter {
+        deadline.check("maximal RPI set (iterations)")?;
         let shrunk = o.pontryagin_difference(d)?;
         if shrunk.is_empty()? {
             return Err(EngineError::NoInvariantSet {
@@ -321,7 +355,7 @@ pub fn max_rpi(
             });
         }
         let pre = shrunk.affine_preimage(ak, None)?;
-        if containment_margin(&o, &pre)? <= tol.distance(pre.scale()) {
+        if containment_margin_until(&o, &pre, deadline)? <= tol.distance(pre.scale()) {
             let facets = o.n_rows();
             return Ok(TerminalSet {
                 set: o,
@@ -338,7 +372,7 @@ pub fn max_rpi(
                 ),
             });
         }
-        o = next.minimized()?;
+        o = minimized_until(&next, &Tolerance::DEFAULT, deadline)?;
     }
     Err(EngineError::NoInvariantSet {
         region: "the requested region",

@@ -64,7 +64,13 @@ fn zero_state_matrix_has_a_terminal_set_and_a_certified_family() {
     )
     .unwrap();
     let ak = sys.a() + sys.b() * &l.k;
-    let t0 = mrpi_outer(&ak, sys.disturbance(), &MrpiSettings::default()).unwrap();
+    let t0 = mrpi_outer(
+        &ak,
+        sys.disturbance(),
+        &MrpiSettings::default(),
+        &stmpc_geometry::Deadline::NONE,
+    )
+    .unwrap();
     // T⁰ = D / (1 − α_target) ⊇ D, and T⁰ ⊖ D has an interior
     let d = sys.disturbance().to_hpolytope().unwrap();
     assert!(containment_margin(&d, &t0.set).unwrap() < -1e-3);

@@ -86,7 +86,13 @@ fn mrpi_is_robust_positively_invariant_by_vertices() {
         let n = sys.n();
         let l = lqr(sys.a(), sys.b(), &q, &Mat::identity(sys.m(), sys.m())).unwrap();
         let ak = sys.a() + sys.b() * &l.k;
-        let t = mrpi_outer(&ak, sys.disturbance(), &MrpiSettings::default()).unwrap();
+        let t = mrpi_outer(
+            &ak,
+            sys.disturbance(),
+            &MrpiSettings::default(),
+            &stmpc_geometry::Deadline::NONE,
+        )
+        .unwrap();
         let TerminalMethod::MrpiOuter { alpha, .. } = t.method else {
             panic!()
         };
@@ -119,6 +125,7 @@ fn mrpi_epsilon_criterion_sums_powers_zero_to_s_minus_one() {
             epsilon: Some(eps),
             ..Default::default()
         },
+        &stmpc_geometry::Deadline::NONE,
     )
     .unwrap();
     let TerminalMethod::MrpiOuter { alpha, s, m_s, .. } = t.method else {
@@ -141,7 +148,13 @@ fn requirement_violations_are_measured() {
     let sys = grid_system(0.1);
     let l = lqr(sys.a(), sys.b(), &Mat::identity(2, 2), &Mat::identity(1, 1)).unwrap();
     let ak = sys.a() + sys.b() * &l.k;
-    let t = mrpi_outer(&ak, sys.disturbance(), &MrpiSettings::default()).unwrap();
+    let t = mrpi_outer(
+        &ak,
+        sys.disturbance(),
+        &MrpiSettings::default(),
+        &stmpc_geometry::Deadline::NONE,
+    )
+    .unwrap();
     let tight = HPolytope::from_box(&[-200.0, -0.01], &[200.0, 0.01]).unwrap();
     match check_requirements(
         &t.set,
@@ -187,7 +200,17 @@ fn max_rpi_is_invariant_and_detects_infeasibility() {
     let l = lqr(sys.a(), sys.b(), &Mat::identity(2, 2), &Mat::identity(1, 1)).unwrap();
     let ak = sys.a() + sys.b() * &l.k;
     let xi = HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8]).unwrap();
-    let t = max_rpi(&ak, &l.k, sys.u_set(), &xi, sys.disturbance(), 500, &TOL).unwrap();
+    let t = max_rpi(
+        &ak,
+        &l.k,
+        sys.u_set(),
+        &xi,
+        sys.disturbance(),
+        500,
+        &TOL,
+        &stmpc_geometry::Deadline::NONE,
+    )
+    .unwrap();
     let corners = sys.disturbance().vertices().unwrap();
     for v in t.set.vertices().unwrap() {
         let y = [
@@ -201,7 +224,16 @@ fn max_rpi_is_invariant_and_detects_infeasibility() {
     // the seed's printed bounds (ten times larger) admit no invariant set in Ξ
     let seed = grid_system(1.0);
     assert!(matches!(
-        max_rpi(&ak, &l.k, seed.u_set(), &xi, seed.disturbance(), 500, &TOL),
+        max_rpi(
+            &ak,
+            &l.k,
+            seed.u_set(),
+            &xi,
+            seed.disturbance(),
+            500,
+            &TOL,
+            &stmpc_geometry::Deadline::NONE
+        ),
         Err(EngineError::NoInvariantSet { .. })
     ));
 }

@@ -23,9 +23,14 @@ fn setup() -> (stmpc_engine::LtiSystem, HPolytope, FamilySettings) {
     .unwrap()
     .k;
     let ak = sys.a() + sys.b() * &k;
-    let t0 = mrpi_outer(&ak, sys.disturbance(), &MrpiSettings::default())
-        .unwrap()
-        .set;
+    let t0 = mrpi_outer(
+        &ak,
+        sys.disturbance(),
+        &MrpiSettings::default(),
+        &stmpc_geometry::Deadline::NONE,
+    )
+    .unwrap()
+    .set;
     (sys, t0, FamilySettings::fixed(40))
 }
 

@@ -140,9 +140,9 @@ pub enum GeometryError {
         /// The solvers tried, in order, with what each reported.
         attempts: Vec<crate::lp::SolverAttempt>,
     },
-    /// A long computation reached its [`crate::Deadline`] and stopped, leaving its input
-    /// as it was.
-    #[error("{what}: stopped at the deadline")]
+    /// A long computation reached its [`crate::Deadline`] (its instant, or a stop
+    /// request) and stopped, leaving its input as it was.
+    #[error("{what}: stopped at the deadline or on request")]
     Interrupted {
         /// The computation that stopped.
         what: &'static str,

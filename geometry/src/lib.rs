@@ -53,7 +53,7 @@ pub mod support;
 pub mod tolerance;
 
 pub use dd::DdPolytope;
-pub use deadline::Deadline;
+pub use deadline::{Deadline, StopCheck};
 pub use error::{GeometryError, Result};
 pub use sets::{AxisBox, Ball, HPolytope, VPolytope, Zonotope};
 pub use support::{LinearMap, MinkowskiSum, SumOf, Support};

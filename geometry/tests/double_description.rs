@@ -492,26 +492,29 @@ fn a_passed_deadline_interrupts_and_a_later_one_changes_nothing() {
     let later = Deadline::at(Instant::now() + Duration::from_secs(3600));
     let interrupted = |e: GeometryError| matches!(e, GeometryError::Interrupted { .. });
     assert!(interrupted(
-        minimize::minimized_until(&p, &TOL, passed).unwrap_err()
+        minimize::minimized_until(&p, &TOL, &passed).unwrap_err()
     ));
     assert!(interrupted(
-        vertices::enumerate_until(&p, &TOL, passed).unwrap_err()
+        vertices::enumerate_until(&p, &TOL, &passed).unwrap_err()
     ));
     assert!(interrupted(
-        DdPolytope::from_hpolytope_until(&p, &TOL, passed).unwrap_err()
+        DdPolytope::from_hpolytope_until(&p, &TOL, &passed).unwrap_err()
     ));
     let e = GeometryError::Interrupted {
         what: "redundancy removal",
     };
-    assert_eq!(e.to_string(), "redundancy removal: stopped at the deadline");
     assert_eq!(
-        minimize::minimized_until(&p, &TOL, later).unwrap(),
+        e.to_string(),
+        "redundancy removal: stopped at the deadline or on request"
+    );
+    assert_eq!(
+        minimize::minimized_until(&p, &TOL, &later).unwrap(),
         minimize::minimized(&p, &TOL).unwrap()
     );
-    let dd = DdPolytope::from_hpolytope_until(&p, &TOL, later).unwrap();
+    let dd = DdPolytope::from_hpolytope_until(&p, &TOL, &later).unwrap();
     assert_eq!(dd, DdPolytope::from_hpolytope(&p, &TOL).unwrap());
     // no LP left to run: a pruning that needs none finishes whatever the deadline
     let mut q = dd.clone();
-    assert!(!q.prune_or_rebuild_until(passed).unwrap());
+    assert!(!q.prune_or_rebuild_until(&passed).unwrap());
     assert_eq!(q, dd);
 }

@@ -14,11 +14,12 @@ use super::{
 use crate::blocks::split_blocks;
 use crate::system::LtiSystem;
 use crate::{EngineError, Result};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 use stmpc_geometry::ops::containment::containment_margin;
+use stmpc_geometry::ops::minimize::minimized_until;
 use stmpc_geometry::ops::pontryagin::pontryagin_rhs;
 use stmpc_geometry::planar;
-use stmpc_geometry::{DdPolytope, HPolytope, Tolerance};
+use stmpc_geometry::{DdPolytope, Deadline, GeometryError, HPolytope, Tolerance};
 
 /// Computes the family from `T⁰` (in the same coordinates as `X`).
 ///
@@ -87,11 +88,21 @@ pub fn controllable_family_resumed(
             total: 1,
         });
     }
-    let (t0, method, stepper) = workers.run(|| -> Result<_> {
-        let t0 = t0.minimized()?;
+    let start = Instant::now();
+    let deadline = settings.deadline(start);
+    let minimized = workers.run(|| minimized_until(t0, &Tolerance::DEFAULT, &deadline));
+    let t0 = match minimized {
+        Ok(t0) => t0,
+        // stopped before T¹: the family of T⁰ alone, saying why
+        Err(GeometryError::Interrupted { .. }) => {
+            return Ok(stopped_before(t0, settings, &deadline, start))
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let (method, stepper) = workers.run(|| -> Result<_> {
         let method = resolve_method(sys, &t0, settings.method)?;
         let stepper = stepper(sys, &t0, method, settings)?;
-        Ok((t0, method, stepper))
+        Ok((method, stepper))
     })?;
     let prefix = prefix.filter(|p| {
         method != PreMethod::Product
@@ -106,7 +117,51 @@ pub fn controllable_family_resumed(
         workers,
         stepper,
     }
-    .run(t0, method, prefix, progress)
+    .run(t0, method, prefix, (start, deadline), progress)
+}
+
+/// Why a run with `deadline` stopped before `T^index`: [`FamilyStatus::Interrupted`] on a
+/// stop request (the time budget not yet out), else the time budget.
+fn stop_status(
+    settings: &FamilySettings,
+    deadline: &Deadline,
+    start: Instant,
+    index: usize,
+) -> FamilyStatus {
+    if !deadline.time_passed() && deadline.stop_requested() {
+        return FamilyStatus::Interrupted;
+    }
+    FamilyStatus::Budget {
+        which: Budget::Time {
+            limit_s: settings.time_budget_s.unwrap_or(f64::INFINITY),
+            elapsed_s: settings
+                .budget_from
+                .unwrap_or(start)
+                .elapsed()
+                .as_secs_f64(),
+        },
+        index,
+    }
+}
+
+/// The family of `T⁰` alone, stopped before `T¹` by `deadline`.
+fn stopped_before(
+    t0: &HPolytope,
+    settings: &FamilySettings,
+    deadline: &Deadline,
+    start: Instant,
+) -> Family {
+    Family {
+        sets: vec![t0.clone()],
+        tilde: Vec::new(),
+        status: stop_status(settings, deadline, start, 1),
+        nested: true,
+        method: settings.method,
+        seconds: vec![0.0],
+        numerics: settings.numerics,
+        lifted_from: None,
+        inner: Vec::new(),
+    }
 }
 
 /// The `Pre` path of a resolved method.
@@ -188,10 +243,10 @@ impl Recursion<'_> {
         t0: HPolytope,
         method: PreMethod,
         prefix: Option<FamilyPrefix>,
+        (start, deadline): (Instant, Deadline),
         progress: &mut dyn FnMut(FamilyProgress<'_>) -> bool,
     ) -> Result<Family> {
         let settings = self.settings;
-        let start = Instant::now();
         let mut fam = Family {
             sets: vec![t0],
             tilde: Vec::new(),
@@ -203,9 +258,6 @@ impl Recursion<'_> {
             lifted_from: None,
             inner: Vec::new(),
         };
-        let deadline = settings
-            .time_budget_s
-            .map(|t| start + Duration::from_secs_f64(t));
         let hooks = StepHooks {
             on_stage: settings.on_stage.clone(),
             deadline,
@@ -234,13 +286,7 @@ impl Recursion<'_> {
             index,
             error: FamilyFailure::Step(e),
         };
-        let out_of_time = |index: usize| FamilyStatus::Budget {
-            which: Budget::Time {
-                limit_s: settings.time_budget_s.unwrap_or(f64::INFINITY),
-                elapsed_s: start.elapsed().as_secs_f64(),
-            },
-            index,
-        };
+        let out_of_time = |index: usize| stop_status(settings, &hooks.deadline, start, index);
         for l in first..=settings.max_sets {
             if hooks.expired() {
                 fam.status = out_of_time(l);

@@ -145,9 +145,9 @@ impl MinkowskiStep {
     /// [`GeometryError::Interrupted`] stops the step as [`MinkowskiStep::checkpoint`] does.
     fn until_deadline<T>(
         &mut self,
-        f: impl FnOnce(Deadline) -> std::result::Result<T, GeometryError>,
+        f: impl FnOnce(&Deadline) -> std::result::Result<T, GeometryError>,
     ) -> Result<T> {
-        match f(Deadline::from(self.hooks.deadline)) {
+        match f(&self.hooks.deadline) {
             Err(GeometryError::Interrupted { .. }) => {
                 self.timed_out = true;
                 Err(EngineError::DesignStopped)

@@ -169,8 +169,8 @@ trait PreStep: Send {
     }
     /// Progress reports and the wall-time deadline for the parts of each step.
     fn set_hooks(&mut self, _hooks: StepHooks) {}
-    /// The last step stopped at the deadline of [`StepHooks`] (its error is then not a
-    /// failure of the step).
+    /// The last step stopped at the deadline or on the stop request of [`StepHooks`] (its
+    /// error is then not a failure of the step).
     fn out_of_time(&self) -> bool {
         false
     }
@@ -189,11 +189,13 @@ trait PreStep: Send {
     fn reuse(&mut self, _set: &HPolytope, _dd: stmpc_geometry::DdPolytope) {}
 }
 
-/// What a step reports to, and when it must stop ([`PreStep::set_hooks`]).
+/// What a step reports to, and when it must stop ([`PreStep::set_hooks`]): the time
+/// budget's instant and the stop request of the settings
+/// ([`FamilySettings::deadline`]).
 #[derive(Clone, Default)]
 struct StepHooks {
     on_stage: Option<StageHook>,
-    deadline: Option<std::time::Instant>,
+    deadline: stmpc_geometry::Deadline,
 }
 
 impl StepHooks {
@@ -208,9 +210,9 @@ impl StepHooks {
         }
     }
 
+    /// The time budget ran out or a stop was requested.
     fn expired(&self) -> bool {
-        self.deadline
-            .is_some_and(|d| std::time::Instant::now() >= d)
+        self.deadline.passed()
     }
 }
 

@@ -4,7 +4,8 @@
 use crate::{EngineError, Result};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
-use stmpc_geometry::{Numerics, Support};
+use std::time::{Duration, Instant};
+use stmpc_geometry::{Deadline, Numerics, StopCheck, Support};
 
 /// What a long stage of the recursion is doing, for progress displays
 /// ([`FamilySettings::on_stage`]): reported between the parts of a step (the Pontryagin
@@ -108,11 +109,23 @@ pub struct FamilySettings {
     /// Uniform samples of the Monte-Carlo volume ratio of an inner approximation in
     /// `n ≥ 3` (default 20,000; `n = 2` uses exact areas).
     pub volume_samples: usize,
-    /// Wall-time budget in seconds (`None`: none). Checked before every step, inside
-    /// the n-D steps between their parts, and during inner approximations; when it runs
-    /// out, the recursion stops with [`FamilyStatus::Budget`](super::FamilyStatus::Budget)
-    /// and keeps every set computed so far.
+    /// Wall-time budget in seconds (`None`: none), counted from
+    /// [`FamilySettings::budget_from`]. Checked before every step, inside the n-D steps
+    /// between their parts, and during inner approximations; when it runs out, the
+    /// recursion stops with [`FamilyStatus::Budget`](super::FamilyStatus::Budget) and
+    /// keeps every set computed so far. (A budget too large for the clock, such as
+    /// `1e308`, never runs out.)
     pub time_budget_s: Option<f64>,
+    /// The instant [`FamilySettings::time_budget_s`] counts from (`None`: the start of
+    /// the recursion). [`crate::design::Design::prepare`] sets it to its own start, so
+    /// that the terminal set and the family share one budget.
+    pub budget_from: Option<Instant>,
+    /// A stop request (a cancel flag, a pending Ctrl-C; `None`: none), polled with the
+    /// time budget wherever it is checked, inside the terminal set's computation as well
+    /// ([`crate::design::Design::prepare`]). When it returns `true` the recursion stops
+    /// with [`FamilyStatus::Interrupted`](super::FamilyStatus::Interrupted) and keeps
+    /// every set computed so far.
+    pub stop: Option<StopCheck>,
     /// Progress within each step ([`StageProgress`]; `None`: no reports).
     pub on_stage: Option<StageHook>,
     /// Which `Pre` path.
@@ -135,6 +148,8 @@ impl Default for FamilySettings {
             inner: InnerMode::Free,
             volume_samples: 20_000,
             time_budget_s: None,
+            budget_from: None,
+            stop: None,
             on_stage: None,
             method: PreMethod::Auto,
             numerics: Numerics::default(),
@@ -154,6 +169,8 @@ impl std::fmt::Debug for FamilySettings {
             .field("inner", &self.inner)
             .field("volume_samples", &self.volume_samples)
             .field("time_budget_s", &self.time_budget_s)
+            .field("budget_from", &self.budget_from)
+            .field("stop", &self.stop.is_some())
             .field("on_stage", &self.on_stage.is_some())
             .field("method", &self.method)
             .field("numerics", &self.numerics)
@@ -187,6 +204,28 @@ impl FamilySettings {
             self.vertex_budget
                 .unwrap_or_else(|| super::VERTICES_PER_BUDGET_FACET.saturating_mul(b))
         })
+    }
+
+    /// When a run that started at `start` must stop: [`FamilySettings::time_budget_s`]
+    /// after [`FamilySettings::budget_from`] (or `start`), and whenever
+    /// [`FamilySettings::stop`] says so. A budget whose end the clock cannot represent
+    /// has no instant.
+    ///
+    /// ```
+    /// use stmpc_engine::family::FamilySettings;
+    /// let now = std::time::Instant::now();
+    /// let s = FamilySettings { time_budget_s: Some(1e308), ..FamilySettings::fixed(3) };
+    /// assert_eq!(s.deadline(now).instant(), None);
+    /// let s = FamilySettings { time_budget_s: Some(2.0), ..s };
+    /// assert_eq!(s.deadline(now).instant(), Some(now + std::time::Duration::from_secs(2)));
+    /// ```
+    pub fn deadline(&self, start: Instant) -> Deadline {
+        let from = self.budget_from.unwrap_or(start);
+        let at = self
+            .time_budget_s
+            .and_then(|t| Duration::try_from_secs_f64(t).ok())
+            .and_then(|d| from.checked_add(d));
+        Deadline::from(at).with_stop(self.stop.clone())
     }
 
     /// Validates the settings.

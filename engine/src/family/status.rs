@@ -38,7 +38,8 @@ pub enum FamilyStatus {
         /// What failed (stored in a family file as its message).
         error: FamilyFailure,
     },
-    /// The progress callback asked to stop.
+    /// The progress callback or the stop request
+    /// ([`FamilySettings::stop`](super::FamilySettings::stop)) asked to stop.
     Interrupted,
     /// A budget of the settings stopped the recursion before `T^index`; every set before
     /// it is kept (the family is a valid, shorter family).

@@ -57,7 +57,7 @@ impl DdPolytope {
     /// # Errors
     /// Those of minimisation and enumeration: an empty, flat or unbounded `P`.
     pub fn from_hpolytope(p: &HPolytope, tol: &Tolerance) -> Result<Self> {
-        Self::from_hpolytope_until(p, tol, Deadline::NONE)
+        Self::from_hpolytope_until(p, tol, &Deadline::NONE)
     }
 
     /// [`DdPolytope::from_hpolytope`], checking `deadline` as
@@ -69,7 +69,7 @@ impl DdPolytope {
     pub fn from_hpolytope_until(
         p: &HPolytope,
         tol: &Tolerance,
-        deadline: Deadline,
+        deadline: &Deadline,
     ) -> Result<Self> {
         let e = crate::ops::vertices::enumerate_until(p, tol, deadline)?;
         Ok(Self::from_enumeration(e, tol))
@@ -82,7 +82,7 @@ impl DdPolytope {
         p: &HPolytope,
         targets: &[Option<Vec<f64>>],
         tol: &Tolerance,
-        deadline: Deadline,
+        deadline: &Deadline,
     ) -> Result<Self> {
         let (kept, _) =
             crate::ops::minimize::minimal_rows_towards_until(p, targets, tol, deadline)?;

@@ -22,7 +22,7 @@ impl DdPolytope {
     /// [`GeometryError::IncidenceLost`] when the LP finds such a row to be a facet (the
     /// polytope is left unchanged; recompute it by another method), or an LP failure.
     pub fn prune(&mut self) -> Result<usize> {
-        self.prune_until(Deadline::NONE)
+        self.prune_until(&Deadline::NONE)
     }
 
     /// [`DdPolytope::prune`], checking `deadline` before each LP.
@@ -30,7 +30,7 @@ impl DdPolytope {
     /// # Errors
     /// Those of [`DdPolytope::prune`], and [`GeometryError::Interrupted`] once `deadline`
     /// has passed (the polytope is then unchanged).
-    pub fn prune_until(&mut self, deadline: Deadline) -> Result<usize> {
+    pub fn prune_until(&mut self, deadline: &Deadline) -> Result<usize> {
         let n = self.n;
         let m = self.n_rows();
         let lists = self.vertex_lists(None);
@@ -68,7 +68,7 @@ impl DdPolytope {
     /// # Errors
     /// An LP failure, or those of [`DdPolytope::from_hpolytope`].
     pub fn prune_or_rebuild(&mut self) -> Result<bool> {
-        self.prune_or_rebuild_until(Deadline::NONE)
+        self.prune_or_rebuild_until(&Deadline::NONE)
     }
 
     /// [`DdPolytope::prune_or_rebuild`], checking `deadline` before each LP of the
@@ -77,7 +77,7 @@ impl DdPolytope {
     /// # Errors
     /// Those of [`DdPolytope::prune_or_rebuild`], and [`GeometryError::Interrupted`] once
     /// `deadline` has passed (the polytope is then unchanged).
-    pub fn prune_or_rebuild_until(&mut self, deadline: Deadline) -> Result<bool> {
+    pub fn prune_or_rebuild_until(&mut self, deadline: &Deadline) -> Result<bool> {
         match self.prune_until(deadline) {
             Ok(_) => Ok(false),
             Err(GeometryError::IncidenceLost { .. }) => {
@@ -115,7 +115,7 @@ impl DdPolytope {
         &self,
         keep: &[bool],
         lists: &[Vec<usize>],
-        deadline: Deadline,
+        deadline: &Deadline,
     ) -> Result<()> {
         let doubtful: Vec<usize> = (0..keep.len())
             .filter(|&i| !keep[i] && !lists[i].is_empty())
@@ -349,11 +349,11 @@ mod tests {
             let h = HPolytope::from_halfspaces(&rows, &b).unwrap();
             let (along, _) = crate::ops::minimize::minimal_rows(&h, &tol).unwrap();
             let (towards, report) =
-                crate::ops::minimize::minimal_rows_towards_until(&h, &targets, &tol, Deadline::NONE).unwrap();
+                crate::ops::minimize::minimal_rows_towards_until(&h, &targets, &tol, &Deadline::NONE).unwrap();
             prop_assert_eq!(&along, &towards);
             prop_assert_eq!(along.len(), exact.n_rows());
             prop_assert!(report.ray_certified > 0);
-            let rebuilt = DdPolytope::from_hpolytope_towards_until(&h, &targets, &tol, Deadline::NONE).unwrap();
+            let rebuilt = DdPolytope::from_hpolytope_towards_until(&h, &targets, &tol, &Deadline::NONE).unwrap();
             let plain = DdPolytope::from_hpolytope(&h, &tol).unwrap();
             prop_assert_eq!(rebuilt, plain);
         }

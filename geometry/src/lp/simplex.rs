@@ -322,6 +322,11 @@ impl<'a, S: RowSource + ?Sized> Tableau<'a, S> {
         if self.pivots > limit {
             return Err(breakdown(format!("iteration limit {limit} reached")));
         }
+        if crate::deadline::lp_deadline_passed() {
+            return Err(GeometryError::Interrupted {
+                what: "LP (simplex pivots)",
+            });
+        }
         self.pi = self.multipliers(phase1);
         let bland = self.pivots > 4 * (self.n + 10);
         let mut enter = None;

@@ -6,7 +6,7 @@
 //! LP; an unbounded or empty box of that kind still goes through the LPs, so that the
 //! errors are the same on both paths.
 
-use crate::{AxisBox, HPolytope, Result, Support, Tolerance};
+use crate::{AxisBox, Deadline, HPolytope, Result, Support, Tolerance};
 use rayon::prelude::*;
 
 /// The tightest axis box containing a polytope.
@@ -21,6 +21,15 @@ use rayon::prelude::*;
 /// # Errors
 /// [`crate::GeometryError::EmptySet`] or [`crate::GeometryError::Unbounded`].
 pub fn bounding_box(p: &HPolytope, tol: &Tolerance) -> Result<AxisBox> {
+    bounding_box_within(p, tol, &Deadline::NONE)
+}
+
+/// [`bounding_box`] with `deadline` polled inside its LPs ([`Deadline::within`]).
+pub(crate) fn bounding_box_within(
+    p: &HPolytope,
+    tol: &Tolerance,
+    deadline: &Deadline,
+) -> Result<AxisBox> {
     let n = p.dim();
     if let Some((lo, hi)) = axis_aligned_bounds(p) {
         return AxisBox::new(&lo, &hi);
@@ -43,7 +52,7 @@ pub fn bounding_box(p: &HPolytope, tol: &Tolerance) -> Result<AxisBox> {
         .map(|k| {
             let mut d = vec![0.0; n];
             d[k / 2] = if k % 2 == 0 { 1.0 } else { -1.0 };
-            p.support_value(&d)
+            deadline.within(|| p.support_value(&d))
         })
         .collect();
     let mut lo = vec![0.0; n];

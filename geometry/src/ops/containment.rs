@@ -4,7 +4,7 @@
 //! half-spaces); decided with the tolerance of [`crate::tolerance`].
 
 use crate::error::check_dim;
-use crate::{HPolytope, Result, Support, Tolerance};
+use crate::{Deadline, HPolytope, Result, Support, Tolerance};
 use rayon::prelude::*;
 
 /// `maxᵢ (h_S(aᵢ) − bᵢ)`: `≤ 0` iff `S ⊆ P` (`−∞` when `P = ℝⁿ`).
@@ -28,6 +28,49 @@ pub fn containment_margin<S: Support + ?Sized>(s: &S, p: &HPolytope) -> Result<f
         .into_iter()
         .try_fold(f64::NEG_INFINITY, |acc, m| m.map(|m| acc.max(m)))
 }
+
+/// [`containment_margin`], checking `deadline` between rounds of
+/// [`MARGIN_ROWS_PER_CHECK`] rows (one support value each: an LP unless `s` has a closed
+/// form); the same value.
+///
+/// ```
+/// use stmpc_geometry::{Ball, Deadline, HPolytope, ops::containment::*};
+/// let p = HPolytope::from_box(&[-1.0, -1.0], &[1.0, 1.0]).unwrap();
+/// let b = Ball::new(&[0.0, 0.0], 0.5).unwrap();
+/// let later = Deadline::at(std::time::Instant::now() + std::time::Duration::from_secs(60));
+/// assert_eq!(containment_margin_until(&b, &p, &later).unwrap(), containment_margin(&b, &p).unwrap());
+/// let passed = Deadline::at(std::time::Instant::now());
+/// assert!(containment_margin_until(&b, &p, &passed).is_err());
+/// ```
+///
+/// # Errors
+/// Those of [`containment_margin`], and [`crate::GeometryError::Interrupted`] once
+/// `deadline` has passed.
+pub fn containment_margin_until<S: Support + ?Sized>(
+    s: &S,
+    p: &HPolytope,
+    deadline: &Deadline,
+) -> Result<f64> {
+    check_dim("containment operand dimensions", p.dim(), s.dim())?;
+    let per_row = |i: usize| s.support_value(p.row(i)).map(|h| h - p.b()[i]);
+    let rows: Vec<usize> = (0..p.n_rows()).collect();
+    let mut worst = f64::NEG_INFINITY;
+    for round in rows.chunks(MARGIN_ROWS_PER_CHECK) {
+        deadline.check("containment margin")?;
+        let margins: Vec<Result<f64>> = if !s.is_closed_form() && round.len() > 16 {
+            round.par_iter().map(|&i| per_row(i)).collect()
+        } else {
+            round.iter().map(|&i| per_row(i)).collect()
+        };
+        for m in margins {
+            worst = worst.max(m?);
+        }
+    }
+    Ok(worst)
+}
+
+/// Rows of [`containment_margin_until`] between two deadline checks.
+pub const MARGIN_ROWS_PER_CHECK: usize = 64;
 
 /// Points per block of [`scan_violations`]: the block's values (`rows × 128`) stay in cache.
 const BLOCK: usize = 128;

@@ -92,14 +92,14 @@ pub fn minimized(p: &HPolytope, tol: &Tolerance) -> Result<HPolytope> {
 ///
 /// # Errors
 /// Those of [`minimized`], and [`GeometryError::Interrupted`] once `deadline` has passed.
-pub fn minimized_until(p: &HPolytope, tol: &Tolerance, deadline: Deadline) -> Result<HPolytope> {
+pub fn minimized_until(p: &HPolytope, tol: &Tolerance, deadline: &Deadline) -> Result<HPolytope> {
     let (kept, _) = minimal_rows_until(p, tol, deadline)?;
     Ok(select(p, &kept))
 }
 
 /// Indices (into `p`'s rows) of a minimal subset of rows, with the stage report.
 pub fn minimal_rows(p: &HPolytope, tol: &Tolerance) -> Result<(Vec<usize>, MinimizeReport)> {
-    minimal_rows_until(p, tol, Deadline::NONE)
+    minimal_rows_until(p, tol, &Deadline::NONE)
 }
 
 /// [`minimal_rows`], checking `deadline` between the rounds of LPs.
@@ -110,7 +110,7 @@ pub fn minimal_rows(p: &HPolytope, tol: &Tolerance) -> Result<(Vec<usize>, Minim
 pub fn minimal_rows_until(
     p: &HPolytope,
     tol: &Tolerance,
-    deadline: Deadline,
+    deadline: &Deadline,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
     if p.dim() == 2 {
         let (_, edges) = crate::planar::polygon_of(p, tol)?;
@@ -138,7 +138,7 @@ pub(crate) fn minimal_rows_towards_until(
     p: &HPolytope,
     targets: &[Option<Vec<f64>>],
     tol: &Tolerance,
-    deadline: Deadline,
+    deadline: &Deadline,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
     if p.dim() <= 2 {
         return minimal_rows_until(p, tol, deadline);
@@ -153,7 +153,7 @@ pub fn minimal_rows_clarkson(
     p: &HPolytope,
     tol: &Tolerance,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
-    general_rows(p, tol, 0, 0, None, Deadline::NONE)
+    general_rows(p, tol, 0, 0, None, &Deadline::NONE)
 }
 
 /// The general (ray shooting + LP) path, also in 2-D; for cross-checking the exact
@@ -162,7 +162,7 @@ pub fn minimal_rows_general(
     p: &HPolytope,
     tol: &Tolerance,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
-    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN, None, Deadline::NONE)
+    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN, None, &Deadline::NONE)
 }
 
 /// The 1-D rule or the n-D stages (with the given stage thresholds), and the report.
@@ -172,7 +172,7 @@ fn general_rows(
     ray_all_max: usize,
     clarkson_min: usize,
     targets: Option<&[Option<Vec<f64>>]>,
-    deadline: Deadline,
+    deadline: &Deadline,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
     let mut report = MinimizeReport {
         input_rows: p.n_rows(),
@@ -297,10 +297,11 @@ fn minimal_rows_nd(
     tol: &Tolerance,
     report: &mut MinimizeReport,
     stages: &Stages<'_>,
-    deadline: Deadline,
+    deadline: &Deadline,
 ) -> Result<Vec<usize>> {
     let n = p.dim();
-    let cheb = crate::ops::chebyshev::interior_point(p, tol)?;
+    // single LPs over every row: the deadline is polled inside them
+    let cheb = deadline.within(|| crate::ops::chebyshev::interior_point(p, tol))?;
     let mut active = dedup(p, tol);
     report.duplicates = p.n_rows() - active.len();
     if active.len() <= n {
@@ -311,7 +312,7 @@ fn minimal_rows_nd(
     }
     // bounding box (also proves boundedness)
     let sub = select(p, &active);
-    let bbox = crate::ops::bounding_box::bounding_box(&sub, tol)?;
+    let bbox = crate::ops::bounding_box::bounding_box_within(&sub, tol, deadline)?;
     // the working tolerance follows the size of the set, not `max |bᵢ|`: far-away rows
     // (e.g. nearly cancelling Fourier–Motzkin combinations, normalised) can have huge
     // `bᵢ`, and an `eps` scaled by them would call genuine facets weakly redundant
@@ -400,10 +401,13 @@ fn minimal_rows_nd(
     let mut verdicts: Vec<Result<Verdict>> = Vec::with_capacity(undecided.len());
     for round in undecided.chunks(FULL_LP_ROUND) {
         deadline.check("redundancy removal (full LPs)")?;
-        verdicts.par_extend(round.par_iter().map(|&k| match alive.binary_search(&k) {
-            Ok(pos) => classify(&sub, pos, scale, eps, tol),
-            // not reachable (undecided rows are never dropped); keeping a row is safe
-            Err(_) => Ok(Verdict::Irredundant),
+        verdicts.par_extend(round.par_iter().map(|&k| {
+            deadline.check("redundancy removal (full LPs)")?;
+            match alive.binary_search(&k) {
+                Ok(pos) => deadline.within(|| classify(&sub, pos, scale, eps, tol)),
+                // not reachable (undecided rows are never dropped); keeping a row is safe
+                Err(_) => Ok(Verdict::Irredundant),
+            }
         }));
     }
     let mut weak = Vec::new();
@@ -533,7 +537,7 @@ fn clarkson(
     drop: &mut [bool],
     tol: &Tolerance,
     report: &mut MinimizeReport,
-    deadline: Deadline,
+    deadline: &Deadline,
 ) -> Result<Vec<usize>> {
     let n = rays.n;
     let scale = p.scale();
@@ -561,9 +565,14 @@ fn clarkson(
             base.push(&rays.rows[k * n..(k + 1) * n], p.b()[active[k]]);
         }
         report.lp_tests += round.len();
+        // the deadline is checked before each LP too (a round over 10⁵ rows takes
+        // half a second): the round's work is dropped when it passes
         let found: Vec<Result<Found>> = round
             .par_iter()
-            .map(|&k| clarkson_test(rays, &base, p.b()[active[k]], k, scale, tol))
+            .map(|&k| {
+                deadline.check("redundancy removal (Clarkson's LPs)")?;
+                clarkson_test(rays, &base, p.b()[active[k]], k, scale, tol)
+            })
             .collect();
         // rows of R in this round's LPs (a facet found twice in one round is progress
         // for both rows; a facet that was already in R is not)

@@ -47,7 +47,7 @@ pub fn vertices(p: &HPolytope, tol: &Tolerance) -> Result<Vec<Vec<f64>>> {
 
 /// Vertices, incidence and minimal facets of `P`.
 pub fn enumerate(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
-    enumerate_until(p, tol, Deadline::NONE)
+    enumerate_until(p, tol, &Deadline::NONE)
 }
 
 /// [`enumerate`], checking `deadline` between the rounds of the minimisation's LPs and
@@ -59,7 +59,7 @@ pub fn enumerate(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
 pub fn enumerate_until(
     p: &HPolytope,
     tol: &Tolerance,
-    deadline: Deadline,
+    deadline: &Deadline,
 ) -> Result<VertexEnumeration> {
     let facets = crate::ops::minimize::minimized_until(p, tol, deadline)?;
     enumerate_minimal_until(facets, tol, deadline)
@@ -69,7 +69,7 @@ pub fn enumerate_until(
 pub(crate) fn enumerate_minimal_until(
     facets: HPolytope,
     tol: &Tolerance,
-    deadline: Deadline,
+    deadline: &Deadline,
 ) -> Result<VertexEnumeration> {
     if facets.dim() == 1 {
         let bb = crate::ops::bounding_box::bounding_box(&facets, tol)?;
@@ -101,7 +101,7 @@ pub fn enumerate_general(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumera
         crate::ops::minimize::minimized(p, tol)?,
         tol,
         COARSE,
-        Deadline::NONE,
+        &Deadline::NONE,
     )
 }
 
@@ -148,7 +148,7 @@ pub fn enumerate_fine(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeratio
         crate::ops::minimize::minimized(p, tol)?,
         tol,
         FINE,
-        Deadline::NONE,
+        &Deadline::NONE,
     )
 }
 
@@ -161,7 +161,7 @@ fn enumerate_dd(
     facets: HPolytope,
     tol: &Tolerance,
     factor: f64,
-    deadline: Deadline,
+    deadline: &Deadline,
 ) -> Result<VertexEnumeration> {
     let center = crate::ops::chebyshev::interior_point(&facets, tol)?.center;
     let bbox = crate::ops::bounding_box::bounding_box(&facets, tol)?;
@@ -202,7 +202,7 @@ pub(crate) fn double_description(
     hi: &[f64],
     tol: &Tolerance,
 ) -> Result<VerticesAndIncidence> {
-    dd_with(p, center, lo, hi, tol, COARSE, Deadline::NONE)
+    dd_with(p, center, lo, hi, tol, COARSE, &Deadline::NONE)
 }
 
 /// [`double_description`] deciding "on the hyperplane" within `factor · tol.distance`:
@@ -215,7 +215,7 @@ fn dd_with(
     hi: &[f64],
     tol: &Tolerance,
     factor: f64,
-    deadline: Deadline,
+    deadline: &Deadline,
 ) -> Result<VerticesAndIncidence> {
     let n = p.dim();
     let b: Vec<f64> = p.halfspaces().map(|(a, bi)| bi - dot(a, center)).collect();

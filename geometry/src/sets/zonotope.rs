@@ -2,7 +2,7 @@
 
 use crate::error::{check_dim, check_finite_vec};
 use crate::support::check_direction;
-use crate::{GeometryError, HPolytope, Result, Support, Tolerance};
+use crate::{Deadline, GeometryError, HPolytope, Result, Support, Tolerance};
 
 /// A zonotope `Z = {c + Σⱼ ξⱼ gⱼ : |ξⱼ| ≤ 1}`.
 ///
@@ -109,6 +109,17 @@ impl Zonotope {
     /// [`GeometryError::Flat`] when the generators do not span `ℝⁿ`;
     /// [`GeometryError::TooLarge`] when `C(k, n−1)` exceeds 10⁶ subsets.
     pub fn to_hpolytope(&self) -> Result<HPolytope> {
+        self.to_hpolytope_until(&Deadline::NONE)
+    }
+
+    /// [`Zonotope::to_hpolytope`], checking `deadline` every
+    /// [`SUBSETS_PER_CHECK`] generator subsets and between the rounds of the
+    /// minimisation's LPs ([`crate::ops::minimize::minimized_until`]).
+    ///
+    /// # Errors
+    /// Those of [`Zonotope::to_hpolytope`], and [`GeometryError::Interrupted`] once
+    /// `deadline` has passed.
+    pub fn to_hpolytope_until(&self, deadline: &Deadline) -> Result<HPolytope> {
         let n = self.center.len();
         if n == 1 {
             let r: f64 = self.generators.iter().map(|g| g[0].abs()).sum();
@@ -125,7 +136,7 @@ impl Zonotope {
             return self.polygon_2d();
         }
         if let Some(parts) = self.coordinate_blocks() {
-            return self.product_hrep(&parts);
+            return self.product_hrep(&parts, deadline);
         }
         let k = self.generators.len();
         let scale = self
@@ -152,7 +163,14 @@ impl Zonotope {
         }
         let mut rows = Vec::new();
         let mut b = Vec::new();
+        let mut visited = 0usize;
+        let mut stopped = false;
         for_each_subset(k, n - 1, |idx| {
+            visited += 1;
+            if stopped || (visited % SUBSETS_PER_CHECK == 0 && deadline.passed()) {
+                stopped = true;
+                return;
+            }
             let h = cross(
                 idx.iter()
                     .map(|&j| self.generators[j].as_slice())
@@ -173,6 +191,11 @@ impl Zonotope {
             rows.extend_from_slice(&neg);
             b.push(hn);
         });
+        if stopped {
+            return Err(GeometryError::Interrupted {
+                what: "zonotope facets (generator subsets)",
+            });
+        }
         if b.is_empty() {
             return Err(GeometryError::Flat {
                 what: "zonotope",
@@ -180,7 +203,7 @@ impl Zonotope {
             });
         }
         let p = HPolytope::from_rows_unchecked(n, &rows, &b);
-        crate::ops::minimize::minimized(&p, &Tolerance::DEFAULT)
+        crate::ops::minimize::minimized_until(&p, &Tolerance::DEFAULT, deadline)
     }
 }
 
@@ -219,7 +242,7 @@ impl Zonotope {
     /// A zonotope whose generators split into coordinate blocks is the Cartesian product
     /// of the blocks' zonotopes: facets are enumerated per block (exact, and far cheaper
     /// than `C(k, n−1)` subsets).
-    fn product_hrep(&self, parts: &[Vec<usize>]) -> Result<HPolytope> {
+    fn product_hrep(&self, parts: &[Vec<usize>], deadline: &Deadline) -> Result<HPolytope> {
         let n = self.center.len();
         let mut rows = Vec::new();
         let mut b = Vec::new();
@@ -232,7 +255,7 @@ impl Zonotope {
                     .map(|g| idx.iter().map(|&j| g[j]).collect())
                     .collect(),
             );
-            let h = sub.to_hpolytope()?;
+            let h = sub.to_hpolytope_until(deadline)?;
             for (a, bi) in h.halfspaces() {
                 let mut r = vec![0.0; n];
                 for (k, &j) in idx.iter().enumerate() {
@@ -291,6 +314,11 @@ fn binomial(k: usize, r: usize) -> usize {
 }
 
 /// Calls `f` on every increasing `r`-subset of `0..k`.
+/// Generator subsets of [`Zonotope::to_hpolytope_until`] between two deadline checks
+/// (each costs a cross product and two support values: 10⁴ of them take well under
+/// 100 ms with a few hundred generators in 4-D).
+pub const SUBSETS_PER_CHECK: usize = 4096;
+
 fn for_each_subset(k: usize, r: usize, mut f: impl FnMut(&[usize])) {
     if r > k {
         return;
