@@ -90,20 +90,40 @@ pub fn spectral_radius(m: &Mat<f64>) -> Result<f64> {
     Ok(ev.iter().map(|z| z.re.hypot(z.im)).fold(0.0, f64::max))
 }
 
-/// `‖M‖₁` (max column sum).
-fn norm1(m: &Mat<f64>) -> f64 {
+/// The largest `‖M‖₁` whose exponential [`expm`] computes: `ln(f64::MAX)` ≈ 709.78.
+/// Beyond it `e^{‖M‖₁}`, the bound on `‖e^M‖₁`, is not a double, and scaling and
+/// squaring (whose error bound grows with it) keeps no correct digit.
+pub const EXPM_NORM_MAX: f64 = 709.782_712_893_384;
+
+/// `‖M‖₁` (max column sum; infinite when a sum overflows, NaN when an entry is).
+pub fn norm1(m: &Mat<f64>) -> f64 {
     (0..m.ncols())
         .map(|j| (0..m.nrows()).map(|i| m[(i, j)].abs()).sum::<f64>())
-        .fold(0.0, f64::max)
+        .fold(0.0, |a: f64, v| {
+            if a.is_nan() || v.is_nan() {
+                f64::NAN
+            } else {
+                a.max(v)
+            }
+        })
 }
 
 /// The matrix exponential `e^M` by scaling and squaring with the diagonal `[6/6]` Padé
 /// approximant: `M` is scaled by `2⁻ˢ` until `‖M/2ˢ‖₁ ≤ 1/2`, the approximant
 /// `D⁻¹N` is formed with one LU solve, and the result is squared `s` times. The
-/// truncation error is below `10⁻¹⁵` relative for `‖M/2ˢ‖₁ ≤ 1/2`.
-pub fn expm(m: &Mat<f64>) -> Mat<f64> {
+/// truncation error is below `10⁻¹⁵` relative for `‖M/2ˢ‖₁ ≤ 1/2`. With
+/// `‖M‖₁ ≤` [`EXPM_NORM_MAX`], `s ≤ 11`: the cost is bounded whatever `M`.
+///
+/// # Errors
+/// [`EngineError::ExponentTooLarge`] when `‖M‖₁` is not finite (a NaN or infinite
+/// entry, or an overflowing column sum) or exceeds [`EXPM_NORM_MAX`].
+pub fn expm(m: &Mat<f64>) -> Result<Mat<f64>> {
     let n = m.nrows();
     let norm = norm1(m);
+    if norm.is_nan() || norm > EXPM_NORM_MAX {
+        return Err(EngineError::ExponentTooLarge { norm });
+    }
+    // norm / 0.5 ≤ 1419.6 = 2^10.47: at most 11 squarings
     let s = if norm > 0.5 {
         (norm / 0.5).log2().ceil() as i32
     } else {
@@ -134,7 +154,7 @@ pub fn expm(m: &Mat<f64>) -> Mat<f64> {
     for _ in 0..s {
         e = &e * &e;
     }
-    e
+    Ok(e)
 }
 
 #[cfg(test)]
@@ -145,7 +165,7 @@ mod tests {
     fn expm_of_rotation_generator() {
         let t = 2.5f64;
         let m = faer::mat![[0.0, -t], [t, 0.0]];
-        let e = expm(&m);
+        let e = expm(&m).unwrap();
         assert!((e[(0, 0)] - t.cos()).abs() < 1e-14);
         assert!((e[(1, 0)] - t.sin()).abs() < 1e-14);
     }
@@ -153,12 +173,35 @@ mod tests {
     #[test]
     fn expm_of_nilpotent_and_diagonal() {
         let m = faer::mat![[0.0, 1.0], [0.0, 0.0]];
-        let e = expm(&m);
+        let e = expm(&m).unwrap();
         assert!((e[(0, 1)] - 1.0).abs() < 1e-15 && (e[(0, 0)] - 1.0).abs() < 1e-15);
         let d = faer::mat![[-3.0, 0.0], [0.0, 40.0]];
-        let e = expm(&d);
+        let e = expm(&d).unwrap();
         // squaring 2⁷ times amplifies round-off: relative 1e-13
         assert!((e[(0, 0)] / (-3.0f64).exp() - 1.0).abs() < 1e-13);
         assert!((e[(1, 1)] / 40.0f64.exp() - 1.0).abs() < 1e-13);
+    }
+
+    /// A norm that overflows (the grid generator's `A_c` at `T_s = 1e308`), an infinite
+    /// or NaN entry, or one just beyond `ln(f64::MAX)`: refused at once (this hung for
+    /// `i32::MAX` squarings once), and the largest accepted norm is computed.
+    #[test]
+    fn expm_refuses_what_double_precision_cannot_exponentiate() {
+        let grid = faer::mat![[0.0, 1e308, 0.0], [0.0, -1.5e306, 3.8e307], [0.0, 0.0, 0.0]];
+        for m in [
+            grid,
+            faer::mat![[f64::INFINITY]],
+            faer::mat![[f64::NAN]],
+            faer::mat![[EXPM_NORM_MAX * (1.0 + 1e-15)]],
+        ] {
+            assert!(
+                matches!(expm(&m), Err(EngineError::ExponentTooLarge { .. })),
+                "{m:?}"
+            );
+        }
+        let e = expm(&faer::mat![[-EXPM_NORM_MAX]]).unwrap();
+        assert!(e[(0, 0)] > 0.0 && e[(0, 0)] < 1e-300);
+        let e = expm(&faer::mat![[700.0]]).unwrap();
+        assert!((e[(0, 0)] / 700.0f64.exp() - 1.0).abs() < 1e-12);
     }
 }

@@ -178,8 +178,14 @@ impl LtiSystem {
     /// assert!((a[(0, 0)] - 1.0).abs() < 1e-15 && (b[(0, 0)] - 0.1).abs() < 1e-15);
     /// ```
     ///
+    /// `T_s` must keep `‖[A_c B_c]‖₁·T_s` within `ln(f64::MAX)` ≈ 709.78, the largest
+    /// norm whose bound `e^{‖M‖₁}` on `‖e^M‖₁` is a double: beyond it double precision
+    /// cannot exponentiate the model in general (a conservative rule: it is about the
+    /// norm, not the eigenvalues), and `T_s = 1e308` on any non-zero model is refused
+    /// at once.
+    ///
     /// # Errors
-    /// Shape or finiteness errors, or `T_s ≤ 0`.
+    /// Shape or finiteness errors, `T_s ≤ 0`, or [`EngineError::SamplingTimeTooLong`].
     pub fn discretize(ac: &Mat<f64>, bc: &Mat<f64>, ts: f64) -> Result<(Mat<f64>, Mat<f64>)> {
         let n = ac.nrows();
         if ac.ncols() != n || n == 0 {
@@ -204,6 +210,22 @@ impl LtiSystem {
         check_finite("B_c", bc)?;
         check_sampling_time(ts)?;
         let m = bc.ncols();
+        // ‖[A_c B_c; 0 0]·T_s‖₁ without forming the product (whose entries may overflow)
+        let stacked = Mat::from_fn(
+            n,
+            n + m,
+            |i, j| {
+                if j < n {
+                    ac[(i, j)]
+                } else {
+                    bc[(i, j - n)]
+                }
+            },
+        );
+        let norm = crate::linalg::norm1(&stacked) * ts;
+        if norm.is_nan() || norm > crate::linalg::EXPM_NORM_MAX {
+            return Err(EngineError::SamplingTimeTooLong { ts, norm });
+        }
         let aug = Mat::from_fn(n + m, n + m, |i, j| {
             if i < n && j < n {
                 ac[(i, j)] * ts
@@ -213,7 +235,7 @@ impl LtiSystem {
                 0.0
             }
         });
-        let e = expm(&aug);
+        let e = expm(&aug)?;
         Ok((
             Mat::from_fn(n, n, |i, j| e[(i, j)]),
             Mat::from_fn(n, m, |i, j| e[(i, n + j)]),
@@ -506,6 +528,24 @@ mod tests {
             HPolytope::from_box(&[-1.0], &[1.0])?,
             Disturbance::Box(AxisBox::symmetric(&[0.01, 0.01])?),
         )
+    }
+
+    /// The grid generator's model at `T_s = 1e308` (its norm overflows: this hung in
+    /// `expm` for `i32::MAX` squarings once), at a `T_s` just beyond the bound, and at
+    /// one within it.
+    #[test]
+    fn a_sampling_time_beyond_double_precision_is_refused_naming_t_s() {
+        let ac = faer::mat![[0.0, 1.0], [0.0, -0.015022556399609]];
+        let bc = faer::mat![[0.0], [0.376991118430775]];
+        // ‖[A_c B_c]‖₁ = 1.015022556399609 (the second column)
+        let limit = crate::linalg::EXPM_NORM_MAX / 1.015022556399609;
+        for ts in [1e308, f64::MAX, limit * 1.001] {
+            let e = LtiSystem::discretize(&ac, &bc, ts).unwrap_err();
+            assert!(matches!(e, EngineError::SamplingTimeTooLong { .. }), "{e}");
+            assert!(e.to_string().starts_with(&format!("T_s = {ts}: ")), "{e}");
+        }
+        let (a, _) = LtiSystem::discretize(&ac, &bc, limit * 0.999).unwrap();
+        assert!(a[(0, 1)].is_finite() && a[(1, 1)] > 0.0);
     }
 
     #[test]
