@@ -73,7 +73,12 @@ impl Cost {
         }
     }
 
-    fn validate(&self) -> Result<()> {
+    /// Both weights finite and `≥ 0`, at least one positive.
+    ///
+    /// # Errors
+    /// [`EngineError::InvalidSetting`] naming `cost.convergence`, `cost.effort` or
+    /// `cost`.
+    pub fn validate(&self) -> Result<()> {
         for (what, v) in [
             ("cost.convergence", self.convergence),
             ("cost.effort", self.effort),

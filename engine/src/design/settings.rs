@@ -6,6 +6,7 @@ use super::{Design, GainSpec, TerminalSpec};
 use crate::controller::Cost;
 use crate::family::{FamilySettings, InnerMode, PreMethod};
 use crate::linalg::{mat_from_rows, mat_to_rows};
+use crate::terminal::MrpiSettings;
 use crate::{EngineError, LtiSystem, Result};
 use serde::{Deserialize, Serialize};
 use stmpc_geometry::{HPolytope, Numerics};
@@ -142,6 +143,176 @@ pub struct DesignSettings {
     pub cost: Cost,
 }
 
+impl DesignSettings {
+    /// Checks every field for a system of `n` states and `m` inputs, before anything is
+    /// computed: the family settings ([`FamilySettings::validate_for`], the numerics
+    /// included), the terminal set's settings, the cost ([`Cost::validate`]), the shapes
+    /// of `Q`, `R` or `K` and of `Ξ`, and `x_eq`, `u_eq` (length, finite). A service
+    /// validates a submission with it before queueing it.
+    ///
+    /// ```
+    /// use stmpc_engine::design::Design;
+    /// use stmpc_engine::{seed::grid_generator, EngineError};
+    /// let sys = grid_generator(0.1)?;
+    /// let mut s = Design::new(sys).settings();
+    /// assert!(s.validate_for(2, 1).is_ok());
+    /// s.family.max_sets = 0;
+    /// let Err(EngineError::Setting { field, .. }) = s.validate_for(2, 1) else { panic!() };
+    /// assert_eq!(field, "family.max_sets");
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`EngineError::Setting`] with the field path and the error.
+    pub fn validate_for(&self, n: usize, m: usize) -> Result<()> {
+        self.validate_family(n)?;
+        self.validate_terminal(n)?;
+        self.cost
+            .validate()
+            .map_err(|e| setting(e.field_name().unwrap_or("cost"), e.clone()))?;
+        let (q_r, k) = match &self.gain {
+            GainSettings::Lqr { q, r } => (Some((q, r)), None),
+            GainSettings::Given { k } => (None, Some(k)),
+        };
+        if let Some((q, r)) = q_r {
+            mat_from_rows("Q", q, Some((n, n))).map_err(|e| setting("gain.Q", e))?;
+            mat_from_rows("R", r, Some((m, m))).map_err(|e| setting("gain.R", e))?;
+        }
+        if let Some(k) = k {
+            mat_from_rows("K", k, Some((m, n))).map_err(|e| setting("gain.K", e))?;
+        }
+        if let Some(xi) = self.xi.as_ref().filter(|xi| xi.dim() != n) {
+            return Err(setting("Xi", dimension("Ξ", n, xi.dim())));
+        }
+        for (field, v, len) in [("x_eq", &self.x_eq, n), ("u_eq", &self.u_eq, m)] {
+            if v.len() != len {
+                return Err(setting(field, dimension(field, len, v.len())));
+            }
+            if let Some((row, value)) = v.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(setting(
+                    field,
+                    EngineError::NonFinite {
+                        what: if field == "x_eq" { "x_eq" } else { "u_eq" },
+                        row,
+                        col: 0,
+                        value: *value,
+                    },
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The family record as [`FamilySettings::validate_for`] checks it.
+    fn validate_family(&self, n: usize) -> Result<()> {
+        // the support-function targets are counted here, given elsewhere
+        let record = FamilySettingsRecord {
+            support_targets: 0,
+            ..self.family.clone()
+        };
+        let f = record.to_settings()?;
+        f.validate_for(n).map_err(|e| {
+            let field = match &e {
+                EngineError::Geometry(stmpc_geometry::GeometryError::InvalidArgument {
+                    what,
+                    ..
+                }) => match what.strip_prefix("Tolerance.") {
+                    Some(t) => format!("family.numerics.tol.{t}"),
+                    None => format!(
+                        "family.numerics.{}",
+                        what.strip_prefix("Numerics.").unwrap_or(what)
+                    ),
+                },
+                e => e
+                    .field_name()
+                    .map_or("family", |w| w.trim_end_matches(" entry"))
+                    .to_string(),
+            };
+            setting(&field, e)
+        })
+    }
+
+    /// The terminal set's settings: the mRPI settings, a count of iterations `≥ 1`, a
+    /// facet budget `≥ 2n`, a given set of dimension `n`.
+    fn validate_terminal(&self, n: usize) -> Result<()> {
+        let count = |field: &str, what: &'static str, value: usize, ok: bool, reason| {
+            if ok {
+                Ok(())
+            } else {
+                Err(setting(
+                    field,
+                    EngineError::InvalidCount {
+                        what,
+                        value,
+                        reason,
+                    },
+                ))
+            }
+        };
+        let mrpi = |prefix: &str, s: &MrpiSettings| {
+            s.validate().map_err(|e| {
+                let what = e.field_name().unwrap_or("mrpi");
+                let name = what.strip_prefix("mrpi.").unwrap_or(what);
+                setting(&format!("{prefix}{name}"), e)
+            })
+        };
+        match &self.terminal {
+            TerminalSpec::Mrpi(s) => mrpi("terminal.", s),
+            TerminalSpec::MaxRpi { max_iter } => count(
+                "terminal.max_iter",
+                "terminal.max_iter",
+                *max_iter,
+                *max_iter >= 1,
+                "must be ≥ 1",
+            ),
+            TerminalSpec::Auto {
+                facet_budget,
+                max_iter,
+                mrpi: s,
+            } => {
+                count(
+                    "terminal.facet_budget",
+                    "terminal.facet_budget",
+                    *facet_budget,
+                    *facet_budget >= 2 * n,
+                    "must be at least 2n (a bounded n-D polytope has at least n + 1 facets, a box 2n)",
+                )?;
+                count(
+                    "terminal.max_iter",
+                    "terminal.max_iter",
+                    *max_iter,
+                    *max_iter >= 1,
+                    "must be ≥ 1",
+                )?;
+                mrpi("terminal.mrpi.", s)
+            }
+            TerminalSpec::Given(set) if set.dim() != n => {
+                Err(setting("terminal", dimension("terminal set", n, set.dim())))
+            }
+            TerminalSpec::Given(_) => Ok(()),
+        }
+    }
+}
+
+/// [`EngineError::Setting`] at `field`.
+fn setting(field: &str, error: EngineError) -> EngineError {
+    EngineError::Setting {
+        field: field.to_string(),
+        error: Box::new(error),
+    }
+}
+
+/// A vector or set of dimension `found` where `expected` was needed.
+fn dimension(what: &'static str, expected: usize, found: usize) -> EngineError {
+    EngineError::Shape {
+        what,
+        expected_rows: expected,
+        expected_cols: 1,
+        rows: found,
+        cols: 1,
+    }
+}
+
 impl Design {
     /// The settings of this builder (the family record without the `S ⊕ T⁰` targets,
     /// which [`Design::prepare`] adds).
@@ -207,5 +378,84 @@ impl Design {
             Some(xi) => design.require(xi.clone()),
             None => design,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every out-of-range field is refused naming its path (what a service answers 422
+    /// with before queueing anything).
+    #[test]
+    fn each_bad_field_is_refused_with_its_path() -> Result<()> {
+        let sys = crate::seed::grid_generator(0.1)?;
+        let good = Design::new(sys).settings();
+        good.validate_for(2, 1)?;
+        type Edit = fn(&mut DesignSettings);
+        let cases: [(Edit, &str); 14] = [
+            (|s| s.family.max_sets = 0, "family.max_sets"),
+            (|s| s.family.facet_cap = 0, "family.facet_cap"),
+            (|s| s.family.facet_budget = Some(3), "family.facet_budget"),
+            (
+                |s| s.family.vertex_budget = Some(10),
+                "family.vertex_budget",
+            ),
+            (
+                |s| s.family.numerics.threads = Some(0),
+                "family.numerics.threads",
+            ),
+            (
+                |s| s.family.numerics.tol.eps = 0.0,
+                "family.numerics.tol.eps",
+            ),
+            (
+                |s| s.family.contains_points = vec![vec![f64::NAN, 0.0]],
+                "family.contains_points",
+            ),
+            (|s| s.cost.convergence = -1.0, "cost.convergence"),
+            (|s| s.cost.effort = f64::INFINITY, "cost.effort"),
+            (
+                |s| {
+                    s.cost = Cost {
+                        convergence: 0.0,
+                        effort: 0.0,
+                    }
+                },
+                "cost",
+            ),
+            (
+                |s| {
+                    s.terminal = TerminalSpec::Mrpi(MrpiSettings {
+                        alpha_target: 1.0,
+                        ..Default::default()
+                    })
+                },
+                "terminal.alpha_target",
+            ),
+            (
+                |s| s.terminal = TerminalSpec::MaxRpi { max_iter: 0 },
+                "terminal.max_iter",
+            ),
+            (|s| s.x_eq = vec![0.0; 3], "x_eq"),
+            (|s| s.u_eq = vec![f64::NAN], "u_eq"),
+        ];
+        for (edit, field) in cases {
+            let mut s = good.clone();
+            edit(&mut s);
+            match s.validate_for(2, 1) {
+                Err(EngineError::Setting { field: f, error }) => {
+                    assert_eq!(f, field, "{error}");
+                }
+                other => panic!("{field}: {other:?}"),
+            }
+        }
+        let mut s = good.clone();
+        s.gain = GainSettings::Given { k: vec![vec![1.0]] };
+        assert_eq!(
+            s.validate_for(2, 1).unwrap_err().field_name(),
+            Some("gain.K")
+        );
+        Ok(())
     }
 }
