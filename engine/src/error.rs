@@ -215,16 +215,16 @@ pub enum EngineError {
     },
     /// The zero-order hold of a continuous-time model at a sampling time too long for
     /// double precision ([`crate::LtiSystem::discretize`]).
-    #[error("T_s = {ts}: ‖[A_c B_c]‖₁·T_s = {norm:e} is beyond ln(f64::MAX) ≈ 709.78, what double precision can exponentiate (e^(A_c·T_s) would overflow or keep no correct digit): choose a smaller T_s")]
+    #[error("T_s = {ts}: the zero-order hold e^([A_c B_c; 0 0]·T_s) is beyond double precision (‖[A_c B_c]‖₁·T_s = {norm:e}; the norm or the exponential is not a finite double): choose a smaller T_s")]
     SamplingTimeTooLong {
         /// `T_s`.
         ts: f64,
         /// `‖[A_c B_c]‖₁·T_s` (infinite when it overflows).
         norm: f64,
     },
-    /// A matrix exponential `e^M` beyond double precision (`‖M‖₁` not finite or above
-    /// `ln(f64::MAX)`).
-    #[error("matrix exponential e^M: ‖M‖₁ = {norm:e} is not finite or beyond ln(f64::MAX) ≈ 709.78, what double precision can exponentiate")]
+    /// A matrix exponential `e^M` beyond double precision: `‖M‖₁` or `e^M` is not
+    /// finite.
+    #[error("matrix exponential e^M with ‖M‖₁ = {norm:e}: the norm or the exponential is not a finite double")]
     ExponentTooLarge {
         /// `‖M‖₁`.
         norm: f64,

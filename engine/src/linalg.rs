@@ -90,11 +90,6 @@ pub fn spectral_radius(m: &Mat<f64>) -> Result<f64> {
     Ok(ev.iter().map(|z| z.re.hypot(z.im)).fold(0.0, f64::max))
 }
 
-/// The largest `‖M‖₁` whose exponential [`expm`] computes: `ln(f64::MAX)` ≈ 709.78.
-/// Beyond it `e^{‖M‖₁}`, the bound on `‖e^M‖₁`, is not a double, and scaling and
-/// squaring (whose error bound grows with it) keeps no correct digit.
-pub const EXPM_NORM_MAX: f64 = 709.782_712_893_384;
-
 /// `‖M‖₁` (max column sum; infinite when a sum overflows, NaN when an entry is).
 pub fn norm1(m: &Mat<f64>) -> f64 {
     (0..m.ncols())
@@ -111,21 +106,22 @@ pub fn norm1(m: &Mat<f64>) -> f64 {
 /// The matrix exponential `e^M` by scaling and squaring with the diagonal `[6/6]` Padé
 /// approximant: `M` is scaled by `2⁻ˢ` until `‖M/2ˢ‖₁ ≤ 1/2`, the approximant
 /// `D⁻¹N` is formed with one LU solve, and the result is squared `s` times. The
-/// truncation error is below `10⁻¹⁵` relative for `‖M/2ˢ‖₁ ≤ 1/2`. With
-/// `‖M‖₁ ≤` [`EXPM_NORM_MAX`], `s ≤ 11`: the cost is bounded whatever `M`.
+/// truncation error is below `10⁻¹⁵` relative for `‖M/2ˢ‖₁ ≤ 1/2`. A finite norm
+/// needs at most [`EXPM_MAX_SQUARINGS`] squarings, so the cost is bounded whatever `M`.
 ///
 /// # Errors
 /// [`EngineError::ExponentTooLarge`] when `‖M‖₁` is not finite (a NaN or infinite
-/// entry, or an overflowing column sum) or exceeds [`EXPM_NORM_MAX`].
+/// entry, or a column sum that overflows), or when `e^M` is not (its entries overflow:
+/// `e^{1000}`).
 pub fn expm(m: &Mat<f64>) -> Result<Mat<f64>> {
     let n = m.nrows();
     let norm = norm1(m);
-    if norm.is_nan() || norm > EXPM_NORM_MAX {
+    if !norm.is_finite() {
         return Err(EngineError::ExponentTooLarge { norm });
     }
-    // norm / 0.5 ≤ 1419.6 = 2^10.47: at most 11 squarings
+    // norm / 0.5 < 2^1025 for any finite norm
     let s = if norm > 0.5 {
-        (norm / 0.5).log2().ceil() as i32
+        ((norm / 0.5).log2().ceil() as i32).min(EXPM_MAX_SQUARINGS)
     } else {
         0
     };
@@ -154,8 +150,15 @@ pub fn expm(m: &Mat<f64>) -> Result<Mat<f64>> {
     for _ in 0..s {
         e = &e * &e;
     }
+    if !norm1(&e).is_finite() {
+        return Err(EngineError::ExponentTooLarge { norm });
+    }
     Ok(e)
 }
+
+/// The most squarings [`expm`] performs: `log₂(2·f64::MAX)` rounded up, what a finite
+/// `‖M‖₁` can need.
+pub const EXPM_MAX_SQUARINGS: i32 = 1025;
 
 #[cfg(test)]
 mod tests {
@@ -182,9 +185,10 @@ mod tests {
         assert!((e[(1, 1)] / 40.0f64.exp() - 1.0).abs() < 1e-13);
     }
 
-    /// A norm that overflows (the grid generator's `A_c` at `T_s = 1e308`), an infinite
-    /// or NaN entry, or one just beyond `ln(f64::MAX)`: refused at once (this hung for
-    /// `i32::MAX` squarings once), and the largest accepted norm is computed.
+    /// A norm that overflows (the grid generator's `A_c` at `T_s = 1e308`: this hung
+    /// for `i32::MAX` squarings once), an infinite or NaN entry, or an exponential that
+    /// overflows: refused at once; large finite norms are computed with a bounded number
+    /// of squarings.
     #[test]
     fn expm_refuses_what_double_precision_cannot_exponentiate() {
         let grid = faer::mat![[0.0, 1e308, 0.0], [0.0, -1.5e306, 3.8e307], [0.0, 0.0, 0.0]];
@@ -192,15 +196,16 @@ mod tests {
             grid,
             faer::mat![[f64::INFINITY]],
             faer::mat![[f64::NAN]],
-            faer::mat![[EXPM_NORM_MAX * (1.0 + 1e-15)]],
+            faer::mat![[f64::NAN, 1e300], [0.0, 0.0]],
+            faer::mat![[1000.0]],
         ] {
             assert!(
                 matches!(expm(&m), Err(EngineError::ExponentTooLarge { .. })),
                 "{m:?}"
             );
         }
-        let e = expm(&faer::mat![[-EXPM_NORM_MAX]]).unwrap();
-        assert!(e[(0, 0)] > 0.0 && e[(0, 0)] < 1e-300);
+        let e = expm(&faer::mat![[-1e300]]).unwrap();
+        assert_eq!(e[(0, 0)], 0.0);
         let e = expm(&faer::mat![[700.0]]).unwrap();
         assert!((e[(0, 0)] / 700.0f64.exp() - 1.0).abs() < 1e-12);
     }

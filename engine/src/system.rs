@@ -178,11 +178,9 @@ impl LtiSystem {
     /// assert!((a[(0, 0)] - 1.0).abs() < 1e-15 && (b[(0, 0)] - 0.1).abs() < 1e-15);
     /// ```
     ///
-    /// `T_s` must keep `‖[A_c B_c]‖₁·T_s` within `ln(f64::MAX)` ≈ 709.78, the largest
-    /// norm whose bound `e^{‖M‖₁}` on `‖e^M‖₁` is a double: beyond it double precision
-    /// cannot exponentiate the model in general (a conservative rule: it is about the
-    /// norm, not the eigenvalues), and `T_s = 1e308` on any non-zero model is refused
-    /// at once.
+    /// `‖[A_c B_c]‖₁·T_s` must be a finite double (`T_s = 1e308` on the grid generator
+    /// overflows it and is refused at once), and so must the exponential: the scaling
+    /// and squaring then takes at most `log₂(2·f64::MAX)` squarings, whatever `T_s`.
     ///
     /// # Errors
     /// Shape or finiteness errors, `T_s ≤ 0`, or [`EngineError::SamplingTimeTooLong`].
@@ -223,7 +221,7 @@ impl LtiSystem {
             },
         );
         let norm = crate::linalg::norm1(&stacked) * ts;
-        if norm.is_nan() || norm > crate::linalg::EXPM_NORM_MAX {
+        if !norm.is_finite() {
             return Err(EngineError::SamplingTimeTooLong { ts, norm });
         }
         let aug = Mat::from_fn(n + m, n + m, |i, j| {
@@ -235,7 +233,7 @@ impl LtiSystem {
                 0.0
             }
         });
-        let e = expm(&aug)?;
+        let e = expm(&aug).map_err(|_| EngineError::SamplingTimeTooLong { ts, norm })?;
         Ok((
             Mat::from_fn(n, n, |i, j| e[(i, j)]),
             Mat::from_fn(n, m, |i, j| e[(i, n + j)]),
@@ -537,15 +535,21 @@ mod tests {
     fn a_sampling_time_beyond_double_precision_is_refused_naming_t_s() {
         let ac = faer::mat![[0.0, 1.0], [0.0, -0.015022556399609]];
         let bc = faer::mat![[0.0], [0.376991118430775]];
-        // ‖[A_c B_c]‖₁ = 1.015022556399609 (the second column)
-        let limit = crate::linalg::EXPM_NORM_MAX / 1.015022556399609;
-        for ts in [1e308, f64::MAX, limit * 1.001] {
+        // the norm overflows
+        for ts in [1e308, f64::MAX] {
             let e = LtiSystem::discretize(&ac, &bc, ts).unwrap_err();
             assert!(matches!(e, EngineError::SamplingTimeTooLong { .. }), "{e}");
             assert!(e.to_string().starts_with(&format!("T_s = {ts}: ")), "{e}");
         }
-        let (a, _) = LtiSystem::discretize(&ac, &bc, limit * 0.999).unwrap();
-        assert!(a[(0, 1)].is_finite() && a[(1, 1)] > 0.0);
+        // the exponential overflows: e^(1·1000)
+        let e = LtiSystem::discretize(&faer::mat![[1.0]], &faer::mat![[1.0]], 1000.0);
+        assert!(
+            matches!(e, Err(EngineError::SamplingTimeTooLong { .. })),
+            "{e:?}"
+        );
+        // a long but representable hold of a stable model: computed
+        let (a, b) = LtiSystem::discretize(&ac, &bc, 1e10).unwrap();
+        assert!(a[(0, 1)].is_finite() && b[(0, 0)].is_finite());
     }
 
     #[test]
