@@ -49,6 +49,24 @@ pub enum ServiceError {
         /// The server's error (its JSON `message`) or the transport error.
         message: String,
     },
+    /// What the server returned is not the design that was asked for (or not a family
+    /// at all): it is not written or used ([`crate::client::check_family`]).
+    #[error("the server's answer is not the design asked for: {part}: {message}")]
+    Untrusted {
+        /// What differs: `hash`, `file`, `design_hash`, `system.U`, `x_eq`,
+        /// `design_settings.family`, `controller`, ….
+        part: String,
+        /// How.
+        message: String,
+    },
+    /// The client's `--timeout` passed.
+    #[error("{url}: no answer within the timeout of {seconds} s (--timeout)")]
+    Timeout {
+        /// The request under way.
+        url: String,
+        /// The timeout.
+        seconds: f64,
+    },
 }
 
 /// An error answer to a request.
@@ -80,6 +98,10 @@ impl ApiError {
     /// 400 naming `field`.
     pub fn bad_request(field: &str, message: impl Into<String>) -> Self {
         Self::new(StatusCode::BAD_REQUEST, Some(field), message)
+    }
+    /// 422 naming `field`: a request that parses, with a value out of range.
+    pub fn unprocessable(field: &str, message: impl Into<String>) -> Self {
+        Self::new(StatusCode::UNPROCESSABLE_ENTITY, Some(field), message)
     }
     /// 404 naming `field`.
     pub fn not_found(field: &str, message: impl Into<String>) -> Self {

@@ -8,7 +8,7 @@ use crate::metrics::Metrics;
 use crate::spec::{content_hash, from_json, DesignSpec, JobLimits};
 use crate::store::{CheckpointRow, Store};
 use serde::Serialize;
-use std::collections::{HashMap, HashSet, VecDeque};
+use std::collections::{HashMap, VecDeque};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
@@ -16,6 +16,8 @@ use stmpc_engine::design::DesignProgress;
 use stmpc_engine::family::{FamilyPrefix, FamilyProgress, FamilyStatus};
 use stmpc_engine::stored::StoredController;
 use stmpc_engine::LtiSystem;
+use stmpc_geometry::ops::minimize::minimized_until;
+use stmpc_geometry::{StopCheck, Tolerance};
 use tokio::sync::watch;
 
 /// What a job's status and event stream report.
@@ -78,8 +80,9 @@ struct Active {
     by_hash: HashMap<String, String>,
     /// job id → its progress channel.
     progress: HashMap<String, watch::Sender<Progress>>,
-    /// Cancel requests of running jobs.
-    cancel: HashSet<String>,
+    /// The cancel flag of each running job, polled by every long stage of its design
+    /// (the terminal set, the family's steps: [`stmpc_engine::family::FamilySettings::stop`]).
+    running: HashMap<String, Arc<AtomicBool>>,
     queue: VecDeque<String>,
 }
 
@@ -108,7 +111,7 @@ impl Jobs {
             active: Mutex::new(Active {
                 by_hash: HashMap::new(),
                 progress: HashMap::new(),
-                cancel: HashSet::new(),
+                running: HashMap::new(),
                 queue: VecDeque::new(),
             }),
             wake: Condvar::new(),
@@ -227,7 +230,9 @@ impl Jobs {
         lock(&self.active).progress.get(id).map(|t| t.subscribe())
     }
 
-    /// Cancels a queued or running job; `false` if it is not active here.
+    /// Cancels a queued or running job; `false` if it is not active here. A running job
+    /// stops within its current stage's next check (the terminal set's LPs, the
+    /// family's steps), not at the end of its set.
     ///
     /// # Errors
     /// [`ServiceError::Database`].
@@ -248,8 +253,8 @@ impl Jobs {
                 error: Some("cancelled".into()),
                 ..p
             });
-        } else {
-            a.cancel.insert(id.to_string());
+        } else if let Some(flag) = a.running.get(id) {
+            flag.store(true, Ordering::SeqCst);
         }
         Ok(true)
     }
@@ -291,6 +296,8 @@ impl Jobs {
                 return None;
             }
             if let Some(id) = a.queue.pop_front() {
+                a.running
+                    .insert(id.clone(), Arc::new(AtomicBool::new(false)));
                 return Some(id);
             }
             a = self.wake.wait(a).unwrap_or_else(|p| p.into_inner());
@@ -321,7 +328,7 @@ impl Jobs {
             }
             let mut a = lock(&self.active);
             a.by_hash.remove(&p.hash);
-            a.cancel.remove(&id);
+            a.running.remove(&id);
             a.progress.remove(&id);
             drop(a);
             tx.send_replace(p);
@@ -334,8 +341,35 @@ impl Jobs {
         }
     }
 
+    /// Why the job's stop request fired, if it did: its cancel flag, or the wall time
+    /// over the server's limit.
+    fn stopped_by(&self, stop: &JobStop) -> Option<Outcome> {
+        if stop.cancelled.load(Ordering::SeqCst) {
+            return Some(Outcome::Stopped("cancelled", "cancelled".into()));
+        }
+        if stop.over_time() {
+            return Some(Outcome::Stopped(
+                "failed",
+                format!(
+                    "wall time over this server's limit of {} s per job",
+                    self.limits.max_seconds
+                ),
+            ));
+        }
+        None
+    }
+
     fn run(&self, store: &mut Store, id: &str) -> Result<Outcome, (&'static str, String)> {
         let failed = |e: String| ("failed", e);
+        let stop = JobStop {
+            cancelled: lock(&self.active)
+                .running
+                .get(id)
+                .cloned()
+                .unwrap_or_default(),
+            clock: std::time::Instant::now(),
+            max_seconds: self.limits.max_seconds,
+        };
         let text = store
             .job_spec(id)
             .map_err(|e| failed(e.to_string()))?
@@ -349,16 +383,22 @@ impl Jobs {
         });
         let sys = LtiSystem::from_json(&spec.system).map_err(|e| failed(format!("system: {e}")))?;
         let n = sys.n();
-        let prepared = spec
-            .design()
-            .map_err(|e| failed(e.message))?
-            .prepare()
-            .map_err(|e| failed(e.to_string()))?;
-        let t0 = prepared
-            .terminal
-            .set
-            .minimized()
-            .map_err(|e| failed(format!("T⁰: {e}")))?;
+        // the cancel flag and the wall time reach every long stage (T⁰ included)
+        let check = stop.check();
+        let prepared = spec.design().map_err(|e| failed(e.message))?;
+        let prepared = match prepared.stop_when(Arc::clone(&check)).prepare() {
+            Ok(p) => p,
+            Err(e) => return self.stopped_by(&stop).ok_or_else(|| failed(e.to_string())),
+        };
+        let deadline = stmpc_geometry::Deadline::NONE.with_stop(Some(check));
+        let t0 = match minimized_until(&prepared.terminal.set, &Tolerance::DEFAULT, &deadline) {
+            Ok(t0) => t0,
+            Err(e) => {
+                return self
+                    .stopped_by(&stop)
+                    .ok_or_else(|| failed(format!("T⁰: {e}")))
+            }
+        };
         let cps = store
             .checkpoints(&hash, n)
             .map_err(|e| failed(e.to_string()))?;
@@ -384,29 +424,22 @@ impl Jobs {
             store,
             id,
             hash: &hash,
-            clock: std::time::Instant::now(),
+            stop: &stop,
             last: 0.0,
-            stop: None,
+            crashed: false,
             error: None,
         };
         let built = prepared.build_resumed(Some(prefix), &mut hook);
-        let (stop, error) = (hook.stop, hook.error);
+        let (crashed, error) = (hook.crashed, hook.error);
         if let Some(e) = error {
             return Err(failed(format!("checkpoint: {e}")));
         }
-        match stop {
-            Some(Stop::Crash) => return Ok(Outcome::Crashed),
-            Some(Stop::Cancel) => return Ok(Outcome::Stopped("cancelled", "cancelled".into())),
-            Some(Stop::WallTime) => {
-                return Ok(Outcome::Stopped(
-                    "failed",
-                    format!(
-                        "wall time over this server's limit of {} s per job",
-                        self.limits.max_seconds
-                    ),
-                ))
-            }
-            None => {}
+        if crashed {
+            return Ok(Outcome::Crashed);
+        }
+        // a family the cancel flag or the wall time stopped is not stored
+        if let Some(outcome) = self.stopped_by(&stop) {
+            return Ok(outcome);
         }
         let designed = built.map_err(|e| failed(e.to_string()))?;
         if let FamilyStatus::NotNested { index, margin } = &designed.controller.family().status {
@@ -432,10 +465,24 @@ enum Outcome {
     Crashed,
 }
 
-enum Stop {
-    Cancel,
-    WallTime,
-    Crash,
+/// What stops a running job: its cancel flag ([`Jobs::cancel`]) and the server's wall
+/// time per job, polled through [`JobStop::check`] by every long stage of the design.
+struct JobStop {
+    cancelled: Arc<AtomicBool>,
+    clock: std::time::Instant,
+    max_seconds: f64,
+}
+
+impl JobStop {
+    fn over_time(&self) -> bool {
+        self.clock.elapsed().as_secs_f64() > self.max_seconds
+    }
+
+    /// The design's stop request ([`stmpc_engine::design::Design::stop_when`]).
+    fn check(&self) -> StopCheck {
+        let (flag, clock, max) = (Arc::clone(&self.cancelled), self.clock, self.max_seconds);
+        Arc::new(move || flag.load(Ordering::Relaxed) || clock.elapsed().as_secs_f64() > max)
+    }
 }
 
 /// Checkpoints every set, reports progress, stops on cancel, wall time or injected
@@ -445,9 +492,9 @@ struct Hook<'a> {
     store: &'a Store,
     id: &'a str,
     hash: &'a str,
-    clock: std::time::Instant,
+    stop: &'a JobStop,
     last: f64,
-    stop: Option<Stop>,
+    crashed: bool,
     error: Option<ServiceError>,
 }
 
@@ -474,12 +521,10 @@ impl DesignProgress for Hook<'_> {
             .sets_computed
             .fetch_add(1, Ordering::Relaxed);
         if self.jobs.crash_after.is_some_and(|k| p.index >= k) {
-            self.stop = Some(Stop::Crash);
-        } else if lock(&self.jobs.active).cancel.contains(self.id) {
-            self.stop = Some(Stop::Cancel);
-        } else if self.clock.elapsed().as_secs_f64() > self.jobs.limits.max_seconds {
-            self.stop = Some(Stop::WallTime);
+            self.crashed = true;
+            return false;
         }
-        self.stop.is_none()
+        // also polled inside the steps (FamilySettings::stop); here after every set
+        !(self.stop.cancelled.load(Ordering::SeqCst) || self.stop.over_time())
     }
 }

@@ -468,16 +468,24 @@ async fn submit_design(
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
     let body = body_of(body)?;
-    let spec: DesignSpec = parse(&app, &headers, &body, "settings", |t, s, f| t.design(s, f))?;
-    app.limits.check("", &spec)?;
-    // a family fetched before is stored (families are never removed): no database trip
-    let hash = crate::spec::content_hash(&spec);
-    let s = if app.in_memory(&hash) {
-        Submitted::Cached { hash }
-    } else {
-        let jobs = Arc::clone(&app.jobs);
-        app.db(move |store| jobs.submit(store, &spec)).await?
-    };
+    // every part of the request runs off the async threads: the translation (a
+    // scenario's model and T⁰), the validation, the hash and the database
+    let a = Arc::clone(&app);
+    let s = tokio::task::spawn_blocking(move || -> Result<Submitted, ApiError> {
+        let spec: DesignSpec = parse(&a, &headers, &body, "settings", |t, s, f| t.design(s, f))?;
+        a.limits.check("", &spec)?;
+        // a family fetched before is stored (families are never removed): no database trip
+        let hash = crate::spec::content_hash(&spec);
+        if a.in_memory(&hash) {
+            return Ok(Submitted::Cached { hash });
+        }
+        let store = a.store.lock().unwrap_or_else(|p| p.into_inner());
+        a.jobs
+            .submit(&store, &spec)
+            .map_err(|e| ApiError::internal("database", e))
+    })
+    .await
+    .map_err(|e| ApiError::internal("submitting the design", e))??;
     count(&app, &s);
     let (status, v) = submitted_json(&s);
     let mut r = (status, Json(v)).into_response();
@@ -495,35 +503,15 @@ async fn submit_fleet(
 ) -> Result<Response, ApiError> {
     let body = body_of(body)?;
     // a front end's fleet scenario is translated off the async threads (its classes'
-    // terminal sets are computed there)
+    // terminal sets are computed there), and so are the classes' checks
     let a = Arc::clone(&app);
     let fleet: FleetSpec = tokio::task::spawn_blocking(move || {
-        parse(&a, &headers, &body, "classes", |t, s, f| t.fleet(s, f))
+        let fleet: FleetSpec = parse(&a, &headers, &body, "classes", |t, s, f| t.fleet(s, f))?;
+        check_fleet(&a.limits, &fleet)?;
+        Ok::<_, ApiError>(fleet)
     })
     .await
     .map_err(|e| ApiError::internal("translating the fleet", e))??;
-    if fleet.vehicles.len() > app.limits.max_vehicles {
-        return Err(ApiError::new(
-            StatusCode::UNPROCESSABLE_ENTITY,
-            Some("vehicles"),
-            format!(
-                "{} vehicles is over this server's limit of {}",
-                fleet.vehicles.len(),
-                app.limits.max_vehicles
-            ),
-        ));
-    }
-    for (id, class) in &fleet.vehicles {
-        if !fleet.classes.contains_key(class) {
-            return Err(ApiError::bad_request(
-                &format!("vehicles.{id}"),
-                format!("unknown class {class:?}"),
-            ));
-        }
-    }
-    for (name, spec) in &fleet.classes {
-        app.limits.check(&format!("classes.{name}."), spec)?;
-    }
     let jobs = Arc::clone(&app.jobs);
     let classes = fleet.classes.clone();
     let submitted = app
@@ -569,6 +557,34 @@ async fn submit_fleet(
         .into_response())
 }
 
+/// A fleet against the limits: its vehicle count, each vehicle's class, each class's
+/// design ([`JobLimits::check`]).
+fn check_fleet(limits: &JobLimits, fleet: &FleetSpec) -> Result<(), ApiError> {
+    if fleet.vehicles.len() > limits.max_vehicles {
+        return Err(ApiError::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            Some("vehicles"),
+            format!(
+                "{} vehicles is over this server's limit of {}",
+                fleet.vehicles.len(),
+                limits.max_vehicles
+            ),
+        ));
+    }
+    for (id, class) in &fleet.vehicles {
+        if !fleet.classes.contains_key(class) {
+            return Err(ApiError::bad_request(
+                &format!("vehicles.{id}"),
+                format!("unknown class {class:?}"),
+            ));
+        }
+    }
+    for (name, spec) in &fleet.classes {
+        limits.check(&format!("classes.{name}."), spec)?;
+    }
+    Ok(())
+}
+
 fn path_of(p: Result<Path<String>, PathRejection>, field: &str) -> Result<String, ApiError> {
     p.map(|Path(s)| s)
         .map_err(|r| ApiError::bad_request(field, r.body_text()))
@@ -588,7 +604,7 @@ async fn progress_of(app: &Arc<App>, id: String) -> Result<Progress, ApiError> {
         state: row.state,
         stage: row.stage,
         sets_done: row.sets_done,
-        max_sets: 0,
+        max_sets: row.max_sets,
         error: row.error,
     })
 }

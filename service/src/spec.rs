@@ -27,6 +27,13 @@ pub struct DesignSpec {
     /// `settings.family.support_targets`. Absent or empty for a single system.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub contains_plus_terminal: Vec<BallTarget>,
+    /// The design's wall-time budget, seconds (a scenario's `[family] time_budget_s`;
+    /// [`Design::time_budget`]): the terminal set and the family share it, and a family
+    /// it stops is stored with status `budget`. Absent: none (the server's own limit,
+    /// [`JobLimits::max_seconds`], still applies). Part of the content hash when given:
+    /// a budgeted family is not the unbudgeted one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_budget_s: Option<f64>,
 }
 
 /// A target `B ⊕ T⁰` of [`DesignSpec::contains_plus_terminal`]: `B` is the ball
@@ -87,7 +94,8 @@ impl DesignSpec {
         }
         settings.family.support_targets = 0;
         let mut d = Design::from_settings(sys, &settings)
-            .map_err(|e| ApiError::bad_request("settings", e.to_string()))?;
+            .map_err(|e| ApiError::bad_request("settings", e.to_string()))?
+            .time_budget(self.time_budget_s);
         for (k, t) in self.contains_plus_terminal.iter().enumerate() {
             let ball = t
                 .support(n)
@@ -98,14 +106,96 @@ impl DesignSpec {
     }
 }
 
-/// A fleet: classes by name and the class of every vehicle.
+impl DesignSpec {
+    /// Every field checked before anything is queued or computed: the system
+    /// ([`stmpc_engine::LtiSystem::from_json`]), the design settings
+    /// ([`DesignSettings::validate_for`]: the family, the numerics, the terminal set, the
+    /// cost, the shapes), the time budget (positive and finite) and the targets.
+    ///
+    /// # Errors
+    /// 422 naming the field path (`settings.family.max_sets`,
+    /// `settings.family.numerics.threads`, `settings.cost.convergence`, `time_budget_s`,
+    /// …); 400 naming `system` for a system that does not parse into one.
+    pub fn validate(&self) -> Result<(), ApiError> {
+        let sys = stmpc_engine::LtiSystem::from_json(&self.system)
+            .map_err(|e| ApiError::bad_request("system", e.to_string()))?;
+        let unprocessable = ApiError::unprocessable;
+        self.settings
+            .validate_for(sys.n(), sys.m())
+            .map_err(|e| match &e {
+                stmpc_engine::EngineError::Setting { field, .. } => {
+                    unprocessable(&format!("settings.{field}"), e.to_string())
+                }
+                _ => unprocessable("settings", e.to_string()),
+            })?;
+        if let Some(t) = self.time_budget_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
+            return Err(unprocessable(
+                "time_budget_s",
+                format!("{t}: must be a positive, finite number of seconds"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A fleet: classes by name and the class of every vehicle. A class name or a vehicle
+/// id given twice is refused (JSON objects would keep the last silently), naming it:
+/// `vehicles.<id>`, `classes.<name>`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FleetSpec {
     /// The designs, by class name.
+    #[serde(deserialize_with = "unique_map")]
     pub classes: BTreeMap<String, DesignSpec>,
     /// Vehicle id → class name.
+    #[serde(deserialize_with = "unique_map")]
     pub vehicles: BTreeMap<String, String>,
+}
+
+/// The start of the message of a key given twice in a JSON object ([`from_json`]
+/// answers it with 422 at the key's path).
+pub const DUPLICATE_KEY: &str = "given twice";
+
+/// A map that refuses a key given twice; the error is raised at the key's path (so that
+/// `serde_path_to_error` names `vehicles.v1`).
+fn unique_map<'de, D, V>(d: D) -> Result<BTreeMap<String, V>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    V: Deserialize<'de>,
+{
+    struct Unique<V>(std::marker::PhantomData<V>);
+    /// A value that cannot be read: the error of a repeated key, at its path.
+    struct Refused;
+    impl<'de> serde::de::DeserializeSeed<'de> for Refused {
+        type Value = ();
+        fn deserialize<D2: serde::Deserializer<'de>>(self, _: D2) -> Result<(), D2::Error> {
+            Err(serde::de::Error::custom(format!(
+                "{DUPLICATE_KEY}: each key appears once"
+            )))
+        }
+    }
+    impl<'de, V: Deserialize<'de>> serde::de::Visitor<'de> for Unique<V> {
+        type Value = BTreeMap<String, V>;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("an object with distinct keys")
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(
+            self,
+            mut m: A,
+        ) -> Result<Self::Value, A::Error> {
+            let mut out = BTreeMap::new();
+            while let Some(k) = m.next_key::<String>()? {
+                if out.contains_key(&k) {
+                    m.next_value_seed(Refused)?;
+                    continue;
+                }
+                let v = m.next_value()?;
+                out.insert(k, v);
+            }
+            Ok(out)
+        }
+    }
+    d.deserialize_map(Unique(std::marker::PhantomData))
 }
 
 /// How a submitted body is written.
@@ -133,15 +223,22 @@ pub const ENGINE_VERSION: &str = env!("CARGO_PKG_VERSION");
 /// [`DesignSpec::contains_plus_terminal`] targets hashed in when there are any): equal
 /// designs have equal hashes whether they came as JSON, TOML or a scenario file.
 pub fn content_hash(spec: &DesignSpec) -> String {
-    let base = stmpc_engine::stored::design_content_hash(&spec.system, &spec.settings);
-    // the targets only when there are any, so that single-system hashes stay the engine's
-    if spec.contains_plus_terminal.is_empty() {
-        return base;
+    let mut hash = stmpc_engine::stored::design_content_hash(&spec.system, &spec.settings);
+    // the targets and the time budget only when there are any, so that single-system
+    // hashes stay the engine's
+    if !spec.contains_plus_terminal.is_empty() {
+        let targets = serde_json::json!(spec.contains_plus_terminal).to_string();
+        hash = hex(&Sha256::digest(
+            format!("{hash}/contains_plus_terminal/{targets}").as_bytes(),
+        ));
     }
-    let targets = serde_json::json!(spec.contains_plus_terminal).to_string();
-    hex(&Sha256::digest(
-        format!("{base}/contains_plus_terminal/{targets}").as_bytes(),
-    ))
+    if let Some(t) = spec.time_budget_s {
+        let t = serde_json::json!(t).to_string();
+        hash = hex(&Sha256::digest(
+            format!("{hash}/time_budget_s/{t}").as_bytes(),
+        ));
+    }
+    hash
 }
 
 /// Lower-case hex of bytes.
@@ -238,12 +335,14 @@ impl JobLimits {
                 ));
             }
         }
-        // the engine validates the rest (finiteness, the design's checks) when the job
-        // starts; the shapes and the targets are checked here, a 400 at once
-        spec.design().map_err(|e| ApiError {
+        // every setting (422), then the shapes and the targets (400); the design's own
+        // checks (equilibrium, T⁰ ⊆ Ξ, …) run in the worker
+        let prefixed = |e: ApiError| ApiError {
             field: e.field.map(|f| format!("{prefix}{f}")),
             ..e
-        })?;
+        };
+        spec.validate().map_err(prefixed)?;
+        spec.design().map_err(prefixed)?;
         Ok(())
     }
 }
@@ -258,7 +357,15 @@ pub fn from_json<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T, ApiEr
         } else {
             path
         };
-        ApiError::bad_request(&field, e.into_inner().to_string())
+        let message = e.into_inner().to_string();
+        if message.starts_with(DUPLICATE_KEY) {
+            return ApiError::new(
+                axum::http::StatusCode::UNPROCESSABLE_ENTITY,
+                Some(&field),
+                message,
+            );
+        }
+        ApiError::bad_request(&field, message)
     })
 }
 
@@ -302,6 +409,7 @@ mod tests {
             system: sys.to_json(),
             settings: p.settings,
             contains_plus_terminal: Vec::new(),
+            time_budget_s: None,
         };
         let plain = content_hash(&spec);
         assert_eq!(
@@ -350,5 +458,58 @@ mod tests {
         assert_eq!(e.field.as_deref(), Some("vehicles.v1"));
         let e = from_json::<FleetSpec>(b"[").unwrap_err();
         assert_eq!(e.field.as_deref(), Some("body"));
+    }
+
+    /// A vehicle id or a class name given twice: refused with 422 at its path (a JSON
+    /// object into a map kept the last one silently).
+    #[test]
+    fn duplicate_vehicle_ids_and_class_names_are_refused() {
+        let e = from_json::<FleetSpec>(
+            br#"{"classes": {}, "vehicles": {"v1": "a", "v2": "a", "v1": "b"}}"#,
+        )
+        .unwrap_err();
+        assert_eq!(e.status, axum::http::StatusCode::UNPROCESSABLE_ENTITY);
+        assert_eq!(e.field.as_deref(), Some("vehicles.v1"), "{e:?}");
+        let e = from_json::<FleetSpec>(br#"{"classes": {"a": {}, "a": {}}, "vehicles": {}}"#)
+            .unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("classes.a"), "{e:?}");
+        let ok = from_json::<FleetSpec>(br#"{"classes": {}, "vehicles": {"v1": "a", "v2": "a"}}"#)
+            .unwrap();
+        assert_eq!(ok.vehicles.len(), 2);
+    }
+
+    /// The time budget is part of the hash (a budgeted family is another family), and
+    /// only when given (unbudgeted hashes stay the engine's).
+    #[test]
+    fn the_time_budget_is_hashed_and_validated() {
+        let sys = stmpc_engine::seed::grid_generator(0.1).unwrap();
+        let settings = Design::new(sys.clone()).settings();
+        let mut spec = DesignSpec {
+            system: sys.to_json(),
+            settings,
+            contains_plus_terminal: Vec::new(),
+            time_budget_s: None,
+        };
+        let plain = content_hash(&spec);
+        let mut seen = std::collections::BTreeSet::from([plain.clone()]);
+        for t in [1.0, 1e308] {
+            spec.time_budget_s = Some(t);
+            assert!(spec.validate().is_ok());
+            assert!(seen.insert(content_hash(&spec)), "{t}");
+        }
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            spec.time_budget_s = Some(bad);
+            let e = spec.validate().unwrap_err();
+            assert_eq!(e.field.as_deref(), Some("time_budget_s"), "{bad}");
+            assert_eq!(e.status, axum::http::StatusCode::UNPROCESSABLE_ENTITY);
+        }
+        spec.time_budget_s = None;
+        assert_eq!(content_hash(&spec), plain);
+        // the budget travels through the JSON form, absent when not given
+        let text = serde_json::to_string(&spec).unwrap();
+        assert!(!text.contains("time_budget_s"));
+        spec.time_budget_s = Some(2.5);
+        let back: DesignSpec = from_json(serde_json::to_string(&spec).unwrap().as_bytes()).unwrap();
+        assert_eq!(back, spec);
     }
 }

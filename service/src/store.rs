@@ -35,6 +35,8 @@ pub struct JobRow {
     pub stage: String,
     /// Why it failed or was cancelled.
     pub error: Option<String>,
+    /// `N` asked for (`settings.family.max_sets` of its spec; 0 if the spec has none).
+    pub max_sets: usize,
 }
 
 /// A checkpointed set.
@@ -173,8 +175,13 @@ impl Store {
             sets_done: r.get::<_, i64>(3)?.max(0) as usize,
             stage: r.get(4)?,
             error: r.get(5)?,
+            max_sets: r.get::<_, Option<i64>>(6)?.unwrap_or(0).max(0) as usize,
         })
     }
+
+    /// The columns [`Store::job_of`] reads.
+    const JOB_COLUMNS: &'static str = "id, hash, state, sets_done, stage, error, \
+        CAST(json_extract(spec, '$.settings.family.max_sets') AS INTEGER)";
 
     /// A job by id.
     ///
@@ -183,7 +190,7 @@ impl Store {
     pub fn job(&self, id: &str) -> Result<Option<JobRow>, ServiceError> {
         self.conn
             .query_row(
-                "SELECT id, hash, state, sets_done, stage, error FROM jobs WHERE id = ?1",
+                &format!("SELECT {} FROM jobs WHERE id = ?1", Self::JOB_COLUMNS),
                 params![id],
                 Self::job_of,
             )
@@ -212,9 +219,10 @@ impl Store {
     pub fn unfinished_jobs(&self) -> Result<Vec<JobRow>, ServiceError> {
         let mut st = self
             .conn
-            .prepare(
-                "SELECT id, hash, state, sets_done, stage, error FROM jobs WHERE state IN ('queued', 'running') ORDER BY created, id",
-            )
+            .prepare(&format!(
+                "SELECT {} FROM jobs WHERE state IN ('queued', 'running') ORDER BY created, id",
+                Self::JOB_COLUMNS
+            ))
             .map_err(|e| self.err(e))?;
         let rows = st
             .query_map([], Self::job_of)

@@ -1,8 +1,10 @@
 //! The real server on an ephemeral loopback port: submit, poll, fetch; the cache;
-//! tokens, limits and malformed input; a full queue; identical concurrent submissions;
-//! a job interrupted mid-family and resumed by a new server on the same database; the
-//! event stream; every route of the OpenAPI document answering. Every request loop is
-//! bounded, and every server stops when its guard drops (also when a test fails).
+//! tokens, limits and malformed input; settings refused before queueing; a full queue;
+//! identical concurrent submissions; a job interrupted mid-family and resumed by a new
+//! server on the same database; cancel, the wall-time limit and the time budget
+//! stopping a long terminal set; slow submissions that leave the async threads free;
+//! the event stream; every route of the OpenAPI document answering. Every request loop
+//! is bounded, and every server stops when its guard drops (also when a test fails).
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 use faer::Mat;
@@ -15,7 +17,8 @@ use stmpc_engine::stored::StoredController;
 use stmpc_geometry::HPolytope;
 use stmpc_service::client::Client;
 use stmpc_service::server::{ServerConfig, ROUTES};
-use stmpc_service::spec::{content_hash, BodyFormat, DesignSpec};
+use stmpc_service::spec::{content_hash, BodyFormat, DesignSpec, FleetSpec, Translator};
+use stmpc_service::ApiError;
 
 const TOKEN: &str = "test-token-0123456789";
 const WAIT: Duration = Duration::from_secs(60);
@@ -72,6 +75,7 @@ fn grid_spec(n: usize, r: f64) -> DesignSpec {
         system: sys.to_json(),
         settings: p.settings,
         contains_plus_terminal: Vec::new(),
+        time_budget_s: None,
     }
 }
 
@@ -145,6 +149,8 @@ fn submit_poll_fetch_then_cached() {
     let st = c.get(&format!("/v1/jobs/{job}")).unwrap().json();
     assert_eq!(st["state"], "done");
     assert_eq!(st["sets_done"], 60);
+    // the N asked for, read back from the database (it said 0 once)
+    assert_eq!(st["max_sets"], 60);
     // the event stream of a finished job: its state, then the end of the stream
     let ev = String::from_utf8(c.get(&format!("/v1/jobs/{job}/events")).unwrap().body).unwrap();
     assert!(ev.contains("event: progress"), "{ev}");
@@ -441,4 +447,388 @@ fn every_route_answers_and_a_fleet_maps_vehicles_to_classes() {
         assert!(a.status < 500, "{method} {p}: {}", a.status);
     }
     assert_eq!(c.get("/v1/nope").unwrap().status, 404);
+}
+
+/// Canonical JSON with one field replaced (`path` of object keys).
+fn with(spec: &DesignSpec, path: &[&str], value: Value) -> Vec<u8> {
+    let mut v = serde_json::to_value(spec).unwrap();
+    let mut at = &mut v;
+    for k in &path[..path.len() - 1] {
+        at = &mut at[*k];
+    }
+    at[path[path.len() - 1]] = value;
+    serde_json::to_vec(&v).unwrap()
+}
+
+/// Settings the engine refuses are refused before anything is queued (they were
+/// accepted with 202 and failed in the worker, `cost.convergence = -1` after every set),
+/// 422 naming the field; wrong types and absurd sizes are 400 naming it; nothing panics
+/// and nothing is computed.
+#[test]
+fn invalid_settings_are_refused_before_queueing() {
+    let db = TempDb::new("validate");
+    let server = stmpc_service::start(config(&db), None).unwrap();
+    let c = Client::new(&server.url(), Some(TOKEN.into()));
+    let spec = grid_spec(10, 1.0);
+    let family = |k: &'static str| vec!["settings", "family", k];
+    let cases: Vec<(Vec<&str>, Value, u16, &str)> = vec![
+        (
+            family("max_sets"),
+            0.into(),
+            422,
+            "settings.family.max_sets",
+        ),
+        (
+            family("facet_cap"),
+            0.into(),
+            422,
+            "settings.family.facet_cap",
+        ),
+        (
+            vec!["settings", "family", "numerics", "threads"],
+            0.into(),
+            422,
+            "settings.family.numerics.threads",
+        ),
+        (
+            vec!["settings", "family", "numerics", "tol", "eps"],
+            0.0.into(),
+            422,
+            "settings.family.numerics.tol.eps",
+        ),
+        (
+            vec!["settings", "cost", "convergence"],
+            (-1.0).into(),
+            422,
+            "settings.cost.convergence",
+        ),
+        (
+            family("facet_budget"),
+            1.into(),
+            422,
+            "settings.family.facet_budget",
+        ),
+        (
+            family("vertex_budget"),
+            1.into(),
+            422,
+            "settings.family.vertex_budget",
+        ),
+        (
+            vec!["settings", "terminal", "alpha_target"],
+            1.5.into(),
+            422,
+            "settings.terminal.alpha_target",
+        ),
+        (
+            vec!["settings", "x_eq"],
+            serde_json::json!([0.0]),
+            422,
+            "settings.x_eq",
+        ),
+        (vec!["time_budget_s"], 0.0.into(), 422, "time_budget_s"),
+        (vec!["time_budget_s"], (-1.0).into(), 422, "time_budget_s"),
+        // 2^63 sets: over the server's limit, not an overflow
+        (
+            family("max_sets"),
+            serde_json::json!(9_223_372_036_854_775_808u64),
+            422,
+            "settings.family.max_sets",
+        ),
+        (
+            family("max_sets"),
+            (-1).into(),
+            400,
+            "settings.family.max_sets",
+        ),
+        (
+            family("max_sets"),
+            1e308.into(),
+            400,
+            "settings.family.max_sets",
+        ),
+        (vec!["time_budget_s"], "NaN".into(), 400, "time_budget_s"),
+        (
+            vec!["time_budget_s"],
+            "x".repeat(1_000_000).into(),
+            400,
+            "time_budget_s",
+        ),
+        (
+            family("inner"),
+            "x".repeat(1_000_000).into(),
+            400,
+            "settings.family.inner",
+        ),
+    ];
+    for (path, value, status, field) in cases {
+        let (s, e) = post(
+            &c,
+            "/v1/designs",
+            "application/json",
+            &with(&spec, &path, value),
+        );
+        assert_eq!(s, status, "{path:?}: {e}");
+        assert_eq!(e["error"]["field"], field, "{path:?}: {e}");
+        assert_eq!(e["error"]["status"], status);
+    }
+    // a budget of 1e308 s is a valid (never running out) budget
+    let (s, v) = post(
+        &c,
+        "/v1/designs",
+        "application/json",
+        &with(&spec, &["time_budget_s"], 1e308.into()),
+    );
+    assert_eq!(s, 202, "{v}");
+    let job = v["job"].as_str().unwrap().to_string();
+    c.wait_job(&job, WAIT, &mut |_| {}).unwrap();
+    assert_eq!(metric(&c, "stmpc_computations_total"), 1.0);
+    assert_eq!(metric(&c, "stmpc_http_5xx_total"), 0.0);
+}
+
+/// A fleet whose canonical JSON names a vehicle (or a class) twice: refused with 422
+/// naming it, as the TOML route does (a JSON object into a map kept the last).
+#[test]
+fn a_fleet_with_a_vehicle_id_twice_is_refused() {
+    let db = TempDb::new("dup");
+    let server = stmpc_service::start(config(&db), None).unwrap();
+    let c = Client::new(&server.url(), Some(TOKEN.into()));
+    let class = serde_json::to_string(&grid_spec(5, 1.0)).unwrap();
+    let body = format!(
+        r#"{{"classes": {{"a": {class}}}, "vehicles": {{"v1": "a", "v2": "a", "v1": "a"}}}}"#
+    );
+    let (s, e) = post(&c, "/v1/fleets", "application/json", body.as_bytes());
+    assert_eq!(s, 422, "{e}");
+    assert_eq!(e["error"]["field"], "vehicles.v1");
+    let body =
+        format!(r#"{{"classes": {{"a": {class}, "a": {class}}}, "vehicles": {{"v1": "a"}}}}"#);
+    let (s, e) = post(&c, "/v1/fleets", "application/json", body.as_bytes());
+    assert_eq!(s, 422, "{e}");
+    assert_eq!(e["error"]["field"], "classes.a");
+    assert_eq!(metric(&c, "stmpc_computations_total"), 0.0);
+}
+
+/// The 4-D coupled vehicle (apps/scenarios/vehicle4_coupled.toml) with the mRPI terminal
+/// set at `α = 0.5`: cheap to submit, more than a minute of `T⁰` on a worker (the spec is
+/// the builder's settings, no `T⁰` computed here).
+fn vehicle4_mrpi_spec(time_budget_s: Option<f64>) -> DesignSpec {
+    use stmpc_engine::design::TerminalSpec;
+    use stmpc_engine::terminal::MrpiSettings;
+    let sys = stmpc_engine::LtiSystem::from_continuous(
+        &faer::mat![
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+            [0.0, 0.0, -0.1, 0.2],
+            [0.0, 0.0, -0.2, -0.1]
+        ],
+        &faer::mat![[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+        0.1,
+        HPolytope::from_box(&[-20.0, -20.0, -5.0, -5.0], &[20.0, 20.0, 5.0, 5.0]).unwrap(),
+        HPolytope::from_box(&[-2.0, -2.0], &[2.0, 2.0]).unwrap(),
+        stmpc_engine::disturbance::Disturbance::Box(
+            stmpc_geometry::AxisBox::new(
+                &[-0.005, -0.005, -0.01, -0.01],
+                &[0.005, 0.005, 0.01, 0.01],
+            )
+            .unwrap(),
+        ),
+    )
+    .unwrap();
+    let settings = Design::new(sys.clone())
+        .terminal(TerminalSpec::Mrpi(MrpiSettings {
+            alpha_target: 0.5,
+            ..Default::default()
+        }))
+        .family(FamilySettings::fixed(30))
+        .settings();
+    DesignSpec {
+        system: sys.to_json(),
+        settings,
+        contains_plus_terminal: Vec::new(),
+        time_budget_s,
+    }
+}
+
+/// Polls a job until it has finished, for at most 60 s.
+fn finished(c: &Client, job: &str) -> Value {
+    let mut st = Value::Null;
+    for _ in 0..3000 {
+        st = c.get(&format!("/v1/jobs/{job}")).unwrap().json();
+        if matches!(st["state"].as_str(), Some("done" | "failed" | "cancelled")) {
+            return st;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    panic!("still running after 60 s: {st}")
+}
+
+/// Cancel, the server's wall time and the design's own time budget reach a terminal
+/// set under way (a DELETE answered 200 and the job stayed in stage "design" for
+/// minutes): each stops it with its state and reason.
+#[test]
+fn cancel_the_wall_time_and_the_time_budget_stop_a_long_terminal_set() {
+    // cancel (the server's wall time is 600 s, the job has no budget)
+    let db = TempDb::new("terminal-stop");
+    let server = stmpc_service::start(config(&db), None).unwrap();
+    let c = Client::new(&server.url(), Some(TOKEN.into()));
+    let spec = vehicle4_mrpi_spec(None);
+    let (s, v) = post(&c, "/v1/designs", "application/json", &body(&spec));
+    assert_eq!(s, 202, "{v}");
+    let job = v["job"].as_str().unwrap().to_string();
+    for _ in 0..2000 {
+        if c.get(&format!("/v1/jobs/{job}")).unwrap().json()["stage"] == "design" {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let a = c
+        .send("DELETE", &format!("/v1/jobs/{job}"), "", b"")
+        .unwrap();
+    assert_eq!(a.status, 200, "{:?}", a.json());
+    let st = finished(&c, &job);
+    assert_eq!(st["state"], "cancelled", "{st}");
+    drop(server);
+    // the wall time of a server (1 s here)
+    let db = TempDb::new("terminal-wall");
+    let mut cfg = config(&db);
+    cfg.limits.max_seconds = 1.0;
+    let server = stmpc_service::start(cfg, None).unwrap();
+    let c = Client::new(&server.url(), Some(TOKEN.into()));
+    let (s, v) = post(&c, "/v1/designs", "application/json", &body(&spec));
+    assert_eq!(s, 202, "{v}");
+    let st = finished(&c, v["job"].as_str().unwrap());
+    assert_eq!(st["state"], "failed", "{st}");
+    assert!(st["error"].as_str().unwrap().contains("wall time"), "{st}");
+    // the design's own time budget (another design: another hash)
+    let budgeted = vehicle4_mrpi_spec(Some(0.2));
+    assert_ne!(content_hash(&budgeted), content_hash(&spec));
+    let (s, v) = post(&c, "/v1/designs", "application/json", &body(&budgeted));
+    assert_eq!(s, 202, "{v}");
+    let st = finished(&c, v["job"].as_str().unwrap());
+    assert_eq!(st["state"], "failed", "{st}");
+    let why = st["error"].as_str().unwrap();
+    assert!(
+        why.starts_with("terminal set: stopped: the time budget of 0.2 s ran out"),
+        "{st}"
+    );
+}
+
+/// A translator whose every call blocks until released (a slow scenario translation:
+/// before the fix two of them held both async threads and `/v1/health` timed out).
+struct Blocking {
+    entered: std::sync::atomic::AtomicUsize,
+    released: std::sync::atomic::AtomicBool,
+}
+
+impl Translator for Blocking {
+    fn design(&self, _body: &str, _f: BodyFormat) -> Result<DesignSpec, ApiError> {
+        use std::sync::atomic::Ordering;
+        self.entered.fetch_add(1, Ordering::SeqCst);
+        // bounded: 30 s at most, whatever the test does
+        for _ in 0..3000 {
+            if self.released.load(Ordering::SeqCst) {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        Err(ApiError::unprocessable("system.T_s", "refused"))
+    }
+    fn fleet(&self, body: &str, f: BodyFormat) -> Result<FleetSpec, ApiError> {
+        self.design(body, f)?;
+        Err(ApiError::unprocessable("fleet", "refused"))
+    }
+}
+
+/// Four slow submissions at once (more than the two async threads): the server still
+/// answers `/v1/health` while they are being translated, then refuses each.
+#[test]
+fn slow_submissions_leave_the_server_answering() {
+    use std::sync::atomic::Ordering;
+    let db = TempDb::new("hostile");
+    let t = std::sync::Arc::new(Blocking {
+        entered: 0.into(),
+        released: false.into(),
+    });
+    // released when the test ends, also when it fails
+    struct Release(std::sync::Arc<Blocking>);
+    impl Drop for Release {
+        fn drop(&mut self) {
+            self.0.released.store(true, Ordering::SeqCst);
+        }
+    }
+    let _release = Release(std::sync::Arc::clone(&t));
+    let server = stmpc_service::start(config(&db), Some(t.clone())).unwrap();
+    let url = server.url();
+    let answers = std::thread::scope(|s| {
+        let posts: Vec<_> = (0..4)
+            .map(|_| {
+                let url = url.clone();
+                s.spawn(move || {
+                    let c = Client::new(&url, Some(TOKEN.into()));
+                    c.send("POST", "/v1/designs", "application/toml", b"[system]")
+                        .map(|a| a.status)
+                })
+            })
+            .collect();
+        // every submission is in the translator (bounded wait: 10 s)
+        for _ in 0..1000 {
+            if t.entered.load(Ordering::SeqCst) >= 4 {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let health = Client::with_timeout(&url, None, 5.0)
+            .unwrap()
+            .get("/v1/health")
+            .map(|a| a.status);
+        t.released.store(true, Ordering::SeqCst);
+        let statuses: Vec<_> = posts.into_iter().map(|h| h.join().unwrap()).collect();
+        (health, statuses)
+    });
+    let (health, statuses) = answers;
+    assert_eq!(health.unwrap(), 200);
+    assert_eq!(t.entered.load(Ordering::SeqCst), 4);
+    for st in statuses {
+        assert_eq!(st.unwrap(), 422);
+    }
+}
+
+/// The time budget reaches the family on the server (it ran to `max_sets` there): the
+/// grid generator with `X` × 10⁴ (its family never stops growing) and 2,000 sets asked
+/// for stops at its budget, stored with status `budget` and fewer sets.
+#[test]
+fn a_time_budget_stops_the_family_on_the_server() {
+    let db = TempDb::new("budget");
+    let server = stmpc_service::start(config(&db), None).unwrap();
+    let c = Client::new(&server.url(), Some(TOKEN.into()));
+    let sys = stmpc_engine::seed::grid_generator(0.1)
+        .unwrap()
+        .with_state_constraints(HPolytope::from_box(&[-2e6, -6e5], &[2e6, 6e5]).unwrap())
+        .unwrap();
+    let settings = Design::new(sys.clone())
+        .require(HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8]).unwrap())
+        .family(FamilySettings::fixed(2000))
+        .settings();
+    let spec = DesignSpec {
+        system: sys.to_json(),
+        settings,
+        contains_plus_terminal: Vec::new(),
+        time_budget_s: Some(0.3),
+    };
+    let (s, v) = post(&c, "/v1/designs", "application/json", &body(&spec));
+    assert_eq!(s, 202, "{v}");
+    let st = finished(&c, v["job"].as_str().unwrap());
+    assert_eq!(st["state"], "done", "{st}");
+    assert_eq!(st["max_sets"], 2000, "{st}");
+    let json = c.family(&content_hash(&spec), false).unwrap();
+    let served = StoredController::from_json_str(std::str::from_utf8(&json).unwrap()).unwrap();
+    assert!(
+        matches!(
+            served.family.status,
+            stmpc_engine::family::FamilyStatus::Budget { .. }
+        ),
+        "{:?}",
+        served.family.status
+    );
+    assert!(served.family.n() < 2000);
 }

@@ -100,6 +100,7 @@ pub fn grid_spec(n: usize, x: f64) -> DesignSpec {
         system: sys.to_json(),
         settings: p.settings,
         contains_plus_terminal: Vec::new(),
+        time_budget_s: None,
     }
 }
 
