@@ -215,7 +215,7 @@ pub enum EngineError {
     },
     /// The zero-order hold of a continuous-time model at a sampling time too long for
     /// double precision ([`crate::LtiSystem::discretize`]).
-    #[error("T_s = {ts}: the zero-order hold e^([A_c B_c; 0 0]·T_s) is beyond double precision (‖[A_c B_c]‖₁·T_s = {norm:e}; the norm or the exponential is not a finite double): choose a smaller T_s")]
+    #[error("T_s = {ts:?}: the zero-order hold e^([A_c B_c; 0 0]·T_s) is beyond double precision (‖[A_c B_c]‖₁·T_s = {norm:e}; the norm or the exponential is not a finite double): choose a smaller T_s")]
     SamplingTimeTooLong {
         /// `T_s`.
         ts: f64,

@@ -539,7 +539,7 @@ mod tests {
         for ts in [1e308, f64::MAX] {
             let e = LtiSystem::discretize(&ac, &bc, ts).unwrap_err();
             assert!(matches!(e, EngineError::SamplingTimeTooLong { .. }), "{e}");
-            assert!(e.to_string().starts_with(&format!("T_s = {ts}: ")), "{e}");
+            assert!(e.to_string().starts_with(&format!("T_s = {ts:?}: ")), "{e}");
         }
         // the exponential overflows: e^(1·1000)
         let e = LtiSystem::discretize(&faer::mat![[1.0]], &faer::mat![[1.0]], 1000.0);

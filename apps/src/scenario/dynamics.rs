@@ -93,6 +93,14 @@ impl DynamicsSpec {
                 format!("sampling time {ts} must be positive"),
             ));
         }
+        // the zero-order hold's cost is bounded, its result may still not be a double
+        if let Some(ts) = f.ts {
+            if let Err(e @ stmpc_engine::EngineError::SamplingTimeTooLong { .. }) =
+                LtiSystem::discretize(&mat(f.a.1), &mat(f.b.1), ts)
+            {
+                return Err(err(&format!("{path}.T_s"), e.to_string()));
+            }
+        }
         self.X.validate(&format!("{path}.X"), n)?;
         if let Some(names) = &self.states {
             if names.len() != n {
@@ -221,6 +229,16 @@ mod tests {
             s.validate("system").unwrap_err().to_string(),
             "system.T_s: sampling time 0 must be positive"
         );
+        // a hold double precision cannot compute: refused at once, naming T_s
+        for ts in [1e308, f64::MAX] {
+            s.T_s = Some(ts);
+            let e = s.validate("system").unwrap_err().to_string();
+            assert!(
+                e.starts_with(&format!("system.T_s: T_s = {ts:?}: the zero-order hold")),
+                "{e}"
+            );
+        }
+        s.T_s = Some(0.0);
         s.A = s.A_c.clone();
         assert_eq!(
             s.validate("system").unwrap_err().to_string(),
