@@ -17,11 +17,10 @@ use crate::studies::fleet::{class_design, class_from, ClassSummary};
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
-use std::time::{Duration, Instant};
-use stmpc_engine::stored::StoredController;
+use std::time::Duration;
 use stmpc_graph::fleet::VehicleClass;
-use stmpc_service::client::Client;
-use stmpc_service::spec::{BallTarget, BodyFormat, DesignSpec, FleetSpec};
+use stmpc_service::client::{check_family, Client};
+use stmpc_service::spec::{content_hash, BallTarget, BodyFormat, DesignSpec, FleetSpec};
 
 /// Where and how to ask: the server, its token, and how long to wait for the fleet.
 #[derive(Debug, Clone)]
@@ -30,7 +29,8 @@ pub struct Remote {
     pub url: String,
     /// The bearer token, if the server wants one.
     pub token: Option<String>,
-    /// The longest wait for all the classes' families (submission, queue, computation).
+    /// The longest wait for all the classes' families (submission, queue, computation,
+    /// fetching), and for each request (a connect, a read).
     pub timeout: Duration,
 }
 
@@ -53,6 +53,7 @@ fn class_spec(s: &FleetScenario, c: usize) -> Result<DesignSpec> {
             coordinates: cd.pos.to_vec(),
             radius: cd.delta,
         }],
+        time_budget_s: None,
     })
 }
 
@@ -94,36 +95,53 @@ fn submitted(answer: &serde_json::Value, class: &str) -> Result<(String, Option<
 }
 
 /// Every class of `s` designed by the server: the fleet submitted once (its classes
-/// deduplicated and computed in parallel there), each job followed until it is done or
-/// `remote.timeout` has passed, each family fetched as `.npz` (the stored controller bit
-/// for bit, faster to read than its JSON) and checked as the local run checks it
-/// ([`class_from`]). `progress(done, total)` after each class's job.
+/// deduplicated and computed in parallel there), each job followed until it is done,
+/// each family fetched as `.npz` (the stored controller bit for bit, faster to read than
+/// its JSON), checked to be the class's design ([`check_family`]: the hash the server
+/// answered with is the class's content hash, the system with its `U`, the settings,
+/// `x_eq`, `u_eq`, the design hash, the controller) and checked as the local run checks
+/// it ([`class_from`]). Every request and the whole wait end within `remote.timeout`.
+/// `progress(done, total)` after each class's job.
 ///
 /// # Errors
 /// The server refusing the fleet (with its field), a failed or cancelled job, the
-/// timeout, a family that does not load or does not meet eq. (60).
+/// timeout, an answer that is not the class's design (naming the class and what
+/// differs), a family that does not load or does not meet eq. (60).
 pub fn design_classes_remote(
     s: &FleetScenario,
     remote: &Remote,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<(VehicleClass, ClassSummary)>> {
-    let start = Instant::now();
     let spec = fleet_spec(s)?;
-    let client = Client::new(&remote.url, remote.token.clone());
+    let client = Client::with_timeout(
+        &remote.url,
+        remote.token.clone(),
+        remote.timeout.as_secs_f64(),
+    )?;
     let body = serde_json::to_vec(&spec)?;
     let answer = client.submit("/v1/fleets", &body, BodyFormat::Json, remote.timeout)?;
     let total = s.fleet.classes.len();
     let mut hashes = BTreeMap::new();
     for cl in &s.fleet.classes {
-        let (hash, job) = submitted(&answer, &cl.name)?;
+        let name = &cl.name;
+        let (hash, job) = submitted(&answer, name)?;
+        let want = spec
+            .classes
+            .get(name)
+            .map(content_hash)
+            .with_context(|| format!("class {name:?}: not in the fleet's spec"))?;
+        if hash != want {
+            anyhow::bail!(
+                "class {name:?}: the server answered with the hash {hash:?}, but the class's design has the content hash {want} (not using another design's family)"
+            );
+        }
         if let Some(job) = job {
-            let left = remote.timeout.saturating_sub(start.elapsed());
             client
-                .wait_job(&job, left, &mut |_| {})
-                .with_context(|| format!("class {:?} (job {job})", cl.name))?;
+                .wait_job(&job, remote.timeout, &mut |_| {})
+                .with_context(|| format!("class {name:?} (job {job})"))?;
         }
         progress(hashes.len() + 1, total);
-        hashes.insert(cl.name.clone(), hash);
+        hashes.insert(name.clone(), hash);
     }
     // fetched and loaded in parallel (the client is shared: one agent, a connection per
     // thread); `.npz` is the stored controller bit for bit and reads faster than JSON
@@ -131,12 +149,12 @@ pub fn design_classes_remote(
         .into_par_iter()
         .map(|c| {
             let name = &s.fleet.classes[c].name;
-            let bytes = client.family(&hashes[name], true)?;
-            let stored = StoredController::from_npz(&bytes)
-                .with_context(|| format!("class {name:?}: the server's family"))?;
-            let ctrl = stored
-                .to_controller()
-                .with_context(|| format!("class {name:?}: the server's family"))?;
+            let context = || format!("class {name:?}: the server's family");
+            let hash = &hashes[name];
+            let bytes = client.family(hash, true).with_context(context)?;
+            let stored =
+                check_family(&spec.classes[name], hash, &bytes, true).with_context(context)?;
+            let ctrl = stored.to_controller().with_context(context)?;
             let family_ms = 1e3 * ctrl.family().seconds.iter().sum::<f64>();
             class_from(s, c, ctrl, family_ms)
         })

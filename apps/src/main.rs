@@ -98,8 +98,9 @@ enum Cmd {
         /// named by STMPC_TOKEN_FILE, or STMPC_TOKEN).
         #[arg(long, requires = "server")]
         token_file: Option<PathBuf>,
-        /// Give up on the server after this many seconds.
-        #[arg(long, default_value_t = 3600.0, requires = "server")]
+        /// Give up on the server after this many seconds (every connect and read, and
+        /// the whole wait; positive and finite).
+        #[arg(long, default_value_t = 3600.0, requires = "server", value_parser = timeout_seconds)]
         timeout: f64,
     },
     /// Scaling studies: CSV and SVG per study into `--out` (see BENCHMARKS.md).
@@ -169,6 +170,11 @@ enum Cmd {
         /// The server's bearer token: the first line of this file.
         #[arg(long, requires = "server")]
         token_file: Option<PathBuf>,
+        /// Give up on the server after this many seconds: every connect and read, and
+        /// the whole wait for the job (positive and finite; default: 60 s per request,
+        /// up to a day for the job).
+        #[arg(long, requires = "server", value_parser = timeout_seconds)]
+        timeout: Option<f64>,
     },
     /// A precomputation service: designs and fleets over HTTP, cached in SQLite.
     ///
@@ -210,6 +216,23 @@ enum ScenarioAction {
         #[arg(value_enum, default_value = "grid")]
         kind: stmpc_apps::scenario::template::Template,
     },
+}
+
+/// `--timeout`: seconds, positive and finite, and a duration the clock can add.
+fn timeout_seconds(text: &str) -> std::result::Result<f64, String> {
+    let t: f64 = text
+        .trim()
+        .parse()
+        .map_err(|e| format!("{text:?} is not a number of seconds: {e}"))?;
+    if !(t.is_finite() && t > 0.0) {
+        return Err(format!("{t}: must be a positive, finite number of seconds"));
+    }
+    std::time::Duration::try_from_secs_f64(t)
+        .ok()
+        .filter(|d| !d.is_zero())
+        .and_then(|d| std::time::Instant::now().checked_add(d))
+        .map(|_| t)
+        .ok_or_else(|| format!("{t}: too long a duration for the clock"))
 }
 
 /// Writing to a closed pipe (`stmpc fleet | head`) ends the program quietly with
@@ -327,10 +350,15 @@ fn run(cli: Cli) -> Result<()> {
             format,
             server,
             token_file,
+            timeout,
         } => match (server, format) {
             (Some(url), f) => {
-                let token = stmpc_apps::serve::client_token(token_file.as_deref())?;
-                stmpc_apps::serve::family_remote(&g, &system, f, &out, &url, token)
+                let server = stmpc_apps::serve::FamilyServer {
+                    url,
+                    token: stmpc_apps::serve::client_token(token_file.as_deref())?,
+                    timeout,
+                };
+                stmpc_apps::serve::family_remote(&g, &system, f, &out, &server)
             }
             (None, stmpc_apps::serve::FamilyFormat::Npz) => {
                 stmpc_apps::serve::family_npz(&g, &system, certify, &out)

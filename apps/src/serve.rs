@@ -9,7 +9,7 @@
 
 use crate::commands::Global;
 use crate::scenario::fleet::FleetScenario;
-use crate::scenario::single::{Run, Scenario};
+use crate::scenario::single::{Run, Scenario, ScenarioError};
 use crate::scenario::{limits, single};
 use anyhow::{Context, Result};
 use std::io::Write;
@@ -57,48 +57,36 @@ pub enum FamilyFormat {
 /// Scenario files of this crate (single systems, TOML or JSON) as canonical designs.
 pub struct ScenarioTranslator;
 
+/// A scenario whose text does not parse (400) or whose values are refused (422, as the
+/// canonical form's settings are), the error naming its field.
+fn parsed<T: serde::de::DeserializeOwned>(
+    body: &str,
+    format: BodyFormat,
+    validate: impl FnOnce(&T) -> Result<(), ScenarioError>,
+) -> Result<T, ApiError> {
+    let s: T = match format {
+        BodyFormat::Toml => crate::scenario::parse::from_toml(body)
+            .map_err(|e| ApiError::bad_request(&e.path, e.to_string()))?,
+        BodyFormat::Json => stmpc_service::spec::from_json(body.as_bytes())?,
+    };
+    validate(&s).map_err(|e| ApiError::unprocessable(&e.path, e.to_string()))?;
+    Ok(s)
+}
+
 impl Translator for ScenarioTranslator {
     fn design(&self, body: &str, format: BodyFormat) -> Result<DesignSpec, ApiError> {
-        let s = match format {
-            BodyFormat::Toml => Scenario::from_toml(body).map_err(|e| scenario_error(&e))?,
-            BodyFormat::Json => {
-                let s: Scenario = stmpc_service::spec::from_json(body.as_bytes())?;
-                s.validate().map_err(|e| scenario_error(&e))?;
-                s
-            }
-        };
-        design_spec(&s).map_err(|e| ApiError::bad_request("scenario", format!("{e:#}")))
+        let s: Scenario = parsed(body, format, |s: &Scenario| s.validate().map(|_| ()))?;
+        design_spec(&s).map_err(|e| ApiError::unprocessable("scenario", format!("{e:#}")))
     }
 
     /// A fleet scenario file (TOML or JSON): each class as `stmpc fleet --server` sends
     /// it ([`crate::fleet_client::fleet_spec`]; the classes' `T⁰` and checks are computed
     /// here, before the answer).
     fn fleet(&self, body: &str, format: BodyFormat) -> Result<FleetSpec, ApiError> {
-        let s = match format {
-            BodyFormat::Toml => {
-                FleetScenario::from_toml_with(body, &[]).map_err(|e| scenario_error(&e))?
-            }
-            BodyFormat::Json => {
-                let s: FleetScenario = stmpc_service::spec::from_json(body.as_bytes())?;
-                s.validate().map_err(|e| scenario_error(&e))?;
-                s
-            }
-        };
+        let s: FleetScenario = parsed(body, format, FleetScenario::validate)?;
         crate::fleet_client::fleet_spec(&s)
-            .map_err(|e| ApiError::bad_request("fleet", format!("{e:#}")))
+            .map_err(|e| ApiError::unprocessable("fleet", format!("{e:#}")))
     }
-}
-
-/// A scenario error as a 400 naming its field (the text before the first `: `).
-fn scenario_error(e: &dyn std::fmt::Display) -> ApiError {
-    let text = e.to_string();
-    let field = text
-        .split_once(": ")
-        .map(|(f, _)| f)
-        .filter(|f| !f.contains(' '))
-        .unwrap_or("scenario")
-        .to_string();
-    ApiError::bad_request(&field, text)
 }
 
 /// The canonical design of a scenario: the system and the settings `stmpc family`
@@ -117,6 +105,24 @@ pub fn design_spec(s: &Scenario) -> Result<DesignSpec> {
         system: sys.to_json(),
         settings: p.settings,
         contains_plus_terminal: Vec::new(),
+        time_budget_s: s.family.time_budget_s,
+    })
+}
+
+/// The canonical design a scenario stands for, without computing anything (no `T⁰`):
+/// what a client of `stmpc family --server` checks the server's answer against
+/// ([`stmpc_service::client::check_family`]); equal to [`design_spec`] (a test holds
+/// them equal).
+///
+/// # Errors
+/// The scenario's validation and its system.
+pub fn submitted_spec(s: &Scenario) -> Result<DesignSpec> {
+    let (sys, design) = crate::studies::design::builder(s, None)?;
+    Ok(DesignSpec {
+        system: sys.to_json(),
+        settings: design.settings(),
+        contains_plus_terminal: Vec::new(),
+        time_budget_s: s.family.time_budget_s,
     })
 }
 
@@ -186,28 +192,54 @@ pub fn family_file(format: FamilyFormat) -> &'static str {
     }
 }
 
+/// Where `stmpc family --server` asks, and for how long.
+#[derive(Debug, Clone)]
+pub struct FamilyServer {
+    /// The server's URL.
+    pub url: String,
+    /// The bearer token.
+    pub token: Option<String>,
+    /// `--timeout`: every connect and read and the whole wait end within it (`None`:
+    /// 60 s per request and up to a day for the job).
+    pub timeout: Option<f64>,
+}
+
 /// `stmpc family --server URL`: the scenario is sent as TOML, the job followed, the
-/// family fetched in `format` into `OUT/family.json` or `OUT/family.npz`.
+/// family fetched in `format` and checked against the design the scenario stands for
+/// ([`submitted_spec`], [`stmpc_service::client::check_family`]: the hash, the file,
+/// the system, the settings, the controller) before it is written to
+/// `OUT/family.json` or `OUT/family.npz`.
 pub fn family_remote(
     cli: &Global,
     system: &Path,
     format: FamilyFormat,
     out: &Path,
-    server: &str,
-    token: Option<String>,
+    server: &FamilyServer,
 ) -> Result<()> {
     let mut lim = limits::Limits::default();
     lim.apply_all(&cli.limits)?;
     let text = limits::read_input(system, &lim, limits::TOML_BYTES_PER_BYTE)?;
-    let client = stmpc_service::client::Client::new(server, token);
-    let wait = std::time::Duration::from_secs(24 * 3600);
-    let (hash, bytes) = client.design(
+    let scenario = single::Scenario::from_toml_with(&text, &cli.limits)?;
+    let spec = submitted_spec(&scenario)?;
+    let (client, wait) = match server.timeout {
+        Some(t) => (
+            stmpc_service::client::Client::with_timeout(&server.url, server.token.clone(), t)?,
+            std::time::Duration::try_from_secs_f64(t).with_context(|| format!("--timeout {t}"))?,
+        ),
+        None => (
+            stmpc_service::client::Client::new(&server.url, server.token.clone()),
+            std::time::Duration::from_secs(24 * 3600),
+        ),
+    };
+    let (hash, bytes, _) = client.checked_design(
+        &spec,
         text.as_bytes(),
         BodyFormat::Toml,
         format == FamilyFormat::Npz,
         wait,
         &mut |_| {},
     )?;
+    let server = &server.url;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let file = out.join(family_file(format));
     write_atomic(&file, &bytes)?;
@@ -374,6 +406,8 @@ mod tests {
             crate::studies::design::design_with(&s, &mut |_| Ok(()), &mut |_| Ok(())).unwrap();
         assert_eq!(spec.settings, local.settings);
         assert_eq!(spec.system, local.sys.to_json());
+        // what a client checks the answer against, without computing T⁰
+        assert_eq!(submitted_spec(&s).unwrap(), spec);
         let dir = std::env::temp_dir().join(format!("stmpc-serve-test-{}", std::process::id()));
         let db = dir.join("s.db");
         std::fs::create_dir_all(&dir).unwrap();
@@ -402,6 +436,54 @@ mod tests {
         assert_eq!(a.status, 400, "{:?}", a.json());
         drop(server);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// `[family] time_budget_s` reaches the canonical design and its hash (1 s, 1e308 s
+    /// and none hashed alike once), a budget the engine refuses and a `T_s` whose hold
+    /// double precision cannot compute are 422 naming the field, a scenario that does
+    /// not parse is 400.
+    #[test]
+    fn the_translator_carries_the_time_budget_and_refuses_bad_values() {
+        let grid = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/grid.toml"),
+        )
+        .unwrap();
+        let t = ScenarioTranslator;
+        let budgeted = |b: &str| grid.replace("max_sets = 219", &format!("max_sets = 20\n{b}"));
+        let mut hashes = std::collections::BTreeSet::new();
+        for (b, want) in [
+            ("", None),
+            ("time_budget_s = 1", Some(1.0)),
+            ("time_budget_s = 1e308", Some(1e308)),
+        ] {
+            let spec = t.design(&budgeted(b), BodyFormat::Toml).unwrap();
+            assert_eq!(spec.time_budget_s, want, "{b}");
+            assert!(
+                hashes.insert(stmpc_service::spec::content_hash(&spec)),
+                "{b}"
+            );
+        }
+        for (text, status, field) in [
+            (budgeted("time_budget_s = 0"), 422, "family.time_budget_s"),
+            (budgeted("time_budget_s = -1"), 422, "family.time_budget_s"),
+            (budgeted("time_budget_s = nan"), 422, "family.time_budget_s"),
+            (budgeted("time_budget_s = inf"), 422, "family.time_budget_s"),
+            (
+                budgeted("time_budget_s = \"1\""),
+                400,
+                "family.time_budget_s",
+            ),
+            (grid.replace("T_s = 0.2", "T_s = 1e308"), 422, "system.T_s"),
+            (
+                grid.replace("max_sets = 219", "max_sets = 0"),
+                422,
+                "family.max_sets",
+            ),
+        ] {
+            let e = t.design(&text, BodyFormat::Toml).unwrap_err();
+            assert_eq!(e.status.as_u16(), status, "{e:?}");
+            assert_eq!(e.field.as_deref(), Some(field), "{e:?}");
+        }
     }
 
     #[test]
