@@ -250,10 +250,12 @@ impl DesignSpec {
     /// `T⁰`, the family and the controller. Releases the GIL; `progress(index, facets,
     /// seconds)` is called after every set (return `False` to stop: the design is
     /// returned with status `"interrupted"`); Ctrl-C raises `stmpc.Interrupted`, whose
-    /// `.design` keeps the sets computed so far. `time_budget_s` bounds the family's
-    /// wall time: when it runs out the design is returned with status `"budget"`
-    /// (`status_detail["kind"] == "time"`) and every set computed so far; it is a limit of
-    /// this run, not part of the spec (nor of its hash).
+    /// `.design` keeps the sets computed so far (within 50 ms or so, inside a set too;
+    /// during the terminal set it raises `KeyboardInterrupt`: nothing to keep yet).
+    /// `time_budget_s` bounds the design's wall time, the terminal set's included: when
+    /// it runs out in the family the design is returned with status `"budget"`
+    /// (`status_detail["kind"] == "time"`) and every set computed so far, in the terminal
+    /// set it raises; it is a limit of this run, not part of the spec (nor of its hash).
     #[pyo3(signature = (progress=None, time_budget_s=None))]
     fn build(
         &self,
@@ -314,6 +316,58 @@ impl DesignProgress for PyProgress {
     }
 }
 
+/// Ctrl-C while the engine runs: the design's stop request
+/// ([`RustDesign::stop_when`]), polled by every long stage (the terminal set's LPs, the
+/// family's steps). Python runs signal handlers on the main thread only, so the check
+/// runs there, at most every 50 ms; once a signal has raised, the request stays on and
+/// the exception is kept for the caller.
+struct Signals {
+    thread: std::thread::ThreadId,
+    last: std::sync::Mutex<std::time::Instant>,
+    raised: std::sync::Mutex<Option<PyErr>>,
+    hit: std::sync::atomic::AtomicBool,
+}
+
+impl Signals {
+    fn new() -> Self {
+        Signals {
+            thread: std::thread::current().id(),
+            last: std::sync::Mutex::new(std::time::Instant::now()),
+            raised: std::sync::Mutex::new(None),
+            hit: std::sync::atomic::AtomicBool::new(false),
+        }
+    }
+
+    fn pending(&self) -> bool {
+        use std::sync::atomic::Ordering;
+        if self.hit.load(Ordering::SeqCst) {
+            return true;
+        }
+        if std::thread::current().id() != self.thread {
+            return false;
+        }
+        {
+            let mut last = self.last.lock().unwrap_or_else(|p| p.into_inner());
+            if last.elapsed() < std::time::Duration::from_millis(50) {
+                return false;
+            }
+            *last = std::time::Instant::now();
+        }
+        Python::attach(|py| match py.check_signals() {
+            Ok(()) => false,
+            Err(e) => {
+                *self.raised.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                self.hit.store(true, Ordering::SeqCst);
+                true
+            }
+        })
+    }
+
+    fn take(&self) -> Option<PyErr> {
+        self.raised.lock().unwrap_or_else(|p| p.into_inner()).take()
+    }
+}
+
 fn build(
     py: Python<'_>,
     spec: &DesignSpec,
@@ -331,13 +385,23 @@ fn build(
         error: None,
     };
     let (sys, settings) = (spec.system.clone(), spec.settings.clone());
+    let signals = std::sync::Arc::new(Signals::new());
+    let watch = std::sync::Arc::clone(&signals);
     let built = py.detach(|| {
-        RustDesign::from_settings(sys, &settings)
-            .and_then(|d| d.time_budget(time_budget_s).build(&mut prog))
+        RustDesign::from_settings(sys, &settings).and_then(|d| {
+            d.time_budget(time_budget_s)
+                .stop_when(std::sync::Arc::new(move || watch.pending()))
+                .build(&mut prog)
+        })
     });
-    let designed = built.map_err(engine)?;
+    let ctrl_c = signals.take();
+    let designed = match built {
+        Ok(d) => d,
+        // Ctrl-C before T⁰ existed: no sets to keep, the KeyboardInterrupt itself
+        Err(e) => return Err(ctrl_c.unwrap_or_else(|| engine(e))),
+    };
     let design = Design::from_designed(designed)?;
-    if let Some(e) = prog.error {
+    if let Some(e) = prog.error.or(ctrl_c) {
         if e.is_instance_of::<PyKeyboardInterrupt>(py) {
             let err = Interrupted::new_err(
                 "design interrupted (Ctrl-C); `.design` holds the sets computed so far",

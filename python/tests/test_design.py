@@ -5,6 +5,7 @@ import os
 import pathlib
 import pickle
 import subprocess
+import _thread
 import threading
 import time
 import zipfile
@@ -225,6 +226,32 @@ def test_ctrl_c_raises_interrupted_with_the_sets_so_far():
         grid_spec().build(progress=progress)
     assert isinstance(e.value, KeyboardInterrupt)
     assert e.value.design.N == 4 and e.value.design.status == "interrupted"
+
+
+def vehicle4_coupled():
+    """The 4-D coupled vehicle of apps/scenarios/vehicle4_coupled.toml."""
+    Ac = [[0, 0, 1, 0], [0, 0, 0, 1], [0, 0, -0.1, 0.2], [0, 0, -0.2, -0.1]]
+    Bc = [[0, 0], [0, 0], [1, 0], [0, 1]]
+    X = stmpc.Polytope.from_box([-20, -20, -5, -5], [20, 20, 5, 5])
+    U = stmpc.Polytope.from_box([-2, -2], [2, 2])
+    D = stmpc.Polytope.from_box([-0.005, -0.005, -0.01, -0.01], [0.005, 0.005, 0.01, 0.01])
+    return stmpc.System.from_continuous(Ac, Bc, 0.1, X, U, D)
+
+
+def test_ctrl_c_and_the_time_budget_reach_the_terminal_set():
+    # the mRPI set of the coupled vehicle takes minutes (10⁵ candidate facets minimised
+    # by LPs); Ctrl-C was raised only when the set was done, and the time budget bounded
+    # the family alone. The budget of 20 s is the test's own bound: a missed Ctrl-C fails
+    # with the budget's error instead of hanging.
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            stmpc.design(vehicle4_coupled(), terminal="mrpi", N=5, time_budget_s=20.0)
+    finally:
+        timer.cancel()
+    with pytest.raises(stmpc.StmpcError, match="terminal set: stopped: the time budget of 0.3 s"):
+        stmpc.design(vehicle4_coupled(), terminal="mrpi", N=5, time_budget_s=0.3)
 
 
 def test_a_facet_budget_gives_certified_inner_sets_and_the_guarantees_hold():

@@ -290,7 +290,8 @@ pub struct JobLimits {
     pub max_states: usize,
     /// Largest number of vehicles of a fleet.
     pub max_vehicles: usize,
-    /// Wall time of one job, seconds (the job fails when a set ends after it).
+    /// Wall time of one job, seconds (checked inside every long stage of the design, the
+    /// terminal set's included: the job fails within about 100 ms of it).
     pub max_seconds: f64,
 }
 
