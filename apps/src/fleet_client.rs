@@ -152,9 +152,8 @@ pub fn design_classes_remote(
             let context = || format!("class {name:?}: the server's family");
             let hash = &hashes[name];
             let bytes = client.family(hash, true).with_context(context)?;
-            let stored =
+            let (_, ctrl) =
                 check_family(&spec.classes[name], hash, &bytes, true).with_context(context)?;
-            let ctrl = stored.to_controller().with_context(context)?;
             let family_ms = 1e3 * ctrl.family().seconds.iter().sum::<f64>();
             class_from(s, c, ctrl, family_ms)
         })

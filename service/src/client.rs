@@ -11,6 +11,7 @@ use crate::error::ServiceError;
 use crate::spec::{content_hash, validate_hash, validate_job_id, BodyFormat, DesignSpec};
 use serde_json::Value;
 use std::time::{Duration, Instant};
+use stmpc_engine::controller::Controller;
 use stmpc_engine::stored::StoredController;
 
 /// The largest answer read (a family file).
@@ -381,7 +382,7 @@ impl Client {
     }
 
     /// [`Client::design`] of `body`, the submission whose canonical design is `spec`, with
-    /// the answer checked against it ([`check_family`]): `(hash, bytes, controller)`.
+    /// the answer checked against it ([`check_family`]): `(hash, bytes, stored)`.
     ///
     /// # Errors
     /// As [`Client::design`], and [`ServiceError::Untrusted`] when the server's hash or
@@ -396,7 +397,7 @@ impl Client {
         on_progress: &mut dyn FnMut(usize),
     ) -> Result<(String, Vec<u8>, StoredController), ServiceError> {
         let (hash, bytes) = self.design(body, format, npz, wait, on_progress)?;
-        let stored = check_family(spec, &hash, &bytes, npz)?;
+        let (stored, _) = check_family(spec, &hash, &bytes, npz)?;
         Ok((hash, bytes, stored))
     }
 }
@@ -407,7 +408,8 @@ impl Client {
 /// design hash matches its content ([`StoredController::design_hash_mismatches`]); its
 /// system (`A`, `B`, `X`, `U`, `D`, `T_s`), its design settings and the equilibrium and
 /// cost it runs with are those of `spec` (up to the last bits a JSON round trip may
-/// change); and it loads as a controller ([`StoredController::to_controller`]).
+/// change); and it loads as a controller ([`StoredController::to_controller`]), which is
+/// returned with it.
 ///
 /// # Errors
 /// [`ServiceError::Untrusted`] naming the part that differs.
@@ -416,7 +418,7 @@ pub fn check_family(
     hash: &str,
     bytes: &[u8],
     npz: bool,
-) -> Result<StoredController, ServiceError> {
+) -> Result<(StoredController, Controller), ServiceError> {
     let untrusted = |part: &str, message: String| ServiceError::Untrusted {
         part: part.to_string(),
         message,
@@ -468,10 +470,10 @@ pub fn check_family(
             return Err(untrusted(&at, "differs from the submission".into()));
         }
     }
-    stored
+    let controller = stored
         .to_controller()
         .map_err(|e| untrusted("controller", e.to_string()))?;
-    Ok(stored)
+    Ok((stored, controller))
 }
 
 fn to_value<T: serde::Serialize>(v: &T) -> Value {

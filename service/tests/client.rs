@@ -228,7 +228,9 @@ fn the_client_refuses_what_is_not_the_design_it_asked_for() {
     drop(peer);
     // and the npz form is checked the same way
     let npz = truth.to_npz().unwrap();
-    assert!(check_family(&spec, &hash, &npz, true).is_ok());
+    let (back, controller) = check_family(&spec, &hash, &npz, true).unwrap();
+    assert_eq!(back.family.sets, truth.family.sets);
+    assert_eq!(controller.family().n(), 3);
     let mut cut = npz.clone();
     cut.truncate(npz.len() / 2);
     let Err(ServiceError::Untrusted { part, .. }) = check_family(&spec, &hash, &cut, true) else {
