@@ -90,22 +90,38 @@ pub fn spectral_radius(m: &Mat<f64>) -> Result<f64> {
     Ok(ev.iter().map(|z| z.re.hypot(z.im)).fold(0.0, f64::max))
 }
 
-/// `‖M‖₁` (max column sum).
-fn norm1(m: &Mat<f64>) -> f64 {
+/// `‖M‖₁` (max column sum; infinite when a sum overflows, NaN when an entry is).
+pub fn norm1(m: &Mat<f64>) -> f64 {
     (0..m.ncols())
         .map(|j| (0..m.nrows()).map(|i| m[(i, j)].abs()).sum::<f64>())
-        .fold(0.0, f64::max)
+        .fold(0.0, |a: f64, v| {
+            if a.is_nan() || v.is_nan() {
+                f64::NAN
+            } else {
+                a.max(v)
+            }
+        })
 }
 
 /// The matrix exponential `e^M` by scaling and squaring with the diagonal `[6/6]` Padé
 /// approximant: `M` is scaled by `2⁻ˢ` until `‖M/2ˢ‖₁ ≤ 1/2`, the approximant
 /// `D⁻¹N` is formed with one LU solve, and the result is squared `s` times. The
-/// truncation error is below `10⁻¹⁵` relative for `‖M/2ˢ‖₁ ≤ 1/2`.
-pub fn expm(m: &Mat<f64>) -> Mat<f64> {
+/// truncation error is below `10⁻¹⁵` relative for `‖M/2ˢ‖₁ ≤ 1/2`. A finite norm
+/// needs at most [`EXPM_MAX_SQUARINGS`] squarings, so the cost is bounded whatever `M`.
+///
+/// # Errors
+/// [`EngineError::ExponentTooLarge`] when `‖M‖₁` is not finite (a NaN or infinite
+/// entry, or a column sum that overflows), or when `e^M` is not (its entries overflow:
+/// `e^{1000}`).
+pub fn expm(m: &Mat<f64>) -> Result<Mat<f64>> {
     let n = m.nrows();
     let norm = norm1(m);
+    if !norm.is_finite() {
+        return Err(EngineError::ExponentTooLarge { norm });
+    }
+    // norm / 0.5 < 2^1025 for any finite norm
     let s = if norm > 0.5 {
-        (norm / 0.5).log2().ceil() as i32
+        ((norm / 0.5).log2().ceil() as i32).min(EXPM_MAX_SQUARINGS)
     } else {
         0
     };
@@ -134,8 +150,15 @@ pub fn expm(m: &Mat<f64>) -> Mat<f64> {
     for _ in 0..s {
         e = &e * &e;
     }
-    e
+    if !norm1(&e).is_finite() {
+        return Err(EngineError::ExponentTooLarge { norm });
+    }
+    Ok(e)
 }
+
+/// The most squarings [`expm`] performs: `log₂(2·f64::MAX)` rounded up, what a finite
+/// `‖M‖₁` can need.
+pub const EXPM_MAX_SQUARINGS: i32 = 1025;
 
 #[cfg(test)]
 mod tests {
@@ -145,7 +168,7 @@ mod tests {
     fn expm_of_rotation_generator() {
         let t = 2.5f64;
         let m = faer::mat![[0.0, -t], [t, 0.0]];
-        let e = expm(&m);
+        let e = expm(&m).unwrap();
         assert!((e[(0, 0)] - t.cos()).abs() < 1e-14);
         assert!((e[(1, 0)] - t.sin()).abs() < 1e-14);
     }
@@ -153,12 +176,37 @@ mod tests {
     #[test]
     fn expm_of_nilpotent_and_diagonal() {
         let m = faer::mat![[0.0, 1.0], [0.0, 0.0]];
-        let e = expm(&m);
+        let e = expm(&m).unwrap();
         assert!((e[(0, 1)] - 1.0).abs() < 1e-15 && (e[(0, 0)] - 1.0).abs() < 1e-15);
         let d = faer::mat![[-3.0, 0.0], [0.0, 40.0]];
-        let e = expm(&d);
+        let e = expm(&d).unwrap();
         // squaring 2⁷ times amplifies round-off: relative 1e-13
         assert!((e[(0, 0)] / (-3.0f64).exp() - 1.0).abs() < 1e-13);
         assert!((e[(1, 1)] / 40.0f64.exp() - 1.0).abs() < 1e-13);
+    }
+
+    /// A norm that overflows (the grid generator's `A_c` at `T_s = 1e308`: this hung
+    /// for `i32::MAX` squarings once), an infinite or NaN entry, or an exponential that
+    /// overflows: refused at once; large finite norms are computed with a bounded number
+    /// of squarings.
+    #[test]
+    fn expm_refuses_what_double_precision_cannot_exponentiate() {
+        let grid = faer::mat![[0.0, 1e308, 0.0], [0.0, -1.5e306, 3.8e307], [0.0, 0.0, 0.0]];
+        for m in [
+            grid,
+            faer::mat![[f64::INFINITY]],
+            faer::mat![[f64::NAN]],
+            faer::mat![[f64::NAN, 1e300], [0.0, 0.0]],
+            faer::mat![[1000.0]],
+        ] {
+            assert!(
+                matches!(expm(&m), Err(EngineError::ExponentTooLarge { .. })),
+                "{m:?}"
+            );
+        }
+        let e = expm(&faer::mat![[-1e300]]).unwrap();
+        assert_eq!(e[(0, 0)], 0.0);
+        let e = expm(&faer::mat![[700.0]]).unwrap();
+        assert!((e[(0, 0)] / 700.0f64.exp() - 1.0).abs() < 1e-12);
     }
 }
