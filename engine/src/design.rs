@@ -633,7 +633,7 @@ impl std::fmt::Display for StopReason {
         match self {
             StopReason::TimeBudget { limit_s, elapsed_s } => write!(
                 f,
-                "stopped: the time budget of {limit_s} s ran out ({elapsed_s:.1} s spent)"
+                "stopped: the time budget family.time_budget_s = {limit_s:?} s ran out ({elapsed_s:.1} s spent)"
             ),
             StopReason::Requested => f.write_str("stopped on request (a cancel or Ctrl-C)"),
         }

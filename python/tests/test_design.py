@@ -261,7 +261,7 @@ def test_ctrl_c_and_the_time_budget_reach_the_terminal_set():
             stmpc.design(vehicle4_coupled(), terminal="mrpi", N=5, time_budget_s=20.0)
     finally:
         timer.cancel()
-    with pytest.raises(stmpc.StmpcError, match="terminal set: stopped: the time budget of 0.3 s"):
+    with pytest.raises(stmpc.StmpcError, match="terminal set: stopped: the time budget family.time_budget_s = 0.3 s"):
         stmpc.design(vehicle4_coupled(), terminal="mrpi", N=5, time_budget_s=0.3)
 
 

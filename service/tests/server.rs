@@ -750,7 +750,9 @@ fn cancel_the_wall_time_and_the_time_budget_stop_a_long_terminal_set() {
     assert_eq!(st["state"], "failed", "{st}");
     let why = st["error"].as_str().unwrap();
     assert!(
-        why.starts_with("terminal set: stopped: the time budget of 0.2 s ran out"),
+        why.starts_with(
+            "terminal set: stopped: the time budget family.time_budget_s = 0.2 s ran out"
+        ),
         "{st}"
     );
 }
