@@ -86,13 +86,26 @@ fn status_code<S: serde::Serializer>(s: &StatusCode, ser: S) -> Result<S::Ok, S:
     ser.serialize_u16(s.as_u16())
 }
 
+/// The longest message an error answer keeps whole, in characters: a message that quotes
+/// a long value of the request (serde's `invalid type: string "xxx…"` echoes all of a
+/// 10⁶-character string) keeps its start and says how long it was.
+pub const MAX_MESSAGE_CHARS: usize = 300;
+
 impl ApiError {
-    /// An error with a status, a field and a message.
+    /// An error with a status, a field and a message (cut to [`MAX_MESSAGE_CHARS`]).
     pub fn new(status: StatusCode, field: Option<&str>, message: impl Into<String>) -> Self {
+        let message = message.into();
+        let total = message.chars().count();
+        let message = if total <= MAX_MESSAGE_CHARS {
+            message
+        } else {
+            let head: String = message.chars().take(MAX_MESSAGE_CHARS).collect();
+            format!("{head}… (a message of {total} characters, cut)")
+        };
         ApiError {
             status,
             field: field.map(str::to_string),
-            message: message.into(),
+            message,
         }
     }
     /// 400 naming `field`.
