@@ -54,7 +54,7 @@ pub struct FamilyPrefix {
 
 /// [`controllable_family`] continued from a [`FamilyPrefix`]: the recursion restarts at
 /// `Tˡ` (recomputed from `Tˡ⁻¹`, so the stopping rules see it as in an uninterrupted
-/// run; every set before it is taken as it is, after the step `Tˡ⁻²  → Tˡ⁻¹` is computed
+/// run; every set before it is taken as it is, after the step `Tˡ⁻² → Tˡ⁻¹` is computed
 /// again to recover the exact shape an uninterrupted run carries, and must give
 /// `Tˡ⁻¹` bit for bit). The recursion is deterministic, so the result equals an
 /// uninterrupted run's bit for bit (but for the seconds). A prefix is used only on the
