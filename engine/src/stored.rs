@@ -399,22 +399,17 @@ impl StoredController {
         let (x_eq, u_eq) = ctrl.equilibrium();
         // the file's own family (its recorded numerics reported, not used)
         let mut c = certify(ctrl.system(), &self.family, ctrl.gain(), x_eq, u_eq, tol)?;
+        let mut diff = self.design_hash_mismatches();
         if let Some(settings) = &self.design_settings {
             check_against_settings(&mut c, &self.family, &settings.family);
+            // the hash covers the numerics through the settings they must equal
             if settings.family.numerics != self.family.numerics {
-                c.fail(
-                    Check::DesignHash,
-                    None,
-                    f64::INFINITY,
-                    0.0,
-                    format!(
-                        "family.numerics ({:?}) differs from the hashed design_settings.family.numerics ({:?}): edited after the design",
-                        self.family.numerics, settings.family.numerics
-                    ),
-                );
+                diff.push(format!(
+                    "family.numerics ({:?}, the hashed design_settings.family.numerics are {:?})",
+                    self.family.numerics, settings.family.numerics
+                ));
             }
         }
-        let diff = self.design_hash_mismatches();
         if !diff.is_empty() {
             c.fail(
                 Check::DesignHash,
