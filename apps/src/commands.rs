@@ -347,13 +347,7 @@ fn status_name(s: &stmpc_engine::family::FamilyStatus) -> String {
 /// `stmpc certify`: re-verifies a stored family, optionally with a tolerance sweep and
 /// a comparison with a scenario file's system; a progress bar on stderr (hidden with
 /// `--quiet` or `--json`, and when stderr is not a terminal) shows the stage.
-pub fn certify(
-    cli: &Global,
-    file: &Path,
-    sweep: bool,
-    scenario: Option<&Path>,
-    eps: Option<f64>,
-) -> Result<()> {
+pub fn certify(cli: &Global, file: &Path, options: &family_cmd::CertifyOptions<'_>) -> Result<()> {
     let pb = if cli.quiet || cli.json {
         ProgressBar::hidden()
     } else {
@@ -366,10 +360,9 @@ pub fn certify(
         b
     };
     let limits = cli_limits(cli)?;
-    let r =
-        family_cmd::certify_file_with(file, sweep, scenario, eps, &limits, &|what, k, total| {
-            staged(&pb, what, k, total)
-        });
+    let r = family_cmd::certify_file_with(file, options, &limits, &|what, k, total| {
+        staged(&pb, what, k, total)
+    });
     pb.finish_and_clear();
     let r = r?;
     if cli.json {

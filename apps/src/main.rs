@@ -208,7 +208,18 @@ enum Cmd {
         /// the file's own `family.numerics` tolerance is reported beside it, never used.
         #[arg(long)]
         eps: Option<f64>,
+        /// How the checks are computed: `fast` (each set's vertices enumerated once and
+        /// read by every check, the `Pre` check by a witness input evaluated directly)
+        /// or `lp` (the reference: an LP per support value and per vertex). Both decide
+        /// the same statements under the same tolerances.
+        #[arg(long, default_value = "fast", value_parser = certify_method)]
+        method: stmpc_engine::certify::Method,
     },
+}
+
+/// `--method`: `fast` or `lp`.
+fn certify_method(text: &str) -> std::result::Result<stmpc_engine::certify::Method, String> {
+    text.parse()
 }
 
 /// `stmpc scenario …`.
@@ -262,7 +273,17 @@ fn quiet_on_broken_pipe() {
 
 fn main() -> std::process::ExitCode {
     quiet_on_broken_pipe();
-    match run(Cli::parse()) {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            // clap echoes a refused value whole (a 10⁵-character argument came back as
+            // 10⁵ characters): each line of its message is cut to 300 characters
+            eprintln!("{}", cut_lines(&e.render().to_string(), 300).trim_end());
+            return std::process::ExitCode::from(2);
+        }
+        Err(e) => e.exit(),
+    };
+    match run(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             // the whole context chain, no backtrace: the messages name the field; names
@@ -271,6 +292,24 @@ fn main() -> std::process::ExitCode {
             std::process::ExitCode::FAILURE
         }
     }
+}
+
+/// `text` with every line longer than `max` characters cut in the middle (its first and
+/// last `max / 2` characters kept, so that both the start of a refused value and the
+/// reason after it remain).
+fn cut_lines(text: &str, max: usize) -> String {
+    text.lines()
+        .map(|l| {
+            let n = l.chars().count();
+            if n > max {
+                let head: String = l.chars().take(max / 2).collect();
+                let tail: String = l.chars().skip(n - max / 2).collect();
+                format!("{head} … ({} characters left out) … {tail}\n", n - max)
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect()
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -387,6 +426,15 @@ fn run(cli: Cli) -> Result<()> {
             sweep,
             scenario,
             eps,
-        } => commands::certify(&g, &file, sweep, scenario.as_deref(), eps),
+            method,
+        } => {
+            let options = stmpc_apps::studies::family::CertifyOptions {
+                sweep,
+                scenario: scenario.as_deref(),
+                eps,
+                method,
+            };
+            commands::certify(&g, &file, &options)
+        }
     }
 }

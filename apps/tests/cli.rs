@@ -860,6 +860,58 @@ fn certify_uses_its_own_tolerance_and_the_stored_settings() {
     );
 }
 
+/// `--method fast` (the default) and `--method lp` (the reference) give the same
+/// verdicts and report which path ran; other values are refused naming the method, and
+/// a 10⁵-character value (a 10⁶-character argument exceeds the kernel's limit for one
+/// argument) is not echoed back whole.
+#[test]
+fn certify_methods_give_the_same_verdicts() {
+    let (out, _, ok, stderr) = small_grid_family("methods", 12);
+    assert!(ok, "{stderr}");
+    let file = out.join("family.json");
+    let f = file.to_str().unwrap();
+    let json = |args: &[&str]| {
+        let (ok, stdout, stderr) = stmpc(args);
+        let v: serde_json::Value =
+            serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}{stderr}"));
+        (ok, v["certificate"].clone())
+    };
+    let (ok_fast, fast) = json(&["--json", "certify", f]);
+    let (ok_lp, lp) = json(&["--json", "certify", "--method", "lp", f]);
+    assert!(ok_fast && ok_lp);
+    assert_eq!(
+        (fast["method"].as_str(), lp["method"].as_str()),
+        (Some("fast"), Some("lp"))
+    );
+    assert_eq!(fast["vertices_checked"], lp["vertices_checked"]);
+    let tol = fast["tolerance"].as_f64().unwrap();
+    for key in [
+        "pre_margin",
+        "nesting_margin",
+        "robust_margin",
+        "state_margin",
+    ] {
+        let (a, b) = (fast[key].as_f64().unwrap(), lp[key].as_f64().unwrap());
+        assert!((a - b).abs() <= tol, "{key}: {a} vs {b}");
+    }
+    let (ok, stdout, _) = stmpc(&["certify", f]);
+    assert!(
+        ok && stdout.contains("checks by the fast path in"),
+        "{stdout}"
+    );
+    let long = "x".repeat(100_000);
+    for bad in ["exact-ish", "", "FAST", long.as_str()] {
+        let arg = format!("--method={bad}");
+        let (ok, _, stderr) = stmpc(&["certify", &arg, f]);
+        assert!(
+            !ok && stderr.contains("method"),
+            "--method {}: {stderr}",
+            bad.len()
+        );
+        assert!(stderr.len() < 2_000, "{} bytes of error", stderr.len());
+    }
+}
+
 /// An X that does not hold the equilibrium is refused before anything is computed or
 /// saved, naming X and the margin.
 #[test]

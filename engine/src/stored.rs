@@ -51,7 +51,7 @@ pub mod npz;
 
 pub use compare::{Comparison, Difference, SetComparison};
 
-use crate::certify::{certify, check_against_settings, Certificate, Check};
+use crate::certify::{certify_with, check_against_settings, Certificate, Check, Method};
 use crate::controller::{Controller, Cost};
 use crate::design::{Design, DesignProgress, DesignSettings, Designed};
 use crate::family::Family;
@@ -395,10 +395,26 @@ impl StoredController {
     /// # Errors
     /// As [`StoredController::to_controller`] and [`certify`].
     pub fn certify(&self, tol: &Tolerance) -> Result<Certificate> {
+        self.certify_with(tol, Method::Fast)
+    }
+
+    /// [`StoredController::certify`] with the checks computed by `method`.
+    ///
+    /// # Errors
+    /// As [`StoredController::certify`].
+    pub fn certify_with(&self, tol: &Tolerance, method: Method) -> Result<Certificate> {
         let ctrl = self.to_controller_with(tol)?;
         let (x_eq, u_eq) = ctrl.equilibrium();
         // the file's own family (its recorded numerics reported, not used)
-        let mut c = certify(ctrl.system(), &self.family, ctrl.gain(), x_eq, u_eq, tol)?;
+        let mut c = certify_with(
+            ctrl.system(),
+            &self.family,
+            ctrl.gain(),
+            x_eq,
+            u_eq,
+            tol,
+            method,
+        )?;
         let mut diff = self.design_hash_mismatches();
         if let Some(settings) = &self.design_settings {
             check_against_settings(&mut c, &self.family, &settings.family);

@@ -758,6 +758,18 @@ impl Certificate {
         self.inner.family_eps
     }
 
+    /// How the checks were computed: `"fast"` or `"lp"` (the reference).
+    #[getter]
+    fn method(&self) -> &'static str {
+        self.inner.method.name()
+    }
+
+    /// Wall-clock seconds of the checks.
+    #[getter]
+    fn seconds(&self) -> f64 {
+        self.inner.seconds
+    }
+
     /// What the family covers, in words (`T^0 … T^N`, the requested `N`, the status).
     #[getter]
     fn covers(&self) -> String {
@@ -784,18 +796,21 @@ impl Certificate {
     }
 }
 
-/// `stmpc.certify(design, eps=None)`: checks the stored family independently (LP
-/// certificates at every vertex: nesting, robust one-step controllability into the
+/// `stmpc.certify(design, eps=None, method="fast")`: checks the stored family
+/// independently (at every vertex: nesting, robust one-step controllability into the
 /// previous set, `Tˡ ⊆ X`, invariance of `T⁰` under the terminal law, `K·T⁰ ⊆ U`, the
 /// status against the design settings) under the verifier's tolerance `eps` (default
 /// `1e-9`); the design's own recorded tolerance is reported (`family_eps`), never used.
-/// Releases the GIL.
+/// `method`: `"fast"` (each set's vertices enumerated once, a witness input per vertex
+/// evaluated directly) or `"lp"` (the reference: an LP per support value and per
+/// vertex); anything else is a `ValueError` naming `method`. Releases the GIL.
 #[pyfunction]
-#[pyo3(signature = (design, eps=None))]
+#[pyo3(signature = (design, eps=None, method="fast"))]
 pub fn certify(
     py: Python<'_>,
     design: PyRef<'_, Design>,
     eps: Option<f64>,
+    method: &str,
 ) -> PyResult<Certificate> {
     let stored = design.stored().clone();
     let tol = stmpc_geometry::Tolerance {
@@ -803,7 +818,9 @@ pub fn certify(
         ..stmpc_geometry::Tolerance::DEFAULT
     };
     tol.validate().map_err(|e| value("eps", e))?;
-    let c = crate::errors::detach(py, || stored.certify(&tol))?.map_err(engine)?;
+    let method: stmpc_engine::certify::Method =
+        method.parse().map_err(|e: String| value("method", e))?;
+    let c = crate::errors::detach(py, || stored.certify_with(&tol, method))?.map_err(engine)?;
     Ok(Certificate { inner: c })
 }
 

@@ -303,3 +303,17 @@ def test_a_facet_budget_gives_certified_inner_sets_and_the_guarantees_hold():
                 assert idx[t + 1] < idx[t], f"start {k}, step {t}: {idx[t]} → {idx[t + 1]}"
             else:
                 assert idx[t + 1] == 0
+
+
+def test_certify_methods_agree_and_a_bad_method_is_refused(di):
+    fast, ref = stmpc.certify(di), stmpc.certify(di, method="lp")
+    assert (fast.method, ref.method) == ("fast", "lp") and fast.seconds > 0
+    assert fast.certified and ref.certified and fast.vertices_checked == ref.vertices_checked
+    f, r = fast.to_dict(), ref.to_dict()
+    for key in ("pre_margin", "nesting_margin", "robust_margin", "state_margin", "invariance_margin"):
+        assert abs(f[key] - r[key]) <= f["tolerance"], key
+    for bad in ("exactly", "", "FAST", "x" * 10**6):
+        with pytest.raises(ValueError, match="method"):
+            stmpc.certify(di, method=bad)
+    with pytest.raises(TypeError):
+        stmpc.certify(di, method=3)

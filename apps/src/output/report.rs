@@ -300,6 +300,11 @@ pub fn print_certificate(c: &stmpc_engine::certify::Certificate) {
         c.certified, c.vertices_checked
     );
     println!(
+        "  checks by the {} path in {:.3} s",
+        c.method.name(),
+        c.seconds
+    );
+    println!(
         "  scales from the system only: σ_X = {} (X's extent), σ_U = {} (U's extent); tolerances ε_X = 10·eps·σ_X = {:.1e}, ε_U = {:.1e}",
         c.scale, c.input_scale, c.tolerance, c.input_tolerance
     );
@@ -326,7 +331,7 @@ pub fn print_certificate(c: &stmpc_engine::certify::Certificate) {
     } else {
         x("nesting (not required: not nested)", c.nesting_margin);
     }
-    x("Pre (vertex LPs)", c.pre_margin);
+    x("Pre (every vertex reaches T̃ˡ⁻¹)", c.pre_margin);
     x("  checked vertices outside Tˡ by", c.vertex_residual);
     x("robust T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹", c.robust_margin);
     x("state Tˡ ⊆ X", c.state_margin);

@@ -10,7 +10,7 @@ use crate::scenario::single::Scenario;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::Path;
-use stmpc_engine::certify::{certify, compare_systems, Certificate, Check};
+use stmpc_engine::certify::{certify_with, compare_systems, Certificate, Check, Method};
 use stmpc_engine::controller::Controller;
 use stmpc_engine::family::{FamilyProgress, FamilyStatus, InnerApproximation, StageHook};
 use stmpc_engine::stored::StoredController;
@@ -250,7 +250,25 @@ pub fn certify_file(
     scenario: Option<&Path>,
     limits: &Limits,
 ) -> Result<CertifyReport> {
-    certify_file_with(file, sweep, scenario, None, limits, &|_, _, _| {})
+    let options = CertifyOptions {
+        sweep,
+        scenario,
+        ..CertifyOptions::default()
+    };
+    certify_file_with(file, &options, limits, &|_, _, _| {})
+}
+
+/// What `stmpc certify` is asked besides the file.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CertifyOptions<'a> {
+    /// Also certify at `eps·10^k`, `k = −6 … 2`.
+    pub sweep: bool,
+    /// Also compare the stored system with this scenario file's.
+    pub scenario: Option<&'a Path>,
+    /// The verifier's `eps` ([`verifier_policy`]; `None`: the default).
+    pub eps: Option<f64>,
+    /// How the checks are computed.
+    pub method: Method,
 }
 
 /// The verifier's tolerance policy: the default with `eps` when given (validated: a
@@ -268,27 +286,40 @@ pub fn verifier_policy(eps: Option<f64>) -> Result<Tolerance> {
     Ok(tol)
 }
 
-/// [`certify_file`] under the verifier's `eps` ([`verifier_policy`]) reporting
-/// `progress(stage, k, total)`: `certify` (0 of 1, then 1), then `sweep` (`k` of 9
-/// tolerances done). The files read are capped by `limits` ([`load`],
+/// [`certify_file`] with `options` (the verifier's `eps`, [`verifier_policy`], and the
+/// method), reporting `progress(stage, k, total)`: `certify` (0 of 1, then 1), then
+/// `sweep` (`k` of 9 tolerances done). The files read are capped by `limits` ([`load`],
 /// [`crate::scenario::limits::read_input`]).
 pub fn certify_file_with(
     file: &Path,
-    sweep: bool,
-    scenario: Option<&Path>,
-    eps: Option<f64>,
+    options: &CertifyOptions<'_>,
     limits: &Limits,
     progress: &dyn Fn(&str, usize, usize),
 ) -> Result<CertifyReport> {
+    let CertifyOptions {
+        sweep,
+        scenario,
+        eps,
+        method,
+    } = *options;
     // the verifier's own policy, not the one the file records (which it could loosen)
     let tol = verifier_policy(eps)?;
     let (stored, ctrl) = load(file, limits)?;
     progress("certify", 0, 1);
     let (x_eq, u_eq) = ctrl.equilibrium();
-    let run =
-        |tol: &Tolerance| certify(ctrl.system(), &stored.family, ctrl.gain(), x_eq, u_eq, tol);
+    let run = |tol: &Tolerance| {
+        certify_with(
+            ctrl.system(),
+            &stored.family,
+            ctrl.gain(),
+            x_eq,
+            u_eq,
+            tol,
+            method,
+        )
+    };
     let mut certificate = stored
-        .certify(&tol)
+        .certify_with(&tol, method)
         .with_context(|| format!("certifying {}", file.display()))?;
     if let Some(path) = scenario {
         let text = limits::read_input(path, limits, limits::TOML_BYTES_PER_BYTE)?;

@@ -152,6 +152,39 @@ pub fn enumerate_fine(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeratio
     )
 }
 
+/// [`enumerate_fine`] without removing redundant rows first: the cutting-plane double
+/// description on the rows as given. A redundant row cuts no vertex off and a weakly
+/// redundant one only marks the vertices on it, so the vertices are the same; the
+/// incidence and `facets` of the result refer to the rows as given. For rows that are
+/// minimal or nearly so (the sets of a stored family), this saves the LPs of the
+/// removal, which were three quarters of certifying a 4-D family with 500 facets per
+/// set.
+///
+/// ```
+/// use stmpc_geometry::{HPolytope, Tolerance};
+/// use stmpc_geometry::ops::vertices::{enumerate_fine, enumerate_fine_as_given};
+/// // the unit square, with a redundant row and a duplicate
+/// let p = HPolytope::from_halfspaces(
+///     &[vec![1.0, 0.0], vec![-1.0, 0.0], vec![0.0, 1.0], vec![0.0, -1.0], vec![1.0, 1.0], vec![1.0, 0.0]],
+///     &[1.0, 1.0, 1.0, 1.0, 5.0, 1.0],
+/// ).unwrap();
+/// let tol = Tolerance::default();
+/// let mut a = enumerate_fine_as_given(&p, &tol).unwrap().vertices;
+/// let mut b = enumerate_fine(&p, &tol).unwrap().vertices;
+/// a.sort_by(|x, y| x.partial_cmp(y).unwrap());
+/// b.sort_by(|x, y| x.partial_cmp(y).unwrap());
+/// assert_eq!(a, b);
+/// ```
+///
+/// # Errors
+/// Those of [`enumerate`]: an empty, flat or unbounded polytope.
+pub fn enumerate_fine_as_given(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
+    if p.dim() <= 2 {
+        return enumerate(p, tol);
+    }
+    enumerate_dd(p.clone(), tol, FINE, &Deadline::NONE)
+}
+
 /// The double-description threshold of [`enumerate`], in multiples of `tol.distance`.
 const COARSE: f64 = 10.0;
 /// The threshold of [`enumerate_fine`].

@@ -76,8 +76,65 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
 use stmpc_geometry::ops::containment::containment_margin;
-use stmpc_geometry::ops::vertices::enumerate_fine;
+use stmpc_geometry::ops::vertices::{enumerate_fine, enumerate_fine_as_given};
 use stmpc_geometry::{HPolytope, LinearMap, MinkowskiSum, Tolerance};
+
+mod fast;
+
+/// How the checks of a certificate are computed. Both decide the same statements with
+/// the same tolerances; the fast path is tested against the reference on random
+/// families.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Every set's vertices enumerated once and read by every check; the `Pre` check by
+    /// a witness input from a small solver, evaluated directly, the reference LP only
+    /// where a witness does not pass (module `fast`; the default).
+    #[default]
+    Fast,
+    /// The reference: one LP per support value (the crate's simplex) and one general LP
+    /// per vertex (Clarabel, an independent solver).
+    Lp,
+}
+
+impl Method {
+    /// The name used on the command line and in reports (`fast`, `lp`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Fast => "fast",
+            Method::Lp => "lp",
+        }
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "fast" => Ok(Method::Fast),
+            "lp" => Ok(Method::Lp),
+            other => {
+                let shown: String = other.chars().take(40).collect();
+                let cut = if shown.len() < other.len() { "…" } else { "" };
+                Err(format!(
+                    "certification method {shown:?}{cut}: expected \"fast\" or \"lp\""
+                ))
+            }
+        }
+    }
+}
+
+/// The margins of the checks of one set `Tˡ`, before they are compared with the
+/// tolerances ([`Certificate::merge`]).
+struct SetChecks {
+    state: f64,
+    nesting: Option<f64>,
+    robust: Option<f64>,
+    /// The worst `Pre` margin and the vertex it was found at.
+    pre: Option<(f64, Vec<f64>)>,
+    residual: f64,
+    vertices: usize,
+}
 
 fn yes() -> bool {
     true
@@ -209,6 +266,12 @@ pub struct Certificate {
     /// when every checked vertex is inside.
     #[serde(default)]
     pub vertex_residual: f64,
+    /// How the checks were computed.
+    #[serde(default)]
+    pub method: Method,
+    /// Wall-clock seconds of the checks.
+    #[serde(default)]
+    pub seconds: f64,
     /// Index of the first failing set, if any (`Some(0)` also for the equilibrium and
     /// terminal checks).
     pub first_failure: Option<usize>,
@@ -267,6 +330,8 @@ impl Certificate {
             fixed_point_margin: None,
             vertices_checked: 0,
             vertex_residual: 0.0,
+            method: Method::Fast,
+            seconds: 0.0,
             first_failure: None,
             failures: Vec::new(),
         }
@@ -302,6 +367,36 @@ impl Certificate {
     /// The failures as one line each.
     pub fn failure_lines(&self) -> Vec<String> {
         self.failures.iter().map(|f| f.message.clone()).collect()
+    }
+
+    /// Records the margins of `Tˡ`'s checks and a failure for each that does not hold.
+    fn merge(&mut self, l: usize, family: &Family, s: SetChecks) {
+        self.state_margin = self.state_margin.max(s.state);
+        self.check_state(Check::StateConstraint, l, s.state, &format!("T^{l} ⊆ X"));
+        if let Some(nm) = s.nesting {
+            self.nesting_margin = self.nesting_margin.max(nm);
+            if family.nested {
+                // a family stored as not nested claims only the Pre property (its
+                // on-line index scans the sets in order)
+                self.check_state(Check::Nesting, l, nm, &format!("T^{} ⊆ T^{l}", l - 1));
+            }
+        }
+        if let Some(rm) = s.robust {
+            self.robust_margin = self.robust_margin.max(rm);
+            self.check_state(
+                Check::Robust,
+                l - 1,
+                rm,
+                &format!("T̃^{} ⊕ D ⊆ T^{}", l - 1, l - 1),
+            );
+        }
+        if let Some((pm, v)) = s.pre {
+            self.vertex_residual = self.vertex_residual.max(s.residual);
+            self.vertices_checked += s.vertices;
+            self.pre_margin = self.pre_margin.max(pm);
+            let what = format!("vertex {v:?} of T^{l} reaching T̃^{} with u ∈ U", l - 1);
+            self.check_state(Check::Pre, l, pm, &what);
+        }
     }
 
     /// Compares `margin` with the state tolerance and records a failure naming `T^l`.
@@ -364,9 +459,43 @@ pub fn certify(
     u_eq: &[f64],
     tol: &Tolerance,
 ) -> Result<Certificate> {
+    certify_with(sys, family, k, x_eq, u_eq, tol, Method::Fast)
+}
+
+/// [`certify`] with the checks computed by `method` ([`Method::Lp`]: the reference).
+///
+/// # Errors
+/// As [`certify`].
+pub fn certify_with(
+    sys: &LtiSystem,
+    family: &Family,
+    k: &Mat<f64>,
+    x_eq: &[f64],
+    u_eq: &[f64],
+    tol: &Tolerance,
+    method: Method,
+) -> Result<Certificate> {
+    let started = std::time::Instant::now();
     let (sx, su) = system_scales(sys)?;
     let mut c = Certificate::new(sx, su, tol, family);
+    c.method = method;
     c.nesting_required = family.nested;
+    run_checks(&mut c, sys, family, k, x_eq, u_eq, tol, method);
+    c.seconds = started.elapsed().as_secs_f64();
+    Ok(c)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_checks(
+    c: &mut Certificate,
+    sys: &LtiSystem,
+    family: &Family,
+    k: &Mat<f64>,
+    x_eq: &[f64],
+    u_eq: &[f64],
+    tol: &Tolerance,
+    method: Method,
+) {
     if family.sets.is_empty() || family.tilde.len() + 1 != family.sets.len() {
         let msg = format!(
             "family: {} sets but {} target sets (need one fewer)",
@@ -374,14 +503,14 @@ pub fn certify(
             family.tilde.len()
         );
         c.fail(Check::Status, Some(0), f64::INFINITY, 0.0, msg);
-        return Ok(c);
+        return;
     }
-    check_equilibrium(&mut c, sys, family, k, x_eq, u_eq);
+    check_equilibrium(c, sys, family, k, x_eq, u_eq);
     let (n, m) = (sys.n(), sys.m());
     if x_eq.len() != n || u_eq.len() != m || (k.nrows(), k.ncols()) != (m, n) {
         // K, x_eq or u_eq do not fit the system (a failure check_equilibrium recorded):
         // the other checks would index past them
-        return Ok(c);
+        return;
     }
     if let Some((what, l, s)) = (family.sets.iter().enumerate().map(|(l, s)| ("T", l, s)))
         .chain(family.tilde.iter().enumerate().map(|(l, s)| ("T̃", l, s)))
@@ -389,21 +518,64 @@ pub fn certify(
     {
         let msg = format!("{what}^{l}: dimension {} ≠ n = {n}", s.dim());
         c.fail(Check::Geometry, Some(l), f64::INFINITY, 0.0, msg);
-        return Ok(c);
+        return;
     }
-    for l in 0..family.sets.len() {
-        if let Err(e) = check_set(&mut c, sys, family, l, tol) {
-            let tol = c.tolerance;
-            c.fail(
-                Check::Geometry,
-                Some(l),
-                f64::INFINITY,
-                tol,
-                format!("T^{l}: cannot be checked: {e}"),
-            );
+    // the fast path's vertices of every set, enumerated once (None: the reference path)
+    let vertices: Option<Vec<Result<Vec<Vec<f64>>>>> = (method == Method::Fast).then(|| {
+        family
+            .sets
+            .par_iter()
+            .map(|t| Ok(enumerate_fine_as_given(t, tol)?.vertices))
+            .collect()
+    });
+    let bounds = fast::Bounds {
+        state_tolerance: c.tolerance,
+        input_tolerance: c.input_tolerance,
+        cap: c.scale,
+    };
+    let checks: Vec<Result<SetChecks>> = (0..family.sets.len())
+        .into_par_iter()
+        .map(|l| {
+            let Some(all) = &vertices else {
+                return check_set(sys, family, l, tol);
+            };
+            // a set whose vertices the fast path could not enumerate (a far redundant
+            // row can make a set look flat to the enumeration) is checked as the
+            // reference checks it, with the same verdicts
+            let own = match (&all[l], l.checked_sub(1).map(|k| &all[k])) {
+                (Ok(own), None | Some(Ok(_))) => own,
+                _ => return check_set(sys, family, l, tol),
+            };
+            if l == 0 {
+                return Ok(SetChecks::state_only(fast::vertex_margin(own, sys.x_set())));
+            }
+            match &all[l - 1] {
+                Ok(prev) => fast::check_set(sys, family, l, (own, prev), bounds, tol),
+                Err(_) => check_set(sys, family, l, tol),
+            }
+        })
+        .collect();
+    for (l, checked) in checks.into_iter().enumerate() {
+        match checked {
+            Ok(s) => c.merge(l, family, s),
+            Err(e) => {
+                let tol = c.tolerance;
+                c.fail(
+                    Check::Geometry,
+                    Some(l),
+                    f64::INFINITY,
+                    tol,
+                    format!("T^{l}: cannot be checked: {e}"),
+                );
+            }
         }
     }
-    if let Err(e) = check_terminal(&mut c, sys, family, k, x_eq, u_eq) {
+    let verts = |l: usize| -> Option<&[Vec<f64>]> {
+        vertices
+            .as_ref()
+            .and_then(|all| all[l].as_ref().ok().map(|v| v.as_slice()))
+    };
+    if let Err(e) = check_terminal(c, sys, family, k, x_eq, u_eq, verts(0)) {
         let tol = c.tolerance;
         c.fail(
             Check::Geometry,
@@ -413,8 +585,8 @@ pub fn certify(
             format!("T^0: terminal checks cannot be run: {e}"),
         );
     }
-    check_status(&mut c, family);
-    Ok(c)
+    let last = family.sets.len() - 1;
+    check_status(c, family, verts(last));
 }
 
 /// The stored status against the stored design settings (the hash covers both, the sets
@@ -564,14 +736,9 @@ fn check_equilibrium(
     }
 }
 
-/// `Tˡ ⊆ X`, and for `l ≥ 1` nesting, robustness and the vertex LPs.
-fn check_set(
-    c: &mut Certificate,
-    sys: &LtiSystem,
-    family: &Family,
-    l: usize,
-    tol: &Tolerance,
-) -> Result<()> {
+/// `Tˡ ⊆ X`, and for `l ≥ 1` nesting, robustness and the vertex LPs, on the reference
+/// path.
+fn check_set(sys: &LtiSystem, family: &Family, l: usize, tol: &Tolerance) -> Result<SetChecks> {
     let t = &family.sets[l];
     if t.dim() != sys.n() {
         return Err(crate::EngineError::Shape {
@@ -582,36 +749,20 @@ fn check_set(
             cols: 1,
         });
     }
-    let sm = containment_margin(t, sys.x_set())?;
-    c.state_margin = c.state_margin.max(sm);
-    c.check_state(Check::StateConstraint, l, sm, &format!("T^{l} ⊆ X"));
+    let state = containment_margin(t, sys.x_set())?;
     if l == 0 {
-        return Ok(());
+        return Ok(SetChecks::state_only(state));
     }
-    let nm = containment_margin(&family.sets[l - 1], t)?;
-    c.nesting_margin = c.nesting_margin.max(nm);
-    if family.nested {
-        // a family stored as not nested claims only the Pre property (its on-line
-        // index scans the sets in order)
-        c.check_state(Check::Nesting, l, nm, &format!("T^{} ⊆ T^{l}", l - 1));
-    }
+    let nesting = containment_margin(&family.sets[l - 1], t)?;
     let tilde = &family.tilde[l - 1];
     let d = sys.disturbance();
-    let rm = containment_margin(&MinkowskiSum::new(tilde, d)?, &family.sets[l - 1])?;
-    c.robust_margin = c.robust_margin.max(rm);
-    c.check_state(
-        Check::Robust,
-        l - 1,
-        rm,
-        &format!("T̃^{} ⊕ D ⊆ T^{}", l - 1, l - 1),
-    );
+    let robust = containment_margin(&MinkowskiSum::new(tilde, d)?, &family.sets[l - 1])?;
     let verts = enumerate_fine(t, tol)?.vertices;
     let residual = verts
         .iter()
         .map(|v| t.max_violation(v))
         .fold(f64::NEG_INFINITY, f64::max);
-    c.vertex_residual = c.vertex_residual.max(residual);
-    let cap = c.scale;
+    let cap = system_scales(sys)?.0;
     let margins: Vec<Result<f64>> = verts
         .par_iter()
         .map(|v| best_slack(sys, tilde, v, cap, tol).map(|s| -s))
@@ -619,19 +770,31 @@ fn check_set(
     let mut worst = (f64::NEG_INFINITY, 0usize);
     for (i, pm) in margins.into_iter().enumerate() {
         let pm = pm?;
-        c.vertices_checked += 1;
         if pm > worst.0 || pm.is_nan() {
             worst = (pm, i);
         }
     }
-    c.pre_margin = c.pre_margin.max(worst.0);
-    let what = format!(
-        "vertex {:?} of T^{l} reaching T̃^{} with u ∈ U",
-        verts.get(worst.1).cloned().unwrap_or_default(),
-        l - 1
-    );
-    c.check_state(Check::Pre, l, worst.0, &what);
-    Ok(())
+    Ok(SetChecks {
+        state,
+        nesting: Some(nesting),
+        robust: Some(robust),
+        pre: Some((worst.0, verts.get(worst.1).cloned().unwrap_or_default())),
+        residual,
+        vertices: verts.len(),
+    })
+}
+
+impl SetChecks {
+    fn state_only(state: f64) -> Self {
+        SetChecks {
+            state,
+            nesting: None,
+            robust: None,
+            pre: None,
+            residual: f64::NEG_INFINITY,
+            vertices: 0,
+        }
+    }
 }
 
 /// Invariance of `T⁰` and `K T⁰ + u_eq ⊆ U`.
@@ -642,6 +805,7 @@ fn check_terminal(
     k: &Mat<f64>,
     x_eq: &[f64],
     u_eq: &[f64],
+    vertices: Option<&[Vec<f64>]>,
 ) -> Result<()> {
     if x_eq.len() != sys.n() || u_eq.len() != sys.m() {
         return Ok(()); // reported by the equilibrium check
@@ -655,8 +819,23 @@ fn check_terminal(
         .map(|(a, b)| a - b)
         .collect();
     let ak = sys.a() + sys.b() * k;
-    let im = MinkowskiSum::new(LinearMap::new(ak, &t0)?, sys.disturbance())?;
-    c.invariance_margin = containment_margin(&im, &t0.translated(&neg(&r))?)?;
+    let target = t0.translated(&neg(&r))?;
+    // the vertices of T⁰ − x_eq, on the fast path
+    let deviations: Option<Vec<Vec<f64>>> = vertices.map(|vs| {
+        vs.iter()
+            .map(|v| v.iter().zip(x_eq).map(|(a, b)| a - b).collect())
+            .collect()
+    });
+    c.invariance_margin = match &deviations {
+        Some(w) => {
+            let images: Vec<Vec<f64>> = w.iter().map(|w| crate::linalg::mat_vec(&ak, w)).collect();
+            fast::image_margin(&images, Some(sys.disturbance()), &target)?
+        }
+        None => {
+            let im = MinkowskiSum::new(LinearMap::new(ak, &t0)?, sys.disturbance())?;
+            containment_margin(&im, &target)?
+        }
+    };
     let m = c.invariance_margin;
     c.check_state(
         Check::Invariance,
@@ -665,7 +844,13 @@ fn check_terminal(
         "A_K·(T^0 − x_eq) ⊕ D ⊕ {r} ⊆ T^0 − x_eq",
     );
     let u_dev = sys.u_set().translated(&neg(u_eq))?;
-    c.input_margin = containment_margin(&LinearMap::new(k.clone(), &t0)?, &u_dev)?;
+    c.input_margin = match &deviations {
+        Some(w) => {
+            let inputs: Vec<Vec<f64>> = w.iter().map(|w| crate::linalg::mat_vec(k, w)).collect();
+            fast::vertex_margin(&inputs, &u_dev)
+        }
+        None => containment_margin(&LinearMap::new(k.clone(), &t0)?, &u_dev)?,
+    };
     if !holds(c.input_margin, c.input_tolerance) {
         let (m, tol) = (c.input_margin, c.input_tolerance);
         c.fail(
@@ -684,7 +869,7 @@ fn check_terminal(
 }
 
 /// The stored status, `nested` flag and counts against the sets.
-fn check_status(c: &mut Certificate, family: &Family) {
+fn check_status(c: &mut Certificate, family: &Family, last_vertices: Option<&[Vec<f64>]>) {
     let n = family.sets.len() - 1;
     let tol = c.tolerance;
     let bad = |c: &mut Certificate, margin: f64, msg: String| {
@@ -697,7 +882,11 @@ fn check_status(c: &mut Certificate, family: &Family) {
             "status: \"converged\" needs at least two sets, the file has only T^0".into(),
         ),
         FamilyStatus::Converged => {
-            match containment_margin(&family.sets[n], &family.sets[n - 1]) {
+            let margin = match last_vertices {
+                Some(v) => Ok(fast::vertex_margin(v, &family.sets[n - 1])),
+                None => containment_margin(&family.sets[n], &family.sets[n - 1]),
+            };
+            match margin {
                 Ok(m) => {
                     c.fixed_point_margin = Some(m);
                     if !holds(m, tol) {

@@ -1,0 +1,427 @@
+//! The fast path of the certificate ([`super::Method::Fast`]).
+//!
+//! The reference path solves one LP per support value and a general LP (Clarabel) per
+//! vertex. Here:
+//!
+//! * every set's vertices are enumerated once ([`enumerate_fine`], in parallel over the
+//!   sets), and the support of a set along a row is the largest value over its
+//!   vertices: `Tˡ ⊆ X`, the nesting `Tˡ⁻¹ ⊆ Tˡ`, the fixed point and the terminal
+//!   checks read the same vertices the `Pre` check needs anyway. By convexity this is
+//!   the LP's value whenever the enumeration is complete, which the `Pre` check already
+//!   relies on;
+//! * `T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹` is bounded from above row by row: a row `aᵢ` of `Tˡ⁻¹` that is
+//!   also a row `aᵢ·x ≤ b̃ᵢ` of `T̃ˡ⁻¹` (the row-wise Pontryagin difference keeps every
+//!   row) has `h_{T̃}(aᵢ) ≤ b̃ᵢ` (the dual certificate `λ = eᵢ`), so the margin
+//!   `b̃ᵢ + h_D(aᵢ) − bᵢ` bounds the true one from above; other rows take an LP;
+//! * the `Pre` check at a vertex `v` finds an input with a small solver — Seidel's
+//!   incremental algorithm on the 2-variable LP in `(u, s)` for `m = 1`, the crate's
+//!   dense simplex for `m ≥ 2` — and then **evaluates** the slack of `A v + B u` in
+//!   `T̃ˡ⁻¹` at that input directly. A witness proves a lower bound on the slack
+//!   whatever solver found it, so a pass never rests on the solver's optimality; a
+//!   vertex whose witness does not pass (or whose input is outside `U`) is decided by
+//!   the reference LP.
+//!
+//! Every set is checked in parallel, and the vertices of a set in parallel within it.
+
+use super::SetChecks;
+use crate::family::Family;
+use crate::system::LtiSystem;
+use crate::Result;
+use rayon::prelude::*;
+use std::collections::HashMap;
+use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
+use stmpc_geometry::ops::vertices::enumerate_fine_as_given;
+use stmpc_geometry::{HPolytope, Support, Tolerance};
+
+/// `max_v a·v` over `vertices` (`−∞` for none).
+pub(super) fn vertex_support(vertices: &[Vec<f64>], a: &[f64]) -> f64 {
+    vertices
+        .iter()
+        .map(|v| dot(a, v))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// `maxᵢ (h(aᵢ) − bᵢ)` over the rows of `outer`, with `h` the support of the set whose
+/// vertices are given: the containment margin of that set in `outer`.
+pub(super) fn vertex_margin(vertices: &[Vec<f64>], outer: &HPolytope) -> f64 {
+    vertices
+        .iter()
+        .map(|v| outer.max_violation(v))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+fn dot(a: &[f64], x: &[f64]) -> f64 {
+    a.iter().zip(x).map(|(p, q)| p * q).sum()
+}
+
+/// The containment margin of `conv(points) ⊕ D` in `outer` (`D` omitted: of the points
+/// alone).
+pub(super) fn image_margin<D: Support + ?Sized>(
+    points: &[Vec<f64>],
+    d: Option<&D>,
+    outer: &HPolytope,
+) -> Result<f64> {
+    let mut worst = f64::NEG_INFINITY;
+    for (a, b) in outer.halfspaces() {
+        let h = vertex_support(points, a) + d.map_or(Ok(0.0), |d| d.support_value(a))?;
+        worst = worst.max(h - b);
+    }
+    Ok(worst)
+}
+
+/// The margin of `T̃ ⊕ D ⊆ T` by the upper bound of the module docs; the rows of `T`
+/// that are not rows of `T̃`, or whose bound exceeds `tolerance`, take the support of
+/// `T̃` from its vertices (enumerated once, when the first such row is met).
+pub(super) fn robust_margin<D: Support + ?Sized>(
+    tilde: &HPolytope,
+    d: &D,
+    t: &HPolytope,
+    tolerance: f64,
+    tol: &Tolerance,
+) -> Result<f64> {
+    let mut rows: HashMap<Vec<u64>, f64> = HashMap::with_capacity(tilde.n_rows());
+    for (a, b) in tilde.halfspaces() {
+        let key: Vec<u64> = a.iter().map(|x| x.to_bits()).collect();
+        let e = rows.entry(key).or_insert(f64::INFINITY);
+        *e = e.min(b);
+    }
+    let mut vertices: Option<Vec<Vec<f64>>> = None;
+    let mut worst = f64::NEG_INFINITY;
+    for (a, b) in t.halfspaces() {
+        let key: Vec<u64> = a.iter().map(|x| x.to_bits()).collect();
+        let hd = d.support_value(a)?;
+        let bound = rows.get(&key).map(|&bt| bt + hd - b);
+        let margin = match bound {
+            // the bound decides a pass; a row beyond the tolerance (a row of T̃ that
+            // other rows make redundant) takes the support itself, so that the verdict
+            // is the reference's
+            Some(m) if m <= tolerance => m,
+            _ => {
+                if vertices.is_none() {
+                    vertices = Some(enumerate_fine_as_given(tilde, tol)?.vertices);
+                }
+                vertex_support(vertices.as_deref().unwrap_or_default(), a) + hd - b
+            }
+        };
+        worst = worst.max(margin);
+    }
+    Ok(worst)
+}
+
+/// The `Pre` problem of one set: `max_{u ∈ U} min(cap, minᵢ (gᵢ − hᵢ·(A v + B u)))` over
+/// the rows `hᵢ·x ≤ gᵢ` of the target, with `hᵢA` and `hᵢB` computed once per set.
+pub(super) struct PreProblem<'a> {
+    sys: &'a LtiSystem,
+    target: &'a HPolytope,
+    /// `hᵢ A`, row-major `rows × n`.
+    ha: Vec<f64>,
+    /// `hᵢ B`, row-major `rows × m`.
+    hb: Vec<f64>,
+    /// `U` as an interval, for `m = 1`.
+    interval: Option<(f64, f64)>,
+    cap: f64,
+    input_tolerance: f64,
+    tol: Tolerance,
+}
+
+impl<'a> PreProblem<'a> {
+    pub(super) fn new(
+        sys: &'a LtiSystem,
+        target: &'a HPolytope,
+        cap: f64,
+        input_tolerance: f64,
+        tol: &Tolerance,
+    ) -> Self {
+        let (n, m) = (sys.n(), sys.m());
+        let (a, b) = (sys.a(), sys.b());
+        let mut ha = Vec::with_capacity(target.n_rows() * n);
+        let mut hb = Vec::with_capacity(target.n_rows() * m);
+        for (h, _) in target.halfspaces() {
+            for j in 0..n {
+                ha.push((0..n).map(|i| h[i] * a[(i, j)]).sum());
+            }
+            for j in 0..m {
+                hb.push((0..n).map(|i| h[i] * b[(i, j)]).sum());
+            }
+        }
+        let interval = (m == 1).then(|| u_interval(sys.u_set())).flatten();
+        PreProblem {
+            sys,
+            target,
+            ha,
+            hb,
+            interval,
+            cap,
+            input_tolerance,
+            tol: *tol,
+        }
+    }
+
+    /// `gᵢ − hᵢ A v` for every row, into `out`.
+    fn offsets_into(&self, v: &[f64], out: &mut Vec<f64>) {
+        let n = self.sys.n();
+        out.clear();
+        out.extend(
+            self.target
+                .b()
+                .iter()
+                .zip(self.ha.chunks_exact(n))
+                .map(|(g, ha)| g - dot(ha, v)),
+        );
+    }
+
+    /// The slack of `A v + B u` in the target (capped), evaluated directly: the witness.
+    fn slack_at(&self, g: &[f64], u: &[f64]) -> f64 {
+        let m = self.sys.m();
+        g.iter()
+            .enumerate()
+            .map(|(i, gi)| gi - dot(&self.hb[i * m..(i + 1) * m], u))
+            .fold(self.cap, f64::min)
+    }
+
+    /// The `Pre` margin `−s` of vertex `v`: from a witness input when it passes, else
+    /// from the reference LP.
+    pub(super) fn margin(&self, g: &mut Vec<f64>, v: &[f64], state_tolerance: f64) -> Result<f64> {
+        self.offsets_into(v, g);
+        let g = g.as_slice();
+        let witness = match self.interval {
+            Some((lo, hi)) => Some(vec![seidel_2d(g, &self.hb, lo, hi, self.cap)]),
+            None => self.simplex_input(g),
+        };
+        if let Some(u) = witness {
+            let inside_u = self.sys.u_set().max_violation(&u) <= self.input_tolerance;
+            let m = -self.slack_at(g, &u);
+            if inside_u && m <= state_tolerance {
+                return Ok(m);
+            }
+        }
+        Ok(-super::best_slack(
+            self.sys,
+            self.target,
+            v,
+            self.cap,
+            &self.tol,
+        )?)
+    }
+
+    /// An input by the crate's dense simplex on the LP in `(u, s)`.
+    fn simplex_input(&self, g: &[f64]) -> Option<Vec<f64>> {
+        let m = self.sys.m();
+        let mut rows = DenseRows::new(m + 1);
+        let mut r = vec![0.0; m + 1];
+        for (i, gi) in g.iter().enumerate() {
+            r[..m].copy_from_slice(&self.hb[i * m..(i + 1) * m]);
+            r[m] = 1.0;
+            rows.push(&r, *gi);
+        }
+        for (f, gu) in self.sys.u_set().halfspaces() {
+            r[..m].copy_from_slice(f);
+            r[m] = 0.0;
+            rows.push(&r, gu);
+        }
+        r.iter_mut().for_each(|x| *x = 0.0);
+        r[m] = 1.0;
+        rows.push(&r, self.cap);
+        let mut c = vec![0.0; m + 1];
+        c[m] = 1.0;
+        let s = maximize(&rows, &c, LpBackend::Simplex, &self.tol).ok()?;
+        (s.status == LpStatus::Optimal).then(|| s.x[..m].to_vec())
+    }
+}
+
+/// `U ⊂ ℝ` as `[lo, hi]` from its rows `f·u ≤ g` (`None` when empty or unbounded).
+fn u_interval(u: &HPolytope) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for (f, g) in u.halfspaces() {
+        let f = f[0];
+        if f > 0.0 {
+            hi = hi.min(g / f);
+        } else if f < 0.0 {
+            lo = lo.max(g / f);
+        } else if g < 0.0 {
+            return None;
+        }
+    }
+    (lo.is_finite() && hi.is_finite() && lo <= hi).then_some((lo, hi))
+}
+
+/// `argmax_{u ∈ [lo, hi]} min(cap, minᵢ (gᵢ − cᵢ u))`: Seidel's incremental algorithm on
+/// the LP `max s s.t. s + cᵢ u ≤ gᵢ, s ≤ cap, lo ≤ u ≤ hi` (two variables; `s` needs no
+/// lower bound, so every restriction to a constraint's line is feasible), ties broken
+/// towards the largest `u`. The rows are
+/// taken in a fixed scrambled order (expected linear time for inputs without an
+/// adversarial order; quadratic at worst, which bounds it). Only the input is
+/// returned: the caller evaluates the slack at it.
+fn seidel_2d(g: &[f64], c: &[f64], lo: f64, hi: f64, cap: f64) -> f64 {
+    let k = g.len();
+    // the lexicographic optimum (largest s, then largest u: unique, as Seidel's lemma
+    // needs) of the rows added so far; with only s ≤ cap that is (hi, cap)
+    let (mut u, mut s) = (hi, cap);
+    let stride = scramble_stride(k);
+    let order = |t: usize| (t * stride) % k.max(1);
+    for t in 0..k {
+        let i = order(t);
+        if s + c[i] * u <= g[i] {
+            continue;
+        }
+        // the new optimum lies on s = gᵢ − cᵢ u: maximise gᵢ − cᵢ u over u in
+        // [lo, hi] and the earlier rows j: (cⱼ − cᵢ) u ≤ gⱼ − gᵢ, and s ≤ cap
+        let (mut a, mut b) = (lo, hi);
+        let mut narrow = |coef: f64, rhs: f64| {
+            if coef > 0.0 {
+                b = b.min(rhs / coef);
+            } else if coef < 0.0 {
+                a = a.max(rhs / coef);
+            }
+        };
+        narrow(-c[i], cap - g[i]);
+        for t2 in 0..t {
+            let j = order(t2);
+            narrow(c[j] - c[i], g[j] - g[i]);
+        }
+        if a > b {
+            // empty only by rounding: the rows meet at one point
+            let mid = 0.5 * (a + b);
+            (a, b) = (mid, mid);
+        }
+        u = if c[i] > 0.0 { a } else { b };
+        s = g[i] - c[i] * u;
+    }
+    u.clamp(lo, hi)
+}
+
+/// A stride coprime with `k` near `k·0.618`, for a scrambled visiting order.
+fn scramble_stride(k: usize) -> usize {
+    if k <= 2 {
+        return 1;
+    }
+    let mut s = ((k as f64) * 0.618_033_988_75) as usize | 1;
+    while gcd(s, k) != 1 {
+        s += 1;
+    }
+    s
+}
+
+fn gcd(mut a: usize, mut b: usize) -> usize {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a
+}
+
+/// What the checks of one set compare with: `ε_X`, `ε_U`, and the cap `σ_X` on the
+/// slack of the `Pre` problem.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Bounds {
+    pub(super) state_tolerance: f64,
+    pub(super) input_tolerance: f64,
+    pub(super) cap: f64,
+}
+
+/// The checks of `Tˡ` (`l ≥ 1`) of `family` on the fast path, from the vertices of `Tˡ`
+/// and `Tˡ⁻¹`.
+pub(super) fn check_set(
+    sys: &LtiSystem,
+    family: &Family,
+    l: usize,
+    (vertices, prev_vertices): (&[Vec<f64>], &[Vec<f64>]),
+    bounds: Bounds,
+    tol: &Tolerance,
+) -> Result<SetChecks> {
+    let Bounds {
+        state_tolerance,
+        input_tolerance,
+        cap,
+    } = bounds;
+    let (t, prev, tilde) = (&family.sets[l], &family.sets[l - 1], &family.tilde[l - 1]);
+    let state = vertex_margin(vertices, sys.x_set());
+    let nesting = vertex_margin(prev_vertices, t);
+    let robust = robust_margin(tilde, sys.disturbance(), prev, state_tolerance, tol)?;
+    let problem = PreProblem::new(sys, tilde, cap, input_tolerance, tol);
+    let margins: Vec<Result<f64>> = vertices
+        .par_iter()
+        .map_init(Vec::new, |g, v| problem.margin(g, v, state_tolerance))
+        .collect();
+    let mut pre = (f64::NEG_INFINITY, 0usize);
+    for (i, m) in margins.into_iter().enumerate() {
+        let m = m?;
+        if m > pre.0 || m.is_nan() {
+            pre = (m, i);
+        }
+    }
+    Ok(SetChecks {
+        state,
+        nesting: Some(nesting),
+        robust: Some(robust),
+        pre: Some((pre.0, vertices.get(pre.1).cloned().unwrap_or_default())),
+        residual: vertices
+            .iter()
+            .map(|v| t.max_violation(v))
+            .fold(f64::NEG_INFINITY, f64::max),
+        vertices: vertices.len(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    /// `min(cap, minᵢ (gᵢ − cᵢ u))`.
+    fn value(g: &[f64], c: &[f64], cap: f64, u: f64) -> f64 {
+        g.iter().zip(c).map(|(g, c)| g - c * u).fold(cap, f64::min)
+    }
+
+    /// Seidel's input reaches the optimum of the 2-variable LP solved by the crate's
+    /// simplex, on random instances with slopes of both signs, zero slopes, parallel
+    /// rows and a binding cap.
+    #[test]
+    fn seidel_reaches_the_lp_optimum() {
+        let mut rng = StdRng::seed_from_u64(7);
+        for case in 0..2000 {
+            let k = 1 + case % 40;
+            let mut g: Vec<f64> = (0..k).map(|_| 4.0 * rng.random::<f64>() - 1.0).collect();
+            let mut c: Vec<f64> = (0..k)
+                .map(|i| match i % 7 {
+                    0 => 0.0,
+                    _ => 6.0 * rng.random::<f64>() - 3.0,
+                })
+                .collect();
+            if case % 5 == 0 && k > 1 {
+                // a parallel pair
+                c[1] = c[0];
+                g[1] = g[0] + 0.5;
+            }
+            let (lo, hi) = (-1.0 - rng.random::<f64>(), 1.0 + rng.random::<f64>());
+            let cap = if case % 3 == 0 { 0.5 } else { 100.0 };
+            let u = seidel_2d(&g, &c, lo, hi, cap);
+            assert!((lo..=hi).contains(&u));
+            let mut rows = DenseRows::new(2);
+            for (gi, ci) in g.iter().zip(&c) {
+                rows.push(&[*ci, 1.0], *gi);
+            }
+            rows.push(&[1.0, 0.0], hi);
+            rows.push(&[-1.0, 0.0], -lo);
+            rows.push(&[0.0, 1.0], cap);
+            let s = maximize(&rows, &[0.0, 1.0], LpBackend::Simplex, &Tolerance::DEFAULT).unwrap();
+            assert_eq!(s.status, LpStatus::Optimal);
+            let got = value(&g, &c, cap, u);
+            assert!(
+                (got - s.value).abs() <= 1e-9 * (1.0 + s.value.abs()),
+                "case {case}: Seidel {got}, LP {}",
+                s.value
+            );
+        }
+    }
+
+    #[test]
+    fn an_interval_of_inputs_from_its_rows() {
+        let u = HPolytope::from_halfspaces(&[vec![2.0], vec![-1.0]], &[4.0, 1.0]).unwrap();
+        assert_eq!(u_interval(&u), Some((-1.0, 2.0)));
+        let empty = HPolytope::from_halfspaces(&[vec![1.0], vec![-1.0]], &[-1.0, -1.0]);
+        if let Ok(e) = empty {
+            assert_eq!(u_interval(&e), None);
+        }
+    }
+}
