@@ -209,15 +209,20 @@ enum Cmd {
         #[arg(long)]
         eps: Option<f64>,
         /// How the checks are computed: `fast` (each set's vertices enumerated once and
-        /// read by every check, the `Pre` check by a witness input evaluated directly)
-        /// or `lp` (the reference: an LP per support value and per vertex). Both decide
-        /// the same statements under the same tolerances.
+        /// read by every check, the `Pre` check by a witness input evaluated directly),
+        /// `lp` (the reference: an LP per support value and per vertex; both decide the
+        /// same statements under the same tolerances) or `exact` (every safety check in
+        /// rational arithmetic on the stored numbers, zero tolerance; refused up front
+        /// with the estimate for a family too large).
         #[arg(long, default_value = "fast", value_parser = certify_method)]
         method: stmpc_engine::certify::Method,
+        /// The same as `--method exact`.
+        #[arg(long)]
+        exact: bool,
     },
 }
 
-/// `--method`: `fast` or `lp`.
+/// `--method`: `fast`, `lp` or `exact`.
 fn certify_method(text: &str) -> std::result::Result<stmpc_engine::certify::Method, String> {
     text.parse()
 }
@@ -427,7 +432,13 @@ fn run(cli: Cli) -> Result<()> {
             scenario,
             eps,
             method,
+            exact,
         } => {
+            let method = if exact {
+                stmpc_engine::certify::Method::Exact
+            } else {
+                method
+            };
             let options = stmpc_apps::studies::family::CertifyOptions {
                 sweep,
                 scenario: scenario.as_deref(),

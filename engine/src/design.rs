@@ -438,11 +438,13 @@ impl Design {
             .map_err(at(DesignStage::Equilibrium))?;
         let tol = self.family.numerics.tol;
         let region = self.xi.as_ref().unwrap_or(sys.x_set());
+        // T⁰ and the family against D ⊕ [−δ, δ]ⁿ; the controller keeps the true D
+        let design_sys = design_system(&sys, &self.family).map_err(at(DesignStage::Terminal))?;
         check_rci_necessary(
             sys.a(),
             sys.b(),
             sys.u_set(),
-            sys.disturbance(),
+            design_sys.disturbance(),
             region,
             &tol,
         )
@@ -451,9 +453,20 @@ impl Design {
         let ak = sys.a() + sys.b() * &k;
         let deviation =
             Deviation::new(&sys, region, &x_eq, &u_eq).map_err(at(DesignStage::Terminal))?;
-        let t0 = terminal_set(&self.terminal, &sys, &ak, &k, &deviation, &tol, &deadline).map_err(
-            stopped_or_at(DesignStage::Terminal, &self.family, &deadline),
-        )?;
+        let t0 = terminal_set(
+            &self.terminal,
+            &design_sys,
+            &ak,
+            &k,
+            &deviation,
+            &tol,
+            &deadline,
+        )
+        .map_err(stopped_or_at(
+            DesignStage::Terminal,
+            &self.family,
+            &deadline,
+        ))?;
         let checks = requirement_checks(&t0.set, &sys, self.xi.as_ref(), &k, &deviation, &tol)?;
         // from here on T⁰ is around x_eq, in the system's coordinates
         let t0 = TerminalSet {
@@ -718,7 +731,8 @@ impl Prepared {
         settings.cost = self.cost;
         let clock = std::time::Instant::now();
         let t0 = &self.terminal.set;
-        let family = controllable_family_resumed(&self.sys, t0, &self.family, prefix, &mut |p| {
+        let design_sys = design_system(&self.sys, &self.family).map_err(at(DesignStage::Family))?;
+        let family = controllable_family_resumed(&design_sys, t0, &self.family, prefix, &mut |p| {
             progress.set(&p)
         })
         .map_err(at(DesignStage::Family))?;
@@ -751,6 +765,33 @@ impl Prepared {
             settings,
         })
     }
+}
+
+/// The system the sets are computed for: `sys` with `D ⊕ [−δ, δ]ⁿ` for the family's
+/// [`FamilySettings::disturbance_margin`] `δ` (`sys` itself for `δ = 0`).
+fn design_system(sys: &LtiSystem, family: &FamilySettings) -> Result<LtiSystem> {
+    let delta = family.disturbance_margin;
+    if delta == 0.0 {
+        return Ok(sys.clone());
+    }
+    let bbox = stmpc_geometry::ops::bounding_box::bounding_box(sys.x_set(), &family.numerics.tol)?;
+    let width = bbox
+        .lo()
+        .iter()
+        .zip(bbox.hi())
+        .map(|(lo, hi)| hi - lo)
+        .fold(f64::INFINITY, f64::min);
+    if !(2.0 * delta < width) {
+        return Err(EngineError::InvalidSetting {
+            what: "family.disturbance_margin",
+            value: delta,
+            reason: "must be below half of X's smallest width (a larger margin leaves no state that rejects the grown disturbance)",
+        });
+    }
+    let d = sys
+        .disturbance()
+        .enlarged(family.disturbance_margin, &family.numerics.tol)?;
+    sys.with_disturbance(d)
 }
 
 /// The deviation coordinates `x − x_eq`, `u − u_eq`: the equilibrium and the constraints

@@ -29,6 +29,57 @@ impl Disturbance {
         }
     }
 
+    /// `D ⊕ [−δ, δ]ⁿ` (`D` itself for `δ = 0`): a box grows by `δ` on every side, a
+    /// zonotope gains the generators `δ·eᵢ`, a polytope is summed with the box
+    /// ([`stmpc_geometry::ops::minkowski_sum::minkowski_sum`]).
+    ///
+    /// ```
+    /// use stmpc_engine::disturbance::Disturbance;
+    /// use stmpc_geometry::{AxisBox, Support};
+    /// let d = Disturbance::Box(AxisBox::symmetric(&[0.1, 0.2])?);
+    /// let e = d.enlarged(0.05, &Default::default())?;
+    /// assert!((e.support_value(&[1.0, 0.0])? - 0.15).abs() < 1e-15);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    ///
+    /// # Errors
+    /// A `δ` that is not finite and `≥ 0`, or a failed Minkowski sum.
+    pub fn enlarged(&self, delta: f64, tol: &stmpc_geometry::Tolerance) -> Result<Disturbance> {
+        if !(delta.is_finite() && delta >= 0.0) {
+            return Err(crate::EngineError::InvalidSetting {
+                what: "family.disturbance_margin",
+                value: delta,
+                reason: "must be a finite number ≥ 0 (state units)",
+            });
+        }
+        if delta == 0.0 {
+            return Ok(self.clone());
+        }
+        let n = self.dim();
+        Ok(match self {
+            Disturbance::Box(b) => {
+                let lo: Vec<f64> = b.lo().iter().map(|x| x - delta).collect();
+                let hi: Vec<f64> = b.hi().iter().map(|x| x + delta).collect();
+                Disturbance::Box(stmpc_geometry::AxisBox::new(&lo, &hi)?)
+            }
+            Disturbance::Zonotope(z) => {
+                let mut g = z.generators().to_vec();
+                for i in 0..n {
+                    let mut e = vec![0.0; n];
+                    e[i] = delta;
+                    g.push(e);
+                }
+                Disturbance::Zonotope(stmpc_geometry::Zonotope::new(z.center(), &g)?)
+            }
+            Disturbance::Polytope(p) => {
+                let cube = stmpc_geometry::HPolytope::from_box(&vec![-delta; n], &vec![delta; n])?;
+                Disturbance::Polytope(stmpc_geometry::ops::minkowski_sum::minkowski_sum(
+                    p, &cube, tol,
+                )?)
+            }
+        })
+    }
+
     /// The H-representation `{w : fᵢ·w ≤ gᵢ}` used by the mRPI α-test.
     pub fn to_hpolytope(&self) -> Result<HPolytope> {
         Ok(match self {

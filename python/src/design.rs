@@ -25,8 +25,11 @@ use stmpc_engine::LtiSystem;
 ///
 /// `DesignSpec(system, Q=None, R=None, K=None, terminal="auto", N=None, max_sets=1000,
 /// contains=None, facet_cap=10000, method="auto", require=None, equilibrium=None,
-/// threads=None, facet_budget=None, inner="free", vertex_budget=None)`; `stmpc.design`
-/// takes the same arguments. `facet_budget` replaces a set with more facets, or more
+/// threads=None, facet_budget=None, inner="free", vertex_budget=None,
+/// disturbance_margin=0.0)`; `stmpc.design` takes the same arguments.
+/// `disturbance_margin` δ ≥ 0 computes `T⁰` and the family against `D` grown by δ on
+/// every side while the design keeps the true `D`, so that `certify(design,
+/// method="exact")` proves it with zero tolerance. `facet_budget` replaces a set with more facets, or more
 /// vertices than `vertex_budget` (default 5 × `facet_budget`, ≥ n + 1), by a certified
 /// inner approximation with at most that many facets (≥ 2n); `inner` is how (`"free"`: the hull of
 /// vertices of the exact set, proved by LPs, the family need not be nested; `"nested"`:
@@ -109,7 +112,7 @@ impl DesignSpec {
     #[new]
     #[pyo3(signature = (system, Q=None, R=None, K=None, terminal=None, N=None, max_sets=1000,
         contains=None, facet_cap=10_000, method="auto", require=None, equilibrium=None, threads=None,
-        facet_budget=None, inner="free", vertex_budget=None))]
+        facet_budget=None, inner="free", vertex_budget=None, disturbance_margin=0.0))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn py_new(
         system: &Bound<'_, PyAny>,
@@ -128,6 +131,7 @@ impl DesignSpec {
         facet_budget: Option<usize>,
         inner: &str,
         vertex_budget: Option<usize>,
+        disturbance_margin: f64,
     ) -> PyResult<Self> {
         let sys = system
             .extract::<PyRef<'_, System>>()
@@ -161,6 +165,12 @@ impl DesignSpec {
             }
             _ => {}
         }
+        if !(disturbance_margin.is_finite() && disturbance_margin >= 0.0) {
+            return Err(value(
+                "disturbance_margin",
+                format!("{disturbance_margin}: must be a finite number ≥ 0 (state units)"),
+            ));
+        }
         let mut fam = FamilySettings {
             max_sets: N.unwrap_or(max_sets),
             facet_cap,
@@ -168,6 +178,7 @@ impl DesignSpec {
             facet_budget,
             vertex_budget,
             inner: inner_mode(inner)?,
+            disturbance_margin,
             ..FamilySettings::default()
         };
         if let Some(p) = contains {
@@ -758,7 +769,7 @@ impl Certificate {
         self.inner.family_eps
     }
 
-    /// How the checks were computed: `"fast"` or `"lp"` (the reference).
+    /// How the checks were computed: `"fast"`, `"lp"` (the reference) or `"exact"`.
     #[getter]
     fn method(&self) -> &'static str {
         self.inner.method.name()
@@ -802,15 +813,18 @@ impl Certificate {
 /// status against the design settings) under the verifier's tolerance `eps` (default
 /// `1e-9`); the design's own recorded tolerance is reported (`family_eps`), never used.
 /// `method`: `"fast"` (each set's vertices enumerated once, a witness input per vertex
-/// evaluated directly) or `"lp"` (the reference: an LP per support value and per
-/// vertex); anything else is a `ValueError` naming `method`. Releases the GIL.
+/// evaluated directly), `"lp"` (the reference: an LP per support value and per vertex)
+/// or `"exact"` (every safety check in rational arithmetic on the stored numbers, zero
+/// tolerance; `exact=True` is the same); anything else is a `ValueError` naming
+/// `method`. Releases the GIL.
 #[pyfunction]
-#[pyo3(signature = (design, eps=None, method="fast"))]
+#[pyo3(signature = (design, eps=None, method="fast", exact=false))]
 pub fn certify(
     py: Python<'_>,
     design: PyRef<'_, Design>,
     eps: Option<f64>,
     method: &str,
+    exact: bool,
 ) -> PyResult<Certificate> {
     let stored = design.stored().clone();
     let tol = stmpc_geometry::Tolerance {
@@ -818,8 +832,11 @@ pub fn certify(
         ..stmpc_geometry::Tolerance::DEFAULT
     };
     tol.validate().map_err(|e| value("eps", e))?;
-    let method: stmpc_engine::certify::Method =
-        method.parse().map_err(|e: String| value("method", e))?;
+    let method: stmpc_engine::certify::Method = if exact {
+        stmpc_engine::certify::Method::Exact
+    } else {
+        method.parse().map_err(|e: String| value("method", e))?
+    };
     let c = crate::errors::detach(py, || stored.certify_with(&tol, method))?.map_err(engine)?;
     Ok(Certificate { inner: c })
 }

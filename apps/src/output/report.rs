@@ -304,6 +304,19 @@ pub fn print_certificate(c: &stmpc_engine::certify::Certificate) {
         c.method.name(),
         c.seconds
     );
+    if c.method == stmpc_engine::certify::Method::Exact {
+        println!("  exact: every safety check below in rational arithmetic on the stored numbers, zero tolerance (a margin ≤ 0 holds); proved: Tˡ ⊆ X, nesting (when stored nested), every vertex v of Tˡ has u ∈ U with A·v + B·u ⊕ D ⊆ Tˡ⁻¹, T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹, T⁰ invariant under K with its inputs in U");
+        for m in &c.exact_margins {
+            let value = if m.zero {
+                "0 exactly".to_string()
+            } else if m.lower == m.upper {
+                format!("{:e} exactly", m.upper)
+            } else {
+                format!("in [{:e}, {:e}]", m.lower, m.upper)
+            };
+            println!("    {:<44} {value}", m.check.to_string());
+        }
+    }
     println!(
         "  scales from the system only: σ_X = {} (X's extent), σ_U = {} (U's extent); tolerances ε_X = 10·eps·σ_X = {:.1e}, ε_U = {:.1e}",
         c.scale, c.input_scale, c.tolerance, c.input_tolerance

@@ -278,6 +278,15 @@ pub struct FamilySpec {
     /// with status `budget` and keeps every set computed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_budget_s: Option<f64>,
+    /// A safety margin δ ≥ 0 in state units (default 0): T⁰ and the family are computed
+    /// against D grown by δ on every side, the stored file keeps the true D, so that
+    /// `stmpc certify --method exact` proves the family with zero tolerance.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub disturbance_margin: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 fn default_cap() -> usize {
@@ -528,6 +537,13 @@ impl Scenario {
             return Err(err(
                 "family.time_budget_s",
                 format!("{t}: must be a positive number of seconds"),
+            ));
+        }
+        let delta = self.family.disturbance_margin;
+        if !(delta.is_finite() && delta >= 0.0) {
+            return Err(err(
+                "family.disturbance_margin",
+                format!("{delta}: must be a finite number ≥ 0 (state units)"),
             ));
         }
         for (i, p) in self.family.contains_points.iter().enumerate() {
@@ -804,7 +820,7 @@ mod fuzz {
     }
 
     /// Every hostile value of every new key (`facet_budget`, `vertex_budget`, `inner`,
-    /// `time_budget_s`, `T_s`, and the scenario `name`) loads and designs, or is refused
+    /// `time_budget_s`, `disturbance_margin`, `T_s`, and the scenario `name`) loads and designs, or is refused
     /// with an error naming the key; none panics, and no error repeats a 10⁶-character
     /// value.
     #[test]
@@ -814,6 +830,7 @@ mod fuzz {
             "vertex_budget",
             "inner",
             "time_budget_s",
+            "disturbance_margin",
             "T_s",
             "name",
         ];
@@ -851,7 +868,7 @@ mod fuzz {
             picks in prop::collection::vec(prop::option::of(0usize..64), 5),
         ) {
             let values = hostile_values();
-            let keys = ["facet_budget", "vertex_budget", "inner", "time_budget_s", "T_s"];
+            let keys = ["facet_budget", "vertex_budget", "inner", "time_budget_s", "disturbance_margin", "T_s"];
             let mut text = small_grid();
             for (key, pick) in keys.iter().zip(&picks) {
                 if let Some(i) = pick {

@@ -107,7 +107,17 @@ pub fn design_with_stages(
             Err(_) => e,
         });
     }
-    let d = built.map_err(design_error)?;
+    let delta = s.family.disturbance_margin;
+    let d = built.map_err(design_error).map_err(|e| {
+        if delta > 0.0 {
+            // the margin shrinks every set: say so where it may be the cause
+            e.context(format!(
+                "designed against D grown by family.disturbance_margin = {delta} on every side"
+            ))
+        } else {
+            e
+        }
+    })?;
     Ok(Designed {
         sys,
         family_seconds: d.report.family_seconds,
@@ -139,6 +149,7 @@ pub fn builder(s: &Scenario, on_stage: Option<StageHook>) -> Result<(LtiSystem, 
         vertex_budget: s.family.vertex_budget,
         inner: s.family.inner,
         time_budget_s: s.family.time_budget_s,
+        disturbance_margin: s.family.disturbance_margin,
         on_stage,
         ..Default::default()
     };

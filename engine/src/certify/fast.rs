@@ -179,6 +179,26 @@ impl<'a> PreProblem<'a> {
             .fold(self.cap, f64::min)
     }
 
+    /// An input for vertex `v`: the small solver's, or the reference LP's when the small
+    /// solver's misses `state_tolerance` or leaves `U` (`None`: neither found one).
+    pub(super) fn witness(&self, g: &mut Vec<f64>, v: &[f64], state_tolerance: f64) -> Option<Vec<f64>> {
+        self.offsets_into(v, g);
+        let g = g.as_slice();
+        let found = match self.interval {
+            Some((lo, hi)) => Some(vec![seidel_2d(g, &self.hb, lo, hi, self.cap)]),
+            None => self.simplex_input(g),
+        };
+        if let Some(u) = found {
+            let inside_u = self.sys.u_set().max_violation(&u) <= self.input_tolerance;
+            if inside_u && -self.slack_at(g, &u) <= state_tolerance {
+                return Some(u);
+            }
+        }
+        super::best_input(self.sys, self.target, v, self.cap, &self.tol)
+            .ok()
+            .flatten()
+    }
+
     /// The `Pre` margin `−s` of vertex `v`: from a witness input when it passes, else
     /// from the reference LP.
     pub(super) fn margin(&self, g: &mut Vec<f64>, v: &[f64], state_tolerance: f64) -> Result<f64> {

@@ -79,7 +79,10 @@ use stmpc_geometry::ops::containment::containment_margin;
 use stmpc_geometry::ops::vertices::{enumerate_fine, enumerate_fine_as_given};
 use stmpc_geometry::{HPolytope, LinearMap, MinkowskiSum, Tolerance};
 
+mod exact;
 mod fast;
+
+pub use exact::{ExactMargin, MAX_EXACT_WORK};
 
 /// How the checks of a certificate are computed. Both decide the same statements with
 /// the same tolerances; the fast path is tested against the reference on random
@@ -95,6 +98,10 @@ pub enum Method {
     /// The reference: one LP per support value (the crate's simplex) and one general LP
     /// per vertex (Clarabel, an independent solver).
     Lp,
+    /// Every safety check decided in rational arithmetic on the stored numbers, with
+    /// zero tolerance (module `exact`: the statement proved; exact vertices, inputs
+    /// found in floating point and verified exactly).
+    Exact,
 }
 
 impl Method {
@@ -103,6 +110,7 @@ impl Method {
         match self {
             Method::Fast => "fast",
             Method::Lp => "lp",
+            Method::Exact => "exact",
         }
     }
 }
@@ -113,11 +121,12 @@ impl std::str::FromStr for Method {
         match s {
             "fast" => Ok(Method::Fast),
             "lp" => Ok(Method::Lp),
+            "exact" => Ok(Method::Exact),
             other => {
                 let shown: String = other.chars().take(40).collect();
                 let cut = if shown.len() < other.len() { "…" } else { "" };
                 Err(format!(
-                    "certification method {shown:?}{cut}: expected \"fast\" or \"lp\""
+                    "certification method {shown:?}{cut}: expected \"fast\", \"lp\" or \"exact\""
                 ))
             }
         }
@@ -141,7 +150,7 @@ fn yes() -> bool {
 }
 
 /// One check of the certificate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Check {
     /// `‖A x_eq + B u_eq − x_eq‖∞ ≤ ε_X`.
@@ -272,6 +281,11 @@ pub struct Certificate {
     /// Wall-clock seconds of the checks.
     #[serde(default)]
     pub seconds: f64,
+    /// With [`Method::Exact`]: the exact margin of every safety check (zero tolerance:
+    /// a check holds when its margin is `≤ 0`), as brackets of `f64` values; the margin
+    /// fields above then hold their upper ends.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub exact_margins: Vec<ExactMargin>,
     /// Index of the first failing set, if any (`Some(0)` also for the equilibrium and
     /// terminal checks).
     pub first_failure: Option<usize>,
@@ -332,6 +346,7 @@ impl Certificate {
             vertex_residual: 0.0,
             method: Method::Fast,
             seconds: 0.0,
+            exact_margins: Vec::new(),
             first_failure: None,
             failures: Vec::new(),
         }
@@ -518,6 +533,19 @@ fn run_checks(
     {
         let msg = format!("{what}^{l}: dimension {} ≠ n = {n}", s.dim());
         c.fail(Check::Geometry, Some(l), f64::INFINITY, 0.0, msg);
+        return;
+    }
+    if method == Method::Exact {
+        if let Err(e) = exact::run(c, sys, family, k, x_eq, u_eq, tol) {
+            c.fail(
+                Check::Geometry,
+                None,
+                f64::INFINITY,
+                0.0,
+                format!("the exact certificate cannot be computed: {e}"),
+            );
+        }
+        check_status(c, family, None);
         return;
     }
     // the fast path's vertices of every set, enumerated once (None: the reference path)
@@ -991,15 +1019,14 @@ fn check_status(c: &mut Certificate, family: &Family, last_vertices: Option<&[Ve
     }
 }
 
-/// `max_{u ∈ U} min_i (gᵢ − hᵢ·(Av + Bu))`: the largest slack of `Av + Bu` in `target`
-/// (rows unit-norm, so this is a distance), by an LP in `(u, s)` with `s ≤ cap`.
-fn best_slack(
+/// [`best_slack`] and its input.
+fn best_slack_and_input(
     sys: &LtiSystem,
     target: &HPolytope,
     v: &[f64],
     cap: f64,
     tol: &Tolerance,
-) -> Result<f64> {
+) -> Result<(f64, Option<Vec<f64>>)> {
     let (n, m) = (sys.n(), sys.m());
     let av = crate::linalg::mat_vec(sys.a(), v);
     let b = sys.b();
@@ -1025,9 +1052,32 @@ fn best_slack(
     // clarabel, not the crate's simplex: the certificate uses an independent solver
     let s = maximize(&rows, &c, LpBackend::Clarabel, tol)?;
     Ok(match s.status {
-        LpStatus::Optimal => s.x[m],
-        _ => f64::NEG_INFINITY,
+        LpStatus::Optimal => (s.x[m], Some(s.x[..m].to_vec())),
+        _ => (f64::NEG_INFINITY, None),
     })
+}
+
+/// `max_{u ∈ U} min_i (gᵢ − hᵢ·(Av + Bu))`: the largest slack of `Av + Bu` in `target`
+/// (rows unit-norm, so this is a distance), by an LP in `(u, s)` with `s ≤ cap`.
+fn best_slack(
+    sys: &LtiSystem,
+    target: &HPolytope,
+    v: &[f64],
+    cap: f64,
+    tol: &Tolerance,
+) -> Result<f64> {
+    Ok(best_slack_and_input(sys, target, v, cap, tol)?.0)
+}
+
+/// The input of [`best_slack`]'s LP (`None` when it found none).
+fn best_input(
+    sys: &LtiSystem,
+    target: &HPolytope,
+    v: &[f64],
+    cap: f64,
+    tol: &Tolerance,
+) -> Result<Option<Vec<f64>>> {
+    Ok(best_slack_and_input(sys, target, v, cap, tol)?.1)
 }
 
 /// The parts of two systems that differ, as `(part, detail)`: `A` and `B` entry by

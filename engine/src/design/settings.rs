@@ -37,6 +37,10 @@ fn nested() -> InnerMode {
     InnerMode::Nested
 }
 
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
 /// The serialisable part of [`FamilySettings`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
@@ -62,6 +66,10 @@ pub struct FamilySettingsRecord {
     /// also the value recorded without a budget, where it does not matter).
     #[serde(default = "nested", skip_serializing_if = "InnerMode::is_nested")]
     pub inner: InnerMode,
+    /// [`FamilySettings::disturbance_margin`] (absent: 0, what records written before
+    /// the field were computed with, so that no existing design hash changes).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub disturbance_margin: f64,
     /// [`FamilySettings::numerics`] (the tolerance, the LP backend, the threads).
     #[serde(default)]
     pub numerics: Numerics,
@@ -89,6 +97,7 @@ impl FamilySettingsRecord {
                 Some(_) => settings.inner,
                 None => InnerMode::Nested,
             },
+            disturbance_margin: settings.disturbance_margin,
             numerics: settings.numerics,
             support_targets: settings.contains_sets.len(),
         }
@@ -114,6 +123,7 @@ impl FamilySettingsRecord {
             facet_budget: self.facet_budget,
             vertex_budget: self.vertex_budget,
             inner: self.inner,
+            disturbance_margin: self.disturbance_margin,
             numerics: self.numerics,
             ..Default::default()
         })

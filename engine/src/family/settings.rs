@@ -130,6 +130,15 @@ pub struct FamilySettings {
     pub on_stage: Option<StageHook>,
     /// Which `Pre` path.
     pub method: PreMethod,
+    /// A safety margin `δ ≥ 0` in state units (default 0): the design
+    /// ([`crate::design::Design`]) computes `T⁰` and the family against `D ⊕ [−δ, δ]ⁿ`
+    /// while the controller and the stored file keep the true `D`. Every target then
+    /// holds `A x + B u ⊕ D` with room `δ·‖aᵢ‖₁` in each row, so that the exact
+    /// certificate ([`crate::certify::Method::Exact`]) proves the family with zero
+    /// tolerance against the true `D`, and the on-line QP's own tolerance is covered.
+    /// Finite and `≥ 0` (refused otherwise); a margin too large for the constraints
+    /// leaves no terminal set, and the design fails there naming it.
+    pub disturbance_margin: f64,
     /// The numerical context (tolerance policy, LP backend, threads); the computed
     /// [`Family`](super::Family) keeps it, and the controller built from the family uses
     /// it.
@@ -152,6 +161,7 @@ impl Default for FamilySettings {
             stop: None,
             on_stage: None,
             method: PreMethod::Auto,
+            disturbance_margin: 0.0,
             numerics: Numerics::default(),
         }
     }
@@ -173,6 +183,7 @@ impl std::fmt::Debug for FamilySettings {
             .field("stop", &self.stop.is_some())
             .field("on_stage", &self.on_stage.is_some())
             .field("method", &self.method)
+            .field("disturbance_margin", &self.disturbance_margin)
             .field("numerics", &self.numerics)
             .finish()
     }
@@ -287,6 +298,14 @@ impl FamilySettings {
                 what: "family.time_budget_s",
                 value: t,
                 reason: "must be a positive number of seconds",
+            });
+        }
+        let delta = self.disturbance_margin;
+        if !(delta.is_finite() && delta >= 0.0) {
+            return Err(EngineError::InvalidSetting {
+                what: "family.disturbance_margin",
+                value: delta,
+                reason: "must be a finite number ≥ 0 (state units)",
             });
         }
         self.numerics.validate()?;

@@ -179,7 +179,22 @@ pub fn enumerate_fine(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeratio
 /// # Errors
 /// Those of [`enumerate`]: an empty, flat or unbounded polytope.
 pub fn enumerate_fine_as_given(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
-    if p.dim() <= 2 {
+    if p.dim() == 2 {
+        // the half-plane intersection drops redundant rows itself
+        let (poly, edges) = crate::planar::polygon_of(p, tol)?;
+        let facets = HPolytope::from_halfspaces(
+            &edges.iter().map(|&i| p.row(i).to_vec()).collect::<Vec<_>>(),
+            &edges.iter().map(|&i| p.b()[i]).collect::<Vec<_>>(),
+        )?;
+        let vertices: Vec<Vec<f64>> = poly.vertices().iter().map(|v| v.to_vec()).collect();
+        let incidence = vertices.iter().map(|v| tight(&facets, v, tol)).collect();
+        return Ok(VertexEnumeration {
+            vertices,
+            incidence,
+            facets,
+        });
+    }
+    if p.dim() < 2 {
         return enumerate(p, tol);
     }
     enumerate_dd(p.clone(), tol, FINE, &Deadline::NONE)

@@ -121,6 +121,7 @@ class DesignSpec:
         facet_budget: Optional[int] = None,
         inner: str = "free",
         vertex_budget: Optional[int] = None,
+    disturbance_margin: float = 0.0,
     ) -> None: ...
     @property
     def hash(self) -> str: ...
@@ -240,9 +241,10 @@ def design(
     facet_budget: Optional[int] = None,
     inner: str = "free",
     vertex_budget: Optional[int] = None,
+    disturbance_margin: float = 0.0,
 ) -> Design: ...
 def certify(
-    design: Design, eps: Optional[float] = None, method: str = "fast"
+    design: Design, eps: Optional[float] = None, method: str = "fast", exact: bool = False
 ) -> Certificate: ...
 def load(path: Union[str, PathLike], max_bytes: int = 2**30) -> Design: ...
 def tm_decide(

@@ -1,0 +1,528 @@
+//! The exact path of the certificate ([`super::Method::Exact`]): every check decided in
+//! rational arithmetic on the file's `f64` numbers as stored, with zero tolerance.
+//!
+//! The statement proved, for the stored system and sets taken as exact rationals:
+//!
+//! * `Tˡ ⊆ X` for every `l`;
+//! * `Tˡ⁻¹ ⊆ Tˡ` for every `l ≥ 1` when the family is stored as nested;
+//! * **robust one-step reachability**: for every vertex `v` of `Tˡ` (`l ≥ 1`) an input
+//!   `u ∈ U` with `A v + B u ⊕ D ⊆ Tˡ⁻¹` — row by row, `aᵢ·(A v + B u) + h_D(aᵢ) ≤ bᵢ`;
+//!   by convexity every `x ∈ Tˡ` then has such an input, so the index drops by one per
+//!   step under every disturbance;
+//! * the on-line targets are safe: `T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹`;
+//! * `T⁰` is robustly invariant under `u = K (x − x_eq) + u_eq`, and those inputs lie in
+//!   `U`: `A x + B u ⊕ D ⊆ T⁰` and `u ∈ U` at every vertex of `T⁰` (in the system's own
+//!   coordinates, so no equilibrium residual enters).
+//!
+//! The vertices are exact ([`stmpc_geometry::exact::vertices_exact`]: seeded by the
+//! floating-point vertices, proved complete by walking every edge); the inputs are found
+//! in floating point (the fast path's solvers) and verified exactly; supports of boxes
+//! and zonotopes are exact closed forms, of a polytope `D` its exact vertices. Each
+//! margin is an exact rational, reported as the bracket of `f64` values around it
+//! ([`ExactMargin`]). The equilibrium and the stored status are checked as on the fast
+//! path (they are not part of the statement).
+//!
+//! A family computed exactly touches its targets, so its exact margins are zero up to
+//! rounding, of either sign; a design with
+//! [`FamilySettings::disturbance_margin`](crate::family::FamilySettings::disturbance_margin)
+//! `δ > 0` leaves room `δ·‖aᵢ‖₁` in every row, which rounding cannot take away.
+
+use super::fast::PreProblem;
+use super::{Certificate, Check};
+use crate::disturbance::Disturbance;
+use crate::family::Family;
+use crate::system::LtiSystem;
+use crate::{EngineError, Result};
+use faer::Mat;
+use num_bigint::BigInt;
+use num_integer::Integer;
+use num_rational::BigRational;
+use num_traits::{One, Signed, Zero};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use stmpc_geometry::exact::{
+    rational_lower_f64, rational_upper_f64, vertices_exact, ExactLimits, ExactPoint,
+    ExactPolytope,
+};
+use stmpc_geometry::ops::vertices::enumerate_fine_as_given;
+use stmpc_geometry::{HPolytope, Tolerance};
+
+/// The largest estimated work (vertices × rows × n², the big-integer products of the
+/// exact checks) that `--method exact` takes on; above it the certificate refuses up
+/// front with the estimate.
+pub const MAX_EXACT_WORK: f64 = 2e10;
+
+/// An exact margin: the rational itself is known exactly; it is reported as the
+/// bracket of the nearest `f64` values below and above it (equal when it is an `f64`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExactMargin {
+    /// Which check.
+    pub check: Check,
+    /// The largest `f64` not above the margin.
+    pub lower: f64,
+    /// The smallest `f64` not below the margin: a rigorous upper bound.
+    pub upper: f64,
+    /// The margin is exactly zero (the check holds with no room).
+    pub zero: bool,
+}
+
+fn rational(x: f64) -> BigRational {
+    // every finite f64 is a rational; the callers pass finite numbers only
+    BigRational::from_float(x).unwrap_or_else(BigRational::zero)
+}
+
+fn exact_point(coords: &[BigRational]) -> Result<ExactPoint> {
+    let w = coords
+        .iter()
+        .fold(BigInt::one(), |acc, c| acc.lcm(c.denom()));
+    let x: Vec<BigInt> = coords
+        .iter()
+        .map(|c| c.numer() * (&w / c.denom()))
+        .collect();
+    Ok(ExactPoint::from_homogeneous(x, w)?)
+}
+
+fn mat_rational(m: &Mat<f64>) -> Vec<Vec<BigRational>> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| rational(m[(i, j)])).collect())
+        .collect()
+}
+
+fn mat_vec(m: &[Vec<BigRational>], v: &[BigRational]) -> Vec<BigRational> {
+    m.iter()
+        .map(|row| row.iter().zip(v).map(|(a, x)| a * x).sum())
+        .collect()
+}
+
+/// `h_D(a)` exactly.
+struct ExactSupport<'a> {
+    d: &'a Disturbance,
+    vertices: Option<Vec<ExactPoint>>,
+}
+
+impl<'a> ExactSupport<'a> {
+    fn new(d: &'a Disturbance, tol: &Tolerance) -> Result<Self> {
+        let vertices = match d {
+            Disturbance::Polytope(p) => {
+                let seeds = enumerate_fine_as_given(p, tol)?.vertices;
+                let e = ExactPolytope::new(p)?;
+                Some(vertices_exact(&e, &seeds, &ExactLimits::default())?.vertices)
+            }
+            _ => None,
+        };
+        Ok(ExactSupport { d, vertices })
+    }
+
+    fn at(&self, a: &[f64]) -> Result<BigRational> {
+        let dot = |x: &[f64]| -> BigRational {
+            a.iter().zip(x).map(|(p, q)| rational(*p) * rational(*q)).sum()
+        };
+        Ok(match self.d {
+            Disturbance::Box(b) => a
+                .iter()
+                .zip(b.lo().iter().zip(b.hi()))
+                .map(|(ai, (lo, hi))| {
+                    let (l, h) = (rational(*ai) * rational(*lo), rational(*ai) * rational(*hi));
+                    if l > h {
+                        l
+                    } else {
+                        h
+                    }
+                })
+                .sum(),
+            Disturbance::Zonotope(z) => {
+                let mut s = dot(z.center());
+                for g in z.generators() {
+                    s += dot(g).abs();
+                }
+                s
+            }
+            Disturbance::Polytope(_) => {
+                let v = self.vertices.as_deref().unwrap_or_default();
+                stmpc_geometry::exact::support_exact(v, a)?.0
+            }
+        })
+    }
+}
+
+/// `maxₚ maxᵢ (aᵢ·p − bᵢ + cᵢ)` over the points and the rows of `q`, exactly, with the
+/// offsets `cᵢ`: floating-point brackets first, and the exact value only for the pairs
+/// that can reach the maximum.
+fn max_excess(q: &ExactPolytope, points: &[ExactPoint], offsets: &[BigRational]) -> BigRational {
+    let brackets: Vec<(f64, f64)> = offsets
+        .iter()
+        .map(|c| (rational_lower_f64(c), rational_upper_f64(c)))
+        .collect();
+    let mut best_lower = f64::NEG_INFINITY;
+    let mut candidates: Vec<(usize, usize, f64)> = Vec::new();
+    for (k, p) in points.iter().enumerate() {
+        for (i, (clo, chi)) in brackets.iter().enumerate() {
+            let upper = match q.slack_f64(i, p.approx()) {
+                Some((s, err)) => {
+                    best_lower = best_lower.max(-s - err + clo - clo.abs() * f64::EPSILON);
+                    -s + err + chi + chi.abs() * f64::EPSILON
+                }
+                None => f64::INFINITY,
+            };
+            if upper >= best_lower {
+                candidates.push((k, i, upper));
+            }
+        }
+    }
+    candidates
+        .into_iter()
+        .filter(|&(_, _, upper)| upper >= best_lower)
+        .map(|(k, i, _)| q.row(i).excess_at(&points[k]) + &offsets[i])
+        .max()
+        .unwrap_or_else(|| rational(-f64::MAX))
+}
+
+/// The exact vertices of one set.
+struct SetVertices {
+    exact: ExactPolytope,
+    vertices: Vec<ExactPoint>,
+}
+
+fn set_vertices(t: &HPolytope, tol: &Tolerance, limits: &ExactLimits) -> Result<SetVertices> {
+    let seeds = enumerate_fine_as_given(t, tol)?.vertices;
+    let exact = ExactPolytope::new(t)?;
+    let vertices = vertices_exact(&exact, &seeds, limits)?.vertices;
+    Ok(SetVertices { exact, vertices })
+}
+
+/// The estimate of [`MAX_EXACT_WORK`] for `family`: `Σ_l V_l · F_l · n²` with the
+/// floating-point vertex counts `V_l`.
+pub(super) fn work_estimate(family: &Family, vertex_counts: &[usize]) -> f64 {
+    let n = family.sets.first().map_or(0, |s| s.dim()) as f64;
+    family
+        .sets
+        .iter()
+        .zip(vertex_counts)
+        .map(|(s, &v)| v as f64 * s.n_rows() as f64 * n * n)
+        .sum()
+}
+
+/// The margins of one set's exact checks.
+struct Margins {
+    state: BigRational,
+    nesting: Option<BigRational>,
+    robust: Option<BigRational>,
+    pre: Option<BigRational>,
+}
+
+fn check_set(
+    sys: &LtiSystem,
+    family: &Family,
+    l: usize,
+    sets: &[Result<SetVertices>],
+    support_d: &ExactSupport<'_>,
+    problem_tol: (f64, f64, &Tolerance),
+) -> Result<Margins> {
+    let own = sets[l].as_ref().map_err(Clone::clone)?;
+    let x = ExactPolytope::new(sys.x_set())?;
+    let zeros = vec![BigRational::zero(); x.n_rows()];
+    let state = max_excess(&x, &own.vertices, &zeros);
+    if l == 0 {
+        return Ok(Margins {
+            state,
+            nesting: None,
+            robust: None,
+            pre: None,
+        });
+    }
+    let prev = sets[l - 1].as_ref().map_err(Clone::clone)?;
+    let zeros = vec![BigRational::zero(); own.exact.n_rows()];
+    let nesting = max_excess(&own.exact, &prev.vertices, &zeros);
+    // h_D along every row of Tˡ⁻¹
+    let t_prev = &family.sets[l - 1];
+    let hd: Vec<BigRational> = t_prev
+        .halfspaces()
+        .map(|(a, _)| support_d.at(a))
+        .collect::<Result<_>>()?;
+    let robust = robust_margin(&family.tilde[l - 1], t_prev, &hd, problem_tol.2)?;
+    let pre = pre_margin(sys, family, l, own, prev, &hd, problem_tol)?;
+    Ok(Margins {
+        state,
+        nesting: Some(nesting),
+        robust: Some(robust),
+        pre: Some(pre),
+    })
+}
+
+/// `maxᵢ (h_T̃(aᵢ) + h_D(aᵢ) − bᵢ)` over the rows of `t`: `h_T̃(aᵢ) ≤ b̃ᵢ` for a row of `t`
+/// that is also a row of `tilde` (exact dual certificate); where that bound is positive,
+/// the exact support over the exact vertices of `tilde`.
+fn robust_margin(
+    tilde: &HPolytope,
+    t: &HPolytope,
+    hd: &[BigRational],
+    tol: &Tolerance,
+) -> Result<BigRational> {
+    let mut rows: HashMap<Vec<u64>, f64> = HashMap::new();
+    for (a, b) in tilde.halfspaces() {
+        let e = rows
+            .entry(a.iter().map(|x| x.to_bits()).collect())
+            .or_insert(f64::INFINITY);
+        *e = e.min(b);
+    }
+    let mut vertices: Option<SetVertices> = None;
+    let mut worst: Option<BigRational> = None;
+    for ((a, b), hd) in t.halfspaces().zip(hd) {
+        let key: Vec<u64> = a.iter().map(|x| x.to_bits()).collect();
+        let bound = rows.get(&key).map(|&bt| rational(bt) + hd - rational(b));
+        let m = match bound {
+            Some(m) if !m.is_positive() => m,
+            _ => {
+                if vertices.is_none() {
+                    vertices = Some(set_vertices(tilde, tol, &ExactLimits::default())?);
+                }
+                let v = vertices.as_ref().map(|v| v.vertices.as_slice()).unwrap_or_default();
+                stmpc_geometry::exact::support_exact(v, a)?.0 + hd - rational(b)
+            }
+        };
+        if worst.as_ref().is_none_or(|w| &m > w) {
+            worst = Some(m);
+        }
+    }
+    Ok(worst.unwrap_or_else(BigRational::zero))
+}
+
+/// `u` inside `U` exactly: as found, or clamped into the box rows `±uⱼ ≤ g` of `U`.
+fn input_in_u(u_set: &ExactPolytope, u_rows: &HPolytope, mut u: Vec<f64>) -> Result<Option<ExactPoint>> {
+    let p = ExactPoint::from_f64(&u)?;
+    if u_set.contains(&p) {
+        return Ok(Some(p));
+    }
+    for (a, g) in u_rows.halfspaces() {
+        let nonzero: Vec<usize> = (0..a.len()).filter(|&j| a[j] != 0.0).collect();
+        if let [j] = nonzero[..] {
+            if a[j] == 1.0 {
+                u[j] = u[j].min(g);
+            } else if a[j] == -1.0 {
+                u[j] = u[j].max(-g);
+            }
+        }
+    }
+    let p = ExactPoint::from_f64(&u)?;
+    Ok(u_set.contains(&p).then_some(p))
+}
+
+/// The worst exact margin of robust one-step reachability over the vertices of `Tˡ`.
+fn pre_margin(
+    sys: &LtiSystem,
+    family: &Family,
+    l: usize,
+    own: &SetVertices,
+    prev: &SetVertices,
+    hd: &[BigRational],
+    (state_tolerance, input_tolerance, tol): (f64, f64, &Tolerance),
+) -> Result<BigRational> {
+    let a = mat_rational(sys.a());
+    let b = mat_rational(sys.b());
+    let u_set = ExactPolytope::new(sys.u_set())?;
+    let problem = PreProblem::new(
+        sys,
+        &family.tilde[l - 1],
+        super::system_scales(sys)?.0,
+        input_tolerance,
+        tol,
+    );
+    let results: Vec<Result<Option<ExactPoint>>> = own
+        .vertices
+        .par_iter()
+        .map_init(Vec::new, |g, v| {
+            let Some(u) = problem.witness(g, &v.to_f64(), state_tolerance) else {
+                return Ok(None);
+            };
+            let Some(u) = input_in_u(&u_set, sys.u_set(), u)? else {
+                return Ok(None);
+            };
+            let next: Vec<BigRational> = mat_vec(&a, &v.coordinates())
+                .into_iter()
+                .zip(mat_vec(&b, &u.coordinates()))
+                .map(|(p, q)| p + q)
+                .collect();
+            exact_point(&next).map(Some)
+        })
+        .collect();
+    let mut next = Vec::with_capacity(results.len());
+    for r in results {
+        match r? {
+            Some(p) => next.push(p),
+            // no input in U was found for a vertex: the check fails
+            None => return Ok(rational(f64::MAX)),
+        }
+    }
+    Ok(max_excess(&prev.exact, &next, hd))
+}
+
+/// Runs the exact checks into `c` (whose tolerances are then zero).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn run(
+    c: &mut Certificate,
+    sys: &LtiSystem,
+    family: &Family,
+    k: &Mat<f64>,
+    x_eq: &[f64],
+    u_eq: &[f64],
+    tol: &Tolerance,
+) -> Result<()> {
+    let limits = ExactLimits::default();
+    let seeds: Vec<Result<Vec<Vec<f64>>>> = family
+        .sets
+        .par_iter()
+        .map(|t| Ok(enumerate_fine_as_given(t, tol)?.vertices))
+        .collect();
+    let counts: Vec<usize> = seeds.iter().map(|s| s.as_ref().map_or(0, Vec::len)).collect();
+    check_budget(work_estimate(family, &counts))?;
+    let sets: Vec<Result<SetVertices>> = family
+        .sets
+        .par_iter()
+        .zip(seeds)
+        .map(|(t, seeds)| {
+            let exact = ExactPolytope::new(t)?;
+            let vertices = vertices_exact(&exact, &seeds?, &limits)?.vertices;
+            Ok(SetVertices { exact, vertices })
+        })
+        .collect();
+    let support_d = ExactSupport::new(sys.disturbance(), tol)?;
+    let bounds = (c.tolerance, c.input_tolerance, tol);
+    let margins: Vec<Result<Margins>> = (0..family.sets.len())
+        .into_par_iter()
+        .map(|l| check_set(sys, family, l, &sets, &support_d, bounds))
+        .collect();
+    let mut worst: HashMap<Check, BigRational> = HashMap::new();
+    let mut record = |c: &mut Certificate, check: Check, l: usize, m: BigRational, what: &str| {
+        if m.is_positive() {
+            let upper = rational_upper_f64(&m);
+            c.fail(
+                check,
+                Some(l),
+                upper,
+                0.0,
+                format!("T^{l}: {check} fails exactly: {what} violated by {upper:.6e} (exact rational, rounded up; zero tolerance)"),
+            );
+        }
+        let e = worst.entry(check).or_insert_with(|| m.clone());
+        if &m > e {
+            *e = m;
+        }
+    };
+    for (l, m) in margins.into_iter().enumerate() {
+        let m = match m {
+            Ok(m) => m,
+            Err(e) => {
+                c.fail(
+                    Check::Geometry,
+                    Some(l),
+                    f64::INFINITY,
+                    0.0,
+                    format!("T^{l}: cannot be checked exactly: {e}"),
+                );
+                continue;
+            }
+        };
+        record(c, Check::StateConstraint, l, m.state, &format!("T^{l} ⊆ X"));
+        if let Some(nm) = m.nesting {
+            if family.nested {
+                record(c, Check::Nesting, l, nm, &format!("T^{} ⊆ T^{l}", l - 1));
+            }
+        }
+        if let Some(rm) = m.robust {
+            record(c, Check::Robust, l - 1, rm, &format!("T̃^{} ⊕ D ⊆ T^{}", l - 1, l - 1));
+        }
+        if let Some(pm) = m.pre {
+            let what = format!("every vertex v of T^{l} has u ∈ U with A·v + B·u ⊕ D ⊆ T^{}", l - 1);
+            record(c, Check::Pre, l, pm, &what);
+        }
+    }
+    match &sets[0] {
+        Ok(t0) => {
+            let (inv, input) = terminal_margins(sys, &t0.vertices, &t0.exact, k, x_eq, u_eq, &support_d)?;
+            record(c, Check::Invariance, 0, inv, "A·x + B·(K·(x − x_eq) + u_eq) ⊕ D ⊆ T^0 for x ∈ T^0");
+            record(c, Check::TerminalInput, 0, input, "K·(x − x_eq) + u_eq ∈ U for x ∈ T^0");
+        }
+        Err(e) => c.fail(
+            Check::Geometry,
+            Some(0),
+            f64::INFINITY,
+            0.0,
+            format!("T^0: cannot be checked exactly: {e}"),
+        ),
+    }
+    let upper = |w: &HashMap<Check, BigRational>, check| w.get(&check).map(rational_upper_f64);
+    c.state_margin = upper(&worst, Check::StateConstraint).unwrap_or(f64::NEG_INFINITY);
+    c.nesting_margin = upper(&worst, Check::Nesting).unwrap_or(f64::NEG_INFINITY);
+    c.robust_margin = upper(&worst, Check::Robust).unwrap_or(f64::NEG_INFINITY);
+    c.pre_margin = upper(&worst, Check::Pre).unwrap_or(f64::NEG_INFINITY);
+    c.invariance_margin = upper(&worst, Check::Invariance).unwrap_or(f64::NEG_INFINITY);
+    c.input_margin = upper(&worst, Check::TerminalInput).unwrap_or(f64::NEG_INFINITY);
+    c.vertices_checked = sets
+        .iter()
+        .skip(1)
+        .map(|s| s.as_ref().map_or(0, |s| s.vertices.len()))
+        .sum();
+    c.vertex_residual = 0.0;
+    let mut exact: Vec<ExactMargin> = worst
+        .iter()
+        .map(|(check, m)| ExactMargin {
+            check: *check,
+            lower: rational_lower_f64(m),
+            upper: rational_upper_f64(m),
+            zero: m.is_zero(),
+        })
+        .collect();
+    exact.sort_by_key(|m| format!("{:?}", m.check));
+    c.exact_margins = exact;
+    Ok(())
+}
+
+/// The exact margins of `T⁰`'s invariance and of its inputs in `U`.
+fn terminal_margins(
+    sys: &LtiSystem,
+    vertices: &[ExactPoint],
+    t0: &ExactPolytope,
+    k: &Mat<f64>,
+    x_eq: &[f64],
+    u_eq: &[f64],
+    support_d: &ExactSupport<'_>,
+) -> Result<(BigRational, BigRational)> {
+    let (a, b, kk) = (mat_rational(sys.a()), mat_rational(sys.b()), mat_rational(k));
+    let xq: Vec<BigRational> = x_eq.iter().map(|x| rational(*x)).collect();
+    let uq: Vec<BigRational> = u_eq.iter().map(|x| rational(*x)).collect();
+    let mut next = Vec::with_capacity(vertices.len());
+    let mut inputs = Vec::with_capacity(vertices.len());
+    for v in vertices {
+        let dev: Vec<BigRational> = v.coordinates().iter().zip(&xq).map(|(p, q)| p - q).collect();
+        let u: Vec<BigRational> = mat_vec(&kk, &dev).into_iter().zip(&uq).map(|(p, q)| p + q).collect();
+        let y: Vec<BigRational> = mat_vec(&a, &v.coordinates())
+            .into_iter()
+            .zip(mat_vec(&b, &u))
+            .map(|(p, q)| p + q)
+            .collect();
+        next.push(exact_point(&y)?);
+        inputs.push(exact_point(&u)?);
+    }
+    let hd: Vec<BigRational> = (0..t0.n_rows())
+        .map(|i| support_d.at(t0.row_f64(i).0))
+        .collect::<Result<_>>()?;
+    let u_set = ExactPolytope::new(sys.u_set())?;
+    let zeros = vec![BigRational::zero(); u_set.n_rows()];
+    Ok((max_excess(t0, &next, &hd), max_excess(&u_set, &inputs, &zeros)))
+}
+
+/// Refuses an exact certificate whose estimated work is above [`MAX_EXACT_WORK`].
+///
+/// # Errors
+/// [`EngineError::InvalidSetting`] with the estimate.
+pub(super) fn check_budget(estimate: f64) -> Result<()> {
+    if estimate > MAX_EXACT_WORK {
+        return Err(EngineError::InvalidSetting {
+            what: "certify --method exact (estimated big-integer products: vertices × rows × n² over the sets)",
+            value: estimate,
+            reason: "above the exact certificate's limit of 2e10; certify with --method fast, or reduce the family (a facet budget)",
+        });
+    }
+    Ok(())
+}
