@@ -452,7 +452,7 @@ impl Design {
         let (k, lqr_sol) = terminal_gain(self.gain, &sys)?;
         let ak = sys.a() + sys.b() * &k;
         let deviation =
-            Deviation::new(&sys, region, &x_eq, &u_eq).map_err(at(DesignStage::Terminal))?;
+            Deviation::new(&design_sys, region, &x_eq, &u_eq).map_err(at(DesignStage::Terminal))?;
         let t0 = terminal_set(
             &self.terminal,
             &design_sys,
@@ -767,31 +767,44 @@ impl Prepared {
     }
 }
 
-/// The system the sets are computed for: `sys` with `D ⊕ [−δ, δ]ⁿ` for the family's
-/// [`FamilySettings::disturbance_margin`] `δ` (`sys` itself for `δ = 0`).
+/// The system the sets are computed for: `sys` with `D ⊕ [−δ, δ]ⁿ` and every row of `U`
+/// moved in by `δ·‖fᵢ‖₁` (`U ⊖ [−δ, δ]ᵐ`) for the family's
+/// [`FamilySettings::disturbance_margin`] `δ` (`sys` itself for `δ = 0`), so that every
+/// state target and every input bound keeps room `δ·‖aᵢ‖₁`.
 fn design_system(sys: &LtiSystem, family: &FamilySettings) -> Result<LtiSystem> {
     let delta = family.disturbance_margin;
     if delta == 0.0 {
         return Ok(sys.clone());
     }
-    let bbox = stmpc_geometry::ops::bounding_box::bounding_box(sys.x_set(), &family.numerics.tol)?;
-    let width = bbox
-        .lo()
-        .iter()
-        .zip(bbox.hi())
-        .map(|(lo, hi)| hi - lo)
-        .fold(f64::INFINITY, f64::min);
-    if !(2.0 * delta < width) {
+    let tol = &family.numerics.tol;
+    let narrowest = |p: &HPolytope| -> Result<f64> {
+        let bbox = stmpc_geometry::ops::bounding_box::bounding_box(p, tol)?;
+        Ok(bbox
+            .lo()
+            .iter()
+            .zip(bbox.hi())
+            .map(|(lo, hi)| hi - lo)
+            .fold(f64::INFINITY, f64::min))
+    };
+    if !(2.0 * delta < narrowest(sys.x_set())? && 2.0 * delta < narrowest(sys.u_set())?) {
         return Err(EngineError::InvalidSetting {
             what: "family.disturbance_margin",
             value: delta,
-            reason: "must be below half of X's smallest width (a larger margin leaves no state that rejects the grown disturbance)",
+            reason: "must be below half of the smallest width of X and of U (a larger margin leaves no state that rejects the grown disturbance, or no input)",
         });
     }
-    let d = sys
-        .disturbance()
-        .enlarged(family.disturbance_margin, &family.numerics.tol)?;
-    sys.with_disturbance(d)
+    let d = sys.disturbance().enlarged(delta, tol)?;
+    let u = sys.u_set();
+    let shrunk: Vec<f64> = u
+        .halfspaces()
+        .map(|(f, g)| g - delta * f.iter().map(|x| x.abs()).sum::<f64>())
+        .collect();
+    let u = HPolytope::from_halfspaces(&u.rows(), &shrunk)?;
+    let designed = LtiSystem::new(sys.a().clone(), sys.b().clone(), sys.x_set().clone(), u, d)?;
+    match sys.sampling_time() {
+        Some(ts) => designed.with_sampling_time(ts),
+        None => Ok(designed),
+    }
 }
 
 /// The deviation coordinates `x − x_eq`, `u − u_eq`: the equilibrium and the constraints

@@ -12,6 +12,8 @@
 //! * The [`Support`] trait, `support(d) -> (h(d), maximiser)`, implemented by every set
 //!   and by the lazy [`MinkowskiSum`], [`SumOf`] and [`LinearMap`] expressions.
 //! * Operations ([`ops`]), one per file, each also an [`HPolytope`] method.
+//! * Exact vertex enumeration ([`exact`]): the rational vertices of a polytope of `f64`
+//!   rows, complete by a walk along its edges, with exact support values and margins.
 //! * The LP layer ([`lp`]): one solver trait, [`lp::LpSolver`], over three backends (a
 //!   dense dual simplex, clarabel and microlp through good_lp) and the fallback chain
 //!   [`lp::Fallback`].
@@ -45,6 +47,7 @@
 pub mod dd;
 pub mod deadline;
 pub mod error;
+pub mod exact;
 pub mod lp;
 pub mod ops;
 pub mod planar;

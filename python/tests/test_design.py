@@ -317,3 +317,21 @@ def test_certify_methods_agree_and_a_bad_method_is_refused(di):
             stmpc.certify(di, method=bad)
     with pytest.raises(TypeError):
         stmpc.certify(di, method=3)
+
+
+def test_a_design_with_a_disturbance_margin_certifies_exactly():
+    spec = grid_spec(N=30, disturbance_margin=1e-6)
+    assert spec.hash != grid_spec(N=30).hash
+    d = spec.build()
+    cert = stmpc.certify(d, exact=True)
+    assert cert.certified and cert.method == "exact", cert.failures
+    margins = {m["check"]: m for m in cert.to_dict()["exact_margins"]}
+    for check in ("robust", "pre", "invariance"):
+        assert margins[check]["upper"] < -1e-8, margins[check]
+    assert margins["state_constraint"]["upper"] <= 0.0
+    assert stmpc.certify(d, method="exact").certified
+    for bad in (-1e-9, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="disturbance_margin"):
+            grid_spec(N=3, disturbance_margin=bad)
+    with pytest.raises(TypeError):
+        grid_spec(N=3, disturbance_margin="0.1")

@@ -305,7 +305,7 @@ pub fn print_certificate(c: &stmpc_engine::certify::Certificate) {
         c.seconds
     );
     if c.method == stmpc_engine::certify::Method::Exact {
-        println!("  exact: every safety check below in rational arithmetic on the stored numbers, zero tolerance (a margin ≤ 0 holds); proved: Tˡ ⊆ X, nesting (when stored nested), every vertex v of Tˡ has u ∈ U with A·v + B·u ⊕ D ⊆ Tˡ⁻¹, T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹, T⁰ invariant under K with its inputs in U");
+        println!("  exact: every safety check below in rational arithmetic on the stored numbers, zero tolerance (a margin ≤ 0 holds; nesting, which only orders the on-line index, within ε_X); proved: Tˡ ⊆ X, every vertex v of Tˡ has u ∈ U with A·v + B·u ⊕ D ⊆ Tˡ⁻¹, T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹, T⁰ invariant under K with its inputs in U");
         for m in &c.exact_margins {
             let value = if m.zero {
                 "0 exactly".to_string()

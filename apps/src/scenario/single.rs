@@ -278,8 +278,9 @@ pub struct FamilySpec {
     /// with status `budget` and keeps every set computed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_budget_s: Option<f64>,
-    /// A safety margin δ ≥ 0 in state units (default 0): T⁰ and the family are computed
-    /// against D grown by δ on every side, the stored file keeps the true D, so that
+    /// A safety margin δ ≥ 0 (default 0): T⁰ and the family are computed against D
+    /// grown by δ on every side and U shrunk by δ, the stored file keeps the true D and
+    /// U, so that
     /// `stmpc certify --method exact` proves the family with zero tolerance.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub disturbance_margin: f64,

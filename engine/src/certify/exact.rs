@@ -4,7 +4,10 @@
 //! The statement proved, for the stored system and sets taken as exact rationals:
 //!
 //! * `Tˡ ⊆ X` for every `l`;
-//! * `Tˡ⁻¹ ⊆ Tˡ` for every `l ≥ 1` when the family is stored as nested;
+//! * `Tˡ⁻¹ ⊆ Tˡ` for every `l ≥ 1` when the family is stored as nested, with its exact
+//!   margin held to `ε_X`, not zero: nesting orders the on-line index and is not part of
+//!   the safety statement, and the sets of a family near its fixed point touch, so that
+//!   rounding decides the sign of their exact margin (`10⁻¹⁴` in the grid family);
 //! * **robust one-step reachability**: for every vertex `v` of `Tˡ` (`l ≥ 1`) an input
 //!   `u ∈ U` with `A v + B u ⊕ D ⊆ Tˡ⁻¹` — row by row, `aᵢ·(A v + B u) + h_D(aᵢ) ≤ bᵢ`;
 //!   by convexity every `x ∈ Tˡ` then has such an input, so the index drops by one per
@@ -42,8 +45,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use stmpc_geometry::exact::{
-    rational_lower_f64, rational_upper_f64, vertices_exact, ExactLimits, ExactPoint,
-    ExactPolytope,
+    rational_lower_f64, rational_upper_f64, vertices_exact, ExactLimits, ExactPoint, ExactPolytope,
 };
 use stmpc_geometry::ops::vertices::enumerate_fine_as_given;
 use stmpc_geometry::{HPolytope, Tolerance};
@@ -116,7 +118,10 @@ impl<'a> ExactSupport<'a> {
 
     fn at(&self, a: &[f64]) -> Result<BigRational> {
         let dot = |x: &[f64]| -> BigRational {
-            a.iter().zip(x).map(|(p, q)| rational(*p) * rational(*q)).sum()
+            a.iter()
+                .zip(x)
+                .map(|(p, q)| rational(*p) * rational(*q))
+                .sum()
         };
         Ok(match self.d {
             Disturbance::Box(b) => a
@@ -189,6 +194,21 @@ fn set_vertices(t: &HPolytope, tol: &Tolerance, limits: &ExactLimits) -> Result<
     let exact = ExactPolytope::new(t)?;
     let vertices = vertices_exact(&exact, &seeds, limits)?.vertices;
     Ok(SetVertices { exact, vertices })
+}
+
+/// The most rows tight at one vertex that the exact enumeration takes on in `n`
+/// dimensions: a degenerate vertex with `k` tight rows costs up to `C(k, n − 1)` exact
+/// kernels, kept below `2·10⁵` (the budgeted 4-D families have vertices with 43 tight
+/// rows: 12,341 kernels).
+fn tight_row_cap(n: usize) -> usize {
+    let choose =
+        |k: usize, r: usize| -> f64 { (0..r).map(|i| (k - i) as f64 / (i + 1) as f64).product() };
+    let r = n.saturating_sub(1).max(1);
+    let mut k = r.max(32);
+    while k < 100_000 && choose(k + 1, r) <= 2e5 {
+        k += 1;
+    }
+    k
 }
 
 /// The estimate of [`MAX_EXACT_WORK`] for `family`: `Σ_l V_l · F_l · n²` with the
@@ -277,7 +297,10 @@ fn robust_margin(
                 if vertices.is_none() {
                     vertices = Some(set_vertices(tilde, tol, &ExactLimits::default())?);
                 }
-                let v = vertices.as_ref().map(|v| v.vertices.as_slice()).unwrap_or_default();
+                let v = vertices
+                    .as_ref()
+                    .map(|v| v.vertices.as_slice())
+                    .unwrap_or_default();
                 stmpc_geometry::exact::support_exact(v, a)?.0 + hd - rational(b)
             }
         };
@@ -289,7 +312,11 @@ fn robust_margin(
 }
 
 /// `u` inside `U` exactly: as found, or clamped into the box rows `±uⱼ ≤ g` of `U`.
-fn input_in_u(u_set: &ExactPolytope, u_rows: &HPolytope, mut u: Vec<f64>) -> Result<Option<ExactPoint>> {
+fn input_in_u(
+    u_set: &ExactPolytope,
+    u_rows: &HPolytope,
+    mut u: Vec<f64>,
+) -> Result<Option<ExactPoint>> {
     let p = ExactPoint::from_f64(&u)?;
     if u_set.contains(&p) {
         return Ok(Some(p));
@@ -368,13 +395,19 @@ pub(super) fn run(
     u_eq: &[f64],
     tol: &Tolerance,
 ) -> Result<()> {
-    let limits = ExactLimits::default();
+    let limits = ExactLimits {
+        max_tight_rows: tight_row_cap(sys.n()),
+        ..ExactLimits::default()
+    };
     let seeds: Vec<Result<Vec<Vec<f64>>>> = family
         .sets
         .par_iter()
         .map(|t| Ok(enumerate_fine_as_given(t, tol)?.vertices))
         .collect();
-    let counts: Vec<usize> = seeds.iter().map(|s| s.as_ref().map_or(0, Vec::len)).collect();
+    let counts: Vec<usize> = seeds
+        .iter()
+        .map(|s| s.as_ref().map_or(0, Vec::len))
+        .collect();
     check_budget(work_estimate(family, &counts))?;
     let sets: Vec<Result<SetVertices>> = family
         .sets
@@ -393,15 +426,24 @@ pub(super) fn run(
         .map(|l| check_set(sys, family, l, &sets, &support_d, bounds))
         .collect();
     let mut worst: HashMap<Check, BigRational> = HashMap::new();
+    let nesting_tolerance = c.tolerance;
     let mut record = |c: &mut Certificate, check: Check, l: usize, m: BigRational, what: &str| {
-        if m.is_positive() {
-            let upper = rational_upper_f64(&m);
+        // nesting only orders the on-line index and is not part of the safety statement:
+        // its exact margin is held to ε_X (sets near the fixed point touch, and rounding
+        // decides the sign of their exact margin); every other check to zero
+        let tolerance = if check == Check::Nesting {
+            nesting_tolerance
+        } else {
+            0.0
+        };
+        let upper = rational_upper_f64(&m);
+        if m.is_positive() && !super::holds(upper, tolerance) {
             c.fail(
                 check,
                 Some(l),
                 upper,
-                0.0,
-                format!("T^{l}: {check} fails exactly: {what} violated by {upper:.6e} (exact rational, rounded up; zero tolerance)"),
+                tolerance,
+                format!("T^{l}: {check} fails exactly: {what} violated by {upper:.6e} (exact rational, rounded up; tolerance {tolerance:.1e})"),
             );
         }
         let e = worst.entry(check).or_insert_with(|| m.clone());
@@ -430,18 +472,40 @@ pub(super) fn run(
             }
         }
         if let Some(rm) = m.robust {
-            record(c, Check::Robust, l - 1, rm, &format!("T̃^{} ⊕ D ⊆ T^{}", l - 1, l - 1));
+            record(
+                c,
+                Check::Robust,
+                l - 1,
+                rm,
+                &format!("T̃^{} ⊕ D ⊆ T^{}", l - 1, l - 1),
+            );
         }
         if let Some(pm) = m.pre {
-            let what = format!("every vertex v of T^{l} has u ∈ U with A·v + B·u ⊕ D ⊆ T^{}", l - 1);
+            let what = format!(
+                "every vertex v of T^{l} has u ∈ U with A·v + B·u ⊕ D ⊆ T^{}",
+                l - 1
+            );
             record(c, Check::Pre, l, pm, &what);
         }
     }
     match &sets[0] {
         Ok(t0) => {
-            let (inv, input) = terminal_margins(sys, &t0.vertices, &t0.exact, k, x_eq, u_eq, &support_d)?;
-            record(c, Check::Invariance, 0, inv, "A·x + B·(K·(x − x_eq) + u_eq) ⊕ D ⊆ T^0 for x ∈ T^0");
-            record(c, Check::TerminalInput, 0, input, "K·(x − x_eq) + u_eq ∈ U for x ∈ T^0");
+            let (inv, input) =
+                terminal_margins(sys, &t0.vertices, &t0.exact, k, x_eq, u_eq, &support_d)?;
+            record(
+                c,
+                Check::Invariance,
+                0,
+                inv,
+                "A·x + B·(K·(x − x_eq) + u_eq) ⊕ D ⊆ T^0 for x ∈ T^0",
+            );
+            record(
+                c,
+                Check::TerminalInput,
+                0,
+                input,
+                "K·(x − x_eq) + u_eq ∈ U for x ∈ T^0",
+            );
         }
         Err(e) => c.fail(
             Check::Geometry,
@@ -488,14 +552,27 @@ fn terminal_margins(
     u_eq: &[f64],
     support_d: &ExactSupport<'_>,
 ) -> Result<(BigRational, BigRational)> {
-    let (a, b, kk) = (mat_rational(sys.a()), mat_rational(sys.b()), mat_rational(k));
+    let (a, b, kk) = (
+        mat_rational(sys.a()),
+        mat_rational(sys.b()),
+        mat_rational(k),
+    );
     let xq: Vec<BigRational> = x_eq.iter().map(|x| rational(*x)).collect();
     let uq: Vec<BigRational> = u_eq.iter().map(|x| rational(*x)).collect();
     let mut next = Vec::with_capacity(vertices.len());
     let mut inputs = Vec::with_capacity(vertices.len());
     for v in vertices {
-        let dev: Vec<BigRational> = v.coordinates().iter().zip(&xq).map(|(p, q)| p - q).collect();
-        let u: Vec<BigRational> = mat_vec(&kk, &dev).into_iter().zip(&uq).map(|(p, q)| p + q).collect();
+        let dev: Vec<BigRational> = v
+            .coordinates()
+            .iter()
+            .zip(&xq)
+            .map(|(p, q)| p - q)
+            .collect();
+        let u: Vec<BigRational> = mat_vec(&kk, &dev)
+            .into_iter()
+            .zip(&uq)
+            .map(|(p, q)| p + q)
+            .collect();
         let y: Vec<BigRational> = mat_vec(&a, &v.coordinates())
             .into_iter()
             .zip(mat_vec(&b, &u))
@@ -509,7 +586,10 @@ fn terminal_margins(
         .collect::<Result<_>>()?;
     let u_set = ExactPolytope::new(sys.u_set())?;
     let zeros = vec![BigRational::zero(); u_set.n_rows()];
-    Ok((max_excess(t0, &next, &hd), max_excess(&u_set, &inputs, &zeros)))
+    Ok((
+        max_excess(t0, &next, &hd),
+        max_excess(&u_set, &inputs, &zeros),
+    ))
 }
 
 /// Refuses an exact certificate whose estimated work is above [`MAX_EXACT_WORK`].
@@ -525,4 +605,33 @@ pub(super) fn check_budget(estimate: f64) -> Result<()> {
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_family_beyond_the_exact_budget_is_refused_with_the_estimate() {
+        assert!(check_budget(1e9).is_ok());
+        let e = check_budget(3.5e10).unwrap_err().to_string();
+        assert!(
+            e.contains("35000000000") && e.contains("--method exact"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn exact_supports_of_a_box_and_a_zonotope() {
+        let b = Disturbance::Box(stmpc_geometry::AxisBox::new(&[-0.1, -0.3], &[0.2, 0.3]).unwrap());
+        let s = ExactSupport::new(&b, &Tolerance::DEFAULT).unwrap();
+        // 0.1·0.2 + 0.3·0.3 in rationals of the f64 values, not 0.11 rounded
+        let want = rational(0.1) * rational(0.2) + rational(0.3) * rational(0.3);
+        assert_eq!(s.at(&[0.1, -0.3]).unwrap(), want);
+        let z = Disturbance::Zonotope(
+            stmpc_geometry::Zonotope::new(&[1.0, 0.0], &[vec![0.5, 0.5], vec![0.0, 0.25]]).unwrap(),
+        );
+        let s = ExactSupport::new(&z, &Tolerance::DEFAULT).unwrap();
+        assert_eq!(s.at(&[1.0, -1.0]).unwrap(), rational(1.0) + rational(0.25));
+    }
 }

@@ -181,7 +181,12 @@ impl<'a> PreProblem<'a> {
 
     /// An input for vertex `v`: the small solver's, or the reference LP's when the small
     /// solver's misses `state_tolerance` or leaves `U` (`None`: neither found one).
-    pub(super) fn witness(&self, g: &mut Vec<f64>, v: &[f64], state_tolerance: f64) -> Option<Vec<f64>> {
+    pub(super) fn witness(
+        &self,
+        g: &mut Vec<f64>,
+        v: &[f64],
+        state_tolerance: f64,
+    ) -> Option<Vec<f64>> {
         self.offsets_into(v, g);
         let g = g.as_slice();
         let found = match self.interval {

@@ -190,7 +190,7 @@ impl std::fmt::Display for Check {
             Check::StateConstraint => "state constraints (Tˡ ⊆ X)",
             Check::Nesting => "nesting (Tˡ⁻¹ ⊆ Tˡ)",
             Check::Robust => "robust target (T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹)",
-            Check::Pre => "Pre (vertex LPs: A·v + B·u ∈ T̃ˡ⁻¹, u ∈ U)",
+            Check::Pre => "Pre (every vertex reaches the previous set with some u ∈ U)",
             Check::Invariance => "terminal invariance (A_K·T⁰ ⊕ D ⊆ T⁰)",
             Check::TerminalInput => "terminal input (K·T⁰ + u_eq ⊆ U)",
             Check::Status => "status",

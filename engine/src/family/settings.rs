@@ -130,14 +130,16 @@ pub struct FamilySettings {
     pub on_stage: Option<StageHook>,
     /// Which `Pre` path.
     pub method: PreMethod,
-    /// A safety margin `δ ≥ 0` in state units (default 0): the design
-    /// ([`crate::design::Design`]) computes `T⁰` and the family against `D ⊕ [−δ, δ]ⁿ`
-    /// while the controller and the stored file keep the true `D`. Every target then
-    /// holds `A x + B u ⊕ D` with room `δ·‖aᵢ‖₁` in each row, so that the exact
+    /// A safety margin `δ ≥ 0` (default 0): the design ([`crate::design::Design`])
+    /// computes `T⁰` and the family against `D ⊕ [−δ, δ]ⁿ` and `U ⊖ [−δ, δ]ᵐ` while the
+    /// controller and the stored file keep the true `D` and `U`. Every target then holds
+    /// `A x + B u ⊕ D` with room `δ·‖aᵢ‖₁` in each row, and every input bound room
+    /// `δ·‖fᵢ‖₁`, so that the exact
     /// certificate ([`crate::certify::Method::Exact`]) proves the family with zero
     /// tolerance against the true `D`, and the on-line QP's own tolerance is covered.
-    /// Finite and `≥ 0` (refused otherwise); a margin too large for the constraints
-    /// leaves no terminal set, and the design fails there naming it.
+    /// Finite and `≥ 0` (refused otherwise), and below half of the smallest width of `X`
+    /// and of `U` (refused by the design); a margin too large for the constraints leaves
+    /// no terminal set, and the design fails there.
     pub disturbance_margin: f64,
     /// The numerical context (tolerance policy, LP backend, threads); the computed
     /// [`Family`](super::Family) keeps it, and the controller built from the family uses

@@ -1,0 +1,166 @@
+//! Exact support values and margins over exact points (a polytope's vertices, from
+//! [`super::vertices_exact`]): `h(c) = maxᵥ c·v`, and the largest excess
+//! `maxᵥ maxᵢ (aᵢ·v − bᵢ)` of the points over another polytope's rows, in that
+//! polytope's `f64` units. Over the vertices of `P` these are the support function of `P`
+//! and the margin of `P ⊆ Q` (`≤ 0` iff contained), exactly.
+
+use super::dyadic::{dyadic_rational, scaled_integers};
+use super::point::ExactPoint;
+use super::polytope::{dot, ExactPolytope};
+use super::walk::ExactVertices;
+use crate::error::{check_dim, check_finite_vec};
+use crate::{GeometryError, Result};
+use num_bigint::BigInt;
+use num_rational::BigRational;
+
+/// `maxᵥ c·v` over the points, exactly, with the index of a maximiser (the first); `c` is
+/// taken as the exact rational of its `f64` entries.
+///
+/// ```
+/// use stmpc_geometry::exact::{support_exact, ExactPoint};
+/// use num_rational::BigRational;
+/// let pts = [ExactPoint::from_f64(&[1.0, 0.0]).unwrap(), ExactPoint::from_f64(&[0.0, 1.0]).unwrap()];
+/// let (h, k) = support_exact(&pts, &[0.1, 0.2]).unwrap();
+/// assert_eq!(k, 1);
+/// assert_eq!(h, BigRational::from_float(0.2).unwrap());
+/// ```
+///
+/// # Errors
+/// [`GeometryError::EmptySet`] for no points; [`GeometryError::DimensionMismatch`],
+/// [`GeometryError::NonFinite`] for a bad `c`.
+pub fn support_exact(points: &[ExactPoint], c: &[f64]) -> Result<(BigRational, usize)> {
+    let first = points.first().ok_or(GeometryError::EmptySet {
+        what: "support_exact: the point set",
+    })?;
+    check_finite_vec("direction", c)?;
+    for p in points {
+        check_dim("direction length vs point dimension", first.dim(), p.dim())?;
+    }
+    check_dim("direction length vs point dimension", first.dim(), c.len())?;
+    let (ints, e) = scaled_integers(c);
+    let mut best = (dot(&ints, first.numerators()), 0usize);
+    for (k, p) in points.iter().enumerate().skip(1) {
+        let v = dot(&ints, p.numerators());
+        if &v * points[best.1].weight() > &best.0 * p.weight() {
+            best = (v, k);
+        }
+    }
+    let value = BigRational::new(best.0, points[best.1].weight().clone())
+        * dyadic_rational(BigInt::from(1u8), e as i64);
+    Ok((value, best.1))
+}
+
+/// `maxᵥ maxᵢ (aᵢ·v − bᵢ)` over the points `v` and the rows `i` of `q`, exactly, with
+/// `(aᵢ, bᵢ)` the `f64` rows of `q` (not the integer rows of [`super::ExactRow`]):
+/// `≤ 0` iff every point lies in `q`.
+///
+/// A floating-point bracket of every excess (with rigorous rounding-error bounds)
+/// leaves the pairs that can reach the maximum; only those are evaluated exactly.
+///
+/// ```
+/// use stmpc_geometry::exact::{max_violation_exact, rational_upper_f64, ExactPoint, ExactPolytope};
+/// use stmpc_geometry::HPolytope;
+/// let q = ExactPolytope::new(&HPolytope::from_box(&[0.0], &[1.0]).unwrap()).unwrap();
+/// let pts = [ExactPoint::from_f64(&[0.25]).unwrap(), ExactPoint::from_f64(&[1.5]).unwrap()];
+/// assert_eq!(rational_upper_f64(&max_violation_exact(&q, &pts).unwrap()), 0.5);
+/// ```
+///
+/// # Errors
+/// [`GeometryError::EmptySet`] for no points or a `q` without rows;
+/// [`GeometryError::DimensionMismatch`] for a point of another dimension.
+pub fn max_violation_exact(q: &ExactPolytope, points: &[ExactPoint]) -> Result<BigRational> {
+    if points.is_empty() || q.n_rows() == 0 {
+        return Err(GeometryError::EmptySet {
+            what: "max_violation_exact: the point set or the rows of q",
+        });
+    }
+    for p in points {
+        check_dim("point dimension vs polytope dimension", q.dim(), p.dim())?;
+    }
+    let mut best_lower = f64::NEG_INFINITY;
+    let mut candidates: Vec<(usize, usize, f64)> = Vec::new();
+    for (k, p) in points.iter().enumerate() {
+        let finite = p.approx().iter().all(|v| v.is_finite());
+        for i in 0..q.n_rows() {
+            let bracket = if finite {
+                q.slack_f64(i, p.approx())
+            } else {
+                None
+            };
+            let upper = match bracket {
+                Some((s, err)) => {
+                    best_lower = best_lower.max(-s - err);
+                    -s + err
+                }
+                None => f64::INFINITY,
+            };
+            if upper >= best_lower {
+                candidates.push((k, i, upper));
+            }
+        }
+    }
+    candidates
+        .into_iter()
+        .filter(|&(_, _, upper)| upper >= best_lower)
+        .map(|(k, i, _)| q.row(i).excess_at(&points[k]))
+        .max()
+        .ok_or(GeometryError::EmptySet {
+            what: "max_violation_exact: the point set or the rows of q",
+        })
+}
+
+impl ExactVertices {
+    /// [`support_exact`] over the vertices: the support function `h_P(c)`, exactly.
+    ///
+    /// # Errors
+    /// As [`support_exact`].
+    pub fn support(&self, c: &[f64]) -> Result<(BigRational, usize)> {
+        support_exact(&self.vertices, c)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use num_traits::Zero;
+
+    #[test]
+    fn support_is_exact() {
+        let pts = [
+            ExactPoint::from_homogeneous(vec![BigInt::from(1), BigInt::from(1)], BigInt::from(3))
+                .unwrap(),
+            ExactPoint::from_f64(&[0.3333333333333333, 0.3333333333333333]).unwrap(),
+        ];
+        // (1/3, 1/3) beats its f64 rounding (which lies below 1/3) in direction (1, 1)
+        let (h, k) = support_exact(&pts, &[1.0, 1.0]).unwrap();
+        assert_eq!(
+            (h, k),
+            (BigRational::new(BigInt::from(2), BigInt::from(3)), 0)
+        );
+        // and loses in direction (−1, −1)
+        assert_eq!(support_exact(&pts, &[-1.0, -1.0]).unwrap().1, 1);
+        assert!(support_exact(&[], &[1.0]).is_err());
+        assert!(support_exact(&pts, &[1.0]).is_err());
+        assert!(support_exact(&pts, &[1.0, f64::NAN]).is_err());
+    }
+
+    #[test]
+    fn violation_is_in_the_f64_units() {
+        // 0.1·x ≤ 0.30000000000000004 at x = 3: inside by 2.77…e−17, exactly
+        let q = ExactPolytope::from_halfspaces(&[vec![0.1]], &[0.30000000000000004]).unwrap();
+        let x = ExactPoint::from_f64(&[3.0]).unwrap();
+        let v = max_violation_exact(&q, std::slice::from_ref(&x)).unwrap();
+        let expected = BigRational::from_float(0.1).unwrap() * BigRational::from_integer(3.into())
+            - BigRational::from_float(0.30000000000000004).unwrap();
+        assert_eq!(v, expected);
+        assert!(v < BigRational::zero());
+        // a row scaled by 2^-1000 reports its value in its own (tiny) units
+        let tiny = 2f64.powi(-1000);
+        let q = ExactPolytope::from_halfspaces(&[vec![tiny], vec![1.0]], &[tiny, 1.0]).unwrap();
+        let x = ExactPoint::from_f64(&[2.0]).unwrap();
+        assert_eq!(
+            max_violation_exact(&q, &[x]).unwrap(),
+            BigRational::from_float(1.0).unwrap()
+        );
+    }
+}
