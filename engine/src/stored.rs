@@ -385,7 +385,7 @@ impl StoredController {
 
     /// Certifies the stored design under the verifier's tolerance policy `tol` (the
     /// default, or the caller's; never the file's own `family.numerics.tol`, which is
-    /// reported beside it): the design hash, then [`certify`] on the stored system,
+    /// reported beside it): the design hash, then [`certify`](crate::certify::certify) on the stored system,
     /// family, gain and equilibrium, then the stored status against the stored design
     /// settings ([`check_against_settings`]: a family that reached `N` must hold the
     /// requested `N` sets, so a truncated file fails). A hash mismatch is a
@@ -393,7 +393,7 @@ impl StoredController {
     /// from the hashed design settings' are one too.
     ///
     /// # Errors
-    /// As [`StoredController::to_controller`] and [`certify`].
+    /// As [`StoredController::to_controller`] and [`certify`](crate::certify::certify).
     pub fn certify(&self, tol: &Tolerance) -> Result<Certificate> {
         self.certify_with(tol, Method::Fast)
     }

@@ -45,7 +45,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use stmpc_geometry::exact::{
-    rational_lower_f64, rational_upper_f64, vertices_exact, ExactLimits, ExactPoint, ExactPolytope,
+    max_violation_offset_exact, rational_lower_f64, rational_upper_f64, vertices_exact,
+    ExactLimits, ExactPoint, ExactPolytope,
 };
 use stmpc_geometry::ops::vertices::enumerate_fine_as_given;
 use stmpc_geometry::{HPolytope, Tolerance};
@@ -151,36 +152,17 @@ impl<'a> ExactSupport<'a> {
     }
 }
 
-/// `maxₚ maxᵢ (aᵢ·p − bᵢ + cᵢ)` over the points and the rows of `q`, exactly, with the
-/// offsets `cᵢ`: floating-point brackets first, and the exact value only for the pairs
-/// that can reach the maximum.
-fn max_excess(q: &ExactPolytope, points: &[ExactPoint], offsets: &[BigRational]) -> BigRational {
-    let brackets: Vec<(f64, f64)> = offsets
-        .iter()
-        .map(|c| (rational_lower_f64(c), rational_upper_f64(c)))
-        .collect();
-    let mut best_lower = f64::NEG_INFINITY;
-    let mut candidates: Vec<(usize, usize, f64)> = Vec::new();
-    for (k, p) in points.iter().enumerate() {
-        for (i, (clo, chi)) in brackets.iter().enumerate() {
-            let upper = match q.slack_f64(i, p.approx()) {
-                Some((s, err)) => {
-                    best_lower = best_lower.max(-s - err + clo - clo.abs() * f64::EPSILON);
-                    -s + err + chi + chi.abs() * f64::EPSILON
-                }
-                None => f64::INFINITY,
-            };
-            if upper >= best_lower {
-                candidates.push((k, i, upper));
-            }
-        }
+/// `maxₚ maxᵢ (aᵢ·p − bᵢ + cᵢ)` over the points and the rows of `q`, exactly
+/// ([`max_violation_offset_exact`]); a very negative number for no points.
+fn max_excess(
+    q: &ExactPolytope,
+    points: &[ExactPoint],
+    offsets: &[BigRational],
+) -> Result<BigRational> {
+    if points.is_empty() {
+        return Ok(rational(-f64::MAX));
     }
-    candidates
-        .into_iter()
-        .filter(|&(_, _, upper)| upper >= best_lower)
-        .map(|(k, i, _)| q.row(i).excess_at(&points[k]) + &offsets[i])
-        .max()
-        .unwrap_or_else(|| rational(-f64::MAX))
+    Ok(max_violation_offset_exact(q, points, offsets)?)
 }
 
 /// The exact vertices of one set.
@@ -242,7 +224,7 @@ fn check_set(
     let own = sets[l].as_ref().map_err(Clone::clone)?;
     let x = ExactPolytope::new(sys.x_set())?;
     let zeros = vec![BigRational::zero(); x.n_rows()];
-    let state = max_excess(&x, &own.vertices, &zeros);
+    let state = max_excess(&x, &own.vertices, &zeros)?;
     if l == 0 {
         return Ok(Margins {
             state,
@@ -253,7 +235,7 @@ fn check_set(
     }
     let prev = sets[l - 1].as_ref().map_err(Clone::clone)?;
     let zeros = vec![BigRational::zero(); own.exact.n_rows()];
-    let nesting = max_excess(&own.exact, &prev.vertices, &zeros);
+    let nesting = max_excess(&own.exact, &prev.vertices, &zeros)?;
     // h_D along every row of Tˡ⁻¹
     let t_prev = &family.sets[l - 1];
     let hd: Vec<BigRational> = t_prev
@@ -381,7 +363,7 @@ fn pre_margin(
             None => return Ok(rational(f64::MAX)),
         }
     }
-    Ok(max_excess(&prev.exact, &next, hd))
+    max_excess(&prev.exact, &next, hd)
 }
 
 /// Runs the exact checks into `c` (whose tolerances are then zero).
@@ -587,8 +569,8 @@ fn terminal_margins(
     let u_set = ExactPolytope::new(sys.u_set())?;
     let zeros = vec![BigRational::zero(); u_set.n_rows()];
     Ok((
-        max_excess(t0, &next, &hd),
-        max_excess(&u_set, &inputs, &zeros),
+        max_excess(t0, &next, &hd)?,
+        max_excess(&u_set, &inputs, &zeros)?,
     ))
 }
 

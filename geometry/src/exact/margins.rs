@@ -4,7 +4,7 @@
 //! polytope's `f64` units. Over the vertices of `P` these are the support function of `P`
 //! and the margin of `P ⊆ Q` (`≤ 0` iff contained), exactly.
 
-use super::dyadic::{dyadic_rational, scaled_integers};
+use super::dyadic::{dyadic_rational, rational_lower_f64, rational_upper_f64, scaled_integers};
 use super::point::ExactPoint;
 use super::polytope::{dot, ExactPolytope};
 use super::walk::ExactVertices;
@@ -12,6 +12,7 @@ use crate::error::{check_dim, check_finite_vec};
 use crate::{GeometryError, Result};
 use num_bigint::BigInt;
 use num_rational::BigRational;
+use num_traits::Zero;
 
 /// `maxᵥ c·v` over the points, exactly, with the index of a maximiser (the first); `c` is
 /// taken as the exact rational of its `f64` entries.
@@ -69,28 +70,64 @@ pub fn support_exact(points: &[ExactPoint], c: &[f64]) -> Result<(BigRational, u
 /// [`GeometryError::EmptySet`] for no points or a `q` without rows;
 /// [`GeometryError::DimensionMismatch`] for a point of another dimension.
 pub fn max_violation_exact(q: &ExactPolytope, points: &[ExactPoint]) -> Result<BigRational> {
+    let zeros = vec![BigRational::zero(); q.n_rows()];
+    max_violation_offset_exact(q, points, &zeros)
+}
+
+/// `maxᵥ maxᵢ (aᵢ·v − bᵢ + cᵢ)`: [`max_violation_exact`] with an exact offset `cᵢ` per
+/// row of `q` (a support `h_D(aᵢ)`, for `v ⊕ D ⊆ q`), bracketed by the `f64` values
+/// around it in the filter.
+///
+/// ```
+/// use stmpc_geometry::exact::{max_violation_offset_exact, ExactPoint, ExactPolytope};
+/// use stmpc_geometry::HPolytope;
+/// use num_rational::BigRational;
+/// let q = ExactPolytope::new(&HPolytope::from_box(&[0.0], &[1.0]).unwrap()).unwrap();
+/// let pts = [ExactPoint::from_f64(&[0.75]).unwrap()];
+/// let third = BigRational::new(1.into(), 3.into());
+/// let m = max_violation_offset_exact(&q, &pts, &[third.clone(), third]).unwrap();
+/// assert_eq!(m, BigRational::new(1.into(), 12.into()));
+/// ```
+///
+/// # Errors
+/// As [`max_violation_exact`], and [`GeometryError::DimensionMismatch`] for a number of
+/// offsets other than the rows of `q`.
+pub fn max_violation_offset_exact(
+    q: &ExactPolytope,
+    points: &[ExactPoint],
+    offsets: &[BigRational],
+) -> Result<BigRational> {
     if points.is_empty() || q.n_rows() == 0 {
         return Err(GeometryError::EmptySet {
             what: "max_violation_exact: the point set or the rows of q",
         });
     }
+    check_dim("offsets vs rows of q", q.n_rows(), offsets.len())?;
     for p in points {
         check_dim("point dimension vs polytope dimension", q.dim(), p.dim())?;
     }
+    // the f64 values below and above each offset
+    let brackets: Vec<(f64, f64)> = offsets
+        .iter()
+        .map(|c| (rational_lower_f64(c), rational_upper_f64(c)))
+        .collect();
     let mut best_lower = f64::NEG_INFINITY;
     let mut candidates: Vec<(usize, usize, f64)> = Vec::new();
     for (k, p) in points.iter().enumerate() {
         let finite = p.approx().iter().all(|v| v.is_finite());
-        for i in 0..q.n_rows() {
+        for (i, (clo, chi)) in brackets.iter().enumerate() {
             let bracket = if finite {
                 q.slack_f64(i, p.approx())
             } else {
                 None
             };
             let upper = match bracket {
+                // −s ± err brackets aᵢ·v − bᵢ; two rounded additions more, with room
                 Some((s, err)) => {
-                    best_lower = best_lower.max(-s - err);
-                    -s + err
+                    let lower = (-s - err) + clo;
+                    best_lower = best_lower.max(lower - lower.abs() * 4.0 * f64::EPSILON);
+                    let upper = (-s + err) + chi;
+                    upper + upper.abs() * 4.0 * f64::EPSILON
                 }
                 None => f64::INFINITY,
             };
@@ -102,7 +139,7 @@ pub fn max_violation_exact(q: &ExactPolytope, points: &[ExactPoint]) -> Result<B
     candidates
         .into_iter()
         .filter(|&(_, _, upper)| upper >= best_lower)
-        .map(|(k, i, _)| q.row(i).excess_at(&points[k]))
+        .map(|(k, i, _)| q.row(i).excess_at(&points[k]) + &offsets[i])
         .max()
         .ok_or(GeometryError::EmptySet {
             what: "max_violation_exact: the point set or the rows of q",

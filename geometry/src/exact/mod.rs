@@ -89,7 +89,7 @@ mod tests;
 pub use dyadic::{
     rational_lower_f64, rational_nearest_f64, rational_upper_f64, scaled_integers, to_integers,
 };
-pub use margins::{max_violation_exact, support_exact};
+pub use margins::{max_violation_exact, max_violation_offset_exact, support_exact};
 pub use point::ExactPoint;
 pub use polytope::{ExactPolytope, ExactRow};
 pub use walk::{vertices_exact, ExactLimits, ExactStats, ExactVertices};

@@ -321,7 +321,7 @@ impl ExactPolytope {
     /// range) and `n + 1` rounded operations, `(n + 4)·ε·(|bᵢ| + Σ|aᵢₖ v̂ₖ|)` covers the
     /// rounding with a factor of about two to spare, and `(‖aᵢ‖₁ + n + 2)·2⁻¹⁰⁷²` the
     /// underflows.
-    pub fn slack_f64(&self, i: usize, v: &[f64]) -> Option<(f64, f64)> {
+    pub(crate) fn slack_f64(&self, i: usize, v: &[f64]) -> Option<(f64, f64)> {
         let (a, b) = self.row_f64(i);
         let (mut s, mut mag) = (b, b.abs());
         for (ak, vk) in a.iter().zip(v) {
