@@ -8,8 +8,9 @@
 //!   not nested (a free inner approximation under a facet budget,
 //!   [`crate::family::InnerMode::Free`]) needs only the `Pre` property below, since the
 //!   index `min{l : x ∈ Tˡ}` then drops by one per step whatever the nesting;
-//! * the `Pre` property vertex by vertex: for every vertex `v` of `Tˡ` (`l ≥ 1`), an LP
-//!   finds `u ∈ U` with `A v + B u ∈ T̃ˡ⁻¹`, and the robustness `T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹`
+//! * the `Pre` property vertex by vertex: for every vertex `v` of `Tˡ` (`l ≥ 1`), some
+//!   `u ∈ U` with `A v + B u ∈ T̃ˡ⁻¹` (how it is found depends on the method, below), and
+//!   the robustness `T̃ˡ⁻¹ ⊕ D ⊆ Tˡ⁻¹`
 //!   is checked by support functions; by convexity the vertices suffice. The vertices
 //!   are enumerated with a threshold a hundred times below `ε_X`'s
 //!   ([`enumerate_fine`]): with the default enumeration, sets with features near the
@@ -24,6 +25,15 @@
 //!   `Tᴺ ⊆ Tᴺ⁻¹` (with nesting, `Tᴺ = Tᴺ⁻¹`), `NotNested` is always a failure, a
 //!   stored `nested = true` must hold for the sets, `Failed { index }` and `Budget { index }`
 //!   must be `N + 1` and `FacetCap { facets }` the facet count of `Tᴺ`.
+//!
+//! # Methods
+//!
+//! `Method::Fast` (the default, module `fast`) enumerates every set's vertices once and
+//! reads supports from them, and proves the `Pre` property at a vertex by a witness input
+//! evaluated directly; `Method::Lp` is the reference (an LP per support value, a Clarabel
+//! LP per vertex); both decide the same statements with the same tolerances.
+//! `Method::Exact` (module `exact`) decides the safety checks in rational arithmetic with
+//! zero tolerance; its statement is stated in that module.
 //!
 //! Nothing here assumes that a set is the exact `Pre(T̃ˡ⁻¹) ∩ X`: a set replaced by an
 //! inner approximation under a facet budget ([`crate::family::InnerApproximation`]) is
