@@ -83,13 +83,7 @@ pub(crate) fn enumerate_minimal_until(
     }
     if facets.dim() == 2 {
         let (poly, _) = crate::planar::polygon_of(&facets, tol)?;
-        let vertices: Vec<Vec<f64>> = poly.vertices().iter().map(|v| v.to_vec()).collect();
-        let incidence = vertices.iter().map(|v| tight(&facets, v, tol)).collect();
-        return Ok(VertexEnumeration {
-            vertices,
-            incidence,
-            facets,
-        });
+        return Ok(planar_enumeration(&poly, facets, tol));
     }
     enumerate_dd(facets, tol, COARSE, deadline)
 }
@@ -186,13 +180,7 @@ pub fn enumerate_fine_as_given(p: &HPolytope, tol: &Tolerance) -> Result<VertexE
             &edges.iter().map(|&i| p.row(i).to_vec()).collect::<Vec<_>>(),
             &edges.iter().map(|&i| p.b()[i]).collect::<Vec<_>>(),
         )?;
-        let vertices: Vec<Vec<f64>> = poly.vertices().iter().map(|v| v.to_vec()).collect();
-        let incidence = vertices.iter().map(|v| tight(&facets, v, tol)).collect();
-        return Ok(VertexEnumeration {
-            vertices,
-            incidence,
-            facets,
-        });
+        return Ok(planar_enumeration(&poly, facets, tol));
     }
     if p.dim() < 2 {
         return enumerate(p, tol);
@@ -227,6 +215,21 @@ fn enumerate_dd(
         incidence,
         facets,
     })
+}
+
+/// The enumeration of a polygon whose edges are the rows of `facets`.
+fn planar_enumeration(
+    poly: &crate::planar::ConvexPolygon,
+    facets: HPolytope,
+    tol: &Tolerance,
+) -> VertexEnumeration {
+    let vertices: Vec<Vec<f64>> = poly.vertices().iter().map(|v| v.to_vec()).collect();
+    let incidence = vertices.iter().map(|v| tight(&facets, v, tol)).collect();
+    VertexEnumeration {
+        vertices,
+        incidence,
+        facets,
+    }
 }
 
 fn tight(p: &HPolytope, v: &[f64], tol: &Tolerance) -> Vec<usize> {
