@@ -169,6 +169,16 @@ pub enum EngineError {
         /// `h_inner(aᵢ) − bᵢ`.
         violation: f64,
     },
+    /// A computed set could not be proved inside the region it must lie in.
+    #[error("{set} is not proved inside {region}: {reason}")]
+    NotProved {
+        /// The set that was to be proved.
+        set: &'static str,
+        /// Where it was to lie.
+        region: &'static str,
+        /// What the proof found.
+        reason: String,
+    },
     /// No robust control invariant set exists in the required region.
     #[error("no robust control invariant set exists inside {region}: {explanation}")]
     NoInvariantSet {

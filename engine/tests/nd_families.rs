@@ -363,6 +363,50 @@ fn approximated_sets_are_inner_certified(mode: InnerMode) {
     );
 }
 
+/// `inner = "nested"` keeps the family nested under a budget near the exact sets' size
+/// (`vehicle4_coupled`'s 500 facets; the exact `T²` has 1,512): every vertex of `Tˡ⁻¹`
+/// lies in `Tˡ` (checked here from the stored rows, by vertex enumeration), the family
+/// says it is nested and certifies (every vertex reaches the stored target, checked by
+/// the verifier), and the growth ends when no set gets beyond its predecessor instead
+/// of failing the nesting test (it failed `T² ⊄ T³` by 2.5e-7 when the nested hull's
+/// rows were taken as fitted).
+#[test]
+fn a_nested_inner_family_is_nested() {
+    let sys = vehicle4();
+    let d = vehicle4_design(FamilySettings {
+        facet_budget: Some(500),
+        inner: InnerMode::Nested,
+        ..FamilySettings::fixed(6)
+    });
+    let fam = d.controller.family();
+    assert!(fam.nested, "{:?}", fam.status);
+    assert!(!fam.inner.is_empty(), "{:?}", fam.status);
+    assert!(
+        matches!(
+            fam.status,
+            FamilyStatus::ReachedN | FamilyStatus::Budget { .. }
+        ),
+        "{:?}",
+        fam.status
+    );
+    for l in 1..fam.sets.len() {
+        let (prev, next) = (&fam.sets[l - 1], &fam.sets[l]);
+        let worst = prev
+            .vertices()
+            .unwrap()
+            .iter()
+            .map(|v| next.max_violation(v))
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            worst <= 10.0 * TOL.distance(next.scale()),
+            "T^{} sticks out of T^{l} by {worst:e}",
+            l - 1
+        );
+    }
+    let cert = certify(&sys, fam, &d.gain, &[0.0; 4], &[0.0; 2], &TOL).unwrap();
+    assert!(cert.certified, "{:?}", cert.failures);
+}
+
 /// A set within the facet budget but with more than `VERTICES_PER_BUDGET_FACET` times as
 /// many vertices is not kept exact (its next exact step would carry them all): on
 /// `x⁺ = 1.2x + u` in 8-D every exact set is a box, 16 facets and 256 vertices; under a

@@ -507,21 +507,18 @@ impl Recursion<'_> {
         let tol = &settings.numerics.tol;
         let candidates_only = self.stepper.candidates_only();
         self.workers.run(move || {
-            // the free hull is proved into the row-wise T̃ˡ⁻¹ = Tˡ⁻¹ ⊖ D, which is
-            // exact in H-representation, and that is the target stored with it
-            let target = match settings.inner {
-                InnerMode::Free => Some(HPolytope::from_halfspaces(
-                    &prev.rows(),
-                    &pontryagin_rhs(prev, sys.disturbance(), tol)?,
-                )?),
-                InnerMode::Nested => None,
-            };
-            let reach = target.as_ref().map(|target| Reach {
+            // the hull is proved into the row-wise T̃ˡ⁻¹ = Tˡ⁻¹ ⊖ D, which is exact in
+            // H-representation, and that is the target stored with it
+            let target = HPolytope::from_halfspaces(
+                &prev.rows(),
+                &pontryagin_rhs(prev, sys.disturbance(), tol)?,
+            )?;
+            let reach = Reach {
                 sys,
-                target,
+                target: &target,
                 lp: settings.numerics.lp,
                 tol: *tol,
-            });
+            };
             hooks.tick(l, "vertices of the exact Tˡ", 0, 1);
             let exact_vertices = match &computed.next_shape {
                 Some(Shape::Vertices(v)) => v.clone(),
@@ -539,7 +536,7 @@ impl Recursion<'_> {
                 } else {
                     Reference::Exact
                 },
-                reach.as_ref(),
+                &reach,
                 budget,
                 settings.volume_samples,
                 tol,
@@ -559,7 +556,7 @@ impl Recursion<'_> {
             let nested = nesting_margin <= 10.0 * tol.distance(a.set.scale());
             Ok(Some((
                 Computed {
-                    tilde: target.unwrap_or(computed.tilde),
+                    tilde: target,
                     next: a.set,
                     next_shape: Some(Shape::Vertices(a.vertices)),
                     nesting_margin,

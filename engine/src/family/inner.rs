@@ -17,9 +17,17 @@
 //!   `~10⁻⁷` of the scale). From the first free set on, every set is approximated so,
 //!   and the `Pre` step skips its redundancy removal (its vertices are only
 //!   candidates).
-//! * **nested**: `Qˡ = conv(Qˡ⁻¹ ∪ S)`, grown from `Qˡ⁻¹` (which `Tˡ` contains): the
-//!   family stays nested, but each set keeps its predecessor's facets within the budget,
-//!   so growth stops early.
+//! * **nested**: `Qˡ ⊇ Qˡ⁻¹`, the hull grown from `Qˡ⁻¹` (which `Tˡ` contains) by those
+//!   vertices of `Tˡ` that reach `T̃ˡ⁻¹` as they are (one LP each). The grown rows are
+//!   those of their points only to `~10⁻⁷` of the scale, so each is raised to the
+//!   support of `Qˡ⁻¹`, and the rows of `Tˡ` that a vertex of the raised rows violates
+//!   cut off what a raised row leaves outside (vertices enumerated from the rows after
+//!   each cut; the hull is grown again under a lower budget while the cuts put it over
+//!   the budget). The result is not shrunk: LPs at its vertices must prove it inside
+//!   `Pre(T̃ˡ⁻¹) ∩ X` as it is, else the step fails ([`EngineError::NotProved`]). The
+//!   family stays nested, but each set keeps its predecessor's facets within the
+//!   budget, so growth stops early: when no vertex gets beyond `Qˡ⁻¹`, the family ends
+//!   there.
 //!
 //! Since `Qˡ ⊆ Pre(T̃ˡ⁻¹) ∩ X`, every point of `Qˡ` reaches `T̃ˡ⁻¹` with some `u ∈ U`: each
 //! set is robustly one-step controllable into the previous one, the index
@@ -242,7 +250,7 @@ pub(super) fn inner_approximation(
     prev: &HPolytope,
     mode: InnerMode,
     reference: Reference,
-    reach: Option<&Reach<'_>>,
+    reach: &Reach<'_>,
     budget: usize,
     samples: usize,
     tol: &Tolerance,
@@ -263,14 +271,57 @@ pub(super) fn inner_approximation(
         }
         InnerMode::Free => seed_box(exact, exact_vertices, tol)?,
     };
+    let start_rows = match mode {
+        InnerMode::Nested => start.to_hpolytope(),
+        InnerMode::Free => prev.clone(),
+    };
+    // a nested hull is not shrunk afterwards, so its candidates are the exact set's
+    // vertices that reach T̃ˡ⁻¹ as they are (to the tolerance)
+    let reaching: Vec<Vec<f64>>;
+    let exact_vertices = match mode {
+        InnerMode::Nested => {
+            let slack = -10.0 * tol.distance(scale);
+            reaching = exact_vertices
+                .iter()
+                .filter(|v| {
+                    reach
+                        .factor(std::slice::from_ref(*v), &center, slack)
+                        .is_ok_and(|s| s >= 1.0)
+                })
+                .cloned()
+                .collect();
+            &reaching[..]
+        }
+        InnerMode::Free => exact_vertices,
+    };
+    // a nested hull's cuts add facets: it is grown again under a budget lowered by the
+    // excess until the cut set fits (or nothing is left to grow)
+    let cap = budget.max(start.n_rows());
+    let mut grow_budget = budget;
     let mut added = 0;
-    let (hull, growth) =
-        start.grown_hull(&center, exact_vertices, budget, min_gain, 8, &mut |a| {
-            added = a;
-            stop(a)
-        })?;
-    let stopped = growth == HullGrowth::Stopped;
-    let mut dd = fresh_hull(&hull, &center, tol)?;
+    let (mut dd, stopped, fits) = loop {
+        let (hull, growth) = start.grown_hull(
+            &center,
+            exact_vertices,
+            grow_budget,
+            min_gain,
+            8,
+            &mut |a| {
+                added = a;
+                stop(a)
+            },
+        )?;
+        let stopped = growth == HullGrowth::Stopped;
+        let dd = match mode {
+            InnerMode::Free => break (fresh_hull(&hull, &center, tol)?, stopped, true),
+            InnerMode::Nested => cut_to(hull, &start, exact, tol)?,
+        };
+        let excess = dd.n_rows().saturating_sub(cap);
+        if excess == 0 || stopped || grow_budget <= start.n_rows() {
+            break (dd, stopped, excess == 0);
+        }
+        grow_budget = grow_budget.saturating_sub(excess).max(start.n_rows());
+    };
     let mut shrink = 1.0;
     if mode == InnerMode::Free {
         // the candidates are the exact set's vertices as computed, outside its rows by
@@ -278,10 +329,8 @@ pub(super) fn inner_approximation(
         let margin = 100.0 * tol.distance(scale);
         let vertices = dd.vertices();
         shrink = room_factor(&vertices, &center, exact, margin);
-        if let Some(r) = reach {
-            // and into Pre(T̃ˡ⁻¹) ∩ X itself, proved by LPs at its vertices
-            shrink = shrink.min(r.factor(&vertices, &center, margin)?);
-        }
+        // and into Pre(T̃ˡ⁻¹) ∩ X itself, proved by LPs at its vertices
+        shrink = shrink.min(reach.factor(&vertices, &center, margin)?);
         if !(shrink.is_finite() && shrink > 0.5) {
             return Err(EngineError::NoInvariantSet {
                 region: "Tˡ (inner approximation)",
@@ -292,6 +341,22 @@ pub(super) fn inner_approximation(
         }
         if shrink < 1.0 {
             dd = dd.homothety(&center, shrink, &center)?;
+        }
+    }
+    if mode == InnerMode::Nested {
+        // a nested hull is not shrunk: its vertices must reach T̃ˡ⁻¹ as they are (to the
+        // tolerance), which proves it inside Pre(T̃ˡ⁻¹) ∩ X whatever the exact set's
+        // rows (the hull's raised rows and cuts leave features near the tolerance, on
+        // which the next exact step may be off)
+        let s = reach.factor(&dd.vertices(), &center, -10.0 * tol.distance(scale))?;
+        if s < 1.0 {
+            return Err(EngineError::NotProved {
+                set: "Tˡ (nested inner approximation)",
+                region: "Pre(T̃ˡ⁻¹) ∩ X",
+                reason: format!(
+                    "a vertex of the hull reaches T̃ˡ⁻¹ with an input in U only when moved towards the centre by the factor {s:e}"
+                ),
+            });
         }
     }
     let (set, vertices) = (dd.to_hpolytope(), dd.vertices());
@@ -319,7 +384,11 @@ pub(super) fn inner_approximation(
             violation: inner_margin,
         });
     }
-    let grew = vertices.iter().any(|v| prev.max_violation(v) > min_gain);
+    // growth beyond the start (for a nested hull, beyond the enlarged Qˡ⁻¹)
+    let grew = fits
+        && vertices
+            .iter()
+            .any(|v| start_rows.max_violation(v) > min_gain);
     let (volume_ratio, volume) = volume_ratio(l, exact, exact_vertices, &set, samples, tol);
     let record = InnerApproximation {
         index: l,
@@ -364,6 +433,50 @@ fn fresh_hull(hull: &DdPolytope, c: &[f64], tol: &Tolerance) -> Result<DdPolytop
     Ok(DdPolytope::from_hpolytope(&w, tol)?
         .polar(&vec![0.0; n])?
         .translated(c)?)
+}
+
+/// A nested hull made exact about its start: each of `hull`'s rows raised to the
+/// support of `start`'s vertices (the grown rows are those of their points only to
+/// `~10⁻⁷` of the scale, and may cut `start` by that much), then cut by the rows of
+/// `exact` that a vertex of the raised rows violates by more than `tol.distance`, until
+/// none does (a raised row can leave a spike where its neighbour is nearly parallel;
+/// the vertices are those of the rows, enumerated again after each cut). The result
+/// contains `start` (which `exact` contains) and lies inside `exact`, both to
+/// `tol.distance`.
+fn cut_to(
+    hull: DdPolytope,
+    start: &DdPolytope,
+    exact: &HPolytope,
+    tol: &Tolerance,
+) -> Result<DdPolytope> {
+    let slack = tol.distance(exact.scale());
+    let start_vertices = start.vertices();
+    let h = hull.to_hpolytope();
+    let (mut rows, mut b): (Vec<Vec<f64>>, Vec<f64>) = h
+        .halfspaces()
+        .map(|(a, bi)| {
+            let support = start_vertices.iter().map(|v| dot(a, v)).fold(bi, f64::max);
+            (a.to_vec(), support)
+        })
+        .unzip();
+    let h = HPolytope::from_halfspaces(&rows, &b)?;
+    let mut added = vec![false; exact.n_rows()];
+    let mut dd = DdPolytope::from_hpolytope(&h, tol)?;
+    loop {
+        let vertices = dd.vertices();
+        let cuts: Vec<usize> = (0..exact.n_rows())
+            .filter(|&r| !added[r] && vertices.iter().any(|v| row_violation(exact, r, v) > slack))
+            .collect();
+        if cuts.is_empty() {
+            return Ok(dd);
+        }
+        for r in cuts {
+            added[r] = true;
+            rows.push(exact.row(r).to_vec());
+            b.push(exact.b()[r]);
+        }
+        dd = DdPolytope::from_hpolytope(&HPolytope::from_halfspaces(&rows, &b)?, tol)?;
+    }
 }
 
 /// The largest `s ≤ 1` that keeps every point `c + s·(v − c)` at least `margin` inside

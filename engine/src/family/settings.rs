@@ -60,9 +60,11 @@ pub enum InnerMode {
     /// longer reaches outside its predecessor.
     #[default]
     Free,
-    /// `Qˡ = conv(Qˡ⁻¹ ∪ S)`: the family stays nested (the on-line index is a binary
-    /// search), but each set must keep its predecessor's facets within the budget, so
-    /// the layers are thin and growth stops early once the predecessor fills the budget.
+    /// `Qˡ ⊇ Qˡ⁻¹`, the hull of `Qˡ⁻¹` and vertices of `Tˡ`, each of its vertices proved
+    /// by an LP to reach `T̃ˡ⁻¹` (the `inner` module docs): the family stays nested (the
+    /// on-line index is a binary search), but each set must keep its predecessor's
+    /// facets within the budget, so the layers are thin and growth stops early once the
+    /// predecessor fills the budget.
     Nested,
 }
 
