@@ -9,7 +9,7 @@
 //! server's time for the family, `step_us` the local simulation's).
 //!
 //! Entry points: [`fleet_spec`], [`design_classes_remote`]; the same body is what a
-//! curl user sends to `POST /v1/fleets` (README "stmpc serve"), which also takes the
+//! curl user sends to `POST /v1/fleets` (docs/service.md), which also takes the
 //! fleet scenario file itself ([`crate::serve::ScenarioTranslator`]).
 
 use crate::scenario::fleet::FleetScenario;

@@ -160,7 +160,7 @@ enum Cmd {
         #[arg(long, default_value = "out/family")]
         out: PathBuf,
         /// `json` (family.json and the figure) or `npz` (family.npz: NumPy arrays, no
-        /// figure; README "The compact format").
+        /// figure; docs/cli.md, "The compact format").
         #[arg(long, value_enum, default_value = "json")]
         format: stmpc_apps::serve::FamilyFormat,
         /// Ask a `stmpc serve` server at this URL (e.g. http://127.0.0.1:7878) instead
@@ -178,7 +178,7 @@ enum Cmd {
     },
     /// A precomputation service: designs and fleets over HTTP, cached in SQLite.
     ///
-    /// Example: `stmpc serve --db stmpc.db --token-file token.txt` (README "stmpc serve").
+    /// Example: `stmpc serve --db stmpc.db --token-file token.txt` (docs/service.md).
     Serve(stmpc_apps::serve::ServeArgs),
     /// Scenario files: `stmpc scenario template grid|fleet|ieee39` prints an annotated
     /// template with every key, its default and its meaning (reference:

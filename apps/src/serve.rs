@@ -49,8 +49,8 @@ pub enum FamilyFormat {
     /// `family.json` (the stored controller as JSON, with `family.svg`).
     #[default]
     Json,
-    /// `family.npz` (the same content as NumPy arrays, README "compact format"; no
-    /// figure).
+    /// `family.npz` (the same content as NumPy arrays, docs/cli.md, "The compact
+    /// format"; no figure).
     Npz,
 }
 

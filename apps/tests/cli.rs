@@ -205,7 +205,7 @@ fn catalogue_args(dir: &std::path::Path, name: &str) -> Vec<String> {
 
 /// The catalogue `tests/fixtures/bad/`: every malformed scenario or network data file
 /// gives its exact error, nothing panics, every file in the directory is replayed, and
-/// the README states the catalogue's size.
+/// docs/cli.md states the catalogue's size.
 #[test]
 fn bad_input_catalogue_gives_the_exact_errors() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/bad");
@@ -230,7 +230,7 @@ fn bad_input_catalogue_gives_the_exact_errors() {
         );
         names.push(name.to_string());
     }
-    // every fixture file is in the table, and the README's count is true
+    // every fixture file is in the table, and the count of docs/cli.md is true
     let mut files: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -246,12 +246,12 @@ fn bad_input_catalogue_gives_the_exact_errors() {
         files, names,
         "fixtures without an EXPECTED.tsv line, or the reverse"
     );
-    let readme = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../README.md"),
+    let doc = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/cli.md"),
     )
     .unwrap();
     let claim = format!("holds {} malformed files", names.len());
-    assert!(readme.contains(&claim), "README should say «{claim}»");
+    assert!(doc.contains(&claim), "docs/cli.md should say «{claim}»");
 }
 
 /// The seed's fleet: every vehicle progresses (waypoint refinement breaks the initial
@@ -1608,4 +1608,490 @@ fn a_killed_server_resumes_its_job_after_a_restart() {
     assert_eq!(served.design_hash, local.design_hash);
     drop(_server);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// README.md and docs/*.md: (the path relative to the repository, the text).
+fn doc_pages() -> Vec<(String, String)> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut names: Vec<String> = std::fs::read_dir(root.join("docs"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|f| f.ends_with(".md"))
+        .map(|f| format!("docs/{f}"))
+        .collect();
+    names.sort();
+    names.insert(0, "README.md".to_string());
+    names
+        .into_iter()
+        .map(|n| {
+            let text = std::fs::read_to_string(root.join(&n)).unwrap();
+            (n, text)
+        })
+        .collect()
+}
+
+/// A fenced code block of a page, with the HTML comment on the last non-blank line
+/// before its fence (`<!-- not run: why -->`, `<!-- exit code: N -->`), if any.
+struct CodeBlock {
+    at: String,
+    lang: String,
+    body: String,
+    marker: Option<String>,
+}
+
+fn code_blocks(page: &str, text: &str) -> Vec<CodeBlock> {
+    let mut blocks = Vec::new();
+    let mut last = "";
+    let mut open: Option<(usize, usize, String, String)> = None; // line, indent, lang, body
+    for (i, line) in text.lines().enumerate() {
+        let trimmed = line.trim_start();
+        match open.as_mut() {
+            None if trimmed.starts_with("```") => {
+                let marker = (last.starts_with("<!--") && last.ends_with("-->")).then(|| {
+                    last.trim_start_matches("<!--")
+                        .trim_end_matches("-->")
+                        .trim()
+                        .to_string()
+                });
+                open = Some((
+                    i + 1,
+                    line.len() - trimmed.len(),
+                    trimmed[3..].trim().to_string(),
+                    String::new(),
+                ));
+                blocks.push(CodeBlock {
+                    at: format!("{page}:{}", i + 1),
+                    lang: String::new(),
+                    body: String::new(),
+                    marker,
+                });
+            }
+            None => {
+                if !trimmed.is_empty() {
+                    last = line.trim();
+                }
+            }
+            Some((_, _, lang, body)) if trimmed == "```" => {
+                let b = blocks.last_mut().unwrap();
+                b.lang = std::mem::take(lang);
+                b.body = std::mem::take(body);
+                open = None;
+                last = "```";
+            }
+            Some((_, indent, _, body)) => {
+                let n = line.len() - trimmed.len();
+                body.push_str(&line[n.min(*indent)..]);
+                body.push('\n');
+            }
+        }
+    }
+    if let Some((line, ..)) = open {
+        panic!("{page}:{line}: code block never closed");
+    }
+    blocks
+}
+
+/// The lines of a Rust snippet that matter: no `use` lines, no blank lines, no trailing
+/// blanks (the comparison of `engine/tests/readme.rs`).
+fn rust_lines(body: &str) -> Vec<String> {
+    body.lines()
+        .filter(|l| !l.starts_with("use ") && !l.trim().is_empty())
+        .map(|l| l.trim_end().to_string())
+        .collect()
+}
+
+/// Whether a `rust` block is the body between `// README: begin` and `// README: end` of
+/// an example of the workspace (compiled by `cargo test`), imports included.
+fn rust_block_is_an_example(body: &str) -> Result<String, String> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut tried = Vec::new();
+    for krate in std::fs::read_dir(&root).unwrap() {
+        let dir = krate.unwrap().path().join("examples");
+        let Ok(files) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for f in files {
+            let path = f.unwrap().path();
+            if path.extension().is_none_or(|e| e != "rs") {
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).unwrap();
+            let (Some(begin), Some(end)) = (
+                text.find("// README: begin\n"),
+                text.find("    // README: end"),
+            ) else {
+                continue;
+            };
+            let inner: Vec<String> = text[begin + "// README: begin\n".len()..end]
+                .lines()
+                .filter(|l| !l.trim().is_empty())
+                .map(|l| l.strip_prefix("    ").unwrap_or(l).trim_end().to_string())
+                .collect();
+            let imports_there = body
+                .lines()
+                .filter(|l| l.starts_with("use "))
+                .all(|l| text.contains(l));
+            if inner == rust_lines(body) && imports_there {
+                return Ok(path.display().to_string());
+            }
+            tried.push(path.display().to_string());
+        }
+    }
+    Err(format!("equals no README-marked example (tried {tried:?})"))
+}
+
+/// Whether a `python` block is run by pytest: a file of `python/examples` that a test
+/// names, or else one of the blocks `python/tests/test_docs.py` runs (every python block
+/// of the pages that is not marked and not an example file).
+fn python_block_is_run(body: &str) -> Result<String, String> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../python");
+    let tests: Vec<String> = std::fs::read_dir(root.join("tests"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "py"))
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .collect();
+    for f in std::fs::read_dir(root.join("examples")).unwrap() {
+        let path = f.unwrap().path();
+        if std::fs::read_to_string(&path).is_ok_and(|t| t == body) {
+            let name = format!(
+                "python/examples/{}",
+                path.file_name().unwrap().to_string_lossy()
+            );
+            return if tests.iter().any(|t| t.contains(&name)) {
+                Ok(name)
+            } else {
+                Err(format!("is {name}, which no test in python/tests runs"))
+            };
+        }
+    }
+    let runner = "python/tests/test_docs.py";
+    match std::fs::read_to_string(root.join("tests/test_docs.py")) {
+        Ok(t) if t.contains("docs") && t.contains("README.md") && t.contains("exec(") => {
+            Ok(runner.to_string())
+        }
+        _ => Err(format!(
+            "{runner}, which runs the pages' python blocks, is missing"
+        )),
+    }
+}
+
+/// Whether a `toml` block loads as a scenario of one of the three kinds.
+fn toml_block_loads(body: &str) -> Result<String, String> {
+    use stmpc_apps::scenario::{fleet::FleetScenario, single::Scenario};
+    use stmpc_apps::studies::ieee39::Ieee39Scenario;
+    let single = Scenario::from_toml(body).map(|_| "a one-system scenario");
+    let fleet = FleetScenario::from_toml_with(body, &[]).map(|_| "a fleet scenario");
+    let network = Ieee39Scenario::from_toml_with(body, &[]).map(|_| "a network scenario");
+    match (single, fleet, network) {
+        (Ok(k), ..) | (_, Ok(k), _) | (.., Ok(k)) => Ok(k.to_string()),
+        (Err(a), Err(b), Err(c)) => Err(format!(
+            "loads as no scenario: one system: {a}; fleet: {b}; network: {c}"
+        )),
+    }
+}
+
+/// The words of one shell line, quotes removed; only `&&` and `>` are allowed among
+/// the shell's operators, so that a block is plain `stmpc` commands.
+fn shell_words(line: &str) -> Result<Vec<String>, String> {
+    let mut words = Vec::new();
+    let mut word = String::new();
+    let mut in_word = false;
+    let mut quote: Option<char> = None;
+    for c in line.chars() {
+        match (quote, c) {
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), c) => word.push(c),
+            (None, '\'' | '"') => {
+                quote = Some(c);
+                in_word = true;
+            }
+            (None, '#') if !in_word => break,
+            (None, c) if c.is_whitespace() => {
+                if in_word {
+                    words.push(std::mem::take(&mut word));
+                    in_word = false;
+                }
+            }
+            (None, '$' | '`' | '|' | ';' | '<' | '(' | ')' | '*' | '?') => {
+                return Err(format!("shell syntax `{c}` in «{line}»"));
+            }
+            (None, c) => {
+                word.push(c);
+                in_word = true;
+            }
+        }
+    }
+    if quote.is_some() {
+        return Err(format!("unclosed quote in «{line}»"));
+    }
+    if in_word {
+        words.push(word);
+    }
+    if let Some(w) = words.iter().find(|w| w.contains('&') && w.as_str() != "&&") {
+        return Err(format!("shell syntax `{w}` in «{line}»"));
+    }
+    Ok(words)
+}
+
+/// One `stmpc` invocation of a block: its arguments and where its stdout goes.
+struct DocCommand {
+    args: Vec<String>,
+    stdout_to: Option<String>,
+}
+
+/// The commands of a `sh` block (every line, `\` continues one) or a `console` block
+/// (the lines after `$ `; the rest is output, not compared): each `stmpc ARGS` or
+/// `cargo run --release -p stmpc-apps -- ARGS`, chained by `&&`, with at most one `> FILE`.
+fn doc_commands(lang: &str, body: &str) -> Result<Vec<DocCommand>, String> {
+    let mut lines = Vec::new();
+    let mut pending = String::new();
+    for line in body.lines() {
+        let line = if lang == "console" {
+            match line.strip_prefix("$ ") {
+                Some(l) => l,
+                None if pending.is_empty() => continue,
+                None => line,
+            }
+        } else {
+            line
+        };
+        match line.strip_suffix('\\') {
+            Some(head) => pending.push_str(head),
+            None => {
+                pending.push_str(line);
+                lines.push(std::mem::take(&mut pending));
+            }
+        }
+    }
+    let mut commands = Vec::new();
+    for line in lines {
+        let words = shell_words(&line)?;
+        if words.is_empty() {
+            continue;
+        }
+        for part in words.split(|w| w == "&&") {
+            if part.is_empty() {
+                return Err(format!("an empty command around `&&`: «{line}»"));
+            }
+            let (mut args, stdout_to) = match part.iter().position(|w| w == ">") {
+                Some(i) if i + 2 == part.len() => (part[..i].to_vec(), Some(part[i + 1].clone())),
+                Some(_) => return Err(format!("`>` must end the command: «{line}»")),
+                None => (part.to_vec(), None),
+            };
+            let cargo = ["cargo", "run", "--release", "-p", "stmpc-apps", "--"];
+            if args.first().is_some_and(|w| w == "stmpc") {
+                args.remove(0);
+            } else if args.len() >= cargo.len() && args[..cargo.len()] == cargo {
+                args.drain(..cargo.len());
+            } else {
+                return Err(format!("not a stmpc command: «{line}»"));
+            }
+            commands.push(DocCommand { args, stdout_to });
+        }
+    }
+    if commands.is_empty() {
+        return Err("no command in the block".to_string());
+    }
+    Ok(commands)
+}
+
+/// Every fenced code block of README.md and docs/*.md is compiled or run by a test, or
+/// says why not: `rust` blocks are a README-marked example (built by `cargo test`),
+/// `python` blocks a tested file of `python/examples` or run by
+/// `python/tests/test_docs.py`, `toml` blocks load as a scenario, `json` blocks parse,
+/// and `sh`/`console` blocks of `stmpc` commands run here against the built binary, in
+/// one scratch directory for all pages in order (with `apps` and `tests` of the
+/// repository linked in), each exiting 0 or with the code of an `<!-- exit code: N -->`
+/// marker. A command already run with the same arguments is not run again. Any other
+/// block must be marked `<!-- not run: why -->` on the line before it.
+#[cfg(unix)]
+#[test]
+fn every_code_block_of_the_docs_is_run_or_marked() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .canonicalize()
+        .unwrap();
+    let dir = std::env::temp_dir().join(format!("stmpc-docs-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for linked in ["apps", "tests"] {
+        std::os::unix::fs::symlink(root.join(linked), dir.join(linked)).unwrap();
+    }
+    let mut failures = Vec::new();
+    let mut not_run = Vec::new();
+    let mut ran: std::collections::HashSet<(Vec<String>, Option<String>)> =
+        std::collections::HashSet::new();
+    let mut total = std::time::Duration::ZERO;
+    let mut count = 0;
+    for (page, text) in doc_pages() {
+        for block in code_blocks(&page, &text) {
+            count += 1;
+            let marker = block.marker.as_deref().unwrap_or("");
+            if let Some(why) = marker.strip_prefix("not run:") {
+                if why.trim().is_empty() {
+                    failures.push(format!("{}: `not run:` without a reason", block.at));
+                }
+                not_run.push(format!("{} ({}): {}", block.at, block.lang, why.trim()));
+                continue;
+            }
+            let expected: i32 = match marker.strip_prefix("exit code:") {
+                Some(code) => code.trim().parse().unwrap(),
+                None => 0,
+            };
+            let verdict = match block.lang.as_str() {
+                "rust" => rust_block_is_an_example(&block.body).map(|_| ()),
+                "python" => python_block_is_run(&block.body).map(|_| ()),
+                "toml" => toml_block_loads(&block.body).map(|_| ()),
+                "json" => serde_json::from_str::<serde_json::Value>(&block.body)
+                    .map(|_| ())
+                    .map_err(|e| format!("not JSON: {e}")),
+                "sh" | "bash" | "shell" | "console" => doc_commands(&block.lang, &block.body)
+                    .and_then(|commands| {
+                        for c in commands {
+                            if !ran.insert((c.args.clone(), c.stdout_to.clone())) {
+                                continue;
+                            }
+                            let started = std::time::Instant::now();
+                            let out = Command::new(env!("CARGO_BIN_EXE_stmpc"))
+                                .args(&c.args)
+                                .current_dir(&dir)
+                                .stdin(std::process::Stdio::null())
+                                .output()
+                                .unwrap();
+                            let took = started.elapsed();
+                            total += took;
+                            eprintln!("{}: stmpc {} ({took:.2?})", block.at, c.args.join(" "));
+                            if let Some(file) = &c.stdout_to {
+                                std::fs::write(dir.join(file), &out.stdout).unwrap();
+                            }
+                            if out.status.code() != Some(expected) {
+                                return Err(format!(
+                                    "stmpc {}: exit {:?}, expected {expected}: {}",
+                                    c.args.join(" "),
+                                    out.status.code(),
+                                    String::from_utf8_lossy(&out.stderr)
+                                ));
+                            }
+                        }
+                        Ok(())
+                    }),
+                other => Err(format!(
+                    "a `{other}` block is neither run nor marked `<!-- not run: why -->`"
+                )),
+            };
+            if let Err(e) = verdict {
+                failures.push(format!("{} ({}): {e}", block.at, block.lang));
+            }
+        }
+    }
+    eprintln!(
+        "{count} blocks, the commands ran in {total:.2?}; not run:\n  {}",
+        not_run.join("\n  ")
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(count > 10, "only {count} code blocks found");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// GitHub's anchor of a heading: lower case, punctuation dropped, spaces as hyphens.
+fn heading_anchor(heading: &str) -> String {
+    heading
+        .trim()
+        .to_lowercase()
+        .chars()
+        .filter(|c| c.is_alphanumeric() || matches!(c, '-' | '_' | ' '))
+        .map(|c| if c == ' ' { '-' } else { c })
+        .collect()
+}
+
+/// The anchors of a page's headings (outside code blocks), `-1`, `-2` for repeats.
+fn page_anchors(text: &str) -> Vec<String> {
+    let mut anchors = Vec::new();
+    let mut seen: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    let mut in_code = false;
+    for line in text.lines() {
+        if line.trim_start().starts_with("```") {
+            in_code = !in_code;
+        } else if !in_code && line.starts_with('#') {
+            let a = heading_anchor(line.trim_start_matches('#'));
+            let n = seen.entry(a.clone()).or_insert(0);
+            anchors.push(if *n == 0 { a } else { format!("{a}-{n}") });
+            *n += 1;
+        }
+    }
+    anchors
+}
+
+/// The relative links of a page (outside code blocks and inline code): `](target)`.
+fn page_links(text: &str) -> Vec<String> {
+    let mut links = Vec::new();
+    let mut in_code = false;
+    for line in text.lines() {
+        if line.trim_start().starts_with("```") {
+            in_code = !in_code;
+            continue;
+        }
+        if in_code {
+            continue;
+        }
+        // drop inline code spans
+        let prose: String = line
+            .split('`')
+            .enumerate()
+            .filter(|(i, _)| i % 2 == 0)
+            .map(|(_, s)| s)
+            .collect::<Vec<_>>()
+            .join(" ");
+        let mut rest = prose.as_str();
+        while let Some(i) = rest.find("](") {
+            rest = &rest[i + 2..];
+            let end = rest.find(')').unwrap_or(rest.len());
+            let target = &rest[..end];
+            if !target.contains("://") && !target.starts_with("mailto:") {
+                links.push(target.to_string());
+            }
+            rest = &rest[end..];
+        }
+    }
+    links
+}
+
+/// Every relative link of README.md and docs/*.md names a file of the repository, and
+/// every `#anchor` into a page is one of its headings.
+#[test]
+fn the_docs_links_resolve() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut failures = Vec::new();
+    let mut checked = 0;
+    for (page, text) in doc_pages() {
+        let base = root.join(&page).parent().unwrap().to_path_buf();
+        for link in page_links(&text) {
+            checked += 1;
+            let (file, anchor) = link.split_once('#').unwrap_or((&link, ""));
+            let target = if file.is_empty() {
+                root.join(&page)
+            } else {
+                base.join(file)
+            };
+            if !target.exists() {
+                failures.push(format!(
+                    "{page}: ({link}): {} does not exist",
+                    target.display()
+                ));
+                continue;
+            }
+            if !anchor.is_empty() {
+                let ok = target.extension().is_some_and(|e| e == "md")
+                    && page_anchors(&std::fs::read_to_string(&target).unwrap())
+                        .iter()
+                        .any(|a| a == anchor);
+                if !ok {
+                    failures.push(format!("{page}: ({link}): no heading #{anchor} there"));
+                }
+            }
+        }
+    }
+    assert!(checked > 10, "only {checked} links found");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

@@ -225,7 +225,7 @@ impl Client {
         let status = r.status().as_u16();
         // one allocation of the announced length: reading into a growing Vec spent a
         // third of a loopback lookup's CPU time in realloc copies and in zeroing the
-        // grown capacity (perf on examples/loadgen, README "stmpc serve")
+        // grown capacity (perf on examples/loadgen, docs/service.md, "Load")
         let announced = r
             .headers()
             .get(ureq::http::header::CONTENT_LENGTH)

@@ -15,7 +15,7 @@
 //! [family] max_sets = 219; contains_points = [[…]]           # stopping criteria
 //! [cost] convergence = 1.0; effort = 0.0                     # Remark 5
 //! [study] x0 = […]; steps = 800; rng_seed = 1; runs = 500; border = 10; competitor = [2.5, 0.8]
-//!         competitor_reading = "delta_in_radians"   # or "literal" (README: the competitor [34])
+//!         competitor_reading = "delta_in_radians"   # or "literal" (docs/seed.md: the competitor [34])
 //! [limits] max_memory_mb = 2048; max_steps = 1000000; max_sets = 10000   # optional
 //! ```
 //!

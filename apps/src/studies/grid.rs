@@ -290,7 +290,7 @@ impl Clock {
 
 /// The figures' state axes: δ in degrees (the scenario's X bounds δ by 200, x₀ = −50),
 /// ω in rad/s (the seed's Ξ, |ω| ≤ 0.8, is "0.2 %" of ω_s = 377 rad/s, and B_c = 1/M with
-/// M = 2H/ω_s is per rad/s); the seed's δ̇ = ω mixes the two (README, seed
+/// M = 2H/ω_s is per rad/s); the seed's δ̇ = ω mixes the two (docs/seed.md,
 /// inconsistencies).
 const DELTA: &str = "δ [deg]";
 /// See [`DELTA`].
