@@ -1685,9 +1685,12 @@ fn code_blocks(page: &str, text: &str) -> Vec<CodeBlock> {
             }
         }
     }
-    if let Some((line, ..)) = open {
-        panic!("{page}:{line}: code block never closed");
-    }
+    let unclosed = open.map(|(line, ..)| line);
+    assert!(
+        unclosed.is_none(),
+        "{page}:{}: code block never closed",
+        unclosed.unwrap_or(0)
+    );
     blocks
 }
 
