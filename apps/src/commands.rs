@@ -165,6 +165,7 @@ pub fn scale_cmd(
     steps: Option<usize>,
     dim: &scale::DimensionSettings,
     served: bool,
+    certify: bool,
 ) -> Result<()> {
     anyhow::ensure!(
         x_scale.is_finite() && x_scale >= 1.0,
@@ -197,10 +198,16 @@ pub fn scale_cmd(
         }
     };
     if all || study == ScaleStudy::Families {
-        let p = scale::families(out, x_scale, reps)?;
+        let p = scale::families(out, x_scale, reps, certify)?;
         for q in &p {
+            let cert = q.certificate.as_ref().map_or(String::new(), |c| {
+                format!(
+                    "; certified: {} in {:.2} ms ({:.2}× the family)",
+                    c.certified, c.ms, c.ratio
+                )
+            });
             say(format!(
-                "families: N = {:>4} (asked {:>4}): median {:>8.2} ms [{:.2}, {:.2}], {} facets, {} bytes",
+                "families: N = {:>4} (asked {:>4}): median {:>8.2} ms [{:.2}, {:.2}], {} facets, {} bytes{cert}",
                 q.n, q.n_target, q.median_ms, q.range_ms.min, q.range_ms.max, q.facets, q.bytes
             ));
         }

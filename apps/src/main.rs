@@ -141,6 +141,10 @@ enum Cmd {
         /// database, 2 workers), cold and warm, in the same run.
         #[arg(long)]
         served: bool,
+        /// families: also certify every family (the fast path under the verifier's
+        /// policy, as `stmpc certify`) and report its time beside the family's.
+        #[arg(long)]
+        certify: bool,
     },
     /// Compute a family for a scenario file, optionally certify it, export JSON and SVG.
     ///
@@ -381,6 +385,7 @@ fn run(cli: Cli) -> Result<()> {
             no_lifted,
             system,
             served,
+            certify,
         } => {
             let dim = stmpc_apps::studies::scale::DimensionSettings {
                 budget_s,
@@ -390,7 +395,7 @@ fn run(cli: Cli) -> Result<()> {
                 only: system,
                 ..Default::default()
             };
-            commands::scale_cmd(&g, study, &out, reps, x_scale, steps, &dim, served)
+            commands::scale_cmd(&g, study, &out, reps, x_scale, steps, &dim, served, certify)
         }
         Cmd::Family {
             system,

@@ -69,6 +69,13 @@ fn family_command_certifies_and_exports() {
     let text = std::fs::read_to_string(out.join("family.json")).unwrap();
     let stored: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert!(stored["family"]["sets"][0]["A"].is_array());
+    // the certificate is recorded in the file: the verifier's policy and method
+    let recorded = &stored["certificate"];
+    assert_eq!(recorded["certified"], true, "{recorded}");
+    assert_eq!(recorded["method"], "fast");
+    assert_eq!(recorded["eps"], 1e-9);
+    assert_eq!(recorded["failures"], serde_json::json!([]));
+    assert!(recorded["seconds"].as_f64().is_some_and(|s| s > 0.0));
 }
 
 #[test]

@@ -116,6 +116,12 @@ pub struct StoredController {
     /// (required from format version 2 on; `None` only while reading a file).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub design_hash: Option<DesignHash>,
+    /// The certificate its writer obtained ([`StoredController::certified`]: the
+    /// verifier's policy, method, margins and seconds), recorded beside the design and
+    /// outside its hash. A record, not a proof: a reader that must trust the family
+    /// certifies it again ([`StoredController::certify`]), which never reads this.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<Certificate>,
 }
 
 fn hex_digest(bytes: &[u8]) -> String {
@@ -186,6 +192,7 @@ impl StoredController {
             family: c.family().clone(),
             design_settings: None,
             design_hash: None,
+            certificate: None,
         };
         s.design_hash = Some(s.reloaded().compute_design_hash());
         s
@@ -228,6 +235,7 @@ impl StoredController {
             },
             design_settings: self.design_settings.clone(),
             design_hash: self.design_hash.clone(),
+            certificate: None,
         };
         serde_json::to_string(&light)
             .ok()
@@ -396,6 +404,25 @@ impl StoredController {
     /// As [`StoredController::to_controller`] and [`certify`](crate::certify::certify).
     pub fn certify(&self, tol: &Tolerance) -> Result<Certificate> {
         self.certify_with(tol, Method::Fast)
+    }
+
+    /// The controller with the certificate of [`StoredController::certify_with`] under
+    /// the verifier's policy ([`crate::certify::verifier_tolerance`] of `eps`) recorded
+    /// in it ([`StoredController::certificate`]), and that certificate. The one way
+    /// every writer (the CLI, the service, Python) certifies what it stores.
+    ///
+    /// # Errors
+    /// An `eps` that is not a positive finite number, and those of
+    /// [`StoredController::certify`].
+    pub fn certified(
+        mut self,
+        eps: Option<f64>,
+        method: Method,
+    ) -> Result<(StoredController, Certificate)> {
+        let tol = crate::certify::verifier_tolerance(eps)?;
+        let c = self.certify_with(&tol, method)?;
+        self.certificate = Some(c.clone());
+        Ok((self, c))
     }
 
     /// [`StoredController::certify`] with the checks computed by `method`.

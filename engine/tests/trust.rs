@@ -123,3 +123,32 @@ fn a_truncated_family_does_not_certify_and_says_what_it_covers() {
         c.failures
     );
 }
+
+/// `certified` records the verifier's certificate in the file, outside the design hash;
+/// the record survives a JSON round trip, and a recorded `certified: true` on a family
+/// whose set was moved out does not make `certify` pass (it never reads the record).
+#[test]
+fn the_recorded_certificate_is_kept_but_never_trusted() {
+    let s = stored(12);
+    let hash = s.design_hash.clone();
+    let (with, c) = s
+        .certified(None, stmpc_engine::certify::Method::Fast)
+        .unwrap();
+    assert!(c.certified);
+    assert_eq!(c.eps, Tolerance::DEFAULT.eps);
+    assert_eq!(with.certificate.as_ref(), Some(&c));
+    assert_eq!(with.design_hash, hash, "the record is outside the hash");
+    let back = StoredController::from_json_str(&with.to_json_string().unwrap()).unwrap();
+    assert_eq!(back.certificate.as_ref(), Some(&c));
+    assert!(back.design_hash_mismatches().is_empty());
+    // a set moved out by 0.5, the recorded certificate left saying "certified"
+    let mut bad = back.clone();
+    bad.family.sets[6] = loosened(&bad.family.sets[6], 0, 0.5);
+    assert!(bad.certificate.as_ref().is_some_and(|c| c.certified));
+    assert!(!bad.certify(&Tolerance::DEFAULT).unwrap().certified);
+    // and the verifier's policy refuses an eps that is not a positive finite number
+    for eps in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let e = stmpc_engine::certify::verifier_tolerance(Some(eps)).unwrap_err();
+        assert!(e.to_string().contains("eps"), "{e}");
+    }
+}

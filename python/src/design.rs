@@ -478,9 +478,26 @@ pub struct Design {
     inner: Arc<RustController>,
     controller: Py<Controller>,
     report: Option<String>,
+    /// The certificate of the last `stmpc.certify(design)`, written with the design by
+    /// `save`/`to_json` (else the one its file records).
+    certificate: std::sync::Mutex<Option<stmpc_engine::certify::Certificate>>,
 }
 
 impl Design {
+    /// The stored form as written: with the certificate of the last `certify` recorded.
+    fn stored_to_write(&self) -> Arc<StoredController> {
+        let stored = self.stored();
+        let certificate = self.certificate.lock().map(|c| c.clone()).unwrap_or(None);
+        match certificate {
+            Some(c) if stored.certificate.as_ref() != Some(&c) => {
+                let mut with = StoredController::clone(stored);
+                with.certificate = Some(c);
+                Arc::new(with)
+            }
+            _ => Arc::clone(stored),
+        }
+    }
+
     fn stored(&self) -> &Arc<StoredController> {
         self.stored.get_or_init(|| {
             let d = self
@@ -510,6 +527,7 @@ impl Design {
                 stored: OnceLock::new(),
                 designed: Some(Box::new(d)),
                 report: Some(report.to_string()),
+                certificate: std::sync::Mutex::new(None),
             })
         })
     }
@@ -519,6 +537,7 @@ impl Design {
         Ok(Design {
             controller: Py::new(py, Controller::from_arc(inner.clone()))?,
             inner,
+            certificate: std::sync::Mutex::new(stored.certificate.clone()),
             stored: OnceLock::from(Arc::new(stored)),
             designed: None,
             report: None,
@@ -665,7 +684,11 @@ impl Design {
                 .to_ascii_lowercase(),
         };
         let bytes = match fmt.as_str() {
-            "json" => self.stored().to_json_string().map_err(engine)?.into_bytes(),
+            "json" => self
+                .stored_to_write()
+                .to_json_string()
+                .map_err(engine)?
+                .into_bytes(),
             "npz" => crate::errors::detach(py, || self.stored().to_npz())?.map_err(engine)?,
             other => {
                 return Err(value(
@@ -678,9 +701,19 @@ impl Design {
             .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())))
     }
 
-    /// The design as stored-controller JSON.
+    /// The design as stored-controller JSON (with the certificate of the last
+    /// `stmpc.certify(design)`, or the one its file records).
     fn to_json(&self) -> PyResult<String> {
-        self.stored().to_json_string().map_err(engine)
+        self.stored_to_write().to_json_string().map_err(engine)
+    }
+
+    /// The certificate of the last `stmpc.certify(design)`, else the one the design's
+    /// file records (a record of its writer's check, not a proof: `stmpc.certify`
+    /// proves it again), else `None`.
+    #[getter]
+    fn certificate(&self) -> Option<Certificate> {
+        let c = self.certificate.lock().map(|c| c.clone()).unwrap_or(None)?;
+        Some(Certificate { inner: c })
     }
 
     /// The design as `.npz` bytes.
@@ -816,7 +849,8 @@ impl Certificate {
 /// evaluated directly), `"lp"` (the reference: an LP per support value and per vertex)
 /// or `"exact"` (every safety check in rational arithmetic on the stored numbers, zero
 /// tolerance; `exact=True` is the same); anything else is a `ValueError` naming
-/// `method`. Releases the GIL.
+/// `method`. The certificate is kept with the design: `design.certificate`, and
+/// `design.save(...)`/`to_json()` write it into the file. Releases the GIL.
 #[pyfunction]
 #[pyo3(signature = (design, eps=None, method="fast", exact=false))]
 pub fn certify(
@@ -827,17 +861,16 @@ pub fn certify(
     exact: bool,
 ) -> PyResult<Certificate> {
     let stored = design.stored().clone();
-    let tol = stmpc_geometry::Tolerance {
-        eps: eps.unwrap_or(stmpc_geometry::Tolerance::DEFAULT.eps),
-        ..stmpc_geometry::Tolerance::DEFAULT
-    };
-    tol.validate().map_err(|e| value("eps", e))?;
+    let tol = stmpc_engine::certify::verifier_tolerance(eps).map_err(|e| value("eps", e))?;
     let method: stmpc_engine::certify::Method = if exact {
         stmpc_engine::certify::Method::Exact
     } else {
         method.parse().map_err(|e: String| value("method", e))?
     };
     let c = crate::errors::detach(py, || stored.certify_with(&tol, method))?.map_err(engine)?;
+    if let Ok(mut recorded) = design.certificate.lock() {
+        *recorded = Some(c.clone());
+    }
     Ok(Certificate { inner: c })
 }
 

@@ -1,6 +1,7 @@
 """design, certify, save/load, pickling, progress and interruption; the controller's
 guarantees in closed loop under vertex disturbances."""
 
+import json
 import os
 import pathlib
 import pickle
@@ -317,6 +318,27 @@ def test_certify_methods_agree_and_a_bad_method_is_refused(di):
             stmpc.certify(di, method=bad)
     with pytest.raises(TypeError):
         stmpc.certify(di, method=3)
+
+
+def test_the_certificate_is_kept_with_the_design_and_written_into_its_file(tmp_path):
+    d = grid_spec(N=12).build()
+    assert d.certificate is None
+    assert "certificate" not in json.loads(d.to_json())
+    cert = stmpc.certify(d)
+    assert d.certificate is not None and d.certificate.to_dict() == cert.to_dict()
+    path = tmp_path / "family.json"
+    d.save(path)
+    recorded = json.loads(path.read_text())["certificate"]
+    assert recorded["certified"] is True and recorded["method"] == "fast"
+    assert recorded["eps"] == 1e-9
+    loaded = stmpc.load(path)
+    assert loaded.certificate.certified and loaded.hash == d.hash
+    # a record, not a proof: a moved set with the record left in place fails certify
+    doc = json.loads(path.read_text())
+    doc["family"]["sets"][6]["b"][0] += 0.5
+    doc["certificate"]["certified"] = True
+    bad = stmpc.Design.from_json(json.dumps(doc))
+    assert bad.certificate.certified and not stmpc.certify(bad).certified
 
 
 def test_a_design_with_a_disturbance_margin_certifies_exactly():

@@ -12,6 +12,7 @@ use std::collections::{HashMap, VecDeque};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use stmpc_engine::certify::Method;
 use stmpc_engine::design::DesignProgress;
 use stmpc_engine::family::{FamilyPrefix, FamilyProgress, FamilyStatus};
 use stmpc_engine::stored::StoredController;
@@ -445,8 +446,23 @@ impl Jobs {
                 "the family is not nested at T^{index} (margin {margin:e})"
             )));
         }
+        // what the service serves is certified first, by the verifier and policy of
+        // `stmpc certify` (the fast path), and the certificate is stored with it
+        self.send(id, |p| p.stage = "certify".into());
+        let (stored, certificate) = StoredController::from_designed(&designed)
+            .certified(None, Method::Fast)
+            .map_err(|e| failed(format!("certify: {e}")))?;
+        if !certificate.certified {
+            let first = certificate
+                .failures
+                .first()
+                .map_or("", |f| f.message.as_str());
+            return Err(failed(format!(
+                "the computed family does not certify ({} failed checks; the first: {first}); it is not stored",
+                certificate.failures.len()
+            )));
+        }
         self.send(id, |p| p.stage = "store".into());
-        let stored = StoredController::from_designed(&designed);
         let json = stored.to_json_string().map_err(|e| failed(e.to_string()))?;
         let npz = stored.to_npz().map_err(|e| failed(e.to_string()))?;
         let sets = stored.family.n();

@@ -134,7 +134,21 @@ fn submit_poll_fetch_then_cached() {
     let local = in_process(&spec);
     same_sets(&served, &local);
     assert_eq!(served.family.n(), 60);
-    // the .npz is the same controller, bit for bit
+    // what is served was certified first, by the verifier's policy, and says so
+    let cert = served
+        .certificate
+        .clone()
+        .expect("a served family records its certificate");
+    assert!(cert.certified, "{:?}", cert.failures);
+    assert_eq!(cert.method, stmpc_engine::certify::Method::Fast);
+    assert_eq!(cert.eps, stmpc_geometry::Tolerance::DEFAULT.eps);
+    assert!(
+        served
+            .certify(&stmpc_geometry::Tolerance::DEFAULT)
+            .unwrap()
+            .certified
+    );
+    // the .npz is the same controller, bit for bit, its certificate included
     let npz = c.family(hash, true).unwrap();
     assert_eq!(StoredController::from_npz(&npz).unwrap(), served);
     let controller = c.get(&format!("/v1/controllers/{hash}")).unwrap();

@@ -114,9 +114,13 @@ pub fn run(
         on_stage,
     )?;
     let fam = d.ctrl.family();
-    let stored = d.stored(s);
+    let mut stored = d.stored(s);
+    // the verifier's policy, the same as `stmpc certify`'s, and its certificate recorded
+    // in the file
     let certificate = if cert {
-        Some(stored.certify(fam.tolerance())?)
+        let (with, c) = stored.certified(None, Method::Fast)?;
+        stored = with;
+        Some(c)
     } else {
         None
     };
@@ -277,13 +281,8 @@ pub struct CertifyOptions<'a> {
 /// # Errors
 /// An `eps` that is not a positive finite number, naming `--eps`.
 pub fn verifier_policy(eps: Option<f64>) -> Result<Tolerance> {
-    let tol = Tolerance {
-        eps: eps.unwrap_or(Tolerance::DEFAULT.eps),
-        ..Tolerance::DEFAULT
-    };
-    tol.validate()
-        .with_context(|| format!("--eps {}", tol.eps))?;
-    Ok(tol)
+    stmpc_engine::certify::verifier_tolerance(eps)
+        .with_context(|| format!("--eps {}", eps.unwrap_or(Tolerance::DEFAULT.eps)))
 }
 
 /// [`certify_file`] with `options` (the verifier's `eps`, [`verifier_policy`], and the

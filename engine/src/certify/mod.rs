@@ -469,6 +469,21 @@ pub fn system_scales(sys: &LtiSystem) -> Result<(f64, f64)> {
     Ok((extent(sys.x_set())?, extent(sys.u_set())?))
 }
 
+/// The verifier's tolerance policy: [`Tolerance::DEFAULT`], with `eps` when given —
+/// never the `eps` a family or file records (which it could loosen). Every certifying
+/// path (the CLI, the service, Python) takes its tolerance from here.
+///
+/// # Errors
+/// An `eps` that is not a positive finite number, naming `Tolerance.eps`.
+pub fn verifier_tolerance(eps: Option<f64>) -> Result<Tolerance> {
+    let tol = Tolerance {
+        eps: eps.unwrap_or(Tolerance::DEFAULT.eps),
+        ..Tolerance::DEFAULT
+    };
+    tol.validate()?;
+    Ok(tol)
+}
+
 /// Certifies `family` for `sys` with terminal law `u = K(x − x_eq) + u_eq` (module
 /// docs: the checks, their scales and tolerances).
 ///

@@ -9,19 +9,20 @@ use faer::Mat;
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
+use stmpc_engine::certify::{certify_with, Method};
 use stmpc_engine::design::Design;
 use stmpc_engine::family::{controllable_family, FamilySettings};
 use stmpc_engine::LtiSystem;
 use stmpc_geometry::HPolytope;
 
-/// `T⁰` of the grid generator (LQR with `Q = I`, `R = I`; the design's checks hold), for
-/// the family timings.
-fn grid_terminal(sys: &LtiSystem) -> Result<HPolytope> {
+/// `T⁰` and the gain of the grid generator (LQR with `Q = I`, `R = I`; the design's
+/// checks hold), for the family timings and their certificates.
+fn grid_terminal(sys: &LtiSystem) -> Result<(HPolytope, Mat<f64>)> {
     let p = Design::new(sys.clone())
         .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
         .prepare()
         .map_err(crate::studies::design::design_error)?;
-    Ok(p.terminal.set)
+    Ok((p.terminal.set, p.gain))
 }
 
 /// One row of the families study.
@@ -39,12 +40,29 @@ pub struct FamilyPoint {
     pub facets: usize,
     /// Bytes of the H-representations (8·rows·(n+1)).
     pub bytes: usize,
+    /// With `--certify`: the certificate of the last repetition's family (the fast
+    /// path under the verifier's policy, as `stmpc certify`), and its time.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<FamilyCertificate>,
 }
 
-/// `families`.
-pub fn families(out: &Path, x_scale: f64, reps: usize) -> Result<Vec<FamilyPoint>> {
+/// What `--certify` adds to a row of the families study.
+#[derive(Debug, Clone, Serialize)]
+pub struct FamilyCertificate {
+    /// All checks passed.
+    pub certified: bool,
+    /// Wall time of the certificate, ms.
+    pub ms: f64,
+    /// `ms` over the median family time.
+    pub ratio: f64,
+}
+
+/// `families`; with `certify`, every family (the last repetition's) is also certified
+/// ([`FamilyPoint::certificate`], two more CSV columns).
+pub fn families(out: &Path, x_scale: f64, reps: usize, certify: bool) -> Result<Vec<FamilyPoint>> {
     let sys = grid_system(x_scale)?;
-    let t0 = grid_terminal(&sys)?;
+    let (t0, gain) = grid_terminal(&sys)?;
+    let tol = stmpc_engine::certify::verifier_tolerance(None)?;
     let mut points = Vec::new();
     let mut per_set: Vec<Vec<String>> = Vec::new();
     for &n_target in &[50usize, 100, 219, 500, 1000, 2000] {
@@ -84,25 +102,44 @@ pub fn families(out: &Path, x_scale: f64, reps: usize) -> Result<Vec<FamilyPoint
         }
         let facets: usize = fam.sets.iter().map(|s| s.n_rows()).sum();
         let range = MinMax::of(&times);
+        let median_ms = median(&mut times);
+        let certificate = if certify {
+            let start = Instant::now();
+            let c = certify_with(&sys, &fam, &gain, &[0.0; 2], &[0.0], &tol, Method::Fast)?;
+            let ms = 1e3 * start.elapsed().as_secs_f64();
+            Some(FamilyCertificate {
+                certified: c.certified,
+                ms,
+                ratio: ms / median_ms,
+            })
+        } else {
+            None
+        };
         points.push(FamilyPoint {
             n_target,
             n: fam.n(),
-            median_ms: median(&mut times),
+            median_ms,
             range_ms: range,
             facets,
             bytes: 8 * facets * 3,
+            certificate,
         });
         if fam.n() < n_target {
             break; // the family stopped growing
         }
     }
+    let header = if certify {
+        "n_target,n,median_ms,min_ms,max_ms,total_facets,bytes,certified,certify_ms"
+    } else {
+        "n_target,n,median_ms,min_ms,max_ms,total_facets,bytes"
+    };
     csv(
         &out.join("families.csv"),
-        "n_target,n,median_ms,min_ms,max_ms,total_facets,bytes",
+        header,
         &points
             .iter()
             .map(|p| {
-                vec![
+                let mut row = vec![
                     p.n_target.to_string(),
                     p.n.to_string(),
                     format!("{:.3}", p.median_ms),
@@ -110,7 +147,12 @@ pub fn families(out: &Path, x_scale: f64, reps: usize) -> Result<Vec<FamilyPoint
                     format!("{:.3}", p.range_ms.max),
                     p.facets.to_string(),
                     p.bytes.to_string(),
-                ]
+                ];
+                if let Some(c) = &p.certificate {
+                    row.push(c.certified.to_string());
+                    row.push(format!("{:.3}", c.ms));
+                }
+                row
             })
             .collect::<Vec<_>>(),
     )?;
