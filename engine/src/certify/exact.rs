@@ -48,7 +48,7 @@ use stmpc_geometry::exact::{
     max_violation_offset_exact, rational_lower_f64, rational_upper_f64, vertices_exact,
     ExactLimits, ExactPoint, ExactPolytope,
 };
-use stmpc_geometry::ops::vertices::enumerate_fine_as_given;
+use stmpc_geometry::ops::vertices::vertices_fine_as_given;
 use stmpc_geometry::{HPolytope, Tolerance};
 
 /// The largest estimated work (vertices × rows × n², the big-integer products of the
@@ -108,7 +108,7 @@ impl<'a> ExactSupport<'a> {
     fn new(d: &'a Disturbance, tol: &Tolerance) -> Result<Self> {
         let vertices = match d {
             Disturbance::Polytope(p) => {
-                let seeds = enumerate_fine_as_given(p, tol)?.vertices;
+                let seeds = vertices_fine_as_given(p, tol)?;
                 let e = ExactPolytope::new(p)?;
                 Some(vertices_exact(&e, &seeds, &ExactLimits::default())?.vertices)
             }
@@ -172,7 +172,7 @@ struct SetVertices {
 }
 
 fn set_vertices(t: &HPolytope, tol: &Tolerance, limits: &ExactLimits) -> Result<SetVertices> {
-    let seeds = enumerate_fine_as_given(t, tol)?.vertices;
+    let seeds = vertices_fine_as_given(t, tol)?;
     let exact = ExactPolytope::new(t)?;
     let vertices = vertices_exact(&exact, &seeds, limits)?.vertices;
     Ok(SetVertices { exact, vertices })
@@ -384,7 +384,7 @@ pub(super) fn run(
     let seeds: Vec<Result<Vec<Vec<f64>>>> = family
         .sets
         .par_iter()
-        .map(|t| Ok(enumerate_fine_as_given(t, tol)?.vertices))
+        .map(|t| Ok(vertices_fine_as_given(t, tol)?))
         .collect();
     let counts: Vec<usize> = seeds
         .iter()

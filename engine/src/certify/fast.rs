@@ -30,7 +30,7 @@ use crate::Result;
 use rayon::prelude::*;
 use std::collections::HashMap;
 use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
-use stmpc_geometry::ops::vertices::enumerate_fine_as_given;
+use stmpc_geometry::ops::vertices::vertices_fine_as_given;
 use stmpc_geometry::{HPolytope, Support, Tolerance};
 
 /// `max_v a·v` over `vertices` (`−∞` for none).
@@ -48,6 +48,63 @@ pub(super) fn vertex_margin(vertices: &[Vec<f64>], outer: &HPolytope) -> f64 {
         .iter()
         .map(|v| outer.max_violation(v))
         .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// [`vertex_margin`] from [`supports`] (the walk around a polygon in 2-D).
+pub(super) fn support_margin(vertices: &[Vec<f64>], outer: &HPolytope) -> f64 {
+    supports(vertices, outer)
+        .iter()
+        .zip(outer.b())
+        .map(|(h, b)| h - b)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// `max_v aᵢ·v` over `vertices` for every row `aᵢ` of `rows`. In 2-D, with the vertices
+/// counter-clockwise (as [`vertices_fine_as_given`] gives them), by one walk around the
+/// polygon with the rows taken by angle (`O(V + F log F)` instead of `O(V·F)` when the
+/// rows' directions are dense, as a family's are): as the direction turns
+/// counter-clockwise, so does the vertex that maximises it.
+pub(super) fn supports(vertices: &[Vec<f64>], rows: &HPolytope) -> Vec<f64> {
+    let k = vertices.len();
+    if rows.dim() != 2 || k < 3 {
+        return rows
+            .halfspaces()
+            .map(|(a, _)| vertex_support(vertices, a))
+            .collect();
+    }
+    let mut order: Vec<(f64, usize)> = rows
+        .halfspaces()
+        .enumerate()
+        .map(|(i, (a, _))| (a[1].atan2(a[0]), i))
+        .collect();
+    order.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut out = vec![f64::NEG_INFINITY; rows.n_rows()];
+    let mut last: Option<(f64, usize)> = None;
+    for (angle, i) in order {
+        let a = rows.row(i);
+        let value = |j: usize| dot(a, &vertices[j % k]);
+        let mut at = match last {
+            // from the previous direction's vertex, a turn of less than a half-turn
+            // (a quarter here, against rounding) makes `a·v` rise monotonically up to
+            // the maximum along the way counter-clockwise
+            Some((before, j)) if angle - before <= std::f64::consts::FRAC_PI_2 => j,
+            // the first direction, or after a wide turn: a full scan
+            _ => (0..k)
+                .max_by(|&p, &q| value(p).total_cmp(&value(q)))
+                .unwrap_or(0),
+        };
+        // forwards while the next vertex is higher (at most one lap)
+        for _ in 0..k {
+            if value(at + 1) > value(at) {
+                at = (at + 1) % k;
+            } else {
+                break;
+            }
+        }
+        out[i] = value(at);
+        last = Some((angle, at));
+    }
+    out
 }
 
 fn dot(a: &[f64], x: &[f64]) -> f64 {
@@ -85,9 +142,9 @@ pub(super) fn robust_margin<D: Support + ?Sized>(
         let e = rows.entry(key).or_insert(f64::INFINITY);
         *e = e.min(b);
     }
-    let mut vertices: Option<Vec<Vec<f64>>> = None;
+    let mut vertex_supports: Option<Vec<f64>> = None;
     let mut worst = f64::NEG_INFINITY;
-    for (a, b) in t.halfspaces() {
+    for (i, (a, b)) in t.halfspaces().enumerate() {
         let key: Vec<u64> = a.iter().map(|x| x.to_bits()).collect();
         let hd = d.support_value(a)?;
         let bound = rows.get(&key).map(|&bt| bt + hd - b);
@@ -97,10 +154,10 @@ pub(super) fn robust_margin<D: Support + ?Sized>(
             // is the reference's
             Some(m) if m <= tolerance => m,
             _ => {
-                if vertices.is_none() {
-                    vertices = Some(enumerate_fine_as_given(tilde, tol)?.vertices);
+                if vertex_supports.is_none() {
+                    vertex_supports = Some(supports(&vertices_fine_as_given(tilde, tol)?, t));
                 }
-                vertex_support(vertices.as_deref().unwrap_or_default(), a) + hd - b
+                vertex_supports.as_ref().map_or(f64::INFINITY, |h| h[i]) + hd - b
             }
         };
         worst = worst.max(margin);
@@ -206,19 +263,27 @@ impl<'a> PreProblem<'a> {
 
     /// The `Pre` margin `−s` of vertex `v`: from a witness input when it passes, else
     /// from the reference LP.
-    pub(super) fn margin(&self, g: &mut Vec<f64>, v: &[f64], state_tolerance: f64) -> Result<f64> {
+    /// `warm` carries Seidel's active rows from one vertex to the next (m = 1).
+    pub(super) fn margin(
+        &self,
+        g: &mut Vec<f64>,
+        warm: &mut [usize; 2],
+        v: &[f64],
+        state_tolerance: f64,
+    ) -> Result<f64> {
         self.offsets_into(v, g);
         let g = g.as_slice();
-        let witness = match self.interval {
-            Some((lo, hi)) => Some(vec![seidel_2d(g, &self.hb, lo, hi, self.cap)]),
-            None => self.simplex_input(g),
+        let passes = |u: &[f64]| {
+            let inside_u = self.sys.u_set().max_violation(u) <= self.input_tolerance;
+            let m = -self.slack_at(g, u);
+            (inside_u && m <= state_tolerance).then_some(m)
         };
-        if let Some(u) = witness {
-            let inside_u = self.sys.u_set().max_violation(&u) <= self.input_tolerance;
-            let m = -self.slack_at(g, &u);
-            if inside_u && m <= state_tolerance {
-                return Ok(m);
-            }
+        let witnessed = match self.interval {
+            Some((lo, hi)) => passes(&[seidel_2d_warm(g, &self.hb, lo, hi, self.cap, warm)]),
+            None => self.simplex_input(g).and_then(|u| passes(&u)),
+        };
+        if let Some(m) = witnessed {
+            return Ok(m);
         }
         Ok(-super::best_slack(
             self.sys,
@@ -278,40 +343,67 @@ fn u_interval(u: &HPolytope) -> Option<(f64, f64)> {
 /// adversarial order; quadratic at worst, which bounds it). Only the input is
 /// returned: the caller evaluates the slack at it.
 fn seidel_2d(g: &[f64], c: &[f64], lo: f64, hi: f64, cap: f64) -> f64 {
+    seidel_2d_warm(g, c, lo, hi, cap, &mut [usize::MAX; 2])
+}
+
+/// [`seidel_2d`] taking the rows `warm` first (indices past the rows are skipped) and
+/// leaving in it the two rows that define the optimum (`usize::MAX` for a bound of `u`
+/// or the cap). Started from the rows active at a neighbouring problem's optimum (the
+/// previous vertex of a polygon), the optimum is usually found at once and every other
+/// row is one comparison. Any `warm` gives the same optimum.
+fn seidel_2d_warm(g: &[f64], c: &[f64], lo: f64, hi: f64, cap: f64, warm: &mut [usize; 2]) -> f64 {
     let k = g.len();
     // the lexicographic optimum (largest s, then largest u: unique, as Seidel's lemma
     // needs) of the rows added so far; with only s ≤ cap that is (hi, cap)
     let (mut u, mut s) = (hi, cap);
     let stride = scramble_stride(k);
-    let order = |t: usize| (t * stride) % k.max(1);
-    for t in 0..k {
+    let first = *warm;
+    let order = |t: usize| {
+        if t < 2 {
+            first[t]
+        } else {
+            ((t - 2) * stride) % k.max(1)
+        }
+    };
+    let mut active = [usize::MAX; 2];
+    for t in 0..k + 2 {
         let i = order(t);
-        if s + c[i] * u <= g[i] {
+        if i >= k || s + c[i] * u <= g[i] {
             continue;
         }
         // the new optimum lies on s = gᵢ − cᵢ u: maximise gᵢ − cᵢ u over u in
         // [lo, hi] and the earlier rows j: (cⱼ − cᵢ) u ≤ gⱼ − gᵢ, and s ≤ cap
         let (mut a, mut b) = (lo, hi);
-        let mut narrow = |coef: f64, rhs: f64| {
+        let (mut ja, mut jb) = (usize::MAX, usize::MAX);
+        let mut narrow = |coef: f64, rhs: f64, j: usize| {
             if coef > 0.0 {
-                b = b.min(rhs / coef);
-            } else if coef < 0.0 {
-                a = a.max(rhs / coef);
+                if rhs / coef < b {
+                    (b, jb) = (rhs / coef, j);
+                }
+            } else if coef < 0.0 && rhs / coef > a {
+                (a, ja) = (rhs / coef, j);
             }
         };
-        narrow(-c[i], cap - g[i]);
+        narrow(-c[i], cap - g[i], usize::MAX);
         for t2 in 0..t {
             let j = order(t2);
-            narrow(c[j] - c[i], g[j] - g[i]);
+            if j < k {
+                narrow(c[j] - c[i], g[j] - g[i], j);
+            }
         }
         if a > b {
             // empty only by rounding: the rows meet at one point
             let mid = 0.5 * (a + b);
             (a, b) = (mid, mid);
         }
-        u = if c[i] > 0.0 { a } else { b };
+        (u, active) = if c[i] > 0.0 {
+            (a, [i, ja])
+        } else {
+            (b, [i, jb])
+        };
         s = g[i] - c[i] * u;
     }
+    *warm = active;
     u.clamp(lo, hi)
 }
 
@@ -360,12 +452,15 @@ pub(super) fn check_set(
     } = bounds;
     let (t, prev, tilde) = (&family.sets[l], &family.sets[l - 1], &family.tilde[l - 1]);
     let state = vertex_margin(vertices, sys.x_set());
-    let nesting = vertex_margin(prev_vertices, t);
+    let nesting = support_margin(prev_vertices, t);
     let robust = robust_margin(tilde, sys.disturbance(), prev, state_tolerance, tol)?;
     let problem = PreProblem::new(sys, tilde, cap, input_tolerance, tol);
     let margins: Vec<Result<f64>> = vertices
         .par_iter()
-        .map_init(Vec::new, |g, v| problem.margin(g, v, state_tolerance))
+        .map_init(
+            || (Vec::new(), [usize::MAX; 2]),
+            |(g, warm), v| problem.margin(g, warm, v, state_tolerance),
+        )
         .collect();
     let mut pre = (f64::NEG_INFINITY, 0usize);
     for (i, m) in margins.into_iter().enumerate() {
@@ -398,8 +493,8 @@ mod tests {
         g.iter().zip(c).map(|(g, c)| g - c * u).fold(cap, f64::min)
     }
 
-    /// Seidel's input reaches the optimum of the 2-variable LP solved by the crate's
-    /// simplex, on random instances with slopes of both signs, zero slopes, parallel
+    /// Seidel's input, cold and warm-started, reaches the optimum of the 2-variable LP
+    /// solved by the crate's simplex, on random instances with slopes of both signs, zero slopes, parallel
     /// rows and a binding cap.
     #[test]
     fn seidel_reaches_the_lp_optimum() {
@@ -437,6 +532,62 @@ mod tests {
                 "case {case}: Seidel {got}, LP {}",
                 s.value
             );
+            // started from any rows (in range or not), the same optimum
+            let mut warm = [rng.random_range(0..k + 2), rng.random_range(0..k + 2)];
+            let warm_u = seidel_2d_warm(&g, &c, lo, hi, cap, &mut warm);
+            let warm_got = value(&g, &c, cap, warm_u);
+            assert!(
+                (warm_got - s.value).abs() <= 1e-9 * (1.0 + s.value.abs()),
+                "case {case}: warm Seidel {warm_got}, LP {}",
+                s.value
+            );
+            // and from the rows it leaves, at once
+            let again = seidel_2d_warm(&g, &c, lo, hi, cap, &mut warm);
+            assert!((value(&g, &c, cap, again) - s.value).abs() <= 1e-9 * (1.0 + s.value.abs()));
+        }
+    }
+
+    /// The walk around a polygon gives every row's support as the scan over all
+    /// vertices does, on random polygons (hulls of random points) and random rows.
+    #[test]
+    fn the_polygon_walk_gives_the_vertex_supports() {
+        let mut rng = StdRng::seed_from_u64(11);
+        let tol = Tolerance::DEFAULT;
+        for case in 0..300 {
+            let k = 3 + case % 60;
+            // a random polygon: k random half-planes around the origin
+            let rows: Vec<Vec<f64>> = (0..k)
+                .map(|_| {
+                    let t = std::f64::consts::TAU * rng.random::<f64>();
+                    vec![t.cos(), t.sin()]
+                })
+                .chain([
+                    vec![1.0, 0.0],
+                    vec![-1.0, 0.0],
+                    vec![0.0, 1.0],
+                    vec![0.0, -1.0],
+                ])
+                .collect();
+            let b: Vec<f64> = rows.iter().map(|_| 0.5 + rng.random::<f64>()).collect();
+            let p = HPolytope::from_halfspaces(&rows, &b).unwrap();
+            let vertices = vertices_fine_as_given(&p, &tol).unwrap();
+            let q: Vec<Vec<f64>> = (0..1 + case % 40)
+                .map(|_| {
+                    let t = std::f64::consts::TAU * rng.random::<f64>();
+                    vec![t.cos(), t.sin()]
+                })
+                .collect();
+            let q = HPolytope::from_halfspaces(&q, &vec![1.0; q.len()]).unwrap();
+            let walked = supports(&vertices, &q);
+            for (i, (a, _)) in q.halfspaces().enumerate() {
+                let scan = vertex_support(&vertices, a);
+                assert!(
+                    (walked[i] - scan).abs() <= 1e-12,
+                    "case {case} row {i}: {} vs {scan}; {vertices:?} {:?} {walked:?}",
+                    walked[i],
+                    q.rows()
+                );
+            }
         }
     }
 

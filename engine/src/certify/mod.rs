@@ -86,7 +86,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
 use stmpc_geometry::ops::containment::containment_margin;
-use stmpc_geometry::ops::vertices::{enumerate_fine, enumerate_fine_as_given};
+use stmpc_geometry::ops::vertices::{enumerate_fine, vertices_fine_as_given};
 use stmpc_geometry::{HPolytope, LinearMap, MinkowskiSum, Tolerance};
 
 mod exact;
@@ -578,7 +578,7 @@ fn run_checks(
         family
             .sets
             .par_iter()
-            .map(|t| Ok(enumerate_fine_as_given(t, tol)?.vertices))
+            .map(|t| Ok(vertices_fine_as_given(t, tol)?))
             .collect()
     });
     let bounds = fast::Bounds {

@@ -188,6 +188,32 @@ pub fn enumerate_fine_as_given(p: &HPolytope, tol: &Tolerance) -> Result<VertexE
     enumerate_dd(p.clone(), tol, FINE, &Deadline::NONE)
 }
 
+/// The vertices of [`enumerate_fine_as_given`] alone, for callers that need no facets
+/// or incidence (in 2-D the half-plane intersection's polygon, counter-clockwise, without
+/// the `O(vertices × rows)` incidence pass).
+///
+/// ```
+/// use stmpc_geometry::ops::vertices::{enumerate_fine_as_given, vertices_fine_as_given};
+/// use stmpc_geometry::{HPolytope, Tolerance};
+/// let p = HPolytope::from_box(&[-1.0, -2.0], &[1.0, 2.0]).unwrap();
+/// let tol = Tolerance::default();
+/// let mut a = vertices_fine_as_given(&p, &tol).unwrap();
+/// let mut b = enumerate_fine_as_given(&p, &tol).unwrap().vertices;
+/// a.sort_by(|x, y| x.partial_cmp(y).unwrap());
+/// b.sort_by(|x, y| x.partial_cmp(y).unwrap());
+/// assert_eq!(a, b);
+/// ```
+///
+/// # Errors
+/// As [`enumerate_fine_as_given`].
+pub fn vertices_fine_as_given(p: &HPolytope, tol: &Tolerance) -> Result<Vec<Vec<f64>>> {
+    if p.dim() == 2 {
+        let (poly, _) = crate::planar::polygon_of(p, tol)?;
+        return Ok(poly.vertices().iter().map(|v| v.to_vec()).collect());
+    }
+    Ok(enumerate_fine_as_given(p, tol)?.vertices)
+}
+
 /// The double-description threshold of [`enumerate`], in multiples of `tol.distance`.
 const COARSE: f64 = 10.0;
 /// The threshold of [`enumerate_fine`].
