@@ -2,7 +2,7 @@
 family as `family.json` and `family.npz` (the files the blocks read). Blocks marked
 `<!-- not run: … -->` are left out, and so are blocks that are a file of python/examples
 verbatim (a test of their own runs those, e.g. test_readme.py the quickstart);
-apps/tests/cli.rs checks that every block of the pages is covered one way or the other."""
+apps/tests/it/cli.rs checks that every block of the pages is covered one way or the other."""
 
 import pathlib
 import re

@@ -55,7 +55,7 @@ impl Controller {
     /// can reach the target only up to a multiple of its own violation, the multiple set
     /// by the geometry of `A`, `B` and the sets (on the README's grid family: 6.2e-7
     /// from 9.2e-8 outside `T⁸³`, and at worst 36 paddings from half a padding outside,
-    /// over the midpoints of all facets of all sets; `engine/tests/online.rs`). No
+    /// over the midpoints of all facets of all sets; `engine/tests/it/online.rs`). No
     /// input does better than this LP's, so for such a state its input is accepted
     /// whenever the LP is solved, and flagged [`Mode::Fallback`](super::Mode::Fallback):
     /// the loop keeps an input at the tolerance level, where the index may fail to

@@ -316,7 +316,7 @@ mod tests {
     }
 
     /// Without a controller the adversary cycles through the vertices (`simulate` plays
-    /// it against the simulated controller: engine/tests/guarantees.rs).
+    /// it against the simulated controller: engine/tests/it/guarantees.rs).
     #[test]
     fn the_adversary_needs_a_controller_to_play_against() {
         let sys = grid();

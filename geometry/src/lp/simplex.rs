@@ -216,8 +216,8 @@ impl<'a, S: RowSource + ?Sized> Tableau<'a, S> {
     /// weak duality. All of it costs `O(n²)`. After long degenerate pivot sequences
     /// round-off can leave a basis whose inverse no longer matches it: `π` prices out and
     /// `y ≥ 0`, yet `cᵀπ` is far below the maximum (seen on nearly parallel facet pairs,
-    /// `tests/lp_backends.rs`). Any failed check is reported as a solver breakdown so that
-    /// the caller uses another backend.
+    /// `tests/it/lp_backends.rs`). Any failed check is reported as a solver breakdown so
+    /// that the caller uses another backend.
     fn certify_dual(&self) -> Result<()> {
         let n = self.n;
         let scale = self.c.iter().fold(1.0f64, |a, v| a.max(v.abs()));

@@ -14,7 +14,7 @@ use stmpc_geometry::{AxisBox, HPolytope, Tolerance};
 
 /// A file written by the format-version-2 code (commit 5cc3121): the grid generator on
 /// `X = [−20, 20] × [−6, 6]`, `Ξ = [−20, 20] × [−0.8, 0.8]`, LQR `Q = I`, `R = 1`, `N = 4`.
-const V2_FILE: &str = include_str!("fixtures/stored_v2.json");
+const V2_FILE: &str = include_str!("../fixtures/stored_v2.json");
 
 /// The design of [`V2_FILE`], through the builder.
 fn small_design() -> Design {

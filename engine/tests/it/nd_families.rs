@@ -219,7 +219,7 @@ fn vehicle4_design(settings: FamilySettings) -> stmpc_engine::design::Designed {
 }
 
 #[test]
-#[ignore = "measurement: cargo test --release -p stmpc-engine --test nd_families -- --ignored --nocapture"]
+#[ignore = "measurement: cargo test --release -p stmpc-engine --test it nd_families:: -- --ignored --nocapture"]
 fn measure_vehicle4_under_budgets() {
     let budgets: Vec<Option<usize>> = std::env::var("BUDGETS")
         .unwrap_or_else(|_| "200".into())

@@ -1695,7 +1695,7 @@ fn code_blocks(page: &str, text: &str) -> Vec<CodeBlock> {
 }
 
 /// The lines of a Rust snippet that matter: no `use` lines, no blank lines, no trailing
-/// blanks (the comparison of `engine/tests/readme.rs`).
+/// blanks (the comparison of `engine/tests/it/readme.rs`).
 fn rust_lines(body: &str) -> Vec<String> {
     body.lines()
         .filter(|l| !l.starts_with("use ") && !l.trim().is_empty())

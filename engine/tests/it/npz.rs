@@ -252,7 +252,7 @@ mod fuzz {
 
     /// `cases` from a fixed seed; `STMPC_FUZZ_CASES` and `STMPC_PROPTEST_SEED` override
     /// (a long run: `STMPC_FUZZ_CASES=100000 cargo test --release -p stmpc-engine --test
-    /// npz fuzz`).
+    /// it npz::fuzz`).
     fn config(cases: u32) -> ProptestConfig {
         let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
         ProptestConfig {

@@ -2,8 +2,7 @@
 //! clarabel and microlp); the fallback chain moves on only on a breakdown.
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
-mod common;
-use common::*;
+use crate::common::*;
 use rand::Rng;
 use stmpc_geometry::lp::{
     maximize, maximize_with, Clarabel, DenseRows, DenseSimplex, Fallback, LpBackend, LpSolution,

@@ -2,8 +2,7 @@
 //! solvers on their own are checked by the unit tests of `stmpc_engine::qp`).
 #![allow(missing_docs, clippy::unwrap_used)]
 
-mod common;
-use common::*;
+use crate::common::*;
 use stmpc_engine::controller::{Cost, Mode, OutsidePolicy};
 use stmpc_engine::qp::QpBackend;
 use stmpc_engine::EngineError;

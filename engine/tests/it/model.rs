@@ -1,8 +1,7 @@
 //! System model, ZOH discretisation, LQR and terminal sets, checked independently.
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
-mod common;
-use common::*;
+use crate::common::*;
 use faer::Mat;
 use stmpc_engine::disturbance::{compose_error_sources, Disturbance};
 use stmpc_engine::lqr::{check_stabilizable, lqr};
@@ -373,4 +372,4 @@ fn the_seed_literal_grid_disturbance_is_refused_up_front_in_words() {
     .is_ok());
 }
 
-// the weights behind the seed's K⁰: tests/inverse_lqr.rs
+// the weights behind the seed's K⁰: tests/it/inverse_lqr.rs

@@ -2,8 +2,7 @@
 //! microlp support values, sampled membership and brute-force vertices.
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
-mod common;
-use common::*;
+use crate::common::*;
 use proptest::prelude::*;
 use rand::Rng;
 use stmpc_geometry::lp::{maximize, LpBackend, LpStatus, RowSource};

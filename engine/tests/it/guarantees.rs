@@ -4,8 +4,7 @@
 //! decision Ax + Bu + d ∈ T^{l−1} for every vertex d of D.
 #![allow(missing_docs, clippy::unwrap_used)]
 
-mod common;
-use common::*;
+use crate::common::*;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use stmpc_engine::controller::{Controller, Cost, FallbackReason, Mode};

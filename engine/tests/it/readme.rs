@@ -29,8 +29,8 @@ fn example_body(example: &str) -> Option<Vec<String>> {
 
 #[test]
 fn readme_engine_example_is_the_compiled_example() {
-    let readme = include_str!("../../README.md");
-    let example = include_str!("../examples/design.rs");
+    let readme = include_str!("../../../README.md");
+    let example = include_str!("../../examples/design.rs");
     let snippet = readme_snippet(readme).expect("README has a «Using the engine» rust block");
     let body = example_body(example).expect("the example has README markers");
     assert_eq!(

@@ -2,8 +2,7 @@
 //! nested and certified, and stopping criteria behave as documented.
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::sync::Arc;
 use stmpc_engine::certify::certify;
 use stmpc_engine::controller::{Controller, Cost};

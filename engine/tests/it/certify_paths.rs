@@ -5,7 +5,7 @@
 //! grown set, a grown target and a shifted set fail on both.
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
-mod common;
+use crate::common;
 
 use faer::Mat;
 use proptest::prelude::*;

@@ -2,8 +2,7 @@
 //! polygons.
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
-mod common;
-use common::*;
+use crate::common::*;
 use rand::Rng;
 use stmpc_geometry::ops::{minimize, minkowski_sum, projection, vertices, volume};
 use stmpc_geometry::{planar, HPolytope, Tolerance};

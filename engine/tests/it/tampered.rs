@@ -5,8 +5,7 @@
 //! as `stmpc certify` does.
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
-mod common;
-use common::*;
+use crate::common::*;
 use stmpc_engine::certify::{certify, compare_systems, Certificate, Check};
 use stmpc_engine::controller::Cost;
 use stmpc_engine::disturbance::Disturbance;

@@ -3,8 +3,7 @@
 //! one-variable Fourier–Motzkin Minkowski sum with a zonotope.
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
-mod common;
-use common::*;
+use crate::common::*;
 use proptest::prelude::*;
 use stmpc_geometry::ops::minimize;
 use stmpc_geometry::{DdPolytope, HPolytope, Tolerance, Zonotope};

@@ -4,8 +4,7 @@
 //! `U` exactly.
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
-mod common;
-use common::*;
+use crate::common::*;
 use stmpc_engine::certify::certify;
 use stmpc_engine::controller::{Cost, Mode};
 use stmpc_engine::disturbance::Disturbance;

@@ -5,7 +5,7 @@
 //! sign of every margin that is not within the tolerance of zero.
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
-mod common;
+use crate::common;
 
 use faer::Mat;
 use stmpc_engine::certify::{certify_with, Certificate, Check, Method};
