@@ -334,6 +334,22 @@ impl StoredController {
     /// [`EngineError::Format`] for another format version, a missing hash, or
     /// inconsistent sizes; the controller's own validation errors.
     pub fn to_controller_with(&self, tol: &Tolerance) -> Result<Controller> {
+        let (sys, k) = self.validated(tol)?;
+        let mut family = self.family.clone();
+        family.numerics.tol = *tol;
+        Controller::new(
+            sys,
+            family,
+            k,
+            self.x_eq.clone(),
+            self.u_eq.clone(),
+            self.cost,
+        )
+    }
+
+    /// The checks of [`StoredController::to_controller_with`] (format, hash present,
+    /// shapes of the system, the gain and every set), and the system and gain they give.
+    fn validated(&self, tol: &Tolerance) -> Result<(LtiSystem, faer::Mat<f64>)> {
         tol.validate()?;
         if self.format_version == 1 {
             return Err(EngineError::Format(
@@ -379,16 +395,17 @@ impl StoredController {
                 }
             }
         }
-        let mut family = self.family.clone();
-        family.numerics.tol = *tol;
-        Controller::new(
-            sys,
-            family,
-            k,
-            self.x_eq.clone(),
-            self.u_eq.clone(),
-            self.cost,
-        )
+        if self.x_eq.len() != sys.n() || self.u_eq.len() != sys.m() {
+            return Err(EngineError::Shape {
+                what: "equilibrium (x_eq, u_eq)",
+                expected_rows: sys.n(),
+                expected_cols: sys.m(),
+                rows: self.x_eq.len(),
+                cols: self.u_eq.len(),
+            });
+        }
+        self.cost.validate()?;
+        Ok((sys, k))
     }
 
     /// Certifies the stored design under the verifier's tolerance policy `tol` (the
@@ -430,18 +447,11 @@ impl StoredController {
     /// # Errors
     /// As [`StoredController::certify`].
     pub fn certify_with(&self, tol: &Tolerance, method: Method) -> Result<Certificate> {
-        let ctrl = self.to_controller_with(tol)?;
-        let (x_eq, u_eq) = ctrl.equilibrium();
+        // what the loader would refuse is refused here too, without building the
+        // controller (the certificate needs the system, the gain and the equilibrium)
+        let (sys, k) = self.validated(tol)?;
         // the file's own family (its recorded numerics reported, not used)
-        let mut c = certify_with(
-            ctrl.system(),
-            &self.family,
-            ctrl.gain(),
-            x_eq,
-            u_eq,
-            tol,
-            method,
-        )?;
+        let mut c = certify_with(&sys, &self.family, &k, &self.x_eq, &self.u_eq, tol, method)?;
         let mut diff = self.design_hash_mismatches();
         if let Some(settings) = &self.design_settings {
             check_against_settings(&mut c, &self.family, &settings.family);
