@@ -41,7 +41,7 @@ for s in apps/scenarios/grid.toml "$work/gridm.toml" apps/scenarios/generator4.t
                 check = $0; sub(/^FAILED: /, "", check); sub(/ fails exactly.*/, "", check)
                 by = $0; sub(/.*violated by /, "", by); sub(/ .*/, "", by)
                 print "fails: " check " by " by; exit
-            }' | sed 's/|/\\|/g')
+            }' | sed 's/|/\\|/g' || true)
     fi
     echo "| $name | $design s | $fast s | $ratio | $lp | $exact | $verdict |"
 done
