@@ -479,7 +479,7 @@ pub struct Design {
     controller: Py<Controller>,
     report: Option<String>,
     /// The certificate of the last `stmpc.certify(design)`, written with the design by
-    /// `save`/`to_json` (else the one its file records).
+    /// `save`, `to_json` and `to_npz` (else the one its file records).
     certificate: std::sync::Mutex<Option<stmpc_engine::certify::Certificate>>,
 }
 
@@ -689,7 +689,9 @@ impl Design {
                 .to_json_string()
                 .map_err(engine)?
                 .into_bytes(),
-            "npz" => crate::errors::detach(py, || self.stored().to_npz())?.map_err(engine)?,
+            "npz" => {
+                crate::errors::detach(py, || self.stored_to_write().to_npz())?.map_err(engine)?
+            }
             other => {
                 return Err(value(
                     "format",
@@ -718,7 +720,7 @@ impl Design {
 
     /// The design as `.npz` bytes.
     fn to_npz<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
-        let b = crate::errors::detach(py, || self.stored().to_npz())?.map_err(engine)?;
+        let b = crate::errors::detach(py, || self.stored_to_write().to_npz())?.map_err(engine)?;
         Ok(PyBytes::new(py, &b))
     }
 
@@ -850,7 +852,7 @@ impl Certificate {
 /// or `"exact"` (every safety check in rational arithmetic on the stored numbers, zero
 /// tolerance; `exact=True` is the same); anything else is a `ValueError` naming
 /// `method`. The certificate is kept with the design: `design.certificate`, and
-/// `design.save(...)`/`to_json()` write it into the file. Releases the GIL.
+/// `design.save(...)`, `to_json()` and `to_npz()` write it. Releases the GIL.
 #[pyfunction]
 #[pyo3(signature = (design, eps=None, method="fast", exact=false))]
 pub fn certify(

@@ -333,6 +333,7 @@ def test_the_certificate_is_kept_with_the_design_and_written_into_its_file(tmp_p
     assert recorded["eps"] == 1e-9
     loaded = stmpc.load(path)
     assert loaded.certificate.certified and loaded.hash == d.hash
+    assert stmpc.Design.from_npz(d.to_npz()).certificate.to_dict() == cert.to_dict()
     # a record, not a proof: a moved set with the record left in place fails certify
     doc = json.loads(path.read_text())
     doc["family"]["sets"][6]["b"][0] += 0.5

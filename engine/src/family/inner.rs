@@ -271,14 +271,10 @@ pub(super) fn inner_approximation(
         }
         InnerMode::Free => seed_box(exact, exact_vertices, tol)?,
     };
-    let start_rows = match mode {
-        InnerMode::Nested => start.to_hpolytope(),
-        InnerMode::Free => prev.clone(),
-    };
     // a nested hull is not shrunk afterwards, so its candidates are the exact set's
     // vertices that reach T̃ˡ⁻¹ as they are (to the tolerance)
     let reaching: Vec<Vec<f64>>;
-    let exact_vertices = match mode {
+    let candidates = match mode {
         InnerMode::Nested => {
             let slack = -10.0 * tol.distance(scale);
             reaching = exact_vertices
@@ -300,17 +296,11 @@ pub(super) fn inner_approximation(
     let mut grow_budget = budget;
     let mut added = 0;
     let (mut dd, stopped, fits) = loop {
-        let (hull, growth) = start.grown_hull(
-            &center,
-            exact_vertices,
-            grow_budget,
-            min_gain,
-            8,
-            &mut |a| {
+        let (hull, growth) =
+            start.grown_hull(&center, candidates, grow_budget, min_gain, 8, &mut |a| {
                 added = a;
                 stop(a)
-            },
-        )?;
+            })?;
         let stopped = growth == HullGrowth::Stopped;
         let dd = match mode {
             InnerMode::Free => break (fresh_hull(&hull, &center, tol)?, stopped, true),
@@ -384,11 +374,8 @@ pub(super) fn inner_approximation(
             violation: inner_margin,
         });
     }
-    // growth beyond the start (for a nested hull, beyond the enlarged Qˡ⁻¹)
-    let grew = fits
-        && vertices
-            .iter()
-            .any(|v| start_rows.max_violation(v) > min_gain);
+    // growth beyond Qˡ⁻¹, within the budget
+    let grew = fits && vertices.iter().any(|v| prev.max_violation(v) > min_gain);
     let (volume_ratio, volume) = volume_ratio(l, exact, exact_vertices, &set, samples, tol);
     let record = InnerApproximation {
         index: l,
