@@ -348,8 +348,13 @@ impl StoredController {
     }
 
     /// The checks of [`StoredController::to_controller_with`] (format, hash present,
-    /// shapes of the system, the gain and every set), and the system and gain they give.
-    fn validated(&self, tol: &Tolerance) -> Result<(LtiSystem, faer::Mat<f64>)> {
+    /// shapes of the system, the gain, the equilibrium and every set, the cost), and the
+    /// system and gain they give, without building the controller (what a verifier
+    /// needs).
+    ///
+    /// # Errors
+    /// As [`StoredController::to_controller_with`].
+    pub fn validated(&self, tol: &Tolerance) -> Result<(LtiSystem, faer::Mat<f64>)> {
         tol.validate()?;
         if self.format_version == 1 {
             return Err(EngineError::Format(
@@ -404,7 +409,7 @@ impl StoredController {
                 cols: self.u_eq.len(),
             });
         }
-        self.cost.validate()?;
+        crate::controller::hessian_factor(&sys, self.cost)?;
         Ok((sys, k))
     }
 

@@ -217,6 +217,16 @@ const ZIP_MAGIC: &[u8] = b"PK\x03\x04";
 /// words, with what was expected), a malformed family (naming the array or field), or a
 /// family that does not make a controller.
 pub fn load(file: &Path, limits: &Limits) -> Result<(StoredController, Controller)> {
+    let stored = read_stored(file, limits)?;
+    let ctrl = stored
+        .to_controller()
+        .with_context(|| format!("{}: not a valid controller", file.display()))?;
+    Ok((stored, ctrl))
+}
+
+/// The stored controller of `file` (JSON or `.npz`, capped by `limits`), not yet checked
+/// as a controller ([`load`] builds it).
+fn read_stored(file: &Path, limits: &Limits) -> Result<StoredController> {
     let bytes = limits::read_input_bytes(file, limits, limits::JSON_BYTES_PER_BYTE)?;
     let npz_name = file
         .extension()
@@ -233,10 +243,7 @@ pub fn load(file: &Path, limits: &Limits) -> Result<(StoredController, Controlle
         })?;
         StoredController::from_json_str(text).with_context(|| file.display().to_string())?
     };
-    let ctrl = stored
-        .to_controller()
-        .with_context(|| format!("{}: not a valid controller", file.display()))?;
-    Ok((stored, ctrl))
+    Ok(stored)
 }
 
 /// `stmpc certify FILE`: the design hash, the equilibrium, nesting, the Pre property
@@ -303,16 +310,19 @@ pub fn certify_file_with(
     } = *options;
     // the verifier's own policy, not the one the file records (which it could loosen)
     let tol = verifier_policy(eps)?;
-    let (stored, ctrl) = load(file, limits)?;
+    // what the loader refuses is refused here, without building the controller
+    let stored = read_stored(file, limits)?;
+    let (system, gain) = stored
+        .validated(&tol)
+        .with_context(|| format!("{}: not a valid controller", file.display()))?;
     progress("certify", 0, 1);
-    let (x_eq, u_eq) = ctrl.equilibrium();
     let run = |tol: &Tolerance| {
         certify_with(
-            ctrl.system(),
+            &system,
             &stored.family,
-            ctrl.gain(),
-            x_eq,
-            u_eq,
+            &gain,
+            &stored.x_eq,
+            &stored.u_eq,
             tol,
             method,
         )
@@ -325,7 +335,7 @@ pub fn certify_file_with(
         let scen = Scenario::from_toml(&text).with_context(|| path.display().to_string())?;
         let sys =
             crate::studies::design::system(&scen).with_context(|| path.display().to_string())?;
-        for (part, detail) in compare_systems(ctrl.system(), &sys, &tol)? {
+        for (part, detail) in compare_systems(&system, &sys, &tol)? {
             certificate.fail(
                 Check::Scenario,
                 None,

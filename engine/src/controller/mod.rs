@@ -192,6 +192,32 @@ fn check_family(family: &Family, n: usize) -> Result<()> {
     Ok(())
 }
 
+/// The on-line QP's Hessian `2(w_conv·BᵀB + w_eff·I)` (row-major `m × m`) and its
+/// Cholesky factor, after the cost's own validation.
+///
+/// # Errors
+/// An invalid cost, and a singular Hessian (a rank-deficient `B` with no effort weight),
+/// naming the effort weight.
+pub(crate) fn hessian_factor(sys: &LtiSystem, cost: Cost) -> Result<(Vec<f64>, Vec<f64>)> {
+    cost.validate()?;
+    let (n, m) = (sys.n(), sys.m());
+    let b = sys.b();
+    let mut hess = vec![0.0; m * m];
+    for i in 0..m {
+        for j in 0..m {
+            let btb: f64 = (0..n).map(|r| b[(r, i)] * b[(r, j)]).sum();
+            hess[i * m + j] =
+                2.0 * (cost.convergence * btb + if i == j { cost.effort } else { 0.0 });
+        }
+    }
+    let chol = qp::cholesky(&hess, m).ok_or(EngineError::InvalidSetting {
+        what: "cost: Hessian w_conv·BᵀB + w_eff·I is singular; effort weight",
+        value: cost.effort,
+        reason: "must be positive when B is rank deficient",
+    })?;
+    Ok((hess, chol))
+}
+
 impl Controller {
     /// Builds the controller; precomputes the QP data of every target set. The
     /// controller works with the family's numerical context ([`Family::numerics`]).
@@ -227,21 +253,7 @@ impl Controller {
             });
         }
         check_family(&family, n)?;
-        cost.validate()?;
-        let b = sys.b();
-        let mut hess = vec![0.0; m * m];
-        for i in 0..m {
-            for j in 0..m {
-                let btb: f64 = (0..n).map(|r| b[(r, i)] * b[(r, j)]).sum();
-                hess[i * m + j] =
-                    2.0 * (cost.convergence * btb + if i == j { cost.effort } else { 0.0 });
-            }
-        }
-        let chol = qp::cholesky(&hess, m).ok_or(EngineError::InvalidSetting {
-            what: "cost: Hessian w_conv·BᵀB + w_eff·I is singular; effort weight",
-            value: cost.effort,
-            reason: "must be positive when B is rank deficient",
-        })?;
+        let (hess, chol) = hessian_factor(&sys, cost)?;
         let targets = family
             .tilde
             .iter()
