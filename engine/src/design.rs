@@ -47,7 +47,7 @@
 
 mod settings;
 
-pub use settings::{DesignSettings, FamilySettingsRecord, GainSettings};
+pub use settings::{DesignSettings, GainSettings};
 
 use crate::controller::{Controller, Cost};
 use crate::family::{
@@ -479,7 +479,8 @@ impl Design {
                 .map_err(|e| at(DesignStage::Family)(e.into()))?;
             family.contains_sets.push(Arc::new(w));
         }
-        settings.family = FamilySettingsRecord::from_settings(&family);
+        settings.family = family.record();
+        settings.support_targets = family.contains_sets.len();
         Ok(Prepared {
             sys,
             gain: k,
@@ -727,7 +728,8 @@ impl Prepared {
         progress: &mut P,
     ) -> Result<Designed> {
         let mut settings = self.settings;
-        settings.family = FamilySettingsRecord::from_settings(&self.family);
+        settings.family = self.family.record();
+        settings.support_targets = self.family.contains_sets.len();
         settings.cost = self.cost;
         let clock = std::time::Instant::now();
         let t0 = &self.terminal.set;

@@ -68,6 +68,21 @@ pub enum EngineError {
         /// Why it is invalid.
         reason: &'static str,
     },
+    /// A count setting is below the least value its rule allows for the system
+    /// (`family.facet_budget = 3 is below 2n = 4: …`).
+    #[error("{what} = {value} is below {rule} = {least}: {reason}")]
+    BelowBound {
+        /// The setting.
+        what: &'static str,
+        /// Its value.
+        value: usize,
+        /// The least value allowed.
+        least: usize,
+        /// The rule, in words (`"2n"`, `"n + 1"`).
+        rule: &'static str,
+        /// Why.
+        reason: &'static str,
+    },
     /// The thread pool asked for by [`stmpc_geometry::Numerics::threads`] could not be
     /// started.
     #[error("could not start a pool of {threads} threads: {reason}")]
@@ -305,10 +320,44 @@ impl EngineError {
         match self {
             EngineError::InvalidSetting { what, .. }
             | EngineError::InvalidCount { what, .. }
+            | EngineError::BelowBound { what, .. }
             | EngineError::Shape { what, .. }
             | EngineError::NonFinite { what, .. } => Some(what),
             EngineError::Setting { field, .. } => Some(field),
             _ => None,
+        }
+    }
+
+    /// The message without the name of the setting it is about, for a front end that
+    /// names the setting in its own words (a scenario key, a Python keyword): `1.5 must
+    /// lie in (0, 1)`, `7 is below 2n = 8: …`, `expected 2 coordinates, found 1`; the
+    /// whole message for the other errors. [`EngineError::Setting`] gives its error's.
+    ///
+    /// ```
+    /// use stmpc_engine::EngineError;
+    /// let e = EngineError::InvalidCount { what: "family.max_sets", value: 0, reason: "must be ≥ 1" };
+    /// assert_eq!(e.to_string(), "family.max_sets = 0: must be ≥ 1");
+    /// assert_eq!(e.reason(), "0 must be ≥ 1");
+    /// ```
+    pub fn reason(&self) -> String {
+        match self {
+            EngineError::Setting { error, .. } => error.reason(),
+            EngineError::InvalidSetting { value, reason, .. } if reason.starts_with("must") => {
+                format!("{value} {reason}")
+            }
+            EngineError::InvalidSetting { reason, .. } => reason.to_string(),
+            EngineError::InvalidCount { value, reason, .. } => format!("{value} {reason}"),
+            EngineError::BelowBound {
+                value,
+                least,
+                rule,
+                reason,
+                ..
+            } => format!("{value} is below {rule} = {least}: {reason}"),
+            EngineError::Dimension {
+                expected, found, ..
+            } => format!("expected {expected} coordinates, found {found}"),
+            e => e.to_string(),
         }
     }
 }

@@ -459,7 +459,7 @@ impl StoredController {
         let mut c = certify_with(&sys, &self.family, &k, &self.x_eq, &self.u_eq, tol, method)?;
         let mut diff = self.design_hash_mismatches();
         if let Some(settings) = &self.design_settings {
-            check_against_settings(&mut c, &self.family, &settings.family);
+            check_against_settings(&mut c, &self.family, settings);
             // the hash covers the numerics through the settings they must equal
             if settings.family.numerics != self.family.numerics {
                 diff.push(format!(

@@ -47,6 +47,7 @@ use serde::{Deserialize, Serialize};
 
 /// Tolerance policy (see the module docs for how it is applied).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Tolerance {
     /// Relative distance tolerance `eps`; the working tolerance is `eps · max(1, scale)`.
     pub eps: f64,
@@ -133,7 +134,7 @@ impl Tolerance {
 /// assert!(Numerics::default().with_threads(Some(0)).validate().is_err());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 #[non_exhaustive]
 pub struct Numerics {
     /// The tolerance policy.

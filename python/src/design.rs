@@ -9,6 +9,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
+use serde::Deserialize;
 use std::sync::{Arc, OnceLock};
 use stmpc_engine::certify::Certificate as RustCertificate;
 use stmpc_engine::controller::Controller as RustController;
@@ -18,6 +19,7 @@ use stmpc_engine::design::{
 use stmpc_engine::family::{FamilyProgress, FamilySettings, InnerMode, PreMethod};
 use stmpc_engine::stored::{design_content_hash, StoredController};
 use stmpc_engine::terminal::MrpiSettings;
+use stmpc_engine::EngineError;
 use stmpc_engine::LtiSystem;
 
 /// Everything a design is built from: the system and the design settings (gain, `T⁰`,
@@ -77,42 +79,90 @@ fn polytope_of(what: &str, x: &Bound<'_, PyAny>, n: usize) -> PyResult<stmpc_geo
     Ok(p)
 }
 
-fn pre_method(m: &str) -> PyResult<PreMethod> {
-    Ok(match m {
-        "auto" => PreMethod::Auto,
-        "planar" => PreMethod::Planar,
-        "minkowski" => PreMethod::Minkowski,
-        "lifted" => PreMethod::Lifted,
-        "product" => PreMethod::Product,
-        other => {
-            return Err(value(
-                "method",
-                format!(
-                "unknown Pre path {other:?} (expected auto, planar, minkowski, lifted or product)"
-            ),
-            ))
-        }
-    })
-}
-
-fn inner_mode(m: &str) -> PyResult<InnerMode> {
-    match m {
-        "free" => Ok(InnerMode::Free),
-        "nested" => Ok(InnerMode::Nested),
-        other => Err(value(
-            "inner",
-            format!("unknown inner approximation {other:?} (expected \"free\" or \"nested\")"),
-        )),
+/// The family settings of the keywords: each given keyword under its
+/// [`FamilySettings`] name (`N` and `max_sets` both give `max_sets`, `contains` gives
+/// `contains_points`, `threads` gives `numerics.threads`), the other keywords of
+/// `family` as they are, read by serde (unknown names refused, listing the names
+/// accepted; every key left out has the engine's default), then checked once
+/// ([`FamilySettings::check`]). Errors name the keyword.
+fn family_settings(
+    py: Python<'_>,
+    given: Vec<(&str, serde_json::Value)>,
+    family: Option<&Bound<'_, PyDict>>,
+    n: usize,
+) -> PyResult<FamilySettings> {
+    let mut map = serde_json::Map::new();
+    if let Some(extra) = family.filter(|d| !d.is_empty()) {
+        let text: String = py
+            .import("json")?
+            .call_method1("dumps", (extra,))
+            .and_then(|t| t.extract())
+            .map_err(|e| {
+                value(
+                    "family settings",
+                    format!("{e} (plain numbers, strings, lists and dicts)"),
+                )
+            })?;
+        let extra: serde_json::Map<String, serde_json::Value> =
+            serde_json::from_str(&text).map_err(|e| value("family settings", e))?;
+        map.extend(extra);
     }
+    if map.contains_key("time_budget_s") {
+        return Err(value(
+            "time_budget_s",
+            "a run limit, not part of the spec: give it to DesignSpec.build() or stmpc.design()",
+        ));
+    }
+    for (key, v) in given {
+        let (key, v) = match key {
+            "threads" => ("numerics", serde_json::json!({ "threads": v })),
+            k => (k, v),
+        };
+        if key == "numerics" && map.contains_key("numerics") {
+            if let (Some(old), Some(new)) = (map["numerics"].as_object().cloned(), v.as_object()) {
+                let mut merged = old;
+                merged.extend(new.clone());
+                map.insert("numerics".into(), merged.into());
+                continue;
+            }
+        }
+        if map.insert(key.to_string(), v).is_some() {
+            return Err(value(key, "given twice"));
+        }
+    }
+    let settings: FamilySettings = serde_path_to_error::deserialize(serde_json::Value::Object(map))
+        .map_err(|e| {
+            let path = e.path().to_string();
+            value(
+                if path == "." {
+                    "family settings"
+                } else {
+                    &path
+                },
+                e.into_inner(),
+            )
+        })?;
+    settings.check(n).map_err(|e| match e {
+        EngineError::Setting { field, error } => {
+            let key = match field.as_str() {
+                "family.contains_points" => "contains".to_string(),
+                "family.numerics.threads" => "threads".to_string(),
+                f => f.strip_prefix("family.").unwrap_or(f).to_string(),
+            };
+            value(&key, error.reason())
+        }
+        e => engine(e),
+    })?;
+    Ok(settings)
 }
 
 #[pymethods]
 impl DesignSpec {
     /// Class docs.
     #[new]
-    #[pyo3(signature = (system, Q=None, R=None, K=None, terminal=None, N=None, max_sets=1000,
-        contains=None, facet_cap=10_000, method="auto", require=None, equilibrium=None, threads=None,
-        facet_budget=None, inner="free", vertex_budget=None, disturbance_margin=0.0))]
+    #[pyo3(signature = (system, Q=None, R=None, K=None, terminal=None, N=None, max_sets=None,
+        contains=None, facet_cap=None, method=None, require=None, equilibrium=None, threads=None,
+        facet_budget=None, inner=None, vertex_budget=None, disturbance_margin=None, **family))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn py_new(
         system: &Bound<'_, PyAny>,
@@ -121,17 +171,18 @@ impl DesignSpec {
         K: Option<&Bound<'_, PyAny>>,
         terminal: Option<&Bound<'_, PyAny>>,
         N: Option<usize>,
-        max_sets: usize,
+        max_sets: Option<usize>,
         contains: Option<&Bound<'_, PyAny>>,
-        facet_cap: usize,
-        method: &str,
+        facet_cap: Option<usize>,
+        method: Option<&str>,
         require: Option<&Bound<'_, PyAny>>,
         equilibrium: Option<(Bound<'_, PyAny>, Bound<'_, PyAny>)>,
         threads: Option<usize>,
         facet_budget: Option<usize>,
-        inner: &str,
+        inner: Option<&str>,
         vertex_budget: Option<usize>,
-        disturbance_margin: f64,
+        disturbance_margin: Option<f64>,
+        family: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let sys = system
             .extract::<PyRef<'_, System>>()
@@ -144,56 +195,55 @@ impl DesignSpec {
             .inner
             .clone();
         let (n, m) = (sys.n(), sys.m());
-        if let Some(b) = facet_budget.filter(|&b| b < 2 * n) {
-            return Err(value(
-                "facet_budget",
-                format!("{b}: must be ≥ 2n = {} (a polytope in n dimensions has at least n + 1 facets; the budget keeps room for a box's 2n)", 2 * n),
-            ));
+        if N.is_some() && max_sets.is_some() {
+            return Err(value("N", "give N or max_sets, not both"));
         }
-        match vertex_budget {
-            Some(v) if facet_budget.is_none() => {
-                return Err(value(
-                    "vertex_budget",
-                    format!("{v}: needs facet_budget (the inner approximations that replace a set over the vertex budget are bounded by facets)"),
-                ))
+        let contains = match contains {
+            Some(p) => {
+                let pts = rows("contains", p)?;
+                if let Some(i) = pts.iter().position(|r| r.len() != n) {
+                    return Err(value(
+                        "contains",
+                        format!("point {i} has length {}, expected {n}", pts[i].len()),
+                    ));
+                }
+                Some(pts)
             }
-            Some(v) if v < n + 1 => {
-                return Err(value(
-                    "vertex_budget",
-                    format!("{v}: must be ≥ n + 1 = {} (a polytope in n dimensions has at least n + 1 vertices)", n + 1),
-                ))
-            }
-            _ => {}
-        }
-        if !(disturbance_margin.is_finite() && disturbance_margin >= 0.0) {
-            return Err(value(
-                "disturbance_margin",
-                format!("{disturbance_margin}: must be a finite number ≥ 0 (state units)"),
-            ));
-        }
-        let mut fam = FamilySettings {
-            max_sets: N.unwrap_or(max_sets),
-            facet_cap,
-            method: pre_method(method)?,
-            facet_budget,
-            vertex_budget,
-            inner: inner_mode(inner)?,
-            disturbance_margin,
-            ..FamilySettings::default()
+            None => None,
         };
-        if let Some(p) = contains {
-            let pts = rows("contains", p)?;
-            if let Some(i) = pts.iter().position(|r| r.len() != n) {
-                return Err(value(
-                    "contains",
-                    format!("point {i} has length {}, expected {n}", pts[i].len()),
-                ));
-            }
-            fam.contains_points = pts;
+        // the two names, read as the engine reads them (errors list the names accepted)
+        let method = method
+            .map(|m| {
+                PreMethod::deserialize(serde_json::json!(m))
+                    .map_err(|e| value("method", format!("unknown Pre path {m:?}: {e}")))
+            })
+            .transpose()?;
+        let inner = inner
+            .map(|m| {
+                InnerMode::deserialize(serde_json::json!(m))
+                    .map_err(|e| value("inner", format!("unknown inner approximation {m:?}: {e}")))
+            })
+            .transpose()?;
+        if let Some(d) = disturbance_margin.filter(|d| !d.is_finite()) {
+            return Err(value("disturbance_margin", format!("{d}: must be finite")));
         }
-        if let Some(t) = threads {
-            fam.numerics.threads = Some(t);
-        }
+        use serde_json::json;
+        let given = [
+            ("max_sets", N.or(max_sets).map(|v| json!(v))),
+            ("contains_points", contains.map(|v| json!(v))),
+            ("facet_cap", facet_cap.map(|v| json!(v))),
+            ("method", method.map(|v| json!(v))),
+            ("threads", threads.map(|v| json!(v))),
+            ("facet_budget", facet_budget.map(|v| json!(v))),
+            ("inner", inner.map(|v| json!(v))),
+            ("vertex_budget", vertex_budget.map(|v| json!(v))),
+            ("disturbance_margin", disturbance_margin.map(|v| json!(v))),
+        ];
+        let given = given
+            .into_iter()
+            .filter_map(|(k, v)| v.map(|v| (k, v)))
+            .collect();
+        let fam = family_settings(system.py(), given, family, n)?;
         let terminal = terminal_spec(terminal)?;
         if let TerminalSpec::Given(t0) = &terminal {
             if t0.dim() != n {
@@ -236,7 +286,6 @@ impl DesignSpec {
         let settings = d.settings();
         // validate now (shapes, counts), so that a bad spec fails where it is written
         RustDesign::from_settings(sys.clone(), &settings).map_err(engine)?;
-        fam_validate(&settings)?;
         Ok(DesignSpec {
             system: sys,
             settings,
@@ -314,13 +363,6 @@ impl DesignSpec {
         let f = slf.get_type().getattr("from_json")?;
         Ok((f, (slf.get().to_json()?,)))
     }
-}
-
-fn fam_validate(s: &DesignSettings) -> PyResult<()> {
-    s.family
-        .to_settings()
-        .and_then(|f| f.validate())
-        .map_err(engine)
 }
 
 /// Progress from the engine to Python: checks for Ctrl-C and calls the callback.

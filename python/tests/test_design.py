@@ -115,7 +115,7 @@ def test_outside_domain_and_bad_input(grid, di):
         stmpc.DesignSpec(sys, method="fm")
     with pytest.raises(ValueError, match="K: give either K or the weights"):
         stmpc.DesignSpec(sys, K=[[0.1, 0.1]], Q=np.eye(2))
-    with pytest.raises(stmpc.StmpcError, match="max_sets"):
+    with pytest.raises(ValueError, match="max_sets"):
         stmpc.DesignSpec(sys, N=0)
     with pytest.raises(ValueError, match="system: expected a stmpc.System"):
         stmpc.design("grid")
@@ -282,7 +282,7 @@ def test_a_facet_budget_gives_certified_inner_sets_and_the_guarantees_hold():
         stmpc.design(double_integrator(), N=3, facet_budget=8, inner="outer")
     with pytest.raises(ValueError, match="facet_budget"):
         stmpc.design(double_integrator(), N=3, facet_budget=3)
-    with pytest.raises(ValueError, match="vertex_budget.*needs facet_budget"):
+    with pytest.raises(ValueError, match=r"vertex_budget: 10 needs (family\.)?facet_budget"):
         stmpc.design(double_integrator(), N=3, vertex_budget=10)
     with pytest.raises(ValueError, match="vertex_budget.*n \\+ 1"):
         stmpc.design(double_integrator(), N=3, facet_budget=8, vertex_budget=2)
@@ -358,3 +358,68 @@ def test_a_design_with_a_disturbance_margin_certifies_exactly():
             grid_spec(N=3, disturbance_margin=bad)
     with pytest.raises(TypeError):
         grid_spec(N=3, disturbance_margin="0.1")
+
+
+# Each keyword of the engine's family settings (the Rust test `settings_reach` has the
+# same table for TOML, the stored record and the service), a value other than its
+# default with what it needs beside it, the path of that value in the stored settings
+# and the value as stored; the spec of the keywords beside it alone stores another.
+FAMILY_CASES = {
+    "max_sets": ({"max_sets": 7}, "max_sets", 7),
+    "contains_points": ({"contains": [[0.5, 0.25]]}, "contains_points", [[0.5, 0.25]]),
+    "facet_cap": ({"facet_cap": 77}, "facet_cap", 77),
+    "facet_budget": ({"facet_budget": 40}, "facet_budget", 40),
+    "vertex_budget": ({"facet_budget": 40, "vertex_budget": 90}, "vertex_budget", 90),
+    # with a budget the record writes "free" and leaves "nested" out (what older records
+    # without the key were computed with)
+    "inner": ({"facet_budget": 40, "inner": "nested"}, "inner", None),
+    "volume_samples": ({"volume_samples": 1234}, "volume_samples", 1234),
+    "method": ({"method": "lifted"}, "method", "lifted"),
+    "disturbance_margin": ({"disturbance_margin": 0.001}, "disturbance_margin", 0.001),
+    "numerics": ({"threads": 3}, "numerics.threads", 3),
+    "numerics.lp": ({"numerics": {"lp": "Clarabel"}}, "numerics.lp", "Clarabel"),
+    "numerics.tol": ({"numerics": {"tol": {"eps": 1e-8}}}, "numerics.tol.eps", 1e-8),
+    "numerics.tol.pivot": ({"numerics": {"tol": {"pivot": 1e-12}}}, "numerics.tol.pivot", 1e-12),
+    "numerics.tol.optimality": (
+        {"numerics": {"tol": {"optimality": 1e-11}}},
+        "numerics.tol.optimality",
+        1e-11,
+    ),
+    "numerics.tol.angle": ({"numerics": {"tol": {"angle": 1e-11}}}, "numerics.tol.angle", 1e-11),
+}
+
+
+def _probe_keys(sys):
+    # serde lists the keys the settings accept when it meets an unknown one
+    with pytest.raises(ValueError, match="unknown field `__probe__`") as e:
+        stmpc.DesignSpec(sys, __probe__=0)
+    return set(str(e.value).split("`")[3::2])
+
+
+def _stored(spec, path):
+    v = json.loads(spec.to_json())["settings"]["family"]
+    for k in path.split("."):
+        v = v.get(k) if isinstance(v, dict) else None
+    return v
+
+
+def test_every_family_setting_is_a_keyword_and_reaches_the_spec():
+    sys = double_integrator()
+    keys = _probe_keys(sys)
+    # time_budget_s is a run limit: a keyword of build() and design(), refused here
+    assert "time_budget_s" in keys
+    covered = {k.split(".")[0] for k in FAMILY_CASES} | {"time_budget_s"}
+    assert keys == covered, f"keywords without a case here: {keys - covered}"
+    with pytest.raises(ValueError, match="time_budget_s: a run limit"):
+        stmpc.DesignSpec(sys, time_budget_s=3.0)
+    for name, (kw, path, value) in FAMILY_CASES.items():
+        beside = {k: v for k, v in kw.items() if k != list(kw)[-1]}
+        assert _stored(stmpc.DesignSpec(sys, **beside), path) != value, name
+        spec = stmpc.DesignSpec(sys, **kw)
+        assert _stored(spec, path) == value, name
+        back = stmpc.DesignSpec.from_json(spec.to_json())
+        assert back.hash == spec.hash and _stored(back, path) == value, name
+    with pytest.raises(ValueError, match=r"numerics\.tol\.eps"):
+        stmpc.DesignSpec(sys, numerics={"tol": {"eps": 2.0}})
+    with pytest.raises(ValueError, match="give N or max_sets, not both"):
+        stmpc.DesignSpec(sys, N=3, max_sets=3)

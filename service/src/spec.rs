@@ -83,16 +83,16 @@ impl DesignSpec {
         let n = sys.n();
         let mut settings = self.settings.clone();
         let targets = self.contains_plus_terminal.len();
-        if settings.family.support_targets != targets {
+        if settings.support_targets != targets {
             return Err(ApiError::bad_request(
                 "settings.family.support_targets",
                 format!(
                     "{} support-function targets, but contains_plus_terminal gives {targets}",
-                    settings.family.support_targets
+                    settings.support_targets
                 ),
             ));
         }
-        settings.family.support_targets = 0;
+        settings.support_targets = 0;
         let mut d = Design::from_settings(sys, &settings)
             .map_err(|e| ApiError::bad_request("settings", e.to_string()))?
             .time_budget(self.time_budget_s);
@@ -428,7 +428,7 @@ mod tests {
             panic!("accepted")
         };
         assert_eq!(e.field.as_deref(), Some("settings.family.support_targets"));
-        spec.settings.family.support_targets = 1;
+        spec.settings.support_targets = 1;
         assert!(spec.design().is_ok());
         let with = content_hash(&spec);
         assert_ne!(with, plain);

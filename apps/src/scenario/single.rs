@@ -29,6 +29,8 @@ use crate::scenario::dynamics::DynamicsSpec;
 use crate::scenario::limits::{family_bytes, Budget, Cap, Limits};
 use serde::{Deserialize, Serialize};
 use std::fmt;
+use stmpc_engine::controller::Cost;
+use stmpc_engine::family::FamilySettings;
 
 /// A validation failure: the field path and the reason.
 #[derive(Debug, Clone, PartialEq)]
@@ -218,15 +220,27 @@ pub struct TerminalSpec {
 }
 
 fn default_alpha() -> f64 {
-    0.1
+    stmpc_engine::terminal::MrpiSettings::default().alpha_target
+}
+
+/// The engine's automatic choice ([`stmpc_engine::design::TerminalSpec::auto`]).
+fn default_auto() -> (usize, usize) {
+    match stmpc_engine::design::TerminalSpec::auto() {
+        stmpc_engine::design::TerminalSpec::Auto {
+            facet_budget,
+            max_iter,
+            ..
+        } => (facet_budget, max_iter),
+        _ => (usize::MAX, 1),
+    }
 }
 
 fn default_facet_budget() -> usize {
-    2000
+    default_auto().0
 }
 
 fn default_max_iter() -> usize {
-    200
+    default_auto().1
 }
 
 /// `terminal.kind`.
@@ -240,68 +254,6 @@ pub enum TerminalKind {
     Mrpi,
     /// The maximal RPI set inside `Ξ ∩ {Kx ∈ U}` (`max_iter` iterations).
     MaxRpi,
-}
-
-/// `family.method`: which exact `Pre` path (`"auto"` picks product, planar, Minkowski or
-/// lifted, in that order of preference, by what applies).
-pub type PreMethodSpec = stmpc_engine::family::PreMethod;
-
-/// `[family]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FamilySpec {
-    /// Largest `N`.
-    pub max_sets: usize,
-    /// Stop once `Tᴺ` contains these points.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub contains_points: Vec<Vec<f64>>,
-    /// Facet cap.
-    #[serde(default = "default_cap")]
-    pub facet_cap: usize,
-    /// The `Pre` path (`auto`, `planar`, `minkowski`, `lifted`, `product`).
-    #[serde(default)]
-    pub method: PreMethodSpec,
-    /// Complexity control: a set with more facets is replaced by a certified inner
-    /// approximation with at most this many (none: every set exact; at least `2n`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub facet_budget: Option<usize>,
-    /// With `facet_budget`: a set with more vertices is approximated too (default:
-    /// 5 × `facet_budget`; at least `n + 1`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub vertex_budget: Option<usize>,
-    /// How a set over `facet_budget` is approximated: `"free"` (the default: the hull
-    /// of vertices of the exact set; the family need not be nested) or `"nested"` (the
-    /// hull of the previous set and vertices of the exact set).
-    #[serde(default)]
-    pub inner: stmpc_engine::family::InnerMode,
-    /// Wall-time budget of the family in seconds (none: no limit); the run then stops
-    /// with status `budget` and keeps every set computed.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub time_budget_s: Option<f64>,
-    /// A safety margin δ ≥ 0 (default 0): T⁰ and the family are computed against D
-    /// grown by δ on every side and U shrunk by δ, the stored file keeps the true D and
-    /// U, so that
-    /// `stmpc certify --method exact` proves the family with zero tolerance.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub disturbance_margin: f64,
-}
-
-fn is_zero(x: &f64) -> bool {
-    *x == 0.0
-}
-
-fn default_cap() -> usize {
-    10_000
-}
-
-/// `[cost]`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CostSpec {
-    /// Weight of ‖Ax + Bu − x_eq‖².
-    pub convergence: f64,
-    /// Weight of ‖u − u_eq‖².
-    pub effort: f64,
 }
 
 /// `[study]`.
@@ -387,10 +339,11 @@ pub struct Scenario {
     pub lqr: LqrSpec,
     /// Terminal set.
     pub terminal: TerminalSpec,
-    /// Family stopping criteria.
-    pub family: FamilySpec,
-    /// On-line cost.
-    pub cost: CostSpec,
+    /// `[family]`: the engine's family settings themselves (every key optional, with
+    /// the engine's defaults; unknown keys refused).
+    pub family: FamilySettings,
+    /// `[cost]`: the engine's on-line cost.
+    pub cost: Cost,
     /// Showcase run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub study: Option<StudySpec>,
@@ -452,6 +405,17 @@ pub(crate) fn matrix(
     Ok((r, c))
 }
 
+/// An engine error about a setting as a scenario error at the key's path (the engine's
+/// paths are the scenario's, except that `[terminal]` writes the mRPI's α target
+/// `alpha`).
+fn setting_error(e: stmpc_engine::EngineError, table: &str) -> ScenarioError {
+    let path = match e.field_name().unwrap_or(table) {
+        "terminal.alpha_target" | "terminal.mrpi.alpha_target" => "terminal.alpha",
+        p => p,
+    };
+    err(path, e.reason())
+}
+
 impl Scenario {
     /// Parses and validates TOML text.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
@@ -467,7 +431,8 @@ impl Scenario {
         Ok(s)
     }
 
-    /// The `(n, m)` of the system, validating shapes and values along the way.
+    /// The `(n, m)` of the system, validating shapes and values along the way (the
+    /// `[terminal]`, `[family]` and `[cost]` tables by the engine's own checks).
     pub fn validate(&self) -> Result<(usize, usize), ScenarioError> {
         crate::output::names::check_name("name", &self.name)?;
         let sys = &self.system;
@@ -476,89 +441,22 @@ impl Scenario {
         sys.D.validate_disturbance("system.D", n)?;
         matrix("lqr.Q", &self.lqr.Q, Some(n), Some(n))?;
         matrix("lqr.R", &self.lqr.R, Some(m), Some(m))?;
-        if !(self.terminal.alpha > 0.0 && self.terminal.alpha < 1.0) {
-            return Err(err(
-                "terminal.alpha",
-                format!("{} must lie in (0, 1)", self.terminal.alpha),
-            ));
-        }
         if let Some(r) = &self.terminal.region {
             r.validate("terminal.region", n)?;
         }
-        if self.terminal.facet_budget < 2 * n {
-            return Err(err(
-                "terminal.facet_budget",
-                format!(
-                    "{} is below 2n = {} (a bounded {n}-D set needs at least n + 1 facets, a box 2n)",
-                    self.terminal.facet_budget,
-                    2 * n
-                ),
-            ));
-        }
-        if self.terminal.max_iter == 0 {
-            return Err(err("terminal.max_iter", "must be at least 1"));
-        }
-        if self.family.max_sets == 0 {
-            return Err(err("family.max_sets", "must be at least 1"));
-        }
+        crate::studies::design::terminal_spec(&self.terminal)
+            .check(n)
+            .map_err(|e| setting_error(e, "terminal"))?;
+        self.family
+            .check(n)
+            .map_err(|e| setting_error(e, "family"))?;
         self.limits.cap(
             "family.max_sets",
             self.family.max_sets as u128,
             "sets",
             Cap::Sets,
         )?;
-        if self.family.facet_cap == 0 {
-            return Err(err("family.facet_cap", "must be at least 1"));
-        }
-        if let Some(b) = self.family.facet_budget.filter(|&b| b < 2 * n) {
-            return Err(err(
-                "family.facet_budget",
-                format!("{b} is below 2n = {}: a polytope in {n} dimensions has at least n + 1 facets, and the budget keeps room for a box's 2n", 2 * n),
-            ));
-        }
-        if let Some(v) = self.family.vertex_budget {
-            if self.family.facet_budget.is_none() {
-                return Err(err(
-                    "family.vertex_budget",
-                    format!("{v}: needs family.facet_budget (the inner approximations that replace a set over the vertex budget are bounded by facets)"),
-                ));
-            }
-            if v < n + 1 {
-                return Err(err(
-                    "family.vertex_budget",
-                    format!("{v} is below n + 1 = {}: a polytope in {n} dimensions has at least n + 1 vertices", n + 1),
-                ));
-            }
-        }
-        if let Some(t) = self
-            .family
-            .time_budget_s
-            .filter(|t| !(t.is_finite() && *t > 0.0))
-        {
-            return Err(err(
-                "family.time_budget_s",
-                format!("{t}: must be a positive number of seconds"),
-            ));
-        }
-        let delta = self.family.disturbance_margin;
-        if !(delta.is_finite() && delta >= 0.0) {
-            return Err(err(
-                "family.disturbance_margin",
-                format!("{delta}: must be a finite number ≥ 0 (state units)"),
-            ));
-        }
-        for (i, p) in self.family.contains_points.iter().enumerate() {
-            if p.len() != n || p.iter().any(|v| !v.is_finite()) {
-                return Err(err(
-                    &format!("family.contains_points[{i}]"),
-                    format!("expected {n} finite coordinates"),
-                ));
-            }
-        }
-        let c = self.cost;
-        if !(c.convergence >= 0.0 && c.effort >= 0.0 && c.convergence + c.effort > 0.0) {
-            return Err(err("cost", "weights must be ≥ 0 and not both 0"));
-        }
+        self.cost.validate().map_err(|e| setting_error(e, "cost"))?;
         if let Some(st) = &self.study {
             if st.x0.len() != n || st.x0.iter().any(|v| !v.is_finite()) {
                 return Err(err("study.x0", format!("expected {n} finite coordinates")));

@@ -6,7 +6,7 @@
 use crate::scenario::dynamics::mat;
 use crate::scenario::single::Scenario;
 use anyhow::Result;
-use stmpc_engine::controller::{Controller, Cost};
+use stmpc_engine::controller::Controller;
 use stmpc_engine::design::{Design, DesignProgress, DesignSettings, DesignStage, TerminalSpec};
 use stmpc_engine::family::{FamilyProgress, FamilySettings, StageHook};
 use stmpc_engine::terminal::{MrpiSettings, TerminalSet};
@@ -141,33 +141,16 @@ pub fn builder(s: &Scenario, on_stage: Option<StageHook>) -> Result<(LtiSystem, 
         None => sys.x_set().clone(),
     };
     let fs = FamilySettings {
-        max_sets: s.family.max_sets,
-        contains_points: s.family.contains_points.clone(),
-        facet_cap: s.family.facet_cap,
-        method: s.family.method,
-        facet_budget: s.family.facet_budget,
-        vertex_budget: s.family.vertex_budget,
-        inner: s.family.inner,
-        time_budget_s: s.family.time_budget_s,
-        disturbance_margin: s.family.disturbance_margin,
         on_stage,
-        ..Default::default()
+        ..s.family.clone()
     };
     let design = Design::new(sys.clone())
         .lqr(mat(&s.lqr.Q), mat(&s.lqr.R))
         .terminal(terminal_spec(&s.terminal))
         .require(region)
         .family(fs)
-        .cost(scenario_cost(s));
+        .cost(s.cost);
     Ok((sys, design))
-}
-
-/// The on-line cost of a scenario's `[cost]`.
-fn scenario_cost(s: &Scenario) -> Cost {
-    Cost {
-        convergence: s.cost.convergence,
-        effort: s.cost.effort,
-    }
 }
 
 impl Designed {
@@ -177,7 +160,7 @@ impl Designed {
         stmpc_engine::stored::StoredController::from_controller(
             &self.ctrl,
             self.t0.method.clone(),
-            scenario_cost(s),
+            s.cost,
         )
         .with_design_settings(self.settings.clone())
     }

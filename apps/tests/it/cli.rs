@@ -120,7 +120,7 @@ fn bad_scenarios_name_the_field() {
         (
             "max_sets = 219",
             "max_sets = 219\nvertex_budget = 100",
-            "family.vertex_budget: 100: needs family.facet_budget",
+            "family.vertex_budget: 100 needs family.facet_budget",
         ),
         (
             "max_sets = 219",

@@ -7,3 +7,4 @@ mod competitor_reading;
 mod json_output;
 mod remote;
 mod scenario_reference;
+mod settings_reach;

@@ -653,8 +653,9 @@ fn run_checks(
 pub fn check_against_settings(
     c: &mut Certificate,
     family: &Family,
-    settings: &crate::design::FamilySettingsRecord,
+    design: &crate::design::DesignSettings,
 ) {
+    let settings = &design.family;
     let Some(n) = family.sets.len().checked_sub(1) else {
         return;
     };
@@ -671,7 +672,7 @@ pub fn check_against_settings(
             format!("status: the file holds T^0 … T^{n}, more than the requested max_sets = {max}"),
         );
     }
-    let targets = !settings.contains_points.is_empty() || settings.support_targets > 0;
+    let targets = !settings.contains_points.is_empty() || design.support_targets > 0;
     match &family.status {
         FamilyStatus::ReachedN | FamilyStatus::TargetNotReached if n != max => bad(
             c,

@@ -46,6 +46,7 @@ use target::TargetQp;
 
 /// The on-line cost (Remark 5).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Cost {
     /// Weight of `‖Ax + Bu − x_eq‖²` (fastest convergence).
     pub convergence: f64,

@@ -4,12 +4,14 @@
 
 use super::{Design, GainSpec, TerminalSpec};
 use crate::controller::Cost;
-use crate::family::{FamilySettings, InnerMode, PreMethod};
+use crate::family::{FamilySettings, InnerMode};
 use crate::linalg::{mat_from_rows, mat_to_rows};
 use crate::terminal::MrpiSettings;
 use crate::{EngineError, LtiSystem, Result};
-use serde::{Deserialize, Serialize};
-use stmpc_geometry::{HPolytope, Numerics};
+use serde::de::value::MapAccessDeserializer;
+use serde::de::{DeserializeSeed, Error as _, IntoDeserializer, MapAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize};
+use stmpc_geometry::HPolytope;
 
 /// How the terminal gain `K` is obtained, as stored (`{"kind": "lqr", "Q": …, "R": …}`
 /// or `{"kind": "given", "K": …}`; matrices as rows).
@@ -33,107 +35,20 @@ pub enum GainSettings {
     },
 }
 
-fn nested() -> InnerMode {
-    InnerMode::Nested
-}
-
-fn is_zero(x: &f64) -> bool {
-    *x == 0.0
-}
-
-/// The serialisable part of [`FamilySettings`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[non_exhaustive]
-pub struct FamilySettingsRecord {
-    /// [`FamilySettings::max_sets`].
-    pub max_sets: usize,
-    /// [`FamilySettings::contains_points`].
-    #[serde(default)]
-    pub contains_points: Vec<Vec<f64>>,
-    /// [`FamilySettings::facet_cap`].
-    pub facet_cap: usize,
-    /// [`FamilySettings::method`].
-    #[serde(default)]
-    pub method: PreMethod,
-    /// [`FamilySettings::facet_budget`] (absent: every set exact).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub facet_budget: Option<usize>,
-    /// [`FamilySettings::vertex_budget`] (absent: the default bound).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub vertex_budget: Option<usize>,
-    /// [`FamilySettings::inner`] when there is a facet budget (absent:
-    /// [`InnerMode::Nested`], what records written before the field were computed with;
-    /// also the value recorded without a budget, where it does not matter).
-    #[serde(default = "nested", skip_serializing_if = "InnerMode::is_nested")]
-    pub inner: InnerMode,
-    /// [`FamilySettings::disturbance_margin`] (absent: 0, what records written before
-    /// the field were computed with, so that no existing design hash changes).
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub disturbance_margin: f64,
-    /// [`FamilySettings::numerics`] (the tolerance, the LP backend, the threads).
-    #[serde(default)]
-    pub numerics: Numerics,
-    /// How many containment targets were given as support functions
-    /// ([`FamilySettings::contains_sets`], including the `S ⊕ T⁰` of
-    /// [`Design::contains_plus_terminal`]). They are counted, not stored: a design with
-    /// any cannot be rebuilt from its settings.
-    #[serde(default)]
-    pub support_targets: usize,
-}
-
-impl FamilySettingsRecord {
-    /// The record of `settings`.
-    pub fn from_settings(settings: &FamilySettings) -> Self {
-        FamilySettingsRecord {
-            max_sets: settings.max_sets,
-            contains_points: settings.contains_points.clone(),
-            facet_cap: settings.facet_cap,
-            method: settings.method,
-            facet_budget: settings.facet_budget,
-            vertex_budget: settings.vertex_budget,
-            // without a budget the kind of inner approximation is moot: recorded as a
-            // record without the field reads, so that it changes no design hash
-            inner: match settings.facet_budget {
-                Some(_) => settings.inner,
-                None => InnerMode::Nested,
-            },
-            disturbance_margin: settings.disturbance_margin,
-            numerics: settings.numerics,
-            support_targets: settings.contains_sets.len(),
-        }
-    }
-
-    /// The family settings again.
-    ///
-    /// # Errors
-    /// [`EngineError::Format`] when support-function targets were given (they are not
-    /// stored).
-    pub fn to_settings(&self) -> Result<FamilySettings> {
-        if self.support_targets > 0 {
-            return Err(EngineError::Format(format!(
-                "design_settings.family.support_targets = {}: containment targets given as support functions (FamilySettings::contains_sets, Design::contains_plus_terminal) are not stored, so this design cannot be rebuilt from its settings",
-                self.support_targets
-            )));
-        }
-        Ok(FamilySettings {
-            max_sets: self.max_sets,
-            contains_points: self.contains_points.clone(),
-            facet_cap: self.facet_cap,
-            method: self.method,
-            facet_budget: self.facet_budget,
-            vertex_budget: self.vertex_budget,
-            inner: self.inner,
-            disturbance_margin: self.disturbance_margin,
-            numerics: self.numerics,
-            ..Default::default()
-        })
-    }
-}
-
 /// Everything a [`Design`] is built from apart from the system: the weights or the gain,
 /// how `T⁰` is obtained, the required region `Ξ`, the family settings, the equilibrium
 /// and the on-line cost ([`super::Designed::settings`]).
+///
+/// Stored as `{gain, terminal, Xi?, family, x_eq, u_eq, cost}`; `family` is
+/// [`FamilySettings`]'s own serde form with three differences, so that every stored
+/// design keeps its hash ([`crate::stored::design_content_hash`]):
+/// - `support_targets` ([`DesignSettings::support_targets`]) is written into it;
+/// - `time_budget_s` is left out: it bounds a run, it does not choose the design
+///   ([`Design::time_budget`]), and a record that carries one is refused;
+/// - `inner` is written only for `"free"` with a facet budget; absent with a budget it
+///   reads `"nested"`, what records from before the field were computed with.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(into = "Record", from = "Record")]
 #[non_exhaustive]
 pub struct DesignSettings {
     /// How `K` is obtained.
@@ -141,16 +56,193 @@ pub struct DesignSettings {
     /// How `T⁰` is obtained.
     pub terminal: TerminalSpec,
     /// The required region `Ξ` ([`Design::require`]); `None` for `Ξ = X`.
-    #[serde(rename = "Xi", default, skip_serializing_if = "Option::is_none")]
     pub xi: Option<HPolytope>,
-    /// The family's stopping criteria and `Pre` path.
-    pub family: FamilySettingsRecord,
+    /// The family's stopping criteria, `Pre` path and numerics (no hooks, no
+    /// support-function targets, no time budget: [`FamilySettings::record`]).
+    pub family: FamilySettings,
+    /// How many containment targets were given as support functions
+    /// ([`FamilySettings::contains_sets`], including the `S ⊕ T⁰` of
+    /// [`Design::contains_plus_terminal`]). They are counted, not stored: a design with
+    /// any cannot be rebuilt from its settings.
+    pub support_targets: usize,
     /// `x_eq` ([`Design::equilibrium`]).
     pub x_eq: Vec<f64>,
     /// `u_eq`.
     pub u_eq: Vec<f64>,
     /// The on-line cost.
     pub cost: Cost,
+}
+
+/// The stored form of [`DesignSettings`] (its docs say how `family` differs from
+/// [`FamilySettings`]'s serde form).
+#[derive(Serialize, Deserialize)]
+struct Record {
+    gain: GainSettings,
+    terminal: TerminalSpec,
+    #[serde(rename = "Xi", default, skip_serializing_if = "Option::is_none")]
+    xi: Option<HPolytope>,
+    family: StoredFamily,
+    x_eq: Vec<f64>,
+    u_eq: Vec<f64>,
+    cost: Cost,
+}
+
+/// `family` as stored: [`FamilySettings`]'s keys read by its own deserializer (so
+/// errors carry the key's path, `family.max_sets`), with `support_targets` taken out.
+struct StoredFamily {
+    settings: FamilySettings,
+    support_targets: usize,
+}
+
+impl Serialize for StoredFamily {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::{Error as _, SerializeMap};
+        // FamilySettings' own JSON, its fields in their order (the hash part
+        // `design_settings` is this text)
+        let text = serde_json::to_string(&self.settings).map_err(S::Error::custom)?;
+        let fields: InOrder = serde_json::from_str(&text).map_err(S::Error::custom)?;
+        let inner =
+            self.settings.facet_budget.is_some() && self.settings.inner != InnerMode::Nested;
+        let mut map = s.serialize_map(None)?;
+        for (key, value) in &fields.0 {
+            if key == "time_budget_s" || (key == "inner" && !inner) {
+                continue;
+            }
+            map.serialize_entry(key, value)?;
+        }
+        map.serialize_entry("support_targets", &self.support_targets)?;
+        map.end()
+    }
+}
+
+/// A JSON object's entries in the order they stand, each value as its text.
+struct InOrder(Vec<(String, Box<serde_json::value::RawValue>)>);
+
+impl<'de> Deserialize<'de> for InOrder {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct Entries;
+        impl<'de> Visitor<'de> for Entries {
+            type Value = InOrder;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("an object")
+            }
+            fn visit_map<A: MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> std::result::Result<InOrder, A::Error> {
+                let mut entries = Vec::new();
+                while let Some(entry) = map.next_entry()? {
+                    entries.push(entry);
+                }
+                Ok(InOrder(entries))
+            }
+        }
+        d.deserialize_map(Entries)
+    }
+}
+
+impl<'de> Deserialize<'de> for StoredFamily {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct Fields;
+        impl<'de> Visitor<'de> for Fields {
+            type Value = StoredFamily;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("the family settings (a table)")
+            }
+            fn visit_map<A: MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> std::result::Result<StoredFamily, A::Error> {
+                let mut keys = RecordKeys {
+                    map,
+                    support_targets: 0,
+                    inner_given: false,
+                };
+                let mut settings =
+                    FamilySettings::deserialize(MapAccessDeserializer::new(&mut keys))?;
+                if settings.facet_budget.is_some() && !keys.inner_given {
+                    settings.inner = InnerMode::Nested;
+                }
+                Ok(StoredFamily {
+                    settings,
+                    support_targets: keys.support_targets,
+                })
+            }
+        }
+        d.deserialize_map(Fields)
+    }
+}
+
+/// The keys of a stored `family` as [`FamilySettings`] reads them: `support_targets`
+/// taken out, `time_budget_s` refused, and whether `inner` was given noted.
+struct RecordKeys<A> {
+    map: A,
+    support_targets: usize,
+    inner_given: bool,
+}
+
+impl<'de, A: MapAccess<'de>> MapAccess<'de> for &mut RecordKeys<A> {
+    type Error = A::Error;
+
+    fn next_key_seed<K: DeserializeSeed<'de>>(
+        &mut self,
+        seed: K,
+    ) -> std::result::Result<Option<K::Value>, A::Error> {
+        while let Some(key) = self.map.next_key::<String>()? {
+            match key.as_str() {
+                "support_targets" => self.support_targets = self.map.next_value()?,
+                "time_budget_s" => {
+                    return Err(A::Error::custom(
+                        "time_budget_s: a time budget bounds a run and is not part of a stored design (give it beside the settings)",
+                    ))
+                }
+                _ => {
+                    self.inner_given |= key == "inner";
+                    return seed.deserialize(key.into_deserializer()).map(Some);
+                }
+            }
+        }
+        Ok(None)
+    }
+
+    fn next_value_seed<V: DeserializeSeed<'de>>(
+        &mut self,
+        seed: V,
+    ) -> std::result::Result<V::Value, A::Error> {
+        self.map.next_value_seed(seed)
+    }
+}
+
+impl From<DesignSettings> for Record {
+    fn from(s: DesignSettings) -> Record {
+        Record {
+            gain: s.gain,
+            terminal: s.terminal,
+            xi: s.xi,
+            family: StoredFamily {
+                settings: s.family,
+                support_targets: s.support_targets,
+            },
+            x_eq: s.x_eq,
+            u_eq: s.u_eq,
+            cost: s.cost,
+        }
+    }
+}
+
+impl From<Record> for DesignSettings {
+    fn from(r: Record) -> DesignSettings {
+        DesignSettings {
+            gain: r.gain,
+            terminal: r.terminal,
+            xi: r.xi,
+            family: r.family.settings,
+            support_targets: r.family.support_targets,
+            x_eq: r.x_eq,
+            u_eq: r.u_eq,
+            cost: r.cost,
+        }
+    }
 }
 
 impl DesignSettings {
@@ -175,8 +267,8 @@ impl DesignSettings {
     /// # Errors
     /// [`EngineError::Setting`] with the field path and the error.
     pub fn validate_for(&self, n: usize, m: usize) -> Result<()> {
-        self.validate_family(n)?;
-        self.validate_terminal(n)?;
+        self.family.check(n)?;
+        self.terminal.check(n)?;
         self.cost
             .validate()
             .map_err(|e| setting(e.field_name().unwrap_or("cost"), e.clone()))?;
@@ -212,39 +304,18 @@ impl DesignSettings {
         }
         Ok(())
     }
+}
 
-    /// The family record as [`FamilySettings::validate_for`] checks it.
-    fn validate_family(&self, n: usize) -> Result<()> {
-        // the support-function targets are counted here, given elsewhere
-        let record = FamilySettingsRecord {
-            support_targets: 0,
-            ..self.family.clone()
-        };
-        let f = record.to_settings()?;
-        f.validate_for(n).map_err(|e| {
-            let field = match &e {
-                EngineError::Geometry(stmpc_geometry::GeometryError::InvalidArgument {
-                    what,
-                    ..
-                }) => match what.strip_prefix("Tolerance.") {
-                    Some(t) => format!("family.numerics.tol.{t}"),
-                    None => format!(
-                        "family.numerics.{}",
-                        what.strip_prefix("Numerics.").unwrap_or(what)
-                    ),
-                },
-                e => e
-                    .field_name()
-                    .map_or("family", |w| w.trim_end_matches(" entry"))
-                    .to_string(),
-            };
-            setting(&field, e)
-        })
-    }
-
-    /// The terminal set's settings: the mRPI settings, a count of iterations `≥ 1`, a
-    /// facet budget `≥ 2n`, a given set of dimension `n`.
-    fn validate_terminal(&self, n: usize) -> Result<()> {
+impl TerminalSpec {
+    /// Checks the terminal set's settings for a system of `n` states: the mRPI settings,
+    /// a count of iterations `≥ 1`, a facet budget `≥ 2n`, a given set of dimension `n`
+    /// (the check behind [`DesignSettings::validate_for`] and a scenario's
+    /// `[terminal]`).
+    ///
+    /// # Errors
+    /// [`EngineError::Setting`] at the field's path (`terminal.max_iter`,
+    /// `terminal.mrpi.alpha_target`, …).
+    pub fn check(&self, n: usize) -> Result<()> {
         let count = |field: &str, what: &'static str, value: usize, ok: bool, reason| {
             if ok {
                 Ok(())
@@ -266,7 +337,7 @@ impl DesignSettings {
                 setting(&format!("{prefix}{name}"), e)
             })
         };
-        match &self.terminal {
+        match self {
             TerminalSpec::Mrpi(s) => mrpi("terminal.", s),
             TerminalSpec::MaxRpi { max_iter } => count(
                 "terminal.max_iter",
@@ -280,13 +351,18 @@ impl DesignSettings {
                 max_iter,
                 mrpi: s,
             } => {
-                count(
-                    "terminal.facet_budget",
-                    "terminal.facet_budget",
-                    *facet_budget,
-                    *facet_budget >= 2 * n,
-                    "must be at least 2n (a bounded n-D polytope has at least n + 1 facets, a box 2n)",
-                )?;
+                if *facet_budget < 2 * n {
+                    return Err(setting(
+                        "terminal.facet_budget",
+                        EngineError::BelowBound {
+                            what: "terminal.facet_budget",
+                            value: *facet_budget,
+                            least: 2 * n,
+                            rule: "2n",
+                            reason: "a bounded polytope in n dimensions has at least n + 1 facets, a box 2n",
+                        },
+                    ));
+                }
                 count(
                     "terminal.max_iter",
                     "terminal.max_iter",
@@ -339,13 +415,12 @@ impl Design {
             },
             GainSpec::Given(k) => GainSettings::Given { k: mat_to_rows(k) },
         };
-        let mut family = FamilySettingsRecord::from_settings(&self.family);
-        family.support_targets += self.around_terminal.len();
         DesignSettings {
             gain,
             terminal: self.terminal.clone(),
             xi: self.xi.clone(),
-            family,
+            family: self.family.record(),
+            support_targets: self.family.contains_sets.len() + self.around_terminal.len(),
             x_eq,
             u_eq,
             cost: self.cost,
@@ -372,7 +447,13 @@ impl Design {
     /// [`EngineError::Format`] for settings with support-function targets (not stored).
     pub fn from_settings(sys: LtiSystem, settings: &DesignSettings) -> Result<Design> {
         let (n, m) = (sys.n(), sys.m());
-        let family = settings.family.to_settings()?;
+        if settings.support_targets > 0 {
+            return Err(EngineError::Format(format!(
+                "design_settings.family.support_targets = {}: containment targets given as support functions (FamilySettings::contains_sets, Design::contains_plus_terminal) are not stored, so this design cannot be rebuilt from its settings",
+                settings.support_targets
+            )));
+        }
+        let family = settings.family.clone();
         let design = Design::new(sys)
             .terminal(settings.terminal.clone())
             .family(family)
@@ -424,7 +505,7 @@ mod tests {
             ),
             (
                 |s| s.family.contains_points = vec![vec![f64::NAN, 0.0]],
-                "family.contains_points",
+                "family.contains_points[0]",
             ),
             (|s| s.cost.convergence = -1.0, "cost.convergence"),
             (|s| s.cost.effort = f64::INFINITY, "cost.effort"),

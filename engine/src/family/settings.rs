@@ -76,16 +76,39 @@ impl InnerMode {
 }
 
 /// Stopping criteria and options for [`controllable_family`](super::controllable_family).
-#[derive(Clone)]
+///
+/// The one type of the family's settings: a scenario's `[family]` table, the `family`
+/// object of a stored design ([`crate::design::DesignSettings`]), the service's request
+/// body and the Python keywords are all this type through serde (unknown keys refused,
+/// every key optional with the default of [`FamilySettings::default`]). The hooks
+/// ([`FamilySettings::contains_sets`], [`FamilySettings::budget_from`],
+/// [`FamilySettings::stop`], [`FamilySettings::on_stage`]) are not data and are skipped.
+/// Every rule on the values is checked once, by [`FamilySettings::validate_for`].
+///
+/// ```
+/// use stmpc_engine::family::{FamilySettings, InnerMode};
+/// let s: FamilySettings = serde_json::from_str(r#"{"max_sets": 30, "facet_budget": 500}"#)?;
+/// assert_eq!((s.max_sets, s.facet_budget, s.inner), (30, Some(500), InnerMode::Free));
+/// assert!(serde_json::from_str::<FamilySettings>(r#"{"max_set": 30}"#).is_err());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+// The serialised fields keep this order: a stored design's hash part `design_settings`
+// is its JSON text.
+#[derive(Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct FamilySettings {
     /// Largest index `N` computed (the fixed-`N` criterion when nothing else is given).
     pub max_sets: usize,
     /// Stop as soon as `Tᴺ` contains all these points.
     pub contains_points: Vec<Vec<f64>>,
-    /// Stop as soon as `Tᴺ` contains all these sets (support-function containment).
+    /// Stop as soon as `Tᴺ` contains all these sets (support-function containment; not
+    /// data: skipped by serde, counted in a stored design).
+    #[serde(skip)]
     pub contains_sets: Vec<Arc<dyn Support + Send + Sync>>,
     /// Stop when a set has more facets than this.
     pub facet_cap: usize,
+    /// Which `Pre` path.
+    pub method: PreMethod,
     /// Complexity control (`None`, the default: every set exact). A set `Tˡ` with more
     /// facets than this, or more vertices than [`FamilySettings::vertex_budget`], is
     /// replaced by a certified inner approximation
@@ -96,6 +119,7 @@ pub struct FamilySettings {
     /// family grow no further the recursion stops with
     /// [`FamilyStatus::Budget`](super::FamilyStatus::Budget).
     /// At least `2n` (refused otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub facet_budget: Option<usize>,
     /// With a facet budget: a set with more vertices than this is approximated as well,
     /// whatever its facets (the next exact step's cost grows with its vertices: in 6-D a
@@ -104,34 +128,11 @@ pub struct FamilySettings {
     /// budget ([`FamilySettings::vertex_bound`]). The inner approximations themselves are
     /// bounded by facets (they have far fewer vertices: 40–170 in the benchmarks). At
     /// least `n + 1`, and refused without a facet budget.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub vertex_budget: Option<usize>,
     /// How a set over the budget is approximated from inside ([`InnerMode`]; default
     /// [`InnerMode::Free`]).
     pub inner: InnerMode,
-    /// Uniform samples of the Monte-Carlo volume ratio of an inner approximation in
-    /// `n ≥ 3` (default 20,000; `n = 2` uses exact areas).
-    pub volume_samples: usize,
-    /// Wall-time budget in seconds (`None`: none), counted from
-    /// [`FamilySettings::budget_from`]. Checked before every step, inside the n-D steps
-    /// between their parts, and during inner approximations; when it runs out, the
-    /// recursion stops with [`FamilyStatus::Budget`](super::FamilyStatus::Budget) and
-    /// keeps every set computed so far. (A budget too large for the clock, such as
-    /// `1e308`, never runs out.)
-    pub time_budget_s: Option<f64>,
-    /// The instant [`FamilySettings::time_budget_s`] counts from (`None`: the start of
-    /// the recursion). [`crate::design::Design::prepare`] sets it to its own start, so
-    /// that the terminal set and the family share one budget.
-    pub budget_from: Option<Instant>,
-    /// A stop request (a cancel flag, a pending Ctrl-C; `None`: none), polled with the
-    /// time budget wherever it is checked, inside the terminal set's computation as well
-    /// ([`crate::design::Design::prepare`]). When it returns `true` the recursion stops
-    /// with [`FamilyStatus::Interrupted`](super::FamilyStatus::Interrupted) and keeps
-    /// every set computed so far.
-    pub stop: Option<StopCheck>,
-    /// Progress within each step ([`StageProgress`]; `None`: no reports).
-    pub on_stage: Option<StageHook>,
-    /// Which `Pre` path.
-    pub method: PreMethod,
     /// A safety margin `δ ≥ 0` (default 0): the design ([`crate::design::Design`])
     /// computes `T⁰` and the family against `D ⊕ [−δ, δ]ⁿ` and `U ⊖ [−δ, δ]ᵐ` while the
     /// controller and the stored file keep the true `D` and `U`. Every target then holds
@@ -142,7 +143,35 @@ pub struct FamilySettings {
     /// Finite and `≥ 0` (refused otherwise), and below half of the smallest width of `X`
     /// and of `U` (refused by the design); a margin too large for the constraints leaves
     /// no terminal set, and the design fails there.
+    #[serde(skip_serializing_if = "is_zero")]
     pub disturbance_margin: f64,
+    /// Uniform samples of the Monte-Carlo volume ratio of an inner approximation in
+    /// `n ≥ 3` (default 20,000; `n = 2` uses exact areas).
+    #[serde(skip_serializing_if = "is_default_volume_samples")]
+    pub volume_samples: usize,
+    /// Wall-time budget in seconds (`None`: none), counted from
+    /// [`FamilySettings::budget_from`]. Checked before every step, inside the n-D steps
+    /// between their parts, and during inner approximations; when it runs out, the
+    /// recursion stops with [`FamilyStatus::Budget`](super::FamilyStatus::Budget) and
+    /// keeps every set computed so far. (A budget too large for the clock, such as
+    /// `1e308`, never runs out.)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_budget_s: Option<f64>,
+    /// The instant [`FamilySettings::time_budget_s`] counts from (`None`: the start of
+    /// the recursion). [`crate::design::Design::prepare`] sets it to its own start, so
+    /// that the terminal set and the family share one budget.
+    #[serde(skip)]
+    pub budget_from: Option<Instant>,
+    /// A stop request (a cancel flag, a pending Ctrl-C; `None`: none), polled with the
+    /// time budget wherever it is checked, inside the terminal set's computation as well
+    /// ([`crate::design::Design::prepare`]). When it returns `true` the recursion stops
+    /// with [`FamilyStatus::Interrupted`](super::FamilyStatus::Interrupted) and keeps
+    /// every set computed so far.
+    #[serde(skip)]
+    pub stop: Option<StopCheck>,
+    /// Progress within each step ([`StageProgress`]; `None`: no reports).
+    #[serde(skip)]
+    pub on_stage: Option<StageHook>,
     /// The numerical context (tolerance policy, LP backend, threads); the computed
     /// [`Family`](super::Family) keeps it, and the controller built from the family uses
     /// it.
@@ -159,7 +188,7 @@ impl Default for FamilySettings {
             facet_budget: None,
             vertex_budget: None,
             inner: InnerMode::Free,
-            volume_samples: 20_000,
+            volume_samples: DEFAULT_VOLUME_SAMPLES,
             time_budget_s: None,
             budget_from: None,
             stop: None,
@@ -171,25 +200,44 @@ impl Default for FamilySettings {
     }
 }
 
+/// The default of [`FamilySettings::volume_samples`].
+const DEFAULT_VOLUME_SAMPLES: usize = 20_000;
+
+fn is_default_volume_samples(n: &usize) -> bool {
+    *n == DEFAULT_VOLUME_SAMPLES
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+impl FamilySettings {
+    /// The data of the settings as JSON (what serde writes: the hooks left out).
+    fn data(&self) -> serde_json::Value {
+        // plain numbers and strings: serialising cannot fail
+        serde_json::to_value(self).unwrap_or_default()
+    }
+}
+
+/// The data fields as serde writes them, the number of support-function targets, and
+/// whether each hook is set.
 impl std::fmt::Debug for FamilySettings {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("FamilySettings")
-            .field("max_sets", &self.max_sets)
-            .field("contains_points", &self.contains_points)
+            .field("data", &self.data())
             .field("contains_sets", &self.contains_sets.len())
-            .field("facet_cap", &self.facet_cap)
-            .field("facet_budget", &self.facet_budget)
-            .field("vertex_budget", &self.vertex_budget)
-            .field("inner", &self.inner)
-            .field("volume_samples", &self.volume_samples)
-            .field("time_budget_s", &self.time_budget_s)
             .field("budget_from", &self.budget_from)
             .field("stop", &self.stop.is_some())
             .field("on_stage", &self.on_stage.is_some())
-            .field("method", &self.method)
-            .field("disturbance_margin", &self.disturbance_margin)
-            .field("numerics", &self.numerics)
             .finish()
+    }
+}
+
+/// Equal data (as serde writes it) and as many support-function targets; the hooks are
+/// not compared.
+impl PartialEq for FamilySettings {
+    fn eq(&self, other: &Self) -> bool {
+        self.contains_sets.len() == other.contains_sets.len() && self.data() == other.data()
     }
 }
 
@@ -243,65 +291,56 @@ impl FamilySettings {
         Deadline::from(at).with_stop(self.stop.clone())
     }
 
-    /// Validates the settings.
+    /// The rules that do not need the system's dimension: `max_sets ≥ 1`,
+    /// `facet_cap ≥ 3`, `volume_samples ≥ 1`, a vertex budget only with a facet budget,
+    /// a positive time budget, a finite margin `≥ 0`, finite target points, valid
+    /// [`Numerics`]. [`FamilySettings::validate_for`] adds the rules that do.
     ///
     /// # Errors
-    /// [`EngineError::InvalidCount`] for `max_sets = 0`, `facet_cap < 3`, a facet budget
-    /// below 3 or `volume_samples = 0`, a geometry error for an invalid [`Numerics`],
-    /// [`EngineError::InvalidSetting`] for a non-finite target point or a time budget that
-    /// is not positive. (The budget's lower bound `2n` needs the system:
-    /// [`FamilySettings::validate_for`].)
+    /// [`EngineError::InvalidCount`] or [`EngineError::InvalidSetting`] naming the field
+    /// (`family.max_sets`, …), a geometry error for an invalid [`Numerics`].
     pub fn validate(&self) -> Result<()> {
-        if self.max_sets == 0 {
-            return Err(EngineError::InvalidCount {
-                what: "family.max_sets",
-                value: 0,
-                reason: "must be ≥ 1",
-            });
-        }
-        if self.facet_cap < 3 {
-            return Err(EngineError::InvalidCount {
-                what: "family.facet_cap",
-                value: self.facet_cap,
-                reason: "must be ≥ 3",
-            });
-        }
-        if let Some(b) = self.facet_budget.filter(|&b| b < 3) {
-            return Err(EngineError::InvalidCount {
-                what: "family.facet_budget",
-                value: b,
-                reason: "must be ≥ 2n (a polytope in n dimensions has at least n + 1 facets; the budget keeps room for a box's 2n)",
-            });
-        }
-        if let Some(v) = self.vertex_budget {
-            if self.facet_budget.is_none() {
-                return Err(EngineError::InvalidCount {
-                    what: "family.vertex_budget",
-                    value: v,
-                    reason: "needs family.facet_budget (the inner approximations that replace a set over the vertex budget are bounded by facets)",
-                });
+        let count = |what, value, ok: bool, reason| {
+            if ok {
+                Ok(())
+            } else {
+                Err(EngineError::InvalidCount {
+                    what,
+                    value,
+                    reason,
+                })
             }
-            if v < 2 {
-                return Err(EngineError::InvalidCount {
-                    what: "family.vertex_budget",
-                    value: v,
-                    reason:
-                        "must be ≥ n + 1 (a polytope in n dimensions has at least n + 1 vertices)",
-                });
-            }
-        }
-        if self.volume_samples == 0 {
+        };
+        count(
+            "family.max_sets",
+            self.max_sets,
+            self.max_sets >= 1,
+            "must be ≥ 1",
+        )?;
+        count(
+            "family.facet_cap",
+            self.facet_cap,
+            self.facet_cap >= 3,
+            "must be ≥ 3 (a bounded polygon has at least 3 facets)",
+        )?;
+        count(
+            "family.volume_samples",
+            self.volume_samples,
+            self.volume_samples >= 1,
+            "must be ≥ 1",
+        )?;
+        if let (Some(v), None) = (self.vertex_budget, self.facet_budget) {
             return Err(EngineError::InvalidCount {
-                what: "family.volume_samples",
-                value: 0,
-                reason: "must be ≥ 1",
+                what: "family.vertex_budget",
+                value: v,
+                reason: "needs family.facet_budget (the inner approximations that replace a set over the vertex budget are bounded by facets)",
             });
         }
         if let Some(t) = self.time_budget_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
             return Err(EngineError::InvalidSetting {
                 what: "family.time_budget_s",
                 value: t,
-                reason: "must be a positive number of seconds",
+                reason: "must be a positive, finite number of seconds",
             });
         }
         let delta = self.disturbance_margin;
@@ -314,15 +353,80 @@ impl FamilySettings {
         }
         self.numerics.validate()?;
         for p in &self.contains_points {
-            if p.iter().any(|v| !v.is_finite()) {
+            if let Some(v) = p.iter().find(|v| !v.is_finite()) {
                 return Err(EngineError::InvalidSetting {
                     what: "family.contains_points entry",
-                    value: f64::NAN,
+                    value: *v,
                     reason: "must be finite",
                 });
             }
         }
         Ok(())
+    }
+
+    /// [`FamilySettings::validate_for`] with the error at the field's path in the
+    /// settings ([`EngineError::Setting`]: `family.max_sets`,
+    /// `family.numerics.tol.eps`, `family.contains_points`, …): the one check behind a
+    /// scenario's `[family]`, a stored design, a service submission and the Python
+    /// keywords.
+    ///
+    /// ```
+    /// use stmpc_engine::family::FamilySettings;
+    /// use stmpc_engine::EngineError;
+    /// let s = FamilySettings { facet_budget: Some(7), ..FamilySettings::fixed(10) };
+    /// let Err(EngineError::Setting { field, error }) = s.check(4) else { panic!() };
+    /// assert_eq!(field, "family.facet_budget");
+    /// assert!(error.to_string().contains("7 is below 2n = 8"), "{error}");
+    /// ```
+    ///
+    /// # Errors
+    /// [`EngineError::Setting`] with the field path and the error.
+    pub fn check(&self, n: usize) -> Result<()> {
+        // a target point's error names the point
+        for (i, p) in self.contains_points.iter().enumerate() {
+            let what = "family.contains_points entry";
+            let e = if p.len() != n {
+                EngineError::Dimension {
+                    what,
+                    expected: n,
+                    found: p.len(),
+                }
+            } else if let Some(v) = p.iter().find(|v| !v.is_finite()) {
+                EngineError::InvalidSetting {
+                    what,
+                    value: *v,
+                    reason: "must be finite",
+                }
+            } else {
+                continue;
+            };
+            return Err(EngineError::Setting {
+                field: format!("family.contains_points[{i}]"),
+                error: Box::new(e),
+            });
+        }
+        self.validate_for(n).map_err(|e| {
+            let field = match &e {
+                EngineError::Geometry(stmpc_geometry::GeometryError::InvalidArgument {
+                    what,
+                    ..
+                }) => match what.strip_prefix("Tolerance.") {
+                    Some(t) => format!("family.numerics.tol.{t}"),
+                    None => format!(
+                        "family.numerics.{}",
+                        what.strip_prefix("Numerics.").unwrap_or(what)
+                    ),
+                },
+                e => e
+                    .field_name()
+                    .map_or("family", |w| w.trim_end_matches(" entry"))
+                    .to_string(),
+            };
+            EngineError::Setting {
+                field,
+                error: Box::new(e),
+            }
+        })
     }
 }
 
@@ -349,26 +453,60 @@ impl FamilySettings {
     /// of at least `n + 1` for a system of `n` states.
     ///
     /// # Errors
-    /// As [`FamilySettings::validate`], and [`EngineError::InvalidCount`] naming
+    /// As [`FamilySettings::validate`], and [`EngineError::BelowBound`] naming
     /// `family.facet_budget` for a budget below `2n` or `family.vertex_budget` for one
     /// below `n + 1`.
     pub fn validate_for(&self, n: usize) -> Result<()> {
         self.validate()?;
         self.check_dimensions(n)?;
-        if let Some(b) = self.facet_budget.filter(|&b| b < 2 * n) {
-            return Err(EngineError::InvalidCount {
-                what: "family.facet_budget",
-                value: b,
-                reason: "must be ≥ 2n (a polytope in n dimensions has at least n + 1 facets; the budget keeps room for a box's 2n)",
-            });
+        let bound = |what, value, least, rule, reason| {
+            if value >= least {
+                Ok(())
+            } else {
+                Err(EngineError::BelowBound {
+                    what,
+                    value,
+                    least,
+                    rule,
+                    reason,
+                })
+            }
+        };
+        if let Some(b) = self.facet_budget {
+            bound(
+                "family.facet_budget",
+                b,
+                2 * n,
+                "2n",
+                "a polytope in n dimensions has at least n + 1 facets, and the budget keeps room for a box's 2n",
+            )?;
         }
-        if let Some(v) = self.vertex_budget.filter(|&v| v < n + 1) {
-            return Err(EngineError::InvalidCount {
-                what: "family.vertex_budget",
-                value: v,
-                reason: "must be ≥ n + 1 (a polytope in n dimensions has at least n + 1 vertices)",
-            });
+        if let Some(v) = self.vertex_budget {
+            bound(
+                "family.vertex_budget",
+                v,
+                n + 1,
+                "n + 1",
+                "a polytope in n dimensions has at least n + 1 vertices",
+            )?;
         }
         Ok(())
+    }
+}
+
+impl FamilySettings {
+    /// The data of these settings, as a stored design records them
+    /// ([`crate::design::DesignSettings::family`]): the hooks unset, no support-function
+    /// targets (a design counts them) and no time budget (it bounds a run, it does not
+    /// choose the design).
+    pub fn record(&self) -> FamilySettings {
+        FamilySettings {
+            contains_sets: Vec::new(),
+            time_budget_s: None,
+            budget_from: None,
+            stop: None,
+            on_stage: None,
+            ..self.clone()
+        }
     }
 }

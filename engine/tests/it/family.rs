@@ -292,7 +292,10 @@ fn invalid_counts_are_typed() {
         ..FamilySettings::fixed(3)
     })
     .unwrap_err();
-    assert_eq!(e.to_string(), "family.facet_cap = 2: must be ≥ 3");
+    assert_eq!(
+        e.to_string(),
+        "family.facet_cap = 2: must be ≥ 3 (a bounded polygon has at least 3 facets)"
+    );
     let e = run(&FamilySettings {
         method: PreMethod::Product,
         ..FamilySettings::fixed(3)

@@ -497,7 +497,7 @@ fn a_vertex_budget_needs_a_facet_budget_and_n_plus_one_vertices() {
     );
     let e = family(Some(100), Some(4));
     assert!(
-        e.starts_with("family.vertex_budget = 4: must be ≥ n + 1"),
+        e.starts_with("family.vertex_budget = 4 is below n + 1 = 5"),
         "{e}"
     );
 }
@@ -517,7 +517,7 @@ fn a_facet_budget_below_2n_is_refused() {
     .unwrap_err();
     assert!(
         e.to_string()
-            .starts_with("family.facet_budget = 7: must be ≥ 2n"),
+            .starts_with("family.facet_budget = 7 is below 2n = 8"),
         "{e}"
     );
 }

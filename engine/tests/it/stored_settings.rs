@@ -161,7 +161,7 @@ fn support_function_targets_are_counted_and_refuse_a_rebuild() {
         .contains_plus_terminal(Box::new(ball))
         .build(&mut NoProgress)
         .unwrap();
-    assert_eq!(designed.settings.family.support_targets, 1);
+    assert_eq!(designed.settings.support_targets, 1);
     let stored = through_json(&StoredController::from_designed(&designed));
     let r = stored.rebuild(&mut NoProgress);
     assert!(
@@ -253,5 +253,42 @@ fn an_equilibrium_that_is_not_one_is_refused_with_its_residual() {
             if matches!(**error, EngineError::Dimension { what: "x_eq (Design::equilibrium)", expected: 2, found: 1 })),
         "{:?}",
         r.err()
+    );
+}
+
+/// A family file with every recorded family key that is not at its default
+/// (`contains_points`, `method`, `facet_budget`, `vertex_budget`, `inner = "free"`,
+/// `disturbance_margin`, the cost's two weights), written by the code from before the
+/// family settings serialised themselves (`stmpc family` on a double integrator,
+/// `max_sets = 4`).
+const RECORDED_FILE: &str = include_str!("../fixtures/recorded_settings.json");
+
+#[test]
+fn a_recorded_design_keeps_its_hash_and_its_settings_text() {
+    let old = StoredController::from_json_str(RECORDED_FILE).unwrap();
+    // the hash part `design_settings` is the settings' JSON text: it verifies only if
+    // today's code writes the record read back, field for field and in order, as it was
+    assert!(
+        old.design_hash_mismatches().is_empty(),
+        "{:?}",
+        old.design_hash_mismatches()
+    );
+    let settings = old.design_settings.clone().unwrap();
+    let recorded: serde_json::Value = serde_json::from_str(RECORDED_FILE).unwrap();
+    let text = serde_json::to_string(&settings).unwrap();
+    assert_eq!(
+        serde_json::from_str::<serde_json::Value>(&text).unwrap(),
+        recorded["design_settings"]
+    );
+    assert!(
+        text.starts_with(r#"{"gain":{"kind":"lqr","#)
+            && text.contains(r#""family":{"max_sets":4,"contains_points":[[0.5,0.25]],"facet_cap":500,"method":"planar","facet_budget":8,"vertex_budget":20,"inner":"free","disturbance_margin":0.001,"numerics":{"tol":{"eps":1e-9,"pivot":1e-11,"optimality":1e-10,"angle":1e-10},"lp":"Simplex","threads":null},"support_targets":0}"#),
+        "{text}"
+    );
+    // and designed again from its settings, the same file
+    let again = StoredController::from_designed(&old.rebuild(&mut NoProgress).unwrap());
+    assert_eq!(
+        again.design_hash.unwrap().total,
+        old.design_hash.unwrap().total
     );
 }
