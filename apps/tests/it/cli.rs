@@ -210,12 +210,12 @@ fn catalogue_args(dir: &std::path::Path, name: &str) -> Vec<String> {
     }
 }
 
-/// The catalogue `tests/fixtures/bad/`: every malformed scenario or network data file
+/// The catalogue `apps/tests/fixtures/bad/`: every malformed scenario or network data file
 /// gives its exact error, nothing panics, every file in the directory is replayed, and
 /// docs/cli.md states the catalogue's size.
 #[test]
 fn bad_input_catalogue_gives_the_exact_errors() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/bad");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/bad");
     let table = std::fs::read_to_string(dir.join("EXPECTED.tsv")).unwrap();
     let mut names = Vec::new();
     for line in table
@@ -442,7 +442,7 @@ fn ieee39_study_runs() {
 /// Starts `stmpc family` on the long fixture into `out` and kills it once more than
 /// `sets` sets are checkpointed (or after 60 s); returns the checkpoint's path.
 fn kill_long_family_run(out: &std::path::Path, sets: usize) -> std::path::PathBuf {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
     let mut child = Command::new(env!("CARGO_BIN_EXE_stmpc"))
         .args(["family", "--quiet", "--system"])
         .arg(dir.join("long_family.toml"))
@@ -1553,7 +1553,7 @@ fn a_killed_server_resumes_its_job_after_a_restart() {
     let db = dir.join("s.db");
     // the long fixture (X × 10⁴: the family never stops growing) cut to N sets
     let fixture =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/long_family.toml");
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/long_family.toml");
     let toml = std::fs::read_to_string(fixture)
         .unwrap()
         .replace("max_sets = 20000", &format!("max_sets = {N}"));
