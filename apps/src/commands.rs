@@ -408,7 +408,7 @@ fn ieee39_study(
     out: &Path,
 ) -> Result<serde_json::Value> {
     let text = scenario_text(cli, scenario, IEEE39_DEFAULT)?;
-    let s = ieee39::Ieee39Scenario::from_toml_with(&text, &cli.limits)?;
+    let s = crate::scenario::network::Ieee39Scenario::from_toml_with(&text, &cli.limits)?;
     let data = match data {
         Some(p) => limits::read_input(p, &s.limits, limits::JSON_BYTES_PER_BYTE)?,
         None => IEEE39_DATA.to_string(),

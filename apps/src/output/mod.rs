@@ -3,6 +3,7 @@
 
 pub mod checkpoint;
 pub mod fleet;
+pub mod ieee39_files;
 pub mod names;
 pub mod plot;
 pub mod raster;

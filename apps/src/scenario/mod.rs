@@ -4,6 +4,7 @@
 //!   `[system]` and the fleet models, with one validation.
 //! * [`single`]: one system (the grid generator, `stmpc family`).
 //! * [`fleet`]: vehicle classes, vehicles, waypoints and the traffic manager.
+//! * [`network`]: the 10-generator network's settings and perturbation cases.
 //! * [`random_fleet`]: the seeded random fleets of `stmpc fleet --random` and the
 //!   scaling studies.
 //! * [`parse`]: TOML to the typed schemas, errors with the field path, line and column.
@@ -12,9 +13,6 @@
 //!   `docs/scenarios.md`'s test).
 //! * [`limits`]: the resource budget every scenario is checked against before anything
 //!   large is allocated.
-//!
-//! The 10-generator study's scenario lives with its study,
-//! [`crate::studies::ieee39::Ieee39Scenario`].
 
 /// The built-in single-generator scenario (`apps/scenarios/grid.toml`, the seed's).
 pub const GRID_DEFAULT: &str = include_str!("../../scenarios/grid.toml");
@@ -26,6 +24,7 @@ pub const FLEET_DEFAULT: &str = include_str!("../../scenarios/fleet.toml");
 pub mod dynamics;
 pub mod fleet;
 pub mod limits;
+pub mod network;
 pub mod parse;
 pub mod random_fleet;
 pub mod schema;

@@ -16,7 +16,7 @@ pub enum Template {
     /// ([`FleetScenario`](crate::scenario::fleet::FleetScenario)).
     Fleet,
     /// The 10-generator network: `stmpc grid --network ieee39`
-    /// ([`Ieee39Scenario`](crate::studies::ieee39::Ieee39Scenario)).
+    /// ([`Ieee39Scenario`](crate::scenario::network::Ieee39Scenario)).
     Ieee39,
 }
 

@@ -372,7 +372,7 @@ fn scale_summaries_have_no_unlabelled_pairs() {
 /// summary; the older `[bus, Δδ, Δω]` form is still read, to the same value.
 #[test]
 fn an_ieee39_impulse_is_a_named_record() {
-    use stmpc_apps::studies::ieee39::{Ieee39Scenario, Impulse};
+    use stmpc_apps::scenario::network::{Ieee39Scenario, Impulse};
     let template = stmpc_apps::scenario::template::Template::Ieee39.text();
     let named = Ieee39Scenario::from_toml_with(template, &[]).unwrap();
     let old = template.replace(
