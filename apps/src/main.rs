@@ -166,7 +166,7 @@ enum Cmd {
         /// `json` (family.json and the figure) or `npz` (family.npz: NumPy arrays, no
         /// figure; docs/cli.md, "The compact format").
         #[arg(long, value_enum, default_value = "json")]
-        format: stmpc_apps::serve::FamilyFormat,
+        format: stmpc_apps::output::checkpoint::FamilyFormat,
         /// Ask a `stmpc serve` server at this URL (e.g. http://127.0.0.1:7878) instead
         /// of computing here (token from --token-file, STMPC_TOKEN_FILE or STMPC_TOKEN).
         #[arg(long, conflicts_with = "certify")]
@@ -414,8 +414,8 @@ fn run(cli: Cli) -> Result<()> {
                 };
                 stmpc_apps::serve::family_remote(&g, &system, f, &out, &server)
             }
-            (None, stmpc_apps::serve::FamilyFormat::Npz) => {
-                stmpc_apps::serve::family_npz(&g, &system, certify, &out)
+            (None, stmpc_apps::output::checkpoint::FamilyFormat::Npz) => {
+                stmpc_apps::output::family_npz::family_npz(&g, &system, certify, &out)
             }
             (None, _) => commands::family(&g, &system, certify, &out),
         },

@@ -1,21 +1,20 @@
 //! The service glue of the `stmpc` binary: `stmpc serve` (the server of
 //! [`stmpc_service`] with this crate's scenario files accepted through
 //! [`ScenarioTranslator`]), `stmpc family --server URL` (the same family computed and
-//! cached by a server), and `stmpc family --format npz` (the compact NumPy file
-//! instead of JSON, [`stmpc_engine::stored::npz`]).
+//! cached by a server); the local `stmpc family --format npz` is
+//! [`crate::output::family_npz`].
 //!
 //! A client finds its token in the file given by `--token-file`, else in the file named
 //! by `STMPC_TOKEN_FILE` (or in `STMPC_TOKEN`).
 
 use crate::commands::Global;
+use crate::output::checkpoint::{family_file, write_atomic, FamilyFormat};
 use crate::scenario::fleet::FleetScenario;
-use crate::scenario::single::{Run, Scenario, ScenarioError};
+use crate::scenario::single::{Scenario, ScenarioError};
 use crate::scenario::{limits, single};
 use anyhow::{Context, Result};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use stmpc_engine::family::FamilyStatus;
 use stmpc_service::spec::{BodyFormat, DesignSpec, FleetSpec, Translator};
 use stmpc_service::{ApiError, ServerConfig};
 
@@ -41,17 +40,6 @@ pub struct ServeArgs {
     /// The largest request body, MiB (413 beyond).
     #[arg(long, default_value_t = 4)]
     pub max_body_mb: usize,
-}
-
-/// The file format of `stmpc family`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
-pub enum FamilyFormat {
-    /// `family.json` (the stored controller as JSON, with `family.svg`).
-    #[default]
-    Json,
-    /// `family.npz` (the same content as NumPy arrays, docs/cli.md, "The compact
-    /// format"; no figure).
-    Npz,
 }
 
 /// Scenario files of this crate (single systems, TOML or JSON) as canonical designs.
@@ -177,21 +165,6 @@ pub fn client_token(file: Option<&Path>) -> Result<Option<String>> {
     Ok(std::env::var("STMPC_TOKEN").ok())
 }
 
-/// Writes `bytes` to `path` through a temporary file and a rename.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))
-}
-
-/// The file name of a family in `format`.
-pub fn family_file(format: FamilyFormat) -> &'static str {
-    match format {
-        FamilyFormat::Json => "family.json",
-        FamilyFormat::Npz => "family.npz",
-    }
-}
-
 /// Where `stmpc family --server` asks, and for how long.
 #[derive(Debug, Clone)]
 pub struct FamilyServer {
@@ -250,135 +223,6 @@ pub fn family_remote(
         );
     } else {
         println!("{hash}: wrote {} from {server}", file.display());
-    }
-    Ok(())
-}
-
-/// Crash-safe binary checkpoint of `stmpc family --format npz`:
-/// `OUT/family.partial.f64`, one record per set `l ≥ 1`, flushed as it is computed:
-/// `l, n, rows` as little-endian `u64`, then `Tˡ`'s rows (`rows × n`) and right-hand
-/// sides (`rows`) as little-endian `f64`, then the same for `T̃ˡ⁻¹`.
-struct BinaryCheckpoint {
-    path: PathBuf,
-    file: std::io::BufWriter<std::fs::File>,
-}
-
-impl BinaryCheckpoint {
-    const FILE: &'static str = "family.partial.f64";
-
-    fn start(dir: &Path) -> Result<Self> {
-        let path = dir.join(Self::FILE);
-        let f =
-            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-        Ok(BinaryCheckpoint {
-            path,
-            file: std::io::BufWriter::new(f),
-        })
-    }
-
-    fn set(&mut self, l: usize, sets: [&stmpc_geometry::HPolytope; 2]) -> Result<()> {
-        let mut buf = Vec::new();
-        for p in sets {
-            for v in [l, p.dim(), p.n_rows()] {
-                buf.extend_from_slice(&(v as u64).to_le_bytes());
-            }
-            for v in p.rows_flat().iter().chain(p.b()) {
-                buf.extend_from_slice(&v.to_le_bytes());
-            }
-        }
-        self.file
-            .write_all(&buf)
-            .and_then(|_| self.file.flush())
-            .with_context(|| format!("writing {}", self.path.display()))
-    }
-
-    fn finish(self) -> Result<()> {
-        drop(self.file);
-        std::fs::remove_file(&self.path)
-            .with_context(|| format!("removing {}", self.path.display()))
-    }
-}
-
-/// `stmpc family --format npz`: the family computed as `stmpc family` does, every set
-/// checkpointed in binary (`OUT/family.partial.f64`, removed at the end; the record
-/// layout is in the source), `OUT/family.npz` written atomically
-/// (`OUT/family.rejected.npz` for a family that is not nested or, with `certify`,
-/// fails certification). No JSON and no figure.
-pub fn family_npz(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<()> {
-    let mut lim = limits::Limits::default();
-    lim.apply_all(&cli.limits)?;
-    let text = limits::read_input(system, &lim, limits::TOML_BYTES_PER_BYTE)?;
-    let s = single::Scenario::from_toml_with(&text, &cli.limits)?;
-    s.check_budget(Run::Family)?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let ckpt = std::cell::RefCell::new(None);
-    let d = crate::studies::design::design_with(
-        &s,
-        &mut |_| {
-            *ckpt.borrow_mut() = Some(BinaryCheckpoint::start(out)?);
-            Ok(())
-        },
-        &mut |p| match ckpt.borrow_mut().as_mut() {
-            Some(c) => c.set(p.index, [p.set, p.tilde]),
-            None => Ok(()),
-        },
-    )?;
-    let stored = d.stored(&s);
-    let fam = d.ctrl.family();
-    let certificate = if certify {
-        Some(stored.certify(fam.tolerance())?)
-    } else {
-        None
-    };
-    let not_nested = matches!(fam.status, FamilyStatus::NotNested { .. });
-    let rejected = not_nested || certificate.as_ref().is_some_and(|c| !c.certified);
-    let file = out.join(if rejected {
-        "family.rejected.npz"
-    } else {
-        "family.npz"
-    });
-    write_atomic(&file, &stored.to_npz()?)?;
-    if let Some(c) = ckpt.into_inner() {
-        c.finish()?;
-    }
-    let summary = serde_json::json!({
-        "scenario": s.name, "n_sets": fam.n(), "status": fam.status, "nested": fam.nested,
-        "family_seconds": d.family_seconds, "certified": certificate.as_ref().map(|c| c.certified),
-        "file": file,
-    });
-    if cli.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
-    } else {
-        println!(
-            "{}: N = {} ({}), nested: {}, {:.2} ms",
-            crate::output::names::terminal(&s.name),
-            fam.n(),
-            fam.status,
-            fam.nested,
-            1e3 * d.family_seconds
-        );
-        if let Some(c) = &certificate {
-            crate::output::report::print_certificate(c);
-        }
-        println!("wrote {}", file.display());
-    }
-    if not_nested {
-        anyhow::bail!(
-            "the family is not nested ({}); its sets are saved for inspection in {}",
-            fam.status,
-            file.display()
-        );
-    }
-    if let FamilyStatus::Failed { index, error } = &fam.status {
-        anyhow::bail!(
-            "the family stopped at T^{index}: {error}; the sets computed before it are saved in {}",
-            file.display()
-        );
-    }
-    if certificate.as_ref().is_some_and(|c| !c.certified) {
-        anyhow::bail!(crate::studies::family::failure_summary(
-            certificate.as_ref()
-        ));
     }
     Ok(())
 }
@@ -484,26 +328,5 @@ mod tests {
             assert_eq!(e.status.as_u16(), status, "{e:?}");
             assert_eq!(e.field.as_deref(), Some(field), "{e:?}");
         }
-    }
-
-    #[test]
-    fn family_npz_writes_the_same_controller_as_json() {
-        let dir = std::env::temp_dir().join(format!("stmpc-npz-test-{}", std::process::id()));
-        let g = Global {
-            quiet: true,
-            json: true,
-            limits: Vec::new(),
-        };
-        let grid = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/grid.toml");
-        family_npz(&g, &grid, false, &dir).unwrap();
-        let bytes = std::fs::read(dir.join("family.npz")).unwrap();
-        let back = StoredController::from_npz(&bytes).unwrap();
-        assert!(back.design_hash_mismatches().is_empty());
-        assert!(!dir.join(BinaryCheckpoint::FILE).exists());
-        let s = shipped("grid.toml");
-        let local =
-            crate::studies::design::design_with(&s, &mut |_| Ok(()), &mut |_| Ok(())).unwrap();
-        assert_eq!(back.family.sets, local.ctrl.family().sets);
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

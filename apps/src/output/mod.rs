@@ -2,6 +2,7 @@
 //! made safe for the terminal.
 
 pub mod checkpoint;
+pub mod family_npz;
 pub mod fleet;
 pub mod ieee39_files;
 pub mod names;
