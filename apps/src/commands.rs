@@ -3,9 +3,9 @@
 //! prints the text report or, with `--json`, the summary. `main.rs` only parses the
 //! command line and calls one of these.
 
-use crate::output::{fleet as fleet_out, names, report};
-use crate::scenario::{fleet as fleet_scenario, limits, random_fleet, single as scenario};
-use crate::studies::{family as family_cmd, fleet, grid, ieee39, scale};
+use crate::output::{fleet_files, names, report};
+use crate::scenario::{limits, random_fleet, single as scenario, vehicles};
+use crate::studies::{family as family_cmd, grid, ieee39, scale, traffic};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -484,13 +484,10 @@ fn fleet_scenario(
     random: Option<usize>,
     classes: usize,
     rng_seed: u64,
-) -> Result<fleet_scenario::FleetScenario> {
+) -> Result<vehicles::FleetScenario> {
     let Some(n) = random.filter(|_| scenario.is_none()) else {
         let text = scenario_text(cli, scenario, FLEET_DEFAULT)?;
-        return Ok(fleet_scenario::FleetScenario::from_toml_with(
-            &text,
-            &cli.limits,
-        )?);
+        return Ok(vehicles::FleetScenario::from_toml_with(&text, &cli.limits)?);
     };
     anyhow::ensure!(
         n >= 1 && (1..=n).contains(&classes),
@@ -562,14 +559,14 @@ fn fleet_study(
         b
     };
     let run = match remote {
-        None => fleet::run(&s, &|t| pb.set_position(t as u64))?,
+        None => traffic::run(&s, &|t| pb.set_position(t as u64))?,
         Some(r) => {
             let designed = crate::fleet_client::design_classes_remote(&s, r, &mut |_, _| {})?;
-            fleet::run_designed(&s, designed, &|t| pb.set_position(t as u64))?
+            traffic::run_designed(&s, designed, &|t| pb.set_position(t as u64))?
         }
     };
     pb.finish_and_clear();
-    fleet_out::write(&run, out, s.fleet.T_s)?;
+    fleet_files::write(&run, out, s.fleet.T_s)?;
     let r = &run.summary;
     if r.starved {
         warn(&format!(

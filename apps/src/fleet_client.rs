@@ -12,8 +12,8 @@
 //! curl user sends to `POST /v1/fleets` (docs/service.md), which also takes the
 //! fleet scenario file itself ([`crate::serve::ScenarioTranslator`]).
 
-use crate::scenario::fleet::FleetScenario;
-use crate::studies::fleet::{class_design, class_from, ClassSummary};
+use crate::scenario::vehicles::FleetScenario;
+use crate::studies::traffic::{class_design, class_from, ClassSummary};
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -34,7 +34,7 @@ pub struct Remote {
     pub timeout: Duration,
 }
 
-/// The canonical design of class `c`: what [`crate::studies::fleet`] builds for it,
+/// The canonical design of class `c`: what [`crate::studies::traffic`] builds for it,
 /// prepared (LQR, `T⁰`, the design's checks) to read its settings.
 ///
 /// # Errors
@@ -45,7 +45,7 @@ fn class_spec(s: &FleetScenario, c: usize) -> Result<DesignSpec> {
     let p = cd
         .design
         .prepare()
-        .map_err(|e| crate::studies::fleet::class_design_error(&cd.path, e))?;
+        .map_err(|e| crate::studies::traffic::class_design_error(&cd.path, e))?;
     Ok(DesignSpec {
         system: p.sys.to_json(),
         settings: p.settings,

@@ -9,8 +9,8 @@
 
 use crate::commands::Global;
 use crate::output::checkpoint::{family_file, write_atomic, FamilyFormat};
-use crate::scenario::fleet::FleetScenario;
 use crate::scenario::single::{Scenario, ScenarioError};
+use crate::scenario::vehicles::FleetScenario;
 use crate::scenario::{limits, single};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};

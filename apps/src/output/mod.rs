@@ -3,7 +3,7 @@
 
 pub mod checkpoint;
 pub mod family_npz;
-pub mod fleet;
+pub mod fleet_files;
 pub mod ieee39_files;
 pub mod names;
 pub mod plot;

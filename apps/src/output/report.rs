@@ -1,7 +1,7 @@
 //! Text reports of the studies (the `--json` output is the serialised summaries).
 
 /// The fleet study's table.
-pub fn print_fleet(r: &crate::studies::fleet::FleetSummary, ts: f64, out: &std::path::Path) {
+pub fn print_fleet(r: &crate::studies::traffic::FleetSummary, ts: f64, out: &std::path::Path) {
     println!("scenario {}", r.scenario);
     if let Some(w) = &r.weight_fit {
         println!(

@@ -24,7 +24,7 @@ use stmpc_geometry::{AxisBox, HPolytope};
 /// In a file its fields stand directly in the table that holds it (`[system]`,
 /// `[fleet.model]`): the tables as written
 /// ([`SystemTable`](crate::scenario::single::SystemTable),
-/// [`ModelTable`](crate::scenario::fleet::ModelTable)) repeat its keys.
+/// [`ModelTable`](crate::scenario::vehicles::ModelTable)) repeat its keys.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[allow(non_snake_case)]
 pub struct DynamicsSpec {

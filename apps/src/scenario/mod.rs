@@ -3,7 +3,8 @@
 //! * [`dynamics`]: the dynamics and state constraints, shared by [`single`]'s
 //!   `[system]` and the fleet models, with one validation.
 //! * [`single`]: one system (the grid generator, `stmpc family`).
-//! * [`fleet`]: vehicle classes, vehicles, waypoints and the traffic manager.
+//! * [`vehicles`]: the fleet scenario: vehicle classes, vehicles, waypoints and the
+//!   traffic manager.
 //! * [`network`]: the 10-generator network's settings and perturbation cases.
 //! * [`random_fleet`]: the seeded random fleets of `stmpc fleet --random` and the
 //!   scaling studies.
@@ -22,7 +23,6 @@ pub const IEEE39_DEFAULT: &str = include_str!("../../scenarios/ieee39.toml");
 pub const FLEET_DEFAULT: &str = include_str!("../../scenarios/fleet.toml");
 
 pub mod dynamics;
-pub mod fleet;
 pub mod limits;
 pub mod network;
 pub mod parse;
@@ -30,3 +30,4 @@ pub mod random_fleet;
 pub mod schema;
 pub mod single;
 pub mod template;
+pub mod vehicles;

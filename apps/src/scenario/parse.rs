@@ -117,7 +117,7 @@ mod tests {
     #[test]
     fn an_entry_of_an_array_of_tables_is_named_by_its_index() {
         let text = crate::scenario::FLEET_DEFAULT.replacen("id = 2", "id = \"two\"", 1);
-        let e = from_toml::<crate::scenario::fleet::FleetScenario>(&text).unwrap_err();
+        let e = from_toml::<crate::scenario::vehicles::FleetScenario>(&text).unwrap_err();
         assert_eq!(e.path, "fleet.vehicles[1].id", "{e}");
         assert!(e.reason.contains("line "), "{e}");
     }

@@ -4,11 +4,11 @@
 //! square lattice wide enough for disjoint initial regions.
 
 use crate::scenario::dynamics::DynamicsSpec;
-use crate::scenario::fleet::{
+use crate::scenario::single::BoxSpec;
+use crate::scenario::vehicles::{
     ClassSpec, DisturbanceKind, FleetScenario, FleetSpec, ModelSpec, StopRule, VehicleSpec,
     WalkSpec, WaypointSpec,
 };
-use crate::scenario::single::BoxSpec;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 

@@ -149,7 +149,7 @@ mod tests {
         ] {
             assert!(grid.contains(&k.to_string()), "{k} not in {grid:?}");
         }
-        let fleet: Vec<String> = keys::<crate::scenario::fleet::FleetScenario>()
+        let fleet: Vec<String> = keys::<crate::scenario::vehicles::FleetScenario>()
             .iter()
             .map(Key::path)
             .collect();

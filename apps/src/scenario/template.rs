@@ -13,7 +13,7 @@ pub enum Template {
     /// ([`Scenario`](crate::scenario::single::Scenario)).
     Grid,
     /// A fleet: `stmpc fleet`
-    /// ([`FleetScenario`](crate::scenario::fleet::FleetScenario)).
+    /// ([`FleetScenario`](crate::scenario::vehicles::FleetScenario)).
     Fleet,
     /// The 10-generator network: `stmpc grid --network ieee39`
     /// ([`Ieee39Scenario`](crate::scenario::network::Ieee39Scenario)).

@@ -3,13 +3,14 @@
 //! * [`design`]: scenario → controller, through [`stmpc_engine::design::Design`].
 //! * [`grid`]: the single-generator study (section 3.3).
 //! * [`ieee39`]: the 10-generator New England study.
-//! * [`fleet`]: the fleet study (section 4.4).
+//! * [`traffic`]: the fleet study (section 4.4): vehicles under local ST-MPC and the
+//!   traffic manager.
 //! * [`family`]: `stmpc family` and `stmpc certify`.
 //! * [`scale`]: the scaling studies of `stmpc scale`.
 
 pub mod design;
 pub mod family;
-pub mod fleet;
 pub mod grid;
 pub mod ieee39;
 pub mod scale;
+pub mod traffic;

@@ -1789,7 +1789,7 @@ fn python_block_is_run(body: &str) -> Result<String, String> {
 /// Whether a `toml` block loads as a scenario of one of the three kinds.
 fn toml_block_loads(body: &str) -> Result<String, String> {
     use stmpc_apps::scenario::network::Ieee39Scenario;
-    use stmpc_apps::scenario::{fleet::FleetScenario, single::Scenario};
+    use stmpc_apps::scenario::{single::Scenario, vehicles::FleetScenario};
     let single = Scenario::from_toml(body).map(|_| "a one-system scenario");
     let fleet = FleetScenario::from_toml_with(body, &[]).map(|_| "a fleet scenario");
     let network = Ieee39Scenario::from_toml_with(body, &[]).map(|_| "a network scenario");

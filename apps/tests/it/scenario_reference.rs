@@ -4,11 +4,11 @@
 //! template loads through its loader as it is.
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
-use stmpc_apps::scenario::fleet::FleetScenario;
 use stmpc_apps::scenario::network::Ieee39Scenario;
 use stmpc_apps::scenario::schema::{keys, Key};
 use stmpc_apps::scenario::single::Scenario;
 use stmpc_apps::scenario::template::Template;
+use stmpc_apps::scenario::vehicles::FleetScenario;
 
 fn reference() -> String {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/scenarios.md");

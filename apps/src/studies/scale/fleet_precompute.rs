@@ -81,7 +81,7 @@ pub fn fleet_precompute(
         let mut times = Vec::new();
         for _ in 0..reps.max(1) {
             let start = Instant::now();
-            let designed = pool.install(|| crate::studies::fleet::design_classes(&s))?;
+            let designed = pool.install(|| crate::studies::traffic::design_classes(&s))?;
             let t = start.elapsed().as_secs_f64();
             anyhow::ensure!(
                 designed.len() == classes,
@@ -131,7 +131,7 @@ pub fn fleet_precompute(
 /// [`Served`]: a server with `workers` workers on a fresh database in a temporary
 /// directory (removed after), stopped before returning.
 fn through_server(
-    s: &crate::scenario::fleet::FleetScenario,
+    s: &crate::scenario::vehicles::FleetScenario,
     workers: usize,
     in_process_s: f64,
 ) -> Result<Served> {

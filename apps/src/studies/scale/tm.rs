@@ -45,7 +45,7 @@ pub fn tm(
     for &s in sizes {
         let mut sc = crate::scenario::random_fleet::random_fleet(s, 5, 200, steps, 11, 10.0);
         sc.limits = *limits;
-        let mut fleet = crate::studies::fleet::build_fleet(&sc)?;
+        let mut fleet = crate::studies::traffic::build_fleet(&sc)?;
         let settings = fleet.settings.tm;
         let (mut t, mut narrow, mut req, mut lp) = (vec![], vec![], vec![], vec![]);
         let mut r = StdRng::seed_from_u64(3);

@@ -7,7 +7,7 @@
 //! in parallel (rayon).
 
 use crate::scenario::dynamics::mat;
-use crate::scenario::fleet::{DisturbanceKind, FleetScenario, StopRule};
+use crate::scenario::vehicles::{DisturbanceKind, FleetScenario, StopRule};
 use anyhow::{bail, Context, Result};
 use faer::Mat;
 use rand::rngs::StdRng;

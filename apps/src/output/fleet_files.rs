@@ -2,7 +2,7 @@
 //! of section 4.4 (trajectories, conflict snapshot, membership indices).
 
 use crate::output::plot::{self, Series};
-use crate::studies::fleet::FleetRun;
+use crate::studies::traffic::FleetRun;
 use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::Path;
