@@ -4,6 +4,7 @@
 pub mod checkpoint;
 pub mod family_npz;
 pub mod fleet_files;
+pub mod grid_files;
 pub mod ieee39_files;
 pub mod names;
 pub mod plot;

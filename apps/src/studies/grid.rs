@@ -19,14 +19,15 @@
 //! [`stmpc_engine::simulate::LinearPlant`] in its closed loop (the seed's competitor
 //! numbers come from the nonlinear machine with its own compensation, so the two are not
 //! comparable).
+//!
+//! The files are written by [`crate::output::grid_files`].
 
-use crate::output::plot::{self, Series};
+use crate::output::grid_files::{self, BorderFigures, Figures};
 use crate::scenario::single::{Run, Scenario};
 use crate::studies::design::{design, Designed};
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
-use std::io::Write;
 use stmpc_engine::plant::{ClosedLoop, FnPolicy};
 use stmpc_engine::simulate::{
     metrics, sample_states, simulate, DisturbanceSource, LinearPlant, Trajectory,
@@ -142,10 +143,6 @@ pub struct GridSummary {
     pub seed_scenario: bool,
 }
 
-/// The legend entry of the competitor: the saturated PD law of the seed's reference
-/// \[34\] (`u = sat(−α(δ − δ*) − βω)`, `study.competitor` = [α, β]).
-pub const COMPETITOR_LABEL: &str = "[34] competitor";
-
 /// Whether `s` is the built-in seed scenario (its `[limits]` aside).
 pub fn is_seed_scenario(s: &Scenario) -> bool {
     Scenario::from_toml(crate::scenario::GRID_DEFAULT).is_ok_and(|mut seed| {
@@ -241,7 +238,7 @@ fn competitor(
 /// The study's clock: seconds at the system's `T_s`, or steps for a system without one
 /// (module docs).
 #[derive(Debug, Clone, Copy)]
-struct Clock {
+pub struct Clock {
     ts: Option<f64>,
 }
 
@@ -253,12 +250,12 @@ impl Clock {
     }
 
     /// The time of step `k`.
-    fn at(self, k: usize) -> f64 {
+    pub fn at(self, k: usize) -> f64 {
         k as f64 * self.ts.unwrap_or(1.0)
     }
 
     /// The time axis of the figures.
-    fn axis(self) -> &'static str {
+    pub fn axis(self) -> &'static str {
         if self.ts.is_some() {
             "t [s]"
         } else {
@@ -267,7 +264,7 @@ impl Clock {
     }
 
     /// The CSV's first column.
-    fn column(self) -> &'static str {
+    pub fn column(self) -> &'static str {
         if self.ts.is_some() {
             "t"
         } else {
@@ -277,30 +274,15 @@ impl Clock {
 
     /// States shown in the time figures: the first 60 s as in the seed's figures (the
     /// CSV holds the whole run), or the whole run.
-    fn shown(self) -> usize {
+    pub fn shown(self) -> usize {
         self.ts
             .map_or(usize::MAX, |ts| (60.0 / ts).round() as usize + 1)
     }
 
     /// States shown in the border figures (the first 60 s, or the whole run).
-    fn shown_border(self) -> usize {
+    pub fn shown_border(self) -> usize {
         self.ts.map_or(usize::MAX, |ts| (60.0 / ts) as usize)
     }
-}
-
-/// The figures' state axes: δ in degrees (the scenario's X bounds δ by 200, x₀ = −50),
-/// ω in rad/s (the seed's Ξ, |ω| ≤ 0.8, is "0.2 %" of ω_s = 377 rad/s, and B_c = 1/M with
-/// M = 2H/ω_s is per rad/s); the seed's δ̇ = ω mixes the two (docs/seed.md,
-/// inconsistencies).
-const DELTA: &str = "δ [deg]";
-/// See [`DELTA`].
-const OMEGA: &str = "ω [rad/s]";
-
-/// The 2-D polygon of a set, for the figures.
-fn polygon(p: &HPolytope) -> Vec<[f64; 2]> {
-    stmpc_geometry::planar::polygon_of(p, &Tolerance::DEFAULT)
-        .map(|(poly, _)| poly.vertices().to_vec())
-        .unwrap_or_default()
 }
 
 /// Runs the study, writing CSV, JSON and SVG figures into `out`; `progress(k, total)`
@@ -320,14 +302,6 @@ pub fn run(
         .context("study: the grid study needs [study] x0 and steps")?;
     s.check_budget(Run::Grid)?;
     let seed_scenario = is_seed_scenario(s);
-    // the seed's figure number after a title, for the seed scenario only
-    let fig = |n: &str| {
-        if seed_scenario {
-            format!(" (Fig. {n})")
-        } else {
-            String::new()
-        }
-    };
     let mut d: Designed = design(s, &mut |l, _| progress("family", l, s.family.max_sets))?;
     d.ctrl = d.ctrl.clone().with_paranoid(paranoid);
     let clock = Clock::of(&d.sys);
@@ -367,9 +341,7 @@ pub fn run(
     let (tr, comp) = both(&study.x0, study.rng_seed)?;
     let (t_s_stmpc, t_s_competitor) = (settle(&tr), settle(&comp));
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let csv = out.join("grid_timeseries.csv");
-    write_timeseries(&csv, clock, &tr, &comp)
-        .with_context(|| format!("writing {}", csv.display()))?;
+    grid_files::write_timeseries(out, clock, &tr, &comp)?;
 
     // Table 3.3.1
     let table = if study.runs > 0 {
@@ -423,8 +395,7 @@ pub fn run(
     // border states: rays from the equilibrium to the boundary of Tᴺ
     let top = &fam.sets[fam.n()];
     let mut border = Vec::new();
-    let mut border_paths = Vec::new();
-    let mut border_omega = Vec::new();
+    let mut border_figures = BorderFigures::default();
     for j in 0..study.border {
         let th = std::f64::consts::TAU * j as f64 / study.border as f64;
         let dir = [th.cos() * 200.0, th.sin() * 60.0];
@@ -446,127 +417,21 @@ pub fn run(
                 competitor: settle(&b),
             },
         });
-        border_paths.push(Series::new(
-            format!("x₀ = [{:.0}, {:.1}]", x0[0], x0[1]),
-            a.x.iter().map(|x| (x[0], x[1])).collect(),
-        ));
-        let horizon = clock.shown_border();
-        border_omega.push((
-            Series::new(
-                format!("ST-MPC {j}"),
-                a.x.iter()
-                    .take(horizon)
-                    .enumerate()
-                    .map(|(k, x)| (clock.at(k), x[1]))
-                    .collect(),
-            ),
-            Series::new(
-                format!("{COMPETITOR_LABEL} {j}"),
-                b.x.iter()
-                    .take(horizon)
-                    .enumerate()
-                    .map(|(k, x)| (clock.at(k), x[1]))
-                    .collect(),
-            ),
-        ));
+        border_figures.push(j, &x0, &a, &b, clock);
     }
 
-    // figures
-    let step = (fam.n() / 12).max(1);
-    let mut sets: Vec<Vec<[f64; 2]>> = (0..=fam.n())
-        .filter(|l| l % step == 0 || *l == fam.n())
-        .map(|l| polygon(&fam.sets[l]))
-        .collect();
-    sets.reverse();
-    let showcase = vec![
-        Series::new("ST-MPC", tr.x.iter().map(|x| (x[0], x[1])).collect()),
-        Series::new(
-            COMPETITOR_LABEL,
-            comp.x.iter().map(|x| (x[0], x[1])).collect(),
-        ),
-    ];
-    let t0 = polygon(&fam.sets[0]);
-    plot::sets_and_paths_over(
-        &out.join("grid_doa.svg"),
-        &format!(
-            "DoA: T⁰ … T^{} (every {step}th set) and trajectories from x₀{}",
-            fam.n(),
-            fig("3.2.1")
-        ),
-        (DELTA, OMEGA),
-        &sets,
-        &showcase,
-        &[("x₀".to_string(), [study.x0[0], study.x0[1]])],
-        ("T⁰ (terminal set)", &t0),
+    grid_files::write_figures(
+        out,
+        Figures {
+            fam,
+            x0: &study.x0,
+            tr: &tr,
+            comp: &comp,
+            clock,
+            seed_scenario,
+            border: border_figures,
+        },
     )?;
-    let shown = clock.shown();
-    let time = |tr: &Trajectory, c: usize| -> Vec<(f64, f64)> {
-        tr.x.iter()
-            .take(shown)
-            .enumerate()
-            .map(|(k, x)| (clock.at(k), x[c]))
-            .collect()
-    };
-    let input = |tr: &Trajectory| -> Vec<(f64, f64)> {
-        tr.u.iter()
-            .take(shown)
-            .enumerate()
-            .map(|(k, u)| (clock.at(k), u[0]))
-            .collect()
-    };
-    plot::panels(
-        &out.join("grid_response.svg"),
-        clock.axis(),
-        &[
-            (
-                format!("rotor angle δ(t){}", fig("3.3.1")),
-                DELTA.into(),
-                vec![
-                    Series::new("ST-MPC", time(&tr, 0)),
-                    Series::new(COMPETITOR_LABEL, time(&comp, 0)),
-                ],
-            ),
-            (
-                "speed ω(t)".into(),
-                OMEGA.into(),
-                vec![
-                    Series::new("ST-MPC", time(&tr, 1)),
-                    Series::new(COMPETITOR_LABEL, time(&comp, 1)),
-                ],
-            ),
-            (
-                format!("control u_c(t){}", fig("3.3.2")),
-                "u_c [p.u.]".into(),
-                vec![
-                    Series::new("ST-MPC", input(&tr)),
-                    Series::new(COMPETITOR_LABEL, input(&comp)),
-                ],
-            ),
-        ],
-    )?;
-    if !border.is_empty() {
-        plot::sets_and_paths(
-            &out.join("grid_border.svg"),
-            &format!(
-                "{} initial states on the DoA border, ST-MPC{}",
-                border.len(),
-                fig("3.3.3")
-            ),
-            (DELTA, OMEGA),
-            &[polygon(top), polygon(&fam.sets[0])],
-            &border_paths,
-            &[],
-        )?;
-        let (a, b): (Vec<Series>, Vec<Series>) = border_omega.into_iter().unzip();
-        plot::panels(
-            &out.join("grid_border_omega.svg"),
-            clock.axis(),
-            &[
-                (format!("ω(t), ST-MPC{}", fig("3.3.4")), OMEGA.into(), a),
-                (format!("ω(t), {COMPETITOR_LABEL}"), OMEGA.into(), b),
-            ],
-        )?;
-    }
     let summary = GridSummary {
         scenario: s.name.clone(),
         alpha,
@@ -588,38 +453,6 @@ pub fn run(
         unreached_points: unreached_points(s, &fam.sets[fam.n()], fam.tolerance()),
         seed_scenario,
     };
-    let path = out.join("grid_summary.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
-        .with_context(|| format!("writing {}", path.display()))?;
+    grid_files::write_summary(out, &summary)?;
     Ok(summary)
-}
-
-fn write_timeseries(
-    path: &std::path::Path,
-    clock: Clock,
-    tr: &Trajectory,
-    comp: &Trajectory,
-) -> Result<()> {
-    let mut csv = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(
-        csv,
-        "{},delta_stmpc,omega_stmpc,u_stmpc,l_stmpc,delta_competitor,omega_competitor,u_competitor",
-        clock.column()
-    )?;
-    for (k, (x, c)) in tr.x.iter().zip(&comp.x).enumerate() {
-        let su = tr.u.get(k).map_or(String::new(), |u| format!("{}", u[0]));
-        let sl = tr.index.get(k).map_or(String::new(), |l| format!("{l}"));
-        let cu = comp.u.get(k).map_or(String::new(), |u| format!("{}", u[0]));
-        writeln!(
-            csv,
-            "{},{},{},{su},{sl},{},{},{cu}",
-            clock.at(k),
-            x[0],
-            x[1],
-            c[0],
-            c[1]
-        )?;
-    }
-    csv.flush()?;
-    Ok(())
 }
