@@ -2,6 +2,7 @@
 //! made safe for the terminal.
 
 pub mod checkpoint;
+pub mod family_figure;
 pub mod family_npz;
 pub mod fleet_files;
 pub mod grid_files;

@@ -4,7 +4,7 @@
 use crate::output::checkpoint::{
     write_atomic, Checkpoint, FAMILY_FILE, PREVIOUS_FILE, REJECTED_FILE,
 };
-use crate::output::plot;
+use crate::output::family_figure::plot_family;
 use crate::scenario::limits::{self, Limits};
 use crate::scenario::single::Scenario;
 use anyhow::{Context, Result};
@@ -14,7 +14,7 @@ use stmpc_engine::certify::{certify_with, compare_systems, Certificate, Check, M
 use stmpc_engine::controller::Controller;
 use stmpc_engine::family::{FamilyProgress, FamilyStatus, InnerApproximation, StageHook};
 use stmpc_engine::stored::StoredController;
-use stmpc_geometry::{HPolytope, Tolerance};
+use stmpc_geometry::Tolerance;
 
 /// What `stmpc family` reports.
 #[derive(Debug, Serialize)]
@@ -48,35 +48,6 @@ pub struct FamilySummary {
 /// How to read every margin of a certificate (also in `stmpc certify --json` as
 /// `sign_convention`).
 pub const SIGN_CONVENTION: &str = "every margin is a signed distance max_i (h_inner(a_i) - b_i): <= 0 holds with that much room, > 0 is the violation; a check passes when its margin is at most its tolerance (epsilon_X = 10 eps sigma_X for state-space checks, epsilon_U for input checks)";
-
-/// The 2-D shadow (first two coordinates) of a set, as a vertex list.
-fn shadow(p: &HPolytope) -> Vec<[f64; 2]> {
-    let tol = Tolerance::DEFAULT;
-    let poly = if p.dim() == 2 {
-        stmpc_geometry::planar::polygon_of(p, &tol).map(|(q, _)| q)
-    } else {
-        stmpc_geometry::ops::projection::project_shadow_2d(p, [0, 1], &tol)
-    };
-    poly.map(|q| q.vertices().to_vec()).unwrap_or_default()
-}
-
-/// Plots the family (shadows onto the first two states, at most 15 sets); the axes are
-/// named by `labels`.
-pub fn plot_family(
-    path: &Path,
-    title: &str,
-    labels: (&str, &str),
-    sets: &[HPolytope],
-) -> Result<()> {
-    let n = sets.len().saturating_sub(1);
-    let step = (n / 14).max(1);
-    let mut polys: Vec<Vec<[f64; 2]>> = (0..=n)
-        .filter(|l| l % step == 0 || *l == n)
-        .map(|l| shadow(&sets[l]))
-        .collect();
-    polys.reverse();
-    plot::sets_and_paths(path, title, labels, &polys, &[], &[])
-}
 
 /// `stmpc family`: every set is checkpointed to `family.partial.jsonl` as it is
 /// computed (an earlier run's `family.json` is first renamed to `family.json.prev`, see
