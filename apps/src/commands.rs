@@ -517,7 +517,7 @@ pub fn fleet_cmd(
     rng_seed: u64,
     steps: Option<usize>,
     out: &Path,
-    remote: Option<&crate::fleet_client::Remote>,
+    remote: Option<&crate::serve::fleet_client::Remote>,
 ) -> Result<()> {
     let v = fleet_study(cli, scenario, random, classes, rng_seed, steps, out, remote)?;
     print_json(cli, &v)
@@ -525,7 +525,7 @@ pub fn fleet_cmd(
 
 /// The fleet study: its text report, and its summary as JSON; a fleet that spends most
 /// steps in a wait-for cycle is warned about on stderr. With `remote`, a server designs
-/// the classes ([`crate::fleet_client`]).
+/// the classes ([`crate::serve::fleet_client`]).
 #[allow(clippy::too_many_arguments)]
 fn fleet_study(
     cli: &Global,
@@ -535,7 +535,7 @@ fn fleet_study(
     rng_seed: u64,
     steps: Option<usize>,
     out: &Path,
-    remote: Option<&crate::fleet_client::Remote>,
+    remote: Option<&crate::serve::fleet_client::Remote>,
 ) -> Result<serde_json::Value> {
     let mut s = fleet_scenario(cli, scenario, random, classes, rng_seed)?;
     if let Some(t) = steps {
@@ -561,7 +561,8 @@ fn fleet_study(
     let run = match remote {
         None => traffic::run(&s, &|t| pb.set_position(t as u64))?,
         Some(r) => {
-            let designed = crate::fleet_client::design_classes_remote(&s, r, &mut |_, _| {})?;
+            let designed =
+                crate::serve::fleet_client::design_classes_remote(&s, r, &mut |_, _| {})?;
             traffic::run_designed(&s, designed, &|t| pb.set_position(t as u64))?
         }
     };

@@ -7,10 +7,10 @@
 //! * [`output`]: figures, text reports, crash-safe family files.
 //! * [`commands`]: one function per subcommand of the binary, which only parses the
 //!   command line and dispatches.
-//! * [`serve`], [`fleet_client`]: `stmpc serve` and the clients of its server.
+//! * [`serve`]: `stmpc serve` and the clients of its server (`stmpc family --server`,
+//!   `stmpc fleet --server`).
 
 pub mod commands;
-pub mod fleet_client;
 pub mod output;
 pub mod scenario;
 pub mod serve;

@@ -355,7 +355,7 @@ fn run(cli: Cli) -> Result<()> {
             timeout,
         } => {
             let remote = match server {
-                Some(url) => Some(stmpc_apps::fleet_client::Remote {
+                Some(url) => Some(stmpc_apps::serve::fleet_client::Remote {
                     url,
                     token: stmpc_apps::serve::client_token(token_file.as_deref())?,
                     timeout: std::time::Duration::try_from_secs_f64(timeout)
@@ -407,12 +407,12 @@ fn run(cli: Cli) -> Result<()> {
             timeout,
         } => match (server, format) {
             (Some(url), f) => {
-                let server = stmpc_apps::serve::FamilyServer {
+                let server = stmpc_apps::serve::family_client::FamilyServer {
                     url,
                     token: stmpc_apps::serve::client_token(token_file.as_deref())?,
                     timeout,
                 };
-                stmpc_apps::serve::family_remote(&g, &system, f, &out, &server)
+                stmpc_apps::serve::family_client::family_remote(&g, &system, f, &out, &server)
             }
             (None, stmpc_apps::output::checkpoint::FamilyFormat::Npz) => {
                 stmpc_apps::output::family_npz::family_npz(&g, &system, certify, &out)

@@ -249,7 +249,7 @@ pub struct ClassDesign {
 }
 
 /// The design of class `c` before anything is computed (the service's client submits
-/// it, [`crate::fleet_client`]).
+/// it, [`crate::serve::fleet_client`]).
 ///
 /// # Errors
 /// The class's model, or a vehicle with no equilibrium at `r(0)`.

@@ -30,7 +30,7 @@ pub struct PrecomputePoint {
 }
 
 /// The fleet's classes designed by a `stmpc serve` server on `127.0.0.1:0` (a fresh
-/// database) as [`crate::fleet_client::design_classes_remote`] does it: the canonical
+/// database) as [`crate::serve::fleet_client::design_classes_remote`] does it: the canonical
 /// designs prepared here (LQR, `T⁰`), one `POST /v1/fleets`, every job followed, every
 /// family fetched as JSON and loaded.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -143,15 +143,16 @@ fn through_server(
     cfg.workers = workers;
     cfg.queue_capacity = cfg.queue_capacity.max(s.fleet.classes.len());
     let server = stmpc_service::start(cfg, None)?;
-    let remote = crate::fleet_client::Remote {
+    let remote = crate::serve::fleet_client::Remote {
         url: server.url(),
         token: None,
         timeout: std::time::Duration::from_secs(3600),
     };
     let timed = |what: &str| -> Result<f64> {
         let start = Instant::now();
-        let designed = crate::fleet_client::design_classes_remote(s, &remote, &mut |_, _| {})
-            .with_context(|| format!("{what} submission"))?;
+        let designed =
+            crate::serve::fleet_client::design_classes_remote(s, &remote, &mut |_, _| {})
+                .with_context(|| format!("{what} submission"))?;
         anyhow::ensure!(
             designed.len() == s.fleet.classes.len(),
             "{what}: {} classes",
@@ -162,7 +163,7 @@ fn through_server(
     let cold_s = timed("cold")?;
     let warm_s = timed("warm")?;
     let start = Instant::now();
-    let spec = crate::fleet_client::fleet_spec(s)?;
+    let spec = crate::serve::fleet_client::fleet_spec(s)?;
     let warm_prepare_s = start.elapsed().as_secs_f64();
     let body = serde_json::to_vec(&spec)?;
     let client = stmpc_service::client::Client::new(&remote.url, None);

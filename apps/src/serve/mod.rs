@@ -1,22 +1,28 @@
-//! The service glue of the `stmpc` binary: `stmpc serve` (the server of
+//! The service side of the `stmpc` binary: `stmpc serve` (the server of
 //! [`stmpc_service`] with this crate's scenario files accepted through
-//! [`ScenarioTranslator`]), `stmpc family --server URL` (the same family computed and
-//! cached by a server); the local `stmpc family --format npz` is
-//! [`crate::output::family_npz`].
+//! [`ScenarioTranslator`]) and the clients that have a server compute for them:
+//!
+//! * [`family_client`]: `stmpc family --server URL` (the same family computed and
+//!   cached by a server); the local `stmpc family --format npz` is
+//!   [`crate::output::family_npz`].
+//! * [`fleet_client`]: `stmpc fleet --server URL` (the fleet's classes designed by a
+//!   server).
 //!
 //! A client finds its token in the file given by `--token-file`, else in the file named
-//! by `STMPC_TOKEN_FILE` (or in `STMPC_TOKEN`).
+//! by `STMPC_TOKEN_FILE` (or in `STMPC_TOKEN`): [`client_token`].
 
 use crate::commands::Global;
-use crate::output::checkpoint::{family_file, write_atomic, FamilyFormat};
+use crate::scenario::limits;
 use crate::scenario::single::{Scenario, ScenarioError};
 use crate::scenario::vehicles::FleetScenario;
-use crate::scenario::{limits, single};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use stmpc_service::spec::{BodyFormat, DesignSpec, FleetSpec, Translator};
 use stmpc_service::{ApiError, ServerConfig};
+
+pub mod family_client;
+pub mod fleet_client;
 
 /// The options of `stmpc serve`.
 #[derive(Debug, Clone, clap::Args)]
@@ -68,11 +74,11 @@ impl Translator for ScenarioTranslator {
     }
 
     /// A fleet scenario file (TOML or JSON): each class as `stmpc fleet --server` sends
-    /// it ([`crate::fleet_client::fleet_spec`]; the classes' `T⁰` and checks are computed
+    /// it ([`crate::serve::fleet_client::fleet_spec`]; the classes' `T⁰` and checks are computed
     /// here, before the answer).
     fn fleet(&self, body: &str, format: BodyFormat) -> Result<FleetSpec, ApiError> {
         let s: FleetScenario = parsed(body, format, FleetScenario::validate)?;
-        crate::fleet_client::fleet_spec(&s)
+        crate::serve::fleet_client::fleet_spec(&s)
             .map_err(|e| ApiError::unprocessable("fleet", format!("{e:#}")))
     }
 }
@@ -163,68 +169,6 @@ pub fn client_token(file: Option<&Path>) -> Result<Option<String>> {
         return Ok(Some(stmpc_service::server::read_token_file(Path::new(&p))?));
     }
     Ok(std::env::var("STMPC_TOKEN").ok())
-}
-
-/// Where `stmpc family --server` asks, and for how long.
-#[derive(Debug, Clone)]
-pub struct FamilyServer {
-    /// The server's URL.
-    pub url: String,
-    /// The bearer token.
-    pub token: Option<String>,
-    /// `--timeout`: every connect and read and the whole wait end within it (`None`:
-    /// 60 s per request and up to a day for the job).
-    pub timeout: Option<f64>,
-}
-
-/// `stmpc family --server URL`: the scenario is sent as TOML, the job followed, the
-/// family fetched in `format` and checked against the design the scenario stands for
-/// ([`submitted_spec`], [`stmpc_service::client::check_family`]: the hash, the file,
-/// the system, the settings, the controller) before it is written to
-/// `OUT/family.json` or `OUT/family.npz`.
-pub fn family_remote(
-    cli: &Global,
-    system: &Path,
-    format: FamilyFormat,
-    out: &Path,
-    server: &FamilyServer,
-) -> Result<()> {
-    let mut lim = limits::Limits::default();
-    lim.apply_all(&cli.limits)?;
-    let text = limits::read_input(system, &lim, limits::TOML_BYTES_PER_BYTE)?;
-    let scenario = single::Scenario::from_toml_with(&text, &cli.limits)?;
-    let spec = submitted_spec(&scenario)?;
-    let (client, wait) = match server.timeout {
-        Some(t) => (
-            stmpc_service::client::Client::with_timeout(&server.url, server.token.clone(), t)?,
-            std::time::Duration::try_from_secs_f64(t).with_context(|| format!("--timeout {t}"))?,
-        ),
-        None => (
-            stmpc_service::client::Client::new(&server.url, server.token.clone()),
-            std::time::Duration::from_secs(24 * 3600),
-        ),
-    };
-    let (hash, bytes, _) = client.checked_design(
-        &spec,
-        text.as_bytes(),
-        BodyFormat::Toml,
-        format == FamilyFormat::Npz,
-        wait,
-        &mut |_| {},
-    )?;
-    let server = &server.url;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let file = out.join(family_file(format));
-    write_atomic(&file, &bytes)?;
-    if cli.json {
-        println!(
-            "{}",
-            serde_json::json!({ "hash": hash, "file": file, "server": server })
-        );
-    } else {
-        println!("{hash}: wrote {} from {server}", file.display());
-    }
-    Ok(())
 }
 
 #[cfg(test)]
