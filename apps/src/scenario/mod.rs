@@ -9,9 +9,9 @@
 //! * [`random_fleet`]: the seeded random fleets of `stmpc fleet --random` and the
 //!   scaling studies.
 //! * [`parse`]: TOML to the typed schemas, errors with the field path, line and column.
-//! * [`template`]: the annotated templates of `stmpc scenario template`, and [`schema`]:
-//!   the keys each schema accepts, read from the types (the templates' and
-//!   `docs/scenarios.md`'s test).
+//! * [`template`]: the annotated templates of `stmpc scenario template`, and
+//!   [`schema_keys`]: the keys each schema accepts, read from the types (the templates'
+//!   and `docs/scenarios.md`'s test).
 //! * [`limits`]: the resource budget every scenario is checked against before anything
 //!   large is allocated.
 
@@ -27,7 +27,7 @@ pub mod limits;
 pub mod network;
 pub mod parse;
 pub mod random_fleet;
-pub mod schema;
+pub mod schema_keys;
 pub mod single;
 pub mod template;
 pub mod vehicles;

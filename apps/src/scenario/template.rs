@@ -1,8 +1,8 @@
 //! Annotated scenario templates, printed by `stmpc scenario template [grid|fleet|ieee39]`:
 //! every key of the schema with its default (or "required") and its meaning, as a file
 //! that loads and runs as it is. The reference with the reasons is `docs/scenarios.md`;
-//! a test walks each schema ([`crate::scenario::schema::keys`]) and checks that every key
-//! appears in its template and in the reference.
+//! a test walks each schema ([`crate::scenario::schema_keys::keys`]) and checks that
+//! every key appears in its template and in the reference.
 //!
 //! Entry points: [`Template`], [`Template::text`].
 

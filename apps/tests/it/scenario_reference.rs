@@ -1,11 +1,11 @@
 //! The scenario reference against the schemas: every key a loader accepts (walked from
-//! the types by `stmpc_apps::scenario::schema::keys`, not listed by hand) appears in its
-//! annotated template (`stmpc scenario template …`) and in `docs/scenarios.md`; each
-//! template loads through its loader as it is.
+//! the types by `stmpc_apps::scenario::schema_keys::keys`, not listed by hand) appears
+//! in its annotated template (`stmpc scenario template …`) and in `docs/scenarios.md`;
+//! each template loads through its loader as it is.
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 use stmpc_apps::scenario::network::Ieee39Scenario;
-use stmpc_apps::scenario::schema::{keys, Key};
+use stmpc_apps::scenario::schema_keys::{keys, Key};
 use stmpc_apps::scenario::single::Scenario;
 use stmpc_apps::scenario::template::Template;
 use stmpc_apps::scenario::vehicles::FleetScenario;
