@@ -1,8 +1,8 @@
 //! Annotated scenario templates, printed by `stmpc scenario template [grid|fleet|ieee39]`:
 //! every key of the schema with its default (or "required") and its meaning, as a file
 //! that loads and runs as it is. The reference with the reasons is `docs/scenarios.md`;
-//! a test walks each schema ([`crate::scenario::schema::keys`]) and checks that every key
-//! appears in its template and in the reference.
+//! a test walks each schema ([`crate::scenario::schema_keys::keys`]) and checks that
+//! every key appears in its template and in the reference.
 //!
 //! Entry points: [`Template`], [`Template::text`].
 
@@ -13,10 +13,10 @@ pub enum Template {
     /// ([`Scenario`](crate::scenario::single::Scenario)).
     Grid,
     /// A fleet: `stmpc fleet`
-    /// ([`FleetScenario`](crate::scenario::fleet::FleetScenario)).
+    /// ([`FleetScenario`](crate::scenario::vehicles::FleetScenario)).
     Fleet,
     /// The 10-generator network: `stmpc grid --network ieee39`
-    /// ([`Ieee39Scenario`](crate::studies::ieee39::Ieee39Scenario)).
+    /// ([`Ieee39Scenario`](crate::scenario::network::Ieee39Scenario)).
     Ieee39,
 }
 

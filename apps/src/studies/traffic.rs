@@ -7,7 +7,7 @@
 //! in parallel (rayon).
 
 use crate::scenario::dynamics::mat;
-use crate::scenario::fleet::{DisturbanceKind, FleetScenario, StopRule};
+use crate::scenario::vehicles::{DisturbanceKind, FleetScenario, StopRule};
 use anyhow::{bail, Context, Result};
 use faer::Mat;
 use rand::rngs::StdRng;
@@ -249,7 +249,7 @@ pub struct ClassDesign {
 }
 
 /// The design of class `c` before anything is computed (the service's client submits
-/// it, [`crate::fleet_client`]).
+/// it, [`crate::serve::fleet_client`]).
 ///
 /// # Errors
 /// The class's model, or a vehicle with no equilibrium at `r(0)`.
