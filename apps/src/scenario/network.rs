@@ -276,14 +276,9 @@ impl Ieee39Scenario {
         if !(n.alpha > 0.0 && n.alpha < 1.0) {
             bail!("network.alpha: {} must lie in (0, 1)", n.alpha);
         }
-        if n.max_sets == 0 {
-            bail!("network.max_sets: must be at least 1");
-        }
+        crate::scenario::single::check_family_counts("network", n.max_sets, n.facet_cap)?;
         s.limits
             .cap("network.max_sets", n.max_sets as u128, "sets", Cap::Sets)?;
-        if n.facet_cap == 0 {
-            bail!("network.facet_cap: must be at least 1");
-        }
         nonneg("e_pa", n.e_pa)?;
         for (k, v) in n.d_p.iter().enumerate() {
             nonneg(&format!("d_p[{k}]"), *v)?;

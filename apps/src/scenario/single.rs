@@ -405,6 +405,29 @@ pub(crate) fn matrix(
     Ok((r, c))
 }
 
+/// The `max_sets` and `facet_cap` of a fleet's or a network's table, checked by the
+/// engine's rules for the family settings they become ([`FamilySettings::validate`]);
+/// errors name `{table}.max_sets` and `{table}.facet_cap`.
+pub(crate) fn check_family_counts(
+    table: &str,
+    max_sets: usize,
+    facet_cap: usize,
+) -> Result<(), ScenarioError> {
+    FamilySettings {
+        max_sets,
+        facet_cap,
+        ..FamilySettings::default()
+    }
+    .validate()
+    .map_err(|e| {
+        let e = setting_error(e, table);
+        match e.path.strip_prefix("family.") {
+            Some(key) => err(&format!("{table}.{key}"), e.reason),
+            None => e,
+        }
+    })
+}
+
 /// An engine error about a setting as a scenario error at the key's path (the engine's
 /// paths are the scenario's, except that `[terminal]` writes the mRPI's α target
 /// `alpha`).

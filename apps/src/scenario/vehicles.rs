@@ -537,12 +537,7 @@ impl FleetScenario {
                 format!("sampling time {} must be positive", f.T_s),
             ));
         }
-        if f.max_sets == 0 {
-            return Err(err("fleet.max_sets", "must be at least 1"));
-        }
-        if f.facet_cap == 0 {
-            return Err(err("fleet.facet_cap", "must be at least 1"));
-        }
+        crate::scenario::single::check_family_counts("fleet", f.max_sets, f.facet_cap)?;
         f.model.validate("fleet.model")?;
         if f.classes.is_empty() {
             return Err(err("fleet.classes", "at least one class is needed"));

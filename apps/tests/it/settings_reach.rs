@@ -8,7 +8,7 @@
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 use serde_json::{json, Value};
-use stmpc_apps::scenario::schema::keys;
+use stmpc_apps::scenario::schema_keys::keys;
 use stmpc_apps::scenario::single::Scenario;
 use stmpc_apps::serve::submitted_spec;
 use stmpc_engine::family::FamilySettings;
