@@ -1539,24 +1539,29 @@ fn metric(c: &stmpc_service::client::Client, name: &str) -> u64 {
         .unwrap()
 }
 
-/// The real `stmpc serve` killed with SIGKILL in the middle of a job and started again on
-/// the same database: the job resumes from its checkpoints (none lost), finishes, and its
-/// family has the sets of an uninterrupted run in this process.
-#[test]
-fn a_killed_server_resumes_its_job_after_a_restart() {
-    const N: u64 = 600;
-    let dir = std::env::temp_dir().join(format!("stmpc-serve-kill-{}", std::process::id()));
+/// What [`kill_mid_job_and_restart`] saw.
+struct Resumed {
+    /// Sets checkpointed (`sets_done`) when the server was killed.
+    seen: u64,
+    /// `stmpc_resumed_sets_total` of the restarted server.
+    resumed: u64,
+    /// `stmpc_sets_computed_total` of the restarted server.
+    computed: u64,
+    /// The family the restarted server serves, and the same design built in this process
+    /// without interruption.
+    served: stmpc_engine::stored::StoredController,
+    local: stmpc_engine::stored::StoredController,
+}
+
+/// Submits `toml` to the real `stmpc serve`, kills it (SIGKILL) once `kill_after` sets are
+/// checkpointed, starts it again on the same database and waits for the job.
+fn kill_mid_job_and_restart(name: &str, toml: &str, kill_after: u64) -> Resumed {
+    let dir = std::env::temp_dir().join(format!("stmpc-serve-kill-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let token = dir.join("token.txt");
     std::fs::write(&token, "a-test-token-of-32-characters-ok\n").unwrap();
     let db = dir.join("s.db");
-    // the long fixture (X × 10⁴: the family never stops growing) cut to N sets
-    let fixture =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/long_family.toml");
-    let toml = std::fs::read_to_string(fixture)
-        .unwrap()
-        .replace("max_sets = 20000", &format!("max_sets = {N}"));
     let client = |url: &str| {
         stmpc_service::client::Client::new(url, Some("a-test-token-of-32-characters-ok".into()))
     };
@@ -1575,46 +1580,97 @@ fn a_killed_server_resumes_its_job_after_a_restart() {
         let st = c.get(&format!("/v1/jobs/{job}")).unwrap().json();
         let done = st["sets_done"].as_u64().unwrap_or(0);
         assert!(st["state"] == "queued" || st["state"] == "running", "{st}");
-        if done >= 20 {
+        if done >= kill_after {
             break done;
         }
         assert!(start.elapsed().as_secs() < 60, "{st}");
         std::thread::sleep(std::time::Duration::from_millis(1));
     };
     drop(server); // SIGKILL
-    let (_server, url) = ServeChild::start(&dir, &db, &token);
+    let (server, url) = ServeChild::start(&dir, &db, &token);
     let c = client(&url);
     c.wait_job(&job, std::time::Duration::from_secs(120), &mut |_| {})
         .unwrap();
-    let resumed = metric(&c, "stmpc_resumed_sets_total");
-    assert!(
-        resumed >= seen,
-        "{resumed} sets resumed, {seen} seen checkpointed before the kill"
-    );
-    assert!(resumed < N, "the job was finished before the kill");
-    // the last checkpointed set is computed again (its stopping rules run), then the rest
-    assert_eq!(metric(&c, "stmpc_sets_computed_total"), N - resumed + 1);
     let json = c.family(&hash, false).unwrap();
     let served =
         stmpc_engine::stored::StoredController::from_json_str(std::str::from_utf8(&json).unwrap())
             .unwrap();
-    let s = stmpc_apps::scenario::single::Scenario::from_toml(&toml).unwrap();
+    let s = stmpc_apps::scenario::single::Scenario::from_toml(toml).unwrap();
     let spec = stmpc_apps::serve::design_spec(&s).unwrap();
     let sys = stmpc_engine::LtiSystem::from_json(&spec.system).unwrap();
     let local = stmpc_engine::design::Design::from_settings(sys, &spec.settings)
         .unwrap()
         .build(&mut stmpc_engine::design::NoProgress)
         .unwrap();
-    let local = stmpc_engine::stored::StoredController::from_designed(&local);
-    assert_eq!(served.family.n() as u64, N);
+    let r = Resumed {
+        seen,
+        resumed: metric(&c, "stmpc_resumed_sets_total"),
+        computed: metric(&c, "stmpc_sets_computed_total"),
+        served,
+        local: stmpc_engine::stored::StoredController::from_designed(&local),
+    };
+    drop(server);
+    let _ = std::fs::remove_dir_all(&dir);
+    r
+}
+
+/// The real `stmpc serve` killed with SIGKILL in the middle of a job and started again on
+/// the same database: the job resumes from its checkpoints (none lost), finishes, and its
+/// family has the sets of an uninterrupted run in this process.
+#[test]
+fn a_killed_server_resumes_its_job_after_a_restart() {
+    const N: u64 = 600;
+    // the long fixture (X × 10⁴: the family never stops growing) cut to N sets
+    let fixture =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/long_family.toml");
+    let toml = std::fs::read_to_string(fixture)
+        .unwrap()
+        .replace("max_sets = 20000", &format!("max_sets = {N}"));
+    let r = kill_mid_job_and_restart("exact", &toml, 20);
     assert!(
-        served.family.sets == local.family.sets,
+        r.resumed >= r.seen,
+        "{} sets resumed, {} seen checkpointed before the kill",
+        r.resumed,
+        r.seen
+    );
+    assert!(r.resumed < N, "the job was finished before the kill");
+    // the last checkpointed set is computed again (its stopping rules run), then the rest
+    assert_eq!(r.computed, N - r.resumed + 1);
+    assert_eq!(r.served.family.n() as u64, N);
+    assert!(
+        r.served.family.sets == r.local.family.sets,
         "the sets differ from an uninterrupted run"
     );
-    assert!(served.family.tilde == local.family.tilde);
-    assert_eq!(served.design_hash, local.design_hash);
-    drop(_server);
-    let _ = std::fs::remove_dir_all(&dir);
+    assert!(r.served.family.tilde == r.local.family.tilde);
+    assert_eq!(r.served.design_hash, r.local.design_hash);
+}
+
+/// The same with a budgeted 4-D family (`vehicle4_coupled`, inner approximations under a
+/// facet budget): its checkpoints do not determine the state the recursion carries, so
+/// the restarted server computes the family again from T⁰ and serves the uninterrupted
+/// family, inner records included.
+#[test]
+fn a_killed_server_recomputes_a_budgeted_job_to_the_uninterrupted_family() {
+    const N: u64 = 30;
+    let scenario =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/vehicle4_coupled.toml");
+    let toml = std::fs::read_to_string(scenario).unwrap();
+    assert!(toml.contains(&format!("max_sets = {N}")) && toml.contains("facet_budget = 500"));
+    let r = kill_mid_job_and_restart("budget", &toml, 8);
+    assert!(r.seen >= 8 && r.seen < N, "{} sets before the kill", r.seen);
+    assert_eq!(r.resumed, 0, "a budgeted prefix is not resumed");
+    assert_eq!(r.computed, N, "computed again from T⁰");
+    let (served, local) = (&r.served.family, &r.local.family);
+    assert_eq!(served.n() as u64, N);
+    assert!(
+        served.sets == local.sets,
+        "the sets differ from an uninterrupted run"
+    );
+    assert!(served.tilde == local.tilde);
+    assert_eq!(served.inner, local.inner, "the inner records");
+    assert_eq!(served.nested, local.nested);
+    assert_eq!(served.status, local.status);
+    assert_eq!(r.served.design_hash, r.local.design_hash);
 }
 
 /// README.md and docs/*.md: (the path relative to the repository, the text).
