@@ -5,8 +5,8 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use stmpc_benches::seed::*;
-use stmpc_engine::design::{Design, NoProgress, TerminalSpec};
-use stmpc_engine::family::{controllable_family, FamilySettings, PreMethod};
+use stmpc_engine::design::{Design, TerminalSpec};
+use stmpc_engine::family::{FamilySettings, PreMethod};
 use stmpc_engine::lqr::lqr;
 use stmpc_engine::qp::QpBackend;
 use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
@@ -16,29 +16,29 @@ fn families(c: &mut Criterion) {
     let mut g = c.benchmark_group("family");
     g.sample_size(20);
     let grid = grid_system(0.1);
-    let (_, t0) = terminal(&grid, &faer::Mat::identity(2, 2));
+    let p = prepared(&grid, &faer::Mat::identity(2, 2));
     g.bench_function("grid_N219_planar", |b| {
-        b.iter(|| family(&grid, black_box(&t0), &FamilySettings::fixed(219)))
+        b.iter(|| family(black_box(&p), &FamilySettings::fixed(219)))
     });
     let lifted = FamilySettings {
         method: PreMethod::Lifted,
         ..FamilySettings::fixed(219)
     };
     g.bench_function("grid_N219_lifted_baseline", |b| {
-        b.iter(|| family(&grid, black_box(&t0), &lifted))
+        b.iter(|| family(black_box(&p), &lifted))
     });
     let veh = vehicle_system();
-    let (_, vt0) = terminal(&veh, &vehicle_q());
-    let s = waypoint_step_settings(&vt0, 2.56);
+    let vp = prepared(&veh, &vehicle_q());
+    let s = waypoint_step_settings(&vp.terminal.set, 2.56);
     g.bench_function("vehicle1_eq60_product", |b| {
-        b.iter(|| family(&veh, black_box(&vt0), &s))
+        b.iter(|| family(black_box(&vp), &s))
     });
     let sl = FamilySettings {
         method: PreMethod::Lifted,
         ..s.clone()
     };
     g.bench_function("vehicle1_eq60_general_4d", |b| {
-        b.iter(|| family(&veh, black_box(&vt0), &sl))
+        b.iter(|| family(black_box(&vp), &sl))
     });
     g.finish();
 }
@@ -92,19 +92,18 @@ fn terminal_sets(c: &mut Criterion) {
 fn online(c: &mut Criterion) {
     let mut g = c.benchmark_group("online_step");
     let grid = grid_system(0.1);
-    let (k, t0) = terminal(&grid, &faer::Mat::identity(2, 2));
-    let fam = family(&grid, &t0, &FamilySettings::fixed(219));
-    let veh = vehicle_system();
-    let (vk, vt0) = terminal(&veh, &vehicle_q());
-    let vfam = family(&veh, &vt0, &waypoint_step_settings(&vt0, 2.56));
-    for (name, sys, k, fam) in [
-        ("grid_m1", &grid, &k, fam),
-        ("vehicle1_m2", &veh, &vk, vfam),
-    ] {
+    let ctrl = controller(
+        &prepared(&grid, &faer::Mat::identity(2, 2)),
+        &FamilySettings::fixed(219),
+    );
+    let vp = prepared(&vehicle_system(), &vehicle_q());
+    let vctrl = controller(&vp, &waypoint_step_settings(&vp.terminal.set, 2.56));
+    for (name, designed) in [("grid_m1", ctrl), ("vehicle1_m2", vctrl)] {
         let states =
-            stmpc_engine::simulate::sample_states(fam.sets.last().unwrap(), 1024, 1).unwrap();
+            stmpc_engine::simulate::sample_states(designed.family().sets.last().unwrap(), 1024, 1)
+                .unwrap();
         for backend in [QpBackend::Dense, QpBackend::Clarabel] {
-            let ctrl = controller(sys, k, fam.clone()).with_backend(backend);
+            let ctrl = designed.clone().with_backend(backend);
             let mut i = 0;
             g.bench_function(format!("{name}_{backend:?}"), |b| {
                 b.iter(|| {
@@ -117,17 +116,15 @@ fn online(c: &mut Criterion) {
     g.finish();
 }
 
-/// `T⁰` of a benchmark system through the design pipeline (LQR `Q = I`, `R = I`,
-/// `TerminalSpec::auto()`), as `stmpc scale dimension` builds it.
-fn nd_terminal(sys: &stmpc_engine::LtiSystem) -> stmpc_geometry::HPolytope {
+/// A benchmark system's design up to `T⁰` (LQR `Q = I`, `R = I`, `TerminalSpec::auto()`),
+/// as `stmpc scale dimension` prepares it.
+fn nd_prepared(sys: &stmpc_engine::LtiSystem) -> stmpc_engine::design::Prepared {
     let (n, m) = (sys.n(), sys.m());
     Design::new(sys.clone())
         .lqr(faer::Mat::identity(n, n), faer::Mat::identity(m, m))
         .terminal(TerminalSpec::auto())
         .prepare()
         .unwrap()
-        .terminal
-        .set
 }
 
 /// Issue 13's family targets: `chain3`, 50 exact steps (≤ 1 s); `generator4`, 30 steps
@@ -139,16 +136,17 @@ fn nd_families(c: &mut Criterion) {
         (benchmarks::chain3().unwrap(), 50),
         (benchmarks::generator4().unwrap(), 30),
     ] {
-        let t0 = nd_terminal(&b.sys);
+        let p = nd_prepared(&b.sys);
         let s = FamilySettings {
             method: PreMethod::Minkowski,
             facet_cap: b.facet_cap,
             ..FamilySettings::fixed(steps)
         };
-        let once = controllable_family(&b.sys, &t0, &s, &mut |_| true).unwrap();
+        let p = p.with_family(s);
+        let once = p.compute_family().unwrap();
         eprintln!("{}: N = {} ({:?})", b.name, once.n(), once.status);
         g.bench_function(format!("{}_N{steps}_minkowski", b.name), |bch| {
-            bch.iter(|| controllable_family(&b.sys, black_box(&t0), &s, &mut |_| true).unwrap())
+            bch.iter(|| black_box(&p).compute_family().unwrap())
         });
     }
     g.finish();
@@ -166,7 +164,7 @@ fn online_nd(c: &mut Criterion) {
             .lqr(faer::Mat::identity(n, n), faer::Mat::identity(m, m))
             .terminal(TerminalSpec::auto())
             .family(family)
-            .build(&mut NoProgress)
+            .build()
             .unwrap()
             .controller
     };

@@ -126,9 +126,9 @@ pub fn vehicle1_lifted(s: usize) -> HPolytope {
 /// Engine fixtures: the seed's two systems and their designs.
 pub mod seed {
     use faer::Mat;
-    use stmpc_engine::controller::{Controller, Cost};
-    use stmpc_engine::design::Design;
-    use stmpc_engine::family::{controllable_family, Family, FamilySettings};
+    use stmpc_engine::controller::Controller;
+    use stmpc_engine::design::{Design, Prepared};
+    use stmpc_engine::family::{Family, FamilySettings};
     use stmpc_engine::LtiSystem;
     use stmpc_geometry::{Ball, HPolytope, LinearMap, MinkowskiSum};
 
@@ -144,14 +144,13 @@ pub mod seed {
 
     pub use stmpc_engine::seed::vehicle_q;
 
-    /// `(K, T⁰)` for a system (LQR with `R = I`, the mRPI outer approximation, and the
+    /// The design up to `T⁰` (LQR with `R = I`, the mRPI outer approximation, and the
     /// design's checks: [`stmpc_engine::design::Design::prepare`]).
-    pub fn terminal(sys: &LtiSystem, q: &Mat<f64>) -> (Mat<f64>, HPolytope) {
-        let p = Design::new(sys.clone())
+    pub fn prepared(sys: &LtiSystem, q: &Mat<f64>) -> Prepared {
+        Design::new(sys.clone())
             .lqr(q.clone(), Mat::identity(sys.m(), sys.m()))
             .prepare()
-            .unwrap();
-        (p.gain, p.terminal.set)
+            .unwrap()
     }
 
     /// Settings growing the vehicle family until `Tᴺ ⊇ B_δ ⊕ T⁰` (eq. (60)), so that every
@@ -167,21 +166,13 @@ pub mod seed {
         }
     }
 
-    /// A family and its controller.
-    pub fn controller(sys: &LtiSystem, k: &Mat<f64>, fam: Family) -> Controller {
-        Controller::new(
-            sys.clone(),
-            fam,
-            k.clone(),
-            vec![0.0; sys.n()],
-            vec![0.0; sys.m()],
-            Cost::FASTEST,
-        )
-        .unwrap()
+    /// The design's controller with these family settings.
+    pub fn controller(p: &Prepared, s: &FamilySettings) -> Controller {
+        p.with_family(s.clone()).build().unwrap().controller
     }
 
     /// The family with settings.
-    pub fn family(sys: &LtiSystem, t0: &HPolytope, s: &FamilySettings) -> Family {
-        controllable_family(sys, t0, s, &mut |_| true).unwrap()
+    pub fn family(p: &Prepared, s: &FamilySettings) -> Family {
+        p.with_family(s.clone()).compute_family().unwrap()
     }
 }

@@ -2,7 +2,7 @@
 //! certified controller in one builder (`cargo run --release -p stmpc-engine --example design`).
 
 use faer::Mat;
-use stmpc_engine::design::{Design, NoProgress};
+use stmpc_engine::design::Design;
 use stmpc_engine::family::FamilySettings;
 use stmpc_engine::{disturbance::Disturbance, seed::grid_continuous, LtiSystem};
 use stmpc_geometry::{AxisBox, HPolytope};
@@ -21,7 +21,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
         .require(HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8])?)
         .family(FamilySettings::fixed(219))
-        .build(&mut NoProgress)?;
+        .build()?;
     // the online step: the set index l(t), the input, how it was obtained
     let decision = designed.controller.step(&[150.0, 0.0])?;
     // README: end
@@ -49,7 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
                     .require(HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8])?)
                     .family(FamilySettings::fixed(219))
-                    .build(&mut NoProgress)?;
+                    .build()?;
                 Ok(t.elapsed().as_secs_f64())
             })
             .collect::<Result<_, Box<dyn std::error::Error>>>()?;

@@ -35,9 +35,10 @@
 //! ## Entry points
 //! * [`Design::new`] → [`Design::lqr`] or [`Design::gain`], [`Design::terminal`],
 //!   [`Design::require`], [`Design::family`], [`Design::contains_plus_terminal`],
-//!   [`Design::equilibrium`], [`Design::cost`] → [`Design::build`] → [`Designed`]; or
-//!   [`Design::prepare`] → [`Prepared`] (checks, `K`, `T⁰`) → [`Prepared::build`] to time
-//!   or vary the family.
+//!   [`Design::equilibrium`], [`Design::cost`] → [`Design::build`] (or
+//!   [`Design::build_with`] a progress) → [`Designed`]; or [`Design::prepare`] →
+//!   [`Prepared`] (checks, `K`, `T⁰`) → [`Prepared::build`], and, to time or vary the
+//!   family from one `T⁰`, [`Prepared::with_family`] → [`Prepared::compute_family`].
 //! * [`Design::from_settings`]: the builder again from a system and [`DesignSettings`].
 //! * [`DesignProgress`] (per-stage hooks; [`NoProgress`] for none).
 //!
@@ -51,7 +52,7 @@ pub use settings::{DesignSettings, GainSettings};
 
 use crate::controller::{Controller, Cost};
 use crate::family::{
-    controllable_family_resumed, FamilyPrefix, FamilyProgress, FamilySettings, FamilyStatus,
+    controllable_family_resumed, Family, FamilyPrefix, FamilyProgress, FamilySettings, FamilyStatus,
 };
 use crate::lqr::{lqr, Lqr};
 use crate::terminal::{
@@ -353,13 +354,13 @@ impl Design {
     /// use std::sync::Arc;
     /// let sys = grid_generator(0.1)?;
     /// // a stop requested from the start: the terminal set does not get computed
-    /// let r = Design::new(sys.clone()).stop_when(Arc::new(|| true)).build(&mut NoProgress);
+    /// let r = Design::new(sys.clone()).stop_when(Arc::new(|| true)).build();
     /// assert!(matches!(r, Err(EngineError::Stopped { reason: StopReason::Requested, .. })));
     /// // requested after T⁰: the family stops and keeps T⁰
     /// let p = Design::new(sys).family(FamilySettings::fixed(50)).prepare()?;
     /// let mut p = p;
     /// p.family.stop = Some(Arc::new(|| true));
-    /// let d = p.build(&mut NoProgress)?;
+    /// let d = p.build()?;
     /// assert_eq!((d.family.status, d.family.n), (FamilyStatus::Interrupted, 0));
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
@@ -389,10 +390,10 @@ impl Design {
     ///     Disturbance::Box(AxisBox::symmetric(&[0.01, 0.01])?))?;
     /// // any position at rest is an equilibrium of the double integrator
     /// let d = Design::new(sys.clone()).equilibrium(vec![3.0, 0.0], vec![0.0])
-    ///     .family(FamilySettings::fixed(3)).build(&mut NoProgress)?;
+    ///     .family(FamilySettings::fixed(3)).build()?;
     /// assert_eq!(d.controller.step(&[3.0, 0.0])?.index, 0);
     /// // moving is not
-    /// assert!(Design::new(sys).equilibrium(vec![0.0, 1.0], vec![0.0]).build(&mut NoProgress).is_err());
+    /// assert!(Design::new(sys).equilibrium(vec![0.0, 1.0], vec![0.0]).build().is_err());
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn equilibrium(mut self, x_eq: Vec<f64>, u_eq: Vec<f64>) -> Self {
@@ -407,21 +408,31 @@ impl Design {
     }
 
     /// Runs the whole design (module docs): [`Design::prepare`], then
-    /// [`Prepared::build`].
+    /// [`Prepared::build`]; [`Design::build_with`] reports progress.
     ///
     /// # Errors
-    /// [`EngineError::Design`] naming the stage that failed, with its error inside;
-    /// [`EngineError::DesignStopped`] if `progress.terminal` returned `false`.
-    pub fn build<P: DesignProgress + ?Sized>(self, progress: &mut P) -> Result<Designed> {
+    /// [`EngineError::Design`] naming the stage that failed, with its error inside.
+    pub fn build(self) -> Result<Designed> {
+        self.build_with(&mut NoProgress)
+    }
+
+    /// [`Design::build`] reporting to `progress`: `T⁰` once it passed the requirements,
+    /// then every set (a closure `|p: &FamilyProgress| -> bool` is a progress too).
+    ///
+    /// # Errors
+    /// As [`Design::build`]; [`EngineError::DesignStopped`] if `progress.terminal`
+    /// returned `false`.
+    pub fn build_with<P: DesignProgress + ?Sized>(self, progress: &mut P) -> Result<Designed> {
         let prepared = self.prepare()?;
         if !progress.terminal(&prepared.terminal) {
             return Err(EngineError::DesignStopped);
         }
-        prepared.build(progress)
+        prepared.build_with(progress)
     }
 
     /// Steps 1–5 of the module docs: the checks, `K` and `T⁰`, without the family (for
-    /// benches and studies that time or vary the family on their own).
+    /// benches and studies that time or vary the family: [`Prepared::with_family`],
+    /// [`Prepared::compute_family`]).
     ///
     /// # Errors
     /// [`EngineError::Design`] naming the stage that failed, with its error inside.
@@ -686,7 +697,9 @@ fn at(stage: DesignStage) -> impl Fn(EngineError) -> EngineError {
 }
 
 /// A design whose checks held and whose `K` and `T⁰` exist ([`Design::prepare`]); the
-/// family settings include the `S ⊕ T⁰` targets.
+/// family settings include the `S ⊕ T⁰` targets. Nothing here consumes it: one `T⁰`
+/// serves any number of families and controllers.
+#[derive(Clone)]
 pub struct Prepared {
     /// The system.
     pub sys: LtiSystem,
@@ -708,47 +721,95 @@ pub struct Prepared {
 }
 
 impl Prepared {
+    /// The same design with other family settings (they replace the prepared ones, the
+    /// `S ⊕ T⁰` targets included; a time budget in them counts from the start of each
+    /// computation).
+    pub fn with_family(&self, settings: FamilySettings) -> Prepared {
+        Prepared {
+            family: settings,
+            ..self.clone()
+        }
+    }
+
+    /// Step 6 of the module docs alone: the family from `T⁰` ([`Prepared::build`] makes
+    /// the controller too).
+    ///
+    /// # Errors
+    /// [`EngineError::Design`] at [`DesignStage::Family`].
+    pub fn compute_family(&self) -> Result<Family> {
+        self.compute_family_with(&mut NoProgress)
+    }
+
+    /// [`Prepared::compute_family`] reporting every set to `progress`.
+    ///
+    /// # Errors
+    /// As [`Prepared::compute_family`].
+    pub fn compute_family_with<P: DesignProgress + ?Sized>(
+        &self,
+        progress: &mut P,
+    ) -> Result<Family> {
+        self.family_from(None, progress)
+    }
+
+    fn family_from<P: DesignProgress + ?Sized>(
+        &self,
+        prefix: Option<FamilyPrefix>,
+        progress: &mut P,
+    ) -> Result<Family> {
+        let design_sys = design_system(&self.sys, &self.family).map_err(at(DesignStage::Family))?;
+        controllable_family_resumed(
+            &design_sys,
+            &self.terminal.set,
+            &self.family,
+            prefix,
+            &mut |p| progress.set(&p),
+        )
+        .map_err(at(DesignStage::Family))
+    }
+
     /// Steps 6–7 of the module docs: the family and the controller.
     ///
     /// # Errors
     /// [`EngineError::Design`] at [`DesignStage::Family`] or [`DesignStage::Controller`].
-    pub fn build<P: DesignProgress + ?Sized>(self, progress: &mut P) -> Result<Designed> {
+    pub fn build(&self) -> Result<Designed> {
+        self.build_resumed(None, &mut NoProgress)
+    }
+
+    /// [`Prepared::build`] reporting every set to `progress`.
+    ///
+    /// # Errors
+    /// As [`Prepared::build`].
+    pub fn build_with<P: DesignProgress + ?Sized>(&self, progress: &mut P) -> Result<Designed> {
         self.build_resumed(None, progress)
     }
 
-    /// [`Prepared::build`] continuing from the sets of an interrupted run
+    /// [`Prepared::build_with`] continuing from the sets of an interrupted run
     /// ([`crate::family::controllable_family_resumed`]: a prefix that does not fit is
     /// ignored).
     ///
     /// # Errors
     /// As [`Prepared::build`].
     pub fn build_resumed<P: DesignProgress + ?Sized>(
-        self,
+        &self,
         prefix: Option<FamilyPrefix>,
         progress: &mut P,
     ) -> Result<Designed> {
-        let mut settings = self.settings;
+        let mut settings = self.settings.clone();
         settings.family = self.family.record();
         settings.support_targets = self.family.contains_sets.len();
         settings.cost = self.cost;
         let clock = std::time::Instant::now();
-        let t0 = &self.terminal.set;
-        let design_sys = design_system(&self.sys, &self.family).map_err(at(DesignStage::Family))?;
-        let family = controllable_family_resumed(&design_sys, t0, &self.family, prefix, &mut |p| {
-            progress.set(&p)
-        })
-        .map_err(at(DesignStage::Family))?;
+        let family = self.family_from(prefix, progress)?;
         let family_seconds = clock.elapsed().as_secs_f64();
         let summary = FamilySummary {
             status: family.status.clone(),
             n: family.n(),
             facets: [family.sets[0].n_rows(), family.sets[family.n()].n_rows()],
         };
-        let k = self.gain;
         let controller = Controller::new(
-            self.sys,
+            self.sys.clone(),
             family,
-            k.clone(),
+            self.gain.clone(),
             settings.x_eq.clone(),
             settings.u_eq.clone(),
             self.cost,
@@ -756,12 +817,12 @@ impl Prepared {
         .map_err(at(DesignStage::Controller))?;
         Ok(Designed {
             controller,
-            terminal: self.terminal,
-            gain: k,
-            lqr: self.lqr,
+            terminal: self.terminal.clone(),
+            gain: self.gain.clone(),
+            lqr: self.lqr.clone(),
             family: summary,
             report: DesignReport {
-                checks: self.checks,
+                checks: self.checks.clone(),
                 family_seconds,
             },
             settings,
@@ -945,7 +1006,7 @@ mod tests {
     fn builds_a_controller_with_margins() -> Result<()> {
         let d = Design::new(double_integrator(2.0)?)
             .family(FamilySettings::fixed(5))
-            .build(&mut NoProgress)?;
+            .build()?;
         assert_eq!(d.family.n, 5);
         assert_eq!(d.family.status, FamilyStatus::ReachedN);
         assert!(d.lqr.is_some());
@@ -958,9 +1019,7 @@ mod tests {
     #[test]
     fn xi_too_small_is_refused_with_the_row_and_margin() -> Result<()> {
         let xi = HPolytope::from_box(&[-1e-4, -1e-4], &[1e-4, 1e-4])?;
-        let r = Design::new(double_integrator(2.0)?)
-            .require(xi)
-            .build(&mut NoProgress);
+        let r = Design::new(double_integrator(2.0)?).require(xi).build();
         let msg = r.as_ref().err().map(|e| e.to_string()).unwrap_or_default();
         assert_eq!(stage(r), Some(DesignStage::Requirements), "{msg}");
         assert!(msg.contains("T⁰ ⊄ Ξ: violated by"), "{msg}");
@@ -969,7 +1028,7 @@ mod tests {
 
     #[test]
     fn gain_leaving_u_is_refused() -> Result<()> {
-        let r = Design::new(double_integrator(1e-3)?).build(&mut NoProgress);
+        let r = Design::new(double_integrator(1e-3)?).build();
         let msg = r.as_ref().err().map(|e| e.to_string()).unwrap_or_default();
         assert!(
             msg.contains("K·T⁰ ⊄ U") || msg.contains("no robust control invariant"),
@@ -981,13 +1040,9 @@ mod tests {
     #[test]
     fn given_gain_must_have_the_right_shape_and_stabilise() -> Result<()> {
         let sys = double_integrator(2.0)?;
-        let r = Design::new(sys.clone())
-            .gain(Mat::zeros(2, 2))
-            .build(&mut NoProgress);
+        let r = Design::new(sys.clone()).gain(Mat::zeros(2, 2)).build();
         assert_eq!(stage(r), Some(DesignStage::Gain));
-        let r = Design::new(sys)
-            .gain(Mat::zeros(1, 2))
-            .build(&mut NoProgress);
+        let r = Design::new(sys).gain(Mat::zeros(1, 2)).build();
         assert_eq!(stage(r), Some(DesignStage::Terminal));
         Ok(())
     }
@@ -1002,7 +1057,7 @@ mod tests {
             Disturbance::Box(AxisBox::symmetric(&[0.01])?),
         )?;
         assert_eq!(
-            stage(Design::new(sys).build(&mut NoProgress)),
+            stage(Design::new(sys).build()),
             Some(DesignStage::Equilibrium)
         );
         Ok(())
@@ -1050,7 +1105,7 @@ mod tests {
     #[test]
     fn the_time_budget_and_a_stop_request_stop_the_terminal_set() -> Result<()> {
         let d = vehicle4_mrpi()?.time_budget(Some(0.3));
-        let r = bounded(move || d.build(&mut NoProgress).map(|_| ()));
+        let r = bounded(move || d.build().map(|_| ()));
         match r {
             Err(EngineError::Stopped {
                 stage: DesignStage::Terminal,
@@ -1068,7 +1123,7 @@ mod tests {
             std::thread::sleep(std::time::Duration::from_millis(300));
             flag.store(true, std::sync::atomic::Ordering::Relaxed);
         });
-        let r = bounded(move || d.build(&mut NoProgress).map(|_| ()));
+        let r = bounded(move || d.build().map(|_| ()));
         let _ = setter.join();
         match r {
             Err(
@@ -1096,12 +1151,12 @@ mod tests {
                 true
             }
         }
-        let r = Design::new(double_integrator(2.0)?).build(&mut Stop);
+        let r = Design::new(double_integrator(2.0)?).build_with(&mut Stop);
         assert!(matches!(r, Err(EngineError::DesignStopped)));
         let mut seen = 0;
         Design::new(double_integrator(2.0)?)
             .family(FamilySettings::fixed(3))
-            .build(&mut |_: &FamilyProgress<'_>| {
+            .build_with(&mut |_: &FamilyProgress<'_>| {
                 seen += 1;
                 true
             })?;

@@ -484,14 +484,22 @@ impl StoredController {
     }
 
     /// Designs the stored controller again: [`Design::from_settings`] on the stored
-    /// system and [`StoredController::design_settings`], then [`Design::build`]
-    /// (compare the result with [`StoredController::compare`]).
+    /// system and [`StoredController::design_settings`], then [`Design::build`] (compare
+    /// the result with [`StoredController::compare`]).
     ///
     /// # Errors
     /// [`EngineError::Format`] when the file has no design settings (format version 2,
     /// or stored with [`StoredController::from_controller`]) or settings that cannot be
     /// rebuilt; the system's validation errors; the design's errors.
-    pub fn rebuild<P: DesignProgress + ?Sized>(&self, progress: &mut P) -> Result<Designed> {
+    pub fn rebuild(&self) -> Result<Designed> {
+        self.rebuild_with(&mut crate::design::NoProgress)
+    }
+
+    /// [`StoredController::rebuild`] reporting to `progress`.
+    ///
+    /// # Errors
+    /// As [`StoredController::rebuild`].
+    pub fn rebuild_with<P: DesignProgress + ?Sized>(&self, progress: &mut P) -> Result<Designed> {
         let Some(settings) = &self.design_settings else {
             return Err(EngineError::Format(format!(
                 "design_settings: missing (format_version {}; files of format_version 3 written from a design have them): this controller cannot be rebuilt",
@@ -499,7 +507,7 @@ impl StoredController {
             )));
         };
         let sys = LtiSystem::from_json(&self.system)?;
-        Design::from_settings(sys, settings)?.build(progress)
+        Design::from_settings(sys, settings)?.build_with(progress)
     }
 
     /// Writes JSON.

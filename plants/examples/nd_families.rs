@@ -4,8 +4,8 @@
 //! `cargo run --release -p stmpc-plants --example nd_families [NAME] [--no-lifted]`.
 
 use std::time::Instant;
-use stmpc_engine::design::{Design, NoProgress, TerminalSpec};
-use stmpc_engine::family::{controllable_family, FamilySettings, PreMethod};
+use stmpc_engine::design::{Design, TerminalSpec};
+use stmpc_engine::family::{FamilyProgress, FamilySettings, PreMethod};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let only: Option<String> = std::env::args().nth(1);
@@ -23,12 +23,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let d = Design::new(b.sys.clone())
             .lqr(faer::Mat::identity(n, n), faer::Mat::identity(m, m))
             .terminal(TerminalSpec::auto())
-            .family(FamilySettings {
-                facet_cap: b.facet_cap,
-                ..FamilySettings::fixed(1)
-            })
-            .build(&mut NoProgress)?;
-        let t0 = d.controller.family().sets[0].clone();
+            .prepare()?;
         println!(
             "{}: n = {n}, m = {m}, T⁰ {:?} with {} facets in {:.2} s",
             b.name,
@@ -44,11 +39,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             };
             let t = Instant::now();
             let mut last = Instant::now();
-            let fam = controllable_family(&b.sys, &t0, &settings, &mut |_| {
-                let slow = last.elapsed().as_secs_f64() > 20.0;
-                last = Instant::now();
-                !slow
-            })?;
+            let fam = d
+                .with_family(settings)
+                .compute_family_with(&mut |_: &FamilyProgress<'_>| {
+                    let slow = last.elapsed().as_secs_f64() > 20.0;
+                    last = Instant::now();
+                    !slow
+                })?;
             let facets: Vec<usize> = fam.sets.iter().map(|s| s.n_rows()).collect();
             println!(
                 "  {method:?}: N = {} in {:.3} s, status {:?}, facets {:?}",

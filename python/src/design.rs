@@ -467,7 +467,7 @@ fn build(
         RustDesign::from_settings(sys, &settings).and_then(|d| {
             d.time_budget(time_budget_s)
                 .stop_when(std::sync::Arc::new(move || watch.pending()))
-                .build(&mut prog)
+                .build_with(&mut prog)
         })
     })?;
     let ctrl_c = signals.take();

@@ -100,7 +100,7 @@ pub fn design_with_stages(
         progress,
         error: None,
     };
-    let built = design.build(&mut hooks);
+    let built = design.build_with(&mut hooks);
     if let Some(e) = hooks.error {
         return Err(match &built {
             Ok(d) => e.context(format!("family stopped after T^{}", d.family.n)),

@@ -30,7 +30,7 @@ use faer::Mat;
 use rayon::prelude::*;
 use serde::Serialize;
 use stmpc_engine::controller::{Controller, Cost, Mode, OutsidePolicy};
-use stmpc_engine::design::{Design, DesignStage, NoProgress, TerminalSpec};
+use stmpc_engine::design::{Design, DesignStage, TerminalSpec};
 use stmpc_engine::disturbance::{compose_error_sources, Disturbance};
 use stmpc_engine::family::FamilySettings;
 use stmpc_engine::plant::{ClosedLoop, Policy, Run, RunStatus};
@@ -171,7 +171,7 @@ fn design(net: &Network, s: &NetworkSpec) -> Result<Vec<(Controller, f64)>> {
                     ..Default::default()
                 })
                 .cost(Cost::FASTEST)
-                .build(&mut NoProgress)
+                .build()
                 .map_err(|e| unit_design_error(&what, e))?;
             let c = designed
                 .controller

@@ -15,7 +15,7 @@ use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use serde::Serialize;
 use stmpc_engine::controller::Cost;
-use stmpc_engine::design::{Design, DesignStage, NoProgress, TerminalSpec};
+use stmpc_engine::design::{Design, DesignStage, TerminalSpec};
 use stmpc_engine::family::{FamilySettings, FamilyStatus};
 use stmpc_engine::lqr::fit_weights;
 use stmpc_engine::terminal::MrpiSettings;
@@ -305,7 +305,7 @@ fn design_class(s: &FleetScenario, c: usize) -> Result<(VehicleClass, ClassSumma
     let cd = class_design(s, c)?;
     let designed = cd
         .design
-        .build(&mut NoProgress)
+        .build()
         .map_err(|e| class_design_error(&cd.path, e))?;
     let family_ms = 1e3 * designed.report.family_seconds;
     class_from(s, c, designed.controller, family_ms)

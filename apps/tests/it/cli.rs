@@ -1600,7 +1600,7 @@ fn kill_mid_job_and_restart(name: &str, toml: &str, kill_after: u64) -> Resumed 
     let sys = stmpc_engine::LtiSystem::from_json(&spec.system).unwrap();
     let local = stmpc_engine::design::Design::from_settings(sys, &spec.settings)
         .unwrap()
-        .build(&mut stmpc_engine::design::NoProgress)
+        .build()
         .unwrap();
     let r = Resumed {
         seen,

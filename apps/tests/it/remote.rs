@@ -10,7 +10,6 @@ use std::net::{TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use stmpc_engine::design::NoProgress;
 use stmpc_engine::stored::StoredController;
 use stmpc_service::spec::{content_hash, FleetSpec};
 
@@ -359,7 +358,7 @@ fn fleet_server_refuses_another_classs_family_naming_the_class() {
             let f = fleet_of(body);
             let mut classes = serde_json::Map::new();
             for (name, spec) in &f.classes {
-                let d = spec.design().unwrap().build(&mut NoProgress).unwrap();
+                let d = spec.design().unwrap().build().unwrap();
                 let mut s = StoredController::from_designed(&d);
                 s.system.u = s.system.u.scaled(2.0).unwrap();
                 let h = content_hash(spec);

@@ -431,12 +431,12 @@ impl Design {
     /// again ([`crate::stored::StoredController::rebuild`]).
     ///
     /// ```
-    /// use stmpc_engine::design::{Design, NoProgress};
+    /// use stmpc_engine::design::Design;
     /// use stmpc_engine::family::FamilySettings;
     /// use stmpc_engine::seed::grid_generator;
     /// let sys = grid_generator(0.1)?;
-    /// let d = Design::new(sys.clone()).family(FamilySettings::fixed(4)).build(&mut NoProgress)?;
-    /// let again = Design::from_settings(sys, &d.settings)?.build(&mut NoProgress)?;
+    /// let d = Design::new(sys.clone()).family(FamilySettings::fixed(4)).build()?;
+    /// let again = Design::from_settings(sys, &d.settings)?.build()?;
     /// assert_eq!(again.controller.family().sets, d.controller.family().sets);
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```

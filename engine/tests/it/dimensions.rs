@@ -8,7 +8,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Arc;
 use stmpc_engine::certify::certify;
 use stmpc_engine::controller::Controller;
-use stmpc_engine::design::{Design, Designed, NoProgress, TerminalSpec};
+use stmpc_engine::design::{Design, Designed, TerminalSpec};
 use stmpc_engine::disturbance::Disturbance;
 use stmpc_engine::family::{controllable_family, FamilySettings, FamilyStatus};
 use stmpc_engine::simulate::{simulate, DisturbanceSource};
@@ -60,7 +60,7 @@ fn refused<T: std::fmt::Debug>(
 }
 
 fn build(d: Design) -> Result<Designed, EngineError> {
-    d.build(&mut NoProgress)
+    d.build()
 }
 
 #[test]

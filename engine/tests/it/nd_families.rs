@@ -8,7 +8,7 @@ use faer::Mat;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use stmpc_engine::certify::certify;
-use stmpc_engine::design::{Design, NoProgress, TerminalSpec};
+use stmpc_engine::design::{Design, TerminalSpec};
 use stmpc_engine::disturbance::Disturbance;
 use stmpc_engine::family::{
     controllable_family, one_step, Budget, FamilySettings, FamilyStatus, InnerMode, PreMethod,
@@ -153,7 +153,7 @@ fn chain3_family_equals_the_lifted_family_and_is_certified() {
         .terminal(TerminalSpec::MaxRpi { max_iter: 200 })
         .require(boxed(3, 5.0))
         .family(FamilySettings::fixed(12))
-        .build(&mut NoProgress)
+        .build()
         .unwrap();
     let fam = designed.controller.family();
     assert_eq!(fam.method, PreMethod::Minkowski);
@@ -214,7 +214,7 @@ fn vehicle4_design(settings: FamilySettings) -> stmpc_engine::design::Designed {
         .lqr(Mat::identity(4, 4), Mat::identity(2, 2))
         .terminal(TerminalSpec::auto())
         .family(settings)
-        .build(&mut NoProgress)
+        .build()
         .unwrap()
 }
 
@@ -436,7 +436,7 @@ fn a_set_over_the_vertex_bound_is_not_kept_exact() {
                 vertex_budget,
                 ..FamilySettings::fixed(3)
             })
-            .build(&mut NoProgress)
+            .build()
             .unwrap()
     };
     let exact = build(None, None);

@@ -3,7 +3,7 @@
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 use faer::Mat;
-use stmpc_engine::design::{Design, NoProgress};
+use stmpc_engine::design::Design;
 use stmpc_engine::family::FamilySettings;
 use stmpc_engine::stored::StoredController;
 use stmpc_geometry::HPolytope;
@@ -18,7 +18,7 @@ fn grid_family() -> StoredController {
         .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
         .require(HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8]).unwrap())
         .family(FamilySettings::fixed(400))
-        .build(&mut NoProgress)
+        .build()
         .unwrap();
     StoredController::from_designed(&d)
 }
@@ -107,7 +107,7 @@ fn small_family() -> StoredController {
     .unwrap();
     let d = Design::new(sys)
         .family(FamilySettings::fixed(4))
-        .build(&mut NoProgress)
+        .build()
         .unwrap();
     StoredController::from_designed(&d)
 }

@@ -121,7 +121,7 @@ fn outside_domain_is_a_typed_error_or_a_flagged_fallback() {
 /// The README's grid design (`engine/examples/design.rs`).
 fn readme_design() -> stmpc_engine::design::Designed {
     use faer::Mat;
-    use stmpc_engine::design::{Design, NoProgress};
+    use stmpc_engine::design::Design;
     use stmpc_engine::family::FamilySettings;
     use stmpc_engine::{disturbance::Disturbance, seed::grid_continuous, LtiSystem};
     use stmpc_geometry::{AxisBox, HPolytope};
@@ -134,7 +134,7 @@ fn readme_design() -> stmpc_engine::design::Designed {
         .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
         .require(HPolytope::from_box(&[-200.0, -0.8], &[200.0, 0.8]).unwrap())
         .family(FamilySettings::fixed(219))
-        .build(&mut NoProgress)
+        .build()
         .unwrap()
 }
 

@@ -5,7 +5,7 @@
 
 use faer::Mat;
 use stmpc_engine::certify::certify;
-use stmpc_engine::design::{Design, DesignStage, GainSettings, NoProgress, TerminalSpec};
+use stmpc_engine::design::{Design, DesignStage, GainSettings, TerminalSpec};
 use stmpc_engine::family::FamilySettings;
 use stmpc_engine::stored::{Difference, StoredController, FORMAT_VERSION};
 use stmpc_engine::terminal::MrpiSettings;
@@ -35,7 +35,7 @@ fn through_json(s: &StoredController) -> StoredController {
 
 #[test]
 fn design_store_load_rebuild_compares_equal() {
-    let designed = small_design().build(&mut NoProgress).unwrap();
+    let designed = small_design().build().unwrap();
     let stored = through_json(&StoredController::from_designed(&designed));
     assert_eq!(stored.format_version, FORMAT_VERSION);
     assert_eq!(stored.system.ts, Some(0.2));
@@ -45,7 +45,7 @@ fn design_store_load_rebuild_compares_equal() {
     assert!(matches!(settings.gain, GainSettings::Lqr { .. }));
     assert!(settings.xi.is_some());
     assert_eq!(settings.family.max_sets, 4);
-    let rebuilt = stored.rebuild(&mut NoProgress).unwrap();
+    let rebuilt = stored.rebuild().unwrap();
     assert_eq!(rebuilt.controller.system().sampling_time(), Some(0.2));
     let cmp = stored.compare(&rebuilt, &Tolerance::DEFAULT).unwrap();
     assert!(cmp.is_equal(), "{:#?}", cmp.differences);
@@ -63,7 +63,7 @@ fn design_store_load_rebuild_compares_equal() {
 
 #[test]
 fn a_tampered_setting_is_a_difference() {
-    let designed = small_design().build(&mut NoProgress).unwrap();
+    let designed = small_design().build().unwrap();
     let mut stored = through_json(&StoredController::from_designed(&designed));
     let settings = stored.design_settings.as_mut().unwrap();
     settings.gain = GainSettings::Lqr {
@@ -72,7 +72,7 @@ fn a_tampered_setting_is_a_difference() {
     };
     // the hash names the edited part
     assert_eq!(stored.design_hash_mismatches(), vec!["design_settings"]);
-    let rebuilt = stored.rebuild(&mut NoProgress).unwrap();
+    let rebuilt = stored.rebuild().unwrap();
     let cmp = stored.compare(&rebuilt, &Tolerance::DEFAULT).unwrap();
     assert!(!cmp.is_equal());
     assert!(
@@ -111,14 +111,14 @@ fn a_version_2_file_loads_verifies_and_compares_but_cannot_be_rebuilt() {
     assert!(c.certified, "{:?}", c.failure_lines());
     let ctrl = old.to_controller().unwrap();
     assert_eq!(ctrl.system().sampling_time(), None);
-    let r = old.rebuild(&mut NoProgress);
+    let r = old.rebuild();
     assert!(
         matches!(&r, Err(EngineError::Format(m)) if m.contains("design_settings: missing")),
         "{:?}",
         r.err()
     );
     // the same design today: the sets agree; the old file has no T_s and no settings
-    let now = small_design().build(&mut NoProgress).unwrap();
+    let now = small_design().build().unwrap();
     let cmp = old.compare(&now, &Tolerance::DEFAULT).unwrap();
     assert!(cmp.sets.iter().all(|s| s.equal), "{:#?}", cmp.sets);
     assert_eq!(
@@ -137,7 +137,7 @@ fn a_version_2_file_loads_verifies_and_compares_but_cannot_be_rebuilt() {
 
 #[test]
 fn removing_the_sampling_time_is_named_by_the_hash() {
-    let designed = small_design().build(&mut NoProgress).unwrap();
+    let designed = small_design().build().unwrap();
     let mut stored = through_json(&StoredController::from_designed(&designed));
     stored.system.ts = None;
     assert_eq!(
@@ -159,11 +159,11 @@ fn support_function_targets_are_counted_and_refuse_a_rebuild() {
     let ball = stmpc_geometry::Ball::new(&[0.0, 0.0], 0.1).unwrap();
     let designed = small_design()
         .contains_plus_terminal(Box::new(ball))
-        .build(&mut NoProgress)
+        .build()
         .unwrap();
     assert_eq!(designed.settings.support_targets, 1);
     let stored = through_json(&StoredController::from_designed(&designed));
-    let r = stored.rebuild(&mut NoProgress);
+    let r = stored.rebuild();
     assert!(
         matches!(&r, Err(EngineError::Format(m)) if m.contains("support_targets = 1")),
         "{:?}",
@@ -197,7 +197,7 @@ fn a_design_around_an_equilibrium_certifies_and_round_trips() {
             .equilibrium(x_eq.clone(), u_eq.clone())
             .terminal(spec)
             .family(FamilySettings::fixed(6))
-            .build(&mut NoProgress)
+            .build()
             .unwrap();
         let fam = d.controller.family();
         assert!(fam.sets[0].contains_tol(&x_eq, &Tolerance::DEFAULT));
@@ -210,7 +210,7 @@ fn a_design_around_an_equilibrium_certifies_and_round_trips() {
         assert!((dec.u[0] - u_eq[0]).abs() < 1e-9, "{:?}", dec.u);
         let stored = through_json(&StoredController::from_designed(&d));
         assert_eq!(stored.design_settings.as_ref().unwrap().x_eq, x_eq);
-        let again = stored.rebuild(&mut NoProgress).unwrap();
+        let again = stored.rebuild().unwrap();
         let cmp = stored.compare(&again, &Tolerance::DEFAULT).unwrap();
         assert!(cmp.is_equal(), "{:#?}", cmp.differences);
     }
@@ -221,7 +221,7 @@ fn an_equilibrium_that_is_not_one_is_refused_with_its_residual() {
     let sys = shifted_plant();
     let r = Design::new(sys.clone())
         .equilibrium(vec![4.2, 1.0], vec![0.0])
-        .build(&mut NoProgress);
+        .build();
     match r {
         Err(EngineError::Design { stage, error }) => {
             assert_eq!(stage, DesignStage::Equilibrium);
@@ -238,16 +238,14 @@ fn an_equilibrium_that_is_not_one_is_refused_with_its_residual() {
     }
     let r = Design::new(sys.clone())
         .equilibrium(vec![4.2, f64::NAN], vec![0.5])
-        .build(&mut NoProgress);
+        .build();
     assert!(
         matches!(&r, Err(EngineError::Design { error, .. })
             if matches!(**error, EngineError::NonFinite { what: "x_eq", row: 1, .. })),
         "{:?}",
         r.err()
     );
-    let r = Design::new(sys)
-        .equilibrium(vec![4.2], vec![0.5])
-        .build(&mut NoProgress);
+    let r = Design::new(sys).equilibrium(vec![4.2], vec![0.5]).build();
     assert!(
         matches!(&r, Err(EngineError::Design { stage: DesignStage::Equilibrium, error })
             if matches!(**error, EngineError::Dimension { what: "x_eq (Design::equilibrium)", expected: 2, found: 1 })),
@@ -286,7 +284,7 @@ fn a_recorded_design_keeps_its_hash_and_its_settings_text() {
         "{text}"
     );
     // and designed again from its settings, the same file
-    let again = StoredController::from_designed(&old.rebuild(&mut NoProgress).unwrap());
+    let again = StoredController::from_designed(&old.rebuild().unwrap());
     assert_eq!(
         again.design_hash.unwrap().total,
         old.design_hash.unwrap().total

@@ -5,7 +5,7 @@
 
 use faer::Mat;
 use stmpc_engine::certify::{certify, Check};
-use stmpc_engine::design::{Design, NoProgress};
+use stmpc_engine::design::Design;
 use stmpc_engine::family::{FamilySettings, FamilyStatus};
 use stmpc_engine::stored::StoredController;
 use stmpc_geometry::{HPolytope, Tolerance};
@@ -20,7 +20,7 @@ fn stored(n: usize) -> StoredController {
         .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
         .require(HPolytope::from_box(&[-20.0, -0.8], &[20.0, 0.8]).unwrap())
         .family(FamilySettings::fixed(n))
-        .build(&mut NoProgress)
+        .build()
         .unwrap();
     let s = StoredController::from_designed(&d);
     StoredController::from_json_str(&s.to_json_string().unwrap()).unwrap()

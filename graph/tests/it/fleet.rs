@@ -4,7 +4,7 @@
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use stmpc_engine::controller::Cost;
-use stmpc_engine::design::{Design, NoProgress};
+use stmpc_engine::design::Design;
 use stmpc_engine::family::{FamilySettings, FamilyStatus};
 use stmpc_geometry::{Ball, LinearMap};
 use stmpc_graph::fleet::{Fleet, FleetSettings, Vehicle, VehicleClass};
@@ -23,7 +23,7 @@ fn class(u_max: [f64; 2], d_max: f64, delta: f64, id: usize) -> VehicleClass {
         .family(FamilySettings::fixed(200))
         .contains_plus_terminal(Box::new(ball))
         .cost(Cost::FASTEST)
-        .build(&mut NoProgress)
+        .build()
         .unwrap();
     assert_eq!(d.family.status, FamilyStatus::ContainsTarget);
     VehicleClass::new(d.controller, [0, 1], delta, id).unwrap()

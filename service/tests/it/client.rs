@@ -11,7 +11,7 @@ use std::net::{TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use stmpc_engine::design::{Design, NoProgress};
+use stmpc_engine::design::Design;
 use stmpc_engine::family::FamilySettings;
 use stmpc_engine::stored::StoredController;
 use stmpc_geometry::HPolytope;
@@ -146,7 +146,7 @@ fn stored(spec: &DesignSpec) -> StoredController {
     let sys = stmpc_engine::LtiSystem::from_json(&spec.system).unwrap();
     let d = Design::from_settings(sys, &spec.settings)
         .unwrap()
-        .build(&mut NoProgress)
+        .build()
         .unwrap();
     StoredController::from_designed(&d)
 }

@@ -11,7 +11,7 @@ use faer::Mat;
 use serde_json::Value;
 use std::path::PathBuf;
 use std::time::Duration;
-use stmpc_engine::design::{Design, NoProgress};
+use stmpc_engine::design::Design;
 use stmpc_engine::family::FamilySettings;
 use stmpc_engine::stored::StoredController;
 use stmpc_geometry::HPolytope;
@@ -88,7 +88,7 @@ fn in_process(spec: &DesignSpec) -> StoredController {
     let sys = stmpc_engine::LtiSystem::from_json(&spec.system).unwrap();
     let d = Design::from_settings(sys, &spec.settings)
         .unwrap()
-        .build(&mut NoProgress)
+        .build()
         .unwrap();
     StoredController::from_designed(&d)
 }

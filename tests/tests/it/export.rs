@@ -2,7 +2,7 @@
 //! plain `{"A": [[...]], "b": [...]}` JSON a NumPy or MPT3 user reads.
 #![allow(missing_docs, clippy::unwrap_used)]
 
-use stmpc_engine::design::{Design, NoProgress};
+use stmpc_engine::design::Design;
 use stmpc_engine::disturbance::Disturbance;
 use stmpc_engine::family::FamilySettings;
 use stmpc_engine::LtiSystem;
@@ -21,7 +21,7 @@ fn exported_sets_reload_as_plain_a_b_arrays() {
     let designed = Design::new(sys)
         .lqr(faer::Mat::identity(2, 2), faer::Mat::identity(1, 1))
         .family(FamilySettings::fixed(15))
-        .build(&mut NoProgress)
+        .build()
         .unwrap();
     let fam = designed.controller.family();
     let text = serde_json::to_string(&fam).unwrap();

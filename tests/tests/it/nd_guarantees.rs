@@ -18,7 +18,7 @@
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use stmpc_engine::controller::{Controller, Mode};
-use stmpc_engine::design::{Design, NoProgress, TerminalSpec};
+use stmpc_engine::design::{Design, TerminalSpec};
 use stmpc_engine::family::{FamilySettings, PreMethod};
 use stmpc_engine::simulate::{sample_states, simulate, DisturbanceSource};
 use stmpc_engine::LtiSystem;
@@ -35,7 +35,7 @@ fn design_with(sys: &LtiSystem, settings: FamilySettings) -> Controller {
         .lqr(faer::Mat::identity(n, n), faer::Mat::identity(m, m))
         .terminal(TerminalSpec::auto())
         .family(settings)
-        .build(&mut NoProgress)
+        .build()
         .unwrap();
     let fam = d.controller.family();
     assert_eq!(fam.method, PreMethod::Minkowski);

@@ -27,10 +27,9 @@ use serde::Serialize;
 use std::path::Path;
 use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
-use stmpc_engine::design::{Design, TerminalSpec};
+use stmpc_engine::design::{Design, Prepared, TerminalSpec};
 use stmpc_engine::family::{
-    controllable_family, Budget, Family, FamilySettings, FamilyStatus, InnerApproximation,
-    PreMethod,
+    Budget, Family, FamilyProgress, FamilySettings, FamilyStatus, InnerApproximation, PreMethod,
 };
 use stmpc_engine::LtiSystem;
 use stmpc_geometry::{DdPolytope, HPolytope, Tolerance};
@@ -289,24 +288,23 @@ pub fn dimension(
                 continue;
             }
         };
-        let t0 = prepared.terminal.set.clone();
         let terminal = serde_json::to_value(&prepared.terminal.method)?["method"]
             .as_str()
             .unwrap_or("?")
             .to_string();
-        let mut run = family_run(&case, &t0, PreMethod::Minkowski, budget, settings);
+        let mut run = family_run(&case, &prepared, PreMethod::Minkowski, budget, settings);
         run.terminal.clone_from(&terminal);
         run.terminal_facets = prepared.terminal.facets;
         report(DimensionEvent::Run(&run));
         if settings.lifted && n <= 4 {
-            lifted.push((case, t0, runs.len()));
+            lifted.push((case, prepared, runs.len()));
         }
         runs.push(run);
     }
     lifted.sort_by_key(|(c, _, _)| (c.sys.n(), c.sys.m()));
     let mut comparisons = Vec::new();
-    for (case, t0, at) in lifted {
-        let mut run = family_run(&case, &t0, PreMethod::Lifted, None, settings);
+    for (case, prepared, at) in lifted {
+        let mut run = family_run(&case, &prepared, PreMethod::Lifted, None, settings);
         run.terminal.clone_from(&runs[at].terminal);
         run.terminal_facets = runs[at].terminal_facets;
         report(DimensionEvent::Run(&run));
@@ -343,7 +341,7 @@ fn family_settings(
 /// One family run on its own thread, abandoned at `budget + max(budget, GRACE_S)`.
 fn family_run(
     case: &Case,
-    t0: &HPolytope,
+    prepared: &Prepared,
     method: PreMethod,
     budget: Option<usize>,
     s: &DimensionSettings,
@@ -352,11 +350,11 @@ fn family_run(
     let mut run = failed_run(case, s, budget, String::new());
     run.method = method_name(method);
     let (tx, rx) = mpsc::channel();
-    let (sys, t0c) = (case.sys.clone(), t0.clone());
+    let prepared = prepared.with_family(fs);
     // the sets as they come, for a run that has to be abandoned
     let seen = Arc::new(Mutex::new(vec![DimensionSet {
         index: 0,
-        facets: t0.n_rows(),
+        facets: prepared.terminal.set.n_rows(),
         vertices: None,
         seconds: 0.0,
     }]));
@@ -366,7 +364,7 @@ fn family_run(
         .name(format!("dimension-{}", case.name))
         .spawn(move || {
             let mut last = 0.0;
-            let r = controllable_family(&sys, &t0c, &fs, &mut |p| {
+            let r = prepared.compute_family_with(&mut |p: &FamilyProgress<'_>| {
                 if let Ok(mut v) = sink.lock() {
                     v.push(DimensionSet {
                         index: p.index,

@@ -10,19 +10,17 @@ use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
 use stmpc_engine::certify::{certify_with, Method};
-use stmpc_engine::design::Design;
-use stmpc_engine::family::{controllable_family, FamilySettings};
+use stmpc_engine::design::{Design, Prepared};
+use stmpc_engine::family::{FamilyProgress, FamilySettings};
 use stmpc_engine::LtiSystem;
-use stmpc_geometry::HPolytope;
 
-/// `T⁰` and the gain of the grid generator (LQR with `Q = I`, `R = I`; the design's
-/// checks hold), for the family timings and their certificates.
-fn grid_terminal(sys: &LtiSystem) -> Result<(HPolytope, Mat<f64>)> {
-    let p = Design::new(sys.clone())
+/// The grid generator's design up to `T⁰` (LQR with `Q = I`, `R = I`; the design's
+/// checks hold), from which every family of the study is computed.
+fn grid_prepared(sys: &LtiSystem) -> Result<Prepared> {
+    Design::new(sys.clone())
         .lqr(Mat::identity(2, 2), Mat::identity(1, 1))
         .prepare()
-        .map_err(crate::studies::design::design_error)?;
-    Ok((p.terminal.set, p.gain))
+        .map_err(crate::studies::design::design_error)
 }
 
 /// One row of the families study.
@@ -61,7 +59,7 @@ pub struct FamilyCertificate {
 /// ([`FamilyPoint::certificate`], two more CSV columns).
 pub fn families(out: &Path, x_scale: f64, reps: usize, certify: bool) -> Result<Vec<FamilyPoint>> {
     let sys = grid_system(x_scale)?;
-    let (t0, gain) = grid_terminal(&sys)?;
+    let prepared = grid_prepared(&sys)?;
     let tol = stmpc_engine::certify::verifier_tolerance(None)?;
     let mut points = Vec::new();
     let mut per_set: Vec<Vec<String>> = Vec::new();
@@ -71,18 +69,16 @@ pub fn families(out: &Path, x_scale: f64, reps: usize, certify: bool) -> Result<
         for _ in 0..reps.max(1) {
             let mut stamps = Vec::new();
             let start = Instant::now();
-            let fam = controllable_family(
-                &sys,
-                &t0,
-                &FamilySettings {
+            let fam = prepared
+                .with_family(FamilySettings {
                     max_sets: n_target,
                     ..Default::default()
-                },
-                &mut |p| {
+                })
+                .compute_family_with(&mut |p: &FamilyProgress<'_>| {
                     stamps.push((p.index, p.facets, start.elapsed().as_secs_f64()));
                     true
-                },
-            )?;
+                })
+                .map_err(crate::studies::design::design_error)?;
             times.push(1e3 * start.elapsed().as_secs_f64());
             last = Some((fam, stamps));
         }
@@ -105,7 +101,15 @@ pub fn families(out: &Path, x_scale: f64, reps: usize, certify: bool) -> Result<
         let median_ms = median(&mut times);
         let certificate = if certify {
             let start = Instant::now();
-            let c = certify_with(&sys, &fam, &gain, &[0.0; 2], &[0.0], &tol, Method::Fast)?;
+            let c = certify_with(
+                &sys,
+                &fam,
+                &prepared.gain,
+                &[0.0; 2],
+                &[0.0],
+                &tol,
+                Method::Fast,
+            )?;
             let ms = 1e3 * start.elapsed().as_secs_f64();
             Some(FamilyCertificate {
                 certified: c.certified,

@@ -9,7 +9,7 @@ use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
 use stmpc_engine::controller::{Controller, Cost};
-use stmpc_engine::design::{Design, NoProgress};
+use stmpc_engine::design::Design;
 use stmpc_engine::family::FamilySettings;
 use stmpc_engine::LtiSystem;
 
@@ -47,7 +47,7 @@ fn controller_for(sys: LtiSystem, q: &Mat<f64>, max_sets: usize) -> Result<Contr
             ..Default::default()
         })
         .cost(Cost::FASTEST)
-        .build(&mut NoProgress)
+        .build()
         .map_err(crate::studies::design::design_error)?;
     Ok(d.controller)
 }

@@ -4,7 +4,7 @@
 
 use faer::Mat;
 use stmpc_engine::controller::{Controller, Cost};
-use stmpc_engine::design::{Design as Builder, NoProgress};
+use stmpc_engine::design::Design as Builder;
 use stmpc_engine::family::{Family, FamilySettings};
 use stmpc_engine::terminal::TerminalSet;
 use stmpc_engine::LtiSystem;
@@ -37,7 +37,7 @@ pub fn design(
         .lqr(q, r)
         .require(region.clone())
         .family(settings.clone())
-        .build(&mut NoProgress)
+        .build()
         .unwrap();
     Design {
         sys,
