@@ -172,14 +172,21 @@ impl Numerics {
         Numerics { threads, ..self }
     }
 
-    /// Checks the tolerance ([`Tolerance::validate`]) and that a thread count is ≥ 1.
+    /// The largest thread count accepted (a pool is started with that many threads).
+    pub const MAX_THREADS: usize = 1024;
+
+    /// Checks the tolerance ([`Tolerance::validate`]) and that a thread count lies in
+    /// `1 ..= MAX_THREADS`.
     pub fn validate(&self) -> crate::Result<()> {
         self.tol.validate()?;
-        if self.threads == Some(0) {
+        if let Some(t) = self
+            .threads
+            .filter(|t| !(1..=Self::MAX_THREADS).contains(t))
+        {
             return Err(crate::GeometryError::InvalidArgument {
                 what: "Numerics.threads",
-                value: 0.0,
-                reason: "must be at least 1",
+                value: t as f64,
+                reason: "must lie in 1 ..= 1024 (a pool starts that many threads)",
             });
         }
         Ok(())

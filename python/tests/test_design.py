@@ -421,5 +421,10 @@ def test_every_family_setting_is_a_keyword_and_reaches_the_spec():
         assert back.hash == spec.hash and _stored(back, path) == value, name
     with pytest.raises(ValueError, match=r"numerics\.tol\.eps"):
         stmpc.DesignSpec(sys, numerics={"tol": {"eps": 2.0}})
+    # resources bounded up front: a pool of 2⁴⁰ threads, 10⁸ samples per volume
+    with pytest.raises(ValueError, match=r"threads: .*1 \.\.= 1024"):
+        stmpc.DesignSpec(sys, threads=2**40)
+    with pytest.raises(ValueError, match=r"volume_samples: 100000000 must lie in 1 \.\.= 10"):
+        stmpc.DesignSpec(sys, volume_samples=10**8)
     with pytest.raises(ValueError, match="give N or max_sets, not both"):
         stmpc.DesignSpec(sys, N=3, max_sets=3)

@@ -742,7 +742,9 @@ mod fuzz {
     }
 
     /// Every hostile value of every new key (`facet_budget`, `vertex_budget`, `inner`,
-    /// `time_budget_s`, `disturbance_margin`, `T_s`, and the scenario `name`) loads and designs, or is refused
+    /// `time_budget_s`, `disturbance_margin`, `T_s`, the scenario `name`, and the keys
+    /// `[family]` takes from the engine's type: `facet_cap`, `method`, `contains_points`,
+    /// `volume_samples`, `numerics.*`) loads and designs, or is refused
     /// with an error naming the key; none panics, and no error repeats a 10⁶-character
     /// value.
     #[test]
@@ -755,6 +757,14 @@ mod fuzz {
             "disturbance_margin",
             "T_s",
             "name",
+            "facet_cap",
+            "method",
+            "contains_points",
+            "volume_samples",
+            "numerics.threads",
+            "numerics.lp",
+            "numerics.tol.eps",
+            "numerics.tol.angle",
         ];
         for key in keys {
             for value in hostile_values() {

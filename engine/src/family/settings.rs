@@ -146,7 +146,7 @@ pub struct FamilySettings {
     #[serde(skip_serializing_if = "is_zero")]
     pub disturbance_margin: f64,
     /// Uniform samples of the Monte-Carlo volume ratio of an inner approximation in
-    /// `n ≥ 3` (default 20,000; `n = 2` uses exact areas).
+    /// `n ≥ 3` (default 20,000, at most [`MAX_VOLUME_SAMPLES`]; `n = 2` uses exact areas).
     #[serde(skip_serializing_if = "is_default_volume_samples")]
     pub volume_samples: usize,
     /// Wall-time budget in seconds (`None`: none), counted from
@@ -199,6 +199,10 @@ impl Default for FamilySettings {
         }
     }
 }
+
+/// The largest [`FamilySettings::volume_samples`] accepted (bounds the time of a volume
+/// estimate up front).
+pub const MAX_VOLUME_SAMPLES: usize = 10_000_000;
 
 /// The default of [`FamilySettings::volume_samples`].
 const DEFAULT_VOLUME_SAMPLES: usize = 20_000;
@@ -292,7 +296,7 @@ impl FamilySettings {
     }
 
     /// The rules that do not need the system's dimension: `max_sets ≥ 1`,
-    /// `facet_cap ≥ 3`, `volume_samples ≥ 1`, a vertex budget only with a facet budget,
+    /// `facet_cap ≥ 3`, `1 ≤ volume_samples ≤ 10⁷`, a vertex budget only with a facet budget,
     /// a positive time budget, a finite margin `≥ 0`, finite target points, valid
     /// [`Numerics`]. [`FamilySettings::validate_for`] adds the rules that do.
     ///
@@ -326,8 +330,8 @@ impl FamilySettings {
         count(
             "family.volume_samples",
             self.volume_samples,
-            self.volume_samples >= 1,
-            "must be ≥ 1",
+            (1..=MAX_VOLUME_SAMPLES).contains(&self.volume_samples),
+            "must lie in 1 ..= 10⁷ (each inner approximation's volume estimate costs a membership test per sample)",
         )?;
         if let (Some(v), None) = (self.vertex_budget, self.facet_budget) {
             return Err(EngineError::InvalidCount {
