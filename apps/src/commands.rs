@@ -40,7 +40,7 @@ pub enum ScaleStudy {
 }
 
 /// Clears the bar, then prints the text report (without `--json`) and returns the
-/// summary as JSON, for the caller to print ([`print_json`]) or gather (`stmpc seed`).
+/// summary as JSON, for the caller to print ([`print_json`]) or gather (`stmpc thesis`).
 fn emit<T: serde::Serialize>(
     cli: &Global,
     pb: &ProgressBar,
@@ -71,7 +71,7 @@ fn warn(what: &str) {
 fn warn_unreached(points: &[Vec<f64>], n: usize, status: &str) {
     if !points.is_empty() {
         warn(&format!(
-            "family.contains_points: T^{n} ({status}) does not contain {} of the targets, e.g. {:?}; the family cannot grow to them (`targets_reached: false` in the JSON)",
+            "family.contains_points: T^{n} ({status}) does not contain {} of the required points, e.g. {:?}; the family cannot grow to them (`targets_reached: false` in the JSON)",
             points.len(),
             points[0]
         ));
@@ -134,10 +134,10 @@ fn shown(path: &Path) -> PathBuf {
     PathBuf::from(names::terminal(&path.display().to_string()))
 }
 
-/// `stmpc seed`: both seed studies with their default scenarios into `out/grid`,
+/// `stmpc thesis`: both thesis studies with their default scenarios into `out/grid`,
 /// `out/ieee39` and `out/fleet`; with `--json` one document, an object keyed by study
 /// (`grid`, `ieee39`, `fleet`), each the summary its own command prints.
-pub fn seed(cli: &Global, out: &Path) -> Result<()> {
+pub fn thesis(cli: &Global, out: &Path) -> Result<()> {
     let mut all = serde_json::Map::new();
     all.insert(
         "grid".into(),
@@ -237,7 +237,7 @@ pub fn scale_cmd(
         let p = scale::tm(out, &[10, 100, 1000, 10000], steps.unwrap_or(20), &lim)?;
         for q in &p {
             say(format!(
-                "tm: S = {:>5}: median {:>8.3} ms (max {:.3}), {} narrow tests, {} requesters (seed's LP count {})",
+                "tm: S = {:>5}: median {:>8.3} ms (max {:.3}), {} narrow tests, {} requesters (thesis's LP count {})",
                 q.vehicles, q.step_ms.median, q.step_ms.max, q.narrow_tests, q.requesters, q.seed_lp_count
             ));
         }
@@ -477,7 +477,7 @@ fn grid_study(
     })
 }
 
-/// The fleet scenario of the command line: a file, a random fleet, or the seed's.
+/// The fleet scenario of the command line: a file, a random fleet, or the thesis's.
 fn fleet_scenario(
     cli: &Global,
     scenario: Option<&PathBuf>,
@@ -507,7 +507,7 @@ fn fleet_scenario(
     Ok(s)
 }
 
-/// `stmpc fleet`: a fleet scenario file, a random fleet, or the seed's fleet.
+/// `stmpc fleet`: a fleet scenario file, a random fleet, or the thesis's fleet.
 #[allow(clippy::too_many_arguments)]
 pub fn fleet_cmd(
     cli: &Global,

@@ -2,7 +2,7 @@
 //!
 //! * [`scenario`]: the scenario files users write, validated with errors that name the
 //!   field, and the resource limits they are checked against.
-//! * [`studies`]: the seed's studies (grid, 10-generator network, fleet), `stmpc
+//! * [`studies`]: the thesis's studies (grid, 10-generator network, fleet), `stmpc
 //!   family`/`certify` and the scaling studies.
 //! * [`output`]: figures, text reports, crash-safe family files.
 //! * [`commands`]: one function per subcommand of the binary, which only parses the

@@ -31,9 +31,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// The seed's single-generator study (section 3.3).
+    /// The thesis's single-generator study (section 3.3).
     ///
-    /// Examples: `stmpc grid --out out/grid` (default scenario: the seed's bounds × 0.1),
+    /// Examples: `stmpc grid --out out/grid` (default scenario: the thesis's bounds × 0.1),
     /// `stmpc grid --scenario apps/scenarios/grid_seed_literal.toml` (refused: no
     /// invariant set exists), `stmpc grid --network ieee39 --out out/ieee39`.
     Grid {
@@ -55,19 +55,20 @@ enum Cmd {
         #[arg(long, default_value = "out/grid")]
         out: PathBuf,
     },
-    /// Both seed studies with their default scenarios, figures and tables: the grid
+    /// Both thesis studies with their default scenarios, figures and tables: the grid
     /// (single generator into OUT/grid, the 10-generator system into OUT/ieee39) and the
     /// fleet (OUT/fleet).
     ///
-    /// Example: `stmpc seed --out out`.
-    Seed {
+    /// Example: `stmpc thesis --out out` (`stmpc seed`, the former name, still works).
+    #[command(alias = "seed")]
+    Thesis {
         /// Output directory.
         #[arg(long, default_value = "out")]
         out: PathBuf,
     },
-    /// The seed's fleet study (section 4.4), a fleet scenario file, or a random fleet.
+    /// The thesis's fleet study (section 4.4), a fleet scenario file, or a random fleet.
     ///
-    /// Examples: `stmpc fleet --out out/fleet` (the seed's five vehicles),
+    /// Examples: `stmpc fleet --out out/fleet` (the thesis's five vehicles),
     /// `stmpc fleet --scenario apps/scenarios/fleet_seed_delta.toml` (refused: the
     /// waypoints step farther than the printed δ), `stmpc fleet --random 200 --classes 10`.
     Fleet {
@@ -328,7 +329,7 @@ fn run(cli: Cli) -> Result<()> {
         limits: cli.limits,
     };
     match cli.cmd {
-        Cmd::Seed { out } => commands::seed(&g, &out),
+        Cmd::Thesis { out } => commands::thesis(&g, &out),
         Cmd::Grid {
             scenario,
             network: Some(_),

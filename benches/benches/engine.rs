@@ -4,7 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
-use stmpc_benches::seed::*;
+use stmpc_benches::thesis::*;
 use stmpc_engine::design::{Design, TerminalSpec};
 use stmpc_engine::family::{FamilySettings, PreMethod};
 use stmpc_engine::lqr::lqr;

@@ -36,7 +36,7 @@ pub fn polygon(m: usize, rng_seed: u64) -> HPolytope {
     HPolytope::from_halfspaces(&rows, &b).unwrap()
 }
 
-/// The seed's vehicle 1 (section 4.4): `A`, `B` (T_s = 0.1), `K⁰`, `|u| ≤ (20, 15)`,
+/// The thesis's vehicle 1 (section 4.4): `A`, `B` (T_s = 0.1), `K⁰`, `|u| ≤ (20, 15)`,
 /// `|dᵢ| ≤ 0.07`.
 pub struct Vehicle1 {
     /// `A` row-major.
@@ -51,7 +51,7 @@ pub struct Vehicle1 {
     pub d_max: f64,
 }
 
-/// The seed's vehicle 1.
+/// The thesis's vehicle 1.
 pub fn vehicle1() -> Vehicle1 {
     Vehicle1 {
         a: [
@@ -123,8 +123,8 @@ pub fn vehicle1_lifted(s: usize) -> HPolytope {
     HPolytope::from_halfspaces(&rows, &b).unwrap()
 }
 
-/// Engine fixtures: the seed's two systems and their designs.
-pub mod seed {
+/// Engine fixtures: the thesis's two systems and their designs.
+pub mod thesis {
     use faer::Mat;
     use stmpc_engine::controller::Controller;
     use stmpc_engine::design::{Design, Prepared};
@@ -134,15 +134,15 @@ pub mod seed {
 
     /// The grid generator with `|d| ≤ scale·(0.5, 0.6)`.
     pub fn grid_system(scale: f64) -> LtiSystem {
-        stmpc_engine::seed::grid_generator(scale).unwrap()
+        stmpc_engine::thesis::grid_generator(scale).unwrap()
     }
 
-    /// The seed's vehicle 1.
+    /// The thesis's vehicle 1.
     pub fn vehicle_system() -> LtiSystem {
-        stmpc_engine::seed::double_integrator([20.0, 15.0], 0.07).unwrap()
+        stmpc_engine::thesis::double_integrator([20.0, 15.0], 0.07).unwrap()
     }
 
-    pub use stmpc_engine::seed::vehicle_q;
+    pub use stmpc_engine::thesis::vehicle_q;
 
     /// The design up to `T⁰` (LQR with `R = I`, the mRPI outer approximation, and the
     /// design's checks: [`stmpc_engine::design::Design::prepare`]).

@@ -1,15 +1,15 @@
-//! The README's "Using the engine": the seed's grid generator, from the system to a
+//! The README's "Using the engine": the thesis's grid generator, from the system to a
 //! certified controller in one builder (`cargo run --release -p stmpc-engine --example design`).
 
 use faer::Mat;
 use stmpc_engine::design::Design;
 use stmpc_engine::family::FamilySettings;
-use stmpc_engine::{disturbance::Disturbance, seed::grid_continuous, LtiSystem};
+use stmpc_engine::{disturbance::Disturbance, thesis::grid_continuous, LtiSystem};
 use stmpc_geometry::{AxisBox, HPolytope};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     // README: begin
-    // the seed's grid generator (section 3.3), ZOH at T_s = 0.2 s (eq. (28))
+    // the thesis's grid generator (section 3.3), ZOH at T_s = 0.2 s (eq. (28))
     let (a_c, b_c) = grid_continuous();
     let x = HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0])?;
     let u = HPolytope::from_box(&[-6.0], &[6.0])?;
@@ -27,7 +27,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // README: end
     println!(
         "N = {}, T⁰ with {} facets, margins {:?}; x = (150, 0) → l = {}, u = {:?}",
-        designed.family.n,
+        designed.summary.last_index,
         designed.terminal.facets,
         designed.report.checks,
         decision.index,

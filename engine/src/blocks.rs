@@ -4,7 +4,7 @@
 //! non-zero of `A` and `B` and a clique for every row of `X`, `U`, `T⁰` and every
 //! generator (or row) of `D`, has several connected components. Each component is then
 //! an independent subsystem, every set is the Cartesian product of its restrictions, and
-//! `Pre` of a product is the product of the blocks' `Pre`s. The seed's double integrator
+//! `Pre` of a product is the product of the blocks' `Pre`s. The thesis's double integrator
 //! splits into its `x` and `y` axes.
 
 use crate::disturbance::Disturbance;

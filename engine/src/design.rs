@@ -82,10 +82,12 @@ pub enum TerminalSpec {
     /// Chosen by the system's structure and a facet budget ([`TerminalSpec::auto_choice`]):
     /// the mRPI outer approximation when every independent block of the system has at
     /// most two states (where it stays small), else the maximal RPI set, refused when it
-    /// has more than `facet_budget` facets.
+    /// has more than `max_facets` facets.
     Auto {
-        /// The largest facet count accepted for `T⁰` in the max-RPI case.
-        facet_budget: usize,
+        /// The largest facet count accepted for `T⁰` in the max-RPI case (a larger one is
+        /// refused; stored as `facet_budget`, the name the design hash covers).
+        #[serde(rename = "facet_budget", alias = "max_facets")]
+        max_facets: usize,
         /// Iterations allowed to the max-RPI finite determination.
         max_iter: usize,
         /// The mRPI settings, in the mRPI case.
@@ -102,7 +104,7 @@ impl TerminalSpec {
     /// default mRPI settings.
     pub fn auto() -> Self {
         TerminalSpec::Auto {
-            facet_budget: 2000,
+            max_facets: 2000,
             max_iter: 200,
             mrpi: MrpiSettings::default(),
         }
@@ -236,8 +238,8 @@ pub struct DesignReport {
 pub struct FamilySummary {
     /// Why the recursion stopped.
     pub status: FamilyStatus,
-    /// `N`, the index of the last set.
-    pub n: usize,
+    /// `N`, the index of the last set (the family holds `N + 1` sets).
+    pub last_index: usize,
     /// Facet counts of `T⁰` and `Tᴺ`.
     pub facets: [usize; 2],
 }
@@ -253,8 +255,9 @@ pub struct Designed {
     pub gain: Mat<f64>,
     /// The LQR solution, when `K` came from [`Design::lqr`].
     pub lqr: Option<Lqr>,
-    /// The family's outcome.
-    pub family: FamilySummary,
+    /// The family in numbers: status, N, facets, timings (the family itself is
+    /// [`Controller::family`]).
+    pub summary: FamilySummary,
     /// Margins and timings.
     pub report: DesignReport,
     /// What the design was built from (stored with the controller by
@@ -350,7 +353,7 @@ impl Design {
     /// ```
     /// use stmpc_engine::design::{Design, NoProgress, StopReason};
     /// use stmpc_engine::family::{FamilySettings, FamilyStatus};
-    /// use stmpc_engine::{seed::grid_generator, EngineError};
+    /// use stmpc_engine::{thesis::grid_generator, EngineError};
     /// use std::sync::Arc;
     /// let sys = grid_generator(0.1)?;
     /// // a stop requested from the start: the terminal set does not get computed
@@ -361,7 +364,7 @@ impl Design {
     /// let mut p = p;
     /// p.family.stop = Some(Arc::new(|| true));
     /// let d = p.build()?;
-    /// assert_eq!((d.family.status, d.family.n), (FamilyStatus::Interrupted, 0));
+    /// assert_eq!((d.summary.status, d.summary.last_index), (FamilyStatus::Interrupted, 0));
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn stop_when(mut self, stop: stmpc_geometry::StopCheck) -> Self {
@@ -370,7 +373,7 @@ impl Design {
     }
 
     /// Grows the family until `Tᴺ ⊇ S ⊕ T⁰` (eq. (60) with `S = B_δ`), added to the
-    /// family's containment targets once `T⁰` is known.
+    /// family's required points and sets once `T⁰` is known.
     pub fn contains_plus_terminal(mut self, s: Box<dyn Support + Send + Sync>) -> Self {
         self.around_terminal.push(s);
         self
@@ -508,7 +511,7 @@ impl Design {
 impl Design {
     /// Every argument of the builder has the system's dimensions (`n` states, `m`
     /// inputs): the equilibrium, `Ξ`, the weights or the gain, a given `T⁰`, the
-    /// containment targets. Run first by [`Design::prepare`] and by
+    /// required points and sets. Run first by [`Design::prepare`] and by
     /// [`Design::from_settings`], so that no later stage indexes past a vector.
     ///
     /// # Errors
@@ -803,8 +806,11 @@ impl Prepared {
         let family_seconds = clock.elapsed().as_secs_f64();
         let summary = FamilySummary {
             status: family.status.clone(),
-            n: family.n(),
-            facets: [family.sets[0].n_rows(), family.sets[family.n()].n_rows()],
+            last_index: family.last_index(),
+            facets: [
+                family.sets[0].n_rows(),
+                family.sets[family.last_index()].n_rows(),
+            ],
         };
         let controller = Controller::new(
             self.sys.clone(),
@@ -820,7 +826,7 @@ impl Prepared {
             terminal: self.terminal.clone(),
             gain: self.gain.clone(),
             lqr: self.lqr.clone(),
-            family: summary,
+            summary,
             report: DesignReport {
                 checks: self.checks.clone(),
                 family_seconds,
@@ -934,21 +940,21 @@ fn terminal_set(
             tol,
             deadline,
         ),
-        TerminalSpec::Auto { facet_budget, .. } => {
-            if *facet_budget < 2 * sys.n() {
+        TerminalSpec::Auto { max_facets, .. } => {
+            if *max_facets < 2 * sys.n() {
                 return Err(EngineError::InvalidCount {
-                    what: "terminal.facet_budget",
-                    value: *facet_budget,
+                    what: "terminal.max_facets",
+                    value: *max_facets,
                     reason: "must be at least 2n (a bounded n-D polytope has at least n + 1 facets, a box 2n)",
                 });
             }
             let (chosen, _) = spec.auto_choice(sys);
             let t = terminal_set(&chosen, sys, ak, k, dev, tol, deadline)?;
-            if matches!(chosen, TerminalSpec::MaxRpi { .. }) && t.facets > *facet_budget {
+            if matches!(chosen, TerminalSpec::MaxRpi { .. }) && t.facets > *max_facets {
                 return Err(EngineError::InvalidCount {
-                    what: "terminal.facet_budget (the maximal RPI set's facets)",
+                    what: "terminal.max_facets (the maximal RPI set's facets)",
                     value: t.facets,
-                    reason: "over the budget: raise terminal.facet_budget or shrink Ξ",
+                    reason: "over the limit: raise terminal.max_facets or shrink Ξ",
                 });
             }
             Ok(t)
@@ -1007,12 +1013,12 @@ mod tests {
         let d = Design::new(double_integrator(2.0)?)
             .family(FamilySettings::fixed(5))
             .build()?;
-        assert_eq!(d.family.n, 5);
-        assert_eq!(d.family.status, FamilyStatus::ReachedN);
+        assert_eq!(d.summary.last_index, 5);
+        assert_eq!(d.summary.status, FamilyStatus::ReachedN);
         assert!(d.lqr.is_some());
         assert_eq!(d.report.checks.len(), 2);
         assert!(d.report.checks.iter().all(|c| c.margin < 0.0));
-        assert_eq!(d.controller.family().n(), 5);
+        assert_eq!(d.controller.family().last_index(), 5);
         Ok(())
     }
 

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use stmpc_geometry::{AxisBox, HPolytope, Support, Zonotope};
 
 /// An additive disturbance set `D ∋ 0`, any [`Support`] set in closed form or an
-/// H-polytope (the default in the seed).
+/// H-polytope (the default in the thesis).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum Disturbance {
@@ -164,7 +164,7 @@ impl Support for Disturbance {
     }
 }
 
-/// The disturbance of three error sources, eq. (40) of the seed:
+/// The disturbance of three error sources, eq. (40) of the thesis:
 /// `D = G_p·D^p ⊕ B·D^{Pa} ⊕ A·D^m`, exactly, as a zonotope (all three terms are boxes
 /// mapped linearly).
 ///
@@ -207,7 +207,7 @@ pub fn compose_error_sources(
 
 /// The disturbance a family must reject when the controller acts on measurements
 /// `y = x + v`, `v ∈ V` (symmetric about 0), and its index is read from `y`:
-/// `D = W ⊕ A·V ⊕ V` (as a zonotope; `W` and `V` boxes or zonotopes). The seed's
+/// `D = W ⊕ A·V ⊕ V` (as a zonotope; `W` and `V` boxes or zonotopes). The thesis's
 /// eq. (40) keeps `A·D^m` only; see [`crate::simulate::simulate_with`] for why the
 /// measured index also needs `V`.
 pub fn compose_measured(w: &Disturbance, a: &Mat<f64>, v: &Disturbance) -> Result<Zonotope> {

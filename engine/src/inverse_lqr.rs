@@ -1,5 +1,5 @@
 //! Inverse LQR: LQR weights `(Q, R)` whose gain is a given `K` (used to report the
-//! weights behind a published gain such as the seed's vehicle gain `K⁰`).
+//! weights behind a published gain such as the thesis's vehicle gain `K⁰`).
 //!
 //! With the convention `u = Kx` of [`crate::lqr`], `K` is the LQR gain of `(Q, R)` with
 //! Riccati solution `P` exactly when
@@ -104,7 +104,7 @@ pub struct InverseLqr {
 /// use stmpc_engine::inverse_lqr::{inverse_lqr, WeightStructure};
 /// let a = faer::mat![[1.0, 0.1], [0.0, 1.0]];
 /// let b = faer::mat![[0.005], [0.1]];
-/// let k = faer::mat![[-27.3037, -7.6377]]; // the seed's K⁰ per axis
+/// let k = faer::mat![[-27.3037, -7.6377]]; // the thesis's K⁰ per axis
 /// let w = inverse_lqr(&a, &b, &k, &faer::mat![[1.0]], WeightStructure::Diagonal).unwrap();
 /// assert!(w.gain_error < 1e-6);
 /// assert!((w.q[(0, 0)] - 2000.0).abs() < 0.1 && (w.q[(1, 1)] - 10.0).abs() < 0.01);

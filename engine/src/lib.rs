@@ -1,7 +1,7 @@
 //! # stmpc-engine
 //!
 //! Set-theoretic MPC (ST-MPC) for one constrained LTI system `x⁺ = Ax + Bu + d`
-//! (chapter 2 of the seed): the off-line phase — terminal LQR controller ([`lqr`]),
+//! (chapter 2 of the thesis): the off-line phase — terminal LQR controller ([`lqr`]),
 //! terminal RPI set `T⁰` ([`terminal`]), the family of robust one-step controllable
 //! sets `Tˡ = Pre(Tˡ⁻¹ ⊖ D) ∩ X` ([`family`]) — and the on-line phase ([`controller`]):
 //! find the smallest `l` with `x ∈ Tˡ`, apply the terminal law if `l = 0`, otherwise
@@ -25,9 +25,9 @@
 //!   loop ([`plant::ClosedLoop`]) that every study runs (the power network and the
 //!   fleet's vehicles implement `Plant` in their own crates).
 //! * [`simulate`]: the linear plant ([`simulate::LinearPlant`]) and closed-loop runs with zero, uniform, vertex, user-supplied and
-//!   adversarial disturbances, and the seed's metrics.
+//!   adversarial disturbances, and the thesis's metrics.
 //! * [`stored`]: JSON files of a designed controller.
-//! * [`seed`]: the seed's grid generator and vehicle.
+//! * [`seed`]: the thesis's grid generator and vehicle.
 
 #![warn(missing_docs)]
 
@@ -43,11 +43,21 @@ pub(crate) mod linalg;
 pub mod lqr;
 pub mod plant;
 pub mod qp;
-pub mod seed;
 pub mod simulate;
 pub mod stored;
 pub mod system;
 pub mod terminal;
+pub mod thesis;
+
+/// The former name of [`thesis`].
+#[deprecated(
+    since = "0.1.0",
+    note = "renamed `thesis`: the systems of the source thesis"
+)]
+#[doc(hidden)]
+pub mod seed {
+    pub use crate::thesis::*;
+}
 
 pub use error::{EngineError, Result};
 pub use system::LtiSystem;

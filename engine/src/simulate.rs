@@ -6,10 +6,10 @@
 //! step, the vertex of `D` that maximises the next membership index (ties: the vertex
 //! that leaves the state closest to the boundary of its set).
 //!
-//! Metrics ([`Metrics`]) follow the seed (section 3.3): the transient-stability time
-//! `t_s` (the first step after which `x` stays in a given region; the seed's formula
+//! Metrics ([`Metrics`]) follow the thesis (section 3.3): the transient-stability time
+//! `t_s` (the first step after which `x` stays in a given region; the thesis's formula
 //! has `∀t ≥ t_s^worst`, a typo for `∀t' ≥ t`), the average error
-//! `e_s = Σ_{k=0}^{N_p} ‖x(k) − x_eq‖₂ / N_p` (the seed writes `|·|` for a vector; the
+//! `e_s = Σ_{k=0}^{N_p} ‖x(k) − x_eq‖₂ / N_p` (the thesis writes `|·|` for a vector; the
 //! Euclidean norm is used), constraint violations and the largest index increase.
 //!
 //! ## Entry points
@@ -158,7 +158,7 @@ pub fn simulate(
 /// With noise, the family must be built for `D ⊇ W ⊕ (−A)V ⊕ V`
 /// ([`crate::disturbance::compose_measured`]) for the *measured* index to decrease: the
 /// controller steers `Ay + Bu` into `T̃`, the true successor is `Ay + Bu + w − Av`, and
-/// the next measurement adds `v⁺`. The seed's eq. (40) omits the `v⁺` term, which
+/// the next measurement adds `v⁺`. The thesis's eq. (40) omits the `v⁺` term, which
 /// guarantees the true state's membership but not the measured index's.
 ///
 /// The run is [`ClosedLoop::run`] of a [`LinearPlant`] of the controller's system (the
@@ -259,7 +259,7 @@ pub fn adversary(ctrl: &Controller, nominal: &[f64], verts: &[Vec<f64>]) -> Vec<
     let fam = ctrl.family();
     let key = |v: &Vec<f64>| {
         let y: Vec<f64> = nominal.iter().zip(v).map(|(a, b)| a + b).collect();
-        let l = ctrl.membership_index(&y).unwrap_or(fam.n() + 1);
+        let l = ctrl.membership_index(&y).unwrap_or(fam.last_index() + 1);
         let prox = fam
             .sets
             .get(l)

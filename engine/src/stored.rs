@@ -33,7 +33,7 @@
 //! different designs; it is not a signature (whoever edits the file can recompute it),
 //! which is why [`crate::certify::certify`] re-checks the sets themselves and
 //! `stmpc certify --scenario` compares the system with its scenario. Excluded: the
-//! sets themselves (`family.sets`, `family.tilde`: the certificate decides whether they
+//! sets themselves (`family.sets`, `family.targets`: the certificate decides whether they
 //! are right, so a harmless edit such as a duplicated row still certifies, and a
 //! truncated or shifted family fails the geometric checks), the engine version, the
 //! timings (`family.seconds`) and the hash itself.
@@ -138,7 +138,7 @@ fn hex_digest(bytes: &[u8]) -> String {
 ///
 /// ```
 /// use stmpc_engine::design::Design;
-/// use stmpc_engine::seed::grid_generator;
+/// use stmpc_engine::thesis::grid_generator;
 /// use stmpc_engine::stored::design_content_hash;
 /// let sys = grid_generator(0.1)?;
 /// let a = design_content_hash(&sys.to_json(), &Design::new(sys.clone()).settings());
@@ -224,7 +224,7 @@ impl StoredController {
             terminal: self.terminal.clone(),
             family: Family {
                 sets: Vec::new(),
-                tilde: Vec::new(),
+                targets: Vec::new(),
                 seconds: Vec::new(),
                 status: f.status.clone(),
                 nested: f.nested,
@@ -374,14 +374,17 @@ impl StoredController {
         }
         let sys = LtiSystem::from_json(&self.system)?;
         let k = mat_from_rows("K", &self.k, Some((sys.m(), sys.n())))?;
-        if self.family.sets.is_empty() || self.family.tilde.len() + 1 != self.family.sets.len() {
+        if self.family.sets.is_empty() || self.family.targets.len() + 1 != self.family.sets.len() {
             return Err(EngineError::Format(format!(
                 "family: {} sets but {} target sets (need one fewer)",
                 self.family.sets.len(),
-                self.family.tilde.len()
+                self.family.targets.len()
             )));
         }
-        for (what, sets) in [("sets", &self.family.sets), ("tilde", &self.family.tilde)] {
+        for (what, sets) in [
+            ("sets", &self.family.sets),
+            ("targets", &self.family.targets),
+        ] {
             for (l, s) in sets.iter().enumerate() {
                 if s.dim() != sys.n() {
                     return Err(EngineError::Format(format!(

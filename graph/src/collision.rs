@@ -8,7 +8,7 @@
 //!   candidates only. Both phases are conservative: no pair within `d_min` in exact
 //!   arithmetic is dropped.
 //!
-//! The seed's Remark 8 counts `|I_sw|·(S − 1)` LPs for the same graph; the statistics
+//! The thesis's Remark 8 counts `|I_sw|·(S − 1)` LPs for the same graph; the statistics
 //! report both.
 
 use crate::region::{boxes_within, conflict, Region};

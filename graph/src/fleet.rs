@@ -245,7 +245,7 @@ pub struct FleetSettings {
     pub tm: TmSettings,
     /// A vehicle stopped for more steps than this is reported as starving.
     pub starvation_steps: u64,
-    /// Waypoint refinement (0 = off, the seed's protocol): a requester stopped for
+    /// Waypoint refinement (0 = off, the thesis's protocol): a requester stopped for
     /// `j·refine_after` consecutive steps (`j ≤ 4`) requests the intermediate waypoint
     /// `r(k) + 2^{−j}(r(k+1) − r(k))` instead. A shorter step needs a smaller index `l'`
     /// and so a smaller region, which breaks wait-for cycles between clustered vehicles.
@@ -291,7 +291,7 @@ pub struct StepReport {
     pub stopped_by_verification: Vec<usize>,
     /// Narrow-phase tests of the eq. (62) graph.
     pub narrow_tests: usize,
-    /// The seed's LP count for the same graph.
+    /// The thesis's LP count for the same graph.
     pub seed_lp_count: usize,
     /// Starving vehicles.
     pub starving: Vec<usize>,
@@ -587,7 +587,7 @@ mod tests {
     /// disturbance.
     #[test]
     fn a_vehicle_plant_is_its_model_plus_the_step_disturbance() {
-        let sys = stmpc_engine::seed::double_integrator([20.0, 15.0], 0.07).unwrap();
+        let sys = stmpc_engine::thesis::double_integrator([20.0, 15.0], 0.07).unwrap();
         let (x, d, u) = (
             vec![1.0, -2.0, 0.5, 0.3],
             vec![0.01, -0.02, 0.03, 0.0],

@@ -7,8 +7,8 @@
 //! * [`region`]: the region a vehicle can occupy over the next step (eq. (61)),
 //!   projected onto its position plane, and the exact conflict test (`dist > d_min`).
 //! * [`collision`]: the collision graph (eq. (62)) — sort-and-sweep broad phase, exact
-//!   narrow phase, petgraph edges, and the work counted against the seed's Remark 8.
-//! * [`selection`]: the seed's greedy P1–P3 and an exact minimum (branch and bound).
+//!   narrow phase, petgraph edges, and the work counted against the thesis's Remark 8.
+//! * [`selection`]: the thesis's greedy P1–P3 and an exact minimum (branch and bound).
 //! * [`tm`]: one traffic-manager step whose final decision is always verified.
 //! * [`fleet`]: the coordinator of section 4.3.3, shared families per class, parallel
 //!   controllers, starvation and deadlock reports.

@@ -171,7 +171,7 @@ pub fn boxes_within(a: &[[f64; 2]; 2], b: &[[f64; 2]; 2], d: f64) -> bool {
     (0..2).all(|k| !(b[0][k] > sum_up(a[1][k], d)) && !(a[0][k] > sum_up(b[1][k], d)))
 }
 
-/// `true` when the regions are not strictly farther apart than `d_min`: the seed's
+/// `true` when the regions are not strictly farther apart than `d_min`: the thesis's
 /// `‖pᵢ − pⱼ‖ > 0` condition for `d_min = 0` (touching regions conflict), and
 /// `dist > d_min` in general. Exact ([`farther_than`]): a pair within `d_min` in exact
 /// arithmetic on the stored vertices and offsets always conflicts, and a pair farther

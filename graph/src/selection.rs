@@ -1,6 +1,6 @@
 //! Stop selection: which requesters may switch waypoint.
 //!
-//! * [`greedy_highest_degree`]: the seed's procedure P1–P3, faithful to the text: on the
+//! * [`greedy_highest_degree`]: the thesis's procedure P1–P3, faithful to the text: on the
 //!   graph of eq. (62), repeatedly stop the requester of highest degree (ties: the one
 //!   that waited least, then the lowest index) and delete its edges, until no edge is
 //!   left.
@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopMethod {
-    /// The seed's P1–P3.
+    /// The thesis's P1–P3.
     Greedy,
     /// Branch and bound per component, greedy above `cap` requesters.
     Exact {
@@ -34,7 +34,7 @@ impl Default for StopMethod {
     }
 }
 
-/// The seed's procedure P1–P3 on a graph with `n` nodes and `edges`: repeatedly stop the
+/// The thesis's procedure P1–P3 on a graph with `n` nodes and `edges`: repeatedly stop the
 /// requester of highest degree and delete its edges, until no edge is left. Only
 /// `requester[k]` nodes can be stopped; `wait[k]` breaks degree ties (least waited
 /// first), then the lower index. Returns the stopped nodes in the order chosen.

@@ -9,8 +9,8 @@
 //!
 //! 1. The graph of eq. (62): an edge `(i, j)` when `i` requests and the regions at the
 //!    requested waypoints `r̄` conflict.
-//! 2. Stop selection ([`crate::selection`]): the seed's P1–P3 or the exact minimum.
-//! 3. **Verification** (closing the seed's hole): the actual next regions — requested
+//! 2. Stop selection ([`crate::selection`]): the thesis's P1–P3 or the exact minimum.
+//! 3. **Verification** (closing the thesis's hole): the actual next regions — requested
 //!    for vehicles that go, current for the rest — must be pairwise farther apart than
 //!    `d_min`. While a conflict remains, the go-vehicle involved in most conflicts is
 //!    stopped. Stopping every requester is always safe (the regions of a step without
@@ -40,7 +40,7 @@ pub struct Report {
 /// Traffic-manager settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct TmSettings {
-    /// Safety distance `d_min ≥ 0` (0 reproduces the seed's `‖pᵢ − pⱼ‖ > 0`).
+    /// Safety distance `d_min ≥ 0` (0 reproduces the thesis's `‖pᵢ − pⱼ‖ > 0`).
     pub d_min: f64,
     /// Selection rule.
     pub method: StopMethod,
@@ -82,7 +82,7 @@ pub struct TmDecision {
     pub graph: UnGraph<usize, ()>,
     /// Work of the eq. (62) graph build.
     pub counts: PhaseCounts,
-    /// The seed's count of LPs for the same graph, `|I_sw|·(S − 1)` (Remark 8).
+    /// The thesis's count of LPs for the same graph, `|I_sw|·(S − 1)` (Remark 8).
     pub seed_lp_count: usize,
     /// Work of the verification.
     pub verification_counts: PhaseCounts,

@@ -49,7 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let facets: Vec<usize> = fam.sets.iter().map(|s| s.n_rows()).collect();
             println!(
                 "  {method:?}: N = {} in {:.3} s, status {:?}, facets {:?}",
-                fam.n(),
+                fam.last_index(),
                 t.elapsed().as_secs_f64(),
                 fam.status,
                 facets

@@ -13,7 +13,7 @@
 //!    and `Y_GB = −Y_GG` at the generator buses. `G_ik + jB_ik = Y_red[i][k]`.
 //! 5. Swing equations: `δ̇_i = ω_i`, `M_i ω̇_i = P_m,i − P_e,i(δ) − D_i ω_i + u_i` with
 //!    `M_i = 2H_i/ω_s` and eq. (16) read as
-//!    `P_e,i = Σ_k |E_i||E_k| [G_ik cos(δ_i − δ_k) + B_ik sin(δ_i − δ_k)]` (the seed prints
+//!    `P_e,i = Σ_k |E_i||E_k| [G_ik cos(δ_i − δ_k) + B_ik sin(δ_i − δ_k)]` (the thesis prints
 //!    `G_ik[cos(·) + B_ik sin(·)]`, a typo: the standard form is used). `P_m,i = P_e,i(δ*)`,
 //!    so `δ*` is an equilibrium of the classical model.
 //!

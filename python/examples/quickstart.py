@@ -1,7 +1,7 @@
 import numpy as np
 import stmpc
 
-# the seed's grid generator (section 3.3): ẋ = (ω, −(D/M)ω + u/M), ZOH at T_s = 0.2 s
+# the thesis's grid generator (section 3.3): ẋ = (ω, −(D/M)ω + u/M), ZOH at T_s = 0.2 s
 M, d = 1000 / (2 * np.pi * 60), -np.log(0.997) / 0.2
 X = stmpc.Polytope.from_box([-200, -60], [200, 60])
 U, D = stmpc.Polytope.from_box([-6], [6]), stmpc.Polytope.from_box([-0.05, -0.06], [0.05, 0.06])

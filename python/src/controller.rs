@@ -174,7 +174,7 @@ impl Controller {
     /// `N`.
     #[getter(N)]
     fn n_sets(&self) -> usize {
-        self.inner.family().n()
+        self.inner.family().last_index()
     }
 
     fn __repr__(&self) -> String {
@@ -182,7 +182,7 @@ impl Controller {
             "Controller(n={}, m={}, N={})",
             self.inner.system().n(),
             self.inner.system().m(),
-            self.inner.family().n()
+            self.inner.family().last_index()
         )
     }
 }

@@ -606,7 +606,7 @@ impl Design {
     /// The targets of the online QP, `T̃ˡ = Tˡ ⊖ D` for `l = 0, …, N − 1`.
     #[getter]
     fn targets(&self) -> Vec<Polytope> {
-        wrap_all(&self.family_ref().tilde)
+        wrap_all(&self.family_ref().targets)
     }
 
     /// `T⁰`, the robust invariant terminal set.
@@ -618,7 +618,7 @@ impl Design {
     /// `N`, the index of the last set.
     #[getter(N)]
     fn n(&self) -> usize {
-        self.family_ref().n()
+        self.family_ref().last_index()
     }
 
     /// The terminal gain `K` (m × n): `u = K (x − x_eq) + u_eq` in `T⁰`.
@@ -785,7 +785,7 @@ impl Design {
         format!(
             "Design(n={}, N={}, status={:?}, T0 rows={})",
             self.inner.system().n(),
-            self.family_ref().n(),
+            self.family_ref().last_index(),
             self.status().unwrap_or_default(),
             self.family_ref().sets[0].n_rows()
         )

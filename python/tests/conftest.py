@@ -1,4 +1,4 @@
-"""Shared systems for the tests: the seed's grid generator (section 3.3 of the thesis) and
+"""Shared systems for the tests: the thesis's grid generator (section 3.3 of the thesis) and
 a small double integrator."""
 
 import numpy as np

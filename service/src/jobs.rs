@@ -408,7 +408,7 @@ impl Jobs {
             sets: std::iter::once(t0)
                 .chain(cps.iter().map(|c| c.set.clone()))
                 .collect(),
-            tilde: cps.iter().map(|c| c.tilde.clone()).collect(),
+            targets: cps.iter().map(|c| c.target.clone()).collect(),
             seconds: std::iter::once(0.0)
                 .chain(cps.iter().map(|c| c.seconds))
                 .collect(),
@@ -465,7 +465,7 @@ impl Jobs {
         self.send(id, |p| p.stage = "store".into());
         let json = stored.to_json_string().map_err(|e| failed(e.to_string()))?;
         let npz = stored.to_npz().map_err(|e| failed(e.to_string()))?;
-        let sets = stored.family.n();
+        let sets = stored.family.last_index();
         store
             .finish(id, &hash, json.as_bytes(), &npz, sets)
             .map_err(|e| failed(e.to_string()))?;
@@ -527,7 +527,7 @@ impl DesignProgress for Hook<'_> {
         let row = CheckpointRow {
             index: p.index,
             set: p.set.clone(),
-            tilde: p.tilde.clone(),
+            target: p.target.clone(),
             seconds: p.elapsed - self.last,
         };
         self.last = p.elapsed;

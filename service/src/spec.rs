@@ -401,7 +401,7 @@ mod tests {
 
     #[test]
     fn ball_targets_are_checked_and_hashed() {
-        let sys = stmpc_engine::seed::grid_generator(0.1).unwrap();
+        let sys = stmpc_engine::thesis::grid_generator(0.1).unwrap();
         let p = Design::new(sys.clone())
             .family(stmpc_engine::family::FamilySettings::fixed(2))
             .prepare()
@@ -483,7 +483,7 @@ mod tests {
     /// only when given (unbudgeted hashes stay the engine's).
     #[test]
     fn the_time_budget_is_hashed_and_validated() {
-        let sys = stmpc_engine::seed::grid_generator(0.1).unwrap();
+        let sys = stmpc_engine::thesis::grid_generator(0.1).unwrap();
         let settings = Design::new(sys.clone()).settings();
         let mut spec = DesignSpec {
             system: sys.to_json(),

@@ -47,7 +47,7 @@ pub struct CheckpointRow {
     /// `Tˡ`.
     pub set: HPolytope,
     /// `T̃ˡ⁻¹`.
-    pub tilde: HPolytope,
+    pub target: HPolytope,
     /// Seconds spent on `Tˡ`.
     pub seconds: f64,
 }
@@ -264,8 +264,8 @@ impl Store {
                     c.index as i64,
                     f64_blob(c.set.rows_flat()),
                     f64_blob(c.set.b()),
-                    f64_blob(c.tilde.rows_flat()),
-                    f64_blob(c.tilde.b()),
+                    f64_blob(c.target.rows_flat()),
+                    f64_blob(c.target.b()),
                     c.seconds
                 ],
             )
@@ -300,7 +300,7 @@ impl Store {
             .map_err(|e| self.err(e))?;
         let mut out = Vec::new();
         for (idx, sr, sb, tr, tb, seconds) in rows {
-            let (Some(set), Some(tilde)) = (polytope(n, &sr, &sb), polytope(n, &tr, &tb)) else {
+            let (Some(set), Some(target)) = (polytope(n, &sr, &sb), polytope(n, &tr, &tb)) else {
                 break;
             };
             if idx != out.len() as i64 + 1 {
@@ -309,7 +309,7 @@ impl Store {
             out.push(CheckpointRow {
                 index: idx as usize,
                 set,
-                tilde,
+                target,
                 seconds,
             });
         }

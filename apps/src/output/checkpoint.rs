@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! {"kind":"header","scenario":"…","engine_version":"…","T0":{"A":[…],"b":[…]}}
-//! {"kind":"set","index":1,"set":{"A":[…],"b":[…]},"tilde":{…},"facets":12,"elapsed":0.001}
+//! {"kind":"set","index":1,"set":{"A":[…],"b":[…]},"target":{…},"facets":12,"elapsed":0.001}
 //! …
 //! ```
 //!
@@ -68,7 +68,7 @@ impl Checkpoint {
     /// Appends one set.
     pub fn set(&mut self, p: &FamilyProgress<'_>) -> Result<()> {
         self.line(&json!({
-            "kind": "set", "index": p.index, "set": p.set, "tilde": p.tilde,
+            "kind": "set", "index": p.index, "set": p.set, "target": p.target,
             "facets": p.facets, "elapsed": p.elapsed,
         }))
     }

@@ -30,7 +30,7 @@ pub fn family_npz(cli: &Global, system: &Path, certify: bool, out: &Path) -> Res
             Ok(())
         },
         &mut |p| match ckpt.borrow_mut().as_mut() {
-            Some(c) => c.set(p.index, [p.set, p.tilde]),
+            Some(c) => c.set(p.index, [p.set, p.target]),
             None => Ok(()),
         },
     )?;
@@ -53,7 +53,7 @@ pub fn family_npz(cli: &Global, system: &Path, certify: bool, out: &Path) -> Res
         c.finish()?;
     }
     let summary = serde_json::json!({
-        "scenario": s.name, "n_sets": fam.n(), "status": fam.status, "nested": fam.nested,
+        "scenario": s.name, "n_sets": fam.last_index(), "status": fam.status, "nested": fam.nested,
         "family_seconds": d.family_seconds, "certified": certificate.as_ref().map(|c| c.certified),
         "file": file,
     });
@@ -63,7 +63,7 @@ pub fn family_npz(cli: &Global, system: &Path, certify: bool, out: &Path) -> Res
         println!(
             "{}: N = {} ({}), nested: {}, {:.2} ms",
             crate::output::names::terminal(&s.name),
-            fam.n(),
+            fam.last_index(),
             fam.status,
             fam.nested,
             1e3 * d.family_seconds

@@ -32,9 +32,9 @@ pub fn write(run: &FleetRun, out: &Path, ts: f64) -> Result<()> {
     figures(run, out, &ids, ts)
 }
 
-/// ` (Fig. n)` for the seed scenario, else nothing.
+/// ` (Fig. n)` for the thesis scenario, else nothing.
 fn fig(run: &FleetRun, n: &str) -> String {
-    if run.summary.seed_scenario {
+    if run.summary.thesis_scenario {
         format!(" (Fig. {n})")
     } else {
         String::new()

@@ -13,13 +13,13 @@ use stmpc_engine::family::Family;
 use stmpc_engine::simulate::Trajectory;
 use stmpc_geometry::{HPolytope, Tolerance};
 
-/// The legend entry of the competitor: the saturated PD law of the seed's reference
+/// The legend entry of the competitor: the saturated PD law of the thesis's reference
 /// \[34\] (`u = sat(−α(δ − δ*) − βω)`, `study.competitor` = [α, β]).
 pub const COMPETITOR_LABEL: &str = "[34] competitor";
 
 /// The figures' state axes: δ in degrees (the scenario's X bounds δ by 200, x₀ = −50),
-/// ω in rad/s (the seed's Ξ, |ω| ≤ 0.8, is "0.2 %" of ω_s = 377 rad/s, and B_c = 1/M with
-/// M = 2H/ω_s is per rad/s); the seed's δ̇ = ω mixes the two (docs/seed.md,
+/// ω in rad/s (the thesis's Ξ, |ω| ≤ 0.8, is "0.2 %" of ω_s = 377 rad/s, and B_c = 1/M with
+/// M = 2H/ω_s is per rad/s); the thesis's δ̇ = ω mixes the two (docs/thesis.md,
 /// inconsistencies).
 const DELTA: &str = "δ [deg]";
 /// See [`DELTA`].
@@ -117,8 +117,8 @@ pub struct Figures<'a> {
     pub comp: &'a Trajectory,
     /// The study's clock.
     pub clock: Clock,
-    /// Whether the titles carry the seed's figure numbers.
-    pub seed_scenario: bool,
+    /// Whether the titles carry the thesis's figure numbers.
+    pub thesis_scenario: bool,
     /// The runs from the border states.
     pub border: BorderFigures,
 }
@@ -131,20 +131,20 @@ pub fn write_figures(out: &Path, f: Figures<'_>) -> Result<()> {
         tr,
         comp,
         clock,
-        seed_scenario,
+        thesis_scenario,
         border,
     } = f;
-    // the seed's figure number after a title, for the seed scenario only
+    // the thesis's figure number after a title, for the thesis scenario only
     let fig = |n: &str| {
-        if seed_scenario {
+        if thesis_scenario {
             format!(" (Fig. {n})")
         } else {
             String::new()
         }
     };
-    let step = (fam.n() / 12).max(1);
-    let mut sets: Vec<Vec<[f64; 2]>> = (0..=fam.n())
-        .filter(|l| l % step == 0 || *l == fam.n())
+    let step = (fam.last_index() / 12).max(1);
+    let mut sets: Vec<Vec<[f64; 2]>> = (0..=fam.last_index())
+        .filter(|l| l % step == 0 || *l == fam.last_index())
         .map(|l| polygon(&fam.sets[l]))
         .collect();
     sets.reverse();
@@ -160,7 +160,7 @@ pub fn write_figures(out: &Path, f: Figures<'_>) -> Result<()> {
         &out.join("grid_doa.svg"),
         &format!(
             "DoA: T⁰ … T^{} (every {step}th set) and trajectories from x₀{}",
-            fam.n(),
+            fam.last_index(),
             fig("3.2.1")
         ),
         (DELTA, OMEGA),
@@ -215,7 +215,7 @@ pub fn write_figures(out: &Path, f: Figures<'_>) -> Result<()> {
         ],
     )?;
     if !border.paths.is_empty() {
-        let top = &fam.sets[fam.n()];
+        let top = &fam.sets[fam.last_index()];
         plot::sets_and_paths(
             &out.join("grid_border.svg"),
             &format!(

@@ -15,10 +15,10 @@ pub fn print_fleet(r: &crate::studies::traffic::FleetSummary, ts: f64, out: &std
             w.gain_error
         );
     }
-    // the seed's N and δ per class, printed for the seed scenario only
+    // the thesis's N and δ per class, printed for the thesis scenario only
     let seed = [("UV1", 20, 2.56), ("UV2-3", 22, 2.61), ("UV4-5", 23, 3.89)];
     let col = |text: String| {
-        if r.seed_scenario {
+        if r.thesis_scenario {
             format!(" ({text:>4})")
         } else {
             String::new()
@@ -26,8 +26,8 @@ pub fn print_fleet(r: &crate::studies::traffic::FleetSummary, ts: f64, out: &std
     };
     println!(
         "class      N{}      δ{}   facets T⁰/Tᴺ   family",
-        col("seed".into()),
-        col("seed".into())
+        col("thesis".into()),
+        col("thesis".into())
     );
     for c in &r.classes {
         let (sn, sd) = seed
@@ -52,8 +52,8 @@ pub fn print_fleet(r: &crate::studies::traffic::FleetSummary, ts: f64, out: &std
     if r.classes.iter().any(|c| c.delta_computed) {
         println!(
             "  * δ computed from the waypoints (the largest step between consecutive waypoints){}",
-            if r.seed_scenario {
-                "; the seed's printed δ is violated by (66)"
+            if r.thesis_scenario {
+                "; the thesis's printed δ is violated by (66)"
             } else {
                 ""
             }
@@ -130,14 +130,14 @@ pub fn print_fleet(r: &crate::studies::traffic::FleetSummary, ts: f64, out: &std
 pub const COMPETITOR_NOTE: &str = "[34]: the competitor, the saturated PD law u = sat(−α(δ − δ*) − βω) of the thesis's reference [34], [α, β] = study.competitor (δ read as study.competitor_reading says)";
 
 /// The single-generator study's table; for the built-in seed scenario
-/// (`GridSummary::seed_scenario`) side by side with the seed's numbers.
+/// (`GridSummary::thesis_scenario`) side by side with the thesis's numbers.
 pub fn print_grid(r: &crate::studies::grid::GridSummary, out: &std::path::Path) {
     // seconds, or steps for a system without T_s (crate::studies::grid's module docs)
     let unit = if r.time_in_steps { "steps" } else { "s" };
     let f = |t: Option<f64>| t.map_or("never".to_string(), |v| format!("{v:.1} {unit}"));
-    // the seed's numbers, printed for the seed scenario only
+    // the thesis's numbers, printed for the thesis scenario only
     let seed = |text: &str| {
-        if r.seed_scenario {
+        if r.thesis_scenario {
             text.to_string()
         } else {
             String::new()
@@ -154,11 +154,11 @@ pub fn print_grid(r: &crate::studies::grid::GridSummary, out: &std::path::Path) 
         r.n_sets,
         r.status,
         1e3 * r.family_seconds,
-        seed("   (seed: N = 219)")
+        seed("   (thesis: N = 219)")
     );
     if r.targets_reached == Some(false) {
         println!(
-            "  family.contains_points NOT reached: Tᴺ misses {} of the targets",
+            "  family.contains_points NOT reached: Tᴺ misses {} of the required points",
             r.unreached_points.len()
         );
     }
@@ -166,11 +166,11 @@ pub fn print_grid(r: &crate::studies::grid::GridSummary, out: &std::path::Path) 
         "x₀ ∈ T^{}{}",
         r.x0_index
             .map_or("— (outside the DoA)".into(), |l| l.to_string()),
-        seed("   (seed: T⁹²)")
+        seed("   (thesis: T⁹²)")
     );
     println!(
         "                                    ours ST-MPC   ours [34]{}",
-        seed("    seed ST-MPC  seed [34]")
+        seed("  thesis ST-MPC thesis [34]")
     );
     println!(
         "time to transient stability from x₀ {:>11} {:>11}{}",
@@ -201,7 +201,7 @@ pub fn print_grid(r: &crate::studies::grid::GridSummary, out: &std::path::Path) 
             "bound t_s ≤ N·T_s = {:.1} {unit} on every ST-MPC run: {}{}; constraint violations: state {}, input {}; largest index increase {}",
             r.t_s_bound,
             t.bound_holds,
-            seed("   (seed: 43.8 s)"),
+            seed("   (thesis: 43.8 s)"),
             t.violations.state,
             t.violations.input,
             t.max_index_increase
@@ -220,8 +220,8 @@ pub fn print_grid(r: &crate::studies::grid::GridSummary, out: &std::path::Path) 
         }
     }
     println!("{COMPETITOR_NOTE}; it acts on the same linear model and disturbances as ST-MPC");
-    if r.seed_scenario {
-        println!("the seed's [34] numbers come from its nonlinear machine");
+    if r.thesis_scenario {
+        println!("the thesis's [34] numbers come from its nonlinear machine");
     }
     println!(
         "wrote {}/grid_timeseries.csv, grid_summary.json, grid_*.svg",

@@ -15,11 +15,11 @@
 //! * [`limits`]: the resource budget every scenario is checked against before anything
 //!   large is allocated.
 
-/// The built-in single-generator scenario (`apps/scenarios/grid.toml`, the seed's).
+/// The built-in single-generator scenario (`apps/scenarios/grid.toml`, the thesis's).
 pub const GRID_DEFAULT: &str = include_str!("../../scenarios/grid.toml");
 /// The built-in 10-generator scenario (`apps/scenarios/ieee39.toml`).
 pub const IEEE39_DEFAULT: &str = include_str!("../../scenarios/ieee39.toml");
-/// The built-in fleet scenario (`apps/scenarios/fleet.toml`, the seed's five vehicles).
+/// The built-in fleet scenario (`apps/scenarios/fleet.toml`, the thesis's five vehicles).
 pub const FLEET_DEFAULT: &str = include_str!("../../scenarios/fleet.toml");
 
 pub mod dynamics;

@@ -12,7 +12,7 @@ use crate::scenario::vehicles::{
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-/// The seed's vehicle model with the weights that reproduce its `K⁰`.
+/// The thesis's vehicle model with the weights that reproduce its `K⁰`.
 pub fn seed_model() -> ModelSpec {
     let q = [2000.0, 0.0, 10.0];
     ModelSpec {

@@ -15,7 +15,7 @@
 //! [family] max_sets = 219; contains_points = [[…]]           # stopping criteria
 //! [cost] convergence = 1.0; effort = 0.0                     # Remark 5
 //! [study] x0 = […]; steps = 800; rng_seed = 1; runs = 500; border = 10; competitor = [2.5, 0.8]
-//!         competitor_reading = "delta_in_radians"   # or "literal" (docs/seed.md: the competitor [34])
+//!         competitor_reading = "delta_in_radians"   # or "literal" (docs/thesis.md: the competitor [34])
 //! [limits] max_memory_mb = 2048; max_steps = 1000000; max_sets = 10000   # optional
 //! ```
 //!
@@ -202,15 +202,16 @@ pub struct LqrSpec {
 pub struct TerminalSpec {
     /// How `T⁰` is built: `"auto"` (the default: the mRPI outer approximation when every
     /// independent block has ≤ 2 states, else the maximal RPI set within
-    /// `facet_budget`), `"mrpi"` or `"max_rpi"`.
+    /// `max_facets`), `"mrpi"` or `"max_rpi"`.
     #[serde(default)]
     pub kind: TerminalKind,
     /// mRPI α target.
     #[serde(default = "default_alpha")]
     pub alpha: f64,
-    /// Largest facet count of a maximal RPI `T⁰` chosen by `kind = "auto"`.
-    #[serde(default = "default_facet_budget")]
-    pub facet_budget: usize,
+    /// Largest facet count of a maximal RPI `T⁰` chosen by `kind = "auto"`: a larger one
+    /// is refused (read also under its former name `facet_budget`, deprecated).
+    #[serde(default = "default_max_facets", alias = "facet_budget")]
+    pub max_facets: usize,
     /// Iterations allowed to the maximal RPI set's finite determination.
     #[serde(default = "default_max_iter")]
     pub max_iter: usize,
@@ -227,15 +228,15 @@ fn default_alpha() -> f64 {
 fn default_auto() -> (usize, usize) {
     match stmpc_engine::design::TerminalSpec::auto() {
         stmpc_engine::design::TerminalSpec::Auto {
-            facet_budget,
+            max_facets,
             max_iter,
             ..
-        } => (facet_budget, max_iter),
+        } => (max_facets, max_iter),
         _ => (usize::MAX, 1),
     }
 }
 
-fn default_facet_budget() -> usize {
+fn default_max_facets() -> usize {
     default_auto().0
 }
 
@@ -247,7 +248,7 @@ fn default_max_iter() -> usize {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TerminalKind {
-    /// By the system's structure and `facet_budget`.
+    /// By the system's structure and `max_facets`.
     #[default]
     Auto,
     /// The mRPI outer approximation (α target `alpha`).
@@ -274,7 +275,7 @@ pub struct StudySpec {
     /// Initial states on the DoA border (Figs. 3.3.3, 3.3.4).
     #[serde(default = "default_border")]
     pub border: usize,
-    /// The competitor's gains: `u = sat(−α(δ − δ*) − βω)` (the seed's \[34\]: 2.5, 0.8).
+    /// The competitor's gains: `u = sat(−α(δ − δ*) − βω)` (the thesis's \[34\]: 2.5, 0.8).
     #[serde(default = "default_competitor")]
     pub competitor: [f64; 2],
     /// How \[34\]'s law reads the state ([`CompetitorReading`]; default
@@ -283,10 +284,10 @@ pub struct StudySpec {
     pub competitor_reading: CompetitorReading,
 }
 
-/// How the competitor's law `u = sat(−α(δ − δ*) − βω)` of the seed's reference \[34\]
-/// reads the state. \[34\] states its law with δ in radians; the seed's grid state has δ in
+/// How the competitor's law `u = sat(−α(δ − δ*) − βω)` of the thesis's reference \[34\]
+/// reads the state. \[34\] states its law with δ in radians; the thesis's grid state has δ in
 /// degrees (x₀ = [−50, 15]) and ω in rad/s (Ξ: |ω| ≤ 0.8 is "0.2 %" of ω_s = 377 rad/s).
-/// With δ in radians the seed's α = 2.5, β = 0.8 settle from x₀ in 9.8 s (seed: 12.8 s)
+/// With δ in radians the thesis's α = 2.5, β = 0.8 settle from x₀ in 9.8 s (seed: 12.8 s)
 /// with a worst t_s of 62.4 s over Table 3.3.1's 500 runs (seed: 51.5 s); applied to the
 /// degrees literally they take 115.2 s and 176 of the 500 runs never settle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]

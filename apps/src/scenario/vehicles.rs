@@ -59,7 +59,7 @@ pub struct ModelSpec {
     pub Q: Vec<Vec<f64>>,
     /// LQR input weight.
     pub R: Vec<Vec<f64>>,
-    /// A published terminal gain to compare with (the seed's K⁰); the run fits LQR
+    /// A published terminal gain to compare with (the thesis's K⁰); the run fits LQR
     /// weights that reproduce it and prints them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub K_target: Option<Vec<Vec<f64>>>,
@@ -160,7 +160,7 @@ pub struct ClassSpec {
     pub model: Option<ModelSpec>,
 }
 
-/// The seed's waypoint generator (66): `r(k) = [a·sin(ω k), dy·k] + offset`.
+/// The thesis's waypoint generator (66): `r(k) = [a·sin(ω k), dy·k] + offset`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SineSpec {
@@ -203,7 +203,7 @@ pub struct WalkSpec {
 pub enum WaypointSpec {
     /// An explicit list.
     Points(Vec<[f64; 2]>),
-    /// The seed's sine generator.
+    /// The thesis's sine generator.
     Sine(SineSpec),
     /// A random walk.
     Walk(WalkSpec),
@@ -289,7 +289,7 @@ pub enum DisturbanceKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum StopRule {
-    /// The seed's P1–P3 (highest degree first).
+    /// The thesis's P1–P3 (highest degree first).
     #[default]
     Greedy,
     /// Fewest stops, branch and bound per component (greedy above 16 requesters).
@@ -315,7 +315,7 @@ pub struct FleetSpec {
     /// Disturbance draws.
     #[serde(default)]
     pub disturbance: DisturbanceKind,
-    /// Waypoint refinement after this many stopped steps (0 = off, the seed's protocol;
+    /// Waypoint refinement after this many stopped steps (0 = off, the thesis's protocol;
     /// see `stmpc_graph::fleet::FleetSettings::refine_after`).
     #[serde(default)]
     pub refine_after: u64,
@@ -330,7 +330,7 @@ pub struct FleetSpec {
     #[serde(default = "default_max_sets")]
     pub max_sets: usize,
     /// A class's family stops when a set has more facets than this (it bounds the
-    /// family's memory; the seed's classes stay below 100).
+    /// family's memory; the thesis's classes stay below 100).
     #[serde(default = "default_facet_cap")]
     pub facet_cap: usize,
     /// The shared model.
@@ -671,7 +671,7 @@ mod tests {
     #[test]
     fn a_model_sampled_at_another_period_than_the_fleet_is_refused() {
         let mut s = FleetScenario::from_toml(include_str!("../../scenarios/fleet.toml")).unwrap();
-        // the seed's double integrator in continuous form
+        // the thesis's double integrator in continuous form
         let continuous = |ts: f64| {
             let mut model = s.fleet.model.clone();
             let z = [0.0; 4];

@@ -215,7 +215,7 @@ mod tests {
         let written = local.stored(&s);
         let written = StoredController::from_json_str(&written.to_json_string().unwrap()).unwrap();
         assert_eq!(served.family.sets, written.family.sets);
-        assert_eq!(served.family.tilde, written.family.tilde);
+        assert_eq!(served.family.targets, written.family.targets);
         assert_eq!(served.design_hash, written.design_hash);
         // a malformed scenario: 400 with the field
         let a = c

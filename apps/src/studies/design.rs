@@ -103,7 +103,7 @@ pub fn design_with_stages(
     let built = design.build_with(&mut hooks);
     if let Some(e) = hooks.error {
         return Err(match &built {
-            Ok(d) => e.context(format!("family stopped after T^{}", d.family.n)),
+            Ok(d) => e.context(format!("family stopped after T^{}", d.summary.last_index)),
             Err(_) => e,
         });
     }
@@ -175,7 +175,7 @@ pub fn terminal_spec(t: &crate::scenario::single::TerminalSpec) -> TerminalSpec 
     };
     match t.kind {
         TerminalKind::Auto => TerminalSpec::Auto {
-            facet_budget: t.facet_budget,
+            max_facets: t.max_facets,
             max_iter: t.max_iter,
             mrpi,
         },

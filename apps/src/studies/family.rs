@@ -117,7 +117,7 @@ pub fn run(
         let labels = (names[0].as_str(), names[1].as_str());
         plot_family(
             &out.join("family.svg"),
-            &format!("{}: T⁰ … T^{}{on}", s.name, fam.n()),
+            &format!("{}: T⁰ … T^{}{on}", s.name, fam.last_index()),
             labels,
             &fam.sets,
         )?;
@@ -130,12 +130,13 @@ pub fn run(
             file.display()
         );
     }
-    let unreached = crate::studies::grid::unreached_points(s, &fam.sets[fam.n()], fam.tolerance());
+    let unreached =
+        crate::studies::grid::unreached_points(s, &fam.sets[fam.last_index()], fam.tolerance());
     Ok(FamilySummary {
         targets_reached: (!s.family.contains_points.is_empty()).then_some(unreached.is_empty()),
         unreached_points: unreached,
         scenario: s.name.clone(),
-        n_sets: fam.n(),
+        n_sets: fam.last_index(),
         status: fam.status.clone(),
         nested: fam.nested,
         family_seconds: d.family_seconds,
@@ -344,7 +345,7 @@ pub fn certify_file_with(
     Ok(CertifyReport {
         sign_convention: SIGN_CONVENTION,
         file: file.to_path_buf(),
-        n_sets: stored.family.n(),
+        n_sets: stored.family.last_index(),
         status: stored.family.status.clone(),
         certificate,
         sweep: points,

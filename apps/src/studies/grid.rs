@@ -1,4 +1,4 @@
-//! The single-generator study (section 3.3): ST-MPC against the competitor of the seed's
+//! The single-generator study (section 3.3): ST-MPC against the competitor of the thesis's
 //! reference \[34\], `u = sat(−α(δ − δ*) − βω, ±6)` with α = 2.5, β = 0.8 and δ in radians
 //! (`study.competitor_reading`, [`crate::scenario::single::CompetitorReading`]), on the
 //! same model, sampling and disturbance realisations.
@@ -16,7 +16,7 @@
 //! `"time_in_steps": true`.
 //!
 //! Both controllers act on the same linear model, the engine's
-//! [`stmpc_engine::simulate::LinearPlant`] in its closed loop (the seed's competitor
+//! [`stmpc_engine::simulate::LinearPlant`] in its closed loop (the thesis's competitor
 //! numbers come from the nonlinear machine with its own compensation, so the two are not
 //! comparable).
 //!
@@ -138,13 +138,13 @@ pub struct GridSummary {
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub unreached_points: Vec<Vec<f64>>,
     /// The scenario is the built-in seed scenario (`apps/scenarios/grid.toml`): only
-    /// then does the text report print the seed's numbers beside ours and the figures
-    /// the seed's figure numbers.
-    pub seed_scenario: bool,
+    /// then does the text report print the thesis's numbers beside ours and the figures
+    /// the thesis's figure numbers.
+    pub thesis_scenario: bool,
 }
 
 /// Whether `s` is the built-in seed scenario (its `[limits]` aside).
-pub fn is_seed_scenario(s: &Scenario) -> bool {
+pub fn is_thesis_scenario(s: &Scenario) -> bool {
     Scenario::from_toml(crate::scenario::GRID_DEFAULT).is_ok_and(|mut seed| {
         seed.limits = s.limits;
         seed == *s
@@ -272,7 +272,7 @@ impl Clock {
         }
     }
 
-    /// States shown in the time figures: the first 60 s as in the seed's figures (the
+    /// States shown in the time figures: the first 60 s as in the thesis's figures (the
     /// CSV holds the whole run), or the whole run.
     pub fn shown(self) -> usize {
         self.ts
@@ -301,7 +301,7 @@ pub fn run(
         .as_ref()
         .context("study: the grid study needs [study] x0 and steps")?;
     s.check_budget(Run::Grid)?;
-    let seed_scenario = is_seed_scenario(s);
+    let thesis_scenario = is_thesis_scenario(s);
     let mut d: Designed = design(s, &mut |l, _| progress("family", l, s.family.max_sets))?;
     d.ctrl = d.ctrl.clone().with_paranoid(paranoid);
     let clock = Clock::of(&d.sys);
@@ -350,7 +350,7 @@ pub fn run(
             .into_par_iter()
             .map(|k| -> Result<_> {
                 let seed = study.rng_seed.wrapping_add(1 + k as u64);
-                let x0 = sample_states(&fam.sets[fam.n()], 1, seed)?.remove(0);
+                let x0 = sample_states(&fam.sets[fam.last_index()], 1, seed)?.remove(0);
                 let (a, b) = both(&x0, seed)?;
                 let (ma, mb) = (
                     metrics(&d.ctrl, &a, Some(&xi)),
@@ -369,7 +369,7 @@ pub fn run(
             })
             .collect::<Result<_>>()?;
         let worst = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, f64::max);
-        let bound = clock.at(fam.n());
+        let bound = clock.at(fam.last_index());
         Some(Table {
             runs: study.runs,
             stmpc: Worst {
@@ -393,7 +393,7 @@ pub fn run(
     };
 
     // border states: rays from the equilibrium to the boundary of Tᴺ
-    let top = &fam.sets[fam.n()];
+    let top = &fam.sets[fam.last_index()];
     let mut border = Vec::new();
     let mut border_figures = BorderFigures::default();
     for j in 0..study.border {
@@ -428,7 +428,7 @@ pub fn run(
             tr: &tr,
             comp: &comp,
             clock,
-            seed_scenario,
+            thesis_scenario,
             border: border_figures,
         },
     )?;
@@ -438,20 +438,20 @@ pub fn run(
         s: sv,
         epsilon: eps,
         terminal_facets: d.t0.facets,
-        n_sets: fam.n(),
+        n_sets: fam.last_index(),
         status: fam.status.to_string(),
         family_seconds: d.family_seconds,
         x0_index,
         t_s_stmpc,
         t_s_competitor,
-        t_s_bound: clock.at(fam.n()),
+        t_s_bound: clock.at(fam.last_index()),
         time_in_steps: clock.ts.is_none(),
         table,
         border,
         targets_reached: (!s.family.contains_points.is_empty())
-            .then(|| unreached_points(s, &fam.sets[fam.n()], fam.tolerance()).is_empty()),
-        unreached_points: unreached_points(s, &fam.sets[fam.n()], fam.tolerance()),
-        seed_scenario,
+            .then(|| unreached_points(s, &fam.sets[fam.last_index()], fam.tolerance()).is_empty()),
+        unreached_points: unreached_points(s, &fam.sets[fam.last_index()], fam.tolerance()),
+        thesis_scenario,
     };
     grid_files::write_summary(out, &summary)?;
     Ok(summary)

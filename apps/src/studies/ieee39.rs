@@ -76,7 +76,7 @@ pub struct CaseResult {
 /// One controller's results in one case.
 #[derive(Debug, Clone, Serialize)]
 pub struct ControllerResult {
-    /// `ST-MPC`, `[34]` (the seed's reference competitor) or `none`.
+    /// `ST-MPC`, `[34]` (the thesis's reference competitor) or `none`.
     pub controller: String,
     /// Per generator.
     pub generators: Vec<GenResult>,

@@ -158,12 +158,12 @@ pub struct FleetSummary {
     /// Weights reproducing `K_target`, when the scenario gives one.
     pub weight_fit: Option<WeightFit>,
     /// The scenario is the built-in seed fleet (`apps/scenarios/fleet.toml`): only then
-    /// does the report print the seed's numbers and the figures its figure numbers.
-    pub seed_scenario: bool,
+    /// does the report print the thesis's numbers and the figures its figure numbers.
+    pub thesis_scenario: bool,
 }
 
 /// Whether `s` is the built-in seed fleet (its `[limits]` aside).
-pub fn is_seed_scenario(s: &FleetScenario) -> bool {
+pub fn is_thesis_scenario(s: &FleetScenario) -> bool {
     FleetScenario::from_toml_with(crate::scenario::FLEET_DEFAULT, &[]).is_ok_and(|mut seed| {
         seed.limits = s.limits;
         seed == *s
@@ -339,7 +339,7 @@ pub fn class_from(
             "{path}: after {} sets ({:?}) the family does not contain B_δ ⊕ T⁰ with δ = {delta:.4} \
              (eq. (60)) and the initial states of its vehicles; raise {raise}, or the \
              input bounds, or shorten the waypoint steps",
-            fam.n(),
+            fam.last_index(),
             fam.status
         );
     }
@@ -349,12 +349,12 @@ pub fn class_from(
         .collect();
     let summary = ClassSummary {
         name: cl.name.clone(),
-        n: fam.n(),
+        n: fam.last_index(),
         delta,
         delta_computed: cl.delta.is_none(),
         facets: Facets {
             terminal: fam.sets[0].n_rows(),
-            last: fam.sets[fam.n()].n_rows(),
+            last: fam.sets[fam.last_index()].n_rows(),
         },
         family_ms,
         gain,
@@ -590,7 +590,7 @@ pub fn run_designed(
                 .collect(),
             step_us,
             weight_fit,
-            seed_scenario: is_seed_scenario(s),
+            thesis_scenario: is_thesis_scenario(s),
         },
         positions,
         index,

@@ -261,7 +261,7 @@ fn bad_input_catalogue_gives_the_exact_errors() {
     assert!(doc.contains(&claim), "docs/cli.md should say «{claim}»");
 }
 
-/// The seed's fleet: every vehicle progresses (waypoint refinement breaks the initial
+/// The thesis's fleet: every vehicle progresses (waypoint refinement breaks the initial
 /// wait-for cycle), nobody collides, the outputs are written.
 #[test]
 fn fleet_seed_study_runs_without_collision() {
@@ -348,7 +348,7 @@ fn scale_studies_write_csv_and_svg() {
     assert!(ok, "{stderr}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     let fam = v["families"].as_array().unwrap();
-    // the seed's X: the family converges at N = 198 before 219
+    // the thesis's X: the family converges at N = 198 before 219
     assert_eq!(fam.last().unwrap()["n"], 198);
     let (ok, stdout, stderr) =
         stmpc(&["scale", "online", "--json", "--steps", "2000", "--out", dir]);
@@ -854,7 +854,7 @@ fn certify_uses_its_own_tolerance_and_the_stored_settings() {
     // T⁰ … T⁵ of a family that reached N = 12
     let mut cut = s.clone();
     cut.family.sets.truncate(6);
-    cut.family.tilde.truncate(5);
+    cut.family.targets.truncate(5);
     cut.family.seconds.truncate(6);
     let p = out.join("cut.json");
     std::fs::write(&p, cut.to_json_string().unwrap()).unwrap();
@@ -1233,7 +1233,7 @@ fn grid_refuses_a_three_state_scenario_before_computing_or_writing() {
 }
 
 #[test]
-fn a_custom_grid_scenario_prints_no_seed_columns_and_explains_34() {
+fn a_custom_grid_scenario_prints_no_thesis_columns_and_explains_34() {
     let dir = std::env::temp_dir().join(format!("stmpc-custom-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let base = std::fs::read_to_string(scenario_dir().join("grid.toml")).unwrap();
@@ -1258,19 +1258,22 @@ fn a_custom_grid_scenario_prints_no_seed_columns_and_explains_34() {
         out.to_str().unwrap(),
     ]);
     assert!(ok, "{stderr}");
-    assert!(!stdout.contains("seed"), "{stdout}");
+    assert!(
+        !stdout.contains("(thesis:") && !stdout.contains("thesis ST-MPC"),
+        "{stdout}"
+    );
     assert!(stdout.contains("[34]: the competitor"), "{stdout}");
     let svg = std::fs::read_to_string(out.join("grid_response.svg")).unwrap();
     assert!(
         !svg.contains("Fig. 3.3"),
         "a custom scenario's figure names a seed figure"
     );
-    // the seed scenario keeps its comparison
+    // the thesis scenario keeps its comparison
     let out = dir.join("seed");
     let (ok, stdout, stderr) = stmpc(&["grid", "--quiet", "--out", out.to_str().unwrap()]);
     assert!(ok, "{stderr}");
     assert!(
-        stdout.contains("seed ST-MPC") && stdout.contains("(seed: N = 219)"),
+        stdout.contains("thesis ST-MPC") && stdout.contains("(thesis: N = 219)"),
         "{stdout}"
     );
     let svg = std::fs::read_to_string(out.join("grid_response.svg")).unwrap();
@@ -1333,7 +1336,7 @@ fn a_random_fleet_that_mostly_waits_is_reported_as_starved() {
     assert_eq!(v["starved"], true);
     assert!((v["deadlock_fraction"].as_f64().unwrap() - waiting / steps).abs() < 1e-12);
     assert!(stderr.contains("warning: starvation:"), "{stderr}");
-    // the seed's fleet moves: no warning
+    // the thesis's fleet moves: no warning
     let out = std::env::temp_dir().join(format!("stmpc-nostarve-{}", std::process::id()));
     let (ok, stdout, stderr) =
         stmpc(&["fleet", "--quiet", "--json", "--out", out.to_str().unwrap()]);
@@ -1636,12 +1639,12 @@ fn a_killed_server_resumes_its_job_after_a_restart() {
     assert!(r.resumed < N, "the job was finished before the kill");
     // the last checkpointed set is computed again (its stopping rules run), then the rest
     assert_eq!(r.computed, N - r.resumed + 1);
-    assert_eq!(r.served.family.n() as u64, N);
+    assert_eq!(r.served.family.last_index() as u64, N);
     assert!(
         r.served.family.sets == r.local.family.sets,
         "the sets differ from an uninterrupted run"
     );
-    assert!(r.served.family.tilde == r.local.family.tilde);
+    assert!(r.served.family.targets == r.local.family.targets);
     assert_eq!(r.served.design_hash, r.local.design_hash);
 }
 
@@ -1661,12 +1664,12 @@ fn a_killed_server_recomputes_a_budgeted_job_to_the_uninterrupted_family() {
     assert_eq!(r.resumed, 0, "a budgeted prefix is not resumed");
     assert_eq!(r.computed, N, "computed again from T⁰");
     let (served, local) = (&r.served.family, &r.local.family);
-    assert_eq!(served.n() as u64, N);
+    assert_eq!(served.last_index() as u64, N);
     assert!(
         served.sets == local.sets,
         "the sets differ from an uninterrupted run"
     );
-    assert!(served.tilde == local.tilde);
+    assert!(served.targets == local.targets);
     assert_eq!(served.inner, local.inner, "the inner records");
     assert_eq!(served.nested, local.nested);
     assert_eq!(served.status, local.status);

@@ -1,11 +1,11 @@
-//! The two readings of the competitor [34] on the seed's grid generator, held against
-//! the seed's numbers (section 3.3): 12.8 s from x₀ = [−50, 15] and a worst t_s of 51.5 s
+//! The two readings of the competitor [34] on the thesis's grid generator, held against
+//! the thesis's numbers (section 3.3): 12.8 s from x₀ = [−50, 15] and a worst t_s of 51.5 s
 //! over the 500 runs of Table 3.3.1.
 //!
 //! Tolerance: the default reading (δ in radians) must land within 30 % of both (it gives
-//! 9.8 s and 62.4 s; the model differs from the seed's in the disturbance bound, × 0.1,
-//! and the seed's competitor runs on its nonlinear machine). The literal reading must
-//! miss the seed's 12.8 s by more than a factor of 5 (it gives 115.2 s), so the test
+//! 9.8 s and 62.4 s; the model differs from the thesis's in the disturbance bound, × 0.1,
+//! and the thesis's competitor runs on its nonlinear machine). The literal reading must
+//! miss the thesis's 12.8 s by more than a factor of 5 (it gives 115.2 s), so the test
 //! fails if the two readings stop being told apart.
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 

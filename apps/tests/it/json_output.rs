@@ -90,10 +90,26 @@ effort = 0.0
     path
 }
 
+/// `stmpc seed`, the former name of `stmpc thesis`, is still read (its help is the
+/// thesis command's).
 #[test]
-fn seed_prints_one_object_keyed_by_study() {
-    let out = tmp("seed");
-    let v = json(&["seed", "--out", out.to_str().unwrap()]);
+fn the_former_seed_command_is_the_thesis_command() {
+    let help = |name: &str| {
+        let out = Command::new(env!("CARGO_BIN_EXE_stmpc"))
+            .args([name, "--help"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "stmpc {name} --help");
+        String::from_utf8_lossy(&out.stdout).replace("stmpc seed", "stmpc thesis")
+    };
+    assert_eq!(help("seed"), help("thesis"));
+    assert!(help("thesis").contains("Both thesis studies"));
+}
+
+#[test]
+fn thesis_prints_one_object_keyed_by_study() {
+    let out = tmp("thesis");
+    let v = json(&["thesis", "--out", out.to_str().unwrap()]);
     let keys: Vec<&String> = v.as_object().unwrap().keys().collect();
     assert_eq!(keys, ["fleet", "grid", "ieee39"]);
     no_tuples(&v, "");
@@ -101,7 +117,7 @@ fn seed_prints_one_object_keyed_by_study() {
     assert!(grid["table"]["stmpc"]["t_s"].as_f64().is_some(), "{grid}");
     assert!(grid["table"]["violations"]["state"].as_u64().is_some());
     assert!(grid["border"][0]["t_s"]["stmpc"].as_f64().is_some());
-    assert_eq!(grid["seed_scenario"], true);
+    assert_eq!(grid["thesis_scenario"], true);
     let ieee = &v["ieee39"];
     assert_eq!(ieee["generators"][9]["bus"], 39);
     assert!(ieee["generators"][0]["omega_decay"].as_f64().is_some());
@@ -166,7 +182,7 @@ fn a_random_fleet_and_a_scaling_study_print_one_document_each() {
     ]);
     no_tuples(&v, "");
     assert!(v["deadlock_fraction"].as_f64().is_some());
-    assert_eq!(v["seed_scenario"], false);
+    assert_eq!(v["thesis_scenario"], false);
     let out = tmp("scale");
     let v = json(&[
         "scale",

@@ -242,7 +242,7 @@ fn check_set(
         .halfspaces()
         .map(|(a, _)| support_d.at(a))
         .collect::<Result<_>>()?;
-    let robust = robust_margin(&family.tilde[l - 1], t_prev, &hd, problem_tol.2)?;
+    let robust = robust_margin(&family.targets[l - 1], t_prev, &hd, problem_tol.2)?;
     let pre = pre_margin(sys, family, l, own, prev, &hd, problem_tol)?;
     Ok(Margins {
         state,
@@ -253,16 +253,16 @@ fn check_set(
 }
 
 /// `maxᵢ (h_T̃(aᵢ) + h_D(aᵢ) − bᵢ)` over the rows of `t`: `h_T̃(aᵢ) ≤ b̃ᵢ` for a row of `t`
-/// that is also a row of `tilde` (exact dual certificate); where that bound is positive,
-/// the exact support over the exact vertices of `tilde`.
+/// that is also a row of `targets` (exact dual certificate); where that bound is positive,
+/// the exact support over the exact vertices of `targets`.
 fn robust_margin(
-    tilde: &HPolytope,
+    targets: &HPolytope,
     t: &HPolytope,
     hd: &[BigRational],
     tol: &Tolerance,
 ) -> Result<BigRational> {
     let mut rows: HashMap<Vec<u64>, f64> = HashMap::new();
-    for (a, b) in tilde.halfspaces() {
+    for (a, b) in targets.halfspaces() {
         let e = rows
             .entry(a.iter().map(|x| x.to_bits()).collect())
             .or_insert(f64::INFINITY);
@@ -277,7 +277,7 @@ fn robust_margin(
             Some(m) if !m.is_positive() => m,
             _ => {
                 if vertices.is_none() {
-                    vertices = Some(set_vertices(tilde, tol, &ExactLimits::default())?);
+                    vertices = Some(set_vertices(targets, tol, &ExactLimits::default())?);
                 }
                 let v = vertices
                     .as_ref()
@@ -332,7 +332,7 @@ fn pre_margin(
     let u_set = ExactPolytope::new(sys.u_set())?;
     let problem = PreProblem::new(
         sys,
-        &family.tilde[l - 1],
+        &family.targets[l - 1],
         super::system_scales(sys)?.0,
         input_tolerance,
         tol,

@@ -130,14 +130,14 @@ pub(super) fn image_margin<D: Support + ?Sized>(
 /// that are not rows of `T̃`, or whose bound exceeds `tolerance`, take the support of
 /// `T̃` from its vertices (enumerated once, when the first such row is met).
 pub(super) fn robust_margin<D: Support + ?Sized>(
-    tilde: &HPolytope,
+    targets: &HPolytope,
     d: &D,
     t: &HPolytope,
     tolerance: f64,
     tol: &Tolerance,
 ) -> Result<f64> {
-    let mut rows: HashMap<Vec<u64>, f64> = HashMap::with_capacity(tilde.n_rows());
-    for (a, b) in tilde.halfspaces() {
+    let mut rows: HashMap<Vec<u64>, f64> = HashMap::with_capacity(targets.n_rows());
+    for (a, b) in targets.halfspaces() {
         let key: Vec<u64> = a.iter().map(|x| x.to_bits()).collect();
         let e = rows.entry(key).or_insert(f64::INFINITY);
         *e = e.min(b);
@@ -155,7 +155,7 @@ pub(super) fn robust_margin<D: Support + ?Sized>(
             Some(m) if m <= tolerance => m,
             _ => {
                 if vertex_supports.is_none() {
-                    vertex_supports = Some(supports(&vertices_fine_as_given(tilde, tol)?, t));
+                    vertex_supports = Some(supports(&vertices_fine_as_given(targets, tol)?, t));
                 }
                 vertex_supports.as_ref().map_or(f64::INFINITY, |h| h[i]) + hd - b
             }
@@ -450,11 +450,11 @@ pub(super) fn check_set(
         input_tolerance,
         cap,
     } = bounds;
-    let (t, prev, tilde) = (&family.sets[l], &family.sets[l - 1], &family.tilde[l - 1]);
+    let (t, prev, targets) = (&family.sets[l], &family.sets[l - 1], &family.targets[l - 1]);
     let state = vertex_margin(vertices, sys.x_set());
     let nesting = support_margin(prev_vertices, t);
-    let robust = robust_margin(tilde, sys.disturbance(), prev, state_tolerance, tol)?;
-    let problem = PreProblem::new(sys, tilde, cap, input_tolerance, tol);
+    let robust = robust_margin(targets, sys.disturbance(), prev, state_tolerance, tol)?;
+    let problem = PreProblem::new(sys, targets, cap, input_tolerance, tol);
     let margins: Vec<Result<f64>> = vertices
         .par_iter()
         .map_init(

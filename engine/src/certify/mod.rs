@@ -536,11 +536,11 @@ fn run_checks(
     tol: &Tolerance,
     method: Method,
 ) {
-    if family.sets.is_empty() || family.tilde.len() + 1 != family.sets.len() {
+    if family.sets.is_empty() || family.targets.len() + 1 != family.sets.len() {
         let msg = format!(
             "family: {} sets but {} target sets (need one fewer)",
             family.sets.len(),
-            family.tilde.len()
+            family.targets.len()
         );
         c.fail(Check::Status, Some(0), f64::INFINITY, 0.0, msg);
         return;
@@ -553,7 +553,7 @@ fn run_checks(
         return;
     }
     if let Some((what, l, s)) = (family.sets.iter().enumerate().map(|(l, s)| ("T", l, s)))
-        .chain(family.tilde.iter().enumerate().map(|(l, s)| ("T̃", l, s)))
+        .chain(family.targets.iter().enumerate().map(|(l, s)| ("T̃", l, s)))
         .find(|(_, _, s)| s.dim() != n)
     {
         let msg = format!("{what}^{l}: dimension {} ≠ n = {n}", s.dim());
@@ -646,7 +646,7 @@ fn run_checks(
 /// neither; [`crate::stored::StoredController::certify`] runs it when the file has its
 /// settings): the file holds no more than `max_sets + 1` sets; `reached_n` and
 /// `target_not_reached` mean exactly `N = max_sets` (a family cut short after its design
-/// fails here); `reached_n` means no containment target was given and
+/// fails here); `reached_n` means no point or set was required and
 /// `contains_target`/`target_not_reached` that some was; the stored target points lie in
 /// `Tᴺ` for `contains_target`; `facet_cap` means more facets than the cap; a facet budget
 /// status names the budget of the settings. Records what the family covers in [`Certificate::coverage`].
@@ -672,19 +672,19 @@ pub fn check_against_settings(
             format!("status: the file holds T^0 … T^{n}, more than the requested max_sets = {max}"),
         );
     }
-    let targets = !settings.contains_points.is_empty() || design.support_targets > 0;
+    let required = !settings.contains_points.is_empty() || design.support_targets > 0;
     match &family.status {
         FamilyStatus::ReachedN | FamilyStatus::TargetNotReached if n != max => bad(
             c,
             format!("status \"{words}\" means N = max_sets = {max}, but the file holds T^0 … T^{n} (truncated?)"),
         ),
-        FamilyStatus::ReachedN if targets => bad(
+        FamilyStatus::ReachedN if required => bad(
             c,
-            format!("status \"{words}\", but the settings give containment targets (expected \"contains_target\" or \"target_not_reached\")"),
+            format!("status \"{words}\", but the settings give required points and sets (expected \"contains_target\" or \"target_not_reached\")"),
         ),
-        FamilyStatus::ContainsTarget | FamilyStatus::TargetNotReached if !targets => bad(
+        FamilyStatus::ContainsTarget | FamilyStatus::TargetNotReached if !required => bad(
             c,
-            format!("status \"{words}\", but the settings give no containment target"),
+            format!("status \"{words}\", but the settings give no required point or set"),
         ),
         FamilyStatus::ContainsTarget => {
             let last = &family.sets[n];
@@ -808,9 +808,9 @@ fn check_set(sys: &LtiSystem, family: &Family, l: usize, tol: &Tolerance) -> Res
         return Ok(SetChecks::state_only(state));
     }
     let nesting = containment_margin(&family.sets[l - 1], t)?;
-    let tilde = &family.tilde[l - 1];
+    let targets = &family.targets[l - 1];
     let d = sys.disturbance();
-    let robust = containment_margin(&MinkowskiSum::new(tilde, d)?, &family.sets[l - 1])?;
+    let robust = containment_margin(&MinkowskiSum::new(targets, d)?, &family.sets[l - 1])?;
     let verts = enumerate_fine(t, tol)?.vertices;
     let residual = verts
         .iter()
@@ -819,7 +819,7 @@ fn check_set(sys: &LtiSystem, family: &Family, l: usize, tol: &Tolerance) -> Res
     let cap = system_scales(sys)?.0;
     let margins: Vec<Result<f64>> = verts
         .par_iter()
-        .map(|v| best_slack(sys, tilde, v, cap, tol).map(|s| -s))
+        .map(|v| best_slack(sys, targets, v, cap, tol).map(|s| -s))
         .collect();
     let mut worst = (f64::NEG_INFINITY, 0usize);
     for (i, pm) in margins.into_iter().enumerate() {

@@ -58,9 +58,9 @@ impl Controller {
                 reason: format!("audit: u = {:?} ∉ U", d.u),
             });
         }
-        if d.index >= 1 && d.index <= self.family.n() {
+        if d.index >= 1 && d.index <= self.family.last_index() {
             let next = self.sys.step(x, &d.u)?;
-            let t = &self.family.tilde[d.index - 1];
+            let t = &self.family.targets[d.index - 1];
             if !t.contains_tol(&next, &self.tol().scaled(10.0)) {
                 return Err(EngineError::NoFeasibleInput {
                     index: d.index,

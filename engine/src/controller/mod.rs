@@ -55,7 +55,7 @@ pub struct Cost {
 }
 
 impl Cost {
-    /// The seed's fastest-convergence cost, `J = ‖Ax + Bu − x_eq‖²`.
+    /// The thesis's fastest-convergence cost, `J = ‖Ax + Bu − x_eq‖²`.
     pub const FASTEST: Cost = Cost {
         convergence: 1.0,
         effort: 0.0,
@@ -180,14 +180,14 @@ pub struct Controller {
 /// The family fits a system of `n` states: at least one set, one target set fewer than
 /// sets, every set in `n` dimensions.
 fn check_family(family: &Family, n: usize) -> Result<()> {
-    if family.sets.is_empty() || family.tilde.len() + 1 != family.sets.len() {
+    if family.sets.is_empty() || family.targets.len() + 1 != family.sets.len() {
         return Err(EngineError::Format(format!(
             "family: {} sets but {} target sets (need at least one set, and one target set fewer)",
             family.sets.len(),
-            family.tilde.len()
+            family.targets.len()
         )));
     }
-    for s in family.sets.iter().chain(&family.tilde) {
+    for s in family.sets.iter().chain(&family.targets) {
         crate::error::check_dimension("family set", n, s.dim())?;
     }
     Ok(())
@@ -256,7 +256,7 @@ impl Controller {
         check_family(&family, n)?;
         let (hess, chol) = hessian_factor(&sys, cost)?;
         let targets = family
-            .tilde
+            .targets
             .iter()
             .map(|t| TargetQp::new(&sys, t, &chol))
             .collect();
@@ -400,15 +400,15 @@ impl Controller {
         match self.outside {
             OutsidePolicy::Error => Err(EngineError::OutsideDomain {
                 state: x.to_vec(),
-                n_sets_minus_one: self.family.n(),
-                violation: self.family.sets[self.family.n()].max_violation(x),
+                n_sets_minus_one: self.family.last_index(),
+                violation: self.family.sets[self.family.last_index()].max_violation(x),
             }),
             OutsidePolicy::SaturatedTerminal => {
                 let mut d = self.terminal(x);
                 d.u.iter_mut()
                     .enumerate()
                     .for_each(|(j, u)| *u = u.clamp(self.u_box.0[j], self.u_box.1[j]));
-                d.index = self.family.n() + 1;
+                d.index = self.family.last_index() + 1;
                 d.mode = Mode::OutsideGuarantee;
                 Ok(d)
             }

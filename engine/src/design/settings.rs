@@ -60,7 +60,7 @@ pub struct DesignSettings {
     /// The family's stopping criteria, `Pre` path and numerics (no hooks, no
     /// support-function targets, no time budget: [`FamilySettings::record`]).
     pub family: FamilySettings,
-    /// How many containment targets were given as support functions
+    /// How many required points and sets were given as support functions
     /// ([`FamilySettings::contains_sets`], including the `S ⊕ T⁰` of
     /// [`Design::contains_plus_terminal`]). They are counted, not stored: a design with
     /// any cannot be rebuilt from its settings.
@@ -254,7 +254,7 @@ impl DesignSettings {
     ///
     /// ```
     /// use stmpc_engine::design::Design;
-    /// use stmpc_engine::{seed::grid_generator, EngineError};
+    /// use stmpc_engine::{thesis::grid_generator, EngineError};
     /// let sys = grid_generator(0.1)?;
     /// let mut s = Design::new(sys).settings();
     /// assert!(s.validate_for(2, 1).is_ok());
@@ -347,16 +347,16 @@ impl TerminalSpec {
                 "must be ≥ 1",
             ),
             TerminalSpec::Auto {
-                facet_budget,
+                max_facets,
                 max_iter,
                 mrpi: s,
             } => {
-                if *facet_budget < 2 * n {
+                if *max_facets < 2 * n {
                     return Err(setting(
-                        "terminal.facet_budget",
+                        "terminal.max_facets",
                         EngineError::BelowBound {
-                            what: "terminal.facet_budget",
-                            value: *facet_budget,
+                            what: "terminal.max_facets",
+                            value: *max_facets,
                             least: 2 * n,
                             rule: "2n",
                             reason: "a bounded polytope in n dimensions has at least n + 1 facets, a box 2n",
@@ -433,7 +433,7 @@ impl Design {
     /// ```
     /// use stmpc_engine::design::Design;
     /// use stmpc_engine::family::FamilySettings;
-    /// use stmpc_engine::seed::grid_generator;
+    /// use stmpc_engine::thesis::grid_generator;
     /// let sys = grid_generator(0.1)?;
     /// let d = Design::new(sys.clone()).family(FamilySettings::fixed(4)).build()?;
     /// let again = Design::from_settings(sys, &d.settings)?.build()?;
@@ -449,7 +449,7 @@ impl Design {
         let (n, m) = (sys.n(), sys.m());
         if settings.support_targets > 0 {
             return Err(EngineError::Format(format!(
-                "design_settings.family.support_targets = {}: containment targets given as support functions (FamilySettings::contains_sets, Design::contains_plus_terminal) are not stored, so this design cannot be rebuilt from its settings",
+                "design_settings.family.support_targets = {}: required points and sets given as support functions (FamilySettings::contains_sets, Design::contains_plus_terminal) are not stored, so this design cannot be rebuilt from its settings",
                 settings.support_targets
             )));
         }
@@ -483,7 +483,7 @@ mod tests {
     /// with before queueing anything).
     #[test]
     fn each_bad_field_is_refused_with_its_path() -> Result<()> {
-        let sys = crate::seed::grid_generator(0.1)?;
+        let sys = crate::thesis::grid_generator(0.1)?;
         let good = Design::new(sys).settings();
         good.validate_for(2, 1)?;
         type Edit = fn(&mut DesignSettings);

@@ -47,7 +47,7 @@ pub struct FamilyPrefix {
     /// `T⁰ … Tˡ`.
     pub sets: Vec<HPolytope>,
     /// `T̃⁰ … T̃ˡ⁻¹`.
-    pub tilde: Vec<HPolytope>,
+    pub targets: Vec<HPolytope>,
     /// Seconds per set (`seconds[0]` for `T⁰`).
     pub seconds: Vec<f64>,
 }
@@ -112,7 +112,7 @@ pub fn controllable_family_resumed(
     let prefix = prefix.filter(|p| {
         resumable(method, settings)
             && p.sets.first() == Some(&t0)
-            && p.tilde.len() + 1 == p.sets.len()
+            && p.targets.len() + 1 == p.sets.len()
             && p.seconds.len() == p.sets.len()
             && p.sets.len() <= settings.max_sets + 1
     });
@@ -158,7 +158,7 @@ fn stopped_before(
 ) -> Family {
     Family {
         sets: vec![t0.clone()],
-        tilde: Vec::new(),
+        targets: Vec::new(),
         status: stop_status(settings, deadline, start, 1),
         nested: true,
         method: settings.method,
@@ -224,7 +224,7 @@ impl Workers {
 
 /// One computed step before it joins the family.
 struct Computed {
-    tilde: HPolytope,
+    target: HPolytope,
     next: HPolytope,
     next_shape: Option<Shape>,
     nesting_margin: f64,
@@ -265,7 +265,7 @@ impl Recursion<'_> {
         let settings = self.settings;
         let mut fam = Family {
             sets: vec![t0],
-            tilde: Vec::new(),
+            targets: Vec::new(),
             status: FamilyStatus::ReachedN,
             nested: true,
             method,
@@ -283,11 +283,11 @@ impl Recursion<'_> {
         let mut replayed = None;
         if let Some(mut p) = prefix.filter(|p| p.sets.len() > 1) {
             p.sets.pop();
-            p.tilde.pop();
+            p.targets.pop();
             p.seconds.pop();
             replayed = self.replay(&p);
             if replayed.is_some() || p.sets.len() == 1 {
-                (fam.sets, fam.tilde, fam.seconds) = (p.sets, p.tilde, p.seconds);
+                (fam.sets, fam.targets, fam.seconds) = (p.sets, p.targets, p.seconds);
             }
         }
         let first = fam.sets.len();
@@ -375,13 +375,13 @@ impl Recursion<'_> {
             fam.lifted_from = self.stepper.lifted_from();
             fam.nested &= computed.nested;
             let facets = computed.next.n_rows();
-            fam.tilde.push(computed.tilde);
+            fam.targets.push(computed.target);
             fam.sets.push(computed.next);
             fam.seconds.push(t_step.elapsed().as_secs_f64());
             let keep_going = progress(FamilyProgress {
                 index: l,
                 set: &fam.sets[l],
-                tilde: &fam.tilde[l - 1],
+                target: &fam.targets[l - 1],
                 facets,
                 elapsed: start.elapsed().as_secs_f64(),
                 max_sets: settings.max_sets,
@@ -443,7 +443,7 @@ impl Recursion<'_> {
             return Some(None);
         }
         let again = self.compute(&p.sets[k - 1], &None, k).ok()?;
-        (again.next == p.sets[k] && again.tilde == p.tilde[k - 1]).then_some(again.next_shape)
+        (again.next == p.sets[k] && again.target == p.targets[k - 1]).then_some(again.next_shape)
     }
 
     /// `(T̃ˡ⁻¹, Tˡ)` from `Tˡ⁻¹ = prev`, with the nesting and convergence tests (in 2-D
@@ -457,7 +457,7 @@ impl Recursion<'_> {
         let (sys, tol) = (self.sys, &self.settings.numerics.tol);
         let stepper = &mut self.stepper;
         self.workers.run(move || {
-            let (tilde, next) = stepper.step(prev, l)?;
+            let (target, next) = stepper.step(prev, l)?;
             let next_shape = match stepper.last_shape() {
                 Some(p) => Some(p),
                 None if sys.n() == 2 => planar::polygon_of(&next, tol)
@@ -480,7 +480,7 @@ impl Recursion<'_> {
                     .unwrap_or(false),
             };
             Ok(Computed {
-                tilde,
+                target,
                 next,
                 next_shape,
                 nesting_margin,
@@ -556,7 +556,7 @@ impl Recursion<'_> {
             let nested = nesting_margin <= 10.0 * tol.distance(a.set.scale());
             Ok(Some((
                 Computed {
-                    tilde: target,
+                    target,
                     next: a.set,
                     next_shape: Some(Shape::Vertices(a.vertices)),
                     nesting_margin,

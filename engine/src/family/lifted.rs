@@ -18,10 +18,10 @@ pub(super) struct LiftedStep {
 impl PreStep for LiftedStep {
     fn step(&mut self, prev: &HPolytope, l: usize) -> Result<(HPolytope, HPolytope)> {
         self.hooks.tick(l, "Tˡ⁻¹ ⊖ D", 0, 2);
-        let tilde = shrink(prev, &self.sys)?;
+        let targets = shrink(prev, &self.sys)?;
         self.hooks
             .tick(l, "lifted projection (Fourier–Motzkin)", 1, 2);
-        Ok((tilde.clone(), pre_lifted(&self.sys, &tilde, &self.tol)?))
+        Ok((targets.clone(), pre_lifted(&self.sys, &targets, &self.tol)?))
     }
 
     fn set_hooks(&mut self, hooks: StepHooks) {

@@ -325,11 +325,11 @@ impl MinkowskiStep {
                 self.until_deadline(|d| DdPolytope::from_hpolytope_until(prev, &tol, d))?
             }
         };
-        let tilde = self.shrink(&prev_dd)?;
-        let next = self.pre(&tilde)?;
+        let targets = self.shrink(&prev_dd)?;
+        let next = self.pre(&targets)?;
         let h = next.to_hpolytope();
         self.shape = Some(Shape::Vertices(next.vertices()));
         self.last = Some((h.clone(), next));
-        Ok((tilde.to_hpolytope(), h))
+        Ok((targets.to_hpolytope(), h))
     }
 }

@@ -77,7 +77,7 @@ pub struct FamilyProgress<'a> {
     /// `Tˡ` itself (for checkpointing: write it out as soon as it exists).
     pub set: &'a HPolytope,
     /// `T̃ˡ⁻¹ = Tˡ⁻¹ ⊖ D`.
-    pub tilde: &'a HPolytope,
+    pub target: &'a HPolytope,
     /// Its facet count.
     pub facets: usize,
     /// Seconds since the start.
@@ -91,8 +91,10 @@ pub struct FamilyProgress<'a> {
 pub struct Family {
     /// `T⁰, …, Tᴺ` (minimal H-representations).
     pub sets: Vec<HPolytope>,
-    /// `T̃⁰, …, T̃ᴺ⁻¹`.
-    pub tilde: Vec<HPolytope>,
+    /// The targets of the online QP, `T̃⁰, …, T̃ᴺ⁻¹` (`T̃ˡ = Tˡ ⊖ D`; stored as `targets`,
+    /// read also under its former name `tilde`).
+    #[serde(alias = "tilde")]
+    pub targets: Vec<HPolytope>,
     /// Why the recursion stopped.
     pub status: FamilyStatus,
     /// `Tˡ⁻¹ ⊆ Tˡ` verified for every `l` (always for an exact family; a family with
@@ -120,9 +122,18 @@ pub struct Family {
 }
 
 impl Family {
-    /// `N` (the largest index).
-    pub fn n(&self) -> usize {
+    /// `N`, the largest index: the family holds `N + 1` sets, `T⁰ … Tᴺ`.
+    pub fn last_index(&self) -> usize {
         self.sets.len() - 1
+    }
+
+    /// The former name of [`Family::last_index`] (it is not the number of sets).
+    #[deprecated(
+        since = "0.1.0",
+        note = "use `last_index()` (N) or `sets.len()` (N + 1)"
+    )]
+    pub fn n(&self) -> usize {
+        self.last_index()
     }
 
     /// The tolerance policy the family was computed with.
@@ -140,8 +151,8 @@ impl Family {
                 .iter()
                 .map(|s| s.translated(t))
                 .collect::<std::result::Result<_, _>>()?,
-            tilde: self
-                .tilde
+            targets: self
+                .targets
                 .iter()
                 .map(|s| s.translated(t))
                 .collect::<std::result::Result<_, _>>()?,

@@ -119,17 +119,17 @@ impl PlanarPre {
             }
             Err(e) => return Err(e.into()),
         };
-        let tilde = planar::hpolytope_of(&poly);
-        Ok((tilde, self.pre(&poly)?))
+        let targets = planar::hpolytope_of(&poly);
+        Ok((targets, self.pre(&poly)?))
     }
 }
 
 impl PreStep for PlanarPre {
     fn step(&mut self, prev: &HPolytope, _l: usize) -> Result<(HPolytope, HPolytope)> {
-        let (tilde, next) = self.step_polygon(prev)?;
+        let (targets, next) = self.step_polygon(prev)?;
         let h = planar::hpolytope_of(&next);
         self.last = Some(next);
-        Ok((tilde, h))
+        Ok((targets, h))
     }
     fn last_shape(&mut self) -> Option<Shape> {
         self.last.take().map(Shape::Polygon)

@@ -51,10 +51,10 @@ impl PreStep for ProductStep {
             tildes.push(t);
             nexts.push(n);
         }
-        let tilde = self.blocks.combine(&tildes)?;
+        let targets = self.blocks.combine(&tildes)?;
         let next = self.blocks.combine(&nexts)?;
         self.current = nexts;
-        Ok((tilde, next))
+        Ok((targets, next))
     }
 
     fn set_hooks(&mut self, hooks: StepHooks) {

@@ -435,7 +435,7 @@ impl FamilySettings {
 }
 
 impl FamilySettings {
-    /// The containment targets are in `n` dimensions: every point of
+    /// The required points and sets are in `n` dimensions: every point of
     /// [`FamilySettings::contains_points`] has `n` coordinates and every set of
     /// [`FamilySettings::contains_sets`] is in `n` dimensions.
     ///

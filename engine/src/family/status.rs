@@ -8,11 +8,11 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "status", rename_all = "snake_case")]
 pub enum FamilyStatus {
-    /// `N = max_sets` sets were computed and no containment target was given.
+    /// `N = max_sets` sets were computed and no point or set was required.
     ReachedN,
     /// `Tᴺ` contains every requested point and set.
     ContainsTarget,
-    /// `max_sets` reached without containing the targets.
+    /// `max_sets` reached without containing the required points and sets.
     TargetNotReached,
     /// `Tᴺ = Tᴺ⁻¹` within tolerance: the maximal robust controllable set.
     Converged,
@@ -136,8 +136,10 @@ impl std::fmt::Display for FamilyStatus {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             FamilyStatus::ReachedN => f.write_str("reached N"),
-            FamilyStatus::ContainsTarget => f.write_str("contains the targets"),
-            FamilyStatus::TargetNotReached => f.write_str("max_sets reached without the targets"),
+            FamilyStatus::ContainsTarget => f.write_str("contains the required points"),
+            FamilyStatus::TargetNotReached => {
+                f.write_str("max_sets reached without containing the required points")
+            }
             FamilyStatus::Converged => {
                 f.write_str("converged (the maximal robust controllable set)")
             }

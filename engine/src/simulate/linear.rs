@@ -22,7 +22,7 @@ use rand::{Rng, SeedableRng};
 /// ```
 /// use stmpc_engine::plant::Plant;
 /// use stmpc_engine::simulate::{DisturbanceSource, LinearPlant};
-/// let sys = stmpc_engine::seed::grid_generator(0.1).unwrap();
+/// let sys = stmpc_engine::thesis::grid_generator(0.1).unwrap();
 /// let w = DisturbanceSource::Sequence { values: vec![vec![0.1, -0.1]] };
 /// let mut plant = LinearPlant::new(&sys, &[1.0, 0.0]).unwrap().with_disturbance(&w).unwrap();
 /// plant.step(&[0.0]).unwrap();
@@ -244,7 +244,7 @@ mod tests {
     use stmpc_geometry::AxisBox;
 
     fn grid() -> LtiSystem {
-        crate::seed::grid_generator(0.1).unwrap()
+        crate::thesis::grid_generator(0.1).unwrap()
     }
 
     /// Through the loop, the linear plant is `x⁺ = A x + B u + w` computed by hand.

@@ -15,7 +15,7 @@
 //! | `X_A`, `X_b`, `U_A`, `U_b` | `(r, n)`, `(r,)`, `(r, m)`, `(r,)` | state and input constraints |
 //! | `sets_A`, `sets_b` | `(R, n)`, `(R,)` | the rows of `T⁰ … Tᴺ`, one set after the other |
 //! | `sets_offsets` | `(N + 2,)` `<i8` | set `l` is rows `sets_offsets[l] : sets_offsets[l + 1]` |
-//! | `tilde_A`, `tilde_b`, `tilde_offsets` | `(R̃, n)`, `(R̃,)`, `(N + 1,)` | `T̃⁰ … T̃ᴺ⁻¹` likewise |
+//! | `targets_A`, `targets_b`, `targets_offsets` (read also as `tilde_*`) | `(R̃, n)`, `(R̃,)`, `(N + 1,)` | `T̃⁰ … T̃ᴺ⁻¹` likewise |
 //! | `seconds` | `(N + 1,)` | seconds spent on each set |
 //! | `metadata` | `(k,)` `<u1` | UTF-8 JSON of everything else (the stored file with the arrays above removed): `D`, `T_s`, cost, terminal, status, design settings, engine version, design hash |
 //!
@@ -318,7 +318,7 @@ impl StoredController {
         let m = self.system.b.first().map_or(0, Vec::len);
         let mut meta = self.clone();
         let fam = std::mem::take(&mut meta.family.sets);
-        let tilde = std::mem::take(&mut meta.family.tilde);
+        let targets = std::mem::take(&mut meta.family.targets);
         let seconds = std::mem::take(&mut meta.family.seconds);
         meta.system.a.clear();
         meta.system.b.clear();
@@ -329,7 +329,7 @@ impl StoredController {
         let (xa, xb) = polytope_arrays(&self.system.x);
         let (ua, ub) = polytope_arrays(&self.system.u);
         let [sa, sb, so] = stacked(&fam, n);
-        let [ta, tb, to] = stacked(&tilde, n);
+        let [ta, tb, to] = stacked(&targets, n);
         let arrays = [
             ("npz_version", Array::i64s(&[NPZ_VERSION])),
             ("A", Array::rows(&self.system.a, n)),
@@ -344,9 +344,9 @@ impl StoredController {
             ("sets_A", sa),
             ("sets_b", sb),
             ("sets_offsets", so),
-            ("tilde_A", ta),
-            ("tilde_b", tb),
-            ("tilde_offsets", to),
+            ("targets_A", ta),
+            ("targets_b", tb),
+            ("targets_offsets", to),
             ("seconds", Array::f64s(vec![seconds.len()], seconds)),
             (
                 "metadata",
@@ -412,13 +412,19 @@ impl StoredController {
         s.system.x = arrays.polytope("X", n)?;
         s.system.u = arrays.polytope("U", m)?;
         s.family.sets = arrays.sets("sets", n, 1)?;
-        s.family.tilde = arrays.sets("tilde", n, 0)?;
-        if s.family.tilde.len() + 1 != s.family.sets.len() {
+        // the targets' former name, in archives written before the rename
+        let targets = if arrays.0.contains_key("targets_A") || !arrays.0.contains_key("tilde_A") {
+            "targets"
+        } else {
+            "tilde"
+        };
+        s.family.targets = arrays.sets(targets, n, 0)?;
+        if s.family.targets.len() + 1 != s.family.sets.len() {
             return Err(err(
-                "tilde_offsets",
+                &format!("{targets}_offsets"),
                 format!(
                     "{} target sets for {} sets in sets_offsets (need one fewer)",
-                    s.family.tilde.len(),
+                    s.family.targets.len(),
                     s.family.sets.len()
                 ),
             ));

@@ -38,7 +38,7 @@ fn huge_sampling_time_reports_the_relative_rank_test_it_performs() {
         msg.contains("below the threshold 1e-10·max(1, max|A|, max|B|)") && msg.contains("T_s"),
         "{msg}"
     );
-    // at the seed's T_s the same model passes
+    // at the thesis's T_s the same model passes
     let (a, b) = LtiSystem::discretize(&ac, &bc, 0.2).unwrap();
     assert!(check_stabilizable(&a, &b).is_ok());
 }
@@ -82,7 +82,7 @@ fn zero_state_matrix_has_a_terminal_set_and_a_certified_family() {
         "{:?}",
         fam.status
     );
-    assert!(fam.n() >= 1 && fam.nested);
+    assert!(fam.last_index() >= 1 && fam.nested);
     // T¹ = X: every state reaches T̃⁰ in one step
     assert!(containment_margin(sys.x_set(), &fam.sets[1]).unwrap() <= 1e-9);
     let c = certify(
@@ -154,7 +154,7 @@ fn a_family_that_is_not_nested_is_an_error_status() {
         }
         ref other => panic!("{other:?}"),
     }
-    assert_eq!(fam.n(), 1);
+    assert_eq!(fam.last_index(), 1);
     let k = faer::Mat::zeros(1, 2);
     let c = certify(&sys, &fam, &k, &[0.0, 0.0], &[0.0], &Tolerance::DEFAULT).unwrap();
     assert!(!c.certified);

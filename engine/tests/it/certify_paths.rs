@@ -69,14 +69,14 @@ fn random_case(n: usize, m: usize, seed: u64) -> Case {
     let d = Disturbance::Box(AxisBox::symmetric(&vec![0.01; n]).unwrap());
     let sys = LtiSystem::new(a, b, boxed(n, 3.0), boxed(m, 1.0), d).unwrap();
     let mut sets = vec![random_set(n, 0.3, &mut rng)];
-    let mut tilde = Vec::new();
+    let mut targets = Vec::new();
     for l in 1..4 {
-        tilde.push(row_wise_tilde(&sets[l - 1], sys.disturbance()));
+        targets.push(row_wise_tilde(&sets[l - 1], sys.disturbance()));
         sets.push(random_set(n, 0.3 + 0.35 * l as f64, &mut rng));
     }
     let family = Family {
         sets,
-        tilde,
+        targets,
         status: FamilyStatus::ReachedN,
         nested: true,
         method: PreMethod::Lifted,
@@ -229,10 +229,10 @@ fn edits_are_judged_alike_by_both_paths() {
                 set(f, l, rows, b);
             },
             &|f| {
-                let t = &f.tilde[l - 1];
+                let t = &f.targets[l - 1];
                 let (rows, mut b) = (t.rows(), t.b().to_vec());
                 b[0] += 0.05 * t.scale();
-                f.tilde[l - 1] = HPolytope::from_halfspaces(&rows, &b).unwrap();
+                f.targets[l - 1] = HPolytope::from_halfspaces(&rows, &b).unwrap();
             },
             &|f| {
                 let shift: Vec<f64> = (0..f.sets[l].dim()).map(|_| 0.05 * scale).collect();

@@ -242,8 +242,8 @@ fn a_time_budget_beyond_the_clock_is_no_deadline() {
             build(small().time_budget(Some(t)))
         })
         .unwrap();
-        assert_eq!(d.family.status, FamilyStatus::ReachedN, "{t:e}");
-        assert_eq!(d.family.n, 3);
+        assert_eq!(d.summary.status, FamilyStatus::ReachedN, "{t:e}");
+        assert_eq!(d.summary.last_index, 3);
     }
     // not a positive number: refused by name
     for t in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {

@@ -37,7 +37,7 @@ fn grid_family_planar_equals_lifted_and_is_certified() {
     // the first 40 sets (the whole family is certified by `stmpc family --certify`)
     let mut head = d.family.clone();
     head.sets.truncate(41);
-    head.tilde.truncate(40);
+    head.targets.truncate(40);
     head.seconds.truncate(41);
     // a truncated family is no longer at its fixed point: it says so
     head.status = FamilyStatus::ReachedN;
@@ -81,8 +81,12 @@ fn vehicle_product_family_equals_general_4d_family() {
     for l in 0..=6 {
         assert!(same(&d.family.sets[l], &general.sets[l], 1e-6), "set {l}");
         assert!(
-            same(&d.family.tilde[l.min(5)], &general.tilde[l.min(5)], 1e-6),
-            "tilde {l}"
+            same(
+                &d.family.targets[l.min(5)],
+                &general.targets[l.min(5)],
+                1e-6
+            ),
+            "targets {l}"
         );
     }
 }
@@ -109,7 +113,7 @@ fn vehicle_family_grows_until_it_contains_the_ball_around_t0() {
     let f = controllable_family(&sys, &base.t0.set, &settings, &mut |_| true).unwrap();
     assert_eq!(f.status, FamilyStatus::ContainsTarget);
     // N is the first index that contains W: the previous set does not
-    let n = f.n();
+    let n = f.last_index();
     let ball2 = LinearMap::new(
         faer::mat![[1.0, 0.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0]],
         Ball::new(&[0.0, 0.0], 2.56).unwrap(),
@@ -135,7 +139,7 @@ fn stopping_criteria_are_statuses() {
     let f = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |_| true).unwrap();
     assert_eq!(f.status, FamilyStatus::ContainsTarget);
     assert_eq!(
-        Some(f.n()),
+        Some(f.last_index()),
         d.family.membership_index_linear(&x0, &Tolerance::DEFAULT)
     );
     // facet cap
@@ -152,7 +156,7 @@ fn stopping_criteria_are_statuses() {
         controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |p| p.index < 7).unwrap();
     assert_eq!(f.status, FamilyStatus::Interrupted);
     assert_eq!(f.sets.len(), 8);
-    assert_eq!(f.tilde.len(), 7);
+    assert_eq!(f.targets.len(), 7);
     // a target beyond reach
     let settings = FamilySettings {
         max_sets: 5,
@@ -211,7 +215,7 @@ fn old_family_files_load() {
     let d = grid_design();
     let mut head = d.family.clone();
     head.sets.truncate(3);
-    head.tilde.truncate(2);
+    head.targets.truncate(2);
     head.seconds.truncate(3);
     head.status = FamilyStatus::Failed {
         index: 3,
@@ -266,7 +270,7 @@ fn the_family_remembers_its_numerics_and_the_controller_uses_them() {
     .unwrap();
     let single = controllable_family(&d.sys, &d.family.sets[0], &one, &mut |_| true).unwrap();
     assert_eq!(single.sets, default.sets);
-    assert_eq!(single.tilde, default.tilde);
+    assert_eq!(single.targets, default.targets);
     assert_eq!(single.status, default.status);
     assert_eq!(single.numerics.threads, Some(1));
     assert_eq!(default.sets[..], d.family.sets[..13]);
@@ -335,7 +339,7 @@ fn stored_controller_round_trips() {
     assert!(v["family"]["sets"][3]["A"].is_array() && v["family"]["sets"][3]["b"].is_array());
     // a corrupted file is an error, not a panic
     let mut bad = stored.clone();
-    bad.family.tilde.pop();
+    bad.family.targets.pop();
     assert!(bad.to_controller().is_err());
     assert!(StoredController::from_json_str("{\"engine_version\": 3}").is_err());
 }

@@ -1,4 +1,4 @@
-//! The seed's guarantees as closed-loop tests under uniform, vertex and adversarial
+//! The thesis's guarantees as closed-loop tests under uniform, vertex and adversarial
 //! disturbances: on every step l(t) never increases and strictly decreases outside T⁰,
 //! T⁰ is reached within N steps and never left, x ∈ X and u ∈ U, and after every
 //! decision Ax + Bu + d ∈ T^{l−1} for every vertex d of D.
@@ -52,7 +52,7 @@ fn check_run_with(
     source: &DisturbanceSource,
     fallback_expected: bool,
 ) {
-    let n_sets = d.family.n();
+    let n_sets = d.family.last_index();
     let steps = n_sets + 5;
     let tr = simulate(ctrl, x0, steps, source).unwrap();
     let tol = Tolerance::DEFAULT;
@@ -258,7 +258,7 @@ fn measurement_noise_at_its_bound_keeps_the_measured_index_decreasing() {
             dropouts: Vec::new(),
         };
         // x0 is a measurement-space state; noise may push y(0) out of Tᴺ, so start inside by margin
-        let Ok(tr) = simulate_with(&ctrl, x0, des.family.n() + 5, &cfg) else {
+        let Ok(tr) = simulate_with(&ctrl, x0, des.family.last_index() + 5, &cfg) else {
             continue;
         };
         for t in 0..tr.index.len() - 1 {
@@ -273,7 +273,7 @@ fn measurement_noise_at_its_bound_keeps_the_measured_index_decreasing() {
             .index
             .iter()
             .position(|l| *l == 0)
-            .is_some_and(|t| t <= des.family.n()));
+            .is_some_and(|t| t <= des.family.last_index()));
         completed += 1;
     }
     // only runs whose very first noisy measurement falls outside Tᴺ are skipped
@@ -311,7 +311,7 @@ fn pmu_dropouts_keep_constraints_and_guarantees_resume_after() {
     use stmpc_engine::simulate::{simulate_with, SimConfig};
     let d = grid_design();
     let ctrl = controller(&d, Cost::FASTEST);
-    let n = d.family.n();
+    let n = d.family.last_index();
     let tol = Tolerance::DEFAULT;
     for (i, x0) in initial_states(&d, 60, 9).iter().enumerate() {
         let (start, k) = (3 + i % 7, 1 + i % 5);

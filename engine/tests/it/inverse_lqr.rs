@@ -63,7 +63,7 @@ fn the_simplest_weights_of_k0_are_diag_2000_10_per_axis() {
     assert_eq!(q, faer::mat![[2000.0, 0.0], [0.0, 10.0]]);
     assert!(err <= 5e-5, "{err}");
     // the 4-state vehicle: per axis the same weights
-    let sys = stmpc_engine::seed::double_integrator([20.0, 15.0], 0.07).unwrap();
+    let sys = stmpc_engine::thesis::double_integrator([20.0, 15.0], 0.07).unwrap();
     let k4 = faer::mat![[-27.3037, 0.0, -7.6377, 0.0], [0.0, -27.3037, 0.0, -7.6377]];
     let (q4, err4) = fit_weights(sys.a(), sys.b(), &k4, 1.0).unwrap();
     let expect = Mat::from_fn(4, 4, |i, j| match (i == j, i < 2) {
@@ -72,7 +72,7 @@ fn the_simplest_weights_of_k0_are_diag_2000_10_per_axis() {
         _ => 0.0,
     });
     assert_eq!(q4, expect);
-    assert_eq!(q4, stmpc_engine::seed::vehicle_q());
+    assert_eq!(q4, stmpc_engine::thesis::vehicle_q());
     // no "-0.0" in a printed Q
     assert!(!format!("{q4:?}").contains("-0.0"), "{q4:?}");
     assert!(err4 <= 5e-5, "{err4}");

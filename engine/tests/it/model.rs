@@ -21,7 +21,7 @@ fn bus39_unit_discretises_to_the_seed_matrices() {
     assert_eq!(format!("{:.3}", a[(0, 1)]), "0.200");
     assert_eq!(format!("{:.3}", a[(1, 1)]), "0.997");
     assert_eq!((a[(0, 0)], a[(1, 0)]), (1.0, 0.0));
-    // B = [0.00753, 0.0753] (the seed prints [0.0075, 0.0755])
+    // B = [0.00753, 0.0753] (the thesis prints [0.0075, 0.0755])
     assert_eq!(format!("{:.5}", b[(0, 0)]), "0.00753");
     assert_eq!(format!("{:.4}", b[(1, 0)]), "0.0753");
     // closed form of the ZOH integral for ẋ = [[0, 1], [0, −a]] x + [0, 1/M] u
@@ -220,7 +220,7 @@ fn max_rpi_is_invariant_and_detects_infeasibility() {
             assert!(t.set.max_violation(&[y[0] + w[0], y[1] + w[1]]) <= 1e-8);
         }
     }
-    // the seed's printed bounds (ten times larger) admit no invariant set in Ξ
+    // the thesis's printed bounds (ten times larger) admit no invariant set in Ξ
     let seed = grid_system(1.0);
     assert!(matches!(
         max_rpi(
@@ -372,4 +372,4 @@ fn the_seed_literal_grid_disturbance_is_refused_up_front_in_words() {
     .is_ok());
 }
 
-// the weights behind the seed's K⁰: tests/it/inverse_lqr.rs
+// the weights behind the thesis's K⁰: tests/it/inverse_lqr.rs

@@ -253,7 +253,7 @@ fn measure_vehicle4_under_budgets() {
         let facets: Vec<usize> = fam.sets.iter().map(|s| s.n_rows()).collect();
         println!(
             "budget {budget:?}: N = {} in {:.2} s, {:?}, facets {facets:?}",
-            fam.n(),
+            fam.last_index(),
             t.elapsed().as_secs_f64(),
             fam.status
         );
@@ -538,16 +538,16 @@ fn a_tiny_time_budget_stops_vehicle4_with_its_sets() {
             index,
         } => {
             assert_eq!(*limit_s, 0.3);
-            assert_eq!(*index, fam.n() + 1);
+            assert_eq!(*index, fam.last_index() + 1);
         }
         other => panic!("status {other:?}"),
     }
-    assert!(fam.n() < 30 && fam.sets.len() == fam.tilde.len() + 1);
+    assert!(fam.last_index() < 30 && fam.sets.len() == fam.targets.len() + 1);
     assert!(fam.nested && fam.seconds.len() == fam.sets.len());
     // the sets kept are the exact ones of an unbudgeted run
     let exact =
         controllable_family(&sys, &fam.sets[0], &FamilySettings::fixed(1), &mut |_| true).unwrap();
-    if fam.n() >= 1 {
+    if fam.last_index() >= 1 {
         assert!(support_gap(&fam.sets[1], &exact.sets[1], 1) < 1e-9);
     }
 }

@@ -8,9 +8,9 @@ use stmpc_engine::family::FamilySettings;
 use stmpc_engine::stored::StoredController;
 use stmpc_geometry::HPolytope;
 
-/// The grid generator of the README at 0.1 × the seed's disturbance, to convergence.
+/// The grid generator of the README at 0.1 × the thesis's disturbance, to convergence.
 fn grid_family() -> StoredController {
-    let sys = stmpc_engine::seed::grid_generator(0.1)
+    let sys = stmpc_engine::thesis::grid_generator(0.1)
         .unwrap()
         .with_state_constraints(HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0]).unwrap())
         .unwrap();
@@ -37,11 +37,11 @@ fn npz_round_trip_is_bit_exact() {
     let bytes = s.to_npz().unwrap();
     let back = StoredController::from_npz(&bytes).unwrap();
     assert_eq!(back.family.sets.len(), s.family.sets.len());
-    assert_eq!(back.family.tilde.len(), s.family.tilde.len());
+    assert_eq!(back.family.targets.len(), s.family.targets.len());
     for (a, b) in s.family.sets.iter().zip(&back.family.sets) {
         assert_eq!(bits(a), bits(b));
     }
-    for (a, b) in s.family.tilde.iter().zip(&back.family.tilde) {
+    for (a, b) in s.family.targets.iter().zip(&back.family.targets) {
         assert_eq!(bits(a), bits(b));
     }
     let k_bits =
@@ -110,6 +110,24 @@ fn small_family() -> StoredController {
         .build()
         .unwrap();
     StoredController::from_designed(&d)
+}
+
+/// An archive written before the targets' rename (`tilde_A`, `tilde_b`, `tilde_offsets`)
+/// reads as the same family; the JSON form's former key `tilde` likewise.
+#[test]
+fn the_targets_former_names_still_read() {
+    let s = grid_family();
+    let renamed: Members = members(&s.to_npz().unwrap())
+        .into_iter()
+        .map(|(name, data)| (name.replace("targets_", "tilde_"), data))
+        .collect();
+    assert!(renamed.iter().any(|(n, _)| n == "tilde_offsets.npy"));
+    let back = StoredController::from_npz(&archive(&renamed)).unwrap();
+    assert_eq!(back, s);
+    let json = s.to_json_string().unwrap();
+    assert!(json.contains("\"targets\":[") && !json.contains("\"tilde\""));
+    let old = json.replacen("\"targets\":[", "\"tilde\":[", 1);
+    assert_eq!(StoredController::from_json_str(&old).unwrap(), s);
 }
 
 /// The members of an archive: name and bytes.
@@ -204,13 +222,13 @@ fn an_empty_last_set_or_wrong_counts_name_the_array() {
     );
     // one target set too few: two of them merged
     let mut toff = vec![0i64];
-    for p in &s.family.tilde {
+    for p in &s.family.targets {
         toff.push(toff[toff.len() - 1] + p.n_rows() as i64);
     }
     toff.remove(1);
-    let e = load_never_panics(&with("tilde_offsets.npy", offsets(&toff))).unwrap_err();
+    let e = load_never_panics(&with("targets_offsets.npy", offsets(&toff))).unwrap_err();
     assert!(
-        e.contains("tilde_offsets") && e.contains("3 target sets for 5 sets"),
+        e.contains("targets_offsets") && e.contains("3 target sets for 5 sets"),
         "{e}"
     );
     // no sets at all

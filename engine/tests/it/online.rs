@@ -39,7 +39,9 @@ fn binary_search_matches_linear_scan() {
             );
             if a != b {
                 // only within the tolerance band of a boundary
-                let l = a.unwrap_or(d.family.n()).min(b.unwrap_or(d.family.n()));
+                let l = a
+                    .unwrap_or(d.family.last_index())
+                    .min(b.unwrap_or(d.family.last_index()));
                 let v = d.family.sets[l].max_violation(x).abs();
                 assert!(v < 1e-6, "x = {x:?}: {a:?} vs {b:?} (violation {v:e})");
                 mismatch += 1;
@@ -93,7 +95,7 @@ fn every_decision_is_feasible_and_audited() {
         assert!(d.sys.u_set().contains(&dec.u));
         if dec.index > 0 {
             let next = d.sys.step(&x, &dec.u).unwrap();
-            assert!(d.family.tilde[dec.index - 1].contains(&next));
+            assert!(d.family.targets[dec.index - 1].contains(&next));
         }
     }
 }
@@ -123,7 +125,7 @@ fn readme_design() -> stmpc_engine::design::Designed {
     use faer::Mat;
     use stmpc_engine::design::Design;
     use stmpc_engine::family::FamilySettings;
-    use stmpc_engine::{disturbance::Disturbance, seed::grid_continuous, LtiSystem};
+    use stmpc_engine::{disturbance::Disturbance, thesis::grid_continuous, LtiSystem};
     use stmpc_geometry::{AxisBox, HPolytope};
     let (a_c, b_c) = grid_continuous();
     let x = HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0]).unwrap();
@@ -190,7 +192,7 @@ fn states_within_the_membership_padding_get_an_input() {
                 // inside the exact set: the QP's tolerance; admitted by the padding:
                 // still at the tolerance level (1e-5 of the set's scale)
                 let next = d.controller.system().step(&x, &dec.u).unwrap();
-                let t = &fam.tilde[dec.index - 1];
+                let t = &fam.targets[dec.index - 1];
                 let own = &fam.sets[dec.index];
                 let allowed = if own.max_violation(&x) > 0.0 {
                     1e-5 * own.scale()

@@ -10,7 +10,7 @@ use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
 use stmpc_geometry::HPolytope;
 
 fn setup() -> (stmpc_engine::LtiSystem, HPolytope, FamilySettings) {
-    let sys = stmpc_engine::seed::grid_generator(0.1)
+    let sys = stmpc_engine::thesis::grid_generator(0.1)
         .unwrap()
         .with_state_constraints(HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0]).unwrap())
         .unwrap();
@@ -38,7 +38,7 @@ fn setup() -> (stmpc_engine::LtiSystem, HPolytope, FamilySettings) {
 fn prefix_of(full: &stmpc_engine::family::Family, l: usize) -> FamilyPrefix {
     FamilyPrefix {
         sets: full.sets[..=l].to_vec(),
-        tilde: full.tilde[..l].to_vec(),
+        targets: full.targets[..l].to_vec(),
         seconds: full.seconds[..=l].to_vec(),
     }
 }
@@ -62,7 +62,7 @@ fn resumed(
 /// Every field but the timings, bit for bit.
 fn assert_same(a: &stmpc_engine::family::Family, b: &stmpc_engine::family::Family, what: &str) {
     assert_eq!(a.sets, b.sets, "{what}: sets");
-    assert_eq!(a.tilde, b.tilde, "{what}: targets");
+    assert_eq!(a.targets, b.targets, "{what}: targets");
     assert_eq!(a.status, b.status, "{what}: status");
     assert_eq!(a.nested, b.nested, "{what}: nested");
     assert_eq!(a.inner, b.inner, "{what}: inner records");
@@ -76,8 +76,13 @@ fn a_family_resumed_at_every_index_equals_the_uninterrupted_one() {
     let (sys, t0, _) = setup();
     let fs = FamilySettings::fixed(400);
     let full = controllable_family(&sys, &t0, &fs, &mut |_| true).unwrap();
-    assert!(full.n() > 30, "{:?} at N = {}", full.status, full.n());
-    for l in 1..=full.n() {
+    assert!(
+        full.last_index() > 30,
+        "{:?} at N = {}",
+        full.status,
+        full.last_index()
+    );
+    for l in 1..=full.last_index() {
         let (again, first) = resumed(&sys, &t0, &fs, prefix_of(&full, l));
         assert_same(&again, &full, &format!("resumed at {l}"));
         assert_eq!(first, Some(l.max(1)), "restarts at T^{l}");
@@ -94,8 +99,12 @@ fn a_budgeted_prefix_is_not_resumed_and_the_family_is_the_uninterrupted_one() {
         ..FamilySettings::fixed(40)
     };
     let full = controllable_family(&sys, &t0, &fs, &mut |_| true).unwrap();
-    assert!(!full.inner.is_empty() && full.n() > 4, "{:?}", full.status);
-    let l = full.n() / 2 + 1;
+    assert!(
+        !full.inner.is_empty() && full.last_index() > 4,
+        "{:?}",
+        full.status
+    );
+    let l = full.last_index() / 2 + 1;
     let (again, first) = resumed(&sys, &t0, &fs, prefix_of(&full, l));
     assert_eq!(first, Some(1), "computed from T⁰");
     assert_same(&again, &full, "budgeted");
@@ -118,11 +127,11 @@ fn a_prefix_of_another_computation_is_not_resumed() {
 fn a_resumed_family_equals_the_uninterrupted_one() {
     let (sys, t0, fs) = setup();
     let full = controllable_family(&sys, &t0, &fs, &mut |_| true).unwrap();
-    assert_eq!(full.n(), 40);
+    assert_eq!(full.last_index(), 40);
     let l = 17;
     let prefix = FamilyPrefix {
         sets: full.sets[..=l].to_vec(),
-        tilde: full.tilde[..l].to_vec(),
+        targets: full.targets[..l].to_vec(),
         seconds: full.seconds[..=l].to_vec(),
     };
     let mut seen = Vec::new();
@@ -138,7 +147,7 @@ fn a_resumed_family_equals_the_uninterrupted_one() {
     );
     assert_eq!(seen.len(), 40 - l + 1);
     assert_eq!(resumed.sets, full.sets);
-    assert_eq!(resumed.tilde, full.tilde);
+    assert_eq!(resumed.targets, full.targets);
     assert_eq!(resumed.status, full.status);
     assert_eq!(resumed.nested, full.nested);
 }
@@ -150,7 +159,7 @@ fn a_prefix_that_does_not_fit_is_ignored() {
     // another T⁰
     let wrong = FamilyPrefix {
         sets: vec![full.sets[3].clone(), full.sets[4].clone()],
-        tilde: vec![full.tilde[3].clone()],
+        targets: vec![full.targets[3].clone()],
         seconds: vec![0.0, 0.0],
     };
     let mut first = None;

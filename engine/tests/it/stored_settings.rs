@@ -18,7 +18,7 @@ const V2_FILE: &str = include_str!("../fixtures/stored_v2.json");
 
 /// The design of [`V2_FILE`], through the builder.
 fn small_design() -> Design {
-    let sys = stmpc_engine::seed::grid_generator(0.1)
+    let sys = stmpc_engine::thesis::grid_generator(0.1)
         .unwrap()
         .with_state_constraints(HPolytope::from_box(&[-20.0, -6.0], &[20.0, 6.0]).unwrap())
         .unwrap();

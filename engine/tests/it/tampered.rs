@@ -80,7 +80,7 @@ fn untampered_and_harmlessly_edited_families_certify() {
         "{:?}",
         d.family.status
     );
-    let n = d.family.n();
+    let n = d.family.last_index();
     assert!((5..=120).contains(&n), "N = {n}");
     let s = stored(&d);
     let c = s.certify(&Tolerance::DEFAULT).unwrap();
@@ -140,7 +140,7 @@ fn far_row_in_t0_does_not_inflate_the_tolerance_shifted_t5_fails() {
 fn far_row_plus_last_set_shifted_outside_x_fails() {
     let d = small_design();
     let mut s = stored(&d);
-    let n = s.family.n();
+    let n = s.family.last_index();
     s.family.sets[0] = with_far_row(&s.family.sets[0]);
     s.family.sets[n] = shifted(&s.family.sets[n], 150.0);
     let g = geometric(&s);
@@ -194,7 +194,7 @@ fn truncated_family_still_saying_converged_fails() {
     let mut s = stored(&d);
     let keep = s.family.sets.len() / 2;
     s.family.sets.truncate(keep);
-    s.family.tilde.truncate(keep - 1);
+    s.family.targets.truncate(keep - 1);
     s.family.seconds.truncate(keep);
     assert_eq!(s.family.status, FamilyStatus::Converged);
     let g = geometric(&s);
@@ -216,7 +216,7 @@ fn truncated_family_still_saying_converged_fails() {
     // a single set cannot be "converged"
     let mut one = s.clone();
     one.family.sets.truncate(1);
-    one.family.tilde.clear();
+    one.family.targets.clear();
     one.family.seconds.truncate(1);
     fails_with(&geometric(&one), Check::Status, Some(0));
 }

@@ -12,7 +12,7 @@ use stmpc_geometry::{HPolytope, Tolerance};
 
 /// The grid generator on `X = [−20, 20] × [−6, 6]`, `N = 12` (reached).
 fn stored(n: usize) -> StoredController {
-    let sys = stmpc_engine::seed::grid_generator(0.1)
+    let sys = stmpc_engine::thesis::grid_generator(0.1)
         .unwrap()
         .with_state_constraints(HPolytope::from_box(&[-20.0, -6.0], &[20.0, 6.0]).unwrap())
         .unwrap();
@@ -97,7 +97,7 @@ fn a_truncated_family_does_not_certify_and_says_what_it_covers() {
     // cut to T⁰ … T⁹: every remaining set is right, but "reached N" is not
     let mut cut = full.clone();
     cut.family.sets.truncate(10);
-    cut.family.tilde.truncate(9);
+    cut.family.targets.truncate(9);
     cut.family.seconds.truncate(10);
     let c = cut.certify(&Tolerance::DEFAULT).unwrap();
     assert!(!c.certified);

@@ -6,7 +6,7 @@ use crate::{GeometryError, Result, Support};
 
 /// The Euclidean ball `{x : ‖x − c‖₂ ≤ r}`, `h(d) = c·d + r‖d‖₂` (exact).
 ///
-/// Needed for `B_δ` in the seed's eq. (60): `W = B_δ ⊕ T⁰` is tested through its
+/// Needed for `B_δ` in the thesis's eq. (60): `W = B_δ ⊕ T⁰` is tested through its
 /// support function, with no polygonal approximation.
 ///
 /// ```

@@ -15,17 +15,17 @@ use stmpc_graph::GraphError;
 /// A double-integrator class (T_s = 0.1) grown until Tᴺ ⊇ B_δ ⊕ T⁰ (eq. (60)), through
 /// the one design pipeline (its checks included).
 fn class(u_max: [f64; 2], d_max: f64, delta: f64, id: usize) -> VehicleClass {
-    let sys = stmpc_engine::seed::double_integrator(u_max, d_max).unwrap();
+    let sys = stmpc_engine::thesis::double_integrator(u_max, d_max).unwrap();
     let embed = faer::mat![[1.0, 0.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0]];
     let ball = LinearMap::new(embed, Ball::new(&[0.0, 0.0], delta).unwrap()).unwrap();
     let d = Design::new(sys)
-        .lqr(stmpc_engine::seed::vehicle_q(), faer::Mat::identity(2, 2))
+        .lqr(stmpc_engine::thesis::vehicle_q(), faer::Mat::identity(2, 2))
         .family(FamilySettings::fixed(200))
         .contains_plus_terminal(Box::new(ball))
         .cost(Cost::FASTEST)
         .build()
         .unwrap();
-    assert_eq!(d.family.status, FamilyStatus::ContainsTarget);
+    assert_eq!(d.summary.status, FamilyStatus::ContainsTarget);
     VehicleClass::new(d.controller, [0, 1], delta, id).unwrap()
 }
 
@@ -256,7 +256,7 @@ fn head_on_vehicles_deadlock_safely_and_are_reported() {
     assert!(gap < 10.0, "gap {gap}");
 }
 
-/// The seed's start: four vehicles 2–5 m apart, all in T⁰, each requesting a 5 m step
+/// The thesis's start: four vehicles 2–5 m apart, all in T⁰, each requesting a 5 m step
 /// whose region covers the others. Without refinement they wait on each other for ever;
 /// with `refine_after` they request shorter steps, all progress, and none collides
 /// under vertex disturbances.

@@ -1,4 +1,4 @@
-//! The traffic manager: verification closes the seed's hole, the exact rule is never
+//! The traffic manager: verification closes the thesis's hole, the exact rule is never
 //! worse than greedy, and the broad phase stays linear at fixed density (the conflict
 //! test itself is checked against an exact reference in `conflict.rs`).
 #![allow(missing_docs, clippy::unwrap_used)]
@@ -188,6 +188,6 @@ fn narrow_phase_pairs_grow_linearly_at_fixed_density() {
     );
     assert!(
         counts[1].1 * 100 < counts[1].2,
-        "far fewer tests than the seed's LP count"
+        "far fewer tests than the thesis's LP count"
     );
 }

@@ -1,4 +1,4 @@
-"""The fleet's traffic manager (chapter 4 of the seed), with regions as ``Polytope``s.
+"""The fleet's traffic manager (chapter 4 of the thesis), with regions as ``Polytope``s.
 
 >>> from stmpc import Polytope
 >>> from stmpc.tm import Report, decide
@@ -11,7 +11,7 @@
 Each vehicle reports its region if it keeps its waypoint (``current``) and, if it asks
 to switch, its region at the new waypoint (``requested``). ``decide`` stops the fewest
 requesters needed to make a collision impossible (exactly, per conflict component up to
-``cap`` requesters; the seed's greedy rule P1–P3 with ``method="greedy"``), then
+``cap`` requesters; the thesis's greedy rule P1–P3 with ``method="greedy"``), then
 verifies the decision: the next regions of all vehicles are pairwise farther apart than
 ``d_min``, and a requester is stopped as long as they are not. Regions of more than two
 dimensions are projected onto the coordinates ``pos``.

@@ -86,7 +86,7 @@ fn parse_args() -> Args {
 
 /// The grid generator with `X = [−x, x] × [−60, 60]` and `N` sets.
 pub fn grid_spec(n: usize, x: f64) -> DesignSpec {
-    let sys = stmpc_engine::seed::grid_generator(0.1)
+    let sys = stmpc_engine::thesis::grid_generator(0.1)
         .unwrap()
         .with_state_constraints(HPolytope::from_box(&[-x, -60.0], &[x, 60.0]).unwrap())
         .unwrap();

@@ -125,7 +125,7 @@ fn http(status: u16, content_type: &str, body: &[u8]) -> Vec<u8> {
 
 /// The grid generator with `N` sets and LQR weight `r`.
 fn grid_spec(n: usize, r: f64) -> DesignSpec {
-    let sys = stmpc_engine::seed::grid_generator(0.1).unwrap();
+    let sys = stmpc_engine::thesis::grid_generator(0.1).unwrap();
     let settings = Design::new(sys.clone())
         .lqr(
             faer::Mat::identity(2, 2),
@@ -230,7 +230,7 @@ fn the_client_refuses_what_is_not_the_design_it_asked_for() {
     let npz = truth.to_npz().unwrap();
     let (back, controller) = check_family(&spec, &hash, &npz, true).unwrap();
     assert_eq!(back.family.sets, truth.family.sets);
-    assert_eq!(controller.family().n(), 3);
+    assert_eq!(controller.family().last_index(), 3);
     let mut cut = npz.clone();
     cut.truncate(npz.len() / 2);
     let Err(ServiceError::Untrusted { part, .. }) = check_family(&spec, &hash, &cut, true) else {

@@ -15,7 +15,7 @@ use stmpc_geometry::HPolytope;
 use stmpc_service::spec::{from_json, DesignSpec, FleetSpec, JobLimits};
 
 fn grid_body() -> Value {
-    let sys = stmpc_engine::seed::grid_generator(0.1)
+    let sys = stmpc_engine::thesis::grid_generator(0.1)
         .unwrap()
         .with_state_constraints(HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0]).unwrap())
         .unwrap();

@@ -58,7 +58,7 @@ fn config(db: &TempDb) -> ServerConfig {
 /// The grid generator (X = [−200, 200] × [−60, 60], Ξ = [−200, 200] × [−0.8, 0.8]) with
 /// `N` sets and LQR weight `r` (distinct `r`, distinct designs).
 fn grid_spec(n: usize, r: f64) -> DesignSpec {
-    let sys = stmpc_engine::seed::grid_generator(0.1)
+    let sys = stmpc_engine::thesis::grid_generator(0.1)
         .unwrap()
         .with_state_constraints(HPolytope::from_box(&[-200.0, -60.0], &[200.0, 60.0]).unwrap())
         .unwrap();
@@ -95,7 +95,7 @@ fn in_process(spec: &DesignSpec) -> StoredController {
 
 fn same_sets(a: &StoredController, b: &StoredController) {
     assert_eq!(a.family.sets, b.family.sets);
-    assert_eq!(a.family.tilde, b.family.tilde);
+    assert_eq!(a.family.targets, b.family.targets);
     assert_eq!(a.family.status, b.family.status);
     assert_eq!(a.k, b.k);
     assert_eq!(a.design_hash, b.design_hash);
@@ -133,7 +133,7 @@ fn submit_poll_fetch_then_cached() {
     let served = StoredController::from_json_str(std::str::from_utf8(&json).unwrap()).unwrap();
     let local = in_process(&spec);
     same_sets(&served, &local);
-    assert_eq!(served.family.n(), 60);
+    assert_eq!(served.family.last_index(), 60);
     // what is served was certified first, by the verifier's policy, and says so
     let cert = served
         .certificate
@@ -393,7 +393,7 @@ fn an_interrupted_job_resumes_from_its_checkpoints() {
     let json = c.family(&content_hash(&spec), false).unwrap();
     let served = StoredController::from_json_str(std::str::from_utf8(&json).unwrap()).unwrap();
     same_sets(&served, &in_process(&spec));
-    assert_eq!(served.family.n(), 80);
+    assert_eq!(served.family.last_index(), 80);
     // and after one more restart it is served from the database, no computation
     drop(server);
     let server = stmpc_service::start(config(&db), None).unwrap();
@@ -413,7 +413,7 @@ fn an_interrupted_budgeted_job_equals_the_uninterrupted_one() {
     spec.settings.family.facet_budget = Some(12);
     let local = in_process(&spec);
     assert!(!local.family.inner.is_empty(), "{:?}", local.family.status);
-    let crash = local.family.n() / 2;
+    let crash = local.family.last_index() / 2;
     let job = {
         let mut cfg = config(&db);
         cfg.workers = 1;
@@ -859,7 +859,7 @@ fn a_time_budget_stops_the_family_on_the_server() {
     let db = TempDb::new("budget");
     let server = stmpc_service::start(config(&db), None).unwrap();
     let c = Client::new(&server.url(), Some(TOKEN.into()));
-    let sys = stmpc_engine::seed::grid_generator(0.1)
+    let sys = stmpc_engine::thesis::grid_generator(0.1)
         .unwrap()
         .with_state_constraints(HPolytope::from_box(&[-2e6, -6e5], &[2e6, 6e5]).unwrap())
         .unwrap();
@@ -888,5 +888,5 @@ fn a_time_budget_stops_the_family_on_the_server() {
         "{:?}",
         served.family.status
     );
-    assert!(served.family.n() < 2000);
+    assert!(served.family.last_index() < 2000);
 }

@@ -40,7 +40,7 @@ fn design_with(sys: &LtiSystem, settings: FamilySettings) -> Controller {
     let fam = d.controller.family();
     assert_eq!(fam.method, PreMethod::Minkowski);
     assert_eq!(fam.lifted_from, None, "the Minkowski path handed over");
-    assert_eq!(fam.n(), sets, "{:?}", fam.status);
+    assert_eq!(fam.last_index(), sets, "{:?}", fam.status);
     d.controller
 }
 
@@ -51,7 +51,7 @@ fn design_with(sys: &LtiSystem, settings: FamilySettings) -> Controller {
 fn starts(ctrl: &Controller, k: usize, seed: u64) -> Vec<Vec<f64>> {
     let fam = ctrl.family();
     if !fam.nested {
-        let n = fam.n();
+        let n = fam.last_index();
         return (0..k)
             .flat_map(|i| {
                 let l = n - i % n;
@@ -89,7 +89,7 @@ fn starts(ctrl: &Controller, k: usize, seed: u64) -> Vec<Vec<f64>> {
 fn check_suite(name: &str, ctrl: &Controller, runs: usize, seed: u64) {
     let sys = ctrl.system();
     let fam = ctrl.family();
-    let n_sets = fam.n();
+    let n_sets = fam.last_index();
     let steps = n_sets + 5;
     let tol = Tolerance::DEFAULT;
     let corners = sys.disturbance().vertices().unwrap();

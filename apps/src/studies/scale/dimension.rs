@@ -459,7 +459,7 @@ fn fill(run: &mut DimensionRun, fam: &Family, total_s: f64) {
     } else {
         fam.method
     });
-    run.steps = fam.n();
+    run.steps = fam.last_index();
     run.total_s = total_s;
     run.status = status_words(&fam.status);
     run.family_status = Some(fam.status.clone());

@@ -83,7 +83,7 @@ pub fn families(out: &Path, x_scale: f64, reps: usize, certify: bool) -> Result<
             last = Some((fam, stamps));
         }
         let Some((fam, stamps)) = last else { continue };
-        if n_target == 2000 || fam.n() < n_target {
+        if n_target == 2000 || fam.last_index() < n_target {
             let mut prev = 0.0;
             for (l, facets, t) in &stamps {
                 per_set.push(vec![
@@ -121,14 +121,14 @@ pub fn families(out: &Path, x_scale: f64, reps: usize, certify: bool) -> Result<
         };
         points.push(FamilyPoint {
             n_target,
-            n: fam.n(),
+            n: fam.last_index(),
             median_ms,
             range_ms: range,
             facets,
             bytes: 8 * facets * 3,
             certificate,
         });
-        if fam.n() < n_target {
+        if fam.last_index() < n_target {
             break; // the family stopped growing
         }
     }

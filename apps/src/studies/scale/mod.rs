@@ -2,7 +2,7 @@
 //!
 //! * [`families`]: the grid generator's family for `N ∈ {50, 100, 219, 500, 1000, 2000}`
 //!   (or until it stops growing): time per set, cumulative time, facets, bytes per set.
-//!   With the seed's `X` the family converges at `N = 198`; `--x-scale k` widens `X` by
+//!   With the thesis's `X` the family converges at `N = 198`; `--x-scale k` widens `X` by
 //!   `k` so that it keeps growing.
 //! * [`dimension`]: the coupled benchmark systems and random systems `n = 3…6`: each
 //!   family on the Minkowski path under a time budget, beside the lifted path at
@@ -91,7 +91,7 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 
 /// The grid generator with `X` widened by `x_scale`.
 fn grid_system(x_scale: f64) -> Result<LtiSystem> {
-    let base = stmpc_engine::seed::grid_generator(0.1)?;
+    let base = stmpc_engine::thesis::grid_generator(0.1)?;
     let x = HPolytope::from_box(
         &[-200.0 * x_scale, -60.0 * x_scale],
         &[200.0 * x_scale, 60.0 * x_scale],

@@ -56,7 +56,7 @@ fn vehicle_controller() -> Result<Controller> {
     let m = crate::scenario::random_fleet::seed_model();
     let q = Mat::from_fn(4, 4, |i, j| m.Q[i][j]);
     controller_for(
-        stmpc_engine::seed::double_integrator([20.0, 15.0], 0.07)?,
+        stmpc_engine::thesis::double_integrator([20.0, 15.0], 0.07)?,
         &q,
         20,
     )
@@ -76,7 +76,7 @@ pub fn online(out: &Path, steps: usize) -> Result<Vec<OnlinePoint>> {
         ("vehicle", vehicle_controller()?),
     ] {
         let fam = ctrl.family();
-        let states = stmpc_engine::simulate::sample_states(&fam.sets[fam.n()], 4096, 1)?;
+        let states = stmpc_engine::simulate::sample_states(&fam.sets[fam.last_index()], 4096, 1)?;
         let mut lat = Vec::with_capacity(steps);
         for k in 0..steps {
             let x = &states[k % states.len()];

@@ -30,7 +30,7 @@ pub struct TmPoint {
     pub narrow_tests: f64,
     /// Median requesters per step.
     pub requesters: f64,
-    /// The seed's LP count `|I_sw|·(S − 1)`, median.
+    /// The thesis's LP count `|I_sw|·(S − 1)`, median.
     pub seed_lp_count: f64,
 }
 

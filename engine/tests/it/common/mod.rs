@@ -11,10 +11,10 @@ use stmpc_engine::LtiSystem;
 use stmpc_geometry::HPolytope;
 
 #[allow(unused_imports)]
-pub use stmpc_engine::seed::{grid_continuous, vehicle_q};
+pub use stmpc_engine::thesis::{grid_continuous, vehicle_q};
 
 pub fn grid_system(scale_d: f64) -> LtiSystem {
-    stmpc_engine::seed::grid_generator(scale_d).unwrap()
+    stmpc_engine::thesis::grid_generator(scale_d).unwrap()
 }
 
 pub struct Design {
@@ -72,7 +72,7 @@ pub fn controller(d: &Design, cost: Cost) -> Controller {
 }
 
 pub fn vehicle_system(u_max: [f64; 2], d_max: f64) -> LtiSystem {
-    stmpc_engine::seed::double_integrator(u_max, d_max).unwrap()
+    stmpc_engine::thesis::double_integrator(u_max, d_max).unwrap()
 }
 
 /// Vehicle 1 of section 4.4 with 20 sets.

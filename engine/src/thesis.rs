@@ -1,10 +1,10 @@
-//! The seed's two systems, as the tests, benches and studies use them.
+//! The thesis's two systems, as the tests, benches and studies use them.
 //!
 //! * [`grid_generator`]: the bus-39 unit of section 3.3 (H = 500 s on 100 MVA,
 //!   M = 2H/ω_s, ω_s = 2π·60, damping with e^{−(D/M)T_s} = 0.997), ZOH at T_s = 0.2 s,
 //!   X = {|δ| ≤ 200, |ω| ≤ 60}, |u| ≤ 6, |d| ≤ scale·(0.5, 0.6).
 //! * [`double_integrator`]: the vehicles of section 4.4 (T_s = 0.1 s), with |p| ≤ 100 and
-//!   |v| ≤ 30 around the waypoint (the seed gives no state constraints).
+//!   |v| ≤ 30 around the waypoint (the thesis gives no state constraints).
 //!
 //! Both systems carry their sampling time ([`LtiSystem::sampling_time`]).
 
@@ -31,7 +31,7 @@ pub fn grid_continuous() -> (Mat<f64>, Mat<f64>) {
 }
 
 /// The grid generator with disturbance bounds `scale·(0.5, 0.6)` (the default scenario
-/// uses `scale = 0.1`; `scale = 1` is the seed-literal, infeasible one).
+/// uses `scale = 0.1`; `scale = 1` is the thesis-literal, infeasible one).
 ///
 /// # Errors
 /// Only for a non-finite or negative `scale`.
@@ -69,7 +69,7 @@ pub fn double_integrator(u_max: [f64; 2], d_max: f64) -> Result<LtiSystem> {
     .with_sampling_time(VEHICLE_SAMPLING_TIME)
 }
 
-/// The LQR weights of the seed's vehicle gain `K⁰ = [−27.3037, −7.6377]` per axis with
+/// The LQR weights of the thesis's vehicle gain `K⁰ = [−27.3037, −7.6377]` per axis with
 /// `R = I`: `Q = diag(2000, 2000, 10, 10)`, which gives `K⁰ = [−27.30370, −7.63773]`
 /// (the simplest weights reproducing the printed digits,
 /// [`crate::inverse_lqr::reproducing_weights`]).
