@@ -144,7 +144,7 @@ fn nd_families(c: &mut Criterion) {
         };
         let p = p.with_family(s);
         let once = p.compute_family().unwrap();
-        eprintln!("{}: N = {} ({:?})", b.name, once.n(), once.status);
+        eprintln!("{}: N = {} ({:?})", b.name, once.last_index(), once.status);
         g.bench_function(format!("{}_N{steps}_minkowski", b.name), |bch| {
             bch.iter(|| black_box(&p).compute_family().unwrap())
         });
@@ -176,10 +176,10 @@ fn online_nd(c: &mut Criterion) {
     eprintln!(
         "quad6: T⁰ {} facets, T¹ {} facets ({:?})",
         fam.sets[0].n_rows(),
-        fam.sets[fam.n()].n_rows(),
+        fam.sets[fam.last_index()].n_rows(),
         fam.status
     );
-    let drawn = stmpc_engine::simulate::sample_states(&fam.sets[fam.n()], 4096, 7).unwrap();
+    let drawn = stmpc_engine::simulate::sample_states(&fam.sets[fam.last_index()], 4096, 7).unwrap();
     let (outer, inner): (Vec<_>, Vec<_>) = drawn
         .into_iter()
         .partition(|x| ctrl.membership_index(x) == Some(1));
@@ -219,12 +219,12 @@ fn online_nd(c: &mut Criterion) {
     let fam = free.family();
     eprintln!(
         "quad6 under 2,000 facets: N = {} ({:?}), nested {}, facets {:?}",
-        fam.n(),
+        fam.last_index(),
         fam.status,
         fam.nested,
         fam.sets.iter().map(|s| s.n_rows()).collect::<Vec<_>>()
     );
-    let states: Vec<Vec<f64>> = (1..=fam.n())
+    let states: Vec<Vec<f64>> = (1..=fam.last_index())
         .flat_map(|l| stmpc_engine::simulate::sample_states(&fam.sets[l], 64, l as u64).unwrap())
         .collect();
     let mut i = 0;

@@ -372,7 +372,7 @@ pub fn run(
                 m: net.m[i],
                 d: net.d[i],
                 omega_decay: (-(net.d[i] / net.m[i]) * ns.T_s).exp(),
-                n_sets: ctrls[i].family().n(),
+                n_sets: ctrls[i].family().last_index(),
                 family_ms: ms[i],
             })
             .collect(),
