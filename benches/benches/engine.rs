@@ -179,7 +179,8 @@ fn online_nd(c: &mut Criterion) {
         fam.sets[fam.last_index()].n_rows(),
         fam.status
     );
-    let drawn = stmpc_engine::simulate::sample_states(&fam.sets[fam.last_index()], 4096, 7).unwrap();
+    let drawn =
+        stmpc_engine::simulate::sample_states(&fam.sets[fam.last_index()], 4096, 7).unwrap();
     let (outer, inner): (Vec<_>, Vec<_>) = drawn
         .into_iter()
         .partition(|x| ctrl.membership_index(x) == Some(1));

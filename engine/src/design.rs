@@ -25,7 +25,7 @@
 //! A failed step is [`EngineError::Design`], which names the [`DesignStage`] and carries
 //! the underlying error with its numbers (the violated row and by how much, the mode and
 //! the input authority it lacks, …). A family that stops without reaching its targets is
-//! not an error: its [`FamilyStatus`] is in [`Designed::family`].
+//! not an error: its [`FamilyStatus`] is in [`Designed::summary`].
 //!
 //! [`Designed::settings`] records what the design was built from ([`DesignSettings`]:
 //! the weights or the gain, the terminal spec, `Ξ`, the family settings, the equilibrium,

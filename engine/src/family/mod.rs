@@ -61,7 +61,9 @@ pub use driver::{
 pub use inner::{InnerApproximation, Reference, VolumeEstimate};
 pub use lifted::pre_lifted;
 pub use planar::PlanarPre;
-pub use settings::{FamilySettings, InnerMode, PreMethod, StageHook, StageProgress};
+pub use settings::{
+    FamilySettings, InnerMode, PreMethod, StageHook, StageProgress, MAX_VOLUME_SAMPLES,
+};
 pub use status::{Budget, FamilyFailure, FamilyStatus};
 
 use crate::Result;
