@@ -34,14 +34,15 @@ for s in apps/scenarios/grid.toml "$work/gridm.toml" apps/scenarios/generator4.t
     lp="–"; exact="–"; verdict="–"
     if [[ $all == 1 ]]; then
         lp="$(wall "$bin" certify "$out/family.json" --method lp || true) s"
-        exact="$(wall "$bin" certify "$out/family.json" --exact || true) s"
-        verdict=$("$bin" certify "$out/family.json" --exact 2>&1 | awk '
+        exact="$(/usr/bin/time -f "%e" -o "$work/time" "$bin" certify "$out/family.json" --exact \
+            > "$work/exact.txt" 2>&1 || true; tail -1 "$work/time") s"
+        verdict=$(awk '
             /^certified: true/ { print "**certified**"; exit }
             /^FAILED:/ {
                 check = $0; sub(/^FAILED: /, "", check); sub(/ fails exactly.*/, "", check)
                 by = $0; sub(/.*violated by /, "", by); sub(/ .*/, "", by)
                 print "fails: " check " by " by; exit
-            }' | sed 's/|/\\|/g' || true)
+            }' "$work/exact.txt" | sed 's/|/\\|/g' || true)
     fi
     echo "| $name | $design s | $fast s | $ratio | $lp | $exact | $verdict |"
 done

@@ -2,6 +2,7 @@
 //! the workspace links one executable per crate instead of one per file: each module is
 //! a former `tests/*.rs` file (filter by its name, e.g. `cargo test --test it cli::`).
 
+mod benchmarks_md;
 mod cli;
 mod competitor_reading;
 mod json_output;
