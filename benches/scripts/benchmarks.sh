@@ -129,6 +129,16 @@ section_python() {
 }
 
 loadavg() { cut -d' ' -f1-3 /proc/loadavg; }
+# Up to 60 s for the 1-minute load average to fall to the core count (the previous
+# section's own load, e.g. the service's 64 clients, lingers in it).
+settle() {
+    local n
+    n=$(nproc)
+    for _ in $(seq 30); do
+        awk -v n="$n" '{ exit !($1 > n) }' /proc/loadavg || return 0
+        sleep 2
+    done
+}
 commit=$(git rev-parse HEAD)
 [[ -z $(git status --porcelain --untracked-files=no) ]] || commit="$commit (with uncommitted changes)"
 start=$(date +%s)
@@ -136,6 +146,7 @@ for s in "${sections[@]}"; do
     d=$raw/$s
     mkdir -p "$d"
     : > "$d/commands"
+    settle
     l0=$(loadavg) t0=$(date +%s.%N) day=$(date -u '+%Y-%m-%d %H:%M UTC')
     echo "benchmarks.sh: $s (load $l0)"
     status=0

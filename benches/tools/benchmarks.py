@@ -248,7 +248,7 @@ def render_dimension(raw):
             steps, secs, text = ND_TARGETS[r["system"]]
             done = r["steps"] >= steps or r["status"].startswith("converged")
             tgt = f"{text}: {met(done and r['total_s'] <= secs)}"
-        body.append((f"`{r['system']}`", f"{r['n']}, {r['m']}", r["method_used"],
+        body.append((f"`{r['system']}`", f"{r['n']}, {r['m']}", r["method_used"] or r["method"],
                      f"{r['terminal']}, {r['terminal_facets']}", r["steps"], r["status"],
                      f"{r['total_s']:.3g} s", f"{r['median_step_s']:.3g} s", f"{last:,}",
                      len(inner) or "—", ratio, tgt))
