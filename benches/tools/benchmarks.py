@@ -464,7 +464,7 @@ def assemble(outpath, raw):
            "| | |", "|---|---|",
            f"| Machine | {h['nproc']} cores (`nproc`), {h['cpu']}, {h['memory']} |",
            f"| Rust | {h['rustc']}, release profile |",
-           f"| Commit | {h['commit']} |",
+           f"| Commit | {h['commit']} (the last generation's; each section names its own) |",
            f"| Date | {h['date']} (this file's last generation) |",
            f"| Mode | {h['mode']} |",
            f"| Sections measured in the last generation | {', '.join(ran)} ({h['seconds']} s in all) |",
