@@ -60,7 +60,7 @@ bin=target/release/stmpc
 export CARGO_PROFILE_RELEASE_DEBUG=0 CARGO_PROFILE_BENCH_DEBUG=0
 
 echo "benchmarks.sh: building"
-cargo build --release -q -p stmpc-apps -p stmpc-service --example loadgen
+cargo build --release -q -p stmpc-service --example loadgen
 cargo build --release -q -p stmpc-engine --example design
 cargo build --release -q -p stmpc-apps
 if [[ " ${sections[*]} " == *" geometry "* || " ${sections[*]} " == *" engine "* || " ${sections[*]} " == *" graph "* ]]; then
