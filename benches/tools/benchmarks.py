@@ -152,7 +152,7 @@ def load(raw, name):
 
 def render_families(raw):
     out = []
-    for name, what in (("families.json", "the seed's X"), ("families_x20.json", "X widened 20× (`--x-scale 20`)")):
+    for name, what in (("families.json", "the thesis's X"), ("families_x20.json", "X widened 20× (`--x-scale 20`)")):
         if not os.path.exists(os.path.join(raw, name)):
             continue
         fam = load(raw, name)["families"]
@@ -199,7 +199,7 @@ def render_fleet(raw):
 def render_tm(raw):
     tm = load(raw, "tm.json")["tm"]
     bound = {1000: 5.0, 10000: 50.0}
-    out = table(["S", "median", "max", "narrow-phase tests", "requesters", "seed's LP count", "target"],
+    out = table(["S", "median", "max", "narrow-phase tests", "requesters", "thesis's LP count", "target"],
                 [(f"{p['vehicles']:,}", f"{p['step_ms']['median']:.3g} ms", f"{p['step_ms']['max']:.3g} ms",
                   f"{p['narrow_tests']:,.0f}", f"{p['requesters']:,.0f}", f"{p['seed_lp_count']:,.0f}",
                   f"≤ {bound[p['vehicles']]:g} ms: {met(p['step_ms']['median'] <= bound[p['vehicles']])}"
