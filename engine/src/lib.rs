@@ -27,7 +27,7 @@
 //! * [`simulate`]: the linear plant ([`simulate::LinearPlant`]) and closed-loop runs with zero, uniform, vertex, user-supplied and
 //!   adversarial disturbances, and the thesis's metrics.
 //! * [`stored`]: JSON files of a designed controller.
-//! * [`seed`]: the thesis's grid generator and vehicle.
+//! * [`thesis`]: the systems of the source thesis, its grid generator and vehicle.
 
 #![warn(missing_docs)]
 
