@@ -19,7 +19,7 @@ pub fn print_fleet(r: &crate::studies::traffic::FleetSummary, ts: f64, out: &std
     let seed = [("UV1", 20, 2.56), ("UV2-3", 22, 2.61), ("UV4-5", 23, 3.89)];
     let col = |text: String| {
         if r.thesis_scenario {
-            format!(" ({text:>4})")
+            format!(" ({text:>6})")
         } else {
             String::new()
         }
