@@ -45,8 +45,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use stmpc_geometry::exact::{
-    max_violation_offset_exact, rational_lower_f64, rational_upper_f64, vertices_exact,
-    ExactLimits, ExactPoint, ExactPolytope,
+    max_violation_offset_exact, rational_lower_f64, rational_upper_f64, scaled_integers,
+    vertices_exact_planar, Dyadic, ExactLimits, ExactPoint, ExactPolytope,
 };
 use stmpc_geometry::ops::vertices::vertices_fine_as_given;
 use stmpc_geometry::{HPolytope, Tolerance};
@@ -110,40 +110,32 @@ impl<'a> ExactSupport<'a> {
             Disturbance::Polytope(p) => {
                 let seeds = vertices_fine_as_given(p, tol)?;
                 let e = ExactPolytope::new(p)?;
-                Some(vertices_exact(&e, &seeds, &ExactLimits::default())?.vertices)
+                Some(vertices_exact_planar(&e, &seeds, &ExactLimits::default())?.vertices)
             }
             _ => None,
         };
         Ok(ExactSupport { d, vertices })
     }
 
+    /// `h_D(a)`: for a box and a zonotope a sum of products of `f64` values, exact as a
+    /// [`Dyadic`] (no gcd); for a polytope the exact support over its exact vertices.
     fn at(&self, a: &[f64]) -> Result<BigRational> {
-        let dot = |x: &[f64]| -> BigRational {
-            a.iter()
-                .zip(x)
-                .map(|(p, q)| rational(*p) * rational(*q))
-                .sum()
-        };
         Ok(match self.d {
+            // h(a) = Σ aᵢ·(hiᵢ if aᵢ ≥ 0 else loᵢ), the larger of the two products
             Disturbance::Box(b) => a
                 .iter()
                 .zip(b.lo().iter().zip(b.hi()))
-                .map(|(ai, (lo, hi))| {
-                    let (l, h) = (rational(*ai) * rational(*lo), rational(*ai) * rational(*hi));
-                    if l > h {
-                        l
-                    } else {
-                        h
-                    }
+                .map(|(&ai, (&lo, &hi))| {
+                    let end = if ai >= 0.0 { lo.max(hi) } else { lo.min(hi) };
+                    Dyadic::product(ai, end)
                 })
-                .sum(),
-            Disturbance::Zonotope(z) => {
-                let mut s = dot(z.center());
-                for g in z.generators() {
-                    s += dot(g).abs();
-                }
-                s
-            }
+                .fold(Dyadic::zero(), |s, t| s + t)
+                .to_rational(),
+            Disturbance::Zonotope(z) => z
+                .generators()
+                .iter()
+                .fold(Dyadic::dot(a, z.center()), |s, g| s + Dyadic::dot(a, g).abs())
+                .to_rational(),
             Disturbance::Polytope(_) => {
                 let v = self.vertices.as_deref().unwrap_or_default();
                 stmpc_geometry::exact::support_exact(v, a)?.0
@@ -174,7 +166,7 @@ struct SetVertices {
 fn set_vertices(t: &HPolytope, tol: &Tolerance, limits: &ExactLimits) -> Result<SetVertices> {
     let seeds = vertices_fine_as_given(t, tol)?;
     let exact = ExactPolytope::new(t)?;
-    let vertices = vertices_exact(&exact, &seeds, limits)?.vertices;
+    let vertices = vertices_exact_planar(&exact, &seeds, limits)?.vertices;
     Ok(SetVertices { exact, vertices })
 }
 
@@ -254,7 +246,9 @@ fn check_set(
 
 /// `maxᵢ (h_T̃(aᵢ) + h_D(aᵢ) − bᵢ)` over the rows of `t`: `h_T̃(aᵢ) ≤ b̃ᵢ` for a row of `t`
 /// that is also a row of `tilde` (exact dual certificate); where that bound is positive,
-/// the exact support over the exact vertices of `tilde`.
+/// the exact support over the exact vertices of `tilde`. Over those rows the maximum is
+/// `maxᵥ maxᵢ (aᵢ·v − bᵢ + h_D(aᵢ))` over the vertices `v` of `tilde`, one filtered pass
+/// ([`max_violation_offset_exact`]).
 fn robust_margin(
     tilde: &HPolytope,
     t: &HPolytope,
@@ -268,24 +262,28 @@ fn robust_margin(
             .or_insert(f64::INFINITY);
         *e = e.min(b);
     }
-    let mut vertices: Option<SetVertices> = None;
     let mut worst: Option<BigRational> = None;
+    let (mut open_a, mut open_b, mut open_hd) = (Vec::new(), Vec::new(), Vec::new());
     for ((a, b), hd) in t.halfspaces().zip(hd) {
         let key: Vec<u64> = a.iter().map(|x| x.to_bits()).collect();
         let bound = rows.get(&key).map(|&bt| rational(bt) + hd - rational(b));
-        let m = match bound {
-            Some(m) if !m.is_positive() => m,
-            _ => {
-                if vertices.is_none() {
-                    vertices = Some(set_vertices(tilde, tol, &ExactLimits::default())?);
+        match bound {
+            Some(m) if !m.is_positive() => {
+                if worst.as_ref().is_none_or(|w| &m > w) {
+                    worst = Some(m);
                 }
-                let v = vertices
-                    .as_ref()
-                    .map(|v| v.vertices.as_slice())
-                    .unwrap_or_default();
-                stmpc_geometry::exact::support_exact(v, a)?.0 + hd - rational(b)
             }
-        };
+            _ => {
+                open_a.push(a.to_vec());
+                open_b.push(b);
+                open_hd.push(hd.clone());
+            }
+        }
+    }
+    if !open_b.is_empty() {
+        let vertices = set_vertices(tilde, tol, &ExactLimits::default())?.vertices;
+        let open = ExactPolytope::from_halfspaces(&open_a, &open_b)?;
+        let m = max_violation_offset_exact(&open, &vertices, &open_hd)?;
         if worst.as_ref().is_none_or(|w| &m > w) {
             worst = Some(m);
         }
@@ -317,6 +315,59 @@ fn input_in_u(
     Ok(u_set.contains(&p).then_some(p))
 }
 
+/// A matrix of `f64` entries as integers over one power of two: `M = 2^e · ints`
+/// ([`scaled_integers`]), exactly.
+struct IntMatrix {
+    rows: Vec<Vec<BigInt>>,
+    e: i64,
+}
+
+impl IntMatrix {
+    fn new(m: &Mat<f64>) -> Self {
+        let flat: Vec<f64> = (0..m.nrows())
+            .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
+            .collect();
+        let (ints, e) = scaled_integers(&flat);
+        IntMatrix {
+            rows: ints.chunks(m.ncols().max(1)).map(<[BigInt]>::to_vec).collect(),
+            e: i64::from(e),
+        }
+    }
+}
+
+/// `A·(x / w) + B·(y / z)` exactly, as the homogeneous point
+/// `(2^(e_A − E)·(α x)·z + 2^(e_B − E)·(β y)·w ; w z·2^(−E))` with `A = 2^e_A α`,
+/// `B = 2^e_B β` and `E = min(e_A, e_B)` (the power of two moved to the numerators when
+/// `E > 0`): integer products only, no gcd.
+fn affine_image(a: &IntMatrix, x: &ExactPoint, b: &IntMatrix, y: &ExactPoint) -> Result<ExactPoint> {
+    let e = a.e.min(b.e);
+    let (sa, sb) = ((a.e - e) as usize, (b.e - e) as usize);
+    let mut num: Vec<BigInt> = a
+        .rows
+        .iter()
+        .zip(&b.rows)
+        .map(|(ra, rb)| {
+            (int_dot(ra, x.numerators()) * y.weight() << sa)
+                + (int_dot(rb, y.numerators()) * x.weight() << sb)
+        })
+        .collect();
+    let mut weight = x.weight() * y.weight();
+    if e >= 0 {
+        num.iter_mut().for_each(|c| *c <<= e as usize);
+    } else {
+        weight <<= (-e) as usize;
+    }
+    Ok(ExactPoint::from_homogeneous(num, weight)?)
+}
+
+fn int_dot(a: &[BigInt], x: &[BigInt]) -> BigInt {
+    a.iter()
+        .zip(x)
+        .filter(|(p, q)| !p.is_zero() && !q.is_zero())
+        .map(|(p, q)| p * q)
+        .sum()
+}
+
 /// The worst exact margin of robust one-step reachability over the vertices of `Tˡ`.
 fn pre_margin(
     sys: &LtiSystem,
@@ -327,8 +378,8 @@ fn pre_margin(
     hd: &[BigRational],
     (state_tolerance, input_tolerance, tol): (f64, f64, &Tolerance),
 ) -> Result<BigRational> {
-    let a = mat_rational(sys.a());
-    let b = mat_rational(sys.b());
+    let a = IntMatrix::new(sys.a());
+    let b = IntMatrix::new(sys.b());
     let u_set = ExactPolytope::new(sys.u_set())?;
     let problem = PreProblem::new(
         sys,
@@ -347,12 +398,7 @@ fn pre_margin(
             let Some(u) = input_in_u(&u_set, sys.u_set(), u)? else {
                 return Ok(None);
             };
-            let next: Vec<BigRational> = mat_vec(&a, &v.coordinates())
-                .into_iter()
-                .zip(mat_vec(&b, &u.coordinates()))
-                .map(|(p, q)| p + q)
-                .collect();
-            exact_point(&next).map(Some)
+            affine_image(&a, v, &b, &u).map(Some)
         })
         .collect();
     let mut next = Vec::with_capacity(results.len());
@@ -397,7 +443,7 @@ pub(super) fn run(
         .zip(seeds)
         .map(|(t, seeds)| {
             let exact = ExactPolytope::new(t)?;
-            let vertices = vertices_exact(&exact, &seeds?, &limits)?.vertices;
+            let vertices = vertices_exact_planar(&exact, &seeds?, &limits)?.vertices;
             Ok(SetVertices { exact, vertices })
         })
         .collect();

@@ -85,6 +85,118 @@ pub(crate) fn dyadic_rational(m: BigInt, e: i64) -> BigRational {
     }
 }
 
+/// A dyadic rational `m·2^e` held as such: exact sums, differences and products of
+/// `f64` values with no gcd (every finite `f64` is dyadic, and so are their sums and
+/// products).
+///
+/// ```
+/// use num_rational::BigRational;
+/// use stmpc_geometry::exact::Dyadic;
+/// // 0.1·0.2 + 0.3·0.3 exactly, not the rounded 0.11
+/// let d = Dyadic::dot(&[0.1, 0.3], &[0.2, 0.3]);
+/// let want = BigRational::from_float(0.1).unwrap() * BigRational::from_float(0.2).unwrap()
+///     + BigRational::from_float(0.3).unwrap() * BigRational::from_float(0.3).unwrap();
+/// assert_eq!(d.to_rational(), want);
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Dyadic {
+    m: BigInt,
+    e: i64,
+}
+
+impl Dyadic {
+    /// Zero.
+    pub fn zero() -> Self {
+        Dyadic {
+            m: BigInt::zero(),
+            e: 0,
+        }
+    }
+
+    /// The exact value of a finite `f64` (zero for a non-finite one, which callers
+    /// exclude).
+    pub fn from_f64(x: f64) -> Self {
+        let (m, e) = decompose(x);
+        Dyadic {
+            m: BigInt::from(m),
+            e: e as i64,
+        }
+    }
+
+    /// `x·y` exactly, for finite `x, y`.
+    pub fn product(x: f64, y: f64) -> Self {
+        let ((p, ep), (q, eq)) = (decompose(x), decompose(y));
+        Dyadic {
+            m: BigInt::from(i128::from(p) * i128::from(q)),
+            e: ep as i64 + eq as i64,
+        }
+    }
+
+    /// `Σₖ aₖ·bₖ` exactly, for finite entries.
+    pub fn dot(a: &[f64], b: &[f64]) -> Self {
+        a.iter()
+            .zip(b)
+            .fold(Dyadic::zero(), |s, (x, y)| s + Dyadic::product(*x, *y))
+    }
+
+    /// `|self|`.
+    pub fn abs(self) -> Self {
+        Dyadic {
+            m: self.m.abs(),
+            e: self.e,
+        }
+    }
+
+    /// The value as a reduced rational: the odd part of `m` over a power of two, with no
+    /// gcd taken.
+    pub fn to_rational(&self) -> BigRational {
+        if self.m.is_zero() {
+            return BigRational::zero();
+        }
+        let tz = self.m.trailing_zeros().unwrap_or(0) as i64;
+        let (m, e) = (&self.m >> (tz as usize), self.e + tz);
+        if e >= 0 {
+            BigRational::from_integer(m << (e as usize))
+        } else {
+            BigRational::new_raw(m, BigInt::from(1u8) << ((-e) as usize))
+        }
+    }
+}
+
+impl std::ops::Add for Dyadic {
+    type Output = Dyadic;
+    fn add(self, other: Dyadic) -> Dyadic {
+        if self.m.is_zero() {
+            return other;
+        }
+        if other.m.is_zero() {
+            return self;
+        }
+        let e = self.e.min(other.e);
+        Dyadic {
+            m: (self.m << ((self.e - e) as usize)) + (other.m << ((other.e - e) as usize)),
+            e,
+        }
+    }
+}
+
+impl std::ops::Neg for Dyadic {
+    type Output = Dyadic;
+    fn neg(self) -> Dyadic {
+        Dyadic {
+            m: -self.m,
+            e: self.e,
+        }
+    }
+}
+
+impl std::ops::Sub for Dyadic {
+    type Output = Dyadic;
+    fn sub(self, other: Dyadic) -> Dyadic {
+        self + (-other)
+    }
+}
+
 /// The direction in which [`round_to_f64`] rounds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Rounding {

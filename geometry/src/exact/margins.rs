@@ -6,7 +6,7 @@
 
 use super::dyadic::{dyadic_rational, rational_lower_f64, rational_upper_f64, scaled_integers};
 use super::point::ExactPoint;
-use super::polytope::{dot, ExactPolytope};
+use super::polytope::{dot, dot_bracket, lower_end, upper_end, ExactPolytope};
 use super::walk::ExactVertices;
 use crate::error::{check_dim, check_finite_vec};
 use crate::{GeometryError, Result};
@@ -30,25 +30,59 @@ use num_traits::Zero;
 /// [`GeometryError::EmptySet`] for no points; [`GeometryError::DimensionMismatch`],
 /// [`GeometryError::NonFinite`] for a bad `c`.
 pub fn support_exact(points: &[ExactPoint], c: &[f64]) -> Result<(BigRational, usize)> {
-    let first = points.first().ok_or(GeometryError::EmptySet {
-        what: "support_exact: the point set",
-    })?;
+    if points.is_empty() {
+        return Err(GeometryError::EmptySet {
+            what: "support_exact: the point set",
+        });
+    }
     check_finite_vec("direction", c)?;
     for p in points {
-        check_dim("direction length vs point dimension", first.dim(), p.dim())?;
+        check_dim("direction length vs point dimension", c.len(), p.dim())?;
     }
-    check_dim("direction length vs point dimension", first.dim(), c.len())?;
     let (ints, e) = scaled_integers(c);
-    let mut best = (dot(&ints, first.numerators()), 0usize);
-    for (k, p) in points.iter().enumerate().skip(1) {
-        let v = dot(&ints, p.numerators());
-        if &v * points[best.1].weight() > &best.0 * p.weight() {
-            best = (v, k);
+    let (value, weight, k) = support_fraction(points, c, &ints);
+    let value =
+        BigRational::new(value, weight.clone()) * dyadic_rational(BigInt::from(1u8), e as i64);
+    Ok((value, k))
+}
+
+/// `maxᵥ c·v` over the points (non-empty, of `c`'s dimension) as the unreduced fraction
+/// `(ints·x, w)` of the first maximiser `x / w` and its index; `ints` is `c` scaled to
+/// integers ([`scaled_integers`]).
+///
+/// Filtered: a point whose bracket of `c·v` ([`dot_bracket`]) lies wholly below another
+/// point's cannot be a maximiser, exactly; the rest (and every point whose bracket is not
+/// finite) are compared exactly, in order, so that the first maximiser is the one the
+/// unfiltered comparison finds.
+fn support_fraction<'a>(
+    points: &'a [ExactPoint],
+    c: &[f64],
+    ints: &[BigInt],
+) -> (BigInt, &'a BigInt, usize) {
+    let brackets: Vec<Option<(f64, f64)>> =
+        points.iter().map(|p| dot_bracket(c, p.approx())).collect();
+    let best_lower = brackets
+        .iter()
+        .flatten()
+        .map(|&(v, e)| lower_end(v, e))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mut best: Option<(BigInt, usize)> = None;
+    for (k, p) in points.iter().enumerate() {
+        if brackets[k].is_some_and(|(v, e)| upper_end(v, e) < best_lower) {
+            continue;
+        }
+        let v = dot(ints, p.numerators());
+        let better = match &best {
+            None => true,
+            Some((bv, bk)) => &v * points[*bk].weight() > bv * p.weight(),
+        };
+        if better {
+            best = Some((v, k));
         }
     }
-    let value = BigRational::new(best.0, points[best.1].weight().clone())
-        * dyadic_rational(BigInt::from(1u8), e as i64);
-    Ok((value, best.1))
+    // the point reaching best_lower is never skipped, so best is set
+    let (v, k) = best.unwrap_or_else(|| (BigInt::zero(), 0));
+    (v, points[k].weight(), k)
 }
 
 /// `maxᵥ maxᵢ (aᵢ·v − bᵢ)` over the points `v` and the rows `i` of `q`, exactly, with
@@ -136,14 +170,66 @@ pub fn max_violation_offset_exact(
             }
         }
     }
-    candidates
+    let mut best: Option<Fraction> = None;
+    for (k, i, _) in candidates
         .into_iter()
         .filter(|&(_, _, upper)| upper >= best_lower)
-        .map(|(k, i, _)| q.row(i).excess_at(&points[k]) + &offsets[i])
-        .max()
-        .ok_or(GeometryError::EmptySet {
-            what: "max_violation_exact: the point set or the rows of q",
-        })
+    {
+        let f = Fraction::excess(q, i, &points[k]).plus(&offsets[i]);
+        if best.as_ref().is_none_or(|b| f.greater_than(b)) {
+            best = Some(f);
+        }
+    }
+    best.map(Fraction::reduced).ok_or(GeometryError::EmptySet {
+        what: "max_violation_exact: the point set or the rows of q",
+    })
+}
+
+/// An exact rational `num / den` (`den > 0`) kept unreduced: the candidates of
+/// [`max_violation_offset_exact`] are compared by cross-multiplication, and only the
+/// largest pays for a gcd.
+struct Fraction {
+    num: BigInt,
+    den: BigInt,
+}
+
+impl Fraction {
+    /// `aᵢ·v − bᵢ` for the `f64` row `i` of `q`: the integer row's value `(a·x − b·w) / w`
+    /// times its power of two `2^e`.
+    fn excess(q: &ExactPolytope, i: usize, p: &ExactPoint) -> Self {
+        let row = q.row(i);
+        let (num, den) = (row.eval(p), p.weight().clone());
+        let e = row.exponent();
+        if e >= 0 {
+            Fraction {
+                num: num << (e as usize),
+                den,
+            }
+        } else {
+            Fraction {
+                num,
+                den: den << ((-e) as usize),
+            }
+        }
+    }
+
+    fn plus(self, c: &BigRational) -> Self {
+        if c.is_zero() {
+            return self;
+        }
+        Fraction {
+            num: self.num * c.denom() + c.numer() * &self.den,
+            den: self.den * c.denom(),
+        }
+    }
+
+    fn greater_than(&self, other: &Fraction) -> bool {
+        &self.num * &other.den > &other.num * &self.den
+    }
+
+    fn reduced(self) -> BigRational {
+        BigRational::new(self.num, self.den)
+    }
 }
 
 impl ExactVertices {

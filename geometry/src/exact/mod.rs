@@ -13,12 +13,14 @@
 //! * [`ExactPoint`]: homogeneous integer coordinates `(x ; w)`, `w > 0`, with exact
 //!   equality and [`ExactRow::sign_at`] / [`ExactRow::excess_at`] evaluation.
 //! * [`vertices_exact`] → [`ExactVertices`]: the complete vertex set with the exact
-//!   tight rows of each, under [`ExactLimits`].
+//!   tight rows of each, under [`ExactLimits`]; [`vertices_exact_planar`] the same for a
+//!   polygon by one walk around its boundary.
 //! * [`support_exact`] (also [`ExactVertices::support`]) and [`max_violation_exact`]:
 //!   exact support values and margins over the vertices.
 //! * [`rational_upper_f64`], [`rational_lower_f64`], [`rational_nearest_f64`]: a
 //!   rational rounded to `f64` in a stated direction, for reporting exact margins as
-//!   sound floats; [`scaled_integers`] / [`to_integers`] the other way.
+//!   sound floats; [`scaled_integers`] / [`to_integers`] the other way, and [`Dyadic`]
+//!   for exact sums and products of `f64` values without a gcd.
 //!
 //! ## The method
 //!
@@ -79,6 +81,7 @@ pub(crate) mod edges;
 mod margins;
 pub(crate) mod phase_one;
 mod point;
+mod planar_walk;
 mod polytope;
 pub(crate) mod ratio;
 mod walk;
@@ -87,9 +90,10 @@ mod walk;
 mod tests;
 
 pub use dyadic::{
-    rational_lower_f64, rational_nearest_f64, rational_upper_f64, scaled_integers, to_integers,
+    rational_lower_f64, Dyadic, rational_nearest_f64, rational_upper_f64, scaled_integers, to_integers,
 };
 pub use margins::{max_violation_exact, max_violation_offset_exact, support_exact};
+pub use planar_walk::vertices_exact_planar;
 pub use point::ExactPoint;
 pub use polytope::{ExactPolytope, ExactRow};
 pub use walk::{vertices_exact, ExactLimits, ExactStats, ExactVertices};

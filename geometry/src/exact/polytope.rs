@@ -341,7 +341,42 @@ impl ExactPolytope {
 }
 
 /// `2⁻¹⁰⁷²`: four times the smallest subnormal, the unit of the filters' underflow terms.
-const TINY: f64 = f64::from_bits(4);
+pub(crate) const TINY: f64 = f64::from_bits(4);
+
+/// `c·v̂` in `f64` for an exact `f64` vector `c` and the nearest `f64` coordinates `v̂` of
+/// an exact point `v`, with a bound `err` such that the exact `c·v` lies within `err` of
+/// the value; `None` when the evaluation overflows.
+///
+/// The bound is [`ExactPolytope::slack_f64`]'s with `b = 0`: `|vₖ − v̂ₖ| ≤ 2⁻⁵³|v̂ₖ|` (or
+/// `2⁻¹⁰⁷⁵` below the normal range) and `n` rounded products and sums cost at most
+/// `(n + 2)·2⁻⁵³·Σ|cₖ v̂ₖ|` plus `n + 1` underflows; `(n + 4)·ε·Σ|cₖ v̂ₖ|` (with `ε = 2⁻⁵²`)
+/// and `(‖c‖₁ + n + 2)·2⁻¹⁰⁷²` cover them twice over, including the rounding of the
+/// magnitude itself.
+pub(crate) fn dot_bracket(c: &[f64], v: &[f64]) -> Option<(f64, f64)> {
+    let (mut s, mut mag, mut norm1) = (0.0f64, 0.0f64, 0.0f64);
+    for (ck, vk) in c.iter().zip(v) {
+        let t = ck * vk;
+        s += t;
+        mag += t.abs();
+        norm1 += ck.abs();
+    }
+    let n = c.len() as f64;
+    let err = (n + 4.0) * f64::EPSILON * mag + (norm1 + n + 2.0) * TINY;
+    (s.is_finite() && err.is_finite()).then_some((s, err))
+}
+
+/// A lower bound on every real in `[x − e, x + e]` that survives the rounding of the
+/// subtraction (`−|·|·4ε` for a normal result, `−2⁻¹⁰⁷²` for a subnormal one).
+pub(crate) fn lower_end(x: f64, e: f64) -> f64 {
+    let l = x - e;
+    l - l.abs() * (4.0 * f64::EPSILON) - TINY
+}
+
+/// An upper bound on every real in `[x − e, x + e]`, as [`lower_end`].
+pub(crate) fn upper_end(x: f64, e: f64) -> f64 {
+    let u = x + e;
+    u + u.abs() * (4.0 * f64::EPSILON) + TINY
+}
 
 /// The `f64` slacks of all rows at a point with their error bounds
 /// ([`ExactPolytope::slacks`]).

@@ -113,9 +113,9 @@ impl ExactVertices {
 }
 
 /// A vertex found, with its tight rows.
-struct Vertex {
-    point: ExactPoint,
-    tight: Vec<usize>,
+pub(crate) struct Vertex {
+    pub(crate) point: ExactPoint,
+    pub(crate) tight: Vec<usize>,
 }
 
 /// A neighbour met on an edge: its tight rows (its key), the edge's zero set, and its
@@ -401,7 +401,7 @@ fn solve_tight(p: &ExactPolytope, tight: &[usize]) -> Result<ExactPoint> {
 
 /// The vertex a seed points to, if any: its nearest `n` independent rows (see
 /// [`vertices_exact`]), solved exactly and checked against every row.
-fn vertex_from_seed(p: &ExactPolytope, seed: &[f64]) -> Option<Vertex> {
+pub(crate) fn vertex_from_seed(p: &ExactPolytope, seed: &[f64]) -> Option<Vertex> {
     let n = p.dim();
     let mut products = Vec::new();
     p.products(seed, &mut products);
