@@ -3,9 +3,9 @@
 //! prints the text report or, with `--json`, the summary. `main.rs` only parses the
 //! command line and calls one of these.
 
-use crate::output::{fleet as fleet_out, names, report};
-use crate::scenario::{fleet as fleet_scenario, limits, random_fleet, single as scenario};
-use crate::studies::{family as family_cmd, fleet, grid, ieee39, scale};
+use crate::output::{fleet_files, names, report};
+use crate::scenario::{limits, random_fleet, single as scenario, vehicles};
+use crate::studies::{family as family_cmd, grid, ieee39, scale, traffic};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -408,7 +408,7 @@ fn ieee39_study(
     out: &Path,
 ) -> Result<serde_json::Value> {
     let text = scenario_text(cli, scenario, IEEE39_DEFAULT)?;
-    let s = ieee39::Ieee39Scenario::from_toml_with(&text, &cli.limits)?;
+    let s = crate::scenario::network::Ieee39Scenario::from_toml_with(&text, &cli.limits)?;
     let data = match data {
         Some(p) => limits::read_input(p, &s.limits, limits::JSON_BYTES_PER_BYTE)?,
         None => IEEE39_DATA.to_string(),
@@ -484,13 +484,10 @@ fn fleet_scenario(
     random: Option<usize>,
     classes: usize,
     rng_seed: u64,
-) -> Result<fleet_scenario::FleetScenario> {
+) -> Result<vehicles::FleetScenario> {
     let Some(n) = random.filter(|_| scenario.is_none()) else {
         let text = scenario_text(cli, scenario, FLEET_DEFAULT)?;
-        return Ok(fleet_scenario::FleetScenario::from_toml_with(
-            &text,
-            &cli.limits,
-        )?);
+        return Ok(vehicles::FleetScenario::from_toml_with(&text, &cli.limits)?);
     };
     anyhow::ensure!(
         n >= 1 && (1..=n).contains(&classes),
@@ -520,7 +517,7 @@ pub fn fleet_cmd(
     rng_seed: u64,
     steps: Option<usize>,
     out: &Path,
-    remote: Option<&crate::fleet_client::Remote>,
+    remote: Option<&crate::serve::fleet_client::Remote>,
 ) -> Result<()> {
     let v = fleet_study(cli, scenario, random, classes, rng_seed, steps, out, remote)?;
     print_json(cli, &v)
@@ -528,7 +525,7 @@ pub fn fleet_cmd(
 
 /// The fleet study: its text report, and its summary as JSON; a fleet that spends most
 /// steps in a wait-for cycle is warned about on stderr. With `remote`, a server designs
-/// the classes ([`crate::fleet_client`]).
+/// the classes ([`crate::serve::fleet_client`]).
 #[allow(clippy::too_many_arguments)]
 fn fleet_study(
     cli: &Global,
@@ -538,7 +535,7 @@ fn fleet_study(
     rng_seed: u64,
     steps: Option<usize>,
     out: &Path,
-    remote: Option<&crate::fleet_client::Remote>,
+    remote: Option<&crate::serve::fleet_client::Remote>,
 ) -> Result<serde_json::Value> {
     let mut s = fleet_scenario(cli, scenario, random, classes, rng_seed)?;
     if let Some(t) = steps {
@@ -562,14 +559,15 @@ fn fleet_study(
         b
     };
     let run = match remote {
-        None => fleet::run(&s, &|t| pb.set_position(t as u64))?,
+        None => traffic::run(&s, &|t| pb.set_position(t as u64))?,
         Some(r) => {
-            let designed = crate::fleet_client::design_classes_remote(&s, r, &mut |_, _| {})?;
-            fleet::run_designed(&s, designed, &|t| pb.set_position(t as u64))?
+            let designed =
+                crate::serve::fleet_client::design_classes_remote(&s, r, &mut |_, _| {})?;
+            traffic::run_designed(&s, designed, &|t| pb.set_position(t as u64))?
         }
     };
     pb.finish_and_clear();
-    fleet_out::write(&run, out, s.fleet.T_s)?;
+    fleet_files::write(&run, out, s.fleet.T_s)?;
     let r = &run.summary;
     if r.starved {
         warn(&format!(

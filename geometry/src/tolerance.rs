@@ -47,6 +47,7 @@ use serde::{Deserialize, Serialize};
 
 /// Tolerance policy (see the module docs for how it is applied).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Tolerance {
     /// Relative distance tolerance `eps`; the working tolerance is `eps · max(1, scale)`.
     pub eps: f64,
@@ -133,7 +134,7 @@ impl Tolerance {
 /// assert!(Numerics::default().with_threads(Some(0)).validate().is_err());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 #[non_exhaustive]
 pub struct Numerics {
     /// The tolerance policy.
@@ -171,14 +172,21 @@ impl Numerics {
         Numerics { threads, ..self }
     }
 
-    /// Checks the tolerance ([`Tolerance::validate`]) and that a thread count is ≥ 1.
+    /// The largest thread count accepted (a pool is started with that many threads).
+    pub const MAX_THREADS: usize = 1024;
+
+    /// Checks the tolerance ([`Tolerance::validate`]) and that a thread count lies in
+    /// `1 ..= MAX_THREADS`.
     pub fn validate(&self) -> crate::Result<()> {
         self.tol.validate()?;
-        if self.threads == Some(0) {
+        if let Some(t) = self
+            .threads
+            .filter(|t| !(1..=Self::MAX_THREADS).contains(t))
+        {
             return Err(crate::GeometryError::InvalidArgument {
                 what: "Numerics.threads",
-                value: 0.0,
-                reason: "must be at least 1",
+                value: t as f64,
+                reason: "must lie in 1 ..= 1024 (a pool starts that many threads)",
             });
         }
         Ok(())

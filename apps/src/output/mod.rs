@@ -2,7 +2,11 @@
 //! made safe for the terminal.
 
 pub mod checkpoint;
-pub mod fleet;
+pub mod family_figure;
+pub mod family_npz;
+pub mod fleet_files;
+pub mod grid_files;
+pub mod ieee39_files;
 pub mod names;
 pub mod plot;
 pub mod raster;

@@ -8,7 +8,7 @@ use faer::Mat;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use stmpc_engine::certify::certify;
-use stmpc_engine::design::{Design, NoProgress, TerminalSpec};
+use stmpc_engine::design::{Design, TerminalSpec};
 use stmpc_engine::disturbance::Disturbance;
 use stmpc_engine::family::{
     controllable_family, one_step, Budget, FamilySettings, FamilyStatus, InnerMode, PreMethod,
@@ -153,7 +153,7 @@ fn chain3_family_equals_the_lifted_family_and_is_certified() {
         .terminal(TerminalSpec::MaxRpi { max_iter: 200 })
         .require(boxed(3, 5.0))
         .family(FamilySettings::fixed(12))
-        .build(&mut NoProgress)
+        .build()
         .unwrap();
     let fam = designed.controller.family();
     assert_eq!(fam.method, PreMethod::Minkowski);
@@ -214,7 +214,7 @@ fn vehicle4_design(settings: FamilySettings) -> stmpc_engine::design::Designed {
         .lqr(Mat::identity(4, 4), Mat::identity(2, 2))
         .terminal(TerminalSpec::auto())
         .family(settings)
-        .build(&mut NoProgress)
+        .build()
         .unwrap()
 }
 
@@ -436,7 +436,7 @@ fn a_set_over_the_vertex_bound_is_not_kept_exact() {
                 vertex_budget,
                 ..FamilySettings::fixed(3)
             })
-            .build(&mut NoProgress)
+            .build()
             .unwrap()
     };
     let exact = build(None, None);
@@ -497,7 +497,7 @@ fn a_vertex_budget_needs_a_facet_budget_and_n_plus_one_vertices() {
     );
     let e = family(Some(100), Some(4));
     assert!(
-        e.starts_with("family.vertex_budget = 4: must be ≥ n + 1"),
+        e.starts_with("family.vertex_budget = 4 is below n + 1 = 5"),
         "{e}"
     );
 }
@@ -517,7 +517,7 @@ fn a_facet_budget_below_2n_is_refused() {
     .unwrap_err();
     assert!(
         e.to_string()
-            .starts_with("family.facet_budget = 7: must be ≥ 2n"),
+            .starts_with("family.facet_budget = 7 is below 2n = 8"),
         "{e}"
     );
 }
