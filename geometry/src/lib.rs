@@ -58,6 +58,7 @@ pub mod tolerance;
 pub use dd::DdPolytope;
 pub use deadline::{Deadline, StopCheck};
 pub use error::{GeometryError, Result};
+pub use sets::hpolytope::dot_product;
 pub use sets::{AxisBox, Ball, HPolytope, VPolytope, Zonotope};
 pub use support::{LinearMap, MinkowskiSum, SumOf, Support};
 pub use tolerance::{Numerics, Tolerance};

@@ -134,7 +134,9 @@ impl<'a> ExactSupport<'a> {
             Disturbance::Zonotope(z) => z
                 .generators()
                 .iter()
-                .fold(Dyadic::dot(a, z.center()), |s, g| s + Dyadic::dot(a, g).abs())
+                .fold(Dyadic::dot(a, z.center()), |s, g| {
+                    s + Dyadic::dot(a, g).abs()
+                })
                 .to_rational(),
             Disturbance::Polytope(_) => {
                 let v = self.vertices.as_deref().unwrap_or_default();
@@ -329,7 +331,10 @@ impl IntMatrix {
             .collect();
         let (ints, e) = scaled_integers(&flat);
         IntMatrix {
-            rows: ints.chunks(m.ncols().max(1)).map(<[BigInt]>::to_vec).collect(),
+            rows: ints
+                .chunks(m.ncols().max(1))
+                .map(<[BigInt]>::to_vec)
+                .collect(),
             e: i64::from(e),
         }
     }
@@ -339,7 +344,12 @@ impl IntMatrix {
 /// `(2^(e_A − E)·(α x)·z + 2^(e_B − E)·(β y)·w ; w z·2^(−E))` with `A = 2^e_A α`,
 /// `B = 2^e_B β` and `E = min(e_A, e_B)` (the power of two moved to the numerators when
 /// `E > 0`): integer products only, no gcd.
-fn affine_image(a: &IntMatrix, x: &ExactPoint, b: &IntMatrix, y: &ExactPoint) -> Result<ExactPoint> {
+fn affine_image(
+    a: &IntMatrix,
+    x: &ExactPoint,
+    b: &IntMatrix,
+    y: &ExactPoint,
+) -> Result<ExactPoint> {
     let e = a.e.min(b.e);
     let (sa, sb) = ((a.e - e) as usize, (b.e - e) as usize);
     let mut num: Vec<BigInt> = a
@@ -647,6 +657,90 @@ mod tests {
             e.contains("35000000000") && e.contains("--method exact"),
             "{e}"
         );
+    }
+
+    /// A random `f64` of any sign over sixty binades, zero one time in eight.
+    fn value(r: &mut rand::rngs::StdRng) -> f64 {
+        use rand::Rng;
+        if r.random_range(0..8) == 0 {
+            return 0.0;
+        }
+        r.random_range(-1.0..1.0) * 2f64.powi(r.random_range(-40..20))
+    }
+
+    /// The integer-only `A·x + B·u` equals the same sum in `BigRational`, on random
+    /// matrices and homogeneous points (weights not powers of two).
+    #[test]
+    fn affine_images_are_the_rational_ones() {
+        use rand::{Rng, SeedableRng};
+        let mut r = rand::rngs::StdRng::seed_from_u64(5);
+        for case in 0..300 {
+            let (n, m) = (1 + case % 5, 1 + case % 3);
+            let av: Vec<f64> = (0..n * n).map(|_| value(&mut r)).collect();
+            let bv: Vec<f64> = (0..n * m).map(|_| value(&mut r)).collect();
+            let a = Mat::from_fn(n, n, |i, j| av[i * n + j]);
+            let b = Mat::from_fn(n, m, |i, j| bv[i * m + j]);
+            let mut point = |k: usize| {
+                let w = BigInt::from(r.random_range(1i64..1_000_000));
+                let x = (0..k)
+                    .map(|_| BigInt::from(r.random_range(-1i64 << 40..1i64 << 40)))
+                    .collect();
+                ExactPoint::from_homogeneous(x, w).unwrap()
+            };
+            let (x, u) = (point(n), point(m));
+            let got = affine_image(&IntMatrix::new(&a), &x, &IntMatrix::new(&b), &u).unwrap();
+            let want: Vec<BigRational> = mat_vec(&mat_rational(&a), &x.coordinates())
+                .into_iter()
+                .zip(mat_vec(&mat_rational(&b), &u.coordinates()))
+                .map(|(p, q)| p + q)
+                .collect();
+            assert_eq!(got.coordinates(), want, "case {case}");
+        }
+    }
+
+    /// Exact supports of random boxes and zonotopes equal the rational sums
+    /// `Σ aᵢ·(hiᵢ or loᵢ)` and `a·c + Σ |a·gⱼ|`.
+    #[test]
+    fn exact_supports_of_random_boxes_and_zonotopes_are_the_rational_sums() {
+        use rand::SeedableRng;
+        let mut r = rand::rngs::StdRng::seed_from_u64(9);
+        for case in 0..300 {
+            let n = 1 + case % 4;
+            let a: Vec<f64> = (0..n).map(|_| value(&mut r)).collect();
+            let (p, q): (Vec<f64>, Vec<f64>) =
+                (0..n).map(|_| (value(&mut r), value(&mut r))).unzip();
+            let lo: Vec<f64> = p.iter().zip(&q).map(|(x, y)| x.min(*y)).collect();
+            let hi: Vec<f64> = p.iter().zip(&q).map(|(x, y)| x.max(*y)).collect();
+            let Ok(bx) = stmpc_geometry::AxisBox::new(&lo, &hi) else {
+                continue;
+            };
+            let d = Disturbance::Box(bx);
+            let want: BigRational = a
+                .iter()
+                .zip(lo.iter().zip(&hi))
+                .map(|(ai, (l, h))| {
+                    (rational(*ai) * rational(*l)).max(rational(*ai) * rational(*h))
+                })
+                .sum();
+            let s = ExactSupport::new(&d, &Tolerance::DEFAULT).unwrap();
+            assert_eq!(s.at(&a).unwrap(), want, "box, case {case}");
+            let gens: Vec<Vec<f64>> = (0..1 + case % 3)
+                .map(|_| (0..n).map(|_| value(&mut r)).collect())
+                .collect();
+            let Ok(z) = stmpc_geometry::Zonotope::new(&p, &gens) else {
+                continue;
+            };
+            let dotq = |x: &[f64]| -> BigRational {
+                a.iter()
+                    .zip(x)
+                    .map(|(ai, xi)| rational(*ai) * rational(*xi))
+                    .sum()
+            };
+            let want = gens.iter().fold(dotq(&p), |acc, g| acc + dotq(g).abs());
+            let d = Disturbance::Zonotope(z);
+            let s = ExactSupport::new(&d, &Tolerance::DEFAULT).unwrap();
+            assert_eq!(s.at(&a).unwrap(), want, "zonotope, case {case}");
+        }
     }
 
     #[test]

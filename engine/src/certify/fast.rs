@@ -107,9 +107,7 @@ pub(super) fn supports(vertices: &[Vec<f64>], rows: &HPolytope) -> Vec<f64> {
     out
 }
 
-fn dot(a: &[f64], x: &[f64]) -> f64 {
-    a.iter().zip(x).map(|(p, q)| p * q).sum()
-}
+use stmpc_geometry::dot_product as dot;
 
 /// The containment margin of `conv(points) ⊕ D` in `outer` (`D` omitted: of the points
 /// alone).
@@ -271,6 +269,11 @@ impl<'a> PreProblem<'a> {
         v: &[f64],
         state_tolerance: f64,
     ) -> Result<f64> {
+        if let Some((lo, hi)) = self.interval {
+            if let Some(m) = self.warm_margin(v, warm, (lo, hi), state_tolerance) {
+                return Ok(m);
+            }
+        }
         self.offsets_into(v, g);
         let g = g.as_slice();
         let passes = |u: &[f64]| {
@@ -292,6 +295,68 @@ impl<'a> PreProblem<'a> {
             self.cap,
             &self.tol,
         )?)
+    }
+
+    /// The `Pre` margin of vertex `v` (`m = 1`, `U = [lo, hi]`) by a few passes over the
+    /// rows, from the rows `warm` (the previous vertex's active rows): `u` is the optimum
+    /// of the LP restricted to a few rows ([`seidel_2d_warm`] on them), with value `s*`;
+    /// one pass evaluates the slack `s` of `A v + B u` in every row. A relaxation's
+    /// optimum is at least the LP's, so `s ≥ s*` makes `u` optimal, and `s` is the
+    /// witness's slack as the full solve evaluates it (same products, same order);
+    /// otherwise the row of the smallest slack joins the relaxation and the pass is
+    /// repeated, [`WARM_ROUNDS`] times at most. `warm` is left with the active rows.
+    /// `None` (the full solve decides) when the rounds run out, or `u` leaves `U` or
+    /// misses `state_tolerance`.
+    fn warm_margin(
+        &self,
+        v: &[f64],
+        warm: &mut [usize; 2],
+        (lo, hi): (f64, f64),
+        state_tolerance: f64,
+    ) -> Option<f64> {
+        let (n, b) = (self.sys.n(), self.target.b());
+        let offset = |i: usize| b[i] - dot(&self.ha[i * n..(i + 1) * n], v);
+        let mut rows = [usize::MAX; WARM_ROUNDS + 2];
+        let (mut g, mut c) = ([0.0; WARM_ROUNDS + 2], [0.0; WARM_ROUNDS + 2]);
+        let mut k = 0;
+        for &i in warm.iter().filter(|&&i| i < b.len()) {
+            if !rows[..k].contains(&i) {
+                (rows[k], g[k], c[k]) = (i, offset(i), self.hb[i]);
+                k += 1;
+            }
+        }
+        for _ in 0..=WARM_ROUNDS {
+            let mut active = [usize::MAX; 2];
+            let u = seidel_2d_warm(&g[..k], &c[..k], lo, hi, self.cap, &mut active);
+            let relaxed = g[..k]
+                .iter()
+                .zip(&c[..k])
+                .map(|(g, c)| g - c * u)
+                .fold(self.cap, f64::min);
+            let (mut slack, mut lowest) = (self.cap, usize::MAX);
+            for (i, ((gi, ha), hb)) in b
+                .iter()
+                .zip(self.ha.chunks_exact(n))
+                .zip(&self.hb)
+                .enumerate()
+            {
+                let t = (gi - dot(ha, v)) - hb * u;
+                if t < slack {
+                    (slack, lowest) = (t, i);
+                }
+            }
+            if slack >= relaxed {
+                *warm = active.map(|j| rows.get(j).copied().unwrap_or(usize::MAX));
+                let inside_u = self.sys.u_set().max_violation(&[u]) <= self.input_tolerance;
+                return (inside_u && -slack <= state_tolerance).then_some(-slack);
+            }
+            if k == rows.len() || rows[..k].contains(&lowest) {
+                return None;
+            }
+            (rows[k], g[k], c[k]) = (lowest, offset(lowest), self.hb[lowest]);
+            k += 1;
+        }
+        None
     }
 
     /// An input by the crate's dense simplex on the LP in `(u, s)`.
@@ -318,6 +383,10 @@ impl<'a> PreProblem<'a> {
         (s.status == LpStatus::Optimal).then(|| s.x[..m].to_vec())
     }
 }
+
+/// The rows [`PreProblem::warm_margin`] adds to its relaxation before it hands a vertex
+/// to the full solve.
+const WARM_ROUNDS: usize = 4;
 
 /// `U ⊂ ℝ` as `[lo, hi]` from its rows `f·u ≤ g` (`None` when empty or unbounded).
 fn u_interval(u: &HPolytope) -> Option<(f64, f64)> {
@@ -358,16 +427,10 @@ fn seidel_2d_warm(g: &[f64], c: &[f64], lo: f64, hi: f64, cap: f64, warm: &mut [
     let (mut u, mut s) = (hi, cap);
     let stride = scramble_stride(k);
     let first = *warm;
-    let order = |t: usize| {
-        if t < 2 {
-            first[t]
-        } else {
-            ((t - 2) * stride) % k.max(1)
-        }
-    };
+    // the visiting order: the warm rows, then `0, stride, 2·stride, …` modulo `k`
+    let order = Order { first, stride, k };
     let mut active = [usize::MAX; 2];
-    for t in 0..k + 2 {
-        let i = order(t);
+    for (t, i) in order.iter().enumerate() {
         if i >= k || s + c[i] * u <= g[i] {
             continue;
         }
@@ -385,8 +448,7 @@ fn seidel_2d_warm(g: &[f64], c: &[f64], lo: f64, hi: f64, cap: f64, warm: &mut [
             }
         };
         narrow(-c[i], cap - g[i], usize::MAX);
-        for t2 in 0..t {
-            let j = order(t2);
+        for j in order.iter().take(t) {
             if j < k {
                 narrow(c[j] - c[i], g[j] - g[i], j);
             }
@@ -405,6 +467,28 @@ fn seidel_2d_warm(g: &[f64], c: &[f64], lo: f64, hi: f64, cap: f64, warm: &mut [
     }
     *warm = active;
     u.clamp(lo, hi)
+}
+
+/// Seidel's visiting order of `k` rows: the two rows `first` (indices past the rows are
+/// skipped by the caller), then `0, stride, 2·stride, …` modulo `k`, each row once
+/// (`stride` coprime with `k`), `k + 2` entries in all.
+#[derive(Clone, Copy)]
+struct Order {
+    first: [usize; 2],
+    stride: usize,
+    k: usize,
+}
+
+impl Order {
+    fn iter(self) -> impl Iterator<Item = usize> {
+        let (stride, k) = (self.stride, self.k);
+        let scrambled = std::iter::successors((k > 0).then_some(0usize), move |&j| {
+            let next = j + stride;
+            Some(if next >= k { next - k } else { next })
+        })
+        .take(k);
+        self.first.into_iter().chain(scrambled)
+    }
 }
 
 /// A stride coprime with `k` near `k·0.618`, for a scrambled visiting order.

@@ -80,8 +80,8 @@ pub(crate) mod echelon;
 pub(crate) mod edges;
 mod margins;
 pub(crate) mod phase_one;
-mod point;
 mod planar_walk;
+mod point;
 mod polytope;
 pub(crate) mod ratio;
 mod walk;
@@ -90,7 +90,8 @@ mod walk;
 mod tests;
 
 pub use dyadic::{
-    rational_lower_f64, Dyadic, rational_nearest_f64, rational_upper_f64, scaled_integers, to_integers,
+    rational_lower_f64, rational_nearest_f64, rational_upper_f64, scaled_integers, to_integers,
+    Dyadic,
 };
 pub use margins::{max_violation_exact, max_violation_offset_exact, support_exact};
 pub use planar_walk::vertices_exact_planar;

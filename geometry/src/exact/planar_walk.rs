@@ -25,7 +25,7 @@ use super::ExactPoint;
 use crate::error::{check_dim, check_finite_vec};
 use crate::Result;
 use num_bigint::BigInt;
-use num_traits::Signed;
+use num_traits::{Signed, Zero};
 use std::cmp::Ordering;
 
 /// Every vertex of the polytope `p`, exactly, as [`vertices_exact`] finds them; for
@@ -135,14 +135,22 @@ fn cross(a: &[BigInt], c: &[BigInt]) -> BigInt {
 
 /// The counter-clockwise neighbour of the vertex `v` with tight rows `tight`: its point
 /// and tight rows (sorted); `None` where the walk does not apply.
-fn next_vertex(p: &ExactPolytope, v: &ExactPoint, tight: &[usize]) -> Option<(ExactPoint, Vec<usize>)> {
+fn next_vertex(
+    p: &ExactPolytope,
+    v: &ExactPoint,
+    tight: &[usize],
+) -> Option<(ExactPoint, Vec<usize>)> {
     let f = outgoing_row(p, tight)?;
     let af = p.row(f).a();
     let d = Direction::new(vec![-af[1].clone(), af[0].clone()]);
     let slacks = p.slacks(v.approx());
-    let Step::Blocked { rows, .. } =
-        ratio_test(p, v, &d, |j| tight.binary_search(&j).is_err(), slacks.as_ref())
-    else {
+    let Step::Blocked { rows, .. } = ratio_test(
+        p,
+        v,
+        &d,
+        |j| tight.binary_search(&j).is_err(),
+        slacks.as_ref(),
+    ) else {
         return None;
     };
     let r = p.row(rows[0]);

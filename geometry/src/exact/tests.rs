@@ -625,3 +625,113 @@ fn the_result_does_not_depend_on_the_thread_count() {
     assert_eq!(one.tight, three.tight);
     assert!(one.len() > 16);
 }
+
+/// A random `f64` of any magnitude and sign: zero, subnormals, and normals from `2⁻¹⁰⁷⁰`
+/// to `2³⁰⁰`.
+fn wide_f64(r: &mut StdRng) -> f64 {
+    match r.random_range(0..10) {
+        0 => 0.0,
+        1 => {
+            f64::from_bits(r.random_range(1..1u64 << 52))
+                * if r.random_bool(0.5) { -1.0 } else { 1.0 }
+        }
+        _ => {
+            let m: f64 = r.random_range(-1.0..1.0);
+            m * 2f64.powi(r.random_range(-1070..300))
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// Sums, differences, absolute values and dot products of `f64` values as
+    /// [`Dyadic`] are those of `BigRational`, exactly.
+    #[test]
+    fn dyadic_arithmetic_is_rational_arithmetic(seed in any::<u64>(), len in 0usize..6) {
+        let mut r = StdRng::seed_from_u64(seed);
+        let a: Vec<f64> = (0..len).map(|_| wide_f64(&mut r)).collect();
+        let b: Vec<f64> = (0..len).map(|_| wide_f64(&mut r)).collect();
+        let want: BigRational = a.iter().zip(&b).map(|(x, y)| rational(*x) * rational(*y)).sum();
+        prop_assert_eq!(Dyadic::dot(&a, &b).to_rational(), want.clone());
+        let (x, y) = (wide_f64(&mut r), wide_f64(&mut r));
+        prop_assert_eq!(Dyadic::from_f64(x).to_rational(), rational(x));
+        prop_assert_eq!(Dyadic::product(x, y).to_rational(), rational(x) * rational(y));
+        let d = Dyadic::dot(&a, &b) - Dyadic::product(x, y);
+        prop_assert_eq!(d.clone().to_rational(), &want - rational(x) * rational(y));
+        prop_assert_eq!(d.abs().to_rational(), (&want - rational(x) * rational(y)).abs());
+    }
+
+    /// The walk around a polygon finds the vertex set and tight rows of the brute force
+    /// (so of [`vertices_exact`]), with every kind of seed set, on random polygons with
+    /// duplicate, scaled and degenerate rows.
+    #[test]
+    fn the_planar_walk_matches_the_brute_force(seed in any::<u64>(), integer in any::<bool>()) {
+        let mut r = StdRng::seed_from_u64(seed);
+        let (a, b) = random_polytope(&mut r, 2, integer);
+        let expected = brute_force(&a, &b);
+        let exact_f64: Vec<Vec<f64>> = expected
+            .keys()
+            .map(|v| v.iter().map(rational_nearest_f64).collect())
+            .collect();
+        let mut sets = seed_sets(&exact_f64, &mut r);
+        sets.push(float_vertices(&a, &b));
+        let p = ExactPolytope::from_halfspaces(&a, &b).unwrap();
+        for seeds in &sets {
+            let v = vertices_exact_planar(&p, seeds, &unlimited()).unwrap();
+            prop_assert_eq!(as_map(&v), expected.clone());
+            prop_assert_eq!(v.len(), expected.len());
+        }
+    }
+
+    /// The filtered support (value and first maximiser) and the filtered, unreduced
+    /// margins with offsets equal the plain rational maxima over random points (vertices
+    /// and arbitrary rationals, some repeated so that maxima tie).
+    #[test]
+    fn filtered_supports_and_margins_are_the_plain_maxima(seed in any::<u64>(), n in 2usize..5) {
+        let mut r = StdRng::seed_from_u64(seed);
+        let integer = r.random_bool(0.5);
+        let (a, b) = random_polytope(&mut r, n, integer);
+        let q = ExactPolytope::from_halfspaces(&a, &b).unwrap();
+        let mut points: Vec<ExactPoint> = brute_force(&a, &b)
+            .keys()
+            .map(|x| {
+                let w = x.iter().fold(num_bigint::BigInt::from(1), |w, c| num_integer::Integer::lcm(&w, c.denom()));
+                ExactPoint::from_homogeneous(x.iter().map(|c| c.numer() * (&w / c.denom())).collect(), w).unwrap()
+            })
+            .collect();
+        for _ in 0..r.random_range(1..6) {
+            let w = num_bigint::BigInt::from(r.random_range(1..1000));
+            let x = (0..n).map(|_| num_bigint::BigInt::from(r.random_range(-3000..3000))).collect();
+            points.push(ExactPoint::from_homogeneous(x, w).unwrap());
+        }
+        let k = r.random_range(0..points.len());
+        points.push(points[k].clone());
+        let c: Vec<f64> = (0..n).map(|_| if r.random_bool(0.2) { 0.0 } else { r.random_range(-1.0..1.0) }).collect();
+        let values: Vec<BigRational> = points
+            .iter()
+            .map(|p| p.coordinates().iter().zip(&c).map(|(x, c)| x * rational(*c)).sum())
+            .collect();
+        let best = values.iter().max().unwrap().clone();
+        let first = values.iter().position(|v| v == &best).unwrap();
+        prop_assert_eq!(support_exact(&points, &c).unwrap(), (best, first));
+        let offsets: Vec<BigRational> = (0..a.len())
+            .map(|_| match r.random_range(0..3) {
+                0 => BigRational::zero(),
+                1 => rational(r.random_range(-0.5..0.5)),
+                _ => BigRational::new(r.random_range(-100..100).into(), r.random_range(1..97).into()),
+            })
+            .collect();
+        let want = points
+            .iter()
+            .flat_map(|p| {
+                let x = p.coordinates();
+                a.iter().zip(&b).zip(&offsets).map(move |((row, bi), o)| {
+                    row.iter().zip(&x).map(|(a, x)| rational(*a) * x).sum::<BigRational>() - rational(*bi) + o
+                })
+            })
+            .max()
+            .unwrap();
+        prop_assert_eq!(max_violation_offset_exact(&q, &points, &offsets).unwrap(), want);
+    }
+}

@@ -261,9 +261,30 @@ impl RowSource for HPolytope {
 /// below this are numerically zero: `0·x ≤ b`.
 const ZERO_ROW: f64 = 1e-9;
 
-/// `Σ aᵢ bᵢ` over the common length.
+/// `Σ aᵢ bᵢ` over the common length, summed left to right ([`dot_product`]).
+#[inline]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    dot_product(a, b)
+}
+
+/// `Σ aᵢ bᵢ` over the common length, summed left to right from `−0`, as
+/// `a.iter().zip(b).map(|(x, y)| x * y).sum()` sums it (bit for bit), with the lengths
+/// 2, 3 and 4 of the benchmark systems written out: the inner loop of vertex
+/// enumeration and of every vertex check.
+///
+/// ```
+/// use stmpc_geometry::dot_product;
+/// assert_eq!(dot_product(&[1.0, 2.0, 3.0], &[4.0, 5.0, 6.0]), 32.0);
+/// assert_eq!(dot_product(&[1.0, 2.0], &[3.0]), 3.0);
+/// ```
+#[inline]
+pub fn dot_product(a: &[f64], b: &[f64]) -> f64 {
+    match (a, b) {
+        ([a0, a1], [b0, b1]) => a0 * b0 + a1 * b1,
+        ([a0, a1, a2], [b0, b1, b2]) => a0 * b0 + a1 * b1 + a2 * b2,
+        ([a0, a1, a2, a3], [b0, b1, b2, b3]) => a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3,
+        _ => a.iter().zip(b).map(|(x, y)| x * y).sum(),
+    }
 }
 
 #[derive(Serialize, Deserialize)]
