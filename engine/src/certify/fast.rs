@@ -675,6 +675,54 @@ mod tests {
         }
     }
 
+    /// The warm relaxation's margin is the full solve's (Seidel on every row, slack
+    /// evaluated at its input) on random 2-D and 3-D systems, targets and points visited
+    /// in a random order, and it takes most points.
+    #[test]
+    fn the_warm_relaxation_reaches_the_full_solve() {
+        use crate::disturbance::Disturbance;
+        use faer::Mat;
+        let mut rng = StdRng::seed_from_u64(17);
+        let tol = Tolerance::DEFAULT;
+        let (mut taken, mut points) = (0, 0);
+        for case in 0..60 {
+            let n = 2 + case % 2;
+            let a = Mat::from_fn(n, n, |i, j| if i == j { 1.0 } else { 0.1 * (i + 2 * j) as f64 });
+            let bv: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let b = Mat::from_fn(n, 1, |i, _| bv[i]);
+            let big = HPolytope::from_box(&vec![-100.0; n], &vec![100.0; n]).unwrap();
+            let u = HPolytope::from_box(&[-1.0], &[1.0]).unwrap();
+            let d = Disturbance::Box(stmpc_geometry::AxisBox::new(&vec![0.0; n], &vec![0.0; n]).unwrap());
+            let sys = LtiSystem::new(a, b, big, u, d).unwrap();
+            let k = 3 + case % 50;
+            let rows: Vec<Vec<f64>> = (0..k)
+                .map(|_| (0..n).map(|_| rng.random_range(-1.0..1.0)).collect())
+                .collect();
+            let offsets: Vec<f64> = (0..k).map(|_| rng.random_range(0.2..2.0)).collect();
+            let Ok(target) = HPolytope::from_halfspaces(&rows, &offsets) else {
+                continue;
+            };
+            let problem = PreProblem::new(&sys, &target, 100.0, 1e-9, &tol);
+            let (lo, hi) = problem.interval.unwrap();
+            let mut warm = [usize::MAX; 2];
+            let mut g = Vec::new();
+            for _ in 0..40 {
+                let v: Vec<f64> = (0..n).map(|_| rng.random_range(-1.5..1.5)).collect();
+                problem.offsets_into(&v, &mut g);
+                let full = -problem.slack_at(&g, &[seidel_2d(&g, &problem.hb, lo, hi, 100.0)]);
+                points += 1;
+                if let Some(m) = problem.warm_margin(&v, &mut warm, (lo, hi), f64::INFINITY) {
+                    taken += 1;
+                    assert!(
+                        (m - full).abs() <= 1e-9 * (1.0 + full.abs()),
+                        "case {case}: warm {m}, full {full}"
+                    );
+                }
+            }
+        }
+        assert!(2 * taken > points, "the warm relaxation took {taken} of {points}");
+    }
+
     #[test]
     fn an_interval_of_inputs_from_its_rows() {
         let u = HPolytope::from_halfspaces(&[vec![2.0], vec![-1.0]], &[4.0, 1.0]).unwrap();
