@@ -357,8 +357,8 @@ fn affine_image(
         .iter()
         .zip(&b.rows)
         .map(|(ra, rb)| {
-            (int_dot(ra, x.numerators()) * y.weight() << sa)
-                + (int_dot(rb, y.numerators()) * x.weight() << sb)
+            ((int_dot(ra, x.numerators()) * y.weight()) << sa)
+                + ((int_dot(rb, y.numerators()) * x.weight()) << sb)
         })
         .collect();
     let mut weight = x.weight() * y.weight();

@@ -687,12 +687,20 @@ mod tests {
         let (mut taken, mut points) = (0, 0);
         for case in 0..60 {
             let n = 2 + case % 2;
-            let a = Mat::from_fn(n, n, |i, j| if i == j { 1.0 } else { 0.1 * (i + 2 * j) as f64 });
+            let a = Mat::from_fn(n, n, |i, j| {
+                if i == j {
+                    1.0
+                } else {
+                    0.1 * (i + 2 * j) as f64
+                }
+            });
             let bv: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
             let b = Mat::from_fn(n, 1, |i, _| bv[i]);
             let big = HPolytope::from_box(&vec![-100.0; n], &vec![100.0; n]).unwrap();
             let u = HPolytope::from_box(&[-1.0], &[1.0]).unwrap();
-            let d = Disturbance::Box(stmpc_geometry::AxisBox::new(&vec![0.0; n], &vec![0.0; n]).unwrap());
+            let d = Disturbance::Box(
+                stmpc_geometry::AxisBox::new(&vec![0.0; n], &vec![0.0; n]).unwrap(),
+            );
             let sys = LtiSystem::new(a, b, big, u, d).unwrap();
             let k = 3 + case % 50;
             let rows: Vec<Vec<f64>> = (0..k)
@@ -720,7 +728,10 @@ mod tests {
                 }
             }
         }
-        assert!(2 * taken > points, "the warm relaxation took {taken} of {points}");
+        assert!(
+            2 * taken > points,
+            "the warm relaxation took {taken} of {points}"
+        );
     }
 
     #[test]
