@@ -24,11 +24,12 @@ pub fn print_fleet(r: &crate::studies::traffic::FleetSummary, ts: f64, out: &std
             String::new()
         }
     };
-    println!(
-        "class      N{}      δ{}   facets T⁰/Tᴺ   family",
-        col("thesis".into()),
-        col("thesis".into())
+    // the rows put a space before the first column, and the δ mark before the second
+    let (first, second) = (
+        col("thesis".into()).replace(" (", "  ("),
+        col("thesis".into()).replace(" (", "   ("),
     );
+    println!("class      N{first}      δ{second}   facets T⁰/Tᴺ   family");
     for c in &r.classes {
         let (sn, sd) = seed
             .iter()
