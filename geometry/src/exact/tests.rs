@@ -201,6 +201,18 @@ fn random_polytope(r: &mut StdRng, n: usize, integer: bool) -> (Vec<Vec<f64>>, V
 }
 
 /// The approximate vertices of a float double description, when it has them.
+/// The seed sets of a test: [`seed_sets`] of the exact vertices rounded to the nearest
+/// doubles, and the float enumeration's vertices.
+fn seeds_of(a: &[Vec<f64>], b: &[f64], expected: &VertexMap, r: &mut StdRng) -> Vec<Vec<Vec<f64>>> {
+    let exact_f64: Vec<Vec<f64>> = expected
+        .keys()
+        .map(|v| v.iter().map(rational_nearest_f64).collect())
+        .collect();
+    let mut sets = seed_sets(&exact_f64, r);
+    sets.push(float_vertices(a, b));
+    sets
+}
+
 fn float_vertices(a: &[Vec<f64>], b: &[f64]) -> Vec<Vec<f64>> {
     HPolytope::from_halfspaces(a, b)
         .and_then(|h| crate::ops::vertices::enumerate(&h, &Tolerance::default()))
@@ -218,12 +230,7 @@ proptest! {
         let mut r = StdRng::seed_from_u64(seed);
         let (a, b) = random_polytope(&mut r, n, integer);
         let expected = brute_force(&a, &b);
-        let exact_f64: Vec<Vec<f64>> = expected
-            .keys()
-            .map(|v| v.iter().map(rational_nearest_f64).collect())
-            .collect();
-        let mut sets = seed_sets(&exact_f64, &mut r);
-        sets.push(float_vertices(&a, &b));
+        let sets = seeds_of(&a, &b, &expected, &mut r);
         for seeds in &sets {
             let v = check(&a, &b, seeds);
             prop_assert_eq!(v.stats.seed_vertices + v.stats.walked + usize::from(v.stats.from_scratch), v.len());
@@ -670,12 +677,7 @@ proptest! {
         let mut r = StdRng::seed_from_u64(seed);
         let (a, b) = random_polytope(&mut r, 2, integer);
         let expected = brute_force(&a, &b);
-        let exact_f64: Vec<Vec<f64>> = expected
-            .keys()
-            .map(|v| v.iter().map(rational_nearest_f64).collect())
-            .collect();
-        let mut sets = seed_sets(&exact_f64, &mut r);
-        sets.push(float_vertices(&a, &b));
+        let sets = seeds_of(&a, &b, &expected, &mut r);
         let p = ExactPolytope::from_halfspaces(&a, &b).unwrap();
         for seeds in &sets {
             let v = vertices_exact_planar(&p, seeds, &unlimited()).unwrap();
