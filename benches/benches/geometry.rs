@@ -58,7 +58,9 @@ fn pontryagin(c: &mut Criterion) {
     g.bench_function("2d_200facets_box", |b| {
         b.iter(|| p2.pontryagin_difference(black_box(&d2)).unwrap())
     });
-    let p4 = vehicle1_terminal_zonotope(10).to_hpolytope().unwrap();
+    let p4 = vehicle1_terminal_zonotope(10)
+        .to_hpolytope(&Tolerance::DEFAULT)
+        .unwrap();
     let d4 = AxisBox::symmetric(&[0.07; 4]).unwrap();
     g.bench_function(format!("4d_{}facets_box", p4.n_rows()), |b| {
         b.iter(|| p4.pontryagin_difference(black_box(&d4)).unwrap())

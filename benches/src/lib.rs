@@ -4,6 +4,7 @@
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use stmpc_geometry::Tolerance;
 use stmpc_geometry::{HPolytope, Zonotope};
 
 /// `m` half-spaces tangent to the unit sphere in `ℝⁿ` (every one is a facet), drawn from
@@ -98,7 +99,9 @@ pub fn vehicle1_terminal_zonotope(s: usize) -> Zonotope {
 /// zonotope of [`vehicle1_terminal_zonotope`].
 pub fn vehicle1_lifted(s: usize) -> HPolytope {
     let v = vehicle1();
-    let t = vehicle1_terminal_zonotope(s).to_hpolytope().unwrap();
+    let t = vehicle1_terminal_zonotope(s)
+        .to_hpolytope(&Tolerance::DEFAULT)
+        .unwrap();
     let d = stmpc_geometry::AxisBox::symmetric(&[v.d_max; 4]).unwrap();
     let tt = t.pontryagin_difference(&d).unwrap();
     let mut rows = Vec::new();

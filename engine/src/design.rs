@@ -64,6 +64,7 @@ use faer::Mat;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use stmpc_geometry::ops::containment::containment_margin;
+use stmpc_geometry::{Context, Deadline};
 use stmpc_geometry::{HPolytope, LinearMap, MinkowskiSum, Support, Tolerance};
 
 /// How the terminal set `T⁰` is obtained (in deviation coordinates `x − x_eq`; stored as
@@ -960,8 +961,10 @@ fn terminal_set(
             Ok(t)
         }
         TerminalSpec::Given(set) => {
-            let set =
-                stmpc_geometry::ops::minimize::minimized_until(set, &Tolerance::DEFAULT, deadline)?;
+            let set = stmpc_geometry::ops::minimize::minimized(
+                set,
+                Context::new(&Tolerance::DEFAULT).until(deadline),
+            )?;
             Ok(TerminalSet {
                 facets: set.n_rows(),
                 set,
@@ -979,8 +982,12 @@ fn margins(
     outer: &HPolytope,
     k: &Mat<f64>,
 ) -> Result<(f64, f64)> {
-    let mx = containment_margin(shifted_cow(t0, dev.x_eq)?.as_ref(), outer)?;
-    let mu = containment_margin(&LinearMap::new(k.clone(), t0)?, dev.u.as_ref())?;
+    let mx = containment_margin(shifted_cow(t0, dev.x_eq)?.as_ref(), outer, &Deadline::NONE)?;
+    let mu = containment_margin(
+        &LinearMap::new(k.clone(), t0)?,
+        dev.u.as_ref(),
+        &Deadline::NONE,
+    )?;
     Ok((mx, mu))
 }
 

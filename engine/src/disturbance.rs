@@ -4,6 +4,7 @@
 use crate::{EngineError, Result};
 use faer::Mat;
 use serde::{Deserialize, Serialize};
+use stmpc_geometry::Tolerance;
 use stmpc_geometry::{AxisBox, HPolytope, Support, Zonotope};
 
 /// An additive disturbance set `D ∋ 0`, any [`Support`] set in closed form or an
@@ -84,7 +85,7 @@ impl Disturbance {
     pub fn to_hpolytope(&self) -> Result<HPolytope> {
         Ok(match self {
             Disturbance::Box(b) => b.to_hpolytope(),
-            Disturbance::Zonotope(z) => z.to_hpolytope()?,
+            Disturbance::Zonotope(z) => z.to_hpolytope(&Tolerance::DEFAULT)?,
             Disturbance::Polytope(p) => p.minimized()?,
         })
     }
@@ -97,7 +98,7 @@ impl Disturbance {
             Disturbance::Zonotope(z) => {
                 let k = z.generators().len();
                 if k > 16 {
-                    z.to_hpolytope()?.vertices()?
+                    z.to_hpolytope(&Tolerance::DEFAULT)?.vertices()?
                 } else {
                     (0..1usize << k)
                         .map(|mask| {
@@ -123,7 +124,7 @@ impl Disturbance {
                 b.lo().iter().all(|v| *v <= 0.0) && b.hi().iter().all(|v| *v >= 0.0)
             }
             Disturbance::Zonotope(z) => {
-                let p = z.to_hpolytope();
+                let p = z.to_hpolytope(&Tolerance::DEFAULT);
                 p.map(|p| p.contains(&zero))
                     .unwrap_or_else(|_| z.center().iter().all(|c| *c == 0.0))
             }

@@ -34,8 +34,9 @@ use crate::disturbance::Disturbance;
 use crate::{EngineError, Result};
 use faer::Mat;
 use serde::{Deserialize, Serialize};
-use stmpc_geometry::ops::containment::{containment_margin, containment_margin_until};
-use stmpc_geometry::ops::minimize::minimized_until;
+use stmpc_geometry::ops::containment::containment_margin;
+use stmpc_geometry::ops::minimize::minimized;
+use stmpc_geometry::Context;
 use stmpc_geometry::{Deadline, HPolytope, LinearMap, Support, Tolerance, Zonotope};
 
 /// How to stop the mRPI iteration.
@@ -249,7 +250,8 @@ fn minkowski_of_powers(
             let c = crate::linalg::mat_vec(p, z.center());
             center.iter_mut().zip(&c).for_each(|(a, b)| *a += scale * b);
         }
-        return Ok(Zonotope::new(&center, &gens)?.to_hpolytope_until(deadline)?);
+        return Ok(Zonotope::new(&center, &gens)?
+            .to_hpolytope(Context::new(&Tolerance::DEFAULT).until(deadline))?);
     }
     let Disturbance::Polytope(dp) = d else {
         return Err(EngineError::Format("internal: disturbance kind".into()));
@@ -268,10 +270,9 @@ fn minkowski_of_powers(
         s_max: 0,
         alpha: f64::NAN,
     })?;
-    Ok(minimized_until(
+    Ok(minimized(
         &acc.scaled(scale)?,
-        &Tolerance::DEFAULT,
-        deadline,
+        Context::new(&Tolerance::DEFAULT).until(deadline),
     )?)
 }
 
@@ -304,7 +305,7 @@ fn worst_violation<S: Support + ?Sized>(
     tol: &Tolerance,
 ) -> Result<()> {
     let tol = tol.distance(outer.scale());
-    let margin = containment_margin(inner, outer)?;
+    let margin = containment_margin(inner, outer, &Deadline::NONE)?;
     if margin <= tol {
         return Ok(());
     }
@@ -344,7 +345,10 @@ pub fn max_rpi(
     deadline: &Deadline,
 ) -> Result<TerminalSet> {
     let ku = u.affine_preimage(k, None)?;
-    let mut o = minimized_until(&region.intersection(&ku)?, &Tolerance::DEFAULT, deadline)?;
+    let mut o = minimized(
+        &region.intersection(&ku)?,
+        Context::new(&Tolerance::DEFAULT).until(deadline),
+    )?;
     for it in 1..=max_iter {
         deadline.check("maximal RPI set (iterations)")?;
         let shrunk = o.pontryagin_difference(d)?;
@@ -355,7 +359,7 @@ pub fn max_rpi(
             });
         }
         let pre = shrunk.affine_preimage(ak, None)?;
-        if containment_margin_until(&o, &pre, deadline)? <= tol.distance(pre.scale()) {
+        if containment_margin(&o, &pre, deadline)? <= tol.distance(pre.scale()) {
             let facets = o.n_rows();
             return Ok(TerminalSet {
                 set: o,
@@ -372,7 +376,7 @@ pub fn max_rpi(
                 ),
             });
         }
-        o = minimized_until(&next, &Tolerance::DEFAULT, deadline)?;
+        o = minimized(&next, Context::new(&Tolerance::DEFAULT).until(deadline))?;
     }
     Err(EngineError::NoInvariantSet {
         region: "the requested region",

@@ -1,9 +1,10 @@
 //! When a long computation must stop: a wall-clock deadline and a stop request (a
-//! cancel flag, a pending Ctrl-C), for redundancy removal
-//! ([`crate::ops::minimize::minimized_until`]), vertex enumeration
-//! ([`crate::ops::vertices::enumerate_until`]), the double description's rebuild
-//! ([`crate::DdPolytope::prune_or_rebuild_until`]) and the facets of a zonotope
-//! ([`crate::Zonotope::to_hpolytope_until`]). They check it between their rounds of LPs
+//! cancel flag, a pending Ctrl-C), carried by the [`crate::Context`] of redundancy removal
+//! ([`crate::ops::minimize::minimized`]), vertex enumeration
+//! ([`crate::ops::vertices::enumerate`]), the facets of a zonotope
+//! ([`crate::Zonotope::to_hpolytope`]), and given to the double description's rebuild
+//! ([`crate::DdPolytope::prune_or_rebuild`]) and to containment margins
+//! ([`crate::ops::containment::containment_margin`]). They check it between their rounds of LPs
 //! or cuts and stop with [`crate::GeometryError::Interrupted`], leaving their input as
 //! it was.
 

@@ -61,4 +61,4 @@ pub use error::{GeometryError, Result};
 pub use sets::hpolytope::dot_product;
 pub use sets::{AxisBox, Ball, HPolytope, VPolytope, Zonotope};
 pub use support::{LinearMap, MinkowskiSum, SumOf, Support};
-pub use tolerance::{Numerics, Tolerance};
+pub use tolerance::{Context, Numerics, Tolerance};

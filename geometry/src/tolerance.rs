@@ -40,9 +40,11 @@
 //! to microlp. In `stmpc scale dimension` that happened to 174 of 936,825 LPs.
 //!
 //! [`Numerics`] carries the policy through a computation together with the LP backend
-//! and the thread count.
+//! and the thread count; [`Context`] is what the long operations take: the policy and
+//! the [`Deadline`] at which they stop.
 
 use crate::lp::{LpBackend, LpSolution, RowSource};
+use crate::Deadline;
 use serde::{Deserialize, Serialize};
 
 /// Tolerance policy (see the module docs for how it is applied).
@@ -203,5 +205,85 @@ impl Numerics {
         c: &[f64],
     ) -> crate::Result<LpSolution> {
         crate::lp::maximize(rows, c, self.lp, &self.tol)
+    }
+}
+
+/// What a long operation runs with: the tolerance policy and the [`Deadline`] at which it
+/// stops with [`crate::GeometryError::Interrupted`] (checked between its rounds of LPs or
+/// cuts; its input is left as it was). Every operation that can take long
+/// ([`crate::ops::minimize::minimized`], [`crate::ops::vertices::enumerate`],
+/// [`crate::DdPolytope::from_hpolytope`], [`crate::Zonotope::to_hpolytope`],
+/// [`crate::ops::containment::containment_margin`], …) takes `impl Into<Context>`, so a
+/// tolerance alone (`&tol`, no deadline) or a numerical context (`&numerics`) is a
+/// context too, and [`Context::until`] adds the deadline.
+///
+/// ```
+/// use stmpc_geometry::{ops::minimize::minimized, Context, Deadline, HPolytope, Tolerance};
+/// let p = HPolytope::from_box(&[-1.0, -1.0, -1.0], &[1.0, 1.0, 1.0]).unwrap();
+/// let tol = Tolerance::DEFAULT;
+/// assert_eq!(minimized(&p, &tol).unwrap().n_rows(), 6);
+/// // a deadline that has passed stops it before the first round
+/// let passed = Deadline::at(std::time::Instant::now());
+/// assert!(minimized(&p, Context::new(&tol).until(&passed)).is_err());
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct Context<'a> {
+    /// The tolerance policy.
+    pub tol: &'a Tolerance,
+    /// When to stop ([`Deadline::NONE`]: never).
+    pub deadline: &'a Deadline,
+}
+
+/// The deadline of a context built without one.
+static NO_DEADLINE: Deadline = Deadline::NONE;
+
+impl<'a> Context<'a> {
+    /// `tol` without a deadline.
+    pub fn new(tol: &'a Tolerance) -> Self {
+        Context {
+            tol,
+            deadline: &NO_DEADLINE,
+        }
+    }
+
+    /// The same context stopping at `deadline`.
+    pub fn until(self, deadline: &'a Deadline) -> Self {
+        Context { deadline, ..self }
+    }
+
+    /// [`GeometryError::Interrupted`](crate::GeometryError::Interrupted) naming `what` once
+    /// the deadline has passed ([`Deadline::check`]).
+    ///
+    /// # Errors
+    /// [`crate::GeometryError::Interrupted`].
+    pub fn check(&self, what: &'static str) -> crate::Result<()> {
+        self.deadline.check(what)
+    }
+}
+
+impl Default for Context<'static> {
+    /// [`Tolerance::DEFAULT`] without a deadline.
+    fn default() -> Self {
+        Context::new(&Tolerance::DEFAULT)
+    }
+}
+
+impl<'a> From<&'a Tolerance> for Context<'a> {
+    fn from(tol: &'a Tolerance) -> Self {
+        Context::new(tol)
+    }
+}
+
+impl<'a> From<&'a Numerics> for Context<'a> {
+    /// The context's tolerance policy, without a deadline.
+    fn from(n: &'a Numerics) -> Self {
+        Context::new(&n.tol)
+    }
+}
+
+impl Numerics {
+    /// This context's tolerance policy stopping at `deadline`.
+    pub fn until<'a>(&'a self, deadline: &'a Deadline) -> Context<'a> {
+        Context::new(&self.tol).until(deadline)
     }
 }

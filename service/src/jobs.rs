@@ -17,7 +17,8 @@ use stmpc_engine::design::DesignProgress;
 use stmpc_engine::family::{FamilyPrefix, FamilyProgress, FamilyStatus};
 use stmpc_engine::stored::StoredController;
 use stmpc_engine::LtiSystem;
-use stmpc_geometry::ops::minimize::minimized_until;
+use stmpc_geometry::ops::minimize::minimized;
+use stmpc_geometry::{Context, Deadline};
 use stmpc_geometry::{StopCheck, Tolerance};
 use tokio::sync::watch;
 
@@ -391,8 +392,11 @@ impl Jobs {
             Ok(p) => p,
             Err(e) => return self.stopped_by(&stop).ok_or_else(|| failed(e.to_string())),
         };
-        let deadline = stmpc_geometry::Deadline::NONE.with_stop(Some(check));
-        let t0 = match minimized_until(&prepared.terminal.set, &Tolerance::DEFAULT, &deadline) {
+        let deadline = Deadline::NONE.with_stop(Some(check));
+        let t0 = match minimized(
+            &prepared.terminal.set,
+            Context::new(&Tolerance::DEFAULT).until(&deadline),
+        ) {
             Ok(t0) => t0,
             Err(e) => {
                 return self

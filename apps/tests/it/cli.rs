@@ -2,6 +2,7 @@
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use std::process::Command;
+use stmpc_geometry::{Deadline, Tolerance};
 
 fn stmpc(args: &[&str]) -> (bool, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_stmpc"))
@@ -490,7 +491,8 @@ fn a_killed_family_run_leaves_every_completed_set_on_disk() {
         n += 1;
         assert_eq!(v["index"], n);
         let set: stmpc_geometry::HPolytope = serde_json::from_value(v["set"].clone()).unwrap();
-        let m = stmpc_geometry::ops::containment::containment_margin(&prev, &set).unwrap();
+        let m = stmpc_geometry::ops::containment::containment_margin(&prev, &set, &Deadline::NONE)
+            .unwrap();
         assert!(m <= 1e-6 * (1.0 + set.scale()), "T^{} ⊄ T^{n}: {m}", n - 1);
         prev = set;
     }
@@ -823,7 +825,7 @@ fn certify_uses_its_own_tolerance_and_the_stored_settings() {
     let file = out.join("family.json");
     let s = StoredController::from_json_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
     // eps = 1e-3 in the file (and in its settings, resealed) and T⁶'s first facet out by 0.5
-    let loose = stmpc_geometry::Tolerance::DEFAULT.scaled(1e6);
+    let loose = Tolerance::DEFAULT.scaled(1e6);
     let mut t = s.clone();
     t.family.numerics.tol = loose;
     let mut settings = t.design_settings.clone().unwrap();

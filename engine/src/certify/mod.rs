@@ -87,6 +87,7 @@ use serde::{Deserialize, Serialize};
 use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
 use stmpc_geometry::ops::containment::containment_margin;
 use stmpc_geometry::ops::vertices::{enumerate_fine, vertices_fine_as_given};
+use stmpc_geometry::Deadline;
 use stmpc_geometry::{HPolytope, LinearMap, MinkowskiSum, Tolerance};
 
 mod exact;
@@ -803,14 +804,18 @@ fn check_set(sys: &LtiSystem, family: &Family, l: usize, tol: &Tolerance) -> Res
             cols: 1,
         });
     }
-    let state = containment_margin(t, sys.x_set())?;
+    let state = containment_margin(t, sys.x_set(), &Deadline::NONE)?;
     if l == 0 {
         return Ok(SetChecks::state_only(state));
     }
-    let nesting = containment_margin(&family.sets[l - 1], t)?;
+    let nesting = containment_margin(&family.sets[l - 1], t, &Deadline::NONE)?;
     let targets = &family.targets[l - 1];
     let d = sys.disturbance();
-    let robust = containment_margin(&MinkowskiSum::new(targets, d)?, &family.sets[l - 1])?;
+    let robust = containment_margin(
+        &MinkowskiSum::new(targets, d)?,
+        &family.sets[l - 1],
+        &Deadline::NONE,
+    )?;
     let verts = enumerate_fine(t, tol)?.vertices;
     let residual = verts
         .iter()
@@ -887,7 +892,7 @@ fn check_terminal(
         }
         None => {
             let im = MinkowskiSum::new(LinearMap::new(ak, &t0)?, sys.disturbance())?;
-            containment_margin(&im, &target)?
+            containment_margin(&im, &target, &Deadline::NONE)?
         }
     };
     let m = c.invariance_margin;
@@ -903,7 +908,7 @@ fn check_terminal(
             let inputs: Vec<Vec<f64>> = w.iter().map(|w| crate::linalg::mat_vec(k, w)).collect();
             fast::vertex_margin(&inputs, &u_dev)
         }
-        None => containment_margin(&LinearMap::new(k.clone(), &t0)?, &u_dev)?,
+        None => containment_margin(&LinearMap::new(k.clone(), &t0)?, &u_dev, &Deadline::NONE)?,
     };
     if !holds(c.input_margin, c.input_tolerance) {
         let (m, tol) = (c.input_margin, c.input_tolerance);
@@ -938,7 +943,7 @@ fn check_status(c: &mut Certificate, family: &Family, last_vertices: Option<&[Ve
         FamilyStatus::Converged => {
             let margin = match last_vertices {
                 Some(v) => Ok(fast::vertex_margin(v, &family.sets[n - 1])),
-                None => containment_margin(&family.sets[n], &family.sets[n - 1]),
+                None => containment_margin(&family.sets[n], &family.sets[n - 1], &Deadline::NONE),
             };
             match margin {
                 Ok(m) => {
@@ -1153,7 +1158,11 @@ pub fn compare_systems(
         ),
     ];
     for (name, p, q, s) in sets {
-        let m = containment_margin(&p, &q)?.max(containment_margin(&q, &p)?);
+        let m = containment_margin(&p, &q, &Deadline::NONE)?.max(containment_margin(
+            &q,
+            &p,
+            &Deadline::NONE,
+        )?);
         if !holds(m, 10.0 * tol.eps * s) {
             out.push((
                 name,

@@ -16,9 +16,10 @@ use crate::system::LtiSystem;
 use crate::{EngineError, Result};
 use std::time::Instant;
 use stmpc_geometry::ops::containment::containment_margin;
-use stmpc_geometry::ops::minimize::minimized_until;
+use stmpc_geometry::ops::minimize::minimized;
 use stmpc_geometry::ops::pontryagin::pontryagin_rhs;
 use stmpc_geometry::planar;
+use stmpc_geometry::Context;
 use stmpc_geometry::{DdPolytope, Deadline, GeometryError, HPolytope, Tolerance};
 
 /// Computes the family from `T⁰` (in the same coordinates as `X`).
@@ -95,7 +96,8 @@ pub fn controllable_family_resumed(
     }
     let start = Instant::now();
     let deadline = settings.deadline(start);
-    let minimized = workers.run(|| minimized_until(t0, &Tolerance::DEFAULT, &deadline));
+    let minimized =
+        workers.run(|| minimized(t0, Context::new(&Tolerance::DEFAULT).until(&deadline)));
     let t0 = match minimized {
         Ok(t0) => t0,
         // stopped before T¹: the family of T⁰ alone, saying why
@@ -468,14 +470,14 @@ impl Recursion<'_> {
             let margin = |inner: &HPolytope, inner_shape: &Option<Shape>, outer: &HPolytope| {
                 match inner_shape {
                     Some(p) => Ok(p.margin(outer)),
-                    None => containment_margin(inner, outer),
+                    None => containment_margin(inner, outer, &Deadline::NONE),
                 }
             };
             let nesting_margin = margin(prev, prev_shape, &next).unwrap_or(f64::MAX);
             let nested = nesting_margin <= 10.0 * tol.distance(next.scale());
             let within_prev = match &next_shape {
                 Some(p) => !p.exceeds(prev, tol.distance(prev.scale())),
-                None => containment_margin(&next, prev)
+                None => containment_margin(&next, prev, &Deadline::NONE)
                     .map(|m| m <= tol.distance(prev.scale()))
                     .unwrap_or(false),
             };
@@ -551,7 +553,7 @@ impl Recursion<'_> {
             hooks.tick(l, "nesting test of the inner set", 0, 1);
             let nesting_margin = match prev_shape {
                 Some(p) => p.margin(&a.set),
-                None => containment_margin(prev, &a.set).unwrap_or(f64::MAX),
+                None => containment_margin(prev, &a.set, &Deadline::NONE).unwrap_or(f64::MAX),
             };
             let nested = nesting_margin <= 10.0 * tol.distance(a.set.scale());
             Ok(Some((
@@ -641,7 +643,7 @@ fn targets_met(t: &HPolytope, s: &FamilySettings) -> Result<bool> {
         }
     }
     for w in &s.contains_sets {
-        if containment_margin(w.as_ref(), t)? > tol.distance(t.scale()) {
+        if containment_margin(w.as_ref(), t, &Deadline::NONE)? > tol.distance(t.scale()) {
             return Ok(false);
         }
     }

@@ -30,6 +30,7 @@ use crate::{EngineError, Result};
 use faer::linalg::solvers::DenseSolveCore;
 use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
 use stmpc_geometry::ops::pontryagin::pontryagin_rhs;
+use stmpc_geometry::Context;
 use stmpc_geometry::{DdPolytope, Deadline, GeometryError, HPolytope, Tolerance};
 
 /// The stage reported when a double description is rebuilt from its rows.
@@ -185,7 +186,7 @@ impl MinkowskiStep {
         }
         drop(cuts);
         self.checkpoint("Tˡ⁻¹ ⊖ D (redundancy)", 0, 1)?;
-        if self.until_deadline(|d| out.prune_or_rebuild_until(d))? {
+        if self.until_deadline(|d| out.prune_or_rebuild(d))? {
             self.hooks.tick(self.index, REBUILT, 1, 1);
         }
         Ok(out)
@@ -258,7 +259,7 @@ impl MinkowskiStep {
             return Ok(q);
         }
         self.checkpoint("redundancy (from the incidence)", 0, 1)?;
-        if self.until_deadline(|d| q.prune_or_rebuild_until(d))? {
+        if self.until_deadline(|d| q.prune_or_rebuild(d))? {
             self.hooks.tick(self.index, REBUILT, 1, 1);
         }
         Ok(q)
@@ -322,7 +323,9 @@ impl MinkowskiStep {
             _ => {
                 self.checkpoint("vertices of Tˡ⁻¹", 0, 1)?;
                 let tol = self.tol;
-                self.until_deadline(|d| DdPolytope::from_hpolytope_until(prev, &tol, d))?
+                self.until_deadline(|d| {
+                    DdPolytope::from_hpolytope(prev, Context::new(&tol).until(d))
+                })?
             }
         };
         let targets = self.shrink(&prev_dd)?;

@@ -26,6 +26,7 @@ use crate::terminal::TerminalMethod;
 use crate::{LtiSystem, Result};
 use serde_json::Value;
 use stmpc_geometry::ops::containment::containment_margin;
+use stmpc_geometry::Deadline;
 use stmpc_geometry::{HPolytope, Tolerance};
 
 /// One set `Tˡ` of the stored family against the same index of the other.
@@ -300,7 +301,7 @@ fn set_difference(p: &HPolytope, q: &HPolytope) -> Result<f64> {
     if p.dim() != q.dim() {
         return Ok(f64::INFINITY);
     }
-    Ok(containment_margin(p, q)?.max(containment_margin(q, p)?))
+    Ok(containment_margin(p, q, &Deadline::NONE)?.max(containment_margin(q, p, &Deadline::NONE)?))
 }
 
 /// The same construction of `T⁰` (kind, and number of terms or iterations).

@@ -14,6 +14,7 @@ use stmpc_engine::qp::QpBackend;
 use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
 use stmpc_engine::{EngineError, LtiSystem};
 use stmpc_geometry::ops::containment::containment_margin;
+use stmpc_geometry::Deadline;
 use stmpc_geometry::{AxisBox, HPolytope, Tolerance};
 
 #[test]
@@ -67,12 +68,12 @@ fn zero_state_matrix_has_a_terminal_set_and_a_certified_family() {
         &ak,
         sys.disturbance(),
         &MrpiSettings::default(),
-        &stmpc_geometry::Deadline::NONE,
+        &Deadline::NONE,
     )
     .unwrap();
     // T⁰ = D / (1 − α_target) ⊇ D, and T⁰ ⊖ D has an interior
     let d = sys.disturbance().to_hpolytope().unwrap();
-    assert!(containment_margin(&d, &t0.set).unwrap() < -1e-3);
+    assert!(containment_margin(&d, &t0.set, &Deadline::NONE).unwrap() < -1e-3);
     let eroded = t0.set.pontryagin_difference(sys.disturbance()).unwrap();
     assert!(eroded.chebyshev_ball().unwrap().radius > 1e-3);
     let fam =
@@ -84,7 +85,7 @@ fn zero_state_matrix_has_a_terminal_set_and_a_certified_family() {
     );
     assert!(fam.last_index() >= 1 && fam.nested);
     // T¹ = X: every state reaches T̃⁰ in one step
-    assert!(containment_margin(sys.x_set(), &fam.sets[1]).unwrap() <= 1e-9);
+    assert!(containment_margin(sys.x_set(), &fam.sets[1], &Deadline::NONE).unwrap() <= 1e-9);
     let c = certify(
         &sys,
         &fam,

@@ -12,11 +12,12 @@ use stmpc_engine::family::{
 use stmpc_engine::stored::StoredController;
 use stmpc_engine::terminal::TerminalMethod;
 use stmpc_engine::EngineError;
+use stmpc_geometry::Deadline;
 use stmpc_geometry::{Ball, HPolytope, LinearMap, MinkowskiSum, Numerics, Tolerance};
 
 fn same(p: &HPolytope, q: &HPolytope, eps: f64) -> bool {
-    let m1 = stmpc_geometry::ops::containment::containment_margin(p, q).unwrap();
-    let m2 = stmpc_geometry::ops::containment::containment_margin(q, p).unwrap();
+    let m1 = stmpc_geometry::ops::containment::containment_margin(p, q, &Deadline::NONE).unwrap();
+    let m2 = stmpc_geometry::ops::containment::containment_margin(q, p, &Deadline::NONE).unwrap();
     m1 <= eps && m2 <= eps
 }
 

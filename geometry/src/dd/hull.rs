@@ -15,6 +15,7 @@
 
 use super::{Bits, DdPolytope};
 use crate::sets::hpolytope::dot;
+use crate::Deadline;
 use crate::{GeometryError, Result};
 use rayon::prelude::*;
 use std::collections::BinaryHeap;
@@ -146,7 +147,7 @@ impl DdPolytope {
             let cap = max_facets.max(polar.n_vertices());
             let mut trial = polar.clone();
             if trial.cut(&points[k], 1.0).is_ok()
-                && trial.prune().is_ok()
+                && trial.prune(&Deadline::NONE).is_ok()
                 && trial.n_vertices() <= cap
             {
                 trial.refine();

@@ -34,7 +34,7 @@ pub use hull::HullGrowth;
 
 use crate::error::check_dim;
 use crate::sets::hpolytope::dot;
-use crate::{Deadline, GeometryError, HPolytope, Result, Tolerance};
+use crate::{Context, GeometryError, HPolytope, Result, Tolerance};
 
 /// A bounded, full-dimensional polytope in H- and V-representation with incidence.
 #[derive(Debug, Clone, PartialEq)]
@@ -52,43 +52,29 @@ pub struct DdPolytope {
 
 impl DdPolytope {
     /// Both representations of `P` (minimised, then enumerated by
-    /// [`crate::ops::vertices::enumerate`]).
+    /// [`crate::ops::vertices::enumerate`]; the polytope keeps the context's tolerance).
     ///
     /// # Errors
-    /// Those of minimisation and enumeration: an empty, flat or unbounded `P`.
-    pub fn from_hpolytope(p: &HPolytope, tol: &Tolerance) -> Result<Self> {
-        Self::from_hpolytope_until(p, tol, &Deadline::NONE)
+    /// Those of minimisation and enumeration: an empty, flat or unbounded `P`;
+    /// [`crate::GeometryError::Interrupted`] once the context's deadline has passed.
+    pub fn from_hpolytope<'a>(p: &HPolytope, ctx: impl Into<Context<'a>>) -> Result<Self> {
+        let ctx = ctx.into();
+        let e = crate::ops::vertices::enumerate(p, ctx)?;
+        Ok(Self::from_enumeration(e, ctx.tol))
     }
 
-    /// [`DdPolytope::from_hpolytope`], checking `deadline` as
-    /// [`crate::ops::vertices::enumerate_until`] does.
-    ///
-    /// # Errors
-    /// Those of [`DdPolytope::from_hpolytope`], and [`crate::GeometryError::Interrupted`]
-    /// once `deadline` has passed.
-    pub fn from_hpolytope_until(
-        p: &HPolytope,
-        tol: &Tolerance,
-        deadline: &Deadline,
-    ) -> Result<Self> {
-        let e = crate::ops::vertices::enumerate_until(p, tol, deadline)?;
-        Ok(Self::from_enumeration(e, tol))
-    }
-
-    /// [`DdPolytope::from_hpolytope_until`] with the minimisation's certificate rays
-    /// shot towards `targets` ([`crate::ops::minimize`]'s `minimal_rows_towards_until`):
-    /// the same polytope, sooner when the targets lie on the facets.
-    pub(crate) fn from_hpolytope_towards_until(
+    /// [`DdPolytope::from_hpolytope`] with the minimisation's certificate rays shot
+    /// towards `targets` ([`crate::ops::minimize`]'s `minimal_rows_towards`): the same
+    /// polytope, sooner when the targets lie on the facets.
+    pub(crate) fn from_hpolytope_towards(
         p: &HPolytope,
         targets: &[Option<Vec<f64>>],
-        tol: &Tolerance,
-        deadline: &Deadline,
+        ctx: Context<'_>,
     ) -> Result<Self> {
-        let (kept, _) =
-            crate::ops::minimize::minimal_rows_towards_until(p, targets, tol, deadline)?;
+        let (kept, _) = crate::ops::minimize::minimal_rows_towards(p, targets, ctx)?;
         let facets = crate::ops::minimize::select(p, &kept);
-        let e = crate::ops::vertices::enumerate_minimal_until(facets, tol, deadline)?;
-        Ok(Self::from_enumeration(e, tol))
+        let e = crate::ops::vertices::enumerate_minimal(facets, ctx)?;
+        Ok(Self::from_enumeration(e, ctx.tol))
     }
 
     fn from_enumeration(e: crate::ops::vertices::VertexEnumeration, tol: &Tolerance) -> Self {

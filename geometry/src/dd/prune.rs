@@ -7,7 +7,7 @@
 //! every vertex of `V(i)`, so it is searched only among the rows tight at one of them.
 
 use super::{Bits, DdPolytope};
-use crate::{Deadline, GeometryError, HPolytope, Result};
+use crate::{Context, Deadline, GeometryError, HPolytope, Result};
 
 impl DdPolytope {
     /// Drops every row that is not a facet; returns how many were dropped.
@@ -20,17 +20,10 @@ impl DdPolytope {
     ///
     /// # Errors
     /// [`GeometryError::IncidenceLost`] when the LP finds such a row to be a facet (the
-    /// polytope is left unchanged; recompute it by another method), or an LP failure.
-    pub fn prune(&mut self) -> Result<usize> {
-        self.prune_until(&Deadline::NONE)
-    }
-
-    /// [`DdPolytope::prune`], checking `deadline` before each LP.
-    ///
-    /// # Errors
-    /// Those of [`DdPolytope::prune`], and [`GeometryError::Interrupted`] once `deadline`
-    /// has passed (the polytope is then unchanged).
-    pub fn prune_until(&mut self, deadline: &Deadline) -> Result<usize> {
+    /// polytope is left unchanged; recompute it by another method), or an LP failure;
+    /// [`GeometryError::Interrupted`] once `deadline` has passed (checked before each LP;
+    /// the polytope is then unchanged).
+    pub fn prune(&mut self, deadline: &Deadline) -> Result<usize> {
         let n = self.n;
         let m = self.n_rows();
         let lists = self.vertex_lists(None);
@@ -61,24 +54,17 @@ impl DdPolytope {
     /// the rows are exact whatever the vertices, so nothing is lost but time. The
     /// vertices, inexact as they are, still point at the facets: the minimisation's
     /// certificate rays are shot towards the centroid of each row's tight vertices
-    /// (the result is the same; on vehicle4_coupled's exact `T⁴`, rebuilt from 13,942
-    /// rows, 9,020 facets are certified so and its step went from 46–54 s to 37 s).
+    /// (the result is the same, sooner: on vehicle4_coupled's exact `T⁴`, rebuilt from
+    /// 13,942 rows, 9,020 facets are certified so).
     /// Returns whether it rebuilt.
     ///
     /// # Errors
-    /// An LP failure, or those of [`DdPolytope::from_hpolytope`].
-    pub fn prune_or_rebuild(&mut self) -> Result<bool> {
-        self.prune_or_rebuild_until(&Deadline::NONE)
-    }
-
-    /// [`DdPolytope::prune_or_rebuild`], checking `deadline` before each LP of the
-    /// pruning and as [`DdPolytope::from_hpolytope_until`] does in the rebuild.
-    ///
-    /// # Errors
-    /// Those of [`DdPolytope::prune_or_rebuild`], and [`GeometryError::Interrupted`] once
-    /// `deadline` has passed (the polytope is then unchanged).
-    pub fn prune_or_rebuild_until(&mut self, deadline: &Deadline) -> Result<bool> {
-        match self.prune_until(deadline) {
+    /// An LP failure, or those of [`DdPolytope::from_hpolytope`];
+    /// [`GeometryError::Interrupted`] once `deadline` has passed (checked before each LP
+    /// of the pruning and as [`DdPolytope::from_hpolytope`] does in the rebuild; the
+    /// polytope is then unchanged).
+    pub fn prune_or_rebuild(&mut self, deadline: &Deadline) -> Result<bool> {
+        match self.prune(deadline) {
             Ok(_) => Ok(false),
             Err(GeometryError::IncidenceLost { .. }) => {
                 let targets: Vec<Option<Vec<f64>>> = self
@@ -86,11 +72,10 @@ impl DdPolytope {
                     .iter()
                     .map(|l| (!l.is_empty()).then(|| self.mean_of(l)))
                     .collect();
-                *self = DdPolytope::from_hpolytope_towards_until(
+                *self = DdPolytope::from_hpolytope_towards(
                     &self.to_hpolytope(),
                     &targets,
-                    &self.tol,
-                    deadline,
+                    Context::new(&self.tol).until(deadline),
                 )?;
                 Ok(true)
             }
@@ -349,11 +334,11 @@ mod tests {
             let h = HPolytope::from_halfspaces(&rows, &b).unwrap();
             let (along, _) = crate::ops::minimize::minimal_rows(&h, &tol).unwrap();
             let (towards, report) =
-                crate::ops::minimize::minimal_rows_towards_until(&h, &targets, &tol, &Deadline::NONE).unwrap();
+                crate::ops::minimize::minimal_rows_towards(&h, &targets, (&tol).into()).unwrap();
             prop_assert_eq!(&along, &towards);
             prop_assert_eq!(along.len(), exact.n_rows());
             prop_assert!(report.ray_certified > 0);
-            let rebuilt = DdPolytope::from_hpolytope_towards_until(&h, &targets, &tol, &Deadline::NONE).unwrap();
+            let rebuilt = DdPolytope::from_hpolytope_towards(&h, &targets, (&tol).into()).unwrap();
             let plain = DdPolytope::from_hpolytope(&h, &tol).unwrap();
             prop_assert_eq!(rebuilt, plain);
         }

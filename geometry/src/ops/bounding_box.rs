@@ -6,7 +6,7 @@
 //! LP; an unbounded or empty box of that kind still goes through the LPs, so that the
 //! errors are the same on both paths.
 
-use crate::{AxisBox, Deadline, HPolytope, Result, Support, Tolerance};
+use crate::{AxisBox, Context, HPolytope, Result, Support};
 use rayon::prelude::*;
 
 /// The tightest axis box containing a polytope.
@@ -19,17 +19,11 @@ use rayon::prelude::*;
 /// ```
 ///
 /// # Errors
-/// [`crate::GeometryError::EmptySet`] or [`crate::GeometryError::Unbounded`].
-pub fn bounding_box(p: &HPolytope, tol: &Tolerance) -> Result<AxisBox> {
-    bounding_box_within(p, tol, &Deadline::NONE)
-}
-
-/// [`bounding_box`] with `deadline` polled inside its LPs ([`Deadline::within`]).
-pub(crate) fn bounding_box_within(
-    p: &HPolytope,
-    tol: &Tolerance,
-    deadline: &Deadline,
-) -> Result<AxisBox> {
+/// [`crate::GeometryError::EmptySet`] or [`crate::GeometryError::Unbounded`];
+/// [`crate::GeometryError::Interrupted`] once the context's deadline has passed (polled
+/// inside the LPs, [`crate::Deadline::within`]).
+pub fn bounding_box<'a>(p: &HPolytope, ctx: impl Into<Context<'a>>) -> Result<AxisBox> {
+    let Context { tol, deadline } = ctx.into();
     let n = p.dim();
     if let Some((lo, hi)) = axis_aligned_bounds(p) {
         return AxisBox::new(&lo, &hi);
@@ -106,7 +100,7 @@ fn axis_aligned_bounds(p: &HPolytope) -> Option<(Vec<f64>, Vec<f64>)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Support;
+    use crate::{Support, Tolerance};
 
     /// The row-reading path against the LPs (`h_P(±eⱼ)` from the simplex), on boxes
     /// with redundant axis rows, in 1 to 5 dimensions.

@@ -7,46 +7,24 @@ use crate::error::check_dim;
 use crate::{Deadline, HPolytope, Result, Support, Tolerance};
 use rayon::prelude::*;
 
-/// `maxᵢ (h_S(aᵢ) − bᵢ)`: `≤ 0` iff `S ⊆ P` (`−∞` when `P = ℝⁿ`).
+/// `maxᵢ (h_S(aᵢ) − bᵢ)`: `≤ 0` iff `S ⊆ P` (`−∞` when `P = ℝⁿ`), checking `deadline`
+/// between rounds of [`MARGIN_ROWS_PER_CHECK`] rows (one support value each: an LP unless
+/// `s` has a closed form); the value does not depend on the deadline.
 ///
 /// ```
-/// use stmpc_geometry::{HPolytope, Ball, ops::containment::containment_margin};
+/// use stmpc_geometry::{HPolytope, Ball, Deadline, ops::containment::containment_margin};
 /// let p = HPolytope::from_box(&[-1.0, -1.0], &[1.0, 1.0]).unwrap();
 /// let b = Ball::new(&[0.0, 0.0], 0.5).unwrap();
-/// let m = containment_margin(&b, &p).unwrap();
+/// let m = containment_margin(&b, &p, &Deadline::NONE).unwrap();
 /// assert!((m + 0.5).abs() < 1e-12);
-/// ```
-pub fn containment_margin<S: Support + ?Sized>(s: &S, p: &HPolytope) -> Result<f64> {
-    check_dim("containment operand dimensions", p.dim(), s.dim())?;
-    let per_row = |i: usize| s.support_value(p.row(i)).map(|h| h - p.b()[i]);
-    let margins: Vec<Result<f64>> = if !s.is_closed_form() && p.n_rows() > 16 {
-        (0..p.n_rows()).into_par_iter().map(per_row).collect()
-    } else {
-        (0..p.n_rows()).map(per_row).collect()
-    };
-    margins
-        .into_iter()
-        .try_fold(f64::NEG_INFINITY, |acc, m| m.map(|m| acc.max(m)))
-}
-
-/// [`containment_margin`], checking `deadline` between rounds of
-/// [`MARGIN_ROWS_PER_CHECK`] rows (one support value each: an LP unless `s` has a closed
-/// form); the same value.
-///
-/// ```
-/// use stmpc_geometry::{Ball, Deadline, HPolytope, ops::containment::*};
-/// let p = HPolytope::from_box(&[-1.0, -1.0], &[1.0, 1.0]).unwrap();
-/// let b = Ball::new(&[0.0, 0.0], 0.5).unwrap();
-/// let later = Deadline::at(std::time::Instant::now() + std::time::Duration::from_secs(60));
-/// assert_eq!(containment_margin_until(&b, &p, &later).unwrap(), containment_margin(&b, &p).unwrap());
 /// let passed = Deadline::at(std::time::Instant::now());
-/// assert!(containment_margin_until(&b, &p, &passed).is_err());
+/// assert!(containment_margin(&b, &p, &passed).is_err());
 /// ```
 ///
 /// # Errors
-/// Those of [`containment_margin`], and [`crate::GeometryError::Interrupted`] once
-/// `deadline` has passed.
-pub fn containment_margin_until<S: Support + ?Sized>(
+/// A dimension mismatch, a support value's error, and [`crate::GeometryError::Interrupted`]
+/// once `deadline` has passed.
+pub fn containment_margin<S: Support + ?Sized>(
     s: &S,
     p: &HPolytope,
     deadline: &Deadline,
@@ -54,8 +32,14 @@ pub fn containment_margin_until<S: Support + ?Sized>(
     check_dim("containment operand dimensions", p.dim(), s.dim())?;
     let per_row = |i: usize| s.support_value(p.row(i)).map(|h| h - p.b()[i]);
     let rows: Vec<usize> = (0..p.n_rows()).collect();
+    // without a deadline, one round over every row
+    let round_len = if deadline.instant().is_none() && deadline.stop_check().is_none() {
+        rows.len().max(1)
+    } else {
+        MARGIN_ROWS_PER_CHECK
+    };
     let mut worst = f64::NEG_INFINITY;
-    for round in rows.chunks(MARGIN_ROWS_PER_CHECK) {
+    for round in rows.chunks(round_len) {
         deadline.check("containment margin")?;
         let margins: Vec<Result<f64>> = if !s.is_closed_form() && round.len() > 16 {
             round.par_iter().map(|&i| per_row(i)).collect()
@@ -69,7 +53,7 @@ pub fn containment_margin_until<S: Support + ?Sized>(
     Ok(worst)
 }
 
-/// Rows of [`containment_margin_until`] between two deadline checks.
+/// Rows of [`containment_margin`] between two deadline checks.
 pub const MARGIN_ROWS_PER_CHECK: usize = 64;
 
 /// Points per block of [`scan_violations`]: the block's values (`rows × 128`) stay in cache.
@@ -173,7 +157,7 @@ pub fn points_exceed(points: &[f64], q: &HPolytope, threshold: f64) -> bool {
 
 /// `S ⊆ P` within `tol.distance(scale of P)`.
 pub fn is_subset<S: Support + ?Sized>(s: &S, p: &HPolytope, tol: &Tolerance) -> Result<bool> {
-    Ok(containment_margin(s, p)? <= tol.distance(p.scale()))
+    Ok(containment_margin(s, p, &Deadline::NONE)? <= tol.distance(p.scale()))
 }
 
 /// `maxᵢ (h_P(aᵢ) − bᵢ)` for two H-polytopes `P` (inner) and `Q` (outer). In 2-D it
@@ -185,7 +169,7 @@ pub fn is_subset<S: Support + ?Sized>(s: &S, p: &HPolytope, tol: &Tolerance) -> 
 pub fn hpolytope_margin(p: &HPolytope, q: &HPolytope, tol: &Tolerance) -> Result<f64> {
     check_dim("containment operand dimensions", q.dim(), p.dim())?;
     if p.dim() != 2 {
-        return containment_margin(p, q);
+        return containment_margin(p, q, &Deadline::NONE);
     }
     let (poly, _) = crate::planar::polygon_of(p, tol)?;
     Ok(polygon_margin(&poly, q))

@@ -14,7 +14,7 @@
 //!    irredundant. Run for every row, in parallel (rayon), `O(m²n)`. A double
 //!    description being rebuilt knows a point on nearly every facet (the centroid of
 //!    its tight vertices) and shoots the rays towards those instead, whatever the
-//!    number of rows (`minimal_rows_towards_until`, crate-internal).
+//!    number of rows (`minimal_rows_towards`, crate-internal).
 //! 4. **Clarkson's stage** (output-sensitive): each undecided row is tested by an LP
 //!    over the rows certified so far plus a box around `P`, not over all `m` rows; a row
 //!    implied by those is redundant, and otherwise the ray towards the LP's optimum
@@ -42,7 +42,7 @@
 
 use crate::lp::{maximize, DenseRows, LpBackend, LpStatus, Relaxed, RowSource};
 use crate::sets::hpolytope::dot;
-use crate::{Deadline, GeometryError, HPolytope, Result, Tolerance};
+use crate::{Context, Deadline, GeometryError, HPolytope, Result, Tolerance};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -83,37 +83,24 @@ pub struct MinimizeReport {
 ///
 /// # Errors
 /// [`GeometryError::EmptySet`], [`GeometryError::Flat`] (no interior: lower-dimensional
-/// sets are refused), [`GeometryError::Unbounded`].
-pub fn minimized(p: &HPolytope, tol: &Tolerance) -> Result<HPolytope> {
-    minimize_with_report(p, tol).map(|(q, _)| q)
-}
-
-/// [`minimized`], checking `deadline` between the rounds of LPs.
-///
-/// # Errors
-/// Those of [`minimized`], and [`GeometryError::Interrupted`] once `deadline` has passed.
-pub fn minimized_until(p: &HPolytope, tol: &Tolerance, deadline: &Deadline) -> Result<HPolytope> {
-    let (kept, _) = minimal_rows_until(p, tol, deadline)?;
+/// sets are refused), [`GeometryError::Unbounded`]; [`GeometryError::Interrupted`] once
+/// the context's deadline has passed (checked between the rounds of LPs).
+pub fn minimized<'a>(p: &HPolytope, ctx: impl Into<Context<'a>>) -> Result<HPolytope> {
+    let (kept, _) = minimal_rows(p, ctx)?;
     Ok(select(p, &kept))
 }
 
 /// Indices (into `p`'s rows) of a minimal subset of rows, with the stage report.
-pub fn minimal_rows(p: &HPolytope, tol: &Tolerance) -> Result<(Vec<usize>, MinimizeReport)> {
-    minimal_rows_until(p, tol, &Deadline::NONE)
-}
-
-/// [`minimal_rows`], checking `deadline` between the rounds of LPs.
 ///
 /// # Errors
-/// Those of [`minimal_rows`], and [`GeometryError::Interrupted`] once `deadline` has
-/// passed.
-pub fn minimal_rows_until(
+/// Those of [`minimized`].
+pub fn minimal_rows<'a>(
     p: &HPolytope,
-    tol: &Tolerance,
-    deadline: &Deadline,
+    ctx: impl Into<Context<'a>>,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
+    let ctx = ctx.into();
     if p.dim() == 2 {
-        let (_, edges) = crate::planar::polygon_of(p, tol)?;
+        let (_, edges) = crate::planar::polygon_of(p, ctx.tol)?;
         let report = MinimizeReport {
             input_rows: p.n_rows(),
             kept: edges.len(),
@@ -121,10 +108,10 @@ pub fn minimal_rows_until(
         };
         return Ok((edges, report));
     }
-    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN, None, deadline)
+    general_rows(p, ctx.tol, RAY_ALL_MAX, CLARKSON_MIN, None, ctx.deadline)
 }
 
-/// [`minimal_rows_until`] with the certificate rays of stage 3 shot from the interior
+/// [`minimal_rows`] with the certificate rays of stage 3 shot from the interior
 /// point towards `targets[i]` instead of along row `i`'s normal, for every row
 /// whatever their number (a row without a target: along its normal). For rows that are
 /// nearly all facets with a point on each known: the rows of a double description being
@@ -134,16 +121,22 @@ pub fn minimal_rows_until(
 /// rows for every row (vehicle4_coupled's exact `T⁴`: over 80 % of its 51 s). The
 /// certificate is the same (the exit point strictly inside every other row), so the
 /// result does not depend on the targets, only the time does.
-pub(crate) fn minimal_rows_towards_until(
+pub(crate) fn minimal_rows_towards(
     p: &HPolytope,
     targets: &[Option<Vec<f64>>],
-    tol: &Tolerance,
-    deadline: &Deadline,
+    ctx: Context<'_>,
 ) -> Result<(Vec<usize>, MinimizeReport)> {
     if p.dim() <= 2 {
-        return minimal_rows_until(p, tol, deadline);
+        return minimal_rows(p, ctx);
     }
-    general_rows(p, tol, RAY_ALL_MAX, CLARKSON_MIN, Some(targets), deadline)
+    general_rows(
+        p,
+        ctx.tol,
+        RAY_ALL_MAX,
+        CLARKSON_MIN,
+        Some(targets),
+        ctx.deadline,
+    )
 }
 
 /// The n-D path with Clarkson's stage alone deciding every row (no ray shooting along
@@ -312,7 +305,7 @@ fn minimal_rows_nd(
     }
     // bounding box (also proves boundedness)
     let sub = select(p, &active);
-    let bbox = crate::ops::bounding_box::bounding_box_within(&sub, tol, deadline)?;
+    let bbox = crate::ops::bounding_box::bounding_box(&sub, Context::new(tol).until(deadline))?;
     // the working tolerance follows the size of the set, not `max |bᵢ|`: far-away rows
     // (e.g. nearly cancelling Fourier–Motzkin combinations, normalised) can have huge
     // `bᵢ`, and an `eps` scaled by them would call genuine facets weakly redundant
@@ -433,7 +426,7 @@ fn minimal_rows_nd(
 }
 
 /// The stage thresholds of [`minimal_rows_nd`] (below) and the targets of its rays
-/// ([`minimal_rows_towards_until`]; `None`: along the normals).
+/// ([`minimal_rows_towards`]; `None`: along the normals).
 struct Stages<'a> {
     ray_all_max: usize,
     clarkson_min: usize,

@@ -17,7 +17,7 @@
 
 use crate::dd::DdPolytope;
 use crate::sets::hpolytope::dot;
-use crate::{Deadline, HPolytope, Result, Tolerance};
+use crate::{Context, Deadline, HPolytope, Result, Tolerance};
 
 /// The vertices of a polytope, with the rows (of the polytope as given) tight at each.
 #[derive(Debug, Clone, PartialEq)]
@@ -46,31 +46,20 @@ pub fn vertices(p: &HPolytope, tol: &Tolerance) -> Result<Vec<Vec<f64>>> {
 }
 
 /// Vertices, incidence and minimal facets of `P`.
-pub fn enumerate(p: &HPolytope, tol: &Tolerance) -> Result<VertexEnumeration> {
-    enumerate_until(p, tol, &Deadline::NONE)
-}
-
-/// [`enumerate`], checking `deadline` between the rounds of the minimisation's LPs and
-/// between the double description's cuts.
 ///
 /// # Errors
-/// Those of [`enumerate`], and [`crate::GeometryError::Interrupted`] once `deadline`
-/// has passed.
-pub fn enumerate_until(
-    p: &HPolytope,
-    tol: &Tolerance,
-    deadline: &Deadline,
-) -> Result<VertexEnumeration> {
-    let facets = crate::ops::minimize::minimized_until(p, tol, deadline)?;
-    enumerate_minimal_until(facets, tol, deadline)
+/// Those of [`vertices`], and [`crate::GeometryError::Interrupted`] once the context's
+/// deadline has passed (checked between the rounds of the minimisation's LPs and between
+/// the double description's cuts).
+pub fn enumerate<'a>(p: &HPolytope, ctx: impl Into<Context<'a>>) -> Result<VertexEnumeration> {
+    let ctx = ctx.into();
+    let facets = crate::ops::minimize::minimized(p, ctx)?;
+    enumerate_minimal(facets, ctx)
 }
 
-/// [`enumerate_until`] of a polytope whose rows are minimal already.
-pub(crate) fn enumerate_minimal_until(
-    facets: HPolytope,
-    tol: &Tolerance,
-    deadline: &Deadline,
-) -> Result<VertexEnumeration> {
+/// [`enumerate`] of a polytope whose rows are minimal already.
+pub(crate) fn enumerate_minimal(facets: HPolytope, ctx: Context<'_>) -> Result<VertexEnumeration> {
+    let Context { tol, deadline } = ctx;
     if facets.dim() == 1 {
         let bb = crate::ops::bounding_box::bounding_box(&facets, tol)?;
         let vertices = vec![vec![bb.lo()[0]], vec![bb.hi()[0]]];

@@ -2,7 +2,7 @@
 
 use crate::error::{check_dim, check_finite_vec};
 use crate::support::check_direction;
-use crate::{Deadline, GeometryError, HPolytope, Result, Support, Tolerance};
+use crate::{Context, GeometryError, HPolytope, Result, Support, Tolerance};
 
 /// A zonotope `Z = {c + Σⱼ ξⱼ gⱼ : |ξⱼ| ≤ 1}`.
 ///
@@ -107,19 +107,12 @@ impl Zonotope {
     ///
     /// # Errors
     /// [`GeometryError::Flat`] when the generators do not span `ℝⁿ`;
-    /// [`GeometryError::TooLarge`] when `C(k, n−1)` exceeds 10⁶ subsets.
-    pub fn to_hpolytope(&self) -> Result<HPolytope> {
-        self.to_hpolytope_until(&Deadline::NONE)
-    }
-
-    /// [`Zonotope::to_hpolytope`], checking `deadline` every
+    /// [`GeometryError::TooLarge`] when `C(k, n−1)` exceeds 10⁶ subsets;
+    /// [`GeometryError::Interrupted`] once the context's deadline has passed (checked every
     /// [`SUBSETS_PER_CHECK`] generator subsets and between the rounds of the
-    /// minimisation's LPs ([`crate::ops::minimize::minimized_until`]).
-    ///
-    /// # Errors
-    /// Those of [`Zonotope::to_hpolytope`], and [`GeometryError::Interrupted`] once
-    /// `deadline` has passed.
-    pub fn to_hpolytope_until(&self, deadline: &Deadline) -> Result<HPolytope> {
+    /// minimisation's LPs; the context's tolerance is the minimisation's).
+    pub fn to_hpolytope<'a>(&self, ctx: impl Into<Context<'a>>) -> Result<HPolytope> {
+        let ctx = ctx.into();
         let n = self.center.len();
         if n == 1 {
             let r: f64 = self.generators.iter().map(|g| g[0].abs()).sum();
@@ -136,7 +129,7 @@ impl Zonotope {
             return self.polygon_2d();
         }
         if let Some(parts) = self.coordinate_blocks() {
-            return self.product_hrep(&parts, deadline);
+            return self.product_hrep(&parts, ctx);
         }
         let k = self.generators.len();
         let scale = self
@@ -167,7 +160,7 @@ impl Zonotope {
         let mut stopped = false;
         for_each_subset(k, n - 1, |idx| {
             visited += 1;
-            if stopped || (visited % SUBSETS_PER_CHECK == 0 && deadline.passed()) {
+            if stopped || (visited % SUBSETS_PER_CHECK == 0 && ctx.deadline.passed()) {
                 stopped = true;
                 return;
             }
@@ -203,7 +196,7 @@ impl Zonotope {
             });
         }
         let p = HPolytope::from_rows_unchecked(n, &rows, &b);
-        crate::ops::minimize::minimized_until(&p, &Tolerance::DEFAULT, deadline)
+        crate::ops::minimize::minimized(&p, ctx)
     }
 }
 
@@ -242,7 +235,7 @@ impl Zonotope {
     /// A zonotope whose generators split into coordinate blocks is the Cartesian product
     /// of the blocks' zonotopes: facets are enumerated per block (exact, and far cheaper
     /// than `C(k, n−1)` subsets).
-    fn product_hrep(&self, parts: &[Vec<usize>], deadline: &Deadline) -> Result<HPolytope> {
+    fn product_hrep(&self, parts: &[Vec<usize>], ctx: Context<'_>) -> Result<HPolytope> {
         let n = self.center.len();
         let mut rows = Vec::new();
         let mut b = Vec::new();
@@ -255,7 +248,7 @@ impl Zonotope {
                     .map(|g| idx.iter().map(|&j| g[j]).collect())
                     .collect(),
             );
-            let h = sub.to_hpolytope_until(deadline)?;
+            let h = sub.to_hpolytope(ctx)?;
             for (a, bi) in h.halfspaces() {
                 let mut r = vec![0.0; n];
                 for (k, &j) in idx.iter().enumerate() {
@@ -314,7 +307,7 @@ fn binomial(k: usize, r: usize) -> usize {
 }
 
 /// Calls `f` on every increasing `r`-subset of `0..k`.
-/// Generator subsets of [`Zonotope::to_hpolytope_until`] between two deadline checks
+/// Generator subsets of [`Zonotope::to_hpolytope`] between two deadline checks
 /// (each costs a cross product and two support values: 10⁴ of them take well under
 /// 100 ms with a few hundred generators in 4-D).
 pub const SUBSETS_PER_CHECK: usize = 4096;
@@ -445,7 +438,7 @@ mod tests {
             ],
         )
         .unwrap();
-        let p = z.to_hpolytope().unwrap();
+        let p = z.to_hpolytope(&Tolerance::DEFAULT).unwrap();
         // every facet is supporting: h_Z(aᵢ) = bᵢ
         for (a, b) in p.halfspaces() {
             assert!((z.support_value(a).unwrap() - b).abs() < 1e-9);

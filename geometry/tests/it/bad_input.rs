@@ -203,7 +203,7 @@ fn flat_sets_are_refused_clearly() {
     assert!(matches!(
         Zonotope::new(&[0.0, 0.0], &[vec![1.0, 1.0]])
             .unwrap()
-            .to_hpolytope(),
+            .to_hpolytope(&Tolerance::DEFAULT),
         Err(E::Flat { .. })
     ));
     assert!(matches!(

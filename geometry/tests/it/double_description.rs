@@ -6,6 +6,7 @@
 use crate::common::*;
 use proptest::prelude::*;
 use stmpc_geometry::ops::minimize;
+use stmpc_geometry::{Context, Deadline};
 use stmpc_geometry::{DdPolytope, HPolytope, Tolerance, Zonotope};
 
 const TOL: Tolerance = Tolerance::DEFAULT;
@@ -78,7 +79,11 @@ fn cut_through_vertices_gives_the_prism() {
     let cube = HPolytope::from_box(&[0.0; 3], &[1.0; 3]).unwrap();
     let mut p = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
     p.cut(&[1.0, 1.0, 0.0], 1.0).unwrap();
-    assert_eq!(p.prune().unwrap(), 2, "x ≤ 1 and y ≤ 1 become redundant");
+    assert_eq!(
+        p.prune(&Deadline::NONE).unwrap(),
+        2,
+        "x ≤ 1 and y ≤ 1 become redundant"
+    );
     assert_eq!((p.n_rows(), p.n_vertices()), (5, 6));
     assert_eq!(p.ridges(|_, _| true).len(), 9);
     assert_consistent(&p, 2);
@@ -110,7 +115,7 @@ fn random_cuts_match_lp_minimisation_in_3_to_5_d() {
                 let a = gaussian_unit(&mut r, n);
                 p.cut(&a, 0.5 + rand::Rng::random::<f64>(&mut r)).unwrap();
             }
-            p.prune().unwrap();
+            p.prune(&Deadline::NONE).unwrap();
             assert_consistent(&p, seed);
         }
     }
@@ -285,7 +290,7 @@ fn moved_facets_keep_the_type_or_say_so() {
     let cube = HPolytope::from_box(&[0.0; 3], &[1.0; 3]).unwrap();
     let mut dd = DdPolytope::from_hpolytope(&cube, &TOL).unwrap();
     dd.cut(&[1.0, 1.0, 1.0], 2.5).unwrap();
-    dd.prune().unwrap();
+    dd.prune(&Deadline::NONE).unwrap();
     let mut b = dd.b().to_vec();
     let last = b.len() - 1;
     b[last] = 2.0 / 3f64.sqrt(); // through the vertices (1,1,0), (1,0,1), (0,1,1)
@@ -394,8 +399,8 @@ fn cut_keep_adds_a_row_the_vertices_do_not_show() {
     kept.cut_keep(&a, beta).unwrap();
     assert_eq!(kept.n_rows(), 7);
     assert!((kept.b()[6] - beta).abs() < 1e-15);
-    assert_eq!(kept.clone().prune().unwrap(), 1);
-    assert!(!kept.prune_or_rebuild().unwrap());
+    assert_eq!(kept.clone().prune(&Deadline::NONE).unwrap(), 1);
+    assert!(!kept.prune_or_rebuild(&Deadline::NONE).unwrap());
     assert_eq!(kept.n_rows(), 6);
     assert_consistent(&kept, 3);
 }
@@ -455,7 +460,7 @@ fn a_batch_of_cuts_equals_the_cuts_one_by_one() {
             drop(batch);
             assert_eq!(batched.to_hpolytope(), one_by_one.to_hpolytope(), "n = {n}");
             assert_eq!(sorted_vertices(&batched), sorted_vertices(&one_by_one));
-            batched.prune().unwrap();
+            batched.prune(&Deadline::NONE).unwrap();
             assert_consistent(&batched, seed);
         }
     }
@@ -477,7 +482,7 @@ fn a_batch_stopped_by_an_error_leaves_a_valid_polytope() {
     reference.cut(&[1.0, 1.0, 0.0, 0.0], 0.5).unwrap();
     reference.cut(&[1.0, -1.0, 0.0, 0.0], 0.5).unwrap();
     assert_eq!(sorted_vertices(&p), sorted_vertices(&reference));
-    p.prune().unwrap();
+    p.prune(&Deadline::NONE).unwrap();
     assert_consistent(&p, 5);
 }
 
@@ -491,13 +496,13 @@ fn a_passed_deadline_interrupts_and_a_later_one_changes_nothing() {
     let later = Deadline::at(Instant::now() + Duration::from_secs(3600));
     let interrupted = |e: GeometryError| matches!(e, GeometryError::Interrupted { .. });
     assert!(interrupted(
-        minimize::minimized_until(&p, &TOL, &passed).unwrap_err()
+        minimize::minimized(&p, Context::new(&TOL).until(&passed)).unwrap_err()
     ));
     assert!(interrupted(
-        vertices::enumerate_until(&p, &TOL, &passed).unwrap_err()
+        vertices::enumerate(&p, Context::new(&TOL).until(&passed)).unwrap_err()
     ));
     assert!(interrupted(
-        DdPolytope::from_hpolytope_until(&p, &TOL, &passed).unwrap_err()
+        DdPolytope::from_hpolytope(&p, Context::new(&TOL).until(&passed)).unwrap_err()
     ));
     let e = GeometryError::Interrupted {
         what: "redundancy removal",
@@ -507,13 +512,13 @@ fn a_passed_deadline_interrupts_and_a_later_one_changes_nothing() {
         "redundancy removal: stopped at the deadline or on request"
     );
     assert_eq!(
-        minimize::minimized_until(&p, &TOL, &later).unwrap(),
+        minimize::minimized(&p, Context::new(&TOL).until(&later)).unwrap(),
         minimize::minimized(&p, &TOL).unwrap()
     );
-    let dd = DdPolytope::from_hpolytope_until(&p, &TOL, &later).unwrap();
+    let dd = DdPolytope::from_hpolytope(&p, Context::new(&TOL).until(&later)).unwrap();
     assert_eq!(dd, DdPolytope::from_hpolytope(&p, &TOL).unwrap());
     // no LP left to run: a pruning that needs none finishes whatever the deadline
     let mut q = dd.clone();
-    assert!(!q.prune_or_rebuild_until(&passed).unwrap());
+    assert!(!q.prune_or_rebuild(&passed).unwrap());
     assert_eq!(q, dd);
 }

@@ -320,7 +320,7 @@ fn zonotope_and_box_support_match_their_hreps() {
     let mut r = rng(9);
     for n in 2..=4 {
         let z = random_zonotope(&mut r, n, n + 1);
-        let h = z.to_hpolytope().unwrap();
+        let h = z.to_hpolytope(&Tolerance::DEFAULT).unwrap();
         // a zonotope whose generators split into coordinate blocks (product path)
         let mut gens: Vec<Vec<f64>> = Vec::new();
         for j in 0..n {
@@ -334,7 +334,7 @@ fn zonotope_and_box_support_match_their_hreps() {
             }
         }
         let zb = Zonotope::new(&vec![0.1; n], &gens).unwrap();
-        let hb = zb.to_hpolytope().unwrap();
+        let hb = zb.to_hpolytope(&Tolerance::DEFAULT).unwrap();
         for _ in 0..20 {
             let d = gaussian_unit(&mut r, n);
             assert!(
