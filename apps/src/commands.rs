@@ -276,14 +276,14 @@ pub fn family(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<
     // the spinner redraws on its own, so no stage is silent (T⁰, a long Pre step)
     pb.enable_steady_tick(std::time::Duration::from_millis(250));
     let stage_bar = pb.clone();
-    let on_stage: stmpc_engine::family::StageHook = std::sync::Arc::new(move |p| {
+    let mut on_stage = move |p: &stmpc_engine::progress::StageProgress| {
         let part = if p.total > 0 {
             format!(" {}/{}", p.done, p.total)
         } else {
             format!(" {}", p.done)
         };
         stage_bar.set_message(format!("T^{}: {}{part}", p.index, p.stage));
-    });
+    };
     let r = family_cmd::run(
         &s,
         out,
@@ -294,7 +294,7 @@ pub fn family(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<
                 eprintln!("T^{}: {} facets ({:.2} s)", p.index, p.facets, p.elapsed);
             }
         },
-        Some(on_stage),
+        Some(&mut on_stage),
     )?;
     pb.finish_and_clear();
     warn_unreached(&r.unreached_points, r.n_sets, &status_name(&r.status));

@@ -40,7 +40,7 @@
 //!   [`Prepared`] (checks, `K`, `T⁰`) → [`Prepared::build`], and, to time or vary the
 //!   family from one `T⁰`, [`Prepared::with_family`] → [`Prepared::compute_family`].
 //! * [`Design::from_settings`]: the builder again from a system and [`DesignSettings`].
-//! * [`DesignProgress`] (per-stage hooks; [`NoProgress`] for none).
+//! * [`Progress`] (per-stage hooks; [`NoProgress`] for none).
 //!
 //! ## Example (the README's "Using the engine", from `engine/examples/design.rs`)
 //!
@@ -52,7 +52,7 @@ pub use settings::{DesignSettings, GainSettings};
 
 use crate::controller::{Controller, Cost};
 use crate::family::{
-    controllable_family_resumed, Family, FamilyPrefix, FamilyProgress, FamilySettings, FamilyStatus,
+    controllable_family_resumed, Family, FamilyPrefix, FamilySettings, FamilyStatus,
 };
 use crate::lqr::{lqr, Lqr};
 use crate::terminal::{
@@ -187,33 +187,7 @@ impl std::fmt::Display for DesignStage {
     }
 }
 
-/// Hooks called by [`Design::build`]; returning `false` stops the design
-/// ([`EngineError::DesignStopped`] from [`DesignProgress::terminal`]; from
-/// [`DesignProgress::set`] the family stops and is returned as it is).
-pub trait DesignProgress {
-    /// `T⁰` exists and passed the requirements (e.g. to checkpoint it).
-    fn terminal(&mut self, _t0: &TerminalSet) -> bool {
-        true
-    }
-    /// `Tˡ` was computed.
-    fn set(&mut self, p: &FamilyProgress<'_>) -> bool;
-}
-
-/// No progress reporting.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct NoProgress;
-
-impl DesignProgress for NoProgress {
-    fn set(&mut self, _p: &FamilyProgress<'_>) -> bool {
-        true
-    }
-}
-
-impl<F: FnMut(&FamilyProgress<'_>) -> bool> DesignProgress for F {
-    fn set(&mut self, p: &FamilyProgress<'_>) -> bool {
-        self(p)
-    }
-}
+pub use crate::progress::{NoProgress, Progress};
 
 /// One requirement that held, with its margin `maxᵢ h_inner(aᵢ) − bᵢ` over the rows of
 /// the outer set (≤ 0 up to the tolerance; the more negative, the more room).
@@ -426,7 +400,7 @@ impl Design {
     /// # Errors
     /// As [`Design::build`]; [`EngineError::DesignStopped`] if `progress.terminal`
     /// returned `false`.
-    pub fn build_with<P: DesignProgress + ?Sized>(self, progress: &mut P) -> Result<Designed> {
+    pub fn build_with(self, progress: &mut dyn Progress) -> Result<Designed> {
         let prepared = self.prepare()?;
         if !progress.terminal(&prepared.terminal) {
             return Err(EngineError::DesignStopped);
@@ -748,17 +722,14 @@ impl Prepared {
     ///
     /// # Errors
     /// As [`Prepared::compute_family`].
-    pub fn compute_family_with<P: DesignProgress + ?Sized>(
-        &self,
-        progress: &mut P,
-    ) -> Result<Family> {
+    pub fn compute_family_with(&self, progress: &mut dyn Progress) -> Result<Family> {
         self.family_from(None, progress)
     }
 
-    fn family_from<P: DesignProgress + ?Sized>(
+    fn family_from(
         &self,
         prefix: Option<FamilyPrefix>,
-        progress: &mut P,
+        progress: &mut dyn Progress,
     ) -> Result<Family> {
         let design_sys = design_system(&self.sys, &self.family).map_err(at(DesignStage::Family))?;
         controllable_family_resumed(
@@ -766,7 +737,7 @@ impl Prepared {
             &self.terminal.set,
             &self.family,
             prefix,
-            &mut |p| progress.set(&p),
+            progress,
         )
         .map_err(at(DesignStage::Family))
     }
@@ -783,7 +754,7 @@ impl Prepared {
     ///
     /// # Errors
     /// As [`Prepared::build`].
-    pub fn build_with<P: DesignProgress + ?Sized>(&self, progress: &mut P) -> Result<Designed> {
+    pub fn build_with(&self, progress: &mut dyn Progress) -> Result<Designed> {
         self.build_resumed(None, progress)
     }
 
@@ -793,10 +764,10 @@ impl Prepared {
     ///
     /// # Errors
     /// As [`Prepared::build`].
-    pub fn build_resumed<P: DesignProgress + ?Sized>(
+    pub fn build_resumed(
         &self,
         prefix: Option<FamilyPrefix>,
-        progress: &mut P,
+        progress: &mut dyn Progress,
     ) -> Result<Designed> {
         let mut settings = self.settings.clone();
         settings.family = self.family.record();
@@ -995,6 +966,7 @@ fn margins(
 mod tests {
     use super::*;
     use crate::disturbance::Disturbance;
+    use crate::family::FamilyProgress;
     use crate::terminal::MrpiSettings;
     use stmpc_geometry::AxisBox;
 
@@ -1156,12 +1128,9 @@ mod tests {
     #[test]
     fn progress_hook_can_stop_after_the_terminal_set() -> Result<()> {
         struct Stop;
-        impl DesignProgress for Stop {
+        impl Progress for Stop {
             fn terminal(&mut self, _t0: &TerminalSet) -> bool {
                 false
-            }
-            fn set(&mut self, _p: &FamilyProgress<'_>) -> bool {
-                true
             }
         }
         let r = Design::new(double_integrator(2.0)?).build_with(&mut Stop);

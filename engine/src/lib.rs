@@ -42,6 +42,7 @@ pub mod inverse_lqr;
 pub(crate) mod linalg;
 pub mod lqr;
 pub mod plant;
+pub mod progress;
 pub mod qp;
 pub mod simulate;
 pub mod stored;

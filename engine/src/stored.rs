@@ -53,9 +53,10 @@ pub use compare::{Comparison, Difference, SetComparison};
 
 use crate::certify::{certify_with, check_against_settings, Certificate, Check, Method};
 use crate::controller::{Controller, Cost};
-use crate::design::{Design, DesignProgress, DesignSettings, Designed};
+use crate::design::{Design, DesignSettings, Designed};
 use crate::family::Family;
 use crate::linalg::{mat_from_rows, mat_to_rows};
+use crate::progress::Progress;
 use crate::system::{LtiSystem, LtiSystemJson};
 use crate::terminal::TerminalMethod;
 use crate::{EngineError, Result};
@@ -502,7 +503,7 @@ impl StoredController {
     ///
     /// # Errors
     /// As [`StoredController::rebuild`].
-    pub fn rebuild_with<P: DesignProgress + ?Sized>(&self, progress: &mut P) -> Result<Designed> {
+    pub fn rebuild_with(&self, progress: &mut dyn Progress) -> Result<Designed> {
         let Some(settings) = &self.design_settings else {
             return Err(EngineError::Format(format!(
                 "design_settings: missing (format_version {}; files of format_version 3 written from a design have them): this controller cannot be rebuilt",

@@ -13,9 +13,7 @@ use serde::Deserialize;
 use std::sync::{Arc, OnceLock};
 use stmpc_engine::certify::Certificate as RustCertificate;
 use stmpc_engine::controller::Controller as RustController;
-use stmpc_engine::design::{
-    Design as RustDesign, DesignProgress, DesignSettings, Designed, TerminalSpec,
-};
+use stmpc_engine::design::{Design as RustDesign, DesignSettings, Designed, TerminalSpec};
 use stmpc_engine::family::{FamilyProgress, FamilySettings, InnerMode, PreMethod};
 use stmpc_engine::stored::{design_content_hash, StoredController};
 use stmpc_engine::terminal::MrpiSettings;
@@ -371,7 +369,7 @@ struct PyProgress {
     error: Option<PyErr>,
 }
 
-impl DesignProgress for PyProgress {
+impl stmpc_engine::progress::Progress for PyProgress {
     fn set(&mut self, p: &FamilyProgress<'_>) -> bool {
         Python::attach(|py| {
             if let Err(e) = py.check_signals() {

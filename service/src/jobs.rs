@@ -13,8 +13,8 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use stmpc_engine::certify::Method;
-use stmpc_engine::design::DesignProgress;
 use stmpc_engine::family::{FamilyPrefix, FamilyProgress, FamilyStatus};
+use stmpc_engine::progress;
 use stmpc_engine::stored::StoredController;
 use stmpc_engine::LtiSystem;
 use stmpc_geometry::ops::minimize::minimized;
@@ -519,7 +519,7 @@ struct Hook<'a> {
     started: bool,
 }
 
-impl DesignProgress for Hook<'_> {
+impl progress::Progress for Hook<'_> {
     fn set(&mut self, p: &FamilyProgress<'_>) -> bool {
         if !std::mem::replace(&mut self.started, true) && p.index > 1 {
             // the engine resumed: T¹ … T^{index−1} are the checkpoints, T^index again

@@ -91,7 +91,7 @@ impl Translator for ScenarioTranslator {
 /// The scenario's validation and the design's checks (equilibrium, RCI, `T⁰ ⊆ Ξ`, …)
 /// naming the field.
 pub fn design_spec(s: &Scenario) -> Result<DesignSpec> {
-    let (sys, design) = crate::studies::design::builder(s, None)?;
+    let (sys, design) = crate::studies::design::builder(s)?;
     let p = design
         .prepare()
         .map_err(crate::studies::design::design_error)?;
@@ -111,7 +111,7 @@ pub fn design_spec(s: &Scenario) -> Result<DesignSpec> {
 /// # Errors
 /// The scenario's validation and its system.
 pub fn submitted_spec(s: &Scenario) -> Result<DesignSpec> {
-    let (sys, design) = crate::studies::design::builder(s, None)?;
+    let (sys, design) = crate::studies::design::builder(s)?;
     Ok(DesignSpec {
         system: sys.to_json(),
         settings: design.settings(),

@@ -7,8 +7,9 @@ use crate::scenario::dynamics::mat;
 use crate::scenario::single::Scenario;
 use anyhow::Result;
 use stmpc_engine::controller::Controller;
-use stmpc_engine::design::{Design, DesignProgress, DesignSettings, DesignStage, TerminalSpec};
-use stmpc_engine::family::{FamilyProgress, FamilySettings, StageHook};
+use stmpc_engine::design::{Design, DesignSettings, DesignStage, TerminalSpec};
+use stmpc_engine::family::FamilyProgress;
+use stmpc_engine::progress::{Progress, StageProgress};
 use stmpc_engine::terminal::{MrpiSettings, TerminalSet};
 use stmpc_engine::{EngineError, LtiSystem};
 use stmpc_geometry::HPolytope;
@@ -57,14 +58,15 @@ pub(crate) fn design_error(e: EngineError) -> anyhow::Error {
     }
 }
 
-/// The app's hooks as a [`DesignProgress`], keeping the first hook error.
-struct Hooks<'a, 'b> {
+/// The app's hooks as a [`Progress`], keeping the first hook error.
+struct Hooks<'a, 'b, 'c> {
     start: &'a mut dyn FnMut(&HPolytope) -> Result<()>,
     progress: &'b mut dyn FnMut(&FamilyProgress<'_>) -> Result<()>,
+    on_stage: Option<&'c mut dyn FnMut(&StageProgress)>,
     error: Option<anyhow::Error>,
 }
 
-impl DesignProgress for Hooks<'_, '_> {
+impl Progress for Hooks<'_, '_, '_> {
     fn terminal(&mut self, t0: &TerminalSet) -> bool {
         (self.start)(&t0.set)
             .map_err(|e| self.error = Some(e))
@@ -72,6 +74,14 @@ impl DesignProgress for Hooks<'_, '_> {
     }
     fn set(&mut self, p: &FamilyProgress<'_>) -> bool {
         (self.progress)(p).map_err(|e| self.error = Some(e)).is_ok()
+    }
+    fn stage(&mut self, p: &StageProgress) {
+        if let Some(f) = self.on_stage.as_mut() {
+            f(p);
+        }
+    }
+    fn wants_stages(&self) -> bool {
+        self.on_stage.is_some()
     }
 }
 
@@ -87,17 +97,18 @@ pub fn design_with(
 }
 
 /// [`design_with`], with `on_stage` receiving the progress inside each family step
-/// ([`stmpc_engine::family::FamilySettings::on_stage`]).
+/// ([`Progress::stage`], on this thread).
 pub fn design_with_stages(
     s: &Scenario,
     start: &mut dyn FnMut(&HPolytope) -> Result<()>,
     progress: &mut dyn FnMut(&FamilyProgress<'_>) -> Result<()>,
-    on_stage: Option<StageHook>,
+    on_stage: Option<&mut dyn FnMut(&StageProgress)>,
 ) -> Result<Designed> {
-    let (sys, design) = builder(s, on_stage)?;
+    let (sys, design) = builder(s)?;
     let mut hooks = Hooks {
         start,
         progress,
+        on_stage,
         error: None,
     };
     let built = design.build_with(&mut hooks);
@@ -133,22 +144,18 @@ pub fn design_with_stages(
 ///
 /// # Errors
 /// The scenario's validation, its system, or its `terminal.region`.
-pub fn builder(s: &Scenario, on_stage: Option<StageHook>) -> Result<(LtiSystem, Design)> {
+pub fn builder(s: &Scenario) -> Result<(LtiSystem, Design)> {
     let sys = system(s)?;
     // Ξ defaults to X; it is always named Ξ in the checks' messages
     let region = match &s.terminal.region {
         Some(r) => r.polytope()?,
         None => sys.x_set().clone(),
     };
-    let fs = FamilySettings {
-        on_stage,
-        ..s.family.clone()
-    };
     let design = Design::new(sys.clone())
         .lqr(mat(&s.lqr.Q), mat(&s.lqr.R))
         .terminal(terminal_spec(&s.terminal))
         .require(region)
-        .family(fs)
+        .family(s.family.clone())
         .cost(s.cost);
     Ok((sys, design))
 }

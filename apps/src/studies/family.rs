@@ -12,7 +12,8 @@ use serde::Serialize;
 use std::path::Path;
 use stmpc_engine::certify::{certify_with, compare_systems, Certificate, Check, Method};
 use stmpc_engine::controller::Controller;
-use stmpc_engine::family::{FamilyProgress, FamilyStatus, InnerApproximation, StageHook};
+use stmpc_engine::family::{FamilyProgress, FamilyStatus, InnerApproximation};
+use stmpc_engine::progress::StageProgress;
 use stmpc_engine::stored::StoredController;
 use stmpc_geometry::Tolerance;
 
@@ -65,7 +66,7 @@ pub fn run(
     out: &Path,
     cert: bool,
     progress: &mut dyn FnMut(&FamilyProgress<'_>),
-    on_stage: Option<StageHook>,
+    on_stage: Option<&mut dyn FnMut(&StageProgress)>,
 ) -> Result<FamilySummary> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let ckpt: std::cell::RefCell<Option<Checkpoint>> = std::cell::RefCell::new(None);

@@ -12,6 +12,7 @@ use super::{
     PreMethod, PreStep, StepHooks,
 };
 use crate::blocks::split_blocks;
+use crate::progress::{Progress, StageFeed, StageProgress};
 use crate::system::LtiSystem;
 use crate::{EngineError, Result};
 use std::time::Instant;
@@ -25,8 +26,9 @@ use stmpc_geometry::{DdPolytope, Deadline, GeometryError, HPolytope, Tolerance};
 /// Computes the family from `T⁰` (in the same coordinates as `X`).
 ///
 /// The parallel parts (minimisations, Pontryagin differences, containment margins) run
-/// in a pool of `settings.numerics.threads` threads when that is set; the progress
-/// callback runs on the calling thread.
+/// in a pool of `settings.numerics.threads` threads when that is set; every report to
+/// `progress` ([`Progress::set`], and [`Progress::stage`] when it wants them) is made on
+/// the calling thread.
 ///
 /// # Errors
 /// Setup errors only: invalid settings, `T⁰` of the wrong dimension or empty, a method
@@ -36,7 +38,7 @@ pub fn controllable_family(
     sys: &LtiSystem,
     t0: &HPolytope,
     settings: &FamilySettings,
-    progress: &mut dyn FnMut(FamilyProgress<'_>) -> bool,
+    progress: &mut dyn Progress,
 ) -> Result<Family> {
     controllable_family_resumed(sys, t0, settings, None, progress)
 }
@@ -73,7 +75,7 @@ pub fn controllable_family_resumed(
     t0: &HPolytope,
     settings: &FamilySettings,
     prefix: Option<FamilyPrefix>,
-    progress: &mut dyn FnMut(FamilyProgress<'_>) -> bool,
+    progress: &mut dyn Progress,
 ) -> Result<Family> {
     settings.validate_for(sys.n())?;
     if t0.dim() != sys.n() {
@@ -85,9 +87,9 @@ pub fn controllable_family_resumed(
             cols: 1,
         });
     }
-    let workers = Workers::new(settings.numerics.threads)?;
-    if let Some(f) = &settings.on_stage {
-        f(&super::StageProgress {
+    let workers = Workers::new(settings.numerics.threads, progress)?;
+    if progress.wants_stages() {
+        progress.stage(&StageProgress {
             index: 0,
             stage: "minimising T⁰",
             done: 0,
@@ -96,8 +98,9 @@ pub fn controllable_family_resumed(
     }
     let start = Instant::now();
     let deadline = settings.deadline(start);
-    let minimized =
-        workers.run(|| minimized(t0, Context::new(&Tolerance::DEFAULT).until(&deadline)));
+    let minimized = workers.run(progress, || {
+        minimized(t0, Context::new(&Tolerance::DEFAULT).until(&deadline))
+    });
     let t0 = match minimized {
         Ok(t0) => t0,
         // stopped before T¹: the family of T⁰ alone, saying why
@@ -106,7 +109,7 @@ pub fn controllable_family_resumed(
         }
         Err(e) => return Err(e.into()),
     };
-    let (method, stepper) = workers.run(|| -> Result<_> {
+    let (method, stepper) = workers.run(progress, || -> Result<_> {
         let method = resolve_method(sys, &t0, settings.method)?;
         let stepper = stepper(sys, &t0, method, settings)?;
         Ok((method, stepper))
@@ -123,8 +126,9 @@ pub fn controllable_family_resumed(
         settings,
         workers,
         stepper,
+        progress,
     }
-    .run(t0, method, prefix, (start, deadline), progress)
+    .run(t0, method, prefix, (start, deadline))
 }
 
 /// Why a run with `deadline` stopped before `T^index`: [`FamilyStatus::Interrupted`] on a
@@ -195,31 +199,49 @@ fn stepper(
     }
 }
 
-/// Where the parallel parts run: rayon's global pool, or a pool of their own.
-enum Workers {
-    Global,
-    Pool(rayon::ThreadPool),
+/// Where the parallel parts run (rayon's global pool, or a pool of their own), and the
+/// feed that carries their stage reports to the calling thread when the progress wants
+/// them.
+struct Workers {
+    pool: Option<rayon::ThreadPool>,
+    feed: Option<StageFeed>,
 }
 
 impl Workers {
-    fn new(threads: Option<usize>) -> Result<Self> {
+    fn new(threads: Option<usize>, progress: &dyn Progress) -> Result<Self> {
+        let feed = StageFeed::new(progress);
         let Some(threads) = threads else {
-            return Ok(Workers::Global);
+            return Ok(Workers { pool: None, feed });
         };
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
-            .map(Workers::Pool)
+            .map(|pool| Workers {
+                pool: Some(pool),
+                feed,
+            })
             .map_err(|e| EngineError::ThreadPool {
                 threads,
                 reason: e.to_string(),
             })
     }
 
-    fn run<R: Send>(&self, op: impl FnOnce() -> R + Send) -> R {
-        match self {
-            Workers::Global => op(),
-            Workers::Pool(pool) => pool.install(op),
+    /// The hook of the steps' stage reports (`None` without a feed).
+    fn stage_hook(&self) -> Option<crate::progress::StageHook> {
+        self.feed.as_ref().map(StageFeed::hook)
+    }
+
+    /// Runs `op` on the workers; with a feed, the calling thread meanwhile passes the
+    /// stage reports to `progress`.
+    fn run<R: Send>(&self, progress: &mut dyn Progress, op: impl FnOnce() -> R + Send) -> R {
+        let pool = &self.pool;
+        let on_pool = move || match pool {
+            None => op(),
+            Some(pool) => pool.install(op),
+        };
+        match &self.feed {
+            None => on_pool(),
+            Some(feed) => feed.run(progress, on_pool),
         }
     }
 }
@@ -253,6 +275,7 @@ struct Recursion<'a> {
     settings: &'a FamilySettings,
     workers: Workers,
     stepper: Box<dyn PreStep>,
+    progress: &'a mut dyn Progress,
 }
 
 impl Recursion<'_> {
@@ -262,7 +285,6 @@ impl Recursion<'_> {
         method: PreMethod,
         prefix: Option<FamilyPrefix>,
         (start, deadline): (Instant, Deadline),
-        progress: &mut dyn FnMut(FamilyProgress<'_>) -> bool,
     ) -> Result<Family> {
         let settings = self.settings;
         let mut fam = Family {
@@ -277,7 +299,7 @@ impl Recursion<'_> {
             inner: Vec::new(),
         };
         let hooks = StepHooks {
-            on_stage: settings.on_stage.clone(),
+            on_stage: self.workers.stage_hook(),
             deadline,
         };
         self.stepper.set_hooks(hooks.clone());
@@ -380,7 +402,7 @@ impl Recursion<'_> {
             fam.targets.push(computed.target);
             fam.sets.push(computed.next);
             fam.seconds.push(t_step.elapsed().as_secs_f64());
-            let keep_going = progress(FamilyProgress {
+            let keep_going = self.progress.set(&FamilyProgress {
                 index: l,
                 set: &fam.sets[l],
                 target: &fam.targets[l - 1],
@@ -458,7 +480,7 @@ impl Recursion<'_> {
     ) -> Result<Computed> {
         let (sys, tol) = (self.sys, &self.settings.numerics.tol);
         let stepper = &mut self.stepper;
-        self.workers.run(move || {
+        self.workers.run(&mut *self.progress, move || {
             let (target, next) = stepper.step(prev, l)?;
             let next_shape = match stepper.last_shape() {
                 Some(p) => Some(p),
@@ -508,7 +530,7 @@ impl Recursion<'_> {
         let (sys, settings) = (self.sys, self.settings);
         let tol = &settings.numerics.tol;
         let candidates_only = self.stepper.candidates_only();
-        self.workers.run(move || {
+        self.workers.run(&mut *self.progress, move || {
             // the hull is proved into the row-wise T̃ˡ⁻¹ = Tˡ⁻¹ ⊖ D, which is exact in
             // H-representation, and that is the target stored with it
             let target = HPolytope::from_halfspaces(
@@ -573,9 +595,10 @@ impl Recursion<'_> {
         })
     }
 
-    fn targets_met(&self, t: &HPolytope) -> Result<bool> {
+    fn targets_met(&mut self, t: &HPolytope) -> Result<bool> {
         let settings = self.settings;
-        self.workers.run(move || targets_met(t, settings))
+        self.workers
+            .run(&mut *self.progress, move || targets_met(t, settings))
     }
 }
 

@@ -40,7 +40,8 @@
 //! certified inner approximation ([`InnerApproximation`], recorded in [`Family::inner`]
 //! with its volume ratio); a wall-time budget ([`FamilySettings::time_budget_s`]) stops
 //! the recursion between or inside steps with [`FamilyStatus::Budget`], keeping every
-//! set; [`FamilySettings::on_stage`] reports progress inside each step.
+//! set; the [`Progress`] given to [`controllable_family`] hears of every set and, if it
+//! wants, of the parts of each step ([`StageProgress`]).
 //!
 //! The settings' [`Numerics`] (tolerance, LP backend, threads) is used throughout and
 //! kept in the [`Family`].
@@ -54,6 +55,7 @@ mod product;
 mod settings;
 mod status;
 
+pub use crate::progress::{Progress, StageProgress};
 pub use driver::{
     controllable_family, controllable_family_resumed, one_step, FamilyPrefix,
     VERTICES_PER_BUDGET_FACET,
@@ -61,9 +63,7 @@ pub use driver::{
 pub use inner::{InnerApproximation, Reference, VolumeEstimate};
 pub use lifted::pre_lifted;
 pub use planar::PlanarPre;
-pub use settings::{
-    FamilySettings, InnerMode, PreMethod, StageHook, StageProgress, MAX_VOLUME_SAMPLES,
-};
+pub use settings::{FamilySettings, InnerMode, PreMethod, MAX_VOLUME_SAMPLES};
 pub use status::{Budget, FamilyFailure, FamilyStatus};
 
 use crate::Result;
@@ -207,7 +207,7 @@ trait PreStep: Send {
 /// ([`FamilySettings::deadline`]).
 #[derive(Clone, Default)]
 struct StepHooks {
-    on_stage: Option<StageHook>,
+    on_stage: Option<crate::progress::StageHook>,
     deadline: stmpc_geometry::Deadline,
 }
 

@@ -7,25 +7,6 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use stmpc_geometry::{Deadline, Numerics, StopCheck, Support};
 
-/// What a long stage of the recursion is doing, for progress displays
-/// ([`FamilySettings::on_stage`]): reported between the parts of a step (the Pontryagin
-/// difference, the segment sums, each cut by a row of `X`, the redundancy removal, the
-/// inner approximation, the volume estimate), so that no stage is silent for long.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StageProgress {
-    /// The index `l` of the set being computed.
-    pub index: usize,
-    /// The stage, in words (`"Tˡ⁻¹ ⊖ D"`, `"∩ X"`, `"inner approximation"`, …).
-    pub stage: &'static str,
-    /// Parts of the stage done.
-    pub done: usize,
-    /// Parts in all (`0` when not known in advance).
-    pub total: usize,
-}
-
-/// A callback receiving [`StageProgress`] reports (called from worker threads).
-pub type StageHook = Arc<dyn Fn(&StageProgress) + Send + Sync>;
-
 /// Which exact `Pre` path to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -82,7 +63,7 @@ impl InnerMode {
 /// body and the Python keywords are all this type through serde (unknown keys refused,
 /// every key optional with the default of [`FamilySettings::default`]). The hooks
 /// ([`FamilySettings::contains_sets`], [`FamilySettings::budget_from`],
-/// [`FamilySettings::stop`], [`FamilySettings::on_stage`]) are not data and are skipped.
+/// [`FamilySettings::stop`]) are not data and are skipped.
 /// Every rule on the values is checked once, by [`FamilySettings::validate_for`].
 ///
 /// ```
@@ -169,9 +150,6 @@ pub struct FamilySettings {
     /// every set computed so far.
     #[serde(skip)]
     pub stop: Option<StopCheck>,
-    /// Progress within each step ([`StageProgress`]; `None`: no reports).
-    #[serde(skip)]
-    pub on_stage: Option<StageHook>,
     /// The numerical context (tolerance policy, LP backend, threads); the computed
     /// [`Family`](super::Family) keeps it, and the controller built from the family uses
     /// it.
@@ -192,7 +170,6 @@ impl Default for FamilySettings {
             time_budget_s: None,
             budget_from: None,
             stop: None,
-            on_stage: None,
             method: PreMethod::Auto,
             disturbance_margin: 0.0,
             numerics: Numerics::default(),
@@ -232,7 +209,6 @@ impl std::fmt::Debug for FamilySettings {
             .field("contains_sets", &self.contains_sets.len())
             .field("budget_from", &self.budget_from)
             .field("stop", &self.stop.is_some())
-            .field("on_stage", &self.on_stage.is_some())
             .finish()
     }
 }
@@ -509,7 +485,6 @@ impl FamilySettings {
             time_budget_s: None,
             budget_from: None,
             stop: None,
-            on_stage: None,
             ..self.clone()
         }
     }

@@ -10,6 +10,7 @@ use stmpc_engine::controller::{Cost, Mode};
 use stmpc_engine::disturbance::Disturbance;
 use stmpc_engine::family::{controllable_family, FamilySettings, FamilyStatus};
 use stmpc_engine::lqr::{check_stabilizable, lqr};
+use stmpc_engine::progress::NoProgress;
 use stmpc_engine::qp::QpBackend;
 use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
 use stmpc_engine::{EngineError, LtiSystem};
@@ -77,7 +78,7 @@ fn zero_state_matrix_has_a_terminal_set_and_a_certified_family() {
     let eroded = t0.set.pontryagin_difference(sys.disturbance()).unwrap();
     assert!(eroded.chebyshev_ball().unwrap().radius > 1e-3);
     let fam =
-        controllable_family(&sys, &t0.set, &FamilySettings::fixed(10), &mut |_| true).unwrap();
+        controllable_family(&sys, &t0.set, &FamilySettings::fixed(10), &mut NoProgress).unwrap();
     assert!(
         matches!(fam.status, FamilyStatus::Converged | FamilyStatus::ReachedN),
         "{:?}",
@@ -146,8 +147,13 @@ fn equilibrium_outside_x_or_u_is_refused_naming_the_set_and_margin() {
 #[test]
 fn a_family_that_is_not_nested_is_an_error_status() {
     let sys = grid_system(0.1);
-    let fam =
-        controllable_family(&sys, sys.x_set(), &FamilySettings::fixed(50), &mut |_| true).unwrap();
+    let fam = controllable_family(
+        &sys,
+        sys.x_set(),
+        &FamilySettings::fixed(50),
+        &mut NoProgress,
+    )
+    .unwrap();
     match fam.status {
         FamilyStatus::NotNested { index, margin } => {
             assert_eq!(index, 1);

@@ -11,6 +11,7 @@ use stmpc_engine::controller::Controller;
 use stmpc_engine::design::{Design, Designed, TerminalSpec};
 use stmpc_engine::disturbance::Disturbance;
 use stmpc_engine::family::{controllable_family, FamilySettings, FamilyStatus};
+use stmpc_engine::progress::NoProgress;
 use stmpc_engine::simulate::{simulate, DisturbanceSource};
 use stmpc_engine::terminal::check_rci_necessary;
 use stmpc_engine::{EngineError, LtiSystem};
@@ -157,10 +158,10 @@ fn design_builder_refuses_wrong_dimensions_by_name() {
     refused(
         "controllable_family(3-D target)",
         "family.contains_points",
-        || controllable_family(&sys, &box1(), &points, &mut |_| true),
+        || controllable_family(&sys, &box1(), &points, &mut NoProgress),
     );
     refused("controllable_family(1-D T⁰)", "T⁰", || {
-        controllable_family(&sys, &box1(), &FamilySettings::fixed(2), &mut |_| true)
+        controllable_family(&sys, &box1(), &FamilySettings::fixed(2), &mut NoProgress)
     });
 }
 

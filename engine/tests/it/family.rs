@@ -6,9 +6,11 @@ use crate::common::*;
 use std::sync::Arc;
 use stmpc_engine::certify::certify;
 use stmpc_engine::controller::{Controller, Cost};
+use stmpc_engine::family::FamilyProgress;
 use stmpc_engine::family::{
     controllable_family, Family, FamilyFailure, FamilySettings, FamilyStatus, PreMethod,
 };
+use stmpc_engine::progress::NoProgress;
 use stmpc_engine::stored::StoredController;
 use stmpc_engine::terminal::TerminalMethod;
 use stmpc_engine::EngineError;
@@ -31,7 +33,8 @@ fn grid_family_planar_equals_lifted_and_is_certified() {
         method: PreMethod::Lifted,
         ..Default::default()
     };
-    let lifted = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |_| true).unwrap();
+    let lifted =
+        controllable_family(&d.sys, &d.family.sets[0], &settings, &mut NoProgress).unwrap();
     for l in 0..=30 {
         assert!(same(&d.family.sets[l], &lifted.sets[l], 1e-6), "set {l}");
     }
@@ -77,7 +80,8 @@ fn vehicle_product_family_equals_general_4d_family() {
         method: PreMethod::Lifted,
         ..Default::default()
     };
-    let general = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |_| true).unwrap();
+    let general =
+        controllable_family(&d.sys, &d.family.sets[0], &settings, &mut NoProgress).unwrap();
     assert_eq!(general.method, PreMethod::Lifted);
     for l in 0..=6 {
         assert!(same(&d.family.sets[l], &general.sets[l], 1e-6), "set {l}");
@@ -111,7 +115,7 @@ fn vehicle_family_grows_until_it_contains_the_ball_around_t0() {
         contains_sets: vec![Arc::new(w)],
         ..Default::default()
     };
-    let f = controllable_family(&sys, &base.t0.set, &settings, &mut |_| true).unwrap();
+    let f = controllable_family(&sys, &base.t0.set, &settings, &mut NoProgress).unwrap();
     assert_eq!(f.status, FamilyStatus::ContainsTarget);
     // N is the first index that contains W: the previous set does not
     let n = f.last_index();
@@ -137,7 +141,7 @@ fn stopping_criteria_are_statuses() {
         contains_points: vec![x0.clone()],
         ..Default::default()
     };
-    let f = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |_| true).unwrap();
+    let f = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut NoProgress).unwrap();
     assert_eq!(f.status, FamilyStatus::ContainsTarget);
     assert_eq!(
         Some(f.last_index()),
@@ -149,12 +153,17 @@ fn stopping_criteria_are_statuses() {
         facet_cap: 130,
         ..Default::default()
     };
-    let f = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |_| true).unwrap();
+    let f = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut NoProgress).unwrap();
     assert!(matches!(f.status, FamilyStatus::FacetCap { facets } if facets > 130));
     // interruption keeps what was computed
     let settings = FamilySettings::fixed(100);
-    let f =
-        controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |p| p.index < 7).unwrap();
+    let f = controllable_family(
+        &d.sys,
+        &d.family.sets[0],
+        &settings,
+        &mut |p: &FamilyProgress<'_>| p.index < 7,
+    )
+    .unwrap();
     assert_eq!(f.status, FamilyStatus::Interrupted);
     assert_eq!(f.sets.len(), 8);
     assert_eq!(f.targets.len(), 7);
@@ -164,7 +173,7 @@ fn stopping_criteria_are_statuses() {
         contains_points: vec![vec![150.0, 50.0]],
         ..Default::default()
     };
-    let f = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |_| true).unwrap();
+    let f = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut NoProgress).unwrap();
     assert_eq!(f.status, FamilyStatus::TargetNotReached);
 }
 
@@ -177,7 +186,7 @@ fn failure_mid_recursion_keeps_the_sets_computed() {
         &big,
         &d.family.sets[0],
         &FamilySettings::fixed(50),
-        &mut |_| true,
+        &mut NoProgress,
     )
     .unwrap();
     match &f.status {
@@ -243,7 +252,7 @@ fn the_family_remembers_its_numerics_and_the_controller_uses_them() {
         numerics: Numerics::default().with_tol(tol),
         ..FamilySettings::fixed(12)
     };
-    let f = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut |_| true).unwrap();
+    let f = controllable_family(&d.sys, &d.family.sets[0], &settings, &mut NoProgress).unwrap();
     assert_eq!(f.numerics.tol, tol);
     assert_eq!(f.tolerance(), &tol);
     let c = Controller::new(
@@ -266,10 +275,10 @@ fn the_family_remembers_its_numerics_and_the_controller_uses_them() {
         &d.sys,
         &d.family.sets[0],
         &FamilySettings::fixed(12),
-        &mut |_| true,
+        &mut NoProgress,
     )
     .unwrap();
-    let single = controllable_family(&d.sys, &d.family.sets[0], &one, &mut |_| true).unwrap();
+    let single = controllable_family(&d.sys, &d.family.sets[0], &one, &mut NoProgress).unwrap();
     assert_eq!(single.sets, default.sets);
     assert_eq!(single.targets, default.targets);
     assert_eq!(single.status, default.status);
@@ -281,7 +290,8 @@ fn the_family_remembers_its_numerics_and_the_controller_uses_them() {
 #[test]
 fn invalid_counts_are_typed() {
     let d = grid_design();
-    let run = |s: &FamilySettings| controllable_family(&d.sys, &d.family.sets[0], s, &mut |_| true);
+    let run =
+        |s: &FamilySettings| controllable_family(&d.sys, &d.family.sets[0], s, &mut NoProgress);
     let e = run(&FamilySettings::fixed(0)).unwrap_err();
     assert!(matches!(
         e,

@@ -10,10 +10,12 @@ use rand::{Rng, SeedableRng};
 use stmpc_engine::certify::certify;
 use stmpc_engine::design::{Design, TerminalSpec};
 use stmpc_engine::disturbance::Disturbance;
+use stmpc_engine::family::FamilyProgress;
 use stmpc_engine::family::{
     controllable_family, one_step, Budget, FamilySettings, FamilyStatus, InnerMode, PreMethod,
     VERTICES_PER_BUDGET_FACET,
 };
+use stmpc_engine::progress::{NoProgress, Progress, StageProgress};
 use stmpc_engine::LtiSystem;
 use stmpc_geometry::{AxisBox, HPolytope, Support, Tolerance};
 
@@ -129,20 +131,96 @@ fn one_step_equals_the_lifted_path_in_3_to_5_d() {
 fn auto_takes_minkowski_when_a_is_invertible_and_lifted_when_singular() {
     let t0 = boxed(3, 0.05);
     let settings = FamilySettings::fixed(3);
-    let fam = controllable_family(&chain3(), &t0, &settings, &mut |_| true).unwrap();
+    let fam = controllable_family(&chain3(), &t0, &settings, &mut NoProgress).unwrap();
     assert_eq!(fam.method, PreMethod::Minkowski);
     // a pure delay: A singular
     let a = Mat::from_fn(3, 3, |i, j| f64::from(u8::from(i == j + 1)));
     let b = Mat::from_fn(3, 1, |i, _| f64::from(u8::from(i == 0)));
     let delay = system(a, b, 5.0, 1.0, 0.01);
-    let fam = controllable_family(&delay, &boxed(3, 0.5), &settings, &mut |_| true).unwrap();
+    let fam = controllable_family(&delay, &boxed(3, 0.5), &settings, &mut NoProgress).unwrap();
     assert_eq!(fam.method, PreMethod::Lifted);
     let forced = FamilySettings {
         method: PreMethod::Minkowski,
         ..settings
     };
-    let err = controllable_family(&delay, &boxed(3, 0.5), &forced, &mut |_| true).unwrap_err();
+    let err = controllable_family(&delay, &boxed(3, 0.5), &forced, &mut NoProgress).unwrap_err();
     assert!(err.to_string().contains("invertible A"), "{err}");
+}
+
+/// Every report of a [`Progress`] arrives on the thread that started the family, the
+/// stage reports of the workers inside each step included (the Minkowski and the lifted
+/// path), in order with the sets; a progress that does not want the stages gets none,
+/// and the family is the same either way.
+#[test]
+fn stage_reports_of_every_step_reach_the_calling_thread() {
+    struct Seen {
+        caller: std::thread::ThreadId,
+        elsewhere: usize,
+        stage_steps: Vec<usize>,
+        sets: Vec<usize>,
+        wants: bool,
+    }
+    impl Progress for Seen {
+        fn set(&mut self, p: &FamilyProgress<'_>) -> bool {
+            self.elsewhere += usize::from(std::thread::current().id() != self.caller);
+            self.sets.push(p.index);
+            true
+        }
+        fn stage(&mut self, p: &StageProgress) {
+            self.elsewhere += usize::from(std::thread::current().id() != self.caller);
+            // a stage of step l comes after T^{l-1} and before T^l
+            assert_eq!(
+                self.sets.len() + 1,
+                p.index.max(1),
+                "{p:?} after {:?}",
+                self.sets
+            );
+            self.stage_steps.push(p.index);
+        }
+        fn wants_stages(&self) -> bool {
+            self.wants
+        }
+    }
+    let sys = chain3();
+    let t0 = Design::new(sys.clone())
+        .lqr(Mat::identity(3, 3), Mat::identity(1, 1))
+        .terminal(TerminalSpec::MaxRpi { max_iter: 200 })
+        .require(boxed(3, 5.0))
+        .prepare()
+        .unwrap()
+        .terminal
+        .set;
+    for method in [PreMethod::Minkowski, PreMethod::Lifted] {
+        let settings = FamilySettings {
+            method,
+            numerics: stmpc_geometry::Numerics::default().with_threads(Some(2)),
+            ..FamilySettings::fixed(3)
+        };
+        let run = |wants: bool| {
+            let mut seen = Seen {
+                caller: std::thread::current().id(),
+                elsewhere: 0,
+                stage_steps: Vec::new(),
+                sets: Vec::new(),
+                wants,
+            };
+            let fam = controllable_family(&sys, &t0, &settings, &mut seen).unwrap();
+            (fam, seen)
+        };
+        let (with, seen) = run(true);
+        assert_eq!(with.method, method);
+        assert_eq!(seen.elsewhere, 0, "{method:?}");
+        assert_eq!(seen.sets, [1, 2, 3], "{method:?}");
+        for l in 1..=3 {
+            assert!(
+                seen.stage_steps.contains(&l),
+                "{method:?}: no stage of step {l}"
+            );
+        }
+        let (without, quiet) = run(false);
+        assert!(quiet.stage_steps.is_empty());
+        assert_eq!(without.sets, with.sets, "{method:?}");
+    }
 }
 
 #[test]
@@ -166,7 +244,7 @@ fn chain3_family_equals_the_lifted_family_and_is_certified() {
             method: PreMethod::Lifted,
             ..Default::default()
         },
-        &mut |_| true,
+        &mut NoProgress,
     )
     .unwrap();
     for l in 0..=12 {
@@ -228,27 +306,36 @@ fn measure_vehicle4_under_budgets() {
         .collect();
     for budget in budgets {
         let t = std::time::Instant::now();
-        let t0 = std::time::Instant::now();
-        let last = std::sync::Mutex::new(String::new());
-        let d = vehicle4_design(FamilySettings {
-            facet_budget: budget,
-            time_budget_s: Some(60.0),
-            on_stage: Some(std::sync::Arc::new(move |p| {
-                let mut l = last.lock().unwrap();
-                if *l != p.stage {
+        /// Prints each stage of each step once, with the seconds since the start.
+        struct Stages(std::time::Instant, String);
+        impl Progress for Stages {
+            fn stage(&mut self, p: &StageProgress) {
+                if self.1 != p.stage {
                     eprintln!(
                         "{:8.2} s T^{} {} {}/{}",
-                        t0.elapsed().as_secs_f64(),
+                        self.0.elapsed().as_secs_f64(),
                         p.index,
                         p.stage,
                         p.done,
                         p.total
                     );
-                    *l = p.stage.to_string();
+                    self.1 = p.stage.to_string();
                 }
-            })),
-            ..FamilySettings::fixed(30)
-        });
+            }
+            fn wants_stages(&self) -> bool {
+                true
+            }
+        }
+        let d = Design::new(vehicle4())
+            .lqr(Mat::identity(4, 4), Mat::identity(2, 2))
+            .terminal(TerminalSpec::auto())
+            .family(FamilySettings {
+                facet_budget: budget,
+                time_budget_s: Some(60.0),
+                ..FamilySettings::fixed(30)
+            })
+            .build_with(&mut Stages(t, String::new()))
+            .unwrap();
         let fam = d.controller.family();
         let facets: Vec<usize> = fam.sets.iter().map(|s| s.n_rows()).collect();
         println!(
@@ -485,7 +572,7 @@ fn a_vertex_budget_needs_a_facet_budget_and_n_plus_one_vertices() {
                 vertex_budget,
                 ..FamilySettings::fixed(3)
             },
-            &mut |_| true,
+            &mut NoProgress,
         )
         .unwrap_err()
         .to_string()
@@ -512,7 +599,7 @@ fn a_facet_budget_below_2n_is_refused() {
             facet_budget: Some(7),
             ..FamilySettings::fixed(3)
         },
-        &mut |_| true,
+        &mut NoProgress,
     )
     .unwrap_err();
     assert!(
@@ -545,8 +632,13 @@ fn a_tiny_time_budget_stops_vehicle4_with_its_sets() {
     assert!(fam.last_index() < 30 && fam.sets.len() == fam.targets.len() + 1);
     assert!(fam.nested && fam.seconds.len() == fam.sets.len());
     // the sets kept are the exact ones of an unbudgeted run
-    let exact =
-        controllable_family(&sys, &fam.sets[0], &FamilySettings::fixed(1), &mut |_| true).unwrap();
+    let exact = controllable_family(
+        &sys,
+        &fam.sets[0],
+        &FamilySettings::fixed(1),
+        &mut NoProgress,
+    )
+    .unwrap();
     if fam.last_index() >= 1 {
         assert!(support_gap(&fam.sets[1], &exact.sets[1], 1) < 1e-9);
     }

@@ -3,9 +3,11 @@
 //! fit is ignored.
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
+use stmpc_engine::family::FamilyProgress;
 use stmpc_engine::family::{
     controllable_family, controllable_family_resumed, FamilyPrefix, FamilySettings,
 };
+use stmpc_engine::progress::NoProgress;
 use stmpc_engine::terminal::{mrpi_outer, MrpiSettings};
 use stmpc_geometry::HPolytope;
 
@@ -51,11 +53,12 @@ fn resumed(
     prefix: FamilyPrefix,
 ) -> (stmpc_engine::family::Family, Option<usize>) {
     let mut first = None;
-    let f = controllable_family_resumed(sys, t0, fs, Some(prefix), &mut |p| {
-        first.get_or_insert(p.index);
-        true
-    })
-    .unwrap();
+    let f =
+        controllable_family_resumed(sys, t0, fs, Some(prefix), &mut |p: &FamilyProgress<'_>| {
+            first.get_or_insert(p.index);
+            true
+        })
+        .unwrap();
     (f, first)
 }
 
@@ -75,7 +78,7 @@ fn a_family_resumed_at_every_index_equals_the_uninterrupted_one() {
     // converging: the stopping rule at the end sees the carried exact polygon
     let (sys, t0, _) = setup();
     let fs = FamilySettings::fixed(400);
-    let full = controllable_family(&sys, &t0, &fs, &mut |_| true).unwrap();
+    let full = controllable_family(&sys, &t0, &fs, &mut NoProgress).unwrap();
     assert!(
         full.last_index() > 30,
         "{:?} at N = {}",
@@ -98,7 +101,7 @@ fn a_budgeted_prefix_is_not_resumed_and_the_family_is_the_uninterrupted_one() {
         facet_budget: Some(12),
         ..FamilySettings::fixed(40)
     };
-    let full = controllable_family(&sys, &t0, &fs, &mut |_| true).unwrap();
+    let full = controllable_family(&sys, &t0, &fs, &mut NoProgress).unwrap();
     assert!(
         !full.inner.is_empty() && full.last_index() > 4,
         "{:?}",
@@ -114,7 +117,7 @@ fn a_budgeted_prefix_is_not_resumed_and_the_family_is_the_uninterrupted_one() {
 fn a_prefix_of_another_computation_is_not_resumed() {
     // the right T⁰ but a last set that the step does not give bit for bit
     let (sys, t0, fs) = setup();
-    let full = controllable_family(&sys, &t0, &fs, &mut |_| true).unwrap();
+    let full = controllable_family(&sys, &t0, &fs, &mut NoProgress).unwrap();
     let mut p = prefix_of(&full, 12);
     p.sets[12] = p.sets[12].translated(&[1e-12, 0.0]).unwrap();
     p.sets[11] = p.sets[11].translated(&[1e-12, 0.0]).unwrap();
@@ -126,7 +129,7 @@ fn a_prefix_of_another_computation_is_not_resumed() {
 #[test]
 fn a_resumed_family_equals_the_uninterrupted_one() {
     let (sys, t0, fs) = setup();
-    let full = controllable_family(&sys, &t0, &fs, &mut |_| true).unwrap();
+    let full = controllable_family(&sys, &t0, &fs, &mut NoProgress).unwrap();
     assert_eq!(full.last_index(), 40);
     let l = 17;
     let prefix = FamilyPrefix {
@@ -135,11 +138,14 @@ fn a_resumed_family_equals_the_uninterrupted_one() {
         seconds: full.seconds[..=l].to_vec(),
     };
     let mut seen = Vec::new();
-    let resumed = controllable_family_resumed(&sys, &t0, &fs, Some(prefix), &mut |p| {
-        seen.push(p.index);
-        true
-    })
-    .unwrap();
+    let resumed =
+        controllable_family_resumed(&sys, &t0, &fs, Some(prefix), &mut |p: &FamilyProgress<
+            '_,
+        >| {
+            seen.push(p.index);
+            true
+        })
+        .unwrap();
     assert_eq!(
         seen.first(),
         Some(&l),
@@ -155,7 +161,7 @@ fn a_resumed_family_equals_the_uninterrupted_one() {
 #[test]
 fn a_prefix_that_does_not_fit_is_ignored() {
     let (sys, t0, fs) = setup();
-    let full = controllable_family(&sys, &t0, &fs, &mut |_| true).unwrap();
+    let full = controllable_family(&sys, &t0, &fs, &mut NoProgress).unwrap();
     // another T⁰
     let wrong = FamilyPrefix {
         sets: vec![full.sets[3].clone(), full.sets[4].clone()],
@@ -163,11 +169,14 @@ fn a_prefix_that_does_not_fit_is_ignored() {
         seconds: vec![0.0, 0.0],
     };
     let mut first = None;
-    let again = controllable_family_resumed(&sys, &t0, &fs, Some(wrong), &mut |p| {
-        first.get_or_insert(p.index);
-        true
-    })
-    .unwrap();
+    let again =
+        controllable_family_resumed(&sys, &t0, &fs, Some(wrong), &mut |p: &FamilyProgress<
+            '_,
+        >| {
+            first.get_or_insert(p.index);
+            true
+        })
+        .unwrap();
     assert_eq!(first, Some(1));
     assert_eq!(again.sets, full.sets);
 }

@@ -14,7 +14,7 @@ use crate::{Context, GeometryError, HPolytope, Result, Support, Tolerance};
 /// use stmpc_geometry::{Zonotope, Support};
 /// let z = Zonotope::new(&[0.0, 0.0], &[vec![1.0, 0.0], vec![1.0, 1.0]]).unwrap();
 /// assert_eq!(z.support_value(&[1.0, 0.0]).unwrap(), 2.0);
-/// assert_eq!(z.to_hpolytope().unwrap().n_rows(), 4);
+/// assert_eq!(z.to_hpolytope(&stmpc_geometry::Tolerance::DEFAULT).unwrap().n_rows(), 4);
 /// ```
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Zonotope {
