@@ -416,6 +416,9 @@ impl Design {
     /// [`EngineError::Design`] naming the stage that failed, with its error inside.
     pub fn prepare(mut self) -> Result<Prepared> {
         self.check_dimensions()?;
+        self.terminal
+            .check(self.sys.n())
+            .map_err(at(DesignStage::Terminal))?;
         // the time budget counts from here: T⁰ and the family share it
         let start = std::time::Instant::now();
         self.family.budget_from.get_or_insert(start);
@@ -913,13 +916,7 @@ fn terminal_set(
             deadline,
         ),
         TerminalSpec::Auto { max_facets, .. } => {
-            if *max_facets < 2 * sys.n() {
-                return Err(EngineError::InvalidCount {
-                    what: "terminal.max_facets",
-                    value: *max_facets,
-                    reason: "must be at least 2n (a bounded n-D polytope has at least n + 1 facets, a box 2n)",
-                });
-            }
+            // max_facets ≥ 2n: checked by TerminalSpec::check in Design::prepare
             let (chosen, _) = spec.auto_choice(sys);
             let t = terminal_set(&chosen, sys, ak, k, dev, tol, deadline)?;
             if matches!(chosen, TerminalSpec::MaxRpi { .. }) && t.facets > *max_facets {

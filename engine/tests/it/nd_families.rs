@@ -609,6 +609,43 @@ fn a_facet_budget_below_2n_is_refused() {
     );
 }
 
+/// A terminal facet limit below 2n is refused by the design before any set is computed,
+/// naming the field and the rule (the one check, `TerminalSpec::check`).
+#[test]
+fn a_terminal_facet_limit_below_2n_is_refused_up_front() {
+    let limit = |max_facets| {
+        Design::new(vehicle4())
+            .lqr(Mat::identity(4, 4), Mat::identity(2, 2))
+            .terminal(TerminalSpec::Auto {
+                max_facets,
+                max_iter: 100,
+                mrpi: Default::default(),
+            })
+            .prepare()
+            .map(|_| ())
+    };
+    let e = limit(7).unwrap_err();
+    assert!(
+        matches!(
+            &e,
+            stmpc_engine::EngineError::Design {
+                stage: stmpc_engine::design::DesignStage::Terminal,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    let text = format!("{e}");
+    assert!(
+        text.contains("terminal.max_facets = 7 is below 2n = 8"),
+        "{text}"
+    );
+    // at 2n the rule holds (vehicle4's T⁰ may still be refused for its own facet count)
+    if let Err(e) = limit(8) {
+        assert!(!format!("{e}").contains("below 2n"), "{e}");
+    }
+}
+
 /// A wall-time budget far below what the exact family takes stops it with the budget
 /// status, keeping every set computed so far (the sets of an unbudgeted run).
 #[test]
