@@ -315,12 +315,15 @@ impl ConvexPolygon {
                 a
             }
         };
+        let zang: Vec<f64> = zedges.iter().map(|&e| ang(e)).collect();
+        // the angle of the polygon's next edge, computed once per edge
+        let mut pang = pedges.first().map_or(f64::INFINITY, |&e| ang(e));
         while i < pedges.len() || j < zedges.len() {
             out.push(p);
-            let take_p =
-                j >= zedges.len() || (i < pedges.len() && ang(pedges[i]) <= ang(zedges[j]));
+            let take_p = j >= zedges.len() || (i < pedges.len() && pang <= zang[j]);
             let e = if take_p {
                 i += 1;
+                pang = pedges.get(i).map_or(f64::INFINITY, |&e| ang(e));
                 pedges[i - 1]
             } else {
                 j += 1;
