@@ -33,12 +33,19 @@ impl TargetQp {
     pub(super) fn new(sys: &LtiSystem, t: &HPolytope, chol: &[f64]) -> Self {
         let (n, m) = (sys.n(), sys.m());
         let (a, b) = (sys.a(), sys.b());
-        let mut g = Vec::new();
-        let mut d = Vec::new();
-        let mut e = Vec::new();
+        let rows = t.n_rows() + sys.u_set().n_rows();
+        let (mut g, mut d, mut e) = (
+            Vec::with_capacity(rows * m),
+            Vec::with_capacity(rows),
+            Vec::with_capacity(rows * n),
+        );
+        // the columns of B and A, contiguous for the row products
+        let bc: Vec<f64> = (0..m).flat_map(|j| (0..n).map(move |i| b[(i, j)])).collect();
+        let ac: Vec<f64> = (0..n).flat_map(|j| (0..n).map(move |i| a[(i, j)])).collect();
+        let dot = |h: &[f64], c: &[f64]| h.iter().zip(c).map(|(x, y)| x * y).sum::<f64>();
         for (h, gi) in t.halfspaces() {
-            g.extend((0..m).map(|j| (0..n).map(|i| h[i] * b[(i, j)]).sum::<f64>()));
-            e.extend((0..n).map(|j| (0..n).map(|i| h[i] * a[(i, j)]).sum::<f64>()));
+            g.extend(bc.chunks_exact(n).map(|c| dot(h, c)));
+            e.extend(ac.chunks_exact(n).map(|c| dot(h, c)));
             d.push(gi);
         }
         for (f, fi) in sys.u_set().halfspaces() {
@@ -46,10 +53,10 @@ impl TargetQp {
             e.extend(std::iter::repeat_n(0.0, n));
             d.push(fi);
         }
-        let gv: Vec<f64> = g
-            .chunks_exact(m)
-            .flat_map(|gi| qp::forward(chol, gi, m))
-            .collect();
+        let mut gv = Vec::with_capacity(g.len());
+        for gi in g.chunks_exact(m) {
+            gv.extend(qp::forward(chol, gi, m));
+        }
         let scalar = (m == 1).then(|| ScalarRows::new(&g, &d, &e, n));
         TargetQp {
             g_cols: Columns::from_rows(&g, m),

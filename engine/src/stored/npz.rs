@@ -24,6 +24,8 @@
 //! `json.loads(bytes(z["metadata"]))` gives the rest.
 
 use super::StoredController;
+use crate::family::Family;
+use crate::system::LtiSystemJson;
 use crate::{EngineError, Result};
 use std::collections::BTreeMap;
 use std::io::{Cursor, Read, Write};
@@ -49,7 +51,10 @@ struct Array {
 
 impl Array {
     fn f64s(shape: Vec<usize>, v: impl IntoIterator<Item = f64>) -> Array {
-        let data = v.into_iter().flat_map(f64::to_le_bytes).collect();
+        let mut data = Vec::with_capacity(8 * shape.iter().product::<usize>());
+        for x in v {
+            data.extend_from_slice(&x.to_le_bytes());
+        }
         Array {
             descr: "<f8",
             shape,
@@ -316,20 +321,46 @@ impl StoredController {
     pub fn to_npz(&self) -> Result<Vec<u8>> {
         let n = self.system.a.len();
         let m = self.system.b.first().map_or(0, Vec::len);
-        let mut meta = self.clone();
-        let fam = std::mem::take(&mut meta.family.sets);
-        let targets = std::mem::take(&mut meta.family.targets);
-        let seconds = std::mem::take(&mut meta.family.seconds);
-        meta.system.a.clear();
-        meta.system.b.clear();
-        meta.k.clear();
-        meta.x_eq.clear();
-        meta.u_eq.clear();
+        // the metadata: everything but the arrays (the sets are not copied)
+        let (fam, targets, seconds) = (
+            &self.family.sets,
+            &self.family.targets,
+            &self.family.seconds,
+        );
+        let f = &self.family;
+        let meta = StoredController {
+            engine_version: self.engine_version.clone(),
+            format_version: self.format_version,
+            system: LtiSystemJson {
+                a: Vec::new(),
+                b: Vec::new(),
+                ..self.system.clone()
+            },
+            k: Vec::new(),
+            x_eq: Vec::new(),
+            u_eq: Vec::new(),
+            cost: self.cost.clone(),
+            terminal: self.terminal.clone(),
+            family: Family {
+                sets: Vec::new(),
+                targets: Vec::new(),
+                status: f.status.clone(),
+                nested: f.nested,
+                method: f.method,
+                seconds: Vec::new(),
+                numerics: f.numerics,
+                lifted_from: f.lifted_from,
+                inner: f.inner.clone(),
+            },
+            design_settings: self.design_settings.clone(),
+            design_hash: self.design_hash.clone(),
+            certificate: self.certificate.clone(),
+        };
         let meta_json = serde_json::to_vec(&meta).map_err(|e| err("metadata", e))?;
         let (xa, xb) = polytope_arrays(&self.system.x);
         let (ua, ub) = polytope_arrays(&self.system.u);
-        let [sa, sb, so] = stacked(&fam, n);
-        let [ta, tb, to] = stacked(&targets, n);
+        let [sa, sb, so] = stacked(fam, n);
+        let [ta, tb, to] = stacked(targets, n);
         let arrays = [
             ("npz_version", Array::i64s(&[NPZ_VERSION])),
             ("A", Array::rows(&self.system.a, n)),
@@ -347,7 +378,7 @@ impl StoredController {
             ("targets_A", ta),
             ("targets_b", tb),
             ("targets_offsets", to),
-            ("seconds", Array::f64s(vec![seconds.len()], seconds)),
+            ("seconds", Array::f64s(vec![seconds.len()], seconds.iter().copied())),
             (
                 "metadata",
                 Array {
@@ -357,7 +388,8 @@ impl StoredController {
                 },
             ),
         ];
-        let mut zip = zip::ZipWriter::new(Cursor::new(Vec::new()));
+        let bytes: usize = arrays.iter().map(|(_, a)| a.data.len() + 256).sum();
+        let mut zip = zip::ZipWriter::new(Cursor::new(Vec::with_capacity(bytes + 4096)));
         let opts = zip::write::SimpleFileOptions::default()
             .compression_method(zip::CompressionMethod::Stored);
         for (name, a) in arrays {
