@@ -339,7 +339,7 @@ impl StoredController {
             k: Vec::new(),
             x_eq: Vec::new(),
             u_eq: Vec::new(),
-            cost: self.cost.clone(),
+            cost: self.cost,
             terminal: self.terminal.clone(),
             family: Family {
                 sets: Vec::new(),
