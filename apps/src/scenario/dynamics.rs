@@ -14,41 +14,109 @@
 
 use crate::scenario::single::{err, matrix, BoxSpec, ScenarioError};
 use faer::Mat;
-use serde::{Deserialize, Serialize};
 use stmpc_engine::disturbance::Disturbance;
 use stmpc_engine::LtiSystem;
 use stmpc_geometry::{AxisBox, HPolytope};
 
-/// The dynamics `(A, B)` or `(A_c, B_c, T_s)` and the state constraints `X`.
-///
-/// In a file its fields stand directly in the table that holds it (`[system]`,
-/// `[fleet.model]`): the tables as written
-/// ([`SystemTable`](crate::scenario::single::SystemTable),
-/// [`ModelTable`](crate::scenario::vehicles::ModelTable)) repeat its keys.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[allow(non_snake_case)]
-pub struct DynamicsSpec {
-    /// Discrete `A`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub A: Option<Vec<Vec<f64>>>,
-    /// Discrete `B`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub B: Option<Vec<Vec<f64>>>,
-    /// Continuous `A_c`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub A_c: Option<Vec<Vec<f64>>>,
-    /// Continuous `B_c`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub B_c: Option<Vec<Vec<f64>>>,
-    /// Sampling time of the continuous form, seconds.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub T_s: Option<f64>,
-    /// State constraints (for a fleet model: relative to the waypoint's equilibrium).
-    pub X: BoxSpec,
-    /// Names of the states with their units, e.g. `["δ [deg]", "ω [rad/s]"]`, for the
-    /// axes of the figures (default: `state 1`, `state 2`, …).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub states: Option<Vec<String>>,
+/// Defines a table whose first keys are the dynamics' (`A`, `B`, `A_c`, `B_c`, `T_s`, `X`,
+/// `states`), followed by its own fields: [`DynamicsSpec`] itself, and the tables as they
+/// stand in a file around it (`[system]`, `[fleet.model]`), flat structs rather than
+/// `#[serde(flatten)]` so that an unknown key is reported with the list of the keys the
+/// table accepts. With `=> Spec`, also the conversions between the table and
+/// `Spec { dynamics, own fields… }`.
+macro_rules! dynamics_table {
+    (
+        $(#[$meta:meta])*
+        pub struct $table:ident => $spec:ident {
+            $( $(#[$fmeta:meta])* pub $field:ident : $ty:ty, )*
+        }
+    ) => {
+        $crate::scenario::dynamics::dynamics_table! {
+            $(#[$meta])*
+            pub struct $table {
+                $( $(#[$fmeta])* pub $field: $ty, )*
+            }
+        }
+        impl From<$table> for $spec {
+            fn from(t: $table) -> Self {
+                $spec {
+                    dynamics: $crate::scenario::dynamics::DynamicsSpec {
+                        A: t.A,
+                        B: t.B,
+                        A_c: t.A_c,
+                        B_c: t.B_c,
+                        T_s: t.T_s,
+                        X: t.X,
+                        states: t.states,
+                    },
+                    $( $field: t.$field, )*
+                }
+            }
+        }
+        impl From<$spec> for $table {
+            fn from(s: $spec) -> Self {
+                let d = s.dynamics;
+                $table {
+                    A: d.A,
+                    B: d.B,
+                    A_c: d.A_c,
+                    B_c: d.B_c,
+                    T_s: d.T_s,
+                    X: d.X,
+                    states: d.states,
+                    $( $field: s.$field, )*
+                }
+            }
+        }
+    };
+    (
+        $(#[$meta:meta])*
+        pub struct $table:ident {
+            $( $(#[$fmeta:meta])* pub $field:ident : $ty:ty, )*
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        #[allow(non_snake_case)]
+        pub struct $table {
+            /// Discrete `A`.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub A: Option<Vec<Vec<f64>>>,
+            /// Discrete `B`.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub B: Option<Vec<Vec<f64>>>,
+            /// Continuous `A_c`.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub A_c: Option<Vec<Vec<f64>>>,
+            /// Continuous `B_c`.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub B_c: Option<Vec<Vec<f64>>>,
+            /// Sampling time of the continuous form, seconds.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub T_s: Option<f64>,
+            /// State constraints (for a fleet model: relative to the waypoint's
+            /// equilibrium).
+            pub X: $crate::scenario::single::BoxSpec,
+            /// Names of the states with their units, e.g. `["δ [deg]", "ω [rad/s]"]`, for
+            /// the axes of the figures (default: `state 1`, `state 2`, …).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub states: Option<Vec<String>>,
+            $( $(#[$fmeta])* pub $field: $ty, )*
+        }
+    };
+}
+pub(crate) use dynamics_table;
+
+dynamics_table! {
+    /// The dynamics `(A, B)` or `(A_c, B_c, T_s)` and the state constraints `X`.
+    ///
+    /// In a file its fields stand directly in the table that holds it (`[system]`,
+    /// `[fleet.model]`): the tables as written
+    /// ([`SystemTable`](crate::scenario::single::SystemTable),
+    /// [`ModelTable`](crate::scenario::vehicles::ModelTable)) repeat its keys
+    /// (all three defined by one macro, `dynamics_table`).
+    pub struct DynamicsSpec {}
 }
 
 /// Which of the two forms a [`DynamicsSpec`] gives, with the names of its matrices.

@@ -119,69 +119,13 @@ pub struct SystemSpec {
     pub D: BoxSpec,
 }
 
-/// `[system]` as it stands in the file: [`DynamicsSpec`]'s keys, `U` and `D`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(non_snake_case)]
-pub struct SystemTable {
-    /// Discrete `A`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub A: Option<Vec<Vec<f64>>>,
-    /// Discrete `B`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub B: Option<Vec<Vec<f64>>>,
-    /// Continuous `A_c`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub A_c: Option<Vec<Vec<f64>>>,
-    /// Continuous `B_c`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub B_c: Option<Vec<Vec<f64>>>,
-    /// Sampling time of the continuous form, seconds.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub T_s: Option<f64>,
-    /// State constraints.
-    pub X: BoxSpec,
-    /// State names for the figures' axes.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub states: Option<Vec<String>>,
-    /// Input constraints.
-    pub U: BoxSpec,
-    /// Disturbance.
-    pub D: BoxSpec,
-}
-
-impl From<SystemTable> for SystemSpec {
-    fn from(t: SystemTable) -> Self {
-        SystemSpec {
-            dynamics: DynamicsSpec {
-                A: t.A,
-                B: t.B,
-                A_c: t.A_c,
-                B_c: t.B_c,
-                T_s: t.T_s,
-                X: t.X,
-                states: t.states,
-            },
-            U: t.U,
-            D: t.D,
-        }
-    }
-}
-
-impl From<SystemSpec> for SystemTable {
-    fn from(s: SystemSpec) -> Self {
-        let d = s.dynamics;
-        SystemTable {
-            A: d.A,
-            B: d.B,
-            A_c: d.A_c,
-            B_c: d.B_c,
-            T_s: d.T_s,
-            X: d.X,
-            states: d.states,
-            U: s.U,
-            D: s.D,
-        }
+crate::scenario::dynamics::dynamics_table! {
+    /// `[system]` as it stands in the file: [`DynamicsSpec`]'s keys, `U` and `D`.
+    pub struct SystemTable => SystemSpec {
+        /// Input constraints.
+        pub U: BoxSpec,
+        /// Disturbance.
+        pub D: BoxSpec,
     }
 }
 

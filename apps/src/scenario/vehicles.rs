@@ -65,79 +65,19 @@ pub struct ModelSpec {
     pub K_target: Option<Vec<Vec<f64>>>,
 }
 
-/// A vehicle model as it stands in the file: [`DynamicsSpec`]'s keys, `pos`, `Q`, `R`
-/// and `K_target`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(non_snake_case)]
-pub struct ModelTable {
-    /// Discrete `A`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub A: Option<Vec<Vec<f64>>>,
-    /// Discrete `B`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub B: Option<Vec<Vec<f64>>>,
-    /// Continuous `A_c`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub A_c: Option<Vec<Vec<f64>>>,
-    /// Continuous `B_c`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub B_c: Option<Vec<Vec<f64>>>,
-    /// Sampling time of the continuous form, seconds.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub T_s: Option<f64>,
-    /// State constraints around the waypoint.
-    pub X: BoxSpec,
-    /// State names.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub states: Option<Vec<String>>,
-    /// Position coordinates.
-    pub pos: [usize; 2],
-    /// LQR state weight.
-    pub Q: Vec<Vec<f64>>,
-    /// LQR input weight.
-    pub R: Vec<Vec<f64>>,
-    /// A published terminal gain to compare with.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub K_target: Option<Vec<Vec<f64>>>,
-}
-
-impl From<ModelTable> for ModelSpec {
-    fn from(t: ModelTable) -> Self {
-        ModelSpec {
-            dynamics: DynamicsSpec {
-                A: t.A,
-                B: t.B,
-                A_c: t.A_c,
-                B_c: t.B_c,
-                T_s: t.T_s,
-                X: t.X,
-                states: t.states,
-            },
-            pos: t.pos,
-            Q: t.Q,
-            R: t.R,
-            K_target: t.K_target,
-        }
-    }
-}
-
-impl From<ModelSpec> for ModelTable {
-    fn from(m: ModelSpec) -> Self {
-        let d = m.dynamics;
-        ModelTable {
-            A: d.A,
-            B: d.B,
-            A_c: d.A_c,
-            B_c: d.B_c,
-            T_s: d.T_s,
-            X: d.X,
-            states: d.states,
-            pos: m.pos,
-            Q: m.Q,
-            R: m.R,
-            K_target: m.K_target,
-        }
+crate::scenario::dynamics::dynamics_table! {
+    /// A vehicle model as it stands in the file: [`DynamicsSpec`]'s keys, `pos`, `Q`, `R`
+    /// and `K_target`.
+    pub struct ModelTable => ModelSpec {
+        /// Position coordinates.
+        pub pos: [usize; 2],
+        /// LQR state weight.
+        pub Q: Vec<Vec<f64>>,
+        /// LQR input weight.
+        pub R: Vec<Vec<f64>>,
+        /// A published terminal gain to compare with.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub K_target: Option<Vec<Vec<f64>>>,
     }
 }
 

@@ -40,8 +40,12 @@ impl TargetQp {
             Vec::with_capacity(rows * n),
         );
         // the columns of B and A, contiguous for the row products
-        let bc: Vec<f64> = (0..m).flat_map(|j| (0..n).map(move |i| b[(i, j)])).collect();
-        let ac: Vec<f64> = (0..n).flat_map(|j| (0..n).map(move |i| a[(i, j)])).collect();
+        let bc: Vec<f64> = (0..m)
+            .flat_map(|j| (0..n).map(move |i| b[(i, j)]))
+            .collect();
+        let ac: Vec<f64> = (0..n)
+            .flat_map(|j| (0..n).map(move |i| a[(i, j)]))
+            .collect();
         let dot = |h: &[f64], c: &[f64]| h.iter().zip(c).map(|(x, y)| x * y).sum::<f64>();
         for (h, gi) in t.halfspaces() {
             g.extend(bc.chunks_exact(n).map(|c| dot(h, c)));

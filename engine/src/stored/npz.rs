@@ -378,7 +378,10 @@ impl StoredController {
             ("targets_A", ta),
             ("targets_b", tb),
             ("targets_offsets", to),
-            ("seconds", Array::f64s(vec![seconds.len()], seconds.iter().copied())),
+            (
+                "seconds",
+                Array::f64s(vec![seconds.len()], seconds.iter().copied()),
+            ),
             (
                 "metadata",
                 Array {
