@@ -448,12 +448,8 @@ fn build(
     progress: Option<Py<PyAny>>,
     time_budget_s: Option<f64>,
 ) -> PyResult<Design> {
-    if let Some(t) = time_budget_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
-        return Err(value(
-            "time_budget_s",
-            format!("{t}: must be a positive number of seconds"),
-        ));
-    }
+    stmpc_engine::family::check_time_budget("time_budget_s", time_budget_s)
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
     let mut prog = PyProgress {
         callback: progress,
         error: None,

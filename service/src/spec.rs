@@ -128,12 +128,8 @@ impl DesignSpec {
                 }
                 _ => unprocessable("settings", e.to_string()),
             })?;
-        if let Some(t) = self.time_budget_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
-            return Err(unprocessable(
-                "time_budget_s",
-                format!("{t}: must be a positive, finite number of seconds"),
-            ));
-        }
+        stmpc_engine::family::check_time_budget("time_budget_s", self.time_budget_s)
+            .map_err(|e| unprocessable("time_budget_s", e.to_string()))?;
         Ok(())
     }
 }

@@ -63,7 +63,7 @@ pub use driver::{
 pub use inner::{InnerApproximation, Reference, VolumeEstimate};
 pub use lifted::pre_lifted;
 pub use planar::PlanarPre;
-pub use settings::{FamilySettings, InnerMode, PreMethod, MAX_VOLUME_SAMPLES};
+pub use settings::{check_time_budget, FamilySettings, InnerMode, PreMethod, MAX_VOLUME_SAMPLES};
 pub use status::{Budget, FamilyFailure, FamilyStatus};
 
 use crate::Result;

@@ -177,6 +177,31 @@ impl Default for FamilySettings {
     }
 }
 
+/// The rule on a wall-time budget ([`FamilySettings::time_budget_s`], and the run limits
+/// of the service and of Python that become it): `None`, or a positive, finite number of
+/// seconds.
+///
+/// ```
+/// use stmpc_engine::family::check_time_budget;
+/// assert!(check_time_budget("t", Some(2.5)).is_ok() && check_time_budget("t", None).is_ok());
+/// for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+///     assert!(check_time_budget("t", Some(bad)).is_err());
+/// }
+/// ```
+///
+/// # Errors
+/// [`EngineError::InvalidSetting`] naming `what`.
+pub fn check_time_budget(what: &'static str, seconds: Option<f64>) -> Result<()> {
+    match seconds.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        Some(t) => Err(EngineError::InvalidSetting {
+            what,
+            value: t,
+            reason: "must be a positive, finite number of seconds",
+        }),
+        None => Ok(()),
+    }
+}
+
 /// The largest [`FamilySettings::volume_samples`] accepted (bounds the time of a volume
 /// estimate up front).
 pub const MAX_VOLUME_SAMPLES: usize = 10_000_000;
@@ -316,13 +341,7 @@ impl FamilySettings {
                 reason: "needs family.facet_budget (the inner approximations that replace a set over the vertex budget are bounded by facets)",
             });
         }
-        if let Some(t) = self.time_budget_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
-            return Err(EngineError::InvalidSetting {
-                what: "family.time_budget_s",
-                value: t,
-                reason: "must be a positive, finite number of seconds",
-            });
-        }
+        check_time_budget("family.time_budget_s", self.time_budget_s)?;
         let delta = self.disturbance_margin;
         if !(delta.is_finite() && delta >= 0.0) {
             return Err(EngineError::InvalidSetting {
