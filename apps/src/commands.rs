@@ -267,6 +267,7 @@ pub fn family(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<
     create_dir(out)?;
     let pb = bar(cli.quiet || cli.json, s.family.max_sets);
     // the bar draws only on a terminal; elsewhere (a log file, CI) a line per set
+    let draws = !(cli.quiet || cli.json) && std::io::stderr().is_terminal();
     let log_lines = !(cli.quiet || cli.json || std::io::stderr().is_terminal());
     pb.set_style(
         ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} {elapsed}")
@@ -294,7 +295,8 @@ pub fn family(cli: &Global, system: &Path, certify: bool, out: &Path) -> Result<
                 eprintln!("T^{}: {} facets ({:.2} s)", p.index, p.facets, p.elapsed);
             }
         },
-        Some(&mut on_stage),
+        // the stages only where the bar draws them (they cost a thread per step)
+        draws.then_some(&mut on_stage as &mut dyn FnMut(&_)),
     )?;
     pb.finish_and_clear();
     warn_unreached(&r.unreached_points, r.n_sets, &status_name(&r.status));
