@@ -21,14 +21,18 @@
 //!   vertex whose witness does not pass (or whose input is outside `U`) is decided by
 //!   the reference LP.
 //!
+//! The passes over every vertex and every row (`Tˡ ⊆ X`, the nesting, the vertex
+//! residual, the fixed point, and the `Pre` witness's slack) are the hand-written scans
+//! of module `kernel` in 2, 3 and 4 dimensions: the same terms and results as the
+//! library loops, which the other dimensions use.
+//!
 //! Every set is checked in parallel, and the vertices of a set in parallel within it.
 
-use super::SetChecks;
+use super::{kernel, SetChecks};
 use crate::family::Family;
 use crate::system::LtiSystem;
 use crate::Result;
 use rayon::prelude::*;
-use std::collections::HashMap;
 use stmpc_geometry::lp::{maximize, DenseRows, LpBackend, LpStatus};
 use stmpc_geometry::ops::vertices::vertices_fine_as_given;
 use stmpc_geometry::{HPolytope, Support, Tolerance};
@@ -47,15 +51,6 @@ pub(super) fn vertex_margin(vertices: &[Vec<f64>], outer: &HPolytope) -> f64 {
     vertices
         .iter()
         .map(|v| outer.max_violation(v))
-        .fold(f64::NEG_INFINITY, f64::max)
-}
-
-/// [`vertex_margin`] from [`supports`] (the walk around a polygon in 2-D).
-pub(super) fn support_margin(vertices: &[Vec<f64>], outer: &HPolytope) -> f64 {
-    supports(vertices, outer)
-        .iter()
-        .zip(outer.b())
-        .map(|(h, b)| h - b)
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
@@ -134,18 +129,29 @@ pub(super) fn robust_margin<D: Support + ?Sized>(
     tolerance: f64,
     tol: &Tolerance,
 ) -> Result<f64> {
-    let mut rows: HashMap<Vec<u64>, f64> = HashMap::with_capacity(targets.n_rows());
-    for (a, b) in targets.halfspaces() {
-        let key: Vec<u64> = a.iter().map(|x| x.to_bits()).collect();
-        let e = rows.entry(key).or_insert(f64::INFINITY);
-        *e = e.min(b);
-    }
+    // the rows of T̃ sorted by their bits (equal rows by offset): the smallest offset of
+    // T̃ under a row of T is the first of its run
+    let by_bits = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .map(|x| x.to_bits())
+            .cmp(b.iter().map(|x| x.to_bits()))
+    };
+    let mut order: Vec<usize> = (0..targets.n_rows()).collect();
+    order.sort_by(|&i, &j| {
+        by_bits(targets.row(i), targets.row(j)).then(targets.b()[i].total_cmp(&targets.b()[j]))
+    });
+    let tightest = |a: &[f64]| -> Option<f64> {
+        let at = order.partition_point(|&i| by_bits(targets.row(i), a).is_lt());
+        order
+            .get(at)
+            .filter(|&&i| by_bits(targets.row(i), a).is_eq())
+            .map(|&i| targets.b()[i])
+    };
     let mut vertex_supports: Option<Vec<f64>> = None;
     let mut worst = f64::NEG_INFINITY;
     for (i, (a, b)) in t.halfspaces().enumerate() {
-        let key: Vec<u64> = a.iter().map(|x| x.to_bits()).collect();
         let hd = d.support_value(a)?;
-        let bound = rows.get(&key).map(|&bt| bt + hd - b);
+        let bound = tightest(a).map(|bt| bt + hd - b);
         let margin = match bound {
             // the bound decides a pass; a row beyond the tolerance (a row of T̃ that
             // other rows make redundant) takes the support itself, so that the verdict
@@ -333,23 +339,13 @@ impl<'a> PreProblem<'a> {
                 .zip(&c[..k])
                 .map(|(g, c)| g - c * u)
                 .fold(self.cap, f64::min);
-            let (mut slack, mut lowest) = (self.cap, usize::MAX);
-            for (i, ((gi, ha), hb)) in b
-                .iter()
-                .zip(self.ha.chunks_exact(n))
-                .zip(&self.hb)
-                .enumerate()
-            {
-                let t = (gi - dot(ha, v)) - hb * u;
-                if t < slack {
-                    (slack, lowest) = (t, i);
-                }
-            }
+            let slack = self.pass(v, u);
             if slack >= relaxed {
                 *warm = active.map(|j| rows.get(j).copied().unwrap_or(usize::MAX));
                 let inside_u = self.sys.u_set().max_violation(&[u]) <= self.input_tolerance;
                 return (inside_u && -slack <= state_tolerance).then_some(-slack);
             }
+            let lowest = self.first_row(v, u, slack);
             if k == rows.len() || rows[..k].contains(&lowest) {
                 return None;
             }
@@ -357,6 +353,43 @@ impl<'a> PreProblem<'a> {
             k += 1;
         }
         None
+    }
+
+    /// `min(cap, minᵢ ((gᵢ − hᵢA·v) − hᵢB·u))` over the target's rows (`m = 1`): the
+    /// hand-written [`kernel`] scan in 2, 3 and 4 dimensions, the library loop
+    /// ([`PreProblem::library_pass`]) in others (the same terms, the same result).
+    fn pass(&self, v: &[f64], u: f64) -> f64 {
+        kernel::slack_pass(&self.ha, &self.hb, self.target.b(), (v, u), self.cap)
+            .unwrap_or_else(|| self.library_pass(v, u).0)
+    }
+
+    /// The first row whose term of [`PreProblem::pass`] is `slack` when `slack` is below
+    /// the cap (`usize::MAX` otherwise): the library loop's row of the smallest slack.
+    fn first_row(&self, v: &[f64], u: f64, slack: f64) -> usize {
+        if slack >= self.cap || slack.is_nan() {
+            return usize::MAX;
+        }
+        kernel::slack_first(&self.ha, &self.hb, self.target.b(), (v, u), slack)
+            .map_or_else(|| self.library_pass(v, u).1, |i| i.unwrap_or(usize::MAX))
+    }
+
+    /// The smallest slack of [`PreProblem::pass`] and the first row attaining it
+    /// (`usize::MAX` when no row is below the cap), by every row in order.
+    fn library_pass(&self, v: &[f64], u: f64) -> (f64, usize) {
+        let (n, b) = (self.sys.n(), self.target.b());
+        let (mut slack, mut lowest) = (self.cap, usize::MAX);
+        for (i, ((gi, ha), hb)) in b
+            .iter()
+            .zip(self.ha.chunks_exact(n))
+            .zip(&self.hb)
+            .enumerate()
+        {
+            let t = (gi - dot(ha, v)) - hb * u;
+            if t < slack {
+                (slack, lowest) = (t, i);
+            }
+        }
+        (slack, lowest)
     }
 
     /// An input by the crate's dense simplex on the LP in `(u, s)`.
@@ -535,8 +568,8 @@ pub(super) fn check_set(
         cap,
     } = bounds;
     let (t, prev, targets) = (&family.sets[l], &family.sets[l - 1], &family.targets[l - 1]);
-    let state = vertex_margin(vertices, sys.x_set());
-    let nesting = support_margin(prev_vertices, t);
+    let state = kernel::margin(vertices, sys.x_set());
+    let nesting = kernel::margin(prev_vertices, t);
     let robust = robust_margin(targets, sys.disturbance(), prev, state_tolerance, tol)?;
     let problem = PreProblem::new(sys, targets, cap, input_tolerance, tol);
     let margins: Vec<Result<f64>> = vertices
@@ -558,10 +591,7 @@ pub(super) fn check_set(
         nesting: Some(nesting),
         robust: Some(robust),
         pre: Some((pre.0, vertices.get(pre.1).cloned().unwrap_or_default())),
-        residual: vertices
-            .iter()
-            .map(|v| t.max_violation(v))
-            .fold(f64::NEG_INFINITY, f64::max),
+        residual: kernel::margin(vertices, t),
         vertices: vertices.len(),
     })
 }

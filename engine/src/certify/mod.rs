@@ -91,6 +91,7 @@ use stmpc_geometry::{HPolytope, LinearMap, MinkowskiSum, Tolerance};
 
 mod exact;
 mod fast;
+mod kernel;
 
 pub use exact::{ExactMargin, MAX_EXACT_WORK};
 
@@ -600,7 +601,7 @@ fn run_checks(
                 _ => return check_set(sys, family, l, tol),
             };
             if l == 0 {
-                return Ok(SetChecks::state_only(fast::vertex_margin(own, sys.x_set())));
+                return Ok(SetChecks::state_only(kernel::margin(own, sys.x_set())));
             }
             match &all[l - 1] {
                 Ok(prev) => fast::check_set(sys, family, l, (own, prev), bounds, tol),
@@ -937,7 +938,7 @@ fn check_status(c: &mut Certificate, family: &Family, last_vertices: Option<&[Ve
         ),
         FamilyStatus::Converged => {
             let margin = match last_vertices {
-                Some(v) => Ok(fast::vertex_margin(v, &family.sets[n - 1])),
+                Some(v) => Ok(kernel::margin(v, &family.sets[n - 1])),
                 None => containment_margin(&family.sets[n], &family.sets[n - 1]),
             };
             match margin {
