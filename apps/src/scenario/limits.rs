@@ -306,7 +306,13 @@ pub fn read_input_bytes(path: &Path, limits: &Limits, per_byte: f64) -> Result<V
             human(limits.memory_bytes())
         );
     }
-    let mut buf = Vec::new();
+    // the file's size as the buffer's (one allocation, no copies as it grows)
+    let size = if meta.is_file() {
+        meta.len().min(cap)
+    } else {
+        0
+    };
+    let mut buf = Vec::with_capacity(usize::try_from(size).unwrap_or(0).saturating_add(1));
     file.take(cap.saturating_add(1))
         .read_to_end(&mut buf)
         .with_context(|| format!("reading {}", path.display()))?;

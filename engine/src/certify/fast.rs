@@ -129,23 +129,24 @@ pub(super) fn robust_margin<D: Support + ?Sized>(
     tolerance: f64,
     tol: &Tolerance,
 ) -> Result<f64> {
-    // the rows of T̃ sorted by their bits (equal rows by offset): the smallest offset of
-    // T̃ under a row of T is the first of its run
-    let by_bits = |a: &[f64], b: &[f64]| {
-        a.iter()
-            .map(|x| x.to_bits())
-            .cmp(b.iter().map(|x| x.to_bits()))
-    };
-    let mut order: Vec<usize> = (0..targets.n_rows()).collect();
-    order.sort_by(|&i, &j| {
-        by_bits(targets.row(i), targets.row(j)).then(targets.b()[i].total_cmp(&targets.b()[j]))
+    // the rows of T̃ sorted by a digest of their bits, equal digests by offset: of the
+    // rows equal to a row of T, the first found has the smallest offset
+    let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+    let mut order: Vec<(u64, usize)> = (0..targets.n_rows())
+        .map(|i| (bits_digest(targets.row(i)), i))
+        .collect();
+    order.sort_unstable_by(|x, y| {
+        x.0.cmp(&y.0)
+            .then(targets.b()[x.1].total_cmp(&targets.b()[y.1]))
     });
     let tightest = |a: &[f64]| -> Option<f64> {
-        let at = order.partition_point(|&i| by_bits(targets.row(i), a).is_lt());
-        order
-            .get(at)
-            .filter(|&&i| by_bits(targets.row(i), a).is_eq())
-            .map(|&i| targets.b()[i])
+        let key = bits_digest(a);
+        let at = order.partition_point(|x| x.0 < key);
+        order[at..]
+            .iter()
+            .take_while(|x| x.0 == key)
+            .find(|x| same(targets.row(x.1), a))
+            .map(|x| targets.b()[x.1])
     };
     let mut vertex_supports: Option<Vec<f64>> = None;
     let mut worst = f64::NEG_INFINITY;
@@ -167,6 +168,13 @@ pub(super) fn robust_margin<D: Support + ?Sized>(
         worst = worst.max(margin);
     }
     Ok(worst)
+}
+
+/// A digest of the bits of `a` (FNV-1a over the words): equal rows have equal digests.
+fn bits_digest(a: &[f64]) -> u64 {
+    a.iter().fold(0xcbf2_9ce4_8422_2325, |h, x| {
+        (h ^ x.to_bits()).wrapping_mul(0x0000_0100_0000_01b3)
+    })
 }
 
 /// The `Pre` problem of one set: `max_{u ∈ U} min(cap, minᵢ (gᵢ − hᵢ·(A v + B u)))` over

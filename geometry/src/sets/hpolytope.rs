@@ -287,14 +287,111 @@ pub fn dot_product(a: &[f64], b: &[f64]) -> f64 {
     }
 }
 
-#[derive(Serialize, Deserialize)]
+#[derive(Serialize)]
 struct HRepJson {
     #[serde(rename = "A")]
     a: Vec<Vec<f64>>,
     b: Vec<f64>,
     /// Needed when there are no rows (`ℝⁿ`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none")]
     dim: Option<usize>,
+}
+
+/// What [`HPolytope`] reads: the fields of [`HRepJson`], the rows of `A` read into one
+/// row-major buffer.
+#[derive(Deserialize)]
+struct HRepJsonIn {
+    #[serde(rename = "A")]
+    a: FlatRows,
+    b: Vec<f64>,
+    #[serde(default)]
+    dim: Option<usize>,
+}
+
+/// The rows of a matrix read into one buffer (no allocation per row), with the length of
+/// the first row and the first row of another length, for the checks of
+/// [`HPolytope::from_halfspaces`].
+#[derive(Default)]
+struct FlatRows {
+    values: Vec<f64>,
+    rows: usize,
+    width: usize,
+    /// The length of the first row whose length is not `width`.
+    ragged: Option<usize>,
+}
+
+impl FlatRows {
+    /// [`HPolytope::from_halfspaces`] of these rows and `b`: the same checks in the same
+    /// order, the same polytope.
+    fn polytope(&self, b: &[f64]) -> Result<HPolytope> {
+        check_dim("b length vs number of rows of A", self.rows, b.len())?;
+        if self.width == 0 {
+            return Err(GeometryError::ZeroDimension {
+                what: "A (no rows or empty rows; use from_rows_dim)",
+            });
+        }
+        if let Some(len) = self.ragged {
+            check_dim("row length of A", self.width, len)?;
+        }
+        let n = self.width;
+        HPolytope::from_fn(n, self.rows, |i, j| self.values[i * n + j], b)
+    }
+}
+
+impl<'de> Deserialize<'de> for FlatRows {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct Rows;
+        impl<'de> serde::de::Visitor<'de> for Rows {
+            type Value = FlatRows;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a list of rows (lists of numbers)")
+            }
+            fn visit_seq<S: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: S,
+            ) -> std::result::Result<FlatRows, S::Error> {
+                let mut out = FlatRows::default();
+                while let Some(len) = seq.next_element_seed(Row(&mut out.values))? {
+                    if out.rows == 0 {
+                        out.width = len;
+                    } else if len != out.width && out.ragged.is_none() {
+                        out.ragged = Some(len);
+                    }
+                    out.rows += 1;
+                }
+                Ok(out)
+            }
+        }
+        d.deserialize_seq(Rows)
+    }
+}
+
+/// One row, appended to the buffer; its value is the row's length.
+struct Row<'a>(&'a mut Vec<f64>);
+
+impl<'de> serde::de::DeserializeSeed<'de> for Row<'_> {
+    type Value = usize;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> std::result::Result<usize, D::Error> {
+        d.deserialize_seq(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for Row<'_> {
+    type Value = usize;
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a row (a list of numbers)")
+    }
+    fn visit_seq<S: serde::de::SeqAccess<'de>>(
+        self,
+        mut seq: S,
+    ) -> std::result::Result<usize, S::Error> {
+        let mut len = 0;
+        while let Some(x) = seq.next_element::<f64>()? {
+            self.0.push(x);
+            len += 1;
+        }
+        Ok(len)
+    }
 }
 
 impl Serialize for HPolytope {
@@ -311,10 +408,10 @@ impl Serialize for HPolytope {
 
 impl<'de> Deserialize<'de> for HPolytope {
     fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
-        let j = HRepJson::deserialize(d)?;
-        let res = match (j.a.is_empty(), j.dim) {
+        let j = HRepJsonIn::deserialize(d)?;
+        let res = match (j.a.rows == 0, j.dim) {
             (true, Some(n)) => HPolytope::universe(n),
-            _ => HPolytope::from_halfspaces(&j.a, &j.b),
+            _ => j.a.polytope(&j.b),
         };
         res.map_err(serde::de::Error::custom)
     }
@@ -323,6 +420,53 @@ impl<'de> Deserialize<'de> for HPolytope {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Reading JSON gives what `from_halfspaces` gives on the same rows: the same
+    /// polytope, bit for bit, or the same error (rows of unequal length, no columns, a
+    /// `b` of another length), and `ℝⁿ` from no rows with `dim`.
+    #[test]
+    fn json_reads_like_from_halfspaces() {
+        let cases: Vec<(Vec<Vec<f64>>, Vec<f64>)> = vec![
+            (
+                vec![vec![2.0, 0.0], vec![0.6, 0.8], vec![-1.0, -1.0]],
+                vec![4.0, 1.0, 3.0],
+            ),
+            (
+                vec![vec![1.0, 0.0, 0.0], vec![0.0, 0.0, 0.0]],
+                vec![1.0, 2.0],
+            ),
+            (vec![vec![1.0, 0.0], vec![1.0]], vec![1.0, 1.0]),
+            (
+                vec![vec![1.0, 0.0], vec![1.0, 0.0, 2.0], vec![1.0]],
+                vec![1.0, 1.0, 1.0],
+            ),
+            (vec![vec![], vec![]], vec![1.0, 1.0]),
+            (vec![vec![1.0, 0.0]], vec![1.0, 1.0]),
+            (vec![], vec![]),
+            (vec![vec![0.0, 0.0]], vec![-1.0]),
+        ];
+        for (a, b) in cases {
+            let text = serde_json::json!({ "A": a, "b": b }).to_string();
+            let read: std::result::Result<HPolytope, _> = serde_json::from_str(&text);
+            match (read, HPolytope::from_halfspaces(&a, &b)) {
+                (Ok(r), Ok(p)) => {
+                    assert_eq!(r.rows_flat(), p.rows_flat(), "{text}");
+                    assert_eq!(r.b(), p.b(), "{text}");
+                    assert_eq!(r.dim(), p.dim(), "{text}");
+                }
+                (Err(r), Err(p)) => {
+                    // serde_json adds the position
+                    assert!(
+                        r.to_string().starts_with(&p.to_string()),
+                        "{text}: {r} vs {p}"
+                    );
+                }
+                (r, p) => panic!("{text}: read {r:?}, from_halfspaces {p:?}"),
+            }
+        }
+        let universe: HPolytope = serde_json::from_str(r#"{"A": [], "b": [], "dim": 3}"#).unwrap();
+        assert_eq!((universe.dim(), universe.n_rows()), (3, 0));
+    }
 
     #[test]
     fn rows_are_normalised_and_zero_rows_handled() {
