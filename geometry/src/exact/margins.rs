@@ -245,7 +245,7 @@ impl ExactVertices {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use num_traits::Zero;
+    use num_traits::{Signed, Zero};
 
     #[test]
     fn support_is_exact() {
@@ -265,6 +265,44 @@ mod tests {
         assert!(support_exact(&[], &[1.0]).is_err());
         assert!(support_exact(&pts, &[1.0]).is_err());
         assert!(support_exact(&pts, &[1.0, f64::NAN]).is_err());
+    }
+
+    /// The filters keep a point whose `f64` value lies below another's by less than its
+    /// rounding error: with the error terms of [`dot_bracket`] and
+    /// [`ExactPolytope::slack_f64`] dropped (the brackets' relative room alone), the
+    /// points below would be skipped and both answers would be wrong.
+    #[test]
+    fn the_filters_keep_points_within_their_rounding_error() {
+        let rat = |x: f64| BigRational::from_float(x).unwrap();
+        let exact = |c: &[f64], p: &[f64]| -> BigRational {
+            c.iter().zip(p).map(|(a, x)| rat(*a) * rat(*x)).sum()
+        };
+        // support: exactly c·p₁ > c·p₂, in f64 c·p₁ < c·p₂ by 5.7e−14 (the values are
+        // 2.2e−11, the bracket ends' relative room 1e−26)
+        let c = [0.501062013460999, -0.8138022776087832];
+        let p1 = [668.5453627537998, 411.62662573973074];
+        let p2 = [669.1762022177421, 412.0150366605042];
+        assert!(exact(&c, &p1) > exact(&c, &p2));
+        let float = |p: &[f64]| 0.0 + c[0] * p[0] + c[1] * p[1];
+        assert!(float(&p2) - float(&p1) > 5e-14);
+        let pts = [
+            ExactPoint::from_f64(&p1).unwrap(),
+            ExactPoint::from_f64(&p2).unwrap(),
+        ];
+        assert_eq!(support_exact(&pts, &c).unwrap(), (exact(&c, &p1), 0));
+        // margin: p lies outside a·x ≤ b by 9.1e−16 exactly, while the f64 slack says
+        // inside by 5.3e−15; the origin lies on −x₁ ≤ 0, in f64 and exactly
+        let (a, b) = ([0.9490210452984823, 0.6840770978232318], 100.2483435044737);
+        let p = [91.08104425755604, 20.188536818782993];
+        let outside = exact(&a, &p) - rat(b);
+        assert!(outside.is_positive());
+        assert!(b - a[0] * p[0] - a[1] * p[1] > 5e-15);
+        let q = ExactPolytope::from_halfspaces(&[a.to_vec(), vec![-1.0, 0.0]], &[b, 0.0]).unwrap();
+        let pts = [
+            ExactPoint::from_f64(&p).unwrap(),
+            ExactPoint::from_f64(&[0.0, 0.0]).unwrap(),
+        ];
+        assert_eq!(max_violation_exact(&q, &pts).unwrap(), outside);
     }
 
     #[test]
