@@ -17,6 +17,14 @@ pub enum ServiceError {
         /// What SQLite said.
         source: rusqlite::Error,
     },
+    /// The database file is one the service cannot use.
+    #[error("database {path}: {problem}")]
+    DatabaseUnusable {
+        /// The database file.
+        path: String,
+        /// What is wrong with it.
+        problem: DatabaseProblem,
+    },
     /// A file the service reads (the token file).
     #[error("{path}: {source}")]
     File {
@@ -66,6 +74,45 @@ pub enum ServiceError {
         url: String,
         /// The timeout.
         seconds: f64,
+    },
+}
+
+/// Why a database file cannot serve ([`ServiceError::DatabaseUnusable`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum DatabaseProblem {
+    /// The path names a directory.
+    #[error("a directory, not a database file")]
+    Directory,
+    /// The path is `:memory:` (or empty): the readers could not see the writer's data.
+    #[error(
+        "an in-memory database: the readers open the file on connections of their own, give a file"
+    )]
+    InMemory,
+    /// SQLite opened the file read-only (its permissions, its file system, or a
+    /// `mode=ro` URI).
+    #[error("read-only: the service writes its jobs, checkpoints and families there")]
+    ReadOnly,
+    /// The file refused write-ahead logging (the journal mode it kept instead).
+    #[error("journal mode {mode:?} instead of \"wal\": readers would wait for the writer")]
+    NoWal {
+        /// The journal mode SQLite answered.
+        mode: String,
+    },
+    /// `PRAGMA user_version` names a schema this server does not read.
+    #[error("schema version {found}; this server reads version {expected}")]
+    SchemaVersion {
+        /// The file's version.
+        found: i64,
+        /// [`crate::store::SCHEMA_VERSION`].
+        expected: i64,
+    },
+    /// A table of the schema lacks columns (a database of another program).
+    #[error("table {table} lacks the columns {missing:?}: not a database of this service")]
+    MissingColumns {
+        /// The table.
+        table: &'static str,
+        /// The columns it lacks.
+        missing: Vec<&'static str>,
     },
 }
 

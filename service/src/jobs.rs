@@ -8,8 +8,7 @@ use crate::metrics::Metrics;
 use crate::spec::{content_hash, from_json, DesignSpec, JobLimits};
 use crate::store::{CheckpointRow, Store};
 use serde::Serialize;
-use std::collections::{HashMap, VecDeque};
-use std::path::PathBuf;
+use std::collections::{HashMap, HashSet, VecDeque};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use stmpc_engine::certify::Method;
@@ -86,14 +85,18 @@ struct Active {
     /// (the terminal set, the family's steps: [`stmpc_engine::family::FamilySettings::stop`]).
     running: HashMap<String, Arc<AtomicBool>>,
     queue: VecDeque<String>,
+    /// Jobs admitted whose row is being written: they count against the capacity and
+    /// join the queue once the row is committed.
+    pending: HashSet<String>,
 }
 
-/// The queue, the workers' shared state and the metrics.
+/// The queue, the workers' shared state and the metrics. The lock of the in-memory
+/// state is never held across a database call.
 pub struct Jobs {
     active: Mutex<Active>,
     wake: Condvar,
     capacity: usize,
-    db: PathBuf,
+    store: Arc<Store>,
     limits: JobLimits,
     shutdown: AtomicBool,
     crash_after: CrashAfter,
@@ -107,18 +110,24 @@ fn lock(m: &Mutex<Active>) -> MutexGuard<'_, Active> {
 }
 
 impl Jobs {
-    /// A queue of `capacity` jobs on the database `db`.
-    pub fn new(db: PathBuf, capacity: usize, limits: JobLimits, crash_after: CrashAfter) -> Self {
+    /// A queue of `capacity` jobs on the database `store`.
+    pub fn new(
+        store: Arc<Store>,
+        capacity: usize,
+        limits: JobLimits,
+        crash_after: CrashAfter,
+    ) -> Self {
         Jobs {
             active: Mutex::new(Active {
                 by_hash: HashMap::new(),
                 progress: HashMap::new(),
                 running: HashMap::new(),
                 queue: VecDeque::new(),
+                pending: HashSet::new(),
             }),
             wake: Condvar::new(),
             capacity,
-            db,
+            store,
             limits,
             shutdown: AtomicBool::new(false),
             crash_after,
@@ -143,46 +152,95 @@ impl Jobs {
     }
 
     /// Submits a design: the stored family if there is one, the job already computing
-    /// it, or a new queued job (unless the queue is full). One submission at a time
-    /// passes this point, so identical concurrent submissions start one job.
+    /// it, or a new queued job (unless the queue is full). The admission is decided under
+    /// the lock of the in-memory state, so identical concurrent submissions start one
+    /// job; the job's row is written after it, and the job queued once the row is
+    /// committed.
     ///
     /// # Errors
     /// [`ServiceError::Database`].
-    pub fn submit(&self, store: &Store, spec: &DesignSpec) -> Result<Submitted, ServiceError> {
+    pub fn submit(&self, spec: &DesignSpec) -> Result<Submitted, ServiceError> {
         let hash = content_hash(spec);
-        let mut a = lock(&self.active);
-        if store.has_family(&hash)? {
+        if self.store.has_family(&hash)? {
             return Ok(Submitted::Cached { hash });
         }
-        if let Some(id) = a.by_hash.get(&hash) {
-            self.metrics.deduplicated.fetch_add(1, Ordering::Relaxed);
-            return Ok(Submitted::Job {
-                id: id.clone(),
-                hash,
-                deduplicated: true,
-            });
-        }
-        if a.queue.len() >= self.capacity {
-            self.metrics.rejected_full.fetch_add(1, Ordering::Relaxed);
-            return Ok(Submitted::QueueFull {
-                capacity: self.capacity,
-            });
-        }
-        let id = self.new_id(&hash);
         let text = serde_json::to_string(spec).map_err(|e| ServiceError::Config {
             field: "spec",
             message: e.to_string(),
         })?;
-        store.insert_job(&id, &hash, &text)?;
-        self.enqueue(&mut a, &id, &hash, spec.settings.family.max_sets, 0);
-        Ok(Submitted::Job {
-            id,
-            hash,
-            deduplicated: false,
+        let id = self.new_id(&hash);
+        let max_sets = spec.settings.family.max_sets;
+        if let Some(early) = self.admit(&id, &hash, max_sets) {
+            return Ok(early);
+        }
+        // a job of this design that finished between the first look and the admission
+        // has stored its family before it left `by_hash`: look again
+        let written = self.store.has_family(&hash).and_then(|stored| {
+            if stored {
+                return Ok(false);
+            }
+            self.store.insert_job(&id, &hash, &text).map(|_| true)
+        });
+        let mut a = lock(&self.active);
+        if a.pending.remove(&id) {
+            if matches!(written, Ok(true)) {
+                a.queue.push_back(id.clone());
+                self.wake.notify_one();
+            } else {
+                a.by_hash.remove(&hash);
+                a.progress.remove(&id);
+            }
+            drop(a);
+        } else {
+            // cancelled while its row was written ([`Jobs::cancel`]): the row says so
+            // before the progress channel goes
+            drop(a);
+            let marked = match written {
+                Ok(true) => {
+                    self.store
+                        .update_job(&id, "cancelled", "cancelled", 0, Some("cancelled"))
+                }
+                _ => Ok(()),
+            };
+            lock(&self.active).progress.remove(&id);
+            marked?;
+        }
+        Ok(if written? {
+            Submitted::Job {
+                id,
+                hash,
+                deduplicated: false,
+            }
+        } else {
+            Submitted::Cached { hash }
         })
     }
 
-    fn enqueue(&self, a: &mut Active, id: &str, hash: &str, max_sets: usize, done: usize) {
+    /// Admits a new job `id` of `hash` under the lock (`None`: admitted, pending), or
+    /// answers with the job already under way or a full queue.
+    fn admit(&self, id: &str, hash: &str, max_sets: usize) -> Option<Submitted> {
+        let mut a = lock(&self.active);
+        if let Some(id) = a.by_hash.get(hash) {
+            self.metrics.deduplicated.fetch_add(1, Ordering::Relaxed);
+            return Some(Submitted::Job {
+                id: id.clone(),
+                hash: hash.to_string(),
+                deduplicated: true,
+            });
+        }
+        if a.queue.len() + a.pending.len() >= self.capacity {
+            self.metrics.rejected_full.fetch_add(1, Ordering::Relaxed);
+            return Some(Submitted::QueueFull {
+                capacity: self.capacity,
+            });
+        }
+        self.track(&mut a, id, hash, max_sets, 0);
+        a.pending.insert(id.to_string());
+        None
+    }
+
+    /// Makes job `id` of `hash` known: its hash and its progress channel.
+    fn track(&self, a: &mut Active, id: &str, hash: &str, max_sets: usize, done: usize) {
         a.by_hash.insert(hash.to_string(), id.to_string());
         let (tx, _) = watch::channel(Progress {
             job: id.to_string(),
@@ -194,8 +252,6 @@ impl Jobs {
             error: None,
         });
         a.progress.insert(id.to_string(), tx);
-        a.queue.push_back(id.to_string());
-        self.wake.notify_one();
     }
 
     /// Queues again every job left `queued` or `running` by an earlier process (they
@@ -203,26 +259,38 @@ impl Jobs {
     ///
     /// # Errors
     /// [`ServiceError::Database`].
-    pub fn resume_unfinished(&self, store: &Store) -> Result<usize, ServiceError> {
-        let jobs = store.unfinished_jobs()?;
-        let mut a = lock(&self.active);
+    pub fn resume_unfinished(&self) -> Result<usize, ServiceError> {
+        let jobs = self.store.unfinished_jobs()?;
+        let mut found = Vec::with_capacity(jobs.len());
         for j in &jobs {
-            let max_sets = store
+            let max_sets = self
+                .store
                 .job_spec(&j.id)?
                 .and_then(|t| from_json::<DesignSpec>(t.as_bytes()).ok())
                 .map_or(0, |s| s.settings.family.max_sets);
+            found.push((j, max_sets));
+        }
+        let mut duplicates = Vec::new();
+        let mut a = lock(&self.active);
+        for (j, max_sets) in found {
             if a.by_hash.contains_key(&j.hash) {
                 // two unfinished jobs of one design (not written by this server): one runs
-                store.update_job(
-                    &j.id,
-                    "cancelled",
-                    "cancelled",
-                    j.sets_done,
-                    Some("duplicate"),
-                )?;
+                duplicates.push(j);
                 continue;
             }
-            self.enqueue(&mut a, &j.id, &j.hash, max_sets, j.sets_done);
+            self.track(&mut a, &j.id, &j.hash, max_sets, j.sets_done);
+            a.queue.push_back(j.id.clone());
+        }
+        self.wake.notify_all();
+        drop(a);
+        for j in duplicates {
+            self.store.update_job(
+                &j.id,
+                "cancelled",
+                "cancelled",
+                j.sets_done,
+                Some("duplicate"),
+            )?;
         }
         Ok(jobs.len())
     }
@@ -234,31 +302,46 @@ impl Jobs {
 
     /// Cancels a queued or running job; `false` if it is not active here. A running job
     /// stops within its current stage's next check (the terminal set's LPs, the
-    /// family's steps), not at the end of its set.
+    /// family's steps), not at the end of its set. A queued job reports `cancelled` at
+    /// once; its row says so when this returns.
     ///
     /// # Errors
     /// [`ServiceError::Database`].
-    pub fn cancel(&self, store: &Store, id: &str) -> Result<bool, ServiceError> {
+    pub fn cancel(&self, id: &str) -> Result<bool, ServiceError> {
         let mut a = lock(&self.active);
         let Some(tx) = a.progress.get(id).cloned() else {
             return Ok(false);
         };
-        if let Some(pos) = a.queue.iter().position(|q| q == id) {
-            a.queue.remove(pos);
-            let p = tx.borrow().clone();
-            a.by_hash.remove(&p.hash);
-            a.progress.remove(id);
-            store.update_job(id, "cancelled", "cancelled", p.sets_done, Some("cancelled"))?;
-            tx.send_replace(Progress {
-                state: "cancelled".into(),
-                stage: "cancelled".into(),
-                error: Some("cancelled".into()),
-                ..p
-            });
-        } else if let Some(flag) = a.running.get(id) {
-            flag.store(true, Ordering::SeqCst);
+        let pending = a.pending.remove(id);
+        let queued = a.queue.iter().position(|q| q == id);
+        if !pending && queued.is_none() {
+            if let Some(flag) = a.running.get(id) {
+                flag.store(true, Ordering::SeqCst);
+            }
+            return Ok(true);
         }
-        Ok(true)
+        if let Some(pos) = queued {
+            a.queue.remove(pos);
+        }
+        let p = tx.borrow().clone();
+        a.by_hash.remove(&p.hash);
+        drop(a);
+        tx.send_replace(Progress {
+            state: "cancelled".into(),
+            stage: "cancelled".into(),
+            error: Some("cancelled".into()),
+            ..p.clone()
+        });
+        if pending {
+            // [`Jobs::submit`] marks the row once written, then drops the channel
+            return Ok(true);
+        }
+        // the progress channel answers `cancelled` until the row does
+        let written =
+            self.store
+                .update_job(id, "cancelled", "cancelled", p.sets_done, Some("cancelled"));
+        lock(&self.active).progress.remove(id);
+        written.map(|_| true)
     }
 
     /// Stops the workers after their current job.
@@ -268,21 +351,20 @@ impl Jobs {
         self.wake.notify_all();
     }
 
-    /// Starts `n` worker threads (each with its own database connection).
+    /// Starts `n` worker threads (they share the store's write connection).
     ///
     /// # Errors
-    /// [`ServiceError::Database`] if a connection cannot be opened.
+    /// [`ServiceError::Config`] if a thread cannot be started.
     pub fn start_workers(
         self: &Arc<Self>,
         n: usize,
     ) -> Result<Vec<std::thread::JoinHandle<()>>, ServiceError> {
         (0..n)
             .map(|k| {
-                let store = Store::open(&self.db)?;
                 let jobs = Arc::clone(self);
                 std::thread::Builder::new()
                     .name(format!("stmpc-worker-{k}"))
-                    .spawn(move || jobs.worker(store))
+                    .spawn(move || jobs.worker())
                     .map_err(|e| ServiceError::Config {
                         field: "--workers",
                         message: format!("cannot start a worker thread: {e}"),
@@ -306,10 +388,11 @@ impl Jobs {
         }
     }
 
-    fn worker(&self, mut store: Store) {
+    fn worker(&self) {
+        let store = &*self.store;
         while let Some(id) = self.next() {
             self.metrics.computations.fetch_add(1, Ordering::Relaxed);
-            let outcome = self.run(&mut store, &id);
+            let outcome = self.run(store, &id);
             let Some(tx) = lock(&self.active).progress.get(&id).cloned() else {
                 continue;
             };
@@ -361,7 +444,7 @@ impl Jobs {
         None
     }
 
-    fn run(&self, store: &mut Store, id: &str) -> Result<Outcome, (&'static str, String)> {
+    fn run(&self, store: &Store, id: &str) -> Result<Outcome, (&'static str, String)> {
         let failed = |e: String| ("failed", e);
         let stop = JobStop {
             cancelled: lock(&self.active)
@@ -513,7 +596,7 @@ struct Hook<'a> {
     stop: &'a JobStop,
     last: f64,
     crashed: bool,
-    error: Option<ServiceError>,
+    error: Option<String>,
     /// A set was reported: the first report tells whether the engine used the
     /// checkpoints (it restarts at the last one) or ignored them (it restarts at `T¹`).
     started: bool,
@@ -535,13 +618,16 @@ impl progress::Progress for Hook<'_> {
             seconds: p.elapsed - self.last,
         };
         self.last = p.elapsed;
-        let written = self.store.checkpoint(self.hash, &row).and_then(|_| {
-            self.store
-                .update_job(self.id, "running", "family", p.index, None)
-        });
-        if let Err(e) = written {
-            self.error = Some(e);
-            return false;
+        match self.store.checkpoint_set(self.id, self.hash, &row) {
+            Ok(true) => {}
+            Ok(false) => {
+                self.error = Some("the job is missing from the database".into());
+                return false;
+            }
+            Err(e) => {
+                self.error = Some(e.to_string());
+                return false;
+            }
         }
         self.jobs.send(self.id, |q| q.sets_done = p.index);
         self.jobs

@@ -25,5 +25,5 @@ pub mod server;
 pub mod spec;
 pub mod store;
 
-pub use error::{ApiError, ServiceError};
+pub use error::{ApiError, DatabaseProblem, ServiceError};
 pub use server::{start, Running, ServerConfig};

@@ -12,7 +12,7 @@ use crate::spec::{
     from_json, is_canonical, validate_hash, validate_job_id, BodyFormat, DesignSpec, FleetSpec,
     JobLimits, Translator,
 };
-use crate::store::Store;
+use crate::store::{Store, DEFAULT_READERS};
 use axum::body::Bytes;
 use axum::extract::rejection::{BytesRejection, PathRejection, QueryRejection};
 use axum::extract::{DefaultBodyLimit, Path, Query, Request, State};
@@ -29,7 +29,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
-use std::sync::{Arc, Mutex, RwLock};
+use std::sync::{Arc, RwLock};
 
 /// Every route of the router: method and path (the OpenAPI document lists each).
 pub const ROUTES: &[(&str, &str)] = &[
@@ -68,13 +68,16 @@ pub struct ServerConfig {
     pub limits: JobLimits,
     /// Families kept in memory for fetches (each in both formats).
     pub cache_entries: usize,
+    /// Read-only database connections of the request handlers and the workers.
+    pub db_readers: usize,
     /// Fault injection for tests ([`CrashAfter`]); `None` in service.
     pub crash_after: CrashAfter,
 }
 
 impl ServerConfig {
     /// Loopback, port 7878, `stmpc.db`, 2 workers, no token, 64 queued jobs, 4 MiB
-    /// bodies, the default [`JobLimits`], 256 cached families.
+    /// bodies, the default [`JobLimits`], 256 cached families,
+    /// [`DEFAULT_READERS`] database readers.
     pub fn new(db: PathBuf) -> Self {
         ServerConfig {
             addr: SocketAddr::from(([127, 0, 0, 1], 7878)),
@@ -85,6 +88,7 @@ impl ServerConfig {
             body_limit: 4 << 20,
             limits: JobLimits::default(),
             cache_entries: 256,
+            db_readers: DEFAULT_READERS,
             crash_after: None,
         }
     }
@@ -98,6 +102,9 @@ impl ServerConfig {
         };
         if self.workers == 0 || self.workers > 256 {
             return bad("--workers", "must be 1 … 256");
+        }
+        if self.db_readers == 0 || self.db_readers > 64 {
+            return bad("db_readers", "must be 1 … 64");
         }
         if self.queue_capacity == 0 {
             return bad("queue_capacity", "must be ≥ 1");
@@ -171,7 +178,7 @@ type Cached = HashMap<(String, bool), Bytes>;
 
 struct App {
     jobs: Arc<Jobs>,
-    store: Mutex<Store>,
+    store: Arc<Store>,
     token: Option<[u8; 32]>,
     translator: Option<Arc<dyn Translator>>,
     limits: JobLimits,
@@ -180,19 +187,17 @@ struct App {
 }
 
 impl App {
-    /// Runs `f` on the server's database connection off the async threads.
+    /// Runs `f` on the store off the async threads (a read waits for a free reader,
+    /// a write for the write connection).
     async fn db<T: Send + 'static>(
         self: &Arc<Self>,
         f: impl FnOnce(&Store) -> Result<T, ServiceError> + Send + 'static,
     ) -> Result<T, ApiError> {
         let app = Arc::clone(self);
-        tokio::task::spawn_blocking(move || {
-            let store = app.store.lock().unwrap_or_else(|p| p.into_inner());
-            f(&store)
-        })
-        .await
-        .map_err(|e| ApiError::internal("database task", e))?
-        .map_err(|e| ApiError::internal("database", e))
+        tokio::task::spawn_blocking(move || f(&app.store))
+            .await
+            .map_err(|e| ApiError::internal("database task", e))?
+            .map_err(|e| ApiError::internal("database", e))
     }
 }
 
@@ -268,14 +273,14 @@ pub fn start(
     translator: Option<Arc<dyn Translator>>,
 ) -> Result<Running, ServiceError> {
     cfg.validate()?;
-    let store = Store::open(&cfg.db)?;
+    let store = Arc::new(Store::open(&cfg.db, cfg.db_readers)?);
     let jobs = Arc::new(Jobs::new(
-        cfg.db.clone(),
+        Arc::clone(&store),
         cfg.queue_capacity,
         cfg.limits,
         cfg.crash_after,
     ));
-    jobs.resume_unfinished(&store)?;
+    jobs.resume_unfinished()?;
     let workers = jobs.start_workers(cfg.workers)?;
     let addr_s = cfg.addr.to_string();
     let serve_err = |source| ServiceError::Serve {
@@ -287,7 +292,7 @@ pub fn start(
     let addr = listener.local_addr().map_err(serve_err)?;
     let app = Arc::new(App {
         jobs: Arc::clone(&jobs),
-        store: Mutex::new(store),
+        store,
         token: cfg.token.as_deref().map(digest),
         translator,
         limits: cfg.limits,
@@ -502,9 +507,8 @@ async fn submit_design(
         if a.in_memory(&hash) {
             return Ok(Submitted::Cached { hash });
         }
-        let store = a.store.lock().unwrap_or_else(|p| p.into_inner());
         a.jobs
-            .submit(&store, &spec)
+            .submit(&spec)
             .map_err(|e| ApiError::internal("database", e))
     })
     .await
@@ -538,10 +542,10 @@ async fn submit_fleet(
     let jobs = Arc::clone(&app.jobs);
     let classes = fleet.classes.clone();
     let submitted = app
-        .db(move |store| {
+        .db(move |_| {
             classes
                 .iter()
-                .map(|(name, spec)| Ok((name.clone(), jobs.submit(store, spec)?)))
+                .map(|(name, spec)| Ok((name.clone(), jobs.submit(spec)?)))
                 .collect::<Result<BTreeMap<_, _>, ServiceError>>()
         })
         .await?;
@@ -649,7 +653,7 @@ async fn cancel_job(
     validate_job_id("id", &id)?;
     let jobs = Arc::clone(&app.jobs);
     let key = id.clone();
-    let active = app.db(move |s| jobs.cancel(s, &key)).await?;
+    let active = app.db(move |_| jobs.cancel(&key)).await?;
     let p = progress_of(&app, id).await?;
     if !active && !p.finished() {
         return Err(ApiError::new(

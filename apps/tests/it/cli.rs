@@ -1483,6 +1483,49 @@ fn a_fleet_designed_by_the_server_runs_as_the_local_one() {
     let _ = std::fs::remove_dir_all(&base);
 }
 
+/// `stmpc serve` on a database it cannot use (a directory, a file that is not a
+/// database) exits 1 at once, naming the file and the problem; no panic.
+#[test]
+fn serve_refuses_a_database_it_cannot_use() {
+    let dir = std::env::temp_dir().join(format!("stmpc-serve-bad-db-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let junk = dir.join("junk.db");
+    std::fs::write(&junk, vec![b'x'; 4096]).unwrap();
+    for (db, want) in [
+        (dir.clone(), "a directory, not a database file".to_string()),
+        (junk.clone(), "file is not a database".to_string()),
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_stmpc"))
+            .args(["serve", "--addr", "127.0.0.1:0", "--db"])
+            .arg(&db)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = std::time::Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            if start.elapsed().as_secs() > 30 {
+                let _ = child.kill();
+                let _ = child.wait();
+                panic!("stmpc serve --db {} still running after 30 s", db.display());
+            }
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        };
+        let mut err = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+        assert_eq!(status.code(), Some(1), "{err}");
+        assert!(
+            err.contains(&format!("database {}: {want}", db.display())),
+            "{err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A `stmpc serve` child process, killed (SIGKILL) and reaped when dropped, also when an
 /// assertion fails.
 struct ServeChild(std::process::Child);

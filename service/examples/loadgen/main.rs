@@ -16,7 +16,8 @@
 //!
 //! `cargo run --release -p stmpc-service --example loadgen -- [lookup|mixed] [--requests N]
 //! [--clients C] [--family grid|small] [--client async|ureq|both] [--client-threads T]
-//! [--ceiling] [--seconds S] [--url URL --token-file F [--server-pid PID]]`
+//! [--ceiling] [--seconds S] [--url URL [--token-file F] [--server-pid PID]]`; `--help`
+//! lists the options and their ranges.
 #![allow(clippy::unwrap_used, clippy::panic, missing_docs)]
 
 mod http;
@@ -33,55 +34,61 @@ use stmpc_service::spec::{BodyFormat, DesignSpec};
 
 pub const TOKEN: &str = "loadgen-token-0123456789";
 
-/// The command line.
-#[derive(Debug, Clone)]
+/// The command line (`--help` prints it).
+#[derive(Debug, Clone, clap::Parser)]
+#[command(
+    name = "loadgen",
+    about = "Load generator of stmpc serve (loopback only, bounded in count and time)"
+)]
 pub struct Args {
+    /// `lookup`: cached lookups by hash; `mixed`: the mixed load of every route.
+    #[arg(default_value = "lookup", value_parser = ["lookup", "mixed"])]
     pub mode: String,
-    pub requests: usize,
-    pub clients: Option<usize>,
+    /// Lookups per family and format (`lookup`).
+    #[arg(long, default_value_t = 10_000, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub requests: u32,
+    /// Concurrent clients (default: 32 for `lookup`, 64 for `mixed`).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=256))]
+    pub clients: Option<u16>,
+    /// Only the families whose name starts with this (`grid`, `small`; `lookup`).
+    #[arg(long, default_value = "")]
     pub family: String,
+    /// The lookup clients: async tasks, ureq threads, or both (`lookup`).
+    #[arg(long, default_value = "async", value_parser = ["async", "ureq", "both"])]
     pub client: String,
-    pub client_threads: usize,
+    /// Threads of the async clients' runtime.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=64))]
+    pub client_threads: u8,
+    /// Also measure a bare axum handler answering the same bytes (`lookup`).
+    #[arg(long)]
     pub ceiling: bool,
+    /// Seconds of the mixed load, 0.1 … 3600 (`mixed`).
+    #[arg(long, default_value_t = 60.0, value_parser = seconds)]
     pub seconds: f64,
+    /// Load this server instead of an in-process one on a fresh database.
+    #[arg(long)]
     pub url: Option<String>,
+    /// The token of `--url` (none: a server without one).
+    #[arg(long)]
     pub token_file: Option<String>,
+    /// The pid of the `--url` server, to report its peak RSS.
+    #[arg(long)]
     pub server_pid: Option<u32>,
 }
 
-fn parse_args() -> Args {
-    let mut a = Args {
-        mode: "lookup".into(),
-        requests: 10_000,
-        clients: None,
-        family: String::new(),
-        client: "async".into(),
-        client_threads: 1,
-        ceiling: false,
-        seconds: 60.0,
-        url: None,
-        token_file: None,
-        server_pid: None,
-    };
-    let mut it = std::env::args().skip(1);
-    while let Some(k) = it.next() {
-        let mut v = || it.next().unwrap_or_else(|| panic!("{k} needs a value"));
-        match k.as_str() {
-            "lookup" | "mixed" => a.mode = k.clone(),
-            "--requests" => a.requests = v().parse::<usize>().unwrap().min(1_000_000),
-            "--clients" => a.clients = Some(v().parse::<usize>().unwrap().clamp(1, 256)),
-            "--family" => a.family = v(),
-            "--client" => a.client = v(),
-            "--client-threads" => a.client_threads = v().parse::<usize>().unwrap().clamp(1, 64),
-            "--ceiling" => a.ceiling = true,
-            "--seconds" => a.seconds = v().parse::<f64>().unwrap().clamp(0.1, 3600.0),
-            "--url" => a.url = Some(v()),
-            "--token-file" => a.token_file = Some(v()),
-            "--server-pid" => a.server_pid = Some(v().parse().unwrap()),
-            other => panic!("unknown argument {other:?} (see the example's docs)"),
-        }
+fn seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (0.1..=3600.0).contains(&v) => Ok(v),
+        Ok(v) => Err(format!("{v} is not in 0.1 … 3600")),
+        Err(e) => Err(e.to_string()),
     }
-    a
+}
+
+impl Args {
+    /// The concurrent clients, or `default`.
+    pub fn clients_or(&self, default: usize) -> usize {
+        self.clients.map_or(default, usize::from)
+    }
 }
 
 /// The grid generator with `X = [−x, x] × [−60, 60]` and `N` sets.
@@ -306,8 +313,8 @@ fn lookup(a: &Args) {
     let target = Target::new(a);
     let c = target.client();
     let wait = Duration::from_secs(120);
-    let clients = a.clients.unwrap_or(32);
-    let per = a.requests.div_ceil(clients);
+    let clients = a.clients_or(32);
+    let per = (a.requests as usize).div_ceil(clients);
     for (name, spec) in [
         ("grid N = 198", grid_spec(400, 200.0)),
         ("small N = 4", grid_spec(4, 20.0)),
@@ -338,7 +345,7 @@ fn lookup(a: &Args) {
             }
             if matches!(a.client.as_str(), "async" | "both") {
                 let t = Instant::now();
-                let shape = (clients, per, a.client_threads);
+                let shape = (clients, per, usize::from(a.client_threads));
                 let lat = lookups_async(target.addr, tok, &path, shape, bytes.len());
                 let label = format!(
                     "{name}, {format}, {clients} async clients on {} thread(s)",
@@ -349,7 +356,7 @@ fn lookup(a: &Args) {
             if a.ceiling {
                 let (addr, rt) = bare_axum(axum::body::Bytes::from(bytes.clone()));
                 let t = Instant::now();
-                let shape = (clients, per, a.client_threads);
+                let shape = (clients, per, usize::from(a.client_threads));
                 let lat = lookups_async(addr, None, "/x", shape, bytes.len());
                 let label = format!("{name}, {format}, bare axum handler (ceiling)");
                 report(&label, lat, t.elapsed().as_secs_f64());
@@ -361,7 +368,8 @@ fn lookup(a: &Args) {
         // the same stack with a 64-byte answer: what a request costs without the copy
         let (addr, rt) = bare_axum(axum::body::Bytes::from(vec![b'x'; 64]));
         let t = Instant::now();
-        let lat = lookups_async(addr, None, "/x", (clients, per, a.client_threads), 64);
+        let shape = (clients, per, usize::from(a.client_threads));
+        let lat = lookups_async(addr, None, "/x", shape, 64);
         report(
             "64 bytes, bare axum handler",
             lat,
@@ -377,7 +385,7 @@ fn lookup(a: &Args) {
 }
 
 fn main() {
-    let a = parse_args();
+    let a = <Args as clap::Parser>::parse();
     let (l1, l5, l15) = load_average();
     println!("load average at the start: {l1} {l5} {l15}");
     match a.mode.as_str() {
@@ -397,4 +405,48 @@ fn load_average() -> (String, String, String) {
     let mut w = t.split_whitespace().map(str::to_string);
     let mut next = || w.next().unwrap_or_default();
     (next(), next(), next())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Args;
+    use clap::Parser;
+
+    #[test]
+    fn help_is_printed_with_exit_code_0() {
+        let e = Args::try_parse_from(["loadgen", "--help"]).unwrap_err();
+        assert_eq!(e.kind(), clap::error::ErrorKind::DisplayHelp);
+        assert_eq!(e.exit_code(), 0);
+        assert!(e.to_string().contains("--seconds"), "{e}");
+    }
+
+    #[test]
+    fn the_benchmark_commands_parse_and_bad_values_are_refused() {
+        let a = Args::try_parse_from(["loadgen", "mixed", "--clients", "64", "--seconds", "60"])
+            .unwrap();
+        assert_eq!(
+            (a.mode.as_str(), a.clients_or(32), a.seconds),
+            ("mixed", 64, 60.0)
+        );
+        let a = Args::try_parse_from([
+            "loadgen",
+            "lookup",
+            "--family",
+            "small",
+            "--client",
+            "both",
+            "--ceiling",
+        ])
+        .unwrap();
+        assert!(a.ceiling && a.client == "both" && a.requests == 10_000);
+        for bad in [
+            &["loadgen", "--seconds", "0"][..],
+            &["loadgen", "--clients", "1000"],
+            &["loadgen", "--client", "curl"],
+            &["loadgen", "--bogus"],
+        ] {
+            let e = Args::try_parse_from(bad).unwrap_err();
+            assert_eq!(e.exit_code(), 2, "{bad:?}: {e}");
+        }
+    }
 }

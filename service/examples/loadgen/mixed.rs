@@ -158,7 +158,7 @@ async fn client(
 /// Runs the mix; `false` if any answer was a 5xx or any request failed in transport.
 pub fn run(a: &Args) -> bool {
     let target = Target::new(a);
-    let clients = a.clients.unwrap_or(64);
+    let clients = a.clients_or(64);
     let setup = target.client();
     let wait = Duration::from_secs(120);
     // eight stored designs (4 … 11 sets) to fetch and resubmit
@@ -187,7 +187,7 @@ pub fn run(a: &Args) -> bool {
     });
     let before = memory("self");
     let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(a.client_threads)
+        .worker_threads(usize::from(a.client_threads))
         .thread_name("loadgen-client")
         .enable_all()
         .build()

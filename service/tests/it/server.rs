@@ -1,10 +1,12 @@
 //! The real server on an ephemeral loopback port: submit, poll, fetch; the cache;
 //! tokens, limits and malformed input; settings refused before queueing; a full queue;
 //! identical concurrent submissions; a job interrupted mid-family and resumed by a new
-//! server on the same database; cancel, the wall-time limit and the time budget
-//! stopping a long terminal set; slow submissions that leave the async threads free;
-//! the event stream; every route of the OpenAPI document answering. Every request loop
-//! is bounded, and every server stops when its guard drops (also when a test fails).
+//! server on the same database; reads answered while another connection holds the
+//! write lock; database files the service cannot use; cancel, the wall-time limit and
+//! the time budget stopping a long terminal set; slow submissions that leave the async
+//! threads free; the event stream; every route of the OpenAPI document answering. Every
+//! request loop is bounded, and every server stops when its guard drops (also when a
+//! test fails).
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
 use faer::Mat;
@@ -443,6 +445,101 @@ fn an_interrupted_budgeted_job_equals_the_uninterrupted_one() {
     same_sets(&served, &local);
     assert_eq!(served.family.inner, local.family.inner);
     assert_eq!(served.family.nested, local.family.nested);
+}
+
+/// Another connection holds the database's write lock with a transaction open (and
+/// spilled into the WAL): the routes that read (a finished job's status, a family not
+/// fetched before, a stored design submitted again, the metrics) answer from the last
+/// committed state without waiting for it.
+#[test]
+fn reads_answer_while_another_connection_holds_the_write_lock() {
+    let db = TempDb::new("reads");
+    let server = stmpc_service::start(config(&db), None).unwrap();
+    let c = Client::new(&server.url(), Some(TOKEN.into()));
+    let spec = grid_spec(4, 1.0);
+    let (s, v) = post(&c, "/v1/designs", "application/json", &body(&spec));
+    assert_eq!(s, 202, "{v}");
+    let (job, hash) = (v["job"].as_str().unwrap(), v["hash"].as_str().unwrap());
+    c.wait_job(job, WAIT, &mut |_| {}).unwrap();
+    let mut other = rusqlite::Connection::open(&db.0).unwrap();
+    other.pragma_update(None, "cache_size", 8).unwrap();
+    let tx = other
+        .transaction_with_behavior(rusqlite::TransactionBehavior::Immediate)
+        .unwrap();
+    tx.execute(
+        "INSERT INTO families (hash, json, npz, created) VALUES ('uncommitted', ?1, x'', 0)",
+        [vec![7u8; 1 << 20]],
+    )
+    .unwrap();
+    let st = c.get(&format!("/v1/jobs/{job}")).unwrap();
+    assert_eq!(
+        (st.status, st.json()["state"].clone()),
+        (200, "done".into())
+    );
+    let npz = c.get(&format!("/v1/families/{hash}?format=npz")).unwrap();
+    assert_eq!(npz.status, 200);
+    assert!(StoredController::from_npz(&npz.body).is_ok());
+    let (s, again) = post(&c, "/v1/designs", "application/json", &body(&spec));
+    assert_eq!((s, again["state"].clone()), (200, "done".into()), "{again}");
+    assert_eq!(metric(&c, "stmpc_families"), 1.0);
+    tx.rollback().unwrap();
+    assert_eq!(metric(&c, "stmpc_http_5xx_total"), 0.0);
+}
+
+/// A database the service cannot use stops the start with its problem named (and
+/// nothing served): a directory, a file of another schema version, a file of another
+/// program, a read-only file, a file that is not a database.
+#[test]
+fn a_database_the_service_cannot_use_stops_the_start() {
+    use stmpc_service::error::DatabaseProblem;
+    let dir = TempDb::new("a-directory");
+    std::fs::create_dir(&dir.0).unwrap();
+    let version = TempDb::new("version");
+    rusqlite::Connection::open(&version.0)
+        .unwrap()
+        .pragma_update(None, "user_version", 99)
+        .unwrap();
+    let foreign = TempDb::new("foreign");
+    rusqlite::Connection::open(&foreign.0)
+        .unwrap()
+        .execute_batch("CREATE TABLE families (hash TEXT, pixels BLOB)")
+        .unwrap();
+    let made = TempDb::new("read-only");
+    drop(stmpc_service::start(config(&made), None).unwrap());
+    let read_only = TempDb(PathBuf::from(format!("file:{}?mode=ro", made.0.display())));
+    let junk = TempDb::new("junk");
+    std::fs::write(
+        &junk.0,
+        b"SQLite format 2\0 and then some bytes that are not a page",
+    )
+    .unwrap();
+    for (db, want) in [
+        (&dir, Some(DatabaseProblem::Directory)),
+        (
+            &version,
+            Some(DatabaseProblem::SchemaVersion {
+                found: 99,
+                expected: stmpc_service::store::SCHEMA_VERSION,
+            }),
+        ),
+        (&read_only, Some(DatabaseProblem::ReadOnly)),
+        (&junk, None),
+    ] {
+        let e = stmpc_service::start(config(db), None).err().unwrap();
+        assert!(e.to_string().starts_with("database "), "{e}");
+        match (&e, &want) {
+            (stmpc_service::ServiceError::DatabaseUnusable { problem, .. }, Some(w)) => {
+                assert_eq!(problem, w, "{e}")
+            }
+            (stmpc_service::ServiceError::Database { .. }, None) => {}
+            _ => panic!("{}: {e}", db.0.display()),
+        }
+    }
+    let e = stmpc_service::start(config(&foreign), None).err().unwrap();
+    assert!(
+        e.to_string().contains("table families lacks the columns"),
+        "{e}"
+    );
 }
 
 #[test]
