@@ -124,11 +124,6 @@ impl Store {
         })
     }
 
-    /// The database file.
-    pub fn path(&self) -> &str {
-        &self.path
-    }
-
     fn err(&self, source: rusqlite::Error) -> ServiceError {
         ServiceError::Database {
             path: self.path.clone(),
