@@ -59,6 +59,12 @@ const TABLES: [(&str, &[&str], &str); 3] = [
     ),
 ];
 
+/// The tables (for tests that build older files).
+#[cfg(test)]
+pub(super) fn tables() -> &'static [(&'static str, &'static [&'static str], &'static str)] {
+    &TABLES
+}
+
 /// What the path itself says: a directory, or an in-memory database.
 pub(super) fn check_path(path: &Path) -> Result<(), DatabaseProblem> {
     let s = path.to_string_lossy();

@@ -1,6 +1,6 @@
 //! The store on real files: reads during an open write, the per-set transaction, the
-//! files it refuses (each with its typed problem), and WAL recovery after a process
-//! killed in the middle of a transaction.
+//! files it refuses (each with its typed problem), a file of schema version 0 adopted,
+//! and WAL recovery after a process killed in the middle of a transaction.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use super::*;
@@ -164,6 +164,31 @@ fn files_the_service_cannot_use_are_refused_with_their_problem() {
     assert!(matches!(e, ServiceError::Database { .. }), "{e}");
     assert!(e.to_string().contains(&junk.0.display().to_string()), "{e}");
     assert!(Store::open(&junk.0, 0).is_err());
+}
+
+/// A file written before the schema had a version (`user_version` 0, these tables): its
+/// rows are kept, and it is brought to [`SCHEMA_VERSION`].
+#[test]
+fn a_database_of_version_0_with_these_tables_is_adopted() {
+    let db = TempDb::new("version0");
+    let old = Connection::open(&db.0).unwrap();
+    for (_, _, create) in schema::tables() {
+        old.execute_batch(create).unwrap();
+    }
+    old.execute(
+        "INSERT INTO jobs (id, hash, spec, state, created, updated) VALUES ('j1', 'h1', '{}', 'done', 0, 0)",
+        [],
+    )
+    .unwrap();
+    old.pragma_update(None, "user_version", 0).unwrap();
+    drop(old);
+    let store = Store::open(&db.0, 1).unwrap();
+    assert_eq!(store.job("j1").unwrap().unwrap().state, "done");
+    let version: i64 = Connection::open(&db.0)
+        .unwrap()
+        .query_row("PRAGMA user_version", [], |r| r.get(0))
+        .unwrap();
+    assert_eq!(version, SCHEMA_VERSION);
 }
 
 /// `chmod 0444`: refused as read-only, unless this user writes it anyway (root).
