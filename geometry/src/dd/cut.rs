@@ -57,6 +57,8 @@ impl DdPolytope {
             n_dead: 0,
             b_scale,
             v_scale: (0.0, 0),
+            s: Vec::new(),
+            seen: Vec::new(),
         };
         live.v_scale = self.vertex_scale(&live.dead);
         CutBatch { p: self, live }
@@ -84,47 +86,59 @@ impl DdPolytope {
         }
         let a: Vec<f64> = a.iter().map(|x| x / norm).collect();
         let beta = beta / norm;
-        let dead = live.as_ref().map(|l| &l.dead[..]);
-        let is_dead = |k: usize| dead.is_some_and(|d| d[k]);
         let eps = match &live {
             // `eps()` over the live vertices, from the batch's running maxima
             Some(l) => 10.0 * self.tol.distance(l.b_scale.max(l.v_scale.0)),
             None => self.eps(),
         };
-        // a dead vertex's distance is NaN: neither outside, nor on, nor strictly inside
-        let s: Vec<f64> = self
-            .verts
-            .chunks(n)
-            .enumerate()
-            .map(|(k, v)| {
-                if is_dead(k) {
-                    f64::NAN
-                } else {
-                    dot(&a, v) - beta
-                }
-            })
-            .collect();
+        // a dead vertex's distance is NaN: neither outside, nor on, nor strictly inside;
+        // in a batch, the buffers of the previous cut are reused
+        let (mut s, mut seen) = match live.as_deref_mut() {
+            Some(l) => (std::mem::take(&mut l.s), std::mem::take(&mut l.seen)),
+            None => (Vec::new(), Vec::new()),
+        };
+        distances_into(
+            &self.verts,
+            (&a, beta),
+            live.as_ref().map(|l| &l.dead[..]),
+            &mut s,
+        );
         let new_row = self.n_rows();
-        let outside: Vec<usize> = (0..s.len()).filter(|&k| s[k] > eps).collect();
+        // outside (beyond eps), on the hyperplane (within eps), and whether any vertex is
+        // strictly inside, in one pass (a NaN, a dead vertex, is none of these)
+        let (mut outside, mut on, mut inside) = (Vec::new(), Vec::new(), false);
+        for (k, &x) in s.iter().enumerate() {
+            // most vertices are strictly inside: one branch, rarely taken
+            inside |= x < -eps;
+            if x >= -eps {
+                if x > eps {
+                    outside.push(k);
+                } else {
+                    on.push(k);
+                }
+            }
+        }
         if outside.is_empty() {
-            let on: Vec<usize> = (0..s.len()).filter(|&k| s[k].abs() <= eps).collect();
             if always || on.len() >= n {
                 on.iter().for_each(|&k| self.inc[k].set(new_row));
                 self.push_row(&a, beta);
-                if let Some(l) = live {
+                if let Some(l) = live.as_deref_mut() {
                     l.lists.push(on);
                     l.b_scale = l.b_scale.max(beta.abs());
                 }
             }
+            if let Some(l) = live {
+                (l.s, l.seen) = (s, seen);
+            }
             return Ok(());
         }
-        if !s.iter().any(|&v| v < -eps) {
+        if !inside {
             return Err(GeometryError::EmptySet {
                 what: "intersection with a half-space (no vertex strictly inside)",
             });
         }
         let born = match live.as_deref_mut() {
-            Some(l) => self.crossings(&s, &outside, eps, new_row, &l.lists),
+            Some(l) => self.crossings(&s, &outside, eps, new_row, &l.lists, &mut seen),
             None => {
                 let mut touched = Bits::new(self.n_rows());
                 for &u in &outside {
@@ -133,14 +147,15 @@ impl DdPolytope {
                     }
                 }
                 let lists = self.vertex_lists(Some(&touched));
-                self.crossings(&s, &outside, eps, new_row, &lists)
+                self.crossings(&s, &outside, eps, new_row, &lists, &mut seen)
             }
         };
         let n_live = match live {
             Some(l) => {
-                self.mark_inside(&s, eps, new_row, born, &outside, l);
+                self.mark_inside(on, new_row, born, &outside, l);
                 self.push_row(&a, beta);
                 l.b_scale = l.b_scale.max(beta.abs());
+                (l.s, l.seen) = (s, seen);
                 if l.n_dead > self.inc.len() - l.n_dead {
                     self.compact(l);
                     l.lists = self.vertex_lists(None);
@@ -171,9 +186,13 @@ impl DdPolytope {
         eps: f64,
         new_row: usize,
         lists: &[Vec<usize>],
+        seen: &mut Vec<usize>,
     ) -> Vec<(Vec<f64>, Bits)> {
         let n = self.n;
-        let mut seen = vec![usize::MAX; s.len()];
+        // `seen[w] == u`: `w` was tried as `u`'s partner. Entries left by earlier cuts of a
+        // batch name vertices cut off then, never an outside vertex of this cut (the
+        // batch clears them when it renumbers the vertices)
+        seen.resize(s.len(), usize::MAX);
         let mut born = Vec::new();
         if n == 1 {
             // an interval: its two vertices are adjacent, with no row in common
@@ -265,11 +284,10 @@ impl DdPolytope {
     }
 
     /// The batch's [`DdPolytope::keep_inside`]: marks the outside vertices dead, those on
-    /// the hyperplane tight, appends `born`, and keeps the lists up to date.
+    /// the hyperplane (`on`) tight, appends `born`, and keeps the lists up to date.
     fn mark_inside(
         &mut self,
-        s: &[f64],
-        eps: f64,
+        mut on: Vec<usize>,
         new_row: usize,
         born: Vec<(Vec<f64>, Bits)>,
         outside: &[usize],
@@ -279,7 +297,6 @@ impl DdPolytope {
             l.dead[k] = true;
         }
         l.n_dead += outside.len();
-        let mut on: Vec<usize> = (0..s.len()).filter(|&k| s[k].abs() <= eps).collect();
         on.iter().for_each(|&k| self.inc[k].set(new_row));
         for (x, z) in born {
             let k = self.inc.len();
@@ -322,6 +339,7 @@ impl DdPolytope {
         });
         l.dead = vec![false; self.inc.len()];
         l.n_dead = 0;
+        l.seen.clear();
     }
 
     /// The largest `|coordinate|` of a live vertex, and a vertex where it is reached.
@@ -342,6 +360,51 @@ impl DdPolytope {
     }
 }
 
+/// `a·v − β` for every vertex `v` of `verts` (row-major, `a.len()` coordinates each)
+/// into `out`, `NaN` for a vertex marked in `dead`; each distance as `dot(a, v) − β`, in
+/// 2, 3 and 4 dimensions by a loop over arrays of that length.
+fn distances_into(
+    verts: &[f64],
+    (a, beta): (&[f64], f64),
+    dead: Option<&[bool]>,
+    out: &mut Vec<f64>,
+) {
+    let n = a.len().max(1);
+    out.clear();
+    out.resize(verts.len() / n, 0.0);
+    match a.len() {
+        2 => distances_n::<2>(verts, (a, beta), out),
+        3 => distances_n::<3>(verts, (a, beta), out),
+        4 => distances_n::<4>(verts, (a, beta), out),
+        _ => {
+            for (x, v) in out.iter_mut().zip(verts.chunks(n)) {
+                *x = dot(a, v) - beta;
+            }
+        }
+    }
+    if let Some(dead) = dead {
+        for (x, &d) in out.iter_mut().zip(dead) {
+            if d {
+                *x = f64::NAN;
+            }
+        }
+    }
+}
+
+fn distances_n<const N: usize>(verts: &[f64], (a, beta): (&[f64], f64), out: &mut [f64]) {
+    let Ok(a) = <&[f64; N]>::try_from(a) else {
+        return;
+    };
+    for (x, v) in out.iter_mut().zip(verts.chunks_exact(N)) {
+        // the products summed left to right, as `dot`
+        let mut s = a[0] * v[0];
+        for j in 1..N {
+            s += a[j] * v[j];
+        }
+        *x = s - beta;
+    }
+}
+
 /// The lists and dead marks of a [`CutBatch`].
 struct Live {
     /// `lists[i]`: the vertices (dead ones included) tight at row `i`.
@@ -353,6 +416,10 @@ struct Live {
     /// The largest `|coordinate|` of a live vertex and a vertex where it is reached:
     /// recomputed only when that vertex dies.
     v_scale: (f64, usize),
+    /// The signed distances of the last cut, and the partner marks of
+    /// [`DdPolytope::crossings`], kept for the next cut's buffers.
+    s: Vec<f64>,
+    seen: Vec<usize>,
 }
 
 /// A batch of cuts on one [`DdPolytope`] ([`DdPolytope::cuts`]).
