@@ -275,11 +275,11 @@ impl<'a> PreProblem<'a> {
 
     /// The `Pre` margin `−s` of vertex `v`: from a witness input when it passes, else
     /// from the reference LP.
-    /// `warm` carries Seidel's active rows from one vertex to the next (m = 1).
+    /// `warm` carries rows from one vertex to the next (m = 1, [`Warm`]).
     pub(super) fn margin(
         &self,
         g: &mut Vec<f64>,
-        warm: &mut [usize; 2],
+        warm: &mut Warm,
         v: &[f64],
         state_tolerance: f64,
     ) -> Result<f64> {
@@ -296,7 +296,14 @@ impl<'a> PreProblem<'a> {
             (inside_u && m <= state_tolerance).then_some(m)
         };
         let witnessed = match self.interval {
-            Some((lo, hi)) => passes(&[seidel_2d_warm(g, &self.hb, lo, hi, self.cap, warm)]),
+            Some((lo, hi)) => passes(&[seidel_2d_warm(
+                g,
+                &self.hb,
+                lo,
+                hi,
+                self.cap,
+                &mut warm.active,
+            )]),
             None => self.simplex_input(g).and_then(|u| passes(&u)),
         };
         if let Some(m) = witnessed {
@@ -312,19 +319,21 @@ impl<'a> PreProblem<'a> {
     }
 
     /// The `Pre` margin of vertex `v` (`m = 1`, `U = [lo, hi]`) by a few passes over the
-    /// rows, from the rows `warm` (the previous vertex's active rows): `u` is the optimum
-    /// of the LP restricted to a few rows ([`seidel_2d_warm`] on them), with value `s*`;
-    /// one pass evaluates the slack `s` of `A v + B u` in every row. A relaxation's
-    /// optimum is at least the LP's, so `s ≥ s*` makes `u` optimal, and `s` is the
-    /// witness's slack as the full solve evaluates it (same products, same order);
-    /// otherwise the row of the smallest slack joins the relaxation and the pass is
-    /// repeated, [`WARM_ROUNDS`] times at most. `warm` is left with the active rows.
-    /// `None` (the full solve decides) when the rounds run out, or `u` leaves `U` or
-    /// misses `state_tolerance`.
+    /// rows, from the rows of `warm` (the previous vertex's active rows): `u` is the
+    /// optimum of the LP restricted to a few rows ([`seidel_2d_warm`] on them), with value
+    /// `s*`. A row of `warm`'s recent ones with a slack below `s*` at `u` joins the
+    /// relaxation at once; otherwise one pass evaluates the slack `s` of `A v + B u` in
+    /// every row. A relaxation's optimum is at least the LP's, so `s ≥ s*` makes `u`
+    /// optimal, and `s` is the witness's slack as the full solve evaluates it (same
+    /// products, same order); otherwise the row of the smallest slack joins the
+    /// relaxation and the pass is repeated, [`WARM_ROUNDS`] rows at most. `warm` is left
+    /// with the active rows, and remembers them and the rows that joined. `None` (the
+    /// full solve decides) when the rounds run out, or `u` leaves `U` or misses
+    /// `state_tolerance`.
     fn warm_margin(
         &self,
         v: &[f64],
-        warm: &mut [usize; 2],
+        warm: &mut Warm,
         (lo, hi): (f64, f64),
         state_tolerance: f64,
     ) -> Option<f64> {
@@ -333,7 +342,7 @@ impl<'a> PreProblem<'a> {
         let mut rows = [usize::MAX; WARM_ROUNDS + 2];
         let (mut g, mut c) = ([0.0; WARM_ROUNDS + 2], [0.0; WARM_ROUNDS + 2]);
         let mut k = 0;
-        for &i in warm.iter().filter(|&&i| i < b.len()) {
+        for &i in warm.active.iter().filter(|&&i| i < b.len()) {
             if !rows[..k].contains(&i) {
                 (rows[k], g[k], c[k]) = (i, offset(i), self.hb[i]);
                 k += 1;
@@ -347,17 +356,33 @@ impl<'a> PreProblem<'a> {
                 .zip(&c[..k])
                 .map(|(g, c)| g - c * u)
                 .fold(self.cap, f64::min);
-            let slack = self.pass(v, u);
-            if slack >= relaxed {
-                *warm = active.map(|j| rows.get(j).copied().unwrap_or(usize::MAX));
-                let inside_u = self.sys.u_set().max_violation(&[u]) <= self.input_tolerance;
-                return (inside_u && -slack <= state_tolerance).then_some(-slack);
-            }
-            let lowest = self.first_row(v, u, slack);
-            if k == rows.len() || rows[..k].contains(&lowest) {
+            // the recent row most violated at u, if any, joins without a pass
+            let recent = warm
+                .recent
+                .iter()
+                .filter(|&&i| i < b.len() && !rows[..k].contains(&i))
+                .map(|&i| (offset(i) - self.hb[i] * u, i))
+                .filter(|&(t, _)| t < relaxed)
+                .min_by(|x, y| x.0.total_cmp(&y.0));
+            let joining = match recent {
+                Some((_, i)) => i,
+                None => {
+                    let slack = self.pass(v, u);
+                    if slack >= relaxed {
+                        warm.active = active.map(|j| rows.get(j).copied().unwrap_or(usize::MAX));
+                        warm.active.into_iter().for_each(|i| warm.remember(i));
+                        let inside_u = self.sys.u_set().max_violation(&[u]) <= self.input_tolerance;
+                        return (inside_u && -slack <= state_tolerance).then_some(-slack);
+                    }
+                    let lowest = self.first_row(v, u, slack);
+                    warm.remember(lowest);
+                    lowest
+                }
+            };
+            if k == rows.len() || rows[..k].contains(&joining) {
                 return None;
             }
-            (rows[k], g[k], c[k]) = (lowest, offset(lowest), self.hb[lowest]);
+            (rows[k], g[k], c[k]) = (joining, offset(joining), self.hb[joining]);
             k += 1;
         }
         None
@@ -428,6 +453,40 @@ impl<'a> PreProblem<'a> {
 /// The rows [`PreProblem::warm_margin`] adds to its relaxation before it hands a vertex
 /// to the full solve.
 const WARM_ROUNDS: usize = 4;
+
+/// The rows a [`Warm`] remembers.
+const RECENT: usize = 8;
+
+/// What [`PreProblem::margin`] carries from one vertex to the next (`m = 1`): Seidel's
+/// active rows at the last optimum, and the last [`RECENT`] distinct rows that were
+/// active or joined a relaxation, which [`PreProblem::warm_margin`] tries before a pass
+/// over every row (neighbouring vertices reach their targets at neighbouring rows).
+#[derive(Debug, Clone)]
+pub(super) struct Warm {
+    active: [usize; 2],
+    recent: [usize; RECENT],
+    next: usize,
+}
+
+impl Default for Warm {
+    fn default() -> Self {
+        Warm {
+            active: [usize::MAX; 2],
+            recent: [usize::MAX; RECENT],
+            next: 0,
+        }
+    }
+}
+
+impl Warm {
+    /// Remembers row `i` (`usize::MAX`: none) in place of the oldest.
+    fn remember(&mut self, i: usize) {
+        if i != usize::MAX && !self.recent.contains(&i) {
+            self.recent[self.next] = i;
+            self.next = (self.next + 1) % RECENT;
+        }
+    }
+}
 
 /// `U ⊂ ℝ` as `[lo, hi]` from its rows `f·u ≤ g` (`None` when empty or unbounded).
 fn u_interval(u: &HPolytope) -> Option<(f64, f64)> {
@@ -583,7 +642,7 @@ pub(super) fn check_set(
     let margins: Vec<Result<f64>> = vertices
         .par_iter()
         .map_init(
-            || (Vec::new(), [usize::MAX; 2]),
+            || (Vec::new(), Warm::default()),
             |(g, warm), v| problem.margin(g, warm, v, state_tolerance),
         )
         .collect();
@@ -750,7 +809,7 @@ mod tests {
             };
             let problem = PreProblem::new(&sys, &target, 100.0, 1e-9, &tol);
             let (lo, hi) = problem.interval.unwrap();
-            let mut warm = [usize::MAX; 2];
+            let mut warm = Warm::default();
             let mut g = Vec::new();
             for _ in 0..40 {
                 let v: Vec<f64> = (0..n).map(|_| rng.random_range(-1.5..1.5)).collect();
