@@ -167,7 +167,8 @@ pub(super) fn slack_first(
     }
 }
 
-/// The first row whose term of [`min_slack`] is `value` (`None` if none is).
+/// The first row whose term of [`min_slack`] is `value` (`None` if none is): four terms
+/// at a time, the first of them equal to `value` found once a block has one.
 pub(super) fn first_at<const N: usize>(
     ha: &[f64],
     hb: &[f64],
@@ -175,10 +176,25 @@ pub(super) fn first_at<const N: usize>(
     (v, u): (&[f64; N], f64),
     value: f64,
 ) -> Option<usize> {
-    ha.chunks_exact(N)
-        .zip(hb)
-        .zip(g)
-        .position(|((a, c), gi)| (gi - dot(a, v)) - c * u == value)
+    let term = |a: &[f64], c: f64, gi: f64| (gi - dot(a, v)) - c * u;
+    let blocks = ha.chunks_exact(4 * N);
+    let rest = blocks.remainder();
+    let done = 4 * (ha.len() / (4 * N));
+    for (blk, ((a, c), gg)) in blocks
+        .zip(hb.chunks_exact(4))
+        .zip(g.chunks_exact(4))
+        .enumerate()
+    {
+        let t: [f64; 4] = std::array::from_fn(|k| term(&a[k * N..(k + 1) * N], c[k], gg[k]));
+        if t.iter().any(|&x| x == value) {
+            return t.iter().position(|&x| x == value).map(|k| 4 * blk + k);
+        }
+    }
+    rest.chunks_exact(N)
+        .zip(&hb[done..])
+        .zip(&g[done..])
+        .position(|((a, c), gi)| term(a, *c, *gi) == value)
+        .map(|k| done + k)
 }
 
 #[cfg(test)]
