@@ -275,8 +275,10 @@ def render_certification(raw):
     lines = open(os.path.join(raw, "certification.txt")).read().splitlines()
     tab = [ln for ln in lines if ln.startswith("|")]
     out = ["Whole-process wall times (`/usr/bin/time`, 10 ms resolution) of `stmpc family --scenario S` "
-           "(design) and `stmpc certify` on its output; design and `fast` are medians, `lp` (the "
-           "reference) and `exact` one run each. `gridm` and `chain3m` are `grid.toml` and `chain3.toml` "
+           "(design) and `stmpc certify` on its output, and the checks alone (`checks`: the "
+           "certificate's own clock, 1 ms resolution, as `stmpc certify` prints it); design, `fast` "
+           "and `checks` are medians, `lp` (the reference) and `exact` one run each. `gridm` and "
+           "`chain3m` are `grid.toml` and `chain3.toml` "
            "with `[family] disturbance_margin = 1e-6`; `vehicle4_coupled` is the shipped scenario "
            "(facet budget 500).", ""] + tab
     cells = {r.split("|")[1].strip(): [c.strip() for c in r.split("|")[2:-1]] for r in tab[2:]}
@@ -285,13 +287,16 @@ def render_certification(raw):
     if "grid" in cells:
         f = sec(cells["grid"][1])
         t.append(f"the grid certified in ≤ 50 ms as a whole process: {f:.2f} s, {met(f <= 0.05)}")
-        e = sec(cells["grid"][4])
+        k = sec(cells["grid"][2])
+        if k is not None:
+            t.append(f"its checks in ≤ 20 ms: {1000 * k:.0f} ms, {met(k <= 0.02)}")
+        e = sec(cells["grid"][5])
         if e is not None:
             t.append(f"the grid exactly in ≤ 1 s: {e:.2f} s, {met(e <= 1.0)}")
-    slow = [k for k, c in cells.items() if float(c[2]) > 1.0]
+    slow = [k for k, c in cells.items() if float(c[3]) > 1.0]
     t.append("every family certified no slower than designed: "
              + (met(True) if not slow else f"**no** ({', '.join(slow)})"))
-    ex = {k: sec(c[4]) for k, c in cells.items() if k in ("generator4", "chain3", "vehicle4_coupled")}
+    ex = {k: sec(c[5]) for k, c in cells.items() if k in ("generator4", "chain3", "vehicle4_coupled")}
     if all(v is not None for v in ex.values()) and ex:
         t.append("the 4-D families exactly in ≤ 30 s each: "
                  + met(all(v <= 30 for v in ex.values())))
