@@ -321,11 +321,11 @@ impl<'a> PreProblem<'a> {
     /// The `Pre` margin of vertex `v` (`m = 1`, `U = [lo, hi]`) by a few passes over the
     /// rows, from the rows of `warm` (the previous vertex's active rows): `u` is the
     /// optimum of the LP restricted to a few rows ([`seidel_2d_warm`] on them), with value
-    /// `s*`. A row of `warm`'s recent ones with a slack below `s*` at `u` joins the
-    /// relaxation at once; otherwise one pass evaluates the slack `s` of `A v + B u` in
-    /// every row. A relaxation's optimum is at least the LP's, so `s ≥ s*` makes `u`
-    /// optimal, and `s` is the witness's slack as the full solve evaluates it (same
-    /// products, same order); otherwise the row of the smallest slack joins the
+    /// `s*`. A row of `warm`'s candidates ([`Warm::candidates`]) with a slack below `s*`
+    /// at `u` joins the relaxation at once; otherwise one pass evaluates the slack `s` of
+    /// `A v + B u` in every row. A relaxation's optimum is at least the LP's, so `s ≥ s*`
+    /// makes `u` optimal, and `s` is the witness's slack as the full solve evaluates it
+    /// (same products, same order); otherwise the row of the smallest slack joins the
     /// relaxation and the pass is repeated, [`WARM_ROUNDS`] rows at most. `warm` is left
     /// with the active rows, and remembers them and the rows that joined. `None` (the
     /// full solve decides) when the rounds run out, or `u` leaves `U` or misses
@@ -356,9 +356,9 @@ impl<'a> PreProblem<'a> {
                 .zip(&c[..k])
                 .map(|(g, c)| g - c * u)
                 .fold(self.cap, f64::min);
-            // the recent row most violated at u, if any, joins without a pass
+            // the candidate most violated at u, if any, joins without a pass
             let recent = warm
-                .recent
+                .candidates()
                 .iter()
                 .filter(|&&i| i < b.len() && !rows[..k].contains(&i))
                 .map(|&i| (offset(i) - self.hb[i] * u, i))
@@ -459,8 +459,9 @@ const RECENT: usize = 8;
 
 /// What [`PreProblem::margin`] carries from one vertex to the next (`m = 1`): Seidel's
 /// active rows at the last optimum, and the last [`RECENT`] distinct rows that were
-/// active or joined a relaxation, which [`PreProblem::warm_margin`] tries before a pass
-/// over every row (neighbouring vertices reach their targets at neighbouring rows).
+/// active or joined a relaxation, which [`PreProblem::warm_margin`] tries (with the
+/// active rows' neighbours, [`Warm::candidates`]) before a pass over every row:
+/// neighbouring vertices reach their targets at neighbouring rows.
 #[derive(Debug, Clone)]
 pub(super) struct Warm {
     active: [usize; 2],
@@ -479,6 +480,24 @@ impl Default for Warm {
 }
 
 impl Warm {
+    /// The rows tried before a pass: the recent ones, and the neighbours (by index) of
+    /// the active ones, since a target's rows come in the geometric order of its
+    /// construction (by angle in 2-D); indices past the rows are skipped by the caller.
+    fn candidates(&self) -> [usize; RECENT + 4] {
+        let mut out = [usize::MAX; RECENT + 4];
+        out[..RECENT].copy_from_slice(&self.recent);
+        for (k, &a) in self
+            .active
+            .iter()
+            .enumerate()
+            .filter(|(_, &a)| a != usize::MAX)
+        {
+            out[RECENT + 2 * k] = a.wrapping_sub(1);
+            out[RECENT + 2 * k + 1] = a + 1;
+        }
+        out
+    }
+
     /// Remembers row `i` (`usize::MAX`: none) in place of the oldest.
     fn remember(&mut self, i: usize) {
         if i != usize::MAX && !self.recent.contains(&i) {
