@@ -186,7 +186,7 @@ pub(super) fn first_at<const N: usize>(
         .enumerate()
     {
         let t: [f64; 4] = std::array::from_fn(|k| term(&a[k * N..(k + 1) * N], c[k], gg[k]));
-        if t.iter().any(|&x| x == value) {
+        if t.contains(&value) {
             return t.iter().position(|&x| x == value).map(|k| 4 * blk + k);
         }
     }
