@@ -149,7 +149,7 @@ pub fn thesis(cli: &Global, out: &Path) -> Result<()> {
     );
     all.insert(
         "fleet".into(),
-        fleet_study(cli, None, None, 5, 1, None, &out.join("fleet"), None)?,
+        fleet_study(cli, &FleetOptions::default(), &out.join("fleet"), None)?,
     );
     print_json(cli, &serde_json::Value::Object(all))
 }
@@ -237,11 +237,24 @@ pub fn scale_cmd(
         let p = scale::tm(out, &[10, 100, 1000, 10000], steps.unwrap_or(20), &lim)?;
         for q in &p {
             say(format!(
-                "tm: S = {:>5}: median {:>8.3} ms (max {:.3}), {} narrow tests, {} requesters (thesis's LP count {})",
-                q.vehicles, q.step_ms.median, q.step_ms.max, q.narrow_tests, q.requesters, q.seed_lp_count
+                "tm: S = {:>5}: median {:>8.3} ms (max {:.3}; thesis's rule {:.3}, max {:.3}), {} narrow tests, {} requesters (thesis's LP count {})",
+                q.vehicles, q.step_ms.median, q.step_ms.max, q.thesis_rule_step_ms.median,
+                q.thesis_rule_step_ms.max, q.narrow_tests, q.requesters, q.seed_lp_count
             ));
         }
         summary.insert("tm".into(), serde_json::to_value(p)?);
+        let w = scale::waiting(out, &scale::CASES, 400, &lim)?;
+        for q in &w {
+            for r in &q.rules {
+                say(format!(
+                    "tm waiting: S = {:>4}, rule {}: longest wait p50 {} / p99 {} / max {} steps, {} vehicles over 50 steps, {} of {} steps with a wait-for cycle, {:.3} waypoints per vehicle per step (min {:.3}), {} detours, {} assumption breaks",
+                    q.fleet.vehicles, r.rule.name(), r.longest_wait_steps.p50, r.longest_wait_steps.p99,
+                    r.longest_wait_steps.max, r.vehicles_waiting_over_50_steps, r.wait_cycle_steps, q.steps,
+                    r.waypoints_per_step.median, r.waypoints_per_step.min, r.detours_taken, r.assumption_breaks
+                ));
+            }
+        }
+        summary.insert("tm_waiting".into(), serde_json::to_value(w)?);
     }
     if all || study == ScaleStudy::Online {
         let p = scale::online(out, steps.unwrap_or(1_000_000))?;
@@ -477,16 +490,45 @@ fn grid_study(
     })
 }
 
+/// What `stmpc fleet` runs: a scenario file, a random fleet, or the thesis's fleet, and
+/// how.
+#[derive(Debug, Clone)]
+pub struct FleetOptions {
+    /// A fleet scenario file (default: the thesis's fleet).
+    pub scenario: Option<PathBuf>,
+    /// A random fleet of this many vehicles instead.
+    pub random: Option<usize>,
+    /// Classes of the random fleet.
+    pub classes: usize,
+    /// Seed of the random fleet.
+    pub rng_seed: u64,
+    /// Steps, replacing the scenario's.
+    pub steps: Option<usize>,
+    /// The traffic manager's rule, replacing the scenario's `fleet.tm_rule`.
+    pub tm_rule: Option<vehicles::TmRule>,
+    /// Also run the other rule on the same fleet and compare the waiting.
+    pub compare: bool,
+}
+
+impl Default for FleetOptions {
+    fn default() -> Self {
+        FleetOptions {
+            scenario: None,
+            random: None,
+            classes: 5,
+            rng_seed: 1,
+            steps: None,
+            tm_rule: None,
+            compare: false,
+        }
+    }
+}
+
 /// The fleet scenario of the command line: a file, a random fleet, or the thesis's.
-fn fleet_scenario(
-    cli: &Global,
-    scenario: Option<&PathBuf>,
-    random: Option<usize>,
-    classes: usize,
-    rng_seed: u64,
-) -> Result<vehicles::FleetScenario> {
-    let Some(n) = random.filter(|_| scenario.is_none()) else {
-        let text = scenario_text(cli, scenario, FLEET_DEFAULT)?;
+fn fleet_scenario(cli: &Global, o: &FleetOptions) -> Result<vehicles::FleetScenario> {
+    let (random, classes, rng_seed) = (o.random, o.classes, o.rng_seed);
+    let Some(n) = random.filter(|_| o.scenario.is_none()) else {
+        let text = scenario_text(cli, o.scenario.as_ref(), FLEET_DEFAULT)?;
         return Ok(vehicles::FleetScenario::from_toml_with(&text, &cli.limits)?);
     };
     anyhow::ensure!(
@@ -508,38 +550,48 @@ fn fleet_scenario(
 }
 
 /// `stmpc fleet`: a fleet scenario file, a random fleet, or the thesis's fleet.
-#[allow(clippy::too_many_arguments)]
 pub fn fleet_cmd(
     cli: &Global,
-    scenario: Option<&PathBuf>,
-    random: Option<usize>,
-    classes: usize,
-    rng_seed: u64,
-    steps: Option<usize>,
+    options: &FleetOptions,
     out: &Path,
     remote: Option<&crate::serve::fleet_client::Remote>,
 ) -> Result<()> {
-    let v = fleet_study(cli, scenario, random, classes, rng_seed, steps, out, remote)?;
+    let v = fleet_study(cli, options, out, remote)?;
     print_json(cli, &v)
+}
+
+/// Runs the fleet of `s` (classes designed here, or by `remote`).
+fn run_fleet(
+    s: &vehicles::FleetScenario,
+    remote: Option<&crate::serve::fleet_client::Remote>,
+    pb: &ProgressBar,
+) -> Result<traffic::FleetRun> {
+    match remote {
+        None => traffic::run(s, &|t| pb.set_position(t as u64)),
+        Some(r) => {
+            let designed = crate::serve::fleet_client::design_classes_remote(s, r, &mut |_, _| {})?;
+            traffic::run_designed(s, designed, &|t| pb.set_position(t as u64))
+        }
+    }
 }
 
 /// The fleet study: its text report, and its summary as JSON; a fleet that spends most
 /// steps in a wait-for cycle is warned about on stderr. With `remote`, a server designs
-/// the classes ([`crate::serve::fleet_client`]).
-#[allow(clippy::too_many_arguments)]
+/// the classes ([`crate::serve::fleet_client`]). With `compare`, the other rule runs on
+/// the same fleet too: the JSON gains `"comparison"` (the waiting summary of each rule,
+/// this run's first), and `OUT/fleet_waiting.svg` shows both distributions.
 fn fleet_study(
     cli: &Global,
-    scenario: Option<&PathBuf>,
-    random: Option<usize>,
-    classes: usize,
-    rng_seed: u64,
-    steps: Option<usize>,
+    o: &FleetOptions,
     out: &Path,
     remote: Option<&crate::serve::fleet_client::Remote>,
 ) -> Result<serde_json::Value> {
-    let mut s = fleet_scenario(cli, scenario, random, classes, rng_seed)?;
-    if let Some(t) = steps {
+    let mut s = fleet_scenario(cli, o)?;
+    if let Some(t) = o.steps {
         s.fleet.steps = t;
+    }
+    if let Some(rule) = o.tm_rule {
+        s.fleet.tm_rule = rule;
     }
     // the limits again with the steps of the command line, before anything is written
     s.validate()?;
@@ -547,35 +599,59 @@ fn fleet_study(
     let written = out.join("fleet_scenario.toml");
     std::fs::write(&written, toml::to_string(&s)?)
         .with_context(|| format!("writing {}", written.display()))?;
-    let pb = if cli.quiet || cli.json {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::new(s.fleet.steps as u64);
-        b.set_style(
-            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} steps")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b.set_message("fleet");
-        b
-    };
-    let run = match remote {
-        None => traffic::run(&s, &|t| pb.set_position(t as u64))?,
-        Some(r) => {
-            let designed =
-                crate::serve::fleet_client::design_classes_remote(&s, r, &mut |_, _| {})?;
-            traffic::run_designed(&s, designed, &|t| pb.set_position(t as u64))?
+    let bar = |what: &str| {
+        if cli.quiet || cli.json {
+            ProgressBar::hidden()
+        } else {
+            let b = ProgressBar::new(s.fleet.steps as u64);
+            b.set_style(
+                ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} steps")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            b.set_message(what.to_string());
+            b
         }
     };
+    let pb = bar("fleet");
+    let run = run_fleet(&s, remote, &pb)?;
     pb.finish_and_clear();
     fleet_files::write(&run, out, s.fleet.T_s)?;
-    let r = &run.summary;
-    if r.starved {
+    let other = if o.compare {
+        let mut t = s.clone();
+        t.fleet.tm_rule = match s.fleet.tm_rule {
+            vehicles::TmRule::Fair => vehicles::TmRule::Seed,
+            vehicles::TmRule::Seed => vehicles::TmRule::Fair,
+        };
+        let pb = bar(&format!("fleet, rule {}", t.fleet.tm_rule.name()));
+        let r = run_fleet(&t, remote, &pb)?;
+        pb.finish_and_clear();
+        crate::output::waiting_figure::write(
+            &out.join("fleet_waiting.svg"),
+            &format!(
+                "longest wait per vehicle, {} vehicles",
+                run.summary.vehicles.len()
+            ),
+            &[&run.summary, &r.summary],
+        )?;
+        Some(r)
+    } else {
+        None
+    };
+    let w = &run.summary.waiting;
+    if w.mostly_in_wait_cycles {
         warn(&format!(
-            "starvation: {} of {} steps ({:.0} %) had a wait-for cycle (stopped vehicles each waiting on the next one's region); {} vehicles waited more than 50 steps in a row (`starved: true` in the JSON)",
-            r.deadlock_steps,
-            r.steps,
-            100.0 * r.deadlock_fraction,
-            r.starving_vehicles.len()
+            "starvation: {} of {} steps ({:.0} %) had a wait-for cycle (stopped vehicles each waiting on the next one's region); {} vehicles waited more than 50 steps in a row (`mostly_in_wait_cycles: true` in the JSON)",
+            w.wait_cycle_steps,
+            run.summary.steps,
+            100.0 * w.wait_cycle_fraction,
+            w.vehicles_waiting_over_50_steps.len()
+        ));
+    }
+    if w.assumption_breaks > 0 && w.tm_rule == vehicles::TmRule::Fair {
+        let b = &w.first_assumption_breaks[0];
+        warn(&format!(
+            "the bound on waiting assumes a clear move for every urgent vehicle; that failed {} times, first at step {}: vehicle {} (blocked by vehicle {}); see `first_assumption_breaks` in the JSON",
+            w.assumption_breaks, b.step, b.vehicle, b.blocker
         ));
     }
     if !cli.json {
@@ -588,6 +664,18 @@ fn fleet_study(
             v.class = names::terminal(&v.class);
         }
         report::print_fleet(&shown_summary, s.fleet.T_s, &shown(out));
+        if let Some(r) = &other {
+            println!("compared on the same fleet:");
+            report::print_waiting(&r.summary.waiting);
+            println!("wrote {}/fleet_waiting.svg", shown(out).display());
+        }
     }
-    Ok(serde_json::to_value(&run.summary)?)
+    let mut v = serde_json::to_value(&run.summary)?;
+    if let (Some(r), Some(obj)) = (&other, v.as_object_mut()) {
+        obj.insert(
+            "comparison".into(),
+            serde_json::to_value([&run.summary.waiting, &r.summary.waiting])?,
+        );
+    }
+    Ok(v)
 }

@@ -88,6 +88,15 @@ enum Cmd {
         /// Steps to simulate (default: the scenario's).
         #[arg(long)]
         steps: Option<usize>,
+        /// The traffic manager's rule (default: the scenario's `fleet.tm_rule`, "fair"
+        /// unless it says otherwise): `fair` bounds waiting (docs/engine.md, "Bounded
+        /// waiting"), `seed` is the thesis's.
+        #[arg(long, value_parser = tm_rule)]
+        tm_rule: Option<stmpc_graph::tm::TmRule>,
+        /// Also run the other rule on the same fleet: both waiting distributions in the
+        /// report, the JSON's `comparison` and OUT/fleet_waiting.svg.
+        #[arg(long)]
+        compare: bool,
         /// Output directory.
         #[arg(long, default_value = "out/fleet")]
         out: PathBuf,
@@ -244,6 +253,17 @@ enum ScenarioAction {
     },
 }
 
+/// `--tm-rule`: `seed` or `fair`.
+fn tm_rule(s: &str) -> std::result::Result<stmpc_graph::tm::TmRule, String> {
+    match s {
+        "seed" => Ok(stmpc_graph::tm::TmRule::Seed),
+        "fair" => Ok(stmpc_graph::tm::TmRule::Fair),
+        other => Err(format!(
+            "{other:?}: expected \"seed\" (the thesis's rule) or \"fair\" (bounded waiting)"
+        )),
+    }
+}
+
 /// `--timeout`: seconds, positive and finite, and a duration the clock can add.
 fn timeout_seconds(text: &str) -> std::result::Result<f64, String> {
     let t: f64 = text
@@ -350,6 +370,8 @@ fn run(cli: Cli) -> Result<()> {
             classes,
             rng_seed,
             steps,
+            tm_rule,
+            compare,
             out,
             server,
             token_file,
@@ -364,16 +386,16 @@ fn run(cli: Cli) -> Result<()> {
                 }),
                 None => None,
             };
-            commands::fleet_cmd(
-                &g,
-                scenario.as_ref(),
+            let options = commands::FleetOptions {
+                scenario,
                 random,
                 classes,
                 rng_seed,
                 steps,
-                &out,
-                remote.as_ref(),
-            )
+                tm_rule,
+                compare,
+            };
+            commands::fleet_cmd(&g, &options, &out, remote.as_ref())
         }
         Cmd::Scale {
             study,

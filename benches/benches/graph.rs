@@ -43,6 +43,7 @@ pub fn reports(s: usize, rng_seed: u64) -> Vec<Report> {
                 id: k,
                 current: Region::new(shapes[0].clone(), c),
                 requested: Some(Region::new(shapes[1 + k % 3].clone(), n)),
+                alternatives: vec![],
                 waited: 0,
             }
         })
@@ -58,7 +59,11 @@ fn tm_step(c: &mut Criterion) {
             ("exact", StopMethod::Exact { cap: 16 }),
             ("greedy", StopMethod::Greedy),
         ] {
-            let settings = TmSettings { d_min: 0.0, method };
+            let settings = TmSettings {
+                d_min: 0.0,
+                method,
+                ..Default::default()
+            };
             g.bench_with_input(BenchmarkId::new(name, s), &reps, |b, reps| {
                 b.iter(|| decide(black_box(reps), &settings).unwrap())
             });

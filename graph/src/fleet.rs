@@ -13,15 +13,18 @@
 //! regions are computed once per index. A fleet of 10,000 vehicles of 5 classes holds
 //! 5 families.
 //!
-//! Liveness is reported, not enforced: a vehicle stopped for more than
-//! `starvation_steps` consecutive steps is *starving*, and a cycle of stopped vehicles
-//! each waiting on the current region of the next is a *deadlock*.
+//! Under the fair rule ([`crate::tm::TmRule::Fair`]) a requester also offers its detours ([`crate::detour`]: shorter steps, side-steps and a step
+//! back, each within `δ` of both its waypoints); a detour that is granted is inserted into
+//! its waypoint list. Waiting is bounded under the assumptions of [`crate::fair`]; each
+//! step reports the vehicles stopped for more than `starvation_steps` consecutive steps
+//! (*starving*), the vehicles in a wait-for cycle ([`crate::waitfor`]), and the urgent
+//! requesters refused, with the reason ([`crate::fair::Refusal`]).
 
+use crate::fair::UrgentRefusal;
 use crate::region::{Region, Shape};
-use crate::tm::{decide, Report, TmSettings};
+use crate::tm::{decide, Report, TmRule, TmSettings};
 use crate::{GraphError, Result};
 use faer::Mat;
-use petgraph::graph::DiGraph;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::Arc;
@@ -31,6 +34,7 @@ use stmpc_engine::LtiSystem;
 use stmpc_geometry::Tolerance;
 
 /// One class of vehicles: dynamics, constraints, controller and family (around 0).
+#[derive(Clone)]
 pub struct VehicleClass {
     /// The controller (family at the origin, `x_eq = 0`).
     pub controller: Controller,
@@ -229,6 +233,10 @@ pub struct Vehicle {
     pub stopped_for: u64,
     /// Total stops.
     pub stops: u64,
+    /// Waypoints inserted into `waypoints` (intermediate points, detours and the returns
+    /// from detours): `k − inserted` of the original waypoints after `r(0)` are reached
+    /// once a pending return is passed.
+    pub inserted: usize,
 }
 
 impl Vehicle {
@@ -272,8 +280,23 @@ pub struct VehicleReport {
     pub index: usize,
     /// `(l', region)` at the next waypoint, when the vehicle requests a switch.
     pub request: Option<(usize, Region)>,
+    /// The detours offered with the request (their regions are `report.alternatives`).
+    pub detours: Vec<Detour>,
     /// What the traffic manager receives.
     pub report: Report,
+}
+
+/// A detour a requester offers: a waypoint within `δ` of its current one
+/// ([`crate::detour`]), its index `l'` there, and whether the vehicle returns to its
+/// current waypoint afterwards.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Detour {
+    /// The detour waypoint.
+    pub waypoint: [f64; 2],
+    /// `l'` at that waypoint.
+    pub index: usize,
+    /// The vehicle goes back to its current waypoint before the next one.
+    pub returns: bool,
 }
 
 /// What happened in one fleet step.
@@ -289,14 +312,20 @@ pub struct StepReport {
     pub stopped: Vec<usize>,
     /// Vehicles stopped by the final verification in addition.
     pub stopped_by_verification: Vec<usize>,
+    /// Vehicles that switched to a detour (inserted into their waypoint lists).
+    pub detoured: Vec<usize>,
+    /// Urgent vehicles granted by precedence (fair rule).
+    pub granted_by_precedence: Vec<usize>,
+    /// Urgent vehicles refused, and why (fair rule; positions in the fleet).
+    pub refusals: Vec<UrgentRefusal>,
     /// Narrow-phase tests of the eq. (62) graph.
     pub narrow_tests: usize,
     /// The thesis's LP count for the same graph.
     pub seed_lp_count: usize,
     /// Starving vehicles.
     pub starving: Vec<usize>,
-    /// Vehicles in a wait-for cycle.
-    pub deadlocked: Vec<usize>,
+    /// Vehicles in a wait-for cycle ([`crate::waitfor`]).
+    pub in_wait_cycle: Vec<usize>,
     /// Vehicles whose report was lost this step (kept at their current region).
     pub lost_reports: Vec<usize>,
 }
@@ -400,6 +429,29 @@ impl Fleet {
         requested_waypoint(&self.settings, v)
     }
 
+    /// Whether requesters offer detours: under the fair rule.
+    fn offers_detours(&self) -> bool {
+        self.settings.tm.rule == TmRule::Fair
+    }
+
+    /// The detours of requester `v` ([`crate::detour::detour_waypoints`] toward its next
+    /// waypoint), without its request's waypoint and those outside its family.
+    fn detours(&self, v: &Vehicle) -> Vec<Detour> {
+        let c = &self.classes[v.class];
+        let requested = self.requested_waypoint(v);
+        crate::detour::detour_waypoints(v.waypoints[v.k], v.waypoints[v.k + 1], c.delta)
+            .into_iter()
+            .filter(|p| p.at != requested)
+            .filter_map(|p| {
+                c.index_at(&v.x, p.at).map(|index| Detour {
+                    waypoint: p.at,
+                    index,
+                    returns: p.returns,
+                })
+            })
+            .collect()
+    }
+
     /// What every vehicle reports to the traffic manager now (TM step 1; ST-MPC-i steps
     /// 1–8): its index `l_i`, its switch request `(l', region at r(k+1))` when `l_i = 0`
     /// and its report arrived (`lost(k)` false), and its current region.
@@ -427,15 +479,25 @@ impl Fleet {
                 } else {
                     None
                 };
+                let detours = if request.is_some() && self.offers_detours() {
+                    self.detours(v)
+                } else {
+                    Vec::new()
+                };
                 let report = Report {
                     id: v.id,
                     current: c.region(l, r),
                     requested: request.as_ref().map(|(_, g)| g.clone()),
+                    alternatives: detours
+                        .iter()
+                        .map(|d| c.region(d.index, d.waypoint))
+                        .collect(),
                     waited: v.stopped_for,
                 };
                 Ok(VehicleReport {
                     index: l,
                     request,
+                    detours,
                     report,
                 })
             })
@@ -463,17 +525,32 @@ impl Fleet {
             .collect();
         let mut switched = Vec::new();
         let mut index = Vec::with_capacity(self.vehicles.len());
+        let mut detoured = Vec::new();
         for (k, v) in self.vehicles.iter_mut().enumerate() {
             let (l, req) = (vr[k].index, &vr[k].request);
             if decision.go[k] {
-                let rn = requested_waypoint(&self.settings, v);
+                let (rn, ln) = match decision.alternative[k].and_then(|m| vr[k].detours.get(m)) {
+                    Some(d) => {
+                        detoured.push(k);
+                        if d.returns {
+                            v.waypoints.insert(v.k + 1, v.waypoints[v.k]);
+                            v.inserted += 1;
+                        }
+                        (d.waypoint, d.index)
+                    }
+                    None => (
+                        requested_waypoint(&self.settings, v),
+                        req.as_ref().map_or(l, |(ln, _)| *ln),
+                    ),
+                };
                 if rn != v.waypoints[v.k + 1] {
                     v.waypoints.insert(v.k + 1, rn);
+                    v.inserted += 1;
                 }
                 v.k += 1;
                 v.stopped_for = 0;
                 switched.push(k);
-                index.push(req.as_ref().map_or(l, |(ln, _)| *ln));
+                index.push(ln);
             } else {
                 if reports[k].requested.is_some() {
                     v.stopped_for += 1;
@@ -482,7 +559,8 @@ impl Fleet {
                 index.push(l);
             }
         }
-        let deadlocked = wait_cycles(&reports, &decision.go, self.settings.tm.d_min);
+        let in_wait_cycle =
+            crate::waitfor::wait_cycles(&reports, &decision.go, self.settings.tm.d_min);
         let starving = self
             .vehicles
             .iter()
@@ -509,12 +587,15 @@ impl Fleet {
             index,
             stopped: decision.stopped_by_selection.clone(),
             stopped_by_verification: decision.stopped_by_verification.clone(),
+            detoured,
+            granted_by_precedence: decision.granted_by_precedence.clone(),
+            refusals: decision.refusals.clone(),
             requested,
             switched,
             narrow_tests: decision.counts.narrow_tests,
             seed_lp_count: decision.seed_lp_count,
             starving,
-            deadlocked,
+            in_wait_cycle,
             lost_reports: (0..self.vehicles.len()).filter(|&k| lost(k)).collect(),
         })
     }
@@ -544,37 +625,6 @@ fn requested_waypoint(s: &FleetSettings, v: &Vehicle) -> [f64; 2] {
     let j = (v.stopped_for / s.refine_after).min(4) as i32;
     let f = 0.5f64.powi(j);
     [r[0] + f * (rn[0] - r[0]), r[1] + f * (rn[1] - r[1])]
-}
-
-/// Stopped requesters that wait on each other in a cycle: `i → j` when `i`'s requested
-/// region conflicts with `j`'s current region and `j` is also stopped.
-fn wait_cycles(reports: &[Report], go: &[bool], d_min: f64) -> Vec<usize> {
-    let stopped: Vec<usize> = (0..reports.len())
-        .filter(|&k| reports[k].requested.is_some() && !go[k])
-        .collect();
-    if stopped.len() < 2 {
-        return Vec::new();
-    }
-    let mut g = DiGraph::<usize, ()>::new();
-    let nodes: Vec<_> = stopped.iter().map(|&k| g.add_node(k)).collect();
-    for (a, &i) in stopped.iter().enumerate() {
-        let Some(req) = &reports[i].requested else {
-            continue;
-        };
-        for (b, &j) in stopped.iter().enumerate() {
-            if i != j && crate::region::conflict(req, &reports[j].current, d_min) {
-                g.add_edge(nodes[a], nodes[b], ());
-            }
-        }
-    }
-    let mut out: Vec<usize> = petgraph::algo::tarjan_scc(&g)
-        .into_iter()
-        .filter(|c| c.len() > 1)
-        .flatten()
-        .map(|n| g[n])
-        .collect();
-    out.sort_unstable();
-    out
 }
 
 #[cfg(test)]

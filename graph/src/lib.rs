@@ -9,19 +9,30 @@
 //! * [`collision`]: the collision graph (eq. (62)) — sort-and-sweep broad phase, exact
 //!   narrow phase, petgraph edges, and the work counted against the thesis's Remark 8.
 //! * [`selection`]: the thesis's greedy P1–P3 and an exact minimum (branch and bound).
-//! * [`tm`]: one traffic-manager step whose final decision is always verified.
+//! * [`tm`]: one traffic-manager step whose final decision is always verified, under the
+//!   thesis's rule or the fair rule.
+//! * [`fair`]: the fair rule — precedence by waiting time and detours — and its bound on
+//!   how long a vehicle waits; [`detour`]: the detour waypoints a waiting vehicle offers;
+//!   [`spatial`]: the grid behind the fair rule's clearance tests.
+//! * [`waitfor`]: the wait-for graph of a decision and its cycles; [`waiting`]: each
+//!   vehicle's waits over a run, with the fair rule's bound checked step by step.
 //! * [`fleet`]: the coordinator of section 4.3.3, shared families per class, parallel
-//!   controllers, starvation and deadlock reports.
+//!   controllers, waiting and wait-for-cycle reports.
 //!
 //! This crate knows the fleet, not the CLI.
 
 #![warn(missing_docs)]
 
 pub mod collision;
+pub mod detour;
 pub mod error;
+pub mod fair;
 pub mod fleet;
 pub mod region;
 pub mod selection;
+pub mod spatial;
 pub mod tm;
+pub mod waitfor;
+pub mod waiting;
 
 pub use error::{GraphError, Result};

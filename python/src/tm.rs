@@ -75,10 +75,15 @@ pub fn tm_decide(
                 .as_ref()
                 .map(|p| region(p, pos, &format!("reports[{i}].requested")))
                 .transpose()?,
+            alternatives: Vec::new(),
             waited: waited[i],
         });
     }
-    let settings = TmSettings { d_min, method };
+    let settings = TmSettings {
+        d_min,
+        method,
+        ..Default::default()
+    };
     let d = crate::errors::detach(py, || decide(&reports, &settings))?.map_err(graph)?;
     let out = PyDict::new(py);
     out.set_item("go", d.go)?;

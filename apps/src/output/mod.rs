@@ -1,5 +1,5 @@
 //! What the studies write: figures, text reports, crash-safe family files, and names
-//! made safe for the terminal.
+//! made safe for the terminal, and the waiting figure comparing traffic-manager rules.
 
 pub mod checkpoint;
 pub mod family_figure;
@@ -11,3 +11,4 @@ pub mod names;
 pub mod plot;
 pub mod raster;
 pub mod report;
+pub mod waiting_figure;

@@ -78,7 +78,7 @@ pub fn print_fleet(r: &crate::studies::traffic::FleetSummary, ts: f64, out: &std
             v.id,
             v.class,
             v.initial_index,
-            v.waypoint,
+            v.switches,
             v.stops,
             at.join(" ")
         );
@@ -111,20 +111,69 @@ pub fn print_fleet(r: &crate::studies::traffic::FleetSummary, ts: f64, out: &std
         }
     );
     println!(
-        "fleet step (TM + local controllers): median {:.1} µs, max {:.1} µs; steps with a wait-for cycle: {}",
-        r.step_us.median, r.step_us.max, r.deadlock_steps
+        "fleet step (TM + local controllers): median {:.1} µs, max {:.1} µs",
+        r.step_us.median, r.step_us.max
     );
-    if r.starved {
+    print_waiting(&r.waiting);
+    if r.waiting.mostly_in_wait_cycles {
         println!(
             "STARVATION: {:.0} % of the steps had a wait-for cycle; {} vehicles waited more than 50 steps in a row",
-            100.0 * r.deadlock_fraction,
-            r.starving_vehicles.len()
+            100.0 * r.waiting.wait_cycle_fraction,
+            r.waiting.vehicles_waiting_over_50_steps.len()
         );
     }
     println!(
         "wrote {}/fleet_timeseries.csv, fleet_summary.json, fleet_*.svg",
         out.display()
     );
+}
+
+/// One rule's waiting and progress, as lines of the fleet report.
+pub fn print_waiting(w: &crate::studies::waiting::WaitingSummary) {
+    let q = &w.longest_wait_steps;
+    println!(
+        "traffic-manager rule {}{}: longest wait per vehicle p50 {} / p99 {} / max {} steps; {} vehicles waited more than 50 steps in a row; steps with a wait-for cycle: {} ({:.1} %)",
+        w.tm_rule.name(),
+        if w.tm_rule == stmpc_graph::tm::TmRule::Fair {
+            format!(" (urgent after {} steps)", w.urgent_after)
+        } else {
+            String::new()
+        },
+        q.p50,
+        q.p99,
+        q.max,
+        w.vehicles_waiting_over_50_steps.len(),
+        w.wait_cycle_steps,
+        100.0 * w.wait_cycle_fraction
+    );
+    println!(
+        "  own waypoints reached per vehicle: median {:.0}, min {:.0} ({:.3} / {:.3} per step); detours {}, grants by precedence {}, yields {}",
+        w.waypoints_reached.median,
+        w.waypoints_reached.min,
+        w.waypoints_per_step.median,
+        w.waypoints_per_step.min,
+        w.detours_taken,
+        w.precedence_grants,
+        w.yields
+    );
+    if w.assumption_breaks > 0 {
+        println!(
+            "  the bound's assumption failed {} times (an urgent vehicle had no move clear of the others' current regions); first (step, vehicle, blocker): {}",
+            w.assumption_breaks,
+            w.first_assumption_breaks
+                .iter()
+                .take(6)
+                .map(|b| format!("({}, UV{}, UV{})", b.step, b.vehicle, b.blocker))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    }
+    if w.bound_violations > 0 {
+        println!(
+            "  BOUND VIOLATED at {} steps (a bug in the rule)",
+            w.bound_violations
+        );
+    }
 }
 
 /// The footnote that explains the competitor's name wherever it appears.

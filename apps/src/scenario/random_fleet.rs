@@ -6,7 +6,7 @@
 use crate::scenario::dynamics::DynamicsSpec;
 use crate::scenario::single::BoxSpec;
 use crate::scenario::vehicles::{
-    ClassSpec, DisturbanceKind, FleetScenario, FleetSpec, ModelSpec, StopRule, VehicleSpec,
+    ClassSpec, DisturbanceKind, FleetScenario, FleetSpec, ModelSpec, StopRule, TmRule, VehicleSpec,
     WalkSpec, WaypointSpec,
 };
 use rand::rngs::StdRng;
@@ -113,6 +113,8 @@ pub fn random_fleet(
             T_s: 0.1,
             d_min: 0.0,
             stop_method: StopRule::Exact,
+            tm_rule: TmRule::default(),
+            urgent_after: stmpc_graph::tm::TmSettings::default().urgent_after,
             disturbance: DisturbanceKind::Vertex,
             refine_after: 3,
             rng_seed,

@@ -6,6 +6,8 @@
 //! name = "…"
 //! [fleet]
 //! steps = 1000; d_min = 0.0; stop_method = "greedy"   # or "exact"
+//! tm_rule = "fair"       # or "seed" (the thesis's: the selection alone)
+//! urgent_after = 2       # fair rule: waited this long, a vehicle is decided first
 //! disturbance = "vertex"                               # or "uniform"
 //! refine_after = 3       # stopped this long: request an intermediate waypoint (0 = off)
 //! rng_seed = 1; alpha = 0.1; max_sets = 300; facet_cap = 500   # `seed` is read too
@@ -39,6 +41,7 @@ use crate::scenario::limits::{family_bytes, Budget, Cap, Limits};
 use crate::scenario::single::{err, matrix, BoxSpec, ScenarioError};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
+pub use stmpc_graph::tm::TmRule;
 
 /// A vehicle model: the dynamics and `X` ([`DynamicsSpec`], whose fields stand in this
 /// table; `X` is relative to the waypoint's equilibrium), the position selector and the
@@ -312,6 +315,14 @@ pub struct FleetSpec {
     /// Selection rule.
     #[serde(default)]
     pub stop_method: StopRule,
+    /// Who decides: the fair rule (bounded waiting, the default) or the thesis's
+    /// (`stmpc_graph::tm::TmRule`).
+    #[serde(default)]
+    pub tm_rule: TmRule,
+    /// Fair rule: a requester that has waited this many steps is urgent and decided first
+    /// (`stmpc_graph::tm::TmSettings::urgent_after`).
+    #[serde(default = "default_urgent_after")]
+    pub urgent_after: u64,
     /// Disturbance draws.
     #[serde(default)]
     pub disturbance: DisturbanceKind,
@@ -339,6 +350,10 @@ pub struct FleetSpec {
     pub classes: Vec<ClassSpec>,
     /// Vehicles.
     pub vehicles: Vec<VehicleSpec>,
+}
+
+fn default_urgent_after() -> u64 {
+    stmpc_graph::tm::TmSettings::default().urgent_after
 }
 
 fn default_ts() -> f64 {

@@ -4,7 +4,7 @@
 //! * [`grid`]: the single-generator study (section 3.3).
 //! * [`ieee39`]: the 10-generator New England study.
 //! * [`traffic`]: the fleet study (section 4.4): vehicles under local ST-MPC and the
-//!   traffic manager.
+//!   traffic manager; [`waiting`]: how long its vehicles waited, per rule.
 //! * [`family`]: `stmpc family` and `stmpc certify`.
 //! * [`scale`]: the scaling studies of `stmpc scale`.
 
@@ -14,3 +14,4 @@ pub mod grid;
 pub mod ieee39;
 pub mod scale;
 pub mod traffic;
+pub mod waiting;

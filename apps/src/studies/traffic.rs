@@ -6,6 +6,7 @@
 //! of the class's actual waypoints unless the scenario fixes it. The classes are designed
 //! in parallel (rayon).
 
+use super::waiting::{summarize, StepCounts, WaitingSummary};
 use crate::scenario::dynamics::mat;
 use crate::scenario::vehicles::{DisturbanceKind, FleetScenario, StopRule};
 use anyhow::{bail, Context, Result};
@@ -24,6 +25,7 @@ use stmpc_geometry::{Ball, LinearMap};
 use stmpc_graph::fleet::{Fleet, FleetSettings, Vehicle, VehicleClass};
 use stmpc_graph::selection::StopMethod;
 use stmpc_graph::tm::{decide, TmSettings};
+use stmpc_graph::waiting::WaitLedger;
 use stmpc_graph::GraphError;
 
 /// One designed class, as reported.
@@ -93,10 +95,6 @@ fn named_edges<S: serde::Serializer>(edges: &[(usize, usize)], s: S) -> Result<S
     s.collect_seq(edges.iter().map(|&(i, j)| Edge { i, j }))
 }
 
-/// The fraction of steps with a wait-for cycle above which a run is reported as starved
-/// (`FleetSummary::starved`, and a warning on stderr).
-pub const STARVATION_FRACTION: f64 = 0.5;
-
 /// One vehicle's run, as reported.
 #[derive(Debug, Clone, Serialize)]
 pub struct VehicleSummary {
@@ -108,8 +106,12 @@ pub struct VehicleSummary {
     pub stops: u64,
     /// The steps at which it was stopped.
     pub stopped_steps: Vec<usize>,
-    /// Waypoint index reached at the end.
-    pub waypoint: usize,
+    /// Its longest run of consecutive stopped steps.
+    pub longest_wait: u64,
+    /// Switches made (its own waypoints, intermediate points and detours).
+    pub switches: usize,
+    /// Its own waypoints reached (after `r(0)`).
+    pub waypoints_reached: usize,
     /// `l(0)`.
     pub initial_index: usize,
 }
@@ -142,17 +144,8 @@ pub struct FleetSummary {
     /// Conflicts the final verification removed (vehicles it stopped in addition), with
     /// their steps.
     pub verification_stops: Vec<VerificationStop>,
-    /// Steps with a wait-for cycle (stopped vehicles each waiting on the current region
-    /// of the next).
-    pub deadlock_steps: usize,
-    /// `deadlock_steps / steps`.
-    pub deadlock_fraction: f64,
-    /// More than [`STARVATION_FRACTION`] of the steps had a wait-for cycle: the fleet
-    /// mostly waits instead of moving (a warning on stderr says so).
-    pub starved: bool,
-    /// Ids of the vehicles that were stopped for more than the starvation threshold
-    /// (50 steps) in a row at some step.
-    pub starving_vehicles: Vec<usize>,
+    /// Waiting, wait-for cycles and progress under the traffic manager's rule.
+    pub waiting: WaitingSummary,
     /// Median and max wall time of a fleet step (TM plus all local controllers), µs.
     pub step_us: StepTimes,
     /// Weights reproducing `K_target`, when the scenario gives one.
@@ -162,10 +155,12 @@ pub struct FleetSummary {
     pub thesis_scenario: bool,
 }
 
-/// Whether `s` is the built-in seed fleet (its `[limits]` aside).
+/// Whether `s` is the built-in seed fleet (its `[limits]` and traffic-manager rule aside).
 pub fn is_thesis_scenario(s: &FleetScenario) -> bool {
     FleetScenario::from_toml_with(crate::scenario::FLEET_DEFAULT, &[]).is_ok_and(|mut seed| {
         seed.limits = s.limits;
+        seed.fleet.tm_rule = s.fleet.tm_rule;
+        seed.fleet.urgent_after = s.fleet.urgent_after;
         seed == *s
     })
 }
@@ -412,6 +407,7 @@ fn fleet_from(s: &FleetScenario, classes: Vec<VehicleClass>) -> Result<Fleet> {
             k: 0,
             stopped_for: 0,
             stops: 0,
+            inserted: 0,
         })
         .collect();
     let settings = FleetSettings {
@@ -421,6 +417,8 @@ fn fleet_from(s: &FleetScenario, classes: Vec<VehicleClass>) -> Result<Fleet> {
                 StopRule::Greedy => StopMethod::Greedy,
                 StopRule::Exact => StopMethod::Exact { cap: 16 },
             },
+            rule: f.tm_rule,
+            urgent_after: f.urgent_after,
         },
         refine_after: f.refine_after,
         ..Default::default()
@@ -483,8 +481,8 @@ pub fn run_designed(
     let mut stopped_flags = vec![vec![false; sv]];
     let mut stopped_steps = vec![Vec::new(); sv];
     let mut verification_stops = Vec::new();
-    let mut deadlock_steps = 0;
-    let mut starving = vec![false; sv];
+    let mut ledger = WaitLedger::new(&fleet);
+    let mut counts = StepCounts::default();
     let mut min_distance = MinDistance {
         value: f64::INFINITY,
         step: 0,
@@ -530,12 +528,15 @@ pub fn run_designed(
                 vehicle: k,
             });
         }
-        if !rep.deadlocked.is_empty() {
-            deadlock_steps += 1;
-        }
-        for &k in &rep.starving {
-            starving[k] = true;
-        }
+        ledger.record(t, &rep, &fleet);
+        counts.wait_cycle_steps += usize::from(!rep.in_wait_cycle.is_empty());
+        counts.detours_taken += rep.detoured.len();
+        counts.precedence_grants += rep.granted_by_precedence.len();
+        counts.yields += rep
+            .refusals
+            .iter()
+            .filter(|r| matches!(r.refusal, stmpc_graph::fair::Refusal::Yielded { .. }))
+            .count();
         if brute_force_distance {
             let dmin = fleet.min_pairwise_distance();
             if dmin < min_distance.value {
@@ -555,7 +556,6 @@ pub fn run_designed(
         median: times.get(times.len() / 2).copied().unwrap_or(0.0),
         max: times.last().copied().unwrap_or(0.0),
     };
-    let deadlock_fraction = deadlock_steps as f64 / f.steps.max(1) as f64;
     let vehicles = fleet
         .vehicles
         .iter()
@@ -565,7 +565,9 @@ pub fn run_designed(
             class: f.classes[v.class].name.clone(),
             stops: v.stops,
             stopped_steps: stopped_steps[k].clone(),
-            waypoint: v.k,
+            longest_wait: ledger.longest[k],
+            switches: v.k,
+            waypoints_reached: v.k.saturating_sub(v.inserted),
             initial_index: initial_index[k],
         })
         .collect();
@@ -578,16 +580,7 @@ pub fn run_designed(
             min_distance,
             d_min: f.d_min,
             verification_stops,
-            deadlock_steps,
-            deadlock_fraction,
-            starved: deadlock_fraction > STARVATION_FRACTION,
-            starving_vehicles: fleet
-                .vehicles
-                .iter()
-                .zip(&starving)
-                .filter(|(_, s)| **s)
-                .map(|(v, _)| v.id)
-                .collect(),
+            waiting: summarize(&fleet, &ledger, counts, f.steps),
             step_us,
             weight_fit,
             thesis_scenario: is_thesis_scenario(s),

@@ -281,7 +281,8 @@ fn fleet_seed_study_runs_without_collision() {
     assert!(v["min_distance"]["value"].as_f64().unwrap() > 0.0);
     assert!(v["weight_fit"]["gain_error"].as_f64().unwrap() < 1e-4);
     for veh in v["vehicles"].as_array().unwrap() {
-        assert!(veh["waypoint"].as_u64().unwrap() > 5, "{veh}");
+        assert!(veh["waypoints_reached"].as_u64().unwrap() > 5, "{veh}");
+        assert!(veh["switches"].as_u64() >= veh["waypoints_reached"].as_u64());
     }
     for f in [
         "fleet_timeseries.csv",
@@ -1318,8 +1319,9 @@ fn toml_errors_give_the_field_path_line_and_column() {
 }
 
 #[test]
-fn a_random_fleet_that_mostly_waits_is_reported_as_starved() {
+fn a_random_fleet_that_mostly_waits_under_the_thesis_rule_moves_under_the_fair_rule() {
     // 50 random vehicles (rng seed 1) spend most of their 1,000 steps in wait-for cycles
+    // under the thesis's rule; `--compare` runs the fair rule (the default) beside it
     let out = std::env::temp_dir().join(format!("stmpc-starve-{}", std::process::id()));
     let (ok, stdout, stderr) = stmpc(&[
         "fleet",
@@ -1327,25 +1329,62 @@ fn a_random_fleet_that_mostly_waits_is_reported_as_starved() {
         "--json",
         "--random",
         "50",
+        "--tm-rule",
+        "seed",
+        "--compare",
         "--out",
         out.to_str().unwrap(),
     ]);
     assert!(ok, "{stderr}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let w = &v["waiting"];
+    assert_eq!(w["tm_rule"], "seed");
     let steps = v["steps"].as_f64().unwrap();
-    let waiting = v["deadlock_steps"].as_f64().unwrap();
+    let waiting = w["wait_cycle_steps"].as_f64().unwrap();
     assert!(waiting > 0.5 * steps, "{waiting} of {steps}");
-    assert_eq!(v["starved"], true);
-    assert!((v["deadlock_fraction"].as_f64().unwrap() - waiting / steps).abs() < 1e-12);
+    assert_eq!(w["mostly_in_wait_cycles"], true);
+    assert!((w["wait_cycle_fraction"].as_f64().unwrap() - waiting / steps).abs() < 1e-12);
+    assert!(!w["vehicles_waiting_over_50_steps"]
+        .as_array()
+        .unwrap()
+        .is_empty());
     assert!(stderr.contains("warning: starvation:"), "{stderr}");
-    // the thesis's fleet moves: no warning
+    // the comparison: this run's rule first, then the fair rule on the same fleet
+    let c = v["comparison"].as_array().unwrap();
+    assert_eq!(
+        (&c[0]["tm_rule"], &c[1]["tm_rule"]),
+        (&"seed".into(), &"fair".into())
+    );
+    assert_eq!(c[0], *w);
+    let fair = &c[1];
+    assert!(
+        fair["longest_wait_steps"]["max"].as_u64().unwrap() <= 50,
+        "{fair}"
+    );
+    assert_eq!(fair["mostly_in_wait_cycles"], false);
+    assert_eq!(fair["bound_violations"], 0);
+    let median = |x: &serde_json::Value| x["waypoints_per_step"]["median"].as_f64().unwrap();
+    assert!(median(fair) >= median(&c[0]), "{fair}");
+    for f in ["fleet_waiting.svg", "fleet_waiting.png"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    // the thesis's fleet under the default rule moves: no warning
     let out = std::env::temp_dir().join(format!("stmpc-nostarve-{}", std::process::id()));
     let (ok, stdout, stderr) =
         stmpc(&["fleet", "--quiet", "--json", "--out", out.to_str().unwrap()]);
     assert!(ok, "{stderr}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
-    assert_eq!(v["starved"], false);
+    assert_eq!(v["waiting"]["tm_rule"], "fair");
+    assert_eq!(v["waiting"]["mostly_in_wait_cycles"], false);
+    assert!(v.get("comparison").is_none());
     assert!(!stderr.contains("starvation"), "{stderr}");
+    // an unknown rule is refused with the two that exist
+    let (ok, _, stderr) = stmpc(&["fleet", "--quiet", "--tm-rule", "fifo"]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("--tm-rule") && stderr.contains("\"seed\"") && stderr.contains("\"fair\""),
+        "{stderr}"
+    );
 }
 
 /// Every file under `dir`, by path relative to it, with its bytes.

@@ -126,7 +126,8 @@ fn thesis_prints_one_object_keyed_by_study() {
     assert!(fleet["min_distance"]["value"].as_f64().unwrap() > 0.0);
     assert!(fleet["min_distance"]["step"].as_u64().is_some());
     assert!(fleet["step_us"]["median"].as_f64().is_some());
-    assert_eq!(fleet["starved"], false);
+    assert_eq!(fleet["waiting"]["mostly_in_wait_cycles"], false);
+    assert_eq!(fleet["waiting"]["bound_violations"], 0);
     assert!(fleet["classes"][0]["facets"]["terminal"].as_u64().is_some());
     // the files written beside the output are the same summaries
     let text = std::fs::read_to_string(out.join("fleet/fleet_summary.json")).unwrap();
@@ -181,7 +182,7 @@ fn a_random_fleet_and_a_scaling_study_print_one_document_each() {
         out.to_str().unwrap(),
     ]);
     no_tuples(&v, "");
-    assert!(v["deadlock_fraction"].as_f64().is_some());
+    assert!(v["waiting"]["wait_cycle_fraction"].as_f64().is_some());
     assert_eq!(v["thesis_scenario"], false);
     let out = tmp("scale");
     let v = json(&[
@@ -298,9 +299,27 @@ fn scale_summaries_have_no_unlabelled_pairs() {
         "tm": [TmPoint {
             vehicles: 10,
             step_ms: StepMs { median: 0.1, max: 0.2 },
+            thesis_rule_step_ms: StepMs { median: 0.1, max: 0.2 },
             narrow_tests: 3.0,
             requesters: 2.0,
             seed_lp_count: 9.0,
+        }],
+        "tm_waiting": [WaitingPoint {
+            fleet: CASES[0],
+            steps: 400,
+            rules: vec![RuleWaiting {
+                rule: stmpc_graph::tm::TmRule::Fair,
+                longest_wait_steps: stmpc_apps::studies::waiting::Quantiles { p50: 0, p99: 1, max: 2 },
+                vehicles_waiting_over_50_steps: 0,
+                wait_cycle_steps: 0,
+                wait_cycle_fraction: 0.0,
+                waypoints_per_step: stmpc_apps::studies::waiting::MedianMin { median: 0.18, min: 0.1 },
+                detours_taken: 3,
+                assumption_breaks: 0,
+                bound_violations: 0,
+                min_distance: Some(0.3),
+                fleet_step_us: 300.0,
+            }],
         }],
         "fleet_precompute": PrecomputePoint {
             vehicles: 1000,
@@ -378,6 +397,11 @@ fn scale_summaries_have_no_unlabelled_pairs() {
     no_tuples(&rows, "");
     no_number_arrays(&rows, "");
     assert_eq!(keys(&rows["tm"][0]["step_ms"]), ["max", "median"]);
+    assert_eq!(
+        keys(&rows["tm_waiting"][0]["rules"][0]["longest_wait_steps"]),
+        ["max", "p50", "p99"]
+    );
+    assert_eq!(rows["tm_waiting"][0]["rules"][0]["rule"], "fair");
     assert_eq!(
         keys(&rows["fleet_precompute"]["threads"][1]),
         ["median_s", "range_s", "threads"]

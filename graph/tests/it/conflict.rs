@@ -12,7 +12,7 @@ use proptest::prelude::*;
 use std::sync::Arc;
 use stmpc_graph::region::{conflict, parry_distance, Region, Shape};
 use stmpc_graph::selection::StopMethod;
-use stmpc_graph::tm::{decide, Report, TmSettings};
+use stmpc_graph::tm::{decide, Report, TmRule, TmSettings};
 
 type P = [i128; 2];
 
@@ -211,12 +211,14 @@ fn stay_and_move(stay: Region, from: Region, to: Region) -> Vec<Report> {
             id: 0,
             current: stay,
             requested: None,
+            alternatives: vec![],
             waited: 0,
         },
         Report {
             id: 1,
             current: from,
             requested: Some(to),
+            alternatives: vec![],
             waited: 0,
         },
     ]
@@ -233,14 +235,27 @@ fn check(c: &Case) -> Result<(), TestCaseError> {
         rb.shape.clone(),
         [rb.offset[0] + 1e12 * c.h, rb.offset[1] - 1e12 * c.h],
     );
-    let reports = stay_and_move(ra, away, rb);
-    for method in [StopMethod::Greedy, StopMethod::Exact { cap: 16 }] {
-        let settings = TmSettings {
-            d_min: c.d_min(),
-            method,
-        };
-        let go = decide(&reports, &settings).unwrap().go;
-        prop_assert_eq!(go, vec![false, !expected], "{:?} {:?}", method, c);
+    let mut reports = stay_and_move(ra, away, rb);
+    // the fair rule decides an urgent requester first: the same answer
+    for (rule, waited) in [(TmRule::Seed, 0), (TmRule::Fair, 0), (TmRule::Fair, 5)] {
+        reports[1].waited = waited;
+        for method in [StopMethod::Greedy, StopMethod::Exact { cap: 16 }] {
+            let settings = TmSettings {
+                d_min: c.d_min(),
+                method,
+                rule,
+                ..Default::default()
+            };
+            let go = decide(&reports, &settings).unwrap().go;
+            prop_assert_eq!(
+                go,
+                vec![false, !expected],
+                "{:?} {:?} {:?}",
+                rule,
+                method,
+                c
+            );
+        }
     }
     Ok(())
 }
@@ -276,9 +291,20 @@ fn the_reported_overlapping_pair_conflicts_and_the_tm_refuses_the_move() {
         eprintln!("parry2d distance of the overlapping pair: {d:e}");
     }
     let reports = stay_and_move(ra, Region::new(sb, [100.0, 100.0]), rb);
-    for method in [StopMethod::Greedy, StopMethod::Exact { cap: 16 }] {
-        let d = decide(&reports, &TmSettings { d_min: 0.0, method }).unwrap();
-        assert_eq!(d.go, vec![false, false], "{method:?}");
+    for rule in [TmRule::Seed, TmRule::Fair] {
+        for method in [StopMethod::Greedy, StopMethod::Exact { cap: 16 }] {
+            let d = decide(
+                &reports,
+                &TmSettings {
+                    d_min: 0.0,
+                    method,
+                    rule,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            assert_eq!(d.go, vec![false, false], "{rule:?} {method:?}");
+        }
     }
 }
 

@@ -9,12 +9,12 @@ use stmpc_engine::family::{FamilySettings, FamilyStatus};
 use stmpc_geometry::{Ball, LinearMap};
 use stmpc_graph::fleet::{Fleet, FleetSettings, Vehicle, VehicleClass};
 use stmpc_graph::selection::StopMethod;
-use stmpc_graph::tm::TmSettings;
+use stmpc_graph::tm::{TmRule, TmSettings};
 use stmpc_graph::GraphError;
 
 /// A double-integrator class (T_s = 0.1) grown until Tᴺ ⊇ B_δ ⊕ T⁰ (eq. (60)), through
 /// the one design pipeline (its checks included).
-fn class(u_max: [f64; 2], d_max: f64, delta: f64, id: usize) -> VehicleClass {
+pub(crate) fn class(u_max: [f64; 2], d_max: f64, delta: f64, id: usize) -> VehicleClass {
     let sys = stmpc_engine::thesis::double_integrator(u_max, d_max).unwrap();
     let embed = faer::mat![[1.0, 0.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0]];
     let ball = LinearMap::new(embed, Ball::new(&[0.0, 0.0], delta).unwrap()).unwrap();
@@ -71,6 +71,7 @@ fn random_fleet(classes: &[VehicleClass], s: usize, pitch: f64, rng_seed: u64) -
                 k: 0,
                 stopped_for: 0,
                 stops: 0,
+                inserted: 0,
             }
         })
         .collect()
@@ -91,7 +92,11 @@ fn run(
         .map(|v| [0.07, 0.08, 0.05][v.class])
         .collect();
     let settings = FleetSettings {
-        tm: TmSettings { d_min, method },
+        tm: TmSettings {
+            d_min,
+            method,
+            ..Default::default()
+        },
         starvation_steps: 100,
         ..Default::default()
     };
@@ -208,61 +213,71 @@ fn bad_fleets_are_refused_with_typed_errors() {
     ));
 }
 
-#[test]
-fn head_on_vehicles_deadlock_safely_and_are_reported() {
-    // two vehicles drive toward each other along x; neither can pass: both end up
-    // stopped, each waiting on the other's region (a deadlock), then starving
+/// Two vehicles driving toward each other along x, 600 steps under `rule`: whether a
+/// wait-for cycle and a starving vehicle were seen, the final gap along x, and the
+/// waypoints each reached.
+fn head_on(rule: TmRule) -> (bool, bool, f64, [usize; 2]) {
     let cls = vec![class([20.0, 15.0], 0.07, 2.0, 0)];
     let a: Vec<[f64; 2]> = (0..30).map(|k| [1.5 * k as f64, 0.0]).collect();
     let b: Vec<[f64; 2]> = (0..30).map(|k| [30.0 - 1.5 * k as f64, 0.0]).collect();
-    let vehicles = vec![
-        Vehicle {
-            id: 1,
-            class: 0,
-            x: vec![0.0, 0.0, 0.0, 0.0],
-            waypoints: a,
-            k: 0,
-            stopped_for: 0,
-            stops: 0,
-        },
-        Vehicle {
-            id: 2,
-            class: 0,
-            x: vec![30.0, 0.0, 0.0, 0.0],
-            waypoints: b,
-            k: 0,
-            stopped_for: 0,
-            stops: 0,
-        },
-    ];
+    let vehicle = |id: usize, waypoints: Vec<[f64; 2]>| Vehicle {
+        id,
+        class: 0,
+        x: vec![waypoints[0][0], 0.0, 0.0, 0.0],
+        waypoints,
+        k: 0,
+        stopped_for: 0,
+        stops: 0,
+        inserted: 0,
+    };
     let settings = FleetSettings {
-        tm: TmSettings::default(),
+        tm: TmSettings {
+            rule,
+            ..Default::default()
+        },
         starvation_steps: 20,
         ..Default::default()
     };
-    let mut fleet = Fleet::new(cls, vehicles, settings).unwrap();
-    let (mut deadlock_seen, mut starving_seen) = (false, false);
+    let mut fleet = Fleet::new(cls, vec![vehicle(1, a), vehicle(2, b)], settings).unwrap();
+    let (mut cycle_seen, mut starving_seen) = (false, false);
     for _ in 0..600 {
         let rep = fleet
             .step(&|_| vec![0.07, -0.07, 0.07, -0.07], &|_| false)
             .unwrap();
-        deadlock_seen |= rep.deadlocked == vec![0, 1];
+        cycle_seen |= rep.in_wait_cycle == vec![0, 1];
         starving_seen |= !rep.starving.is_empty();
         assert!(fleet.min_pairwise_distance() > 0.0);
     }
-    assert!(deadlock_seen && starving_seen);
-    // they got close before blocking each other
     let gap = (fleet.vehicles[0].x[0] - fleet.vehicles[1].x[0]).abs();
+    let reached = [0, 1].map(|k| fleet.vehicles[k].k - fleet.vehicles[k].inserted);
+    (cycle_seen, starving_seen, gap, reached)
+}
+
+#[test]
+fn head_on_vehicles_deadlock_safely_under_the_thesis_rule_and_are_reported() {
+    // neither can pass: both end up stopped, each waiting on the other's region (a
+    // wait-for cycle), then starving; they got close before blocking each other
+    let (cycle_seen, starving_seen, gap, _) = head_on(TmRule::Seed);
+    assert!(cycle_seen && starving_seen);
     assert!(gap < 10.0, "gap {gap}");
 }
 
-/// The thesis's start: four vehicles 2–5 m apart, all in T⁰, each requesting a 5 m step
-/// whose region covers the others. Without refinement they wait on each other for ever;
-/// with `refine_after` they request shorter steps, all progress, and none collides
-/// under vertex disturbances.
 #[test]
-fn waypoint_refinement_breaks_the_seeds_initial_wait_cycle() {
-    let run = |refine_after: u64| {
+fn head_on_vehicles_pass_each_other_under_the_fair_rule() {
+    // a side-step lets one give way: nobody starves and both reach their last waypoint
+    let (_, starving_seen, gap, reached) = head_on(TmRule::Fair);
+    assert!(!starving_seen);
+    assert_eq!(reached, [29, 29], "gap {gap}");
+}
+
+/// The thesis's start: four vehicles 2–5 m apart, all in T⁰, each requesting a 5 m step
+/// whose region covers the others. Under the thesis's rule without refinement they wait
+/// on each other for ever; with `refine_after` they request shorter steps, all progress,
+/// and none collides under vertex disturbances. The fair rule needs no refinement: its
+/// detours start them.
+#[test]
+fn waypoint_refinement_or_the_fair_rule_breaks_the_seeds_initial_wait_cycle() {
+    let run = |rule: TmRule, refine_after: u64| {
         let cls = vec![class([20.0, 15.0], 0.07, 5.1, 0)];
         let starts = [[2.0, -25.0], [-2.0, -20.0], [-3.0, -23.0], [3.0, -23.0]];
         let vehicles: Vec<Vehicle> = starts
@@ -276,9 +291,14 @@ fn waypoint_refinement_breaks_the_seeds_initial_wait_cycle() {
                 k: 0,
                 stopped_for: 0,
                 stops: 0,
+                inserted: 0,
             })
             .collect();
         let settings = FleetSettings {
+            tm: TmSettings {
+                rule,
+                ..Default::default()
+            },
             refine_after,
             ..Default::default()
         };
@@ -295,10 +315,16 @@ fn waypoint_refinement_breaks_the_seeds_initial_wait_cycle() {
             fleet.step(&|k| d[k].clone(), &|_| false).unwrap();
             assert!(fleet.min_pairwise_distance() > 0.0);
         }
-        fleet.vehicles.iter().map(|v| v.k).collect::<Vec<_>>()
+        fleet
+            .vehicles
+            .iter()
+            .map(|v| v.k - v.inserted)
+            .collect::<Vec<_>>()
     };
-    let stuck = run(0);
+    let stuck = run(TmRule::Seed, 0);
     assert!(stuck.iter().filter(|&&k| k == 0).count() >= 2, "{stuck:?}");
-    let moving = run(3);
+    let moving = run(TmRule::Seed, 3);
+    assert!(moving.iter().all(|&k| k >= 5), "{moving:?}");
+    let moving = run(TmRule::Fair, 0);
     assert!(moving.iter().all(|&k| k >= 5), "{moving:?}");
 }

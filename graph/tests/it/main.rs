@@ -3,5 +3,6 @@
 //! a former `tests/*.rs` file (filter by its name, e.g. `cargo test --test it fleet::`).
 
 mod conflict;
+mod fair;
 mod fleet;
 mod tm;

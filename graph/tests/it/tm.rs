@@ -8,7 +8,7 @@ use rand::{Rng, SeedableRng};
 use std::sync::Arc;
 use stmpc_graph::region::{conflict, Region, Shape};
 use stmpc_graph::selection::{exact_minimum, greedy_highest_degree, StopMethod, StopProblem};
-use stmpc_graph::tm::{decide, Report, TmSettings};
+use stmpc_graph::tm::{decide, Report, TmRule, TmSettings};
 
 fn square(c: [f64; 2], h: f64) -> Region {
     Region::new(Arc::new(Shape::rectangle([-h, -h], [h, h]).unwrap()), c)
@@ -24,18 +24,21 @@ fn p1_p3_alone_grants_a_switch_into_a_stopped_vehicles_region_and_verification_r
             id: 0,
             current: square([-3.0, 0.0], 0.5),
             requested: Some(square([1.5, 0.0], 1.0)),
+            alternatives: vec![],
             waited: 0,
         },
         Report {
             id: 1,
             current: square([0.0, 0.0], 1.0),
             requested: Some(square([10.0, 0.0], 1.0)),
+            alternatives: vec![],
             waited: 0,
         },
         Report {
             id: 2,
             current: square([10.5, 0.0], 1.0),
             requested: None,
+            alternatives: vec![],
             waited: 0,
         },
     ];
@@ -55,19 +58,30 @@ fn p1_p3_alone_grants_a_switch_into_a_stopped_vehicles_region_and_verification_r
         &reports[1].current,
         0.0
     ));
-    // the verified TM refuses i, with either rule
-    for method in [StopMethod::Greedy, StopMethod::Exact { cap: 16 }] {
-        let d = decide(&reports, &TmSettings { d_min: 0.0, method }).unwrap();
-        assert_eq!(d.go, vec![false, false, false], "{method:?}");
-        if method == StopMethod::Greedy {
-            assert_eq!(d.stopped_by_verification, vec![0]);
-        } else {
-            assert!(
-                d.stopped_by_verification.is_empty(),
-                "the exact rule sees the implication itself"
-            );
+    // the verified TM refuses i, with either selection, under either rule
+    for rule in [TmRule::Seed, TmRule::Fair] {
+        for method in [StopMethod::Greedy, StopMethod::Exact { cap: 16 }] {
+            let d = decide(
+                &reports,
+                &TmSettings {
+                    d_min: 0.0,
+                    method,
+                    rule,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            assert_eq!(d.go, vec![false, false, false], "{rule:?} {method:?}");
+            if method == StopMethod::Greedy {
+                assert_eq!(d.stopped_by_verification, vec![0]);
+            } else {
+                assert!(
+                    d.stopped_by_verification.is_empty(),
+                    "the exact rule sees the implication itself"
+                );
+            }
+            assert_eq!(d.seed_lp_count, 2 * 2);
         }
-        assert_eq!(d.seed_lp_count, 2 * 2);
     }
 }
 
@@ -80,17 +94,24 @@ fn lost_reports_are_fail_safe() {
             id: 0,
             current: square([-3.0, 0.0], 0.5),
             requested: Some(square([0.2, 0.0], 0.5)),
+            alternatives: vec![],
             waited: 0,
         },
         Report {
             id: 1,
             current: square([0.0, 0.0], 0.5),
             requested: None,
+            alternatives: vec![],
             waited: 0,
         },
     ];
-    let d = decide(&reports, &TmSettings::default()).unwrap();
-    assert_eq!(d.go, vec![false, false]);
+    for rule in [TmRule::Seed, TmRule::Fair] {
+        let settings = TmSettings {
+            rule,
+            ..Default::default()
+        };
+        assert_eq!(decide(&reports, &settings).unwrap().go, vec![false, false]);
+    }
 }
 
 fn random_problem(r: &mut StdRng, n: usize) -> StopProblem {
@@ -174,6 +195,7 @@ fn narrow_phase_pairs_grow_linearly_at_fixed_density() {
                     id: k,
                     current: square(c, 1.0),
                     requested: Some(square([c[0] + 2.0, c[1]], 3.0)),
+                    alternatives: vec![],
                     waited: 0,
                 }
             })

@@ -1,5 +1,6 @@
-//! Line charts: [`lines`], [`lines_log`], and the stacked [`panels`] (with a zoom on
-//! the start beside each, [`panels_zoomed`]).
+//! Line charts: [`lines`], [`lines_log`] (with a zoom on the start beside it,
+//! [`lines_log_zoomed`]), and the stacked [`panels`] (with a zoom on the start beside
+//! each, [`panels_zoomed`]).
 
 use super::axes::{integral, log_range, range, Axis};
 use super::legend::Corner;
@@ -108,6 +109,37 @@ pub fn lines(path: &Path, title: &str, xl: &str, yl: &str, series: &[Series]) ->
 pub fn lines_log(path: &Path, title: &str, xl: &str, yl: &str, series: &[Series]) -> Result<()> {
     render!(path, (900, 500), |root| {
         lines_into(&root, title, (xl, yl), series, true, true)?;
+    })
+}
+
+/// [`lines_log`] with, beside it, the same series on `x ≤ zoom` (a short head of a long
+/// axis).
+pub fn lines_log_zoomed(
+    path: &Path,
+    title: &str,
+    (xl, yl): (&str, &str),
+    series: &[Series],
+    zoom: f64,
+) -> Result<()> {
+    render!(path, (1300, 500), |root| {
+        let (full, near) = root.split_horizontally(820);
+        lines_into(&full, title, (xl, yl), series, true, true)?;
+        let zoomed: Vec<Series> = series
+            .iter()
+            .map(|s| Series {
+                name: s.name.clone(),
+                points: s.points.iter().copied().filter(|p| p.0 <= zoom).collect(),
+                class: s.class.clone(),
+            })
+            .collect();
+        lines_into(
+            &near,
+            &format!("w ≤ {zoom}"),
+            (xl, yl),
+            &zoomed,
+            true,
+            false,
+        )?;
     })
 }
 

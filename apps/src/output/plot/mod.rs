@@ -3,7 +3,8 @@
 //! Sans, [`crate::output::raster`], so no system font is needed).
 //!
 //! Every figure is a function of plain data (polygons, polylines), so the studies stay
-//! independent of the drawing. Entry points: [`lines`], [`lines_log`], [`panels`],
+//! independent of the drawing. Entry points: [`lines`], [`lines_log`],
+//! [`lines_log_zoomed`], [`panels`],
 //! [`panels_zoomed`], [`sets_and_paths`], [`sets_and_paths_over`], [`conflict`]; the
 //! figure rules they share are [`color`] (12 distinct colours, then colour by class),
 //! [`tick`] / [`tick_pow10`] (tick labels without float noise or "-0") and
@@ -33,7 +34,7 @@ pub use axes::{log_range, range, tick, tick_pow10};
 pub use clip::{clip_polygon, clip_polyline, clip_segment, segment_meets};
 pub use conflict::conflict;
 pub use legend::{legend_corner, Corner};
-pub use lines::{lines, lines_log, panels, panels_zoomed};
+pub use lines::{lines, lines_log, lines_log_zoomed, panels, panels_zoomed};
 pub use render::png_path;
 pub use sets::{sets_and_paths, sets_and_paths_over};
 

@@ -9,8 +9,10 @@
 //!   `n ≤ 4`; seconds, facets and vertices per set, and the speed-up.
 //! * [`fleet_precompute`]: 1,000 vehicles of 50 classes; wall time on 1 and on 2 threads
 //!   (rayon pools), speedup, cache hit rate (vehicles sharing a class share one family).
-//! * [`tm`]: traffic-manager step time and narrow-phase pair count for `S ∈ {10, 100, 1000,
-//!   10000}`.
+//! * [`tm`]: traffic-manager decision time (fair rule and the thesis's, same reports) and
+//!   narrow-phase pair count for `S ∈ {10, 100, 1000, 10000}`; [`waiting`]: the longest
+//!   wait per vehicle, wait-for cycles and throughput of random fleets of 60, 200 and
+//!   1,000 vehicles under both rules (both run by `stmpc scale tm`).
 //! * [`online`]: latency histograms, p50 / p99 / max, over 10⁶ steps (grid `m = 1`,
 //!   vehicle `m = 2`).
 //!
@@ -29,6 +31,7 @@ mod families;
 mod fleet_precompute;
 mod online;
 mod tm;
+mod waiting;
 
 pub use dimension::{
     dimension, DimensionComparison, DimensionEvent, DimensionRun, DimensionSet, DimensionSettings,
@@ -38,6 +41,7 @@ pub use families::{families, FamilyPoint};
 pub use fleet_precompute::{fleet_precompute, PrecomputePoint, Served, ThreadTimes};
 pub use online::{online, Latency, OnlinePoint};
 pub use tm::{tm, StepMs, TmPoint};
+pub use waiting::{waiting, FleetCase, RuleWaiting, WaitingPoint, CASES};
 
 /// The least and the greatest of a set of timings (the unit is the field's).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
