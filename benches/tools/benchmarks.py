@@ -197,15 +197,58 @@ def render_fleet(raw):
 
 
 def render_tm(raw):
-    tm = load(raw, "tm.json")["tm"]
+    data = load(raw, "tm.json")
+    tm = data["tm"]
     bound = {1000: 5.0, 10000: 50.0}
-    out = table(["S", "median", "max", "narrow-phase tests", "requesters", "thesis's LP count", "target"],
-                [(f"{p['vehicles']:,}", f"{p['step_ms']['median']:.3g} ms", f"{p['step_ms']['max']:.3g} ms",
-                  f"{p['narrow_tests']:,.0f}", f"{p['requesters']:,.0f}", f"{p['seed_lp_count']:,.0f}",
-                  f"≤ {bound[p['vehicles']]:g} ms: {met(p['step_ms']['median'] <= bound[p['vehicles']])}"
-                  if p["vehicles"] in bound else "—") for p in tm])
-    return out + ["", "Targets: < 5 ms at S = 1,000; ≤ 50 ms at S = 10,000 (issue 34; < 80 ms before it). "
-                  "The waiting distribution of issue 34 is not measured by this study."]
+    out = ["Decision time (the decision only; both rules on the same reports each step, the fleet "
+           "running under the fair rule):", ""]
+    out += table(["S", "fair rule: median", "max", "thesis's rule: median", "max", "narrow-phase tests",
+                  "requesters", "thesis's LP count", "target (fair rule, median)"],
+                 [(f"{p['vehicles']:,}", f"{p['step_ms']['median']:.3g} ms", f"{p['step_ms']['max']:.3g} ms",
+                   f"{p['thesis_rule_step_ms']['median']:.3g} ms", f"{p['thesis_rule_step_ms']['max']:.3g} ms",
+                   f"{p['narrow_tests']:,.0f}", f"{p['requesters']:,.0f}", f"{p['seed_lp_count']:,.0f}",
+                   f"≤ {bound[p['vehicles']]:g} ms: {met(p['step_ms']['median'] <= bound[p['vehicles']])}"
+                   if p["vehicles"] in bound else "—") for p in tm])
+    out += ["", "Targets: < 5 ms at S = 1,000; ≤ 50 ms at S = 10,000 (issue 34; < 80 ms before it). "
+            "The maxima are the first step, at which every vehicle requests at once."]
+    waiting = data.get("tm_waiting")
+    if not waiting:
+        return out
+    steps = waiting[0]["steps"]
+    out += ["", f"Waiting (`stmpc fleet --random S --classes K --rng-seed N --steps {steps}`, each fleet "
+            "under both rules with the same classes, waypoints and disturbances; the longest wait is a "
+            "vehicle's longest run of consecutive stopped steps as a requester; throughput counts the "
+            "vehicles' own waypoints, not inserted detours; the figure is `tm_waiting.svg`):", ""]
+    rows, verdicts = [], []
+    for p in waiting:
+        f = p["fleet"]
+        by = {r["rule"]: r for r in p["rules"]}
+        for name in ("fair", "seed"):
+            r = by[name]
+            q = r["longest_wait_steps"]
+            tp = r["waypoints_per_step"]
+            if name == "fair":
+                checks = [("longest wait ≤ 50", q["max"] <= 50),
+                          ("wait-cycle steps ≤ 5 %", r["wait_cycle_fraction"] <= 0.05),
+                          ("median throughput ≥ the thesis's rule's",
+                           tp["median"] >= by["seed"]["waypoints_per_step"]["median"])]
+                cell = "; ".join(f"{t}: {met(ok)}" for t, ok in checks)
+                verdicts += [ok for _, ok in checks]
+            else:
+                cell = "the thesis's rule (baseline)"
+            rows.append((f"{f['vehicles']:,} ({f['classes']} classes, seed {f['rng_seed']})",
+                         "fair" if name == "fair" else "thesis's (`seed`)",
+                         f"{q['p50']} / {q['p99']} / {q['max']}", r["vehicles_waiting_over_50_steps"],
+                         f"{r['wait_cycle_steps']} ({100 * r['wait_cycle_fraction']:.1f} %)",
+                         f"{tp['median']:.3f} / {tp['min']:.3f}", r["detours_taken"], r["assumption_breaks"],
+                         "—" if r["min_distance"] is None else f"{r['min_distance']:.3f} m", cell))
+    out += table(["vehicles", "rule", "longest wait p50 / p99 / max [steps]", "vehicles waiting > 50 steps",
+                  f"steps with a wait-for cycle (of {steps})", "waypoints per vehicle per step, median / min",
+                  "detours", "assumption breaks", "min distance", "targets"], rows)
+    return out + ["", "Targets (issue 34): under the fair rule no vehicle waits more than 50 consecutive "
+                  "steps, at most 5 % of the steps have a wait-for cycle, and the median throughput is not "
+                  f"below the thesis's rule's, for 60, 200 and 1,000 vehicles: {met(all(verdicts))}. "
+                  "Minimum distances are not computed above 500 vehicles (—)."]
 
 
 def render_online(raw):
