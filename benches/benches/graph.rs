@@ -1,4 +1,5 @@
-//! Traffic-manager step on random fleets with every vehicle requesting, and the
+//! Traffic-manager step on random fleets with every vehicle requesting (the thesis's rule
+//! with the exact and the greedy selection, and the fair rule with the exact one), and the
 //! narrow phase alone: the exact conflict test against parry2d's `f32` distance query
 //! (the library baseline, not a safety test) on the same pairs.
 //! Run: `cargo bench -p stmpc-benches --bench graph`.
@@ -12,7 +13,7 @@ use std::hint::black_box;
 use std::sync::Arc;
 use stmpc_graph::region::{conflict, parry_distance, Region, Shape};
 use stmpc_graph::selection::StopMethod;
-use stmpc_graph::tm::{decide, Report, TmSettings};
+use stmpc_graph::tm::{decide, Report, TmRule, TmSettings};
 
 /// `s` vehicles on a jittered grid (pitch 6 m, fixed density), each requesting a move of
 /// up to 2.5 m; regions are octagons of radius 1–2 m.
@@ -55,13 +56,15 @@ fn tm_step(c: &mut Criterion) {
     g.sample_size(10);
     for s in [5usize, 100, 1000, 10_000] {
         let reps = reports(s, 1);
-        for (name, method) in [
-            ("exact", StopMethod::Exact { cap: 16 }),
-            ("greedy", StopMethod::Greedy),
+        for (name, method, rule) in [
+            ("exact", StopMethod::Exact { cap: 16 }, TmRule::Seed),
+            ("greedy", StopMethod::Greedy, TmRule::Seed),
+            ("fair", StopMethod::Exact { cap: 16 }, TmRule::Fair),
         ] {
             let settings = TmSettings {
                 d_min: 0.0,
                 method,
+                rule,
                 ..Default::default()
             };
             g.bench_with_input(BenchmarkId::new(name, s), &reps, |b, reps| {

@@ -44,9 +44,9 @@ fi
 
 # Seconds per section, full and quick mode (measured on the 2-core machine), for the estimate.
 declare -A est_full=([geometry]=60 [engine]=100 [graph]=50 [families]=5 [fleet-precompute]=8
-    [tm]=60 [online]=5 [dimension]=300 [certification]=230 [service]=75 [python]=50)
+    [tm]=20 [online]=5 [dimension]=300 [certification]=230 [service]=75 [python]=50)
 declare -A est_quick=([geometry]=25 [engine]=70 [graph]=15 [families]=2 [fleet-precompute]=3
-    [tm]=45 [online]=1 [dimension]=20 [certification]=6 [service]=5 [python]=45)
+    [tm]=15 [online]=1 [dimension]=20 [certification]=6 [service]=5 [python]=45)
 total=0
 for s in "${sections[@]}"; do
     if [[ $mode == quick ]]; then total=$((total + est_quick[$s])); else total=$((total + est_full[$s])); fi

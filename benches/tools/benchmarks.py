@@ -86,6 +86,8 @@ RATIOS = [
      "dense QP over clarabel, vehicle", 20.0),
     ("tm_step/exact/10000", "tm_step/greedy/10000", "greedy P1–P3 over the exact rule, S = 10,000",
      None),
+    ("tm_step/fair/10000", "tm_step/exact/10000", "the fair rule over the thesis's (exact), S = 10,000",
+     None),
 ]
 
 GROUP_TEXT = {
@@ -100,7 +102,7 @@ GROUP_TEXT = {
     "online_step": "One on-line decision at states drawn in the top set, dense QP and clarabel.",
     "nd_family": "Exact n-D families on the Minkowski path.",
     "online_nd": "On-line step with ~2,000-facet sets at n = 6, m = 3 (quad6).",
-    "tm_step": "One traffic-manager step on random fleets, exact rule and greedy P1–P3.",
+    "tm_step": "One traffic-manager step on random fleets: the thesis's rule with the exact selection and with greedy P1–P3, and the fair rule (exact selection).",
     "narrow_phase_1000_pairs": "The exact conflict test on 1,000 pairs of k-gons against parry2d's f32 distance.",
 }
 
@@ -206,11 +208,14 @@ def render_tm(raw):
                   "requesters", "thesis's LP count", "target (fair rule, median)"],
                  [(f"{p['vehicles']:,}", f"{p['step_ms']['median']:.3g} ms", f"{p['step_ms']['max']:.3g} ms",
                    f"{p['thesis_rule_step_ms']['median']:.3g} ms", f"{p['thesis_rule_step_ms']['max']:.3g} ms",
-                   f"{p['narrow_tests']:,.0f}", f"{p['requesters']:,.0f}", f"{p['seed_lp_count']:,.0f}",
+                    f"{p['narrow_tests']:,.0f}", f"{p['requesters']:,.0f}", f"{p['seed_lp_count']:,.0f}",
                    f"≤ {bound[p['vehicles']]:g} ms: {met(p['step_ms']['median'] <= bound[p['vehicles']])}"
                    if p["vehicles"] in bound else "—") for p in tm])
     out += ["", "Targets: < 5 ms at S = 1,000; ≤ 50 ms at S = 10,000 (issue 34; < 80 ms before it). "
-            "The maxima are the first step, at which every vehicle requests at once."]
+            "Steps of the largest decision time (fair, thesis's): "
+            + ", ".join(f"S = {p['vehicles']:,}: {p['step_ms']['max_at_step']}, "
+                        f"{p['thesis_rule_step_ms']['max_at_step']}" for p in tm)
+            + " (at step 0 every vehicle requests at once)."]
     waiting = data.get("tm_waiting")
     if not waiting:
         return out
@@ -240,7 +245,8 @@ def render_tm(raw):
                          "fair" if name == "fair" else "thesis's (`seed`)",
                          f"{q['p50']} / {q['p99']} / {q['max']}", r["vehicles_waiting_over_50_steps"],
                          f"{r['wait_cycle_steps']} ({100 * r['wait_cycle_fraction']:.1f} %)",
-                         f"{tp['median']:.3f} / {tp['min']:.3f}", r["detours_taken"], r["assumption_breaks"],
+                         f"{tp['median']:.3f} / {tp['min']:.3f}", f"{r['detours_taken']:,}",
+                         f"{r['assumption_breaks']:,}",
                          "—" if r["min_distance"] is None else f"{r['min_distance']:.3f} m", cell))
     out += table(["vehicles", "rule", "longest wait p50 / p99 / max [steps]", "vehicles waiting > 50 steps",
                   f"steps with a wait-for cycle (of {steps})", "waypoints per vehicle per step, median / min",

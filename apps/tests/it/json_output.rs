@@ -298,8 +298,8 @@ fn scale_summaries_have_no_unlabelled_pairs() {
     let rows = serde_json::json!({
         "tm": [TmPoint {
             vehicles: 10,
-            step_ms: StepMs { median: 0.1, max: 0.2 },
-            thesis_rule_step_ms: StepMs { median: 0.1, max: 0.2 },
+            step_ms: StepMs { median: 0.1, max: 0.2, max_at_step: 0 },
+            thesis_rule_step_ms: StepMs { median: 0.1, max: 0.2, max_at_step: 3 },
             narrow_tests: 3.0,
             requesters: 2.0,
             seed_lp_count: 9.0,
@@ -396,7 +396,10 @@ fn scale_summaries_have_no_unlabelled_pairs() {
     });
     no_tuples(&rows, "");
     no_number_arrays(&rows, "");
-    assert_eq!(keys(&rows["tm"][0]["step_ms"]), ["max", "median"]);
+    assert_eq!(
+        keys(&rows["tm"][0]["step_ms"]),
+        ["max", "max_at_step", "median"]
+    );
     assert_eq!(
         keys(&rows["tm_waiting"][0]["rules"][0]["longest_wait_steps"]),
         ["max", "p50", "p99"]

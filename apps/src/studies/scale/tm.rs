@@ -20,15 +20,22 @@ pub struct StepMs {
     pub median: f64,
     /// Largest.
     pub max: f64,
+    /// The step of the largest (0: the first, at which every vehicle requests).
+    pub max_at_step: usize,
 }
 
 impl StepMs {
-    /// Of the times `t` (sorted here).
+    /// Of the times `t`, one per step (sorted here).
     fn of(t: &mut [f64]) -> Self {
-        let max = t.iter().copied().fold(0.0, f64::max);
+        let (max_at_step, max) =
+            t.iter()
+                .copied()
+                .enumerate()
+                .fold((0, 0.0), |a, (k, x)| if x > a.1 { (k, x) } else { a });
         StepMs {
             median: median(t),
             max,
+            max_at_step,
         }
     }
 }
