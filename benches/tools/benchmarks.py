@@ -212,10 +212,10 @@ def render_tm(raw):
                    f"≤ {bound[p['vehicles']]:g} ms: {met(p['step_ms']['median'] <= bound[p['vehicles']])}"
                    if p["vehicles"] in bound else "—") for p in tm])
     out += ["", "Targets: < 5 ms at S = 1,000; ≤ 50 ms at S = 10,000 (issue 34; < 80 ms before it). "
-            "Steps of the largest decision time (fair, thesis's): "
-            + ", ".join(f"S = {p['vehicles']:,}: {p['step_ms']['max_at_step']}, "
-                        f"{p['thesis_rule_step_ms']['max_at_step']}" for p in tm)
-            + " (at step 0 every vehicle requests at once)."]
+            "The largest decision time came at step "
+            + "; ".join(f"{p['step_ms']['max_at_step']} (fair) and {p['thesis_rule_step_ms']['max_at_step']} "
+                        f"(thesis's) for S = {p['vehicles']:,}" for p in tm)
+            + "; at step 0 every vehicle requests at once."]
     waiting = data.get("tm_waiting")
     if not waiting:
         return out

@@ -60,8 +60,9 @@ pub struct RegionGrid<'a> {
     filed: Vec<(usize, &'a Region, Aabb)>,
 }
 
-/// A cell side for `sample`: twice the median box extent, at least `d_min` (1 when
-/// `sample` is empty).
+/// A cell side for `sample`, the current regions: six times their median box extent
+/// (requested regions are a few times larger, and fewer cells per region keep inserts
+/// cheap), at least `d_min` (3 when `sample` is empty).
 pub fn cell_size(sample: &[&Region], d_min: f64) -> f64 {
     let mut extent: Vec<f64> = sample
         .iter()
@@ -77,7 +78,7 @@ pub fn cell_size(sample: &[&Region], d_min: f64) -> f64 {
     } else {
         *extent.select_nth_unstable_by(mid, f64::total_cmp).1
     };
-    (2.0 * median).max(d_min).max(f64::MIN_POSITIVE)
+    (6.0 * median).max(d_min).max(f64::MIN_POSITIVE)
 }
 
 impl<'a> RegionGrid<'a> {
@@ -87,8 +88,8 @@ impl<'a> RegionGrid<'a> {
         RegionGrid {
             cell,
             d_min,
-            cells: HashMap::with_capacity_and_hasher(2 * capacity, Default::default()),
-            entries: Vec::with_capacity(2 * capacity),
+            cells: HashMap::with_capacity_and_hasher(4 * capacity, Default::default()),
+            entries: Vec::with_capacity(4 * capacity),
             everywhere: Vec::new(),
             filed: Vec::with_capacity(capacity),
         }
@@ -169,5 +170,66 @@ impl<'a> RegionGrid<'a> {
             }
         }
         false
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::region::Shape;
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+    use std::sync::Arc;
+
+    fn square(c: [f64; 2], h: f64) -> Region {
+        Region::new(Arc::new(Shape::rectangle([-h, -h], [h, h]).unwrap()), c)
+    }
+
+    /// Every filed region within `d_min` of a query (by boxes) is reported exactly once,
+    /// and no other: small, large (past the per-axis cell limit) and non-finite boxes.
+    #[test]
+    fn queries_report_every_near_region_once_as_brute_force_does() {
+        let mut r = StdRng::seed_from_u64(7);
+        for case in 0..40 {
+            let d_min = [0.0, 0.4][case % 2];
+            let mut regions: Vec<Region> = (0..200)
+                .map(|_| {
+                    let c = [40.0 * r.random::<f64>(), 40.0 * r.random::<f64>()];
+                    let h = if r.random::<f64>() < 0.05 {
+                        30.0
+                    } else {
+                        0.2 + r.random::<f64>()
+                    };
+                    square(c, h)
+                })
+                .collect();
+            regions.push(square([f64::NAN, 3.0], 1.0));
+            let refs: Vec<&Region> = regions.iter().collect();
+            let mut grid = RegionGrid::new(cell_size(&refs, d_min), d_min, refs.len());
+            for (k, g) in refs.iter().enumerate() {
+                grid.insert(k, g);
+            }
+            for _ in 0..50 {
+                let q = square(
+                    [40.0 * r.random::<f64>(), 40.0 * r.random::<f64>()],
+                    0.1 + 3.0 * r.random::<f64>(),
+                );
+                let mut seen = Vec::new();
+                let found = grid.any_near(&q, &mut |k, _| {
+                    seen.push(k);
+                    false
+                });
+                assert!(!found);
+                let mut sorted = seen.clone();
+                sorted.sort_unstable();
+                sorted.dedup();
+                assert_eq!(sorted.len(), seen.len(), "a region reported twice");
+                let expected: Vec<usize> = (0..refs.len())
+                    .filter(|&k| boxes_within(&q.aabb(), &refs[k].aabb(), d_min))
+                    .collect();
+                assert_eq!(sorted, expected, "case {case}");
+            }
+        }
     }
 }

@@ -62,3 +62,76 @@ pub fn wait_cycles(reports: &[Report], go: &[bool], d_min: f64) -> Vec<usize> {
     out.sort_unstable();
     out
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::region::{conflict, Shape};
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+    use std::sync::Arc;
+
+    fn square(c: [f64; 2], h: f64) -> Region {
+        Region::new(Arc::new(Shape::rectangle([-h, -h], [h, h]).unwrap()), c)
+    }
+
+    /// The arcs are those of the brute-force definition, and a 2-cycle is found.
+    #[test]
+    fn arcs_match_the_definition_and_cycles_are_found() {
+        let mut r = StdRng::seed_from_u64(3);
+        for _ in 0..50 {
+            let reports: Vec<Report> = (0..30)
+                .map(|k| {
+                    let c = [3.0 * (k % 6) as f64, 3.0 * (k / 6) as f64];
+                    let t = [
+                        c[0] + 4.0 * r.random::<f64>() - 2.0,
+                        c[1] + 4.0 * r.random::<f64>() - 2.0,
+                    ];
+                    Report {
+                        id: k,
+                        current: square(c, 0.5),
+                        requested: (r.random::<f64>() < 0.8).then(|| square(t, 0.8)),
+                        alternatives: vec![],
+                        waited: 0,
+                    }
+                })
+                .collect();
+            let go: Vec<bool> = (0..30).map(|_| r.random::<f64>() < 0.3).collect();
+            let mut arcs = wait_for_arcs(&reports, &go, 0.0);
+            arcs.sort_unstable();
+            let stopped = |k: usize| reports[k].requested.is_some() && !go[k];
+            let mut expected = Vec::new();
+            for i in (0..30).filter(|&i| stopped(i)) {
+                for j in (0..30).filter(|&j| j != i && stopped(j)) {
+                    if conflict(
+                        reports[i].requested.as_ref().unwrap(),
+                        &reports[j].current,
+                        0.0,
+                    ) {
+                        expected.push((i, j));
+                    }
+                }
+            }
+            assert_eq!(arcs, expected);
+        }
+        let swap = vec![
+            Report {
+                id: 0,
+                current: square([0.0, 0.0], 0.5),
+                requested: Some(square([1.0, 0.0], 0.5)),
+                alternatives: vec![],
+                waited: 0,
+            },
+            Report {
+                id: 1,
+                current: square([1.2, 0.0], 0.5),
+                requested: Some(square([0.1, 0.0], 0.5)),
+                alternatives: vec![],
+                waited: 0,
+            },
+        ];
+        assert_eq!(wait_cycles(&swap, &[false, false], 0.0), vec![0, 1]);
+        assert!(wait_cycles(&swap, &[true, false], 0.0).is_empty());
+    }
+}
