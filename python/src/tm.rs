@@ -8,7 +8,7 @@ use std::sync::Arc;
 use stmpc_geometry::Tolerance;
 use stmpc_graph::region::{Region, Shape};
 use stmpc_graph::selection::StopMethod;
-use stmpc_graph::tm::{decide, Report, TmSettings};
+use stmpc_graph::tm::{decide, Report, TmRule, TmSettings};
 
 fn region(p: &Polytope, pos: [usize; 2], what: &str) -> PyResult<Region> {
     let n = p.inner.dim();
@@ -27,10 +27,12 @@ fn region(p: &Polytope, pos: [usize; 2], what: &str) -> PyResult<Region> {
 /// for a vehicle that does not request); both placed in the plane (coordinates `pos`
 /// of each set). Returns a dict: `go` (one bool per report), `stopped_by_selection`,
 /// `stopped_by_verification` (report indices), `edges` (the conflict graph) and
-/// `greedy_components`. The decision is verified: the next regions of all vehicles are
-/// pairwise farther apart than `d_min`.
+/// `greedy_components`. `rule` is `"fair"` (urgent vehicles, stopped `urgent_after` = 2
+/// steps, decided first, longest waiting first) or `"seed"` (the thesis's: the selection
+/// alone). The decision is verified: the next regions of all vehicles are pairwise
+/// farther apart than `d_min`.
 #[pyfunction]
-#[pyo3(signature = (ids, current, requested, waited, d_min=0.0, method="exact", cap=16, pos=(0, 1)))]
+#[pyo3(signature = (ids, current, requested, waited, d_min=0.0, method="exact", cap=16, pos=(0, 1), rule="fair"))]
 #[allow(clippy::too_many_arguments)]
 pub fn tm_decide(
     py: Python<'_>,
@@ -42,6 +44,7 @@ pub fn tm_decide(
     method: &str,
     cap: usize,
     pos: (usize, usize),
+    rule: &str,
 ) -> PyResult<Py<PyDict>> {
     let k = ids.len();
     if current.len() != k || requested.len() != k || waited.len() != k {
@@ -55,6 +58,16 @@ pub fn tm_decide(
             ),
         ));
     }
+    let rule = match rule {
+        "fair" => TmRule::Fair,
+        "seed" => TmRule::Seed,
+        other => {
+            return Err(value(
+                "rule",
+                format!("unknown rule {other:?} (expected \"fair\" or \"seed\")"),
+            ))
+        }
+    };
     let method = match method {
         "exact" => StopMethod::Exact { cap },
         "greedy" => StopMethod::Greedy,
@@ -82,6 +95,7 @@ pub fn tm_decide(
     let settings = TmSettings {
         d_min,
         method,
+        rule,
         ..Default::default()
     };
     let d = crate::errors::detach(py, || decide(&reports, &settings))?.map_err(graph)?;

@@ -51,7 +51,21 @@ def test_exact_stops_no_more_than_greedy():
         assert decide(reports, method="exact").go.count(False) <= decide(reports, method="greedy").go.count(False)
 
 
+def test_the_longest_waiting_goes_first_under_the_fair_rule():
+    # o waited 9 steps; a and b could go together instead of o (the fewest stops)
+    reports = [
+        Report(0, current=square(0, 10), requested=square(0, 0, r=1.5), waited=9),
+        Report(1, current=square(-5, -10), requested=square(-1.2, 0)),
+        Report(2, current=square(5, -10), requested=square(1.2, 0)),
+    ]
+    assert decide(reports, rule="seed").go == [False, True, True]
+    assert decide(reports).go == [True, False, False]
+    assert decide(reports, rule="fair", method="greedy").go == [True, False, False]
+
+
 def test_bad_input():
+    with pytest.raises(ValueError, match="rule: unknown rule"):
+        decide([Report(0, current=square(0, 0))], rule="fifo")
     with pytest.raises(ValueError, match="method: unknown rule"):
         decide([Report(0, current=square(0, 0))], method="random")
     with pytest.raises(stmpc.StmpcError, match="d_min"):

@@ -260,4 +260,5 @@ def tm_decide(
     method: str = "exact",
     cap: int = 16,
     pos: Tuple[int, int] = (0, 1),
+    rule: str = "fair",
 ) -> Dict[str, Any]: ...

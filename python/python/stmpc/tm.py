@@ -15,6 +15,12 @@ requesters needed to make a collision impossible (exactly, per conflict componen
 verifies the decision: the next regions of all vehicles are pairwise farther apart than
 ``d_min``, and a requester is stopped as long as they are not. Regions of more than two
 dimensions are projected onto the coordinates ``pos``.
+
+``rule="fair"`` (the default) first decides the requesters that have ``waited`` two steps
+or more, longest waiting first: each goes unless its request meets another vehicle's
+current region or the request of one decided before it. This bounds how long a vehicle
+waits (docs/engine.md, "Bounded waiting"). ``rule="seed"`` is the thesis's rule, the
+selection alone.
 """
 
 from __future__ import annotations
@@ -56,6 +62,7 @@ def decide(
     method: str = "exact",
     cap: int = 16,
     pos: Tuple[int, int] = (0, 1),
+    rule: str = "fair",
 ) -> Decision:
     """One traffic-manager step (module docs)."""
     reports = list(reports)
@@ -68,5 +75,6 @@ def decide(
         method=method,
         cap=int(cap),
         pos=tuple(pos),
+        rule=rule,
     )
     return Decision(**out)
