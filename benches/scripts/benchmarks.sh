@@ -44,7 +44,7 @@ fi
 
 # Seconds per section, full and quick mode (measured on the 2-core machine), for the estimate.
 declare -A est_full=([geometry]=60 [engine]=100 [graph]=50 [families]=5 [fleet-precompute]=8
-    [tm]=20 [online]=5 [dimension]=300 [certification]=230 [service]=75 [python]=50)
+    [tm]=20 [online]=5 [dimension]=300 [certification]=230 [service]=75 [python]=75)
 declare -A est_quick=([geometry]=25 [engine]=70 [graph]=15 [families]=2 [fleet-precompute]=3
     [tm]=15 [online]=1 [dimension]=20 [certification]=6 [service]=5 [python]=45)
 total=0
@@ -70,11 +70,11 @@ fi
 if [[ $mode == quick ]]; then
     crit=(--warm-up-time 0.2 --measurement-time 0.3 --noplot)
     reps=1 online_steps=20000 tm_steps=3 dim=(--budget-s 3 --steps 2) cert=(1)
-    lookup=(--requests 1000) mixed_s=3 py_sets=(--sets 3 --polytope-sets 1)
+    lookup=(--requests 1000) mixed_s=3 py_sets=(--sets 3 --polytope-sets 1) dask_classes=(--classes 2)
 else
     crit=(--warm-up-time 0.5 --measurement-time 1.5 --noplot)
     reps=5 online_steps=1000000 tm_steps=30 dim=() cert=(--all 3)
-    lookup=(--requests 10000) mixed_s=60 py_sets=(--sets 40 --polytope-sets 1)
+    lookup=(--requests 10000) mixed_s=60 py_sets=(--sets 40 --polytope-sets 1) dask_classes=(--classes 8)
 fi
 
 # run DIR FILE COMMAND...: record the command line, run it with its stdout in DIR/FILE.
@@ -120,6 +120,11 @@ section_python() {
         return 0
     fi
     run "$1" bench_stmpc.txt "$py" benches/python/bench_stmpc.py
+    if "$py" -c "import dask.distributed" 2>> "$1/log"; then
+        run "$1" bench_dask.txt "$py" benches/python/bench_dask.py "${dask_classes[@]}"
+    else
+        echo "dask[distributed] is not installed in target/venv" > "$1/dask_skipped.txt"
+    fi
     if "$py" -c "import pypoman, polytope" 2>> "$1/log"; then
         run "$1" compare_sets.txt "$py" benches/python/compare_sets.py "${py_sets[@]}"
     else

@@ -402,6 +402,34 @@ def render_service(raw):
     return out
 
 
+def render_dask(raw):
+    """The Dask table: heavy classes in one process against a two-worker cluster."""
+    out = ["", "Classes that take about a second each (`bench_dask.py`: coupled 4-D vehicles, facet budget 500, "
+           "30 steps; drag, coupling and input limit vary by class), designed one after the other in this "
+           "process (each design on both cores) and on a two-worker `LocalCluster` (one core each), "
+           "families compared row for row:", ""]
+    path = os.path.join(raw, "bench_dask.txt")
+    if not os.path.exists(path):
+        why = os.path.join(raw, "dask_skipped.txt")
+        return out + ["Not run: " + (open(why).read().strip() if os.path.exists(why) else "no output") + "."]
+    txt = open(path).read()
+    m = re.search(r"classes: (\d+) .*?, (\d+) sets in all; one class ([0-9.]+)-([0-9.]+) s", txt)
+    t1 = re.search(r"in this process: ([0-9.]+) s", txt)
+    t2 = re.search(r"on (\d+) Dask workers: ([0-9.]+) s", txt)
+    eq = re.search(r"families equal: (\w+)", txt)
+    if not (m and t1 and t2 and eq):
+        return out + ["The output of bench_dask.py was not recognised (see the raw output)."]
+    speed = float(t1.group(1)) / float(t2.group(2))
+    out += table(["classes", "sets", "one class (this process)", "one process", f"{t2.group(1)} Dask workers",
+                  "speed-up", "families equal", "target (issue 32)"],
+                 [(m.group(1), m.group(2), f"{m.group(3)}–{m.group(4)} s", f"{t1.group(1)} s", f"{t2.group(2)} s",
+                   f"{speed:.2f}×", eq.group(1), f"≥ 1.7×: {met(speed >= 1.7)}")])
+    return out + ["", "The cluster pays when each class takes a second or more: a class's own parallel parts "
+                  "keep two cores busy less well than two classes side by side. For classes of milliseconds "
+                  "(the fleet example's 2-D classes) one process is faster: a task's scheduling and transfer "
+                  "cost more than the design."]
+
+
 def render_python(raw):
     path = os.path.join(raw, "bench_stmpc.txt")
     if not os.path.exists(path):
@@ -429,6 +457,7 @@ def render_python(raw):
         rows_.append((f"`step_many`, {int(m.group(1)):,} states, {m.group(4)} cores",
                       f"{m.group(3)} M steps/s ({m.group(2)} s)", f"≥ 2 M/s: {met(float(m.group(3)) >= 2)}"))
     out = table(["benchmark", "measured", "target (issue 15)"], rows_)
+    out += render_dask(raw)
     cmp_ = os.path.join(raw, "compare_sets.txt")
     out += ["", "The grid family through other Python set libraries (each set compared with stmpc's by "
             "support functions in 256 directions):", ""]

@@ -7,6 +7,9 @@ use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::Path;
 
+/// The largest fleet whose figures are drawn (a larger one gets the CSV and the JSON only).
+pub const FIGURE_MAX_VEHICLES: usize = 50;
+
 /// Writes everything into `out`; `ts` is the sampling time.
 pub fn write(run: &FleetRun, out: &Path, ts: f64) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
@@ -26,7 +29,7 @@ pub fn write(run: &FleetRun, out: &Path, ts: f64) -> Result<()> {
         }))?,
     )
     .with_context(|| format!("writing {}", path.display()))?;
-    if ids.len() > 50 {
+    if ids.len() > FIGURE_MAX_VEHICLES {
         return Ok(());
     }
     figures(run, out, &ids, ts)

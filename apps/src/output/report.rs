@@ -122,8 +122,16 @@ pub fn print_fleet(r: &crate::studies::traffic::FleetSummary, ts: f64, out: &std
             r.waiting.vehicles_waiting_over_50_steps.len()
         );
     }
+    let figures = if r.vehicles.len() > crate::output::fleet_files::FIGURE_MAX_VEHICLES {
+        format!(
+            " (no trajectory figures above {} vehicles)",
+            crate::output::fleet_files::FIGURE_MAX_VEHICLES
+        )
+    } else {
+        ", fleet_*.svg".to_string()
+    };
     println!(
-        "wrote {}/fleet_timeseries.csv, fleet_summary.json, fleet_*.svg",
+        "wrote {}/fleet_timeseries.csv, fleet_summary.json{figures}",
         out.display()
     );
 }
