@@ -240,6 +240,58 @@ pub struct Designed {
     pub settings: DesignSettings,
 }
 
+/// A design whose family exists but whose controller is not built yet
+/// ([`Design::build_family_with`], [`Prepared::build_family_resumed`]): what a tool needs
+/// to store the family ([`crate::stored::StoredController::from_designed_family`])
+/// without the controller's QP data and sector index. The parts were checked as
+/// [`Controller::new`] checks them, so [`DesignedFamily::into_designed`] does not fail on
+/// them.
+pub struct DesignedFamily {
+    /// The system.
+    pub sys: LtiSystem,
+    /// The family.
+    pub family: Family,
+    /// `T⁰` (around `x_eq`, the family's first set) and how it was obtained.
+    pub terminal: TerminalSet,
+    /// The terminal gain `K` (`m × n`).
+    pub gain: Mat<f64>,
+    /// The LQR solution, when `K` came from [`Design::lqr`].
+    pub lqr: Option<Lqr>,
+    /// The family in numbers: status, N, facets.
+    pub summary: FamilySummary,
+    /// Margins and timings.
+    pub report: DesignReport,
+    /// What the design was built from.
+    pub settings: DesignSettings,
+}
+
+impl DesignedFamily {
+    /// The controller on this family ([`Designed`]).
+    ///
+    /// # Errors
+    /// [`EngineError::Design`] at [`DesignStage::Controller`].
+    pub fn into_designed(self) -> Result<Designed> {
+        let controller = Controller::new(
+            self.sys,
+            self.family,
+            self.gain.clone(),
+            self.settings.x_eq.clone(),
+            self.settings.u_eq.clone(),
+            self.settings.cost,
+        )
+        .map_err(at(DesignStage::Controller))?;
+        Ok(Designed {
+            controller,
+            terminal: self.terminal,
+            gain: self.gain,
+            lqr: self.lqr,
+            summary: self.summary,
+            report: self.report,
+            settings: self.settings,
+        })
+    }
+}
+
 enum GainSpec {
     Lqr { q: Mat<f64>, r: Mat<f64> },
     Given(Mat<f64>),
@@ -401,11 +453,20 @@ impl Design {
     /// As [`Design::build`]; [`EngineError::DesignStopped`] if `progress.terminal`
     /// returned `false`.
     pub fn build_with(self, progress: &mut dyn Progress) -> Result<Designed> {
+        self.build_family_with(progress)?.into_designed()
+    }
+
+    /// [`Design::build_with`] without the controller: the family and what storing it
+    /// needs ([`DesignedFamily::into_designed`] builds the controller).
+    ///
+    /// # Errors
+    /// As [`Design::build_with`].
+    pub fn build_family_with(self, progress: &mut dyn Progress) -> Result<DesignedFamily> {
         let prepared = self.prepare()?;
         if !progress.terminal(&prepared.terminal) {
             return Err(EngineError::DesignStopped);
         }
-        prepared.build_with(progress)
+        prepared.build_family_resumed(None, progress)
     }
 
     /// Steps 1–5 of the module docs: the checks, `K` and `T⁰`, without the family (for
@@ -772,6 +833,19 @@ impl Prepared {
         prefix: Option<FamilyPrefix>,
         progress: &mut dyn Progress,
     ) -> Result<Designed> {
+        self.build_family_resumed(prefix, progress)?.into_designed()
+    }
+
+    /// [`Prepared::build_resumed`] without the controller ([`DesignedFamily`]); its parts
+    /// are checked as [`Controller::new`] checks them.
+    ///
+    /// # Errors
+    /// As [`Prepared::build`].
+    pub fn build_family_resumed(
+        &self,
+        prefix: Option<FamilyPrefix>,
+        progress: &mut dyn Progress,
+    ) -> Result<DesignedFamily> {
         let mut settings = self.settings.clone();
         settings.family = self.family.record();
         settings.support_targets = self.family.contains_sets.len();
@@ -787,17 +861,18 @@ impl Prepared {
                 family.sets[family.last_index()].n_rows(),
             ],
         };
-        let controller = Controller::new(
-            self.sys.clone(),
-            family,
-            self.gain.clone(),
-            settings.x_eq.clone(),
-            settings.u_eq.clone(),
+        Controller::check_parts(
+            &self.sys,
+            &family,
+            &self.gain,
+            &settings.x_eq,
+            &settings.u_eq,
             self.cost,
         )
         .map_err(at(DesignStage::Controller))?;
-        Ok(Designed {
-            controller,
+        Ok(DesignedFamily {
+            sys: self.sys.clone(),
+            family,
             terminal: self.terminal.clone(),
             gain: self.gain.clone(),
             lqr: self.lqr.clone(),

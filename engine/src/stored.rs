@@ -53,7 +53,7 @@ pub use compare::{Comparison, Difference, SetComparison};
 
 use crate::certify::{certify_with, check_against_settings, Certificate, Check, Method};
 use crate::controller::{Controller, Cost};
-use crate::design::{Design, DesignSettings, Designed};
+use crate::design::{Design, DesignSettings, Designed, DesignedFamily};
 use crate::family::Family;
 use crate::linalg::{mat_from_rows, mat_to_rows};
 use crate::progress::Progress;
@@ -181,22 +181,59 @@ impl StoredController {
     /// [`StoredController::from_designed`] for a file that can be rebuilt).
     pub fn from_controller(c: &Controller, terminal: TerminalMethod, cost: Cost) -> Self {
         let (x_eq, u_eq) = c.equilibrium();
-        let mut s = StoredController {
+        Self::unsealed(
+            c.system(),
+            c.gain(),
+            x_eq,
+            u_eq,
+            cost,
+            terminal,
+            c.family().clone(),
+        )
+        .resealed()
+    }
+
+    /// The file of a design whose controller was not built ([`DesignedFamily`]: what
+    /// `stmpc family` writes), with its design settings; the same file as
+    /// [`StoredController::from_designed`] of the built design.
+    pub fn from_designed_family(d: DesignedFamily) -> Self {
+        let mut s = Self::unsealed(
+            &d.sys,
+            &d.gain,
+            &d.settings.x_eq,
+            &d.settings.u_eq,
+            d.settings.cost,
+            d.terminal.method,
+            d.family,
+        );
+        s.design_settings = Some(d.settings);
+        s.resealed()
+    }
+
+    /// The stored parts without settings, hash or certificate.
+    fn unsealed(
+        sys: &LtiSystem,
+        k: &faer::Mat<f64>,
+        x_eq: &[f64],
+        u_eq: &[f64],
+        cost: Cost,
+        terminal: TerminalMethod,
+        family: Family,
+    ) -> Self {
+        StoredController {
             engine_version: env!("CARGO_PKG_VERSION").to_string(),
             format_version: FORMAT_VERSION,
-            system: c.system().to_json(),
-            k: mat_to_rows(c.gain()),
+            system: sys.to_json(),
+            k: mat_to_rows(k),
             x_eq: x_eq.to_vec(),
             u_eq: u_eq.to_vec(),
             cost,
             terminal,
-            family: c.family().clone(),
+            family,
             design_settings: None,
             design_hash: None,
             certificate: None,
-        };
-        s.design_hash = Some(s.reloaded().compute_design_hash());
-        s
+        }
     }
 
     /// The same content with its design hash recomputed, for tools that rewrite a

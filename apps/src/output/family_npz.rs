@@ -9,6 +9,7 @@ use crate::scenario::{limits, single};
 use anyhow::{Context, Result};
 use std::path::Path;
 use stmpc_engine::family::FamilyStatus;
+use stmpc_engine::stored::StoredController;
 
 /// `stmpc family --format npz`: the family computed as `stmpc family` does, every set
 /// checkpointed in binary (`OUT/family.partial.f64`, removed at the end; the record
@@ -23,7 +24,7 @@ pub fn family_npz(cli: &Global, system: &Path, certify: bool, out: &Path) -> Res
     s.check_budget(Run::Family)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let ckpt = std::cell::RefCell::new(None);
-    let d = crate::studies::design::design_with(
+    let d = crate::studies::design::family_with_stages(
         &s,
         &mut |_| {
             *ckpt.borrow_mut() = Some(BinaryCheckpoint::start(out)?);
@@ -33,9 +34,11 @@ pub fn family_npz(cli: &Global, system: &Path, certify: bool, out: &Path) -> Res
             Some(c) => c.set(p.index, [p.set, p.target]),
             None => Ok(()),
         },
+        None,
     )?;
-    let stored = d.stored(&s);
-    let fam = d.ctrl.family();
+    let family_seconds = d.report.family_seconds;
+    let stored = StoredController::from_designed_family(d);
+    let fam = &stored.family;
     let certificate = if certify {
         Some(stored.certify(fam.tolerance())?)
     } else {
@@ -54,7 +57,7 @@ pub fn family_npz(cli: &Global, system: &Path, certify: bool, out: &Path) -> Res
     }
     let summary = serde_json::json!({
         "scenario": s.name, "n_sets": fam.last_index(), "status": fam.status, "nested": fam.nested,
-        "family_seconds": d.family_seconds, "certified": certificate.as_ref().map(|c| c.certified),
+        "family_seconds": family_seconds, "certified": certificate.as_ref().map(|c| c.certified),
         "file": file,
     });
     if cli.json {
@@ -66,7 +69,7 @@ pub fn family_npz(cli: &Global, system: &Path, certify: bool, out: &Path) -> Res
             fam.last_index(),
             fam.status,
             fam.nested,
-            1e3 * d.family_seconds
+            1e3 * family_seconds
         );
         if let Some(c) = &certificate {
             crate::output::report::print_certificate(c);

@@ -7,9 +7,10 @@ use crate::scenario::dynamics::mat;
 use crate::scenario::single::Scenario;
 use anyhow::Result;
 use stmpc_engine::controller::Controller;
-use stmpc_engine::design::{Design, DesignSettings, DesignStage, TerminalSpec};
+use stmpc_engine::design::{Design, DesignSettings, DesignStage, DesignedFamily, TerminalSpec};
 use stmpc_engine::family::FamilyProgress;
 use stmpc_engine::progress::{Progress, StageProgress};
+use stmpc_engine::stored::StoredController;
 use stmpc_engine::terminal::{MrpiSettings, TerminalSet};
 use stmpc_engine::{EngineError, LtiSystem};
 use stmpc_geometry::HPolytope;
@@ -104,6 +105,60 @@ pub fn design_with_stages(
     progress: &mut dyn FnMut(&FamilyProgress<'_>) -> Result<()>,
     on_stage: Option<&mut dyn FnMut(&StageProgress)>,
 ) -> Result<Designed> {
+    let (sys, d) = run_design(s, start, progress, on_stage, |design, hooks| {
+        design.build_with(hooks)
+    })?;
+    Ok(Designed {
+        sys,
+        family_seconds: d.report.family_seconds,
+        t0: d.terminal,
+        ctrl: d.controller,
+        settings: d.settings,
+    })
+}
+
+/// [`design_with_stages`] without the controller: the family and what its file needs
+/// ([`StoredController::from_designed_family`]), for `stmpc family`, which stores the
+/// family and does not run it.
+pub fn family_with_stages(
+    s: &Scenario,
+    start: &mut dyn FnMut(&HPolytope) -> Result<()>,
+    progress: &mut dyn FnMut(&FamilyProgress<'_>) -> Result<()>,
+    on_stage: Option<&mut dyn FnMut(&StageProgress)>,
+) -> Result<DesignedFamily> {
+    let (_, d) = run_design(s, start, progress, on_stage, |design, hooks| {
+        design.build_family_with(hooks)
+    })?;
+    Ok(d)
+}
+
+/// What the engine's designs report at the end, for the context of a hook's error.
+trait LastIndex {
+    fn last_index(&self) -> usize;
+}
+
+impl LastIndex for stmpc_engine::design::Designed {
+    fn last_index(&self) -> usize {
+        self.summary.last_index
+    }
+}
+
+impl LastIndex for DesignedFamily {
+    fn last_index(&self) -> usize {
+        self.summary.last_index
+    }
+}
+
+/// The scenario's design run by `build` with the app's hooks: a hook's error comes first
+/// (with the last set computed), then the design's own, with the scenario field of its
+/// stage and the disturbance margin when one was set.
+fn run_design<T: LastIndex>(
+    s: &Scenario,
+    start: &mut dyn FnMut(&HPolytope) -> Result<()>,
+    progress: &mut dyn FnMut(&FamilyProgress<'_>) -> Result<()>,
+    on_stage: Option<&mut dyn FnMut(&StageProgress)>,
+    build: impl FnOnce(Design, &mut dyn Progress) -> Result<T, EngineError>,
+) -> Result<(LtiSystem, T)> {
     let (sys, design) = builder(s)?;
     let mut hooks = Hooks {
         start,
@@ -111,10 +166,10 @@ pub fn design_with_stages(
         on_stage,
         error: None,
     };
-    let built = design.build_with(&mut hooks);
+    let built = build(design, &mut hooks);
     if let Some(e) = hooks.error {
         return Err(match &built {
-            Ok(d) => e.context(format!("family stopped after T^{}", d.summary.last_index)),
+            Ok(d) => e.context(format!("family stopped after T^{}", d.last_index())),
             Err(_) => e,
         });
     }
@@ -129,13 +184,7 @@ pub fn design_with_stages(
             e
         }
     })?;
-    Ok(Designed {
-        sys,
-        family_seconds: d.report.family_seconds,
-        t0: d.terminal,
-        ctrl: d.controller,
-        settings: d.settings,
-    })
+    Ok((sys, d))
 }
 
 /// The engine's builder of a scenario's design (LQR, T⁰, Ξ, family settings, cost),
@@ -163,13 +212,9 @@ pub fn builder(s: &Scenario) -> Result<(LtiSystem, Design)> {
 impl Designed {
     /// The stored controller of this design (the file `stmpc family` writes), with its
     /// terminal method, the scenario's cost and the design settings.
-    pub fn stored(&self, s: &Scenario) -> stmpc_engine::stored::StoredController {
-        stmpc_engine::stored::StoredController::from_controller(
-            &self.ctrl,
-            self.t0.method.clone(),
-            s.cost,
-        )
-        .with_design_settings(self.settings.clone())
+    pub fn stored(&self, s: &Scenario) -> StoredController {
+        StoredController::from_controller(&self.ctrl, self.t0.method.clone(), s.cost)
+            .with_design_settings(self.settings.clone())
     }
 }
 

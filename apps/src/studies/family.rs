@@ -70,7 +70,7 @@ pub fn run(
 ) -> Result<FamilySummary> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let ckpt: std::cell::RefCell<Option<Checkpoint>> = std::cell::RefCell::new(None);
-    let d = crate::studies::design::design_with_stages(
+    let d = crate::studies::design::family_with_stages(
         s,
         &mut |t0| {
             *ckpt.borrow_mut() = Some(Checkpoint::start(out, &s.name, t0)?);
@@ -85,8 +85,8 @@ pub fn run(
         },
         on_stage,
     )?;
-    let fam = d.ctrl.family();
-    let mut stored = d.stored(s);
+    let family_seconds = d.report.family_seconds;
+    let mut stored = StoredController::from_designed_family(d);
     // the verifier's policy, the same as `stmpc certify`'s, and its certificate recorded
     // in the file
     let certificate = if cert {
@@ -96,6 +96,7 @@ pub fn run(
     } else {
         None
     };
+    let fam = &stored.family;
     let not_nested = matches!(fam.status, FamilyStatus::NotNested { .. });
     let rejected = not_nested || certificate.as_ref().is_some_and(|c| !c.certified);
     let file = out.join(if rejected { REJECTED_FILE } else { FAMILY_FILE });
@@ -140,7 +141,7 @@ pub fn run(
         n_sets: fam.last_index(),
         status: fam.status.clone(),
         nested: fam.nested,
-        family_seconds: d.family_seconds,
+        family_seconds,
         certificate,
         file,
         inner: fam.inner.clone(),

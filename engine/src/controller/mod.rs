@@ -234,27 +234,7 @@ impl Controller {
         u_eq: Vec<f64>,
         cost: Cost,
     ) -> Result<Self> {
-        let (n, m) = (sys.n(), sys.m());
-        if k.nrows() != m || k.ncols() != n {
-            return Err(EngineError::Shape {
-                what: "K",
-                expected_rows: m,
-                expected_cols: n,
-                rows: k.nrows(),
-                cols: k.ncols(),
-            });
-        }
-        if x_eq.len() != n || u_eq.len() != m {
-            return Err(EngineError::Shape {
-                what: "equilibrium (x_eq, u_eq)",
-                expected_rows: n,
-                expected_cols: m,
-                rows: x_eq.len(),
-                cols: u_eq.len(),
-            });
-        }
-        check_family(&family, n)?;
-        let (hess, chol) = hessian_factor(&sys, cost)?;
+        let (hess, chol) = Self::check_parts(&sys, &family, &k, &x_eq, &u_eq, cost)?;
         let targets = family
             .targets
             .iter()
@@ -286,6 +266,43 @@ impl Controller {
             hess,
             chol,
         })
+    }
+
+    /// What [`Controller::new`] refuses, without building the controller: the shapes of
+    /// `K` and the equilibrium, the family's form, and the cost's Hessian (which must
+    /// factor). Returns the Hessian and its factor.
+    ///
+    /// # Errors
+    /// As [`Controller::new`].
+    pub(crate) fn check_parts(
+        sys: &LtiSystem,
+        family: &Family,
+        k: &Mat<f64>,
+        x_eq: &[f64],
+        u_eq: &[f64],
+        cost: Cost,
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
+        let (n, m) = (sys.n(), sys.m());
+        if k.nrows() != m || k.ncols() != n {
+            return Err(EngineError::Shape {
+                what: "K",
+                expected_rows: m,
+                expected_cols: n,
+                rows: k.nrows(),
+                cols: k.ncols(),
+            });
+        }
+        if x_eq.len() != n || u_eq.len() != m {
+            return Err(EngineError::Shape {
+                what: "equilibrium (x_eq, u_eq)",
+                expected_rows: n,
+                expected_cols: m,
+                rows: x_eq.len(),
+                cols: u_eq.len(),
+            });
+        }
+        check_family(family, n)?;
+        hessian_factor(sys, cost)
     }
 
     /// Chooses the QP backend (default dense).

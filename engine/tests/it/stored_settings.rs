@@ -290,3 +290,63 @@ fn a_recorded_design_keeps_its_hash_and_its_settings_text() {
         old.design_hash.unwrap().total
     );
 }
+
+#[test]
+fn a_family_stored_without_its_controller_is_the_file_of_the_built_design() {
+    use stmpc_engine::progress::NoProgress;
+    let designed = small_design().build().unwrap();
+    let family = small_design().build_family_with(&mut NoProgress).unwrap();
+    let without = through_json(&StoredController::from_designed_family(family));
+    let with = through_json(&StoredController::from_designed(&designed));
+    assert_eq!(without.design_hash, with.design_hash);
+    assert!(without.design_hash_mismatches().is_empty());
+    assert!(without
+        .compare(&designed, &Tolerance::DEFAULT)
+        .unwrap()
+        .is_equal());
+    // the same file but for the family's timings
+    let mut a = serde_json::to_value(&without).unwrap();
+    let mut b = serde_json::to_value(&with).unwrap();
+    a["family"]["seconds"] = serde_json::Value::Null;
+    b["family"]["seconds"] = serde_json::Value::Null;
+    assert_eq!(a, b);
+    // and it makes the controller the design made
+    let c = without.to_controller().unwrap();
+    let mut inside = 0;
+    for s in [0.0, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0] {
+        let x = [s, 0.1];
+        match designed.controller.step(&x) {
+            Ok(d) => {
+                assert_eq!(c.step(&x).unwrap().u, d.u, "at {x:?}");
+                inside += 1;
+            }
+            Err(_) => assert!(c.step(&x).is_err(), "at {x:?}"),
+        }
+    }
+    assert!(inside >= 2, "only {inside} test points in the domain");
+}
+
+#[test]
+fn a_family_with_a_cost_the_controller_refuses_is_refused_before_it_is_stored() {
+    use stmpc_engine::controller::Cost;
+    use stmpc_engine::progress::NoProgress;
+    let bad = Cost {
+        convergence: -1.0,
+        effort: 0.0,
+    };
+    let e = small_design()
+        .cost(bad)
+        .build_family_with(&mut NoProgress)
+        .err()
+        .unwrap();
+    assert!(
+        matches!(
+            e,
+            EngineError::Design {
+                stage: DesignStage::Controller,
+                ..
+            }
+        ) || e.to_string().contains("cost"),
+        "{e}"
+    );
+}
