@@ -9,6 +9,9 @@
 //!
 //! * Sets ([`sets`]): [`HPolytope`] `{x : Ax ≤ b}` (faer storage, unit-norm rows),
 //!   [`VPolytope`], [`AxisBox`], [`Zonotope`], [`Ball`].
+//! * Constrained zonotopes ([`constrained`]): [`ConstrainedZonotope`]
+//!   `{c + Gξ : Aξ = b, ‖ξ‖∞ ≤ 1}` with exact linear maps, sums and intersections, LP
+//!   support, membership and emptiness, and inner or outer complexity reduction.
 //! * The [`Support`] trait, `support(d) -> (h(d), maximiser)`, implemented by every set
 //!   and by the lazy [`MinkowskiSum`], [`SumOf`] and [`LinearMap`] expressions.
 //! * Operations ([`ops`]), one per file, each also an [`HPolytope`] method.
@@ -44,6 +47,7 @@
 
 #![warn(missing_docs)]
 
+pub mod constrained;
 pub mod dd;
 pub mod deadline;
 pub mod error;
@@ -55,6 +59,7 @@ pub mod sets;
 pub mod support;
 pub mod tolerance;
 
+pub use constrained::ConstrainedZonotope;
 pub use dd::DdPolytope;
 pub use deadline::{Deadline, StopCheck};
 pub use error::{GeometryError, Result};

@@ -7,6 +7,7 @@
 mod common;
 
 mod bad_input;
+mod constrained;
 mod double_description;
 mod identities;
 mod lp_backends;
