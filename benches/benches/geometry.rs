@@ -114,8 +114,49 @@ fn planar_vs_lp(c: &mut Criterion) {
     g.finish();
 }
 
+/// Constrained zonotopes at n = 20 (200 generators, 50 constraints) and n = 100 (300
+/// generators, 100 constraints): one support LP with the factorisation cached ("warm";
+/// the default dense simplex and clarabel)
+/// and from a fresh set (its SVD included, "cold"); the intersection of two such sets
+/// (matrix assembly) and its first support value (SVD + LP of the stacked set).
+fn constrained_zonotope(c: &mut Criterion) {
+    use stmpc_geometry::ConstrainedZonotope;
+    let mut g = c.benchmark_group("constrained_zonotope");
+    g.sample_size(10);
+    for (n, ng, nc) in [(20usize, 200usize, 50usize), (100, 300, 100)] {
+        let z = random_constrained_zonotope(n, ng, nc, 11);
+        let w = random_constrained_zonotope(n, ng, nc, 12);
+        let d: Vec<f64> = (0..n).map(|j| 1.0 + (j % 3) as f64).collect();
+        let num = stmpc_geometry::Numerics::default();
+        let id = format!("n{n}_ng{ng}_nc{nc}");
+        z.support_with(&d, &num).unwrap();
+        g.bench_with_input(BenchmarkId::new("support_warm", &id), &z, |b, z| {
+            b.iter(|| z.support_with(black_box(&d), &num).unwrap())
+        });
+        let ipm = num.with_lp(LpBackend::Clarabel);
+        g.bench_with_input(BenchmarkId::new("support_warm_clarabel", &id), &z, |b, z| {
+            b.iter(|| z.support_with(black_box(&d), &ipm).unwrap())
+        });
+        let fresh = || {
+            ConstrainedZonotope::new(z.center(), z.generators(), z.constraint_matrix(), z.constraint_rhs())
+                .unwrap()
+        };
+        g.bench_function(BenchmarkId::new("support_cold", &id), |b| {
+            b.iter_batched(fresh, |z| z.support_with(black_box(&d), &num).unwrap(), criterion::BatchSize::SmallInput)
+        });
+        g.bench_function(BenchmarkId::new("intersection", &id), |b| {
+            b.iter(|| black_box(&z).intersection(black_box(&w)).unwrap())
+        });
+        g.bench_function(BenchmarkId::new("intersection_then_support", &id), |b| {
+            b.iter(|| z.intersection(&w).unwrap().support_with(black_box(&d), &num).unwrap())
+        });
+    }
+    g.finish();
+}
+
 criterion_group!(
     benches,
+    constrained_zonotope,
     lp,
     minimal_hrep,
     pontryagin,

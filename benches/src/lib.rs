@@ -179,3 +179,32 @@ pub mod thesis {
         p.with_family(s.clone()).compute_family().unwrap()
     }
 }
+
+/// A constrained zonotope in `ℝⁿ` with `n_g` generators: a random zonotope with
+/// `n_g − cuts` generators (entries uniform in `[−1, 1]`) cut by `cuts` random half-spaces
+/// through points inside it (one slack generator and one constraint each).
+pub fn random_constrained_zonotope(
+    n: usize,
+    n_g: usize,
+    cuts: usize,
+    rng_seed: u64,
+) -> stmpc_geometry::ConstrainedZonotope {
+    use stmpc_geometry::{ConstrainedZonotope, Support};
+    let mut r = StdRng::seed_from_u64(rng_seed);
+    let gens: Vec<Vec<f64>> = (0..n_g - cuts)
+        .map(|_| (0..n).map(|_| r.random::<f64>() * 2.0 - 1.0).collect())
+        .collect();
+    let z = Zonotope::new(&vec![0.0; n], &gens).expect("finite generators");
+    let mut a = Vec::new();
+    let mut b = Vec::new();
+    for _ in 0..cuts {
+        let d: Vec<f64> = (0..n).map(|_| r.random::<f64>() * 2.0 - 1.0).collect();
+        let h = z.support_value(&d).expect("dimension");
+        b.push((0.3 + 0.5 * r.random::<f64>()) * h);
+        a.push(d);
+    }
+    let cut = HPolytope::from_halfspaces(&a, &b).expect("finite rows");
+    ConstrainedZonotope::from_zonotope(&z)
+        .intersection_hpolytope(&cut)
+        .expect("dimension")
+}

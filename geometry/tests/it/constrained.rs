@@ -468,3 +468,25 @@ proptest! {
         }
     }
 }
+
+/// The checks above can fail: one generator scaled up by 1 % moves the support in some
+/// tested direction by far more than their tolerance.
+#[test]
+fn a_generator_scaled_by_one_percent_is_detected() {
+    let mut r = rng(130);
+    let p = random_polytope(&mut r, 3, 6);
+    let z = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
+    let (n, ng) = (z.dim(), z.n_generators());
+    let gm = z.generators();
+    let g: Vec<Vec<f64>> = (0..n).map(|i| (0..ng).map(|j| gm[(i, j)] * if j == 0 { 1.01 } else { 1.0 }).collect()).collect();
+    let am = z.constraint_matrix();
+    let a: Vec<Vec<f64>> = (0..am.nrows()).map(|i| (0..ng).map(|j| am[(i, j)]).collect()).collect();
+    let bad = ConstrainedZonotope::from_rows(z.center(), &g, &a, z.constraint_rhs()).unwrap();
+    let worst = (0..50)
+        .map(|_| {
+            let d = gaussian_unit(&mut r, 3);
+            (bad.support_value(&d).unwrap() - h_reference(&p, &d)).abs()
+        })
+        .fold(0.0f64, f64::max);
+    assert!(worst > 1e-4, "worst support error {worst}");
+}
