@@ -134,21 +134,37 @@ fn constrained_zonotope(c: &mut Criterion) {
             b.iter(|| z.support_with(black_box(&d), &num).unwrap())
         });
         let ipm = num.with_lp(LpBackend::Clarabel);
-        g.bench_with_input(BenchmarkId::new("support_warm_clarabel", &id), &z, |b, z| {
-            b.iter(|| z.support_with(black_box(&d), &ipm).unwrap())
-        });
+        g.bench_with_input(
+            BenchmarkId::new("support_warm_clarabel", &id),
+            &z,
+            |b, z| b.iter(|| z.support_with(black_box(&d), &ipm).unwrap()),
+        );
         let fresh = || {
-            ConstrainedZonotope::new(z.center(), z.generators(), z.constraint_matrix(), z.constraint_rhs())
-                .unwrap()
+            ConstrainedZonotope::new(
+                z.center(),
+                z.generators(),
+                z.constraint_matrix(),
+                z.constraint_rhs(),
+            )
+            .unwrap()
         };
         g.bench_function(BenchmarkId::new("support_cold", &id), |b| {
-            b.iter_batched(fresh, |z| z.support_with(black_box(&d), &num).unwrap(), criterion::BatchSize::SmallInput)
+            b.iter_batched(
+                fresh,
+                |z| z.support_with(black_box(&d), &num).unwrap(),
+                criterion::BatchSize::SmallInput,
+            )
         });
         g.bench_function(BenchmarkId::new("intersection", &id), |b| {
             b.iter(|| black_box(&z).intersection(black_box(&w)).unwrap())
         });
         g.bench_function(BenchmarkId::new("intersection_then_support", &id), |b| {
-            b.iter(|| z.intersection(&w).unwrap().support_with(black_box(&d), &num).unwrap())
+            b.iter(|| {
+                z.intersection(&w)
+                    .unwrap()
+                    .support_with(black_box(&d), &num)
+                    .unwrap()
+            })
         });
     }
     g.finish();

@@ -5,7 +5,13 @@ use faer::{Mat, MatRef};
 /// `[X Y]` (same row count).
 pub(crate) fn hcat(x: MatRef<'_, f64>, y: MatRef<'_, f64>) -> Mat<f64> {
     let k = x.ncols();
-    Mat::from_fn(x.nrows(), k + y.ncols(), |i, j| if j < k { x[(i, j)] } else { y[(i, j - k)] })
+    Mat::from_fn(x.nrows(), k + y.ncols(), |i, j| {
+        if j < k {
+            x[(i, j)]
+        } else {
+            y[(i, j - k)]
+        }
+    })
 }
 
 /// `diag(X, Y)`.
@@ -21,7 +27,13 @@ pub(crate) fn block_diag(x: MatRef<'_, f64>, y: MatRef<'_, f64>) -> Mat<f64> {
 /// `[X; Y]` (same column count).
 pub(crate) fn vcat(x: MatRef<'_, f64>, y: MatRef<'_, f64>) -> Mat<f64> {
     let r = x.nrows();
-    Mat::from_fn(r + y.nrows(), x.ncols(), |i, j| if i < r { x[(i, j)] } else { y[(i - r, j)] })
+    Mat::from_fn(r + y.nrows(), x.ncols(), |i, j| {
+        if i < r {
+            x[(i, j)]
+        } else {
+            y[(i - r, j)]
+        }
+    })
 }
 
 /// `M v`.

@@ -27,7 +27,11 @@ impl ConstrainedZonotope {
     /// # Errors
     /// [`crate::GeometryError::DimensionMismatch`] when the dimensions differ.
     pub fn intersection(&self, y: &ConstrainedZonotope) -> Result<ConstrainedZonotope> {
-        check_dim("intersection: dimension of the second operand", self.dim(), y.dim())?;
+        check_dim(
+            "intersection: dimension of the second operand",
+            self.dim(),
+            y.dim(),
+        )?;
         Ok(self.intersect_mapped(Mat::identity(self.dim(), self.dim()).as_ref(), y))
     }
 
@@ -50,17 +54,38 @@ impl ConstrainedZonotope {
         r: MatRef<'_, f64>,
         y: &ConstrainedZonotope,
     ) -> Result<ConstrainedZonotope> {
-        check_dim("generalized intersection: columns of R vs set dimension", self.dim(), r.ncols())?;
-        check_dim("generalized intersection: rows of R vs dimension of Y", y.dim(), r.nrows())?;
-        check_finite("generalized intersection R", r.nrows(), |i, j| r[(i, j)], r.ncols())?;
+        self.check_map(r, y.dim())?;
         Ok(self.intersect_mapped(r, y))
+    }
+
+    /// `R` is `k × n` and finite.
+    fn check_map(&self, r: MatRef<'_, f64>, k: usize) -> Result<()> {
+        check_dim(
+            "generalized intersection: columns of R vs set dimension",
+            self.dim(),
+            r.ncols(),
+        )?;
+        check_dim(
+            "generalized intersection: rows of R vs dimension of the other set",
+            k,
+            r.nrows(),
+        )?;
+        check_finite(
+            "generalized intersection R",
+            r.nrows(),
+            |i, j| r[(i, j)],
+            r.ncols(),
+        )
     }
 
     fn intersect_mapped(&self, r: MatRef<'_, f64>, y: &ConstrainedZonotope) -> ConstrainedZonotope {
         let (ngz, ngy) = (self.n_generators(), y.n_generators());
         let g = hcat(self.g.as_ref(), Mat::zeros(self.dim(), ngy).as_ref());
         let coupling = hcat((r * self.g.as_ref()).as_ref(), (-&y.g).as_ref());
-        let a = vcat(block_diag(self.a.as_ref(), y.a.as_ref()).as_ref(), coupling.as_ref());
+        let a = vcat(
+            block_diag(self.a.as_ref(), y.a.as_ref()).as_ref(),
+            coupling.as_ref(),
+        );
         debug_assert_eq!(a.ncols(), ngz + ngy);
         let rc = mat_vec(r, &self.c);
         let b = [
@@ -77,7 +102,11 @@ impl ConstrainedZonotope {
     /// # Errors
     /// [`crate::GeometryError::DimensionMismatch`] when the dimensions differ.
     pub fn intersection_hpolytope(&self, p: &HPolytope) -> Result<ConstrainedZonotope> {
-        check_dim("intersection: dimension of the polytope", self.dim(), p.dim())?;
+        check_dim(
+            "intersection: dimension of the polytope",
+            self.dim(),
+            p.dim(),
+        )?;
         Ok(self.intersect_rows(p.halfspaces()))
     }
 
@@ -90,13 +119,13 @@ impl ConstrainedZonotope {
         r: MatRef<'_, f64>,
         p: &HPolytope,
     ) -> Result<ConstrainedZonotope> {
-        check_dim("generalized intersection: columns of R vs set dimension", self.dim(), r.ncols())?;
-        check_dim("generalized intersection: rows of R vs polytope dimension", p.dim(), r.nrows())?;
-        check_finite("generalized intersection R", r.nrows(), |i, j| r[(i, j)], r.ncols())?;
+        self.check_map(r, p.dim())?;
         let rows: Vec<(Vec<f64>, f64)> = p
             .halfspaces()
             .map(|(h, k)| {
-                let hr = (0..self.dim()).map(|j| (0..h.len()).map(|i| h[i] * r[(i, j)]).sum()).collect();
+                let hr = (0..self.dim())
+                    .map(|j| (0..h.len()).map(|i| h[i] * r[(i, j)]).sum())
+                    .collect();
                 (hr, k)
             })
             .collect();
@@ -105,7 +134,10 @@ impl ConstrainedZonotope {
 
     /// Adds one slack factor and one equality per row `hᵀx ≤ k` that cuts the zonotope
     /// envelope.
-    fn intersect_rows<'r>(&self, rows: impl Iterator<Item = (&'r [f64], f64)>) -> ConstrainedZonotope {
+    fn intersect_rows<'r>(
+        &self,
+        rows: impl Iterator<Item = (&'r [f64], f64)>,
+    ) -> ConstrainedZonotope {
         let (n, ng) = (self.dim(), self.n_generators());
         let mut new_rows: Vec<(Vec<f64>, f64, f64)> = Vec::new();
         for (h, k) in rows {
@@ -133,7 +165,12 @@ impl ConstrainedZonotope {
                 }
             }
         });
-        let b = self.b.iter().copied().chain(new_rows.iter().map(|r| r.2)).collect();
+        let b = self
+            .b
+            .iter()
+            .copied()
+            .chain(new_rows.iter().map(|r| r.2))
+            .collect();
         ConstrainedZonotope::from_parts(self.c.clone(), g, a, b)
     }
 

@@ -40,22 +40,6 @@ impl ConstrainedZonotope {
         } else {
             (0..2 * n).map(one).collect()
         };
-        let mut lo = vec![0.0; n];
-        let mut hi = vec![0.0; n];
-        for (k, v) in vals.into_iter().enumerate() {
-            let v = v?;
-            if k % 2 == 0 {
-                hi[k / 2] = v;
-            } else {
-                lo[k / 2] = -v;
-            }
-        }
-        for j in 0..n {
-            if lo[j] > hi[j] {
-                let m = 0.5 * (lo[j] + hi[j]);
-                (lo[j], hi[j]) = (m, m);
-            }
-        }
-        AxisBox::new(&lo, &hi)
+        crate::ops::bounding_box::box_of_supports(n, vals)
     }
 }

@@ -88,7 +88,9 @@ impl BoxSlice {
                 continue;
             }
             for s in [1.0, -1.0] {
-                buf.iter_mut().enumerate().for_each(|(j, v)| *v = s * basis[(i, j)] / norm);
+                buf.iter_mut()
+                    .enumerate()
+                    .for_each(|(j, v)| *v = s * basis[(i, j)] / norm);
                 rows.push(&buf, (1.0 - s * x0) / norm);
             }
         }
@@ -103,7 +105,12 @@ impl BoxSlice {
     /// `ξ₀ + Nη`.
     pub fn point(&self, eta: &[f64]) -> Vec<f64> {
         (0..self.xi0.len())
-            .map(|i| self.xi0[i] + (0..eta.len()).map(|j| self.basis[(i, j)] * eta[j]).sum::<f64>())
+            .map(|i| {
+                self.xi0[i]
+                    + (0..eta.len())
+                        .map(|j| self.basis[(i, j)] * eta[j])
+                        .sum::<f64>()
+            })
             .collect()
     }
 
@@ -203,7 +210,9 @@ impl ConstrainedZonotope {
 
     /// The pseudo-inverse and null space of `[G; A]` (cached per tolerance).
     pub(crate) fn stacked(&self, tol: &Tolerance) -> Result<Arc<AffineSolution>> {
-        cached(&self.stacked_cache, tol, || AffineSolution::new(self.stacked_matrix().as_ref(), tol))
+        cached(&self.stacked_cache, tol, || {
+            AffineSolution::new(self.stacked_matrix().as_ref(), tol)
+        })
     }
 
     /// `[G; A]` (`(n + n_c) × n_g`).

@@ -25,7 +25,11 @@ impl ConstrainedZonotope {
     /// [`GeometryError::ZeroDimension`] when it has no rows, [`GeometryError::NonFinite`]
     /// naming the map.
     pub fn linear_map(&self, m: MatRef<'_, f64>) -> Result<ConstrainedZonotope> {
-        check_dim("linear map: columns of M vs set dimension", self.dim(), m.ncols())?;
+        check_dim(
+            "linear map: columns of M vs set dimension",
+            self.dim(),
+            m.ncols(),
+        )?;
         if m.nrows() == 0 {
             return Err(GeometryError::ZeroDimension {
                 what: "linear map M (no rows)",
@@ -47,7 +51,11 @@ impl ConstrainedZonotope {
     /// with non-finite entries (named `translation`).
     pub fn affine_map(&self, m: MatRef<'_, f64>, t: &[f64]) -> Result<ConstrainedZonotope> {
         let mut z = self.linear_map(m)?;
-        check_dim("affine map: translation length vs rows of M", m.nrows(), t.len())?;
+        check_dim(
+            "affine map: translation length vs rows of M",
+            m.nrows(),
+            t.len(),
+        )?;
         check_finite_vec("affine map translation", t)?;
         z.c.iter_mut().zip(t).for_each(|(a, b)| *a += b);
         Ok(z)

@@ -98,7 +98,9 @@ impl ConstrainedZonotope {
             .chain(self.b.iter().copied())
             .collect();
         let (xi0, res) = sol.particular(self.stacked_matrix().as_ref(), &rhs);
-        let scale = self.scale().max(x.iter().fold(1.0f64, |m, v| m.max(v.abs())));
+        let scale = self
+            .scale()
+            .max(x.iter().fold(1.0f64, |m, v| m.max(v.abs())));
         if res > num.tol.distance(scale) {
             return Ok(f64::INFINITY);
         }

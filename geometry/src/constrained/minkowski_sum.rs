@@ -21,7 +21,11 @@ impl ConstrainedZonotope {
     /// # Errors
     /// [`crate::GeometryError::DimensionMismatch`] when the dimensions differ.
     pub fn minkowski_sum(&self, other: &ConstrainedZonotope) -> Result<ConstrainedZonotope> {
-        check_dim("Minkowski sum: dimension of the second operand", self.dim(), other.dim())?;
+        check_dim(
+            "Minkowski sum: dimension of the second operand",
+            self.dim(),
+            other.dim(),
+        )?;
         let c = self.c.iter().zip(&other.c).map(|(a, b)| a + b).collect();
         Ok(ConstrainedZonotope::from_parts(
             c,

@@ -35,12 +35,12 @@
 //! of [`crate::lp`] solves it.
 
 pub(crate) mod blocks;
+pub mod intersection;
 pub mod interval_hull;
 pub(crate) mod lifted;
 pub mod linear_map;
 pub mod membership;
 pub mod minkowski_sum;
-pub mod intersection;
 pub mod pontryagin;
 pub mod product;
 pub mod reduce;

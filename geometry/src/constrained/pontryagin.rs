@@ -29,12 +29,22 @@ impl ConstrainedZonotope {
     ///
     /// # Errors
     /// [`crate::GeometryError::DimensionMismatch`] naming `D`; SVD breakdown.
-    pub fn pontryagin_difference_inner(&self, d: &Zonotope, num: &Numerics) -> Result<Option<ConstrainedZonotope>> {
-        check_dim("Pontryagin difference: dimension of D", self.dim(), d.center().len())?;
+    pub fn pontryagin_difference_inner(
+        &self,
+        d: &Zonotope,
+        num: &Numerics,
+    ) -> Result<Option<ConstrainedZonotope>> {
+        check_dim(
+            "Pontryagin difference: dimension of D",
+            self.dim(),
+            d.center().len(),
+        )?;
         let (n, nc, ng) = (self.dim(), self.n_constraints(), self.n_generators());
         let gd = d.generators();
         if gd.is_empty() {
-            return self.translated(&d.center().iter().map(|v| -v).collect::<Vec<_>>()).map(Some);
+            return self
+                .translated(&d.center().iter().map(|v| -v).collect::<Vec<_>>())
+                .map(Some);
         }
         let rhs = Mat::from_fn(n + nc, gd.len(), |i, k| if i < n { gd[k][i] } else { 0.0 });
         let sol = self.stacked(&num.tol)?;
@@ -56,14 +66,23 @@ impl ConstrainedZonotope {
         let c = self.c.iter().zip(d.center()).map(|(a, b)| a - b).collect();
         let g = Mat::from_fn(n, ng, |i, j| self.g[(i, j)] * shrink[j]);
         let a = Mat::from_fn(nc, ng, |i, j| self.a[(i, j)] * shrink[j]);
-        Ok(Some(ConstrainedZonotope::from_parts(c, g, a, self.b.clone())))
+        Ok(Some(ConstrainedZonotope::from_parts(
+            c,
+            g,
+            a,
+            self.b.clone(),
+        )))
     }
 
     /// [`ConstrainedZonotope::pontryagin_difference_inner`] for a box `D`.
     ///
     /// # Errors
     /// As [`ConstrainedZonotope::pontryagin_difference_inner`].
-    pub fn pontryagin_difference_box_inner(&self, d: &AxisBox, num: &Numerics) -> Result<Option<ConstrainedZonotope>> {
+    pub fn pontryagin_difference_box_inner(
+        &self,
+        d: &AxisBox,
+        num: &Numerics,
+    ) -> Result<Option<ConstrainedZonotope>> {
         self.pontryagin_difference_inner(&d.to_zonotope(), num)
     }
 }

@@ -74,7 +74,11 @@ impl ConstrainedZonotope {
             let slot = kept.iter_mut().find_map(|u| {
                 let uu: f64 = u.iter().map(|x| x * x).sum();
                 let alpha = u.iter().zip(&v).map(|(a, b)| a * b).sum::<f64>() / uu;
-                let off = v.iter().zip(u.iter()).map(|(b, a)| (b - alpha * a).abs()).fold(0.0f64, f64::max);
+                let off = v
+                    .iter()
+                    .zip(u.iter())
+                    .map(|(b, a)| (b - alpha * a).abs())
+                    .fold(0.0f64, f64::max);
                 (off <= PARALLEL * scale).then_some((u, alpha))
             });
             match slot {
@@ -114,7 +118,12 @@ impl ConstrainedZonotope {
         }
         let a = Mat::from_fn(keep.len(), ng, |r, j| self.a[(keep[r], j)]);
         let b = keep.iter().map(|&i| self.b[i]).collect();
-        Ok(ConstrainedZonotope::from_parts(self.c.clone(), self.g.clone(), a, b))
+        Ok(ConstrainedZonotope::from_parts(
+            self.c.clone(),
+            self.g.clone(),
+            a,
+            b,
+        ))
     }
 
     /// A superset with at most `limit.max_generators` generators and
@@ -135,11 +144,19 @@ impl ConstrainedZonotope {
     ///
     /// # Errors
     /// [`GeometryError::InvalidArgument`] naming `Complexity.max_generators` when it is
-    /// below `n + max_constraints` (the box generators of step 2), SVD breakdown.
-    pub fn reduced_outer(&self, limit: Complexity, num: &crate::Numerics) -> Result<ConstrainedZonotope> {
+    /// below `n + max_constraints` (the box generators of step 2);
+    /// [`GeometryError::EmptySet`] when an equality reads `0 = bᵢ ≠ 0`; SVD breakdown.
+    pub fn reduced_outer(
+        &self,
+        limit: Complexity,
+        num: &crate::Numerics,
+    ) -> Result<ConstrainedZonotope> {
         let mut z = self.simplified(&num.tol)?;
         while z.n_constraints() > limit.max_constraints {
-            let Some((i, j)) = z.outer_pivot() else { break };
+            // only rows `0 = bᵢ ≠ 0` (an empty set) have no pivot
+            let (i, j) = z.outer_pivot().ok_or(GeometryError::EmptySet {
+                what: "constrained zonotope (an equality 0 = b with b ≠ 0)",
+            })?;
             z = z.eliminated(i, j);
         }
         if z.n_generators() <= limit.max_generators {
@@ -165,13 +182,13 @@ impl ConstrainedZonotope {
         for i in 0..nc {
             let total: f64 = (0..ng).map(|j| self.a[(i, j)].abs()).sum();
             let amax = (0..ng).map(|j| self.a[(i, j)].abs()).fold(0.0f64, f64::max);
-            for j in 0..ng {
+            for (j, len) in lifted_norm.iter().enumerate() {
                 let p = self.a[(i, j)].abs();
                 if p < PIVOT * amax || p == 0.0 {
                     continue;
                 }
                 let bound = (self.b[i].abs() + total - p) / p;
-                let score = (bound - 1.0).max(0.0) * lifted_norm[j];
+                let score = (bound - 1.0).max(0.0) * len;
                 if best.is_none_or(|(s, _, _)| score < s) {
                     best = Some((score, i, j));
                 }
@@ -183,7 +200,9 @@ impl ConstrainedZonotope {
     /// `‖(gⱼ, aⱼ)‖₂`.
     pub(crate) fn lifted_norm(&self, j: usize) -> f64 {
         let g: f64 = (0..self.dim()).map(|i| self.g[(i, j)].powi(2)).sum();
-        let a: f64 = (0..self.n_constraints()).map(|i| self.a[(i, j)].powi(2)).sum();
+        let a: f64 = (0..self.n_constraints())
+            .map(|i| self.a[(i, j)].powi(2))
+            .sum();
         (g + a).sqrt()
     }
 
@@ -197,11 +216,16 @@ impl ConstrainedZonotope {
         let cols: Vec<usize> = (0..ng).filter(|&k| k != j).collect();
         let rows: Vec<usize> = (0..nc).filter(|&r| r != i).collect();
         let c = (0..n).map(|r| self.c[r] + self.g[(r, j)] * bi).collect();
-        let g = Mat::from_fn(n, ng - 1, |r, k| self.g[(r, cols[k])] - self.g[(r, j)] * ai[cols[k]]);
+        let g = Mat::from_fn(n, ng - 1, |r, k| {
+            self.g[(r, cols[k])] - self.g[(r, j)] * ai[cols[k]]
+        });
         let a = Mat::from_fn(nc - 1, ng - 1, |r, k| {
             self.a[(rows[r], cols[k])] - self.a[(rows[r], j)] * ai[cols[k]]
         });
-        let b = rows.iter().map(|&r| self.b[r] - self.a[(r, j)] * bi).collect();
+        let b = rows
+            .iter()
+            .map(|&r| self.b[r] - self.a[(r, j)] * bi)
+            .collect();
         ConstrainedZonotope::from_parts(c, g, a, b)
     }
 

@@ -85,10 +85,16 @@ impl ConstrainedZonotope {
             let amax = row.iter().fold(0.0f64, |s, v| s.max(v.abs()));
             let total: f64 = row.iter().map(|v| v.abs()).sum();
             let tb: f64 = row.iter().zip(m).map(|(a, x)| a * x).sum();
-            let w: f64 = row.iter().zip(m).map(|(a, x)| a.abs() * (1.0 - x.abs())).sum();
+            let w: f64 = row
+                .iter()
+                .zip(m)
+                .map(|(a, x)| a.abs() * (1.0 - x.abs()))
+                .sum();
             let support = |k: usize| if row[k] != 0.0 { 1.0 } else { 0.0 };
             let l: f64 = (0..ng).map(|k| len[k] * support(k)).sum();
-            let lm: f64 = (0..ng).map(|k| len[k] * (1.0 - m[k].abs()) * support(k)).sum();
+            let lm: f64 = (0..ng)
+                .map(|k| len[k] * (1.0 - m[k].abs()) * support(k))
+                .sum();
             for j in 0..ng {
                 let p = row[j].abs();
                 if p == 0.0 || p < PIVOT * amax {
@@ -102,7 +108,11 @@ impl ConstrainedZonotope {
                         continue;
                     }
                     let wj = w - p * (1.0 - m[j].abs());
-                    let theta = if wj > 0.0 { ((p - b1) / wj).min(1.0) } else { 1.0 };
+                    let theta = if wj > 0.0 {
+                        ((p - b1) / wj).min(1.0)
+                    } else {
+                        1.0
+                    };
                     let theta = theta * (1.0 - SAFETY);
                     let loss = (l - len[j]) - theta * (lm - len[j] * (1.0 - m[j].abs()));
                     (loss, Some(theta))
@@ -117,12 +127,24 @@ impl ConstrainedZonotope {
 
     /// Confines the factors `k ≠ j` of row `i` to `ξₖ = mₖ + θ(1 − |mₖ|)ηₖ` (a subset); the
     /// point `m` becomes `ηₖ = 0`.
-    fn confined(&self, i: usize, j: usize, theta: f64, mut m: Vec<f64>) -> (ConstrainedZonotope, Vec<f64>) {
+    fn confined(
+        &self,
+        i: usize,
+        j: usize,
+        theta: f64,
+        mut m: Vec<f64>,
+    ) -> (ConstrainedZonotope, Vec<f64>) {
         let (n, nc, ng) = (self.dim(), self.n_constraints(), self.n_generators());
         let moved: Vec<bool> = (0..ng).map(|k| k != j && self.a[(i, k)] != 0.0).collect();
         let shift: Vec<f64> = (0..ng).map(|k| if moved[k] { m[k] } else { 0.0 }).collect();
         let s: Vec<f64> = (0..ng)
-            .map(|k| if moved[k] { theta * (1.0 - m[k].abs()) } else { 1.0 })
+            .map(|k| {
+                if moved[k] {
+                    theta * (1.0 - m[k].abs())
+                } else {
+                    1.0
+                }
+            })
             .collect();
         let c = super::blocks::mat_vec(self.g.as_ref(), &shift);
         let c = self.c.iter().zip(&c).map(|(a, b)| a + b).collect();
@@ -187,11 +209,14 @@ impl ConstrainedZonotope {
         let mut s = vec![uniform; k];
         if k > 0 && uniform > 0.0 {
             let mut rows = DenseRows::new(k);
-            for i in 0..ng {
+            for (i, room_i) in room.iter().enumerate() {
                 let r = abs_row(i);
                 let norm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
                 if norm > 0.0 {
-                    rows.push(&r.iter().map(|v| v / norm).collect::<Vec<_>>(), room[i] / norm);
+                    rows.push(
+                        &r.iter().map(|v| v / norm).collect::<Vec<_>>(),
+                        room_i / norm,
+                    );
                 }
             }
             for q in 0..k {
@@ -206,15 +231,20 @@ impl ConstrainedZonotope {
         }
         // meet every row exactly (the LP's point may be off by its tolerance)
         let mut scale = 1.0f64;
-        for i in 0..ng {
+        for (i, &room_i) in room.iter().enumerate() {
             let used: f64 = abs_row(i).iter().zip(&s).map(|(a, b)| a * b).sum();
-            if used > room[i] {
-                scale = scale.min(room[i] / used);
+            if used > room_i {
+                scale = scale.min(room_i / used);
             }
         }
         let s: Vec<f64> = s.iter().map(|v| v * scale * (1.0 - SAFETY)).collect();
         let g = Mat::from_fn(z.dim(), k, |r, q| gn[(r, q)] * s[q]);
-        Ok(ConstrainedZonotope::from_parts(centre.point, g, Mat::zeros(0, k), Vec::new()))
+        Ok(ConstrainedZonotope::from_parts(
+            centre.point,
+            g,
+            Mat::zeros(0, k),
+            Vec::new(),
+        ))
     }
 }
 

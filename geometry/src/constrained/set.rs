@@ -67,13 +67,21 @@ impl ConstrainedZonotope {
     /// [`GeometryError::DimensionMismatch`] naming `G` or `A` (row count or length) or
     /// `b`; [`GeometryError::NonFinite`] naming `c`, `G`, `A` or `b`.
     pub fn from_rows(c: &[f64], g: &[Vec<f64>], a: &[Vec<f64>], b: &[f64]) -> Result<Self> {
-        check_dim("constrained zonotope: rows of G vs length of c", c.len(), g.len())?;
+        check_dim(
+            "constrained zonotope: rows of G vs length of c",
+            c.len(),
+            g.len(),
+        )?;
         let ng = g.first().map_or(0, Vec::len);
         for row in g {
             check_dim("constrained zonotope: row length of G", ng, row.len())?;
         }
         for row in a {
-            check_dim("constrained zonotope: row length of A vs columns of G", ng, row.len())?;
+            check_dim(
+                "constrained zonotope: row length of A vs columns of G",
+                ng,
+                row.len(),
+            )?;
         }
         let gm = Mat::from_fn(g.len(), ng, |i, j| g[i][j]);
         let am = Mat::from_fn(a.len(), ng, |i, j| a[i][j]);
@@ -90,14 +98,41 @@ impl ConstrainedZonotope {
                 what: "constrained zonotope centre c",
             });
         }
-        check_dim("constrained zonotope: rows of G vs length of c", c.len(), g.nrows())?;
-        check_dim("constrained zonotope: columns of A vs columns of G", g.ncols(), a.ncols())?;
-        check_dim("constrained zonotope: length of b vs rows of A", a.nrows(), b.len())?;
+        check_dim(
+            "constrained zonotope: rows of G vs length of c",
+            c.len(),
+            g.nrows(),
+        )?;
+        check_dim(
+            "constrained zonotope: columns of A vs columns of G",
+            g.ncols(),
+            a.ncols(),
+        )?;
+        check_dim(
+            "constrained zonotope: length of b vs rows of A",
+            a.nrows(),
+            b.len(),
+        )?;
         check_finite_vec("constrained zonotope centre c", c)?;
-        check_finite("constrained zonotope G", g.nrows(), |i, j| g[(i, j)], g.ncols())?;
-        check_finite("constrained zonotope A", a.nrows(), |i, j| a[(i, j)], a.ncols())?;
+        check_finite(
+            "constrained zonotope G",
+            g.nrows(),
+            |i, j| g[(i, j)],
+            g.ncols(),
+        )?;
+        check_finite(
+            "constrained zonotope A",
+            a.nrows(),
+            |i, j| a[(i, j)],
+            a.ncols(),
+        )?;
         check_finite_vec("constrained zonotope b", b)?;
-        Ok(Self::from_parts(c.to_vec(), g.to_owned(), a.to_owned(), b.to_vec()))
+        Ok(Self::from_parts(
+            c.to_vec(),
+            g.to_owned(),
+            a.to_owned(),
+            b.to_vec(),
+        ))
     }
 
     /// Internal constructor from finite data of consistent shapes: scales the rows of
@@ -142,7 +177,12 @@ impl ConstrainedZonotope {
         let n = z.center().len();
         let gens = z.generators();
         let g = Mat::from_fn(n, gens.len(), |i, j| gens[j][i]);
-        Self::from_parts(z.center().to_vec(), g, Mat::zeros(0, gens.len()), Vec::new())
+        Self::from_parts(
+            z.center().to_vec(),
+            g,
+            Mat::zeros(0, gens.len()),
+            Vec::new(),
+        )
     }
 
     /// The single point `{x}` (no generators).
@@ -154,7 +194,12 @@ impl ConstrainedZonotope {
             return Err(GeometryError::ZeroDimension { what: "point" });
         }
         check_finite_vec("point", x)?;
-        Ok(Self::from_parts(x.to_vec(), Mat::zeros(x.len(), 0), Mat::zeros(0, 0), Vec::new()))
+        Ok(Self::from_parts(
+            x.to_vec(),
+            Mat::zeros(x.len(), 0),
+            Mat::zeros(0, 0),
+            Vec::new(),
+        ))
     }
 
     /// Ambient dimension `n`.
@@ -197,7 +242,11 @@ impl ConstrainedZonotope {
     pub fn scale(&self) -> f64 {
         let c = self.c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let r = (0..self.dim())
-            .map(|i| (0..self.n_generators()).map(|j| self.g[(i, j)].abs()).sum::<f64>())
+            .map(|i| {
+                (0..self.n_generators())
+                    .map(|j| self.g[(i, j)].abs())
+                    .sum::<f64>()
+            })
             .fold(0.0f64, f64::max);
         (c + r).max(1.0)
     }
@@ -213,8 +262,14 @@ impl ConstrainedZonotope {
         assert_eq!(self.a.nrows(), self.b.len());
         assert!(self.c.iter().chain(&self.b).all(|v| v.is_finite()));
         for i in 0..self.n_constraints() {
-            let norm = (0..self.n_generators()).map(|j| self.a[(i, j)].powi(2)).sum::<f64>().sqrt();
-            assert!((norm - 1.0).abs() < 1e-12 || (norm == 0.0 && self.b[i] != 0.0), "row {i}: norm {norm}");
+            let norm = (0..self.n_generators())
+                .map(|j| self.a[(i, j)].powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!(
+                (norm - 1.0).abs() < 1e-12 || (norm == 0.0 && self.b[i] != 0.0),
+                "row {i}: norm {norm}"
+            );
         }
         for j in 0..self.n_generators() {
             for i in 0..self.dim() {
@@ -228,7 +283,9 @@ impl ConstrainedZonotope {
 const ZERO_ROW: f64 = 1e-300;
 
 fn rows_of(m: MatRef<'_, f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
 }
 
 #[derive(Serialize, Deserialize)]

@@ -1,5 +1,5 @@
 //! The support function `h_Z(d) = dᵀc + max{(Gᵀd)ᵀξ : Aξ = b, ‖ξ‖∞ ≤ 1}`: one LP in the
-//! null-space variables of `Aξ = b` ([`super::lifted`]), closed form without constraints
+//! null-space variables of `Aξ = b` (module docs of [`crate::constrained`]), closed form without constraints
 //! (`h_Z(d) = dᵀc + ‖Gᵀd‖₁`). Exact up to the LP tolerance.
 
 use super::ConstrainedZonotope;
@@ -29,7 +29,10 @@ impl ConstrainedZonotope {
         let w = self.pull_back(d);
         let base: f64 = d.iter().zip(&self.c).map(|(a, b)| a * b).sum();
         if self.n_constraints() == 0 {
-            let xi: Vec<f64> = w.iter().map(|v| if *v >= 0.0 { 1.0 } else { -1.0 }).collect();
+            let xi: Vec<f64> = w
+                .iter()
+                .map(|v| if *v >= 0.0 { 1.0 } else { -1.0 })
+                .collect();
             let h = base + w.iter().map(|v| v.abs()).sum::<f64>();
             return Ok((h, self.point_of(&xi)));
         }

@@ -49,25 +49,7 @@ pub fn bounding_box<'a>(p: &HPolytope, ctx: impl Into<Context<'a>>) -> Result<Ax
             deadline.within(|| p.support_value(&d))
         })
         .collect();
-    let mut lo = vec![0.0; n];
-    let mut hi = vec![0.0; n];
-    for (k, v) in vals.into_iter().enumerate() {
-        let v = v?;
-        if k % 2 == 0 {
-            hi[k / 2] = v;
-        } else {
-            lo[k / 2] = -v;
-        }
-    }
-    // guard against LP round-off making lo exceed hi on flat sets
-    for j in 0..n {
-        if lo[j] > hi[j] {
-            let m = 0.5 * (lo[j] + hi[j]);
-            lo[j] = m;
-            hi[j] = m;
-        }
-    }
-    AxisBox::new(&lo, &hi)
+    box_of_supports(n, vals)
 }
 
 /// The bounds of a polytope whose rows are all `±eⱼ` (rows are unit-normalised, so such a
@@ -95,6 +77,29 @@ fn axis_aligned_bounds(p: &HPolytope) -> Option<(Vec<f64>, Vec<f64>)> {
     }
     let finite = lo.iter().chain(&hi).all(|v| v.is_finite());
     (finite && lo.iter().zip(&hi).all(|(l, h)| l <= h)).then_some((lo, hi))
+}
+
+/// The box of the support values `h(e₀), h(−e₀), h(e₁), …` (in that order): `hiⱼ = h(eⱼ)`,
+/// `loⱼ = −h(−eⱼ)`, with crossed bounds (LP round-off on flat sets) met in the middle.
+pub(crate) fn box_of_supports(n: usize, vals: Vec<Result<f64>>) -> Result<AxisBox> {
+    let mut lo = vec![0.0; n];
+    let mut hi = vec![0.0; n];
+    for (k, v) in vals.into_iter().enumerate() {
+        let v = v?;
+        if k % 2 == 0 {
+            hi[k / 2] = v;
+        } else {
+            lo[k / 2] = -v;
+        }
+    }
+    for j in 0..n {
+        if lo[j] > hi[j] {
+            let m = 0.5 * (lo[j] + hi[j]);
+            lo[j] = m;
+            hi[j] = m;
+        }
+    }
+    AxisBox::new(&lo, &hi)
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 //! random unit directions, membership of sampled points, with degenerate generators
 //! (zero columns, parallel pairs) and redundant constraints; inner reductions inside,
 //! outer reductions around, the inner Pontryagin difference against `x + d ∈ S`.
+#![allow(missing_docs, clippy::unwrap_used, clippy::panic, clippy::expect_used)]
 
 use crate::common::*;
 use proptest::prelude::*;
@@ -35,7 +36,9 @@ fn degenerate_zonotope(r: &mut StdRng, n: usize, k: usize) -> Zonotope {
 /// The zonotope with its zero column kept, as a constrained zonotope.
 fn cz_of_zonotope_with_zero(z: &Zonotope) -> ConstrainedZonotope {
     let n = z.center().len();
-    let mut g: Vec<Vec<f64>> = (0..n).map(|i| z.generators().iter().map(|v| v[i]).collect()).collect();
+    let mut g: Vec<Vec<f64>> = (0..n)
+        .map(|i| z.generators().iter().map(|v| v[i]).collect())
+        .collect();
     g.iter_mut().for_each(|row| row.push(0.0));
     ConstrainedZonotope::from_rows(z.center(), &g, &[], &[]).unwrap()
 }
@@ -48,7 +51,9 @@ fn cutting_halfspaces(r: &mut StdRng, z: &Zonotope, m: usize) -> HPolytope {
     for _ in 0..m {
         let d = gaussian_unit(r, n);
         let h = z.support_value(&d).unwrap();
-        let lo = -z.support_value(&d.iter().map(|v| -v).collect::<Vec<_>>()).unwrap();
+        let lo = -z
+            .support_value(&d.iter().map(|v| -v).collect::<Vec<_>>())
+            .unwrap();
         b.push(lo + (0.5 + 0.4 * r.random::<f64>()) * (h - lo));
         a.push(d);
     }
@@ -75,18 +80,35 @@ fn same_members(z: &ConstrainedZonotope, p: &HPolytope, r: &mut StdRng) {
             continue;
         }
         inside += usize::from(v < 0.0);
-        assert_eq!(z.contains(&x, &num()).unwrap(), v < 0.0, "x = {x:?}, violation {v}");
+        assert_eq!(
+            z.contains(&x, &num()).unwrap(),
+            v < 0.0,
+            "x = {x:?}, violation {v}"
+        );
     }
     assert!(inside > 0, "no sampled point inside");
 }
 
+/// [`same_support`] (to 1e-7) and [`same_members`].
+fn same_set_as(z: &ConstrainedZonotope, p: &HPolytope, r: &mut StdRng) {
+    same_support(z, p, r, 1e-7);
+    same_members(z, p, r);
+}
+
 /// Points of `z`: support maximisers in random directions and their midpoints.
 fn points_of(z: &ConstrainedZonotope, r: &mut StdRng, k: usize) -> Vec<Vec<f64>> {
-    let boundary: Vec<Vec<f64>> = (0..k).map(|_| z.support(&gaussian_unit(r, z.dim())).unwrap().1).collect();
+    let boundary: Vec<Vec<f64>> = (0..k)
+        .map(|_| z.support(&gaussian_unit(r, z.dim())).unwrap().1)
+        .collect();
     let mut out = boundary.clone();
     for w in boundary.windows(2) {
         let t = r.random::<f64>();
-        out.push(w[0].iter().zip(&w[1]).map(|(a, b)| t * a + (1.0 - t) * b).collect());
+        out.push(
+            w[0].iter()
+                .zip(&w[1])
+                .map(|(a, b)| t * a + (1.0 - t) * b)
+                .collect(),
+        );
     }
     out
 }
@@ -99,8 +121,7 @@ fn from_hpolytope_matches_the_polytope() {
             let p = random_polytope(&mut r, n, m);
             let z = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
             z.assert_well_formed();
-            same_support(&z, &p, &mut r, 1e-7);
-            same_members(&z, &p, &mut r);
+            same_set_as(&z, &p, &mut r);
         }
     }
 }
@@ -123,7 +144,9 @@ fn redundant_rows_and_constraints_change_nothing() {
         // a constraint row repeated (scaled) and a sum of two rows: dependent equalities
         let ng = z.n_generators();
         let am = z.constraint_matrix();
-        let mut rows: Vec<Vec<f64>> = (0..am.nrows()).map(|i| (0..ng).map(|j| am[(i, j)]).collect()).collect();
+        let mut rows: Vec<Vec<f64>> = (0..am.nrows())
+            .map(|i| (0..ng).map(|j| am[(i, j)]).collect())
+            .collect();
         let mut rhs = z.constraint_rhs().to_vec();
         rows.push(rows[0].iter().map(|v| 3.0 * v).collect());
         rhs.push(3.0 * rhs[0]);
@@ -132,12 +155,18 @@ fn redundant_rows_and_constraints_change_nothing() {
             rhs.push(rhs[0] + rhs[1]);
         }
         let gm = z.generators();
-        let g: Vec<Vec<f64>> = (0..n).map(|i| (0..ng).map(|j| gm[(i, j)]).collect()).collect();
+        let g: Vec<Vec<f64>> = (0..n)
+            .map(|i| (0..ng).map(|j| gm[(i, j)]).collect())
+            .collect();
         let w = ConstrainedZonotope::from_rows(z.center(), &g, &rows, &rhs).unwrap();
-        same_support(&w, &p, &mut r, 1e-7);
-        same_members(&w, &p, &mut r);
+        same_set_as(&w, &p, &mut r);
         let s = w.simplified(&TOL).unwrap();
-        assert!(s.n_constraints() <= z.n_constraints(), "{} > {}", s.n_constraints(), z.n_constraints());
+        assert!(
+            s.n_constraints() <= z.n_constraints(),
+            "{} > {}",
+            s.n_constraints(),
+            z.n_constraints()
+        );
         same_support(&s, &p, &mut r, 1e-7);
     }
 }
@@ -149,10 +178,11 @@ fn intersection_with_a_polytope_matches() {
         for _ in 0..3 {
             let zono = degenerate_zonotope(&mut r, n, n + 2);
             let h = cutting_halfspaces(&mut r, &zono, 3);
-            let z = cz_of_zonotope_with_zero(&zono).intersection_hpolytope(&h).unwrap();
+            let z = cz_of_zonotope_with_zero(&zono)
+                .intersection_hpolytope(&h)
+                .unwrap();
             let p = zono.to_hpolytope(&TOL).unwrap().intersection(&h).unwrap();
-            same_support(&z, &p, &mut r, 1e-7);
-            same_members(&z, &p, &mut r);
+            same_set_as(&z, &p, &mut r);
         }
     }
 }
@@ -166,17 +196,34 @@ fn intersection_of_two_matches() {
         // move q to overlap p
         let cp = p.chebyshev_ball().unwrap().center;
         let cq = q.chebyshev_ball().unwrap().center;
-        q = q.translated(&cp.iter().zip(&cq).map(|(a, b)| 0.5 * (a - b)).collect::<Vec<_>>()).unwrap();
+        q = q
+            .translated(
+                &cp.iter()
+                    .zip(&cq)
+                    .map(|(a, b)| 0.5 * (a - b))
+                    .collect::<Vec<_>>(),
+            )
+            .unwrap();
         let zp = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
         let zq = ConstrainedZonotope::from_hpolytope(&q, &TOL).unwrap();
         let both = p.intersection(&q).unwrap();
         let z = zp.intersection(&zq).unwrap();
-        same_support(&z, &both, &mut r, 1e-7);
-        same_members(&z, &both, &mut r);
+        same_set_as(&z, &both, &mut r);
         // the generalised intersection with R = I is the same set
         let id = faer::Mat::<f64>::identity(n, n);
-        same_support(&zp.generalized_intersection(id.as_ref(), &zq).unwrap(), &both, &mut r, 1e-7);
-        same_support(&zp.generalized_intersection_hpolytope(id.as_ref(), &q).unwrap(), &both, &mut r, 1e-7);
+        same_support(
+            &zp.generalized_intersection(id.as_ref(), &zq).unwrap(),
+            &both,
+            &mut r,
+            1e-7,
+        );
+        same_support(
+            &zp.generalized_intersection_hpolytope(id.as_ref(), &q)
+                .unwrap(),
+            &both,
+            &mut r,
+            1e-7,
+        );
     }
 }
 
@@ -187,18 +234,34 @@ fn disjoint_sets_are_empty() {
         let b = ConstrainedZonotope::from_box(&AxisBox::new(&vec![1.5; n], &vec![2.0; n]).unwrap());
         let e = a.intersection(&b).unwrap();
         assert!(e.is_empty(&num()).unwrap());
-        assert!(matches!(e.support_value(&vec![1.0; n]), Err(GeometryError::EmptySet { .. })));
-        assert!(matches!(e.interval_hull(&num()), Err(GeometryError::EmptySet { .. })));
+        assert!(matches!(
+            e.support_value(&vec![1.0; n]),
+            Err(GeometryError::EmptySet { .. })
+        ));
+        assert!(matches!(
+            e.interval_hull(&num()),
+            Err(GeometryError::EmptySet { .. })
+        ));
         assert!(!e.contains(&vec![0.5; n], &num()).unwrap());
         // touching at one corner: not empty, the corner is the set
         let t = ConstrainedZonotope::from_box(&AxisBox::new(&vec![1.0; n], &vec![2.0; n]).unwrap());
         let corner = a.intersection(&t).unwrap();
         assert!(!corner.is_empty(&num()).unwrap());
         let hull = corner.interval_hull(&num()).unwrap();
-        assert!(hull.lo().iter().chain(hull.hi()).all(|v| (v - 1.0).abs() < 1e-7), "{hull:?}");
+        assert!(
+            hull.lo()
+                .iter()
+                .chain(hull.hi())
+                .all(|v| (v - 1.0).abs() < 1e-7),
+            "{hull:?}"
+        );
         // a half-space that misses the set entirely
         let miss = HPolytope::from_halfspaces(&[vec![1.0; n]], &[-1.0]).unwrap();
-        assert!(a.intersection_hpolytope(&miss).unwrap().is_empty(&num()).unwrap());
+        assert!(a
+            .intersection_hpolytope(&miss)
+            .unwrap()
+            .is_empty(&num())
+            .unwrap());
         assert!(!a.is_empty(&num()).unwrap());
     }
 }
@@ -214,14 +277,22 @@ fn linear_maps_match_the_support_identity() {
             let y = z.linear_map(m.as_ref()).unwrap();
             for _ in 0..50 {
                 let d = gaussian_unit(&mut r, k);
-                let back: Vec<f64> = (0..n).map(|j| (0..k).map(|i| m[(i, j)] * d[i]).sum()).collect();
+                let back: Vec<f64> = (0..n)
+                    .map(|j| (0..k).map(|i| m[(i, j)] * d[i]).sum())
+                    .collect();
                 let want = h_reference(&p, &back);
                 let got = y.support_value(&d).unwrap();
                 assert!((got - want).abs() < 1e-7, "k = {k}: {got} vs {want}");
             }
         }
         // invertible: against the H-polytope image
-        let m = faer::Mat::<f64>::from_fn(n, n, |i, j| if i == j { 2.0 } else { 0.3 * (i + 2 * j) as f64 / n as f64 });
+        let m = faer::Mat::<f64>::from_fn(n, n, |i, j| {
+            if i == j {
+                2.0
+            } else {
+                0.3 * (i + 2 * j) as f64 / n as f64
+            }
+        });
         let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.1).collect();
         let img = p.affine_image(&m, Some(&t)).unwrap();
         same_support(&z.affine_map(m.as_ref(), &t).unwrap(), &img, &mut r, 1e-7);
@@ -247,11 +318,21 @@ fn sums_and_products_match() {
         let zono = degenerate_zonotope(&mut r, n, 2);
         let zp = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
         let sum = p.minkowski_sum_zonotope(&zono).unwrap();
-        same_support(&zp.minkowski_sum_zonotope(&zono).unwrap(), &sum, &mut r, 1e-7);
+        same_support(
+            &zp.minkowski_sum_zonotope(&zono).unwrap(),
+            &sum,
+            &mut r,
+            1e-7,
+        );
         same_members(&zp.minkowski_sum_zonotope(&zono).unwrap(), &sum, &mut r);
         let q = random_polytope(&mut r, n, 4);
         let zq = ConstrainedZonotope::from_hpolytope(&q, &TOL).unwrap();
-        same_support(&zp.minkowski_sum(&zq).unwrap(), &p.minkowski_sum(&q).unwrap(), &mut r, 1e-7);
+        same_support(
+            &zp.minkowski_sum(&zq).unwrap(),
+            &p.minkowski_sum(&q).unwrap(),
+            &mut r,
+            1e-7,
+        );
         let bx = AxisBox::new(&vec![-0.1; n], &vec![0.3; n]).unwrap();
         let pb = p.minkowski_sum(&bx.to_hpolytope()).unwrap();
         same_support(&zp.minkowski_sum_box(&bx).unwrap(), &pb, &mut r, 1e-7);
@@ -272,7 +353,9 @@ fn interval_hull_and_interior_point_match() {
         let z = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
         let (hz, hp) = (z.interval_hull(&num()).unwrap(), p.bounding_box().unwrap());
         for j in 0..n {
-            assert!((hz.lo()[j] - hp.lo()[j]).abs() < 1e-7 && (hz.hi()[j] - hp.hi()[j]).abs() < 1e-7);
+            assert!(
+                (hz.lo()[j] - hp.lo()[j]).abs() < 1e-7 && (hz.hi()[j] - hp.hi()[j]).abs() < 1e-7
+            );
         }
         let c = z.interior_point(&num()).unwrap();
         assert!(c.norm < 1.0 && p.max_violation(&c.point) <= 1e-9, "{c:?}");
@@ -297,9 +380,18 @@ fn every_backend_gives_the_same_support() {
 }
 
 /// Inner reductions: sampled points inside the original, supports below it.
-fn check_inner(inner: &ConstrainedZonotope, z: &ConstrainedZonotope, p: &HPolytope, r: &mut StdRng) {
+fn check_inner(
+    inner: &ConstrainedZonotope,
+    z: &ConstrainedZonotope,
+    p: &HPolytope,
+    r: &mut StdRng,
+) {
     for x in points_of(inner, r, 20) {
-        assert!(p.max_violation(&x) < 1e-7, "inner point outside by {}", p.max_violation(&x));
+        assert!(
+            p.max_violation(&x) < 1e-7,
+            "inner point outside by {}",
+            p.max_violation(&x)
+        );
         assert!(z.contains(&x, &num()).unwrap());
     }
     for _ in 0..50 {
@@ -318,12 +410,18 @@ fn inner_reductions_are_inside() {
             let z = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
             let nc = z.n_constraints();
             for max_constraints in [nc / 2, 0] {
-                let limit = Complexity { max_generators: z.n_generators(), max_constraints };
+                let limit = Complexity {
+                    max_generators: z.n_generators(),
+                    max_constraints,
+                };
                 let inner = z.reduced_inner(limit, &num()).unwrap();
                 assert!(inner.n_constraints() <= max_constraints);
                 check_inner(&inner, &z, &p, &mut r);
             }
-            let few = Complexity { max_generators: n + 1, max_constraints: nc };
+            let few = Complexity {
+                max_generators: n + 1,
+                max_constraints: nc,
+            };
             let inner = z.reduced_inner(few, &num()).unwrap();
             assert!(inner.n_generators() <= n + 1);
             check_inner(&inner, &z, &p, &mut r);
@@ -346,10 +444,22 @@ fn outer_reductions_are_around() {
             let z = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
             let nc = z.n_constraints();
             for limit in [
-                Complexity { max_generators: z.n_generators(), max_constraints: nc / 2 },
-                Complexity { max_generators: z.n_generators(), max_constraints: 0 },
-                Complexity { max_generators: n + nc, max_constraints: nc },
-                Complexity { max_generators: n, max_constraints: 0 },
+                Complexity {
+                    max_generators: z.n_generators(),
+                    max_constraints: nc / 2,
+                },
+                Complexity {
+                    max_generators: z.n_generators(),
+                    max_constraints: 0,
+                },
+                Complexity {
+                    max_generators: n + nc,
+                    max_constraints: nc,
+                },
+                Complexity {
+                    max_generators: n,
+                    max_constraints: 0,
+                },
             ] {
                 let outer = z.reduced_outer(limit, &num()).unwrap();
                 assert!(outer.n_constraints() <= limit.max_constraints);
@@ -360,13 +470,22 @@ fn outer_reductions_are_around() {
                     assert!(ho >= hz - 1e-7, "{limit:?}: outer support {ho} below {hz}");
                 }
                 for x in points_of(&z, &mut r, 10) {
-                    assert!(outer.contains(&x, &num()).unwrap(), "{limit:?}: point of Z outside");
+                    assert!(
+                        outer.contains(&x, &num()).unwrap(),
+                        "{limit:?}: point of Z outside"
+                    );
                 }
             }
-            let bad = Complexity { max_generators: n - 1, max_constraints: 0 };
+            let bad = Complexity {
+                max_generators: n - 1,
+                max_constraints: 0,
+            };
             assert!(matches!(
                 z.reduced_outer(bad, &num()),
-                Err(GeometryError::InvalidArgument { what: "Complexity.max_generators", .. })
+                Err(GeometryError::InvalidArgument {
+                    what: "Complexity.max_generators",
+                    ..
+                })
             ));
         }
     }
@@ -379,12 +498,19 @@ fn inner_pontryagin_difference_is_certified() {
         let p = random_polytope(&mut r, n, 6);
         let z = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
         let d = AxisBox::symmetric(&vec![0.05; n]).unwrap();
-        let inner = z.pontryagin_difference_box_inner(&d, &num()).unwrap().expect("non-empty");
+        let inner = z
+            .pontryagin_difference_box_inner(&d, &num())
+            .unwrap()
+            .expect("non-empty");
         let exact = p.pontryagin_difference(&d).unwrap();
         for x in points_of(&inner, &mut r, 20) {
             for v in d.corners() {
                 let y: Vec<f64> = x.iter().zip(&v).map(|(a, b)| a + b).collect();
-                assert!(p.max_violation(&y) < 1e-7, "x + d outside by {}", p.max_violation(&y));
+                assert!(
+                    p.max_violation(&y) < 1e-7,
+                    "x + d outside by {}",
+                    p.max_violation(&y)
+                );
                 assert!(z.contains(&y, &num()).unwrap());
             }
         }
@@ -393,19 +519,53 @@ fn inner_pontryagin_difference_is_certified() {
             assert!(inner.support_value(&dir).unwrap() <= h_reference(&exact, &dir) + 1e-7);
         }
         // a zonotope D with a generator out of the axes
-        let zd = Zonotope::new(&vec![0.01; n], &[vec![0.03; n], (0..n).map(|i| 0.02 * i as f64).collect()]).unwrap();
+        let zd = Zonotope::new(
+            &vec![0.01; n],
+            &[vec![0.03; n], (0..n).map(|i| 0.02 * i as f64).collect()],
+        )
+        .unwrap();
         if let Some(inner) = z.pontryagin_difference_inner(&zd, &num()).unwrap() {
             let corners = AxisBox::symmetric(&[1.0, 1.0]).unwrap().corners();
             for x in points_of(&inner, &mut r, 10) {
                 for t in &corners {
                     let y: Vec<f64> = (0..n)
-                        .map(|i| x[i] + zd.center()[i] + t[0] * zd.generators()[0][i] + t[1] * zd.generators()[1][i])
+                        .map(|i| {
+                            x[i] + zd.center()[i]
+                                + t[0] * zd.generators()[0][i]
+                                + t[1] * zd.generators()[1][i]
+                        })
                         .collect();
                     assert!(p.max_violation(&y) < 1e-7);
                 }
             }
         }
     }
+}
+
+#[test]
+fn a_subtrahend_too_large_certifies_nothing() {
+    let z = ConstrainedZonotope::from_box(&AxisBox::symmetric(&[1.0, 1.0]).unwrap());
+    let d = AxisBox::symmetric(&[1.5, 0.1]).unwrap();
+    assert_eq!(z.pontryagin_difference_box_inner(&d, &num()).unwrap(), None);
+    // D out of the span of a flat Z
+    let flat =
+        ConstrainedZonotope::from_rows(&[0.0, 0.0], &[vec![1.0], vec![0.0]], &[], &[]).unwrap();
+    let up = AxisBox::symmetric(&[0.1, 0.1]).unwrap();
+    assert_eq!(
+        flat.pontryagin_difference_box_inner(&up, &num()).unwrap(),
+        None
+    );
+    // a box minus a smaller box is exact
+    let d = AxisBox::symmetric(&[0.25, 0.5]).unwrap();
+    let inner = z
+        .pontryagin_difference_box_inner(&d, &num())
+        .unwrap()
+        .unwrap();
+    let h = inner.interval_hull(&num()).unwrap();
+    assert!(
+        (h.hi()[0] - 0.75).abs() < 1e-9 && (h.hi()[1] - 0.5).abs() < 1e-9,
+        "{h:?}"
+    );
 }
 
 #[test]
@@ -418,12 +578,23 @@ fn serde_round_trip_and_validation() {
     assert_eq!(back, z);
     for (bad, needle) in [
         (r#"{"c": [0.0], "G": [[1.0], [2.0]]}"#, "rows of G"),
-        (r#"{"c": [0.0, 0.0], "G": [[1.0], [2.0, 3.0]]}"#, "row length of G"),
-        (r#"{"c": [0.0], "G": [[1.0]], "A": [[1.0, 2.0]], "b": [0.0]}"#, "row length of A"),
-        (r#"{"c": [0.0], "G": [[1.0]], "A": [[1.0]], "b": []}"#, "length of b"),
+        (
+            r#"{"c": [0.0, 0.0], "G": [[1.0], [2.0, 3.0]]}"#,
+            "row length of G",
+        ),
+        (
+            r#"{"c": [0.0], "G": [[1.0]], "A": [[1.0, 2.0]], "b": [0.0]}"#,
+            "row length of A",
+        ),
+        (
+            r#"{"c": [0.0], "G": [[1.0]], "A": [[1.0]], "b": []}"#,
+            "length of b",
+        ),
         (r#"{"c": [], "G": []}"#, "centre"),
     ] {
-        let e = serde_json::from_str::<ConstrainedZonotope>(bad).unwrap_err().to_string();
+        let e = serde_json::from_str::<ConstrainedZonotope>(bad)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(needle), "{bad}: {e}");
     }
 }
@@ -432,16 +603,40 @@ fn serde_round_trip_and_validation() {
 fn bad_input_is_refused_by_name() {
     let z = ConstrainedZonotope::from_box(&AxisBox::symmetric(&[1.0, 1.0]).unwrap());
     let e = ConstrainedZonotope::from_rows(&[0.0], &[vec![f64::NAN]], &[], &[]).unwrap_err();
-    assert!(matches!(e, GeometryError::NonFinite { what: "constrained zonotope G", .. }), "{e}");
-    assert!(matches!(z.support_value(&[1.0]), Err(GeometryError::DimensionMismatch { .. })));
-    assert!(matches!(z.support_value(&[1.0, f64::INFINITY]), Err(GeometryError::NonFinite { .. })));
+    assert!(
+        matches!(
+            e,
+            GeometryError::NonFinite {
+                what: "constrained zonotope G",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert!(matches!(
+        z.support_value(&[1.0]),
+        Err(GeometryError::DimensionMismatch { .. })
+    ));
+    assert!(matches!(
+        z.support_value(&[1.0, f64::INFINITY]),
+        Err(GeometryError::NonFinite { .. })
+    ));
     let m = faer::Mat::<f64>::zeros(2, 3);
-    assert!(matches!(z.linear_map(m.as_ref()), Err(GeometryError::DimensionMismatch { .. })));
-    assert!(matches!(z.minkowski_sum(&ConstrainedZonotope::from_point(&[0.0]).unwrap()), Err(GeometryError::DimensionMismatch { .. })));
+    assert!(matches!(
+        z.linear_map(m.as_ref()),
+        Err(GeometryError::DimensionMismatch { .. })
+    ));
+    assert!(matches!(
+        z.minkowski_sum(&ConstrainedZonotope::from_point(&[0.0]).unwrap()),
+        Err(GeometryError::DimensionMismatch { .. })
+    ));
     assert!(!z.contains(&[0.0], &num()).unwrap());
     assert!(!z.contains(&[0.0, f64::NAN], &num()).unwrap());
     let unbounded = HPolytope::from_halfspaces(&[vec![1.0, 0.0]], &[1.0]).unwrap();
-    assert!(matches!(ConstrainedZonotope::from_hpolytope(&unbounded, &TOL), Err(GeometryError::Unbounded { .. })));
+    assert!(matches!(
+        ConstrainedZonotope::from_hpolytope(&unbounded, &TOL),
+        Err(GeometryError::Unbounded { .. })
+    ));
 }
 
 proptest! {
@@ -478,9 +673,17 @@ fn a_generator_scaled_by_one_percent_is_detected() {
     let z = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
     let (n, ng) = (z.dim(), z.n_generators());
     let gm = z.generators();
-    let g: Vec<Vec<f64>> = (0..n).map(|i| (0..ng).map(|j| gm[(i, j)] * if j == 0 { 1.01 } else { 1.0 }).collect()).collect();
+    let g: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            (0..ng)
+                .map(|j| gm[(i, j)] * if j == 0 { 1.01 } else { 1.0 })
+                .collect()
+        })
+        .collect();
     let am = z.constraint_matrix();
-    let a: Vec<Vec<f64>> = (0..am.nrows()).map(|i| (0..ng).map(|j| am[(i, j)]).collect()).collect();
+    let a: Vec<Vec<f64>> = (0..am.nrows())
+        .map(|i| (0..ng).map(|j| am[(i, j)]).collect())
+        .collect();
     let bad = ConstrainedZonotope::from_rows(z.center(), &g, &a, z.constraint_rhs()).unwrap();
     let worst = (0..50)
         .map(|_| {
