@@ -20,6 +20,11 @@ fn num() -> Numerics {
     Numerics::default()
 }
 
+/// `n = 2, 3, 4`, each with its own seeded generator (`seed + n`).
+fn dims(seed: u64) -> impl Iterator<Item = (usize, StdRng)> {
+    (2..=4).map(move |n| (n, rng(seed + n as u64)))
+}
+
 /// A zonotope with `k` random generators, one zero column and one generator parallel to
 /// the first (degenerate input).
 fn degenerate_zonotope(r: &mut StdRng, n: usize, k: usize) -> Zonotope {
@@ -115,8 +120,7 @@ fn points_of(z: &ConstrainedZonotope, r: &mut StdRng, k: usize) -> Vec<Vec<f64>>
 
 #[test]
 fn from_hpolytope_matches_the_polytope() {
-    for n in 2..=4 {
-        let mut r = rng(10 + n as u64);
+    for (n, mut r) in dims(10) {
         for m in [3usize, 8] {
             let p = random_polytope(&mut r, n, m);
             let z = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
@@ -128,8 +132,7 @@ fn from_hpolytope_matches_the_polytope() {
 
 #[test]
 fn redundant_rows_and_constraints_change_nothing() {
-    for n in 2..=4 {
-        let mut r = rng(20 + n as u64);
+    for (n, mut r) in dims(20) {
         let p = random_polytope(&mut r, n, 5);
         // every row twice, and a far-away row: redundant half-spaces
         let mut a: Vec<Vec<f64>> = p.rows();
@@ -173,8 +176,7 @@ fn redundant_rows_and_constraints_change_nothing() {
 
 #[test]
 fn intersection_with_a_polytope_matches() {
-    for n in 2..=4 {
-        let mut r = rng(30 + n as u64);
+    for (n, mut r) in dims(30) {
         for _ in 0..3 {
             let zono = degenerate_zonotope(&mut r, n, n + 2);
             let h = cutting_halfspaces(&mut r, &zono, 3);
@@ -189,8 +191,7 @@ fn intersection_with_a_polytope_matches() {
 
 #[test]
 fn intersection_of_two_matches() {
-    for n in 2..=4 {
-        let mut r = rng(40 + n as u64);
+    for (n, mut r) in dims(40) {
         let p = random_polytope(&mut r, n, 6);
         let mut q = random_polytope(&mut r, n, 6);
         // move q to overlap p
@@ -268,8 +269,7 @@ fn disjoint_sets_are_empty() {
 
 #[test]
 fn linear_maps_match_the_support_identity() {
-    for n in 2..=4 {
-        let mut r = rng(50 + n as u64);
+    for (n, mut r) in dims(50) {
         let p = random_polytope(&mut r, n, 6);
         let z = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
         for k in [1usize, n - 1, n, n + 1] {
@@ -312,8 +312,7 @@ fn linear_maps_match_the_support_identity() {
 
 #[test]
 fn sums_and_products_match() {
-    for n in 2..=4 {
-        let mut r = rng(60 + n as u64);
+    for (n, mut r) in dims(60) {
         let p = random_polytope(&mut r, n, 5);
         let zono = degenerate_zonotope(&mut r, n, 2);
         let zp = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
@@ -347,8 +346,7 @@ fn sums_and_products_match() {
 
 #[test]
 fn interval_hull_and_interior_point_match() {
-    for n in 2..=4 {
-        let mut r = rng(70 + n as u64);
+    for (n, mut r) in dims(70) {
         let p = random_polytope(&mut r, n, 7);
         let z = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
         let (hz, hp) = (z.interval_hull(&num()).unwrap(), p.bounding_box().unwrap());
@@ -403,8 +401,7 @@ fn check_inner(
 
 #[test]
 fn inner_reductions_are_inside() {
-    for n in 2..=4 {
-        let mut r = rng(90 + n as u64);
+    for (n, mut r) in dims(90) {
         for m in [4usize, 9] {
             let p = random_polytope(&mut r, n, m);
             let z = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
@@ -437,8 +434,7 @@ fn inner_reductions_are_inside() {
 
 #[test]
 fn outer_reductions_are_around() {
-    for n in 2..=4 {
-        let mut r = rng(100 + n as u64);
+    for (n, mut r) in dims(100) {
         for m in [4usize, 9] {
             let p = random_polytope(&mut r, n, m);
             let z = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
@@ -493,8 +489,7 @@ fn outer_reductions_are_around() {
 
 #[test]
 fn inner_pontryagin_difference_is_certified() {
-    for n in 2..=4 {
-        let mut r = rng(110 + n as u64);
+    for (n, mut r) in dims(110) {
         let p = random_polytope(&mut r, n, 6);
         let z = ConstrainedZonotope::from_hpolytope(&p, &TOL).unwrap();
         let d = AxisBox::symmetric(&vec![0.05; n]).unwrap();
