@@ -118,7 +118,8 @@ fn planar_vs_lp(c: &mut Criterion) {
 /// generators, 100 constraints): one support LP with the factorisation cached ("warm";
 /// the default dense simplex and clarabel)
 /// and from a fresh set (its SVD included, "cold"); the intersection of two such sets
-/// (matrix assembly) and its first support value (SVD + LP of the stacked set).
+/// (matrix assembly) and, at n = 20, its first support value (SVD + LP of the stacked
+/// set).
 fn constrained_zonotope(c: &mut Criterion) {
     use stmpc_geometry::ConstrainedZonotope;
     let mut g = c.benchmark_group("constrained_zonotope");
@@ -158,6 +159,11 @@ fn constrained_zonotope(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("intersection", &id), |b| {
             b.iter(|| black_box(&z).intersection(black_box(&w)).unwrap())
         });
+        if n > 20 {
+            // 400 factors and 220 constraints: one LP takes about 50 s with the dense
+            // simplex, too long for a bench sample
+            continue;
+        }
         g.bench_function(BenchmarkId::new("intersection_then_support", &id), |b| {
             b.iter(|| {
                 z.intersection(&w)
