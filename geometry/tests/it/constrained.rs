@@ -688,3 +688,31 @@ fn a_generator_scaled_by_one_percent_is_detected() {
         .fold(0.0f64, f64::max);
     assert!(worst > 1e-4, "worst support error {worst}");
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// On zonotopes cut by half-spaces (degenerate generators included): the inner
+    /// reductions to 0 and 1 constraints have support values below the set's, the outer
+    /// ones above, in 20 random directions.
+    #[test]
+    fn reductions_bracket_the_set(seed in any::<u64>(), n in 2usize..5) {
+        let mut r = rng(seed);
+        let zono = degenerate_zonotope(&mut r, n, n + 2);
+        let z = cz_of_zonotope_with_zero(&zono).intersection_hpolytope(&cutting_halfspaces(&mut r, &zono, 3)).unwrap();
+        prop_assume!(!z.is_empty(&num()).unwrap());
+        for max_constraints in [0usize, 1] {
+            let limit = Complexity { max_generators: z.n_generators(), max_constraints };
+            let inner = z.reduced_inner(limit, &num()).unwrap();
+            let outer = z.reduced_outer(limit, &num()).unwrap();
+            let zon = z.inner_zonotope(&num()).unwrap();
+            for _ in 0..20 {
+                let d = gaussian_unit(&mut r, n);
+                let h = z.support_value(&d).unwrap();
+                prop_assert!(inner.support_value(&d).unwrap() <= h + 1e-7);
+                prop_assert!(zon.support_value(&d).unwrap() <= h + 1e-7);
+                prop_assert!(outer.support_value(&d).unwrap() >= h - 1e-7);
+            }
+        }
+    }
+}
