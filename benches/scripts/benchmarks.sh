@@ -44,9 +44,9 @@ fi
 
 # Seconds per section, full and quick mode (measured on the 2-core machine), for the estimate.
 declare -A est_full=([geometry]=60 [engine]=100 [graph]=50 [families]=5 [fleet-precompute]=8
-    [tm]=20 [online]=5 [dimension]=300 [certification]=230 [service]=75 [python]=75)
+    [tm]=20 [online]=5 [process]=10 [dimension]=300 [certification]=230 [service]=75 [python]=75)
 declare -A est_quick=([geometry]=25 [engine]=70 [graph]=15 [families]=2 [fleet-precompute]=3
-    [tm]=15 [online]=1 [dimension]=20 [certification]=6 [service]=5 [python]=45)
+    [tm]=15 [online]=1 [process]=2 [dimension]=20 [certification]=6 [service]=5 [python]=45)
 total=0
 for s in "${sections[@]}"; do
     if [[ $mode == quick ]]; then total=$((total + est_quick[$s])); else total=$((total + est_full[$s])); fi
@@ -70,11 +70,11 @@ fi
 if [[ $mode == quick ]]; then
     crit=(--warm-up-time 0.2 --measurement-time 0.3 --noplot)
     reps=1 online_steps=20000 tm_steps=3 dim=(--budget-s 3 --steps 2) cert=(1)
-    lookup=(--requests 1000) mixed_s=3 py_sets=(--sets 3 --polytope-sets 1) dask_classes=(--classes 2)
+    lookup=(--requests 1000) mixed_s=3 py_sets=(--sets 3 --polytope-sets 1) dask_classes=(--classes 2) proc_runs=5
 else
     crit=(--warm-up-time 0.5 --measurement-time 1.5 --noplot)
     reps=5 online_steps=1000000 tm_steps=30 dim=() cert=(--all 3)
-    lookup=(--requests 10000) mixed_s=60 py_sets=(--sets 40 --polytope-sets 1) dask_classes=(--classes 8)
+    lookup=(--requests 10000) mixed_s=60 py_sets=(--sets 40 --polytope-sets 1) dask_classes=(--classes 8) proc_runs=30
 fi
 
 # run DIR FILE COMMAND...: record the command line, run it with its stdout in DIR/FILE.
@@ -105,6 +105,7 @@ section_online() { run "$1" online.json "$bin" scale online --json --quiet --ste
 section_dimension() {
     run "$1" dimension.json "$bin" scale dimension --json --quiet --facet-budget 2000 "${dim[@]}" --out "$1/out"
 }
+section_process() { run "$1" process.json python3 benches/tools/process_time.py --bin "$bin" --runs "$proc_runs"; }
 section_certification() { run "$1" certification.txt benches/scripts/certification.sh "${cert[@]}"; }
 section_service() {
     local lg=target/release/examples/loadgen

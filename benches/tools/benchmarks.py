@@ -29,6 +29,7 @@ SECTIONS = [
     ("fleet-precompute", None),
     ("tm", None),
     ("online", None),
+    ("process", None),
     ("dimension", "Exact n-D families (`stmpc scale dimension`)"),
     ("certification", "Certification (`stmpc certify`)"),
     ("service", "The service (`stmpc serve`, `loadgen`)"),
@@ -270,6 +271,24 @@ def render_online(raw):
                   "Targets: p50 < 1 µs (grid), < 3 µs (vehicle), p99 < 10 µs."]
 
 
+def render_process(raw):
+    runs = load(raw, "process.json")
+    target = {"family npz": 10.0, "certify npz": 50.0}
+    body = []
+    for r in runs:
+        t = target.get(r["name"])
+        body.append((f"`{r['argv']}`", r["writes"], f"{r['median_ms']:.1f} ms", f"{r['min_ms']:.1f} ms",
+                     f"{r['p90_ms']:.1f} ms",
+                     f"≤ {t:g} ms: {met(r['median_ms'] <= t)}" if t else "—"))
+    n = runs[0]["runs"] if runs else 0
+    return table(["command (grid.toml)", "writes", "median", "min", "p90", "target (median)"], body) + [
+        "", f"Wall times of whole processes from outside (`benches/tools/process_time.py`: {n} runs of each, "
+        "interleaved, a fresh output directory per run; `OUT` and `FILE` stand for those). Targets: issue 32 "
+        "(the family as `.npz`, no figure) and issue 29 (the certificate). `stmpc family` without "
+        "`--format npz` also writes the JSON file and the family figure (SVG and PNG): the difference between "
+        "the two rows is what the figure and the JSON cost."]
+
+
 # issue 13's family targets: system -> (steps, seconds, facet budget or None, text)
 ND_TARGETS = {
     "chain3": (50, 1.0, "50 exact steps ≤ 1 s"),
@@ -487,13 +506,14 @@ def render_python(raw):
 
 RENDER = {"geometry": render_criterion, "engine": render_criterion, "graph": render_criterion,
           "families": render_families, "fleet-precompute": render_fleet, "tm": render_tm,
-          "online": render_online, "dimension": render_dimension,
+          "online": render_online, "process": render_process, "dimension": render_dimension,
           "certification": render_certification, "service": render_service, "python": render_python}
 
 TITLE = {"geometry": "Geometry (`--bench geometry`)", "engine": "Engine (`--bench engine`)",
          "graph": "Traffic manager (`--bench graph`)", "families": "Families (`scale families`)",
          "fleet-precompute": "Fleet precompute (`scale fleet-precompute --served`)",
          "tm": "Traffic manager (`scale tm`)", "online": "On-line latency (`scale online`)",
+         "process": "Whole processes",
          "dimension": "The n-D benchmark systems", "certification": "Certify against design",
          "service": "Load", "python": "From Python"}
 
