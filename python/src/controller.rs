@@ -9,6 +9,8 @@ use pyo3::types::PyString;
 use rayon::prelude::*;
 use std::sync::Arc;
 use stmpc_engine::controller::{Controller as RustController, Decision, Mode, OutsidePolicy};
+use stmpc_engine::stored::StoredController;
+use stmpc_engine::terminal::TerminalMethod;
 
 /// The on-line ST-MPC law of a design: the smallest `l` with `x ∈ Tˡ`, then the
 /// terminal law at `l = 0`, else a tiny QP steering `A x + B u` into `Tˡ⁻¹ ⊖ D`.
@@ -95,9 +97,12 @@ impl Controller {
     fn step_many<'py>(
         &self,
         py: Python<'py>,
-        X: PyArrayLike2<'py, f64, AllowTypeChange>,
+        X: &Bound<'py, PyAny>,
     ) -> PyResult<Batch<'py>> {
         let (n, m) = (self.inner.system().n(), self.inner.system().m());
+        let X = crate::convert::real("X", X)?
+            .extract::<PyArrayLike2<'py, f64, AllowTypeChange>>()
+            .map_err(|_| value("X", "expected a 2-D array of numbers"))?;
         let view = X.as_array();
         if view.ncols() != n {
             return Err(value(
@@ -165,16 +170,54 @@ impl Controller {
         wrap_all(&self.inner.family().sets)
     }
 
-    /// The terminal gain `K`.
+    /// The terminal gain `K` in stmpc's sign, `u = K (x − x_eq) + u_eq` in `T⁰`.
     #[getter(K)]
     fn k<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::convert::mat(py, self.inner.gain())
+    }
+
+    /// `−K`, the gain in the sign of python-control's `dlqr` (`u = −K_lqr x`).
+    #[getter(K_lqr)]
+    fn k_lqr<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        crate::convert::mat(py, &(-self.inner.gain()))
     }
 
     /// `N`.
     #[getter(N)]
     fn n_sets(&self) -> usize {
         self.inner.family().last_index()
+    }
+
+    /// The outside-domain policy: `"error"` or `"saturate"`.
+    #[getter]
+    fn outside(&self) -> &'static str {
+        match self.inner.outside_policy() {
+            OutsidePolicy::Error => "error",
+            OutsidePolicy::SaturatedTerminal => "saturate",
+        }
+    }
+
+    /// The controller from its pickled state: stored-controller JSON and the outside
+    /// policy (`__reduce__`).
+    #[staticmethod]
+    fn _from_state(s: &str, outside: &str) -> PyResult<Self> {
+        let stored = StoredController::from_json_str(s).map_err(engine)?;
+        let c = crate::errors::guarded(|| stored.to_controller_with(&stored.family.numerics.tol))?
+            .map_err(engine)?;
+        Controller::new(c).with_outside(outside)
+    }
+
+    /// Pickling: the law as stored-controller JSON (system, gain, equilibrium, family,
+    /// cost, tolerance) and the outside policy.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (String, &'static str))> {
+        let me = slf.get();
+        let c = &me.inner;
+        let stored = StoredController::from_controller(c, TerminalMethod::Given, c.cost());
+        let json = stored.to_json_string().map_err(engine)?;
+        let f = slf.get_type().getattr("_from_state")?;
+        Ok((f, (json, me.outside())))
     }
 
     fn __repr__(&self) -> String {

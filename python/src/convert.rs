@@ -1,15 +1,58 @@
 //! NumPy arrays in and out: every array argument is read as `float64` (lists and other
-//! dtypes are converted, as `numpy.asarray(x, dtype=float)` would), checked for shape
-//! and finiteness, and every array returned is a fresh `float64` array.
+//! real dtypes are converted, as `numpy.asarray(x, dtype=float)` would; complex input is
+//! refused, naming the argument, where NumPy would drop the imaginary part with a
+//! `ComplexWarning`; a scalar is a vector of length 1 or a 1 × 1 matrix), checked for
+//! shape and finiteness, and every array returned is a fresh `float64` array.
 
 use crate::errors::value;
 use faer::Mat;
 use numpy::{
-    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods,
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayLike1,
+    PyArrayLike2, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
+use pyo3::types::PyComplex;
 
-/// A vector argument (1-D, or a 2-D array with one row or column), finite.
+/// `x` as NumPy reads it, refused when complex: an array is checked by its dtype, a
+/// Python `complex` is refused, anything else goes through `numpy.asarray` first (left
+/// as it is when NumPy cannot read it, for the caller's message).
+pub fn real<'py>(what: &str, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let complex = || {
+        value(
+            what,
+            "complex values are not accepted (pass the real part, e.g. `x.real`, when the \
+             imaginary part is zero)",
+        )
+    };
+    if x.is_instance_of::<PyComplex>() {
+        return Err(complex());
+    }
+    let arr = if x.is_instance_of::<PyUntypedArray>() {
+        x.clone()
+    } else {
+        let asarray = x.py().import(pyo3::intern!(x.py(), "numpy"))?;
+        match asarray.call_method1(pyo3::intern!(x.py(), "asarray"), (x,)) {
+            Ok(a) => a,
+            Err(_) => return Ok(x.clone()),
+        }
+    };
+    match arr.cast::<PyUntypedArray>() {
+        Ok(a) if a.dtype().kind() == b'c' => Err(complex()),
+        _ => Ok(arr),
+    }
+}
+
+/// The value of a 0-d array (a scalar read by [`real`]), if `x` is one.
+fn scalar(x: &Bound<'_, PyAny>) -> Option<f64> {
+    let a = x.cast::<PyUntypedArray>().ok()?;
+    if a.ndim() != 0 {
+        return None;
+    }
+    x.extract::<f64>().ok()
+}
+
+/// A vector argument (1-D, a 2-D array with one row or column, or a scalar: length 1),
+/// real and finite.
 pub fn vector(what: &str, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     // the common case first: a contiguous float64 array, copied as a slice
     if let Ok(a) = x.cast::<PyArray1<f64>>() {
@@ -20,7 +63,10 @@ pub fn vector(what: &str, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
             return Ok(v);
         }
     }
-    let v: Vec<f64> = if let Ok(a) = x.extract::<PyArrayLike1<'_, f64, AllowTypeChange>>() {
+    let x = &real(what, x)?;
+    let v: Vec<f64> = if let Some(s) = scalar(x) {
+        vec![s]
+    } else if let Ok(a) = x.extract::<PyArrayLike1<'_, f64, AllowTypeChange>>() {
         a.as_array().iter().copied().collect()
     } else if let Ok(a) = x.extract::<PyArrayLike2<'_, f64, AllowTypeChange>>() {
         let a = a.as_array();
@@ -53,9 +99,13 @@ pub fn vector_of(what: &str, x: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f64
     Ok(v)
 }
 
-/// A matrix argument (2-D; a 1-D array is one row), finite, as rows.
+/// A matrix argument (2-D; a 1-D array is one row, a scalar is 1 × 1), real and finite,
+/// as rows.
 pub fn rows(what: &str, x: &Bound<'_, PyAny>) -> PyResult<Vec<Vec<f64>>> {
-    let r: Vec<Vec<f64>> = if let Ok(a) = x.extract::<PyArrayLike2<'_, f64, AllowTypeChange>>() {
+    let x = &real(what, x)?;
+    let r: Vec<Vec<f64>> = if let Some(s) = scalar(x) {
+        vec![vec![s]]
+    } else if let Ok(a) = x.extract::<PyArrayLike2<'_, f64, AllowTypeChange>>() {
         a.as_array()
             .rows()
             .into_iter()

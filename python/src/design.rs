@@ -3,7 +3,7 @@
 use crate::controller::Controller;
 use crate::convert::{array1, matrix, rows, vector_of};
 use crate::errors::{engine, value, Interrupted};
-use crate::polytope::{extract, type_name, wrap_all, Polytope};
+use crate::polytope::{extract, wrap_all, Polytope};
 use crate::system::System;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyKeyboardInterrupt;
@@ -182,16 +182,7 @@ impl DesignSpec {
         disturbance_margin: Option<f64>,
         family: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let sys = system
-            .extract::<PyRef<'_, System>>()
-            .map_err(|_| {
-                value(
-                    "system",
-                    format!("expected a stmpc.System, got {}", type_name(system)),
-                )
-            })?
-            .inner
-            .clone();
+        let sys = crate::system::system_arg("system", system)?;
         let (n, m) = (sys.n(), sys.m());
         if N.is_some() && max_sets.is_some() {
             return Err(value("N", "give N or max_sets, not both"));
@@ -484,19 +475,67 @@ fn build(
     Ok(design)
 }
 
-/// `stmpc.design(system, *, progress=None, time_budget_s=None, **settings)`:
-/// `DesignSpec(system, **settings).build(progress, time_budget_s)`.
+/// `stmpc.design(system, *, progress=None, time_budget_s=None, Q=None, R=None, K=None,
+/// terminal=None, N=None, …, **family)`: `DesignSpec(system, Q=Q, …,
+/// **family).build(progress, time_budget_s)` (the keywords and their checks are
+/// `DesignSpec`'s: `help(stmpc.DesignSpec)`). `R=1.0` is the 1 × 1 weight `[[1.0]]`.
 #[pyfunction]
-#[pyo3(signature = (system, *, progress=None, time_budget_s=None, **settings))]
+#[pyo3(signature = (system, *, progress=None, time_budget_s=None, Q=None, R=None, K=None,
+    terminal=None, N=None, max_sets=None, contains=None, facet_cap=None, method=None,
+    require=None, equilibrium=None, threads=None, facet_budget=None, inner=None,
+    vertex_budget=None, disturbance_margin=None, **family))]
+#[allow(non_snake_case, clippy::too_many_arguments)]
 pub fn design(
     py: Python<'_>,
     system: &Bound<'_, PyAny>,
     progress: Option<Py<PyAny>>,
     time_budget_s: Option<f64>,
-    settings: Option<&Bound<'_, PyDict>>,
+    Q: Option<Bound<'_, PyAny>>,
+    R: Option<Bound<'_, PyAny>>,
+    K: Option<Bound<'_, PyAny>>,
+    terminal: Option<Bound<'_, PyAny>>,
+    N: Option<Bound<'_, PyAny>>,
+    max_sets: Option<Bound<'_, PyAny>>,
+    contains: Option<Bound<'_, PyAny>>,
+    facet_cap: Option<Bound<'_, PyAny>>,
+    method: Option<Bound<'_, PyAny>>,
+    require: Option<Bound<'_, PyAny>>,
+    equilibrium: Option<Bound<'_, PyAny>>,
+    threads: Option<Bound<'_, PyAny>>,
+    facet_budget: Option<Bound<'_, PyAny>>,
+    inner: Option<Bound<'_, PyAny>>,
+    vertex_budget: Option<Bound<'_, PyAny>>,
+    disturbance_margin: Option<Bound<'_, PyAny>>,
+    family: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Design> {
-    let cls = py.get_type::<DesignSpec>();
-    let spec = cls.call((system,), settings)?;
+    let kw = PyDict::new(py);
+    let named = [
+        ("Q", Q),
+        ("R", R),
+        ("K", K),
+        ("terminal", terminal),
+        ("N", N),
+        ("max_sets", max_sets),
+        ("contains", contains),
+        ("facet_cap", facet_cap),
+        ("method", method),
+        ("require", require),
+        ("equilibrium", equilibrium),
+        ("threads", threads),
+        ("facet_budget", facet_budget),
+        ("inner", inner),
+        ("vertex_budget", vertex_budget),
+        ("disturbance_margin", disturbance_margin),
+    ];
+    for (k, v) in named {
+        if let Some(v) = v {
+            kw.set_item(k, v)?;
+        }
+    }
+    if let Some(f) = family {
+        kw.update(f.as_mapping())?;
+    }
+    let spec = py.get_type::<DesignSpec>().call((system,), Some(&kw))?;
     let spec = spec.extract::<PyRef<'_, DesignSpec>>()?;
     build(py, &spec, progress, time_budget_s)
 }
@@ -615,10 +654,20 @@ impl Design {
         self.family_ref().last_index()
     }
 
-    /// The terminal gain `K` (m × n): `u = K (x − x_eq) + u_eq` in `T⁰`.
+    /// The terminal gain `K` (m × n) in stmpc's sign: `u = K (x − x_eq) + u_eq` in `T⁰`
+    /// (the LQR gain is `K = −(R + BᵀPB)⁻¹BᵀPA`). `K_lqr` is the same gain in the sign
+    /// of scipy and python-control's `dlqr`.
     #[getter(K)]
     fn k<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::convert::mat(py, self.inner.gain())
+    }
+
+    /// `−K`: the terminal gain in the sign of python-control's `dlqr` (and of
+    /// `scipy.linalg.solve_discrete_are`'s `(R + BᵀPB)⁻¹BᵀPA`), `u = −K_lqr (x − x_eq) +
+    /// u_eq` in `T⁰`.
+    #[getter(K_lqr)]
+    fn k_lqr<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        crate::convert::mat(py, &(-self.inner.gain()))
     }
 
     /// `x_eq`.
@@ -862,6 +911,33 @@ impl Certificate {
     fn to_dict(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let s = serde_json::to_string(&self.inner).map_err(|e| value("certificate", e))?;
         json_value(py, &s)
+    }
+
+    /// The certificate as JSON (the fields of `to_dict()`).
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.inner).map_err(|e| value("certificate", e))
+    }
+
+    /// A certificate from `to_json()`'s JSON (a record: `stmpc.certify` proves a design
+    /// again).
+    #[staticmethod]
+    fn from_json(s: &str) -> PyResult<Self> {
+        serde_json::from_str(s)
+            .map(|inner| Certificate { inner })
+            .map_err(|e| value("certificate", e))
+    }
+
+    /// Pickling, through `to_json()`.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let f = slf.get_type().getattr("from_json")?;
+        Ok((f, (slf.get().to_json()?,)))
+    }
+
+    /// Equal records (every field, the margins and the seconds included).
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .extract::<PyRef<'_, Certificate>>()
+            .is_ok_and(|o| o.inner == self.inner)
     }
 
     fn __bool__(&self) -> bool {

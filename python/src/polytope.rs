@@ -106,6 +106,63 @@ impl Polytope {
             .map_err(geometry)
     }
 
+    /// The zonotope `{c + G ξ : ‖ξ‖∞ ≤ 1}` with centre `center` (length n) and the
+    /// generators as the rows of `generators` (shape `(k, n)`), as its exact minimal
+    /// H-polytope. The generators must span ℝⁿ (a flat zonotope is a `StmpcError`).
+    #[staticmethod]
+    fn from_zonotope(
+        py: Python<'_>,
+        center: &Bound<'_, PyAny>,
+        generators: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let c = vector("center", center)?;
+        let g = rows("generators", generators)?;
+        if let Some(i) = g.iter().position(|r| r.len() != c.len()) {
+            return Err(value(
+                "generators",
+                format!("row {i} has length {}, expected {}", g[i].len(), c.len()),
+            ));
+        }
+        let z = stmpc_geometry::Zonotope::new(&c, &g).map_err(geometry)?;
+        crate::errors::detach(py, || z.to_hpolytope(&Self::tol()))?
+            .map(Polytope::new)
+            .map_err(geometry)
+    }
+
+    /// The convex hull of the rows of `V` (shape `(k, n)`) of any affine dimension:
+    /// points that do not span ℝⁿ give a flat polytope (the hull in its affine hull and
+    /// a pair of opposite rows per normal of it; membership, support and containment
+    /// work on it, `volume` and `vertices` refuse it).
+    #[staticmethod]
+    #[allow(non_snake_case)]
+    fn from_points(py: Python<'_>, V: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let v = rows("V", V)?;
+        crate::errors::detach(py, || HPolytope::convex_hull(&v))?
+            .map(Polytope::new)
+            .map_err(geometry)
+    }
+
+    /// `conv(P₁ ∪ … ∪ P_r)`, the convex hull of the union of the polytopes `sets` (of
+    /// one dimension, each bounded and non-empty), of any affine dimension (as
+    /// `from_points`).
+    #[staticmethod]
+    fn convex_hull(py: Python<'_>, sets: Vec<Bound<'_, PyAny>>) -> PyResult<Self> {
+        let sets: Vec<HPolytope> = sets
+            .iter()
+            .enumerate()
+            .map(|(i, s)| extract(&format!("sets[{i}]"), s))
+            .collect::<PyResult<_>>()?;
+        if let Some(i) = sets.iter().position(|s| s.dim() != sets[0].dim()) {
+            return Err(value(
+                &format!("sets[{i}]"),
+                format!("dimension {}, sets[0] has {}", sets[i].dim(), sets[0].dim()),
+            ));
+        }
+        crate::errors::detach(py, || HPolytope::convex_hull_of_union(&sets))?
+            .map(Polytope::new)
+            .map_err(geometry)
+    }
+
     /// The ambient dimension n.
     #[getter]
     fn dim(&self) -> usize {
@@ -146,6 +203,7 @@ impl Polytope {
     /// bool array of length k (within the tolerance).
     fn contains<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
         let n = self.inner.dim();
+        let x = &crate::convert::real("x", x)?;
         if let Ok(a) = x.extract::<PyArrayLike2<'_, f64, AllowTypeChange>>() {
             let a = a.as_array();
             if a.ncols() != n {
@@ -228,6 +286,107 @@ impl Polytope {
             .map_err(geometry)
     }
 
+    /// The image `{M x + t : x ∈ P}` under any `M` of shape `(k, n)`: square and
+    /// invertible (exact, by halfspaces), or non-square or singular (the hull of the
+    /// images of the vertices; flat when the rank of `M` is below k, as `from_points`
+    /// describes). `M @ P` is `P.image(M)`.
+    #[pyo3(signature = (M, t=None))]
+    #[allow(non_snake_case)]
+    fn image(
+        &self,
+        py: Python<'_>,
+        M: &Bound<'_, PyAny>,
+        t: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let m = matrix("M", M, (None, Some(self.inner.dim())))?;
+        let t = t.map(|t| vector_of("t", t, m.nrows())).transpose()?;
+        crate::errors::detach(py, || self.inner.linear_image(&m, t.as_deref()))?
+            .map(Polytope::new)
+            .map_err(geometry)
+    }
+
+    /// The preimage `{x : M x + t ∈ P}` for `M` of shape `(n, k)`, a polyhedron in ℝᵏ
+    /// (exact; unbounded when `M` has a kernel, `is_bounded()` tells).
+    #[pyo3(signature = (M, t=None))]
+    #[allow(non_snake_case)]
+    fn preimage(&self, M: &Bound<'_, PyAny>, t: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let n = self.inner.dim();
+        let m = matrix("M", M, (Some(n), None))?;
+        let t = t.map(|t| vector_of("t", t, n)).transpose()?;
+        self.inner
+            .affine_preimage(&m, t.as_deref())
+            .map(Polytope::new)
+            .map_err(geometry)
+    }
+
+    /// The slice `{z : x ∈ P, x[dims] = values, z = the other coordinates of x}` (the
+    /// other coordinates in increasing order): exact. An empty slice is an empty
+    /// polytope (`is_empty()`); fixing every coordinate is an error (use `contains`).
+    fn slice(
+        &self,
+        dims: Vec<usize>,
+        values: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let values = vector_of("values", values, dims.len())?;
+        self.inner
+            .slice(&dims, &values)
+            .map(Polytope::new)
+            .map_err(geometry)
+    }
+
+    /// The interval hull: the smallest box `{lo ≤ x ≤ hi}` containing P, as a polytope
+    /// (`bounding_box()` gives its corners).
+    fn interval_hull(&self, py: Python<'_>) -> PyResult<Self> {
+        crate::errors::detach(py, || self.inner.interval_hull())?
+            .map(Polytope::new)
+            .map_err(geometry)
+    }
+
+    /// `k` points uniform in P, shape `(k, n)`, the same for the same `seed`:
+    /// `method="rejection"` (exact and independent: uniform draws in the bounding box
+    /// kept when inside; at most `max_draws` draws, an error past them) or
+    /// `"hit_and_run"` (a Markov chain from the Chebyshev centre, asymptotically
+    /// uniform: `burn_in` steps, default `100 + 10 n²`, then one point every `thin`
+    /// steps, default `2n + 1`). P must be bounded with an interior. Releases the GIL.
+    #[pyo3(signature = (k, seed=0, method="rejection", burn_in=None, thin=None, max_draws=10_000_000))]
+    #[allow(clippy::too_many_arguments)]
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        k: usize,
+        seed: u64,
+        method: &str,
+        burn_in: Option<usize>,
+        thin: Option<usize>,
+        max_draws: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        use stmpc_geometry::ops::sample::{SampleMethod, SampleSettings};
+        let method = match method {
+            "rejection" => SampleMethod::Rejection,
+            "hit_and_run" => SampleMethod::HitAndRun,
+            other => {
+                return Err(value(
+                    "method",
+                    format!("unknown sampler {other:?} (expected \"rejection\" or \"hit_and_run\")"),
+                ))
+            }
+        };
+        if thin == Some(0) {
+            return Err(value("thin", "must be at least 1"));
+        }
+        let settings = SampleSettings {
+            method,
+            seed,
+            burn_in,
+            thin,
+            max_draws,
+            ..SampleSettings::default()
+        };
+        let pts = crate::errors::detach(py, || self.inner.sample_uniform(k, &settings))?
+            .map_err(geometry)?;
+        rows_array(py, &pts, self.inner.dim())
+    }
+
     /// The translate `P + t`.
     fn translated(&self, t: &Bound<'_, PyAny>) -> PyResult<Self> {
         let t = vector("t", t)?;
@@ -300,14 +459,9 @@ impl Polytope {
             .map_err(geometry)
     }
 
-    /// `M @ P`: the image `{M x : x ∈ P}` under an invertible square `M` (for a
-    /// coordinate map, use `.project`).
+    /// `M @ P`: the image `{M x : x ∈ P}` (`P.image(M)`: any `M` of shape `(k, n)`).
     fn __rmatmul__(&self, py: Python<'_>, m: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let n = self.inner.dim();
-        let m = matrix("M", m, (Some(n), Some(n)))?;
-        crate::errors::detach(py, || self.inner.affine_image(&m, None))?
-            .map(Polytope::new)
-            .map_err(geometry)
+        self.image(py, m, None)
     }
 
     /// `s * P`: scaling about the origin (`s > 0`).

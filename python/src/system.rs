@@ -2,7 +2,7 @@
 
 use crate::convert::{array1, mat, matrix, vector_of};
 use crate::errors::{engine, value};
-use crate::polytope::{extract, Polytope};
+use crate::polytope::{extract, type_name, Polytope};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use stmpc_engine::disturbance::Disturbance;
@@ -16,7 +16,10 @@ use stmpc_geometry::{AxisBox, HPolytope};
 /// `Polytope`s (a box `D` is recognised and kept as a box, which makes every Pontryagin
 /// difference closed-form); `Ts` is the sampling time in seconds when it is known.
 /// `System.from_continuous(Ac, Bc, Ts, X, U, D)` discretises `ẋ = Ac x + Bc u` with a
-/// zero-order hold.
+/// zero-order hold. `System.from_statespace(sys, X, U, D, Ts=None)` takes the `A` and
+/// `B` of a python-control `StateSpace` (or any object with `A`, `B` and `dt`):
+/// discrete (`dt > 0`, or `dt=True` with `Ts` optional), or continuous (`dt == 0`,
+/// sampled with a zero-order hold at `Ts`).
 #[pyclass(module = "stmpc._stmpc", name = "System", frozen)]
 #[derive(Clone)]
 pub struct System {
@@ -44,6 +47,76 @@ fn disturbance(d: HPolytope) -> PyResult<Disturbance> {
         }
     }
     Ok(Disturbance::Polytope(d))
+}
+
+/// A `System` argument; a python-control `StateSpace` (or another object with `A`, `B`
+/// and `dt`) gets a message pointing to `System.from_statespace`, which adds the sets.
+pub fn system_arg(what: &str, x: &Bound<'_, PyAny>) -> PyResult<LtiSystem> {
+    if let Ok(s) = x.extract::<PyRef<'_, System>>() {
+        return Ok(s.inner.clone());
+    }
+    let looks_like_statespace = ["A", "B", "dt"].iter().all(|a| x.hasattr(*a).unwrap_or(false));
+    let hint = if looks_like_statespace {
+        ": a state-space model has no constraint sets; give them with \
+         stmpc.System.from_statespace(sys, X, U, D, Ts=None)"
+    } else {
+        ""
+    };
+    Err(value(
+        what,
+        format!("expected a stmpc.System, got {}{hint}", type_name(x)),
+    ))
+}
+
+/// How a `StateSpace`'s `dt` (with the `Ts` argument) reads.
+enum Timebase {
+    /// Discrete, with the sampling time when known.
+    Discrete(Option<f64>),
+    /// Continuous, to be sampled at this `Ts`.
+    Continuous(f64),
+}
+
+/// python-control's `dt`: `True` (discrete, unspecified), a number (0: continuous, > 0:
+/// the sampling time); `None` and anything else are refused, naming `sys.dt`.
+fn timebase(dt: &Bound<'_, PyAny>, ts: Option<f64>) -> PyResult<Timebase> {
+    if let Some(t) = ts.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        return Err(value("Ts", format!("{t}: must be finite and positive")));
+    }
+    if dt.is_none() {
+        return Err(value(
+            "sys.dt",
+            "None (timebase unspecified): give a discrete system (dt > 0 or True) or a \
+             continuous one (dt = 0) with Ts",
+        ));
+    }
+    if let Ok(flag) = dt.cast::<pyo3::types::PyBool>() {
+        return if flag.is_true() {
+            Ok(Timebase::Discrete(ts))
+        } else {
+            Err(value("sys.dt", "False is not a timebase (0 is continuous)"))
+        };
+    }
+    let dt: f64 = crate::convert::real("sys.dt", dt)?
+        .extract()
+        .map_err(|_| value("sys.dt", format!("expected a number, got {}", type_name(dt))))?;
+    if dt == 0.0 {
+        return ts.map(Timebase::Continuous).ok_or_else(|| {
+            value(
+                "Ts",
+                "required for a continuous system (dt = 0): the zero-order-hold sampling time",
+            )
+        });
+    }
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(value("sys.dt", format!("{dt}: must be 0, True or positive")));
+    }
+    match ts {
+        Some(t) if t != dt => Err(value(
+            "Ts",
+            format!("{t} differs from the discrete system's dt = {dt}"),
+        )),
+        _ => Ok(Timebase::Discrete(Some(dt))),
+    }
 }
 
 fn sets(
@@ -103,6 +176,53 @@ impl System {
         LtiSystem::from_continuous(&ac, &bc, Ts, x, u, d)
             .map(|inner| System { inner })
             .map_err(engine)
+    }
+
+    /// A python-control `StateSpace` (duck-typed: `sys.A`, `sys.B`, `sys.dt`; `C` and
+    /// `D` are not used: the law is a state feedback) with the sets `X`, `U`, `D`.
+    /// `dt > 0`: the discrete system, sampling time `dt` (a `Ts` given must agree);
+    /// `dt is True` (discrete, timebase unspecified): the discrete system, sampling time
+    /// `Ts` if given; `dt == 0` (continuous): `ẋ = A x + B u` sampled with a zero-order
+    /// hold at `Ts`, which is then required. `dt=None` (timebase unspecified) is refused.
+    #[staticmethod]
+    #[pyo3(signature = (sys, X, U, D, Ts=None))]
+    #[allow(non_snake_case)]
+    fn from_statespace(
+        sys: &Bound<'_, PyAny>,
+        X: &Bound<'_, PyAny>,
+        U: &Bound<'_, PyAny>,
+        D: &Bound<'_, PyAny>,
+        Ts: Option<f64>,
+    ) -> PyResult<Self> {
+        let attr = |name: &str| {
+            sys.getattr(name).map_err(|_| {
+                value(
+                    "sys",
+                    format!(
+                        "expected a control.StateSpace (an object with A, B and dt), got {} \
+                         without .{name}",
+                        type_name(sys)
+                    ),
+                )
+            })
+        };
+        let a = matrix("sys.A", &attr("A")?, (None, None))?;
+        let n = a.nrows();
+        let b = matrix("sys.B", &attr("B")?, (Some(n), None))?;
+        let (x, u, d) = sets(X, U, D)?;
+        match timebase(&attr("dt")?, Ts)? {
+            Timebase::Discrete(ts) => {
+                let sys = LtiSystem::new(a, b, x, u, d).map_err(engine)?;
+                let sys = match ts {
+                    Some(ts) => sys.with_sampling_time(ts).map_err(engine)?,
+                    None => sys,
+                };
+                Ok(System { inner: sys })
+            }
+            Timebase::Continuous(ts) => LtiSystem::from_continuous(&a, &b, ts, x, u, d)
+                .map(|inner| System { inner })
+                .map_err(engine),
+        }
     }
 
     /// The state dimension n.

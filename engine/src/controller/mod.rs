@@ -327,6 +327,21 @@ impl Controller {
         (&self.x_eq, &self.u_eq)
     }
 
+    /// The on-line QP's cost weights.
+    pub fn cost(&self) -> Cost {
+        self.cost
+    }
+
+    /// The policy for a state outside `Tᴺ`.
+    pub fn outside_policy(&self) -> OutsidePolicy {
+        self.outside
+    }
+
+    /// Whether every decision is re-checked ([`Controller::with_paranoid`]).
+    pub fn paranoid(&self) -> bool {
+        self.paranoid
+    }
+
     /// The tolerance policy (the family's).
     pub fn tolerance(&self) -> &Tolerance {
         &self.numerics.tol

@@ -5,6 +5,10 @@
 //! |---|---|---|
 //! | intersection `P ∩ Q` | [`intersection`] | exact |
 //! | affine image / preimage | [`affine_map`] | exact (image: invertible maps) |
+//! | image under any `k × n` map | [`image`] | exact (flat when rank < k) |
+//! | convex hull of points, of a union | [`hull`] | exact (flat: outer by ≤ `tol`) |
+//! | slice at fixed coordinates | [`slice`] | exact |
+//! | uniform sampling, seeded | [`sample`] | exact law (rejection), asymptotic (hit-and-run) |
 //! | Minkowski sum `P ⊕ Q` | [`minkowski_sum`] | exact |
 //! | Pontryagin difference `P ⊖ Q` | [`pontryagin`] | inner by `tol` |
 //! | projection | [`projection`] | exact |
@@ -25,6 +29,8 @@ pub mod bounding_box;
 pub mod chebyshev;
 pub mod containment;
 pub mod facets;
+pub mod hull;
+pub mod image;
 pub mod intersection;
 pub mod membership;
 pub mod minimize;
@@ -32,6 +38,8 @@ pub mod minkowski_sum;
 pub mod pontryagin;
 pub mod product;
 pub mod projection;
+pub mod sample;
+pub mod slice;
 pub mod support_lp;
 pub mod transform;
 pub mod vertices;

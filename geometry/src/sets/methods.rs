@@ -11,6 +11,34 @@ impl HPolytope {
     pub fn from_vertices(points: &[Vec<f64>]) -> Result<HPolytope> {
         ops::facets::from_vertices(points, &TOL)
     }
+    /// `conv(points)` of any affine dimension; see [`ops::hull`].
+    pub fn convex_hull(points: &[Vec<f64>]) -> Result<HPolytope> {
+        ops::hull::convex_hull(points, &TOL)
+    }
+    /// `conv(P₁ ∪ … ∪ P_r)`; see [`ops::hull`].
+    pub fn convex_hull_of_union(sets: &[HPolytope]) -> Result<HPolytope> {
+        ops::hull::convex_hull_of_union(sets, &TOL)
+    }
+    /// `MP + t` for any `k × n` matrix `M`; see [`ops::image`].
+    pub fn linear_image(&self, m: &Mat<f64>, t: Option<&[f64]>) -> Result<HPolytope> {
+        ops::image::linear_image(self, m, t, &TOL)
+    }
+    /// The slice at `x[dims] = values`; see [`ops::slice`].
+    pub fn slice(&self, dims: &[usize], values: &[f64]) -> Result<HPolytope> {
+        ops::slice::slice(self, dims, values, &TOL)
+    }
+    /// The interval hull: the bounding box as an H-polytope; see [`ops::bounding_box`].
+    pub fn interval_hull(&self) -> Result<HPolytope> {
+        Ok(self.bounding_box()?.to_hpolytope())
+    }
+    /// `k` uniform points, seeded; see [`ops::sample`].
+    pub fn sample_uniform(
+        &self,
+        k: usize,
+        settings: &ops::sample::SampleSettings,
+    ) -> Result<Vec<Vec<f64>>> {
+        ops::sample::sample_uniform(self, k, settings, &TOL)
+    }
     /// `P ∩ Q`; see [`ops::intersection`].
     pub fn intersection(&self, q: &HPolytope) -> Result<HPolytope> {
         ops::intersection::intersection(self, q)
