@@ -13,7 +13,7 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyComplex;
 
-/// `x` as NumPy reads it, refused when complex: an array is checked by its dtype, a
+/// `x` as NumPy reads it, refused when complex or text: an array is checked by its dtype, a
 /// Python `complex` is refused, anything else goes through `numpy.asarray` first (left
 /// as it is when NumPy cannot read it, for the caller's message).
 pub fn real<'py>(what: &str, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
@@ -36,8 +36,9 @@ pub fn real<'py>(what: &str, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny
             Err(_) => return Ok(x.clone()),
         }
     };
-    match arr.cast::<PyUntypedArray>() {
-        Ok(a) if a.dtype().kind() == b'c' => Err(complex()),
+    match arr.cast::<PyUntypedArray>().map(|a| a.dtype().kind()) {
+        Ok(b'c') => Err(complex()),
+        Ok(b'U' | b'S') => Err(value(what, "expected numbers, got strings")),
         _ => Ok(arr),
     }
 }

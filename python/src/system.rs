@@ -3,7 +3,7 @@
 use crate::convert::{array1, mat, matrix, vector_of};
 use crate::errors::{engine, value};
 use crate::polytope::{extract, type_name, Polytope};
-use numpy::{PyArray1, PyArray2};
+use numpy::{PyArray1, PyArray2, PyArrayDescrMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use stmpc_engine::disturbance::Disturbance;
 use stmpc_engine::system::LtiSystemJson;
@@ -96,9 +96,15 @@ fn timebase(dt: &Bound<'_, PyAny>, ts: Option<f64>) -> PyResult<Timebase> {
             Err(value("sys.dt", "False is not a timebase (0 is continuous)"))
         };
     }
-    let dt: f64 = crate::convert::real("sys.dt", dt)?
+    let number = crate::convert::real("sys.dt", dt)?;
+    let numeric = number
+        .cast::<numpy::PyUntypedArray>()
+        .is_ok_and(|a| matches!(a.dtype().kind(), b'i' | b'u' | b'f'));
+    let dt: f64 = number
         .extract()
-        .map_err(|_| value("sys.dt", format!("expected a number, got {}", type_name(dt))))?;
+        .ok()
+        .filter(|_| numeric)
+        .ok_or_else(|| value("sys.dt", format!("expected a number, got {}", type_name(dt))))?;
     if dt == 0.0 {
         return ts.map(Timebase::Continuous).ok_or_else(|| {
             value(
@@ -208,6 +214,12 @@ impl System {
         };
         let a = matrix("sys.A", &attr("A")?, (None, None))?;
         let n = a.nrows();
+        if a.ncols() != n {
+            return Err(value(
+                "sys.A",
+                format!("expected a square matrix, got shape ({n}, {})", a.ncols()),
+            ));
+        }
         let b = matrix("sys.B", &attr("B")?, (Some(n), None))?;
         let (x, u, d) = sets(X, U, D)?;
         match timebase(&attr("dt")?, Ts)? {

@@ -43,7 +43,21 @@ pub fn convex_hull(points: &[Vec<f64>], tol: &Tolerance) -> Result<HPolytope> {
         crate::error::check_finite_vec("hull point", p)?;
     }
     let scale = points.iter().flatten().fold(1.0f64, |a, v| a.max(v.abs()));
-    let eps = tol.distance(scale);
+    if scale > 1.0 {
+        // in units of the largest coordinate, so that no squared norm overflows
+        let unit: Vec<Vec<f64>> = points
+            .iter()
+            .map(|p| p.iter().map(|x| x / scale).collect())
+            .collect();
+        return convex_hull_unit(&unit, tol)?.scaled(scale);
+    }
+    convex_hull_unit(points, tol)
+}
+
+/// [`convex_hull`] of checked points with coordinates in `[−1, 1]`.
+fn convex_hull_unit(points: &[Vec<f64>], tol: &Tolerance) -> Result<HPolytope> {
+    let n = points.first().map_or(0, Vec::len);
+    let eps = tol.distance(1.0);
     let k = points.len() as f64;
     let c: Vec<f64> = (0..n)
         .map(|j| points.iter().map(|p| p[j]).sum::<f64>() / k)
@@ -181,6 +195,12 @@ mod tests {
         let t = convex_hull(&[vec![1.0, -2.0], vec![1.0, -2.0]], &TOL).unwrap();
         assert_eq!(t.n_rows(), 4);
         assert!(t.contains(&[1.0, -2.0]) && !t.contains(&[1.0, -1.99]));
+    }
+
+    #[test]
+    fn huge_coordinates_do_not_overflow() {
+        let seg = convex_hull(&[vec![-1e300, 0.0], vec![1e300, 0.0]], &TOL).unwrap();
+        assert!(seg.contains(&[5e299, 0.0]) && !seg.contains(&[1.1e300, 0.0]));
     }
 
     #[test]
