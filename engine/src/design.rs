@@ -815,7 +815,10 @@ impl Prepared {
 /// moved in by `δ·‖fᵢ‖₁` (`U ⊖ [−δ, δ]ᵐ`) for the family's
 /// [`FamilySettings::disturbance_margin`] `δ` (`sys` itself for `δ = 0`), so that every
 /// state target and every input bound keeps room `δ·‖aᵢ‖₁`.
-fn design_system(sys: &LtiSystem, family: &FamilySettings) -> Result<LtiSystem> {
+///
+/// # Errors
+/// A margin that leaves `U` or `X` empty, naming `family.disturbance_margin`.
+pub fn design_system(sys: &LtiSystem, family: &FamilySettings) -> Result<LtiSystem> {
     let delta = family.disturbance_margin;
     if delta == 0.0 {
         return Ok(sys.clone());

@@ -44,6 +44,7 @@ pub mod lqr;
 pub mod plant;
 pub mod progress;
 pub mod qp;
+pub mod reach;
 pub mod simulate;
 pub mod stored;
 pub mod system;

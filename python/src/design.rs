@@ -66,7 +66,7 @@ fn terminal_spec(t: Option<&Bound<'_, PyAny>>) -> PyResult<TerminalSpec> {
 
 /// A `Polytope` argument in `n` dimensions (another dimension is a `ValueError` naming
 /// the argument).
-fn polytope_of(what: &str, x: &Bound<'_, PyAny>, n: usize) -> PyResult<stmpc_geometry::HPolytope> {
+pub fn polytope_of(what: &str, x: &Bound<'_, PyAny>, n: usize) -> PyResult<stmpc_geometry::HPolytope> {
     let p = extract(what, x)?;
     if p.dim() != n {
         return Err(value(
@@ -152,6 +152,18 @@ fn family_settings(
         e => engine(e),
     })?;
     Ok(settings)
+}
+
+impl DesignSpec {
+    /// The family settings of the spec.
+    pub fn family_settings(&self) -> &FamilySettings {
+        &self.settings.family
+    }
+
+    /// The system of the spec.
+    pub fn lti(&self) -> &LtiSystem {
+        &self.system
+    }
 }
 
 #[pymethods]
@@ -355,9 +367,11 @@ impl DesignSpec {
 }
 
 /// Progress from the engine to Python: checks for Ctrl-C and calls the callback.
-struct PyProgress {
-    callback: Option<Py<PyAny>>,
-    error: Option<PyErr>,
+pub struct PyProgress {
+    /// `progress(index, facets, seconds)`, or `None`.
+    pub callback: Option<Py<PyAny>>,
+    /// The first error the callback raised (or Ctrl-C), kept for the caller.
+    pub error: Option<PyErr>,
 }
 
 impl stmpc_engine::progress::Progress for PyProgress {

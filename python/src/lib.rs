@@ -12,6 +12,7 @@ mod convert;
 mod design;
 mod errors;
 mod polytope;
+mod sets;
 mod system;
 mod tm;
 
@@ -31,6 +32,13 @@ fn _stmpc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design::certify, m)?)?;
     m.add_function(wrap_pyfunction!(design::load, m)?)?;
     m.add_function(wrap_pyfunction!(tm::tm_decide, m)?)?;
+    m.add_function(wrap_pyfunction!(sets::pre, m)?)?;
+    m.add_function(wrap_pyfunction!(sets::robust_pre, m)?)?;
+    m.add_function(wrap_pyfunction!(sets::reach, m)?)?;
+    m.add_function(wrap_pyfunction!(sets::mrpi, m)?)?;
+    m.add_function(wrap_pyfunction!(sets::max_rpi, m)?)?;
+    m.add_function(wrap_pyfunction!(sets::controllable_family, m)?)?;
+    m.add_class::<sets::Family>()?;
     m.add("StmpcError", py.get_type::<errors::StmpcError>())?;
     m.add(
         "OutsideDomainError",

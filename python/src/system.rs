@@ -125,6 +125,21 @@ fn timebase(dt: &Bound<'_, PyAny>, ts: Option<f64>) -> PyResult<Timebase> {
     }
 }
 
+/// The discrete system of `A`, `B` and the sets, with its sampling time when known.
+fn discrete(
+    a: faer::Mat<f64>,
+    b: faer::Mat<f64>,
+    (x, u, d): (HPolytope, HPolytope, Disturbance),
+    ts: Option<f64>,
+) -> PyResult<System> {
+    let sys = LtiSystem::new(a, b, x, u, d).map_err(engine)?;
+    let sys = match ts {
+        Some(ts) => sys.with_sampling_time(ts).map_err(engine)?,
+        None => sys,
+    };
+    Ok(System { inner: sys })
+}
+
 fn sets(
     x: &Bound<'_, PyAny>,
     u: &Bound<'_, PyAny>,
@@ -155,12 +170,7 @@ impl System {
         let n = a.nrows();
         let b = matrix("B", B, (Some(n), None))?;
         let (x, u, d) = sets(X, U, D)?;
-        let sys = LtiSystem::new(a, b, x, u, d).map_err(engine)?;
-        let sys = match Ts {
-            Some(ts) => sys.with_sampling_time(ts).map_err(engine)?,
-            None => sys,
-        };
-        Ok(System { inner: sys })
+        discrete(a, b, (x, u, d), Ts)
     }
 
     /// `ẋ = Ac x + Bc u` sampled with a zero-order hold at `Ts` seconds.
@@ -223,14 +233,7 @@ impl System {
         let b = matrix("sys.B", &attr("B")?, (Some(n), None))?;
         let (x, u, d) = sets(X, U, D)?;
         match timebase(&attr("dt")?, Ts)? {
-            Timebase::Discrete(ts) => {
-                let sys = LtiSystem::new(a, b, x, u, d).map_err(engine)?;
-                let sys = match ts {
-                    Some(ts) => sys.with_sampling_time(ts).map_err(engine)?,
-                    None => sys,
-                };
-                Ok(System { inner: sys })
-            }
+            Timebase::Discrete(ts) => discrete(a, b, (x, u, d), ts),
             Timebase::Continuous(ts) => LtiSystem::from_continuous(&a, &b, ts, x, u, d)
                 .map(|inner| System { inner })
                 .map_err(engine),

@@ -1,6 +1,8 @@
 """Shared systems for the tests: the thesis's grid generator (section 3.3 of the thesis) and
 a small double integrator."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -45,3 +47,17 @@ def grid():
 @pytest.fixture(scope="session")
 def di():
     return stmpc.design(double_integrator(), N=25)
+
+
+def refused(f, *args, **kw):
+    """The message, prefixed by the exception's type, of the Exception `f(*args, **kw)`
+    raises (ValueError, TypeError, OverflowError, stmpc.StmpcError, …; a BaseException
+    such as pyo3's PanicException fails the test); warnings are errors meanwhile (no
+    NumPy ComplexWarning)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            f(*args, **kw)
+        except Exception as e:  # noqa: BLE001 — any Exception is a refusal
+            return f"{type(e).__name__}: {e}"
+    pytest.fail(f"{f.__name__}{args} {kw}: accepted")

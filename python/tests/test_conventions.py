@@ -6,13 +6,12 @@ import ast
 import inspect
 import math
 import pathlib
-import warnings
 
 import numpy as np
 import pytest
 
 import stmpc
-from conftest import double_integrator
+from conftest import double_integrator, refused
 
 X = stmpc.Polytope.from_box([-10, -5], [10, 5])
 U = stmpc.Polytope.from_box([-1], [1])
@@ -29,18 +28,6 @@ class StateSpace:
     def __init__(self, A, B, dt):
         self.A, self.B, self.dt = np.asarray(A), np.asarray(B), dt
         self.C, self.D = np.eye(len(A)), np.zeros((len(A), np.shape(B)[1]))
-
-
-def refused(f, *args, **kw):
-    """The message of the Exception `f(*args, **kw)` raises (never a BaseException such
-    as pyo3's PanicException); NumPy warnings are errors meanwhile."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        try:
-            f(*args, **kw)
-        except Exception as e:  # noqa: BLE001 — ValueError, TypeError, StmpcError, …
-            return f"{type(e).__name__}: {e}"
-    pytest.fail(f"{f.__name__}{args} {kw}: accepted")
 
 
 def test_a_discrete_statespace_is_the_system():

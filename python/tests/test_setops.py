@@ -1,12 +1,12 @@
 """The set operations against scipy (ConvexHull, linprog) and exact references, with
 degenerate and lower-dimensional inputs and hostile arguments."""
 
-import warnings
 
 import numpy as np
 import pytest
 
 import stmpc
+from conftest import refused
 
 spatial = pytest.importorskip("scipy.spatial")
 optimize = pytest.importorskip("scipy.optimize")
@@ -29,16 +29,6 @@ def assert_supports(p, points, n_dirs=60, tol=1e-8):
     for d in directions(n_dirs, points.shape[1]):
         ours, ref = p.support(d), (points @ d).max()
         assert abs(ours - ref) <= tol * max(1, abs(ref)), (d, ours, ref)
-
-
-def refused(f, *args, **kw):
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        try:
-            f(*args, **kw)
-        except Exception as e:  # noqa: BLE001 — ValueError, TypeError, OverflowError, StmpcError
-            return f"{type(e).__name__}: {e}"
-    pytest.fail(f"{f.__name__}{args} {kw}: accepted")
 
 
 HOSTILE = [float("nan"), float("inf"), -float("inf")]

@@ -296,3 +296,58 @@ def tm_decide(
     pos: Tuple[int, int] = (0, 1),
     rule: str = "fair",
 ) -> Dict[str, Any]: ...
+def pre(S: Polytope, system: System) -> Polytope: ...
+def robust_pre(S: Polytope, system: System, method: str = "auto") -> Polytope: ...
+def reach(S: Polytope, system: System) -> Polytope: ...
+def mrpi(
+    system: System,
+    K: ArrayLike,
+    alpha_target: float = 0.1,
+    epsilon: Optional[float] = None,
+    s_max: int = 200,
+) -> Polytope: ...
+def max_rpi(
+    system: System, K: ArrayLike, region: Optional[Polytope] = None, max_iter: int = 200
+) -> Polytope: ...
+
+class Family:
+    """``T⁰ ⊆ … ⊆ Tᴺ`` from ``controllable_family``; pickles."""
+
+    @property
+    def sets(self) -> List[Polytope]: ...
+    @property
+    def targets(self) -> List[Polytope]: ...
+    @property
+    def N(self) -> int: ...
+    @property
+    def status(self) -> str: ...
+    @property
+    def status_detail(self) -> Dict[str, Any]: ...
+    @property
+    def nested(self) -> bool: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def seconds(self) -> List[float]: ...
+    def to_json(self) -> str: ...
+    @staticmethod
+    def from_json(s: str) -> "Family": ...
+
+def controllable_family(
+    system: System,
+    T0: Polytope,
+    *,
+    progress: Optional[Callable[[int, int, float], Optional[bool]]] = None,
+    time_budget_s: Optional[float] = None,
+    N: Optional[int] = None,
+    max_sets: Optional[int] = None,
+    contains: Optional[ArrayLike] = None,
+    facet_cap: Optional[int] = None,
+    method: Optional[str] = None,
+    threads: Optional[int] = None,
+    facet_budget: Optional[int] = None,
+    inner: Optional[str] = None,
+    vertex_budget: Optional[int] = None,
+    disturbance_margin: Optional[float] = None,
+    **family: Any,
+) -> Family: ...
