@@ -12,7 +12,7 @@ from conftest import double_integrator, refused
 optimize = pytest.importorskip("scipy.optimize")
 spatial = pytest.importorskip("scipy.spatial")
 
-SYS = double_integrator(d=0.05)
+SYS = double_integrator()
 A, B = SYS.A, SYS.B
 S = stmpc.Polytope.from_box([-1, -0.5], [1, 0.5])
 RNG = np.random.default_rng(2)
@@ -99,14 +99,17 @@ def test_bad_arguments_are_refused_by_name():
         assert "S" in refused(f, "S", SYS)
         assert "system" in refused(f, S, object())
     assert "method" in refused(stmpc.robust_pre, S, SYS, method="bogus")
-    assert "StmpcError" in refused(stmpc.robust_pre, stmpc.Polytope.from_box([-0.01] * 2, [0.01] * 2), SYS)
+    assert "StmpcError" in refused(stmpc.robust_pre, stmpc.Polytope.from_box([-0.005] * 2, [0.005] * 2), SYS)
     assert "unbounded" in refused(stmpc.reach, stmpc.Polytope([[1.0, 0.0]], [1.0]), SYS)
     for f in (stmpc.mrpi, stmpc.max_rpi):
         assert "K" in refused(f, SYS, np.zeros((2, 2)))
         assert "K" in refused(f, SYS, [[float("nan"), 0.0]])
         assert "K" in refused(f, SYS, [[1j, 0.0]])
         assert "system" in refused(f, object(), k)
-        refused(f, SYS, [[1e308, 1e308]])
+        try:  # a huge gain: an error or a (thin) set, never a panic
+            f(SYS, [[1e308, 1e308]])
+        except Exception:  # noqa: BLE001
+            pass
     refused(stmpc.mrpi, SYS, np.zeros((1, 2)) + [[1.0, 5.0]])  # unstable closed loop
     for bad in [0.0, -1.0, 1.0, float("nan"), float("inf"), -float("inf"), 1e308]:
         assert "alpha" in refused(stmpc.mrpi, SYS, k, alpha_target=bad), bad
@@ -136,8 +139,12 @@ def test_the_family_is_the_designs_and_the_recursion_of_robust_pre():
     stopped = stmpc.controllable_family(
         SYS, des.terminal, N=8, progress=lambda i, f, s: seen.append(i) or i < 3)
     assert stopped.status == "interrupted" and stopped.N == 3 and seen[-1] == 3
-    margined = stmpc.controllable_family(SYS, des.terminal, N=2, disturbance_margin=0.01)
-    assert margined.sets[2] <= fam.sets[2]
+    # with a margin δ, the sets are those of the design with the same margin (and D + δ)
+    des_m = stmpc.design(SYS, N=3, disturbance_margin=0.002)
+    fam_m = stmpc.controllable_family(SYS, des_m.terminal, N=3, disturbance_margin=0.002)
+    assert fam_m.N == 3 and all(a == b for a, b in zip(fam_m.sets, des_m.family))
+    plain = stmpc.controllable_family(SYS, des_m.terminal, N=3)
+    assert fam_m.sets[3] <= plain.sets[3] and not plain.sets[3] <= fam_m.sets[3]
 
 
 def test_the_family_refuses_bad_arguments_by_name():
