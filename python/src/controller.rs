@@ -94,11 +94,7 @@ impl Controller {
     /// length k, a float64 array `(k, m)` and a uint8 array of mode codes
     /// (`stmpc.MODES`). Runs in parallel without the GIL; an error names the row.
     #[allow(non_snake_case)]
-    fn step_many<'py>(
-        &self,
-        py: Python<'py>,
-        X: &Bound<'py, PyAny>,
-    ) -> PyResult<Batch<'py>> {
+    fn step_many<'py>(&self, py: Python<'py>, X: &Bound<'py, PyAny>) -> PyResult<Batch<'py>> {
         let (n, m) = (self.inner.system().n(), self.inner.system().m());
         let X = crate::convert::real("X", X)?
             .extract::<PyArrayLike2<'py, f64, AllowTypeChange>>()

@@ -66,7 +66,11 @@ fn terminal_spec(t: Option<&Bound<'_, PyAny>>) -> PyResult<TerminalSpec> {
 
 /// A `Polytope` argument in `n` dimensions (another dimension is a `ValueError` naming
 /// the argument).
-pub fn polytope_of(what: &str, x: &Bound<'_, PyAny>, n: usize) -> PyResult<stmpc_geometry::HPolytope> {
+pub fn polytope_of(
+    what: &str,
+    x: &Bound<'_, PyAny>,
+    n: usize,
+) -> PyResult<stmpc_geometry::HPolytope> {
     let p = extract(what, x)?;
     if p.dim() != n {
         return Err(value(

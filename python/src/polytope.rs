@@ -322,11 +322,7 @@ impl Polytope {
     /// The slice `{z : x ∈ P, x[dims] = values, z = the other coordinates of x}` (the
     /// other coordinates in increasing order): exact. An empty slice is an empty
     /// polytope (`is_empty()`); fixing every coordinate is an error (use `contains`).
-    fn slice(
-        &self,
-        dims: Vec<usize>,
-        values: &Bound<'_, PyAny>,
-    ) -> PyResult<Self> {
+    fn slice(&self, dims: Vec<usize>, values: &Bound<'_, PyAny>) -> PyResult<Self> {
         let values = vector_of("values", values, dims.len())?;
         self.inner
             .slice(&dims, &values)
@@ -367,7 +363,9 @@ impl Polytope {
             other => {
                 return Err(value(
                     "method",
-                    format!("unknown sampler {other:?} (expected \"rejection\" or \"hit_and_run\")"),
+                    format!(
+                        "unknown sampler {other:?} (expected \"rejection\" or \"hit_and_run\")"
+                    ),
                 ))
             }
         };

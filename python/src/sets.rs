@@ -5,8 +5,8 @@
 //! `terminal="max_rpi"`, the family settings of `DesignSpec`), and `stmpc.Family`.
 
 use crate::convert::matrix;
-use crate::errors::{detach, engine, value};
 use crate::design::polytope_of;
+use crate::errors::{detach, engine, value};
 use crate::polytope::Polytope;
 use crate::system::system_arg;
 use pyo3::prelude::*;
@@ -66,9 +66,11 @@ pub fn reach(
 ) -> PyResult<Polytope> {
     let sys = system_arg("system", system)?;
     let s = polytope_of("S", S, sys.n())?;
-    detach(py, || stmpc_engine::reach::reach(&sys, &s, &Tolerance::DEFAULT))?
-        .map(Polytope::new)
-        .map_err(engine)
+    detach(py, || {
+        stmpc_engine::reach::reach(&sys, &s, &Tolerance::DEFAULT)
+    })?
+    .map(Polytope::new)
+    .map_err(engine)
 }
 
 /// `A + B K` for a gain in stmpc's sign (`u = K x`).

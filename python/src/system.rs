@@ -55,7 +55,9 @@ pub fn system_arg(what: &str, x: &Bound<'_, PyAny>) -> PyResult<LtiSystem> {
     if let Ok(s) = x.extract::<PyRef<'_, System>>() {
         return Ok(s.inner.clone());
     }
-    let looks_like_statespace = ["A", "B", "dt"].iter().all(|a| x.hasattr(*a).unwrap_or(false));
+    let looks_like_statespace = ["A", "B", "dt"]
+        .iter()
+        .all(|a| x.hasattr(*a).unwrap_or(false));
     let hint = if looks_like_statespace {
         ": a state-space model has no constraint sets; give them with \
          stmpc.System.from_statespace(sys, X, U, D, Ts=None)"
@@ -100,11 +102,12 @@ fn timebase(dt: &Bound<'_, PyAny>, ts: Option<f64>) -> PyResult<Timebase> {
     let numeric = number
         .cast::<numpy::PyUntypedArray>()
         .is_ok_and(|a| matches!(a.dtype().kind(), b'i' | b'u' | b'f'));
-    let dt: f64 = number
-        .extract()
-        .ok()
-        .filter(|_| numeric)
-        .ok_or_else(|| value("sys.dt", format!("expected a number, got {}", type_name(dt))))?;
+    let dt: f64 = number.extract().ok().filter(|_| numeric).ok_or_else(|| {
+        value(
+            "sys.dt",
+            format!("expected a number, got {}", type_name(dt)),
+        )
+    })?;
     if dt == 0.0 {
         return ts.map(Timebase::Continuous).ok_or_else(|| {
             value(
@@ -114,7 +117,10 @@ fn timebase(dt: &Bound<'_, PyAny>, ts: Option<f64>) -> PyResult<Timebase> {
         });
     }
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(value("sys.dt", format!("{dt}: must be 0, True or positive")));
+        return Err(value(
+            "sys.dt",
+            format!("{dt}: must be 0, True or positive"),
+        ));
     }
     match ts {
         Some(t) if t != dt => Err(value(

@@ -87,10 +87,12 @@ fn convex_hull_unit(points: &[Vec<f64>], tol: &Tolerance) -> Result<HPolytope> {
         }
     }
     for w in normals(&basis, n) {
-        let (lo, hi) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
-            let v = dot(&w, p);
-            (l.min(v), h.max(v))
-        });
+        let (lo, hi) = points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+                let v = dot(&w, p);
+                (l.min(v), h.max(v))
+            });
         rows.push(w.iter().map(|x| -x).collect());
         b.push(-lo);
         rows.push(w);

@@ -86,8 +86,17 @@ mod tests {
         .unwrap();
         let shadow = linear_image(&p, &mat![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], None, &TOL).unwrap();
         let exact = p.projection(&[0, 1]).unwrap();
-        for d in [[1.0, 0.0], [0.0, 1.0], [-1.0, -1.0], [1.0, 1.0], [0.3, -0.7]] {
-            let (a, b) = (shadow.support_value(&d).unwrap(), exact.support_value(&d).unwrap());
+        for d in [
+            [1.0, 0.0],
+            [0.0, 1.0],
+            [-1.0, -1.0],
+            [1.0, 1.0],
+            [0.3, -0.7],
+        ] {
+            let (a, b) = (
+                shadow.support_value(&d).unwrap(),
+                exact.support_value(&d).unwrap(),
+            );
             assert!((a - b).abs() < 1e-9, "{d:?}: {a} vs {b}");
         }
     }
@@ -95,8 +104,8 @@ mod tests {
     #[test]
     fn a_singular_square_map_gives_a_flat_image() {
         let sq = HPolytope::from_box(&[-1.0, -1.0], &[1.0, 1.0]).unwrap();
-        let seg = linear_image(&sq, &mat![[1.0, 1.0], [1.0, 1.0]], Some(&[1.0, 0.0]), &TOL)
-            .unwrap();
+        let seg =
+            linear_image(&sq, &mat![[1.0, 1.0], [1.0, 1.0]], Some(&[1.0, 0.0]), &TOL).unwrap();
         assert!(seg.contains(&[3.0, 2.0]) && seg.contains(&[-1.0, -2.0]));
         assert!(!seg.contains(&[1.0, 0.5]) && !seg.contains(&[3.1, 2.1]));
     }

@@ -160,7 +160,10 @@ fn hit_and_run(
     let mut step = 0usize;
     while out.len() < k {
         let d: Vec<f64> = (0..n).map(|_| rng.sample(StandardNormal)).collect();
-        let ad: Vec<f64> = p.halfspaces().map(|(a, _)| crate::dot_product(a, &d)).collect();
+        let ad: Vec<f64> = p
+            .halfspaces()
+            .map(|(a, _)| crate::dot_product(a, &d))
+            .collect();
         let (mut t_lo, mut t_hi) = (f64::NEG_INFINITY, f64::INFINITY);
         for (s, r) in slack.iter().zip(&ad) {
             if *r > 0.0 {
@@ -193,8 +196,8 @@ mod tests {
 
     /// The fraction of points of the triangle {x, y ≥ 0, x + y ≤ 1} with x + y ≤ ½ is ¼.
     fn quarter(method: SampleMethod) -> f64 {
-        let tri = HPolytope::from_vertices(&[vec![0.0, 0.0], vec![1.0, 0.0], vec![0.0, 1.0]])
-            .unwrap();
+        let tri =
+            HPolytope::from_vertices(&[vec![0.0, 0.0], vec![1.0, 0.0], vec![0.0, 1.0]]).unwrap();
         let s = SampleSettings {
             method,
             seed: 7,
@@ -230,11 +233,19 @@ mod tests {
         let sq = HPolytope::from_box(&[0.0, 0.0], &[1.0, 1.0]).unwrap();
         assert!(sample_uniform(&sq, usize::MAX, &s, &TOL).is_err());
         let skinny = HPolytope::from_halfspaces(
-            &[vec![1.0, -1.0], vec![-1.0, 1.0], vec![1.0, 0.0], vec![-1.0, 0.0]],
+            &[
+                vec![1.0, -1.0],
+                vec![-1.0, 1.0],
+                vec![1.0, 0.0],
+                vec![-1.0, 0.0],
+            ],
             &[1e-7, 1e-7, 1.0, 1.0],
         )
         .unwrap();
-        let few = SampleSettings { max_draws: 1000, ..s };
+        let few = SampleSettings {
+            max_draws: 1000,
+            ..s
+        };
         assert!(matches!(
             sample_uniform(&skinny, 10, &few, &TOL),
             Err(GeometryError::TooLarge { .. })
