@@ -24,14 +24,15 @@ def _axes(ax):
 
 
 def section(P: Polytope, dims: Tuple[int, int], at) -> Polytope:
-    """The slice of ``P`` through the point ``at``: the coordinates not in ``dims`` are
-    fixed to ``at``'s, the result lives in the plane of ``dims``."""
-    A, b = P.A, P.b
+    """The slice of ``P`` through the point ``at`` (``Polytope.slice``): the coordinates
+    not in ``dims`` are fixed to ``at``'s, the result lives in the plane of ``dims`` (in
+    that order)."""
     at = np.asarray(at, dtype=float)
     if at.shape != (P.dim,):
         raise ValueError(f"at: expected length {P.dim}, got shape {at.shape}")
     others = [i for i in range(P.dim) if i not in dims]
-    return Polytope(A[:, list(dims)], b - A[:, others] @ at[others])
+    S = P.slice(others, at[others])
+    return S if list(dims) == sorted(dims) else np.array([[0.0, 1.0], [1.0, 0.0]]) @ S
 
 
 def planar(P: Polytope, dims: Tuple[int, int] = (0, 1), slice_at=None) -> Polytope:
