@@ -26,7 +26,10 @@ use stmpc_engine::LtiSystem;
 /// `DesignSpec(system, Q=None, R=None, K=None, terminal="auto", N=None, max_sets=1000,
 /// contains=None, facet_cap=10000, method="auto", require=None, equilibrium=None,
 /// threads=None, facet_budget=None, inner="free", vertex_budget=None,
-/// disturbance_margin=0.0)`; `stmpc.design` takes the same arguments.
+/// disturbance_margin=0.0, K_lqr=None)`; `stmpc.design` takes the same arguments. `K` is
+/// a gain in stmpc's sign (`u = K x`), `K_lqr` one in python-control's (`u = −K_lqr x`,
+/// as `control.dlqr` returns it); without either, the LQR gain of `Q` and `R` (default
+/// identities; a scalar is a 1 × 1 weight).
 /// `disturbance_margin` δ ≥ 0 computes `T⁰` and the family against `D` grown by δ on
 /// every side while the design keeps the true `D`, so that `certify(design,
 /// method="exact")` proves it with zero tolerance. `facet_budget` replaces a set with more facets, or more
@@ -176,7 +179,8 @@ impl DesignSpec {
     #[new]
     #[pyo3(signature = (system, Q=None, R=None, K=None, terminal=None, N=None, max_sets=None,
         contains=None, facet_cap=None, method=None, require=None, equilibrium=None, threads=None,
-        facet_budget=None, inner=None, vertex_budget=None, disturbance_margin=None, **family))]
+        facet_budget=None, inner=None, vertex_budget=None, disturbance_margin=None, K_lqr=None,
+        **family))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn py_new(
         system: &Bound<'_, PyAny>,
@@ -196,6 +200,7 @@ impl DesignSpec {
         inner: Option<&str>,
         vertex_budget: Option<usize>,
         disturbance_margin: Option<f64>,
+        K_lqr: Option<&Bound<'_, PyAny>>,
         family: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let sys = crate::system::system_arg("system", system)?;
@@ -262,10 +267,19 @@ impl DesignSpec {
             }
         }
         let mut d = RustDesign::new(sys.clone()).terminal(terminal).family(fam);
+        let K = match (K, K_lqr) {
+            (Some(_), Some(_)) => return Err(value("K_lqr", "give K or K_lqr (= −K), not both")),
+            (Some(k), None) => Some(matrix("K", k, (Some(m), Some(n)))?),
+            (None, Some(k)) => Some(-matrix("K_lqr", k, (Some(m), Some(n)))?),
+            (None, None) => None,
+        };
         d = match (K, Q, R) {
-            (Some(k), None, None) => d.gain(matrix("K", k, (Some(m), Some(n)))?),
+            (Some(k), None, None) => d.gain(k),
             (Some(_), _, _) => {
-                return Err(value("K", "give either K or the weights Q and R, not both"))
+                return Err(value(
+                    "K",
+                    "give either K or the weights Q and R, not both (K_lqr is −K)",
+                ))
             }
             (None, q, r) => {
                 let q = match q {
@@ -501,7 +515,7 @@ fn build(
 #[pyo3(signature = (system, *, progress=None, time_budget_s=None, Q=None, R=None, K=None,
     terminal=None, N=None, max_sets=None, contains=None, facet_cap=None, method=None,
     require=None, equilibrium=None, threads=None, facet_budget=None, inner=None,
-    vertex_budget=None, disturbance_margin=None, **family))]
+    vertex_budget=None, disturbance_margin=None, K_lqr=None, **family))]
 #[allow(non_snake_case, clippy::too_many_arguments)]
 pub fn design(
     py: Python<'_>,
@@ -524,9 +538,9 @@ pub fn design(
     inner: Option<Bound<'_, PyAny>>,
     vertex_budget: Option<Bound<'_, PyAny>>,
     disturbance_margin: Option<Bound<'_, PyAny>>,
+    K_lqr: Option<Bound<'_, PyAny>>,
     family: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Design> {
-    let kw = PyDict::new(py);
     let named = [
         ("Q", Q),
         ("R", R),
@@ -544,7 +558,21 @@ pub fn design(
         ("inner", inner),
         ("vertex_budget", vertex_budget),
         ("disturbance_margin", disturbance_margin),
+        ("K_lqr", K_lqr),
     ];
+    let spec = spec_of(system, named, family)?;
+    build(py, &spec.borrow(), progress, time_budget_s)
+}
+
+/// `DesignSpec(system, **named, **family)` for the keywords given (`None` left out): the
+/// one place where a function's explicit keywords become a spec and its checks.
+pub fn spec_of<'py, const K: usize>(
+    system: &Bound<'py, PyAny>,
+    named: [(&str, Option<Bound<'py, PyAny>>); K],
+    family: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, DesignSpec>> {
+    let py = system.py();
+    let kw = PyDict::new(py);
     for (k, v) in named {
         if let Some(v) = v {
             kw.set_item(k, v)?;
@@ -553,9 +581,10 @@ pub fn design(
     if let Some(f) = family {
         kw.update(f.as_mapping())?;
     }
-    let spec = py.get_type::<DesignSpec>().call((system,), Some(&kw))?;
-    let spec = spec.extract::<PyRef<'_, DesignSpec>>()?;
-    build(py, &spec, progress, time_budget_s)
+    Ok(py
+        .get_type::<DesignSpec>()
+        .call((system,), Some(&kw))?
+        .cast_into::<DesignSpec>()?)
 }
 
 /// A designed controller: the family, `T⁰`, the gain, the controller, and what the

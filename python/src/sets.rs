@@ -282,8 +282,8 @@ pub fn controllable_family(
     let t0 = polytope_of("T0", T0, sys.n())?;
     stmpc_engine::family::check_time_budget("time_budget_s", time_budget_s)
         .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
-    let kw = pyo3::types::PyDict::new(py);
     let named = [
+        ("terminal", Some(T0.clone())),
         ("N", N),
         ("max_sets", max_sets),
         ("contains", contains),
@@ -295,19 +295,8 @@ pub fn controllable_family(
         ("vertex_budget", vertex_budget),
         ("disturbance_margin", disturbance_margin),
     ];
-    for (k, v) in named {
-        if let Some(v) = v {
-            kw.set_item(k, v)?;
-        }
-    }
-    if let Some(f) = family {
-        kw.update(f.as_mapping())?;
-    }
-    kw.set_item("terminal", T0)?;
-    let spec = py
-        .get_type::<crate::design::DesignSpec>()
-        .call((system,), Some(&kw))?;
-    let spec = spec.extract::<PyRef<'_, crate::design::DesignSpec>>()?;
+    let spec = crate::design::spec_of(system, named, family)?;
+    let spec = spec.borrow();
     let mut settings = spec.family_settings().clone();
     settings.time_budget_s = time_budget_s;
     let lti = stmpc_engine::design::design_system(spec.lti(), &settings).map_err(engine)?;

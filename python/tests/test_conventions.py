@@ -105,6 +105,16 @@ def test_k_lqr_is_the_scipy_gain_and_k_its_negative():
     assert np.allclose(d.K_lqr, ref, rtol=1e-9, atol=1e-12), (d.K_lqr, ref)
     assert np.array_equal(d.K, -d.K_lqr)
     assert np.array_equal(d.controller.K_lqr, d.K_lqr)
+    # a python-control gain goes in as K_lqr, an stmpc one as K
+    by_lqr = stmpc.design(double_integrator(), K_lqr=ref, N=3)
+    assert np.allclose(by_lqr.K, -ref, rtol=0, atol=1e-15)
+    assert np.array_equal(stmpc.design(double_integrator(), K=-ref, N=3).K, by_lqr.K)
+    sys2 = double_integrator()
+    assert "K_lqr" in refused(stmpc.design, sys2, K=-ref, K_lqr=ref, N=3)
+    assert "K" in refused(stmpc.design, sys2, K_lqr=ref, Q=q, N=3)
+    assert "K_lqr" in refused(stmpc.design, sys2, K_lqr=np.zeros((2, 2)), N=3)
+    for bad in [float("nan"), float("inf"), 1j, "k"]:
+        assert "K_lqr" in refused(stmpc.design, sys2, K_lqr=[[bad, 0.0]], N=3)
     # the closed loop of the convention: x⁺ = (A − B K_lqr) x is stable
     assert max(abs(np.linalg.eigvals(A - B @ d.K_lqr))) < 1
 

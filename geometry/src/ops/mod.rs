@@ -7,7 +7,7 @@
 //! | affine image / preimage | [`affine_map`] | exact (image: invertible maps) |
 //! | image under any `k × n` map | [`image`] | exact (flat when rank < k) |
 //! | convex hull of points, of a union | [`hull`] | exact (flat: outer by ≤ `tol`) |
-//! | slice at fixed coordinates | [`slice`] | exact |
+//! | slice at fixed coordinates | [`mod@slice`] | exact |
 //! | uniform sampling, seeded | [`sample`] | exact law (rejection), asymptotic (hit-and-run) |
 //! | Minkowski sum `P ⊕ Q` | [`minkowski_sum`] | exact |
 //! | Pontryagin difference `P ⊖ Q` | [`pontryagin`] | inner by `tol` |

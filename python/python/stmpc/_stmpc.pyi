@@ -145,6 +145,7 @@ class DesignSpec:
         inner: Optional[str] = None,
         vertex_budget: Optional[int] = None,
         disturbance_margin: Optional[float] = None,
+        K_lqr: Optional[ArrayLike] = None,
         **family: Any,
     ) -> None: ...
     @property
@@ -279,6 +280,7 @@ def design(
     inner: Optional[str] = None,
     vertex_budget: Optional[int] = None,
     disturbance_margin: Optional[float] = None,
+    K_lqr: Optional[ArrayLike] = None,
     **family: Any,
 ) -> Design: ...
 def certify(
