@@ -13,9 +13,11 @@ use stmpc_geometry::{HPolytope, Support, Tolerance};
 /// read back scaled row by row).
 ///
 /// Build it from halfspaces, `Polytope(A, b)`, from a box, `Polytope.from_box(lo, hi)`,
-/// or as the convex hull of points, `Polytope.from_vertices(V)`. Operators: `P + Q`
-/// (Minkowski sum), `P - Q` (Pontryagin difference), `M @ P` (the image under an
-/// invertible square `M`), `P & Q` (intersection), `s * P` (scaling about the origin),
+/// as the convex hull of points, `Polytope.from_vertices(V)` (spanning ℝⁿ) or
+/// `Polytope.from_points(V)` (any), of a union, `Polytope.convex_hull([P, Q])`, or from
+/// a zonotope, `Polytope.from_zonotope(c, G)`. Operators: `P + Q` (Minkowski sum),
+/// `P - Q` (Pontryagin difference), `M @ P` (the image under any `M` of shape `(k, n)`,
+/// `P.image(M, t)`), `P & Q` (intersection), `s * P` (scaling about the origin),
 /// `P <= Q` (containment), `P == Q` (equal sets, up to the tolerance). Everything is
 /// exact in the sense of the geometry crate's tolerance policy; arrays are NumPy
 /// `float64`.
