@@ -199,6 +199,43 @@ mod tests {
         assert!(t.contains(&[1.0, -2.0]) && !t.contains(&[1.0, -1.99]));
     }
 
+    /// `h(d) = maxⱼ d·vⱼ` in many directions, and every point inside, for seeded random
+    /// point sets of every affine dimension `d ≤ n` (points `c + U ξ` on a random
+    /// `d`-flat of `ℝⁿ`).
+    #[test]
+    fn supports_are_the_points_maxima_in_every_affine_dimension() {
+        use crate::Support;
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(33);
+        for n in 1..=4 {
+            for d in 0..=n {
+                let c: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+                let u: Vec<Vec<f64>> = (0..d)
+                    .map(|_| (0..n).map(|_| rng.random_range(-1.0..1.0)).collect())
+                    .collect();
+                let points: Vec<Vec<f64>> = (0..3 * n + 2)
+                    .map(|_| {
+                        let xi: Vec<f64> = (0..d).map(|_| rng.random_range(-1.0..1.0)).collect();
+                        (0..n)
+                            .map(|i| c[i] + (0..d).map(|k| u[k][i] * xi[k]).sum::<f64>())
+                            .collect()
+                    })
+                    .collect();
+                let h = convex_hull(&points, &TOL).unwrap();
+                assert!(
+                    points.iter().all(|p| h.contains_eps(p, 1e-9)),
+                    "n {n} d {d}"
+                );
+                for _ in 0..20 {
+                    let dir: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+                    let want = points.iter().map(|p| dot(&dir, p)).fold(f64::MIN, f64::max);
+                    let got = h.support_value(&dir).unwrap();
+                    assert!((got - want).abs() < 1e-8, "n {n} d {d}: {got} vs {want}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn huge_coordinates_do_not_overflow() {
         let seg = convex_hull(&[vec![-1e300, 0.0], vec![1e300, 0.0]], &TOL).unwrap();
