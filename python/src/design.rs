@@ -3,7 +3,7 @@
 use crate::controller::Controller;
 use crate::convert::{array1, matrix, rows, vector_of};
 use crate::errors::{engine, value, Interrupted};
-use crate::polytope::{extract, type_name, wrap_all, Polytope};
+use crate::polytope::{extract, wrap_all, Polytope};
 use crate::system::System;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyKeyboardInterrupt;
@@ -26,7 +26,10 @@ use stmpc_engine::LtiSystem;
 /// `DesignSpec(system, Q=None, R=None, K=None, terminal="auto", N=None, max_sets=1000,
 /// contains=None, facet_cap=10000, method="auto", require=None, equilibrium=None,
 /// threads=None, facet_budget=None, inner="free", vertex_budget=None,
-/// disturbance_margin=0.0)`; `stmpc.design` takes the same arguments.
+/// disturbance_margin=0.0, K_lqr=None)`; `stmpc.design` takes the same arguments. `K` is
+/// a gain in stmpc's sign (`u = K x`), `K_lqr` one in python-control's (`u = −K_lqr x`,
+/// as `control.dlqr` returns it); without either, the LQR gain of `Q` and `R` (default
+/// identities; a scalar is a 1 × 1 weight).
 /// `disturbance_margin` δ ≥ 0 computes `T⁰` and the family against `D` grown by δ on
 /// every side while the design keeps the true `D`, so that `certify(design,
 /// method="exact")` proves it with zero tolerance. `facet_budget` replaces a set with more facets, or more
@@ -66,7 +69,11 @@ fn terminal_spec(t: Option<&Bound<'_, PyAny>>) -> PyResult<TerminalSpec> {
 
 /// A `Polytope` argument in `n` dimensions (another dimension is a `ValueError` naming
 /// the argument).
-fn polytope_of(what: &str, x: &Bound<'_, PyAny>, n: usize) -> PyResult<stmpc_geometry::HPolytope> {
+pub fn polytope_of(
+    what: &str,
+    x: &Bound<'_, PyAny>,
+    n: usize,
+) -> PyResult<stmpc_geometry::HPolytope> {
     let p = extract(what, x)?;
     if p.dim() != n {
         return Err(value(
@@ -154,13 +161,26 @@ fn family_settings(
     Ok(settings)
 }
 
+impl DesignSpec {
+    /// The family settings of the spec.
+    pub fn family_settings(&self) -> &FamilySettings {
+        &self.settings.family
+    }
+
+    /// The system of the spec.
+    pub fn lti(&self) -> &LtiSystem {
+        &self.system
+    }
+}
+
 #[pymethods]
 impl DesignSpec {
     /// Class docs.
     #[new]
     #[pyo3(signature = (system, Q=None, R=None, K=None, terminal=None, N=None, max_sets=None,
         contains=None, facet_cap=None, method=None, require=None, equilibrium=None, threads=None,
-        facet_budget=None, inner=None, vertex_budget=None, disturbance_margin=None, **family))]
+        facet_budget=None, inner=None, vertex_budget=None, disturbance_margin=None, K_lqr=None,
+        **family))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn py_new(
         system: &Bound<'_, PyAny>,
@@ -180,18 +200,10 @@ impl DesignSpec {
         inner: Option<&str>,
         vertex_budget: Option<usize>,
         disturbance_margin: Option<f64>,
+        K_lqr: Option<&Bound<'_, PyAny>>,
         family: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let sys = system
-            .extract::<PyRef<'_, System>>()
-            .map_err(|_| {
-                value(
-                    "system",
-                    format!("expected a stmpc.System, got {}", type_name(system)),
-                )
-            })?
-            .inner
-            .clone();
+        let sys = crate::system::system_arg("system", system)?;
         let (n, m) = (sys.n(), sys.m());
         if N.is_some() && max_sets.is_some() {
             return Err(value("N", "give N or max_sets, not both"));
@@ -255,10 +267,19 @@ impl DesignSpec {
             }
         }
         let mut d = RustDesign::new(sys.clone()).terminal(terminal).family(fam);
+        let K = match (K, K_lqr) {
+            (Some(_), Some(_)) => return Err(value("K_lqr", "give K or K_lqr (= −K), not both")),
+            (Some(k), None) => Some(matrix("K", k, (Some(m), Some(n)))?),
+            (None, Some(k)) => Some(-matrix("K_lqr", k, (Some(m), Some(n)))?),
+            (None, None) => None,
+        };
         d = match (K, Q, R) {
-            (Some(k), None, None) => d.gain(matrix("K", k, (Some(m), Some(n)))?),
+            (Some(k), None, None) => d.gain(k),
             (Some(_), _, _) => {
-                return Err(value("K", "give either K or the weights Q and R, not both"))
+                return Err(value(
+                    "K",
+                    "give either K or the weights Q and R, not both (K_lqr is −K)",
+                ))
             }
             (None, q, r) => {
                 let q = match q {
@@ -364,9 +385,11 @@ impl DesignSpec {
 }
 
 /// Progress from the engine to Python: checks for Ctrl-C and calls the callback.
-struct PyProgress {
-    callback: Option<Py<PyAny>>,
-    error: Option<PyErr>,
+pub struct PyProgress {
+    /// `progress(index, facets, seconds)`, or `None`.
+    pub callback: Option<Py<PyAny>>,
+    /// The first error the callback raised (or Ctrl-C), kept for the caller.
+    pub error: Option<PyErr>,
 }
 
 impl stmpc_engine::progress::Progress for PyProgress {
@@ -484,21 +507,84 @@ fn build(
     Ok(design)
 }
 
-/// `stmpc.design(system, *, progress=None, time_budget_s=None, **settings)`:
-/// `DesignSpec(system, **settings).build(progress, time_budget_s)`.
+/// `stmpc.design(system, *, progress=None, time_budget_s=None, Q=None, R=None, K=None,
+/// terminal=None, N=None, …, **family)`: `DesignSpec(system, Q=Q, …,
+/// **family).build(progress, time_budget_s)` (the keywords and their checks are
+/// `DesignSpec`'s: `help(stmpc.DesignSpec)`). `R=1.0` is the 1 × 1 weight `[[1.0]]`.
 #[pyfunction]
-#[pyo3(signature = (system, *, progress=None, time_budget_s=None, **settings))]
+#[pyo3(signature = (system, *, progress=None, time_budget_s=None, Q=None, R=None, K=None,
+    terminal=None, N=None, max_sets=None, contains=None, facet_cap=None, method=None,
+    require=None, equilibrium=None, threads=None, facet_budget=None, inner=None,
+    vertex_budget=None, disturbance_margin=None, K_lqr=None, **family))]
+#[allow(non_snake_case, clippy::too_many_arguments)]
 pub fn design(
     py: Python<'_>,
     system: &Bound<'_, PyAny>,
     progress: Option<Py<PyAny>>,
     time_budget_s: Option<f64>,
-    settings: Option<&Bound<'_, PyDict>>,
+    Q: Option<Bound<'_, PyAny>>,
+    R: Option<Bound<'_, PyAny>>,
+    K: Option<Bound<'_, PyAny>>,
+    terminal: Option<Bound<'_, PyAny>>,
+    N: Option<Bound<'_, PyAny>>,
+    max_sets: Option<Bound<'_, PyAny>>,
+    contains: Option<Bound<'_, PyAny>>,
+    facet_cap: Option<Bound<'_, PyAny>>,
+    method: Option<Bound<'_, PyAny>>,
+    require: Option<Bound<'_, PyAny>>,
+    equilibrium: Option<Bound<'_, PyAny>>,
+    threads: Option<Bound<'_, PyAny>>,
+    facet_budget: Option<Bound<'_, PyAny>>,
+    inner: Option<Bound<'_, PyAny>>,
+    vertex_budget: Option<Bound<'_, PyAny>>,
+    disturbance_margin: Option<Bound<'_, PyAny>>,
+    K_lqr: Option<Bound<'_, PyAny>>,
+    family: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Design> {
-    let cls = py.get_type::<DesignSpec>();
-    let spec = cls.call((system,), settings)?;
-    let spec = spec.extract::<PyRef<'_, DesignSpec>>()?;
-    build(py, &spec, progress, time_budget_s)
+    let named = [
+        ("Q", Q),
+        ("R", R),
+        ("K", K),
+        ("terminal", terminal),
+        ("N", N),
+        ("max_sets", max_sets),
+        ("contains", contains),
+        ("facet_cap", facet_cap),
+        ("method", method),
+        ("require", require),
+        ("equilibrium", equilibrium),
+        ("threads", threads),
+        ("facet_budget", facet_budget),
+        ("inner", inner),
+        ("vertex_budget", vertex_budget),
+        ("disturbance_margin", disturbance_margin),
+        ("K_lqr", K_lqr),
+    ];
+    let spec = spec_of(system, named, family)?;
+    build(py, &spec.borrow(), progress, time_budget_s)
+}
+
+/// `DesignSpec(system, **named, **family)` for the keywords given (`None` left out): the
+/// one place where a function's explicit keywords become a spec and its checks.
+pub fn spec_of<'py, const K: usize>(
+    system: &Bound<'py, PyAny>,
+    named: [(&str, Option<Bound<'py, PyAny>>); K],
+    family: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, DesignSpec>> {
+    let py = system.py();
+    let kw = PyDict::new(py);
+    for (k, v) in named {
+        if let Some(v) = v {
+            kw.set_item(k, v)?;
+        }
+    }
+    if let Some(f) = family {
+        kw.update(f.as_mapping())?;
+    }
+    Ok(py
+        .get_type::<DesignSpec>()
+        .call((system,), Some(&kw))?
+        .cast_into::<DesignSpec>()?)
 }
 
 /// A designed controller: the family, `T⁰`, the gain, the controller, and what the
@@ -615,10 +701,20 @@ impl Design {
         self.family_ref().last_index()
     }
 
-    /// The terminal gain `K` (m × n): `u = K (x − x_eq) + u_eq` in `T⁰`.
+    /// The terminal gain `K` (m × n) in stmpc's sign: `u = K (x − x_eq) + u_eq` in `T⁰`
+    /// (the LQR gain is `K = −(R + BᵀPB)⁻¹BᵀPA`). `K_lqr` is the same gain in the sign
+    /// of scipy and python-control's `dlqr`.
     #[getter(K)]
     fn k<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::convert::mat(py, self.inner.gain())
+    }
+
+    /// `−K`: the terminal gain in the sign of python-control's `dlqr` (and of
+    /// `scipy.linalg.solve_discrete_are`'s `(R + BᵀPB)⁻¹BᵀPA`), `u = −K_lqr (x − x_eq) +
+    /// u_eq` in `T⁰`.
+    #[getter(K_lqr)]
+    fn k_lqr<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        crate::convert::mat(py, &(-self.inner.gain()))
     }
 
     /// `x_eq`.
@@ -862,6 +958,33 @@ impl Certificate {
     fn to_dict(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let s = serde_json::to_string(&self.inner).map_err(|e| value("certificate", e))?;
         json_value(py, &s)
+    }
+
+    /// The certificate as JSON (the fields of `to_dict()`).
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.inner).map_err(|e| value("certificate", e))
+    }
+
+    /// A certificate from `to_json()`'s JSON (a record: `stmpc.certify` proves a design
+    /// again).
+    #[staticmethod]
+    fn from_json(s: &str) -> PyResult<Self> {
+        serde_json::from_str(s)
+            .map(|inner| Certificate { inner })
+            .map_err(|e| value("certificate", e))
+    }
+
+    /// Pickling, through `to_json()`.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let f = slf.get_type().getattr("from_json")?;
+        Ok((f, (slf.get().to_json()?,)))
+    }
+
+    /// Equal records (every field, the margins and the seconds included).
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .extract::<PyRef<'_, Certificate>>()
+            .is_ok_and(|o| o.inner == self.inner)
     }
 
     fn __bool__(&self) -> bool {
