@@ -20,6 +20,15 @@ fn families(c: &mut Criterion) {
     g.bench_function("grid_N219_planar", |b| {
         b.iter(|| family(black_box(&p), &FamilySettings::fixed(219)))
     });
+    // the same family by the planar path's reference kernel (the general polygon
+    // operations), the baseline of the fused kernels
+    let reference = FamilySettings {
+        planar_reference: true,
+        ..FamilySettings::fixed(219)
+    };
+    g.bench_function("grid_N219_planar_reference", |b| {
+        b.iter(|| family(black_box(&p), &reference))
+    });
     let lifted = FamilySettings {
         method: PreMethod::Lifted,
         ..FamilySettings::fixed(219)
@@ -59,7 +68,10 @@ fn one_step_200(c: &mut Criterion) {
     }
     // the step alone, as inside a family: the stepper's set-up (A⁻¹, −BU, the rows of X)
     // is done once, outside the loop
-    let stepper = stmpc_engine::family::PlanarPre::new(&grid, &tol).unwrap();
+    let mut stepper = stmpc_engine::family::PlanarPre::new(&grid, &tol).unwrap();
+    g.bench_function("planar_prepared_reference", |b| {
+        b.iter(|| stepper.step_polygon_reference(black_box(&t)).unwrap())
+    });
     g.bench_function("planar_prepared", |b| {
         b.iter(|| stepper.step_polygon(black_box(&t)).unwrap())
     });

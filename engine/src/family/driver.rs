@@ -195,7 +195,7 @@ fn stepper(
 ) -> Result<Box<dyn PreStep>> {
     match method {
         PreMethod::Product | PreMethod::Auto => Ok(Box::new(ProductStep::new(sys, t0, settings)?)),
-        single => single_stepper(sys, single, &settings.numerics.tol),
+        single => single_stepper(sys, single, &settings.numerics.tol, settings.planar_reference),
     }
 }
 
@@ -479,6 +479,7 @@ impl Recursion<'_> {
         l: usize,
     ) -> Result<Computed> {
         let (sys, tol) = (self.sys, &self.settings.numerics.tol);
+        let reference = self.settings.planar_reference;
         let stepper = &mut self.stepper;
         self.workers.run(&mut *self.progress, move || {
             let (target, next) = stepper.step(prev, l)?;
@@ -491,14 +492,14 @@ impl Recursion<'_> {
             };
             let margin = |inner: &HPolytope, inner_shape: &Option<Shape>, outer: &HPolytope| {
                 match inner_shape {
-                    Some(p) => Ok(p.margin(outer)),
+                    Some(p) => Ok(p.margin(outer, reference)),
                     None => containment_margin(inner, outer, &Deadline::NONE),
                 }
             };
             let nesting_margin = margin(prev, prev_shape, &next).unwrap_or(f64::MAX);
             let nested = nesting_margin <= 10.0 * tol.distance(next.scale());
             let within_prev = match &next_shape {
-                Some(p) => !p.exceeds(prev, tol.distance(prev.scale())),
+                Some(p) => !p.exceeds(prev, tol.distance(prev.scale()), reference),
                 None => containment_margin(&next, prev, &Deadline::NONE)
                     .map(|m| m <= tol.distance(prev.scale()))
                     .unwrap_or(false),
@@ -574,7 +575,7 @@ impl Recursion<'_> {
             }
             hooks.tick(l, "nesting test of the inner set", 0, 1);
             let nesting_margin = match prev_shape {
-                Some(p) => p.margin(&a.set),
+                Some(p) => p.margin(&a.set, settings.planar_reference),
                 None => containment_margin(prev, &a.set, &Deadline::NONE).unwrap_or(f64::MAX),
             };
             let nested = nesting_margin <= 10.0 * tol.distance(a.set.scale());
@@ -615,16 +616,23 @@ pub fn one_step(
     method: PreMethod,
     tol: &Tolerance,
 ) -> Result<(HPolytope, HPolytope)> {
-    single_stepper(sys, method, tol)?.step(t, 1)
+    single_stepper(sys, method, tol, false)?.step(t, 1)
 }
 
 /// The stepper of one system (no product): `Auto` picks planar, else Minkowski, else
-/// lifted; an explicit method that does not apply is refused.
+/// lifted; an explicit method that does not apply is refused. The planar path runs its
+/// reference kernel with `planar_reference` ([`FamilySettings::planar_reference`]).
 pub(super) fn single_stepper(
     sys: &LtiSystem,
     method: PreMethod,
     tol: &Tolerance,
+    planar_reference: bool,
 ) -> Result<Box<dyn PreStep>> {
+    let planar = || -> Result<Box<dyn PreStep>> {
+        Ok(Box::new(
+            PlanarPre::new(sys, tol)?.with_reference(planar_reference),
+        ))
+    };
     let refuse = |what| EngineError::InvalidCount {
         what,
         value: sys.n(),
@@ -637,8 +645,8 @@ pub(super) fn single_stepper(
             ))
         }
         PreMethod::Product => return Err(refuse("the product path runs per family; n")),
-        PreMethod::Planar => Box::new(PlanarPre::new(sys, tol)?),
-        PreMethod::Auto if PlanarPre::applicable(sys) => Box::new(PlanarPre::new(sys, tol)?),
+        PreMethod::Planar => planar()?,
+        PreMethod::Auto if PlanarPre::applicable(sys) => planar()?,
         PreMethod::Minkowski => Box::new(MinkowskiStep::new(sys, tol)?),
         PreMethod::Auto if MinkowskiStep::applicable(sys) => {
             Box::new(MinkowskiStep::new(sys, tol)?)

@@ -238,10 +238,15 @@ enum Shape {
 }
 
 impl Shape {
-    /// `≤ 0` iff the shape lies in `outer` (the largest row violation over the shape).
-    fn margin(&self, outer: &HPolytope) -> f64 {
+    /// `≤ 0` iff the shape lies in `outer` (the largest row violation over the shape); a
+    /// polygon by one walk when `outer`'s rows are in angle order, or with `reference` by
+    /// the general [`polygon_margin`](stmpc_geometry::ops::containment::polygon_margin).
+    fn margin(&self, outer: &HPolytope, reference: bool) -> f64 {
         match self {
-            Shape::Polygon(p) => stmpc_geometry::ops::containment::polygon_margin(p, outer),
+            Shape::Polygon(p) if reference => {
+                stmpc_geometry::ops::containment::polygon_margin(p, outer)
+            }
+            Shape::Polygon(p) => stmpc_geometry::ops::containment::polygon_margin_sorted(p, outer),
             Shape::Vertices(v) => {
                 stmpc_geometry::ops::containment::points_margin(&v.concat(), outer)
             }
@@ -250,9 +255,9 @@ impl Shape {
 
     /// Whether [`Shape::margin`] exceeds `threshold` (the vertex scan stops at the first
     /// vertex that does).
-    fn exceeds(&self, outer: &HPolytope, threshold: f64) -> bool {
+    fn exceeds(&self, outer: &HPolytope, threshold: f64, reference: bool) -> bool {
         match self {
-            Shape::Polygon(_) => self.margin(outer) > threshold,
+            Shape::Polygon(_) => self.margin(outer, reference) > threshold,
             Shape::Vertices(v) => {
                 stmpc_geometry::ops::containment::points_exceed(&v.concat(), outer, threshold)
             }

@@ -32,6 +32,7 @@ impl ProductStep {
                 &sub,
                 PreMethod::Auto,
                 &settings.numerics.tol,
+                settings.planar_reference,
             )?);
         }
         Ok(ProductStep {

@@ -150,6 +150,12 @@ pub struct FamilySettings {
     /// every set computed so far.
     #[serde(skip)]
     pub stop: Option<StopCheck>,
+    /// Run the planar path by its reference kernel, the composition of the general
+    /// polygon operations (`false`, the default: the fused linear-time kernels of
+    /// [`stmpc_geometry::planar::fused`], which give the same sets up to rounding). For
+    /// tests and benchmarks of the fused kernels; not data (skipped by serde).
+    #[serde(skip)]
+    pub planar_reference: bool,
     /// The numerical context (tolerance policy, LP backend, threads); the computed
     /// [`Family`](super::Family) keeps it, and the controller built from the family uses
     /// it.
@@ -170,6 +176,7 @@ impl Default for FamilySettings {
             time_budget_s: None,
             budget_from: None,
             stop: None,
+            planar_reference: false,
             method: PreMethod::Auto,
             disturbance_margin: 0.0,
             numerics: Numerics::default(),

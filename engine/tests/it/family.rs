@@ -354,3 +354,60 @@ fn stored_controller_round_trips() {
     assert!(bad.to_controller().is_err());
     assert!(StoredController::from_json_str("{\"engine_version\": 3}").is_err());
 }
+
+/// The largest violation of `p ⊆ q` and of `q ⊆ p`, exact in 2-D (polygons).
+fn planar_distance(p: &HPolytope, q: &HPolytope) -> f64 {
+    let tol = Tolerance::DEFAULT;
+    let m = |a: &HPolytope, b: &HPolytope| {
+        stmpc_geometry::ops::containment::hpolytope_margin(a, b, &tol).unwrap()
+    };
+    m(p, q).max(m(q, p))
+}
+
+#[test]
+fn fused_planar_kernel_gives_the_reference_family_and_it_certifies() {
+    let d = grid_design();
+    let settings = |planar_reference| FamilySettings {
+        planar_reference,
+        ..FamilySettings::fixed(219)
+    };
+    let fused = controllable_family(&d.sys, &d.family.sets[0], &settings(false), &mut NoProgress)
+        .unwrap();
+    let reference =
+        controllable_family(&d.sys, &d.family.sets[0], &settings(true), &mut NoProgress).unwrap();
+    assert_eq!(fused.status, reference.status);
+    assert_eq!(fused.sets.len(), reference.sets.len());
+    assert!(fused.nested && reference.nested);
+    for (l, (a, b)) in fused.sets.iter().zip(&reference.sets).enumerate() {
+        let scale = a.scale().max(b.scale());
+        assert!(planar_distance(a, b) <= 1e-9 * scale, "set {l}");
+        assert!(a.n_rows().abs_diff(b.n_rows()) <= 2, "set {l}: facets");
+    }
+    for (l, (a, b)) in fused.targets.iter().zip(&reference.targets).enumerate() {
+        let scale = a.scale().max(b.scale());
+        assert!(planar_distance(a, b) <= 1e-9 * scale, "target {l}");
+    }
+    // the whole fused family is certified (sampled vertices, the exact 2-D checks)
+    let cert = certify(&d.sys, &fused, &d.k, &[0.0, 0.0], &[0.0], &Tolerance::DEFAULT).unwrap();
+    assert!(cert.certified, "{:#?}", cert.failures);
+}
+
+#[test]
+fn fused_planar_kernel_gives_the_reference_vehicle_blocks() {
+    let d = vehicle_design();
+    assert_eq!(d.family.method, PreMethod::Product);
+    let reference = controllable_family(
+        &d.sys,
+        &d.family.sets[0],
+        &FamilySettings {
+            planar_reference: true,
+            ..FamilySettings::fixed(20)
+        },
+        &mut NoProgress,
+    )
+    .unwrap();
+    assert_eq!(d.family.sets.len(), reference.sets.len());
+    for (l, (a, b)) in d.family.sets.iter().zip(&reference.sets).enumerate() {
+        assert!(same(a, b, 1e-9 * a.scale()), "set {l}");
+    }
+}

@@ -175,6 +175,14 @@ pub fn hpolytope_margin(p: &HPolytope, q: &HPolytope, tol: &Tolerance) -> Result
     Ok(polygon_margin(&poly, q))
 }
 
+/// [`polygon_margin`] in `O(V + m)` when `Q`'s rows turn once around in order (e.g. the
+/// rows of a polygon, [`crate::planar::hpolytope_of`]), by one walk around `P`
+/// ([`crate::planar::fused::margin_sorted`]); other rows take [`polygon_margin`].
+pub fn polygon_margin_sorted(p: &crate::planar::ConvexPolygon, q: &HPolytope) -> f64 {
+    crate::planar::fused::margin_sorted(p.vertices(), q.rows_flat(), q.b())
+        .unwrap_or_else(|| polygon_margin(p, q))
+}
+
 /// `maxᵢ (h_P(aᵢ) − bᵢ)` for a polygon `P` and a 2-D H-polytope `Q`, `O((V + m) log V)`.
 pub fn polygon_margin(p: &crate::planar::ConvexPolygon, q: &HPolytope) -> f64 {
     let h = p.support_many(q.halfspaces().map(|(a, _)| [a[0], a[1]]));

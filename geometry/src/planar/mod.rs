@@ -7,9 +7,11 @@
 //! Entry points: [`ConvexPolygon`], [`intersect_halfplanes`], [`polygon_of`],
 //! [`pontryagin_polygon`], [`hpolytope_of`], [`SectorPolygon`] (`O(log k)` membership),
 //! and the exact separation test of placed polygons, [`separation::farther_than`] on
-//! [`separation::ExactPolygon`] (big-integer predicates in [`exact`]).
+//! [`separation::ExactPolygon`] (big-integer predicates in [`exact`]). The linear-time
+//! kernels of a set recursion on reused buffers are in [`fused`].
 
 pub mod exact;
+pub mod fused;
 mod polygon;
 mod sector;
 pub mod separation;

@@ -10,7 +10,7 @@ pub struct ConvexPolygon {
     v: Vec<[f64; 2]>,
 }
 
-fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+pub(super) fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 }
 
@@ -78,10 +78,13 @@ impl ConvexPolygon {
 
     /// Signed area (positive for CCW), by the shoelace formula.
     pub fn area(&self) -> f64 {
-        let n = self.v.len();
-        0.5 * (0..n)
-            .map(|i| cross([0.0, 0.0], self.v[i], self.v[(i + 1) % n]))
-            .sum::<f64>()
+        loop_area(&self.v)
+    }
+
+    /// The polygon of a loop that is already a strictly convex CCW polygon (the fused
+    /// kernels' outputs, [`super::fused`]).
+    pub(super) fn from_loop(v: Vec<[f64; 2]>) -> ConvexPolygon {
+        ConvexPolygon { v }
     }
 
     /// `max_v d·v` and the maximising vertex (exact).
@@ -177,7 +180,7 @@ impl ConvexPolygon {
         let mut rows = Vec::with_capacity(2 * n);
         let mut b = Vec::with_capacity(n);
         for i in 0..n {
-            let (p, q) = (self.v[i], self.v[(i + 1) % n]);
+            let (p, q) = (self.v[i], self.v[if i + 1 == n { 0 } else { i + 1 }]);
             let (ex, ey) = (q[0] - p[0], q[1] - p[1]);
             let len = (ex * ex + ey * ey).sqrt();
             let a = [ey / len, -ex / len];
@@ -190,52 +193,12 @@ impl ConvexPolygon {
     /// Removes repeated and collinear vertices from a CCW convex loop in one pass (`O(k)`);
     /// `None` if fewer than three vertices or no area remain.
     fn simplify_loop(pts: Vec<[f64; 2]>, tol: &Tolerance) -> Option<ConvexPolygon> {
-        let scale = pts
-            .iter()
-            .fold(1.0f64, |m, q| m.max(q[0].abs()).max(q[1].abs()));
-        let d = tol.distance(scale);
-        let mut v: Vec<[f64; 2]> = Vec::with_capacity(pts.len());
-        for q in pts {
-            if v.last()
-                .is_some_and(|p: &[f64; 2]| (p[0] - q[0]).abs() <= d && (p[1] - q[1]).abs() <= d)
-            {
-                continue;
-            }
-            while v.len() >= 2 {
-                if within_chord(v[v.len() - 2], v[v.len() - 1], q, d) {
-                    v.pop();
-                } else {
-                    break;
-                }
-            }
-            v.push(q);
-        }
-        // close the loop: drop a last vertex equal to the first, then collinear ends
-        while v.len() >= 2
-            && (v[0][0] - v[v.len() - 1][0]).abs() <= d
-            && (v[0][1] - v[v.len() - 1][1]).abs() <= d
-        {
-            v.pop();
-        }
-        loop {
-            let k = v.len();
-            if k < 3 {
-                return None;
-            }
-            if within_chord(v[k - 2], v[k - 1], v[0], d) {
-                v.pop();
-            } else if within_chord(v[k - 1], v[0], v[1], d) {
-                v.remove(0);
-            } else {
-                break;
-            }
-        }
-        let poly = ConvexPolygon { v };
-        (poly.area() > d * scale).then_some(poly)
+        let mut v = Vec::with_capacity(pts.len());
+        simplify_into(&pts, tol, &mut v).then_some(ConvexPolygon { v })
     }
 
     /// Index of the bottom-most (then left-most) vertex.
-    fn bottom(&self) -> usize {
+    pub(super) fn bottom(&self) -> usize {
         (0..self.v.len())
             .min_by(|&i, &j| {
                 self.v[i][1]
@@ -338,22 +301,11 @@ impl ConvexPolygon {
     /// result has no area.
     pub fn clipped(&self, a: [f64; 2], b: f64, tol: &Tolerance) -> Option<ConvexPolygon> {
         let f = |p: [f64; 2]| a[0] * p[0] + a[1] * p[1] - b;
-        let k = self.v.len();
         if self.v.iter().all(|p| f(*p) <= 0.0) {
             return Some(self.clone());
         }
-        let mut out = Vec::with_capacity(k + 1);
-        for i in 0..k {
-            let (p, q) = (self.v[i], self.v[(i + 1) % k]);
-            let (fp, fq) = (f(p), f(q));
-            if fp <= 0.0 {
-                out.push(p);
-            }
-            if (fp < 0.0 && fq > 0.0) || (fp > 0.0 && fq < 0.0) {
-                let t = fp / (fp - fq);
-                out.push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
-            }
-        }
+        let mut out = Vec::with_capacity(self.v.len() + 1);
+        clip_pass(&self.v, a, b, &mut out);
         Self::simplify_loop(out, tol)
     }
 
@@ -391,7 +343,81 @@ impl ConvexPolygon {
     }
 }
 
-fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+/// [`ConvexPolygon::simplify_loop`] into `v` (cleared first): repeated and collinear
+/// vertices of the CCW convex loop `pts` removed in one pass (`O(k)`); `false` if fewer
+/// than three vertices or no area remain.
+pub(super) fn simplify_into(pts: &[[f64; 2]], tol: &Tolerance, v: &mut Vec<[f64; 2]>) -> bool {
+    let scale = pts
+        .iter()
+        .fold(1.0f64, |m, q| m.max(q[0].abs()).max(q[1].abs()));
+    let d = tol.distance(scale);
+    v.clear();
+    for &q in pts {
+        if v.last()
+            .is_some_and(|p: &[f64; 2]| (p[0] - q[0]).abs() <= d && (p[1] - q[1]).abs() <= d)
+        {
+            continue;
+        }
+        while v.len() >= 2 {
+            if within_chord(v[v.len() - 2], v[v.len() - 1], q, d) {
+                v.pop();
+            } else {
+                break;
+            }
+        }
+        v.push(q);
+    }
+    // close the loop: drop a last vertex equal to the first, then collinear ends
+    while v.len() >= 2
+        && (v[0][0] - v[v.len() - 1][0]).abs() <= d
+        && (v[0][1] - v[v.len() - 1][1]).abs() <= d
+    {
+        v.pop();
+    }
+    loop {
+        let k = v.len();
+        if k < 3 {
+            return false;
+        }
+        if within_chord(v[k - 2], v[k - 1], v[0], d) {
+            v.pop();
+        } else if within_chord(v[k - 1], v[0], v[1], d) {
+            v.remove(0);
+        } else {
+            break;
+        }
+    }
+    loop_area(v) > d * scale
+}
+
+/// Signed area of a loop (positive for CCW), by the shoelace formula.
+pub(super) fn loop_area(v: &[[f64; 2]]) -> f64 {
+    let n = v.len();
+    0.5 * (0..n)
+        .map(|i| cross([0.0, 0.0], v[i], v[if i + 1 == n { 0 } else { i + 1 }]))
+        .sum::<f64>()
+}
+
+/// One Sutherland–Hodgman pass of the loop `v` against `a·x ≤ b`, into `out` (cleared
+/// first), `O(V)`.
+pub(super) fn clip_pass(v: &[[f64; 2]], a: [f64; 2], b: f64, out: &mut Vec<[f64; 2]>) {
+    let f = |p: [f64; 2]| a[0] * p[0] + a[1] * p[1] - b;
+    let k = v.len();
+    out.clear();
+    for i in 0..k {
+        let (p, q) = (v[i], v[if i + 1 == k { 0 } else { i + 1 }]);
+        let (fp, fq) = (f(p), f(q));
+        if fp <= 0.0 {
+            out.push(p);
+        }
+        if (fp < 0.0 && fq > 0.0) || (fp > 0.0 && fq < 0.0) {
+            let t = fp / (fp - fq);
+            out.push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
+        }
+    }
+}
+
+pub(super) fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     [a[0] - b[0], a[1] - b[1]]
 }
 
@@ -423,17 +449,60 @@ pub enum PlanarCut {
 /// # Errors
 /// [`GeometryError::Unbounded`] when the intersection is unbounded.
 pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<PlanarCut> {
+    intersect_halfplanes_in(rows, b, tol, false, &mut HalfplaneScratch::default())
+}
+
+/// The buffers of [`intersect_halfplanes`], reused across calls by the fused kernels
+/// ([`super::fused`]).
+#[derive(Debug, Clone, Default)]
+pub(super) struct HalfplaneScratch {
+    sorted: Vec<(f64, usize)>,
+    uniq: Vec<(f64, usize)>,
+    dq: Vec<usize>,
+    theta: Vec<f64>,
+}
+
+/// Rotates `order` (rows as `(pseudo-angle, index)`) to increasing angle when it is a
+/// rotation of a strictly increasing sequence (e.g. a polygon's rows in edge order), in
+/// `O(m)`; `false` (unchanged) otherwise.
+fn rotate_if_cyclically_sorted(order: &mut [(f64, usize)]) -> bool {
+    let m = order.len();
+    let start = (0..m)
+        .min_by(|&i, &j| order[i].0.total_cmp(&order[j].0))
+        .unwrap_or(0);
+    let increasing = (1..m).all(|s| {
+        let (i, j) = ((start + s - 1) % m, (start + s) % m);
+        order[j].0 > order[i].0
+    });
+    if increasing {
+        order.rotate_left(start);
+    }
+    increasing
+}
+
+/// [`intersect_halfplanes`] on the buffers `s`; with `presorted`, rows already in
+/// cyclic angle order (checked, `O(m)`) skip the sort, with the same result.
+pub(super) fn intersect_halfplanes_in(
+    rows: &[f64],
+    b: &[f64],
+    tol: &Tolerance,
+    presorted: bool,
+    s: &mut HalfplaneScratch,
+) -> Result<PlanarCut> {
     let m = b.len();
     let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
     let eps = tol.distance(scale);
-    let mut order: Vec<(f64, usize)> = (0..m)
-        .map(|i| (pseudo_angle(rows[2 * i], -rows[2 * i + 1]), i))
-        .collect();
-    order.sort_by(|x, y| x.0.total_cmp(&y.0).then(b[x.1].total_cmp(&b[y.1])));
+    let order = &mut s.sorted;
+    order.clear();
+    order.extend((0..m).map(|i| (pseudo_angle(rows[2 * i], -rows[2 * i + 1]), i)));
+    if !(presorted && rotate_if_cyclically_sorted(order)) {
+        order.sort_by(|x, y| x.0.total_cmp(&y.0).then(b[x.1].total_cmp(&b[y.1])));
+    }
     // keep the tightest row of each direction (near-equal angles need not sort by b,
     // and the directions −π and π are the same)
-    let mut uniq: Vec<(f64, usize)> = Vec::with_capacity(order.len());
-    for &(theta, i) in &order {
+    let uniq = &mut s.uniq;
+    uniq.clear();
+    for &(theta, i) in order.iter() {
         match uniq.last_mut() {
             Some(last) if theta - last.0 <= tol.angle => {
                 if b[i] < b[last.1] {
@@ -450,10 +519,9 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
         }
         uniq.pop();
     }
-    let sorted = order;
-    let order = uniq;
-    if !covers_all_directions(&order) {
-        let dir = unbounded_direction(rows, &order);
+    let (sorted, order) = (&s.sorted, &s.uniq);
+    if !covers_all_directions(order) {
+        let dir = unbounded_direction(rows, order);
         return Err(GeometryError::Unbounded {
             what: "intersection of half-planes",
             direction: dir.to_vec(),
@@ -477,25 +545,26 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
             a[0] * p[0] + a[1] * p[1] - bk > eps
         })
     };
-    let mut dq: std::collections::VecDeque<usize> =
-        std::collections::VecDeque::with_capacity(order.len());
-    for &(_, k) in &order {
-        while dq.len() >= 2 && outside(meet(dq[dq.len() - 2], dq[dq.len() - 1]), k) {
-            dq.pop_back();
+    // the deque as a vector and its front index (rows are only pushed at the back)
+    let dq = &mut s.dq;
+    dq.clear();
+    let mut head = 0usize;
+    for &(_, k) in order.iter() {
+        while dq.len() - head >= 2 && outside(meet(dq[dq.len() - 2], dq[dq.len() - 1]), k) {
+            dq.pop();
         }
-        while dq.len() >= 2 && outside(meet(dq[0], dq[1]), k) {
-            dq.pop_front();
+        while dq.len() - head >= 2 && outside(meet(dq[head], dq[head + 1]), k) {
+            head += 1;
         }
-        dq.push_back(k);
+        dq.push(k);
     }
-    while dq.len() >= 3 && outside(meet(dq[dq.len() - 2], dq[dq.len() - 1]), dq[0]) {
-        dq.pop_back();
+    while dq.len() - head >= 3 && outside(meet(dq[dq.len() - 2], dq[dq.len() - 1]), dq[head]) {
+        dq.pop();
     }
-    while dq.len() >= 3 && outside(meet(dq[0], dq[1]), dq[dq.len() - 1]) {
-        dq.pop_front();
+    while dq.len() - head >= 3 && outside(meet(dq[head], dq[head + 1]), dq[dq.len() - 1]) {
+        head += 1;
     }
-    let lines: Vec<usize> = dq.into_iter().collect();
-    finish(rows, b, &sorted, lines, tol, &meet)
+    finish(rows, b, sorted, &dq[head..], tol, &meet, &mut s.theta)
         .or_else(|| Some(clip(rows, b, tol)))
         .ok_or(GeometryError::Solver {
             backend: "planar",
@@ -517,7 +586,7 @@ pub(crate) fn pseudo_angle(y: f64, x: f64) -> f64 {
 }
 
 /// A full turn in [`pseudo_angle`] units.
-const FULL_TURN: f64 = 4.0;
+pub(super) const FULL_TURN: f64 = 4.0;
 
 /// True if the normals leave no closed half-circle of directions uncovered (the
 /// intersection is then bounded, if non-empty).
@@ -561,6 +630,15 @@ fn unbounded_direction(rows: &[f64], order: &[(f64, usize)]) -> [f64; 2] {
     [best.1.cos(), best.1.sin()]
 }
 
+/// `i mod k` for `i < 2k`, without an integer division.
+fn wrap(i: usize, k: usize) -> usize {
+    if i >= k {
+        i - k
+    } else {
+        i
+    }
+}
+
 type Meet<'a> = dyn Fn(usize, usize) -> Option<[f64; 2]> + 'a;
 
 /// Builds the polygon from the deque's lines and verifies it against every row
@@ -569,9 +647,10 @@ fn finish(
     rows: &[f64],
     b: &[f64],
     sorted: &[(f64, usize)],
-    lines: Vec<usize>,
+    lines: &[usize],
     tol: &Tolerance,
     meet: &Meet<'_>,
+    theta: &mut Vec<f64>,
 ) -> Option<PlanarCut> {
     let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
     let eps = tol.distance(scale);
@@ -582,7 +661,7 @@ fn finish(
     let mut verts = Vec::with_capacity(k);
     let mut edges = Vec::with_capacity(k);
     for i in 0..k {
-        let p = meet(lines[(i + k - 1) % k], lines[i])?;
+        let p = meet(lines[wrap(i + k - 1, k)], lines[i])?;
         // vertex p starts edge along line i
         if verts
             .last()
@@ -610,13 +689,14 @@ fn finish(
         return None;
     }
     for i in 0..k {
-        let (p, q, r) = (verts[i], verts[(i + 1) % k], verts[(i + 2) % k]);
+        let (p, q, r) = (verts[i], verts[wrap(i + 1, k)], verts[wrap(i + 2, k)]);
         if cross(p, q, r) <= 0.0 {
             return None;
         }
     }
     let angle = |i: usize| pseudo_angle(rows[2 * i], -rows[2 * i + 1]);
-    let theta: Vec<f64> = edges.iter().map(|&e| angle(e)).collect();
+    theta.clear();
+    theta.extend(edges.iter().map(|&e| angle(e)));
     if theta.windows(2).any(|w| w[1] <= w[0]) {
         return None;
     }
@@ -627,7 +707,7 @@ fn finish(
             first += 1;
         }
         let j = if first == k { 0 } else { first };
-        for v in [verts[j], verts[(j + 1) % k], verts[(j + k - 1) % k]] {
+        for v in [verts[j], verts[wrap(j + 1, k)], verts[wrap(j + k - 1, k)]] {
             if rows[2 * i] * v[0] + rows[2 * i + 1] * v[1] - b[i] > 10.0 * eps {
                 return None;
             }

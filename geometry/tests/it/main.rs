@@ -10,5 +10,6 @@ mod bad_input;
 mod double_description;
 mod identities;
 mod lp_backends;
+mod planar_fused;
 mod planar_vs_general;
 mod separation;
