@@ -13,9 +13,9 @@ use super::{PreStep, Shape};
 use crate::system::LtiSystem;
 use crate::{EngineError, Result};
 use stmpc_geometry::ops::pontryagin::pontryagin_rhs;
-use stmpc_geometry::planar::fused::{self, PlanarScratch, PlanarZonotope};
+use stmpc_geometry::planar::fused::{self, HalfplaneScratch, PlanarScratch, PlanarZonotope};
 use stmpc_geometry::planar::{self, ConvexPolygon, PlanarCut};
-use stmpc_geometry::{GeometryError, HPolytope, Tolerance};
+use stmpc_geometry::{GeometryError, HPolytope, Support, Tolerance};
 
 /// The exact 2-D path, reusable across steps: build once with [`PlanarPre::new`], then
 /// call [`PlanarPre::step_polygon`] (or [`one_step`](super::one_step)) for each target.
@@ -29,6 +29,8 @@ pub struct PlanarPre {
     tol: Tolerance,
     last: Option<ConvexPolygon>,
     scratch: PlanarScratch,
+    cut: HalfplaneScratch,
+    rhs: Vec<f64>,
     reference: bool,
 }
 
@@ -70,6 +72,8 @@ impl PlanarPre {
             tol: *tol,
             last: None,
             scratch: PlanarScratch::default(),
+            cut: HalfplaneScratch::default(),
+            rhs: Vec::new(),
             reference: false,
         })
     }
@@ -151,14 +155,24 @@ impl PlanarPre {
         if self.reference {
             return self.step_polygon_reference(prev);
         }
-        let rhs = pontryagin_rhs(prev, self.sys.disturbance(), &self.tol)?;
-        let cut =
-            fused::intersect_sorted_halfplanes(prev.rows_flat(), &rhs, &self.tol, &mut self.scratch)?;
+        let d = self.sys.disturbance();
+        if d.is_closed_form() && d.dim() == prev.dim() {
+            // pontryagin_rhs's right-hand sides, into the path's buffer
+            let eps = self.tol.distance(prev.scale());
+            self.rhs.clear();
+            for (a, b) in prev.halfspaces() {
+                self.rhs.push(b - d.support_value(a)? - eps);
+            }
+        } else {
+            self.rhs = pontryagin_rhs(prev, d, &self.tol)?;
+        }
+        let rhs = &self.rhs;
+        let cut = fused::intersect_sorted_halfplanes(prev.rows_flat(), rhs, &self.tol, &mut self.cut)?;
         let (poly, edges) = match cut {
             PlanarCut::Polygon { polygon, edges } => (polygon, edges),
             PlanarCut::Empty | PlanarCut::Flat => return Err(no_room()),
         };
-        let targets = fused::rows_of_edges(prev, &edges, &rhs).ok_or(EngineError::Shape {
+        let targets = fused::rows_of_edges(prev, &edges, rhs).ok_or(EngineError::Shape {
             what: "Tˡ⁻¹ (planar path)",
             expected_rows: 2,
             expected_cols: 1,
@@ -167,6 +181,7 @@ impl PlanarPre {
         })?;
         let next = fused::sum_mapped_clipped(
             &poly,
+            self.cut.edge_angles(),
             &self.zonotope,
             self.a_inv,
             &self.x_rows,

@@ -14,17 +14,16 @@
 //! The general operations of [`ConvexPolygon`] stay the reference; the tests require
 //! both to agree (`tests/it/planar_vs_general.rs`).
 
+pub use super::polygon::HalfplaneScratch;
 use super::polygon::{
-    clip_pass, intersect_halfplanes_in, pseudo_angle, simplify_into, sub, HalfplaneScratch,
-    FULL_TURN,
+    clip_pass, intersect_halfplanes_in, pseudo_angle, simplify_into, sub, FULL_TURN,
 };
 use super::{ConvexPolygon, PlanarCut};
 use crate::{HPolytope, Result, Tolerance};
 
-/// Buffers reused by the kernels of this module (empty until first used).
+/// Buffers reused by [`sum_mapped_clipped`] (empty until first used).
 #[derive(Debug, Clone, Default)]
 pub struct PlanarScratch {
-    cut: HalfplaneScratch,
     angles: Vec<f64>,
     pts: Vec<[f64; 2]>,
     tmp: Vec<[f64; 2]>,
@@ -32,8 +31,10 @@ pub struct PlanarScratch {
 
 /// [`intersect_halfplanes`](super::intersect_halfplanes) for rows in cyclic angle order
 /// (checked in `O(m)`; other rows are sorted, as there), on the buffers `s`: the same
-/// half-plane sweep, the same verification of the vertices against every row, and the
-/// same robust fallback, without the `O(m log m)` sort.
+/// half-plane sweep (its test of a vertex against a row without the division), the same
+/// verification of the vertices against every row, and the same robust fallback,
+/// without the `O(m log m)` sort. The edges' angles are left in
+/// [`HalfplaneScratch::edge_angles`].
 ///
 /// # Errors
 /// [`crate::GeometryError::Unbounded`] when the intersection is unbounded.
@@ -41,9 +42,9 @@ pub fn intersect_sorted_halfplanes(
     rows: &[f64],
     b: &[f64],
     tol: &Tolerance,
-    s: &mut PlanarScratch,
+    s: &mut HalfplaneScratch,
 ) -> Result<PlanarCut> {
-    intersect_halfplanes_in(rows, b, tol, true, &mut s.cut)
+    intersect_halfplanes_in(rows, b, tol, true, s)
 }
 
 /// The minimal H-polytope of the polygon of a half-plane intersection from its edges'
@@ -128,9 +129,13 @@ fn edge_angle(e: [f64; 2]) -> f64 {
 /// repeated and collinear vertices removed as in [`ConvexPolygon::minkowski_sum_zonotope`],
 /// mapped by the 2×2 matrix `m` (row-major; a negative determinant's reversed order is
 /// restored), then one clipping pass for each row that cuts, as
-/// [`ConvexPolygon::into_clipped`]. `None` when `m` is singular or the result has no area.
+/// [`ConvexPolygon::into_clipped`]. `edge_angles`, when it has one entry per edge of `P`
+/// (e.g. [`HalfplaneScratch::edge_angles`] of the intersection that gave `P`), are the
+/// pseudo-angles of `P`'s edges (edge `k` from vertex `k`), else they are computed.
+/// `None` when `m` is singular or the result has no area.
 pub fn sum_mapped_clipped(
     p: &ConvexPolygon,
+    edge_angles: &[f64],
     z: &PlanarZonotope,
     m: [[f64; 2]; 2],
     clip: &[([f64; 2], f64)],
@@ -146,8 +151,16 @@ pub fn sum_mapped_clipped(
     // vertex `i` counted from the bottom one (`i ≤ na`)
     let vert = |i: usize| v[if ia + i >= na { ia + i - na } else { ia + i }];
     s.angles.clear();
-    s.angles
-        .extend((0..na).map(|i| edge_angle(sub(vert(i + 1), vert(i)))));
+    if edge_angles.len() == na {
+        // from the bottom vertex, in [0, FULL_TURN)
+        let turn = |t: f64| if t < 0.0 { t + FULL_TURN } else { t };
+        s.angles.extend(
+            (0..na).map(|i| turn(edge_angles[if ia + i >= na { ia + i - na } else { ia + i }])),
+        );
+    } else {
+        s.angles
+            .extend((0..na).map(|i| edge_angle(sub(vert(i + 1), vert(i)))));
+    }
     let nz = z.angles.len();
     s.pts.clear();
     let (mut i, mut j) = (0, 0);

@@ -452,14 +452,24 @@ pub fn intersect_halfplanes(rows: &[f64], b: &[f64], tol: &Tolerance) -> Result<
     intersect_halfplanes_in(rows, b, tol, false, &mut HalfplaneScratch::default())
 }
 
-/// The buffers of [`intersect_halfplanes`], reused across calls by the fused kernels
-/// ([`super::fused`]).
+/// The buffers of a half-plane intersection, reused across calls by
+/// [`super::fused::intersect_sorted_halfplanes`] (empty until first used).
 #[derive(Debug, Clone, Default)]
-pub(super) struct HalfplaneScratch {
+pub struct HalfplaneScratch {
+    angle: Vec<f64>,
     sorted: Vec<(f64, usize)>,
     uniq: Vec<(f64, usize)>,
     dq: Vec<usize>,
     theta: Vec<f64>,
+}
+
+impl HalfplaneScratch {
+    /// The pseudo-angle of each edge direction of the last polygon computed on these
+    /// buffers (edge `k` from vertex `k` to `k + 1`), or nothing when the last call did
+    /// not end with a verified sweep.
+    pub fn edge_angles(&self) -> &[f64] {
+        &self.theta
+    }
 }
 
 /// Rotates `order` (rows as `(pseudo-angle, index)`) to increasing angle when it is a
@@ -471,7 +481,7 @@ fn rotate_if_cyclically_sorted(order: &mut [(f64, usize)]) -> bool {
         .min_by(|&i, &j| order[i].0.total_cmp(&order[j].0))
         .unwrap_or(0);
     let increasing = (1..m).all(|s| {
-        let (i, j) = ((start + s - 1) % m, (start + s) % m);
+        let (i, j) = (wrap(start + s - 1, m), wrap(start + s, m));
         order[j].0 > order[i].0
     });
     if increasing {
@@ -492,9 +502,13 @@ pub(super) fn intersect_halfplanes_in(
     let m = b.len();
     let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
     let eps = tol.distance(scale);
+    s.theta.clear();
+    s.angle.clear();
+    s.angle
+        .extend((0..m).map(|i| pseudo_angle(rows[2 * i], -rows[2 * i + 1])));
     let order = &mut s.sorted;
     order.clear();
-    order.extend((0..m).map(|i| (pseudo_angle(rows[2 * i], -rows[2 * i + 1]), i)));
+    order.extend(s.angle.iter().enumerate().map(|(i, &t)| (t, i)));
     if !(presorted && rotate_if_cyclically_sorted(order)) {
         order.sort_by(|x, y| x.0.total_cmp(&y.0).then(b[x.1].total_cmp(&b[y.1])));
     }
@@ -549,6 +563,49 @@ pub(super) fn intersect_halfplanes_in(
     let dq = &mut s.dq;
     dq.clear();
     let mut head = 0usize;
+    if presorted {
+        // `outside(meet(i, j), k)` without the division: the sign of
+        // `a_k·(x, y) − b_k·det` against `eps·det`, for `meet(i, j) = (x, y) / det`
+        let cut_off = |i: usize, j: usize, k: usize| -> bool {
+            let ((a1, b1), (a2, b2)) = (line(i), line(j));
+            let det = a1[0] * a2[1] - a1[1] * a2[0];
+            if det.abs() <= tol.angle {
+                return true;
+            }
+            let (x, y) = (b1 * a2[1] - b2 * a1[1], a1[0] * b2 - a2[0] * b1);
+            let (a, bk) = line(k);
+            let f = a[0] * x + a[1] * y - bk * det;
+            if det > 0.0 {
+                f > eps * det
+            } else {
+                f < eps * det
+            }
+        };
+        for &(_, k) in order.iter() {
+            while dq.len() - head >= 2 && cut_off(dq[dq.len() - 2], dq[dq.len() - 1], k) {
+                dq.pop();
+            }
+            while dq.len() - head >= 2 && cut_off(dq[head], dq[head + 1], k) {
+                head += 1;
+            }
+            dq.push(k);
+        }
+        while dq.len() - head >= 3 && cut_off(dq[dq.len() - 2], dq[dq.len() - 1], dq[head]) {
+            dq.pop();
+        }
+        while dq.len() - head >= 3 && cut_off(dq[head], dq[head + 1], dq[dq.len() - 1]) {
+            head += 1;
+        }
+        let angle = |i: usize| s.angle[i];
+        let cut = finish(rows, b, sorted, &dq[head..], tol, &meet, &angle, &mut s.theta);
+        if cut.is_none() {
+            s.theta.clear();
+        }
+        return cut.or_else(|| Some(clip(rows, b, tol))).ok_or(GeometryError::Solver {
+            backend: "planar",
+            reason: "half-plane intersection failed".into(),
+        });
+    }
     for &(_, k) in order.iter() {
         while dq.len() - head >= 2 && outside(meet(dq[dq.len() - 2], dq[dq.len() - 1]), k) {
             dq.pop();
@@ -564,7 +621,8 @@ pub(super) fn intersect_halfplanes_in(
     while dq.len() - head >= 3 && outside(meet(dq[head], dq[head + 1]), dq[dq.len() - 1]) {
         head += 1;
     }
-    finish(rows, b, sorted, &dq[head..], tol, &meet, &mut s.theta)
+    let angle = |i: usize| pseudo_angle(rows[2 * i], -rows[2 * i + 1]);
+    finish(rows, b, sorted, &dq[head..], tol, &meet, &angle, &mut s.theta)
         .or_else(|| Some(clip(rows, b, tol)))
         .ok_or(GeometryError::Solver {
             backend: "planar",
@@ -650,6 +708,7 @@ fn finish(
     lines: &[usize],
     tol: &Tolerance,
     meet: &Meet<'_>,
+    angle: &dyn Fn(usize) -> f64,
     theta: &mut Vec<f64>,
 ) -> Option<PlanarCut> {
     let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
@@ -694,7 +753,6 @@ fn finish(
             return None;
         }
     }
-    let angle = |i: usize| pseudo_angle(rows[2 * i], -rows[2 * i + 1]);
     theta.clear();
     theta.extend(edges.iter().map(|&e| angle(e)));
     if theta.windows(2).any(|w| w[1] <= w[0]) {

@@ -8,8 +8,8 @@ use rand::rngs::StdRng;
 use rand::Rng;
 use stmpc_geometry::ops::containment::{polygon_margin, polygon_margin_sorted};
 use stmpc_geometry::planar::fused::{
-    intersect_sorted_halfplanes, margin_sorted, rows_of_edges, sum_mapped_clipped, PlanarScratch,
-    PlanarZonotope,
+    intersect_sorted_halfplanes, margin_sorted, rows_of_edges, sum_mapped_clipped,
+    HalfplaneScratch, PlanarScratch, PlanarZonotope,
 };
 use stmpc_geometry::planar::{self, ConvexPolygon, PlanarCut};
 use stmpc_geometry::{HPolytope, Tolerance};
@@ -50,15 +50,35 @@ fn h(p: &ConvexPolygon, d: [f64; 2]) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
+/// The same outcome, and polygons within `1e-9·scale` of each other.
+fn same_cut(
+    a: &stmpc_geometry::Result<PlanarCut>,
+    b: &stmpc_geometry::Result<PlanarCut>,
+    scale: f64,
+) -> Result<(), TestCaseError> {
+    match (a, b) {
+        (Ok(PlanarCut::Polygon { polygon: p, .. }), Ok(PlanarCut::Polygon { polygon: q, .. })) => {
+            prop_assert!(distance(p, q) <= 1e-9 * scale, "{p:?} vs {q:?}");
+        }
+        (Ok(x), Ok(y)) => prop_assert_eq!(x, y),
+        (Err(_), Err(_)) => {}
+        _ => prop_assert!(false, "{a:?} vs {b:?}"),
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(config())]
 
     /// A polygon's rows, offset inwards and in edge order from any starting edge, give
-    /// the same intersection (bit for bit) as the sorting sweep; rows in random order too.
+    /// the same intersection as the sorting sweep (to the tolerance: the sweep's test
+    /// rounds differently), rows in random order too; the edges' angles it leaves give the
+    /// same sum as angles computed from the vertices.
     #[test]
     fn sorted_intersection_equals_the_sorting_one(seed in any::<u64>(), shift in 0usize..64) {
         let mut r = rng(seed);
-        let p = polygon(&mut r, 3 + (seed % 120) as usize, 1.0 + 100.0 * r.random::<f64>());
+        let scale = 1.0 + 100.0 * r.random::<f64>();
+        let p = polygon(&mut r, 3 + (seed % 120) as usize, scale);
         let h = planar::hpolytope_of(&p);
         let m = h.n_rows();
         let (rows, b): (Vec<f64>, Vec<f64>) = {
@@ -70,11 +90,18 @@ proptest! {
                 idx.iter().map(|&i| h.b()[i] - off * r.random::<f64>()).collect(),
             )
         };
-        let mut s = PlanarScratch::default();
+        let mut s = HalfplaneScratch::default();
         let fused = intersect_sorted_halfplanes(&rows, &b, &TOL, &mut s);
         let general = planar::intersect_halfplanes(&rows, &b, &TOL);
-        prop_assert_eq!(fused.as_ref().ok(), general.as_ref().ok());
+        same_cut(&fused, &general, h.scale())?;
         if let Ok(PlanarCut::Polygon { polygon, edges }) = &fused {
+            prop_assert_eq!(s.edge_angles().len(), polygon.vertices().len());
+            let z = PlanarZonotope::from_generators([0.1, -0.2], &[[0.3, 0.05], [-0.01, 0.2]]);
+            let m = [[1.0, 0.1], [0.0, 1.0]];
+            let mut ps = PlanarScratch::default();
+            let with = sum_mapped_clipped(polygon, s.edge_angles(), &z, m, &[], &TOL, &mut ps);
+            let without = sum_mapped_clipped(polygon, &[], &z, m, &[], &TOL, &mut ps);
+            prop_assert!(distance(&with.unwrap(), &without.unwrap()) <= 1e-9 * h.scale());
             let a: Vec<Vec<f64>> = rows.chunks_exact(2).map(|c| c.to_vec()).collect();
             let hp = HPolytope::from_halfspaces(&a, &b).unwrap();
             let t = rows_of_edges(&hp, edges, &b).unwrap();
@@ -90,10 +117,11 @@ proptest! {
         }
         let rows2: Vec<f64> = order.iter().flat_map(|&i| rows[2 * i..2 * i + 2].to_vec()).collect();
         let b2: Vec<f64> = order.iter().map(|&i| b[i]).collect();
-        prop_assert_eq!(
-            intersect_sorted_halfplanes(&rows2, &b2, &TOL, &mut s).ok(),
-            planar::intersect_halfplanes(&rows2, &b2, &TOL).ok()
-        );
+        same_cut(
+            &intersect_sorted_halfplanes(&rows2, &b2, &TOL, &mut s),
+            &planar::intersect_halfplanes(&rows2, &b2, &TOL),
+            h.scale(),
+        )?;
     }
 
     /// `M(P ⊕ Z) ∩ rows` equals the general composition (sum, map, clips) to the
@@ -114,7 +142,7 @@ proptest! {
         ];
         let z = PlanarZonotope::from_generators(center, &gens);
         let mut s = PlanarScratch::default();
-        let free = sum_mapped_clipped(&p, &z, m, &[], &TOL, &mut s).unwrap();
+        let free = sum_mapped_clipped(&p, &[], &z, m, &[], &TOL, &mut s).unwrap();
         let general = p
             .minkowski_sum_zonotope(center, &gens, &TOL)
             .unwrap()
@@ -138,7 +166,7 @@ proptest! {
                 (a, h(&general, a) - 0.3 * r.random::<f64>() * size)
             })
             .collect();
-        let fused = sum_mapped_clipped(&p, &z, m, &clip, &TOL, &mut s);
+        let fused = sum_mapped_clipped(&p, &[], &z, m, &clip, &TOL, &mut s);
         let reference = clip
             .iter()
             .try_fold(general, |q, &(a, b)| q.into_clipped(a, b, &TOL));
@@ -155,8 +183,9 @@ proptest! {
     #[test]
     fn walk_margin_equals_brute_force(seed in any::<u64>(), shift in 0usize..64) {
         let mut r = rng(seed);
-        let p = polygon(&mut r, 3 + (seed % 80) as usize, 1.0 + 10.0 * r.random::<f64>());
-        let q = polygon(&mut r, 3 + (seed % 90) as usize, 1.0 + 10.0 * r.random::<f64>());
+        let (sp, sq) = (1.0 + 10.0 * r.random::<f64>(), 1.0 + 10.0 * r.random::<f64>());
+        let p = polygon(&mut r, 3 + (seed % 80) as usize, sp);
+        let q = polygon(&mut r, 3 + (seed % 90) as usize, sq);
         let hq = planar::hpolytope_of(&q);
         let m = hq.n_rows();
         let s = shift % m;
