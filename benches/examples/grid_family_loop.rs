@@ -23,5 +23,9 @@ fn main() {
         sets += family(std::hint::black_box(&p), &s).sets.len();
     }
     let per = t.elapsed().as_secs_f64() / reps as f64;
-    println!("{} sets per family, {:.3} ms per family", sets / reps.max(1), 1e3 * per);
+    println!(
+        "{} sets per family, {:.3} ms per family",
+        sets / reps.max(1),
+        1e3 * per
+    );
 }

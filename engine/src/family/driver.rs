@@ -195,7 +195,12 @@ fn stepper(
 ) -> Result<Box<dyn PreStep>> {
     match method {
         PreMethod::Product | PreMethod::Auto => Ok(Box::new(ProductStep::new(sys, t0, settings)?)),
-        single => single_stepper(sys, single, &settings.numerics.tol, settings.planar_reference),
+        single => single_stepper(
+            sys,
+            single,
+            &settings.numerics.tol,
+            settings.planar_reference,
+        ),
     }
 }
 

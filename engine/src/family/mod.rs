@@ -257,7 +257,10 @@ impl Shape {
     /// vertex that does).
     fn exceeds(&self, outer: &HPolytope, threshold: f64, reference: bool) -> bool {
         match self {
-            Shape::Polygon(_) => self.margin(outer, reference) > threshold,
+            Shape::Polygon(_) if reference => self.margin(outer, reference) > threshold,
+            Shape::Polygon(p) => {
+                stmpc_geometry::ops::containment::polygon_margin_exceeds(p, outer, threshold)
+            }
             Shape::Vertices(v) => {
                 stmpc_geometry::ops::containment::points_exceed(&v.concat(), outer, threshold)
             }

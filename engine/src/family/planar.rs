@@ -167,7 +167,8 @@ impl PlanarPre {
             self.rhs = pontryagin_rhs(prev, d, &self.tol)?;
         }
         let rhs = &self.rhs;
-        let cut = fused::intersect_sorted_halfplanes(prev.rows_flat(), rhs, &self.tol, &mut self.cut)?;
+        let cut =
+            fused::intersect_sorted_halfplanes(prev.rows_flat(), rhs, &self.tol, &mut self.cut)?;
         let (poly, edges) = match cut {
             PlanarCut::Polygon { polygon, edges } => (polygon, edges),
             PlanarCut::Empty | PlanarCut::Flat => return Err(no_room()),

@@ -371,8 +371,8 @@ fn fused_planar_kernel_gives_the_reference_family_and_it_certifies() {
         planar_reference,
         ..FamilySettings::fixed(219)
     };
-    let fused = controllable_family(&d.sys, &d.family.sets[0], &settings(false), &mut NoProgress)
-        .unwrap();
+    let fused =
+        controllable_family(&d.sys, &d.family.sets[0], &settings(false), &mut NoProgress).unwrap();
     let reference =
         controllable_family(&d.sys, &d.family.sets[0], &settings(true), &mut NoProgress).unwrap();
     assert_eq!(fused.status, reference.status);
@@ -388,7 +388,15 @@ fn fused_planar_kernel_gives_the_reference_family_and_it_certifies() {
         assert!(planar_distance(a, b) <= 1e-9 * scale, "target {l}");
     }
     // the whole fused family is certified (sampled vertices, the exact 2-D checks)
-    let cert = certify(&d.sys, &fused, &d.k, &[0.0, 0.0], &[0.0], &Tolerance::DEFAULT).unwrap();
+    let cert = certify(
+        &d.sys,
+        &fused,
+        &d.k,
+        &[0.0, 0.0],
+        &[0.0],
+        &Tolerance::DEFAULT,
+    )
+    .unwrap();
     assert!(cert.certified, "{:#?}", cert.failures);
 }
 

@@ -175,6 +175,18 @@ pub fn hpolytope_margin(p: &HPolytope, q: &HPolytope, tol: &Tolerance) -> Result
     Ok(polygon_margin(&poly, q))
 }
 
+/// Whether [`polygon_margin`] exceeds `threshold`, by the walk of
+/// [`polygon_margin_sorted`] stopping at the first row that shows it
+/// ([`crate::planar::fused::margin_sorted_exceeds`]); other rows take [`polygon_margin`].
+pub fn polygon_margin_exceeds(
+    p: &crate::planar::ConvexPolygon,
+    q: &HPolytope,
+    threshold: f64,
+) -> bool {
+    crate::planar::fused::margin_sorted_exceeds(p.vertices(), q.rows_flat(), q.b(), threshold)
+        .unwrap_or_else(|| polygon_margin(p, q) > threshold)
+}
+
 /// [`polygon_margin`] in `O(V + m)` when `Q`'s rows turn once around in order (e.g. the
 /// rows of a polygon, [`crate::planar::hpolytope_of`]), by one walk around `P`
 /// ([`crate::planar::fused::margin_sorted`]); other rows take [`polygon_margin`].

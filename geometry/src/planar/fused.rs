@@ -53,7 +53,11 @@ pub fn intersect_sorted_halfplanes(
 /// vertices). `None` if an index is out of range or `p` is not 2-D.
 pub fn rows_of_edges(p: &HPolytope, edges: &[usize], rhs: &[f64]) -> Option<HPolytope> {
     let rows = p.rows_flat();
-    if p.dim() != 2 || edges.iter().any(|&i| 2 * i + 1 >= rows.len() || i >= rhs.len()) {
+    if p.dim() != 2
+        || edges
+            .iter()
+            .any(|&i| 2 * i + 1 >= rows.len() || i >= rhs.len())
+    {
         return None;
     }
     let a = edges
@@ -207,6 +211,24 @@ pub fn sum_mapped_clipped(
 /// `aᵢ` only moves forward as `i` grows, so one walk finds them all, `O(V + m)`. `None`
 /// when the rows are not in that order (or fewer than three on either side).
 pub fn margin_sorted(v: &[[f64; 2]], rows: &[f64], b: &[f64]) -> Option<f64> {
+    margin_walk(v, rows, b, f64::INFINITY)
+}
+
+/// Whether [`margin_sorted`] exceeds `threshold`, stopping at the first row that shows
+/// it (every value the walk finds is `aᵢ·v − bᵢ` at a vertex `v`, a lower bound of the
+/// row's margin whatever the order of the rows, so an early `true` needs no order
+/// check). `None` as [`margin_sorted`].
+pub fn margin_sorted_exceeds(
+    v: &[[f64; 2]],
+    rows: &[f64],
+    b: &[f64],
+    threshold: f64,
+) -> Option<bool> {
+    margin_walk(v, rows, b, threshold).map(|m| m > threshold)
+}
+
+/// The walk of [`margin_sorted`], returning as soon as the margin exceeds `stop`.
+fn margin_walk(v: &[[f64; 2]], rows: &[f64], b: &[f64], stop: f64) -> Option<f64> {
     let (k, m) = (v.len(), b.len());
     if k < 3 || m < 3 || rows.len() != 2 * m {
         return None;
@@ -214,27 +236,24 @@ pub fn margin_sorted(v: &[[f64; 2]], rows: &[f64], b: &[f64]) -> Option<f64> {
     let row = |j: usize| [rows[2 * j], rows[2 * j + 1]];
     // angle in [0, π) or [π, 2π): one full turn crosses from the first to the second once
     let upper = |a: [f64; 2]| a[1] > 0.0 || (a[1] == 0.0 && a[0] > 0.0);
-    let mut turns = 0usize;
-    for j in 0..m {
-        let (p, q) = (row(j), row(if j + 1 == m { 0 } else { j + 1 }));
-        if p[0] * q[1] - p[1] * q[0] <= 0.0 {
-            return None;
-        }
-        turns += usize::from(upper(p) && !upper(q));
-    }
-    if turns != 1 {
-        return None;
-    }
     let dot = |a: [f64; 2], p: [f64; 2]| a[0] * p[0] + a[1] * p[1];
     let a0 = row(0);
-    let mut i = (0..k)
-        .max_by(|&x, &y| dot(a0, v[x]).total_cmp(&dot(a0, v[y])))
-        .unwrap_or(0);
-    let mut worst = f64::NEG_INFINITY;
+    let (mut i, mut best) = (0, dot(a0, v[0]));
+    for (x, p) in v.iter().enumerate().skip(1) {
+        let h = dot(a0, *p);
+        if h > best {
+            (i, best) = (x, h);
+        }
+    }
+    let (mut worst, mut turns) = (f64::NEG_INFINITY, 0usize);
     // the walk goes around at most once more than the rows do
     let mut budget = 2 * k + m;
     for j in 0..m {
-        let a = row(j);
+        let (a, next_row) = (row(j), row(if j + 1 == m { 0 } else { j + 1 }));
+        if a[0] * next_row[1] - a[1] * next_row[0] <= 0.0 {
+            return None;
+        }
+        turns += usize::from(upper(a) && !upper(next_row));
         let mut h = dot(a, v[i]);
         loop {
             let next = if i + 1 == k { 0 } else { i + 1 };
@@ -249,6 +268,9 @@ pub fn margin_sorted(v: &[[f64; 2]], rows: &[f64], b: &[f64]) -> Option<f64> {
             (i, h) = (next, hn);
         }
         worst = worst.max(h - b[j]);
+        if worst > stop {
+            return Some(worst);
+        }
     }
-    Some(worst)
+    (turns == 1).then_some(worst)
 }

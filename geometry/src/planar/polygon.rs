@@ -24,6 +24,10 @@ fn within_chord(o: [f64; 2], a: [f64; 2], q: [f64; 2], d: f64) -> bool {
         return true;
     }
     let (dx, dy) = (q[0] - o[0], q[1] - o[1]);
+    // ‖q − o‖ ≤ |dx| + |dy|: a vertex this far from the chord is kept without the squares
+    if c > d * (dx.abs() + dy.abs()) {
+        return false;
+    }
     let (lhs, rhs) = (c * c, d * d * (dx * dx + dy * dy));
     if lhs.is_finite() && rhs.is_finite() {
         lhs <= rhs
@@ -597,14 +601,25 @@ pub(super) fn intersect_halfplanes_in(
             head += 1;
         }
         let angle = |i: usize| s.angle[i];
-        let cut = finish(rows, b, sorted, &dq[head..], tol, &meet, &angle, &mut s.theta);
+        let cut = finish(
+            rows,
+            b,
+            sorted,
+            &dq[head..],
+            tol,
+            &meet,
+            &angle,
+            &mut s.theta,
+        );
         if cut.is_none() {
             s.theta.clear();
         }
-        return cut.or_else(|| Some(clip(rows, b, tol))).ok_or(GeometryError::Solver {
-            backend: "planar",
-            reason: "half-plane intersection failed".into(),
-        });
+        return cut
+            .or_else(|| Some(clip(rows, b, tol)))
+            .ok_or(GeometryError::Solver {
+                backend: "planar",
+                reason: "half-plane intersection failed".into(),
+            });
     }
     for &(_, k) in order.iter() {
         while dq.len() - head >= 2 && outside(meet(dq[dq.len() - 2], dq[dq.len() - 1]), k) {
@@ -622,12 +637,21 @@ pub(super) fn intersect_halfplanes_in(
         head += 1;
     }
     let angle = |i: usize| pseudo_angle(rows[2 * i], -rows[2 * i + 1]);
-    finish(rows, b, sorted, &dq[head..], tol, &meet, &angle, &mut s.theta)
-        .or_else(|| Some(clip(rows, b, tol)))
-        .ok_or(GeometryError::Solver {
-            backend: "planar",
-            reason: "half-plane intersection failed".into(),
-        })
+    finish(
+        rows,
+        b,
+        sorted,
+        &dq[head..],
+        tol,
+        &meet,
+        &angle,
+        &mut s.theta,
+    )
+    .or_else(|| Some(clip(rows, b, tol)))
+    .ok_or(GeometryError::Solver {
+        backend: "planar",
+        reason: "half-plane intersection failed".into(),
+    })
 }
 
 /// A monotone stand-in for `atan2(y, x)` with range `(−2, 2]` (a full turn is 4, a half

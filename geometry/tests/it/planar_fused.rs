@@ -6,10 +6,12 @@ use crate::common::*;
 use proptest::prelude::*;
 use rand::rngs::StdRng;
 use rand::Rng;
-use stmpc_geometry::ops::containment::{polygon_margin, polygon_margin_sorted};
+use stmpc_geometry::ops::containment::{
+    polygon_margin, polygon_margin_exceeds, polygon_margin_sorted,
+};
 use stmpc_geometry::planar::fused::{
-    intersect_sorted_halfplanes, margin_sorted, rows_of_edges, sum_mapped_clipped,
-    HalfplaneScratch, PlanarScratch, PlanarZonotope,
+    intersect_sorted_halfplanes, margin_sorted, margin_sorted_exceeds, rows_of_edges,
+    sum_mapped_clipped, HalfplaneScratch, PlanarScratch, PlanarZonotope,
 };
 use stmpc_geometry::planar::{self, ConvexPolygon, PlanarCut};
 use stmpc_geometry::{HPolytope, Tolerance};
@@ -197,6 +199,10 @@ proptest! {
         let walk = margin_sorted(p.vertices(), &rows, &b).unwrap();
         prop_assert!((walk - brute).abs() <= 1e-12 * (1.0 + brute.abs()));
         prop_assert!((polygon_margin_sorted(&p, &hq) - polygon_margin(&p, &hq)).abs() <= 1e-12 * (1.0 + brute.abs()));
+        for t in [brute - 1e-6, brute + 1e-6] {
+            prop_assert_eq!(margin_sorted_exceeds(p.vertices(), &rows, &b, t), Some(brute > t));
+            prop_assert_eq!(polygon_margin_exceeds(&p, &hq, t), brute > t);
+        }
         // reversed rows turn clockwise: refused
         let rev: Vec<f64> = (0..m).rev().flat_map(|j| rows[2 * j..2 * j + 2].to_vec()).collect();
         let brev: Vec<f64> = (0..m).rev().map(|j| b[j]).collect();
