@@ -1,22 +1,24 @@
 //! The 2-D kernels of a set recursion on reused buffers ([`PlanarScratch`]), each linear
 //! in the edge counts:
 //!
-//! * [`intersect_sorted_halfplanes`]: [`intersect_halfplanes`](super::intersect_halfplanes)
+//! * [`intersect_sorted_halfplanes`], [`intersect_halfplanes`](super::intersect_halfplanes)
 //!   for rows already in cyclic angle order (a polygon's rows, offset), `O(m)` without
-//!   the sort, with the same result and the same verification;
-//! * [`sum_mapped_clipped`]: `(M (P ⊕ Z)) ∩ {x : aᵢ·x ≤ bᵢ}` for a 2-D zonotope `Z`
+//!   the sort and its test of a vertex against a row without a division (the same set to
+//!   the rounding), with the same verification;
+//! * [`sum_mapped_clipped`], `(M (P ⊕ Z)) ∩ {x : aᵢ·x ≤ bᵢ}` for a 2-D zonotope `Z`
 //!   ([`PlanarZonotope`]): one edge merge by angle, one map and one clipping pass per row
 //!   that cuts, `O(V + k)` per pass;
-//! * [`rows_of_edges`]: the H-polytope of such an intersection from its input rows;
-//! * [`margin_sorted`]: `maxᵢ (h_P(aᵢ) − bᵢ)` for rows in cyclic angle order, by one walk
+//! * [`rows_of_edges`], the H-polytope of such an intersection from its input rows;
+//! * [`margin_sorted`], `maxᵢ (h_P(aᵢ) − bᵢ)` for rows in cyclic angle order, by one walk
 //!   around the polygon, `O(V + m)`.
 //!
 //! The general operations of [`ConvexPolygon`] stay the reference; the tests require
-//! both to agree (`tests/it/planar_vs_general.rs`).
+//! both to agree (`tests/it/planar_fused.rs`).
 
 pub use super::polygon::HalfplaneScratch;
 use super::polygon::{
-    clip_pass, intersect_halfplanes_in, pseudo_angle, simplify_into, sub, FULL_TURN,
+    clip_pass, intersect_halfplanes_in, pseudo_angle, simplify_into, sub, upper_generators,
+    FULL_TURN,
 };
 use super::{ConvexPolygon, PlanarCut};
 use crate::{HPolytope, Result, Tolerance};
@@ -31,9 +33,9 @@ pub struct PlanarScratch {
 
 /// [`intersect_halfplanes`](super::intersect_halfplanes) for rows in cyclic angle order
 /// (checked in `O(m)`; other rows are sorted, as there), on the buffers `s`: the same
-/// half-plane sweep (its test of a vertex against a row without the division), the same
-/// verification of the vertices against every row, and the same robust fallback,
-/// without the `O(m log m)` sort. The edges' angles are left in
+/// half-plane sweep (its test of a vertex against a row without the division, so the
+/// same set up to rounding), the same verification of the vertices against every row,
+/// and the same robust fallback, without the `O(m log m)` sort. The edges' angles are left in
 /// [`HalfplaneScratch::edge_angles`].
 ///
 /// # Errors
@@ -86,18 +88,7 @@ impl PlanarZonotope {
     /// their signs do not matter).
     pub fn from_generators(center: [f64; 2], gens: &[[f64; 2]]) -> PlanarZonotope {
         // edges: 2g for g in the upper half-plane by increasing angle, then −2g
-        let mut g: Vec<[f64; 2]> = gens
-            .iter()
-            .filter(|v| v[0] != 0.0 || v[1] != 0.0)
-            .map(|v| {
-                if v[1] < 0.0 || (v[1] == 0.0 && v[0] < 0.0) {
-                    [-v[0], -v[1]]
-                } else {
-                    *v
-                }
-            })
-            .collect();
-        g.sort_by(|a, b| pseudo_angle(a[1], a[0]).total_cmp(&pseudo_angle(b[1], b[0])));
+        let g = upper_generators(gens);
         let bottom = g.iter().fold(center, |p, v| [p[0] - v[0], p[1] - v[1]]);
         let edges = g
             .iter()
@@ -248,7 +239,7 @@ fn margin_walk(v: &[[f64; 2]], rows: &[f64], b: &[f64], stop: f64) -> Option<f64
     let (mut worst, mut turns) = (f64::NEG_INFINITY, 0usize);
     // the walk goes around at most once more than the rows do
     let mut budget = 2 * k + m;
-    for j in 0..m {
+    for (j, &bj) in b.iter().enumerate() {
         let (a, next_row) = (row(j), row(if j + 1 == m { 0 } else { j + 1 }));
         if a[0] * next_row[1] - a[1] * next_row[0] <= 0.0 {
             return None;
@@ -267,7 +258,7 @@ fn margin_walk(v: &[[f64; 2]], rows: &[f64], b: &[f64], stop: f64) -> Option<f64
             budget -= 1;
             (i, h) = (next, hn);
         }
-        worst = worst.max(h - b[j]);
+        worst = worst.max(h - bj);
         if worst > stop {
             return Some(worst);
         }

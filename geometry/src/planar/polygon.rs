@@ -247,18 +247,7 @@ impl ConvexPolygon {
         tol: &Tolerance,
     ) -> Option<ConvexPolygon> {
         // zonotope edges: 2g for g in the upper half-plane by increasing angle, then −2g
-        let mut g: Vec<[f64; 2]> = gens
-            .iter()
-            .filter(|v| v[0] != 0.0 || v[1] != 0.0)
-            .map(|v| {
-                if v[1] < 0.0 || (v[1] == 0.0 && v[0] < 0.0) {
-                    [-v[0], -v[1]]
-                } else {
-                    *v
-                }
-            })
-            .collect();
-        g.sort_by(|a, b| pseudo_angle(a[1], a[0]).total_cmp(&pseudo_angle(b[1], b[0])));
+        let g = upper_generators(gens);
         let zb = g.iter().fold(center, |p, v| [p[0] - v[0], p[1] - v[1]]);
         let zedges: Vec<[f64; 2]> = g
             .iter()
@@ -421,6 +410,24 @@ pub(super) fn clip_pass(v: &[[f64; 2]], a: [f64; 2], b: f64, out: &mut Vec<[f64;
     }
 }
 
+/// The non-zero generators of a 2-D zonotope, each signed into the upper half-plane,
+/// by increasing angle: the zonotope's edges are `2g` for these, then `−2g`.
+pub(super) fn upper_generators(gens: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut g: Vec<[f64; 2]> = gens
+        .iter()
+        .filter(|v| v[0] != 0.0 || v[1] != 0.0)
+        .map(|v| {
+            if v[1] < 0.0 || (v[1] == 0.0 && v[0] < 0.0) {
+                [-v[0], -v[1]]
+            } else {
+                *v
+            }
+        })
+        .collect();
+    g.sort_by(|a, b| pseudo_angle(a[1], a[0]).total_cmp(&pseudo_angle(b[1], b[0])));
+    g
+}
+
 pub(super) fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     [a[0] - b[0], a[1] - b[1]]
 }
@@ -495,7 +502,8 @@ fn rotate_if_cyclically_sorted(order: &mut [(f64, usize)]) -> bool {
 }
 
 /// [`intersect_halfplanes`] on the buffers `s`; with `presorted`, rows already in
-/// cyclic angle order (checked, `O(m)`) skip the sort, with the same result.
+/// cyclic angle order (checked, `O(m)`) skip the sort, and the sweep tests a vertex against a
+/// row without the division (the same set up to rounding).
 pub(super) fn intersect_halfplanes_in(
     rows: &[f64],
     b: &[f64],
@@ -537,7 +545,7 @@ pub(super) fn intersect_halfplanes_in(
         }
         uniq.pop();
     }
-    let (sorted, order) = (&s.sorted, &s.uniq);
+    let order = &s.uniq;
     if !covers_all_directions(order) {
         let dir = unbounded_direction(rows, order);
         return Err(GeometryError::Unbounded {
@@ -563,95 +571,65 @@ pub(super) fn intersect_halfplanes_in(
             a[0] * p[0] + a[1] * p[1] - bk > eps
         })
     };
-    // the deque as a vector and its front index (rows are only pushed at the back)
-    let dq = &mut s.dq;
+    // `outside(meet(i, j), k)` without the division (the sorted path): the sign of
+    // `a_k·(x, y) − b_k·det` against `eps·det`, for `meet(i, j) = (x, y) / det`
+    let cut_off = |i: usize, j: usize, k: usize| -> bool {
+        let ((a1, b1), (a2, b2)) = (line(i), line(j));
+        let det = a1[0] * a2[1] - a1[1] * a2[0];
+        if det.abs() <= tol.angle {
+            return true;
+        }
+        let (x, y) = (b1 * a2[1] - b2 * a1[1], a1[0] * b2 - a2[0] * b1);
+        let (a, bk) = line(k);
+        let f = a[0] * x + a[1] * y - bk * det;
+        if det > 0.0 {
+            f > eps * det
+        } else {
+            f < eps * det
+        }
+    };
+    let head = if presorted {
+        sweep(order, cut_off, &mut s.dq)
+    } else {
+        sweep(order, |i, j, k| outside(meet(i, j), k), &mut s.dq)
+    };
+    let cut = finish(rows, b, tol, &meet, s, head);
+    if cut.is_none() {
+        s.theta.clear();
+    }
+    cut.or_else(|| Some(clip(rows, b, tol)))
+        .ok_or(GeometryError::Solver {
+            backend: "planar",
+            reason: "half-plane intersection failed".into(),
+        })
+}
+
+/// The deque sweep over the rows `order` (by increasing angle), with `cut_off(i, j, k)`:
+/// row `k` cuts off the meeting point of lines `i` and `j`. The bounding lines are left
+/// in `dq[head..]` (the deque as a vector, rows only pushed at the back); returns `head`.
+fn sweep(
+    order: &[(f64, usize)],
+    cut_off: impl Fn(usize, usize, usize) -> bool,
+    dq: &mut Vec<usize>,
+) -> usize {
     dq.clear();
     let mut head = 0usize;
-    if presorted {
-        // `outside(meet(i, j), k)` without the division: the sign of
-        // `a_k·(x, y) − b_k·det` against `eps·det`, for `meet(i, j) = (x, y) / det`
-        let cut_off = |i: usize, j: usize, k: usize| -> bool {
-            let ((a1, b1), (a2, b2)) = (line(i), line(j));
-            let det = a1[0] * a2[1] - a1[1] * a2[0];
-            if det.abs() <= tol.angle {
-                return true;
-            }
-            let (x, y) = (b1 * a2[1] - b2 * a1[1], a1[0] * b2 - a2[0] * b1);
-            let (a, bk) = line(k);
-            let f = a[0] * x + a[1] * y - bk * det;
-            if det > 0.0 {
-                f > eps * det
-            } else {
-                f < eps * det
-            }
-        };
-        for &(_, k) in order.iter() {
-            while dq.len() - head >= 2 && cut_off(dq[dq.len() - 2], dq[dq.len() - 1], k) {
-                dq.pop();
-            }
-            while dq.len() - head >= 2 && cut_off(dq[head], dq[head + 1], k) {
-                head += 1;
-            }
-            dq.push(k);
-        }
-        while dq.len() - head >= 3 && cut_off(dq[dq.len() - 2], dq[dq.len() - 1], dq[head]) {
+    for &(_, k) in order {
+        while dq.len() - head >= 2 && cut_off(dq[dq.len() - 2], dq[dq.len() - 1], k) {
             dq.pop();
         }
-        while dq.len() - head >= 3 && cut_off(dq[head], dq[head + 1], dq[dq.len() - 1]) {
-            head += 1;
-        }
-        let angle = |i: usize| s.angle[i];
-        let cut = finish(
-            rows,
-            b,
-            sorted,
-            &dq[head..],
-            tol,
-            &meet,
-            &angle,
-            &mut s.theta,
-        );
-        if cut.is_none() {
-            s.theta.clear();
-        }
-        return cut
-            .or_else(|| Some(clip(rows, b, tol)))
-            .ok_or(GeometryError::Solver {
-                backend: "planar",
-                reason: "half-plane intersection failed".into(),
-            });
-    }
-    for &(_, k) in order.iter() {
-        while dq.len() - head >= 2 && outside(meet(dq[dq.len() - 2], dq[dq.len() - 1]), k) {
-            dq.pop();
-        }
-        while dq.len() - head >= 2 && outside(meet(dq[head], dq[head + 1]), k) {
+        while dq.len() - head >= 2 && cut_off(dq[head], dq[head + 1], k) {
             head += 1;
         }
         dq.push(k);
     }
-    while dq.len() - head >= 3 && outside(meet(dq[dq.len() - 2], dq[dq.len() - 1]), dq[head]) {
+    while dq.len() - head >= 3 && cut_off(dq[dq.len() - 2], dq[dq.len() - 1], dq[head]) {
         dq.pop();
     }
-    while dq.len() - head >= 3 && outside(meet(dq[head], dq[head + 1]), dq[dq.len() - 1]) {
+    while dq.len() - head >= 3 && cut_off(dq[head], dq[head + 1], dq[dq.len() - 1]) {
         head += 1;
     }
-    let angle = |i: usize| pseudo_angle(rows[2 * i], -rows[2 * i + 1]);
-    finish(
-        rows,
-        b,
-        sorted,
-        &dq[head..],
-        tol,
-        &meet,
-        &angle,
-        &mut s.theta,
-    )
-    .or_else(|| Some(clip(rows, b, tol)))
-    .ok_or(GeometryError::Solver {
-        backend: "planar",
-        reason: "half-plane intersection failed".into(),
-    })
+    head
 }
 
 /// A monotone stand-in for `atan2(y, x)` with range `(−2, 2]` (a full turn is 4, a half
@@ -728,13 +706,12 @@ type Meet<'a> = dyn Fn(usize, usize) -> Option<[f64; 2]> + 'a;
 fn finish(
     rows: &[f64],
     b: &[f64],
-    sorted: &[(f64, usize)],
-    lines: &[usize],
     tol: &Tolerance,
     meet: &Meet<'_>,
-    angle: &dyn Fn(usize) -> f64,
-    theta: &mut Vec<f64>,
+    s: &mut HalfplaneScratch,
+    head: usize,
 ) -> Option<PlanarCut> {
+    let (sorted, lines, angle, theta) = (&s.sorted, &s.dq[head..], &s.angle, &mut s.theta);
     let scale = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
     let eps = tol.distance(scale);
     if lines.len() < 3 {
@@ -778,7 +755,7 @@ fn finish(
         }
     }
     theta.clear();
-    theta.extend(edges.iter().map(|&e| angle(e)));
+    theta.extend(edges.iter().map(|&e| angle[e]));
     if theta.windows(2).any(|w| w[1] <= w[0]) {
         return None;
     }
