@@ -11,5 +11,6 @@ mod constrained;
 mod double_description;
 mod identities;
 mod lp_backends;
+mod planar_fused;
 mod planar_vs_general;
 mod separation;
