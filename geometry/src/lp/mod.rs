@@ -21,16 +21,22 @@
 //! * [`LpBackend::Microlp`] runs [`Microlp`]: good_lp's pure-Rust simplex, kept as a
 //!   second independent reference.
 //!
+//! Equality-constrained LPs over a box, `max dᵀx s.t. Ax = b, lo ≤ x ≤ hi` (the
+//! factor LPs of constrained zonotopes), have their own solver, [`maximize_bounded`], a
+//! bounded-variable primal simplex (module `lp::bounded`).
+//!
 //! The tests solve random LPs with all three and require the same status and value.
 //!
 //! Outcomes of a well-posed LP (optimal, infeasible, unbounded) are [`LpStatus`] values;
 //! only solver breakdown is a [`crate::GeometryError`] (`Solver` for one backend,
 //! `LpSolversFailed` naming every solver of a chain that broke down).
 
+pub mod bounded;
 mod good_lp_backend;
 pub(crate) mod simplex;
 pub(crate) mod solver;
 
+pub use bounded::{maximize_bounded, BoundedSolution, BoundedStatus};
 pub use good_lp_backend::{Clarabel, Microlp};
 pub use simplex::DenseSimplex;
 pub use solver::{CertifiedSimplex, Fallback, LpSolver, SolverAttempt, CERTIFIED_SIMPLEX};
