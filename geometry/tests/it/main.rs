@@ -7,6 +7,7 @@
 mod common;
 
 mod bad_input;
+mod bounded_lp;
 mod constrained;
 mod double_description;
 mod identities;
