@@ -134,11 +134,16 @@ fn constrained_zonotope(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("support_warm", &id), &z, |b, z| {
             b.iter(|| z.support_with(black_box(&d), &num).unwrap())
         });
+        g.bench_with_input(
+            BenchmarkId::new("support_warm_null_space", &id),
+            &z,
+            |b, z| b.iter(|| z.support_null_space_with(black_box(&d), &num).unwrap()),
+        );
         let ipm = num.with_lp(LpBackend::Clarabel);
         g.bench_with_input(
             BenchmarkId::new("support_warm_clarabel", &id),
             &z,
-            |b, z| b.iter(|| z.support_with(black_box(&d), &ipm).unwrap()),
+            |b, z| b.iter(|| z.support_null_space_with(black_box(&d), &ipm).unwrap()),
         );
         let fresh = || {
             ConstrainedZonotope::new(
