@@ -31,10 +31,6 @@ impl ConstrainedZonotope {
             d[k / 2] = if k % 2 == 0 { 1.0 } else { -1.0 };
             self.support_with(&d, num).map(|(v, _)| v)
         };
-        // the factorisation is shared: compute it before the fork
-        if self.n_constraints() > 0 {
-            self.factors(&num.tol)?;
-        }
         let vals: Vec<Result<f64>> = if self.n_generators() >= PARALLEL_FROM_GENERATORS {
             (0..2 * n).into_par_iter().map(one).collect()
         } else {
