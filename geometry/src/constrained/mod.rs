@@ -29,7 +29,11 @@
 //!
 //! ## LPs
 //!
-//! Every LP runs over the factors in null-space form, `ξ = ξ₀ + Nη` with `Aξ₀ = b` and
+//! The support function (and with it the interval hull) solves its LP over the factors
+//! directly, `max (Gᵀd)ᵀξ s.t. Aξ = b, −1 ≤ ξ ≤ 1`, with the bounded-variable simplex
+//! [`crate::lp::maximize_bounded`]. The other LPs (emptiness, membership) and the
+//! reference path [`ConstrainedZonotope::support_null_space_with`] run over the factors
+//! in null-space form, `ξ = ξ₀ + Nη` with `Aξ₀ = b` and
 //! `AN = 0` from one SVD of `A` (cached in the set, per tolerance), so that the LP has
 //! only the inequality rows `‖ξ₀ + Nη‖∞ ≤ 1` in `n_g − rank A` variables and any backend
 //! of [`crate::lp`] solves it.
