@@ -5,8 +5,8 @@
 //! to the LP tolerance.
 
 use super::ConstrainedZonotope;
-use crate::support::check_direction;
 use crate::lp::{maximize_bounded, BoundedStatus};
+use crate::support::check_direction;
 use crate::{GeometryError, Numerics, Result, Support};
 
 impl ConstrainedZonotope {
@@ -76,7 +76,10 @@ impl ConstrainedZonotope {
 
     /// `h_Z(d) = dᵀc + ‖Gᵀd‖₁` and its maximiser, without constraints.
     fn support_unconstrained(&self, w: &[f64], base: f64) -> (f64, Vec<f64>) {
-        let xi: Vec<f64> = w.iter().map(|v| if *v >= 0.0 { 1.0 } else { -1.0 }).collect();
+        let xi: Vec<f64> = w
+            .iter()
+            .map(|v| if *v >= 0.0 { 1.0 } else { -1.0 })
+            .collect();
         let h = base + w.iter().map(|v| v.abs()).sum::<f64>();
         (h, self.point_of(&xi))
     }

@@ -142,9 +142,13 @@ impl<'a> Tableau<'a> {
         tol: &Tolerance,
     ) -> Self {
         let (m, n) = (a.nrows(), a.ncols());
-        let cols: Vec<f64> = (0..n).flat_map(|j| (0..m).map(move |i| a[(i, j)])).collect();
+        let cols: Vec<f64> = (0..n)
+            .flat_map(|j| (0..m).map(move |i| a[(i, j)]))
+            .collect();
         // start each structural at the bound its objective prefers
-        let mut x: Vec<f64> = (0..n).map(|j| if d[j] > 0.0 { hi[j] } else { lo[j] }).collect();
+        let mut x: Vec<f64> = (0..n)
+            .map(|j| if d[j] > 0.0 { hi[j] } else { lo[j] })
+            .collect();
         let mut art_sign = vec![1.0; m];
         for i in 0..m {
             let r = b[i] - (0..n).map(|j| cols[j * m + i] * x[j]).sum::<f64>();
@@ -408,9 +412,9 @@ impl<'a> Tableau<'a> {
             w[i * 2 * m + m + i] = 1.0;
         }
         for c in 0..m {
-            let Some(p) = (c..m).max_by(|&x, &y| {
-                w[x * 2 * m + c].abs().total_cmp(&w[y * 2 * m + c].abs())
-            }) else {
+            let Some(p) =
+                (c..m).max_by(|&x, &y| w[x * 2 * m + c].abs().total_cmp(&w[y * 2 * m + c].abs()))
+            else {
                 return;
             };
             let pv = w[p * 2 * m + c];

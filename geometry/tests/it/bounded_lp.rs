@@ -70,8 +70,15 @@ fn agree(a: &Mat<f64>, b: &[f64], d: &[f64], backends: &[LpBackend], case: &str)
         match (got, want) {
             (Some(g), Some(w)) => {
                 let scale = 1.0 + w.abs();
-                let rel = if backend == LpBackend::Clarabel { 1e-6 } else { 1e-7 };
-                assert!((g - w).abs() <= rel * scale, "{case} {backend:?}: {g} vs {w}");
+                let rel = if backend == LpBackend::Clarabel {
+                    1e-6
+                } else {
+                    1e-7
+                };
+                assert!(
+                    (g - w).abs() <= rel * scale,
+                    "{case} {backend:?}: {g} vs {w}"
+                );
             }
             (None, None) => {}
             _ => panic!("{case} {backend:?}: bounded {got:?} vs reference {want:?}"),
@@ -94,7 +101,10 @@ fn random_feasible_instances_match_the_null_space_lp() {
         } else {
             &[LpBackend::Simplex]
         };
-        assert!(bounded(&a, &b, &d).is_some(), "case {case}: feasible by construction");
+        assert!(
+            bounded(&a, &b, &d).is_some(),
+            "case {case}: feasible by construction"
+        );
         agree(&a, &b, &d, backends, &format!("case {case} ({nc} × {ng})"));
     }
 }
@@ -119,8 +129,18 @@ fn infeasible_instances_are_reported() {
             b.push(2.0 * b[i]);
         }
         let d: Vec<f64> = (0..ng).map(|_| uniform(&mut r)).collect();
-        assert_eq!(bounded(&a, &b, &d), None, "case {case}: infeasible by construction");
-        agree(&a, &b, &d, &[LpBackend::Simplex], &format!("infeasible case {case}"));
+        assert_eq!(
+            bounded(&a, &b, &d),
+            None,
+            "case {case}: infeasible by construction"
+        );
+        agree(
+            &a,
+            &b,
+            &d,
+            &[LpBackend::Simplex],
+            &format!("infeasible case {case}"),
+        );
     }
 }
 
@@ -155,10 +175,25 @@ fn degenerate_instances_match() {
         let b = rhs(&a, &xi);
         // an objective that ties across the duplicate columns half the time
         let d: Vec<f64> = (0..ng)
-            .map(|j| if case % 4 < 2 { (j % k) as f64 - 1.0 } else { uniform(&mut r) })
+            .map(|j| {
+                if case % 4 < 2 {
+                    (j % k) as f64 - 1.0
+                } else {
+                    uniform(&mut r)
+                }
+            })
             .collect();
-        assert!(bounded(&a, &b, &d).is_some(), "degenerate case {case} is feasible");
-        agree(&a, &b, &d, &[LpBackend::Simplex], &format!("degenerate case {case}"));
+        assert!(
+            bounded(&a, &b, &d).is_some(),
+            "degenerate case {case} is feasible"
+        );
+        agree(
+            &a,
+            &b,
+            &d,
+            &[LpBackend::Simplex],
+            &format!("degenerate case {case}"),
+        );
     }
 }
 
