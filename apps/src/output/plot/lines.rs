@@ -124,23 +124,27 @@ pub fn lines_log_zoomed(
     render!(path, (1300, 500), |root| {
         let (full, near) = root.split_horizontally(820);
         lines_into(&full, title, (xl, yl), series, true, true)?;
-        let zoomed: Vec<Series> = series
-            .iter()
-            .map(|s| Series {
-                name: s.name.clone(),
-                points: s.points.iter().copied().filter(|p| p.0 <= zoom).collect(),
-                class: s.class.clone(),
-            })
-            .collect();
         lines_into(
             &near,
             &format!("w ≤ {zoom}"),
             (xl, yl),
-            &zoomed,
+            &zoomed(series, zoom),
             true,
             false,
         )?;
     })
+}
+
+/// The points of `series` with `x ≤ zoom` (the right-hand panels of the zoomed charts).
+fn zoomed(series: &[Series], zoom: f64) -> Vec<Series> {
+    series
+        .iter()
+        .map(|s| Series {
+            name: s.name.clone(),
+            points: s.points.iter().copied().filter(|p| p.0 <= zoom).collect(),
+            class: s.class.clone(),
+        })
+        .collect()
 }
 
 /// Stacked line charts sharing the x axis: one panel per `(title, y label, series)`.
@@ -168,19 +172,11 @@ pub fn panels_zoomed(
         for (row, (title, yl, s)) in rows.iter().zip(panels) {
             let (full, near) = row.split_horizontally(880);
             lines_into(&full, title, (xl, yl), s, false, true)?;
-            let zoomed: Vec<Series> = s
-                .iter()
-                .map(|s| Series {
-                    name: s.name.clone(),
-                    points: s.points.iter().copied().filter(|p| p.0 <= zoom).collect(),
-                    class: s.class.clone(),
-                })
-                .collect();
             lines_into(
                 &near,
                 &format!("first {zoom} s"),
                 (xl, yl),
-                &zoomed,
+                &zoomed(s, zoom),
                 false,
                 false,
             )?;
